@@ -1,0 +1,49 @@
+ACLOCAL_AMFLAGS = -I m4
+AM_CPPFLAGS = -D_DEFAULT_SOURCE -I$(top_srcdir)/include -I$(top_builddir)
+AM_CFLAGS = $(WARN_CFLAGS) $(SANITIZER_FLAGS) $(OPENMP_CFLAGS) $(GSL_CFLAGS)
+AM_LDFLAGS = $(SANITIZER_FLAGS)
+
+# The core library: no terminal I/O, no readline or curses on its link line.
+lib_LTLIBRARIES = libvesiflow.la
+libvesiflow_la_SOURCES = \
+	src/core/status.c \
+	src/core/shape.c \
+	src/core/grid.c \
+	src/core/geometry.c
+libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
+libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
+
+vesiflowincludedir = $(includedir)/vesiflow
+vesiflowinclude_HEADERS = \
+	include/vesiflow/vesiflow.h \
+	include/vesiflow/status.h \
+	include/vesiflow/shape.h \
+	include/vesiflow/grid.h \
+	include/vesiflow/geometry.h
+
+pkgconfigdir = $(libdir)/pkgconfig
+pkgconfig_DATA = vesiflow.pc
+
+# The workbench: only the public API of libvesiflow.
+bin_PROGRAMS = vesiflow
+vesiflow_SOURCES = \
+	src/cli/main.c
+vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
+vesiflow_LDADD = libvesiflow.la $(READLINE_LIBS) $(CURSES_LIBS)
+
+dist_man_MANS = man/vesiflow.1 man/vesiflow-commands.7
+
+# Tests: TAP through automake's driver.
+LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
+TEST_EXTENSIONS = .sh
+SH_LOG_DRIVER = $(LOG_DRIVER)
+AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'; export top_srcdir top_builddir;
+
+check_PROGRAMS = \
+	tests/test_shape \
+	tests/test_geometry
+TESTS = $(check_PROGRAMS)
+tests_test_shape_LDADD = libvesiflow.la
+tests_test_geometry_LDADD = libvesiflow.la
+
+EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format

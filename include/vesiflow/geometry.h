@@ -1,0 +1,79 @@
+/* vesiflow: geometry of an axisymmetric shape on a node grid (paper appendix A).
+ *
+ * With S = |R_tau| and the outward normal n = (-Z_tau, P_tau)/S:
+ *   c1 = (Z_tau P_tautau - P_tau Z_tautau)/S^3          (meridional curvature)
+ *   c2 = -Z_tau/(P S)                                   (azimuthal curvature)
+ *   H = c1 + c2 (= 2/R on a sphere), K = c1 c2,
+ *   Lap_s H = (1/(P S)) d/dtau (P H_tau / S),
+ *   f_kappa = kappa n (H^3/2 - 2 H K + Lap_s H)         (paper eq. force_hel),
+ * with kappa = 1.  f_kappa is the force density the membrane exerts on the fluid,
+ * so that for any perturbation dR, dE = - int f_kappa . dR dS.
+ *
+ * Poles: the 0/0 in c2 and in the P_tau H_tau / P term of Lap_s H is removed
+ * analytically.  P and Z_tau are sine series, so P/sin(theta) and Z_tau/sin(theta)
+ * are sums of Chebyshev polynomials U_{j-1}(cos theta), evaluated without
+ * cancellation at any tau including the poles (where U_{j-1}(+-1) = (+-1)^{j-1} j);
+ * the same holds for H_tau/sin(theta) from the cosine series of H. */
+#ifndef VESIFLOW_GEOMETRY_H
+#define VESIFLOW_GEOMETRY_H
+
+#include "vesiflow/grid.h"
+#include "vesiflow/shape.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct vf_geometry {
+  int n;
+  double *rho, *z, *rho_tau, *z_tau;
+  double *speed;                 /* S = |R_tau| */
+  double *normal_rho, *normal_z; /* outward unit normal */
+  double *c1, *c2;               /* principal curvatures */
+  double *mean_curvature;        /* H = c1 + c2 */
+  double *gaussian_curvature;    /* K = c1 c2 */
+  double *mean_curvature_s;      /* dH/ds (arc length s increases with tau) */
+  double *laplacian_h;           /* Laplace-Beltrami of H */
+  double *bending_force;         /* f_kappa . n (the force is normal), kappa = 1 */
+  double *surface_weight;        /* dS_i = 2 pi P S weight_i: int f dS ~= sum f_i dS_i */
+  double area, volume, energy;   /* energy E = (1/2) int H^2 dS (kappa = 1) */
+  double reduced_volume;         /* V / ((4/3) pi (A/(4 pi))^{3/2}) */
+  double e;                      /* E / (8 pi) */
+} vf_geometry;
+
+int vf_geometry_alloc(vf_geometry *geometry, int n);
+void vf_geometry_free(vf_geometry *geometry);
+
+/* All node quantities and totals of `shape` on `grid`.  `geometry` must be
+ * allocated for grid->n nodes.  Fails with VF_EBADSHAPE if rho <= 0 at a node
+ * or S = 0, and with VF_ENONFINITE on non-finite input. */
+int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry *geometry);
+
+/* Principal curvatures at one point tau in [0, 1], poles included. */
+int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, double *c2);
+
+/* The default node count for a shape with N harmonics (4N, at least 64). */
+int vf_geometry_default_nodes(int n_harmonics);
+
+typedef struct vf_observables {
+  double area, volume, reduced_volume;
+  double energy, e;
+  double half_length;    /* L: half the extent of the shape along z */
+  double central_radius; /* R: radius where the meridian crosses the mid-plane (outermost) */
+  double max_radius;     /* Rmax */
+  double asymmetry;      /* skewness of the volume distribution along z (0 if up-down symmetric) */
+  double z_centroid;     /* volume centroid */
+  double z_max, z_min;
+  int n_harmonics, n_nodes;
+} vf_observables;
+
+/* Observables of DESIGN.md section 3 computed on a grid of n_nodes (0: default). */
+int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *obs);
+
+/* Shift Z_0 so that the volume centroid is at z = 0. */
+int vf_shape_centre(vf_shape *shape);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

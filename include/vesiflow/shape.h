@@ -1,0 +1,82 @@
+/* vesiflow: the Fourier shape of an axisymmetric vesicle (DESIGN.md section 2).
+ *
+ * The meridian R(tau) = (P(tau), Z(tau)), tau in [0,1], in the (rho, z) half plane:
+ *   P(tau) = sum_{j=1..N} P_j 2 sin(pi j tau),
+ *   Z(tau) = Z_0 + sum_{j=1..N} Z_j 2 cos(pi j tau)      (paper eq. finite_series).
+ * Orientation: tau = 0 is the top pole, tau = 1 the bottom pole, so that the
+ * normal n = (-Z_tau, P_tau)/|R_tau| points out of the vesicle.  Up-down (z -> -z)
+ * symmetric shapes have only odd j (and Z_0 = 0 when centred); `symmetric` marks
+ * a shape restricted to that subspace, and every operation keeps it there.
+ *
+ * A vf_shape is a plain value: it owns no memory and may be copied by assignment.
+ * Lengths are in the scene's internal unit (kappa = eta = 1; a = 1 by default). */
+#ifndef VESIFLOW_SHAPE_H
+#define VESIFLOW_SHAPE_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VF_MAX_HARMONICS 512
+
+typedef struct vf_shape {
+  int n_harmonics;                   /* N */
+  int symmetric;                     /* 1: only odd j are used (up-down symmetric subspace) */
+  double rho[VF_MAX_HARMONICS + 1];  /* P_j, j = 1..N (rho[0] is unused and kept 0) */
+  double z[VF_MAX_HARMONICS + 1];    /* Z_j, j = 0..N */
+} vf_shape;
+
+/* Values and tau-derivatives of P and Z at n points.  rho[k][i] is
+ * d^k P/d tau^k at tau[i], for k = 0..max_order (max_order <= 4). */
+typedef struct vf_curve {
+  int n;
+  int max_order;
+  double *tau;
+  double *rho[5];
+  double *z[5];
+} vf_curve;
+
+/* An empty shape with N harmonics (all coefficients zero). */
+int vf_shape_init(vf_shape *shape, int n_harmonics, int symmetric);
+
+/* The sphere of radius `radius` centred at the origin: P_1 = Z_1 = radius/2. */
+int vf_shape_sphere(vf_shape *shape, double radius, int n_harmonics);
+
+/* The spheroid of reduced volume v in (0, 1] with volume-equivalent radius 1,
+ * prolate (oblate = 0) or oblate (oblate = 1).  The axis ratio is solved from
+ * the closed-form area and volume to round-off; the shape is exact with one
+ * harmonic: P = a sin(pi tau), Z = c cos(pi tau).  On success *axis_ratio
+ * (may be NULL) is c/a. */
+int vf_shape_spheroid(vf_shape *shape, double reduced_volume, int oblate, int n_harmonics,
+                      double *axis_ratio);
+
+/* Least-squares fit of N harmonics to m sampled contour points (rho[k], z[k]) ordered
+ * from the top pole to the bottom pole, parametrised by normalised chord length. */
+int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
+                         int n_harmonics, int symmetric);
+
+/* Change the number of harmonics: truncation (N' < N) or zero padding (N' > N). */
+int vf_shape_resample(vf_shape *shape, int n_harmonics);
+
+/* Scale all lengths by `factor` > 0. */
+int vf_shape_scale(vf_shape *shape, double factor);
+
+/* Evaluate P, Z and their derivatives up to max_order at the n points tau[].
+ * `curve` must have been allocated with vf_curve_alloc for at least n points. */
+int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
+                  vf_curve *curve);
+
+/* P(tau) and Z(tau) and their first derivatives at one point. */
+int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z, double *rho_tau,
+                   double *z_tau);
+
+/* 1 if every coefficient is finite. */
+int vf_shape_is_finite(const vf_shape *shape);
+
+int vf_curve_alloc(vf_curve *curve, int n);
+void vf_curve_free(vf_curve *curve);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

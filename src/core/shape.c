@@ -1,0 +1,288 @@
+/* vesiflow: Fourier shape: construction, evaluation, resampling, contour fit. */
+#include "vesiflow/shape.h"
+#include "vesiflow/status.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multifit.h>
+#include <gsl/gsl_roots.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int harmonics_ok(int n) { return n >= 1 && n <= VF_MAX_HARMONICS; }
+
+int vf_shape_init(vf_shape *shape, int n_harmonics, int symmetric) {
+  if (!shape) return VF_EINVAL;
+  if (n_harmonics < 1) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return VF_ERANGE;
+  memset(shape, 0, sizeof *shape);
+  shape->n_harmonics = n_harmonics;
+  shape->symmetric = symmetric ? 1 : 0;
+  return VF_OK;
+}
+
+int vf_shape_sphere(vf_shape *shape, double radius, int n_harmonics) {
+  if (!(radius > 0.0) || !isfinite(radius)) return VF_EINVAL;
+  vf_shape s;
+  int st = vf_shape_init(&s, n_harmonics, 1);
+  if (st) return st;
+  /* P = r sin(pi tau) = P_1 2 sin(pi tau), Z = r cos(pi tau) = Z_1 2 cos(pi tau). */
+  s.rho[1] = 0.5 * radius;
+  s.z[1] = 0.5 * radius;
+  *shape = s;
+  return VF_OK;
+}
+
+/* Spheroid with equatorial semi-axis a and polar semi-axis c = q a:
+ * area and volume in closed form, reduced volume as a function of q alone. */
+static double spheroid_area_over_a2(double q) {
+  if (fabs(q - 1.0) < 1e-6) {
+    /* Series in d = q - 1 of 2 pi (1 + q * asin(ecc)/ecc) (prolate) /
+     * 2 pi (1 + q^2 atanh(ecc)/ecc) (oblate) to O(d^3), avoiding 0/0. */
+    double d = q - 1.0;
+    return 4.0 * M_PI * (1.0 + 2.0 * d / 3.0 + d * d / 15.0);
+  }
+  if (q > 1.0) { /* prolate: e = sqrt(1 - 1/q^2) */
+    double ecc = sqrt(1.0 - 1.0 / (q * q));
+    return 2.0 * M_PI * (1.0 + q * asin(ecc) / ecc);
+  }
+  /* oblate: e = sqrt(1 - q^2) */
+  double ecc = sqrt(1.0 - q * q);
+  return 2.0 * M_PI * (1.0 + q * q * atanh(ecc) / ecc);
+}
+
+static double spheroid_reduced_volume(double q) {
+  double area = spheroid_area_over_a2(q);
+  double volume = 4.0 * M_PI * q / 3.0;
+  return volume / (4.0 * M_PI / 3.0 * pow(area / (4.0 * M_PI), 1.5));
+}
+
+struct spheroid_target {
+  double v;
+};
+
+static double spheroid_residual(double logq, void *p) {
+  const struct spheroid_target *t = p;
+  return spheroid_reduced_volume(exp(logq)) - t->v;
+}
+
+int vf_shape_spheroid(vf_shape *shape, double reduced_volume, int oblate, int n_harmonics,
+                      double *axis_ratio) {
+  double v = reduced_volume;
+  if (!isfinite(v) || !(v > 0.0) || v > 1.0) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+  double q = 1.0;
+  if (v < 1.0) {
+    /* v(q) is monotone on each side of q = 1; bracket in log q. */
+    struct spheroid_target t = {v};
+    gsl_function f = {spheroid_residual, &t};
+    double lo = oblate ? -40.0 : 0.0, hi = oblate ? 0.0 : 40.0;
+    if (spheroid_residual(lo, &t) * spheroid_residual(hi, &t) > 0.0) return VF_EDOMAIN;
+    gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    if (!solver) return VF_ENOMEM;
+    int st = gsl_root_fsolver_set(solver, &f, lo, hi);
+    double root = 0.0;
+    for (int it = 0; it < 200 && st == GSL_SUCCESS; ++it) {
+      st = gsl_root_fsolver_iterate(solver);
+      if (st) break;
+      lo = gsl_root_fsolver_x_lower(solver);
+      hi = gsl_root_fsolver_x_upper(solver);
+      root = gsl_root_fsolver_root(solver);
+      if (hi - lo < 4e-16 * (1.0 + fabs(root))) break;
+    }
+    gsl_root_fsolver_free(solver);
+    if (st) return VF_ENOCONV;
+    q = exp(root);
+  }
+  /* Volume-equivalent radius 1: a^2 c = 1. */
+  double a = pow(q, -1.0 / 3.0), c = q * a;
+  vf_shape s;
+  int st = vf_shape_init(&s, n_harmonics, 1);
+  if (st) return st;
+  s.rho[1] = 0.5 * a;
+  s.z[1] = 0.5 * c;
+  *shape = s;
+  if (axis_ratio) *axis_ratio = q;
+  return VF_OK;
+}
+
+int vf_shape_resample(vf_shape *shape, int n_harmonics) {
+  if (!shape) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+  for (int j = n_harmonics + 1; j <= VF_MAX_HARMONICS; ++j) shape->rho[j] = shape->z[j] = 0.0;
+  shape->n_harmonics = n_harmonics;
+  return VF_OK;
+}
+
+int vf_shape_scale(vf_shape *shape, double factor) {
+  if (!shape || !(factor > 0.0) || !isfinite(factor)) return VF_EINVAL;
+  for (int j = 0; j <= shape->n_harmonics; ++j) {
+    shape->rho[j] *= factor;
+    shape->z[j] *= factor;
+  }
+  return VF_OK;
+}
+
+int vf_shape_is_finite(const vf_shape *shape) {
+  for (int j = 0; j <= shape->n_harmonics; ++j)
+    if (!isfinite(shape->rho[j]) || !isfinite(shape->z[j])) return 0;
+  return 1;
+}
+
+int vf_curve_alloc(vf_curve *curve, int n) {
+  if (!curve || n < 1) return VF_EINVAL;
+  memset(curve, 0, sizeof *curve);
+  double *block = calloc((size_t)11 * (size_t)n, sizeof *block);
+  if (!block) return VF_ENOMEM;
+  curve->n = n;
+  curve->tau = block;
+  for (int k = 0; k < 5; ++k) {
+    curve->rho[k] = block + (size_t)(1 + k) * n;
+    curve->z[k] = block + (size_t)(6 + k) * n;
+  }
+  return VF_OK;
+}
+
+void vf_curve_free(vf_curve *curve) {
+  if (!curve) return;
+  free(curve->tau);
+  memset(curve, 0, sizeof *curve);
+}
+
+int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
+                  vf_curve *curve) {
+  if (!shape || !tau || !curve || n < 1 || n > curve->n || max_order < 0 || max_order > 4)
+    return VF_EINVAL;
+  const int N = shape->n_harmonics;
+  const int step = shape->symmetric ? 2 : 1;
+  curve->max_order = max_order;
+  for (int i = 0; i < n; ++i) {
+    const double t = tau[i];
+    curve->tau[i] = t;
+    double r[5] = {0}, zz[5] = {shape->z[0], 0, 0, 0, 0};
+    /* sin(pi j t), cos(pi j t) by the angle-addition recurrence (error O(j eps)). */
+    const double th = M_PI * t, s1 = sin(th), c1 = cos(th);
+    const double ss = shape->symmetric ? 2.0 * s1 * c1 : s1; /* sin/cos of the step angle */
+    const double cs = shape->symmetric ? c1 * c1 - s1 * s1 : c1;
+    double sj = s1, cj = c1;
+    for (int j = 1; j <= N; j += step) {
+      const double k = M_PI * j, a = 2.0 * shape->rho[j], b = 2.0 * shape->z[j];
+      double kp = 1.0;
+      /* d^m/dt^m sin = k^m sin(th + m pi/2); cos likewise. */
+      const double sv[4] = {sj, cj, -sj, -cj};
+      const double cv[4] = {cj, -sj, -cj, sj};
+      for (int m = 0; m <= max_order; ++m) {
+        r[m] += a * kp * sv[m & 3];
+        zz[m] += b * kp * cv[m & 3];
+        kp *= k;
+      }
+      const double sn = sj * cs + cj * ss, cn = cj * cs - sj * ss;
+      sj = sn;
+      cj = cn;
+    }
+    for (int m = 0; m <= max_order; ++m) {
+      curve->rho[m][i] = r[m];
+      curve->z[m][i] = zz[m];
+    }
+  }
+  return VF_OK;
+}
+
+int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z, double *rho_tau,
+                   double *z_tau) {
+  double buf[11];
+  vf_curve c;
+  c.n = 1;
+  c.tau = buf;
+  for (int k = 0; k < 5; ++k) {
+    c.rho[k] = buf + 1 + k;
+    c.z[k] = buf + 6 + k;
+  }
+  int st = vf_shape_eval(shape, &tau, 1, 1, &c);
+  if (st) return st;
+  if (rho) *rho = c.rho[0][0];
+  if (z) *z = c.z[0][0];
+  if (rho_tau) *rho_tau = c.rho[1][0];
+  if (z_tau) *z_tau = c.z[1][0];
+  return VF_OK;
+}
+
+int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
+                         int n_harmonics, int symmetric) {
+  if (!shape || !rho || !z) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+  const int step = symmetric ? 2 : 1;
+  const int nr = (n_harmonics + (symmetric ? 1 : 0)) / step; /* sine terms used */
+  const int nz = nr + (symmetric ? 0 : 1);                   /* cosine terms (+ Z_0) */
+  if (m < 2 || m < nz + 2) return VF_EINVAL;
+  for (int k = 0; k < m; ++k)
+    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_ENONFINITE;
+  /* Normalised chord length as the parameter. */
+  double *t = malloc((size_t)m * sizeof *t);
+  if (!t) return VF_ENOMEM;
+  t[0] = 0.0;
+  for (int k = 1; k < m; ++k) t[k] = t[k - 1] + hypot(rho[k] - rho[k - 1], z[k] - z[k - 1]);
+  if (!(t[m - 1] > 0.0)) {
+    free(t);
+    return VF_EINVAL;
+  }
+  for (int k = 1; k < m; ++k) t[k] /= t[m - 1];
+  int st = VF_OK;
+  gsl_matrix *X = gsl_matrix_alloc((size_t)m, (size_t)nz);
+  gsl_vector *y = gsl_vector_alloc((size_t)m), *c = gsl_vector_alloc((size_t)nz);
+  gsl_matrix *cov = gsl_matrix_alloc((size_t)nz, (size_t)nz);
+  gsl_multifit_linear_workspace *w = gsl_multifit_linear_alloc((size_t)m, (size_t)nz);
+  if (!X || !y || !c || !cov || !w) {
+    st = VF_ENOMEM;
+    goto done;
+  }
+  vf_shape s;
+  vf_shape_init(&s, n_harmonics, symmetric);
+  double chisq;
+  /* rho: sine series */
+  gsl_matrix_view Xr = gsl_matrix_submatrix(X, 0, 0, (size_t)m, (size_t)nr);
+  gsl_vector_view cr = gsl_vector_subvector(c, 0, (size_t)nr);
+  gsl_matrix_view covr = gsl_matrix_submatrix(cov, 0, 0, (size_t)nr, (size_t)nr);
+  gsl_multifit_linear_workspace *wr = gsl_multifit_linear_alloc((size_t)m, (size_t)nr);
+  if (!wr) {
+    st = VF_ENOMEM;
+    goto done;
+  }
+  for (int k = 0; k < m; ++k) {
+    for (int q = 0; q < nr; ++q) {
+      int j = symmetric ? 2 * q + 1 : q + 1;
+      gsl_matrix_set(&Xr.matrix, (size_t)k, (size_t)q, 2.0 * sin(M_PI * j * t[k]));
+    }
+    gsl_vector_set(y, (size_t)k, rho[k]);
+  }
+  if (gsl_multifit_linear(&Xr.matrix, y, &cr.vector, &covr.matrix, &chisq, wr)) st = VF_ESINGULAR;
+  gsl_multifit_linear_free(wr);
+  if (st) goto done;
+  for (int q = 0; q < nr; ++q) s.rho[symmetric ? 2 * q + 1 : q + 1] = gsl_vector_get(c, (size_t)q);
+  /* z: cosine series (with Z_0 unless symmetric) */
+  for (int k = 0; k < m; ++k) {
+    for (int q = 0; q < nz; ++q) {
+      int j = symmetric ? 2 * q + 1 : q;
+      gsl_matrix_set(X, (size_t)k, (size_t)q, j == 0 ? 1.0 : 2.0 * cos(M_PI * j * t[k]));
+    }
+    gsl_vector_set(y, (size_t)k, z[k]);
+  }
+  if (gsl_multifit_linear(X, y, c, cov, &chisq, w)) {
+    st = VF_ESINGULAR;
+    goto done;
+  }
+  for (int q = 0; q < nz; ++q) s.z[symmetric ? 2 * q + 1 : q] = gsl_vector_get(c, (size_t)q);
+  if (!vf_shape_is_finite(&s)) {
+    st = VF_ENONFINITE;
+    goto done;
+  }
+  *shape = s;
+done:
+  gsl_matrix_free(X);
+  gsl_vector_free(y);
+  gsl_vector_free(c);
+  gsl_matrix_free(cov);
+  gsl_multifit_linear_free(w);
+  free(t);
+  return st;
+}

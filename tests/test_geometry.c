@@ -1,0 +1,194 @@
+/* Geometry and bending force against closed forms, the variational identity
+ * dE = -int f_kappa . dR dS, and geometric convergence in N. */
+#include "tap.h"
+#include "vesiflow/vesiflow.h"
+
+#include <stdlib.h>
+
+/* Closed-form spheroid with semi-axes a (equatorial), c (polar). */
+static double spheroid_area(double a, double c) {
+  if (c > a) {
+    double e = sqrt(1 - a * a / (c * c));
+    return 2 * M_PI * a * a * (1 + c / (a * e) * asin(e));
+  }
+  if (c < a) {
+    double e = sqrt(1 - c * c / (a * a));
+    return 2 * M_PI * a * a * (1 + (1 - e * e) / e * atanh(e));
+  }
+  return 4 * M_PI * a * a;
+}
+
+static void test_spheroids(void) {
+  const double ratios[] = {0.1, 0.2, 0.5, 0.9, 1.0, 1.1, 2.0, 5.0, 10.0};
+  for (size_t k = 0; k < sizeof ratios / sizeof *ratios; ++k) {
+    const double q = ratios[k], a = 0.8, c = q * a;
+    vf_shape s;
+    vf_shape_init(&s, 1, 1);
+    s.rho[1] = a / 2;
+    s.z[1] = c / 2;
+    /* Extreme aspect ratios need more nodes for 1e-13 (the integrand's nearest
+     * complex singularity approaches the real axis like the aspect ratio). */
+    vf_observables o;
+    int st = vf_observables_compute(&s, q < 0.3 || q > 3 ? 512 : 128, &o);
+    tap_ok(st == VF_OK, "spheroid q=%g observables", q);
+    const double A = spheroid_area(a, c), V = 4 * M_PI / 3 * a * a * c;
+    char what[64];
+    snprintf(what, sizeof what, "spheroid q=%g area", q);
+    TAP_CLOSE(o.area / A, 1.0, 1e-13, what);
+    snprintf(what, sizeof what, "spheroid q=%g volume", q);
+    TAP_CLOSE(o.volume / V, 1.0, 1e-13, what);
+    snprintf(what, sizeof what, "spheroid q=%g reduced volume", q);
+    TAP_CLOSE(o.reduced_volume, V / (4 * M_PI / 3 * pow(A / (4 * M_PI), 1.5)), 1e-13, what);
+    snprintf(what, sizeof what, "spheroid q=%g half-length", q);
+    TAP_CLOSE(o.half_length, c, 1e-14, what);
+    snprintf(what, sizeof what, "spheroid q=%g central radius", q);
+    TAP_CLOSE(o.central_radius, a, 1e-13, what);
+    snprintf(what, sizeof what, "spheroid q=%g Rmax", q);
+    TAP_CLOSE(o.max_radius, a, 1e-14, what);
+    tap_ok(fabs(o.asymmetry) < 1e-12, "spheroid q=%g asymmetry %.3g", q, o.asymmetry);
+    /* Principal curvatures at many points, poles included. */
+    double worst = 0.0;
+    for (int i = 0; i <= 40; ++i) {
+      const double tau = i / 40.0, th = M_PI * tau;
+      const double d = a * a * cos(th) * cos(th) + c * c * sin(th) * sin(th);
+      const double k1 = a * c / pow(d, 1.5), k2 = c / (a * sqrt(d));
+      double c1, c2;
+      vf_geometry_curvatures_at(&s, tau, &c1, &c2);
+      double e1 = fabs(c1 - k1) / k1, e2 = fabs(c2 - k2) / k2;
+      if (e1 > worst) worst = e1;
+      if (e2 > worst) worst = e2;
+    }
+    tap_ok(worst < 1e-13, "spheroid q=%g curvatures at 41 points incl. poles: rel err %.3g", q,
+           worst);
+  }
+}
+
+static void test_sphere(void) {
+  vf_shape s;
+  vf_shape_sphere(&s, 1.7, 8);
+  vf_grid grid;
+  vf_geometry g;
+  vf_grid_create(&grid, 64);
+  vf_geometry_alloc(&g, 64);
+  int st = vf_geometry_compute(&s, &grid, &g);
+  tap_ok(st == VF_OK, "sphere geometry");
+  TAP_CLOSE(g.e, 1.0, 1e-14, "sphere e");
+  TAP_CLOSE(g.reduced_volume, 1.0, 1e-14, "sphere reduced volume");
+  double fmax = 0.0, hmax = 0.0;
+  for (int i = 0; i < g.n; ++i) {
+    if (fabs(g.bending_force[i]) > fmax) fmax = fabs(g.bending_force[i]);
+    if (fabs(g.mean_curvature[i] - 2 / 1.7) > hmax) hmax = fabs(g.mean_curvature[i] - 2 / 1.7);
+  }
+  tap_ok(fmax < 1e-11, "sphere bending force zero: max |f| = %.3g", fmax);
+  tap_ok(hmax < 1e-14, "sphere H = 2/R: max err %.3g", hmax);
+  vf_geometry_free(&g);
+  vf_grid_free(&grid);
+}
+
+/* dE/deps at eps = 0 for R + eps dR by a 4th-order central difference, against
+ * - int f_kappa . dR dS. */
+static void test_variational(const char *name, const vf_shape *base, unsigned seed) {
+  const int N = 24, n = 128;
+  vf_shape d;
+  vf_shape_init(&d, N, 0);
+  srand(seed);
+  for (int j = 1; j <= N; ++j) {
+    double amp = 0.02 * exp(-0.35 * j);
+    d.rho[j] = amp * (2.0 * rand() / RAND_MAX - 1);
+    d.z[j] = amp * (2.0 * rand() / RAND_MAX - 1);
+  }
+  vf_shape s = *base;
+  vf_shape_resample(&s, N);
+  s.symmetric = 0;
+  vf_grid grid;
+  vf_geometry g;
+  vf_grid_create(&grid, n);
+  vf_geometry_alloc(&g, n);
+  vf_geometry_compute(&s, &grid, &g);
+  /* - int f . dR dS with f = f_n n */
+  vf_curve c;
+  vf_curve_alloc(&c, n);
+  vf_shape_eval(&d, grid.tau, n, 0, &c);
+  double work = 0.0;
+  for (int i = 0; i < n; ++i)
+    work -= g.bending_force[i] * (g.normal_rho[i] * c.rho[0][i] + g.normal_z[i] * c.z[0][i]) *
+            g.surface_weight[i];
+  double E[4];
+  const double h = 1e-3, eps[4] = {-2 * h, -h, h, 2 * h};
+  for (int k = 0; k < 4; ++k) {
+    vf_shape t = s;
+    for (int j = 0; j <= N; ++j) {
+      t.rho[j] += eps[k] * d.rho[j];
+      t.z[j] += eps[k] * d.z[j];
+    }
+    vf_geometry_compute(&t, &grid, &g);
+    E[k] = g.energy;
+  }
+  const double dE = (E[0] - 8 * E[1] + 8 * E[2] - E[3]) / (12 * h);
+  char what[96];
+  snprintf(what, sizeof what, "%s: -int f.dR dS vs finite-difference dE (rel)", name);
+  TAP_CLOSE(work / dE, 1.0, 1e-8, what);
+  vf_curve_free(&c);
+  vf_geometry_free(&g);
+  vf_grid_free(&grid);
+}
+
+/* A smooth shape with geometrically decaying harmonics, non-convex (peanut). */
+static void smooth_shape(vf_shape *s, int N) {
+  vf_shape_init(s, N, 0);
+  s->rho[1] = 0.5;
+  s->z[1] = 0.9;
+  s->rho[3] = 0.12;
+  for (int j = 2; j <= N; ++j) {
+    s->rho[j] += 0.05 * exp(-0.6 * j) * ((j % 3) ? 1 : -1);
+    s->z[j] += 0.05 * exp(-0.6 * j) * ((j % 2) ? 1 : -1);
+  }
+}
+
+static void test_convergence(void) {
+  vf_shape ref;
+  smooth_shape(&ref, 120);
+  vf_observables oref;
+  vf_observables_compute(&ref, 960, &oref);
+  const int Ns[] = {8, 12, 16, 20, 24, 28};
+  double lx[6], ly[3][6];
+  for (int k = 0; k < 6; ++k) {
+    vf_shape s;
+    smooth_shape(&s, Ns[k]);
+    vf_observables o;
+    vf_observables_compute(&s, 0, &o);
+    lx[k] = Ns[k];
+    ly[0][k] = log(fabs(o.area - oref.area) + 1e-300);
+    ly[1][k] = log(fabs(o.volume - oref.volume) + 1e-300);
+    ly[2][k] = log(fabs(o.energy - oref.energy) + 1e-300);
+  }
+  const char *names[3] = {"area", "volume", "energy"};
+  for (int q = 0; q < 3; ++q) {
+    /* least-squares slope of log(error) against N; coefficients decay like e^{-0.6 j} */
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int k = 0; k < 6; ++k) {
+      sx += lx[k];
+      sy += ly[q][k];
+      sxx += lx[k] * lx[k];
+      sxy += lx[k] * ly[q][k];
+    }
+    double slope = (6 * sxy - sx * sy) / (6 * sxx - sx * sx);
+    tap_ok(slope < -0.45 && slope > -1.5,
+           "%s error falls geometrically with N: log-slope %.3f (harmonics decay at -0.6)",
+           names[q], slope);
+  }
+}
+
+int main(void) {
+  test_spheroids();
+  test_sphere();
+  vf_shape base;
+  vf_shape_spheroid(&base, 0.8, 0, 1, NULL);
+  test_variational("prolate v=0.8", &base, 1);
+  vf_shape_spheroid(&base, 0.7, 1, 1, NULL);
+  test_variational("oblate v=0.7", &base, 2);
+  smooth_shape(&base, 12);
+  test_variational("non-convex peanut", &base, 3);
+  test_convergence();
+  return tap_done();
+}

@@ -1,0 +1,82 @@
+/* Fourier shape: constructors, evaluation, resampling, contour fit. */
+#include "tap.h"
+#include "vesiflow/vesiflow.h"
+
+int main(void) {
+  vf_shape s;
+  tap_ok(vf_shape_sphere(&s, 2.0, 4) == VF_OK, "sphere");
+  /* Derivatives against the exact sphere: P = 2 sin(pi t), Z = 2 cos(pi t). */
+  double tau[3] = {0.0, 0.3, 1.0};
+  vf_curve c;
+  vf_curve_alloc(&c, 3);
+  vf_shape_eval(&s, tau, 3, 4, &c);
+  double err = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    double th = M_PI * tau[i], k = 1.0;
+    const double sv[4] = {sin(th), cos(th), -sin(th), -cos(th)};
+    const double cv[4] = {cos(th), -sin(th), -cos(th), sin(th)};
+    for (int m = 0; m <= 4; ++m) {
+      err = fmax(err, fabs(c.rho[m][i] - 2 * k * sv[m & 3]) / (2 * k));
+      err = fmax(err, fabs(c.z[m][i] - 2 * k * cv[m & 3]) / (2 * k));
+      k *= M_PI;
+    }
+  }
+  tap_ok(err < 1e-15, "sphere derivatives 0..4 exact: err %.3g", err);
+  vf_curve_free(&c);
+
+  /* Spheroid: the solved axis ratio reproduces v. */
+  const double vs[] = {0.99, 0.9, 0.6, 0.3, 0.15};
+  for (int k = 0; k < 5; ++k)
+    for (int ob = 0; ob < 2; ++ob) {
+      double q;
+      int st = vf_shape_spheroid(&s, vs[k], ob, 1, &q);
+      vf_observables o;
+      /* v = 0.15 is a q ~ 92 spheroid: the quadrature needs the most nodes there. */
+      vf_observables_compute(&s, VF_MAX_NODES, &o);
+      char what[64];
+      snprintf(what, sizeof what, "%s spheroid v=%g (q=%.6g)", ob ? "oblate" : "prolate", vs[k], q);
+      tap_ok(st == VF_OK && (ob ? q < 1 : q > 1), "%s solved", what);
+      TAP_CLOSE(o.reduced_volume, vs[k], 2e-14, what);
+      TAP_CLOSE(o.volume, 4 * M_PI / 3, 1e-13, "spheroid volume-equivalent radius 1");
+    }
+  tap_ok(vf_shape_spheroid(&s, 1.5, 0, 1, NULL) == VF_EINVAL, "spheroid v>1 rejected");
+  tap_ok(vf_shape_spheroid(&s, 0.0, 0, 1, NULL) == VF_EINVAL, "spheroid v=0 rejected");
+  tap_ok(vf_shape_spheroid(&s, NAN, 0, 1, NULL) == VF_EINVAL, "spheroid v=nan rejected");
+  tap_ok(vf_shape_init(&s, VF_MAX_HARMONICS + 1, 0) == VF_ERANGE, "N beyond limit rejected");
+
+  /* Resample: padding then truncation is the identity. */
+  vf_shape a, b;
+  vf_shape_init(&a, 6, 0);
+  for (int j = 1; j <= 6; ++j) a.rho[j] = 1.0 / (j * j), a.z[j] = 0.5 / j;
+  a.rho[1] = 1;
+  b = a;
+  vf_shape_resample(&b, 40);
+  vf_shape_resample(&b, 6);
+  int same = 1;
+  for (int j = 0; j <= 6; ++j) same &= a.rho[j] == b.rho[j] && a.z[j] == b.z[j];
+  tap_ok(same, "resample up and down is exact");
+
+  /* Contour fit: a spheroid sampled uniformly in chord length is recovered with
+   * geometric convergence in N (its chord-length parametrisation is not a
+   * single harmonic, so we compare geometry, not coefficients). */
+  const int m = 400;
+  double rho[400], z[400];
+  for (int k = 0; k < m; ++k) {
+    double th = M_PI * k / (m - 1);
+    rho[k] = 0.6 * sin(th);
+    z[k] = 1.5 * cos(th);
+  }
+  double A = 0, prevA = 0;
+  for (int N = 8; N <= 32; N += 12) {
+    int st = vf_shape_fit_contour(&s, rho, z, m, N, 1);
+    vf_observables o;
+    vf_observables_compute(&s, 256, &o);
+    prevA = A;
+    A = o.volume;
+    tap_ok(st == VF_OK, "contour fit N=%d", N);
+  }
+  TAP_CLOSE(A, 4 * M_PI / 3 * 0.36 * 1.5, 2e-4, "contour fit volume (400 chord samples)");
+  tap_ok(fabs(A - 4 * M_PI / 3 * 0.36 * 1.5) < fabs(prevA - 4 * M_PI / 3 * 0.36 * 1.5),
+         "contour fit improves with N");
+  return tap_done();
+}
