@@ -42,8 +42,13 @@ AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'
 check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry
-TESTS = $(check_PROGRAMS)
+TESTS = tests/test_shape tests/test_geometry
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format
+
+# Benchmarks (scripts/bench): built on demand, not tests.
+EXTRA_PROGRAMS = tests/bench_geometry
+tests_bench_geometry_LDADD = libvesiflow.la
+CLEANFILES = $(EXTRA_PROGRAMS)
