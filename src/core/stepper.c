@@ -1,0 +1,445 @@
+/* vesiflow: Radau IIA (order 5), linearly implicit Euler with extrapolation and
+ * Dormand-Prince 5(4) behind one interface.  See stepper.h for the references. */
+#include "vesiflow/stepper.h"
+#include "vesiflow/status.h"
+
+#include <gsl/gsl_linalg.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *vf_method_name(vf_method m) {
+  switch (m) {
+  case VF_METHOD_RADAU5: return "radau5";
+  case VF_METHOD_SEMI_IMPLICIT: return "semi-implicit";
+  case VF_METHOD_DOPRI5: return "dopri5";
+  }
+  return "unknown";
+}
+
+int vf_method_from_name(const char *name, vf_method *m) {
+  if (!name || !m) return VF_EINVAL;
+  for (int k = 0; k < 3; ++k)
+    if (strcmp(name, vf_method_name((vf_method)k)) == 0) {
+      *m = (vf_method)k;
+      return VF_OK;
+    }
+  return VF_EINVAL;
+}
+
+void vf_stepper_options_default(vf_stepper_options *o) {
+  memset(o, 0, sizeof *o);
+  o->method = VF_METHOD_RADAU5;
+  o->rtol = 1e-8;
+  o->atol = 1e-8;
+  o->h_min = 1e-14;
+}
+
+/* Scaled RMS norm of e with sc_i = atol + rtol |a_i| (the state at the start of
+ * the step: a step into a blow-up then has a large error and is rejected, rather
+ * than being accepted relative to its own huge result). b is unused. */
+static double error_norm(int n, const double *e, const double *a, const double *b, double rtol,
+                         double atol) {
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) {
+    (void)b;
+    const double m = fabs(a[i]);
+    const double q = e[i] / (atol + rtol * m);
+    s += q * q;
+  }
+  return sqrt(s / n);
+}
+
+static int all_finite(int n, const double *v) {
+  for (int i = 0; i < n; ++i)
+    if (!isfinite(v[i])) return 0;
+  return 1;
+}
+
+/* Work space shared by the methods. */
+typedef struct stepper_work {
+  int n;
+  double *f0, *y1, *tmp, *err, *jac;
+  double *z, *dz, *fz, *rhs3; /* 3n each (Radau stages) */
+  double *k[7];               /* Dormand-Prince stages */
+  gsl_matrix *m3, *m1;        /* 3n x 3n and n x n LU factors */
+  gsl_permutation *p3, *p1;
+} stepper_work;
+
+static void work_free(stepper_work *w) {
+  free(w->f0);
+  if (w->m3) gsl_matrix_free(w->m3);
+  if (w->m1) gsl_matrix_free(w->m1);
+  if (w->p3) gsl_permutation_free(w->p3);
+  if (w->p1) gsl_permutation_free(w->p1);
+}
+
+static int work_alloc(stepper_work *w, int n, vf_method method) {
+  memset(w, 0, sizeof *w);
+  w->n = n;
+  const size_t nn = (size_t)n;
+  w->f0 = calloc(4 * nn + nn * nn + 12 * nn + 7 * nn, sizeof(double));
+  if (!w->f0) return VF_ENOMEM;
+  w->y1 = w->f0 + nn;
+  w->tmp = w->f0 + 2 * nn;
+  w->err = w->f0 + 3 * nn;
+  w->jac = w->f0 + 4 * nn;
+  w->z = w->jac + nn * nn;
+  w->dz = w->z + 3 * nn;
+  w->fz = w->dz + 3 * nn;
+  w->rhs3 = w->fz + 3 * nn;
+  for (int s = 0; s < 7; ++s) w->k[s] = w->rhs3 + 3 * nn + (size_t)s * nn;
+  if (method != VF_METHOD_DOPRI5) {
+    w->m1 = gsl_matrix_alloc(nn, nn);
+    w->p1 = gsl_permutation_alloc(nn);
+    if (method == VF_METHOD_RADAU5) {
+      w->m3 = gsl_matrix_alloc(3 * nn, 3 * nn);
+      w->p3 = gsl_permutation_alloc(3 * nn);
+    }
+    if (!w->m1 || !w->p1 || (method == VF_METHOD_RADAU5 && (!w->m3 || !w->p3))) {
+      work_free(w);
+      return VF_ENOMEM;
+    }
+  }
+  return VF_OK;
+}
+
+/* LU of alpha I - beta J into m1/p1; VF_ESINGULAR if a pivot vanishes. */
+static int factor_shifted(stepper_work *w, double alpha, double beta) {
+  const int n = w->n;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      gsl_matrix_set(w->m1, (size_t)i, (size_t)j,
+                     (i == j ? alpha : 0.0) - beta * w->jac[(size_t)i * n + j]);
+  int sign;
+  if (gsl_linalg_LU_decomp(w->m1, w->p1, &sign)) return VF_ESINGULAR;
+  for (int i = 0; i < n; ++i)
+    if (gsl_matrix_get(w->m1, (size_t)i, (size_t)i) == 0.0) return VF_ESINGULAR;
+  return VF_OK;
+}
+
+static void solve_shifted(stepper_work *w, double *x) {
+  gsl_vector_view v = gsl_vector_view_array(x, (size_t)w->n);
+  gsl_linalg_LU_svx(w->m1, w->p1, &v.vector);
+}
+
+/* Radau IIA coefficients (Hairer & Wanner II, Table IV.5.6). */
+#define SQ6 2.449489742783178098
+static const double RADAU_C[3] = {(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0};
+static const double RADAU_A[3][3] = {
+    {(88.0 - 7.0 * SQ6) / 360.0, (296.0 - 169.0 * SQ6) / 1800.0, (-2.0 + 3.0 * SQ6) / 225.0},
+    {(296.0 + 169.0 * SQ6) / 1800.0, (88.0 + 7.0 * SQ6) / 360.0, (-2.0 - 3.0 * SQ6) / 225.0},
+    {(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0}};
+/* Error estimate (ibid. eq. IV.8.19-20): y^ - y = gamma0 (h f0 + sum_i dd_i z_i),
+ * filtered by (I - h gamma0 J)^-1; gamma0 = 1/u1 is the real eigenvalue of A. */
+static const double RADAU_DD[3] = {-(13.0 + 7.0 * SQ6) / 3.0, (-13.0 + 7.0 * SQ6) / 3.0,
+                                   -1.0 / 3.0};
+
+static int radau_factor(stepper_work *w, double h) {
+  const int n = w->n;
+  for (int bi = 0; bi < 3; ++bi)
+    for (int bj = 0; bj < 3; ++bj)
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+          gsl_matrix_set(w->m3, (size_t)(bi * n + i), (size_t)(bj * n + j),
+                         (bi == bj && i == j ? 1.0 : 0.0) -
+                             h * RADAU_A[bi][bj] * w->jac[(size_t)i * n + j]);
+  int sign;
+  if (gsl_linalg_LU_decomp(w->m3, w->p3, &sign)) return VF_ESINGULAR;
+  for (int i = 0; i < 3 * n; ++i)
+    if (gsl_matrix_get(w->m3, (size_t)i, (size_t)i) == 0.0) return VF_ESINGULAR;
+  return VF_OK;
+}
+
+/* One Radau step of size h from (t, y): on success y1 and the error norm.
+ * Returns VF_ENOCONV when the simplified Newton iteration fails. */
+static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                      double t, const double *y, double h, double *errn, double *theta_out,
+                      vf_stepper_stats *st, int first_or_rejected) {
+  const int n = w->n;
+  int status = radau_factor(w, h);
+  if (status) return status;
+  st->decompositions++;
+  memset(w->z, 0, 3 * (size_t)n * sizeof(double));
+  double prev = 0.0, theta = 0.0;
+  int converged = 0;
+  for (int it = 0; it < 10; ++it) {
+    for (int s = 0; s < 3; ++s) {
+      for (int i = 0; i < n; ++i) w->tmp[i] = y[i] + w->z[s * n + i];
+      status = sys->rhs(sys->ctx, t + RADAU_C[s] * h, w->tmp, w->fz + s * n);
+      st->rhs_evaluations++;
+      if (status) return status;
+      if (!all_finite(n, w->fz + s * n)) return VF_ENOCONV;
+    }
+    for (int s = 0; s < 3; ++s)
+      for (int i = 0; i < n; ++i) {
+        double acc = -w->z[s * n + i];
+        for (int q = 0; q < 3; ++q) acc += h * RADAU_A[s][q] * w->fz[q * n + i];
+        w->dz[s * n + i] = acc;
+      }
+    gsl_vector_view v = gsl_vector_view_array(w->dz, 3 * (size_t)n);
+    gsl_linalg_LU_svx(w->m3, w->p3, &v.vector);
+    double norm = 0.0;
+    for (int s = 0; s < 3; ++s) {
+      double e = error_norm(n, w->dz + s * n, y, NULL, o->rtol, o->atol);
+      norm += e * e;
+    }
+    norm = sqrt(norm / 3.0);
+    for (int i = 0; i < 3 * n; ++i) w->z[i] += w->dz[i];
+    if (it > 0) {
+      theta = norm / prev;
+      if (theta >= 0.99) break; /* diverging */
+      const double eta = theta / (1.0 - theta);
+      if (eta * norm <= 0.03) {
+        converged = 1;
+        break;
+      }
+    } else if (norm <= 1e-3) {
+      converged = 1;
+      break;
+    }
+    prev = norm;
+  }
+  if (!converged) {
+    st->newton_failures++;
+    return VF_ENOCONV;
+  }
+  *theta_out = theta;
+  for (int i = 0; i < n; ++i) w->y1[i] = y[i] + w->z[2 * n + i];
+  /* Embedded error estimate. */
+  const double u1 = 1.0 / 0.2748888295956773; /* 1/gamma0 = (6 + 81^(1/3) - 9^(1/3))/30 inverse */
+  status = factor_shifted(w, u1 / h, 1.0);
+  if (status) return status;
+  st->decompositions++;
+  for (int i = 0; i < n; ++i) {
+    double f2 = 0.0;
+    for (int s = 0; s < 3; ++s) f2 += RADAU_DD[s] * w->z[s * n + i];
+    w->tmp[i] = f2 / h; /* keep F2 for a possible second estimate */
+    w->err[i] = w->f0[i] + w->tmp[i];
+  }
+  solve_shifted(w, w->err);
+  /* gamma0 h (I - gamma0 h J)^-1 (f0 + F2) = ((u1/h) I - J)^-1 (f0 + F2). */
+  double e = error_norm(n, w->err, y, w->y1, o->rtol, o->atol);
+  if (e >= 1.0 && first_or_rejected) {
+    /* Hairer & Wanner's improved estimate for stiff components. */
+    double *ytry = w->k[0], *ftry = w->k[1];
+    for (int i = 0; i < n; ++i) ytry[i] = y[i] + w->err[i];
+    status = sys->rhs(sys->ctx, t, ytry, ftry);
+    st->rhs_evaluations++;
+    if (status) return status;
+    for (int i = 0; i < n; ++i) w->err[i] = ftry[i] + w->tmp[i];
+    solve_shifted(w, w->err);
+    e = error_norm(n, w->err, y, w->y1, o->rtol, o->atol);
+  }
+  *errn = isfinite(e) ? e : 1e10;
+  return VF_OK;
+}
+
+/* Dormand-Prince 5(4) (Hairer, Norsett & Wanner I, Table II.5.2). */
+static const double DP_C[7] = {0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1, 1};
+static const double DP_A[7][6] = {
+    {0},
+    {1.0 / 5},
+    {3.0 / 40, 9.0 / 40},
+    {44.0 / 45, -56.0 / 15, 32.0 / 9},
+    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
+    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
+    {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
+static const double DP_E[7] = {71.0 / 57600,   0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200,
+                               22.0 / 525, -1.0 / 40};
+
+static int dopri_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                      double t, const double *y, double h, double *errn, vf_stepper_stats *st) {
+  const int n = w->n;
+  memcpy(w->k[0], w->f0, (size_t)n * sizeof(double));
+  for (int s = 1; s < 7; ++s) {
+    for (int i = 0; i < n; ++i) {
+      double acc = 0.0;
+      for (int q = 0; q < s; ++q) acc += DP_A[s][q] * w->k[q][i];
+      w->tmp[i] = y[i] + h * acc;
+    }
+    if (s == 6) memcpy(w->y1, w->tmp, (size_t)n * sizeof(double));
+    int status = sys->rhs(sys->ctx, t + DP_C[s] * h, w->tmp, w->k[s]);
+    st->rhs_evaluations++;
+    if (status) return status;
+  }
+  for (int i = 0; i < n; ++i) {
+    double acc = 0.0;
+    for (int s = 0; s < 7; ++s) acc += DP_E[s] * w->k[s][i];
+    w->err[i] = h * acc;
+  }
+  double e = error_norm(n, w->err, y, w->y1, o->rtol, o->atol);
+  *errn = isfinite(e) && all_finite(n, w->y1) ? e : 1e10;
+  return VF_OK;
+}
+
+/* Linearly implicit Euler, one full step and two half steps with the Jacobian of
+ * the current state; y1 = 2 y_half - y_full (order 2), error |y_half - y_full|. */
+static int semi_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                     double t, const double *y, double h, double *errn, vf_stepper_stats *st) {
+  const int n = w->n;
+  double *full = w->k[0], *half = w->k[1], *fh = w->k[2];
+  int status = factor_shifted(w, 1.0, h);
+  if (status) return status;
+  memcpy(full, w->f0, (size_t)n * sizeof(double));
+  solve_shifted(w, full);
+  for (int i = 0; i < n; ++i) full[i] = y[i] + h * full[i];
+  status = factor_shifted(w, 1.0, 0.5 * h);
+  if (status) return status;
+  st->decompositions += 2;
+  memcpy(half, w->f0, (size_t)n * sizeof(double));
+  solve_shifted(w, half);
+  for (int i = 0; i < n; ++i) half[i] = y[i] + 0.5 * h * half[i];
+  status = sys->rhs(sys->ctx, t + 0.5 * h, half, fh);
+  st->rhs_evaluations++;
+  if (status) return status;
+  solve_shifted(w, fh);
+  for (int i = 0; i < n; ++i) {
+    const double yb = half[i] + 0.5 * h * fh[i];
+    w->err[i] = yb - full[i];
+    w->y1[i] = 2.0 * yb - full[i];
+  }
+  double e = error_norm(n, w->err, y, w->y1, o->rtol, o->atol);
+  *errn = isfinite(e) && all_finite(n, w->y1) ? e : 1e10;
+  return VF_OK;
+}
+
+int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, double *t,
+                         double t_end, double *y, vf_stepper_stats *stats) {
+  if (!sys || !o || !t || !y || sys->n < 1 || !sys->rhs) return VF_EINVAL;
+  if (!(o->rtol > 0.0) || !(o->atol >= 0.0) || !isfinite(t_end) || !isfinite(*t))
+    return VF_EINVAL;
+  if (o->method != VF_METHOD_DOPRI5 && !sys->jacobian) return VF_EINVAL;
+  if (t_end < *t) return VF_EINVAL;
+  if (!all_finite(sys->n, y)) return VF_ENONFINITE;
+  vf_stepper_stats local;
+  vf_stepper_stats *st = stats ? stats : &local;
+  const double h_suggested = stats ? stats->h_next : 0.0;
+  memset(st, 0, sizeof *st);
+  if (t_end == *t) return VF_OK;
+  stepper_work w;
+  const int n = sys->n;
+  int status = work_alloc(&w, n, o->method);
+  if (status) return status;
+  /* Orders of the error estimates: exponent of the step controller. */
+  const double expo = o->method == VF_METHOD_RADAU5 ? 0.25
+                      : o->method == VF_METHOD_DOPRI5 ? 0.2
+                                                      : 0.5;
+  status = sys->rhs(sys->ctx, *t, y, w.f0);
+  st->rhs_evaluations++;
+  double h;
+  if (o->h_fixed > 0.0) h = o->h_fixed;
+  else if (h_suggested > 0.0) h = h_suggested;
+  else if (o->h_initial > 0.0) h = o->h_initial;
+  else {
+    const double d0 = error_norm(n, y, y, NULL, o->rtol, o->atol);
+    const double d1 = error_norm(n, w.f0, y, NULL, o->rtol, o->atol);
+    h = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    if (o->method != VF_METHOD_DOPRI5) h *= 10.0;
+  }
+  if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
+  int have_jac = 0, rejected = 1;
+  double theta = 1.0;
+  while (status == VF_OK && *t < t_end) {
+    if (o->cancel && *o->cancel) {
+      status = VF_ECANCELLED;
+      break;
+    }
+    if (o->max_steps > 0 && st->steps >= o->max_steps) {
+      status = VF_ENOCONV;
+      break;
+    }
+    int last = 0;
+    if (*t + h >= t_end || (o->h_fixed > 0.0 && *t + 1.5 * h > t_end)) {
+      h = t_end - *t;
+      last = 1;
+    }
+    if (o->method != VF_METHOD_DOPRI5 && (!have_jac || rejected || theta > 1e-3 ||
+                                          o->method == VF_METHOD_SEMI_IMPLICIT)) {
+      status = sys->jacobian(sys->ctx, *t, y, w.jac);
+      st->jacobian_evaluations++;
+      if (status) break;
+      if (!all_finite(n * n, w.jac)) {
+        status = VF_ENONFINITE;
+        break;
+      }
+      have_jac = 1;
+    }
+    double err = 0.0;
+    int s;
+    switch (o->method) {
+    case VF_METHOD_RADAU5:
+      s = radau_step(sys, o, &w, *t, y, h, &err, &theta, st, rejected || st->steps == 0);
+      break;
+    case VF_METHOD_SEMI_IMPLICIT: s = semi_step(sys, o, &w, *t, y, h, &err, st); break;
+    default: s = dopri_step(sys, o, &w, *t, y, h, &err, st); break;
+    }
+    if (s == VF_ENOCONV || s == VF_ESINGULAR) {
+      /* Newton failure or a singular iteration matrix: retry with a smaller step. */
+      if (o->h_fixed > 0.0) {
+        status = s;
+        break;
+      }
+      h *= 0.5;
+      rejected = 1;
+      st->rejected++;
+      if (h < o->h_min) status = VF_ENOCONV;
+      continue;
+    }
+    if (s) {
+      status = s;
+      break;
+    }
+    if (o->h_fixed > 0.0 || err <= 1.0) {
+      /* accept */
+      const double t_new = last ? t_end : *t + h;
+      /* derivative at the new point (FSAL for DOPRI: k[6] is F(t+h, y1)) */
+      double *fnew = w.tmp;
+      if (o->method == VF_METHOD_DOPRI5) memcpy(fnew, w.k[6], (size_t)n * sizeof(double));
+      else {
+        s = sys->rhs(sys->ctx, t_new, w.y1, fnew);
+        st->rhs_evaluations++;
+        if (s) {
+          /* the new state cannot be evaluated: treat as a rejection */
+          h *= 0.5;
+          rejected = 1;
+          st->rejected++;
+          if (h < o->h_min) status = VF_ENOCONV;
+          continue;
+        }
+      }
+      memcpy(y, w.y1, (size_t)n * sizeof(double));
+      memcpy(w.f0, fnew, (size_t)n * sizeof(double));
+      *t = t_new;
+      st->steps++;
+      st->h_last = h;
+      st->error_last = err;
+      rejected = 0;
+      if (sys->observer) {
+        s = sys->observer(sys->ctx, *t, y, h);
+        if (s) {
+          status = s;
+          break;
+        }
+      }
+      if (o->h_fixed <= 0.0) {
+        double fac = 0.9 * pow(err > 1e-10 ? err : 1e-10, -expo);
+        if (fac > 4.0) fac = 4.0;
+        if (fac < 0.2) fac = 0.2;
+        h *= fac;
+      }
+    } else {
+      double fac = 0.9 * pow(err, -expo);
+      if (fac < 0.1) fac = 0.1;
+      if (fac > 0.9) fac = 0.9;
+      h *= fac;
+      rejected = 1;
+      st->rejected++;
+      if (h < o->h_min) status = VF_ENOCONV;
+    }
+    if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
+  }
+  st->h_next = h;
+  work_free(&w);
+  return status;
+}
