@@ -10,7 +10,8 @@ libvesiflow_la_SOURCES = \
 	src/core/shape.c \
 	src/core/grid.c \
 	src/core/geometry.c \
-	src/core/stepper.c
+	src/core/stepper.c \
+	src/core/continuation.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -21,7 +22,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/shape.h \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
-	include/vesiflow/stepper.h
+	include/vesiflow/stepper.h \
+	include/vesiflow/continuation.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -44,11 +46,13 @@ AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'
 check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry \
-	tests/test_stepper
-TESTS = tests/test_shape tests/test_geometry tests/test_stepper
+	tests/test_stepper \
+	tests/test_continuation
+TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_stepper_LDADD = libvesiflow.la
+tests_test_continuation_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format
 

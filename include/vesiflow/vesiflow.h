@@ -6,4 +6,5 @@
 #include "vesiflow/grid.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/stepper.h"
+#include "vesiflow/continuation.h"
 #endif

@@ -1,0 +1,102 @@
+/* vesiflow: Newton's method and pseudo-arclength continuation with fold
+ * detection, for square systems G(y, lambda) = 0, y in R^n, lambda a scalar.
+ *
+ * The physics layers (stationary states in flow, length-constrained states)
+ * put their extra scalar constraints and the conjugate multipliers (tension
+ * modes, pressure, a pulling force) inside y and G, so one solver serves all
+ * of them.  Continuation follows Keller's pseudo-arclength method (Keller 1977;
+ * Govaerts, Numerical methods for bifurcations of dynamical equilibria, SIAM
+ * 2000, ch. 2): predictor along the unit tangent t of the branch in (y, lambda),
+ * corrector Newton on [G(x); t . (x - x_pred)] = 0 with the bordered Jacobian
+ * [[G_y, G_lambda]; t^T].  A fold (limit point) is where the lambda-component of
+ * the tangent changes sign; it is located by the secant method on that component
+ * and the branch continues past it onto the other (unstable) side. */
+#ifndef VESIFLOW_CONTINUATION_H
+#define VESIFLOW_CONTINUATION_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef int (*vf_residual_fn)(void *ctx, const double *y, double lambda, double *g);
+/* jy: n x n row-major dG/dy; jl: n-vector dG/dlambda (may be NULL when only jy is needed). */
+typedef int (*vf_residual_jacobian_fn)(void *ctx, const double *y, double lambda, double *jy,
+                                       double *jl);
+
+typedef struct vf_residual_system {
+  int n;
+  vf_residual_fn residual;
+  vf_residual_jacobian_fn jacobian;
+  void *ctx;
+} vf_residual_system;
+
+#define VF_NEWTON_HISTORY 64
+
+typedef struct vf_newton_options {
+  double tol;         /* converged when max |G| <= tol and the last step is small */
+  double step_tol;    /* and max |dy| <= step_tol (0: 1e3 tol) */
+  int max_iterations; /* default 30 */
+  volatile int *cancel;
+} vf_newton_options;
+
+typedef struct vf_newton_report {
+  int iterations;
+  double residual[VF_NEWTON_HISTORY]; /* max |G| before each iteration, then at the end */
+  int n_residuals;
+  double final_residual;
+} vf_newton_report;
+
+void vf_newton_options_default(vf_newton_options *options);
+
+/* Newton on G(y, lambda) = 0 at fixed lambda; y in/out (unchanged on failure). */
+int vf_newton_solve(const vf_residual_system *system, double lambda, double *y,
+                    const vf_newton_options *options, vf_newton_report *report);
+
+typedef struct vf_branch_point {
+  double lambda;
+  const double *y;      /* n values, valid during the callback only */
+  const double *tangent; /* n + 1 values (dy/ds, dlambda/ds) */
+  int is_fold;          /* 1 for a located fold point */
+  int newton_iterations;
+} vf_branch_point;
+
+/* Called at each point on the branch; non-zero stops with that status. */
+typedef int (*vf_branch_callback)(void *ctx, const vf_branch_point *point);
+
+typedef struct vf_continuation_options {
+  double ds;          /* initial arclength step (in the scaled (y, lambda) metric) */
+  double ds_min, ds_max;
+  double lambda_weight; /* weight of lambda in the arclength metric (default 1) */
+  double lambda_end;  /* stop when lambda crosses this value ... */
+  int max_points;     /* ... or after this many points */
+  int stop_after_folds; /* stop when this many folds have been passed (0: never) */
+  double fold_tol;    /* relative accuracy of the fold's lambda (default 1e-10) */
+  vf_newton_options newton;
+} vf_continuation_options;
+
+void vf_continuation_options_default(vf_continuation_options *options);
+
+typedef struct vf_continuation_report {
+  int points, folds;
+  double fold_lambda[8];
+  double lambda_last;
+  int reason; /* 0: reached lambda_end, 1: max_points, 2: fold count, 3: step collapse */
+} vf_continuation_report;
+
+/* Continue from a solution (y, lambda) of G = 0, initially in the direction of
+ * increasing lambda when direction > 0 (decreasing when < 0).  On return y and
+ * *lambda hold the last point reached. */
+int vf_continuation_run(const vf_residual_system *system, double *y, double *lambda,
+                        int direction, const vf_continuation_options *options,
+                        vf_branch_callback callback, void *ctx,
+                        vf_continuation_report *report);
+
+/* Least-squares fit of log|a - a_c| = log A + beta log x (x > 0): exponent beta,
+ * its standard error, and the prefactor A.  Used for square-root laws near folds. */
+int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,
+                     double *beta_error, double *prefactor);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,378 @@
+/* vesiflow: Newton, pseudo-arclength continuation and fold location (see continuation.h). */
+#include "vesiflow/continuation.h"
+#include "vesiflow/status.h"
+
+#include <gsl/gsl_linalg.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void vf_newton_options_default(vf_newton_options *o) {
+  memset(o, 0, sizeof *o);
+  o->tol = 1e-10;
+  o->max_iterations = 30;
+}
+
+void vf_continuation_options_default(vf_continuation_options *o) {
+  memset(o, 0, sizeof *o);
+  o->ds = 1e-2;
+  o->ds_min = 1e-8;
+  o->ds_max = 1.0;
+  o->lambda_weight = 1.0;
+  o->lambda_end = INFINITY;
+  o->max_points = 1000;
+  o->fold_tol = 1e-10;
+  vf_newton_options_default(&o->newton);
+}
+
+static double max_abs(int n, const double *v) {
+  double m = 0.0;
+  for (int i = 0; i < n; ++i) {
+    if (!isfinite(v[i])) return INFINITY;
+    if (fabs(v[i]) > m) m = fabs(v[i]);
+  }
+  return m;
+}
+
+/* Dense LU solve of the m x m row-major matrix a (overwritten) with b -> x. */
+static int dense_solve(int m, double *a, double *b) {
+  gsl_matrix_view A = gsl_matrix_view_array(a, (size_t)m, (size_t)m);
+  gsl_vector_view B = gsl_vector_view_array(b, (size_t)m);
+  gsl_permutation *p = gsl_permutation_alloc((size_t)m);
+  if (!p) return VF_ENOMEM;
+  int sign, st = VF_OK;
+  if (gsl_linalg_LU_decomp(&A.matrix, p, &sign)) st = VF_ESINGULAR;
+  if (!st) {
+    /* reject exactly singular or numerically rank-deficient pivots */
+    double big = 0.0, small = INFINITY;
+    for (int i = 0; i < m; ++i) {
+      double d = fabs(gsl_matrix_get(&A.matrix, (size_t)i, (size_t)i));
+      if (d > big) big = d;
+      if (d < small) small = d;
+    }
+    if (!(small > 1e-15 * big)) st = VF_ESINGULAR;
+  }
+  if (!st && gsl_linalg_LU_svx(&A.matrix, p, &B.vector)) st = VF_ESINGULAR;
+  gsl_permutation_free(p);
+  if (!st && !(max_abs(m, b) < INFINITY)) st = VF_ENONFINITE;
+  return st;
+}
+
+int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
+                    const vf_newton_options *o, vf_newton_report *rep) {
+  if (!sys || !y0 || !o || sys->n < 1 || !sys->residual || !sys->jacobian) return VF_EINVAL;
+  const int n = sys->n;
+  vf_newton_report local;
+  vf_newton_report *r = rep ? rep : &local;
+  memset(r, 0, sizeof *r);
+  double *y = malloc((size_t)n * (5 + (size_t)n) * sizeof *y);
+  if (!y) return VF_ENOMEM;
+  double *g = y + n, *dy = g + n, *trial = dy + n, *gt = trial + n, *jac = gt + n;
+  memcpy(y, y0, (size_t)n * sizeof *y);
+  const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
+  const int maxit = o->max_iterations > 0 ? o->max_iterations : 30;
+  int st = sys->residual(sys->ctx, y, lambda, g);
+  double res = st ? INFINITY : max_abs(n, g);
+  double last_step = INFINITY;
+  if (!st && !(res < INFINITY)) st = VF_ENONFINITE;
+  while (!st) {
+    if (r->n_residuals < VF_NEWTON_HISTORY) r->residual[r->n_residuals++] = res;
+    if (res <= o->tol && (r->iterations == 0 || last_step <= step_tol)) break;
+    if (r->iterations >= maxit) {
+      st = VF_ENOCONV;
+      break;
+    }
+    if (o->cancel && *o->cancel) {
+      st = VF_ECANCELLED;
+      break;
+    }
+    st = sys->jacobian(sys->ctx, y, lambda, jac, NULL);
+    if (st) break;
+    for (int i = 0; i < n; ++i) dy[i] = -g[i];
+    st = dense_solve(n, jac, dy);
+    if (st) break;
+    /* Backtracking on max|G|: full steps near the solution (quadratic convergence),
+     * damped far from it. */
+    double alpha = 1.0, rt = INFINITY;
+    for (int k = 0; k < 8; ++k, alpha *= 0.5) {
+      for (int i = 0; i < n; ++i) trial[i] = y[i] + alpha * dy[i];
+      if (sys->residual(sys->ctx, trial, lambda, gt) == VF_OK) {
+        rt = max_abs(n, gt);
+        if (rt < (1.0 - 1e-4 * alpha) * res || rt <= o->tol) break;
+      }
+    }
+    if (!(rt < INFINITY) || (rt >= res && rt > o->tol)) {
+      st = VF_ENOCONV;
+      break;
+    }
+    last_step = alpha * max_abs(n, dy);
+    memcpy(y, trial, (size_t)n * sizeof *y);
+    memcpy(g, gt, (size_t)n * sizeof *g);
+    res = rt;
+    r->iterations++;
+  }
+  r->final_residual = res;
+  if (!st) memcpy(y0, y, (size_t)n * sizeof *y);
+  free(y);
+  return st;
+}
+
+/* Continuation work: x = (y, lambda) in R^{n+1}. */
+typedef struct cont_work {
+  int n;
+  double w2; /* lambda weight squared */
+  double *g, *jy, *jl, *big, *rhs, *x, *xt;
+} cont_work;
+
+/* Tangent at x solving [[Gy, Gl]; [t_ref weighted]] t = [0; 1], normalised in the
+ * weighted metric.  t_ref == NULL: use dlambda = 1 (initial tangent). */
+static int tangent_at(const vf_residual_system *sys, cont_work *w, const double *x,
+                      const double *t_ref, double *t) {
+  const int n = w->n, m = n + 1;
+  int st = sys->jacobian(sys->ctx, x, x[n], w->jy, w->jl);
+  if (st) return st;
+  for (int i = 0; i < n; ++i) {
+    memcpy(w->big + (size_t)i * m, w->jy + (size_t)i * n, (size_t)n * sizeof(double));
+    w->big[(size_t)i * m + n] = w->jl[i];
+    w->rhs[i] = 0.0;
+  }
+  for (int j = 0; j < n; ++j) w->big[(size_t)n * m + j] = t_ref ? t_ref[j] : 0.0;
+  w->big[(size_t)n * m + n] = t_ref ? w->w2 * t_ref[n] : 1.0;
+  w->rhs[n] = 1.0;
+  st = dense_solve(m, w->big, w->rhs);
+  if (st) return st;
+  double nrm = 0.0;
+  for (int j = 0; j < n; ++j) nrm += w->rhs[j] * w->rhs[j];
+  nrm = sqrt(nrm + w->w2 * w->rhs[n] * w->rhs[n]);
+  for (int j = 0; j < m; ++j) t[j] = w->rhs[j] / nrm;
+  return VF_OK;
+}
+
+/* Corrector from the predictor xp = x0 + ds t0: Newton on [G; t0 . (x - xp)] = 0.
+ * On success w->x holds the point. */
+static int corrector(const vf_residual_system *sys, cont_work *w, const double *x0,
+                     const double *t0, double ds, const vf_newton_options *o, int *iterations) {
+  const int n = w->n, m = n + 1;
+  for (int j = 0; j < m; ++j) w->x[j] = x0[j] + ds * t0[j];
+  const int maxit = o->max_iterations > 0 ? o->max_iterations : 30;
+  const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
+  double last = INFINITY, prev_res = INFINITY;
+  for (int it = 0; it <= maxit; ++it) {
+    int st = sys->residual(sys->ctx, w->x, w->x[n], w->g);
+    if (st) return st;
+    const double res = max_abs(n, w->g);
+    if (!(res < INFINITY)) return VF_ENONFINITE;
+    if (res <= o->tol && it > 0 && last <= step_tol) {
+      *iterations = it;
+      return VF_OK;
+    }
+    if (it == maxit || (it > 2 && res > prev_res)) return VF_ENOCONV;
+    prev_res = res;
+    st = sys->jacobian(sys->ctx, w->x, w->x[n], w->jy, w->jl);
+    if (st) return st;
+    for (int i = 0; i < n; ++i) {
+      memcpy(w->big + (size_t)i * m, w->jy + (size_t)i * n, (size_t)n * sizeof(double));
+      w->big[(size_t)i * m + n] = w->jl[i];
+      w->rhs[i] = -w->g[i];
+    }
+    double h = 0.0;
+    for (int j = 0; j < n; ++j) {
+      w->big[(size_t)n * m + j] = t0[j];
+      h += t0[j] * (w->x[j] - x0[j] - ds * t0[j]);
+    }
+    w->big[(size_t)n * m + n] = w->w2 * t0[n];
+    h += w->w2 * t0[n] * (w->x[n] - x0[n] - ds * t0[n]);
+    w->rhs[n] = -h;
+    st = dense_solve(m, w->big, w->rhs);
+    if (st) return st;
+    for (int j = 0; j < m; ++j) w->x[j] += w->rhs[j];
+    last = max_abs(m, w->rhs);
+  }
+  return VF_ENOCONV;
+}
+
+int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda, int direction,
+                        const vf_continuation_options *o, vf_branch_callback cb, void *ctx,
+                        vf_continuation_report *rep) {
+  if (!sys || !y || !lambda || !o || sys->n < 1 || !(o->ds > 0.0)) return VF_EINVAL;
+  const int n = sys->n, m = n + 1;
+  vf_continuation_report local;
+  vf_continuation_report *r = rep ? rep : &local;
+  memset(r, 0, sizeof *r);
+  cont_work w;
+  w.n = n;
+  w.w2 = o->lambda_weight * o->lambda_weight;
+  double *block = malloc(((size_t)n * n + (size_t)m * m + 10 * (size_t)m) * sizeof(double));
+  if (!block) return VF_ENOMEM;
+  w.jy = block;
+  w.big = w.jy + (size_t)n * n;
+  w.g = w.big + (size_t)m * m;
+  w.jl = w.g + m;
+  w.rhs = w.jl + m;
+  w.x = w.rhs + m;
+  w.xt = w.x + m;
+  double *x0 = w.xt + m, *t0 = x0 + m, *t1 = t0 + m, *x1 = t1 + m, *xa = x1 + m;
+  (void)xa;
+  /* Start: converge at fixed lambda, tangent with the requested orientation. */
+  vf_newton_report nr;
+  int st = vf_newton_solve(sys, *lambda, y, &o->newton, &nr);
+  if (st) goto done;
+  memcpy(x0, y, (size_t)n * sizeof *x0);
+  x0[n] = *lambda;
+  st = tangent_at(sys, &w, x0, NULL, t0);
+  if (st) goto done;
+  if ((direction >= 0) != (t0[n] >= 0.0))
+    for (int j = 0; j < m; ++j) t0[j] = -t0[j];
+  if (cb) {
+    vf_branch_point p = {x0[n], x0, t0, 0, nr.iterations};
+    st = cb(ctx, &p);
+    if (st) goto done;
+  }
+  r->points = 1;
+  double ds = o->ds;
+  r->reason = 1;
+  while (r->points < o->max_points) {
+    if (o->newton.cancel && *o->newton.cancel) {
+      st = VF_ECANCELLED;
+      break;
+    }
+    int its = 0;
+    st = corrector(sys, &w, x0, t0, ds, &o->newton, &its);
+    if (st) {
+      if (st == VF_ECANCELLED) break;
+      ds *= 0.5;
+      if (ds < o->ds_min) {
+        r->reason = 3;
+        st = VF_ENOCONV;
+        break;
+      }
+      st = VF_OK;
+      continue;
+    }
+    memcpy(x1, w.x, (size_t)m * sizeof *x1);
+    st = tangent_at(sys, &w, x1, t0, t1);
+    if (st) break;
+    /* Fold: the lambda component of the tangent changes sign. */
+    if (t0[n] * t1[n] < 0.0) {
+      double sa = 0.0, fa = t0[n], sb = ds, fb = t1[n];
+      double lam_prev = NAN, lam = x1[n];
+      double *tf = malloc((size_t)m * sizeof *tf), *xf = malloc((size_t)m * sizeof *xf);
+      if (!tf || !xf) {
+        free(tf);
+        free(xf);
+        st = VF_ENOMEM;
+        break;
+      }
+      memcpy(xf, x1, (size_t)m * sizeof *xf);
+      memcpy(tf, t1, (size_t)m * sizeof *tf);
+      int side = 0;
+      for (int it = 0; it < 60; ++it) {
+        /* Illinois-modified regula falsi on s -> t_lambda(s). */
+        double s = sb - fb * (sb - sa) / (fb - fa);
+        int ci;
+        if (corrector(sys, &w, x0, t0, s, &o->newton, &ci)) break;
+        double *tt = w.xt; /* scratch, m values */
+        if (tangent_at(sys, &w, w.x, t0, tt)) break;
+        memcpy(xf, w.x, (size_t)m * sizeof *xf);
+        memcpy(tf, tt, (size_t)m * sizeof *tf);
+        lam_prev = lam;
+        lam = w.x[n];
+        const double fs = tt[n];
+        if (fs * fa < 0.0) { /* root in [sa, s] */
+          sb = s, fb = fs;
+          if (side == 1) fa *= 0.5; /* Illinois: the same end kept twice */
+          side = 1;
+        } else { /* root in [s, sb] */
+          sa = s, fa = fs;
+          if (side == -1) fb *= 0.5;
+          side = -1;
+        }
+        if (fabs(lam - lam_prev) <= o->fold_tol * fabs(lam) || fs == 0.0) break;
+      }
+      if (r->folds < 8) r->fold_lambda[r->folds] = xf[n];
+      r->folds++;
+      if (cb) {
+        vf_branch_point p = {xf[n], xf, tf, 1, 0};
+        st = cb(ctx, &p);
+      }
+      free(tf);
+      free(xf);
+      if (st) break;
+    }
+    /* Stop on crossing lambda_end: land on it by Newton at fixed lambda. */
+    if (isfinite(o->lambda_end) && (x0[n] - o->lambda_end) * (x1[n] - o->lambda_end) <= 0.0 &&
+        x1[n] != x0[n]) {
+      const double f = (o->lambda_end - x0[n]) / (x1[n] - x0[n]);
+      for (int j = 0; j < n; ++j) w.xt[j] = x0[j] + f * (x1[j] - x0[j]);
+      if (vf_newton_solve(sys, o->lambda_end, w.xt, &o->newton, &nr) == VF_OK) {
+        memcpy(x1, w.xt, (size_t)n * sizeof *x1);
+        x1[n] = o->lambda_end;
+        its = nr.iterations;
+      }
+      memcpy(x0, x1, (size_t)m * sizeof *x0);
+      r->points++;
+      if (cb) {
+        vf_branch_point p = {x0[n], x0, t1, 0, its};
+        st = cb(ctx, &p);
+      }
+      r->reason = 0;
+      break;
+    }
+    memcpy(x0, x1, (size_t)m * sizeof *x0);
+    memcpy(t0, t1, (size_t)m * sizeof *t0);
+    r->points++;
+    if (cb) {
+      vf_branch_point p = {x0[n], x0, t0, 0, its};
+      st = cb(ctx, &p);
+      if (st) break;
+    }
+    if (o->stop_after_folds > 0 && r->folds >= o->stop_after_folds) {
+      r->reason = 2;
+      break;
+    }
+    if (its <= 3) ds *= 1.5;
+    else if (its > 6) ds *= 0.6;
+    if (ds > o->ds_max) ds = o->ds_max;
+  }
+  memcpy(y, x0, (size_t)n * sizeof *y);
+  *lambda = x0[n];
+  r->lambda_last = x0[n];
+done:
+  free(block);
+  return st;
+}
+
+int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,
+                     double *beta_error, double *prefactor) {
+  if (!x || !a || m < 3) return VF_EINVAL;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int k = 0;
+  double *lx = malloc(2 * (size_t)m * sizeof *lx);
+  if (!lx) return VF_ENOMEM;
+  double *ly = lx + m;
+  for (int i = 0; i < m; ++i) {
+    const double d = fabs(a[i] - a_c);
+    if (!(x[i] > 0.0) || !(d > 0.0) || !isfinite(d)) continue;
+    lx[k] = log(x[i]);
+    ly[k] = log(d);
+    sx += lx[k], sy += ly[k], sxx += lx[k] * lx[k], sxy += lx[k] * ly[k];
+    ++k;
+  }
+  int st = VF_OK;
+  const double den = k * sxx - sx * sx;
+  if (k < 3 || !(den > 0.0)) st = VF_EDOMAIN;
+  else {
+    const double b = (k * sxy - sx * sy) / den, c = (sy - b * sx) / k;
+    double ss = 0.0;
+    for (int i = 0; i < k; ++i) {
+      const double e = ly[i] - c - b * lx[i];
+      ss += e * e;
+    }
+    const double var = ss / (k - 2) * k / den; /* standard error of the slope */
+    if (beta) *beta = b;
+    if (beta_error) *beta_error = sqrt(var);
+    if (prefactor) *prefactor = exp(c);
+  }
+  free(lx);
+  return st;
+}

@@ -1,0 +1,153 @@
+/* Newton and pseudo-arclength continuation on the Bratu problem
+ * u'' + lambda e^u = 0, u(0) = u(1) = 0.  Its closed-form solution is
+ * u = -2 ln(cosh((x - 1/2) th/2) / cosh(th/4)) with lambda = th^2 / (2 cosh^2(th/4)),
+ * so the fold is the maximum of lambda over th: lambda_c = 3.513830719125162
+ * (Boyd, Appl. Math. Comput. 142 (2003) 189).  The second-order finite-difference fold converges
+ * like h^2, so two resolutions and Richardson extrapolation give an error
+ * estimate against the exact value. */
+#include "tap.h"
+#include "vesiflow/continuation.h"
+#include "vesiflow/status.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_min.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct bratu {
+  int n;
+  double h;
+} bratu;
+
+static int bratu_residual(void *ctx, const double *u, double lambda, double *g) {
+  const bratu *b = ctx;
+  for (int i = 0; i < b->n; ++i) {
+    const double l = i > 0 ? u[i - 1] : 0.0, r = i < b->n - 1 ? u[i + 1] : 0.0;
+    g[i] = (l - 2 * u[i] + r) / (b->h * b->h) + lambda * exp(u[i]);
+  }
+  return 0;
+}
+static int bratu_jacobian(void *ctx, const double *u, double lambda, double *jy, double *jl) {
+  const bratu *b = ctx;
+  const int n = b->n;
+  memset(jy, 0, (size_t)n * n * sizeof *jy);
+  for (int i = 0; i < n; ++i) {
+    jy[i * n + i] = -2 / (b->h * b->h) + lambda * exp(u[i]);
+    if (i > 0) jy[i * n + i - 1] = 1 / (b->h * b->h);
+    if (i < n - 1) jy[i * n + i + 1] = 1 / (b->h * b->h);
+    if (jl) jl[i] = exp(u[i]);
+  }
+  return 0;
+}
+
+/* Exact fold: lambda(th) = th^2 / (2 cosh^2(th/4)) (from the closed-form solution), maximum. */
+static double exact_lambda(double th, void *p) {
+  (void)p;
+  const double c = cosh(th / 4);
+  return -th * th / (2 * c * c);
+}
+static double exact_fold(void) {
+  gsl_function f = {exact_lambda, NULL};
+  gsl_min_fminimizer *m = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
+  gsl_min_fminimizer_set(m, &f, 4.8, 3.0, 7.0);
+  for (int i = 0; i < 100; ++i) {
+    gsl_min_fminimizer_iterate(m);
+    if (gsl_min_fminimizer_x_upper(m) - gsl_min_fminimizer_x_lower(m) < 1e-12) break;
+  }
+  double v = -gsl_min_fminimizer_f_minimum(m);
+  gsl_min_fminimizer_free(m);
+  return v;
+}
+
+typedef struct collect {
+  int n, count;
+  double lambda[2000], umax[2000];
+  double fold_lambda, fold_umax;
+} collect;
+static int on_point(void *ctx, const vf_branch_point *p) {
+  collect *c = ctx;
+  double um = 0;
+  for (int i = 0; i < c->n; ++i)
+    if (p->y[i] > um) um = p->y[i];
+  if (p->is_fold) {
+    c->fold_lambda = p->lambda;
+    c->fold_umax = um;
+  } else if (c->count < 2000) {
+    c->lambda[c->count] = p->lambda;
+    c->umax[c->count++] = um;
+  }
+  return 0;
+}
+
+static double fold_at(int n, collect *c) {
+  bratu b = {n, 1.0 / (n + 1)};
+  vf_residual_system sys = {n, bratu_residual, bratu_jacobian, &b};
+  double *u = calloc((size_t)n, sizeof *u), lambda = 0.5;
+  vf_continuation_options o;
+  vf_continuation_options_default(&o);
+  o.ds = 0.1;
+  o.ds_max = 0.3;
+  o.stop_after_folds = 1;
+  o.max_points = 400;
+  o.lambda_weight = 1.0;
+  memset(c, 0, sizeof *c);
+  c->n = n;
+  vf_continuation_report r;
+  int st = vf_continuation_run(&sys, u, &lambda, +1, &o, on_point, c, &r);
+  /* follow the upper branch a little past the fold, in small steps */
+  tap_ok(st == VF_OK && r.folds == 1, "n=%d continuation passes one fold (%d points)", n,
+         r.points);
+  free(u);
+  return r.fold_lambda[0];
+}
+
+int main(void) {
+  gsl_set_error_handler_off();
+  const double lc = exact_fold();
+  TAP_CLOSE(lc, 3.513830719125162, 1e-12, "exact Bratu fold from the closed form");
+  collect *c = malloc(sizeof *c);
+  const double l1 = fold_at(63, c);
+  const double l2 = fold_at(127, c);
+  const double extrap = (4 * l2 - l1) / 3;
+  TAP_CLOSE(l2, lc, 2e-4, "fold at n=127 (second order in h)");
+  tap_ok(fabs(l1 - lc) / fabs(l2 - lc) > 3.5 && fabs(l1 - lc) / fabs(l2 - lc) < 4.5,
+         "fold error falls like h^2: ratio %.3f", fabs(l1 - lc) / fabs(l2 - lc));
+  TAP_CLOSE(extrap, lc, 1e-6, "Richardson-extrapolated fold");
+  /* Square-root law near the fold: umax - umax_c ~ (1 - lambda/lambda_c)^(1/2). */
+  double x[2000], a[2000];
+  int k = 0;
+  for (int i = 0; i < c->count; ++i) {
+    double d = 1 - c->lambda[i] / c->fold_lambda;
+    if (d > 1e-6 && d < 0.02) x[k] = d, a[k++] = c->umax[i];
+  }
+  double beta = 0, err = 0;
+  int st = vf_fit_power_law(x, a, k, c->fold_umax, &beta, &err, NULL);
+  tap_ok(st == VF_OK && fabs(beta - 0.5) < 0.05 && err < 0.05,
+         "square-root law at the fold: exponent %.4f +- %.4f from %d points", beta, err, k);
+  /* Newton converges quadratically from a perturbed solution. */
+  {
+    const int n = 63;
+    bratu b = {n, 1.0 / (n + 1)};
+    vf_residual_system sys = {n, bratu_residual, bratu_jacobian, &b};
+    double u[63] = {0};
+    vf_newton_options o;
+    vf_newton_options_default(&o);
+    o.tol = 1e-11; /* G carries 1/h^2 ~ 4e3: round-off floor ~1e-12 */
+    vf_newton_report rep;
+    vf_newton_solve(&sys, 2.0, u, &o, &rep); /* lower branch at lambda = 2 */
+    for (int i = 0; i < n; ++i) u[i] *= 1.3;
+    st = vf_newton_solve(&sys, 2.0, u, &o, &rep);
+    int quad = rep.n_residuals >= 4;
+    for (int i = 1; i + 1 < rep.n_residuals; ++i)
+      if (rep.residual[i] < 1e-3 && rep.residual[i + 1] > 1e-10)
+        quad &= rep.residual[i + 1] < 10 * rep.residual[i] * rep.residual[i] / rep.residual[0] + 1e-11;
+    char seq[256] = "";
+    for (int i = 0; i < rep.n_residuals; ++i) {
+      size_t len = strlen(seq);
+      snprintf(seq + len, sizeof seq - len, " %.1e", rep.residual[i]);
+    }
+    tap_ok(st == VF_OK && quad, "Newton quadratic: residuals%s", seq);
+  }
+  free(c);
+  return tap_done();
+}
