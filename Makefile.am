@@ -11,7 +11,8 @@ libvesiflow_la_SOURCES = \
 	src/core/grid.c \
 	src/core/geometry.c \
 	src/core/stepper.c \
-	src/core/continuation.c
+	src/core/continuation.c \
+	src/core/dynamics.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -23,7 +24,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
 	include/vesiflow/stepper.h \
-	include/vesiflow/continuation.h
+	include/vesiflow/continuation.h \
+	include/vesiflow/dynamics.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -47,11 +49,14 @@ check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry \
 	tests/test_stepper \
-	tests/test_continuation
-TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation
+	tests/test_continuation \
+	tests/test_dynamics
+TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
+	tests/test_dynamics
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_stepper_LDADD = libvesiflow.la
+tests_test_dynamics_LDADD = libvesiflow.la
 tests_test_continuation_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format

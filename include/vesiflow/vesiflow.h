@@ -7,4 +7,5 @@
 #include "vesiflow/geometry.h"
 #include "vesiflow/stepper.h"
 #include "vesiflow/continuation.h"
+#include "vesiflow/dynamics.h"
 #endif

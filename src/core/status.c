@@ -15,6 +15,7 @@ const char *vf_status_string(int status) {
   case VF_EIO: return "input/output error";
   case VF_EFORMAT: return "malformed file";
   case VF_ECANCELLED: return "interrupted";
+  case VF_EDRIFT: return "area or volume drift above tolerance";
   default: return "unknown error";
   }
 }

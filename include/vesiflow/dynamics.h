@@ -1,0 +1,86 @@
+/* vesiflow: shape dynamics dR/dt . n = v . n on top of one velocity evaluation.
+ *
+ * The state of the integrators is the vector of Fourier coefficients of the
+ * shape (vf_dynamics_pack): in the up-down symmetric subspace the odd P_j and
+ * odd Z_j only, otherwise P_1..P_N and Z_0..Z_N.  The right-hand side is the
+ * rate of change of the coefficients supplied by a velocity provider (the
+ * Stokes core: normal velocity v.n from the boundary integral plus the
+ * tangential gauge velocity); the Jacobian for the implicit methods is formed
+ * by forward differences of that one function, column by column.
+ *
+ * Area and volume are invariants of the exact dynamics; the run measures their
+ * relative drift against the reference values at every accepted step and stops
+ * with VF_EDRIFT when it exceeds drift_tol (1e-7 by default, the paper's
+ * criterion), keeping the last good state. */
+#ifndef VESIFLOW_DYNAMICS_H
+#define VESIFLOW_DYNAMICS_H
+
+#include "vesiflow/shape.h"
+#include "vesiflow/stepper.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* What one velocity evaluation reports besides the rate of change. */
+typedef struct vf_flow_info {
+  double max_normal_velocity; /* max |v.n| over the nodes */
+  double tension_midplane;    /* sigma0 */
+} vf_flow_info;
+
+/* d(coefficients)/dt of `shape` in extensional flow of strain rate `rate`,
+ * written as a vf_shape of the same N and symmetry. */
+typedef int (*vf_velocity_fn)(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
+                              vf_flow_info *info);
+
+/* Number of unknowns of the shape's subspace, and packing to/from a vector. */
+int vf_dynamics_unknowns(const vf_shape *shape);
+int vf_dynamics_pack(const vf_shape *shape, double *y);
+int vf_dynamics_unpack(const double *y, vf_shape *shape); /* N and symmetry taken from *shape */
+
+typedef struct vf_history_row {
+  double t, half_length, central_radius, max_radius, e, sigma0;
+  double area_drift, volume_drift; /* relative to the reference area and volume */
+  double max_normal_velocity;
+  double dt;
+  int n_harmonics;
+  vf_method method;
+} vf_history_row;
+
+typedef int (*vf_history_fn)(void *ctx, const vf_history_row *row);
+
+typedef struct vf_dynamics_options {
+  vf_stepper_options stepper;
+  double drift_tol;       /* relative area/volume drift allowed (default 1e-7) */
+  double reference_area;  /* 0: taken from the initial shape */
+  double reference_volume;
+  double fd_step;         /* relative forward-difference step of the Jacobian (default 1e-7) */
+} vf_dynamics_options;
+
+void vf_dynamics_options_default(vf_dynamics_options *options);
+
+typedef struct vf_dynamics_report {
+  vf_stepper_stats stats;
+  double area_drift, volume_drift; /* at the end */
+  double max_normal_velocity;      /* at the end */
+  int outputs;
+} vf_dynamics_report;
+
+/* Advance `shape` from *t to t_end at strain rate `rate`, calling `history` at
+ * every output time (every > 0: multiples of `every`; 0: only at t_end).  On
+ * failure the shape and *t are the last accepted state and the status says why. */
+int vf_dynamics_run(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
+                    double *t, double t_end, double every, const vf_dynamics_options *options,
+                    vf_history_fn history, void *history_ctx, vf_dynamics_report *report);
+
+/* Run until max |v.n| <= vn_tol or t reaches t_max (VF_ENOCONV then); the
+ * velocity is checked at the end of every interval of length `check_every`. */
+int vf_dynamics_relax(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
+                      double *t, double vn_tol, double t_max, double check_every,
+                      const vf_dynamics_options *options, vf_history_fn history,
+                      void *history_ctx, vf_dynamics_report *report);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,285 @@
+/* vesiflow: time stepping of the shape on the velocity provider (see dynamics.h). */
+#include "vesiflow/dynamics.h"
+#include "vesiflow/geometry.h"
+#include "vesiflow/grid.h"
+#include "vesiflow/status.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int vf_dynamics_unknowns(const vf_shape *s) {
+  if (!s || s->n_harmonics < 1) return 0;
+  const int N = s->n_harmonics;
+  return s->symmetric ? 2 * ((N + 1) / 2) : 2 * N + 1;
+}
+
+int vf_dynamics_pack(const vf_shape *s, double *y) {
+  if (!s || !y) return VF_EINVAL;
+  const int N = s->n_harmonics;
+  int k = 0;
+  if (s->symmetric) {
+    for (int j = 1; j <= N; j += 2) y[k++] = s->rho[j];
+    for (int j = 1; j <= N; j += 2) y[k++] = s->z[j];
+  } else {
+    for (int j = 1; j <= N; ++j) y[k++] = s->rho[j];
+    for (int j = 0; j <= N; ++j) y[k++] = s->z[j];
+  }
+  return VF_OK;
+}
+
+int vf_dynamics_unpack(const double *y, vf_shape *s) {
+  if (!s || !y) return VF_EINVAL;
+  const int N = s->n_harmonics;
+  int k = 0;
+  memset(s->rho, 0, sizeof s->rho);
+  memset(s->z, 0, sizeof s->z);
+  if (s->symmetric) {
+    for (int j = 1; j <= N; j += 2) s->rho[j] = y[k++];
+    for (int j = 1; j <= N; j += 2) s->z[j] = y[k++];
+  } else {
+    for (int j = 1; j <= N; ++j) s->rho[j] = y[k++];
+    for (int j = 0; j <= N; ++j) s->z[j] = y[k++];
+  }
+  return VF_OK;
+}
+
+void vf_dynamics_options_default(vf_dynamics_options *o) {
+  memset(o, 0, sizeof *o);
+  vf_stepper_options_default(&o->stepper);
+  o->stepper.rtol = 1e-8;
+  o->stepper.atol = 1e-10;
+  o->drift_tol = 1e-7;
+  o->fd_step = 1e-7;
+}
+
+typedef struct run_ctx {
+  vf_velocity_fn velocity;
+  void *velocity_ctx;
+  double rate;
+  vf_shape shape, rate_of_change; /* scratch with the scene's N and symmetry */
+  int n;
+  double *f0, *y1, *last_good;
+  double t_last_good;
+  vf_grid grid;
+  vf_geometry geometry;
+  double area0, volume0, drift_tol, fd_step;
+  double area_drift, volume_drift;
+  vf_flow_info info;
+} run_ctx;
+
+static int run_rhs(void *p, double t, const double *y, double *f) {
+  (void)t;
+  run_ctx *c = p;
+  vf_dynamics_unpack(y, &c->shape);
+  int st = c->velocity(c->velocity_ctx, &c->shape, c->rate, &c->rate_of_change, &c->info);
+  if (st) return st;
+  c->rate_of_change.n_harmonics = c->shape.n_harmonics;
+  c->rate_of_change.symmetric = c->shape.symmetric;
+  vf_dynamics_pack(&c->rate_of_change, f);
+  for (int i = 0; i < c->n; ++i)
+    if (!isfinite(f[i])) return VF_ENONFINITE;
+  return VF_OK;
+}
+
+/* Forward differences, column by column, of the one velocity evaluation. */
+static int run_jacobian(void *p, double t, const double *y, double *jac) {
+  run_ctx *c = p;
+  const int n = c->n;
+  int st = run_rhs(c, t, y, c->f0);
+  if (st) return st;
+  double scale = 0.0;
+  for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(y[i]));
+  memcpy(c->y1, y, (size_t)n * sizeof *y);
+  double *col = c->last_good + n; /* scratch after last_good */
+  for (int j = 0; j < n; ++j) {
+    const double h = c->fd_step * fmax(fabs(y[j]), 1e-3 * scale);
+    c->y1[j] = y[j] + h;
+    st = run_rhs(c, t, c->y1, col);
+    c->y1[j] = y[j];
+    if (st) return st;
+    for (int i = 0; i < n; ++i) jac[(size_t)i * n + j] = (col[i] - c->f0[i]) / h;
+  }
+  return VF_OK;
+}
+
+static int measure_drift(run_ctx *c, const double *y) {
+  vf_dynamics_unpack(y, &c->shape);
+  int st = vf_geometry_compute(&c->shape, &c->grid, &c->geometry);
+  if (st) return st;
+  c->area_drift = fabs(c->geometry.area - c->area0) / c->area0;
+  c->volume_drift = fabs(c->geometry.volume - c->volume0) / c->volume0;
+  return VF_OK;
+}
+
+static int run_observer(void *p, double t, const double *y, double h) {
+  (void)h;
+  run_ctx *c = p;
+  int st = measure_drift(c, y);
+  if (st) return st;
+  if (c->area_drift > c->drift_tol || c->volume_drift > c->drift_tol) return VF_EDRIFT;
+  memcpy(c->last_good, y, (size_t)c->n * sizeof *y);
+  c->t_last_good = t;
+  return VF_OK;
+}
+
+static int ctx_init(run_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_shape *shape,
+                    double rate, const vf_dynamics_options *o) {
+  memset(c, 0, sizeof *c);
+  c->velocity = velocity;
+  c->velocity_ctx = vctx;
+  c->rate = rate;
+  c->shape = *shape;
+  c->rate_of_change = *shape;
+  c->n = vf_dynamics_unknowns(shape);
+  c->drift_tol = o->drift_tol > 0.0 ? o->drift_tol : 1e-7;
+  c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-7;
+  const int n = c->n;
+  c->f0 = malloc(4 * (size_t)n * sizeof(double));
+  if (!c->f0) return VF_ENOMEM;
+  c->y1 = c->f0 + n;
+  c->last_good = c->y1 + n;
+  const int nodes = vf_geometry_default_nodes(shape->n_harmonics);
+  int st = vf_grid_create(&c->grid, nodes);
+  if (!st) st = vf_geometry_alloc(&c->geometry, nodes);
+  if (!st) st = vf_geometry_compute(shape, &c->grid, &c->geometry);
+  if (st) return st;
+  c->area0 = o->reference_area > 0.0 ? o->reference_area : c->geometry.area;
+  c->volume0 = o->reference_volume > 0.0 ? o->reference_volume : c->geometry.volume;
+  return VF_OK;
+}
+
+static void ctx_free(run_ctx *c) {
+  free(c->f0);
+  vf_geometry_free(&c->geometry);
+  vf_grid_free(&c->grid);
+}
+
+static int emit_history(run_ctx *c, const double *y, double t, const vf_stepper_options *so,
+                        double dt, vf_history_fn history, void *hctx) {
+  vf_shape s = c->shape;
+  vf_dynamics_unpack(y, &s);
+  vf_observables ob;
+  int st = vf_observables_compute(&s, c->grid.n, &ob);
+  if (st) return st;
+  /* the velocity information at this state */
+  st = run_rhs(c, t, y, c->f0);
+  if (st) return st;
+  vf_history_row row = {t,
+                        ob.half_length,
+                        ob.central_radius,
+                        ob.max_radius,
+                        ob.e,
+                        c->info.tension_midplane,
+                        fabs(ob.area - c->area0) / c->area0,
+                        fabs(ob.volume - c->volume0) / c->volume0,
+                        c->info.max_normal_velocity,
+                        dt,
+                        s.n_harmonics,
+                        so->method};
+  return history ? history(hctx, &row) : VF_OK;
+}
+
+int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate, double *t,
+                    double t_end, double every, const vf_dynamics_options *o,
+                    vf_history_fn history, void *hctx, vf_dynamics_report *report) {
+  if (!velocity || !shape || !t || !o || !isfinite(rate) || !isfinite(t_end) || t_end < *t ||
+      !(every >= 0.0))
+    return VF_EINVAL;
+  run_ctx c;
+  int st = ctx_init(&c, velocity, vctx, shape, rate, o);
+  vf_dynamics_report rep;
+  memset(&rep, 0, sizeof rep);
+  double *y = NULL;
+  if (st) goto done;
+  y = malloc((size_t)c.n * sizeof *y);
+  if (!y) {
+    st = VF_ENOMEM;
+    goto done;
+  }
+  vf_dynamics_pack(shape, y);
+  memcpy(c.last_good, y, (size_t)c.n * sizeof *y);
+  c.t_last_good = *t;
+  vf_ode_system sys = {c.n, run_rhs, run_jacobian, run_observer, &c};
+  double tt = *t;
+  vf_stepper_stats stats;
+  memset(&stats, 0, sizeof stats);
+  long steps = 0, rejected = 0, rhs = 0, jac = 0;
+  while (tt < t_end) {
+    double target = t_end;
+    if (every > 0.0) {
+      const double k = floor(tt / every + 1e-9) + 1.0;
+      target = fmin(t_end, k * every);
+    }
+    st = vf_stepper_integrate(&sys, &o->stepper, &tt, target, y, &stats);
+    steps += stats.steps, rejected += stats.rejected;
+    rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
+    if (st) break;
+    rep.outputs++;
+    st = emit_history(&c, y, tt, &o->stepper, stats.h_last, history, hctx);
+    if (st) break;
+  }
+  if (st) {
+    /* keep the last state that passed every check */
+    memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
+    tt = c.t_last_good;
+  }
+  vf_dynamics_unpack(y, shape);
+  *t = tt;
+  measure_drift(&c, y);
+  rep.stats = stats;
+  rep.stats.steps = steps, rep.stats.rejected = rejected;
+  rep.stats.rhs_evaluations = rhs, rep.stats.jacobian_evaluations = jac;
+  rep.area_drift = c.area_drift;
+  rep.volume_drift = c.volume_drift;
+  rep.max_normal_velocity = c.info.max_normal_velocity;
+done:
+  free(y);
+  ctx_free(&c);
+  if (report) *report = rep;
+  return st;
+}
+
+int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate,
+                      double *t, double vn_tol, double t_max, double check_every,
+                      const vf_dynamics_options *o, vf_history_fn history, void *hctx,
+                      vf_dynamics_report *report) {
+  if (!(vn_tol > 0.0) || !(check_every > 0.0) || !t || !(t_max >= *t)) return VF_EINVAL;
+  vf_dynamics_options opt = *o;
+  vf_dynamics_report rep;
+  memset(&rep, 0, sizeof rep);
+  /* drift is measured against the state at the start of the relaxation */
+  if (opt.reference_area <= 0.0 || opt.reference_volume <= 0.0) {
+    vf_observables ob;
+    int st = vf_observables_compute(shape, 0, &ob);
+    if (st) return st;
+    if (opt.reference_area <= 0.0) opt.reference_area = ob.area;
+    if (opt.reference_volume <= 0.0) opt.reference_volume = ob.volume;
+  }
+  int st = VF_OK;
+  while (1) {
+    vf_shape ds = *shape;
+    vf_flow_info info;
+    st = velocity(vctx, shape, rate, &ds, &info);
+    if (st) break;
+    rep.max_normal_velocity = info.max_normal_velocity;
+    if (info.max_normal_velocity <= vn_tol) break;
+    if (*t >= t_max) {
+      st = VF_ENOCONV;
+      break;
+    }
+    vf_dynamics_report r;
+    st = vf_dynamics_run(velocity, vctx, shape, rate, t, fmin(*t + check_every, t_max), 0.0,
+                         &opt, history, hctx, &r);
+    rep.stats.steps += r.stats.steps;
+    rep.stats.rejected += r.stats.rejected;
+    rep.stats.rhs_evaluations += r.stats.rhs_evaluations;
+    rep.stats.jacobian_evaluations += r.stats.jacobian_evaluations;
+    rep.area_drift = r.area_drift;
+    rep.volume_drift = r.volume_drift;
+    rep.outputs += r.outputs;
+    if (st) break;
+  }
+  if (report) *report = rep;
+  return st;
+}

@@ -1,0 +1,120 @@
+/* Dynamics plumbing on model velocity providers with exact solutions:
+ * packing, output times, relaxation stop, drift detection with the last good
+ * state kept.  (The physics tests with the Stokes velocity are in test_flow.) */
+#include "tap.h"
+#include "vesiflow/vesiflow.h"
+#include "vesiflow/dynamics.h"
+
+#include <string.h>
+
+/* Linear relaxation of every coefficient towards a sphere of radius 1 with the
+ * bending-like rate j^3: c_j(t) = c_j* + (c_j(0) - c_j*) exp(-j^3 t). */
+static int relax_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
+                          vf_flow_info *info) {
+  (void)ctx, (void)rate;
+  *ds = *s;
+  double m = 0;
+  for (int j = 0; j <= s->n_harmonics; ++j) {
+    const double k = (double)j * j * j, pr = j == 1 ? 0.5 : 0.0, pz = j == 1 ? 0.5 : 0.0;
+    ds->rho[j] = -k * (s->rho[j] - pr);
+    ds->z[j] = -(k + (j == 0)) * (s->z[j] - pz);
+    m = fmax(m, fmax(fabs(ds->rho[j]), fabs(ds->z[j])));
+  }
+  info->max_normal_velocity = m;
+  info->tension_midplane = 0;
+  return 0;
+}
+
+/* Uniform dilation at rate 1e-3: area and volume drift. */
+static int grow_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
+                         vf_flow_info *info) {
+  (void)ctx, (void)rate;
+  *ds = *s;
+  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = 1e-3 * s->rho[j], ds->z[j] = 1e-3 * s->z[j];
+  info->max_normal_velocity = 1e-3;
+  info->tension_midplane = 0;
+  return 0;
+}
+
+typedef struct rows {
+  int count;
+  double t[64];
+} rows;
+static int on_row(void *ctx, const vf_history_row *r) {
+  rows *c = ctx;
+  if (c->count < 64) c->t[c->count] = r->t;
+  c->count++;
+  return 0;
+}
+
+int main(void) {
+  vf_shape s, u;
+  vf_shape_init(&s, 7, 0);
+  for (int j = 0; j <= 7; ++j) s.rho[j] = j ? 1.0 / j : 0, s.z[j] = 0.1 * j;
+  double y[64];
+  vf_dynamics_pack(&s, y);
+  u = s;
+  vf_dynamics_unpack(y, &u);
+  tap_ok(vf_dynamics_unknowns(&s) == 15 && memcmp(&u, &s, sizeof s) == 0,
+         "pack/unpack general (15 unknowns)");
+  vf_shape_spheroid(&s, 0.9, 0, 7, NULL);
+  tap_ok(vf_dynamics_unknowns(&s) == 8, "symmetric N=7: 8 unknowns");
+
+  for (int m = 0; m < 3; ++m) {
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 5, NULL);
+    a.rho[3] = 0.02;
+    const vf_shape a0 = a;
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.stepper.method = (vf_method)m;
+    o.stepper.rtol = o.stepper.atol = 1e-9;
+    o.drift_tol = 1e9; /* the model does not conserve area */
+    rows r = {0};
+    double t = 0;
+    vf_dynamics_report rep;
+    int st = vf_dynamics_run(relax_velocity, NULL, &a, 0.0, &t, 0.5, 0.1, &o, on_row, &r, &rep);
+    double err = 0;
+    for (int j = 1; j <= 5; j += 2) {
+      const double k = (double)j * j * j, pr = j == 1 ? 0.5 : 0.0;
+      err = fmax(err, fabs(a.rho[j] - (pr + (a0.rho[j] - pr) * exp(-k * 0.5))));
+      err = fmax(err, fabs(a.z[j] - (pr + (a0.z[j] - pr) * exp(-k * 0.5))));
+    }
+    tap_ok(st == VF_OK && t == 0.5 && r.count == 5 && fabs(r.t[2] - 0.3) < 1e-12 && err < 1e-7,
+           "%s run: %d outputs, t=%g, coefficient error %.2e", vf_method_name((vf_method)m),
+           r.count, t, err);
+  }
+  {
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 5, NULL);
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.drift_tol = 1e9;
+    double t = 0;
+    vf_dynamics_report rep;
+    int st = vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-8, 100, 1.0, &o, NULL, NULL,
+                               &rep);
+    tap_ok(st == VF_OK && rep.max_normal_velocity <= 1e-8 && fabs(a.rho[1] - 0.5) < 1e-8,
+           "relax stops when max|v.n| <= 1e-8 (t=%g, |v.n|=%.2e)", t, rep.max_normal_velocity);
+    vf_shape_spheroid(&a, 0.9, 0, 5, NULL);
+    t = 0;
+    st = vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-30, 2.0, 1.0, &o, NULL, NULL,
+                           &rep);
+    tap_ok(st == VF_ENOCONV && t == 2.0, "relax that cannot reach its tolerance says so at t_max");
+  }
+  {
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 5, NULL);
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.stepper.h_max = 1e-5;
+    double t = 0;
+    vf_dynamics_report rep;
+    int st = vf_dynamics_run(grow_velocity, NULL, &a, 0.0, &t, 1.0, 0.0, &o, NULL, NULL, &rep);
+    /* area ~ exp(2e-3 t): drift 1e-7 is reached at t ~ 5e-5 */
+    tap_ok(st == VF_EDRIFT && t > 3e-5 && t < 6e-5 && rep.area_drift <= 1e-7 && rep.volume_drift <= 1e-7,
+           "drift above 1e-7 stops the run at t=%.3g, last good state kept (drift %.2e, %.2e)", t,
+           rep.area_drift, rep.volume_drift);
+  }
+  return tap_done();
+}
