@@ -12,7 +12,8 @@ libvesiflow_la_SOURCES = \
 	src/core/geometry.c \
 	src/core/stepper.c \
 	src/core/continuation.c \
-	src/core/dynamics.c
+	src/core/dynamics.c \
+	src/core/stationary.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -25,7 +26,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/geometry.h \
 	include/vesiflow/stepper.h \
 	include/vesiflow/continuation.h \
-	include/vesiflow/dynamics.h
+	include/vesiflow/dynamics.h \
+	include/vesiflow/stationary.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc

@@ -8,4 +8,5 @@
 #include "vesiflow/stepper.h"
 #include "vesiflow/continuation.h"
 #include "vesiflow/dynamics.h"
+#include "vesiflow/stationary.h"
 #endif

@@ -1,0 +1,76 @@
+/* vesiflow: stationary shapes in flow, continuation in the strain rate, folds.
+ *
+ * A stationary state is a zero of F(y, rate) = d(coefficients)/dt, the packed
+ * rate of change of the shape from the velocity provider (dynamics.h).  The
+ * exact dynamics conserves area A and volume V, so F is degenerate twice over:
+ * the stationary states form a two-parameter family in (A, V), and the range
+ * of dF/dy is orthogonal to grad A and grad V.  Newton is therefore applied to
+ * the bordered square system
+ *   G(y, mu, rate) = [ F(y, rate) + mu_A grad A + mu_V grad V ;
+ *                      A(y) - A0 ;  V(y) - V0 ]
+ * whose multipliers mu vanish at a solution (they absorb the O(round-off)
+ * inconsistency of the discrete invariants).  In the general (not up-down
+ * symmetric) space at zero strain rate the translation along z is neutral; a
+ * third constraint fixes the volume centroid with its multiplier then.
+ * The tangential gauge is fixed by the gauge rule inside F: a stationary state
+ * must also be stationary in its parametrisation.  dF/dy by forward
+ * differences of the one velocity evaluation; dF/drate exactly (F is affine in
+ * the rate at a fixed shape: v_ext and the tension source are linear in it). */
+#ifndef VESIFLOW_STATIONARY_H
+#define VESIFLOW_STATIONARY_H
+
+#include "vesiflow/continuation.h"
+#include "vesiflow/dynamics.h"
+#include "vesiflow/shape.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct vf_stationary_options {
+  vf_newton_options newton; /* tol applies to max |G| */
+  double fd_step;           /* relative forward-difference step (default 1e-7) */
+  double area, volume;      /* constraint values (0: those of the initial shape) */
+} vf_stationary_options;
+
+void vf_stationary_options_default(vf_stationary_options *options);
+
+typedef struct vf_stationary_report {
+  vf_newton_report newton;
+  double max_normal_velocity; /* at the solution */
+  double multipliers[3];
+} vf_stationary_report;
+
+/* Newton from `shape` at fixed `rate`; on success `shape` is the stationary state. */
+int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                        double rate, const vf_stationary_options *options,
+                        vf_stationary_report *report);
+
+/* A point on a branch of stationary states, for the callback. */
+typedef struct vf_stationary_point {
+  double rate;
+  const vf_shape *shape;
+  double drate_ds; /* rate-component of the unit tangent: changes sign at a fold */
+  int is_fold;
+} vf_stationary_point;
+
+typedef int (*vf_stationary_callback)(void *ctx, const vf_stationary_point *point);
+
+typedef struct vf_stationary_branch_options {
+  vf_stationary_options stationary;
+  vf_continuation_options continuation; /* lambda = rate */
+} vf_stationary_branch_options;
+
+void vf_stationary_branch_options_default(vf_stationary_branch_options *options);
+
+/* Pseudo-arclength continuation in the rate from the stationary state `shape`
+ * at *rate towards continuation.lambda_end (or past folds, see the options). */
+int vf_stationary_continue(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                           double *rate, const vf_stationary_branch_options *options,
+                           vf_stationary_callback callback, void *callback_ctx,
+                           vf_continuation_report *report);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
