@@ -13,7 +13,8 @@ libvesiflow_la_SOURCES = \
 	src/core/stepper.c \
 	src/core/continuation.c \
 	src/core/dynamics.c \
-	src/core/stationary.c
+	src/core/stationary.c \
+	src/core/spectrum.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -27,7 +28,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/stepper.h \
 	include/vesiflow/continuation.h \
 	include/vesiflow/dynamics.h \
-	include/vesiflow/stationary.h
+	include/vesiflow/stationary.h \
+	include/vesiflow/spectrum.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc

@@ -38,6 +38,28 @@ int vf_dynamics_unknowns(const vf_shape *shape);
 int vf_dynamics_pack(const vf_shape *shape, double *y);
 int vf_dynamics_unpack(const double *y, vf_shape *shape); /* N and symmetry taken from *shape */
 
+/* F = packed d(coefficients)/dt at `shape` (f, may be NULL) and its Jacobian
+ * dF/dy (jac, n x n row-major, n = vf_dynamics_unknowns) by forward differences
+ * of the velocity provider with relative step fd_step (0: 1e-7).  This is the
+ * one Jacobian the steppers, Newton and the spectra use. */
+int vf_dynamics_jacobian(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
+                         double rate, double fd_step, double *f, double *jac);
+
+/* Area A, volume V, axial volume moment M = int z dV, and their gradients with
+ * respect to the packed unknowns from the first variations dA = int H n.dR dS,
+ * dV = int n.dR dS, dM = int z n.dR dS, on a grid of n_nodes (0: default).
+ * Any output pointer may be NULL. */
+int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, double *volume,
+                           double *moment, double *grad_area, double *grad_volume,
+                           double *grad_moment);
+
+/* Normal and tangential node displacements of a packed coefficient perturbation
+ * dy on the default grid of the shape: normal[i] = n . dR(tau_i); the node
+ * parameters tau_i and surface weights dS_i are returned too (n_nodes values). */
+int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_nodes, double *tau,
+                             double *normal, double *tangential, double *surface_weight,
+                             double *normal_z);
+
 typedef struct vf_history_row {
   double t, half_length, central_radius, max_radius, e, sigma0;
   double area_drift, volume_drift; /* relative to the reference area and volume */

@@ -9,4 +9,5 @@
 #include "vesiflow/continuation.h"
 #include "vesiflow/dynamics.h"
 #include "vesiflow/stationary.h"
+#include "vesiflow/spectrum.h"
 #endif

@@ -83,24 +83,143 @@ static int run_rhs(void *p, double t, const double *y, double *f) {
 }
 
 /* Forward differences, column by column, of the one velocity evaluation. */
-static int run_jacobian(void *p, double t, const double *y, double *jac) {
-  run_ctx *c = p;
-  const int n = c->n;
-  int st = run_rhs(c, t, y, c->f0);
-  if (st) return st;
+int vf_dynamics_jacobian(vf_velocity_fn velocity, void *vctx, const vf_shape *shape, double rate,
+                         double fd_step, double *f, double *jac) {
+  if (!velocity || !shape || !jac) return VF_EINVAL;
+  const int n = vf_dynamics_unknowns(shape);
+  const double step = fd_step > 0.0 ? fd_step : 1e-7;
+  double *y = malloc(3 * (size_t)n * sizeof *y);
+  if (!y) return VF_ENOMEM;
+  double *f0 = y + n, *col = f0 + n;
+  vf_shape s = *shape, ds = *shape;
+  vf_flow_info info;
+  vf_dynamics_pack(shape, y);
+  int st = velocity(vctx, &s, rate, &ds, &info);
+  if (!st) {
+    ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
+    vf_dynamics_pack(&ds, f0);
+  }
   double scale = 0.0;
   for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(y[i]));
-  memcpy(c->y1, y, (size_t)n * sizeof *y);
-  double *col = c->last_good + n; /* scratch after last_good */
-  for (int j = 0; j < n; ++j) {
-    const double h = c->fd_step * fmax(fabs(y[j]), 1e-3 * scale);
-    c->y1[j] = y[j] + h;
-    st = run_rhs(c, t, c->y1, col);
-    c->y1[j] = y[j];
-    if (st) return st;
-    for (int i = 0; i < n; ++i) jac[(size_t)i * n + j] = (col[i] - c->f0[i]) / h;
+  for (int j = 0; j < n && !st; ++j) {
+    const double h = step * fmax(fabs(y[j]), 1e-3 * scale);
+    const double keep = y[j];
+    y[j] = keep + h;
+    vf_dynamics_unpack(y, &s);
+    y[j] = keep;
+    st = velocity(vctx, &s, rate, &ds, &info);
+    if (st) break;
+    ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
+    vf_dynamics_pack(&ds, col);
+    for (int i = 0; i < n; ++i) {
+      const double d = (col[i] - f0[i]) / h;
+      if (!isfinite(d)) st = VF_ENONFINITE;
+      jac[(size_t)i * n + j] = d;
+    }
   }
+  if (!st && f) memcpy(f, f0, (size_t)n * sizeof *f);
+  free(y);
+  return st;
+}
+
+/* Node displacement of the unit change of packed unknown k: 2 sin(pi j tau) for
+ * P_j, 2 cos(pi j tau) for Z_j (1 for Z_0), from the grid's trigonometric tables. */
+static void unknown_basis(const vf_shape *s, const vf_grid *g, int k, int i, double *dr,
+                          double *dz) {
+  const int N = s->n_harmonics, n = g->n;
+  const int half = s->symmetric ? (N + 1) / 2 : N;
+  *dr = *dz = 0.0;
+  if (k < half) {
+    const int j = s->symmetric ? 2 * k + 1 : k + 1;
+    *dr = 2.0 * g->ksin_table[(size_t)i * n + j] / j;
+  } else {
+    const int q = k - half;
+    const int j = s->symmetric ? 2 * q + 1 : q;
+    *dz = j == 0 ? 1.0 : 2.0 * g->cos_table[(size_t)i * n + j];
+  }
+}
+
+static int with_geometry(const vf_shape *shape, int n_nodes, vf_grid *grid, vf_geometry *geo) {
+  const int nodes = n_nodes > 0 ? n_nodes : vf_geometry_default_nodes(shape->n_harmonics);
+  int st = vf_grid_create(grid, nodes);
+  if (st) return st;
+  st = vf_geometry_alloc(geo, nodes);
+  if (!st) st = vf_geometry_compute(shape, grid, geo);
+  if (st) {
+    vf_geometry_free(geo);
+    vf_grid_free(grid);
+  }
+  return st;
+}
+
+int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, double *volume,
+                           double *moment, double *gA, double *gV, double *gM) {
+  if (!shape) return VF_EINVAL;
+  vf_grid grid;
+  vf_geometry g;
+  int st = with_geometry(shape, n_nodes, &grid, &g);
+  if (st) return st;
+  double mom = 0.0;
+  for (int i = 0; i < grid.n; ++i)
+    mom -= M_PI * grid.weight[i] * g.rho[i] * g.rho[i] * g.z[i] * g.z_tau[i];
+  if (area) *area = g.area;
+  if (volume) *volume = g.volume;
+  if (moment) *moment = mom;
+  const int n = vf_dynamics_unknowns(shape);
+  for (int k = 0; k < n; ++k) {
+    double a = 0.0, v = 0.0, m = 0.0;
+    for (int i = 0; i < grid.n; ++i) {
+      double br, bz;
+      unknown_basis(shape, &grid, k, i, &br, &bz);
+      const double dn = (g.normal_rho[i] * br + g.normal_z[i] * bz) * g.surface_weight[i];
+      a += g.mean_curvature[i] * dn;
+      v += dn;
+      m += g.z[i] * dn;
+    }
+    if (gA) gA[k] = a;
+    if (gV) gV[k] = v;
+    if (gM) gM[k] = m;
+  }
+  vf_geometry_free(&g);
+  vf_grid_free(&grid);
   return VF_OK;
+}
+
+int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_nodes, double *tau,
+                             double *normal, double *tangential, double *surface_weight,
+                             double *normal_z) {
+  if (!shape || !dy) return VF_EINVAL;
+  vf_grid grid;
+  vf_geometry g;
+  int st = with_geometry(shape, n_nodes, &grid, &g);
+  if (st) return st;
+  const int n = vf_dynamics_unknowns(shape);
+  for (int i = 0; i < grid.n; ++i) {
+    double dr = 0.0, dz = 0.0;
+    for (int k = 0; k < n; ++k) {
+      double br, bz;
+      unknown_basis(shape, &grid, k, i, &br, &bz);
+      dr += dy[k] * br;
+      dz += dy[k] * bz;
+    }
+    if (tau) tau[i] = grid.tau[i];
+    if (normal) normal[i] = g.normal_rho[i] * dr + g.normal_z[i] * dz;
+    /* unit tangent (P_tau, Z_tau)/S = (n_z, -n_rho) */
+    if (tangential) tangential[i] = g.normal_z[i] * dr - g.normal_rho[i] * dz;
+    if (surface_weight) surface_weight[i] = g.surface_weight[i];
+    if (normal_z) normal_z[i] = g.normal_z[i];
+  }
+  vf_geometry_free(&g);
+  vf_grid_free(&grid);
+  return VF_OK;
+}
+
+static int run_jacobian(void *p, double t, const double *y, double *jac) {
+  (void)t;
+  run_ctx *c = p;
+  vf_dynamics_unpack(y, &c->shape);
+  return vf_dynamics_jacobian(c->velocity, c->velocity_ctx, &c->shape, c->rate, c->fd_step, NULL,
+                              jac);
 }
 
 static int measure_drift(run_ctx *c, const double *y) {

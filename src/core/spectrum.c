@@ -1,0 +1,226 @@
+/* vesiflow: spectra of normal perturbations at stationary states (see spectrum.h). */
+#include "vesiflow/spectrum.h"
+#include "vesiflow/status.h"
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_linalg.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void vf_spectrum_options_default(vf_spectrum_options *o) {
+  memset(o, 0, sizeof *o);
+  o->parity = -1;
+  o->fd_step = 1e-7;
+}
+
+/* Work shared by the spectrum and the mode profiles: eigen-decomposition of
+ * Q^T J Q and, for each eigenvector, its coefficient perturbation Q u. */
+typedef struct spec_work {
+  int n, nw;
+  gsl_vector_complex *eval;
+  gsl_matrix_complex *evec;
+  gsl_matrix *q; /* n x n, columns 2..n-1 span W */
+} spec_work;
+
+static void spec_free(spec_work *w) {
+  if (w->eval) gsl_vector_complex_free(w->eval);
+  if (w->evec) gsl_matrix_complex_free(w->evec);
+  if (w->q) gsl_matrix_free(w->q);
+}
+
+static int spec_decompose(vf_velocity_fn velocity, void *vctx, const vf_shape *shape, double rate,
+                          const vf_spectrum_options *o, spec_work *w) {
+  memset(w, 0, sizeof *w);
+  const int n = vf_dynamics_unknowns(shape);
+  if (n < 4) return VF_EINVAL;
+  const int nw = n - 2;
+  w->n = n;
+  w->nw = nw;
+  double *jac = malloc(((size_t)n * n + 2 * (size_t)n) * sizeof *jac);
+  if (!jac) return VF_ENOMEM;
+  double *gA = jac + (size_t)n * n, *gV = gA + n;
+  int st = vf_dynamics_jacobian(velocity, vctx, shape, rate, o->fd_step, NULL, jac);
+  if (!st) st = vf_dynamics_invariants(shape, 0, NULL, NULL, NULL, gA, gV, NULL);
+  gsl_matrix *g = NULL, *b = NULL, *tmp = NULL;
+  gsl_vector *tau = NULL;
+  gsl_eigen_nonsymmv_workspace *ew = NULL;
+  if (st) goto done;
+  /* Orthonormal basis of the complement of span{grad A, grad V} (Householder QR). */
+  g = gsl_matrix_alloc((size_t)n, 2);
+  tau = gsl_vector_alloc(2);
+  w->q = gsl_matrix_alloc((size_t)n, (size_t)n);
+  gsl_matrix *r = gsl_matrix_alloc((size_t)n, 2);
+  if (!g || !tau || !w->q || !r) {
+    if (r) gsl_matrix_free(r);
+    st = VF_ENOMEM;
+    goto done;
+  }
+  for (int i = 0; i < n; ++i) {
+    gsl_matrix_set(g, (size_t)i, 0, gA[i]);
+    gsl_matrix_set(g, (size_t)i, 1, gV[i]);
+  }
+  if (gsl_linalg_QR_decomp(g, tau) || gsl_linalg_QR_unpack(g, tau, w->q, r)) st = VF_ESINGULAR;
+  gsl_matrix_free(r);
+  if (st) goto done;
+  /* B = Q_W^T J Q_W */
+  gsl_matrix_view J = gsl_matrix_view_array(jac, (size_t)n, (size_t)n);
+  gsl_matrix_view QW = gsl_matrix_submatrix(w->q, 0, 2, (size_t)n, (size_t)nw);
+  tmp = gsl_matrix_alloc((size_t)n, (size_t)nw);
+  b = gsl_matrix_alloc((size_t)nw, (size_t)nw);
+  w->eval = gsl_vector_complex_alloc((size_t)nw);
+  w->evec = gsl_matrix_complex_alloc((size_t)nw, (size_t)nw);
+  ew = gsl_eigen_nonsymmv_alloc((size_t)nw);
+  if (!tmp || !b || !w->eval || !w->evec || !ew) {
+    st = VF_ENOMEM;
+    goto done;
+  }
+  gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, &J.matrix, &QW.matrix, 0.0, tmp);
+  gsl_blas_dgemm(CblasTrans, CblasNoTrans, 1.0, &QW.matrix, tmp, 0.0, b);
+  if (gsl_eigen_nonsymmv(b, w->eval, w->evec, ew)) st = VF_ENOCONV;
+done:
+  if (g) gsl_matrix_free(g);
+  if (tau) gsl_vector_free(tau);
+  if (tmp) gsl_matrix_free(tmp);
+  if (b) gsl_matrix_free(b);
+  if (ew) gsl_eigen_nonsymmv_free(ew);
+  free(jac);
+  if (st) spec_free(w);
+  return st;
+}
+
+/* Real and imaginary parts of the coefficient perturbation Q_W u_k. */
+static void mode_coefficients(const spec_work *w, int k, double *re, double *im) {
+  for (int i = 0; i < w->n; ++i) {
+    double a = 0.0, b = 0.0;
+    for (int j = 0; j < w->nw; ++j) {
+      const gsl_complex u = gsl_matrix_complex_get(w->evec, (size_t)j, (size_t)k);
+      const double q = gsl_matrix_get(w->q, (size_t)i, (size_t)(j + 2));
+      a += q * GSL_REAL(u);
+      b += q * GSL_IMAG(u);
+    }
+    re[i] = a;
+    im[i] = b;
+  }
+}
+
+/* Share of the even harmonics (asymmetric under z -> -z) in a coefficient vector. */
+static double even_share(const vf_shape *s, const double *re, const double *im) {
+  if (s->symmetric) return 0.0;
+  const int N = s->n_harmonics;
+  double even = 0.0, all = 0.0;
+  for (int k = 0; k < 2 * N + 1; ++k) {
+    const int j = k < N ? k + 1 : k - N; /* P_1..P_N then Z_0..Z_N */
+    const double e2 = re[k] * re[k] + im[k] * im[k];
+    all += e2;
+    if (j % 2 == 0) even += e2;
+  }
+  return all > 0.0 ? even / all : 0.0;
+}
+
+static int cmp_modes(const void *a, const void *b) {
+  const vf_mode *x = a, *y = b;
+  return (x->re < y->re) - (x->re > y->re);
+}
+
+int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *shape, double rate,
+                        const vf_spectrum_options *o, vf_spectrum *out) {
+  if (!velocity || !shape || !o || !out || !isfinite(rate)) return VF_EINVAL;
+  if (o->parity == VF_PARITY_ASYM && shape->symmetric) return VF_EINVAL;
+  spec_work w;
+  int st = spec_decompose(velocity, vctx, shape, rate, o, &w);
+  if (st) return st;
+  const int n = w.n, nodes = 4 * shape->n_harmonics < 64 ? 64 : 4 * shape->n_harmonics;
+  double *buf = malloc((4 * (size_t)n + 6 * (size_t)nodes) * sizeof *buf);
+  vf_spectrum *res = malloc(sizeof *res);
+  if (!buf || !res) {
+    free(buf);
+    free(res);
+    spec_free(&w);
+    return VF_ENOMEM;
+  }
+  double *re = buf, *im = re + n, *nre = im + n, *nim = nre + nodes, *tre = nim + nodes,
+         *tim = tre + nodes, *dS = tim + nodes, *nz = dS + nodes;
+  memset(res, 0, sizeof *res);
+  for (int k = 0; k < w.nw && !st; ++k) {
+    const gsl_complex lam = gsl_vector_complex_get(w.eval, (size_t)k);
+    mode_coefficients(&w, k, re, im);
+    st = vf_dynamics_displacement(shape, re, nodes, NULL, nre, tre, dS, nz);
+    if (!st) st = vf_dynamics_displacement(shape, im, nodes, NULL, nim, tim, NULL, NULL);
+    if (st) break;
+    double nn = 0.0, tt = 0.0, cz_re = 0.0, cz_im = 0.0, zz = 0.0;
+    for (int i = 0; i < nodes; ++i) {
+      nn += (nre[i] * nre[i] + nim[i] * nim[i]) * dS[i];
+      tt += (tre[i] * tre[i] + tim[i] * tim[i]) * dS[i];
+      cz_re += nre[i] * nz[i] * dS[i];
+      cz_im += nim[i] * nz[i] * dS[i];
+      zz += nz[i] * nz[i] * dS[i];
+    }
+    const double frac = sqrt(nn / (nn + tt));
+    if (!(frac > 1e-6)) {
+      res->gauge_modes_removed++;
+      continue;
+    }
+    vf_mode m;
+    m.re = GSL_REAL(lam);
+    m.im = GSL_IMAG(lam);
+    m.normal_fraction = frac;
+    m.parity = even_share(shape, re, im) > 0.5 ? VF_PARITY_ASYM : VF_PARITY_SYM;
+    const double corr = sqrt((cz_re * cz_re + cz_im * cz_im) / (nn * zz));
+    m.kind = corr > 0.999 ? VF_MODE_TRANSLATION : VF_MODE_SHAPE;
+    if (o->parity >= 0 && (int)m.parity != o->parity) continue;
+    if (res->count < VF_SPECTRUM_MAX) res->modes[res->count++] = m;
+  }
+  if (!st) {
+    qsort(res->modes, (size_t)res->count, sizeof *res->modes, cmp_modes);
+    *out = *res;
+  }
+  free(res);
+  free(buf);
+  spec_free(&w);
+  return st;
+}
+
+int vf_spectrum_mode_profile(vf_velocity_fn velocity, void *vctx, const vf_shape *shape,
+                             double rate, const vf_spectrum_options *o, int k, int n_points,
+                             double *tau, double *normal) {
+  if (!velocity || !shape || !o || !tau || !normal || k < 0) return VF_EINVAL;
+  vf_spectrum *sp = malloc(sizeof *sp);
+  if (!sp) return VF_ENOMEM;
+  int st = vf_spectrum_compute(velocity, vctx, shape, rate, o, sp);
+  if (!st && k >= sp->count) st = VF_EINVAL;
+  vf_mode target;
+  if (!st) target = sp->modes[k];
+  free(sp);
+  if (st) return st;
+  spec_work w;
+  st = spec_decompose(velocity, vctx, shape, rate, o, &w);
+  if (st) return st;
+  /* the eigenvector whose eigenvalue matches the k-th kept mode */
+  int best = -1;
+  double dist = INFINITY;
+  for (int j = 0; j < w.nw; ++j) {
+    const gsl_complex lam = gsl_vector_complex_get(w.eval, (size_t)j);
+    const double d = hypot(GSL_REAL(lam) - target.re, GSL_IMAG(lam) - target.im);
+    if (d < dist) dist = d, best = j;
+  }
+  double *re = malloc(2 * (size_t)w.n * sizeof *re);
+  if (!re) {
+    spec_free(&w);
+    return VF_ENOMEM;
+  }
+  mode_coefficients(&w, best, re, re + w.n);
+  st = vf_dynamics_displacement(shape, re, n_points, tau, normal, NULL, NULL, NULL);
+  if (!st) {
+    /* normalise: max |n.dR| = 1 with a positive value at the largest excursion */
+    double m = 0.0;
+    for (int i = 0; i < n_points; ++i)
+      if (fabs(normal[i]) > fabs(m)) m = normal[i];
+    if (m != 0.0)
+      for (int i = 0; i < n_points; ++i) normal[i] /= m;
+  }
+  free(re);
+  spec_free(&w);
+  return st;
+}
