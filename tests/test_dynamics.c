@@ -116,5 +116,26 @@ int main(void) {
            "drift above 1e-7 stops the run at t=%.3g, last good state kept (drift %.2e, %.2e)", t,
            rep.area_drift, rep.volume_drift);
   }
+  {
+    /* Resolution follows the shape: the model damps harmonic j like exp(-j^3 t), so
+     * the tail vanishes and N is lowered; the low harmonics stay exact. */
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 40, NULL);
+    for (int j = 3; j <= 40; j += 2) a.rho[j] = 1e-3 / j;
+    const double r1 = a.rho[1], r3 = a.rho[3];
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.drift_tol = 1e9;
+    o.tail_tol = 1e-9;
+    o.min_harmonics = 8;
+    double t = 0;
+    vf_dynamics_report rep;
+    int st = vf_dynamics_run(relax_velocity, NULL, &a, 0.0, &t, 0.2, 0.02, &o, NULL, NULL, &rep);
+    const double want3 = r3 * exp(-27 * 0.2), want1 = 0.5 + (r1 - 0.5) * exp(-0.2);
+    tap_ok(st == VF_OK && a.n_harmonics < 40 && rep.resolution_changes > 0 &&
+               fabs(a.rho[3] - want3) < 1e-9 && fabs(a.rho[1] - want1) < 1e-9,
+           "N lowered from 40 to %d in %d changes as the tail decays; low harmonics exact",
+           a.n_harmonics, rep.resolution_changes);
+  }
   return tap_done();
 }

@@ -77,7 +77,17 @@ typedef struct vf_dynamics_options {
   double reference_area;  /* 0: taken from the initial shape */
   double reference_volume;
   double fd_step;         /* relative forward-difference step of the Jacobian (default 1e-7) */
+  /* Resolution that follows the shape: after every output interval the
+   * coefficient tail (largest |(P_j, Z_j)| over the top fifth of the harmonics,
+   * relative to the largest overall) is compared with tail_tol; N is raised by a
+   * quarter (exact zero padding) when the tail is above it, and lowered by a
+   * fifth when the top two fifths are below tail_tol/100.  0 disables. */
+  double tail_tol;
+  int min_harmonics, max_harmonics;
 } vf_dynamics_options;
+
+/* The coefficient tail measure used for the resolution rule. */
+double vf_dynamics_tail(const vf_shape *shape, double fraction);
 
 void vf_dynamics_options_default(vf_dynamics_options *options);
 
@@ -86,6 +96,7 @@ typedef struct vf_dynamics_report {
   double area_drift, volume_drift; /* at the end */
   double max_normal_velocity;      /* at the end */
   int outputs;
+  int resolution_changes;          /* times N was raised or lowered */
 } vf_dynamics_report;
 
 /* Advance `shape` from *t to t_end at strain rate `rate`, calling `history` at

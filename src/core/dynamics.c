@@ -299,62 +299,121 @@ static int emit_history(run_ctx *c, const double *y, double t, const vf_stepper_
   return history ? history(hctx, &row) : VF_OK;
 }
 
+double vf_dynamics_tail(const vf_shape *s, double fraction) {
+  const int N = s->n_harmonics;
+  double top = 0.0, all = 0.0;
+  const int first = (int)ceil((1.0 - fraction) * N);
+  for (int j = 1; j <= N; ++j) {
+    const double c = hypot(s->rho[j], s->z[j]);
+    if (c > all) all = c;
+    if (j >= first && j >= 1 && c > top) top = c;
+  }
+  return all > 0.0 ? top / all : 0.0;
+}
+
+/* New N from the tail rule, or the same N. */
+static int adapted_harmonics(const vf_shape *s, const vf_dynamics_options *o) {
+  const int N = s->n_harmonics;
+  if (!(o->tail_tol > 0.0)) return N;
+  const int nmax = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
+  const int nmin = o->min_harmonics > 0 ? o->min_harmonics : 8;
+  if (vf_dynamics_tail(s, 0.2) > o->tail_tol && N < nmax) {
+    int n = N + (N + 3) / 4;
+    return n > nmax ? nmax : n;
+  }
+  if (vf_dynamics_tail(s, 0.4) < 0.01 * o->tail_tol && N > nmin) {
+    int n = N - N / 5;
+    return n < nmin ? nmin : n;
+  }
+  return N;
+}
+
 int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate, double *t,
                     double t_end, double every, const vf_dynamics_options *o,
                     vf_history_fn history, void *hctx, vf_dynamics_report *report) {
   if (!velocity || !shape || !t || !o || !isfinite(rate) || !isfinite(t_end) || t_end < *t ||
       !(every >= 0.0))
     return VF_EINVAL;
-  run_ctx c;
-  int st = ctx_init(&c, velocity, vctx, shape, rate, o);
+  vf_dynamics_options opt = *o;
   vf_dynamics_report rep;
   memset(&rep, 0, sizeof rep);
-  double *y = NULL;
-  if (st) goto done;
-  y = malloc((size_t)c.n * sizeof *y);
-  if (!y) {
-    st = VF_ENOMEM;
-    goto done;
-  }
-  vf_dynamics_pack(shape, y);
-  memcpy(c.last_good, y, (size_t)c.n * sizeof *y);
-  c.t_last_good = *t;
-  vf_ode_system sys = {c.n, run_rhs, run_jacobian, run_observer, &c};
+  vf_shape current = *shape;
   double tt = *t;
+  int st = VF_OK;
   vf_stepper_stats stats;
   memset(&stats, 0, sizeof stats);
   long steps = 0, rejected = 0, rhs = 0, jac = 0;
-  while (tt < t_end) {
-    double target = t_end;
-    if (every > 0.0) {
-      const double k = floor(tt / every + 1e-9) + 1.0;
-      target = fmin(t_end, k * every);
+  run_ctx c;
+  int have_ctx = 0;
+  double *y = NULL;
+  while (1) {
+    /* (Re)build the context for the current N; the reference A, V stay fixed. */
+    st = ctx_init(&c, velocity, vctx, &current, rate, &opt);
+    have_ctx = 1;
+    if (st) break;
+    opt.reference_area = c.area0;
+    opt.reference_volume = c.volume0;
+    free(y);
+    y = malloc((size_t)c.n * sizeof *y);
+    if (!y) {
+      st = VF_ENOMEM;
+      break;
     }
-    st = vf_stepper_integrate(&sys, &o->stepper, &tt, target, y, &stats);
-    steps += stats.steps, rejected += stats.rejected;
-    rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
-    if (st) break;
-    rep.outputs++;
-    st = emit_history(&c, y, tt, &o->stepper, stats.h_last, history, hctx);
-    if (st) break;
+    vf_dynamics_pack(&current, y);
+    memcpy(c.last_good, y, (size_t)c.n * sizeof *y);
+    c.t_last_good = tt;
+    vf_ode_system sys = {c.n, run_rhs, run_jacobian, run_observer, &c};
+    int resized = 0;
+    while (tt < t_end) {
+      double target = t_end;
+      if (every > 0.0) {
+        const double k = floor(tt / every + 1e-9) + 1.0;
+        target = fmin(t_end, k * every);
+      }
+      st = vf_stepper_integrate(&sys, &opt.stepper, &tt, target, y, &stats);
+      steps += stats.steps, rejected += stats.rejected;
+      rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
+      if (st) break;
+      rep.outputs++;
+      st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
+      if (st) break;
+      vf_dynamics_unpack(y, &current);
+      const int nn = adapted_harmonics(&current, &opt);
+      if (nn != current.n_harmonics && tt < t_end) {
+        vf_shape_resample(&current, nn);
+        rep.resolution_changes++;
+        resized = 1;
+        break;
+      }
+    }
+    if (st) {
+      /* keep the last state that passed every check */
+      memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
+      tt = c.t_last_good;
+    }
+    vf_dynamics_unpack(y, &current);
+    if (!resized || st) break;
+    measure_drift(&c, y);
+    ctx_free(&c);
+    have_ctx = 0;
   }
-  if (st) {
-    /* keep the last state that passed every check */
-    memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
-    tt = c.t_last_good;
+  if (have_ctx) {
+    if (y && c.f0) {
+      measure_drift(&c, y);
+      rep.area_drift = c.area_drift;
+      rep.volume_drift = c.volume_drift;
+      rep.max_normal_velocity = c.info.max_normal_velocity;
+    }
+    ctx_free(&c);
   }
-  vf_dynamics_unpack(y, shape);
-  *t = tt;
-  measure_drift(&c, y);
   rep.stats = stats;
   rep.stats.steps = steps, rep.stats.rejected = rejected;
   rep.stats.rhs_evaluations = rhs, rep.stats.jacobian_evaluations = jac;
-  rep.area_drift = c.area_drift;
-  rep.volume_drift = c.volume_drift;
-  rep.max_normal_velocity = c.info.max_normal_velocity;
-done:
+  if (y) {
+    *shape = current;
+    *t = tt;
+  }
   free(y);
-  ctx_free(&c);
   if (report) *report = rep;
   return st;
 }
