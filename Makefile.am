@@ -9,7 +9,8 @@ libvesiflow_la_SOURCES = \
 	src/core/status.c \
 	src/core/shape.c \
 	src/core/grid.c \
-	src/core/geometry.c
+	src/core/geometry.c \
+	src/core/equilibrium.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -19,7 +20,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/status.h \
 	include/vesiflow/shape.h \
 	include/vesiflow/grid.h \
-	include/vesiflow/geometry.h
+	include/vesiflow/geometry.h \
+	include/vesiflow/equilibrium.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
