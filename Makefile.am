@@ -43,9 +43,14 @@ AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'
 
 check_PROGRAMS = \
 	tests/test_shape \
-	tests/test_geometry
-TESTS = $(check_PROGRAMS)
+	tests/test_geometry \
+	tests/test_equilibrium
+TESTS = tests/test_shape tests/test_geometry tests/test_equilibrium
+check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
+tests_test_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_bench_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_table_equilibria_LDADD = libvesiflow.la $(GSL_LIBS)
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format

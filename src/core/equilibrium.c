@@ -44,9 +44,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef EQ_TRACE
-#include <stdio.h>
-#endif
 
 static const char *const branch_names[] = {"prolate", "oblate", "stomatocyte"};
 
@@ -89,6 +86,7 @@ typedef struct problem {
   int *gk;        /* their cosine mode k */
   int nc;         /* constraints = 2 + ng */
   double stretch; /* gamma in psi = 1 - gamma cos^2(pi tau) */
+  double neck;    /* > 0: speed also proportional to sqrt(P^2 + neck^2) */
   double area0, volume0;
   int n; /* nodes */
   vf_grid grid;
@@ -126,6 +124,9 @@ static int problem_init(problem *pb, int n_harmonics, int symmetric, double stre
   pb->symmetric = symmetric;
   pb->n_harmonics = n_harmonics;
   pb->stretch = stretch;
+  /* Stomatocytes: nodes crowd into the neck (and, less usefully, the poles); at v = 0.6
+   * this needs N = 101 where constant speed needs N = 289 for the same tail. */
+  pb->neck = symmetric ? 0.0 : 0.08;
   pb->area0 = area0;
   pb->volume0 = volume0;
   pb->modes = symmetric ? (n_harmonics + 1) / 2 : n_harmonics;
@@ -212,6 +213,7 @@ typedef struct local_weights {
   double p;     /* pressure difference */
   double omega; /* gauge weight sum_k mu_k dc_k/dG_i */
   double gw;    /* 1/psi^2 */
+  double eps2;  /* > 0: G also divided by P^2 + eps2 (nodes crowd where the radius is small) */
 } local_weights;
 
 /* l = w [(H^2/2 + sigma) 2 pi P S + p pi P^2 Z_tau] + omega G,  G = gw S^2, in complex
@@ -221,8 +223,9 @@ static double complex local_density(const double complex *u, const local_weights
   const double complex s2 = p1 * p1 + z1 * z1, s = csqrt(s2);
   const double complex c1 = (z1 * p2 - p1 * z2) / (s2 * s), c2 = -z1 / (p0 * s);
   const double complex h = c1 + c2;
+  const double complex gdiv = lw->eps2 > 0.0 ? p0 * p0 + lw->eps2 : 1.0;
   return lw->w * ((0.5 * h * h + lw->sigma) * 2.0 * M_PI * p0 * s + lw->p * M_PI * p0 * p0 * z1) +
-         lw->omega * lw->gw * s2;
+         lw->omega * lw->gw * s2 / gdiv;
 }
 
 /* Exact gradient of the local density by the complex step (no subtractive cancellation). */
@@ -287,8 +290,10 @@ static int problem_eval(problem *pb, const double *x, const double *lambda, doub
     const double w = pb->grid.weight[i], s2 = u[1] * u[1] + u[2] * u[2], s = sqrt(s2);
     area += w * 2.0 * M_PI * u[0] * s;
     volume -= w * M_PI * u[0] * u[0] * u[2];
-    pb->gnode[i] = pb->gweight[i] * s2;
-    const local_weights lw = {w, sigma, pressure, pb->omega[i], pb->gweight[i]};
+    const double gdiv = pb->neck > 0.0 ? u[0] * u[0] + pb->neck * pb->neck : 1.0;
+    pb->gnode[i] = pb->gweight[i] * s2 / gdiv;
+    const local_weights lw = {
+        w, sigma, pressure, pb->omega[i], pb->gweight[i], pb->neck * pb->neck};
     double step[LOCAL];
     local_steps(u, step);
     local_gradient(u, step, &lw, pb->grad + (size_t)LOCAL * i);
@@ -333,13 +338,15 @@ static int problem_eval(problem *pb, const double *x, const double *lambda, doub
       const double a0 = w * 2.0 * M_PI * s, a1 = w * 2.0 * M_PI * u[0] * u[1] / s,
                    a2 = w * 2.0 * M_PI * u[0] * u[2] / s;
       const double v0 = -w * 2.0 * M_PI * u[0] * u[2], v2 = -w * M_PI * u[0] * u[0];
-      const double g1 = 2.0 * pb->gweight[i] * u[1], g2 = 2.0 * pb->gweight[i] * u[2];
+      const double gdiv = pb->neck > 0.0 ? u[0] * u[0] + pb->neck * pb->neck : 1.0;
+      const double g0 = pb->neck > 0.0 ? -2.0 * u[0] * pb->gnode[i] / gdiv : 0.0;
+      const double g1 = 2.0 * pb->gweight[i] * u[1] / gdiv, g2 = 2.0 * pb->gweight[i] * u[2] / gdiv;
       double *t = tmp + (size_t)i * m;
       for (int q = 0; q < m; ++q) {
         const double b0 = row[q], b1 = row[m + q], b2 = row[2 * m + q];
         jac[q] += a0 * b0 + a1 * b1 + a2 * b2;
         jac[m + q] += v0 * b0 + v2 * b2;
-        t[q] = g1 * b1 + g2 * b2;
+        t[q] = g0 * b0 + g1 * b1 + g2 * b2;
       }
     }
     (void)da;
@@ -457,12 +464,24 @@ static int newton_solve(problem *pb, double *x, double *lambda, int max_iteratio
   if (st) goto done;
   double r = kkt_norm(pb, F);
   rep->history[rep->history_length++] = r;
+  /* Levenberg-Marquardt shift nu (relative to the largest Hessian diagonal): zero near the
+   * solution (pure Newton); raised when the line search fails, which far from a minimum
+   * turns the step towards projected gradient descent on the Lagrangian. */
+  double nu = 0.0;
+  int fresh = 0;
   for (int it = 0; it < max_iterations; ++it) {
     if (r < target) break;
-    st = problem_eval(pb, x, lambda, F, jac, hess);
-    if (st) goto done;
+    if (!fresh) {
+      st = problem_eval(pb, x, lambda, F, jac, hess);
+      if (st) goto done;
+    }
+    fresh = 0;
+    double hmax = 0.0;
+    for (int p = 0; p < m; ++p) hmax = fmax(hmax, fabs(hess[(size_t)p * m + p]));
     for (int p = 0; p < m; ++p)
-      for (int q = 0; q < m; ++q) gsl_matrix_set(K, (size_t)p, (size_t)q, hess[(size_t)p * m + q]);
+      for (int q = 0; q < m; ++q)
+        gsl_matrix_set(K, (size_t)p, (size_t)q,
+                       hess[(size_t)p * m + q] + (p == q ? nu * hmax : 0.0));
     for (int k = 0; k < nc; ++k)
       for (int q = 0; q < m; ++q) {
         gsl_matrix_set(K, (size_t)(m + k), (size_t)q, jac[(size_t)k * m + q]);
@@ -510,7 +529,14 @@ static int newton_solve(problem *pb, double *x, double *lambda, int max_iteratio
       alpha *= 0.5;
     }
     rep->iterations = it + 1;
-    if (!accepted) break; /* no decrease: stop at the best point */
+    if (!accepted) {
+      /* No decrease: damp and retry from the same point, or stop at the best point. */
+      if (nu >= 1e2) break;
+      nu = nu > 0.0 ? 10.0 * nu : 1e-6;
+      fresh = 1;
+      continue;
+    }
+    nu = nu > 1e-6 ? 0.1 * nu : 0.0;
     const double r_old = r;
     memcpy(x, xt, (size_t)m * sizeof *x);
     memcpy(lambda, lt, (size_t)nc * sizeof *lambda);
@@ -689,10 +715,6 @@ static int solve_resolved(state *s, int branch, double tail_target, double kkt_t
     int st = solve_level(&trial, area0, volume0, stretch, opt->max_iterations, kkt_target, &lr);
     *iters += lr.iterations;
     *last = lr;
-#ifdef EQ_TRACE
-    fprintf(stderr, "level v=%.6f N=%d it=%d kkt=%.2e st=%d\n", s->v, trial.shape.n_harmonics,
-            lr.iterations, lr.kkt, st);
-#endif
     if (st == VF_ENOCONV) {
       *s = trial;
       return st;
@@ -728,7 +750,8 @@ static int start_shape(int branch, double v, state *s) {
   if (branch == VF_BRANCH_STOMATOCYTE) {
     /* A cup: inner sphere (radius R - d), rim (torus of radius d/2), outer sphere (radius R),
      * meeting at the polar angle phi_r from the bottom pole.  tau = 0 is the inner pole. */
-    const double R = 1.0, d = 0.35, phi = 2.35;
+    const double R = 1.0, d = 0.5, phi = 2.7; /* gives v = 0.613 */
+    const int nfit = 24;
     enum { M = 400 };
     double rho[M], z[M];
     const int m1 = 160, m2 = 80, m3 = M - m1 - m2;
@@ -749,7 +772,7 @@ static int start_shape(int branch, double v, state *s) {
       rho[m1 + m2 + k] = R * sin(a);
       z[m1 + m2 + k] = -R * cos(a);
     }
-    int st = vf_shape_fit_contour(&s->shape, rho, z, M, 40, 0);
+    int st = vf_shape_fit_contour(&s->shape, rho, z, M, nfit, 0);
     if (st) return st;
     vf_observables o;
     st = vf_observables_compute(&s->shape, 256, &o);
