@@ -894,7 +894,29 @@ int vf_equilibrium_solve(double v, int branch, const vf_equilibrium_options *opt
   s.v = v;
   st = solve_resolved(&s, branch, tail_target, 1e-14, &opt, &iters, &lr, &change);
   vf_equilibrium out;
-  int sf = finish(&s, branch, 0, &out);
+  int sf = st ? st : finish(&s, branch, 0, &out);
+  /* The tail criterion is a proxy; the fourth-order shape equation can still miss its limit
+   * by a small factor.  Then raise N by a fifth (at most three times) and re-solve. */
+  for (int more = 0; more < 3 && !sf && out.residual > opt.residual_limit &&
+                     s.shape.n_harmonics < opt.max_harmonics;
+       ++more) {
+    state up = s;
+    int n_up = s.shape.n_harmonics + s.shape.n_harmonics / 5 + 2;
+    if (n_up > opt.max_harmonics) n_up = opt.max_harmonics;
+    if (up.shape.symmetric && n_up % 2 == 0) --n_up;
+    if (n_up <= s.shape.n_harmonics || vf_shape_resample(&up.shape, n_up)) break;
+    const double e_before = out.energy;
+    level_report lr_up;
+    double change_up;
+    int su = solve_resolved(&up, branch, tail_target, 1e-14, &opt, &iters, &lr_up, &change_up);
+    vf_equilibrium out_up;
+    if (su || finish(&up, branch, 0, &out_up)) break;
+    s = up;
+    out = out_up;
+    lr = lr_up;
+    change = fabs(out.energy - e_before) / out.energy;
+  }
+  if (st == VF_ENOCONV) sf = finish(&s, branch, 0, &out);
   if (sf) return st ? st : sf;
   out.iterations = iters;
   out.final_iterations = lr.iterations;
