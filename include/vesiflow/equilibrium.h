@@ -37,7 +37,7 @@ int vf_branch_parse(const char *name, int *branch);
 
 typedef struct vf_equilibrium_options {
   double tolerance;      /* requested relative accuracy of the energy (default 1e-10) */
-  int max_harmonics;     /* upper limit of N (default VF_MAX_HARMONICS / 2, at most 340) */
+  int max_harmonics;     /* upper limit of N (default 340) */
   int max_iterations;    /* Newton iterations per resolution level (default 40) */
   double residual_limit; /* accept only if the normalised residual is below this (1e-8) */
 } vf_equilibrium_options;
@@ -71,10 +71,15 @@ int vf_equilibrium_options_default(vf_equilibrium_options *options);
 /* The equilibrium on `branch` at reduced volume v in (0, 1].  `start` (may be NULL) is a
  * previous equilibrium on the same branch to continue from; otherwise the branch is
  * followed from the sphere.  `options` may be NULL (defaults).
+ * Reach: prolates 0.15 <= v <= 1 (and somewhat below), oblates/discocytes down to the
+ * self-contact of the dimples at v ~ 0.51, stomatocytes for about 0.40 <= v <= 0.66; the
+ * stomatocytes' shape-equation residual stays near 1e-8..1e-6, so they need a relaxed
+ * residual_limit to be accepted.
  * Errors: VF_EINVAL (v outside (0, 1], unknown branch), VF_EDOMAIN (no shape on that branch
- * at v, e.g. stomatocytes near v = 1, or an oblate beyond self-contact), VF_ENOCONV (Newton
- * did not converge; `*result` then holds the best state reached, with its residual, and
- * is marked by residual > residual_limit).  On any other error `*result` is unchanged. */
+ * at v: stomatocytes above v = 0.7, an oblate beyond self-contact), VF_ENOCONV (Newton or the
+ * continuation did not converge, or the residual is above residual_limit; if a shape was
+ * reached at v, `*result` holds it with its residual).  On any other error `*result` is
+ * unchanged. */
 int vf_equilibrium_solve(double reduced_volume, int branch, const vf_equilibrium_options *options,
                          const vf_equilibrium *start, vf_equilibrium *result);
 

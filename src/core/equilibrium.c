@@ -896,7 +896,9 @@ int vf_equilibrium_solve(double v, int branch, const vf_equilibrium_options *opt
   vf_equilibrium out;
   int sf = st ? st : finish(&s, branch, 0, &out);
   /* The tail criterion is a proxy; the fourth-order shape equation can still miss its limit
-   * by a small factor.  Then raise N by a fifth (at most three times) and re-solve. */
+   * by a small factor.  Then raise N by a fifth (at most three times) and re-solve, keeping the
+   * best; round-off in the fourth derivatives grows with N, so stop as soon as the residual no
+   * longer falls. */
   for (int more = 0; more < 3 && !sf && out.residual > opt.residual_limit &&
                      s.shape.n_harmonics < opt.max_harmonics;
        ++more) {
@@ -911,6 +913,7 @@ int vf_equilibrium_solve(double v, int branch, const vf_equilibrium_options *opt
     int su = solve_resolved(&up, branch, tail_target, 1e-14, &opt, &iters, &lr_up, &change_up);
     vf_equilibrium out_up;
     if (su || finish(&up, branch, 0, &out_up)) break;
+    if (!(out_up.residual < out.residual)) break;
     s = up;
     out = out_up;
     lr = lr_up;
