@@ -741,7 +741,7 @@ static int solve_resolved(state *s, int branch, double tail_target, double kkt_t
 }
 
 /* Coarse solve used during continuation. */
-#define CONTINUATION_TAIL 1e-7
+#define CONTINUATION_TAIL 1e-6
 #define CONTINUATION_KKT 1e-9
 
 static int start_shape(int branch, double v, state *s) {
