@@ -8,7 +8,9 @@
  * with G = S^2 / psi(tau)^2, S = |R_tau| and psi = 1 - gamma cos^2(pi tau) a prescribed
  * relative speed.  G = const is the reparametrisation with arc length per unit tau
  * proportional to psi: gamma = 0 is constant speed, gamma > 0 crowds the nodes towards the
- * poles (the bulbous ends of long prolates).  G is even in tau, so its cosine coefficients
+ * poles (the bulbous ends of long prolates).  For stomatocytes (general space) G is also
+ * divided by P^2 + eps^2, eps = 0.08 a: the speed is proportional to sqrt(P^2 + eps^2), so
+ * nodes crowd into the neck (and the poles).  G is even in tau, so its cosine coefficients
  * from the nodes (DCT-II) are the natural constraints; the gauge set is k = 1..N (general)
  * or k = 2, 4, .., N+1 (symmetric: G is then even about tau = 1/2), one constraint per
  * harmonic, which at the sphere is triangular and of full rank in the tangential
@@ -25,11 +27,14 @@
  * ~1e-10, so Newton converges quadratically down to that level).  The bending force of
  * geometry.c is not used in the solve; it gives the independent check of the returned
  * shape: the residual of the shape equation f_n - sigma H + p = 0 at the nodes.
- * Newton's method on (x, sigma, p, mu) with a backtracking line search on the KKT residual.
+ * Newton's method on (x, sigma, p, mu) with a backtracking line search on the KKT residual
+ * and a Levenberg-Marquardt shift of the Hessian when the line search fails.
  *
  * Resolution: after a solve at N the geometric decay rate of the coefficient envelope
  * predicts the N at which the tail falls below the target; the shape is resampled and
- * re-solved until the tail criterion holds at the current N.  Continuation in v from the
+ * re-solved until the tail criterion holds at the current N (tail < min(1e-3 tol, 1e-13));
+ * if the nodal residual still misses its limit, N is raised by a fifth up to three times.
+ * Continuation in v from the
  * sphere (or from the caller's start) uses a secant predictor and an adaptive step. */
 #include "vesiflow/equilibrium.h"
 #include "vesiflow/geometry.h"
