@@ -39,7 +39,8 @@ typedef struct vf_equilibrium_options {
   double tolerance;      /* requested relative accuracy of the energy (default 1e-10) */
   int max_harmonics;     /* upper limit of N (default 340) */
   int max_iterations;    /* Newton iterations per resolution level (default 40) */
-  double residual_limit; /* accept only if the normalised residual is below this (1e-8) */
+  double residual_limit; /* accept only if the normalised residual is below this; 0 (the
+                          * default): 100 tolerance, i.e. 1e-8 at the default tolerance */
 } vf_equilibrium_options;
 
 #define VF_EQUILIBRIUM_HISTORY 64
@@ -65,7 +66,7 @@ typedef struct vf_equilibrium {
   double history[VF_EQUILIBRIUM_HISTORY];
 } vf_equilibrium;
 
-/* Defaults: tolerance 1e-10, max_harmonics 340, max_iterations 40, residual_limit 1e-8. */
+/* Defaults: tolerance 1e-10, max_harmonics 340, max_iterations 40, residual_limit 0 (auto). */
 int vf_equilibrium_options_default(vf_equilibrium_options *options);
 
 /* The equilibrium on `branch` at reduced volume v in (0, 1].  `start` (may be NULL) is a

@@ -72,7 +72,7 @@ int vf_equilibrium_options_default(vf_equilibrium_options *o) {
   o->tolerance = 1e-10;
   o->max_harmonics = 340;
   o->max_iterations = 40;
-  o->residual_limit = 1e-8;
+  o->residual_limit = 0.0; /* automatic: 100 tolerance */
   return VF_OK;
 }
 
@@ -893,7 +893,8 @@ int vf_equilibrium_solve(double v, int branch, const vf_equilibrium_options *opt
   /* Final resolution: tail well below the energy tolerance (the energy error of the
    * truncated minimiser is quadratic in the omitted coefficients) and below what the
    * fourth-order shape equation needs for its residual. */
-  const double tail_target = fmin(1e-3 * opt.tolerance, 1e-13);
+  const double tail_target = fmax(1e-3 * opt.tolerance, 1e-15);
+  if (!(opt.residual_limit > 0.0)) opt.residual_limit = 100.0 * opt.tolerance;
   level_report lr;
   double change;
   s.v = v;
