@@ -49,6 +49,25 @@ int main(void) {
     int st = vf_equilibrium_solve(vs[k], VF_BRANCH_PROLATE, NULL, NULL, &r);
     row("equilibrium prolate", "cold", vs[k], st, &r, now() - t0);
   }
+  /* Work-precision: the same scenes at looser energy tolerances (cold). */
+  for (int k = 0; k < 4; ++k)
+    for (double tol = 1e-4; tol > 1e-9; tol *= 1e-2) {
+      vf_equilibrium_options o;
+      vf_equilibrium_options_default(&o);
+      o.tolerance = tol;
+      vf_equilibrium r;
+      const double t0 = now();
+      int st = vf_equilibrium_solve(vs[k], VF_BRANCH_PROLATE, &o, NULL, &r);
+      const double dt = now() - t0;
+      if (st) {
+        printf("equilibrium prolate\tv=%g cold tol=%g\tfailed: %s\t-\t%.3f\n", vs[k], tol,
+               vf_status_string(st), dt);
+        continue;
+      }
+      printf("equilibrium prolate\tv=%g cold tol=%g N=%d iterations=%d\te=%.15g\t"
+             "residual=%.2e\t%.3f\n",
+             vs[k], tol, r.n_harmonics, r.iterations, r.e, r.residual, dt);
+    }
   vf_equilibrium prev;
   int have = 0;
   for (int k = 0; k < 4; ++k) {

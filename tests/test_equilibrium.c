@@ -212,6 +212,19 @@ static void test_paper_elongations(void) {
          "aspect L/R = 13.574915 -> v = %.10g (0.4 gives 13.574915)", r.reduced_volume);
 }
 
+/* A looser tolerance uses fewer harmonics and still meets it. */
+static void test_tolerance(void) {
+  vf_equilibrium ref, loose;
+  vf_equilibrium_options o;
+  vf_equilibrium_options_default(&o);
+  o.tolerance = 1e-6;
+  int st = solve(0.4, VF_BRANCH_PROLATE, &ref);
+  int sl = vf_equilibrium_solve(0.4, VF_BRANCH_PROLATE, &o, NULL, &loose);
+  tap_ok(st == VF_OK && sl == VF_OK && loose.n_harmonics < ref.n_harmonics,
+         "v=0.4: tolerance 1e-6 uses N=%d < N=%d at 1e-10", loose.n_harmonics, ref.n_harmonics);
+  TAP_CLOSE(loose.energy / ref.energy, 1.0, 1e-6, "v=0.4: energy at tolerance 1e-6");
+}
+
 int main(void) {
   gsl_set_error_handler_off();
   test_errors();
@@ -221,5 +234,6 @@ int main(void) {
   test_branch_energies();
   test_crossings();
   test_paper_elongations();
+  test_tolerance();
   return tap_done();
 }
