@@ -14,7 +14,8 @@ libvesiflow_la_SOURCES = \
 	src/core/continuation.c \
 	src/core/dynamics.c \
 	src/core/stationary.c \
-	src/core/spectrum.c
+	src/core/spectrum.c \
+	src/core/equilibrium.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -29,7 +30,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/continuation.h \
 	include/vesiflow/dynamics.h \
 	include/vesiflow/stationary.h \
-	include/vesiflow/spectrum.h
+	include/vesiflow/spectrum.h \
+	include/vesiflow/equilibrium.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -54,14 +56,19 @@ check_PROGRAMS = \
 	tests/test_geometry \
 	tests/test_stepper \
 	tests/test_continuation \
-	tests/test_dynamics
+	tests/test_dynamics \
+	tests/test_equilibrium
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
-	tests/test_dynamics
+	tests/test_dynamics tests/test_equilibrium
+check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_stepper_LDADD = libvesiflow.la
 tests_test_dynamics_LDADD = libvesiflow.la
 tests_test_continuation_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+tests_test_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_bench_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_table_equilibria_LDADD = libvesiflow.la $(GSL_LIBS)
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format
 

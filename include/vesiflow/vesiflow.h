@@ -10,4 +10,5 @@
 #include "vesiflow/dynamics.h"
 #include "vesiflow/stationary.h"
 #include "vesiflow/spectrum.h"
+#include "vesiflow/equilibrium.h"
 #endif
