@@ -11,7 +11,9 @@ libvesiflow_la_SOURCES = \
 	src/core/grid.c \
 	src/core/geometry.c \
 	src/core/elliptic_impl.h \
-	src/core/elliptic.c
+	src/core/elliptic.c \
+	src/core/kernel_impl.h \
+	src/core/kernel.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -22,7 +24,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/shape.h \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
-	include/vesiflow/elliptic.h
+	include/vesiflow/elliptic.h \
+	include/vesiflow/kernel.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -45,10 +48,12 @@ AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'
 check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry \
-	tests/test_elliptic
+	tests/test_elliptic \
+	tests/test_kernel
 TESTS = $(check_PROGRAMS)
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
+tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format

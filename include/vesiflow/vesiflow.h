@@ -6,4 +6,5 @@
 #include "vesiflow/grid.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/elliptic.h"
+#include "vesiflow/kernel.h"
 #endif
