@@ -13,7 +13,8 @@ libvesiflow_la_SOURCES = \
 	src/core/elliptic_impl.h \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
-	src/core/kernel.c
+	src/core/kernel.c \
+	src/core/quadrature.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -25,7 +26,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
 	include/vesiflow/elliptic.h \
-	include/vesiflow/kernel.h
+	include/vesiflow/kernel.h \
+	include/vesiflow/quadrature.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -49,10 +51,12 @@ check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry \
 	tests/test_elliptic \
-	tests/test_kernel
+	tests/test_kernel \
+	tests/test_stokes
 TESTS = $(check_PROGRAMS)
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
+tests_test_stokes_LDADD = libvesiflow.la
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 

@@ -7,4 +7,5 @@
 #include "vesiflow/geometry.h"
 #include "vesiflow/elliptic.h"
 #include "vesiflow/kernel.h"
+#include "vesiflow/quadrature.h"
 #endif

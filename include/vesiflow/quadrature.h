@@ -1,0 +1,76 @@
+/* vesiflow: singular quadrature on the meridian and the single-layer operator.
+ *
+ * The single layer (paper eq. surface_response, Pozrikidis 1992 section 2.4)
+ *     v(x_i) = (1 / (8 pi eta)) int S(x_i, x1) f(x1) dl(x1)
+ *            = (1 / (8 pi^2)) int_0^pi S(x_i, x1(theta)) q(theta) dtheta,
+ * q = f |R_tau| (dl = |R_tau| dtau, theta = pi tau), eta = 1, has a log
+ * singularity at the target, S ~ -ln(m1) ~ -2 ln|theta - theta_i|.
+ *
+ * The rule (panel product integration in theta, evaluated off the grid):
+ *  - The node values of q are interpolated by their band-limited series:
+ *    q_z (even in theta) by the cosine series k = 0..n-1, q_rho (odd) by the
+ *    sine series k = 1..n.  The geometry is the exact Fourier shape.  Both are
+ *    entire functions of theta, so off-grid evaluation is spectrally accurate.
+ *  - [0, pi] is split at theta_i into panels of Gauss-Legendre rules with q
+ *    points; the two panels touching theta_i have length d0 = min(theta_i / 2,
+ *    (pi - theta_i) / 2, rho_i / (2 |R_theta|), dmax) and the others grow geometrically
+ *    (ratio 2) away from theta_i up to dmax = 4 pi / n.  Every panel is at
+ *    least half its length away from the target, from its mirror images
+ *    -theta_i and 2 pi - theta_i (the same ring seen across the axis, where
+ *    the integrand is singular too) and from the complex singularities of the
+ *    ring kernel (at distance ~ rho_i / |R_theta| from theta_i), so the
+ *    Gauss rule converges geometrically on it (error ~ (2 + sqrt 3)^(-2q)).
+ *    On the touching panels m1 = r^2 / R+^2 <= 1/16, so the exact and the
+ *    truncated log splits coincide there and stay small in a complex
+ *    neighbourhood (a panel reaching the pole, where m1 = 1, would not).
+ *  - On the two touching panels, S = S_reg + S_log ln m1 with S_log, S_reg
+ *    analytic (kernel.h), ln m1 = 2 ln|theta - theta_i| + analytic, and the
+ *    log term is integrated by product integration: Legendre interpolation of
+ *    S_log q at the Gauss points and the exact moments
+ *        int_0^1 P_k(2u - 1) ln u du = -1 (k = 0), (-1)^(k+1) / (k (k + 1)).
+ *    This reduces to the plain Gauss rule for the full kernel plus the
+ *    correction 2 d S_log(theta_j) c_j with c_j = int_0^1 l_j(u) ln u du - w_j ln u_j.
+ * The error therefore falls geometrically with n (interpolation of q) down to
+ * the rule's floor near 1e-15, unlike the paper's local rule on a refined grid.
+ * Geometrically close but parametrically distant parts of a meridian (a
+ * narrow neck) are not treated specially: resolve them with n. */
+#ifndef VESIFLOW_QUADRATURE_H
+#define VESIFLOW_QUADRATURE_H
+
+#include "vesiflow/geometry.h"
+#include "vesiflow/grid.h"
+#include "vesiflow/shape.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VF_QUAD_POINTS 16
+
+typedef struct vf_quadrature {
+  int n;            /* grid nodes */
+  int q;            /* Gauss-Legendre points per panel */
+  double dmax;      /* longest panel in theta */
+  double *u, *w;    /* Gauss-Legendre nodes and weights on [0, 1] */
+  double *logc;     /* c_j = int_0^1 l_j(u) ln u du - w_j ln u_j */
+  double *cos_coef; /* n x n: node values -> cosine coefficients a_k, k = 0..n-1 */
+  double *sin_coef; /* n x n: node values -> sine coefficients b_k, k = 1..n (row k-1) */
+} vf_quadrature;
+
+/* Shape-independent tables for `grid` (read-only afterwards, shareable). */
+int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid);
+void vf_quadrature_free(vf_quadrature *quad);
+
+/* The single-layer matrix A (2n x 2n, row-major) on the nodes:
+ *     [v_rho; v_z] = A [f_rho; f_z],
+ * rows 0..n-1 v_rho at nodes, rows n..2n-1 v_z; columns likewise for the force
+ * density f (force per unit area exerted by the membrane on the fluid), with
+ * the 1/(8 pi eta) included (eta = 1).  `geometry` is vf_geometry_compute of
+ * `shape` on the grid.  Uses OpenMP over target nodes when available. */
+int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
+                           const vf_geometry *geometry, double *A);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
