@@ -14,7 +14,9 @@ libvesiflow_la_SOURCES = \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
 	src/core/kernel.c \
-	src/core/quadrature.c
+	src/core/quadrature.c \
+	src/core/tension.c \
+	src/core/velocity.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -27,7 +29,9 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/geometry.h \
 	include/vesiflow/elliptic.h \
 	include/vesiflow/kernel.h \
-	include/vesiflow/quadrature.h
+	include/vesiflow/quadrature.h \
+	include/vesiflow/tension.h \
+	include/vesiflow/velocity.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -52,10 +56,12 @@ check_PROGRAMS = \
 	tests/test_geometry \
 	tests/test_elliptic \
 	tests/test_kernel \
-	tests/test_stokes
+	tests/test_stokes \
+	tests/test_velocity
 TESTS = $(check_PROGRAMS)
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
+tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)

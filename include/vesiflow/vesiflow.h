@@ -8,4 +8,6 @@
 #include "vesiflow/elliptic.h"
 #include "vesiflow/kernel.h"
 #include "vesiflow/quadrature.h"
+#include "vesiflow/tension.h"
+#include "vesiflow/velocity.h"
 #endif

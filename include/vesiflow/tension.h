@@ -1,0 +1,43 @@
+/* vesiflow: membrane tension from inextensibility (paper eq. sigma_system).
+ *
+ * sigma(tau) = sum_{k=0..Ns} sigma_k cos(pi k tau) is chosen to minimise the
+ * L2 norm over tau of the surface divergence of the total membrane velocity,
+ *     div_s v = (P_tau d_tau v_rho + Z_tau d_tau v_z) / |R_tau|^2 + v_rho / P
+ * (paper appendix A, eq. surface_div_v), with v = v_ext + SL[f_kappa + f_sigma],
+ * v_ext = rate (-rho/2, z) and f_sigma = grad_s sigma - n sigma H.  The
+ * residual is sampled at the n nodes (uniform in tau, so the sum is the
+ * midpoint rule for the integral) and the least-squares problem is solved by
+ * SVD (never by normal equations).
+ *
+ * Gauge: on a sphere a constant tension makes no flow (the single layer of the
+ * normal vanishes), so the problem has a null direction.  Singular values below
+ * VF_TENSION_RTOL * s_max are dropped, which gives the minimum-norm coefficient
+ * vector: on a sphere sigma_0 = 0 (the tension is then defined up to this
+ * constant, which is physically the unknown pressure jump).  The condition
+ * number s_max / s_min of the full problem is reported. */
+#ifndef VESIFLOW_TENSION_H
+#define VESIFLOW_TENSION_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VF_TENSION_RTOL 1e-10
+
+typedef struct vf_tension_info {
+  int n_modes;     /* Ns + 1 */
+  int rank;        /* singular values kept */
+  double cond;     /* s_max / s_min of the least-squares matrix (inf if s_min = 0) */
+  double residual; /* rms over the nodes of div_s v after the solve */
+} vf_tension_info;
+
+/* Solve min || G x - b ||_2 for an m x k row-major G (m >= k) by SVD with the
+ * truncation above; x has k entries.  Fails with VF_ESINGULAR if every
+ * singular value vanishes. */
+int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
+                   vf_tension_info *info);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,89 @@
+/* vesiflow: one velocity evaluation (DESIGN.md section 2, paper 1.1.3-1.2.4).
+ *
+ * Given a shape and a strain rate: the bending force f_kappa n, the tension
+ * (tension.h), the membrane velocity v = v_ext + SL[f_kappa n + f_sigma] at the
+ * nodes (quadrature.h; v_ext = rate (-rho/2, z), eta = kappa = 1), the normal
+ * velocity v.n, and the rates of the Fourier coefficients.
+ *
+ * Tangential gauge (paper 2.2.1): the shape moves with dR/dt = (v.n) n + u e_tau,
+ * where the tangential velocity u (u = 0 at the poles) is chosen so that the
+ * relative speed |R_tau| / L of the parametrisation (L the meridian length) is
+ * frozen: d/dt ln|R_tau| = c1 v_n + du/ds must equal d/dt ln L for every tau,
+ *     du/ds = <c1 v_n> - c1 v_n,   <c1 v_n> = (1/L) int c1 v_n ds.
+ * The node distribution in arc length therefore stays what it was (uniform in
+ * arc length for contour-fitted shapes, graded if the initial shape was), instead
+ * of being advected by the membrane flow, which piles nodes up at the poles of
+ * elongating shapes.  The rates are the least-squares (here: discrete
+ * orthogonal) projection of dR/dt at the nodes onto the sine/cosine basis:
+ *     dP_j/dt = (1/n) sum_i (dR/dt)_rho,i sin(pi j tau_i),
+ *     dZ_j/dt = (1/n) sum_i (dR/dt)_z,i cos(pi j tau_i),  dZ_0/dt = (1/n) sum_i (dR/dt)_z,i.
+ *
+ * A workspace holds the grid, the shape-independent quadrature tables and the
+ * last shape's geometry and single-layer matrix (reused if the same shape comes
+ * again, e.g. at another strain rate).  A workspace is used by one thread at a
+ * time; separate workspaces share nothing. */
+#ifndef VESIFLOW_VELOCITY_H
+#define VESIFLOW_VELOCITY_H
+
+#include "vesiflow/geometry.h"
+#include "vesiflow/grid.h"
+#include "vesiflow/quadrature.h"
+#include "vesiflow/shape.h"
+#include "vesiflow/tension.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct vf_velocity_workspace {
+  int n;       /* nodes */
+  int n_sigma; /* Ns: tension modes k = 0..Ns */
+  vf_grid grid;
+  vf_quadrature quad;
+  double *d_even; /* n x n: node values of an even field -> d/dtau at nodes */
+  double *d_odd;  /* n x n: the same for an odd field (sine series) */
+  /* cache of the last shape */
+  int have_shape;
+  vf_shape shape;
+  vf_geometry geo;
+  double *A;       /* 2n x 2n single-layer matrix of `shape` */
+  double *scratch; /* per-call scratch */
+} vf_velocity_workspace;
+
+typedef struct vf_velocity_result {
+  int n, n_sigma;
+  double *v_rho, *v_z; /* membrane velocity at the nodes */
+  double *v_n;         /* v . n */
+  double *u_t;         /* tangential gauge velocity of the nodes */
+  double *sigma;       /* tension at the nodes */
+  double *sigma_coef;  /* sigma_k, k = 0..Ns */
+  double sigma0;       /* tension where the meridian crosses the mid-plane between the poles */
+  double max_vn;       /* max |v.n| over the nodes */
+  double div_rms;      /* rms of div_s v over the nodes (inextensibility residual) */
+  vf_tension_info tension;
+  vf_shape rate; /* d(coefficients)/dt: rate.rho[j] = dP_j/dt, rate.z[j] = dZ_j/dt */
+} vf_velocity_result;
+
+/* A workspace for n nodes (8 <= n <= VF_MAX_NODES) and tension modes
+ * k = 0..n_sigma (n_sigma = 0 picks n - 1; n_sigma < n).  With n_sigma = n - 1
+ * the tension has as many modes as the node fields and the least-squares
+ * problem is square (collocation of div_s v = 0); its condition number stays
+ * near 10 n (measured: 620 at n = 64, 1340 at n = 128 for a v = 0.6 spheroid),
+ * while n_sigma = n/2 leaves an inextensibility residual of O(1) on shapes with
+ * sharp tips (the tension varies there on the node scale). */
+int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma);
+void vf_velocity_workspace_free(vf_velocity_workspace *ws);
+
+int vf_velocity_result_alloc(vf_velocity_result *res, int n, int n_sigma);
+void vf_velocity_result_free(vf_velocity_result *res);
+
+/* The membrane velocity of `shape` in extensional flow of strain `rate`.
+ * `result` must be allocated for the workspace's n and n_sigma.  Fails with the
+ * geometry's status for invalid shapes, VF_EINVAL if N >= n. */
+int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
+                         vf_velocity_result *result);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
