@@ -59,6 +59,12 @@ check_PROGRAMS = \
 	tests/test_stokes \
 	tests/test_velocity
 TESTS = $(check_PROGRAMS)
+# Benchmarks: built with the tests, not run by make check.
+EXTRA_PROGRAMS = tests/bench_stokes
+tests_bench_stokes_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+bench: tests/bench_stokes$(EXEEXT)
+	./tests/bench_stokes$(EXEEXT)
+.PHONY: bench
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la

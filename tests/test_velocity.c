@@ -64,7 +64,7 @@ int main(void) {
   tap_ok(smax - smin > 0.1, "with a non-uniform tension: range %.6g (sigma_2 = %.6g)", smax - smin,
          r.sigma_coef[2]);
   tap_ok(r.tension.rank == r.tension.n_modes - 1 && fabs(r.sigma_coef[0]) < 1e-12,
-         "sphere: constant tension is the null direction, min-norm gauge sigma_0 = 0 (rank %d of "
+         "sphere: constant tension is the null direction, gauge sigma_0 = 0 (rank %d of "
          "%d, cond %.3g)",
          r.tension.rank, r.tension.n_modes, r.tension.cond);
   tap_ok(r.div_rms < 1e-12, "sphere: inextensibility residual %.3g", r.div_rms);

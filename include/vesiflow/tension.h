@@ -7,14 +7,16 @@
  * v_ext = rate (-rho/2, z) and f_sigma = grad_s sigma - n sigma H.  The
  * residual is sampled at the n nodes (uniform in tau, so the sum is the
  * midpoint rule for the integral) and the least-squares problem is solved by
- * SVD (never by normal equations).
+ * Householder QR with column pivoting (never by normal equations).
  *
  * Gauge: on a sphere a constant tension makes no flow (the single layer of the
- * normal vanishes), so the problem has a null direction.  Singular values below
- * VF_TENSION_RTOL * s_max are dropped, which gives the minimum-norm coefficient
- * vector: on a sphere sigma_0 = 0 (the tension is then defined up to this
- * constant, which is physically the unknown pressure jump).  The condition
- * number s_max / s_min of the full problem is reported. */
+ * normal vanishes), so the problem has a null direction.  Columns whose pivoted
+ * R diagonal falls below VF_TENSION_RTOL |R_00| are dropped and their
+ * coefficients set to zero (the basic least-squares solution).  On a sphere the
+ * constant-tension column is numerically zero, is pivoted last and dropped, so
+ * sigma_0 = 0: the tension is then defined up to this constant, which is
+ * physically the undetermined pressure jump.  The reported condition number is
+ * GSL's 1-norm estimate 1/rcond of R (infinite when R is singular). */
 #ifndef VESIFLOW_TENSION_H
 #define VESIFLOW_TENSION_H
 
@@ -26,14 +28,13 @@ extern "C" {
 
 typedef struct vf_tension_info {
   int n_modes;     /* Ns + 1 */
-  int rank;        /* singular values kept */
-  double cond;     /* s_max / s_min of the least-squares matrix (inf if s_min = 0) */
+  int rank;        /* columns kept */
+  double cond;     /* 1-norm condition estimate of the pivoted R (inf if singular) */
   double residual; /* rms over the nodes of div_s v after the solve */
 } vf_tension_info;
 
-/* Solve min || G x - b ||_2 for an m x k row-major G (m >= k) by SVD with the
- * truncation above; x has k entries.  Fails with VF_ESINGULAR if every
- * singular value vanishes. */
+/* Solve min || G x - b ||_2 for an m x k row-major G (m >= k) by pivoted QR
+ * with the truncation above; x has k entries.  Fails with VF_ESINGULAR if G = 0. */
 int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
                    vf_tension_info *info);
 

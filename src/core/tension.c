@@ -1,9 +1,10 @@
-/* vesiflow: least-squares tension solve by SVD (see tension.h). */
+/* vesiflow: least-squares tension solve by rank-revealing QR (see tension.h). */
 #include "vesiflow/tension.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_linalg.h>
+#include <gsl/gsl_permute_vector.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,72 +12,78 @@
 int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
                    vf_tension_info *info) {
   if (!G || !b || !x || k < 1 || m < k) return VF_EINVAL;
-  gsl_matrix *U = gsl_matrix_alloc((size_t)m, (size_t)k);
-  gsl_matrix *V = gsl_matrix_alloc((size_t)k, (size_t)k);
-  gsl_vector *s = gsl_vector_alloc((size_t)k);
-  gsl_vector *w = gsl_vector_alloc((size_t)k);
-  int st = VF_OK;
-  if (!U || !V || !s || !w) {
+  gsl_matrix *QR = gsl_matrix_alloc((size_t)m, (size_t)k);
+  gsl_vector *tau = gsl_vector_alloc((size_t)k);
+  gsl_vector *norm = gsl_vector_alloc((size_t)k);
+  gsl_vector *work = gsl_vector_alloc(3 * (size_t)k);
+  gsl_vector *qb = gsl_vector_alloc((size_t)m);
+  gsl_vector *y = gsl_vector_alloc((size_t)k);
+  gsl_permutation *p = gsl_permutation_alloc((size_t)k);
+  int st = VF_OK, signum;
+  if (!QR || !tau || !norm || !work || !qb || !y || !p) {
     st = VF_ENOMEM;
     goto done;
   }
-  for (int i = 0; i < m; ++i)
+  for (int i = 0; i < m; ++i) {
+    if (!isfinite(b[i])) {
+      st = VF_ENONFINITE;
+      goto done;
+    }
+    gsl_vector_set(qb, (size_t)i, b[i]);
     for (int j = 0; j < k; ++j) {
       const double g = G[(size_t)i * k + j];
       if (!isfinite(g)) {
         st = VF_ENONFINITE;
         goto done;
       }
-      gsl_matrix_set(U, (size_t)i, (size_t)j, g);
+      gsl_matrix_set(QR, (size_t)i, (size_t)j, g);
     }
-  /* One-sided Jacobi: accurate small singular values, which the gauge needs. */
-  if (gsl_linalg_SV_decomp_jacobi(U, V, s) != GSL_SUCCESS) {
+  }
+  /* G P = Q R with |R_00| >= |R_11| >= ... (Businger-Golub column pivoting) */
+  if (gsl_linalg_QRPT_decomp(QR, tau, p, &signum, norm) != GSL_SUCCESS) {
     st = VF_ENOCONV;
     goto done;
   }
-  double smax = 0.0, smin = INFINITY;
-  for (int j = 0; j < k; ++j) {
-    smax = fmax(smax, gsl_vector_get(s, (size_t)j));
-    smin = fmin(smin, gsl_vector_get(s, (size_t)j));
-  }
-  if (!(smax > 0.0)) {
+  const double r00 = fabs(gsl_matrix_get(QR, 0, 0));
+  if (!(r00 > 0.0)) {
     st = VF_ESINGULAR;
     goto done;
   }
-  /* x = sum_{s_j > tol} v_j (u_j . b) / s_j */
   int rank = 0;
-  for (int j = 0; j < k; ++j) {
-    const double sj = gsl_vector_get(s, (size_t)j);
-    double c = 0.0;
-    if (sj > VF_TENSION_RTOL * smax) {
-      for (int i = 0; i < m; ++i) c += gsl_matrix_get(U, (size_t)i, (size_t)j) * b[i];
-      c /= sj;
-      ++rank;
-    }
-    gsl_vector_set(w, (size_t)j, c);
+  while (rank < k && fabs(gsl_matrix_get(QR, (size_t)rank, (size_t)rank)) > VF_TENSION_RTOL * r00)
+    ++rank;
+  double rcond = 0.0;
+  if (gsl_linalg_QRPT_rcond(QR, &rcond, work) != GSL_SUCCESS) rcond = 0.0;
+  /* y = [R11^{-1} (Q^T b)_1; 0], x = P y */
+  gsl_linalg_QR_QTvec(QR, tau, qb);
+  for (int i = rank - 1; i >= 0; --i) {
+    double s = gsl_vector_get(qb, (size_t)i);
+    for (int j = i + 1; j < rank; ++j)
+      s -= gsl_matrix_get(QR, (size_t)i, (size_t)j) * gsl_vector_get(y, (size_t)j);
+    gsl_vector_set(y, (size_t)i, s / gsl_matrix_get(QR, (size_t)i, (size_t)i));
   }
+  for (int i = rank; i < k; ++i) gsl_vector_set(y, (size_t)i, 0.0);
+  gsl_permute_vector_inverse(p, y);
   double res2 = 0.0;
-  for (int j = 0; j < k; ++j) {
-    double a = 0.0;
-    for (int l = 0; l < k; ++l)
-      a += gsl_matrix_get(V, (size_t)j, (size_t)l) * gsl_vector_get(w, (size_t)l);
-    x[j] = a;
-  }
   for (int i = 0; i < m; ++i) {
     double r = -b[i];
-    for (int j = 0; j < k; ++j) r += G[(size_t)i * k + j] * x[j];
+    for (int j = 0; j < k; ++j) r += G[(size_t)i * k + j] * gsl_vector_get(y, (size_t)j);
     res2 += r * r;
   }
+  for (int j = 0; j < k; ++j) x[j] = gsl_vector_get(y, (size_t)j);
   if (info) {
     info->n_modes = k;
     info->rank = rank;
-    info->cond = smin > 0.0 ? smax / smin : INFINITY;
+    info->cond = rcond > 0.0 ? 1.0 / rcond : INFINITY;
     info->residual = sqrt(res2 / m);
   }
 done:
-  gsl_matrix_free(U);
-  gsl_matrix_free(V);
-  gsl_vector_free(s);
-  gsl_vector_free(w);
+  gsl_matrix_free(QR);
+  gsl_vector_free(tau);
+  gsl_vector_free(norm);
+  gsl_vector_free(work);
+  gsl_vector_free(qb);
+  gsl_vector_free(y);
+  gsl_permutation_free(p);
   return st;
 }
