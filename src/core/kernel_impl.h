@@ -114,8 +114,10 @@ static inline void vf__ring_stokeslet(const vf__ring_geom *g, double S[4]) {
   /* Far forms: free of 1/rho, and of cancellation when m -> 0. */
   double F11, F31;
   if (g->m < 0.5) {
-    F11 = vf__horner(f11_coef, VF_F_TERMS, g->m);
-    F31 = vf__horner(f31_coef, VF_F_TERMS, g->m);
+    /* terms needed for 1e-17: the coefficients are O(0.1) and decay slowly */
+    const int nt = g->m < 0.1 ? 18 : g->m < 0.3 ? 34 : VF_F_TERMS;
+    F11 = vf__horner(f11_coef, nt, g->m);
+    F31 = vf__horner(f31_coef, nt, g->m);
   } else {
     vf__f_direct(g->m, g->m1, K, E, &F11, &F31);
   }

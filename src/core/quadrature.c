@@ -152,14 +152,16 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
     double start = 0.0;
     for (int p = 0; p < np; ++p) {
       const double d = ends[p] - start;
+      double th[VF_QUAD_POINTS], wS[4][VF_QUAD_POINTS];
+      double cq[VF_QUAD_POINTS], sq[VF_QUAD_POINTS], c1[VF_QUAD_POINTS], s1[VF_QUAD_POINTS];
       for (int j = 0; j < q; ++j) {
         const double dist = start + d * quad->u[j];
-        const double th = th_i + sgn * dist;
-        double S[4], wS[4];
+        th[j] = th_i + sgn * dist;
+        double S[4];
         vf__ring_geom g;
         if (p == 0) {
           double dr, dz;
-          shape_diff(sh, th, th_i, &dr, &dz);
+          shape_diff(sh, th[j], th_i, &dr, &dz);
           const double rho1 = rho_i + dr;
           g.s = rho1;
           g.s0 = rho_i;
@@ -174,29 +176,44 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
           vf__ring_stokeslet(&g, S);
           ring_log(&g, L);
           for (int k = 0; k < 4; ++k)
-            wS[k] = pref * (d * quad->w[j] * S[k] + 2.0 * d * quad->logc[j] * L[k]);
+            wS[k][j] = pref * (d * quad->w[j] * S[k] + 2.0 * d * quad->logc[j] * L[k]);
         } else {
           double rho1, z1;
-          shape_at(sh, th, &rho1, &z1);
+          shape_at(sh, th[j], &rho1, &z1);
           vf__ring_geom_set(&g, rho_i, z_i, rho1, z1);
           vf__ring_stokeslet(&g, S);
-          for (int k = 0; k < 4; ++k) wS[k] = pref * d * quad->w[j] * S[k];
+          for (int k = 0; k < 4; ++k) wS[k][j] = pref * d * quad->w[j] * S[k];
         }
-        /* accumulate against the interpolation bases */
-        const double c1 = cos(th), s1 = sin(th);
-        double c = 1.0, s = 0.0;
-        Mrz[0] += wS[1];
-        Mzz[0] += wS[3];
-        for (int k = 1; k <= n; ++k) {
-          const double cn = c * c1 - s * s1;
-          s = s * c1 + c * s1;
-          c = cn;
-          Mrr[k - 1] += wS[0] * s;
-          Mzr[k - 1] += wS[2] * s;
-          if (k < n) {
-            Mrz[k] += wS[1] * c;
-            Mzz[k] += wS[3] * c;
-          }
+        c1[j] = cos(th[j]);
+        s1[j] = sin(th[j]);
+        cq[j] = 1.0;
+        sq[j] = 0.0;
+      }
+      /* accumulate against the interpolation bases; the rotation recurrence
+       * runs across the panel's points so that it vectorises */
+      double a1 = 0.0, a3 = 0.0;
+      for (int j = 0; j < q; ++j) a1 += wS[1][j], a3 += wS[3][j];
+      Mrz[0] += a1;
+      Mzz[0] += a3;
+      for (int k = 1; k <= n; ++k) {
+        double b0 = 0.0, b1 = 0.0, b2 = 0.0, b3 = 0.0;
+#ifdef _OPENMP
+#pragma omp simd reduction(+ : b0, b1, b2, b3)
+#endif
+        for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+          const double cn = cq[j] * c1[j] - sq[j] * s1[j];
+          sq[j] = sq[j] * c1[j] + cq[j] * s1[j];
+          cq[j] = cn;
+          b0 += wS[0][j] * sq[j];
+          b2 += wS[2][j] * sq[j];
+          b1 += wS[1][j] * cq[j];
+          b3 += wS[3][j] * cq[j];
+        }
+        Mrr[k - 1] += b0;
+        Mzr[k - 1] += b2;
+        if (k < n) {
+          Mrz[k] += b1;
+          Mzz[k] += b3;
         }
       }
       start = ends[p];
