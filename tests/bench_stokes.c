@@ -2,6 +2,8 @@
  *   scene  settings  result  error  seconds
  * for complete elliptic pairs K,E (ours vs GSL), the single-layer assembly and
  * one velocity evaluation at n = 32, 64, 128 against an n = 256 reference.
+ * The error is max_j |d(coef_j)/dt - ref| / max_j |ref| combined (max) with the
+ * relative error of sigma0.
  * Usage: bench_stokes [repeats-scale]   (OMP_NUM_THREADS selects the threads) */
 #include "vesiflow/vesiflow.h"
 
@@ -89,6 +91,7 @@ static void bench_velocity(const char *scene, const vf_shape *shape, double rate
     vf_velocity_result_alloc(&r, n, 0);
     vf_velocity_evaluate(&ws, shape, rate, &r);
     const double err = rate_error(&r, &ref, shape->n_harmonics);
+    const double sigma0 = r.sigma0, maxvn = r.max_vn, cond = r.tension.cond;
     const int reps = (int)(scale * (n <= 64 ? 40 : 10)) + 1;
     double t0 = now();
     for (int q = 0; q < reps; ++q) {
@@ -101,7 +104,7 @@ static void bench_velocity(const char *scene, const vf_shape *shape, double rate
     const double t_same = (now() - t0) / reps;
     printf("%s\tn=%d N=%d rate=%g velocity (new shape)\tsigma0=%.12g max|vn|=%.6g "
            "cond=%.3g\t%.3g\t%.4g\n",
-           scene, n, shape->n_harmonics, rate, r.sigma0, r.max_vn, r.tension.cond, err, t_new);
+           scene, n, shape->n_harmonics, rate, sigma0, maxvn, cond, err, t_new);
     printf("%s\tn=%d velocity (cached shape, new rate)\t-\t-\t%.4g\n", scene, n, t_same);
     vf_velocity_result_free(&r);
     vf_velocity_workspace_free(&ws);
