@@ -145,6 +145,30 @@ int main(void) {
     vf_velocity_result_free(&r);
   }
 
+  /* 3b. The symmetric-subspace evaluation agrees with the general one. */
+  {
+    vf_shape gen = pro;
+    gen.symmetric = 0;
+    vf_velocity_result rs, rg;
+    eval(&pro, 48, 1.5, &rs);
+    eval(&gen, 48, 1.5, &rg);
+    double e = 0.0, odd = 0.0, sc = 0.0;
+    for (int j = 0; j <= pro.n_harmonics; ++j) {
+      sc = fmax(sc, fabs(rg.rate.rho[j]) + fabs(rg.rate.z[j]));
+      if (j % 2)
+        e = fmax(e, fabs(rs.rate.rho[j] - rg.rate.rho[j]) + fabs(rs.rate.z[j] - rg.rate.z[j]));
+      else
+        odd = fmax(odd, fabs(rg.rate.rho[j]) + fabs(rg.rate.z[j]) + fabs(rs.rate.rho[j]) +
+                            fabs(rs.rate.z[j]));
+    }
+    tap_ok(e < 1e-14 * sc && odd < 1e-13 * sc,
+           "symmetric subspace agrees with the general evaluation (%.3g); even-j rates vanish "
+           "(%.3g)",
+           e / sc, odd / sc);
+    vf_velocity_result_free(&rs);
+    vf_velocity_result_free(&rg);
+  }
+
   /* 4. Convergence of the coefficient rates and sigma0 with the node count. */
   {
     const int ns[] = {24, 32, 40, 48, 56, 64};
