@@ -14,7 +14,8 @@
  *  - [0, pi] is split at theta_i into panels of Gauss-Legendre rules with q
  *    points; the two panels touching theta_i have length d0 = min(theta_i / 2,
  *    (pi - theta_i) / 2, rho_i / (2 |R_theta|), dmax) and the others grow geometrically
- *    (ratio 2) away from theta_i up to dmax = 4 pi / n.  Every panel is at
+ *    (ratio 2) away from theta_i up to dmax = 6 pi / n (three periods of the
+ *    highest interpolated mode: 16 Gauss points integrate it to ~1e-14).  Every panel is at
  *    least half its length away from the target, from its mirror images
  *    -theta_i and 2 pi - theta_i (the same ring seen across the axis, where
  *    the integrand is singular too) and from the complex singularities of the

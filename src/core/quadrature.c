@@ -33,7 +33,7 @@ int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
   quad->w = quad->u + q;
   quad->logc = quad->u + 2 * q;
   quad->sin_coef = quad->cos_coef + (size_t)n * n;
-  quad->dmax = fmin(4.0 * M_PI / n, M_PI / 4.0);
+  quad->dmax = fmin(6.0 * M_PI / n, M_PI / 4.0);
   for (int j = 0; j < q; ++j) {
     gsl_integration_glfixed_point(0.0, 1.0, (size_t)j, &quad->u[j], &quad->w[j], t);
   }
