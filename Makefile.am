@@ -58,7 +58,8 @@ check_PROGRAMS = \
 	tests/test_kernel \
 	tests/test_stokes \
 	tests/test_velocity \
-	tests/test_cylinder
+	tests/test_cylinder \
+	tests/test_jacobian
 TESTS = $(check_PROGRAMS)
 # Benchmarks: built with the tests, not run by make check.
 EXTRA_PROGRAMS = tests/bench_stokes
@@ -68,6 +69,7 @@ bench: tests/bench_stokes$(EXEEXT)
 .PHONY: bench
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
+tests_test_jacobian_LDADD = libvesiflow.la
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la

@@ -254,3 +254,54 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   res->rate = r;
   return VF_OK;
 }
+
+int vf_velocity_active_count(const vf_shape *shape) {
+  if (!shape) return 0;
+  const int N = shape->n_harmonics;
+  if (shape->symmetric) return 2 * ((N + 1) / 2);
+  return 2 * N + 1;
+}
+
+/* pointer to active coefficient k (see vf_velocity_active_count) */
+static double *active_coef(vf_shape *s, int k) {
+  const int N = s->n_harmonics;
+  if (s->symmetric) {
+    const int h = (N + 1) / 2;
+    return k < h ? &s->rho[2 * k + 1] : &s->z[2 * (k - h) + 1];
+  }
+  return k < N ? &s->rho[k + 1] : &s->z[k - N];
+}
+
+int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, double *J) {
+  if (!ws || !shape || !J || !isfinite(rate)) return VF_EINVAL;
+  const int m = vf_velocity_active_count(shape);
+  vf_velocity_result rp, rm;
+  int st = vf_velocity_result_alloc(&rp, ws->n, ws->n_sigma);
+  if (st) return st;
+  st = vf_velocity_result_alloc(&rm, ws->n, ws->n_sigma);
+  if (st) {
+    vf_velocity_result_free(&rp);
+    return st;
+  }
+  double scale = 0.0;
+  vf_shape base = *shape;
+  for (int k = 0; k < m; ++k) scale = fmax(scale, fabs(*active_coef(&base, k)));
+  const double h = 1e-5 * (scale > 0.0 ? scale : 1.0);
+  double *col = malloc((size_t)m * m * sizeof *col);
+  if (!col) st = VF_ENOMEM;
+  for (int b = 0; b < m && !st; ++b) {
+    vf_shape sp = base, sm = base;
+    *active_coef(&sp, b) += h;
+    *active_coef(&sm, b) -= h;
+    st = vf_velocity_evaluate(ws, &sp, rate, &rp);
+    if (!st) st = vf_velocity_evaluate(ws, &sm, rate, &rm);
+    if (st) break;
+    for (int a = 0; a < m; ++a)
+      col[(size_t)a * m + b] = (*active_coef(&rp.rate, a) - *active_coef(&rm.rate, a)) / (2 * h);
+  }
+  if (!st) memcpy(J, col, (size_t)m * m * sizeof *J);
+  free(col);
+  vf_velocity_result_free(&rp);
+  vf_velocity_result_free(&rm);
+  return st;
+}
