@@ -112,6 +112,25 @@ static void bench_velocity(const char *scene, const vf_shape *shape, double rate
   vf_velocity_result_free(&ref);
 }
 
+static void bench_jacobian(const char *scene, const vf_shape *shape, double rate) {
+  const int ns[2] = {32, 64};
+  for (int k = 0; k < 2; ++k) {
+    vf_velocity_workspace ws;
+    vf_velocity_workspace_alloc(&ws, ns[k], 0);
+    const int m = vf_velocity_active_count(shape);
+    double *J = malloc((size_t)m * m * sizeof *J);
+    const double t0 = now();
+    const int st = vf_velocity_jacobian(&ws, shape, rate, J);
+    const double t = now() - t0;
+    double tr = 0.0;
+    for (int a = 0; a < m; ++a) tr += J[(size_t)a * m + a];
+    printf("%s\tn=%d N=%d jacobian %dx%d (central differences)\ttrace=%.10g status=%d\t-\t%.4g\n",
+           scene, ns[k], shape->n_harmonics, m, m, tr, st, t);
+    free(J);
+    vf_velocity_workspace_free(&ws);
+  }
+}
+
 int main(int argc, char **argv) {
   gsl_set_error_handler_off();
   const double scale = argc > 1 ? atof(argv[1]) : 1.0;
@@ -124,5 +143,6 @@ int main(int argc, char **argv) {
   vf_shape_spheroid(&s, 0.9, 0, 1, NULL);
   vf_shape_resample(&s, 16);
   bench_velocity("spheroid_v0.9", &s, 1.0, scale);
+  bench_jacobian("spheroid_v0.9_sym", &s, 1.0);
   return 0;
 }
