@@ -47,8 +47,8 @@ int main(void) {
    * quasi-spherical vesicles diverges as the excess area goes to 0).  What the
    * linear problem must give: div_s v = 0, a pure P2 normal velocity, and the
    * volume and first-order area rates zero.  Its amplitude, 12/11 rate a, is
-   * pinned here as a regression value (it agrees with 60/(23 lambda + 32) at
-   * lambda = 1 of quasi-spherical theory). */
+   * pinned here as a regression value (not yet checked against an independent
+   * quasi-spherical calculation). */
   vf_shape sph;
   vf_shape_sphere(&sph, 1.0, 3);
   int st = eval(&sph, 32, 1.0, &r);

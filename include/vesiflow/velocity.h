@@ -12,8 +12,12 @@
  *     du/ds = <c1 v_n> - c1 v_n,   <c1 v_n> = (1/L) int c1 v_n ds.
  * The node distribution in arc length therefore stays what it was (uniform in
  * arc length for contour-fitted shapes, graded if the initial shape was), instead
- * of being advected by the membrane flow, which piles nodes up at the poles of
- * elongating shapes.  The rates are the least-squares (here: discrete
+ * of drifting with the membrane's tangential flow or, for purely normal motion
+ * (u = 0), with the local stretching c1 v_n.  A rigid translation is reproduced
+ * exactly (u = U e_z . e_tau), so translation is an exact mode of the
+ * Jacobian.  This rule keeps, it does not adapt, the distribution; an adaptive
+ * one (paper 2.2.1) would replace <c1 v_n> by a target profile.  The rates are
+ * the least-squares (here: discrete
  * orthogonal) projection of dR/dt at the nodes onto the sine/cosine basis:
  *     dP_j/dt = (1/n) sum_i (dR/dt)_rho,i sin(pi j tau_i),
  *     dZ_j/dt = (1/n) sum_i (dR/dt)_z,i cos(pi j tau_i),  dZ_0/dt = (1/n) sum_i (dR/dt)_z,i.
