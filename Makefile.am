@@ -15,7 +15,14 @@ libvesiflow_la_SOURCES = \
 	src/core/dynamics.c \
 	src/core/stationary.c \
 	src/core/spectrum.c \
-	src/core/equilibrium.c
+	src/core/equilibrium.c \
+	src/core/elliptic_impl.h \
+	src/core/elliptic.c \
+	src/core/kernel_impl.h \
+	src/core/kernel.c \
+	src/core/quadrature.c \
+	src/core/tension.c \
+	src/core/velocity.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -31,7 +38,12 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/dynamics.h \
 	include/vesiflow/stationary.h \
 	include/vesiflow/spectrum.h \
-	include/vesiflow/equilibrium.h
+	include/vesiflow/equilibrium.h \
+	include/vesiflow/elliptic.h \
+	include/vesiflow/kernel.h \
+	include/vesiflow/quadrature.h \
+	include/vesiflow/tension.h \
+	include/vesiflow/velocity.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -57,9 +69,16 @@ check_PROGRAMS = \
 	tests/test_stepper \
 	tests/test_continuation \
 	tests/test_dynamics \
-	tests/test_equilibrium
+	tests/test_equilibrium \
+	tests/test_elliptic \
+	tests/test_kernel \
+	tests/test_stokes \
+	tests/test_velocity \
+	tests/test_cylinder \
+	tests/test_jacobian
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
-	tests/test_dynamics tests/test_equilibrium
+	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
+	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
@@ -69,10 +88,20 @@ tests_test_continuation_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 tests_test_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_bench_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_table_equilibria_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_jacobian_LDADD = libvesiflow.la
+tests_test_cylinder_LDADD = libvesiflow.la
+tests_test_velocity_LDADD = libvesiflow.la
+tests_test_stokes_LDADD = libvesiflow.la
+tests_test_kernel_LDADD = libvesiflow.la
+tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format
 
 # Benchmarks (scripts/bench): built on demand, not tests.
-EXTRA_PROGRAMS = tests/bench_geometry
+EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes
 tests_bench_geometry_LDADD = libvesiflow.la
+tests_bench_stokes_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+bench: tests/bench_stokes$(EXEEXT)
+	./tests/bench_stokes$(EXEEXT)
+.PHONY: bench
 CLEANFILES = $(EXTRA_PROGRAMS)

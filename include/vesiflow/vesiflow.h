@@ -11,4 +11,9 @@
 #include "vesiflow/stationary.h"
 #include "vesiflow/spectrum.h"
 #include "vesiflow/equilibrium.h"
+#include "vesiflow/elliptic.h"
+#include "vesiflow/kernel.h"
+#include "vesiflow/quadrature.h"
+#include "vesiflow/tension.h"
+#include "vesiflow/velocity.h"
 #endif
