@@ -22,7 +22,8 @@ libvesiflow_la_SOURCES = \
 	src/core/kernel.c \
 	src/core/quadrature.c \
 	src/core/tension.c \
-	src/core/velocity.c
+	src/core/velocity.c \
+	src/core/flow.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -43,7 +44,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/kernel.h \
 	include/vesiflow/quadrature.h \
 	include/vesiflow/tension.h \
-	include/vesiflow/velocity.h
+	include/vesiflow/velocity.h \
+	include/vesiflow/flow.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc

@@ -115,19 +115,19 @@ static void bench_velocity(const char *scene, const vf_shape *shape, double rate
 static void bench_jacobian(const char *scene, const vf_shape *shape, double rate) {
   const int ns[2] = {32, 64};
   for (int k = 0; k < 2; ++k) {
-    vf_velocity_workspace ws;
-    vf_velocity_workspace_alloc(&ws, ns[k], 0);
-    const int m = vf_velocity_active_count(shape);
+    vf_flow flow;
+    vf_flow_init(&flow, ns[k]);
+    const int m = vf_dynamics_unknowns(shape);
     double *J = malloc((size_t)m * m * sizeof *J);
     const double t0 = now();
-    const int st = vf_velocity_jacobian(&ws, shape, rate, J);
+    const int st = vf_dynamics_jacobian(vf_flow_velocity, &flow, shape, rate, 0.0, NULL, J);
     const double t = now() - t0;
     double tr = 0.0;
     for (int a = 0; a < m; ++a) tr += J[(size_t)a * m + a];
     printf("%s\tn=%d N=%d jacobian %dx%d (central differences)\ttrace=%.10g status=%d\t-\t%.4g\n",
            scene, ns[k], shape->n_harmonics, m, m, tr, st, t);
     free(J);
-    vf_velocity_workspace_free(&ws);
+    vf_flow_free(&flow);
   }
 }
 

@@ -24,13 +24,15 @@ int main(void) {
   gen.symmetric = 0;
   vf_velocity_workspace ws;
   vf_velocity_workspace_alloc(&ws, n, 0);
-  const int m = vf_velocity_active_count(&gen), ms = vf_velocity_active_count(&sym);
+  vf_flow flow; /* the velocity provider of the higher layers, same node count */
+  vf_flow_init(&flow, n);
+  const int m = vf_dynamics_unknowns(&gen), ms = vf_dynamics_unknowns(&sym);
   double *J = malloc((size_t)m * m * sizeof *J), *Js = malloc((size_t)ms * ms * sizeof *Js);
   double t0 = now();
-  int st = vf_velocity_jacobian(&ws, &gen, rate, J);
+  int st = vf_dynamics_jacobian(vf_flow_velocity, &flow, &gen, rate, 0.0, NULL, J);
   const double tg = now() - t0;
   t0 = now();
-  st |= vf_velocity_jacobian(&ws, &sym, rate, Js);
+  st |= vf_dynamics_jacobian(vf_flow_velocity, &flow, &sym, rate, 0.0, NULL, Js);
   const double ts = now() - t0;
   printf("# Jacobian n=%d: general %d x %d in %.3g s, symmetric %d x %d in %.3g s\n", n, m, m, tg,
          ms, ms, ts);
@@ -91,6 +93,7 @@ int main(void) {
   vf_velocity_result_free(&rp);
   vf_velocity_result_free(&rm);
   vf_velocity_workspace_free(&ws);
+  vf_flow_free(&flow);
   free(J);
   free(Js);
   return tap_done();

@@ -6,7 +6,7 @@
  * rate of change of the coefficients supplied by a velocity provider (the
  * Stokes core: normal velocity v.n from the boundary integral plus the
  * tangential gauge velocity); the Jacobian for the implicit methods is formed
- * by forward differences of that one function, column by column.
+ * by central differences of that one function, column by column.
  *
  * Area and volume are invariants of the exact dynamics; the run measures their
  * relative drift against the reference values at every accepted step and stops
@@ -39,9 +39,9 @@ int vf_dynamics_pack(const vf_shape *shape, double *y);
 int vf_dynamics_unpack(const double *y, vf_shape *shape); /* N and symmetry taken from *shape */
 
 /* F = packed d(coefficients)/dt at `shape` (f, may be NULL) and its Jacobian
- * dF/dy (jac, n x n row-major, n = vf_dynamics_unknowns) by forward differences
- * of the velocity provider with relative step fd_step (0: 1e-7).  This is the
- * one Jacobian the steppers, Newton and the spectra use. */
+ * dF/dy (jac, n x n row-major, n = vf_dynamics_unknowns) by central differences
+ * of the velocity provider with the step fd_step max|y| (0: 1e-5), 2n
+ * evaluations.  This is the one Jacobian the steppers, Newton and the spectra use. */
 int vf_dynamics_jacobian(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
                          double rate, double fd_step, double *f, double *jac);
 
@@ -76,7 +76,7 @@ typedef struct vf_dynamics_options {
   double drift_tol;       /* relative area/volume drift allowed (default 1e-7) */
   double reference_area;  /* 0: taken from the initial shape */
   double reference_volume;
-  double fd_step;         /* relative forward-difference step of the Jacobian (default 1e-7) */
+  double fd_step;         /* relative central-difference step of the Jacobian (default 1e-5) */
   /* Resolution that follows the shape: after every output interval the
    * coefficient tail (largest |(P_j, Z_j)| over the top fifth of the harmonics,
    * relative to the largest overall) is compared with tail_tol; N is raised by a

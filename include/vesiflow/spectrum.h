@@ -1,7 +1,7 @@
 /* vesiflow: growth rates of normal perturbations about a stationary state.
  *
  * Linearising d(coefficients)/dt = F(y) about a stationary state y* gives
- * J = dF/dy (forward differences of the one velocity evaluation).  Two kinds of
+ * J = dF/dy (central differences of the one velocity evaluation).  Two kinds of
  * eigen-directions of J are not shape modes and are removed:
  *  - perturbations that change area or volume.  The exact dynamics conserves
  *    both, so grad A . F = grad V . F = 0 for every shape and, at F = 0,
@@ -49,7 +49,7 @@ typedef struct vf_spectrum {
 
 typedef struct vf_spectrum_options {
   int parity;       /* -1: all, VF_PARITY_SYM, VF_PARITY_ASYM */
-  double fd_step;   /* relative forward-difference step (default 1e-7) */
+  double fd_step;   /* relative central-difference step (default 1e-5) */
 } vf_spectrum_options;
 
 void vf_spectrum_options_default(vf_spectrum_options *options);

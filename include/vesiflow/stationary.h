@@ -13,7 +13,7 @@
  * symmetric) space at zero strain rate the translation along z is neutral; a
  * third constraint fixes the volume centroid with its multiplier then.
  * The tangential gauge is fixed by the gauge rule inside F: a stationary state
- * must also be stationary in its parametrisation.  dF/dy by forward
+ * must also be stationary in its parametrisation.  dF/dy by central
  * differences of the one velocity evaluation; dF/drate exactly (F is affine in
  * the rate at a fixed shape: v_ext and the tension source are linear in it). */
 #ifndef VESIFLOW_STATIONARY_H
@@ -29,7 +29,7 @@ extern "C" {
 
 typedef struct vf_stationary_options {
   vf_newton_options newton; /* tol applies to max |G| */
-  double fd_step;           /* relative forward-difference step (default 1e-7) */
+  double fd_step;           /* relative central-difference step (default 1e-5) */
   double area, volume;      /* constraint values (0: those of the initial shape) */
 } vf_stationary_options;
 

@@ -87,19 +87,9 @@ void vf_velocity_result_free(vf_velocity_result *res);
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
                          vf_velocity_result *result);
 
-/* The active coefficients of a shape, in the order used by the Jacobian:
- * P_j for active j = 1..N, then Z_j for active j = 0..N, where a symmetric
- * shape has only odd j active (and no Z_0).  Returns their number. */
-int vf_velocity_active_count(const vf_shape *shape);
 
-/* The Jacobian J[a][b] = d(rate of active coefficient a)/d(active coefficient b)
- * of vf_velocity_evaluate's d(coefficients)/dt (row-major, count x count), by
- * central differences with step h = 1e-5 max|coefficient| on each active
- * coefficient (2 count evaluations; the kernel matrix is rebuilt for every
- * perturbed shape).  A structured finite-difference Jacobian: second-order
- * accurate, error ~ h^2 |d^3 rate| ~ 1e-9 relative.  `ws` is used as scratch
- * (its cache then holds the last perturbed shape). */
-int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, double *J);
+/* The Jacobian of d(coefficients)/dt is vf_dynamics_jacobian (dynamics.h), on the
+ * velocity provider vf_flow_velocity (flow.h): one Jacobian for every layer. */
 
 #ifdef __cplusplus
 }

@@ -16,4 +16,5 @@
 #include "vesiflow/quadrature.h"
 #include "vesiflow/tension.h"
 #include "vesiflow/velocity.h"
+#include "vesiflow/flow.h"
 #endif

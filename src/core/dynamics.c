@@ -50,7 +50,7 @@ void vf_dynamics_options_default(vf_dynamics_options *o) {
   o->stepper.rtol = 1e-8;
   o->stepper.atol = 1e-10;
   o->drift_tol = 1e-7;
-  o->fd_step = 1e-7;
+  o->fd_step = 1e-5;
 }
 
 typedef struct run_ctx {
@@ -82,42 +82,50 @@ static int run_rhs(void *p, double t, const double *y, double *f) {
   return VF_OK;
 }
 
-/* Forward differences, column by column, of the one velocity evaluation. */
+/* Central differences, column by column, of the one velocity evaluation, with
+ * one step h = fd_step max|y| for all columns (so that columns of small
+ * coefficients are not swamped by round-off): second order, error
+ * ~ h^2 |d3F| ~ 1e-10 relative with fd_step = 1e-5. */
 int vf_dynamics_jacobian(vf_velocity_fn velocity, void *vctx, const vf_shape *shape, double rate,
                          double fd_step, double *f, double *jac) {
   if (!velocity || !shape || !jac) return VF_EINVAL;
   const int n = vf_dynamics_unknowns(shape);
-  const double step = fd_step > 0.0 ? fd_step : 1e-7;
+  const double step = fd_step > 0.0 ? fd_step : 1e-5;
   double *y = malloc(3 * (size_t)n * sizeof *y);
   if (!y) return VF_ENOMEM;
-  double *f0 = y + n, *col = f0 + n;
+  double *cp = y + n, *cm = cp + n;
   vf_shape s = *shape, ds = *shape;
   vf_flow_info info;
   vf_dynamics_pack(shape, y);
-  int st = velocity(vctx, &s, rate, &ds, &info);
-  if (!st) {
-    ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
-    vf_dynamics_pack(&ds, f0);
-  }
   double scale = 0.0;
   for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(y[i]));
-  for (int j = 0; j < n && !st; ++j) {
-    const double h = step * fmax(fabs(y[j]), 1e-3 * scale);
-    const double keep = y[j];
-    y[j] = keep + h;
-    vf_dynamics_unpack(y, &s);
-    y[j] = keep;
+  const double h = step * (scale > 0.0 ? scale : 1.0);
+  int st = VF_OK;
+  if (f) {
     st = velocity(vctx, &s, rate, &ds, &info);
+    if (!st) {
+      ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
+      vf_dynamics_pack(&ds, f);
+    }
+  }
+  for (int j = 0; j < n && !st; ++j) {
+    const double keep = y[j];
+    for (int side = 0; side < 2 && !st; ++side) {
+      y[j] = keep + (side ? -h : h);
+      vf_dynamics_unpack(y, &s);
+      st = velocity(vctx, &s, rate, &ds, &info);
+      if (st) break;
+      ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
+      vf_dynamics_pack(&ds, side ? cm : cp);
+    }
+    y[j] = keep;
     if (st) break;
-    ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
-    vf_dynamics_pack(&ds, col);
     for (int i = 0; i < n; ++i) {
-      const double d = (col[i] - f0[i]) / h;
+      const double d = (cp[i] - cm[i]) / (2.0 * h);
       if (!isfinite(d)) st = VF_ENONFINITE;
       jac[(size_t)i * n + j] = d;
     }
   }
-  if (!st && f) memcpy(f, f0, (size_t)n * sizeof *f);
   free(y);
   return st;
 }
@@ -252,7 +260,7 @@ static int ctx_init(run_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_sh
   c->rate_of_change = *shape;
   c->n = vf_dynamics_unknowns(shape);
   c->drift_tol = o->drift_tol > 0.0 ? o->drift_tol : 1e-7;
-  c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-7;
+  c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
   const int n = c->n;
   c->f0 = malloc(4 * (size_t)n * sizeof(double));
   if (!c->f0) return VF_ENOMEM;

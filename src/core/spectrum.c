@@ -12,7 +12,7 @@
 void vf_spectrum_options_default(vf_spectrum_options *o) {
   memset(o, 0, sizeof *o);
   o->parity = -1;
-  o->fd_step = 1e-7;
+  o->fd_step = 1e-5;
 }
 
 /* Work shared by the spectrum and the mode profiles: eigen-decomposition of

@@ -10,7 +10,7 @@ void vf_stationary_options_default(vf_stationary_options *o) {
   memset(o, 0, sizeof *o);
   vf_newton_options_default(&o->newton);
   o->newton.tol = 1e-10;
-  o->fd_step = 1e-7;
+  o->fd_step = 1e-5;
 }
 
 void vf_stationary_branch_options_default(vf_stationary_branch_options *o) {
@@ -115,7 +115,7 @@ static int ctx_init(stat_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_s
   c->rate_of_change = *shape;
   c->n = vf_dynamics_unknowns(shape);
   c->m = (!shape->symmetric && rate == 0.0) ? 3 : 2;
-  c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-7;
+  c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
   const size_t n3 = (size_t)c->n + 3;
   c->f0 = malloc((5 * n3 + (size_t)c->n * c->n) * sizeof(double));
   if (!c->f0) return VF_ENOMEM;

@@ -1,0 +1,40 @@
+/* vesiflow: the velocity provider of the higher layers (dynamics, stationary
+ * states, spectra) on top of the one Stokes evaluation vf_velocity_evaluate.
+ *
+ * A vf_flow owns a velocity workspace sized for the shape it is asked about:
+ * n = max(48, 2N + 8) nodes for N harmonics (the node fields must resolve the
+ * velocity, whose spectrum is wider than the shape's), rebuilt when N changes.
+ * One vf_flow per thread. */
+#ifndef VESIFLOW_FLOW_H
+#define VESIFLOW_FLOW_H
+
+#include "vesiflow/dynamics.h"
+#include "vesiflow/velocity.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct vf_flow {
+  int n_nodes;    /* 0: not allocated */
+  int nodes_rule; /* fixed node count (0: the rule above) */
+  vf_velocity_workspace workspace;
+  vf_velocity_result result; /* of the last evaluation */
+} vf_flow;
+
+/* An empty provider; n_nodes > 0 fixes the node count, 0 follows the rule. */
+void vf_flow_init(vf_flow *flow, int n_nodes);
+void vf_flow_free(vf_flow *flow);
+
+/* The node count used for N harmonics. */
+int vf_flow_nodes(const vf_flow *flow, int n_harmonics);
+
+/* vf_velocity_fn of dynamics.h with ctx = vf_flow *: d(coefficients)/dt, max |v.n|
+ * and sigma0 of `shape` at strain rate `rate`.  flow->result keeps the node fields. */
+int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
+                     vf_flow_info *info);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

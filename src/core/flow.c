@@ -1,0 +1,58 @@
+/* vesiflow: velocity provider on the Stokes core (see flow.h). */
+#include "vesiflow/flow.h"
+#include "vesiflow/status.h"
+
+#include <math.h>
+#include <string.h>
+
+void vf_flow_init(vf_flow *flow, int n_nodes) {
+  memset(flow, 0, sizeof *flow);
+  flow->nodes_rule = n_nodes > 0 ? n_nodes : 0;
+}
+
+void vf_flow_free(vf_flow *flow) {
+  if (!flow) return;
+  if (flow->n_nodes > 0) {
+    vf_velocity_result_free(&flow->result);
+    vf_velocity_workspace_free(&flow->workspace);
+  }
+  flow->n_nodes = 0;
+}
+
+int vf_flow_nodes(const vf_flow *flow, int n_harmonics) {
+  if (flow->nodes_rule > 0) return flow->nodes_rule;
+  int n = 2 * n_harmonics + 8;
+  if (n < 48) n = 48;
+  if (n > VF_MAX_NODES) n = VF_MAX_NODES;
+  return n;
+}
+
+int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
+                     vf_flow_info *info) {
+  vf_flow *flow = ctx;
+  if (!flow || !shape || !rate_of_change || !isfinite(rate)) return VF_EINVAL;
+  const int n = vf_flow_nodes(flow, shape->n_harmonics);
+  if (shape->n_harmonics >= n) return VF_ERANGE;
+  if (flow->n_nodes != n) {
+    vf_flow_free(flow);
+    int st = vf_velocity_workspace_alloc(&flow->workspace, n, 0);
+    if (st) return st;
+    st = vf_velocity_result_alloc(&flow->result, n, 0);
+    if (st) {
+      vf_velocity_workspace_free(&flow->workspace);
+      return st;
+    }
+    flow->n_nodes = n;
+  }
+  int st = vf_velocity_evaluate(&flow->workspace, shape, rate, &flow->result);
+  if (st) return st;
+  if (!isfinite(flow->result.max_vn) || !isfinite(flow->result.sigma0)) return VF_ENONFINITE;
+  *rate_of_change = flow->result.rate;
+  rate_of_change->n_harmonics = shape->n_harmonics;
+  rate_of_change->symmetric = shape->symmetric;
+  if (info) {
+    info->max_normal_velocity = flow->result.max_vn;
+    info->tension_midplane = flow->result.sigma0;
+  }
+  return VF_OK;
+}
