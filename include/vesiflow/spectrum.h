@@ -13,7 +13,10 @@
  *    v.n unchanged and evolves by the gauge rule alone.  Its eigenvector has no
  *    normal displacement: each eigenvector is mapped to its normal displacement
  *    n . dR at the nodes, and those whose normal part is below 1e-6 of the
- *    displacement are dropped as gauge modes.
+ *    displacement are dropped as gauge modes.  With the adaptive gauge of the velocity core
+ *    (velocity.h) reparametrisations decay at exactly -gamma: eigenvalues within
+ *    1e-3 gamma of -gamma whose normal part is below 5 % are dropped too (a
+ *    physical mode there would mix with them; change gamma to see it).
  * What remains are modes of the normal displacement: 'translation' when the
  * normal displacement is that of a rigid shift along z (n_z up to a factor:
  * correlation above 0.999; growth rate = strain rate in flow), 'shape'
@@ -50,6 +53,9 @@ typedef struct vf_spectrum {
 typedef struct vf_spectrum_options {
   int parity;       /* -1: all, VF_PARITY_SYM, VF_PARITY_ASYM */
   double fd_step;   /* relative central-difference step (default 1e-5) */
+  double gauge_rate; /* the provider's gauge relaxation rate gamma (default 1, flow.h):
+                      * modes at lambda = -gamma with little normal displacement are
+                      * gauge modes (0: use the normal-displacement test alone) */
 } vf_spectrum_options;
 
 void vf_spectrum_options_default(vf_spectrum_options *options);

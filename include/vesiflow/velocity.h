@@ -6,17 +6,17 @@
  * velocity v.n, and the rates of the Fourier coefficients.
  *
  * Tangential gauge (paper 2.2.1): the shape moves with dR/dt = (v.n) n + u e_tau,
- * where the tangential velocity u (u = 0 at the poles) is chosen so that the
- * relative speed |R_tau| / L of the parametrisation (L the meridian length) is
- * frozen: d/dt ln|R_tau| = c1 v_n + du/ds must equal d/dt ln L for every tau,
- *     du/ds = <c1 v_n> - c1 v_n,   <c1 v_n> = (1/L) int c1 v_n ds.
- * The node distribution in arc length therefore stays what it was (uniform in
- * arc length for contour-fitted shapes, graded if the initial shape was), instead
- * of drifting with the membrane's tangential flow or, for purely normal motion
- * (u = 0), with the local stretching c1 v_n.  A rigid translation is reproduced
- * exactly (u = U e_z . e_tau), so translation is an exact mode of the
- * Jacobian.  This rule keeps, it does not adapt, the distribution; an adaptive
- * one (paper 2.2.1) would replace <c1 v_n> by a target profile.  The rates are
+ * where the tangential velocity u (u = 0 at the poles) sets the evolution of the
+ * relative speed |R_tau| / L of the parametrisation (L the meridian length):
+ * d/dt ln(S/L) = c1 v_n + du/ds - <c1 v_n>.  The rule
+ *     du/ds = <c1 v_n> - c1 v_n + gamma (q - <q>),   q = ln(psi L / S),
+ * (<.> the arc-length mean) makes S/L relax at the rate gamma = gauge_rate to a
+ * target profile psi (uniform in arc length by default, graded towards the poles
+ * with gauge_grading), so that nodes follow the shape as it elongates and a
+ * stationary shape has one parametrisation: the gauge modes decay at -gamma
+ * instead of being neutral.  gamma = 0 freezes S/L instead.  A rigid
+ * translation is reproduced exactly (u = U e_z . e_tau plus the unchanged gauge
+ * term), so translation is an exact mode of the Jacobian.  The rates are
  * the least-squares (here: discrete
  * orthogonal) projection of dR/dt at the nodes onto the sine/cosine basis:
  *     dP_j/dt = (1/n) sum_i (dR/dt)_rho,i sin(pi j tau_i),
@@ -42,6 +42,13 @@ extern "C" {
 typedef struct vf_velocity_workspace {
   int n;       /* nodes */
   int n_sigma; /* Ns: tension modes k = 0..Ns */
+  /* Adaptive gauge (see vf_velocity_evaluate): the relative speed S/L of the
+   * parametrisation relaxes at rate gauge_rate towards the target profile
+   * psi(tau) proportional to 1 - gauge_grading cos^2(pi tau) (grading 0: uniform
+   * in arc length; towards 1: nodes crowd at the poles, for tubes with bulbous
+   * ends).  gauge_rate = 0 freezes the distribution instead.  Defaults: 1, 0. */
+  double gauge_rate;
+  double gauge_grading;
   vf_grid grid;
   vf_quadrature quad;
   double *d_even; /* n x n: node values of an even field -> d/dtau at nodes */

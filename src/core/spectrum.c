@@ -13,6 +13,7 @@ void vf_spectrum_options_default(vf_spectrum_options *o) {
   memset(o, 0, sizeof *o);
   o->parity = -1;
   o->fd_step = 1e-5;
+  o->gauge_rate = 1.0;
 }
 
 /* Work shared by the spectrum and the mode profiles: eigen-decomposition of
@@ -158,7 +159,9 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
       zz += nz[i] * nz[i] * dS[i];
     }
     const double frac = sqrt(nn / (nn + tt));
-    if (!(frac > 1e-6)) {
+    const double g = o->gauge_rate;
+    const int at_gauge = g > 0.0 && hypot(GSL_REAL(lam) + g, GSL_IMAG(lam)) < 1e-3 * fmax(1.0, g);
+    if (!(frac > 1e-6) || (at_gauge && frac < 0.05)) {
       res->gauge_modes_removed++;
       continue;
     }

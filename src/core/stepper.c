@@ -338,7 +338,7 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
     if (o->method != VF_METHOD_DOPRI5) h *= 10.0;
   }
   if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
-  int have_jac = 0, rejected = 1;
+  int have_jac = 0, rejected = 1, jac_current = 0, newton_failed = 0;
   double theta = 1.0;
   while (status == VF_OK && *t < t_end) {
     if (o->cancel && *o->cancel) {
@@ -354,8 +354,14 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       h = t_end - *t;
       last = 1;
     }
-    if (o->method != VF_METHOD_DOPRI5 && (!have_jac || rejected || theta > 1e-3 ||
-                                          o->method == VF_METHOD_SEMI_IMPLICIT)) {
+    /* Jacobian reuse (it is expensive: 2n velocity evaluations): Radau keeps J
+     * while the simplified Newton iteration contracts fast (theta <= 0.1) and
+     * recomputes it at the current state after a Newton failure or slow
+     * contraction; a rejection by the error test keeps a J that is current.
+     * The semi-implicit method needs J of the current state every step. */
+    if (o->method != VF_METHOD_DOPRI5 &&
+        (!have_jac || (!jac_current && (newton_failed || theta > 0.1)) ||
+         (o->method == VF_METHOD_SEMI_IMPLICIT && !jac_current))) {
       status = sys->jacobian(sys->ctx, *t, y, w.jac);
       st->jacobian_evaluations++;
       if (status) break;
@@ -364,6 +370,8 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
         break;
       }
       have_jac = 1;
+      jac_current = 1;
+      newton_failed = 0;
     }
     double err = 0.0;
     int s;
@@ -382,6 +390,7 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       }
       h *= 0.5;
       rejected = 1;
+      newton_failed = 1;
       st->rejected++;
       if (h < o->h_min) status = VF_ENOCONV;
       continue;
@@ -411,6 +420,7 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       memcpy(y, w.y1, (size_t)n * sizeof(double));
       memcpy(w.f0, fnew, (size_t)n * sizeof(double));
       *t = t_new;
+      jac_current = 0;
       st->steps++;
       st->h_last = h;
       st->error_last = err;

@@ -24,6 +24,8 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   memset(ws, 0, sizeof *ws);
   ws->n = n;
   ws->n_sigma = n_sigma ? n_sigma : n - 1;
+  ws->gauge_rate = 1.0;
+  ws->gauge_grading = 0.0;
   const size_t K = (size_t)ws->n_sigma + 1, nn = (size_t)n * n;
   int st = vf_grid_create(&ws->grid, n);
   if (!st) st = vf_quadrature_create(&ws->quad, &ws->grid);
@@ -201,10 +203,29 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     num += g->speed[i] * g->c1[i] * vn;
     den += g->speed[i];
   }
-  /* gauge: du/dtau = S (<c1 v_n> - c1 v_n), u(0) = 0; the mean removes the
-   * constant cosine mode, so u(1) = 0 too. */
+  /* gauge: du/dtau = S (<c1 v_n> - c1 v_n + gamma q), u(0) = 0.  Since
+   * d ln(S/L)/dt = c1 v_n + du/ds - <c1 v_n>, this gives d ln(S/L)/dt = gamma q with
+   * q = ln(psi L / S) - <ln(psi L / S)>_s: the relative speed S/L relaxes to the
+   * target psi (normalised, int psi dtau = 1) at the rate gamma, and a stationary
+   * shape has a unique parametrisation (no neutral gauge modes: they decay at
+   * -gamma).  Both terms have zero arc-length mean, so u(1) = 0 too. */
   const double lam = num / den;
-  for (int i = 0; i < n; ++i) gt[i] = g->speed[i] * (lam - g->c1[i] * vns[i]);
+  double length = 0.0, psi_norm = 0.0, qmean = 0.0;
+  const double beta = ws->gauge_grading, gamma = ws->gauge_rate;
+  for (int i = 0; i < n; ++i) {
+    const double c = cos(M_PI * grid->tau[i]);
+    length += g->speed[i] / n; /* int_0^1 S dtau: S is even, the node mean is exact */
+    psi_norm += (1.0 - beta * c * c) / n;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double c = cos(M_PI * grid->tau[i]);
+    const double psi = (1.0 - beta * c * c) / psi_norm;
+    us[i] = log(psi * length / g->speed[i]); /* q before centring (us is scratch here) */
+    qmean += us[i] * g->speed[i] / n;
+  }
+  qmean /= length;
+  for (int i = 0; i < n; ++i)
+    gt[i] = g->speed[i] * (lam - g->c1[i] * vns[i] + (gamma > 0.0 ? gamma * (us[i] - qmean) : 0.0));
   vf_grid_cosine_coefficients(grid, gt, coef);
   for (int i = 0; i < n; ++i) {
     double u = 0.0;
