@@ -77,10 +77,12 @@ check_PROGRAMS = \
 	tests/test_stokes \
 	tests/test_velocity \
 	tests/test_cylinder \
-	tests/test_jacobian
+	tests/test_jacobian \
+	tests/test_flow
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
-	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian
+	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
+	tests/test_flow
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
@@ -91,6 +93,7 @@ tests_test_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_bench_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_table_equilibria_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_jacobian_LDADD = libvesiflow.la
+tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la

@@ -42,12 +42,13 @@ typedef struct vf_mode {
   vf_parity parity;
   vf_mode_kind kind;
   double normal_fraction; /* |n.dR| / |dR| over the nodes of the eigenvector */
+  double gauge_shift;     /* |lambda - lambda'| against the second gauge (0 if not compared) */
 } vf_mode;
 
 typedef struct vf_spectrum {
   int count;                   /* modes kept, sorted by decreasing real part */
   vf_mode modes[VF_SPECTRUM_MAX];
-  int gauge_modes_removed;
+  int gauge_modes_removed; /* pure reparametrisations and gauge-dependent modes */
 } vf_spectrum;
 
 typedef struct vf_spectrum_options {
@@ -56,6 +57,13 @@ typedef struct vf_spectrum_options {
   double gauge_rate; /* the provider's gauge relaxation rate gamma (default 1, flow.h):
                       * modes at lambda = -gamma with little normal displacement are
                       * gauge modes (0: use the normal-displacement test alone) */
+  /* Optional second provider context of the same velocity function whose gauge
+   * relaxes at compare_gauge_rate != gauge_rate: only eigenvalues found in both
+   * spectra (within 1e-6 max(1, |lambda|)) are kept.  Physical growth rates do not
+   * depend on the gauge; the top tangential modes of the truncated series leak
+   * into the normal displacement and sit at -gamma - mu(N), so they move. */
+  void *compare_ctx;
+  double compare_gauge_rate;
 } vf_spectrum_options;
 
 void vf_spectrum_options_default(vf_spectrum_options *options);

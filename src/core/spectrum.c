@@ -169,11 +169,38 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
     m.re = GSL_REAL(lam);
     m.im = GSL_IMAG(lam);
     m.normal_fraction = frac;
+    m.gauge_shift = 0.0;
     m.parity = even_share(shape, re, im) > 0.5 ? VF_PARITY_ASYM : VF_PARITY_SYM;
     const double corr = sqrt((cz_re * cz_re + cz_im * cz_im) / (nn * zz));
     m.kind = corr > 0.999 ? VF_MODE_TRANSLATION : VF_MODE_SHAPE;
     if (o->parity >= 0 && (int)m.parity != o->parity) continue;
     if (res->count < VF_SPECTRUM_MAX) res->modes[res->count++] = m;
+  }
+  spec_free(&w);
+  if (!st && o->compare_ctx) {
+    vf_spectrum *other = malloc(sizeof *other);
+    vf_spectrum_options o2 = *o;
+    o2.compare_ctx = NULL;
+    o2.gauge_rate = o->compare_gauge_rate;
+    if (!other) st = VF_ENOMEM;
+    else st = vf_spectrum_compute(velocity, o->compare_ctx, shape, rate, &o2, other);
+    if (!st) {
+      int kept = 0;
+      for (int k = 0; k < res->count; ++k) {
+        vf_mode m = res->modes[k];
+        double best = INFINITY;
+        for (int q = 0; q < other->count; ++q)
+          best = fmin(best, hypot(m.re - other->modes[q].re, m.im - other->modes[q].im));
+        if (best <= 1e-6 * fmax(1.0, hypot(m.re, m.im))) {
+          m.gauge_shift = best;
+          res->modes[kept++] = m;
+        } else {
+          res->gauge_modes_removed++;
+        }
+      }
+      res->count = kept;
+    }
+    free(other);
   }
   if (!st) {
     qsort(res->modes, (size_t)res->count, sizeof *res->modes, cmp_modes);
@@ -181,7 +208,6 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
   }
   free(res);
   free(buf);
-  spec_free(&w);
   return st;
 }
 
