@@ -106,12 +106,9 @@ int main(void) {
   vf_flow_init(&f1, 0);
   vf_flow_init(&f2, 0);
   vf_flow_init(&f3, 0);
-  vf_flow_velocity(&f1, &s1, rate, &ds, &info); /* allocate, then set the gauge rates */
-  vf_flow_velocity(&f2, &s1, rate, &ds, &info);
-  vf_flow_velocity(&f3, &s1, rate, &ds, &info);
-  f1.workspace.gauge_rate = 2.5;
-  f2.workspace.gauge_rate = 4.0;
-  f3.workspace.gauge_rate = 8.0;
+  f1.gauge_rate = 2.5;
+  f2.gauge_rate = 4.0;
+  f3.gauge_rate = 8.0;
   g = s1;
   g.symmetric = 0;
   po.compare_ctx = &f1;
@@ -135,7 +132,7 @@ int main(void) {
   vf_flow_free(&f2);
   vf_flow_free(&f3);
   po.compare_ctx = NULL;
-  flow.workspace.gauge_rate = 1.0;
+  flow.gauge_rate = 1.0;
 
   /* 4. At rest every shape mode of an equilibrium decays. */
   vf_shape e24 = eq.shape;

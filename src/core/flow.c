@@ -8,6 +8,8 @@
 void vf_flow_init(vf_flow *flow, int n_nodes) {
   memset(flow, 0, sizeof *flow);
   flow->nodes_rule = n_nodes > 0 ? n_nodes : 0;
+  flow->gauge_rate = 1.0;
+  flow->gauge_grading = 0.0;
 }
 
 void vf_flow_free(vf_flow *flow) {
@@ -44,6 +46,8 @@ int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *ra
     }
     flow->n_nodes = n;
   }
+  flow->workspace.gauge_rate = flow->gauge_rate;
+  flow->workspace.gauge_grading = flow->gauge_grading;
   int st = vf_velocity_evaluate(&flow->workspace, shape, rate, &flow->result);
   if (st) return st;
   if (!isfinite(flow->result.max_vn) || !isfinite(flow->result.sigma0)) return VF_ENONFINITE;
