@@ -9,7 +9,8 @@ libvesiflow_la_SOURCES = \
 	src/core/status.c \
 	src/core/shape.c \
 	src/core/grid.c \
-	src/core/geometry.c
+	src/core/geometry.c \
+	src/core/state.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -19,7 +20,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/status.h \
 	include/vesiflow/shape.h \
 	include/vesiflow/grid.h \
-	include/vesiflow/geometry.h
+	include/vesiflow/geometry.h \
+	include/vesiflow/state.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -41,9 +43,11 @@ AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'
 
 check_PROGRAMS = \
 	tests/test_shape \
-	tests/test_geometry
+	tests/test_geometry \
+	tests/test_state
 TESTS = $(check_PROGRAMS)
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
+tests_test_state_LDADD = libvesiflow.la
 
 EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format

@@ -5,4 +5,5 @@
 #include "vesiflow/shape.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/geometry.h"
+#include "vesiflow/state.h"
 #endif

@@ -1,0 +1,447 @@
+/* vesiflow: state files (format described in include/vesiflow/state.h and vesiflow(1)). */
+#include "vesiflow/state.h"
+#include "vesiflow/status.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static void set_err(char *err, size_t size, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void set_err(char *err, size_t size, const char *fmt, ...) {
+  if (!err || size == 0) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(err, size, fmt, ap);
+  va_end(ap);
+}
+
+/* strerror() is not thread-safe and strerror_r() has two incompatible forms. */
+static const char *errno_words(int e) {
+  switch (e) {
+  case ENOENT: return "no such file or directory";
+  case EACCES: return "permission denied";
+  case EISDIR: return "is a directory";
+  case ENOTDIR: return "a path component is not a directory";
+  case ENOSPC: return "no space left on device";
+  case EROFS: return "read-only file system";
+  case ENAMETOOLONG: return "file name too long";
+  case EEXIST: return "file exists";
+  case ELOOP: return "too many symbolic links";
+  case EMFILE: return "too many open files";
+  case EDQUOT: return "disk quota exceeded";
+  case EIO: return "input/output error";
+  case EXDEV: return "cross-device rename";
+  default: return "system error";
+  }
+}
+
+static const char *const reserved[] = {"format", "version", "N", "symmetric", "end"};
+
+static int key_ok(const char *k) {
+  if (!k || !(isalpha((unsigned char)k[0]) || k[0] == '_')) return 0;
+  for (const char *p = k; *p; ++p)
+    if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '.' || *p == '-')) return 0;
+  return 1;
+}
+
+static int is_reserved(const char *k) {
+  for (size_t i = 0; i < sizeof reserved / sizeof *reserved; ++i)
+    if (strcmp(k, reserved[i]) == 0) return 1;
+  return 0;
+}
+
+int vf_state_init(vf_state *state, const vf_shape *shape) {
+  if (!state || !shape) return VF_EINVAL;
+  if (shape->n_harmonics < 1 || shape->n_harmonics > VF_MAX_HARMONICS) return VF_ERANGE;
+  memset(state, 0, sizeof *state);
+  state->shape = *shape;
+  return VF_OK;
+}
+
+static int value_ok(const char *v) {
+  for (const char *p = v; *p; ++p)
+    if (*p == '\n' || *p == '\r' || (unsigned char)*p < 0x20) return 0;
+  /* Surrounding blanks would not survive a round trip. */
+  size_t n = strlen(v);
+  if (n && (v[0] == ' ' || v[n - 1] == ' ')) return 0;
+  return 1;
+}
+
+int vf_state_set(vf_state *state, const char *key, const char *value) {
+  if (!state || !key || !value) return VF_EINVAL;
+  if (!key_ok(key) || is_reserved(key) || !value_ok(value)) return VF_EINVAL;
+  if (strlen(key) >= VF_STATE_KEY_MAX || strlen(value) >= VF_STATE_VALUE_MAX) return VF_ERANGE;
+  for (int i = 0; i < state->n_params; ++i)
+    if (strcmp(state->params[i].key, key) == 0) {
+      strcpy(state->params[i].value, value);
+      return VF_OK;
+    }
+  if (state->n_params >= VF_STATE_MAX_PARAMS) return VF_ERANGE;
+  vf_state_param *p = &state->params[state->n_params++];
+  strcpy(p->key, key);
+  strcpy(p->value, value);
+  return VF_OK;
+}
+
+const char *vf_state_get(const vf_state *state, const char *key) {
+  if (!state || !key) return NULL;
+  for (int i = 0; i < state->n_params; ++i)
+    if (strcmp(state->params[i].key, key) == 0) return state->params[i].value;
+  return NULL;
+}
+
+/* ---- parsing ---- */
+
+/* A finite double filling the whole token. */
+static int parse_double(const char *s, double *out) {
+  if (!*s) return 0;
+  char *end;
+  errno = 0;
+  double x = strtod(s, &end);
+  if (*end || end == s) return 0;
+  if (!isfinite(x)) return 0;
+  if (errno == ERANGE && fabs(x) > 1.0) return 0; /* overflow; underflow to subnormal is kept */
+  *out = x;
+  return 1;
+}
+
+static int parse_long(const char *s, long *out) {
+  if (!*s) return 0;
+  char *end;
+  errno = 0;
+  long x = strtol(s, &end, 10);
+  if (*end || end == s || errno == ERANGE) return 0;
+  *out = x;
+  return 1;
+}
+
+static char *trim(char *s) {
+  while (*s == ' ' || *s == '\t') ++s;
+  size_t n = strlen(s);
+  while (n && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r')) s[--n] = 0;
+  return s;
+}
+
+/* Split on blanks into at most `max` fields; returns the count (max + 1 means more). */
+static int split(char *s, char **f, int max) {
+  int n = 0;
+  for (char *p = s;;) {
+    while (*p == ' ' || *p == '\t') ++p;
+    if (!*p) break;
+    if (n == max) return max + 1;
+    f[n++] = p;
+    while (*p && *p != ' ' && *p != '\t') ++p;
+    if (*p) *p++ = 0;
+  }
+  return n;
+}
+
+int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out, char *err,
+                   size_t esz) {
+  if (!text || !out) return VF_EINVAL;
+  if (!name) name = "<state>";
+  if (len == 0) {
+    set_err(err, esz, "%s: empty file", name);
+    return VF_EFORMAT;
+  }
+  if (memchr(text, 0, len)) {
+    size_t off = (const char *)memchr(text, 0, len) - text;
+    long ln = 1;
+    for (size_t i = 0; i < off; ++i) ln += text[i] == '\n';
+    set_err(err, esz, "%s:%ld: NUL byte in a text file", name, ln);
+    return VF_EFORMAT;
+  }
+  vf_state *st = calloc(1, sizeof *st);
+  char *line = malloc(VF_STATE_LINE_MAX + 1);
+  if (!st || !line) {
+    free(st);
+    free(line);
+    set_err(err, esz, "%s: out of memory", name);
+    return VF_ENOMEM;
+  }
+  int status = VF_EFORMAT;
+  enum { WANT_FORMAT, WANT_VERSION, HEADER, COEFFS, DONE } phase = WANT_FORMAT;
+  long n_harm = -1, symmetric = -1, next_j = 0, ln = 0;
+  size_t pos = 0;
+#define FAIL(...)                                                                                \
+  do {                                                                                           \
+    set_err(err, esz, __VA_ARGS__);                                                              \
+    goto out;                                                                                    \
+  } while (0)
+  while (pos < len) {
+    ++ln;
+    const char *nl = memchr(text + pos, '\n', len - pos);
+    size_t ll = nl ? (size_t)(nl - (text + pos)) : len - pos;
+    if (ll > VF_STATE_LINE_MAX)
+      FAIL("%s:%ld: line longer than %d characters", name, ln, VF_STATE_LINE_MAX);
+    memcpy(line, text + pos, ll);
+    line[ll] = 0;
+    pos += ll + (nl ? 1 : 0);
+    char *s = trim(line);
+    if (phase == DONE) {
+      if (*s && *s != '#') FAIL("%s:%ld: text after 'end'", name, ln);
+      continue;
+    }
+    if (!*s || *s == '#') continue;
+    char *eq = strchr(s, '=');
+    if (phase == WANT_FORMAT || phase == WANT_VERSION || (phase == HEADER && eq)) {
+      if (!eq) {
+        if (phase == WANT_FORMAT) FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
+        FAIL("%s:%ld: expected 'key = value'", name, ln);
+      }
+      *eq = 0;
+      char *key = trim(s), *val = trim(eq + 1);
+      if (phase == WANT_FORMAT) {
+        if (strcmp(key, "format") || strcmp(val, "vesiflow-state"))
+          FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
+        phase = WANT_VERSION;
+        continue;
+      }
+      if (phase == WANT_VERSION) {
+        long v;
+        if (strcmp(key, "version")) FAIL("%s:%ld: expected 'version = %d'", name, ln, VF_STATE_VERSION);
+        if (!parse_long(val, &v) || v < 1) FAIL("%s:%ld: bad version '%s'", name, ln, val);
+        if (v > VF_STATE_VERSION)
+          FAIL("%s:%ld: format version %ld is newer than this program reads (%d)", name, ln, v,
+               VF_STATE_VERSION);
+        phase = HEADER;
+        continue;
+      }
+      if (!key_ok(key)) FAIL("%s:%ld: bad key '%s'", name, ln, key);
+      if (strcmp(key, "N") == 0) {
+        if (n_harm >= 0) FAIL("%s:%ld: duplicate key 'N'", name, ln);
+        if (!parse_long(val, &n_harm) || n_harm < 1 || n_harm > VF_MAX_HARMONICS)
+          FAIL("%s:%ld: N must be an integer in 1..%d, got '%s'", name, ln, VF_MAX_HARMONICS, val);
+      } else if (strcmp(key, "symmetric") == 0) {
+        if (symmetric >= 0) FAIL("%s:%ld: duplicate key 'symmetric'", name, ln);
+        if (strcmp(val, "0") && strcmp(val, "1"))
+          FAIL("%s:%ld: symmetric must be 0 or 1, got '%s'", name, ln, val);
+        symmetric = val[0] == '1';
+      } else if (is_reserved(key)) {
+        FAIL("%s:%ld: key '%s' not allowed here", name, ln, key);
+      } else {
+        if (vf_state_get(st, key)) FAIL("%s:%ld: duplicate key '%s'", name, ln, key);
+        if (strlen(key) >= VF_STATE_KEY_MAX) FAIL("%s:%ld: key too long", name, ln);
+        if (strlen(val) >= VF_STATE_VALUE_MAX) FAIL("%s:%ld: value of '%s' too long", name, ln, key);
+        if (vf_state_set(st, key, val)) {
+          if (st->n_params >= VF_STATE_MAX_PARAMS)
+            FAIL("%s:%ld: more than %d parameters", name, ln, VF_STATE_MAX_PARAMS);
+          FAIL("%s:%ld: bad value of '%s'", name, ln, key);
+        }
+      }
+      continue;
+    }
+    /* Coefficient lines (or 'end'). */
+    if (phase == HEADER) {
+      if (n_harm < 0) FAIL("%s:%ld: missing 'N = ...' before the coefficients", name, ln);
+      if (symmetric < 0) FAIL("%s:%ld: missing 'symmetric = ...' before the coefficients", name, ln);
+      phase = COEFFS;
+      st->shape.n_harmonics = (int)n_harm;
+      st->shape.symmetric = (int)symmetric;
+    }
+    if (strcmp(s, "end") == 0) {
+      if (next_j <= n_harm)
+        FAIL("%s:%ld: 'end' after %ld of %ld coefficient lines", name, ln, next_j, n_harm + 1);
+      phase = DONE;
+      continue;
+    }
+    if (eq) FAIL("%s:%ld: header line among the coefficients", name, ln);
+    char *f[3];
+    int nf = split(s, f, 3);
+    if (nf != 3) FAIL("%s:%ld: expected 3 fields 'j P_j Z_j', got %s%d", name, ln, nf > 3 ? "more than " : "", nf > 3 ? 3 : nf);
+    long j;
+    double p, z;
+    if (!parse_long(f[0], &j)) FAIL("%s:%ld: bad harmonic index '%s'", name, ln, f[0]);
+    if (j != next_j) {
+      if (j > n_harm && next_j == n_harm + 1)
+        FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
+      FAIL("%s:%ld: expected harmonic %ld, got %ld", name, ln, next_j, j);
+    }
+    if (next_j > n_harm) FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
+    if (!parse_double(f[1], &p)) FAIL("%s:%ld: P_%ld is not a finite number: '%s'", name, ln, j, f[1]);
+    if (!parse_double(f[2], &z)) FAIL("%s:%ld: Z_%ld is not a finite number: '%s'", name, ln, j, f[2]);
+    if (j == 0 && p != 0.0) FAIL("%s:%ld: P_0 must be 0", name, ln);
+    if (symmetric && j > 0 && j % 2 == 0 && (p != 0.0 || z != 0.0))
+      FAIL("%s:%ld: even harmonic %ld is nonzero in a symmetric shape", name, ln, j);
+    st->shape.rho[j] = p;
+    st->shape.z[j] = z;
+    ++next_j;
+  }
+  if (phase == WANT_FORMAT) FAIL("%s: empty file", name);
+  if (phase == WANT_VERSION) FAIL("%s:%ld: truncated: no 'version' line", name, ln);
+  if (phase == HEADER) FAIL("%s:%ld: truncated: no coefficients", name, ln);
+  if (phase == COEFFS) {
+    if (next_j <= n_harm)
+      FAIL("%s:%ld: truncated: %ld of %ld coefficient lines", name, ln, next_j, n_harm + 1);
+    FAIL("%s:%ld: truncated: missing 'end'", name, ln);
+  }
+#undef FAIL
+  *out = *st;
+  status = VF_OK;
+out:
+  free(line);
+  free(st);
+  return status;
+}
+
+int vf_state_load(const char *path, vf_state *state, char *err, size_t esz) {
+  if (!path || !state) return VF_EINVAL;
+  int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) {
+    set_err(err, esz, "%s: %s", path, errno_words(errno));
+    return VF_EIO;
+  }
+  struct stat sb;
+  if (fstat(fd, &sb) != 0) {
+    set_err(err, esz, "%s: %s", path, errno_words(errno));
+    close(fd);
+    return VF_EIO;
+  }
+  if (S_ISDIR(sb.st_mode)) {
+    set_err(err, esz, "%s: is a directory", path);
+    close(fd);
+    return VF_EIO;
+  }
+  if (!S_ISREG(sb.st_mode)) {
+    set_err(err, esz, "%s: not a regular file", path);
+    close(fd);
+    return VF_EIO;
+  }
+  /* A state file of VF_MAX_HARMONICS lines is well below this. */
+  const size_t limit = (size_t)(VF_MAX_HARMONICS + VF_STATE_MAX_PARAMS + 64) * 128 + (1u << 16);
+  if ((unsigned long long)sb.st_size > limit) {
+    set_err(err, esz, "%s: too large for a state file (%lld bytes)", path, (long long)sb.st_size);
+    close(fd);
+    return VF_EFORMAT;
+  }
+  char *buf = malloc(limit + 1);
+  if (!buf) {
+    close(fd);
+    set_err(err, esz, "%s: out of memory", path);
+    return VF_ENOMEM;
+  }
+  size_t len = 0;
+  for (;;) {
+    ssize_t r = read(fd, buf + len, limit + 1 - len);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      set_err(err, esz, "%s: %s", path, errno_words(errno));
+      free(buf);
+      close(fd);
+      return VF_EIO;
+    }
+    if (r == 0) break;
+    len += (size_t)r;
+    if (len > limit) {
+      set_err(err, esz, "%s: too large for a state file", path);
+      free(buf);
+      close(fd);
+      return VF_EFORMAT;
+    }
+  }
+  close(fd);
+  int st = vf_state_parse(buf, len, path, state, err, esz);
+  free(buf);
+  return st;
+}
+
+int vf_state_format(const vf_state *state, char **text, size_t *len) {
+  if (!state || !text) return VF_EINVAL;
+  const vf_shape *s = &state->shape;
+  if (s->n_harmonics < 1 || s->n_harmonics > VF_MAX_HARMONICS) return VF_ERANGE;
+  if (!vf_shape_is_finite(s)) return VF_ENONFINITE;
+  for (int i = 0; i < state->n_params; ++i)
+    if (!key_ok(state->params[i].key) || is_reserved(state->params[i].key) ||
+        !value_ok(state->params[i].value))
+      return VF_EINVAL;
+  char *buf = NULL;
+  size_t size = 0;
+  FILE *f = open_memstream(&buf, &size);
+  if (!f) return VF_ENOMEM;
+  fprintf(f, "format = vesiflow-state\nversion = %d\nN = %d\nsymmetric = %d\n", VF_STATE_VERSION,
+          s->n_harmonics, s->symmetric ? 1 : 0);
+  for (int i = 0; i < state->n_params; ++i)
+    fprintf(f, "%s = %s\n", state->params[i].key, state->params[i].value);
+  fprintf(f, "# j P_j Z_j\n");
+  for (int j = 0; j <= s->n_harmonics; ++j)
+    fprintf(f, "%d %.17g %.17g\n", j, j == 0 ? 0.0 : s->rho[j], s->z[j]);
+  fprintf(f, "end\n");
+  if (fclose(f) != 0) {
+    free(buf);
+    return VF_ENOMEM;
+  }
+  *text = buf;
+  if (len) *len = size;
+  return VF_OK;
+}
+
+int vf_write_file_atomic(const char *path, const char *data, size_t len, char *err, size_t esz) {
+  if (!path || !*path || (!data && len)) return VF_EINVAL;
+  size_t pl = strlen(path);
+  char *tmp = malloc(pl + 16);
+  if (!tmp) return VF_ENOMEM;
+  memcpy(tmp, path, pl);
+  memcpy(tmp + pl, ".tmp.XXXXXX", 12);
+  struct stat sb;
+  if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+    set_err(err, esz, "%s: is a directory", path);
+    free(tmp);
+    return VF_EIO;
+  }
+  int fd = mkstemp(tmp);
+  if (fd < 0) {
+    set_err(err, esz, "%s: cannot create a temporary file: %s", path, errno_words(errno));
+    free(tmp);
+    return VF_EIO;
+  }
+  const char *p = data;
+  size_t left = len;
+  while (left > 0) {
+    ssize_t w = write(fd, p, left);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      goto fail;
+    }
+    p += w;
+    left -= (size_t)w;
+  }
+  if (fchmod(fd, 0644) != 0) goto fail;
+  if (fsync(fd) != 0) goto fail;
+  if (close(fd) != 0) {
+    fd = -1;
+    goto fail;
+  }
+  fd = -1;
+  if (rename(tmp, path) != 0) goto fail;
+  free(tmp);
+  return VF_OK;
+fail:;
+  int e = errno;
+  if (fd >= 0) close(fd);
+  unlink(tmp);
+  free(tmp);
+  set_err(err, esz, "%s: %s", path, errno_words(e));
+  return VF_EIO;
+}
+
+int vf_state_save(const char *path, const vf_state *state, char *err, size_t esz) {
+  if (!path || !state) return VF_EINVAL;
+  char *text = NULL;
+  size_t len = 0;
+  int st = vf_state_format(state, &text, &len);
+  if (st) {
+    set_err(err, esz, "%s: %s", path, vf_status_string(st));
+    return st;
+  }
+  st = vf_write_file_atomic(path, text, len, err, esz);
+  free(text);
+  return st;
+}

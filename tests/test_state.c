@@ -1,0 +1,225 @@
+/* State files: bit-exact round trip, atomic write, every corruption rejected with its line. */
+#include "tap.h"
+#include "vesiflow/vesiflow.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static int same_bits(const vf_shape *a, const vf_shape *b) {
+  if (a->n_harmonics != b->n_harmonics || a->symmetric != b->symmetric) return 0;
+  for (int j = 0; j <= a->n_harmonics; ++j)
+    if (memcmp(&a->rho[j], &b->rho[j], sizeof(double)) ||
+        memcmp(&a->z[j], &b->z[j], sizeof(double)))
+      return 0;
+  return 1;
+}
+
+static void write_text(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  fputs(text, f);
+  fclose(f);
+}
+
+/* A valid N = 2 general file, to be corrupted line by line. */
+static const char *good = "format = vesiflow-state\n"
+                          "version = 1\n"
+                          "N = 2\n"
+                          "symmetric = 0\n"
+                          "branch = prolate\n"
+                          "# j P_j Z_j\n"
+                          "0 0 0.25\n"
+                          "1 0.5 0.5\n"
+                          "2 0.001 -0.002\n"
+                          "end\n";
+
+struct bad {
+  const char *text;
+  int status;
+  const char *message; /* expected error after "bad.vf" */
+};
+
+int main(void) {
+  char dir[] = "/tmp/vf-state-XXXXXX";
+  if (!mkdtemp(dir)) return 1;
+  char path[256], err[VF_STATE_ERROR_MAX];
+
+  /* Round trip of awkward numbers: subnormals, -0, values needing 17 digits. */
+  vf_shape s;
+  vf_shape_init(&s, 40, 0);
+  srand(7);
+  for (int j = 0; j <= 40; ++j) {
+    s.rho[j] = j ? (rand() / (double)RAND_MAX - 0.5) * pow(10.0, -j % 17) : 0.0;
+    s.z[j] = (rand() / (double)RAND_MAX - 0.5) / 3.0;
+  }
+  s.rho[1] = 0.1 + 0.2;
+  s.z[3] = -0.0;
+  s.z[4] = 4.9406564584124654e-324;
+  s.rho[5] = 1.7976931348623157e308;
+  vf_state st, back;
+  vf_state_init(&st, &s);
+  tap_ok(vf_state_set(&st, "branch", "prolate") == VF_OK, "set a parameter");
+  tap_ok(vf_state_set(&st, "rate", "0.30000000000000004") == VF_OK, "set a second parameter");
+  tap_ok(vf_state_set(&st, "branch", "oblate") == VF_OK && st.n_params == 2, "replace a parameter");
+  tap_ok(vf_state_set(&st, "N", "3") == VF_EINVAL, "reserved key refused");
+  tap_ok(vf_state_set(&st, "a b", "3") == VF_EINVAL, "malformed key refused");
+  tap_ok(vf_state_set(&st, "x", "1\n2") == VF_EINVAL, "value with newline refused");
+  snprintf(path, sizeof path, "%s/rt.vf", dir);
+  tap_ok(vf_state_save(path, &st, err, sizeof err) == VF_OK, "save");
+  memset(&back, 0, sizeof back);
+  int rc = vf_state_load(path, &back, err, sizeof err);
+  tap_ok(rc == VF_OK, "load: %s", rc ? err : "ok");
+  tap_ok(same_bits(&s, &back.shape), "round trip is bit-exact (incl. -0, subnormal, DBL_MAX)");
+  tap_ok(signbit(back.shape.z[3]), "-0 keeps its sign");
+  tap_ok(back.n_params == 2 && strcmp(vf_state_get(&back, "branch"), "oblate") == 0 &&
+             strcmp(vf_state_get(&back, "rate"), "0.30000000000000004") == 0,
+         "parameters round trip");
+  struct stat sb;
+  stat(path, &sb);
+  tap_ok((sb.st_mode & 0777) == 0644, "mode 0644");
+
+  /* Symmetric sphere and a spheroid. */
+  vf_shape sp;
+  vf_shape_spheroid(&sp, 0.7, 1, 16, NULL);
+  vf_state_init(&st, &sp);
+  vf_state_save(path, &st, err, sizeof err);
+  rc = vf_state_load(path, &back, err, sizeof err);
+  tap_ok(rc == VF_OK && same_bits(&sp, &back.shape), "symmetric spheroid round trip");
+
+  /* Saving twice leaves no temporary files behind. */
+  vf_state_save(path, &st, err, sizeof err);
+  char cmd[512];
+  snprintf(cmd, sizeof cmd, "test $(ls -A %s | wc -l) = 1", dir);
+  tap_ok(system(cmd) == 0, "no temporary file left after save");
+
+  /* Save into a missing directory fails and says why. */
+  snprintf(path, sizeof path, "%s/nodir/x.vf", dir);
+  rc = vf_state_save(path, &st, err, sizeof err);
+  tap_ok(rc == VF_EIO && strstr(err, "x.vf") != NULL, "save to a missing directory: %s", err);
+  rc = vf_state_save(dir, &st, err, sizeof err);
+  tap_ok(rc == VF_EIO && strstr(err, "is a directory"), "save onto a directory: %s", err);
+  vf_shape nan_shape = sp;
+  nan_shape.rho[1] = NAN;
+  vf_state_init(&st, &nan_shape);
+  snprintf(path, sizeof path, "%s/nan.vf", dir);
+  tap_ok(vf_state_save(path, &st, err, sizeof err) == VF_ENONFINITE && access(path, F_OK) != 0,
+         "a NaN shape is not saved");
+
+  /* The good text parses. */
+  rc = vf_state_parse(good, strlen(good), "bad.vf", &back, err, sizeof err);
+  tap_ok(rc == VF_OK && back.shape.n_harmonics == 2 && back.shape.z[0] == 0.25 &&
+             back.shape.rho[2] == 0.001,
+         "reference text parses");
+
+  /* Corruptions: each with its status and exact message. */
+  const struct bad bads[] = {
+      {"", VF_EFORMAT, "bad.vf: empty file"},
+      {"\n\n", VF_EFORMAT, "bad.vf: empty file"},
+      {"hello\n", VF_EFORMAT, "bad.vf:1: not a vesiflow state file (expected 'format = vesiflow-state')"},
+      {"format = other\n", VF_EFORMAT, "bad.vf:1: not a vesiflow state file (expected 'format = vesiflow-state')"},
+      {"format = vesiflow-state\n", VF_EFORMAT, "bad.vf:1: truncated: no 'version' line"},
+      {"format = vesiflow-state\nversion = 2\n", VF_EFORMAT,
+       "bad.vf:2: format version 2 is newer than this program reads (1)"},
+      {"format = vesiflow-state\nversion = x\n", VF_EFORMAT, "bad.vf:2: bad version 'x'"},
+      {"format = vesiflow-state\nN = 2\n", VF_EFORMAT, "bad.vf:2: expected 'version = 1'"},
+      {"format = vesiflow-state\nversion = 1\nN = 2\nsymmetric = 0\n", VF_EFORMAT,
+       "bad.vf:4: truncated: no coefficients"},
+      {"format = vesiflow-state\nversion = 1\nN = 0\n", VF_EFORMAT,
+       "bad.vf:3: N must be an integer in 1..512, got '0'"},
+      {"format = vesiflow-state\nversion = 1\nN = 99999999999999999999\n", VF_EFORMAT,
+       "bad.vf:3: N must be an integer in 1..512, got '99999999999999999999'"},
+      {"format = vesiflow-state\nversion = 1\nN = 2\nN = 3\n", VF_EFORMAT, "bad.vf:4: duplicate key 'N'"},
+      {"format = vesiflow-state\nversion = 1\nN = 2\nsymmetric = 2\n", VF_EFORMAT,
+       "bad.vf:4: symmetric must be 0 or 1, got '2'"},
+      {"format = vesiflow-state\nversion = 1\nsymmetric = 0\n0 0 0\n", VF_EFORMAT,
+       "bad.vf:4: missing 'N = ...' before the coefficients"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\nx = 1\nx = 2\n", VF_EFORMAT,
+       "bad.vf:6: duplicate key 'x'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5\n", VF_EFORMAT,
+       "bad.vf:6: expected 3 fields 'j P_j Z_j', got 2"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5 9\n", VF_EFORMAT,
+       "bad.vf:6: expected 3 fields 'j P_j Z_j', got more than 3"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 nan 0.5\nend\n", VF_EFORMAT,
+       "bad.vf:6: P_1 is not a finite number: 'nan'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 inf\nend\n", VF_EFORMAT,
+       "bad.vf:6: Z_1 is not a finite number: 'inf'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 1e999 0.5\nend\n", VF_EFORMAT,
+       "bad.vf:6: P_1 is not a finite number: '1e999'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5x 0.5\nend\n", VF_EFORMAT,
+       "bad.vf:6: P_1 is not a finite number: '0.5x'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n2 0.5 0.5\nend\n", VF_EFORMAT,
+       "bad.vf:6: expected harmonic 1, got 2"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n2 0 0\nend\n", VF_EFORMAT,
+       "bad.vf:7: more coefficient lines than N = 1"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\nend\n", VF_EFORMAT,
+       "bad.vf:6: 'end' after 1 of 2 coefficient lines"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n", VF_EFORMAT,
+       "bad.vf:6: truncated: missing 'end'"},
+      {"format = vesiflow-state\nversion = 1\nN = 2\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n", VF_EFORMAT,
+       "bad.vf:6: truncated: 2 of 3 coefficient lines"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0.1 0\n1 0.5 0.5\nend\n", VF_EFORMAT,
+       "bad.vf:5: P_0 must be 0"},
+      {"format = vesiflow-state\nversion = 1\nN = 2\nsymmetric = 1\n0 0 0\n1 0.5 0.5\n2 0 1e-9\nend\n", VF_EFORMAT,
+       "bad.vf:7: even harmonic 2 is nonzero in a symmetric shape"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\nend\nmore\n", VF_EFORMAT,
+       "bad.vf:8: text after 'end'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\nk = v\n", VF_EFORMAT,
+       "bad.vf:6: header line among the coefficients"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\n1x = 2\n", VF_EFORMAT, "bad.vf:4: bad key '1x'"},
+      {"format = vesiflow-state\nversion = 1\nN = 1\nend = 2\n", VF_EFORMAT,
+       "bad.vf:4: key 'end' not allowed here"},
+  };
+  const int nb = sizeof bads / sizeof *bads;
+  for (int i = 0; i < nb; ++i) {
+    vf_state keep;
+    memset(&keep, 0x5a, sizeof keep);
+    vf_state before = keep;
+    err[0] = 0;
+    rc = vf_state_parse(bads[i].text, strlen(bads[i].text), "bad.vf", &keep, err, sizeof err);
+    tap_ok(rc == bads[i].status && strcmp(err, bads[i].message) == 0 &&
+               memcmp(&keep, &before, sizeof keep) == 0,
+           "corruption %d rejected, state untouched: '%s'", i, err);
+  }
+
+  /* A NUL byte and an over-long line. */
+  const char nul[] = "format = vesiflow-state\nversion = 1\n\0\n";
+  rc = vf_state_parse(nul, sizeof nul - 1, "bad.vf", &back, err, sizeof err);
+  tap_ok(rc == VF_EFORMAT && strcmp(err, "bad.vf:3: NUL byte in a text file") == 0, "NUL: %s", err);
+  size_t ll = 10000;
+  char *longtext = malloc(ll + 64);
+  strcpy(longtext, "format = vesiflow-state\nversion = 1\nx = ");
+  size_t off = strlen(longtext);
+  memset(longtext + off, 'a', ll);
+  longtext[off + ll] = 0;
+  rc = vf_state_parse(longtext, strlen(longtext), "bad.vf", &back, err, sizeof err);
+  tap_ok(rc == VF_EFORMAT && strcmp(err, "bad.vf:3: line longer than 4096 characters") == 0,
+         "long line: %s", err);
+  free(longtext);
+
+  /* Every truncation of a valid file is rejected with a line number (never accepted). */
+  int all = 1;
+  size_t glen = strlen(good);
+  for (size_t cut = 0; cut < glen - 1; ++cut) {
+    rc = vf_state_parse(good, cut, "bad.vf", &back, err, sizeof err);
+    if (rc != VF_EFORMAT || strncmp(err, "bad.vf", 6) != 0) all = 0;
+  }
+  tap_ok(all, "every truncation of a valid file is rejected");
+
+  /* Files: missing, a directory, empty. */
+  snprintf(path, sizeof path, "%s/missing.vf", dir);
+  rc = vf_state_load(path, &back, err, sizeof err);
+  tap_ok(rc == VF_EIO && strstr(err, "no such file or directory"), "missing file: %s", err);
+  rc = vf_state_load(dir, &back, err, sizeof err);
+  tap_ok(rc == VF_EIO && strstr(err, "is a directory"), "directory: %s", err);
+  snprintf(path, sizeof path, "%s/empty.vf", dir);
+  write_text(path, "");
+  rc = vf_state_load(path, &back, err, sizeof err);
+  tap_ok(rc == VF_EFORMAT && strstr(err, "empty.vf: empty file"), "empty file: %s", err);
+  rc = vf_state_load("/dev/null", &back, err, sizeof err);
+  tap_ok(rc == VF_EIO && strstr(err, "not a regular file"), "device: %s", err);
+
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  system(cmd);
+  return tap_done();
+}
