@@ -29,9 +29,17 @@ pkgconfig_DATA = vesiflow.pc
 # The workbench: only the public API of libvesiflow.
 bin_PROGRAMS = vesiflow
 vesiflow_SOURCES = \
-	src/cli/main.c
+	src/cli/cli.h \
+	src/cli/main.c \
+	src/cli/args.c \
+	src/cli/exec.c \
+	src/cli/commands.c \
+	src/cli/scene.c \
+	src/cli/expr.c \
+	src/cli/repl.c \
+	src/cli/plot.c
 vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
-vesiflow_LDADD = libvesiflow.la $(READLINE_LIBS) $(CURSES_LIBS)
+vesiflow_LDADD = libvesiflow.la $(GSL_LIBS) $(READLINE_LIBS) $(CURSES_LIBS)
 
 dist_man_MANS = man/vesiflow.1 man/vesiflow-commands.7
 

@@ -1,1 +1,215 @@
-int main(void){return 0;}
+/* vesiflow: the workbench program (invocation and options; see vesiflow(1)). */
+#include "config.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <getopt.h>
+#include <gsl/gsl_errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+void install_sigint(void);
+
+static void usage(FILE *f) {
+  fprintf(f,
+          "Usage: vesiflow [OPTION...] [FILE [ARG...]]\n"
+          "Axisymmetric vesicle dynamics in extensional flow: an interactive workbench.\n"
+          "\n"
+          "  -e CMDS          run the commands CMDS (may be repeated)\n"
+          "  -f FILE          run the script FILE ('-' for standard input)\n"
+          "  -D NAME=VALUE    define $NAME for scripts\n"
+          "  -k, --keep-going continue after errors in scripts\n"
+          "  -n               do not read ~/.vesiflowrc\n"
+          "  -q, --quiet      no banner\n"
+          "  -h, --help       this help\n"
+          "  -V, --version    version\n"
+          "\n"
+          "Without -e, -f or FILE, commands are read from the terminal (with line\n"
+          "editing) or from standard input. Exit status: 0 ok, 1 script error,\n"
+          "2 usage error, 3 numerical failure. See vesiflow(1), vesiflow-commands(7).\n");
+}
+
+static int status_to_exit(int worst) {
+  if (worst == CMD_NUMERIC) return VF_EXIT_NUMERIC;
+  if (worst != CMD_OK) return VF_EXIT_SCRIPT;
+  return VF_EXIT_OK;
+}
+
+static int worse(int a, int b) {
+  if (a == CMD_NUMERIC || b == CMD_NUMERIC) return CMD_NUMERIC;
+  return a > b ? a : b;
+}
+
+static int add_define(vf_session *s, const char *def) {
+  const char *eq = strchr(def, '=');
+  if (!eq || eq == def) return -1;
+  for (const char *p = def; p < eq; ++p)
+    if (!(isalnum((unsigned char)*p) || *p == '_') || (p == def && isdigit((unsigned char)*p)))
+      return -1;
+  vf_define *d = realloc(s->defines, (size_t)(s->ndefines + 1) * sizeof *d);
+  if (!d) return -1;
+  s->defines = d;
+  d[s->ndefines].name = strndup(def, (size_t)(eq - def));
+  d[s->ndefines].value = strdup(eq + 1);
+  if (!d[s->ndefines].name || !d[s->ndefines].value) return -1;
+  ++s->ndefines;
+  return 0;
+}
+
+/* Report an error left by a command run outside any input (a missing script). */
+static void report_top(vf_session *s) {
+  if (s->err_set) {
+    fprintf(stderr, "vesiflow: %s\n", s->err);
+    s->err_set = 0;
+  }
+}
+
+int main(int argc, char **argv) {
+  gsl_set_error_handler_off();
+  signal(SIGPIPE, SIG_IGN);
+  static const struct option longopts[] = {{"keep-going", no_argument, NULL, 'k'},
+                                           {"quiet", no_argument, NULL, 'q'},
+                                           {"help", no_argument, NULL, 'h'},
+                                           {"version", no_argument, NULL, 'V'},
+                                           {"list-commands", no_argument, NULL, 'L'},
+                                           {"list-names", no_argument, NULL, 'N'},
+                                           {NULL, 0, NULL, 0}};
+  vf_session s;
+  session_init(&s);
+  int no_rc = 0;
+  int ne = 0;
+  const char **exprs = calloc((size_t)argc + 1, sizeof *exprs);
+  const char *script = NULL;
+  int c;
+  opterr = 0;
+  while ((c = getopt_long(argc, argv, "+e:f:D:knqhV", longopts, NULL)) != -1) {
+    switch (c) {
+    case 'e': exprs[ne++] = optarg; break;
+    case 'f':
+      if (script) {
+        fprintf(stderr, "vesiflow: only one -f FILE\n");
+        return VF_EXIT_USAGE;
+      }
+      script = optarg;
+      break;
+    case 'D':
+      if (add_define(&s, optarg) < 0) {
+        fprintf(stderr, "vesiflow: -D %s: expected NAME=VALUE with an identifier NAME\n", optarg);
+        return VF_EXIT_USAGE;
+      }
+      break;
+    case 'k': s.keep_going = 1; break;
+    case 'n': no_rc = 1; break;
+    case 'q': s.quiet = 1; break;
+    case 'h': usage(stdout); return VF_EXIT_OK;
+    case 'V': printf("vesiflow %s\n", PACKAGE_VERSION); return VF_EXIT_OK;
+    case 'L':
+      for (int i = 0; i < vf_n_commands; ++i) printf("%s\n", vf_commands[i].name);
+      return VF_EXIT_OK;
+    case 'N':
+      for (int i = 0; vf_show_names[i]; ++i) printf("%s\n", vf_show_names[i]);
+      return VF_EXIT_OK;
+    default:
+      if (optopt && strchr("efD", optopt))
+        fprintf(stderr, "vesiflow: option -%c needs an argument\n", optopt);
+      else if (optopt) fprintf(stderr, "vesiflow: unknown option -%c\n", optopt);
+      else fprintf(stderr, "vesiflow: unknown option %s\n", argv[optind - 1]);
+      fprintf(stderr, "Try 'vesiflow --help'.\n");
+      return VF_EXIT_USAGE;
+    }
+  }
+  /* FILE [ARG...] */
+  char **script_argv = NULL;
+  int script_argc = 0;
+  if (optind < argc) {
+    if (script) {
+      fprintf(stderr, "vesiflow: give the script either with -f or as FILE, not both\n");
+      return VF_EXIT_USAGE;
+    }
+    script = argv[optind];
+    script_argv = argv + optind;
+    script_argc = argc - optind;
+    if (script_argc > 10) {
+      fprintf(stderr, "vesiflow: at most 9 script arguments\n");
+      return VF_EXIT_USAGE;
+    }
+  } else if (script) {
+    script_argv = (char **)&script;
+    script_argc = 1;
+  }
+  if (script && strcmp(script, "-") != 0) {
+    struct stat sb;
+    if (stat(script, &sb) != 0 || S_ISDIR(sb.st_mode) || access(script, R_OK) != 0) {
+      fprintf(stderr, "vesiflow: %s: %s\n", script,
+              stat(script, &sb) != 0 ? strerror(errno)
+              : S_ISDIR(sb.st_mode)  ? "is a directory"
+                                     : strerror(EACCES));
+      return VF_EXIT_USAGE;
+    }
+  }
+  install_sigint();
+  int worst = CMD_OK;
+
+  if (!no_rc) {
+    const char *home = getenv("HOME");
+    if (home && *home) {
+      size_t n = strlen(home) + 32;
+      char *rc = malloc(n);
+      if (rc) {
+        snprintf(rc, n, "%s/.vesiflowrc", home);
+        if (access(rc, F_OK) == 0) {
+          worst = worse(worst, run_file(&s, rc, 0, NULL));
+          report_top(&s);
+        }
+        free(rc);
+      }
+    }
+  }
+
+  int batch = ne > 0 || script;
+  vf_input ein = {.name = "-e"};
+  for (int i = 0; i < ne && !s.quit; ++i) {
+    s.input = &ein;
+    ein.line = i + 1;
+    int r = run_line(&s, exprs[i]);
+    s.input = NULL;
+    worst = worse(worst, r);
+    if (r != CMD_OK && !s.keep_going) goto finish;
+  }
+  if (script && !s.quit && (worst == CMD_OK || s.keep_going)) {
+    worst = worse(worst, run_file(&s, script, script_argc, script_argv));
+    report_top(&s);
+  }
+  if (!batch && !s.quit) {
+    if (isatty(STDIN_FILENO)) {
+      if (!s.quiet)
+        printf("vesiflow %s: vesicles in extensional flow. 'help' lists the commands, "
+               "'quit' ends.\n",
+               PACKAGE_VERSION);
+      run_interactive(&s);
+    } else {
+      vf_input in = {.name = "<stdin>"};
+      worst = worse(worst, run_stream(&s, stdin, &in));
+    }
+  }
+finish:
+  if (s.record) {
+    if (record_stop(&s) != CMD_OK) {
+      fprintf(stderr, "vesiflow: record: %s\n", s.err);
+      worst = worse(worst, CMD_ERROR);
+    }
+  }
+  session_free(&s);
+  free(exprs);
+  if (fflush(stdout) != 0 || ferror(stdout)) {
+    fprintf(stderr, "vesiflow: error writing the output\n");
+    if (worst == CMD_OK) worst = CMD_ERROR;
+  }
+  return status_to_exit(worst);
+}

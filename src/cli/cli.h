@@ -1,0 +1,191 @@
+/* vesiflow workbench: shared types of the command line (scene, arguments, commands, session). */
+#ifndef VF_CLI_H
+#define VF_CLI_H
+
+#include <signal.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include "vesiflow/vesiflow.h"
+
+/* Exit statuses (vesiflow(1) EXIT STATUS). */
+enum { VF_EXIT_OK = 0, VF_EXIT_SCRIPT = 1, VF_EXIT_USAGE = 2, VF_EXIT_NUMERIC = 3 };
+
+/* What a command handler returns. */
+enum {
+  CMD_OK = 0,      /* success: the working scene is committed */
+  CMD_ERROR = 1,   /* bad input (unknown name, bad argument, missing file): script error */
+  CMD_NUMERIC = 3, /* a numerical failure of the core */
+  CMD_QUIT = 100   /* success, and end the session */
+};
+
+#define VF_SOURCE_DEPTH_MAX 16
+#define VF_LINE_MAX (1 << 20) /* longest accepted input line, in bytes */
+#define VF_DEFAULT_HARMONICS 16
+
+typedef enum { UNITS_A = 0, UNITS_R0 = 1 } vf_units;
+
+/* Everything a script can change.  A plain value: a command works on a copy
+ * and the session commits it only when the command succeeds. */
+typedef struct vf_scene {
+  int have_shape;
+  vf_shape shape;     /* the current shape, internal units (kappa = eta = 1) */
+  vf_shape reference; /* the shape the scene started from (defines R0) */
+  double r0;          /* central radius of the reference shape, internal units */
+  char branch[32];    /* sphere, prolate, oblate, or what a loaded file says */
+  double rate;        /* strain rate, internal units */
+  double t;           /* time, internal units */
+  double tol;         /* requested relative tolerance */
+  vf_units units;     /* reporting units */
+  char terminal[64];  /* gnuplot terminal for `plot` without `to` */
+} vf_scene;
+
+void scene_init(vf_scene *scene);
+
+/* Length unit for reports, in internal units: a = (3V/4pi)^(1/3) or R0. */
+int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz);
+
+/* ---- arguments ---- */
+
+#define VF_ARGS_MAX 64
+
+typedef struct vf_arg {
+  char *text;  /* the whole word, as typed (after quote removal) */
+  char *key;   /* key of key=value, or NULL for a plain word */
+  char *value; /* value of key=value, or the word */
+  int used;
+} vf_arg;
+
+typedef struct vf_args {
+  const char *command; /* the command name as typed */
+  const char *rest;    /* the raw text after the command name (for echo, print) */
+  int argc;
+  vf_arg argv[VF_ARGS_MAX];
+} vf_args;
+
+struct vf_session;
+
+/* Argument getters.  Each returns 1 when the argument is present and valid, 0 when it
+ * is absent (the output is then unchanged), and -1 after reporting an error that names
+ * the argument. */
+int arg_double(struct vf_session *s, vf_args *a, const char *key, double *out);
+/* A double in [lo, hi] (lo_open/hi_open make the ends open); `what` names it in words. */
+int arg_double_range(struct vf_session *s, vf_args *a, const char *key, double lo, int lo_open,
+                     double hi, int hi_open, const char *what, double *out);
+int arg_int_range(struct vf_session *s, vf_args *a, const char *key, long lo, long hi,
+                  const char *what, int *out);
+/* A plain word equal to `word` (a flag such as `oblate`). */
+int arg_flag(struct vf_session *s, vf_args *a, const char *word);
+/* The next unused plain word (positional argument); `what` names it for errors when
+ * `required`. */
+int arg_word(struct vf_session *s, vf_args *a, const char *what, int required, const char **out);
+/* Error for the first argument no getter used. Returns 0 when all were used, -1 otherwise. */
+int arg_finish(struct vf_session *s, vf_args *a);
+
+/* Parse a number token (finite, whole token); on failure a reason in words. */
+int parse_number(const char *text, double *out, const char **reason);
+
+/* ---- commands ---- */
+
+typedef int (*vf_handler)(struct vf_session *s, vf_scene *scene, vf_args *args);
+
+typedef struct vf_command {
+  const char *name;
+  const char *synopsis;  /* argument synopsis, e.g. "v=X [oblate] [N=n]" */
+  const char *summary;   /* one line */
+  const char *help;      /* long help, several lines */
+  vf_handler handler;
+  int completion;        /* what to complete after the name: COMPLETE_* */
+  int no_record;         /* not written by `record` */
+} vf_command;
+
+enum { COMPLETE_NONE = 0, COMPLETE_FILE, COMPLETE_COMMAND, COMPLETE_NAME, COMPLETE_SET };
+
+extern const vf_command vf_commands[];
+extern const int vf_n_commands;
+const vf_command *command_find(const char *name);
+
+/* Names known to `show` and `set` (for help and completion). */
+extern const char *const vf_show_names[];
+extern const char *const vf_set_names[];
+
+/* ---- session ---- */
+
+typedef struct vf_input {
+  const char *name; /* file name, "-e", "<stdin>" */
+  long line;
+  int interactive;
+  struct vf_input *parent;
+  int argc; /* script arguments $1..$9 */
+  char **argv;
+} vf_input;
+
+typedef struct vf_define {
+  char *name, *value;
+} vf_define;
+
+typedef struct vf_plot vf_plot;
+
+typedef struct vf_session {
+  vf_scene scene;
+  vf_input *input; /* innermost input being read */
+  int depth;
+  int keep_going, quiet;
+  int worst;       /* worst exit status so far */
+  int quit;
+  int ndefines;
+  vf_define *defines;
+  char err[1024];  /* the message of the last error */
+  int err_set;
+  FILE *out;
+  /* record */
+  FILE *record;
+  char *record_path;
+  char *record_buf; /* open_memstream buffer of the recorded commands */
+  size_t record_len;
+  int record_depth; /* only commands at this nesting depth are recorded */
+  const char *current_line; /* the command text being run, for record */
+  vf_plot *plot;
+} vf_session;
+
+extern volatile sig_atomic_t vf_interrupted;
+
+void session_init(vf_session *s);
+void session_free(vf_session *s);
+
+/* Report an error of the current command (formatted with location by the caller of
+ * the command).  Always returns CMD_ERROR; use session_numeric for CMD_NUMERIC. */
+int cli_error(vf_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+int cli_numeric(vf_session *s, int status, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* Print a diagnostic with the current location ("FILE:LINE: " in scripts). */
+void cli_diag(vf_session *s, const char *kind, const char *msg);
+
+/* Run one line of input (several commands separated by ';'). Returns the worst
+ * command status (CMD_*). */
+int run_line(vf_session *s, const char *line);
+/* Read and run a whole input; returns the worst status. */
+int run_stream(vf_session *s, FILE *f, vf_input *in);
+/* Run a file as a nested input (used by `source` and for the FILE argument). */
+int run_file(vf_session *s, const char *path, int argc, char **argv);
+/* The interactive loop (readline when available). */
+int run_interactive(vf_session *s);
+
+/* record */
+int record_start(vf_session *s, const char *path);
+int record_stop(vf_session *s);
+void record_command(vf_session *s, const char *text);
+
+/* print EXPR */
+int expr_eval(vf_session *s, const vf_scene *scene, const char *text, double *out);
+/* The value of observable or parameter `name` in reporting units; 1 found, 0 unknown,
+ * -1 error reported. */
+int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out);
+
+/* plots */
+void plot_close(vf_session *s);
+
+/* format a number for output: %.10g, -0 printed as 0 */
+const char *fmt_num(double x, char buf[32]);
+
+#endif

@@ -1,0 +1,417 @@
+/* vesiflow workbench: the command table and one handler per command.
+ *
+ * A handler has the signature
+ *   int handler(vf_session *s, vf_scene *scene, vf_args *args);
+ * where `scene` is a copy of the session's scene: the handler changes it freely and
+ * the dispatcher commits it only when the handler returns CMD_OK.  Arguments are read
+ * with the arg_* getters (args.c), which report precise errors, and arg_finish()
+ * rejects anything left over.  Errors are reported with cli_error() (bad input,
+ * CMD_ERROR) or cli_numeric() (a failure of the core, CMD_NUMERIC). */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+static int need_shape(vf_session *s, const vf_scene *scene) {
+  if (scene->have_shape) return 0;
+  cli_error(s, "no shape yet (use sphere, spheroid or load)");
+  return -1;
+}
+
+/* Install `shape` as the new current and reference shape of the scene. */
+static int new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch) {
+  vf_observables o;
+  int st = vf_observables_compute(shape, 0, &o);
+  if (st) return cli_numeric(s, st, "the new shape");
+  scene->shape = *shape;
+  scene->reference = *shape;
+  scene->r0 = o.central_radius;
+  scene->have_shape = 1;
+  scene->t = 0.0;
+  snprintf(scene->branch, sizeof scene->branch, "%s", branch);
+  return CMD_OK;
+}
+
+static int get_harmonics(vf_session *s, vf_args *a, int *n) {
+  return arg_int_range(s, a, "N", 1, VF_MAX_HARMONICS, "number of harmonics", n);
+}
+
+static int cmd_sphere(vf_session *s, vf_scene *scene, vf_args *a) {
+  int n = VF_DEFAULT_HARMONICS;
+  if (get_harmonics(s, a, &n) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  vf_shape sh;
+  int st = vf_shape_sphere(&sh, 1.0, n);
+  if (st) return cli_numeric(s, st, "sphere");
+  return new_shape(s, scene, &sh, "sphere");
+}
+
+static int cmd_spheroid(vf_session *s, vf_scene *scene, vf_args *a) {
+  double v = 0.0;
+  int n = VF_DEFAULT_HARMONICS;
+  int r = arg_double_range(s, a, "v", 0.0, 1, 1.0, 0, "reduced volume", &v);
+  if (r < 0) return CMD_ERROR;
+  int oblate = arg_flag(s, a, "oblate"), prolate = arg_flag(s, a, "prolate");
+  if (get_harmonics(s, a, &n) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (r == 0) return cli_error(s, "missing v=X (the reduced volume, 0 < X <= 1)");
+  if (oblate && prolate) return cli_error(s, "give either oblate or prolate, not both");
+  vf_shape sh;
+  double q;
+  int st = vf_shape_spheroid(&sh, v, oblate, n, &q);
+  if (st) return cli_numeric(s, st, "spheroid v=%.10g", v);
+  return new_shape(s, scene, &sh, oblate ? "oblate" : "prolate");
+}
+
+static void show_line(vf_session *s, const char *name, const char *value) {
+  fprintf(s->out, "%s = %s\n", name, value);
+}
+
+/* One `show` entry into buf; returns 1, or -1 after an error. */
+static int show_value(vf_session *s, const vf_scene *scene, const char *name, char *buf,
+                      size_t n) {
+  if (strcmp(name, "units") == 0) snprintf(buf, n, "%s", scene->units == UNITS_R0 ? "R0" : "a");
+  else if (strcmp(name, "branch") == 0) snprintf(buf, n, "%s", scene->branch);
+  else if (strcmp(name, "terminal") == 0) snprintf(buf, n, "%s", scene->terminal);
+  else {
+    double x;
+    int r = scene_value(s, scene, name, &x);
+    if (r < 0) return -1;
+    if (r == 0) {
+      cli_error(s, "unknown name '%.60s' (see 'help show')", name);
+      return -1;
+    }
+    char nb[32];
+    if (strcmp(name, "N") == 0 || strcmp(name, "symmetric") == 0) snprintf(buf, n, "%d", (int)x);
+    else snprintf(buf, n, "%s", fmt_num(x, nb));
+  }
+  return 1;
+}
+
+static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
+  static const char *const all_settings[] = {"branch", "units", "rate", "t", "tol", "terminal",
+                                             NULL};
+  static const char *const all_shape[] = {"N", "symmetric", "v", "area", "volume", "e",
+                                          "L", "R",         "Rmax", "asym", NULL};
+  const char *names[VF_ARGS_MAX + 32];
+  int k = 0;
+  for (int i = 0; i < a->argc; ++i) {
+    if (a->argv[i].key) return cli_error(s, "unexpected argument '%s'", a->argv[i].text);
+    names[k++] = a->argv[i].value;
+  }
+  if (k == 0) {
+    for (int i = 0; all_settings[i]; ++i) names[k++] = all_settings[i];
+    if (scene->have_shape)
+      for (int i = 0; all_shape[i]; ++i) names[k++] = all_shape[i];
+  }
+  /* Compute everything first: a failing show prints nothing. */
+  char(*vals)[128] = calloc((size_t)k, sizeof *vals);
+  if (!vals) return cli_error(s, "out of memory");
+  for (int i = 0; i < k; ++i)
+    if (show_value(s, scene, names[i], vals[i], sizeof vals[i]) < 0) {
+      free(vals);
+      return CMD_ERROR;
+    }
+  for (int i = 0; i < k; ++i) show_line(s, names[i], vals[i]);
+  if (a->argc == 0 && !scene->have_shape) show_line(s, "shape", "none");
+  free(vals);
+  return CMD_OK;
+}
+
+static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *name = NULL, *value = NULL, *text = NULL;
+  if (a->argc >= 1 && a->argv[0].key) { /* set NAME=VALUE */
+    name = a->argv[0].key;
+    value = a->argv[0].value;
+    text = a->argv[0].text;
+    a->argv[0].used = 1;
+  } else {
+    if (arg_word(s, a, "NAME (one of rate, tol, units, terminal)", 1, &name) < 0) return CMD_ERROR;
+    if (arg_word(s, a, "VALUE", 1, &value) < 0) return CMD_ERROR;
+    text = value;
+  }
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  double x;
+  const char *why;
+  if (strcmp(name, "rate") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "rate %s: %s", text, why);
+    char err[256];
+    double u;
+    int st = scene_length_unit(scene, &u, err, sizeof err);
+    if (st) return cli_error(s, "rate: %s", err);
+    scene->rate = x / (u * u * u);
+  } else if (strcmp(name, "tol") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "tol %s: %s", text, why);
+    if (!(x > 0.0 && x < 1.0)) return cli_error(s, "tol %s: tolerance must be in (0, 1)", text);
+    scene->tol = x;
+  } else if (strcmp(name, "units") == 0) {
+    if (strcmp(value, "a") == 0) scene->units = UNITS_A;
+    else if (strcmp(value, "R0") == 0) scene->units = UNITS_R0;
+    else return cli_error(s, "units %s: expected a or R0", text);
+  } else if (strcmp(name, "terminal") == 0) {
+    size_t n = strlen(value);
+    if (n == 0 || n >= sizeof scene->terminal) return cli_error(s, "terminal: bad name '%.60s'", value);
+    for (size_t i = 0; i < n; ++i)
+      if (!(value[i] == '_' || (value[i] >= 'a' && value[i] <= 'z') ||
+            (value[i] >= '0' && value[i] <= '9')))
+        return cli_error(s, "terminal: bad name '%.60s'", value);
+    snprintf(scene->terminal, sizeof scene->terminal, "%s", value);
+  } else {
+    for (int i = 0; vf_show_names[i]; ++i)
+      if (strcmp(name, vf_show_names[i]) == 0)
+        return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
+    return cli_error(s, "unknown name '%.60s' (settable: rate, tol, units, terminal)", name);
+  }
+  return CMD_OK;
+}
+
+/* ---- files ---- */
+
+static int cmd_save(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *path;
+  if (arg_word(s, a, "FILE", 1, &path) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (need_shape(s, scene) < 0) return CMD_ERROR;
+  if (!*path) return cli_error(s, "empty file name");
+  vf_state st;
+  int r = vf_state_init(&st, &scene->shape);
+  char num[64];
+  r = r ? r : vf_state_set(&st, "branch", scene->branch);
+  snprintf(num, sizeof num, "%.17g", scene->rate);
+  r = r ? r : vf_state_set(&st, "rate", num);
+  snprintf(num, sizeof num, "%.17g", scene->t);
+  r = r ? r : vf_state_set(&st, "t", num);
+  snprintf(num, sizeof num, "%.17g", scene->tol);
+  r = r ? r : vf_state_set(&st, "tol", num);
+  r = r ? r : vf_state_set(&st, "units", scene->units == UNITS_R0 ? "R0" : "a");
+  snprintf(num, sizeof num, "%.17g", scene->r0);
+  r = r ? r : vf_state_set(&st, "R0", num);
+  if (r) return cli_numeric(s, r, "save %s", path);
+  char err[VF_STATE_ERROR_MAX];
+  r = vf_state_save(path, &st, err, sizeof err);
+  if (r == VF_ENONFINITE) return cli_numeric(s, r, "%s", path);
+  if (r) return cli_error(s, "%s", err);
+  return CMD_OK;
+}
+
+static int load_number(vf_session *s, const vf_state *st, const char *path, const char *key,
+                       double *x) {
+  const char *v = vf_state_get(st, key);
+  if (!v) return 0;
+  const char *why;
+  if (!parse_number(v, x, &why)) {
+    cli_error(s, "%s: %s = %.40s: %s", path, key, v, why);
+    return -1;
+  }
+  return 1;
+}
+
+static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *path;
+  if (arg_word(s, a, "FILE", 1, &path) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  vf_state *st = malloc(sizeof *st);
+  if (!st) return cli_error(s, "out of memory");
+  char err[VF_STATE_ERROR_MAX];
+  int r = vf_state_load(path, st, err, sizeof err);
+  if (r) {
+    free(st);
+    return cli_error(s, "%s", err);
+  }
+  vf_scene next = *scene;
+  double rate = 0.0, t = 0.0, tol = scene->tol, r0 = 0.0;
+  if (load_number(s, st, path, "rate", &rate) < 0 || load_number(s, st, path, "t", &t) < 0 ||
+      load_number(s, st, path, "tol", &tol) < 0 || load_number(s, st, path, "R0", &r0) < 0) {
+    free(st);
+    return CMD_ERROR;
+  }
+  if (!(tol > 0.0 && tol < 1.0)) {
+    free(st);
+    return cli_error(s, "%s: tol must be in (0, 1)", path);
+  }
+  const char *units = vf_state_get(st, "units");
+  if (units && strcmp(units, "a") && strcmp(units, "R0")) {
+    free(st);
+    return cli_error(s, "%s: units = %.40s: expected a or R0", path, units);
+  }
+  const char *branch = vf_state_get(st, "branch");
+  r = new_shape(s, &next, &st->shape, branch ? branch : "loaded");
+  if (r) {
+    free(st);
+    return r;
+  }
+  next.rate = rate;
+  next.t = t;
+  next.tol = tol;
+  if (units) next.units = strcmp(units, "R0") == 0 ? UNITS_R0 : UNITS_A;
+  if (r0 > 0.0) next.r0 = r0;
+  *scene = next;
+  free(st);
+  return CMD_OK;
+}
+
+static int cmd_source(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *path;
+  if (arg_word(s, a, "FILE", 1, &path) < 0) return CMD_ERROR;
+  /* The remaining words are the script's $1..$9. */
+  char *argv[10];
+  int argc = 0;
+  argv[argc++] = (char *)path;
+  for (int i = 0; i < a->argc; ++i)
+    if (!a->argv[i].used) {
+      if (argc == 10) return cli_error(s, "more than 9 script arguments");
+      a->argv[i].used = 1;
+      argv[argc++] = a->argv[i].text;
+    }
+  int r = run_file(s, path, argc, argv);
+  /* Commands of the script committed to the session as they ran. */
+  *scene = s->scene;
+  return r;
+}
+
+static int cmd_echo(vf_session *s, vf_scene *scene, vf_args *a) {
+  (void)scene;
+  for (int i = 0; i < a->argc; ++i) fprintf(s->out, "%s%s", i ? " " : "", a->argv[i].text);
+  fputc('\n', s->out);
+  return CMD_OK;
+}
+
+static int cmd_print(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!*a->rest) return cli_error(s, "missing EXPR");
+  double x;
+  if (expr_eval(s, scene, a->rest, &x) < 0) return CMD_ERROR;
+  char nb[32];
+  fprintf(s->out, "%s\n", fmt_num(x, nb));
+  return CMD_OK;
+}
+
+static int cmd_cd(vf_session *s, vf_scene *scene, vf_args *a) {
+  (void)scene;
+  const char *dir = NULL;
+  if (arg_word(s, a, "DIR", 0, &dir) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (!dir) dir = getenv("HOME");
+  if (!dir) return cli_error(s, "missing DIR (and HOME is not set)");
+  if (chdir(dir) != 0) return cli_error(s, "%s: %s", dir, strerror(errno));
+  return CMD_OK;
+}
+
+static int cmd_pwd(vf_session *s, vf_scene *scene, vf_args *a) {
+  (void)scene;
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  char *d = getcwd(NULL, 0);
+  if (!d) return cli_error(s, "%s", strerror(errno));
+  fprintf(s->out, "%s\n", d);
+  free(d);
+  return CMD_OK;
+}
+
+static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
+  (void)scene;
+  const char *name = NULL;
+  if (arg_word(s, a, "COMMAND", 0, &name) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (!name) {
+    fprintf(s->out, "Commands (help COMMAND for details; man vesiflow-commands):\n");
+    for (int i = 0; i < vf_n_commands; ++i) {
+      char syn[96];
+      snprintf(syn, sizeof syn, "%s %s", vf_commands[i].name, vf_commands[i].synopsis);
+      fprintf(s->out, "  %-34s %s\n", syn, vf_commands[i].summary);
+    }
+    return CMD_OK;
+  }
+  const vf_command *c = command_find(name);
+  if (!c) return cli_error(s, "no command '%.60s' (type 'help' for the list)", name);
+  fprintf(s->out, "%s %s\n  %s\n%s", c->name, c->synopsis, c->summary, c->help);
+  return CMD_OK;
+}
+
+static int cmd_quit(vf_session *s, vf_scene *scene, vf_args *a) {
+  (void)scene;
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  return CMD_QUIT;
+}
+
+static int cmd_record(vf_session *s, vf_scene *scene, vf_args *a) {
+  (void)scene;
+  const char *path;
+  if (arg_word(s, a, "FILE or stop", 1, &path) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (strcmp(path, "stop") == 0) {
+    if (!s->record) return cli_error(s, "not recording");
+    return record_stop(s);
+  }
+  if (!*path) return cli_error(s, "empty file name");
+  return record_start(s, path);
+}
+
+int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a);
+
+/* ---- the table ---- */
+
+const vf_command vf_commands[] = {
+    {"sphere", "[N=n]", "make the unit sphere the current shape",
+     "  The sphere of volume-equivalent radius a = 1 with N harmonics (default 16,\n"
+     "  1..512), up-down symmetric. It becomes the reference shape (R0 = 1) and t = 0.\n",
+     cmd_sphere, COMPLETE_NONE, 0},
+    {"spheroid", "v=X [oblate|prolate] [N=n]", "make a spheroid of reduced volume X",
+     "  A spheroid of reduced volume 0 < X <= 1 and volume-equivalent radius a = 1,\n"
+     "  prolate unless `oblate` is given, exact with one harmonic and carried with N\n"
+     "  harmonics (default 16). It becomes the reference shape and t = 0.\n",
+     cmd_spheroid, COMPLETE_NONE, 0},
+    {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
+     "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
+     "  e (E/(8 pi kappa)), L (half-length), R (central radius), Rmax (largest radius),\n"
+     "  asym (up-down asymmetry), t, rate, N, symmetric, tol, units, branch, terminal.\n"
+     "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
+     cmd_show, COMPLETE_NAME, 0},
+    {"set", "NAME VALUE", "change a setting (rate, tol, units, terminal)",
+     "  rate X      strain rate of the extensional flow, in the current units\n"
+     "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
+     "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
+     "              central radius of the reference shape (time unit eta R0^3/kappa)\n"
+     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n",
+     cmd_set, COMPLETE_SET, 0},
+    {"save", "FILE", "write the scene to a state file",
+     "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"
+     "  to FILE in the vesiflow state format (see vesiflow(1), FILES), atomically.\n"
+     "  Numbers are written with 17 digits: `load` restores them bit for bit.\n",
+     cmd_save, COMPLETE_FILE, 0},
+    {"load", "FILE", "read a state file",
+     "  Replaces the scene's shape and parameters by those in FILE. A malformed file\n"
+     "  is rejected with its line number and the scene is left unchanged.\n",
+     cmd_load, COMPLETE_FILE, 0},
+    {"source", "FILE [ARG...]", "run the commands in FILE",
+     "  Runs FILE as a script; ARGs are its $1..$9. Scripts may source others, up to\n"
+     "  16 deep. An error stops the script (unless -k was given).\n",
+     cmd_source, COMPLETE_FILE, 0},
+    {"echo", "[TEXT...]", "print the words",
+     "  Prints its arguments separated by single blanks (variables substituted).\n", cmd_echo,
+     COMPLETE_NONE, 0},
+    {"print", "EXPR", "evaluate an arithmetic expression",
+     "  Numbers, the observables of `show` (v, area, volume, e, L, R, Rmax, asym, t,\n"
+     "  rate, N, tol), pi, + - * / ^ and parentheses, and the functions sqrt, exp,\n"
+     "  log, sin, cos, tan, abs. Example: print 2*pi*R/L\n",
+     cmd_print, COMPLETE_NAME, 0},
+    {"plot", "shape [to FILE.png|svg|pdf] [script FILE.gp]", "plot the meridian with gnuplot",
+     "  Draws the meridian cross-section (equal aspect) through one gnuplot process per\n"
+     "  session, on `set terminal` or into FILE (type from the extension). `script FILE`\n"
+     "  writes a standalone gnuplot script with the data instead. Without gnuplot, `to\n"
+     "  FILE` writes FILE.gp and its data for later use.\n",
+     cmd_plot, COMPLETE_FILE, 0},
+    {"cd", "[DIR]", "change the working directory", "  Without DIR, to $HOME.\n", cmd_cd,
+     COMPLETE_FILE, 0},
+    {"pwd", "", "print the working directory", "", cmd_pwd, COMPLETE_NONE, 1},
+    {"record", "FILE|stop", "record successful commands to a script",
+     "  Starts writing every successful command to FILE, a script that replays the\n"
+     "  session. The file is written atomically at `record stop` or at exit.\n",
+     cmd_record, COMPLETE_FILE, 1},
+    {"help", "[COMMAND]", "list the commands or describe one", "", cmd_help, COMPLETE_COMMAND,
+     1},
+    {"quit", "", "end the session", "  Also: exit, or end of input (Ctrl-D).\n", cmd_quit,
+     COMPLETE_NONE, 1},
+    {"exit", "", "end the session (same as quit)", "", cmd_quit, COMPLETE_NONE, 1},
+};
+const int vf_n_commands = sizeof vf_commands / sizeof *vf_commands;
+
+const vf_command *command_find(const char *name) {
+  for (int i = 0; i < vf_n_commands; ++i)
+    if (strcmp(vf_commands[i].name, name) == 0) return &vf_commands[i];
+  return NULL;
+}

@@ -1,0 +1,213 @@
+/* vesiflow workbench: the interactive loop (GNU readline when built with it),
+ * history, tab completion and Ctrl-C at the prompt. */
+#include "config.h"
+
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+#ifdef HAVE_READLINE
+#include <readline/history.h>
+#include <readline/readline.h>
+#endif
+
+#define PROMPT "vesiflow> "
+
+static void on_sigint(int sig) {
+  (void)sig;
+  vf_interrupted = 1;
+}
+
+void install_sigint(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0; /* no SA_RESTART: a blocking read returns EINTR */
+  sigaction(SIGINT, &sa, NULL);
+}
+
+#ifdef HAVE_READLINE
+static char *history_path(void) {
+  const char *env = getenv("VESIFLOW_HISTORY");
+  if (env) return *env ? strdup(env) : NULL; /* empty: no history file */
+  const char *home = getenv("HOME");
+  if (!home || !*home) return NULL;
+  size_t n = strlen(home) + 32;
+  char *p = malloc(n);
+  if (p) snprintf(p, n, "%s/.vesiflow_history", home);
+  return p;
+}
+
+/* ---- completion ---- */
+
+static const char *const *complete_list;
+static int complete_index;
+static int complete_commands;
+
+static char *list_generator(const char *text, int state) {
+  static size_t len;
+  if (!state) {
+    complete_index = 0;
+    len = strlen(text);
+  }
+  if (complete_commands) {
+    while (complete_index < vf_n_commands) {
+      const char *name = vf_commands[complete_index++].name;
+      if (strncmp(name, text, len) == 0) return strdup(name);
+    }
+    return NULL;
+  }
+  while (complete_list && complete_list[complete_index]) {
+    const char *name = complete_list[complete_index++];
+    if (strncmp(name, text, len) == 0) return strdup(name);
+  }
+  return NULL;
+}
+
+static const char *const units_values[] = {"a", "R0", NULL};
+static const char *const spheroid_words[] = {"v=", "oblate", "prolate", "N=", NULL};
+static const char *const sphere_words[] = {"N=", NULL};
+static const char *const plot_words[] = {"shape", "to", "script", NULL};
+static const char *const record_words[] = {"stop", NULL};
+
+/* The words of the current command before the cursor: command name and count. */
+static char **vf_completion(const char *text, int start, int end) {
+  (void)end;
+  rl_attempted_completion_over = 1;
+  /* Find the start of the current command (after the last ';'). */
+  int cs = start;
+  while (cs > 0 && rl_line_buffer[cs - 1] != ';') --cs;
+  char cmd[64] = "", first_arg[64] = "";
+  int nwords = 0;
+  {
+    const char *p = rl_line_buffer + cs, *stop = rl_line_buffer + start;
+    while (p < stop) {
+      while (p < stop && (*p == ' ' || *p == '\t')) ++p;
+      if (p >= stop) break;
+      const char *w = p;
+      while (p < stop && *p != ' ' && *p != '\t') ++p;
+      size_t n = (size_t)(p - w);
+      if (nwords == 0 && n < sizeof cmd) memcpy(cmd, w, n), cmd[n] = 0;
+      if (nwords == 1 && n < sizeof first_arg) memcpy(first_arg, w, n), first_arg[n] = 0;
+      ++nwords;
+    }
+  }
+  complete_commands = 0;
+  complete_list = NULL;
+  if (nwords == 0) {
+    complete_commands = 1;
+    return rl_completion_matches(text, list_generator);
+  }
+  const vf_command *c = command_find(cmd);
+  if (!c) return NULL;
+  switch (c->completion) {
+  case COMPLETE_FILE:
+    if (strcmp(cmd, "plot") == 0 && nwords == 1) {
+      complete_list = plot_words;
+      break;
+    }
+    if (strcmp(cmd, "record") == 0 && nwords == 1 && *text == 's') {
+      complete_list = record_words;
+      break;
+    }
+    rl_attempted_completion_over = 0;
+    return rl_completion_matches(text, rl_filename_completion_function);
+  case COMPLETE_COMMAND: complete_commands = 1; break;
+  case COMPLETE_NAME: complete_list = vf_show_names; break;
+  case COMPLETE_SET:
+    if (nwords == 1) complete_list = vf_set_names;
+    else if (strcmp(first_arg, "units") == 0) complete_list = units_values;
+    else return NULL;
+    break;
+  default:
+    if (strcmp(cmd, "spheroid") == 0) complete_list = spheroid_words;
+    else if (strcmp(cmd, "sphere") == 0) complete_list = sphere_words;
+    else return NULL;
+  }
+  rl_completion_append_character = ' ';
+  return rl_completion_matches(text, list_generator);
+}
+
+/* Ctrl-C at the prompt: clear the line and prompt again. */
+static int signal_hook(void) {
+  if (vf_interrupted) {
+    vf_interrupted = 0;
+    rl_replace_line("", 0);
+    rl_crlf();
+    rl_on_new_line();
+    rl_redisplay();
+  }
+  return 0;
+}
+#endif
+
+int run_interactive(vf_session *s) {
+  vf_input in = {.name = "<tty>", .interactive = 1};
+  in.parent = s->input;
+  s->input = &in;
+  int status = CMD_OK;
+#ifdef HAVE_READLINE
+  char *hist = history_path();
+  rl_readline_name = "vesiflow";
+  rl_attempted_completion_function = vf_completion;
+  rl_basic_word_break_characters = " \t\n;=";
+  rl_catch_signals = 0;
+  rl_signal_event_hook = signal_hook;
+  using_history();
+  stifle_history(2000);
+  if (hist) read_history(hist);
+  while (!s->quit) {
+    vf_interrupted = 0;
+    char *line = readline(PROMPT);
+    if (!line) {
+      fputc('\n', stdout);
+      break;
+    }
+    ++in.line;
+    if (*line) {
+      HIST_ENTRY *last = history_length > 0 ? history_get(history_base + history_length - 1) : NULL;
+      if (!last || strcmp(last->line, line) != 0) add_history(line);
+      if (strlen(line) > VF_LINE_MAX) cli_diag(s, "error", "line longer than 1048576 bytes");
+      else run_line(s, line);
+      if (vf_interrupted) {
+        vf_interrupted = 0;
+        cli_diag(s, "error", "interrupted; the scene is the last good state");
+      }
+    }
+    free(line);
+  }
+  if (hist) {
+    write_history(hist);
+    free(hist);
+  }
+#else
+  char *buf = NULL;
+  size_t cap = 0;
+  while (!s->quit) {
+    vf_interrupted = 0;
+    fputs(PROMPT, stdout);
+    fflush(stdout);
+    ssize_t n = getline(&buf, &cap, stdin);
+    if (n < 0) {
+      if (vf_interrupted) {
+        clearerr(stdin);
+        fputc('\n', stdout);
+        continue;
+      }
+      fputc('\n', stdout);
+      break;
+    }
+    ++in.line;
+    if (n > 0 && buf[n - 1] == '\n') buf[n - 1] = 0;
+    run_line(s, buf);
+  }
+  free(buf);
+#endif
+  s->input = in.parent;
+  return status;
+}

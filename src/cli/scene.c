@@ -1,0 +1,110 @@
+/* vesiflow workbench: the scene, its units, and the values `show` and `print` see. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+void scene_init(vf_scene *scene) {
+  memset(scene, 0, sizeof *scene);
+  snprintf(scene->branch, sizeof scene->branch, "none");
+  scene->tol = 1e-8;
+  scene->units = UNITS_A;
+  snprintf(scene->terminal, sizeof scene->terminal, "dumb");
+}
+
+const char *fmt_num(double x, char buf[32]) {
+  if (!isfinite(x)) snprintf(buf, 32, "undefined");
+  else snprintf(buf, 32, "%.10g", x == 0.0 ? 0.0 : x);
+  return buf;
+}
+
+int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz) {
+  if (!scene->have_shape) {
+    *unit = 1.0;
+    return VF_OK;
+  }
+  if (scene->units == UNITS_R0) {
+    if (!(scene->r0 > 0.0) || !isfinite(scene->r0)) {
+      snprintf(err, esz, "units R0: the reference shape has no central radius");
+      return VF_EDOMAIN;
+    }
+    *unit = scene->r0;
+    return VF_OK;
+  }
+  vf_observables o;
+  int st = vf_observables_compute(&scene->shape, 0, &o);
+  if (st) {
+    snprintf(err, esz, "cannot compute the volume: %s", vf_status_string(st));
+    return st;
+  }
+  if (!(o.volume > 0.0)) {
+    snprintf(err, esz, "the shape has no positive volume");
+    return VF_EBADSHAPE;
+  }
+  *unit = cbrt(3.0 * o.volume / (4.0 * M_PI));
+  return VF_OK;
+}
+
+const char *const vf_show_names[] = {"v",    "area", "volume", "e",   "L",    "R",
+                                     "Rmax", "sigma0", "vn",   "t",   "rate", "N",
+                                     "asym", "tol",  "units",  "branch", "symmetric",
+                                     "terminal", NULL};
+const char *const vf_set_names[] = {"rate", "tol", "units", "t", "terminal", NULL};
+
+static int needs_shape(const char *name) {
+  static const char *const shape_names[] = {"v", "area", "volume", "e", "L", "R", "Rmax",
+                                            "N", "asym", "symmetric", NULL};
+  for (int i = 0; shape_names[i]; ++i)
+    if (strcmp(name, shape_names[i]) == 0) return 1;
+  return 0;
+}
+
+int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
+  if (strcmp(name, "sigma0") == 0 || strcmp(name, "vn") == 0) {
+    cli_error(s, "%s: not available yet (needs the membrane tension and velocity solver)", name);
+    return -1;
+  }
+  int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate") == 0 ||
+              strcmp(name, "tol") == 0;
+  if (!known) return 0;
+  if (needs_shape(name) && !scene->have_shape) {
+    cli_error(s, "%s: no shape yet (use sphere, spheroid or load)", name);
+    return -1;
+  }
+  char err[256];
+  double u;
+  int st = scene_length_unit(scene, &u, err, sizeof err);
+  if (st) {
+    cli_error(s, "%s: %s", name, err);
+    return -1;
+  }
+  double x = 0.0;
+  if (strcmp(name, "t") == 0) x = scene->t / (u * u * u);
+  else if (strcmp(name, "rate") == 0) x = scene->rate * u * u * u;
+  else if (strcmp(name, "tol") == 0) x = scene->tol;
+  else if (strcmp(name, "N") == 0) x = scene->shape.n_harmonics;
+  else if (strcmp(name, "symmetric") == 0) x = scene->shape.symmetric;
+  else {
+    vf_observables o;
+    st = vf_observables_compute(&scene->shape, 0, &o);
+    if (st) {
+      cli_error(s, "%s: %s", name, vf_status_string(st));
+      return -1;
+    }
+    if (strcmp(name, "v") == 0) x = o.reduced_volume;
+    else if (strcmp(name, "area") == 0) x = o.area / (u * u);
+    else if (strcmp(name, "volume") == 0) x = o.volume / (u * u * u);
+    else if (strcmp(name, "e") == 0) x = o.e;
+    else if (strcmp(name, "L") == 0) x = o.half_length / u;
+    else if (strcmp(name, "R") == 0) x = o.central_radius / u;
+    else if (strcmp(name, "Rmax") == 0) x = o.max_radius / u;
+    else if (strcmp(name, "asym") == 0) x = scene->shape.symmetric ? 0.0 : o.asymmetry;
+  }
+  if (!isfinite(x)) {
+    cli_error(s, "%s: the value is not finite (the shape is invalid)", name);
+    return -1;
+  }
+  *out = x;
+  return 1;
+}
