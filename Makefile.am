@@ -53,9 +53,16 @@ check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry \
 	tests/test_state
-TESTS = $(check_PROGRAMS)
+SH_LOG_COMPILER = $(SHELL)
+SH_TESTS = \
+	tests/test_cli_invocation.sh \
+	tests/test_cli_bad_input.sh \
+	tests/test_cli_state.sh \
+	tests/test_cli_golden.sh \
+	tests/test_man.sh
+TESTS = $(check_PROGRAMS) $(SH_TESTS)
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_state_LDADD = libvesiflow.la
 
-EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format
+EXTRA_DIST = tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format

@@ -42,6 +42,9 @@ typedef struct vf_scene {
 
 void scene_init(vf_scene *scene);
 
+/* Observables on a node grid refined until they meet scene->tol. */
+int scene_observables(const vf_scene *scene, vf_observables *out);
+
 /* Length unit for reports, in internal units: a = (3V/4pi)^(1/3) or R0. */
 int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz);
 

@@ -24,9 +24,9 @@ static int need_shape(vf_session *s, const vf_scene *scene) {
 /* Install `shape` as the new current and reference shape of the scene. */
 static int new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch) {
   vf_observables o;
-  int st = vf_observables_compute(shape, 0, &o);
+  scene->shape = *shape; /* the working copy: discarded on failure */
+  int st = scene_observables(scene, &o);
   if (st) return cli_numeric(s, st, "the new shape");
-  scene->shape = *shape;
   scene->reference = *shape;
   scene->r0 = o.central_radius;
   scene->have_shape = 1;
@@ -121,11 +121,13 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
 
 static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *name = NULL, *value = NULL, *text = NULL;
+  int name_in_text = 0;
   if (a->argc >= 1 && a->argv[0].key) { /* set NAME=VALUE */
     name = a->argv[0].key;
     value = a->argv[0].value;
     text = a->argv[0].text;
     a->argv[0].used = 1;
+    name_in_text = 1;
   } else {
     if (arg_word(s, a, "NAME (one of rate, tol, units, terminal)", 1, &name) < 0) return CMD_ERROR;
     if (arg_word(s, a, "VALUE", 1, &value) < 0) return CMD_ERROR;
@@ -134,21 +136,25 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   double x;
   const char *why;
+  char label[128];
+  if (name_in_text) snprintf(label, sizeof label, "%.100s", text);
+  else snprintf(label, sizeof label, "%.20s %.80s", name, value);
+  text = label;
   if (strcmp(name, "rate") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "rate %s: %s", text, why);
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     char err[256];
     double u;
     int st = scene_length_unit(scene, &u, err, sizeof err);
     if (st) return cli_error(s, "rate: %s", err);
     scene->rate = x / (u * u * u);
   } else if (strcmp(name, "tol") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "tol %s: %s", text, why);
-    if (!(x > 0.0 && x < 1.0)) return cli_error(s, "tol %s: tolerance must be in (0, 1)", text);
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x > 0.0 && x < 1.0)) return cli_error(s, "%s: tolerance must be in (0, 1)", text);
     scene->tol = x;
   } else if (strcmp(name, "units") == 0) {
     if (strcmp(value, "a") == 0) scene->units = UNITS_A;
     else if (strcmp(value, "R0") == 0) scene->units = UNITS_R0;
-    else return cli_error(s, "units %s: expected a or R0", text);
+    else return cli_error(s, "%s: expected a or R0", text);
   } else if (strcmp(name, "terminal") == 0) {
     size_t n = strlen(value);
     if (n == 0 || n >= sizeof scene->terminal) return cli_error(s, "terminal: bad name '%.60s'", value);

@@ -19,6 +19,29 @@ const char *fmt_num(double x, char buf[32]) {
   return buf;
 }
 
+/* Observables on the cheapest node grid that meets the scene's tolerance: the grid is
+ * doubled until area, volume and energy change by less than tol/10 (relative), up to
+ * VF_MAX_NODES. */
+int scene_observables(const vf_scene *scene, vf_observables *out) {
+  int n = vf_geometry_default_nodes(scene->shape.n_harmonics);
+  vf_observables a, b;
+  int st = vf_observables_compute(&scene->shape, n, &a);
+  if (st) return st;
+  const double goal = 0.1 * scene->tol;
+  while (2 * n <= VF_MAX_NODES) {
+    n *= 2;
+    st = vf_observables_compute(&scene->shape, n, &b);
+    if (st) return st;
+    const double d = fmax(fabs(b.area - a.area) / fabs(b.area),
+                          fmax(fabs(b.volume - a.volume) / fabs(b.volume),
+                               fabs(b.energy - a.energy) / fabs(b.energy)));
+    a = b;
+    if (d < goal) break;
+  }
+  *out = a;
+  return VF_OK;
+}
+
 int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz) {
   if (!scene->have_shape) {
     *unit = 1.0;
@@ -33,7 +56,7 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
     return VF_OK;
   }
   vf_observables o;
-  int st = vf_observables_compute(&scene->shape, 0, &o);
+  int st = scene_observables(scene, &o);
   if (st) {
     snprintf(err, esz, "cannot compute the volume: %s", vf_status_string(st));
     return st;
@@ -87,7 +110,7 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
   else if (strcmp(name, "symmetric") == 0) x = scene->shape.symmetric;
   else {
     vf_observables o;
-    st = vf_observables_compute(&scene->shape, 0, &o);
+    st = scene_observables(scene, &o);
     if (st) {
       cli_error(s, "%s: %s", name, vf_status_string(st));
       return -1;

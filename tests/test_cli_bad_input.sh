@@ -1,0 +1,56 @@
+#!/bin/sh
+# Every bad input of tests/bad_inputs.tsv gives its exact error, exit status 1, and
+# leaves the scene unchanged (the `show` output before and after is identical).
+. "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+V=$VESIFLOW
+setup='spheroid v=0.7 N=16; set rate 0.5; set tol 1e-6'
+
+# State files for the load cases.
+$V -n -e 'sphere; save good.vf' || exit 1
+: > empty.vf
+head -n 14 good.vf > truncated.vf
+sed 's/^version = 1$/version = 2/' good.vf > newer.vf
+sed 's/^1 \([^ ]*\) /1 nan /' good.vf > nan.vf
+sed 's/^1 \([^ ]*\) \(.*\)$/1 \1/' good.vf > fields.vf
+printf 'hello\n' > notstate.vf
+sed 's/^rate = .*/rate = inf/' good.vf > badrate.vf
+
+before=$($V -n -e "$setup" -e 'show' 2>&1)
+tab=$(printf '\t')
+while IFS="$tab" read -r cmd msg; do
+  case $cmd in '#'*|'') continue ;; esac
+  after=$($V -n -k -e "$setup" -e "$cmd" -e 'show' 2>err.txt); st=$?
+  is "$(cat err.txt)" "-e:2: error: $msg" "$cmd"
+  if [ "$after" = "$before" ] && [ $st = 1 ]; then ok 0 "  state unchanged, exit 1"
+  else ok 1 "  state unchanged, exit 1 (status $st)"; fi
+done < "$TOP/tests/bad_inputs.tsv"
+
+# Binary garbage and NUL bytes on standard input.
+printf 'sphere\nshow v\n\001\002garbage\n' | $V -n > out.txt 2> err.txt; st=$?
+is "$(cat err.txt)" "<stdin>:3: error: control character 0x01 in the input (binary data?)" "control bytes"
+is $st 1 "  exit 1"
+printf 'show tol\000\nshow tol\n' | $V -n -k > out.txt 2> err.txt
+is "$(cat err.txt)" "<stdin>:1: error: NUL byte in the input (binary data?)" "NUL byte"
+is "$(cat out.txt)" "tol = 1e-08" "  the next line still runs with -k"
+head -c 200000 /dev/urandom > garbage.bin
+$V -n -k < garbage.bin > /dev/null 2>&1; st=$?
+is $st 1 "random binary data: errors, no crash"
+$V -n -k -f garbage.bin > /dev/null 2>&1; st=$?
+is $st 1 "random binary data as a script: errors, no crash"
+
+# An over-long line (over 1 MB), then a normal one.
+awk 'BEGIN { s = "echo "; for (i = 0; i < 1100000; i++) s = s "a"; print s; print "show tol" }' > long.vf
+$V -n -k long.vf > out.txt 2> err.txt; st=$?
+is "$(cat err.txt)" "long.vf:1: error: line longer than 1048576 bytes" "over-long line"
+is "$(cat out.txt)" "tol = 1e-08" "  the next line still runs"
+is $st 1 "  exit 1"
+# A long line under the limit is fine.
+awk 'BEGIN { s = "echo "; for (i = 0; i < 500000; i++) s = s "b"; print s }' > ok.vf
+is "$($V -n ok.vf | wc -c | tr -d ' ')" 500001 "a 500 kB line is accepted"
+# Many commands on one line, deep parentheses.
+awk 'BEGIN { s = ""; for (i = 0; i < 20000; i++) s = s "set tol 0.1;"; print s "show tol" }' > many.vf
+is "$($V -n many.vf 2>&1)" "tol = 0.1" "20000 commands on one line"
+awk 'BEGIN { s = "print "; for (i = 0; i < 5000; i++) s = s "("; s = s "1"; for (i = 0; i < 5000; i++) s = s ")"; print s }' > deep.vf
+is "$($V -n deep.vf 2>&1)" "deep.vf:1: error: print: expression nested too deeply" "deep nesting in print"
+
+done_testing
