@@ -73,12 +73,14 @@ int arg_double(vf_session *s, vf_args *a, const char *key, double *out) {
 }
 
 static void fmt_bound(char *buf, size_t n, double x) {
-  if (isinf(x)) snprintf(buf, n, "%s", x > 0 ? "inf" : "-inf");
-  else snprintf(buf, n, "%.10g", x);
+  if (isinf(x))
+    snprintf(buf, n, "%s", x > 0 ? "inf" : "-inf");
+  else
+    snprintf(buf, n, "%.10g", x);
 }
 
-int arg_double_range(vf_session *s, vf_args *a, const char *key, double lo, int lo_open,
-                     double hi, int hi_open, const char *what, double *out) {
+int arg_double_range(vf_session *s, vf_args *a, const char *key, double lo, int lo_open, double hi,
+                     int hi_open, const char *what, double *out) {
   double x;
   int r = arg_double(s, a, key, &x);
   if (r <= 0) return r;
@@ -87,12 +89,13 @@ int arg_double_range(vf_session *s, vf_args *a, const char *key, double lo, int 
     fmt_bound(l, sizeof l, lo);
     fmt_bound(h, sizeof h, hi);
     int i;
-    for (i = 0; i < a->argc && !(a->argv[i].key && strcmp(a->argv[i].key, key) == 0); ++i) {}
+    for (i = 0; i < a->argc && !(a->argv[i].key && strcmp(a->argv[i].key, key) == 0); ++i) {
+    }
     if (isinf(hi))
       cli_error(s, "%s: %s must be %s %s", a->argv[i].text, what, lo_open ? ">" : ">=", l);
     else
-      cli_error(s, "%s: %s must be in %c%s, %s%c", a->argv[i].text, what, lo_open ? '(' : '[', l,
-                h, hi_open ? ')' : ']');
+      cli_error(s, "%s: %s must be in %c%s, %s%c", a->argv[i].text, what, lo_open ? '(' : '[', l, h,
+                hi_open ? ')' : ']');
     return -1;
   }
   *out = x;
@@ -147,8 +150,10 @@ int arg_word(vf_session *s, vf_args *a, const char *what, int required, const ch
 int arg_finish(vf_session *s, vf_args *a) {
   for (int i = 0; i < a->argc; ++i)
     if (!a->argv[i].used) {
-      if (a->argv[i].key) cli_error(s, "unknown argument '%s'", a->argv[i].text);
-      else cli_error(s, "unexpected argument '%s'", a->argv[i].text);
+      if (a->argv[i].key)
+        cli_error(s, "unknown argument '%s'", a->argv[i].text);
+      else
+        cli_error(s, "unexpected argument '%s'", a->argv[i].text);
       return -1;
     }
   return 0;

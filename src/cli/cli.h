@@ -94,12 +94,12 @@ typedef int (*vf_handler)(struct vf_session *s, vf_scene *scene, vf_args *args);
 
 typedef struct vf_command {
   const char *name;
-  const char *synopsis;  /* argument synopsis, e.g. "v=X [oblate] [N=n]" */
-  const char *summary;   /* one line */
-  const char *help;      /* long help, several lines */
+  const char *synopsis; /* argument synopsis, e.g. "v=X [oblate] [N=n]" */
+  const char *summary;  /* one line */
+  const char *help;     /* long help, several lines */
   vf_handler handler;
-  int completion;        /* what to complete after the name: COMPLETE_* */
-  int no_record;         /* not written by `record` */
+  int completion; /* what to complete after the name: COMPLETE_* */
+  int no_record;  /* not written by `record` */
 } vf_command;
 
 enum { COMPLETE_NONE = 0, COMPLETE_FILE, COMPLETE_COMMAND, COMPLETE_NAME, COMPLETE_SET };
@@ -134,11 +134,11 @@ typedef struct vf_session {
   vf_input *input; /* innermost input being read */
   int depth;
   int keep_going, quiet;
-  int worst;       /* worst exit status so far */
+  int worst; /* worst exit status so far */
   int quit;
   int ndefines;
   vf_define *defines;
-  char err[1024];  /* the message of the last error */
+  char err[1024]; /* the message of the last error */
   int err_set;
   FILE *out;
   /* record */
@@ -146,7 +146,7 @@ typedef struct vf_session {
   char *record_path;
   char *record_buf; /* open_memstream buffer of the recorded commands */
   size_t record_len;
-  int record_depth; /* only commands at this nesting depth are recorded */
+  int record_depth;         /* only commands at this nesting depth are recorded */
   const char *current_line; /* the command text being run, for record */
   vf_plot *plot;
 } vf_session;

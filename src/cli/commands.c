@@ -69,11 +69,13 @@ static void show_line(vf_session *s, const char *name, const char *value) {
 }
 
 /* One `show` entry into buf; returns 1, or -1 after an error. */
-static int show_value(vf_session *s, const vf_scene *scene, const char *name, char *buf,
-                      size_t n) {
-  if (strcmp(name, "units") == 0) snprintf(buf, n, "%s", scene->units == UNITS_R0 ? "R0" : "a");
-  else if (strcmp(name, "branch") == 0) snprintf(buf, n, "%s", scene->branch);
-  else if (strcmp(name, "terminal") == 0) snprintf(buf, n, "%s", scene->terminal);
+static int show_value(vf_session *s, const vf_scene *scene, const char *name, char *buf, size_t n) {
+  if (strcmp(name, "units") == 0)
+    snprintf(buf, n, "%s", scene->units == UNITS_R0 ? "R0" : "a");
+  else if (strcmp(name, "branch") == 0)
+    snprintf(buf, n, "%s", scene->branch);
+  else if (strcmp(name, "terminal") == 0)
+    snprintf(buf, n, "%s", scene->terminal);
   else {
     double x;
     int r = scene_value(s, scene, name, &x);
@@ -83,16 +85,18 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
       return -1;
     }
     char nb[32];
-    if (strcmp(name, "N") == 0 || strcmp(name, "symmetric") == 0) snprintf(buf, n, "%d", (int)x);
-    else snprintf(buf, n, "%s", fmt_num(x, nb));
+    if (strcmp(name, "N") == 0 || strcmp(name, "symmetric") == 0)
+      snprintf(buf, n, "%d", (int)x);
+    else
+      snprintf(buf, n, "%s", fmt_num(x, nb));
   }
   return 1;
 }
 
 static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
-  static const char *const all_settings[] = {"branch", "units", "rate", "t", "tol", "terminal",
-                                             NULL};
-  static const char *const all_shape[] = {"N", "symmetric", "v", "area", "volume", "e",
+  static const char *const all_settings[] = {"branch", "units",    "rate", "t",
+                                             "tol",    "terminal", NULL};
+  static const char *const all_shape[] = {"N", "symmetric", "v",    "area", "volume", "e",
                                           "L", "R",         "Rmax", "asym", NULL};
   const char *names[VF_ARGS_MAX + 32];
   int k = 0;
@@ -137,8 +141,10 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
   double x;
   const char *why;
   char label[128];
-  if (name_in_text) snprintf(label, sizeof label, "%.100s", text);
-  else snprintf(label, sizeof label, "%.20s %.80s", name, value);
+  if (name_in_text)
+    snprintf(label, sizeof label, "%.100s", text);
+  else
+    snprintf(label, sizeof label, "%.20s %.80s", name, value);
   text = label;
   if (strcmp(name, "rate") == 0) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
@@ -152,12 +158,16 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (!(x > 0.0 && x < 1.0)) return cli_error(s, "%s: tolerance must be in (0, 1)", text);
     scene->tol = x;
   } else if (strcmp(name, "units") == 0) {
-    if (strcmp(value, "a") == 0) scene->units = UNITS_A;
-    else if (strcmp(value, "R0") == 0) scene->units = UNITS_R0;
-    else return cli_error(s, "%s: expected a or R0", text);
+    if (strcmp(value, "a") == 0)
+      scene->units = UNITS_A;
+    else if (strcmp(value, "R0") == 0)
+      scene->units = UNITS_R0;
+    else
+      return cli_error(s, "%s: expected a or R0", text);
   } else if (strcmp(name, "terminal") == 0) {
     size_t n = strlen(value);
-    if (n == 0 || n >= sizeof scene->terminal) return cli_error(s, "terminal: bad name '%.60s'", value);
+    if (n == 0 || n >= sizeof scene->terminal)
+      return cli_error(s, "terminal: bad name '%.60s'", value);
     for (size_t i = 0; i < n; ++i)
       if (!(value[i] == '_' || (value[i] >= 'a' && value[i] <= 'z') ||
             (value[i] >= '0' && value[i] <= '9')))
@@ -408,8 +418,7 @@ const vf_command vf_commands[] = {
      "  Starts writing every successful command to FILE, a script that replays the\n"
      "  session. The file is written atomically at `record stop` or at exit.\n",
      cmd_record, COMPLETE_FILE, 1},
-    {"help", "[COMMAND]", "list the commands or describe one", "", cmd_help, COMPLETE_COMMAND,
-     1},
+    {"help", "[COMMAND]", "list the commands or describe one", "", cmd_help, COMPLETE_COMMAND, 1},
     {"quit", "", "end the session", "  Also: exit, or end of input (Ctrl-D).\n", cmd_quit,
      COMPLETE_NONE, 1},
     {"exit", "", "end the session (same as quit)", "", cmd_quit, COMPLETE_NONE, 1},

@@ -60,14 +60,17 @@ int cli_numeric(vf_session *s, int status, const char *fmt, ...) {
 /* Print `msg` with control bytes escaped, so garbage input cannot corrupt the terminal. */
 static void put_clean(FILE *f, const char *msg) {
   for (const unsigned char *p = (const unsigned char *)msg; *p; ++p) {
-    if (*p < 0x20 || *p == 0x7f) fprintf(f, "\\x%02x", *p);
-    else fputc(*p, f);
+    if (*p < 0x20 || *p == 0x7f)
+      fprintf(f, "\\x%02x", *p);
+    else
+      fputc(*p, f);
   }
 }
 
 void cli_diag(vf_session *s, const char *kind, const char *msg) {
   fflush(s->out);
-  if (s->input && !s->input->interactive) fprintf(stderr, "%s:%ld: ", s->input->name, s->input->line);
+  if (s->input && !s->input->interactive)
+    fprintf(stderr, "%s:%ld: ", s->input->name, s->input->line);
   fprintf(stderr, "%s: ", kind);
   put_clean(stderr, msg);
   fputc('\n', stderr);
@@ -115,7 +118,7 @@ static char *substitute(vf_session *s, const char *line) {
   int squote = 0;
   if (!buf_add(&b, "", 0)) return NULL;
   for (const char *p = line; *p;) {
-    if (*p == '\'' ) squote = !squote;
+    if (*p == '\'') squote = !squote;
     if (*p != '$' || squote) {
       if (!buf_add(&b, p, 1)) goto oom;
       ++p;
@@ -143,7 +146,8 @@ static char *substitute(vf_session *s, const char *line) {
       next = p + 2;
     } else if (isalpha((unsigned char)p[1]) || p[1] == '_') {
       name = p + 1;
-      for (n = 0; isalnum((unsigned char)name[n]) || name[n] == '_'; ++n) {}
+      for (n = 0; isalnum((unsigned char)name[n]) || name[n] == '_'; ++n) {
+      }
       next = name + n;
     } else {
       if (!buf_add(&b, p, 1)) goto oom;
@@ -154,7 +158,9 @@ static char *substitute(vf_session *s, const char *line) {
     if (!v) {
       if (n == 1 && isdigit((unsigned char)name[0]))
         cli_error(s, "$%c: no such script argument", name[0]);
-      else cli_error(s, "$%.*s: undefined variable (define it with -D %.*s=VALUE)", (int)(n > 40 ? 40 : n), name, (int)(n > 40 ? 40 : n), name);
+      else
+        cli_error(s, "$%.*s: undefined variable (define it with -D %.*s=VALUE)",
+                  (int)(n > 40 ? 40 : n), name, (int)(n > 40 ? 40 : n), name);
       goto fail;
     }
     if (!buf_add(&b, v, strlen(v))) goto oom;
@@ -253,7 +259,8 @@ static int run_command(vf_session *s, char *text) {
       }
     if (guess && !many)
       cli_error(s, "unknown command '%.60s' (did you mean '%s'?)", words[0], guess->name);
-    else cli_error(s, "unknown command '%.60s' (type 'help' for the list)", words[0]);
+    else
+      cli_error(s, "unknown command '%.60s' (type 'help' for the list)", words[0]);
     goto done;
   }
   vf_args *a = calloc(1, sizeof *a);
@@ -341,8 +348,10 @@ int run_line(vf_session *s, const char *line) {
   char q = 0;
   for (char *p = sub;; ++p) {
     if (q) {
-      if (*p == q) q = 0;
-      else if (*p == '\\' && q == '"' && p[1]) ++p;
+      if (*p == q)
+        q = 0;
+      else if (*p == '\\' && q == '"' && p[1])
+        ++p;
       else if (!*p) {
         /* unterminated quote: let the word splitter report it */
         status = worse(status, run_command(s, start));
@@ -489,8 +498,10 @@ int record_stop(vf_session *s) {
   int bad = fclose(f) != 0;
   int status = CMD_OK;
   char err[VF_STATE_ERROR_MAX];
-  if (bad || !s->record_buf) status = cli_error(s, "%s: out of memory while recording", s->record_path);
-  else if (vf_write_file_atomic(s->record_path, s->record_buf, s->record_len, err, sizeof err) != VF_OK)
+  if (bad || !s->record_buf)
+    status = cli_error(s, "%s: out of memory while recording", s->record_path);
+  else if (vf_write_file_atomic(s->record_path, s->record_buf, s->record_len, err, sizeof err) !=
+           VF_OK)
     status = cli_error(s, "%s", err);
   free(s->record_buf);
   free(s->record_path);

@@ -17,22 +17,21 @@
 void install_sigint(void);
 
 static void usage(FILE *f) {
-  fprintf(f,
-          "Usage: vesiflow [OPTION...] [FILE [ARG...]]\n"
-          "Axisymmetric vesicle dynamics in extensional flow: an interactive workbench.\n"
-          "\n"
-          "  -e CMDS          run the commands CMDS (may be repeated)\n"
-          "  -f FILE          run the script FILE ('-' for standard input)\n"
-          "  -D NAME=VALUE    define $NAME for scripts\n"
-          "  -k, --keep-going continue after errors in scripts\n"
-          "  -n               do not read ~/.vesiflowrc\n"
-          "  -q, --quiet      no banner\n"
-          "  -h, --help       this help\n"
-          "  -V, --version    version\n"
-          "\n"
-          "Without -e, -f or FILE, commands are read from the terminal (with line\n"
-          "editing) or from standard input. Exit status: 0 ok, 1 script error,\n"
-          "2 usage error, 3 numerical failure. See vesiflow(1), vesiflow-commands(7).\n");
+  fprintf(f, "Usage: vesiflow [OPTION...] [FILE [ARG...]]\n"
+             "Axisymmetric vesicle dynamics in extensional flow: an interactive workbench.\n"
+             "\n"
+             "  -e CMDS          run the commands CMDS (may be repeated)\n"
+             "  -f FILE          run the script FILE ('-' for standard input)\n"
+             "  -D NAME=VALUE    define $NAME for scripts\n"
+             "  -k, --keep-going continue after errors in scripts\n"
+             "  -n               do not read ~/.vesiflowrc\n"
+             "  -q, --quiet      no banner\n"
+             "  -h, --help       this help\n"
+             "  -V, --version    version\n"
+             "\n"
+             "Without -e, -f or FILE, commands are read from the terminal (with line\n"
+             "editing) or from standard input. Exit status: 0 ok, 1 script error,\n"
+             "2 usage error, 3 numerical failure. See vesiflow(1), vesiflow-commands(7).\n");
 }
 
 static int status_to_exit(int worst) {
@@ -86,7 +85,11 @@ int main(int argc, char **argv) {
   int ne = 0;
   const char **exprs = calloc((size_t)argc + 1, sizeof *exprs);
   const char *script = NULL;
-  int c;
+  int c, rc = VF_EXIT_OK;
+  if (!exprs) {
+    fprintf(stderr, "vesiflow: out of memory\n");
+    return VF_EXIT_NUMERIC;
+  }
   opterr = 0;
   while ((c = getopt_long(argc, argv, "+e:f:D:knqhV", longopts, NULL)) != -1) {
     switch (c) {
@@ -94,34 +97,61 @@ int main(int argc, char **argv) {
     case 'f':
       if (script) {
         fprintf(stderr, "vesiflow: only one -f FILE\n");
-        return VF_EXIT_USAGE;
+        {
+          rc = VF_EXIT_USAGE;
+          goto out;
+        }
       }
       script = optarg;
       break;
     case 'D':
       if (add_define(&s, optarg) < 0) {
         fprintf(stderr, "vesiflow: -D %s: expected NAME=VALUE with an identifier NAME\n", optarg);
-        return VF_EXIT_USAGE;
+        {
+          rc = VF_EXIT_USAGE;
+          goto out;
+        }
       }
       break;
     case 'k': s.keep_going = 1; break;
     case 'n': no_rc = 1; break;
     case 'q': s.quiet = 1; break;
-    case 'h': usage(stdout); return VF_EXIT_OK;
-    case 'V': printf("vesiflow %s\n", PACKAGE_VERSION); return VF_EXIT_OK;
+    case 'h':
+      usage(stdout);
+      {
+        rc = VF_EXIT_OK;
+        goto out;
+      }
+    case 'V':
+      printf("vesiflow %s\n", PACKAGE_VERSION);
+      {
+        rc = VF_EXIT_OK;
+        goto out;
+      }
     case 'L':
       for (int i = 0; i < vf_n_commands; ++i) printf("%s\n", vf_commands[i].name);
-      return VF_EXIT_OK;
+      {
+        rc = VF_EXIT_OK;
+        goto out;
+      }
     case 'N':
       for (int i = 0; vf_show_names[i]; ++i) printf("%s\n", vf_show_names[i]);
-      return VF_EXIT_OK;
+      {
+        rc = VF_EXIT_OK;
+        goto out;
+      }
     default:
       if (optopt && strchr("efD", optopt))
         fprintf(stderr, "vesiflow: option -%c needs an argument\n", optopt);
-      else if (optopt) fprintf(stderr, "vesiflow: unknown option -%c\n", optopt);
-      else fprintf(stderr, "vesiflow: unknown option %s\n", argv[optind - 1]);
+      else if (optopt)
+        fprintf(stderr, "vesiflow: unknown option -%c\n", optopt);
+      else
+        fprintf(stderr, "vesiflow: unknown option %s\n", argv[optind - 1]);
       fprintf(stderr, "Try 'vesiflow --help'.\n");
-      return VF_EXIT_USAGE;
+      {
+        rc = VF_EXIT_USAGE;
+        goto out;
+      }
     }
   }
   /* FILE [ARG...] */
@@ -130,14 +160,20 @@ int main(int argc, char **argv) {
   if (optind < argc) {
     if (script) {
       fprintf(stderr, "vesiflow: give the script either with -f or as FILE, not both\n");
-      return VF_EXIT_USAGE;
+      {
+        rc = VF_EXIT_USAGE;
+        goto out;
+      }
     }
     script = argv[optind];
     script_argv = argv + optind;
     script_argc = argc - optind;
     if (script_argc > 10) {
       fprintf(stderr, "vesiflow: at most 9 script arguments\n");
-      return VF_EXIT_USAGE;
+      {
+        rc = VF_EXIT_USAGE;
+        goto out;
+      }
     }
   } else if (script) {
     script_argv = (char **)&script;
@@ -150,7 +186,10 @@ int main(int argc, char **argv) {
               stat(script, &sb) != 0 ? strerror(errno)
               : S_ISDIR(sb.st_mode)  ? "is a directory"
                                      : strerror(EACCES));
-      return VF_EXIT_USAGE;
+      {
+        rc = VF_EXIT_USAGE;
+        goto out;
+      }
     }
   }
   install_sigint();
@@ -205,11 +244,13 @@ finish:
       worst = worse(worst, CMD_ERROR);
     }
   }
-  session_free(&s);
-  free(exprs);
   if (fflush(stdout) != 0 || ferror(stdout)) {
     fprintf(stderr, "vesiflow: error writing the output\n");
     if (worst == CMD_OK) worst = CMD_ERROR;
   }
-  return status_to_exit(worst);
+  rc = status_to_exit(worst);
+out:
+  session_free(&s);
+  free(exprs);
+  return rc;
 }

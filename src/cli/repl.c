@@ -120,14 +120,20 @@ static char **vf_completion(const char *text, int start, int end) {
   case COMPLETE_COMMAND: complete_commands = 1; break;
   case COMPLETE_NAME: complete_list = vf_show_names; break;
   case COMPLETE_SET:
-    if (nwords == 1) complete_list = vf_set_names;
-    else if (strcmp(first_arg, "units") == 0) complete_list = units_values;
-    else return NULL;
+    if (nwords == 1)
+      complete_list = vf_set_names;
+    else if (strcmp(first_arg, "units") == 0)
+      complete_list = units_values;
+    else
+      return NULL;
     break;
   default:
-    if (strcmp(cmd, "spheroid") == 0) complete_list = spheroid_words;
-    else if (strcmp(cmd, "sphere") == 0) complete_list = sphere_words;
-    else return NULL;
+    if (strcmp(cmd, "spheroid") == 0)
+      complete_list = spheroid_words;
+    else if (strcmp(cmd, "sphere") == 0)
+      complete_list = sphere_words;
+    else
+      return NULL;
   }
   rl_completion_append_character = ' ';
   return rl_completion_matches(text, list_generator);
@@ -172,8 +178,10 @@ int run_interactive(vf_session *s) {
     if (*line) {
       HIST_ENTRY *last = history_length > 0 ? history_get(history_base + history_length - 1) : NULL;
       if (!last || strcmp(last->line, line) != 0) add_history(line);
-      if (strlen(line) > VF_LINE_MAX) cli_diag(s, "error", "line longer than 1048576 bytes");
-      else run_line(s, line);
+      if (strlen(line) > VF_LINE_MAX)
+        cli_diag(s, "error", "line longer than 1048576 bytes");
+      else
+        run_line(s, line);
       if (vf_interrupted) {
         vf_interrupted = 0;
         cli_diag(s, "error", "interrupted; the scene is the last good state");

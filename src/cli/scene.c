@@ -14,8 +14,10 @@ void scene_init(vf_scene *scene) {
 }
 
 const char *fmt_num(double x, char buf[32]) {
-  if (!isfinite(x)) snprintf(buf, 32, "undefined");
-  else snprintf(buf, 32, "%.10g", x == 0.0 ? 0.0 : x);
+  if (!isfinite(x))
+    snprintf(buf, 32, "undefined");
+  else
+    snprintf(buf, 32, "%.10g", x == 0.0 ? 0.0 : x);
   return buf;
 }
 
@@ -69,15 +71,14 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
   return VF_OK;
 }
 
-const char *const vf_show_names[] = {"v",    "area", "volume", "e",   "L",    "R",
-                                     "Rmax", "sigma0", "vn",   "t",   "rate", "N",
-                                     "asym", "tol",  "units",  "branch", "symmetric",
-                                     "terminal", NULL};
+const char *const vf_show_names[] = {
+    "v",    "area", "volume", "e",   "L",     "R",      "Rmax",      "sigma0",   "vn", "t",
+    "rate", "N",    "asym",   "tol", "units", "branch", "symmetric", "terminal", NULL};
 const char *const vf_set_names[] = {"rate", "tol", "units", "t", "terminal", NULL};
 
 static int needs_shape(const char *name) {
-  static const char *const shape_names[] = {"v", "area", "volume", "e", "L", "R", "Rmax",
-                                            "N", "asym", "symmetric", NULL};
+  static const char *const shape_names[] = {"v",    "area", "volume", "e",         "L", "R",
+                                            "Rmax", "N",    "asym",   "symmetric", NULL};
   for (int i = 0; shape_names[i]; ++i)
     if (strcmp(name, shape_names[i]) == 0) return 1;
   return 0;
@@ -103,11 +104,16 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
     return -1;
   }
   double x = 0.0;
-  if (strcmp(name, "t") == 0) x = scene->t / (u * u * u);
-  else if (strcmp(name, "rate") == 0) x = scene->rate * u * u * u;
-  else if (strcmp(name, "tol") == 0) x = scene->tol;
-  else if (strcmp(name, "N") == 0) x = scene->shape.n_harmonics;
-  else if (strcmp(name, "symmetric") == 0) x = scene->shape.symmetric;
+  if (strcmp(name, "t") == 0)
+    x = scene->t / (u * u * u);
+  else if (strcmp(name, "rate") == 0)
+    x = scene->rate * u * u * u;
+  else if (strcmp(name, "tol") == 0)
+    x = scene->tol;
+  else if (strcmp(name, "N") == 0)
+    x = scene->shape.n_harmonics;
+  else if (strcmp(name, "symmetric") == 0)
+    x = scene->shape.symmetric;
   else {
     vf_observables o;
     st = scene_observables(scene, &o);
@@ -115,14 +121,22 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
       cli_error(s, "%s: %s", name, vf_status_string(st));
       return -1;
     }
-    if (strcmp(name, "v") == 0) x = o.reduced_volume;
-    else if (strcmp(name, "area") == 0) x = o.area / (u * u);
-    else if (strcmp(name, "volume") == 0) x = o.volume / (u * u * u);
-    else if (strcmp(name, "e") == 0) x = o.e;
-    else if (strcmp(name, "L") == 0) x = o.half_length / u;
-    else if (strcmp(name, "R") == 0) x = o.central_radius / u;
-    else if (strcmp(name, "Rmax") == 0) x = o.max_radius / u;
-    else if (strcmp(name, "asym") == 0) x = scene->shape.symmetric ? 0.0 : o.asymmetry;
+    if (strcmp(name, "v") == 0)
+      x = o.reduced_volume;
+    else if (strcmp(name, "area") == 0)
+      x = o.area / (u * u);
+    else if (strcmp(name, "volume") == 0)
+      x = o.volume / (u * u * u);
+    else if (strcmp(name, "e") == 0)
+      x = o.e;
+    else if (strcmp(name, "L") == 0)
+      x = o.half_length / u;
+    else if (strcmp(name, "R") == 0)
+      x = o.central_radius / u;
+    else if (strcmp(name, "Rmax") == 0)
+      x = o.max_radius / u;
+    else if (strcmp(name, "asym") == 0)
+      x = scene->shape.symmetric ? 0.0 : o.asymmetry;
   }
   if (!isfinite(x)) {
     cli_error(s, "%s: the value is not finite (the shape is invalid)", name);

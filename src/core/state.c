@@ -171,10 +171,10 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
   enum { WANT_FORMAT, WANT_VERSION, HEADER, COEFFS, DONE } phase = WANT_FORMAT;
   long n_harm = -1, symmetric = -1, next_j = 0, ln = 0;
   size_t pos = 0;
-#define FAIL(...)                                                                                \
-  do {                                                                                           \
-    set_err(err, esz, __VA_ARGS__);                                                              \
-    goto out;                                                                                    \
+#define FAIL(...)                                                                                  \
+  do {                                                                                             \
+    set_err(err, esz, __VA_ARGS__);                                                                \
+    goto out;                                                                                      \
   } while (0)
   while (pos < len) {
     ++ln;
@@ -194,7 +194,8 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
     char *eq = strchr(s, '=');
     if (phase == WANT_FORMAT || phase == WANT_VERSION || (phase == HEADER && eq)) {
       if (!eq) {
-        if (phase == WANT_FORMAT) FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
+        if (phase == WANT_FORMAT)
+          FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
         FAIL("%s:%ld: expected 'key = value'", name, ln);
       }
       *eq = 0;
@@ -207,7 +208,8 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
       }
       if (phase == WANT_VERSION) {
         long v;
-        if (strcmp(key, "version")) FAIL("%s:%ld: expected 'version = %d'", name, ln, VF_STATE_VERSION);
+        if (strcmp(key, "version"))
+          FAIL("%s:%ld: expected 'version = %d'", name, ln, VF_STATE_VERSION);
         if (!parse_long(val, &v) || v < 1) FAIL("%s:%ld: bad version '%s'", name, ln, val);
         if (v > VF_STATE_VERSION)
           FAIL("%s:%ld: format version %ld is newer than this program reads (%d)", name, ln, v,
@@ -230,7 +232,8 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
       } else {
         if (vf_state_get(st, key)) FAIL("%s:%ld: duplicate key '%s'", name, ln, key);
         if (strlen(key) >= VF_STATE_KEY_MAX) FAIL("%s:%ld: key too long", name, ln);
-        if (strlen(val) >= VF_STATE_VALUE_MAX) FAIL("%s:%ld: value of '%s' too long", name, ln, key);
+        if (strlen(val) >= VF_STATE_VALUE_MAX)
+          FAIL("%s:%ld: value of '%s' too long", name, ln, key);
         if (vf_state_set(st, key, val)) {
           if (st->n_params >= VF_STATE_MAX_PARAMS)
             FAIL("%s:%ld: more than %d parameters", name, ln, VF_STATE_MAX_PARAMS);
@@ -242,7 +245,8 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
     /* Coefficient lines (or 'end'). */
     if (phase == HEADER) {
       if (n_harm < 0) FAIL("%s:%ld: missing 'N = ...' before the coefficients", name, ln);
-      if (symmetric < 0) FAIL("%s:%ld: missing 'symmetric = ...' before the coefficients", name, ln);
+      if (symmetric < 0)
+        FAIL("%s:%ld: missing 'symmetric = ...' before the coefficients", name, ln);
       phase = COEFFS;
       st->shape.n_harmonics = (int)n_harm;
       st->shape.symmetric = (int)symmetric;
@@ -256,7 +260,9 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
     if (eq) FAIL("%s:%ld: header line among the coefficients", name, ln);
     char *f[3];
     int nf = split(s, f, 3);
-    if (nf != 3) FAIL("%s:%ld: expected 3 fields 'j P_j Z_j', got %s%d", name, ln, nf > 3 ? "more than " : "", nf > 3 ? 3 : nf);
+    if (nf != 3)
+      FAIL("%s:%ld: expected 3 fields 'j P_j Z_j', got %s%d", name, ln, nf > 3 ? "more than " : "",
+           nf > 3 ? 3 : nf);
     long j;
     double p, z;
     if (!parse_long(f[0], &j)) FAIL("%s:%ld: bad harmonic index '%s'", name, ln, f[0]);
@@ -266,8 +272,10 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
       FAIL("%s:%ld: expected harmonic %ld, got %ld", name, ln, next_j, j);
     }
     if (next_j > n_harm) FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
-    if (!parse_double(f[1], &p)) FAIL("%s:%ld: P_%ld is not a finite number: '%s'", name, ln, j, f[1]);
-    if (!parse_double(f[2], &z)) FAIL("%s:%ld: Z_%ld is not a finite number: '%s'", name, ln, j, f[2]);
+    if (!parse_double(f[1], &p))
+      FAIL("%s:%ld: P_%ld is not a finite number: '%s'", name, ln, j, f[1]);
+    if (!parse_double(f[2], &z))
+      FAIL("%s:%ld: Z_%ld is not a finite number: '%s'", name, ln, j, f[2]);
     if (j == 0 && p != 0.0) FAIL("%s:%ld: P_0 must be 0", name, ln);
     if (symmetric && j > 0 && j % 2 == 0 && (p != 0.0 || z != 0.0))
       FAIL("%s:%ld: even harmonic %ld is nonzero in a symmetric shape", name, ln, j);
