@@ -60,7 +60,8 @@ SH_TESTS = \
 	tests/test_cli_state.sh \
 	tests/test_cli_golden.sh \
 	tests/test_man.sh \
-	tests/test_plot.sh
+	tests/test_plot.sh \
+	tests/test_repl.sh
 TESTS = $(check_PROGRAMS) $(SH_TESTS)
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la

@@ -329,7 +329,8 @@ static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
     for (int i = 0; i < vf_n_commands; ++i) {
       char syn[96];
       snprintf(syn, sizeof syn, "%s %s", vf_commands[i].name, vf_commands[i].synopsis);
-      fprintf(s->out, "  %-34s %s\n", syn, vf_commands[i].summary);
+      if (strlen(syn) > 34) fprintf(s->out, "  %s\n  %-34s %s\n", syn, "", vf_commands[i].summary);
+      else fprintf(s->out, "  %-34s %s\n", syn, vf_commands[i].summary);
     }
     return CMD_OK;
   }

@@ -474,6 +474,11 @@ int record_start(vf_session *s, const char *path) {
     int r = record_stop(s);
     if (r != CMD_OK) return r;
   }
+  /* Create the file now, so that a bad path is reported at once. */
+  static const char header[] = "# vesiflow session record\n";
+  char err[VF_STATE_ERROR_MAX];
+  if (vf_write_file_atomic(path, header, sizeof header - 1, err, sizeof err) != VF_OK)
+    return cli_error(s, "%s", err);
   char *p = strdup(path);
   if (!p) return cli_error(s, "out of memory");
   s->record_buf = NULL;
@@ -486,7 +491,7 @@ int record_start(vf_session *s, const char *path) {
   s->record = f;
   s->record_path = p;
   s->record_depth = s->depth;
-  fprintf(f, "# vesiflow session record\n");
+  fputs(header, f);
   return CMD_OK;
 }
 
