@@ -39,18 +39,19 @@ $V -n -k -f garbage.bin > /dev/null 2>&1; st=$?
 is $st 1 "random binary data as a script: errors, no crash"
 
 # An over-long line (over 1 MB), then a normal one.
-awk 'BEGIN { s = "echo "; for (i = 0; i < 1100000; i++) s = s "a"; print s; print "show tol" }' > long.vf
+rep() { head -c "$1" /dev/zero | tr '\0' "$2"; }
+{ printf 'echo '; rep 1100000 a; printf '\nshow tol\n'; } > long.vf
 $V -n -k long.vf > out.txt 2> err.txt; st=$?
 is "$(cat err.txt)" "long.vf:1: error: line longer than 1048576 bytes" "over-long line"
 is "$(cat out.txt)" "tol = 1e-08" "  the next line still runs"
 is $st 1 "  exit 1"
 # A long line under the limit is fine.
-awk 'BEGIN { s = "echo "; for (i = 0; i < 500000; i++) s = s "b"; print s }' > ok.vf
+{ printf 'echo '; rep 500000 b; echo; } > ok.vf
 is "$($V -n ok.vf | wc -c | tr -d ' ')" 500001 "a 500 kB line is accepted"
 # Many commands on one line, deep parentheses.
-awk 'BEGIN { s = ""; for (i = 0; i < 20000; i++) s = s "set tol 0.1;"; print s "show tol" }' > many.vf
+{ yes 'set tol 0.1;' | head -n 20000 | tr -d '\n'; echo 'show tol'; } > many.vf
 is "$($V -n many.vf 2>&1)" "tol = 0.1" "20000 commands on one line"
-awk 'BEGIN { s = "print "; for (i = 0; i < 5000; i++) s = s "("; s = s "1"; for (i = 0; i < 5000; i++) s = s ")"; print s }' > deep.vf
+{ printf 'print '; rep 5000 '('; printf 1; rep 5000 ')'; echo; } > deep.vf
 is "$($V -n deep.vf 2>&1)" "deep.vf:1: error: print: expression nested too deeply" "deep nesting in print"
 
 done_testing

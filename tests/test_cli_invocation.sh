@@ -22,6 +22,9 @@ is "$($V -n -D name=hello args.vf 0.5 3 2>&1)" "v = 0.5
 N = 3
 hello" "script arguments \$1 \$2 and -D NAME=VALUE"
 
+out=$($V -n -D x=5 -e "echo \"it's \$x\" '\$x' \$\$ # \$undefined" 2>&1)
+is "$out" "it's 5 \$x \$" "substitution in double quotes, not in single quotes or comments"
+
 # Errors: location, exit status 1, the script stops.
 printf 'sphere\nshow v\nbogus x\nshow N\n' > bad.vf
 out=$($V -n bad.vf 2>&1); st=$?

@@ -115,10 +115,17 @@ static int buf_add(buf_t *b, const char *t, size_t n) {
 
 static char *substitute(vf_session *s, const char *line) {
   buf_t b = {0};
-  int squote = 0;
+  int squote = 0, dquote = 0;
   if (!buf_add(&b, "", 0)) return NULL;
   for (const char *p = line; *p;) {
-    if (*p == '\'') squote = !squote;
+    if (*p == '\'' && !dquote) squote = !squote;
+    else if (*p == '"' && !squote) dquote = !dquote;
+    else if (*p == '\\' && dquote && p[1] == '"') { /* an escaped quote: copy both */
+      if (!buf_add(&b, p, 2)) goto oom;
+      p += 2;
+      continue;
+    } else if (*p == '#' && !squote && !dquote)
+      break; /* a comment: nothing to substitute, and it is dropped anyway */
     if (*p != '$' || squote) {
       if (!buf_add(&b, p, 1)) goto oom;
       ++p;
