@@ -23,7 +23,8 @@ libvesiflow_la_SOURCES = \
 	src/core/quadrature.c \
 	src/core/tension.c \
 	src/core/velocity.c \
-	src/core/flow.c
+	src/core/flow.c \
+	src/core/state.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -45,7 +46,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/quadrature.h \
 	include/vesiflow/tension.h \
 	include/vesiflow/velocity.h \
-	include/vesiflow/flow.h
+	include/vesiflow/flow.h \
+	include/vesiflow/state.h
 
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = vesiflow.pc
@@ -53,9 +55,18 @@ pkgconfig_DATA = vesiflow.pc
 # The workbench: only the public API of libvesiflow.
 bin_PROGRAMS = vesiflow
 vesiflow_SOURCES = \
-	src/cli/main.c
+	src/cli/cli.h \
+	src/cli/main.c \
+	src/cli/args.c \
+	src/cli/exec.c \
+	src/cli/commands.c \
+	src/cli/scene.c \
+	src/cli/expr.c \
+	src/cli/repl.c \
+	src/cli/plot.c \
+	src/cli/physics.c
 vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
-vesiflow_LDADD = libvesiflow.la $(READLINE_LIBS) $(CURSES_LIBS)
+vesiflow_LDADD = libvesiflow.la $(GSL_LIBS) $(READLINE_LIBS) $(CURSES_LIBS)
 
 dist_man_MANS = man/vesiflow.1 man/vesiflow-commands.7
 
@@ -78,11 +89,22 @@ check_PROGRAMS = \
 	tests/test_velocity \
 	tests/test_cylinder \
 	tests/test_jacobian \
-	tests/test_flow
+	tests/test_flow \
+	tests/test_state
+SH_LOG_COMPILER = $(SHELL)
+SH_TESTS = \
+	tests/test_cli_invocation.sh \
+	tests/test_cli_bad_input.sh \
+	tests/test_cli_state.sh \
+	tests/test_cli_golden.sh \
+	tests/test_man.sh \
+	tests/test_plot.sh \
+	tests/test_repl.sh \
+	tests/test_cli_physics.sh
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
-	tests/test_flow
+	tests/test_flow tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
@@ -94,13 +116,14 @@ tests_bench_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_table_equilibria_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_jacobian_LDADD = libvesiflow.la
 tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_state_LDADD = libvesiflow.la
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
-EXTRA_DIST = tests/tap.h scripts .ci README.md .clang-format
+EXTRA_DIST = build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
 EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes

@@ -17,4 +17,5 @@
 #include "vesiflow/tension.h"
 #include "vesiflow/velocity.h"
 #include "vesiflow/flow.h"
+#include "vesiflow/state.h"
 #endif

@@ -1,0 +1,625 @@
+/* vesiflow workbench: the physics commands on the core API -- equilibrium shapes,
+ * dynamics (step, run, relax), stationary states and continuation in the strain
+ * rate (stationary, continue, fold), spectra, and the tables they fill.
+ *
+ * The tables (equilibria, history, branch, spectrum) live in the session, not in
+ * the scene: they are records of what was computed.  Long commands poll the
+ * interrupt flag through the core's cancel pointers and keep the last good state:
+ * a run that fails or is interrupted commits the state it reached and says why. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+#define HISTORY_MAX 200000
+#define BRANCH_MAX 20000
+#define EQUILIBRIA_MAX 10000
+
+typedef struct branch_row {
+  double rate, L, R, Rmax, e, sigma0, lambda_sym, lambda_asym;
+  int have_sym, have_asym, is_fold;
+} branch_row;
+
+struct vf_physics {
+  vf_flow flow, flow_compare; /* the velocity provider; a second gauge for spectra */
+  vf_history_row *history;
+  int n_history, history_full;
+  branch_row *branch;
+  int n_branch;
+  double fold_rate, fold_L, fold_R;
+  int have_fold;
+  vf_equilibrium *equilibria;
+  int n_equilibria;
+  vf_equilibrium last_eq;
+  int have_last_eq;
+  vf_spectrum *spectrum;
+  double spectrum_rate;
+};
+
+static vf_physics *physics(vf_session *s) {
+  if (!s->physics) {
+    vf_physics *p = calloc(1, sizeof *p);
+    if (!p) return NULL;
+    vf_flow_init(&p->flow, 0);
+    vf_flow_init(&p->flow_compare, 0);
+    p->flow_compare.gauge_rate = 2.5;
+    s->physics = p;
+  }
+  return s->physics;
+}
+
+void physics_free(vf_session *s) {
+  vf_physics *p = s->physics;
+  if (!p) return;
+  vf_flow_free(&p->flow);
+  vf_flow_free(&p->flow_compare);
+  free(p->history);
+  free(p->branch);
+  free(p->equilibria);
+  free(p->spectrum);
+  free(p);
+  s->physics = NULL;
+}
+
+/* A new shape resets the records that belong to the old one. */
+void physics_new_shape(vf_session *s) {
+  vf_physics *p = s->physics;
+  if (!p) return;
+  p->n_history = p->history_full = 0;
+  p->n_branch = 0;
+  p->have_fold = 0;
+}
+
+static int units(vf_session *s, const vf_scene *scene, double *u) {
+  char err[256];
+  if (scene_length_unit(scene, u, err, sizeof err)) return cli_error(s, "%s", err);
+  return CMD_OK;
+}
+
+/* The velocity of the scene's shape at its rate (for show vn, sigma0, table profile). */
+int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
+  vf_physics *p = physics(s);
+  if (!p) return VF_ENOMEM;
+  vf_shape ds;
+  return vf_flow_velocity(&p->flow, &scene->shape, scene->rate, &ds, info);
+}
+
+/* ---- equilibrium ---- */
+
+int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  double v = 0.0, aspect = 0.0, tol = 1e-10;
+  const char *branch_name = NULL;
+  int rv = arg_double_range(s, a, "v", 0.0, 1, 1.0, 0, "reduced volume", &v);
+  int ra = arg_double_range(s, a, "aspect", 1.0, 1, 1e3, 0, "aspect ratio L0/R0", &aspect);
+  int rt = arg_double_range(s, a, "tol", 0.0, 1, 1e-2, 0, "energy tolerance", &tol);
+  for (int i = 0; i < a->argc; ++i)
+    if (a->argv[i].key && strcmp(a->argv[i].key, "branch") == 0) {
+      branch_name = a->argv[i].value;
+      a->argv[i].used = 1;
+    }
+  if (rv < 0 || ra < 0 || rt < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (rv == 0 && ra == 0) return cli_error(s, "missing v=X (reduced volume) or aspect=Y (L0/R0)");
+  if (rv && ra) return cli_error(s, "give either v=X or aspect=Y, not both");
+  int branch = VF_BRANCH_PROLATE;
+  if (branch_name && vf_branch_parse(branch_name, &branch))
+    return cli_error(s, "unknown branch '%.40s' (prolate, oblate or stomatocyte)", branch_name);
+  if (ra && branch != VF_BRANCH_PROLATE)
+    return cli_error(s, "aspect=Y is defined on the prolate branch only");
+  vf_equilibrium_options o;
+  vf_equilibrium_options_default(&o);
+  o.tolerance = tol;
+  vf_equilibrium eq;
+  const vf_equilibrium *start =
+      p->have_last_eq && p->last_eq.branch == branch && rv ? &p->last_eq : NULL;
+  int st = ra ? vf_equilibrium_aspect(aspect, &o, &eq) : vf_equilibrium_solve(v, branch, &o, start, &eq);
+  if (st == VF_ENOCONV && eq.n_harmonics > 0)
+    return cli_numeric(s, st, "%s v=%.10g: no converged shape (best residual %.3g at N=%d)",
+                       vf_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual, eq.n_harmonics);
+  if (st == VF_EDOMAIN)
+    return cli_error(s, "no %s shape at %s=%.10g", vf_branch_name(branch), rv ? "v" : "aspect",
+                     rv ? v : aspect);
+  if (st) return cli_numeric(s, st, "%s", vf_branch_name(branch));
+  int r = scene_new_shape(s, scene, &eq.shape, vf_branch_name(branch));
+  if (r != CMD_OK) return r;
+  double u;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  p->last_eq = eq;
+  p->have_last_eq = 1;
+  if (!p->equilibria) p->equilibria = malloc(EQUILIBRIA_MAX * sizeof *p->equilibria);
+  if (p->equilibria && p->n_equilibria < EQUILIBRIA_MAX) p->equilibria[p->n_equilibria++] = eq;
+  char b1[32], b2[32], b3[32], b4[32];
+  fprintf(s->out,
+          "equilibrium %s v=%.10g: N=%d nodes=%d iterations=%d residual=%.3g e=%s "
+          "(error %.1e) sigma=%s p=%s L/R=%s\n",
+          vf_branch_name(branch), eq.reduced_volume, eq.n_harmonics, eq.n_nodes, eq.iterations,
+          eq.residual, fmt_num(eq.e, b1), eq.energy_error, fmt_num(eq.tension * u * u, b2),
+          fmt_num(eq.pressure * u * u * u, b3),
+          fmt_num(eq.half_length / eq.central_radius, b4));
+  return CMD_OK;
+}
+
+/* ---- dynamics ---- */
+
+static int on_history(void *ctx, const vf_history_row *row) {
+  vf_physics *p = ctx;
+  if (!p->history) p->history = malloc(HISTORY_MAX * sizeof *p->history);
+  if (!p->history) return VF_OK;
+  if (p->n_history < HISTORY_MAX) p->history[p->n_history++] = *row;
+  else p->history_full = 1;
+  return VF_OK;
+}
+
+static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
+  vf_dynamics_options_default(o);
+  o->stepper.method = (vf_method)scene->method;
+  o->stepper.rtol = scene->tol;
+  o->stepper.atol = 1e-2 * scene->tol;
+  o->stepper.cancel = (volatile int *)&vf_interrupted;
+  double tail = 10.0 * scene->tol;
+  o->tail_tol = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+  o->max_harmonics = 256;
+  o->min_harmonics = 8;
+  /* drift is measured against the reference shape of the scene */
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    o->reference_area = ref.area;
+    o->reference_volume = ref.volume;
+  }
+}
+
+/* The shape in the subspace the scene asks for. */
+static void apply_symmetry(vf_scene *scene) {
+  if (scene->symmetry_off) scene->shape.symmetric = 0;
+}
+
+static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_report *rep,
+                      const char *what) {
+  double u = 1.0;
+  units(s, scene, &u);
+  char b1[32];
+  if (st == VF_OK) {
+    fprintf(s->out, "%s: t=%s steps=%ld rejected=%ld N=%d drift area=%.1e volume=%.1e vn=%.3g\n",
+            what, fmt_num(scene->t / (u * u * u), b1), rep->stats.steps, rep->stats.rejected,
+            scene->shape.n_harmonics, rep->area_drift, rep->volume_drift,
+            rep->max_normal_velocity * u * u * u / u);
+    return CMD_OK;
+  }
+  /* keep the last good state: commit it to the session, then report the failure */
+  s->scene = *scene;
+  return cli_numeric(s, st, "stopped at t=%s (last good state kept)",
+                     fmt_num(scene->t / (u * u * u), b1));
+}
+
+static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, double every,
+                          const char *what) {
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  double u;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  apply_symmetry(scene);
+  vf_dynamics_options o;
+  dynamics_options(scene, &o);
+  vf_dynamics_report rep;
+  double t = scene->t;
+  int st = vf_dynamics_run(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t,
+                           t + duration * u * u * u, every * u * u * u, &o, on_history, p, &rep);
+  scene->t = t;
+  return finish_run(s, scene, st, &rep, what);
+}
+
+int cmd_step(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  const char *w = NULL;
+  if (arg_word(s, a, "time step DT", 1, &w) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  double dt;
+  const char *why;
+  if (!parse_number(w, &dt, &why)) return cli_error(s, "time step '%.40s': %s", w, why);
+  if (!(dt > 0.0)) return cli_error(s, "time step '%.40s': must be positive", w);
+  return cmd_run_common(s, scene, dt, 0.0, "step");
+}
+
+int cmd_run(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  const char *w = NULL;
+  double every = 0.0;
+  if (arg_word(s, a, "duration T", 1, &w) < 0) return CMD_ERROR;
+  if (arg_double_range(s, a, "every", 0.0, 1, 1e12, 0, "output interval", &every) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  double T;
+  const char *why;
+  if (!parse_number(w, &T, &why)) return cli_error(s, "duration '%.40s': %s", w, why);
+  if (!(T > 0.0)) return cli_error(s, "duration '%.40s': must be positive", w);
+  return cmd_run_common(s, scene, T, every, "run");
+}
+
+int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  double tol = 1e-6, tmax = 1e3, u;
+  if (arg_double_range(s, a, "tol", 0.0, 1, 1e3, 0, "velocity tolerance", &tol) < 0 ||
+      arg_double_range(s, a, "tmax", 0.0, 1, 1e12, 0, "time limit", &tmax) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  apply_symmetry(scene);
+  vf_dynamics_options o;
+  dynamics_options(scene, &o);
+  vf_dynamics_report rep;
+  double t = scene->t;
+  /* velocities in units u/t_u = u / (u^3) = 1/u^2 */
+  int st = vf_dynamics_relax(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t,
+                             tol / (u * u), t + tmax * u * u * u, 0.5 * u * u * u, &o, on_history,
+                             p, &rep);
+  scene->t = t;
+  if (st == VF_ENOCONV && t >= scene->t) {
+    s->scene = *scene;
+    return cli_numeric(s, st, "max |v.n| = %.3g still above %.3g at the time limit (state kept)",
+                       rep.max_normal_velocity * u * u, tol);
+  }
+  return finish_run(s, scene, st, &rep, "relax");
+}
+
+/* ---- stationary states, continuation, fold ---- */
+
+int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  apply_symmetry(scene);
+  vf_stationary_options o;
+  vf_stationary_options_default(&o);
+  o.newton.cancel = (volatile int *)&vf_interrupted;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    o.area = ref.area;
+    o.volume = ref.volume;
+  }
+  vf_stationary_report rep;
+  vf_shape sh = scene->shape;
+  int st = vf_stationary_solve(vf_flow_velocity, &p->flow, &sh, scene->rate, &o, &rep);
+  char seq[512] = "";
+  for (int i = 0; i < rep.newton.n_residuals; ++i) {
+    size_t len = strlen(seq);
+    snprintf(seq + len, sizeof seq - len, " %.2e", rep.newton.residual[i]);
+  }
+  if (st)
+    return cli_numeric(s, st, "Newton failed after %d iterations (residuals%s); shape kept",
+                       rep.newton.iterations, seq);
+  scene->shape = sh;
+  double u = 1.0;
+  units(s, scene, &u);
+  fprintf(s->out, "stationary: %d iterations, residuals%s, max |v.n| = %.3g, N=%d\n",
+          rep.newton.iterations, seq, rep.max_normal_velocity * u * u, sh.n_harmonics);
+  return CMD_OK;
+}
+
+/* Leading growth rate of one parity at a stationary state, or 0 if none. */
+static int leading_rate(vf_physics *p, const vf_shape *shape, double rate, int parity,
+                        double *lambda) {
+  vf_spectrum *sp = malloc(sizeof *sp);
+  if (!sp) return VF_ENOMEM;
+  vf_spectrum_options o;
+  vf_spectrum_options_default(&o);
+  o.parity = parity;
+  o.gauge_rate = p->flow.gauge_rate;
+  o.compare_ctx = &p->flow_compare;
+  o.compare_gauge_rate = p->flow_compare.gauge_rate;
+  vf_shape g = *shape;
+  if (parity == VF_PARITY_ASYM) g.symmetric = 0;
+  int st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g, rate, &o, sp);
+  int found = 0;
+  for (int k = 0; !st && k < sp->count; ++k)
+    if (sp->modes[k].kind == VF_MODE_SHAPE) {
+      *lambda = sp->modes[k].re;
+      found = 1;
+      break;
+    }
+  free(sp);
+  if (!st && !found) st = VF_EDOMAIN;
+  return st;
+}
+
+typedef struct continue_ctx {
+  vf_session *s;
+  vf_physics *p;
+  int with_asym;
+  double u;
+} continue_ctx;
+
+static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
+  continue_ctx *c = ctx;
+  vf_physics *p = c->p;
+  if (!p->branch) p->branch = malloc(BRANCH_MAX * sizeof *p->branch);
+  if (!p->branch || p->n_branch >= BRANCH_MAX) return VF_OK;
+  vf_observables o;
+  int st = vf_observables_compute(pt->shape, 0, &o);
+  if (st) return st;
+  branch_row r;
+  memset(&r, 0, sizeof r);
+  r.rate = pt->rate;
+  r.L = o.half_length;
+  r.R = o.central_radius;
+  r.Rmax = o.max_radius;
+  r.e = o.e;
+  r.is_fold = pt->is_fold;
+  vf_flow_info info;
+  vf_shape ds;
+  if (vf_flow_velocity(&p->flow, pt->shape, pt->rate, &ds, &info) == VF_OK) r.sigma0 = info.tension_midplane;
+  r.have_sym = leading_rate(p, pt->shape, pt->rate, VF_PARITY_SYM, &r.lambda_sym) == VF_OK;
+  if (c->with_asym)
+    r.have_asym = leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, &r.lambda_asym) == VF_OK;
+  p->branch[p->n_branch++] = r;
+  if (pt->is_fold) {
+    p->fold_rate = r.rate;
+    p->fold_L = r.L;
+    p->fold_R = r.R;
+    p->have_fold = 1;
+  }
+  char b1[32], b2[32];
+  const double u = c->u;
+  if (!c->s->quiet)
+    fprintf(c->s->out, "%s rate=%s L=%s%s\n", pt->is_fold ? "fold" : "point",
+            fmt_num(r.rate * u * u * u, b1), fmt_num(r.L / u, b2),
+            r.have_sym && r.lambda_sym > 0.0 ? " (unstable)" : "");
+  return VF_OK;
+}
+
+int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  const char *what = NULL, *to = NULL;
+  double ds = 0.05, u;
+  int folds = 0;
+  if (arg_word(s, a, "parameter (rate)", 1, &what) < 0) return CMD_ERROR;
+  if (strcmp(what, "rate") != 0) return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
+  if (arg_word(s, a, "target rate TO", 1, &to) < 0) return CMD_ERROR;
+  int asym = arg_flag(s, a, "asym");
+  if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 ||
+      arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &folds) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  double target;
+  const char *why;
+  if (!parse_number(to, &target, &why)) return cli_error(s, "target rate '%.40s': %s", to, why);
+  if (units(s, scene, &u)) return CMD_ERROR;
+  apply_symmetry(scene);
+  vf_stationary_branch_options o;
+  vf_stationary_branch_options_default(&o);
+  o.continuation.ds = ds;
+  o.continuation.ds_max = 20 * ds;
+  o.continuation.lambda_end = target / (u * u * u);
+  o.continuation.stop_after_folds = folds;
+  o.continuation.fold_tol = 1e-9;
+  o.continuation.newton.cancel = (volatile int *)&vf_interrupted;
+  o.stationary.newton.cancel = (volatile int *)&vf_interrupted;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    o.stationary.area = ref.area;
+    o.stationary.volume = ref.volume;
+  }
+  p->n_branch = 0;
+  p->have_fold = 0;
+  continue_ctx c = {s, p, asym, u};
+  double rate = scene->rate;
+  vf_continuation_report rep;
+  int st = vf_stationary_continue(vf_flow_velocity, &p->flow, &scene->shape, &rate, &o,
+                                  on_branch_point, &c, &rep);
+  scene->rate = rate;
+  char b1[32];
+  if (st) {
+    s->scene = *scene;
+    return cli_numeric(s, st, "stopped at rate=%s after %d points (last point kept)",
+                       fmt_num(rate * u * u * u, b1), rep.points);
+  }
+  fprintf(s->out, "continue: %d points, %d fold%s, rate=%s\n", rep.points, rep.folds,
+          rep.folds == 1 ? "" : "s", fmt_num(rate * u * u * u, b1));
+  return CMD_OK;
+}
+
+int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
+  double u;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  char b1[32], b2[32], b3[32];
+  fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
+          fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
+  return CMD_OK;
+}
+
+int physics_value(vf_session *s, const vf_scene *scene, const char *name, double u, double *x) {
+  vf_physics *p = physics(s);
+  if (!p) return -1;
+  if (strcmp(name, "rate_c") == 0 || strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0) {
+    if (!p->have_fold) {
+      cli_error(s, "%s: no fold on the last branch (use continue rate TO)", name);
+      return -1;
+    }
+    *x = name[0] == 'r' ? p->fold_rate * u * u * u : (name[0] == 'L' ? p->fold_L : p->fold_R) / u;
+    return 1;
+  }
+  if (strcmp(name, "vn") == 0 || strcmp(name, "sigma0") == 0) {
+    vf_flow_info info;
+    int st = physics_velocity(s, scene, &info);
+    if (st) {
+      cli_error(s, "%s: velocity evaluation failed: %s", name, vf_status_string(st));
+      return -1;
+    }
+    *x = name[0] == 'v' ? info.max_normal_velocity * u * u : info.tension_midplane * u * u;
+    return 1;
+  }
+  return 0;
+}
+
+/* ---- spectrum ---- */
+
+int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  int k = 8, parity = -1;
+  const char *which = NULL;
+  if (arg_word(s, a, "parity", 0, &which) < 0 ||
+      arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &k) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  if (which && strcmp(which, "sym") == 0) parity = VF_PARITY_SYM;
+  else if (which && strcmp(which, "asym") == 0) parity = VF_PARITY_ASYM;
+  else if (which && strcmp(which, "all") != 0)
+    return cli_error(s, "unknown parity '%.40s' (sym, asym or all)", which);
+  double u;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  if (!p->spectrum) p->spectrum = malloc(sizeof *p->spectrum);
+  if (!p->spectrum) return cli_error(s, "out of memory");
+  vf_spectrum_options o;
+  vf_spectrum_options_default(&o);
+  o.parity = parity;
+  o.gauge_rate = p->flow.gauge_rate;
+  o.compare_ctx = &p->flow_compare;
+  o.compare_gauge_rate = p->flow_compare.gauge_rate;
+  vf_shape g = scene->shape;
+  if (parity != VF_PARITY_SYM) g.symmetric = 0;
+  vf_flow_info info;
+  vf_shape ds;
+  int st = vf_flow_velocity(&p->flow, &g, scene->rate, &ds, &info);
+  if (!st && info.max_normal_velocity > 1e-6)
+    fprintf(s->out, "# warning: not a stationary state (max |v.n| = %.3g); run stationary first\n",
+            info.max_normal_velocity * u * u);
+  if (!st) st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g, scene->rate, &o, p->spectrum);
+  if (st) return cli_numeric(s, st, "at rate %g", scene->rate);
+  p->spectrum_rate = scene->rate;
+  fprintf(s->out, "k\tre\tim\tparity\tkind\n");
+  char b1[32], b2[32];
+  for (int i = 0; i < p->spectrum->count && i < k; ++i) {
+    const vf_mode *m = &p->spectrum->modes[i];
+    fprintf(s->out, "%d\t%s\t%s\t%s\t%s\n", i, fmt_num(m->re * u * u * u, b1),
+            fmt_num(m->im * u * u * u, b2), m->parity == VF_PARITY_SYM ? "sym" : "asym",
+            m->kind == VF_MODE_TRANSLATION ? "translation" : "shape");
+  }
+  return CMD_OK;
+}
+
+/* ---- tables ---- */
+
+static const char *num(double x, char buf[32]) { return isfinite(x) ? fmt_num(x, buf) : "-"; }
+
+static int table_equilibria(vf_physics *p, FILE *f, double u) {
+  fprintf(f, "branch\tv\te\tsigma\tp\tL\tR\tRmax\tL/R\tN\tresidual\n");
+  char b[9][32];
+  for (int i = 0; i < p->n_equilibria; ++i) {
+    const vf_equilibrium *q = &p->equilibria[i];
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\t%.3g\n", vf_branch_name(q->branch),
+            num(q->reduced_volume, b[0]), num(q->e, b[1]), num(q->tension * u * u, b[2]),
+            num(q->pressure * u * u * u, b[3]), num(q->half_length / u, b[4]),
+            num(q->central_radius / u, b[5]), num(q->max_radius / u, b[6]),
+            num(q->half_length / q->central_radius, b[7]), q->n_harmonics, q->residual);
+  }
+  return CMD_OK;
+}
+
+static int table_history(vf_physics *p, FILE *f, double u) {
+  const double t3 = u * u * u;
+  fprintf(f, "t\tL\tR\tRmax\te\tsigma0\tarea_drift\tvolume_drift\tvn\tN\tdt\tmethod\n");
+  char b[9][32];
+  for (int i = 0; i < p->n_history; ++i) {
+    const vf_history_row *r = &p->history[i];
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%.3e\t%.3e\t%s\t%d\t%s\t%s\n", num(r->t / t3, b[0]),
+            num(r->half_length / u, b[1]), num(r->central_radius / u, b[2]),
+            num(r->max_radius / u, b[3]), num(r->e, b[4]), num(r->sigma0 * u * u, b[5]),
+            r->area_drift, r->volume_drift, num(r->max_normal_velocity * u * u, b[6]),
+            r->n_harmonics, num(r->dt / t3, b[7]), vf_method_name(r->method));
+  }
+  return CMD_OK;
+}
+
+static int table_branch(vf_physics *p, FILE *f, double u) {
+  const double r3 = u * u * u;
+  fprintf(f, "rate\tL\tR\tRmax\te\tsigma0\tlambda_sym\tlambda_asym\tstability\tpoint\n");
+  char b[8][32];
+  for (int i = 0; i < p->n_branch; ++i) {
+    const branch_row *r = &p->branch[i];
+    const int unstable = (r->have_sym && r->lambda_sym > 0.0) || (r->have_asym && r->lambda_asym > 0.0);
+    const int known = r->have_sym;
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(r->rate * r3, b[0]),
+            num(r->L / u, b[1]), num(r->R / u, b[2]), num(r->Rmax / u, b[3]), num(r->e, b[4]),
+            num(r->sigma0 * u * u, b[5]), r->have_sym ? num(r->lambda_sym * r3, b[6]) : "-",
+            r->have_asym ? num(r->lambda_asym * r3, b[7]) : "-",
+            !known ? "-" : unstable ? "unstable" : "stable", r->is_fold ? "fold" : "regular");
+  }
+  return CMD_OK;
+}
+
+static int table_spectrum(vf_physics *p, FILE *f, double u) {
+  fprintf(f, "k\tre\tim\tparity\tkind\n");
+  if (!p->spectrum) return CMD_OK;
+  char b1[32], b2[32];
+  for (int i = 0; i < p->spectrum->count; ++i) {
+    const vf_mode *m = &p->spectrum->modes[i];
+    fprintf(f, "%d\t%s\t%s\t%s\t%s\n", i, num(m->re * u * u * u, b1), num(m->im * u * u * u, b2),
+            m->parity == VF_PARITY_SYM ? "sym" : "asym",
+            m->kind == VF_MODE_TRANSLATION ? "translation" : "shape");
+  }
+  return CMD_OK;
+}
+
+static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f, double u) {
+  vf_flow_info info;
+  int st = physics_velocity(s, scene, &info);
+  if (st) return cli_numeric(s, st, "profile: velocity evaluation");
+  const vf_velocity_result *r = &p->flow.result;
+  const vf_velocity_workspace *w = &p->flow.workspace;
+  fprintf(f, "tau\trho\tz\tH\tsigma\tv_rho\tv_z\tv_n\n");
+  char b[8][32];
+  for (int i = 0; i < r->n; ++i)
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(w->grid.tau[i], b[0]),
+            num(w->geo.rho[i] / u, b[1]), num(w->geo.z[i] / u, b[2]),
+            num(w->geo.mean_curvature[i] * u, b[3]), num(r->sigma[i] * u * u, b[4]),
+            num(r->v_rho[i] * u * u, b[5]), num(r->v_z[i] * u * u, b[6]),
+            num(r->v_n[i] * u * u, b[7]));
+  return CMD_OK;
+}
+
+int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  const char *what = NULL, *file = NULL;
+  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum)", 1, &what) < 0 ||
+      arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  double u;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  if (strcmp(what, "profile") == 0 && !scene->have_shape)
+    return cli_error(s, "table profile: no shape yet");
+  char *text = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&text, &len);
+  if (!f) return cli_error(s, "out of memory");
+  int r;
+  if (strcmp(what, "equilibria") == 0) r = table_equilibria(p, f, u);
+  else if (strcmp(what, "history") == 0) r = table_history(p, f, u);
+  else if (strcmp(what, "branch") == 0) r = table_branch(p, f, u);
+  else if (strcmp(what, "spectrum") == 0) r = table_spectrum(p, f, u);
+  else if (strcmp(what, "profile") == 0) r = table_profile(s, scene, p, f, u);
+  else r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum)", what);
+  fclose(f);
+  if (r == CMD_OK) {
+    if (file) {
+      char err[256];
+      if (vf_write_file_atomic(file, text, len, err, sizeof err) != VF_OK)
+        r = cli_error(s, "table %s: %s", what, err);
+    } else {
+      fwrite(text, 1, len, s->out);
+    }
+  }
+  free(text);
+  return r;
+}

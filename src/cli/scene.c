@@ -1,0 +1,150 @@
+/* vesiflow workbench: the scene, its units, and the values `show` and `print` see. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+void scene_init(vf_scene *scene) {
+  memset(scene, 0, sizeof *scene);
+  snprintf(scene->branch, sizeof scene->branch, "none");
+  scene->tol = 1e-8;
+  scene->units = UNITS_A;
+  snprintf(scene->terminal, sizeof scene->terminal, "dumb");
+}
+
+const char *fmt_num(double x, char buf[32]) {
+  if (!isfinite(x))
+    snprintf(buf, 32, "undefined");
+  else
+    snprintf(buf, 32, "%.10g", x == 0.0 ? 0.0 : x);
+  return buf;
+}
+
+/* Observables on the cheapest node grid that meets the scene's tolerance: the grid is
+ * doubled until area, volume and energy change by less than tol/10 (relative), up to
+ * VF_MAX_NODES. */
+int scene_observables(const vf_scene *scene, vf_observables *out) {
+  int n = vf_geometry_default_nodes(scene->shape.n_harmonics);
+  vf_observables a, b;
+  int st = vf_observables_compute(&scene->shape, n, &a);
+  if (st) return st;
+  const double goal = 0.1 * scene->tol;
+  while (2 * n <= VF_MAX_NODES) {
+    n *= 2;
+    st = vf_observables_compute(&scene->shape, n, &b);
+    if (st) return st;
+    const double d = fmax(fabs(b.area - a.area) / fabs(b.area),
+                          fmax(fabs(b.volume - a.volume) / fabs(b.volume),
+                               fabs(b.energy - a.energy) / fabs(b.energy)));
+    a = b;
+    if (d < goal) break;
+  }
+  *out = a;
+  return VF_OK;
+}
+
+int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz) {
+  if (!scene->have_shape) {
+    *unit = 1.0;
+    return VF_OK;
+  }
+  if (scene->units == UNITS_R0) {
+    if (!(scene->r0 > 0.0) || !isfinite(scene->r0)) {
+      snprintf(err, esz, "units R0: the reference shape has no central radius");
+      return VF_EDOMAIN;
+    }
+    *unit = scene->r0;
+    return VF_OK;
+  }
+  vf_observables o;
+  int st = scene_observables(scene, &o);
+  if (st) {
+    snprintf(err, esz, "cannot compute the volume: %s", vf_status_string(st));
+    return st;
+  }
+  if (!(o.volume > 0.0)) {
+    snprintf(err, esz, "the shape has no positive volume");
+    return VF_EBADSHAPE;
+  }
+  *unit = cbrt(3.0 * o.volume / (4.0 * M_PI));
+  return VF_OK;
+}
+
+const char *const vf_show_names[] = {
+    "v",    "area", "volume", "e",   "L",     "R",      "Rmax",      "sigma0",   "vn", "t",
+    "rate", "N",    "asym",   "tol", "units", "branch", "symmetric", "terminal", "method",
+    "rate_c", "L_c", "R_c", NULL};
+const char *const vf_set_names[] = {"rate", "tol", "units", "method", "symmetry", "terminal", NULL};
+
+static int needs_shape(const char *name) {
+  static const char *const shape_names[] = {"v",    "area", "volume", "e",         "L",  "R",
+                                            "Rmax", "N",    "asym",   "symmetric", "vn", "sigma0",
+                                            NULL};
+  for (int i = 0; shape_names[i]; ++i)
+    if (strcmp(name, shape_names[i]) == 0) return 1;
+  return 0;
+}
+
+int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
+  int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate") == 0 ||
+              strcmp(name, "tol") == 0 || strcmp(name, "rate_c") == 0 ||
+              strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0;
+  if (!known) return 0;
+  if (needs_shape(name) && !scene->have_shape) {
+    cli_error(s, "%s: no shape yet (use sphere, spheroid or load)", name);
+    return -1;
+  }
+  char err[256];
+  double u;
+  int st = scene_length_unit(scene, &u, err, sizeof err);
+  if (st) {
+    cli_error(s, "%s: %s", name, err);
+    return -1;
+  }
+  double x = 0.0;
+  if (strcmp(name, "vn") == 0 || strcmp(name, "sigma0") == 0 || strcmp(name, "rate_c") == 0 ||
+      strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0) {
+    int r = physics_value(s, scene, name, u, &x);
+    if (r <= 0) return r;
+  } else if (strcmp(name, "t") == 0)
+    x = scene->t / (u * u * u);
+  else if (strcmp(name, "rate") == 0)
+    x = scene->rate * u * u * u;
+  else if (strcmp(name, "tol") == 0)
+    x = scene->tol;
+  else if (strcmp(name, "N") == 0)
+    x = scene->shape.n_harmonics;
+  else if (strcmp(name, "symmetric") == 0)
+    x = scene->shape.symmetric;
+  else {
+    vf_observables o;
+    st = scene_observables(scene, &o);
+    if (st) {
+      cli_error(s, "%s: %s", name, vf_status_string(st));
+      return -1;
+    }
+    if (strcmp(name, "v") == 0)
+      x = o.reduced_volume;
+    else if (strcmp(name, "area") == 0)
+      x = o.area / (u * u);
+    else if (strcmp(name, "volume") == 0)
+      x = o.volume / (u * u * u);
+    else if (strcmp(name, "e") == 0)
+      x = o.e;
+    else if (strcmp(name, "L") == 0)
+      x = o.half_length / u;
+    else if (strcmp(name, "R") == 0)
+      x = o.central_radius / u;
+    else if (strcmp(name, "Rmax") == 0)
+      x = o.max_radius / u;
+    else if (strcmp(name, "asym") == 0)
+      x = scene->shape.symmetric ? 0.0 : o.asymmetry;
+  }
+  if (!isfinite(x)) {
+    cli_error(s, "%s: the value is not finite (the shape is invalid)", name);
+    return -1;
+  }
+  *out = x;
+  return 1;
+}

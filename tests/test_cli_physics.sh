@@ -1,0 +1,55 @@
+#!/bin/sh
+# The physics commands through the workbench: values against the core's own
+# independent checks (equilibrium energy, translation rate = strain rate, units),
+# tables written atomically, and failures that keep the state.
+. "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+vf() { "$VESIFLOW" -n -q "$@"; }
+num() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; s = b < 0 ? -b : b; if (s < 1) s = 1; exit !(d <= t * s) }'; }
+
+out=$(vf -e 'equilibrium v=0.9; show e L R vn sigma0')
+e=$(printf '%s\n' "$out" | sed -n 's/^e = //p')
+vn=$(printf '%s\n' "$out" | sed -n 's/^vn = //p')
+num "$e" 1.1896440328 1e-9; ok $? "equilibrium v=0.9: e = $e (1.1896440328 from the energy minimiser)"
+awk -v x="$vn" 'BEGIN { exit !(x < 1e-9) }'; ok $? "equilibrium at rest does not move: vn = $vn"
+
+out=$(vf -e 'equilibrium v=0.9; set rate 2; stationary; spectrum all n=3; show vn L')
+tr=$(printf '%s\n' "$out" | awk -F'\t' '$5 == "translation" { print $2 }')
+num "$tr" 2 1e-6; ok $? "spectrum lists the translation at the strain rate: $tr"
+vn=$(printf '%s\n' "$out" | sed -n 's/^vn = //p')
+awk -v x="$vn" 'BEGIN { exit !(x < 1e-7) }'; ok $? "stationary state: vn = $vn"
+L=$(printf '%s\n' "$out" | sed -n 's/^L = //p')
+awk -v x="$L" 'BEGIN { exit !(x > 1.4803725 && x < 1.6) }'; ok $? "the flow elongates the vesicle: L = $L"
+
+# Units: a rate set in R0 units is rate * (a/R0)^3 internally, reported back unchanged.
+out=$(vf -e 'equilibrium v=0.9; set units R0; set rate 0.5; show rate; set units a; show rate R')
+r0=$(printf '%s\n' "$out" | sed -n 's/^rate = //p' | sed -n 1p)
+ra=$(printf '%s\n' "$out" | sed -n 's/^rate = //p' | sed -n 2p)
+R=$(printf '%s\n' "$out" | sed -n 's/^R = //p')
+is "$r0" "0.5" "rate in R0 units reads back"
+awk -v ra="$ra" -v R="$R" 'BEGIN { w = 0.5 / (R * R * R); d = ra - w; if (d < 0) d = -d; exit !(d < 1e-8 * w) }'
+ok $? "rate in a units = 0.5 / R0^3 ($ra, R0 = $R)"
+
+# Dynamics at rest from a spheroid: energy falls; the history table is written atomically.
+vf -e 'spheroid v=0.9 N=24; run 0.3 every=0.1; table history h.tsv' > run.out 2>&1
+ok $? "run with history"
+rows=$(awk 'NR > 1' h.tsv | wc -l)
+is "$rows" "3" "history has one row per output"
+awk -F'\t' 'NR > 2 && $5 > prev + 1e-12 { bad = 1 } NR > 1 { prev = $5 } END { exit bad }' h.tsv
+ok $? "energy decreases along the relaxation"
+head -1 h.tsv | grep -q "^t	L	R	Rmax	e	sigma0	area_drift	volume_drift	vn	N	dt	method$"
+ok $? "history header"
+vf -e 'equilibrium v=0.9; table profile p.tsv'
+awk -F'\t' 'NR > 1 { n++ } END { exit !(n >= 48) }' p.tsv; ok $? "profile table has a row per node"
+
+# Equilibria table after a sweep, with continuation.
+vf -e 'equilibrium v=0.95; equilibrium v=0.9; equilibrium v=0.85; table equilibria eq.tsv'
+is "$(awk -F'\t' 'NR > 1 { printf "%s ", $2 }' eq.tsv)" "0.95 0.9 0.85 " "equilibria table rows"
+awk -F'\t' 'NR > 2 && $3 <= prev { bad = 1 } NR > 1 { prev = $3 } END { exit bad }' eq.tsv
+ok $? "energy grows as v falls along the prolate branch"
+
+# An interrupted or failing numerical command keeps the state: relax with no time.
+out=$(vf -e 'spheroid v=0.9 N=24; relax tol=1e-12 tmax=0.01; show t' 2>&1)
+st=$?
+is "$st" "3" "relax that cannot reach its tolerance exits with the numerical-failure status"
+printf '%s\n' "$out" | grep -q "still above" ; ok $? "and says why"
+done_testing
