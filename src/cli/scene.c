@@ -57,8 +57,13 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
     *unit = scene->r0;
     return VF_OK;
   }
+  /* a = (3V/4pi)^(1/3) of the reference shape, to round-off: the volume is an
+   * invariant of the dynamics, so the unit does not move with the drift of a run. */
+  vf_scene ref = *scene;
+  ref.shape = scene->reference;
+  ref.tol = 1e-13;
   vf_observables o;
-  int st = scene_observables(scene, &o);
+  int st = scene_observables(&ref, &o);
   if (st) {
     snprintf(err, esz, "cannot compute the volume: %s", vf_status_string(st));
     return st;
