@@ -38,6 +38,12 @@ int vf_dynamics_unknowns(const vf_shape *shape);
 int vf_dynamics_pack(const vf_shape *shape, double *y);
 int vf_dynamics_unpack(const double *y, vf_shape *shape); /* N and symmetry taken from *shape */
 
+/* F = packed d(coefficients)/dt at the packed unknowns y: `shape` gives N and the
+ * symmetry and is overwritten with the unpacked shape; info may be NULL.  The
+ * one evaluation of the right-hand side that the steppers and Newton share. */
+int vf_dynamics_rate(vf_velocity_fn velocity, void *velocity_ctx, const double *y, double rate,
+                     vf_shape *shape, double *f, vf_flow_info *info);
+
 /* F = packed d(coefficients)/dt at `shape` (f, may be NULL) and its Jacobian
  * dF/dy (jac, n x n row-major, n = vf_dynamics_unknowns) by central differences
  * of the velocity provider with the step fd_step max|y| (0: 1e-5), 2n

@@ -68,18 +68,27 @@ typedef struct run_ctx {
   vf_flow_info info;
 } run_ctx;
 
+int vf_dynamics_rate(vf_velocity_fn velocity, void *vctx, const double *y, double rate,
+                     vf_shape *shape, double *f, vf_flow_info *info) {
+  if (!velocity || !y || !shape || !f) return VF_EINVAL;
+  vf_dynamics_unpack(y, shape);
+  vf_shape ds = *shape;
+  vf_flow_info local;
+  int st = velocity(vctx, shape, rate, &ds, info ? info : &local);
+  if (st) return st;
+  ds.n_harmonics = shape->n_harmonics;
+  ds.symmetric = shape->symmetric;
+  vf_dynamics_pack(&ds, f);
+  const int n = vf_dynamics_unknowns(shape);
+  for (int i = 0; i < n; ++i)
+    if (!isfinite(f[i])) return VF_ENONFINITE;
+  return VF_OK;
+}
+
 static int run_rhs(void *p, double t, const double *y, double *f) {
   (void)t;
   run_ctx *c = p;
-  vf_dynamics_unpack(y, &c->shape);
-  int st = c->velocity(c->velocity_ctx, &c->shape, c->rate, &c->rate_of_change, &c->info);
-  if (st) return st;
-  c->rate_of_change.n_harmonics = c->shape.n_harmonics;
-  c->rate_of_change.symmetric = c->shape.symmetric;
-  vf_dynamics_pack(&c->rate_of_change, f);
-  for (int i = 0; i < c->n; ++i)
-    if (!isfinite(f[i])) return VF_ENONFINITE;
-  return VF_OK;
+  return vf_dynamics_rate(c->velocity, c->velocity_ctx, y, c->rate, &c->shape, f, &c->info);
 }
 
 /* Central differences, column by column, of the one velocity evaluation, with
@@ -94,37 +103,23 @@ int vf_dynamics_jacobian(vf_velocity_fn velocity, void *vctx, const vf_shape *sh
   double *y = malloc(3 * (size_t)n * sizeof *y);
   if (!y) return VF_ENOMEM;
   double *cp = y + n, *cm = cp + n;
-  vf_shape s = *shape, ds = *shape;
-  vf_flow_info info;
+  vf_shape s = *shape;
   vf_dynamics_pack(shape, y);
   double scale = 0.0;
   for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(y[i]));
   const double h = step * (scale > 0.0 ? scale : 1.0);
-  int st = VF_OK;
-  if (f) {
-    st = velocity(vctx, &s, rate, &ds, &info);
-    if (!st) {
-      ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
-      vf_dynamics_pack(&ds, f);
-    }
-  }
+  int st = f ? vf_dynamics_rate(velocity, vctx, y, rate, &s, f, NULL) : VF_OK;
   for (int j = 0; j < n && !st; ++j) {
     const double keep = y[j];
-    for (int side = 0; side < 2 && !st; ++side) {
-      y[j] = keep + (side ? -h : h);
-      vf_dynamics_unpack(y, &s);
-      st = velocity(vctx, &s, rate, &ds, &info);
-      if (st) break;
-      ds.n_harmonics = s.n_harmonics, ds.symmetric = s.symmetric;
-      vf_dynamics_pack(&ds, side ? cm : cp);
+    y[j] = keep + h;
+    st = vf_dynamics_rate(velocity, vctx, y, rate, &s, cp, NULL);
+    if (!st) {
+      y[j] = keep - h;
+      st = vf_dynamics_rate(velocity, vctx, y, rate, &s, cm, NULL);
     }
     y[j] = keep;
     if (st) break;
-    for (int i = 0; i < n; ++i) {
-      const double d = (cp[i] - cm[i]) / (2.0 * h);
-      if (!isfinite(d)) st = VF_ENONFINITE;
-      jac[(size_t)i * n + j] = d;
-    }
+    for (int i = 0; i < n; ++i) jac[(size_t)i * n + j] = (cp[i] - cm[i]) / (2.0 * h);
   }
   free(y);
   return st;

@@ -22,7 +22,7 @@ void vf_stationary_branch_options_default(vf_stationary_branch_options *o) {
 typedef struct stat_ctx {
   vf_velocity_fn velocity;
   void *velocity_ctx;
-  vf_shape shape, rate_of_change;
+  vf_shape shape;
   int n;     /* packed shape unknowns */
   int m;     /* constraints: 2 (A, V) or 3 (+ centroid) */
   double area0, volume0;
@@ -32,15 +32,7 @@ typedef struct stat_ctx {
 } stat_ctx;
 
 static int eval_f(stat_ctx *c, const double *y, double rate, double *f) {
-  vf_dynamics_unpack(y, &c->shape);
-  int st = c->velocity(c->velocity_ctx, &c->shape, rate, &c->rate_of_change, &c->info);
-  if (st) return st;
-  c->rate_of_change.n_harmonics = c->shape.n_harmonics;
-  c->rate_of_change.symmetric = c->shape.symmetric;
-  vf_dynamics_pack(&c->rate_of_change, f);
-  for (int i = 0; i < c->n; ++i)
-    if (!isfinite(f[i])) return VF_ENONFINITE;
-  return VF_OK;
+  return vf_dynamics_rate(c->velocity, c->velocity_ctx, y, rate, &c->shape, f, &c->info);
 }
 
 /* Constraint values (relative) and gradients at the packed unknowns y. */
@@ -112,7 +104,6 @@ static int ctx_init(stat_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_s
   c->velocity = velocity;
   c->velocity_ctx = vctx;
   c->shape = *shape;
-  c->rate_of_change = *shape;
   c->n = vf_dynamics_unknowns(shape);
   c->m = (!shape->symmetric && rate == 0.0) ? 3 : 2;
   c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
@@ -132,6 +123,14 @@ static int ctx_init(stat_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_s
   return VF_OK;
 }
 
+/* The unknowns x = (packed shape, multipliers = 0) of a start shape. */
+static int packed_start(const stat_ctx *c, const vf_shape *shape, double **x) {
+  *x = calloc((size_t)(c->n + c->m), sizeof **x);
+  if (!*x) return VF_ENOMEM;
+  vf_dynamics_pack(shape, *x);
+  return VF_OK;
+}
+
 int vf_stationary_solve(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate,
                         const vf_stationary_options *o, vf_stationary_report *rep) {
   if (!velocity || !shape || !o || !isfinite(rate)) return VF_EINVAL;
@@ -140,15 +139,9 @@ int vf_stationary_solve(vf_velocity_fn velocity, void *vctx, vf_shape *shape, do
   double *x = NULL;
   vf_stationary_report r;
   memset(&r, 0, sizeof r);
+  if (!st) st = packed_start(&c, shape, &x);
   if (st) goto done;
-  const int nt = c.n + c.m;
-  x = calloc((size_t)nt, sizeof *x);
-  if (!x) {
-    st = VF_ENOMEM;
-    goto done;
-  }
-  vf_dynamics_pack(shape, x);
-  vf_residual_system sys = {nt, stat_residual, stat_jacobian, &c};
+  vf_residual_system sys = {c.n + c.m, stat_residual, stat_jacobian, &c};
   st = vf_newton_solve(&sys, rate, x, &o->newton, &r.newton);
   if (!st) {
     vf_shape s = *shape;
@@ -190,16 +183,10 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
   stat_ctx c;
   int st = ctx_init(&c, velocity, vctx, shape, *rate, &o->stationary);
   double *x = NULL;
-  if (st) goto done;
   c.m = shape->symmetric ? 2 : 3; /* the centroid is pinned along a whole branch */
-  const int nt = c.n + c.m;
-  x = calloc((size_t)nt, sizeof *x);
-  if (!x) {
-    st = VF_ENOMEM;
-    goto done;
-  }
-  vf_dynamics_pack(shape, x);
-  vf_residual_system sys = {nt, stat_residual, stat_jacobian, &c};
+  if (!st) st = packed_start(&c, shape, &x);
+  if (st) goto done;
+  vf_residual_system sys = {c.n + c.m, stat_residual, stat_jacobian, &c};
   branch_relay relay = {&c, cb, cb_ctx};
   double lambda = *rate;
   const int direction = o->continuation.lambda_end >= *rate ? +1 : -1;
