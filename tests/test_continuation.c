@@ -95,8 +95,7 @@ static double fold_at(int n, collect *c) {
   vf_continuation_report r;
   int st = vf_continuation_run(&sys, u, &lambda, +1, &o, on_point, c, &r);
   /* follow the upper branch a little past the fold, in small steps */
-  tap_ok(st == VF_OK && r.folds == 1, "n=%d continuation passes one fold (%d points)", n,
-         r.points);
+  tap_ok(st == VF_OK && r.folds == 1, "n=%d continuation passes one fold (%d points)", n, r.points);
   free(u);
   return r.fold_lambda[0];
 }
@@ -140,7 +139,8 @@ int main(void) {
     int quad = rep.n_residuals >= 4;
     for (int i = 1; i + 1 < rep.n_residuals; ++i)
       if (rep.residual[i] < 1e-3 && rep.residual[i + 1] > 1e-10)
-        quad &= rep.residual[i + 1] < 10 * rep.residual[i] * rep.residual[i] / rep.residual[0] + 1e-11;
+        quad &=
+            rep.residual[i + 1] < 10 * rep.residual[i] * rep.residual[i] / rep.residual[0] + 1e-11;
     char seq[256] = "";
     for (int i = 0; i < rep.n_residuals; ++i) {
       size_t len = strlen(seq);

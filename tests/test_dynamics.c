@@ -2,8 +2,8 @@
  * packing, output times, relaxation stop, drift detection with the last good
  * state kept.  (The physics tests with the Stokes velocity are in test_flow.) */
 #include "tap.h"
-#include "vesiflow/vesiflow.h"
 #include "vesiflow/dynamics.h"
+#include "vesiflow/vesiflow.h"
 
 #include <string.h>
 
@@ -30,7 +30,8 @@ static int grow_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds
                          vf_flow_info *info) {
   (void)ctx, (void)rate;
   *ds = *s;
-  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = 1e-3 * s->rho[j], ds->z[j] = 1e-3 * s->z[j];
+  for (int j = 0; j <= s->n_harmonics; ++j)
+    ds->rho[j] = 1e-3 * s->rho[j], ds->z[j] = 1e-3 * s->z[j];
   info->max_normal_velocity = 1e-3;
   info->tension_midplane = 0;
   return 0;
@@ -92,14 +93,14 @@ int main(void) {
     o.drift_tol = 1e9;
     double t = 0;
     vf_dynamics_report rep;
-    int st = vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-8, 100, 1.0, &o, NULL, NULL,
-                               &rep);
+    int st =
+        vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-8, 100, 1.0, &o, NULL, NULL, &rep);
     tap_ok(st == VF_OK && rep.max_normal_velocity <= 1e-8 && fabs(a.rho[1] - 0.5) < 1e-8,
            "relax stops when max|v.n| <= 1e-8 (t=%g, |v.n|=%.2e)", t, rep.max_normal_velocity);
     vf_shape_spheroid(&a, 0.9, 0, 5, NULL);
     t = 0;
-    st = vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-30, 2.0, 1.0, &o, NULL, NULL,
-                           &rep);
+    st =
+        vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-30, 2.0, 1.0, &o, NULL, NULL, &rep);
     tap_ok(st == VF_ENOCONV && t == 2.0, "relax that cannot reach its tolerance says so at t_max");
   }
   {
@@ -112,7 +113,8 @@ int main(void) {
     vf_dynamics_report rep;
     int st = vf_dynamics_run(grow_velocity, NULL, &a, 0.0, &t, 1.0, 0.0, &o, NULL, NULL, &rep);
     /* area ~ exp(2e-3 t): drift 1e-7 is reached at t ~ 5e-5 */
-    tap_ok(st == VF_EDRIFT && t > 3e-5 && t < 6e-5 && rep.area_drift <= 1e-7 && rep.volume_drift <= 1e-7,
+    tap_ok(st == VF_EDRIFT && t > 3e-5 && t < 6e-5 && rep.area_drift <= 1e-7 &&
+               rep.volume_drift <= 1e-7,
            "drift above 1e-7 stops the run at t=%.3g, last good state kept (drift %.2e, %.2e)", t,
            rep.area_drift, rep.volume_drift);
   }

@@ -57,7 +57,8 @@ int main(void) {
     snprintf(seq + len, sizeof seq - len, " %.1e", rep.newton.residual[i]);
     /* once in the basin (residual < 1e-2), r_{k+1} <= C r_k^2 with C = O(10) */
     if (i > 0 && rep.newton.residual[i - 1] < 1e-2 && rep.newton.residual[i] > 1e-13)
-      quadratic &= rep.newton.residual[i] < 50.0 * rep.newton.residual[i - 1] * rep.newton.residual[i - 1];
+      quadratic &=
+          rep.newton.residual[i] < 50.0 * rep.newton.residual[i - 1] * rep.newton.residual[i - 1];
   }
   tap_ok(st == VF_OK && quadratic, "stationary v=0.9 rate=%g N=%d: Newton residuals%s", rate, N,
          seq);
@@ -89,7 +90,8 @@ int main(void) {
   double trans = NAN;
   for (int k = 0; k < sp1->count; ++k) {
     const vf_mode *m = &sp1->modes[k];
-    if (m->kind == VF_MODE_TRANSLATION) ntrans++, trans = m->re;
+    if (m->kind == VF_MODE_TRANSLATION)
+      ntrans++, trans = m->re;
     else {
       if (fabs(m->re - rate) < 0.1 * rate) near++;
       if (m->re >= 0.0) all_negative = 0;
@@ -122,8 +124,9 @@ int main(void) {
   double worst = 0.0;
   int same_count = sp1->count == sp2->count;
   for (int k = 0; k < sp1->count && k < sp2->count; ++k)
-    worst = fmax(worst, hypot(sp1->modes[k].re - sp2->modes[k].re, sp1->modes[k].im - sp2->modes[k].im) /
-                            fmax(1.0, fabs(sp1->modes[k].re)));
+    worst = fmax(worst,
+                 hypot(sp1->modes[k].re - sp2->modes[k].re, sp1->modes[k].im - sp2->modes[k].im) /
+                     fmax(1.0, fabs(sp1->modes[k].re)));
   tap_ok(st == VF_OK && same_count && sp1->count > 6 && worst < 1e-6,
          "gauge-invariant spectrum: %d modes, gauge pairs (1, 2.5) and (4, 8) agree to %.1e; "
          "leading shape modes %.8f %.8f",

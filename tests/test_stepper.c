@@ -1,8 +1,8 @@
 /* Time integrators: convergence order, error control, stiffness (stable step
  * against the stiffness k^3 of a bending-like spectrum), failure reporting. */
 #include "tap.h"
-#include "vesiflow/vesiflow.h"
 #include "vesiflow/stepper.h"
+#include "vesiflow/vesiflow.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -133,8 +133,10 @@ static double largest_stable_step(stiff *s, vf_method m) {
   if (stable_at(s, m, hi)) return hi;
   for (int it = 0; it < 40; ++it) {
     double mid = sqrt(lo * hi);
-    if (stable_at(s, m, mid)) lo = mid;
-    else hi = mid;
+    if (stable_at(s, m, mid))
+      lo = mid;
+    else
+      hi = mid;
   }
   return lo;
 }
@@ -147,8 +149,8 @@ static void test_stiffness(void) {
   double e16 = largest_stable_step(&s16, VF_METHOD_DOPRI5);
   double expo = log(e8 / e16) / log(16.0 / 8.0);
   tap_ok(fabs(expo - 3.0) < 0.2,
-         "dopri5 largest stable step falls like M^-3: h(8)=%.3g h(16)=%.3g exponent %.2f", e8,
-         e16, expo);
+         "dopri5 largest stable step falls like M^-3: h(8)=%.3g h(16)=%.3g exponent %.2f", e8, e16,
+         expo);
   for (int m = 0; m < 2; ++m) {
     double i16 = largest_stable_step(&s16, (vf_method)m);
     tap_ok(i16 >= 10.0, "%s stable at h = 10 with stiffness 16^3 (h found %.3g)",
@@ -163,8 +165,8 @@ static void test_stiffness(void) {
   for (int i = 0; i < 16; ++i) y[i] = 0.25;
   vf_stepper_stats st = {0};
   int r = vf_stepper_integrate(&sys, &o, &t, 20.0, y, &st);
-  tap_ok(r == VF_OK && st.steps < 200, "radau5 adaptive on stiff system to t=20: %ld steps, %ld rejected",
-         st.steps, st.rejected);
+  tap_ok(r == VF_OK && st.steps < 200,
+         "radau5 adaptive on stiff system to t=20: %ld steps, %ld rejected", st.steps, st.rejected);
   free(s8.A);
   free(s16.A);
 }

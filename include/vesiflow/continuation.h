@@ -54,9 +54,9 @@ int vf_newton_solve(const vf_residual_system *system, double lambda, double *y,
 
 typedef struct vf_branch_point {
   double lambda;
-  const double *y;      /* n values, valid during the callback only */
+  const double *y;       /* n values, valid during the callback only */
   const double *tangent; /* n + 1 values (dy/ds, dlambda/ds) */
-  int is_fold;          /* 1 for a located fold point */
+  int is_fold;           /* 1 for a located fold point */
   int newton_iterations;
 } vf_branch_point;
 
@@ -64,13 +64,13 @@ typedef struct vf_branch_point {
 typedef int (*vf_branch_callback)(void *ctx, const vf_branch_point *point);
 
 typedef struct vf_continuation_options {
-  double ds;          /* initial arclength step (in the scaled (y, lambda) metric) */
+  double ds; /* initial arclength step (in the scaled (y, lambda) metric) */
   double ds_min, ds_max;
   double lambda_weight; /* weight of lambda in the arclength metric (default 1) */
-  double lambda_end;  /* stop when lambda crosses this value ... */
-  int max_points;     /* ... or after this many points */
+  double lambda_end;    /* stop when lambda crosses this value ... */
+  int max_points;       /* ... or after this many points */
   int stop_after_folds; /* stop when this many folds have been passed (0: never) */
-  double fold_tol;    /* relative accuracy of the fold's lambda (default 1e-10) */
+  double fold_tol;      /* relative accuracy of the fold's lambda (default 1e-10) */
   vf_newton_options newton;
 } vf_continuation_options;
 
@@ -86,10 +86,9 @@ typedef struct vf_continuation_report {
 /* Continue from a solution (y, lambda) of G = 0, initially in the direction of
  * increasing lambda when direction > 0 (decreasing when < 0).  On return y and
  * *lambda hold the last point reached. */
-int vf_continuation_run(const vf_residual_system *system, double *y, double *lambda,
-                        int direction, const vf_continuation_options *options,
-                        vf_branch_callback callback, void *ctx,
-                        vf_continuation_report *report);
+int vf_continuation_run(const vf_residual_system *system, double *y, double *lambda, int direction,
+                        const vf_continuation_options *options, vf_branch_callback callback,
+                        void *ctx, vf_continuation_report *report);
 
 /* Least-squares fit of log|a - a_c| = log A + beta log x (x > 0): exponent beta,
  * its standard error, and the prefactor A.  Used for square-root laws near folds. */

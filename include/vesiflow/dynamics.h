@@ -30,8 +30,8 @@ typedef struct vf_flow_info {
 
 /* d(coefficients)/dt of `shape` in extensional flow of strain rate `rate`,
  * written as a vf_shape of the same N and symmetry. */
-typedef int (*vf_velocity_fn)(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
-                              vf_flow_info *info);
+typedef int (*vf_velocity_fn)(void *ctx, const vf_shape *shape, double rate,
+                              vf_shape *rate_of_change, vf_flow_info *info);
 
 /* Number of unknowns of the shape's subspace, and packing to/from a vector. */
 int vf_dynamics_unknowns(const vf_shape *shape);
@@ -79,10 +79,10 @@ typedef int (*vf_history_fn)(void *ctx, const vf_history_row *row);
 
 typedef struct vf_dynamics_options {
   vf_stepper_options stepper;
-  double drift_tol;       /* relative area/volume drift allowed (default 1e-7) */
-  double reference_area;  /* 0: taken from the initial shape */
+  double drift_tol;      /* relative area/volume drift allowed (default 1e-7) */
+  double reference_area; /* 0: taken from the initial shape */
   double reference_volume;
-  double fd_step;         /* relative central-difference step of the Jacobian (default 1e-5) */
+  double fd_step; /* relative central-difference step of the Jacobian (default 1e-5) */
   /* Resolution that follows the shape: after every output interval the
    * coefficient tail (largest |(P_j, Z_j)| over the top fifth of the harmonics,
    * relative to the largest overall) is compared with tail_tol; N is raised by a
@@ -102,7 +102,7 @@ typedef struct vf_dynamics_report {
   double area_drift, volume_drift; /* at the end */
   double max_normal_velocity;      /* at the end */
   int outputs;
-  int resolution_changes;          /* times N was raised or lowered */
+  int resolution_changes; /* times N was raised or lowered */
 } vf_dynamics_report;
 
 /* Advance `shape` from *t to t_end at strain rate `rate`, calling `history` at
@@ -116,8 +116,8 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape
  * velocity is checked at the end of every interval of length `check_every`. */
 int vf_dynamics_relax(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
                       double *t, double vn_tol, double t_max, double check_every,
-                      const vf_dynamics_options *options, vf_history_fn history,
-                      void *history_ctx, vf_dynamics_report *report);
+                      const vf_dynamics_options *options, vf_history_fn history, void *history_ctx,
+                      vf_dynamics_report *report);
 
 #ifdef __cplusplus
 }

@@ -16,8 +16,8 @@ extern "C" {
 #endif
 
 typedef struct vf_flow {
-  int n_nodes;    /* 0: not allocated */
-  int nodes_rule; /* fixed node count (0: the rule above) */
+  int n_nodes;          /* 0: not allocated */
+  int nodes_rule;       /* fixed node count (0: the rule above) */
   double gauge_rate;    /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
   double gauge_grading; /* node grading towards the poles in [0, 1), default 0 */
   vf_velocity_workspace workspace;

@@ -20,10 +20,10 @@ extern "C" {
 #define VF_MAX_HARMONICS 512
 
 typedef struct vf_shape {
-  int n_harmonics;                   /* N */
-  int symmetric;                     /* 1: only odd j are used (up-down symmetric subspace) */
-  double rho[VF_MAX_HARMONICS + 1];  /* P_j, j = 1..N (rho[0] is unused and kept 0) */
-  double z[VF_MAX_HARMONICS + 1];    /* Z_j, j = 0..N */
+  int n_harmonics;                  /* N */
+  int symmetric;                    /* 1: only odd j are used (up-down symmetric subspace) */
+  double rho[VF_MAX_HARMONICS + 1]; /* P_j, j = 1..N (rho[0] is unused and kept 0) */
+  double z[VF_MAX_HARMONICS + 1];   /* Z_j, j = 0..N */
 } vf_shape;
 
 /* Values and tau-derivatives of P and Z at n points.  rho[k][i] is
@@ -63,8 +63,7 @@ int vf_shape_scale(vf_shape *shape, double factor);
 
 /* Evaluate P, Z and their derivatives up to max_order at the n points tau[].
  * `curve` must have been allocated with vf_curve_alloc for at least n points. */
-int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
-                  vf_curve *curve);
+int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order, vf_curve *curve);
 
 /* P(tau) and Z(tau) and their first derivatives at one point. */
 int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z, double *rho_tau,

@@ -38,7 +38,7 @@ typedef enum vf_mode_kind { VF_MODE_SHAPE = 0, VF_MODE_TRANSLATION = 1 } vf_mode
 typedef enum vf_parity { VF_PARITY_SYM = 0, VF_PARITY_ASYM = 1 } vf_parity;
 
 typedef struct vf_mode {
-  double re, im;   /* growth rate lambda (internal units: 1/t_kappa, kappa = eta = a = 1) */
+  double re, im; /* growth rate lambda (internal units: 1/t_kappa, kappa = eta = a = 1) */
   vf_parity parity;
   vf_mode_kind kind;
   double normal_fraction; /* |n.dR| / |dR| over the nodes of the eigenvector */
@@ -46,14 +46,14 @@ typedef struct vf_mode {
 } vf_mode;
 
 typedef struct vf_spectrum {
-  int count;                   /* modes kept, sorted by decreasing real part */
+  int count; /* modes kept, sorted by decreasing real part */
   vf_mode modes[VF_SPECTRUM_MAX];
   int gauge_modes_removed; /* pure reparametrisations and gauge-dependent modes */
 } vf_spectrum;
 
 typedef struct vf_spectrum_options {
-  int parity;       /* -1: all, VF_PARITY_SYM, VF_PARITY_ASYM */
-  double fd_step;   /* relative central-difference step (default 1e-5) */
+  int parity;        /* -1: all, VF_PARITY_SYM, VF_PARITY_ASYM */
+  double fd_step;    /* relative central-difference step (default 1e-5) */
   double gauge_rate; /* the provider's gauge relaxation rate gamma (default 1, flow.h):
                       * modes at lambda = -gamma with little normal displacement are
                       * gauge modes (0: use the normal-displacement test alone) */
@@ -77,8 +77,8 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *velocity_ctx, const vf_sh
 /* Normal displacement profile (n . dR at tau[i], i < n_points) of the k-th mode
  * of the last computation is not kept; recompute with this function. */
 int vf_spectrum_mode_profile(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
-                             double rate, const vf_spectrum_options *options, int k,
-                             int n_points, double *tau, double *normal_displacement);
+                             double rate, const vf_spectrum_options *options, int k, int n_points,
+                             double *tau, double *normal_displacement);
 
 #ifdef __cplusplus
 }

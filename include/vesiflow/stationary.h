@@ -42,9 +42,8 @@ typedef struct vf_stationary_report {
 } vf_stationary_report;
 
 /* Newton from `shape` at fixed `rate`; on success `shape` is the stationary state. */
-int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
-                        double rate, const vf_stationary_options *options,
-                        vf_stationary_report *report);
+int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
+                        const vf_stationary_options *options, vf_stationary_report *report);
 
 /* A point on a branch of stationary states, for the callback. */
 typedef struct vf_stationary_point {

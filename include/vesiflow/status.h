@@ -13,16 +13,16 @@ extern "C" {
 
 typedef enum vf_status {
   VF_OK = 0,
-  VF_EINVAL = 1,     /* an argument is out of range or malformed */
-  VF_ENOMEM = 2,     /* allocation failed */
-  VF_ERANGE = 3,     /* a size exceeds a compiled limit (e.g. N > VF_MAX_HARMONICS) */
-  VF_EDOMAIN = 4,    /* no solution exists for the requested parameters */
-  VF_ENOCONV = 5,    /* an iteration did not converge */
-  VF_ESINGULAR = 6,  /* a linear problem is singular or numerically so */
-  VF_EBADSHAPE = 7,  /* the meridian is not a valid vesicle (pinched, self-intersecting, rho<0) */
-  VF_ENONFINITE = 8, /* a NaN or infinity appeared in a computation or input */
-  VF_EIO = 9,        /* a file could not be read or written */
-  VF_EFORMAT = 10,   /* a file is malformed, truncated or of an unknown version */
+  VF_EINVAL = 1,      /* an argument is out of range or malformed */
+  VF_ENOMEM = 2,      /* allocation failed */
+  VF_ERANGE = 3,      /* a size exceeds a compiled limit (e.g. N > VF_MAX_HARMONICS) */
+  VF_EDOMAIN = 4,     /* no solution exists for the requested parameters */
+  VF_ENOCONV = 5,     /* an iteration did not converge */
+  VF_ESINGULAR = 6,   /* a linear problem is singular or numerically so */
+  VF_EBADSHAPE = 7,   /* the meridian is not a valid vesicle (pinched, self-intersecting, rho<0) */
+  VF_ENONFINITE = 8,  /* a NaN or infinity appeared in a computation or input */
+  VF_EIO = 9,         /* a file could not be read or written */
+  VF_EFORMAT = 10,    /* a file is malformed, truncated or of an unknown version */
   VF_ECANCELLED = 11, /* the caller's cancel flag was raised */
   VF_EDRIFT = 12      /* area or volume drifted beyond the tolerance */
 } vf_status;

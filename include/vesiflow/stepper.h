@@ -52,20 +52,20 @@ int vf_method_from_name(const char *name, vf_method *method);
 
 typedef struct vf_stepper_options {
   vf_method method;
-  double rtol, atol; /* tolerances of the local error */
-  double h_initial;  /* first step (0: chosen from F) */
-  double h_min;      /* below this the step size has collapsed: VF_ENOCONV */
-  double h_max;      /* 0: no limit */
-  double h_fixed;    /* > 0: fixed steps of this size, no error control (for order tests) */
-  long max_steps;    /* 0: no limit */
+  double rtol, atol;    /* tolerances of the local error */
+  double h_initial;     /* first step (0: chosen from F) */
+  double h_min;         /* below this the step size has collapsed: VF_ENOCONV */
+  double h_max;         /* 0: no limit */
+  double h_fixed;       /* > 0: fixed steps of this size, no error control (for order tests) */
+  long max_steps;       /* 0: no limit */
   volatile int *cancel; /* polled between steps: non-zero -> VF_ECANCELLED */
 } vf_stepper_options;
 
 typedef struct vf_stepper_stats {
   long steps, rejected, rhs_evaluations, jacobian_evaluations, decompositions;
   long newton_failures;
-  double h_last;  /* last accepted step */
-  double h_next;  /* proposed next step */
+  double h_last; /* last accepted step */
+  double h_next; /* proposed next step */
   double error_last;
 } vf_stepper_stats;
 
@@ -78,8 +78,8 @@ void vf_stepper_options_default(vf_stepper_options *options);
  * status) *t and y hold the last accepted step.  stats may be NULL; when not,
  * stats->h_next on entry (if > 0) is used as the first step, so successive
  * calls continue with the step size reached. */
-int vf_stepper_integrate(const vf_ode_system *system, const vf_stepper_options *options,
-                         double *t, double t_end, double *y, vf_stepper_stats *stats);
+int vf_stepper_integrate(const vf_ode_system *system, const vf_stepper_options *options, double *t,
+                         double t_end, double *y, vf_stepper_stats *stats);
 
 #ifdef __cplusplus
 }

@@ -94,7 +94,6 @@ void vf_velocity_result_free(vf_velocity_result *res);
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
                          vf_velocity_result *result);
 
-
 /* The Jacobian of d(coefficients)/dt is vf_dynamics_jacobian (dynamics.h), on the
  * velocity provider vf_flow_velocity (flow.h): one Jacobian for every layer. */
 

@@ -205,6 +205,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
+int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* plots */
 void plot_close(vf_session *s);

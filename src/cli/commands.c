@@ -191,7 +191,8 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     for (int i = 0; vf_show_names[i]; ++i)
       if (strcmp(name, vf_show_names[i]) == 0)
         return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
-    return cli_error(s, "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, terminal)", name);
+    return cli_error(
+        s, "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, terminal)", name);
   }
   return CMD_OK;
 }
@@ -343,8 +344,10 @@ static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
     for (int i = 0; i < vf_n_commands; ++i) {
       char syn[96];
       snprintf(syn, sizeof syn, "%s %s", vf_commands[i].name, vf_commands[i].synopsis);
-      if (strlen(syn) > 34) fprintf(s->out, "  %s\n  %-34s %s\n", syn, "", vf_commands[i].summary);
-      else fprintf(s->out, "  %-34s %s\n", syn, vf_commands[i].summary);
+      if (strlen(syn) > 34)
+        fprintf(s->out, "  %s\n  %-34s %s\n", syn, "", vf_commands[i].summary);
+      else
+        fprintf(s->out, "  %-34s %s\n", syn, vf_commands[i].summary);
     }
     return CMD_OK;
   }
@@ -417,8 +420,14 @@ const vf_command vf_commands[] = {
      "  asymmetric one with `asym`): see table branch.\n",
      cmd_continue, COMPLETE_NONE, 0},
     {"fold", "", "print the fold of the last branch",
-     "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`).\n",
-     cmd_fold, COMPLETE_NONE, 0},
+     "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`).\n", cmd_fold,
+     COMPLETE_NONE, 0},
+    {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
+     "  Fits L_c - L and lambda_c - lambda (the leading symmetric growth rate) against\n"
+     "  1 - rate/rate_c over the branch points on the stable side with\n"
+     "  1 - rate/rate_c <= W (default 0.1), and prints the exponents with their standard\n"
+     "  errors: 1/2 for a saddle-node, against a power-law divergence of L.\n",
+     cmd_fit, COMPLETE_NONE, 0},
     {"spectrum", "[sym|asym|all] [n=K]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"
      "  stationary state, in the space of normal displacements (gauge and area/volume\n"

@@ -119,8 +119,10 @@ static char *substitute(vf_session *s, const char *line) {
   int squote = 0, dquote = 0;
   if (!buf_add(&b, "", 0)) return NULL;
   for (const char *p = line; *p;) {
-    if (*p == '\'' && !dquote) squote = !squote;
-    else if (*p == '"' && !squote) dquote = !dquote;
+    if (*p == '\'' && !dquote)
+      squote = !squote;
+    else if (*p == '"' && !squote)
+      dquote = !dquote;
     else if (*p == '\\' && dquote && p[1] == '"') { /* an escaped quote: copy both */
       if (!buf_add(&b, p, 2)) goto oom;
       p += 2;

@@ -114,10 +114,12 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_equilibrium eq;
   const vf_equilibrium *start =
       p->have_last_eq && p->last_eq.branch == branch && rv ? &p->last_eq : NULL;
-  int st = ra ? vf_equilibrium_aspect(aspect, &o, &eq) : vf_equilibrium_solve(v, branch, &o, start, &eq);
+  int st =
+      ra ? vf_equilibrium_aspect(aspect, &o, &eq) : vf_equilibrium_solve(v, branch, &o, start, &eq);
   if (st == VF_ENOCONV && eq.n_harmonics > 0)
     return cli_numeric(s, st, "%s v=%.10g: no converged shape (best residual %.3g at N=%d)",
-                       vf_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual, eq.n_harmonics);
+                       vf_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual,
+                       eq.n_harmonics);
   if (st == VF_EDOMAIN)
     return cli_error(s, "no %s shape at %s=%.10g", vf_branch_name(branch), rv ? "v" : "aspect",
                      rv ? v : aspect);
@@ -136,8 +138,7 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
           "(error %.1e) sigma=%s p=%s L/R=%s\n",
           vf_branch_name(branch), eq.reduced_volume, eq.n_harmonics, eq.n_nodes, eq.iterations,
           eq.residual, fmt_num(eq.e, b1), eq.energy_error, fmt_num(eq.tension * u * u, b2),
-          fmt_num(eq.pressure * u * u * u, b3),
-          fmt_num(eq.half_length / eq.central_radius, b4));
+          fmt_num(eq.pressure * u * u * u, b3), fmt_num(eq.half_length / eq.central_radius, b4));
   return CMD_OK;
 }
 
@@ -147,8 +148,10 @@ static int on_history(void *ctx, const vf_history_row *row) {
   vf_physics *p = ctx;
   if (!p->history) p->history = malloc(HISTORY_MAX * sizeof *p->history);
   if (!p->history) return VF_OK;
-  if (p->n_history < HISTORY_MAX) p->history[p->n_history++] = *row;
-  else p->history_full = 1;
+  if (p->n_history < HISTORY_MAX)
+    p->history[p->n_history++] = *row;
+  else
+    p->history_full = 1;
   return VF_OK;
 }
 
@@ -252,9 +255,9 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_dynamics_report rep;
   double t = scene->t;
   /* velocities in units u/t_u = u / (u^3) = 1/u^2 */
-  int st = vf_dynamics_relax(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t,
-                             tol / (u * u), t + tmax * u * u * u, 0.5 * u * u * u, &o, on_history,
-                             p, &rep);
+  int st =
+      vf_dynamics_relax(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t, tol / (u * u),
+                        t + tmax * u * u * u, 0.5 * u * u * u, &o, on_history, p, &rep);
   scene->t = t;
   if (st == VF_ENOCONV && t >= scene->t) {
     s->scene = *scene;
@@ -350,7 +353,8 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   r.is_fold = pt->is_fold;
   vf_flow_info info;
   vf_shape ds;
-  if (vf_flow_velocity(&p->flow, pt->shape, pt->rate, &ds, &info) == VF_OK) r.sigma0 = info.tension_midplane;
+  if (vf_flow_velocity(&p->flow, pt->shape, pt->rate, &ds, &info) == VF_OK)
+    r.sigma0 = info.tension_midplane;
   r.have_sym = leading_rate(p, pt->shape, pt->rate, VF_PARITY_SYM, &r.lambda_sym) == VF_OK;
   if (c->with_asym)
     r.have_asym = leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, &r.lambda_asym) == VF_OK;
@@ -378,7 +382,8 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   double ds = 0.05, u;
   int folds = 0;
   if (arg_word(s, a, "parameter (rate)", 1, &what) < 0) return CMD_ERROR;
-  if (strcmp(what, "rate") != 0) return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
+  if (strcmp(what, "rate") != 0)
+    return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
   if (arg_word(s, a, "target rate TO", 1, &to) < 0) return CMD_ERROR;
   int asym = arg_flag(s, a, "asym");
   if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 ||
@@ -472,8 +477,10 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
       arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &k) < 0 ||
       arg_finish(s, a) < 0)
     return CMD_ERROR;
-  if (which && strcmp(which, "sym") == 0) parity = VF_PARITY_SYM;
-  else if (which && strcmp(which, "asym") == 0) parity = VF_PARITY_ASYM;
+  if (which && strcmp(which, "sym") == 0)
+    parity = VF_PARITY_SYM;
+  else if (which && strcmp(which, "asym") == 0)
+    parity = VF_PARITY_ASYM;
   else if (which && strcmp(which, "all") != 0)
     return cli_error(s, "unknown parity '%.40s' (sym, asym or all)", which);
   double u;
@@ -547,13 +554,17 @@ static int table_branch(vf_physics *p, FILE *f, double u) {
   char b[8][32];
   for (int i = 0; i < p->n_branch; ++i) {
     const branch_row *r = &p->branch[i];
-    const int unstable = (r->have_sym && r->lambda_sym > 0.0) || (r->have_asym && r->lambda_asym > 0.0);
+    const int unstable =
+        (r->have_sym && r->lambda_sym > 0.0) || (r->have_asym && r->lambda_asym > 0.0);
     const int known = r->have_sym;
     fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(r->rate * r3, b[0]),
             num(r->L / u, b[1]), num(r->R / u, b[2]), num(r->Rmax / u, b[3]), num(r->e, b[4]),
             num(r->sigma0 * u * u, b[5]), r->have_sym ? num(r->lambda_sym * r3, b[6]) : "-",
             r->have_asym ? num(r->lambda_asym * r3, b[7]) : "-",
-            !known ? "-" : unstable ? "unstable" : "stable", r->is_fold ? "fold" : "regular");
+            !known     ? "-"
+            : unstable ? "unstable"
+                       : "stable",
+            r->is_fold ? "fold" : "regular");
   }
   return CMD_OK;
 }
@@ -604,12 +615,19 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   FILE *f = open_memstream(&text, &len);
   if (!f) return cli_error(s, "out of memory");
   int r;
-  if (strcmp(what, "equilibria") == 0) r = table_equilibria(p, f, u);
-  else if (strcmp(what, "history") == 0) r = table_history(p, f, u);
-  else if (strcmp(what, "branch") == 0) r = table_branch(p, f, u);
-  else if (strcmp(what, "spectrum") == 0) r = table_spectrum(p, f, u);
-  else if (strcmp(what, "profile") == 0) r = table_profile(s, scene, p, f, u);
-  else r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum)", what);
+  if (strcmp(what, "equilibria") == 0)
+    r = table_equilibria(p, f, u);
+  else if (strcmp(what, "history") == 0)
+    r = table_history(p, f, u);
+  else if (strcmp(what, "branch") == 0)
+    r = table_branch(p, f, u);
+  else if (strcmp(what, "spectrum") == 0)
+    r = table_spectrum(p, f, u);
+  else if (strcmp(what, "profile") == 0)
+    r = table_profile(s, scene, p, f, u);
+  else
+    r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum)",
+                  what);
   fclose(f);
   if (r == CMD_OK) {
     if (file) {
@@ -622,4 +640,57 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   free(text);
   return r;
+}
+
+/* ---- fit fold: the square-root laws of a saddle-node ---- */
+
+int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
+  vf_physics *p = physics(s);
+  if (!p) return cli_error(s, "out of memory");
+  const char *what = NULL;
+  double window = 0.1;
+  if (arg_word(s, a, "what to fit (fold)", 1, &what) < 0 ||
+      arg_double_range(s, a, "window", 0.0, 1, 1.0, 0, "window in 1 - rate/rate_c", &window) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  if (strcmp(what, "fold") != 0) return cli_error(s, "can only fit 'fold', not '%.40s'", what);
+  if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
+  double u;
+  if (units(s, scene, &u)) return CMD_ERROR;
+  /* points on the branch before the fold (the stable side) within the window */
+  double x[BRANCH_MAX > 4096 ? 4096 : BRANCH_MAX], yl[4096], yg[4096];
+  int m = 0, mg = 0;
+  double lam_c = NAN;
+  for (int i = 0; i < p->n_branch; ++i)
+    if (p->branch[i].is_fold && p->branch[i].have_sym) lam_c = p->branch[i].lambda_sym;
+  for (int i = 0; i < p->n_branch && m < 4096; ++i) {
+    const branch_row *r = &p->branch[i];
+    if (r->is_fold) break;
+    const double d = 1.0 - r->rate / p->fold_rate;
+    if (!(d > 0.0 && d <= window)) continue;
+    x[m] = d;
+    yl[m] = r->L;
+    if (r->have_sym) yg[mg++] = r->lambda_sym;
+    ++m;
+  }
+  if (m < 3)
+    return cli_error(s,
+                     "fit fold: %d branch points within 1 - rate/rate_c <= %g (need 3; "
+                     "continue with a smaller ds or widen window=)",
+                     m, window);
+  double beta, err, pre;
+  int st = vf_fit_power_law(x, yl, m, p->fold_L, &beta, &err, &pre);
+  if (st) return cli_numeric(s, st, "fit of L - L_c");
+  char b1[32];
+  fprintf(s->out,
+          "L_c - L = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points; "
+          "saddle-node: 1/2)\n",
+          fmt_num(pre / u, b1), beta, err, m);
+  if (mg == m && isfinite(lam_c)) {
+    st = vf_fit_power_law(x, yg, mg, lam_c, &beta, &err, &pre);
+    if (!st)
+      fprintf(s->out, "lambda_c - lambda = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f\n",
+              fmt_num(pre * u * u * u, b1), beta, err);
+  }
+  return CMD_OK;
 }

@@ -77,15 +77,14 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
 }
 
 const char *const vf_show_names[] = {
-    "v",    "area", "volume", "e",   "L",     "R",      "Rmax",      "sigma0",   "vn", "t",
-    "rate", "N",    "asym",   "tol", "units", "branch", "symmetric", "terminal", "method",
-    "rate_c", "L_c", "R_c", NULL};
+    "v",         "area",     "volume", "e",      "L",    "R",   "Rmax",  "sigma0",
+    "vn",        "t",        "rate",   "N",      "asym", "tol", "units", "branch",
+    "symmetric", "terminal", "method", "rate_c", "L_c",  "R_c", NULL};
 const char *const vf_set_names[] = {"rate", "tol", "units", "method", "symmetry", "terminal", NULL};
 
 static int needs_shape(const char *name) {
-  static const char *const shape_names[] = {"v",    "area", "volume", "e",         "L",  "R",
-                                            "Rmax", "N",    "asym",   "symmetric", "vn", "sigma0",
-                                            NULL};
+  static const char *const shape_names[] = {"v", "area", "volume",    "e",  "L",      "R", "Rmax",
+                                            "N", "asym", "symmetric", "vn", "sigma0", NULL};
   for (int i = 0; shape_names[i]; ++i)
     if (strcmp(name, shape_names[i]) == 0) return 1;
   return 0;
@@ -93,8 +92,8 @@ static int needs_shape(const char *name) {
 
 int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
   int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate") == 0 ||
-              strcmp(name, "tol") == 0 || strcmp(name, "rate_c") == 0 ||
-              strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0;
+              strcmp(name, "tol") == 0 || strcmp(name, "rate_c") == 0 || strcmp(name, "L_c") == 0 ||
+              strcmp(name, "R_c") == 0;
   if (!known) return 0;
   if (needs_shape(name) && !scene->have_shape) {
     cli_error(s, "%s: no shape yet (use sphere, spheroid or load)", name);

@@ -330,8 +330,10 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       r->reason = 2;
       break;
     }
-    if (its <= 3) ds *= 1.5;
-    else if (its > 6) ds *= 0.6;
+    if (its <= 3)
+      ds *= 1.5;
+    else if (its > 6)
+      ds *= 0.6;
     if (ds > o->ds_max) ds = o->ds_max;
   }
   memcpy(y, x0, (size_t)n * sizeof *y);
@@ -360,7 +362,8 @@ int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double
   }
   int st = VF_OK;
   const double den = k * sxx - sx * sx;
-  if (k < 3 || !(den > 0.0)) st = VF_EDOMAIN;
+  if (k < 3 || !(den > 0.0))
+    st = VF_EDOMAIN;
   else {
     const double b = (k * sxy - sx * sy) / den, c = (sy - b * sx) / k;
     double ss = 0.0;

@@ -332,8 +332,8 @@ static int adapted_harmonics(const vf_shape *s, const vf_dynamics_options *o) {
 }
 
 int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate, double *t,
-                    double t_end, double every, const vf_dynamics_options *o,
-                    vf_history_fn history, void *hctx, vf_dynamics_report *report) {
+                    double t_end, double every, const vf_dynamics_options *o, vf_history_fn history,
+                    void *hctx, vf_dynamics_report *report) {
   if (!velocity || !shape || !t || !o || !isfinite(rate) || !isfinite(t_end) || t_end < *t ||
       !(every >= 0.0))
     return VF_EINVAL;
@@ -421,10 +421,9 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
   return st;
 }
 
-int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate,
-                      double *t, double vn_tol, double t_max, double check_every,
-                      const vf_dynamics_options *o, vf_history_fn history, void *hctx,
-                      vf_dynamics_report *report) {
+int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate, double *t,
+                      double vn_tol, double t_max, double check_every, const vf_dynamics_options *o,
+                      vf_history_fn history, void *hctx, vf_dynamics_report *report) {
   if (!(vn_tol > 0.0) || !(check_every > 0.0) || !t || !(t_max >= *t)) return VF_EINVAL;
   vf_dynamics_options opt = *o;
   vf_dynamics_report rep;
@@ -450,8 +449,8 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
       break;
     }
     vf_dynamics_report r;
-    st = vf_dynamics_run(velocity, vctx, shape, rate, t, fmin(*t + check_every, t_max), 0.0,
-                         &opt, history, hctx, &r);
+    st = vf_dynamics_run(velocity, vctx, shape, rate, t, fmin(*t + check_every, t_max), 0.0, &opt,
+                         history, hctx, &r);
     rep.stats.steps += r.stats.steps;
     rep.stats.rejected += r.stats.rejected;
     rep.stats.rhs_evaluations += r.stats.rhs_evaluations;

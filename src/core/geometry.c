@@ -14,10 +14,22 @@ int vf_geometry_alloc(vf_geometry *g, int n) {
   double *b = calloc((size_t)GEOMETRY_FIELDS * (size_t)n, sizeof *b);
   if (!b) return VF_ENOMEM;
   g->n = n;
-  double **fields[GEOMETRY_FIELDS] = {
-      &g->rho, &g->z, &g->rho_tau, &g->z_tau, &g->speed, &g->normal_rho, &g->normal_z, &g->c1,
-      &g->c2, &g->mean_curvature, &g->gaussian_curvature, &g->mean_curvature_s,
-      &g->laplacian_h, &g->bending_force, &g->surface_weight, NULL};
+  double **fields[GEOMETRY_FIELDS] = {&g->rho,
+                                      &g->z,
+                                      &g->rho_tau,
+                                      &g->z_tau,
+                                      &g->speed,
+                                      &g->normal_rho,
+                                      &g->normal_z,
+                                      &g->c1,
+                                      &g->c2,
+                                      &g->mean_curvature,
+                                      &g->gaussian_curvature,
+                                      &g->mean_curvature_s,
+                                      &g->laplacian_h,
+                                      &g->bending_force,
+                                      &g->surface_weight,
+                                      NULL};
   for (int k = 0; k < GEOMETRY_FIELDS - 1; ++k) *fields[k] = b + (size_t)k * n;
   return VF_OK;
 }
@@ -82,8 +94,7 @@ int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry 
     st = VF_ENOMEM;
     goto done;
   }
-  vf_grid_derivatives(grid, g->mean_curvature, g->mean_curvature_s, h_tautau, h_tau_over_sin,
-                      tmp);
+  vf_grid_derivatives(grid, g->mean_curvature, g->mean_curvature_s, h_tautau, h_tau_over_sin, tmp);
   free(tmp);
   for (int i = 0; i < n; ++i) {
     const double s = g->speed[i], p1 = c.rho[1][i], z1 = c.z[1][i];
@@ -159,8 +170,7 @@ int vf_shape_centre(vf_shape *shape) {
 
 /* Newton refinement of a stationary point of component `comp` (0: rho, 1: z) of the
  * meridian near tau0, kept inside [lo, hi]; returns the refined tau. */
-static double refine_extremum(const vf_shape *shape, int comp, double tau0, double lo,
-                              double hi) {
+static double refine_extremum(const vf_shape *shape, int comp, double tau0, double lo, double hi) {
   double buf[11];
   vf_curve c = {.n = 1, .tau = buf};
   for (int k = 0; k < 5; ++k) {
@@ -210,7 +220,8 @@ int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *o
   r.n_nodes = n;
   /* Volume moments about the centroid: int (z - zc)^k dV = -pi int P^2 (Z - zc)^k Z_tau dtau. */
   double m1 = 0.0;
-  for (int i = 0; i < n; ++i) m1 -= M_PI * grid.weight[i] * g.rho[i] * g.rho[i] * g.z[i] * g.z_tau[i];
+  for (int i = 0; i < n; ++i)
+    m1 -= M_PI * grid.weight[i] * g.rho[i] * g.rho[i] * g.z[i] * g.z_tau[i];
   r.z_centroid = m1 / g.volume;
   double m2 = 0.0, m3 = 0.0;
   for (int i = 0; i < n; ++i) {
@@ -265,8 +276,10 @@ int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *o
         const double m = 0.5 * (a + b);
         double zm;
         vf_shape_point(shape, m, NULL, &zm, NULL, NULL);
-        if ((zm - zmid) * fa <= 0.0) b = m;
-        else a = m, fa = zm - zmid;
+        if ((zm - zmid) * fa <= 0.0)
+          b = m;
+        else
+          a = m, fa = zm - zmid;
       }
       double p;
       vf_shape_point(shape, 0.5 * (a + b), &p, NULL, NULL, NULL);

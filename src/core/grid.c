@@ -9,7 +9,8 @@
 
 int vf_fejer_weights(int n, double *w) {
   if (n < 1 || !w) return VF_EINVAL;
-  /* Fejer's first rule (Waldvogel 2006): w_i = (2/n)(1 - 2 sum_{k=1}^{n/2} cos(2k th_i)/(4k^2-1)). */
+  /* Fejer's first rule (Waldvogel 2006): w_i = (2/n)(1 - 2 sum_{k=1}^{n/2} cos(2k th_i)/(4k^2-1)).
+   */
   for (int i = 0; i < n; ++i) {
     const double th = (i + 0.5) * M_PI / n;
     double s = 0.0;
@@ -78,16 +79,16 @@ int vf_grid_derivatives(const vf_grid *grid, const double *f, double *f_tau, dou
   vf_grid_cosine_coefficients(grid, f, work);
   /* f_tau = -pi sum k a_k sin(k theta); f_tau/sin = -pi sum k a_k U_{k-1}. */
   if (f_tau)
-    cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, -M_PI, grid->ksin_table, n, work, 1, 0.0,
-                f_tau, 1);
+    cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, -M_PI, grid->ksin_table, n, work, 1, 0.0, f_tau,
+                1);
   if (f_tau_over_sin)
     cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, -M_PI, grid->ku_table, n, work, 1, 0.0,
                 f_tau_over_sin, 1);
   if (f_tautau) {
     /* f_tautau = -pi^2 sum k^2 a_k cos(k theta): scale the coefficients in place. */
     for (int k = 0; k < n; ++k) work[k] *= (double)k * k;
-    cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, -M_PI * M_PI, grid->cos_table, n, work, 1,
-                0.0, f_tautau, 1);
+    cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, -M_PI * M_PI, grid->cos_table, n, work, 1, 0.0,
+                f_tautau, 1);
   }
   return VF_OK;
 }

@@ -149,8 +149,7 @@ void vf_curve_free(vf_curve *curve) {
   memset(curve, 0, sizeof *curve);
 }
 
-int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
-                  vf_curve *curve) {
+int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order, vf_curve *curve) {
   if (!shape || !tau || !curve || n < 1 || n > curve->n || max_order < 0 || max_order > 4)
     return VF_EINVAL;
   const int N = shape->n_harmonics;

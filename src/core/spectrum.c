@@ -182,8 +182,10 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
     vf_spectrum_options o2 = *o;
     o2.compare_ctx = NULL;
     o2.gauge_rate = o->compare_gauge_rate;
-    if (!other) st = VF_ENOMEM;
-    else st = vf_spectrum_compute(velocity, o->compare_ctx, shape, rate, &o2, other);
+    if (!other)
+      st = VF_ENOMEM;
+    else
+      st = vf_spectrum_compute(velocity, o->compare_ctx, shape, rate, &o2, other);
     if (!st) {
       int kept = 0;
       for (int k = 0; k < res->count; ++k) {

@@ -23,8 +23,8 @@ typedef struct stat_ctx {
   vf_velocity_fn velocity;
   void *velocity_ctx;
   vf_shape shape;
-  int n;     /* packed shape unknowns */
-  int m;     /* constraints: 2 (A, V) or 3 (+ centroid) */
+  int n; /* packed shape unknowns */
+  int m; /* constraints: 2 (A, V) or 3 (+ centroid) */
   double area0, volume0;
   double fd_step;
   double *f0, *f1, *gA, *gV, *gM, *jac;

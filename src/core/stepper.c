@@ -245,8 +245,8 @@ static const double DP_A[7][6] = {
     {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
     {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
     {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
-static const double DP_E[7] = {71.0 / 57600,   0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200,
-                               22.0 / 525, -1.0 / 40};
+static const double DP_E[7] = {71.0 / 57600,      0,          -71.0 / 16695, 71.0 / 1920,
+                               -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
 
 static int dopri_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
                       double t, const double *y, double h, double *errn, vf_stepper_stats *st) {
@@ -307,8 +307,7 @@ static int semi_step(const vf_ode_system *sys, const vf_stepper_options *o, step
 int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, double *t,
                          double t_end, double *y, vf_stepper_stats *stats) {
   if (!sys || !o || !t || !y || sys->n < 1 || !sys->rhs) return VF_EINVAL;
-  if (!(o->rtol > 0.0) || !(o->atol >= 0.0) || !isfinite(t_end) || !isfinite(*t))
-    return VF_EINVAL;
+  if (!(o->rtol > 0.0) || !(o->atol >= 0.0) || !isfinite(t_end) || !isfinite(*t)) return VF_EINVAL;
   if (o->method != VF_METHOD_DOPRI5 && !sys->jacobian) return VF_EINVAL;
   if (t_end < *t) return VF_EINVAL;
   if (!all_finite(sys->n, y)) return VF_ENONFINITE;
@@ -322,15 +321,18 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
   int status = work_alloc(&w, n, o->method);
   if (status) return status;
   /* Orders of the error estimates: exponent of the step controller. */
-  const double expo = o->method == VF_METHOD_RADAU5 ? 0.25
+  const double expo = o->method == VF_METHOD_RADAU5   ? 0.25
                       : o->method == VF_METHOD_DOPRI5 ? 0.2
                                                       : 0.5;
   status = sys->rhs(sys->ctx, *t, y, w.f0);
   st->rhs_evaluations++;
   double h;
-  if (o->h_fixed > 0.0) h = o->h_fixed;
-  else if (h_suggested > 0.0) h = h_suggested;
-  else if (o->h_initial > 0.0) h = o->h_initial;
+  if (o->h_fixed > 0.0)
+    h = o->h_fixed;
+  else if (h_suggested > 0.0)
+    h = h_suggested;
+  else if (o->h_initial > 0.0)
+    h = o->h_initial;
   else {
     const double d0 = error_norm(n, y, y, NULL, o->rtol, o->atol);
     const double d1 = error_norm(n, w.f0, y, NULL, o->rtol, o->atol);
@@ -404,7 +406,8 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       const double t_new = last ? t_end : *t + h;
       /* derivative at the new point (FSAL for DOPRI: k[6] is F(t+h, y1)) */
       double *fnew = w.tmp;
-      if (o->method == VF_METHOD_DOPRI5) memcpy(fnew, w.k[6], (size_t)n * sizeof(double));
+      if (o->method == VF_METHOD_DOPRI5)
+        memcpy(fnew, w.k[6], (size_t)n * sizeof(double));
       else {
         s = sys->rhs(sys->ctx, t_new, w.y1, fnew);
         st->rhs_evaluations++;

@@ -275,5 +275,3 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   res->rate = r;
   return VF_OK;
 }
-
-
