@@ -100,7 +100,8 @@ SH_TESTS = \
 	tests/test_man.sh \
 	tests/test_plot.sh \
 	tests/test_repl.sh \
-	tests/test_cli_physics.sh
+	tests/test_cli_physics.sh \
+	tests/test_fuzz.sh
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
@@ -123,7 +124,7 @@ tests_test_stokes_LDADD = libvesiflow.la
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
-EXTRA_DIST = build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
+EXTRA_DIST = tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
 EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes

@@ -153,6 +153,7 @@ typedef struct vf_session {
   const char *current_line; /* the command text being run, for record */
   vf_plot *plot;
   vf_physics *physics; /* tables and the velocity provider (physics.c) */
+  int fuzz_safe;       /* dispatch, but do not run, long or file-touching commands */
 } vf_session;
 
 extern volatile sig_atomic_t vf_interrupted;
