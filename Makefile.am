@@ -101,7 +101,8 @@ SH_TESTS = \
 	tests/test_plot.sh \
 	tests/test_repl.sh \
 	tests/test_cli_physics.sh \
-	tests/test_fuzz.sh
+	tests/test_fuzz.sh \
+	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \

@@ -107,4 +107,9 @@ is "$(cat rec2.vf)" "# vesiflow session record
 sphere N=3" "record is written at exit, failed commands left out"
 ls | grep -q 'tmp\.' ; ok $((1 - $?)) "no temporary files left behind"
 
+# A newline inside -e separates commands, and errors name the line.
+out=$("$VESIFLOW" -n -e 'sphere
+bogus' 2>&1); st=$?
+is "$st" "1" "-e with two lines runs both (exit 1 from the second)"
+is "$out" "-e:2: error: unknown command 'bogus' (type 'help' for the list)" "-e line numbers"
 done_testing

@@ -213,12 +213,30 @@ int main(int argc, char **argv) {
 
   int batch = ne > 0 || script;
   vf_input ein = {.name = "-e"};
+  long eline = 0;
   for (int i = 0; i < ne && !s.quit; ++i) {
-    s.input = &ein;
-    ein.line = i + 1;
-    int r = run_line(&s, exprs[i]);
-    s.input = NULL;
-    worst = worse(worst, r);
+    /* each -e is a script of its own: its lines run in turn, numbered on from
+     * the previous -e (so "-e:LINE" names the line) */
+    const char *p = exprs[i];
+    int r = CMD_OK;
+    do {
+      const char *nl = strchr(p, '\n');
+      size_t n = nl ? (size_t)(nl - p) : strlen(p);
+      char *one = malloc(n + 1);
+      if (!one) {
+        r = CMD_ERROR;
+        break;
+      }
+      memcpy(one, p, n);
+      one[n] = 0;
+      s.input = &ein;
+      ein.line = ++eline;
+      r = run_line(&s, one);
+      s.input = NULL;
+      free(one);
+      worst = worse(worst, r);
+      p = nl ? nl + 1 : NULL;
+    } while (p && !s.quit && (r == CMD_OK || s.keep_going));
     if (r != CMD_OK && !s.keep_going) goto finish;
   }
   if (script && !s.quit && (worst == CMD_OK || s.keep_going)) {
