@@ -29,17 +29,18 @@ typedef enum { UNITS_A = 0, UNITS_R0 = 1 } vf_units;
  * and the session commits it only when the command succeeds. */
 typedef struct vf_scene {
   int have_shape;
-  vf_shape shape;     /* the current shape, internal units (kappa = eta = 1) */
-  vf_shape reference; /* the shape the scene started from (defines R0) */
-  double r0;          /* central radius of the reference shape, internal units */
-  char branch[32];    /* sphere, prolate, oblate, or what a loaded file says */
-  double rate;        /* strain rate, internal units */
-  double t;           /* time, internal units */
-  double tol;         /* requested relative tolerance */
-  vf_units units;     /* reporting units */
-  char terminal[64];  /* gnuplot terminal for `plot` without `to` */
-  int method;         /* vf_method of the time integrator (set method) */
-  int symmetry_off;   /* 1: follow asymmetric perturbations (set symmetry off) */
+  vf_shape shape;       /* the current shape, internal units (kappa = eta = 1) */
+  vf_shape reference;   /* the shape the scene started from (defines R0) */
+  double r0;            /* central radius of the reference shape, internal units */
+  char branch[32];      /* sphere, prolate, oblate, or what a loaded file says */
+  double rate;          /* strain rate, internal units */
+  double t;             /* time, internal units */
+  double tol;           /* requested relative tolerance */
+  vf_units units;       /* reporting units */
+  char terminal[64];    /* gnuplot terminal for `plot` without `to` */
+  int method;           /* vf_method of the time integrator (set method) */
+  int symmetry_off;     /* 1: follow asymmetric perturbations (set symmetry off) */
+  double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
 } vf_scene;
 
 void scene_init(vf_scene *scene);

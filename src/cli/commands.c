@@ -77,6 +77,12 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%s", scene->branch);
   else if (strcmp(name, "terminal") == 0)
     snprintf(buf, n, "%s", scene->terminal);
+  else if (strcmp(name, "method") == 0)
+    snprintf(buf, n, "%s", vf_method_name((vf_method)scene->method));
+  else if (strcmp(name, "symmetry") == 0)
+    snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
+  else if (strcmp(name, "grading") == 0)
+    snprintf(buf, n, "%.10g", scene->gauge_grading);
   else {
     double x;
     int r = scene_value(s, scene, name, &x);
@@ -95,8 +101,8 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
 }
 
 static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
-  static const char *const all_settings[] = {"branch", "units",    "rate", "t",
-                                             "tol",    "terminal", NULL};
+  static const char *const all_settings[] = {"branch", "units",    "rate",    "t",        "tol",
+                                             "method", "symmetry", "grading", "terminal", NULL};
   static const char *const all_shape[] = {"N", "symmetric", "v",    "area", "volume", "e",
                                           "L", "R",         "Rmax", "asym", NULL};
   const char *names[VF_ARGS_MAX + 32];
@@ -134,7 +140,8 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     a->argv[0].used = 1;
     name_in_text = 1;
   } else {
-    if (arg_word(s, a, "NAME (one of rate, tol, units, method, symmetry, terminal)", 1, &name) < 0)
+    if (arg_word(s, a, "NAME (one of rate, tol, units, method, symmetry, grading, terminal)", 1,
+                 &name) < 0)
       return CMD_ERROR;
     if (arg_word(s, a, "VALUE", 1, &value) < 0) return CMD_ERROR;
     text = value;
@@ -171,6 +178,10 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (vf_method_from_name(value, &m))
       return cli_error(s, "%s: unknown method (radau5, semi-implicit or dopri5)", text);
     scene->method = (int)m;
+  } else if (strcmp(name, "grading") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x >= 0.0 && x < 1.0)) return cli_error(s, "%s: grading must be in [0, 1)", text);
+    scene->gauge_grading = x;
   } else if (strcmp(name, "symmetry") == 0) {
     if (strcmp(value, "on") == 0)
       scene->symmetry_off = 0;
@@ -192,7 +203,8 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
       if (strcmp(name, vf_show_names[i]) == 0)
         return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
     return cli_error(
-        s, "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, terminal)", name);
+        s, "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal)",
+        name);
   }
   return CMD_OK;
 }
@@ -449,6 +461,8 @@ const vf_command vf_commands[] = {
      "  method M    time integrator: radau5 (default), semi-implicit, dopri5\n"
      "  symmetry S  on (default): keep up-down symmetric shapes in the odd-harmonic\n"
      "              subspace; off: follow asymmetric perturbations too\n"
+     "  grading G   node grading of the tangential gauge towards the poles, 0 <= G < 1\n"
+     "              (default 0: uniform in arc length; 0.8 for tubes with bulbous ends)\n"
      "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
      "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
      "              central radius of the reference shape (time unit eta R0^3/kappa)\n"

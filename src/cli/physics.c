@@ -49,6 +49,13 @@ static vf_physics *physics(vf_session *s) {
   return s->physics;
 }
 
+/* The session's provider set up for the scene: the node grading of the gauge. */
+static vf_physics *physics_for(vf_session *s, const vf_scene *scene) {
+  vf_physics *p = physics(s);
+  if (p) p->flow.gauge_grading = p->flow_compare.gauge_grading = scene->gauge_grading;
+  return p;
+}
+
 void physics_free(vf_session *s) {
   vf_physics *p = s->physics;
   if (!p) return;
@@ -79,7 +86,7 @@ static int units(vf_session *s, const vf_scene *scene, double *u) {
 
 /* The velocity of the scene's shape at its rate (for show vn, sigma0, table profile). */
 int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return VF_ENOMEM;
   vf_shape ds;
   return vf_flow_velocity(&p->flow, &scene->shape, scene->rate, &ds, info);
@@ -88,7 +95,7 @@ int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
 /* ---- equilibrium ---- */
 
 int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   double v = 0.0, aspect = 0.0, tol = 1e-10;
   const char *branch_name = NULL;
@@ -198,7 +205,7 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
 
 static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, double every,
                           const char *what) {
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
@@ -241,7 +248,7 @@ int cmd_run(vf_session *s, vf_scene *scene, vf_args *a) {
 
 int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   double tol = 1e-6, tmax = 1e3, u;
   if (arg_double_range(s, a, "tol", 0.0, 1, 1e3, 0, "velocity tolerance", &tol) < 0 ||
@@ -271,7 +278,7 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
 
 int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   apply_symmetry(scene);
@@ -376,7 +383,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
 
 int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   const char *what = NULL, *to = NULL;
   double ds = 0.05, u;
@@ -429,7 +436,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
 }
 
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
@@ -469,7 +476,7 @@ int physics_value(vf_session *s, const vf_scene *scene, const char *name, double
 
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   int k = 8, parity = -1;
   const char *which = NULL;
@@ -600,7 +607,7 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
 }
 
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   const char *what = NULL, *file = NULL;
   if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum)", 1, &what) < 0 ||
@@ -645,7 +652,7 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
 /* ---- fit fold: the square-root laws of a saddle-node ---- */
 
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
-  vf_physics *p = physics(s);
+  vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   const char *what = NULL;
   double window = 0.1;

@@ -77,10 +77,11 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
 }
 
 const char *const vf_show_names[] = {
-    "v",         "area",     "volume", "e",      "L",    "R",   "Rmax",  "sigma0",
-    "vn",        "t",        "rate",   "N",      "asym", "tol", "units", "branch",
-    "symmetric", "terminal", "method", "rate_c", "L_c",  "R_c", NULL};
-const char *const vf_set_names[] = {"rate", "tol", "units", "method", "symmetry", "terminal", NULL};
+    "v",      "area",     "volume",  "e",      "L",   "R",     "Rmax",   "sigma0",    "vn",
+    "t",      "rate",     "N",       "asym",   "tol", "units", "branch", "symmetric", "terminal",
+    "method", "symmetry", "grading", "rate_c", "L_c", "R_c",   NULL};
+const char *const vf_set_names[] = {"rate",     "tol",     "units",    "method",
+                                    "symmetry", "grading", "terminal", NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v", "area", "volume",    "e",  "L",      "R", "Rmax",
