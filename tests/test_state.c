@@ -226,5 +226,22 @@ int main(void) {
 
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   system(cmd);
+  {
+    /* Regression (found by fuzzing): '-0' for P_0 or for an even harmonic of a
+     * symmetric shape must read back bit-identically after save. */
+    const char txt[] = "format = vesiflow-state\nversion = 1\nN = 3\nsymmetric = 1\n"
+                       "0 -0 0\n1 0.5 0.5\n2 -0 -0\n3 0 0\nend\n";
+    vf_state *a = malloc(sizeof *a), *b = malloc(sizeof *b);
+    char e[256], *out = NULL;
+    size_t n = 0;
+    int st = vf_state_parse(txt, sizeof txt - 1, "neg0", a, e, sizeof e);
+    if (!st) st = vf_state_format(a, &out, &n);
+    if (!st) st = vf_state_parse(out, n, "neg0-back", b, e, sizeof e);
+    tap_ok(st == VF_OK && memcmp(&a->shape, &b->shape, sizeof a->shape) == 0,
+           "negative zeros in unused coefficients round-trip bit-identically");
+    free(out);
+    free(a);
+    free(b);
+  }
   return tap_done();
 }

@@ -279,8 +279,12 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
     if (j == 0 && p != 0.0) FAIL("%s:%ld: P_0 must be 0", name, ln);
     if (symmetric && j > 0 && j % 2 == 0 && (p != 0.0 || z != 0.0))
       FAIL("%s:%ld: even harmonic %ld is nonzero in a symmetric shape", name, ln, j);
-    st->shape.rho[j] = p;
-    st->shape.z[j] = z;
+    /* P_0 is not a coefficient and the even harmonics of a symmetric shape are
+     * zero: store them as +0 so that '-0' there reads back bit-identically
+     * (found by fuzzing: tests/fuzz/corpus_state/crash-roundtrip-*). */
+    const int zero = j == 0 || (symmetric && j % 2 == 0);
+    st->shape.rho[j] = zero ? 0.0 : p;
+    st->shape.z[j] = (symmetric && j > 0 && j % 2 == 0) ? 0.0 : z;
     ++next_j;
   }
   if (phase == WANT_FORMAT) FAIL("%s: empty file", name);
