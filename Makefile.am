@@ -74,7 +74,7 @@ dist_man_MANS = man/vesiflow.1 man/vesiflow-commands.7
 LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
 TEST_EXTENSIONS = .sh
 SH_LOG_DRIVER = $(LOG_DRIVER)
-AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'; export top_srcdir top_builddir;
+AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'; OPENBLAS_NUM_THREADS=1; export top_srcdir top_builddir OPENBLAS_NUM_THREADS;
 
 check_PROGRAMS = \
 	tests/test_shape \

@@ -44,6 +44,11 @@ AS_IF([test "x$with_openblas" != xno],
   [PKG_CHECK_MODULES([OPENBLAS], [openblas], [CBLAS_LIBS="$OPENBLAS_LIBS"; CBLAS_NAME="openblas"],
     [AC_CHECK_LIB([openblas], [cblas_dgemm], [CBLAS_LIBS="-lopenblas"; CBLAS_NAME="openblas"])])])
 GSL_LIBS="-lgsl $CBLAS_LIBS"
+dnl OpenBLAS's own threads spin against OpenMP's: the program keeps it serial
+save_LIBS=$LIBS
+LIBS="$CBLAS_LIBS $LIBS"
+AC_CHECK_FUNCS([openblas_set_num_threads])
+LIBS=$save_LIBS
 AC_SUBST([CBLAS_LIBS])
 AC_DEFINE_UNQUOTED([VF_CBLAS_NAME], ["$CBLAS_NAME"], [CBLAS under GSL])
 

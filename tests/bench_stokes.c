@@ -126,6 +126,12 @@ static void bench_jacobian(const char *scene, const vf_shape *shape, double rate
     for (int a = 0; a < m; ++a) tr += J[(size_t)a * m + a];
     printf("%s\tn=%d N=%d jacobian %dx%d (central differences)\ttrace=%.10g status=%d\t-\t%.4g\n",
            scene, ns[k], shape->n_harmonics, m, m, tr, st, t);
+    const double t1 = now();
+    const int st2 = vf_flow_jacobian(&flow, shape, rate, 0.0, NULL, J);
+    const double tt = now() - t1;
+    printf("%s\tn=%d N=%d jacobian %dx%d (columns over the flow's team)\tstatus=%d\tspeedup "
+           "%.2fx\t%.4g\n",
+           scene, ns[k], shape->n_harmonics, m, m, st2, t / tt, tt);
     free(J);
     vf_flow_free(&flow);
   }

@@ -90,6 +90,37 @@ int main(void) {
       if (pa != pb) cpl = fmax(cpl, fabs(J[(size_t)a * m + b]));
     }
   tap_ok(cpl < 1e-7 * sb, "symmetric / antisymmetric blocks decouple: %.3g", cpl / sb);
+  /* The provider's team Jacobian (columns over 2 threads, separate workspaces)
+   * makes the same evaluations: it equals the serial one to round-off. */
+  {
+    vf_flow team;
+    vf_flow_init(&team, n);
+    team.threads = 2;
+    double *Jt = malloc((size_t)m * m * sizeof *Jt), *ft = malloc((size_t)m * sizeof *ft);
+    double *fs = malloc((size_t)m * sizeof *fs);
+    t0 = now();
+    int stt = vf_flow_jacobian(&team, &gen, rate, 0.0, ft, Jt);
+    const double tt = now() - t0;
+    stt |= vf_dynamics_jacobian(vf_flow_velocity, &flow, &gen, rate, 0.0, fs, J);
+    double dj = 0.0, df = 0.0, sj = 0.0;
+    for (int k = 0; k < m * m; ++k) {
+      dj = fmax(dj, fabs(Jt[k] - J[k]));
+      sj = fmax(sj, fabs(J[k]));
+    }
+    for (int k = 0; k < m; ++k) df = fmax(df, fabs(ft[k] - fs[k]));
+    printf("# team Jacobian (2 threads) in %.3g s against %.3g s serial\n", tt, tg);
+    tap_ok(stt == 0 && team.team_size == 1, "team Jacobian computed with one helper");
+    tap_ok(dj <= 1e-12 * sj && df <= 1e-14 * sj, "team Jacobian = serial Jacobian: %.3g, F %.3g",
+           dj / sj, df / sj);
+    team.threads = 0; /* bad contexts are refused, not dereferenced */
+    tap_ok(vf_dynamics_jacobian_parallel(vf_flow_velocity, NULL, 2, &gen, rate, 0.0, NULL, Jt) ==
+               VF_EINVAL,
+           "parallel Jacobian without contexts: VF_EINVAL");
+    vf_flow_free(&team);
+    free(Jt);
+    free(ft);
+    free(fs);
+  }
   vf_velocity_result_free(&rp);
   vf_velocity_result_free(&rm);
   vf_velocity_workspace_free(&ws);

@@ -8,9 +8,11 @@
  * Govaerts, Numerical methods for bifurcations of dynamical equilibria, SIAM
  * 2000, ch. 2): predictor along the unit tangent t of the branch in (y, lambda),
  * corrector Newton on [G(x); t . (x - x_pred)] = 0 with the bordered Jacobian
- * [[G_y, G_lambda]; t^T].  A fold (limit point) is where the lambda-component of
- * the tangent changes sign; it is located by the secant method on that component
- * and the branch continues past it onto the other (unstable) side. */
+ * [[G_y, G_lambda]; t^T], as chord iterations on the Jacobian of the previous
+ * point (refreshed when the contraction is poor), so that a point costs about
+ * one Jacobian: the one that gives its tangent.  A fold (limit point) is where the lambda-component
+ * of the tangent changes sign; it is located by the secant method on that component and the branch
+ * continues past it onto the other (unstable) side. */
 #ifndef VESIFLOW_CONTINUATION_H
 #define VESIFLOW_CONTINUATION_H
 
@@ -58,6 +60,7 @@ typedef struct vf_branch_point {
   const double *tangent; /* n + 1 values (dy/ds, dlambda/ds) */
   int is_fold;           /* 1 for a located fold point */
   int newton_iterations;
+  const double *jacobian; /* n x n G_y at this point when the run evaluated it there, else NULL */
 } vf_branch_point;
 
 /* Called at each point on the branch; non-zero stops with that status. */
@@ -80,7 +83,8 @@ typedef struct vf_continuation_report {
   int points, folds;
   double fold_lambda[8];
   double lambda_last;
-  int reason; /* 0: reached lambda_end, 1: max_points, 2: fold count, 3: step collapse */
+  int reason;    /* 0: reached lambda_end, 1: max_points, 2: fold count, 3: step collapse */
+  int jacobians; /* Jacobian evaluations of the run (the start's Newton not counted) */
 } vf_continuation_report;
 
 /* Continue from a solution (y, lambda) of G = 0, initially in the direction of

@@ -51,6 +51,20 @@ int vf_dynamics_rate(vf_velocity_fn velocity, void *velocity_ctx, const double *
 int vf_dynamics_jacobian(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
                          double rate, double fd_step, double *f, double *jac);
 
+/* The same Jacobian with its columns shared among `count` contexts of the one
+ * velocity function (separate workspaces, identical settings), one thread each:
+ * the columns are the same evaluations as in vf_dynamics_jacobian, only run
+ * concurrently.  contexts[0] also evaluates f. */
+int vf_dynamics_jacobian_parallel(vf_velocity_fn velocity, void *const *contexts, int count,
+                                  const vf_shape *shape, double rate, double fd_step, double *f,
+                                  double *jac);
+
+/* A provider's own Jacobian with the contract of vf_dynamics_jacobian (same
+ * context as its velocity function).  The layers above take one optionally
+ * (NULL: vf_dynamics_jacobian on the velocity function). */
+typedef int (*vf_jacobian_fn)(void *ctx, const vf_shape *shape, double rate, double fd_step,
+                              double *f, double *jac);
+
 /* Area A, volume V, axial volume moment M = int z dV, and their gradients with
  * respect to the packed unknowns from the first variations dA = int H n.dR dS,
  * dV = int n.dR dS, dM = int z n.dR dS, on a grid of n_nodes (0: default).
@@ -82,7 +96,8 @@ typedef struct vf_dynamics_options {
   double drift_tol;      /* relative area/volume drift allowed (default 1e-7) */
   double reference_area; /* 0: taken from the initial shape */
   double reference_volume;
-  double fd_step; /* relative central-difference step of the Jacobian (default 1e-5) */
+  double fd_step;          /* relative central-difference step of the Jacobian (default 1e-5) */
+  vf_jacobian_fn jacobian; /* NULL: vf_dynamics_jacobian */
   /* Resolution that follows the shape: after every output interval the
    * coefficient tail (largest |(P_j, Z_j)| over the top fifth of the harmonics,
    * relative to the largest overall) is compared with tail_tol; N is raised by a

@@ -4,7 +4,8 @@
  * A vf_flow owns a velocity workspace sized for the shape it is asked about:
  * n = max(48, 2N + 8) nodes for N harmonics (the node fields must resolve the
  * velocity, whose spectrum is wider than the shape's), rebuilt when N changes.
- * One vf_flow per thread. */
+ * One vf_flow per thread; vf_flow_jacobian spreads its columns over a team of
+ * further providers with the same settings that the flow owns, one per thread. */
 #ifndef VESIFLOW_FLOW_H
 #define VESIFLOW_FLOW_H
 
@@ -20,8 +21,11 @@ typedef struct vf_flow {
   int nodes_rule;       /* fixed node count (0: the rule above) */
   double gauge_rate;    /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
   double gauge_grading; /* node grading towards the poles in [0, 1), default 0 */
+  int threads;          /* columns of vf_flow_jacobian in parallel (0: OpenMP's maximum) */
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */
+  struct vf_flow *team;      /* threads - 1 helpers, allocated on first use */
+  int team_size;
 } vf_flow;
 
 /* An empty provider; n_nodes > 0 fixes the node count, 0 follows the rule. */
@@ -35,6 +39,12 @@ int vf_flow_nodes(const vf_flow *flow, int n_harmonics);
  * and sigma0 of `shape` at strain rate `rate`.  flow->result keeps the node fields. */
 int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
                      vf_flow_info *info);
+
+/* vf_jacobian_fn of dynamics.h with ctx = vf_flow *: the central-difference
+ * Jacobian of vf_dynamics_jacobian, its columns evaluated by flow->threads
+ * providers concurrently (the flow and its team). */
+int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step, double *f,
+                     double *jac);
 
 #ifdef __cplusplus
 }

@@ -52,11 +52,14 @@ typedef struct vf_spectrum {
 } vf_spectrum;
 
 typedef struct vf_spectrum_options {
-  int parity;        /* -1: all, VF_PARITY_SYM, VF_PARITY_ASYM */
-  double fd_step;    /* relative central-difference step (default 1e-5) */
-  double gauge_rate; /* the provider's gauge relaxation rate gamma (default 1, flow.h):
-                      * modes at lambda = -gamma with little normal displacement are
-                      * gauge modes (0: use the normal-displacement test alone) */
+  int parity;                    /* -1: all, VF_PARITY_SYM, VF_PARITY_ASYM */
+  double fd_step;                /* relative central-difference step (default 1e-5) */
+  vf_jacobian_fn jacobian;       /* the provider's Jacobian (NULL: vf_dynamics_jacobian) */
+  const double *jacobian_matrix; /* dF/dy already evaluated at this shape and rate with this
+                                  * provider (NULL: evaluate it) */
+  double gauge_rate;             /* the provider's gauge relaxation rate gamma (default 1, flow.h):
+                                  * modes at lambda = -gamma with little normal displacement are
+                                  * gauge modes (0: use the normal-displacement test alone) */
   /* Optional second provider context of the same velocity function whose gauge
    * relaxes at compare_gauge_rate != gauge_rate: only eigenvalues found in both
    * spectra (within 1e-6 max(1, |lambda|)) are kept.  Physical growth rates do not

@@ -30,6 +30,7 @@ extern "C" {
 typedef struct vf_stationary_options {
   vf_newton_options newton; /* tol applies to max |G| */
   double fd_step;           /* relative central-difference step (default 1e-5) */
+  vf_jacobian_fn jacobian;  /* the provider's Jacobian (NULL: vf_dynamics_jacobian) */
   double area, volume;      /* constraint values (0: those of the initial shape) */
 } vf_stationary_options;
 
@@ -51,6 +52,10 @@ typedef struct vf_stationary_point {
   const vf_shape *shape;
   double drate_ds; /* rate-component of the unit tangent: changes sign at a fold */
   int is_fold;
+  /* dF/dy (n x n, packed unknowns) at this point when the continuation evaluated
+   * it there (it does for the tangent of every regular point), else NULL: the
+   * spectrum of the point takes it instead of a new evaluation. */
+  const double *jacobian;
 } vf_stationary_point;
 
 typedef int (*vf_stationary_callback)(void *ctx, const vf_stationary_point *point);

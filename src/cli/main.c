@@ -14,6 +14,10 @@
 
 #include "cli.h"
 
+#ifdef HAVE_OPENBLAS_SET_NUM_THREADS
+void openblas_set_num_threads(int threads);
+#endif
+
 void install_sigint(void);
 
 static void usage(FILE *f) {
@@ -71,6 +75,13 @@ static void report_top(vf_session *s) {
 
 int main(int argc, char **argv) {
   gsl_set_error_handler_off();
+#ifdef HAVE_OPENBLAS_SET_NUM_THREADS
+  /* The matrices here are small (2n <= 2048) and the parallelism is OpenMP's
+   * (quadrature targets, Jacobian columns): OpenBLAS's own threads would spin
+   * against those and cost more than they give (one velocity evaluation at
+   * n = 128: 18 ms with them, 11 ms without, tests/bench_stokes). */
+  openblas_set_num_threads(1);
+#endif
   signal(SIGPIPE, SIG_IGN);
   static const struct option longopts[] = {{"keep-going", no_argument, NULL, 'k'},
                                            {"quiet", no_argument, NULL, 'q'},

@@ -164,6 +164,7 @@ static int on_history(void *ctx, const vf_history_row *row) {
 
 static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
   vf_dynamics_options_default(o);
+  o->jacobian = vf_flow_jacobian;
   o->stepper.method = (vf_method)scene->method;
   o->stepper.rtol = scene->tol;
   o->stepper.atol = 1e-2 * scene->tol;
@@ -284,6 +285,7 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   apply_symmetry(scene);
   vf_stationary_options o;
   vf_stationary_options_default(&o);
+  o.jacobian = vf_flow_jacobian;
   o.newton.cancel = (volatile int *)&vf_interrupted;
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
@@ -311,17 +313,19 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
 
 /* Leading growth rate of one parity at a stationary state, or 0 if none. */
 static int leading_rate(vf_physics *p, const vf_shape *shape, double rate, int parity,
-                        double *lambda) {
+                        const double *jacobian, double *lambda) {
   vf_spectrum *sp = malloc(sizeof *sp);
   if (!sp) return VF_ENOMEM;
   vf_spectrum_options o;
   vf_spectrum_options_default(&o);
+  o.jacobian = vf_flow_jacobian;
   o.parity = parity;
   o.gauge_rate = p->flow.gauge_rate;
   o.compare_ctx = &p->flow_compare;
   o.compare_gauge_rate = p->flow_compare.gauge_rate;
   vf_shape g = *shape;
   if (parity == VF_PARITY_ASYM) g.symmetric = 0;
+  if (g.symmetric == shape->symmetric) o.jacobian_matrix = jacobian; /* same unknowns */
   int st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g, rate, &o, sp);
   int found = 0;
   for (int k = 0; !st && k < sp->count; ++k)
@@ -362,9 +366,11 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   vf_shape ds;
   if (vf_flow_velocity(&p->flow, pt->shape, pt->rate, &ds, &info) == VF_OK)
     r.sigma0 = info.tension_midplane;
-  r.have_sym = leading_rate(p, pt->shape, pt->rate, VF_PARITY_SYM, &r.lambda_sym) == VF_OK;
+  r.have_sym =
+      leading_rate(p, pt->shape, pt->rate, VF_PARITY_SYM, pt->jacobian, &r.lambda_sym) == VF_OK;
   if (c->with_asym)
-    r.have_asym = leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, &r.lambda_asym) == VF_OK;
+    r.have_asym =
+        leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, pt->jacobian, &r.lambda_asym) == VF_OK;
   p->branch[p->n_branch++] = r;
   if (pt->is_fold) {
     p->fold_rate = r.rate;
@@ -404,6 +410,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   apply_symmetry(scene);
   vf_stationary_branch_options o;
   vf_stationary_branch_options_default(&o);
+  o.stationary.jacobian = vf_flow_jacobian;
   o.continuation.ds = ds;
   o.continuation.ds_max = 20 * ds;
   o.continuation.lambda_end = target / (u * u * u);
@@ -496,6 +503,7 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->spectrum) return cli_error(s, "out of memory");
   vf_spectrum_options o;
   vf_spectrum_options_default(&o);
+  o.jacobian = vf_flow_jacobian;
   o.parity = parity;
   o.gauge_rate = p->flow.gauge_rate;
   o.compare_ctx = &p->flow_compare;

@@ -122,24 +122,65 @@ typedef struct cont_work {
   int n;
   double w2; /* lambda weight squared */
   double *g, *jy, *jl, *big, *rhs, *x, *xt;
+  double *jac_at; /* the point (y, lambda) where jy, jl were evaluated */
+  int have_jac;   /* jy, jl hold a Jacobian (at jac_at) */
+  int jacobians;  /* evaluations so far */
+  gsl_permutation *perm;
 } cont_work;
 
-/* Tangent at x solving [[Gy, Gl]; [t_ref weighted]] t = [0; 1], normalised in the
- * weighted metric.  t_ref == NULL: use dlambda = 1 (initial tangent). */
-static int tangent_at(const vf_residual_system *sys, cont_work *w, const double *x,
-                      const double *t_ref, double *t) {
-  const int n = w->n, m = n + 1;
+/* G_y and G_lambda at x into w->jy, w->jl. */
+static int jacobian_at(const vf_residual_system *sys, cont_work *w, const double *x) {
+  const int n = w->n;
   int st = sys->jacobian(sys->ctx, x, x[n], w->jy, w->jl);
-  if (st) return st;
+  w->jacobians++;
+  w->have_jac = !st;
+  if (!st) memcpy(w->jac_at, x, (size_t)(n + 1) * sizeof *x);
+  return st;
+}
+
+/* LU factors of the bordered matrix [[G_y, G_lambda]; row] in w->big. */
+static int bordered_factor(cont_work *w, const double *row, double row_lambda) {
+  const int n = w->n, m = n + 1;
   for (int i = 0; i < n; ++i) {
     memcpy(w->big + (size_t)i * m, w->jy + (size_t)i * n, (size_t)n * sizeof(double));
     w->big[(size_t)i * m + n] = w->jl[i];
-    w->rhs[i] = 0.0;
   }
-  for (int j = 0; j < n; ++j) w->big[(size_t)n * m + j] = t_ref ? t_ref[j] : 0.0;
-  w->big[(size_t)n * m + n] = t_ref ? w->w2 * t_ref[n] : 1.0;
+  for (int j = 0; j < n; ++j) w->big[(size_t)n * m + j] = row[j];
+  w->big[(size_t)n * m + n] = row_lambda;
+  gsl_matrix_view A = gsl_matrix_view_array(w->big, (size_t)m, (size_t)m);
+  int sign;
+  if (gsl_linalg_LU_decomp(&A.matrix, w->perm, &sign)) return VF_ESINGULAR;
+  double big = 0.0, small = INFINITY;
+  for (int i = 0; i < m; ++i) {
+    const double d = fabs(w->big[(size_t)i * m + i]);
+    big = fmax(big, d);
+    small = fmin(small, d);
+  }
+  return small > 1e-15 * big ? VF_OK : VF_ESINGULAR;
+}
+
+static int bordered_solve(cont_work *w, double *b) {
+  const int m = w->n + 1;
+  gsl_matrix_view A = gsl_matrix_view_array(w->big, (size_t)m, (size_t)m);
+  gsl_vector_view B = gsl_vector_view_array(b, (size_t)m);
+  if (gsl_linalg_LU_svx(&A.matrix, w->perm, &B.vector)) return VF_ESINGULAR;
+  return max_abs(m, b) < INFINITY ? VF_OK : VF_ENONFINITE;
+}
+
+/* Tangent at x solving [[Gy, Gl]; [t_ref weighted]] t = [0; 1], normalised in the
+ * weighted metric, with the Jacobian evaluated at x (kept in w for the next
+ * corrector and the callback).  t_ref == NULL: use dlambda = 1 (initial tangent). */
+static int tangent_at(const vf_residual_system *sys, cont_work *w, const double *x,
+                      const double *t_ref, double *t) {
+  const int n = w->n, m = n + 1;
+  int st = jacobian_at(sys, w, x);
+  if (st) return st;
+  for (int j = 0; j < n; ++j) w->xt[j] = t_ref ? t_ref[j] : 0.0;
+  st = bordered_factor(w, w->xt, t_ref ? w->w2 * t_ref[n] : 1.0);
+  if (st) return st;
+  for (int i = 0; i < n; ++i) w->rhs[i] = 0.0;
   w->rhs[n] = 1.0;
-  st = dense_solve(m, w->big, w->rhs);
+  st = bordered_solve(w, w->rhs);
   if (st) return st;
   double nrm = 0.0;
   for (int j = 0; j < n; ++j) nrm += w->rhs[j] * w->rhs[j];
@@ -149,16 +190,26 @@ static int tangent_at(const vf_residual_system *sys, cont_work *w, const double 
 }
 
 /* Corrector from the predictor xp = x0 + ds t0: Newton on [G; t0 . (x - xp)] = 0.
+ * Chord iterations on the last Jacobian (that of the previous point, a distance
+ * ds away, so the contraction is O(ds)); when an iteration reduces the residual
+ * by less than half the Jacobian is evaluated afresh at the iterate.  Each
+ * iteration is one residual; the Jacobian, 2n residuals by central differences
+ * in the physics layers, is evaluated about once per point (by the tangent).
  * On success w->x holds the point. */
 static int corrector(const vf_residual_system *sys, cont_work *w, const double *x0,
                      const double *t0, double ds, const vf_newton_options *o, int *iterations) {
   const int n = w->n, m = n + 1;
   for (int j = 0; j < m; ++j) w->x[j] = x0[j] + ds * t0[j];
-  const int maxit = o->max_iterations > 0 ? o->max_iterations : 30;
+  const int maxit = o->max_iterations > 0 ? 2 * o->max_iterations : 60;
   const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
   double last = INFINITY, prev_res = INFINITY;
+  int st = w->have_jac ? VF_OK : jacobian_at(sys, w, w->x);
+  if (!st) st = bordered_factor(w, t0, w->w2 * t0[n]);
+  if (st) return st;
+  int fresh = 0, refreshes = 0; /* fresh: the factors are of the Jacobian at the last iterate */
   for (int it = 0; it <= maxit; ++it) {
-    int st = sys->residual(sys->ctx, w->x, w->x[n], w->g);
+    if (o->cancel && *o->cancel) return VF_ECANCELLED;
+    st = sys->residual(sys->ctx, w->x, w->x[n], w->g);
     if (st) return st;
     const double res = max_abs(n, w->g);
     if (!(res < INFINITY)) return VF_ENONFINITE;
@@ -166,29 +217,36 @@ static int corrector(const vf_residual_system *sys, cont_work *w, const double *
       *iterations = it;
       return VF_OK;
     }
-    if (it == maxit || (it > 2 && res > prev_res)) return VF_ENOCONV;
+    if (it == maxit) return VF_ENOCONV;
+    if (it > 0 && res > 0.5 * prev_res && res > o->tol) {
+      /* slow: a Newton step from here; if even that did not help, give up */
+      if (fresh || refreshes >= 4) return VF_ENOCONV;
+      st = jacobian_at(sys, w, w->x);
+      if (!st) st = bordered_factor(w, t0, w->w2 * t0[n]);
+      if (st) return st;
+      fresh = 1;
+      refreshes++;
+    } else {
+      fresh = 0;
+    }
     prev_res = res;
-    st = sys->jacobian(sys->ctx, w->x, w->x[n], w->jy, w->jl);
-    if (st) return st;
-    for (int i = 0; i < n; ++i) {
-      memcpy(w->big + (size_t)i * m, w->jy + (size_t)i * n, (size_t)n * sizeof(double));
-      w->big[(size_t)i * m + n] = w->jl[i];
-      w->rhs[i] = -w->g[i];
-    }
+    for (int i = 0; i < n; ++i) w->rhs[i] = -w->g[i];
     double h = 0.0;
-    for (int j = 0; j < n; ++j) {
-      w->big[(size_t)n * m + j] = t0[j];
-      h += t0[j] * (w->x[j] - x0[j] - ds * t0[j]);
-    }
-    w->big[(size_t)n * m + n] = w->w2 * t0[n];
+    for (int j = 0; j < n; ++j) h += t0[j] * (w->x[j] - x0[j] - ds * t0[j]);
     h += w->w2 * t0[n] * (w->x[n] - x0[n] - ds * t0[n]);
     w->rhs[n] = -h;
-    st = dense_solve(m, w->big, w->rhs);
+    st = bordered_solve(w, w->rhs);
     if (st) return st;
     for (int j = 0; j < m; ++j) w->x[j] += w->rhs[j];
     last = max_abs(m, w->rhs);
   }
   return VF_ENOCONV;
+}
+
+/* The Jacobian G_y for the callback if it was evaluated at x, else NULL. */
+static const double *jacobian_for(const cont_work *w, const double *x) {
+  if (!w->have_jac) return NULL;
+  return memcmp(w->jac_at, x, (size_t)(w->n + 1) * sizeof *x) ? NULL : w->jy;
 }
 
 int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda, int direction,
@@ -202,8 +260,15 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   cont_work w;
   w.n = n;
   w.w2 = o->lambda_weight * o->lambda_weight;
-  double *block = malloc(((size_t)n * n + (size_t)m * m + 10 * (size_t)m) * sizeof(double));
-  if (!block) return VF_ENOMEM;
+  double *block = malloc(((size_t)n * n + (size_t)m * m + 11 * (size_t)m) * sizeof(double));
+  w.perm = gsl_permutation_alloc((size_t)m);
+  if (!block || !w.perm) {
+    free(block);
+    if (w.perm) gsl_permutation_free(w.perm);
+    return VF_ENOMEM;
+  }
+  w.have_jac = 0;
+  w.jacobians = 0;
   w.jy = block;
   w.big = w.jy + (size_t)n * n;
   w.g = w.big + (size_t)m * m;
@@ -211,8 +276,8 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   w.rhs = w.jl + m;
   w.x = w.rhs + m;
   w.xt = w.x + m;
-  double *x0 = w.xt + m, *t0 = x0 + m, *t1 = t0 + m, *x1 = t1 + m, *xa = x1 + m;
-  (void)xa;
+  double *x0 = w.xt + m, *t0 = x0 + m, *t1 = t0 + m, *x1 = t1 + m;
+  w.jac_at = x1 + m;
   /* Start: converge at fixed lambda, tangent with the requested orientation. */
   vf_newton_report nr;
   int st = vf_newton_solve(sys, *lambda, y, &o->newton, &nr);
@@ -224,7 +289,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   if ((direction >= 0) != (t0[n] >= 0.0))
     for (int j = 0; j < m; ++j) t0[j] = -t0[j];
   if (cb) {
-    vf_branch_point p = {x0[n], x0, t0, 0, nr.iterations};
+    vf_branch_point p = {x0[n], x0, t0, 0, nr.iterations, jacobian_for(&w, x0)};
     st = cb(ctx, &p);
     if (st) goto done;
   }
@@ -240,6 +305,8 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
     st = corrector(sys, &w, x0, t0, ds, &o->newton, &its);
     if (st) {
       if (st == VF_ECANCELLED) break;
+      /* a Jacobian refreshed at a diverging iterate is no chord for the retry */
+      if (!jacobian_for(&w, x0)) w.have_jac = 0;
       ds *= 0.5;
       if (ds < o->ds_min) {
         r->reason = 3;
@@ -292,7 +359,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       if (r->folds < 8) r->fold_lambda[r->folds] = xf[n];
       r->folds++;
       if (cb) {
-        vf_branch_point p = {xf[n], xf, tf, 1, 0};
+        vf_branch_point p = {xf[n], xf, tf, 1, 0, jacobian_for(&w, xf)};
         st = cb(ctx, &p);
       }
       free(tf);
@@ -312,7 +379,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       memcpy(x0, x1, (size_t)m * sizeof *x0);
       r->points++;
       if (cb) {
-        vf_branch_point p = {x0[n], x0, t1, 0, its};
+        vf_branch_point p = {x0[n], x0, t1, 0, its, jacobian_for(&w, x0)};
         st = cb(ctx, &p);
       }
       r->reason = 0;
@@ -322,7 +389,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
     memcpy(t0, t1, (size_t)m * sizeof *t0);
     r->points++;
     if (cb) {
-      vf_branch_point p = {x0[n], x0, t0, 0, its};
+      vf_branch_point p = {x0[n], x0, t0, 0, its, jacobian_for(&w, x0)};
       st = cb(ctx, &p);
       if (st) break;
     }
@@ -330,9 +397,10 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       r->reason = 2;
       break;
     }
-    if (its <= 3)
+    /* chord iterations: about 4 when the step is well inside the contraction */
+    if (its <= 5)
       ds *= 1.5;
-    else if (its > 6)
+    else if (its > 10)
       ds *= 0.6;
     if (ds > o->ds_max) ds = o->ds_max;
   }
@@ -340,7 +408,9 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   *lambda = x0[n];
   r->lambda_last = x0[n];
 done:
+  r->jacobians = w.jacobians;
   free(block);
+  gsl_permutation_free(w.perm);
   return st;
 }
 

@@ -4,6 +4,9 @@
 #include "vesiflow/grid.h"
 #include "vesiflow/status.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -64,6 +67,7 @@ typedef struct run_ctx {
   vf_grid grid;
   vf_geometry geometry;
   double area0, volume0, drift_tol, fd_step;
+  vf_jacobian_fn jacobian;
   double area_drift, volume_drift;
   vf_flow_info info;
 } run_ctx;
@@ -97,32 +101,69 @@ static int run_rhs(void *p, double t, const double *y, double *f) {
  * ~ h^2 |d3F| ~ 1e-10 relative with fd_step = 1e-5. */
 int vf_dynamics_jacobian(vf_velocity_fn velocity, void *vctx, const vf_shape *shape, double rate,
                          double fd_step, double *f, double *jac) {
-  if (!velocity || !shape || !jac) return VF_EINVAL;
+  return vf_dynamics_jacobian_parallel(velocity, &vctx, 1, shape, rate, fd_step, f, jac);
+}
+
+int vf_dynamics_jacobian_parallel(vf_velocity_fn velocity, void *const *contexts, int count,
+                                  const vf_shape *shape, double rate, double fd_step, double *f,
+                                  double *jac) {
+  if (!velocity || !contexts || count < 1 || !shape || !jac) return VF_EINVAL;
   const int n = vf_dynamics_unknowns(shape);
+  if (count > n) count = n;
   const double step = fd_step > 0.0 ? fd_step : 1e-5;
-  double *y = malloc(3 * (size_t)n * sizeof *y);
-  if (!y) return VF_ENOMEM;
-  double *cp = y + n, *cm = cp + n;
-  vf_shape s = *shape;
-  vf_dynamics_pack(shape, y);
-  double scale = 0.0;
-  for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(y[i]));
-  const double h = step * (scale > 0.0 ? scale : 1.0);
-  int st = f ? vf_dynamics_rate(velocity, vctx, y, rate, &s, f, NULL) : VF_OK;
-  for (int j = 0; j < n && !st; ++j) {
-    const double keep = y[j];
-    y[j] = keep + h;
-    st = vf_dynamics_rate(velocity, vctx, y, rate, &s, cp, NULL);
-    if (!st) {
-      y[j] = keep - h;
-      st = vf_dynamics_rate(velocity, vctx, y, rate, &s, cm, NULL);
-    }
-    y[j] = keep;
-    if (st) break;
-    for (int i = 0; i < n; ++i) jac[(size_t)i * n + j] = (cp[i] - cm[i]) / (2.0 * h);
+  /* per thread: y, F(y + h e_j), F(y - h e_j), and a scratch shape */
+  double *work = malloc(3 * (size_t)n * count * sizeof *work);
+  vf_shape *scratch = malloc((size_t)count * sizeof *scratch);
+  if (!work || !scratch) {
+    free(work);
+    free(scratch);
+    return VF_ENOMEM;
   }
-  free(y);
-  return st;
+  vf_dynamics_pack(shape, work);
+  double scale = 0.0;
+  for (int i = 0; i < n; ++i) scale = fmax(scale, fabs(work[i]));
+  const double h = step * (scale > 0.0 ? scale : 1.0);
+  for (int t = 0; t < count; ++t) {
+    memcpy(work + 3 * (size_t)n * t, work, (size_t)n * sizeof *work);
+    scratch[t] = *shape;
+  }
+  int status =
+      f ? vf_dynamics_rate(velocity, contexts[0], work, rate, &scratch[0], f, NULL) : VF_OK;
+  if (!status) {
+#ifdef _OPENMP
+#pragma omp parallel num_threads(count) if (count > 1)
+#endif
+    {
+      int t = 0;
+#ifdef _OPENMP
+      t = omp_get_thread_num();
+#endif
+      double *y = work + 3 * (size_t)n * t, *cp = y + n, *cm = cp + n;
+      int st = VF_OK;
+      /* columns j = t, t + count, ...: each thread its own context */
+      for (int j = t; j < n && !st; j += count) {
+        const double keep = y[j];
+        y[j] = keep + h;
+        st = vf_dynamics_rate(velocity, contexts[t], y, rate, &scratch[t], cp, NULL);
+        if (!st) {
+          y[j] = keep - h;
+          st = vf_dynamics_rate(velocity, contexts[t], y, rate, &scratch[t], cm, NULL);
+        }
+        y[j] = keep;
+        if (!st)
+          for (int i = 0; i < n; ++i) jac[(size_t)i * n + j] = (cp[i] - cm[i]) / (2.0 * h);
+      }
+      if (st) {
+#ifdef _OPENMP
+#pragma omp critical(vf_jacobian_status)
+#endif
+        if (!status) status = st;
+      }
+    }
+  }
+  free(work);
+  free(scratch);
+  return status;
 }
 
 /* Node displacement of the unit change of packed unknown k: 2 sin(pi j tau) for
@@ -221,6 +262,7 @@ static int run_jacobian(void *p, double t, const double *y, double *jac) {
   (void)t;
   run_ctx *c = p;
   vf_dynamics_unpack(y, &c->shape);
+  if (c->jacobian) return c->jacobian(c->velocity_ctx, &c->shape, c->rate, c->fd_step, NULL, jac);
   return vf_dynamics_jacobian(c->velocity, c->velocity_ctx, &c->shape, c->rate, c->fd_step, NULL,
                               jac);
 }
@@ -256,6 +298,7 @@ static int ctx_init(run_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_sh
   c->n = vf_dynamics_unknowns(shape);
   c->drift_tol = o->drift_tol > 0.0 ? o->drift_tol : 1e-7;
   c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
+  c->jacobian = o->jacobian;
   const int n = c->n;
   c->f0 = malloc(4 * (size_t)n * sizeof(double));
   if (!c->f0) return VF_ENOMEM;

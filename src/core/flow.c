@@ -2,7 +2,11 @@
 #include "vesiflow/flow.h"
 #include "vesiflow/status.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 void vf_flow_init(vf_flow *flow, int n_nodes) {
@@ -12,13 +16,21 @@ void vf_flow_init(vf_flow *flow, int n_nodes) {
   flow->gauge_grading = 0.0;
 }
 
-void vf_flow_free(vf_flow *flow) {
-  if (!flow) return;
+static void release_workspace(vf_flow *flow) {
   if (flow->n_nodes > 0) {
     vf_velocity_result_free(&flow->result);
     vf_velocity_workspace_free(&flow->workspace);
   }
   flow->n_nodes = 0;
+}
+
+void vf_flow_free(vf_flow *flow) {
+  if (!flow) return;
+  for (int k = 0; k < flow->team_size; ++k) vf_flow_free(&flow->team[k]);
+  free(flow->team);
+  flow->team = NULL;
+  flow->team_size = 0;
+  release_workspace(flow);
 }
 
 int vf_flow_nodes(const vf_flow *flow, int n_harmonics) {
@@ -36,7 +48,7 @@ int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *ra
   const int n = vf_flow_nodes(flow, shape->n_harmonics);
   if (shape->n_harmonics >= n) return VF_ERANGE;
   if (flow->n_nodes != n) {
-    vf_flow_free(flow);
+    release_workspace(flow);
     int st = vf_velocity_workspace_alloc(&flow->workspace, n, 0);
     if (st) return st;
     st = vf_velocity_result_alloc(&flow->result, n, 0);
@@ -59,4 +71,35 @@ int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *ra
     info->tension_midplane = flow->result.sigma0;
   }
   return VF_OK;
+}
+
+int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step, double *f,
+                     double *jac) {
+  vf_flow *flow = ctx;
+  if (!flow || !shape || !jac) return VF_EINVAL;
+  int threads = flow->threads;
+#ifdef _OPENMP
+  if (threads <= 0) threads = omp_get_max_threads();
+#endif
+  if (threads < 1) threads = 1;
+  if (threads > 64) threads = 64;
+  if (flow->team_size < threads - 1) {
+    vf_flow *team = realloc(flow->team, (size_t)(threads - 1) * sizeof *team);
+    if (!team) return VF_ENOMEM;
+    for (int k = flow->team_size; k < threads - 1; ++k) vf_flow_init(&team[k], 0);
+    flow->team = team;
+    flow->team_size = threads - 1;
+  }
+  void *contexts[64];
+  contexts[0] = flow;
+  for (int k = 0; k < threads - 1; ++k) {
+    vf_flow *helper = &flow->team[k];
+    helper->nodes_rule = flow->nodes_rule;
+    helper->gauge_rate = flow->gauge_rate;
+    helper->gauge_grading = flow->gauge_grading;
+    helper->threads = 1;
+    contexts[k + 1] = helper;
+  }
+  return vf_dynamics_jacobian_parallel(vf_flow_velocity, contexts, threads, shape, rate, fd_step, f,
+                                       jac);
 }

@@ -42,7 +42,12 @@ static int spec_decompose(vf_velocity_fn velocity, void *vctx, const vf_shape *s
   double *jac = malloc(((size_t)n * n + 2 * (size_t)n) * sizeof *jac);
   if (!jac) return VF_ENOMEM;
   double *gA = jac + (size_t)n * n, *gV = gA + n;
-  int st = vf_dynamics_jacobian(velocity, vctx, shape, rate, o->fd_step, NULL, jac);
+  int st = VF_OK;
+  if (o->jacobian_matrix)
+    memcpy(jac, o->jacobian_matrix, (size_t)n * n * sizeof *jac);
+  else
+    st = o->jacobian ? o->jacobian(vctx, shape, rate, o->fd_step, NULL, jac)
+                     : vf_dynamics_jacobian(velocity, vctx, shape, rate, o->fd_step, NULL, jac);
   if (!st) st = vf_dynamics_invariants(shape, 0, NULL, NULL, NULL, gA, gV, NULL);
   gsl_matrix *g = NULL, *b = NULL, *tmp = NULL;
   gsl_vector *tau = NULL;
@@ -181,6 +186,7 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
     vf_spectrum *other = malloc(sizeof *other);
     vf_spectrum_options o2 = *o;
     o2.compare_ctx = NULL;
+    o2.jacobian_matrix = NULL; /* the other gauge has its own */
     o2.gauge_rate = o->compare_gauge_rate;
     if (!other)
       st = VF_ENOMEM;

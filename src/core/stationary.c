@@ -27,6 +27,7 @@ typedef struct stat_ctx {
   int m; /* constraints: 2 (A, V) or 3 (+ centroid) */
   double area0, volume0;
   double fd_step;
+  vf_jacobian_fn jacobian;
   double *f0, *f1, *gA, *gV, *gM, *jac;
   vf_flow_info info;
 } stat_ctx;
@@ -69,7 +70,9 @@ static int stat_jacobian(void *p, const double *x, double rate, double *jy, doub
   const int n = c->n, nt = n + c->m;
   vf_dynamics_unpack(x, &c->shape);
   vf_shape at = c->shape;
-  int st = vf_dynamics_jacobian(c->velocity, c->velocity_ctx, &at, rate, c->fd_step, c->f0, c->jac);
+  int st = c->jacobian ? c->jacobian(c->velocity_ctx, &at, rate, c->fd_step, c->f0, c->jac)
+                       : vf_dynamics_jacobian(c->velocity, c->velocity_ctx, &at, rate, c->fd_step,
+                                              c->f0, c->jac);
   if (st) return st;
   for (int i = 0; i < n; ++i)
     memcpy(jy + (size_t)i * nt, c->jac + (size_t)i * n, (size_t)n * sizeof(double));
@@ -107,6 +110,7 @@ static int ctx_init(stat_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_s
   c->n = vf_dynamics_unknowns(shape);
   c->m = (!shape->symmetric && rate == 0.0) ? 3 : 2;
   c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
+  c->jacobian = o->jacobian;
   const size_t n3 = (size_t)c->n + 3;
   c->f0 = malloc((5 * n3 + (size_t)c->n * c->n) * sizeof(double));
   if (!c->f0) return VF_ENOMEM;
@@ -172,7 +176,13 @@ static int relay_point(void *p, const vf_branch_point *bp) {
   if (!r->callback) return VF_OK;
   vf_shape s = r->c->shape;
   vf_dynamics_unpack(bp->y, &s);
-  vf_stationary_point sp = {bp->lambda, &s, bp->tangent[r->c->n + r->c->m], bp->is_fold};
+  vf_stationary_point sp = {bp->lambda, &s, bp->tangent[r->c->n + r->c->m], bp->is_fold, NULL};
+  if (bp->jacobian) { /* the F block of G_y */
+    const int n = r->c->n, nt = n + r->c->m;
+    for (int i = 0; i < n; ++i)
+      memcpy(r->c->jac + (size_t)i * n, bp->jacobian + (size_t)i * nt, (size_t)n * sizeof(double));
+    sp.jacobian = r->c->jac;
+  }
   return r->callback(r->ctx, &sp);
 }
 
