@@ -68,19 +68,32 @@ int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
   return VF_OK;
 }
 
-/* rho and z of the shape at theta (rotation recurrences for sin/cos(j theta)). */
-static void shape_at(const vf_shape *sh, double theta, double *rho, double *z) {
-  const double c1 = cos(theta), s1 = sin(theta);
-  double c = 1.0, s = 0.0, pr = 0.0, pz = sh->z[0];
-  for (int j = 1; j <= sh->n_harmonics; ++j) {
-    const double cn = c * c1 - s * s1;
-    s = s * c1 + c * s1;
-    c = cn;
-    pr += 2.0 * sh->rho[j] * s;
-    pz += 2.0 * sh->z[j] * c;
+/* rho and z of the shape at the q points theta[] of a panel: rotation
+ * recurrences for sin/cos(j theta), run across the points (independent chains
+ * that vectorise) rather than along j for one point (a serial dependency). */
+static void shape_at_points(const vf_shape *sh, const double *theta, double *rho, double *z) {
+  double c1[VF_QUAD_POINTS], s1[VF_QUAD_POINTS], c[VF_QUAD_POINTS], s[VF_QUAD_POINTS];
+  for (int p = 0; p < VF_QUAD_POINTS; ++p) {
+    c1[p] = cos(theta[p]);
+    s1[p] = sin(theta[p]);
+    c[p] = 1.0;
+    s[p] = 0.0;
+    rho[p] = 0.0;
+    z[p] = sh->z[0];
   }
-  *rho = pr;
-  *z = pz;
+  for (int j = 1; j <= sh->n_harmonics; ++j) {
+    const double pj = 2.0 * sh->rho[j], zj = 2.0 * sh->z[j];
+#ifdef _OPENMP
+#pragma omp simd
+#endif
+    for (int p = 0; p < VF_QUAD_POINTS; ++p) {
+      const double cn = c[p] * c1[p] - s[p] * s1[p];
+      s[p] = s[p] * c1[p] + c[p] * s1[p];
+      c[p] = cn;
+      rho[p] += pj * s[p];
+      z[p] += zj * c[p];
+    }
+  }
 }
 
 /* rho(theta) - rho(theta_i) and z(theta) - z(theta_i) without cancellation:
@@ -154,6 +167,7 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
       const double d = ends[p] - start;
       double th[VF_QUAD_POINTS], wS[4][VF_QUAD_POINTS];
       double cq[VF_QUAD_POINTS], sq[VF_QUAD_POINTS], c1[VF_QUAD_POINTS], s1[VF_QUAD_POINTS];
+      double rho_p[VF_QUAD_POINTS], z_p[VF_QUAD_POINTS];
       for (int j = 0; j < q; ++j) {
         const double dist = start + d * quad->u[j];
         th[j] = th_i + sgn * dist;
@@ -178,9 +192,11 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
           for (int k = 0; k < 4; ++k)
             wS[k][j] = pref * (d * quad->w[j] * S[k] + 2.0 * d * quad->logc[j] * L[k]);
         } else {
-          double rho1, z1;
-          shape_at(sh, th[j], &rho1, &z1);
-          vf__ring_geom_set(&g, rho_i, z_i, rho1, z1);
+          if (j == 0) {
+            for (int k = 0; k < q; ++k) th[k] = th_i + sgn * (start + d * quad->u[k]);
+            shape_at_points(sh, th, rho_p, z_p);
+          }
+          vf__ring_geom_set(&g, rho_i, z_i, rho_p[j], z_p[j]);
           vf__ring_stokeslet(&g, S);
           for (int k = 0; k < 4; ++k) wS[k][j] = pref * d * quad->w[j] * S[k];
         }
