@@ -123,6 +123,12 @@ int main(void) {
   int st = vf_fit_power_law(x, a, k, c->fold_umax, &beta, &err, NULL);
   tap_ok(st == VF_OK && fabs(beta - 0.5) < 0.05 && err < 0.05,
          "square-root law at the fold: exponent %.4f +- %.4f from %d points", beta, err, k);
+  /* with the normal form's first correction the exponent is 1/2 within its error */
+  double cb = 0, ce = 0, cc = 0;
+  st = vf_fit_power_law_corrected(x, a, k, c->fold_umax, &cb, &ce, NULL, &cc);
+  tap_ok(st == VF_OK && fabs(cb - 0.5) < fmax(3.0 * ce, 1e-3) && fabs(cb - 0.5) < fabs(beta - 0.5),
+         "corrected fit: exponent %.5f +- %.5f (correction %.3g), closer to 1/2 than %.4f", cb, ce,
+         cc, beta);
   /* Newton converges quadratically from a perturbed solution. */
   {
     const int n = 63;

@@ -99,6 +99,16 @@ int vf_continuation_run(const vf_residual_system *system, double *y, double *lam
 int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,
                      double *beta_error, double *prefactor);
 
+/* The same with the corrections of a normal form: near a saddle-node,
+ * a - a_c = +-A x^(1/2) + B x + O(x^(3/2)) on the two sides, so the plain fit is biased
+ * by O(x^(1/2)) over the window.  Fits log|a - a_c| = log A + beta log x
+ * + c sign(a - a_c) x^(1/2) (+ c' x when
+ * there are 5 or more points) by linear least squares (GSL multifit); beta_error
+ * combines the standard error of beta with its change between the two model
+ * orders (the truncation error); correction = c.  Needs m >= 4 usable points. */
+int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c, double *beta,
+                               double *beta_error, double *prefactor, double *correction);
+
 #ifdef __cplusplus
 }
 #endif

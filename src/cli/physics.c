@@ -384,6 +384,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     fprintf(c->s->out, "%s rate=%s L=%s%s\n", pt->is_fold ? "fold" : "point",
             fmt_num(r.rate * u * u * u, b1), fmt_num(r.L / u, b2),
             r.have_sym && r.lambda_sym > 0.0 ? " (unstable)" : "");
+  fflush(c->s->out); /* progress of a long continuation, also when piped */
   return VF_OK;
 }
 
@@ -672,7 +673,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
-  /* points on the branch before the fold (the stable side) within the window */
+  /* points on both sides of the fold (stable and unstable branch) within the window */
   double x[BRANCH_MAX > 4096 ? 4096 : BRANCH_MAX], yl[4096], yg[4096];
   int m = 0, mg = 0;
   double lam_c = NAN;
@@ -680,7 +681,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
     if (p->branch[i].is_fold && p->branch[i].have_sym) lam_c = p->branch[i].lambda_sym;
   for (int i = 0; i < p->n_branch && m < 4096; ++i) {
     const branch_row *r = &p->branch[i];
-    if (r->is_fold) break;
+    if (r->is_fold) continue;
     const double d = 1.0 - r->rate / p->fold_rate;
     if (!(d > 0.0 && d <= window)) continue;
     x[m] = d;
@@ -693,19 +694,24 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
                      "fit fold: %d branch points within 1 - rate/rate_c <= %g (need 3; "
                      "continue with a smaller ds or widen window=)",
                      m, window);
-  double beta, err, pre;
+  double beta, err, pre, cb, ce, cc;
   int st = vf_fit_power_law(x, yl, m, p->fold_L, &beta, &err, &pre);
   if (st) return cli_numeric(s, st, "fit of L - L_c");
   char b1[32];
   fprintf(s->out,
-          "L_c - L = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points; "
+          "|L - L_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points; "
           "saddle-node: 1/2)\n",
           fmt_num(pre / u, b1), beta, err, m);
+  if (m >= 4 && vf_fit_power_law_corrected(x, yl, m, p->fold_L, &cb, &ce, &pre, &cc) == VF_OK)
+    fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);
   if (mg == m && isfinite(lam_c)) {
     st = vf_fit_power_law(x, yg, mg, lam_c, &beta, &err, &pre);
     if (!st)
-      fprintf(s->out, "lambda_c - lambda = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f\n",
+      fprintf(s->out, "|lambda - lambda_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f\n",
               fmt_num(pre * u * u * u, b1), beta, err);
+    if (!st && mg >= 4 &&
+        vf_fit_power_law_corrected(x, yg, mg, lam_c, &cb, &ce, &pre, &cc) == VF_OK)
+      fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);
   }
   return CMD_OK;
 }

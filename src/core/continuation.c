@@ -3,6 +3,7 @@
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_linalg.h>
+#include <gsl/gsl_multifit.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -322,7 +323,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
     /* Fold: the lambda component of the tangent changes sign. */
     if (t0[n] * t1[n] < 0.0) {
       double sa = 0.0, fa = t0[n], sb = ds, fb = t1[n];
-      double lam_prev = NAN, lam = x1[n];
+      double lam_prev = NAN, lam = x1[n], s_prev = NAN;
       double *tf = malloc((size_t)m * sizeof *tf), *xf = malloc((size_t)m * sizeof *xf);
       if (!tf || !xf) {
         free(tf);
@@ -354,7 +355,12 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
           if (side == -1) fb *= 0.5;
           side = -1;
         }
-        if (fabs(lam - lam_prev) <= o->fold_tol * fabs(lam) || fs == 0.0) break;
+        /* lambda is stationary at the fold, so it settles long before the point does
+         * (an error e in s moves lambda by O(e^2) but the shape by O(e)): ask for
+         * both, so that the fold's shape (L_c) is as good as its lambda */
+        const int settled = fabs(s - s_prev) <= 1e-7 * ds || fabs(sb - sa) <= 1e-9 * ds;
+        if ((fabs(lam - lam_prev) <= o->fold_tol * fabs(lam) && settled) || fs == 0.0) break;
+        s_prev = s;
       }
       if (r->folds < 8) r->fold_lambda[r->folds] = xf[n];
       r->folds++;
@@ -448,4 +454,71 @@ int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double
   }
   free(lx);
   return st;
+}
+
+/* Least squares of log|a - a_c| on [1, log x, sign(a - a_c) x^(1/2), x] (first `p` columns):
+ * beta, its standard error, log A and c. */
+static int corrected_fit(const double *x, const double *a, int m, double a_c, int p, double *beta,
+                         double *beta_error, double *log_prefactor, double *correction) {
+  int k = 0;
+  for (int i = 0; i < m; ++i) {
+    const double d = fabs(a[i] - a_c);
+    if (x[i] > 0.0 && d > 0.0 && isfinite(d) && isfinite(x[i])) ++k;
+  }
+  if (k < p + 1) return VF_EDOMAIN;
+  gsl_matrix *X = gsl_matrix_alloc((size_t)k, (size_t)p),
+             *cov = gsl_matrix_alloc((size_t)p, (size_t)p);
+  gsl_vector *y = gsl_vector_alloc((size_t)k), *c = gsl_vector_alloc((size_t)p);
+  gsl_multifit_linear_workspace *w = gsl_multifit_linear_alloc((size_t)k, (size_t)p);
+  int st = (X && cov && y && c && w) ? VF_OK : VF_ENOMEM;
+  if (!st) {
+    int r = 0;
+    for (int i = 0; i < m; ++i) {
+      const double d = fabs(a[i] - a_c);
+      if (!(x[i] > 0.0 && d > 0.0 && isfinite(d) && isfinite(x[i]))) continue;
+      /* the correction changes sign with the branch (a - a_c = +-A x^(1/2) + B x):
+       * points from both sides of a fold enter with the sign of a - a_c */
+      const double col[4] = {1.0, log(x[i]), copysign(sqrt(x[i]), a[i] - a_c), x[i]};
+      for (int j = 0; j < p; ++j) gsl_matrix_set(X, (size_t)r, (size_t)j, col[j]);
+      gsl_vector_set(y, (size_t)r, log(d));
+      ++r;
+    }
+    double chisq;
+    if (gsl_multifit_linear(X, y, c, cov, &chisq, w)) st = VF_ESINGULAR;
+    if (!st) {
+      /* the covariance of gsl_multifit_linear is unscaled: scale by the residual variance */
+      const double var = chisq / (k - p);
+      *beta = gsl_vector_get(c, 1);
+      *beta_error = sqrt(var * gsl_matrix_get(cov, 1, 1));
+      *log_prefactor = gsl_vector_get(c, 0);
+      *correction = p > 2 ? gsl_vector_get(c, 2) : 0.0;
+      if (!isfinite(*beta) || !isfinite(*beta_error)) st = VF_ENONFINITE;
+    }
+  }
+  if (w) gsl_multifit_linear_free(w);
+  if (X) gsl_matrix_free(X);
+  if (cov) gsl_matrix_free(cov);
+  if (y) gsl_vector_free(y);
+  if (c) gsl_vector_free(c);
+  return st;
+}
+
+int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c, double *beta,
+                               double *beta_error, double *prefactor, double *correction) {
+  if (!x || !a || m < 4) return VF_EINVAL;
+  double b1, e1, l1, c1, b2, e2, l2, c2;
+  int st = corrected_fit(x, a, m, a_c, 3, &b1, &e1, &l1, &c1);
+  if (st) return st;
+  /* one order more when there are points enough; the change of beta between the
+   * two orders is the truncation error of the model, added to the statistical one */
+  double b = b1, e = e1, l = l1, c = c1;
+  if (corrected_fit(x, a, m, a_c, 4, &b2, &e2, &l2, &c2) == VF_OK) {
+    b = b2, l = l2, c = c2;
+    e = sqrt(e2 * e2 + (b2 - b1) * (b2 - b1));
+  }
+  if (beta) *beta = b;
+  if (beta_error) *beta_error = e;
+  if (prefactor) *prefactor = exp(l);
+  if (correction) *correction = c;
+  return VF_OK;
 }
