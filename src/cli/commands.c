@@ -65,6 +65,29 @@ static int cmd_spheroid(vf_session *s, vf_scene *scene, vf_args *a) {
   return scene_new_shape(s, scene, &sh, oblate ? "oblate" : "prolate");
 }
 
+/* The current shape carried with another number of harmonics: zero padding is
+ * exact, truncation drops the tail (its size is reported). */
+static int cmd_resample(vf_session *s, vf_scene *scene, vf_args *a) {
+  int n = 0;
+  const int r = get_harmonics(s, a, &n);
+  if (r < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (r == 0) return cli_error(s, "missing N=n (the number of harmonics, 1..%d)", VF_MAX_HARMONICS);
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_shape sh = scene->shape;
+  double dropped = 0.0, largest = 0.0;
+  for (int j = 1; j <= sh.n_harmonics; ++j) {
+    const double c = fmax(fabs(sh.rho[j]), fabs(sh.z[j]));
+    largest = fmax(largest, c);
+    if (j > n) dropped = fmax(dropped, c);
+  }
+  int st = vf_shape_resample(&sh, n);
+  if (st) return cli_numeric(s, st, "resample N=%d", n);
+  scene->shape = sh;
+  fprintf(s->out, "resample: N=%d, largest dropped coefficient %.2e (relative), tail %.2e\n", n,
+          largest > 0.0 ? dropped / largest : 0.0, vf_dynamics_tail(&sh, 0.2));
+  return CMD_OK;
+}
+
 static void show_line(vf_session *s, const char *name, const char *value) {
   fprintf(s->out, "%s = %s\n", name, value);
 }
@@ -409,6 +432,11 @@ const vf_command vf_commands[] = {
      "  on the same branch continues from the previous equilibrium. Prints N, the\n"
      "  iterations, the shape-equation residual, e, sigma and p = p_in - p_out.\n",
      cmd_equilibrium, COMPLETE_NONE, 0},
+    {"resample", "N=n", "carry the current shape with n harmonics",
+     "  Zero padding (exact) or truncation of the Fourier series of the current shape;\n"
+     "  prints the largest dropped coefficient and the tail of the result. The shape\n"
+     "  keeps its place as the scene's shape; t and the reference are unchanged.\n",
+     cmd_resample, COMPLETE_NONE, 0},
     {"step", "DT", "advance the dynamics by DT",
      "  Integrates dR/dt . n = v . n over DT (current units) with `set method` and\n"
      "  error control `set tol`. Area and volume drift above 1e-7 stop the run.\n",
@@ -431,14 +459,17 @@ const vf_command vf_commands[] = {
      "  folds if folds=K. Each point gets its leading symmetric growth rate (and the\n"
      "  asymmetric one with `asym`): see table branch.\n",
      cmd_continue, COMPLETE_NONE, 0},
-    {"fold", "", "print the fold of the last branch",
-     "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`).\n", cmd_fold,
-     COMPLETE_NONE, 0},
+    {"fold", "", "print the fold of the last branch with an error estimate",
+     "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
+     "  each with an error estimate: the fold is found again at 1.5 N by continuation\n"
+     "  from the branch point before it, and the differences are printed.\n",
+     cmd_fold, COMPLETE_NONE, 0},
     {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
-     "  Fits L_c - L and lambda_c - lambda (the leading symmetric growth rate) against\n"
-     "  1 - rate/rate_c over the branch points on the stable side with\n"
-     "  1 - rate/rate_c <= W (default 0.1), and prints the exponents with their standard\n"
-     "  errors: 1/2 for a saddle-node, against a power-law divergence of L.\n",
+     "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"
+     "  against 1 - rate/rate_c over the branch points on both sides of the fold with\n"
+     "  1 - rate/rate_c <= W (default 0.1): plain log-log, then with the normal form's\n"
+     "  corrections; exponents with their errors: 1/2 for a saddle-node, against a\n"
+     "  power-law divergence of L.\n",
      cmd_fit, COMPLETE_NONE, 0},
     {"spectrum", "[sym|asym|all] [n=K]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"

@@ -29,6 +29,13 @@ struct vf_physics {
   int n_branch;
   double fold_rate, fold_L, fold_R;
   int have_fold;
+  /* for the fold's error estimate: the branch point before the fold and the
+   * continuation settings, and the fold found again at a second resolution */
+  vf_shape last_point, before_fold;
+  double last_point_rate, before_fold_rate, fold_ds, fold_area, fold_volume;
+  int have_last_point;
+  double fold2_rate, fold2_L, fold2_R;
+  int fold2_harmonics, have_fold2;
   vf_equilibrium *equilibria;
   int n_equilibria;
   vf_equilibrium last_eq;
@@ -75,7 +82,7 @@ void physics_new_shape(vf_session *s) {
   if (!p) return;
   p->n_history = p->history_full = 0;
   p->n_branch = 0;
-  p->have_fold = 0;
+  p->have_fold = p->have_fold2 = p->have_last_point = 0;
 }
 
 static int units(vf_session *s, const vf_scene *scene, double *u) {
@@ -377,6 +384,13 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_L = r.L;
     p->fold_R = r.R;
     p->have_fold = 1;
+    p->have_fold2 = 0;
+    p->before_fold = p->last_point;
+    p->before_fold_rate = p->last_point_rate;
+  } else {
+    p->last_point = *pt->shape;
+    p->last_point_rate = pt->rate;
+    p->have_last_point = 1;
   }
   char b1[32], b2[32];
   const double u = c->u;
@@ -425,7 +439,10 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     o.stationary.volume = ref.volume;
   }
   p->n_branch = 0;
-  p->have_fold = 0;
+  p->have_fold = p->have_fold2 = p->have_last_point = 0;
+  p->fold_ds = ds;
+  p->fold_area = o.stationary.area;
+  p->fold_volume = o.stationary.volume;
   continue_ctx c = {s, p, asym, u};
   double rate = scene->rate;
   vf_continuation_report rep;
@@ -443,6 +460,49 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
+static int fold_observables(void *ctx, const vf_stationary_point *pt) {
+  return pt->is_fold ? vf_observables_compute(pt->shape, 0, ctx) : VF_OK;
+}
+
+/* The fold found again at 1.5 N from the branch point before it: the difference
+ * is the error estimate of the fold at N. */
+static int fold_again(vf_physics *p, int *harmonics) {
+  vf_shape s = p->before_fold;
+  int n2 = (3 * s.n_harmonics + 1) / 2;
+  if (n2 > VF_MAX_HARMONICS) n2 = VF_MAX_HARMONICS;
+  if (n2 <= s.n_harmonics) return VF_ERANGE;
+  int st = vf_shape_resample(&s, n2);
+  if (st) return st;
+  *harmonics = n2;
+  vf_stationary_branch_options o;
+  vf_stationary_branch_options_default(&o);
+  o.stationary.jacobian = vf_flow_jacobian;
+  o.stationary.area = p->fold_area;
+  o.stationary.volume = p->fold_volume;
+  o.continuation.ds = 0.25 * p->fold_ds;
+  o.continuation.ds_max = 20 * p->fold_ds;
+  o.continuation.lambda_end = INFINITY;
+  o.continuation.stop_after_folds = 1;
+  o.continuation.max_points = 200;
+  o.continuation.fold_tol = 1e-9;
+  o.continuation.newton.cancel = (volatile int *)&vf_interrupted;
+  o.stationary.newton.cancel = (volatile int *)&vf_interrupted;
+  double rate = p->before_fold_rate;
+  vf_continuation_report rep;
+  vf_observables ob;
+  memset(&ob, 0, sizeof ob);
+  st = vf_stationary_continue(vf_flow_velocity, &p->flow, &s, &rate, &o, fold_observables, &ob,
+                              &rep);
+  if (st) return st;
+  if (rep.folds < 1 || !(ob.half_length > 0.0)) return VF_ENOCONV;
+  p->fold2_rate = rep.fold_lambda[0];
+  p->fold2_L = ob.half_length;
+  p->fold2_R = ob.central_radius;
+  p->fold2_harmonics = n2;
+  p->have_fold2 = 1;
+  return VF_OK;
+}
+
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -450,9 +510,22 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
-  char b1[32], b2[32], b3[32];
-  fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
-          fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
+  char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
+  const int N = p->before_fold.n_harmonics;
+  int n2 = 0, st = VF_OK;
+  if (!p->have_fold2) st = fold_again(p, &n2);
+  if (st) {
+    fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
+            fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
+    return cli_numeric(s, st, "fold at N=%d: no error estimate (the fold at N=%d failed)", N, n2);
+  }
+  fprintf(s->out, "rate_c = %s +- %s\nL_c = %s +- %s\nR_c = %s +- %s\n",
+          fmt_num(p->fold_rate * u * u * u, b1),
+          fmt_num(fabs(p->fold2_rate - p->fold_rate) * u * u * u, e1), fmt_num(p->fold_L / u, b2),
+          fmt_num(fabs(p->fold2_L - p->fold_L) / u, e2), fmt_num(p->fold_R / u, b3),
+          fmt_num(fabs(p->fold2_R - p->fold_R) / u, e3));
+  fprintf(s->out, "  (N=%d; the errors are the differences from the fold found again at N=%d)\n", N,
+          p->fold2_harmonics);
   return CMD_OK;
 }
 
