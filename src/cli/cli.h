@@ -207,6 +207,10 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
+/* Write table `what` (equilibria, profile, history, branch, spectrum, or mode with
+ * `arg` = K) to f, tab-separated with one header line: the writer of both `table` and
+ * `plot`.  Errors are reported; returns CMD_*. */
+int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg, FILE *f);
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* plots */

@@ -35,6 +35,8 @@ struct vf_physics {
   int have_last_eq;
   vf_spectrum *spectrum;
   double spectrum_rate;
+  vf_shape spectrum_shape; /* what the last spectrum was computed on (for table mode) */
+  vf_spectrum_options spectrum_options;
 };
 
 static vf_physics *physics(vf_session *s) {
@@ -519,6 +521,8 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!st) st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g, scene->rate, &o, p->spectrum);
   if (st) return cli_numeric(s, st, "at rate %g", scene->rate);
   p->spectrum_rate = scene->rate;
+  p->spectrum_shape = g;
+  p->spectrum_options = o;
   fprintf(s->out, "k\tre\tim\tparity\tkind\n");
   char b1[32], b2[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
@@ -614,35 +618,68 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
   return CMD_OK;
 }
 
-int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
+/* Normal displacement of mode K of the last spectrum (normalised to max |n.dR| = 1). */
+static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) {
+  double x;
+  const char *why;
+  if (!which) return cli_error(s, "missing mode number K (see the k column of spectrum)");
+  if (!parse_number(which, &x, &why)) return cli_error(s, "mode %.40s: %s", which, why);
+  if (!(x >= 0.0 && x <= VF_SPECTRUM_MAX && x == floor(x)))
+    return cli_error(s, "mode %.40s: K must be a whole number >= 0", which);
+  if (!p->spectrum || p->spectrum->count == 0)
+    return cli_error(s, "no spectrum yet (use spectrum)");
+  const int k = (int)x, n = 200;
+  if (k >= p->spectrum->count)
+    return cli_error(s, "mode %d: the last spectrum has %d mode%s (K = 0..%d)", k,
+                     p->spectrum->count, p->spectrum->count == 1 ? "" : "s",
+                     p->spectrum->count - 1);
+  double *tau = malloc(2 * n * sizeof *tau);
+  if (!tau) return cli_error(s, "out of memory");
+  int st = vf_spectrum_mode_profile(vf_flow_velocity, &p->flow, &p->spectrum_shape,
+                                    p->spectrum_rate, &p->spectrum_options, k, n, tau, tau + n);
+  if (!st)
+    for (int i = 0; i < n; ++i)
+      if (!isfinite(tau[i]) || !isfinite(tau[n + i])) st = VF_ENONFINITE;
+  if (st) {
+    free(tau);
+    return cli_numeric(s, st, "mode %d", k);
+  }
+  fprintf(f, "tau\tnormal_displacement\n");
+  char b1[32], b2[32];
+  for (int i = 0; i < n; ++i) fprintf(f, "%s\t%s\n", fmt_num(tau[i], b1), fmt_num(tau[n + i], b2));
+  free(tau);
+  return CMD_OK;
+}
+
+int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg, FILE *f) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
-  const char *what = NULL, *file = NULL;
-  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum)", 1, &what) < 0 ||
-      arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
-    return CMD_ERROR;
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   if (strcmp(what, "profile") == 0 && !scene->have_shape)
     return cli_error(s, "table profile: no shape yet");
+  if (strcmp(what, "equilibria") == 0) return table_equilibria(p, f, u);
+  if (strcmp(what, "history") == 0) return table_history(p, f, u);
+  if (strcmp(what, "branch") == 0) return table_branch(p, f, u);
+  if (strcmp(what, "spectrum") == 0) return table_spectrum(p, f, u);
+  if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
+  if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f);
+  return cli_error(
+      s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode)", what);
+}
+
+int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *what = NULL, *k = NULL, *file = NULL;
+  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, mode)", 1,
+               &what) < 0 ||
+      (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0) ||
+      arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
+    return CMD_ERROR;
   char *text = NULL;
   size_t len = 0;
   FILE *f = open_memstream(&text, &len);
   if (!f) return cli_error(s, "out of memory");
-  int r;
-  if (strcmp(what, "equilibria") == 0)
-    r = table_equilibria(p, f, u);
-  else if (strcmp(what, "history") == 0)
-    r = table_history(p, f, u);
-  else if (strcmp(what, "branch") == 0)
-    r = table_branch(p, f, u);
-  else if (strcmp(what, "spectrum") == 0)
-    r = table_spectrum(p, f, u);
-  else if (strcmp(what, "profile") == 0)
-    r = table_profile(s, scene, p, f, u);
-  else
-    r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum)",
-                  what);
+  int r = physics_table(s, scene, what, k, f);
   fclose(f);
   if (r == CMD_OK) {
     if (file) {
