@@ -1,6 +1,7 @@
 #!/bin/sh
-# plot shape: files through gnuplot (skipped without it), gnuplot errors read back,
-# standalone scripts that gnuplot parses, and the fallback when gnuplot is missing.
+# plot KIND: files through gnuplot (skipped without it), gnuplot errors read back,
+# standalone scripts that gnuplot parses, and the fallback when gnuplot is missing;
+# table mode K.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 V=$VESIFLOW
 skip() { tap_n=$((tap_n + 1)); echo "ok $tap_n # SKIP $1"; }
@@ -15,7 +16,7 @@ is "$out" "-e:1: error: plot: gnuplot not found (install it or set GNUPLOT); 'pl
 is $st 1 "  exit 1"
 
 # Argument errors.
-is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape)" "unknown plot kind"
+is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"
 is "$($V -n -e 'plot shape' 2>&1)" "-e:1: error: plot: no shape yet (use sphere, spheroid or load)" "no shape"
@@ -39,5 +40,100 @@ if gp=$(command -v gnuplot); then
   "$gp" s.png.gp 2> gp.err && [ -s s.png ]; ok $? "the fallback FILE.gp makes FILE"
 else
   for i in 1 2 3 4 5 6 7 8 9 10 11 12; do skip "gnuplot not installed"; done
+fi
+
+# Every kind, on small fast scenes.  KINDS: file stem and plot arguments.
+export OPENBLAS_NUM_THREADS=1
+KINDS='eq:equilibria
+pr:profile H sigma
+br:branch
+br2:branch sigma0
+sp:spectrum
+spi:spectrum index n=3
+m1:mode 1
+hi:history L
+hi2:history t L R
+sh:shape
+shw:shape with st.vf'
+scene() { # the scene, with one plot command per kind: $1 the command, ARGS and STEM
+  # standing for the kind's arguments and file stem
+  line() { for k in "$@"; do
+    args=$(echo "$KINDS" | sed -n "s/^$k://p")
+    echo "$cmd" | sed "s/ARGS/$args/; s/STEM/$k/g"
+  done; }
+  cmd=$1
+  echo 'equilibrium v=0.9'
+  line eq pr
+  echo 'continue rate 1 ds=1'
+  line br br2
+  echo 'spectrum n=4'
+  line sp spi m1
+  echo 'save st.vf; spheroid v=0.9 N=24; run 0.05 every=0.01'
+  line hi hi2 sh shw
+}
+stems=$(echo "$KINDS" | sed 's/:.*//')
+
+# table mode K
+out=$($V -n -e 'equilibrium v=0.9; spectrum n=4; table mode 1 m.tsv; table mode 99' 2>&1 >/dev/null)
+is "$out" "-e:1: error: table: mode 99: the last spectrum has 22 modes (K = 0..21)" "table mode K out of range"
+is "$(head -n 1 m.tsv)" "$(printf 'tau\tnormal_displacement')" "table mode K: header"
+is "$(wc -l < m.tsv | tr -d ' ')" 201 "  200 nodes"
+is "$(awk -F '\t' 'NR > 1 && ($2 > 1 || $2 < -1 || $2 != $2 + 0) { bad++ } END { print bad + 0 }' m.tsv)" 0 "  normalised, numbers only"
+
+# Without gnuplot: `to FILE` writes FILE.gp for every kind, and says so.
+mkdir nogp && cd nogp
+GNUPLOT=/nonexistent $V -n -f /dev/stdin > out.txt 2> err.txt <<EOF2
+$(scene 'plot ARGS to STEM.png')
+EOF2
+is $? 0 "missing gnuplot: every kind exits 0"
+for k in $stems; do
+  [ -s $k.png.gp ] && grep -q "wrote $k.png.gp: run 'gnuplot $k.png.gp' to make $k.png" err.txt
+  ok $? "  $k: $k.png.gp written, and said so"
+done
+cd ..
+
+# Standalone scripts: `script FILE` with `to FILE`, run by gnuplot afterwards.
+mkdir scripts && cd scripts
+GNUPLOT=/nonexistent $V -n -f /dev/stdin > out.txt 2> err.txt <<EOF2
+$(scene 'plot ARGS script STEM.gp to STEM.png')
+EOF2
+is $? 0 "plot KIND script FILE: exit 0"
+for k in $stems; do
+  grep -q '<< EOD$' $k.gp; ok $? "  $k.gp holds its data as datablocks"
+done
+cd ..
+
+if gp=$(command -v gnuplot); then
+  # With gnuplot: every kind makes a non-empty PNG in one session.
+  mkdir png && cd png
+  $V -n -f /dev/stdin > out.txt 2> err.txt <<EOF2
+$(scene 'plot ARGS to STEM.png')
+EOF2
+  is $? 0 "every kind to PNG in one session"
+  is "$(cat err.txt)" "" "  no errors or warnings"
+  for k in $stems; do
+    [ -s $k.png ] && [ "$(head -c 4 $k.png | tail -c 3)" = PNG ]; ok $? "  $k.png is a non-empty PNG"
+  done
+  ls | grep -q '\.tmp\.'; ok $((1 - $?)) "  no temporary files left"
+  cd ..
+  for k in $stems; do
+    (cd nogp && rm -f $k.png && "$gp" $k.png.gp > /dev/null 2> gp.err && [ -s $k.png ] && [ ! -s gp.err ])
+    ok $? "the fallback $k.png.gp makes $k.png"
+    (cd scripts && rm -f $k.png && "$gp" $k.gp > /dev/null 2> gp.err && [ -s $k.png ] && [ ! -s gp.err ])
+    ok $? "gnuplot runs the standalone $k.gp"
+  done
+  # gnuplot's errors come back for any kind; the session goes on.
+  out=$($V -n -k -e 'equilibrium v=0.9; set terminal nosuchterminal; plot equilibria; set terminal dumb; plot equilibria' 2>&1 >/dev/null); st=$?
+  case $out in "-e:1: error: plot: gnuplot: unknown or ambiguous terminal type"*) ok 0 "gnuplot's error read back (equilibria)";;
+    *) ok 1 "gnuplot's error read back (equilibria): $out";; esac
+  is $st 1 "  exit 1"
+  out=$($V -n -e 'equilibrium v=0.9; spectrum n=4; set terminal dumb; plot spectrum' 2>&1)
+  echo "$out" | grep -q 'translation'; ok $? "dumb terminal: the translation is labelled"
+  out=$($V -n -e 'sphere; set terminal window; plot shape' 2>&1); st=$?
+  case $st:$out in 0:*|"1:-e:1: error: plot: this gnuplot has no window terminal"*) ok 0 "set terminal window: a window or a clear error";;
+    *) ok 1 "set terminal window: $out";; esac
+else
+  n=$(( $(echo "$stems" | wc -l) * 3 + 7 ))
+  i=0; while [ $i -lt $n ]; do skip "gnuplot not installed"; i=$((i + 1)); done
 fi
 done_testing

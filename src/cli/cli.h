@@ -215,6 +215,8 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* plots */
 void plot_close(vf_session *s);
+/* An interactive session with a display plots in gnuplot's window (set terminal window). */
+void plot_default_terminal(vf_session *s);
 
 /* format a number for output: %.10g, -0 printed as 0 */
 const char *fmt_num(double x, char buf[32]);

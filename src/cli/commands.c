@@ -446,9 +446,11 @@ const vf_command vf_commands[] = {
      "  changing perturbations removed), as a table k re im parity kind. The translation\n"
      "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n",
      cmd_spectrum, COMPLETE_NONE, 0},
-    {"table", "equilibria|profile|history|branch|spectrum [FILE]", "print or write a table",
+    {"table", "equilibria|profile|history|branch|spectrum|mode K [FILE]", "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
-     "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n",
+     "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
+     "  mode K: tau normal_displacement of mode K (the k column) of the last spectrum,\n"
+     "  normalised to max |n.dR| = 1.\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
@@ -466,7 +468,9 @@ const vf_command vf_commands[] = {
      "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
      "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
      "              central radius of the reference shape (time unit eta R0^3/kappa)\n"
-     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n",
+     "  terminal T  gnuplot terminal for plots not sent to a file: dumb (characters on\n"
+     "              the output), window (gnuplot's own window; the default of an\n"
+     "              interactive session with a display), or any gnuplot terminal name\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"
@@ -489,11 +493,21 @@ const vf_command vf_commands[] = {
      "  rate, N, tol), pi, + - * / ^ and parentheses, and the functions sqrt, exp,\n"
      "  log, sin, cos, tan, abs. Example: print 2*pi*R/L\n",
      cmd_print, COMPLETE_NAME, 0},
-    {"plot", "shape [to FILE.png|svg|pdf] [script FILE.gp]", "plot the meridian with gnuplot",
-     "  Draws the meridian cross-section (equal aspect) through one gnuplot process per\n"
-     "  session, on `set terminal` or into FILE (type from the extension). `script FILE`\n"
-     "  writes a standalone gnuplot script with the data instead. Without gnuplot, `to\n"
-     "  FILE` writes FILE.gp and its data for later use.\n",
+    {"plot", "KIND [ARGS] [to FILE.png|svg|pdf] [script FILE.gp]", "plot with gnuplot",
+     "  Kinds (the data are those of `table`, in the current units):\n"
+     "    shape [with STATE...]   the meridian (equal aspect), with shapes of state files\n"
+     "    history X [Y...]        history columns Y... against X; one name: against t\n"
+     "    equilibria              e against v, one curve per branch\n"
+     "    profile Y...            per-node columns (rho z H sigma v_rho v_z v_n) against tau\n"
+     "    branch [Y]              L/L0 (or column Y) against rate: unstable part dashed,\n"
+     "                            folds marked\n"
+     "    spectrum [index] [n=K]  Re against Im of the leading K (8) growth rates, or Re\n"
+     "                            against k; sym and asym apart, translation labelled\n"
+     "    mode K                  normal displacement of mode K of the last spectrum\n"
+     "  One gnuplot process per session draws on `set terminal` or into FILE (type from\n"
+     "  the extension); its errors are shown. `script FILE` writes a standalone gnuplot\n"
+     "  script with the data (run it with gnuplot FILE). Without gnuplot, `to FILE`\n"
+     "  writes FILE.gp and its data instead.\n",
      cmd_plot, COMPLETE_FILE, 0},
     {"cd", "[DIR]", "change the working directory", "  Without DIR, to $HOME.\n", cmd_cd,
      COMPLETE_FILE, 0},

@@ -260,6 +260,7 @@ int main(int argc, char **argv) {
         printf("vesiflow %s: vesicles in extensional flow. 'help' lists the commands, "
                "'quit' ends.\n",
                PACKAGE_VERSION);
+      plot_default_terminal(&s);
       run_interactive(&s);
     } else {
       vf_input in = {.name = "<stdin>"};

@@ -4,10 +4,17 @@
  * with its standard input on a pipe from us and its standard error on a pipe to us
  * (its standard output, where the dumb terminal draws, is ours).  Every batch of
  * commands ends with `print "MARKER"`; whatever gnuplot writes to its standard error
- * before the marker is an error message, shown to the user.  Data travel as named
- * datablocks.  SIGPIPE is ignored (main); when the pipe breaks the process is reaped
- * and started again on the next plot.  Files are drawn into a temporary name and
- * renamed when gnuplot has finished. */
+ * before the marker is an error message, shown to the user (warnings are shown and
+ * the plot stands).  Data travel as named datablocks.  SIGPIPE is ignored (main);
+ * when the pipe breaks the process is reaped and started again on the next plot.
+ * Files are drawn into a temporary name and renamed when gnuplot has finished.
+ *
+ * Every kind of plot is a row of `plot_kinds` below: its name, its arguments, the
+ * table its data come from (the same writer as the `table` command), its axis
+ * labels, and a function that writes the datablocks and the plot command.  The
+ * text a kind writes is the same for the session's gnuplot and for a standalone
+ * script (`plot ... script FILE`, or `to FILE` without gnuplot). */
+#include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -15,6 +22,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -24,9 +32,10 @@
 
 struct vf_plot {
   pid_t pid;
-  FILE *to;    /* gnuplot's standard input */
-  int from;    /* gnuplot's standard error */
-  long serial; /* marker counter */
+  FILE *to;        /* gnuplot's standard input */
+  int from;        /* gnuplot's standard error */
+  long serial;     /* marker counter */
+  char window[64]; /* gnuplot's own start-up terminal (a window, or "unknown") */
 };
 
 int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a);
@@ -88,6 +97,8 @@ void plot_close(vf_session *s) {
   s->plot = NULL;
 }
 
+static int plot_exchange(vf_session *s, const char *text, char *reply, size_t rsz);
+
 static int plot_open(vf_session *s, const char *gp) {
   int in[2], err[2];
   if (pipe(in) != 0) return cli_error(s, "pipe: %s", strerror(errno));
@@ -127,15 +138,22 @@ static int plot_open(vf_session *s, const char *gp) {
   p->pid = pid;
   p->from = err[0];
   s->plot = p;
+  /* Keep gnuplot's start-up terminal (its window, when it has one) for `set terminal
+   * window`. */
+  char reply[256];
+  int r = plot_exchange(s, "set terminal push\nprint GPVAL_TERM", reply, sizeof reply);
+  if (r != CMD_OK) return r;
+  snprintf(p->window, sizeof p->window, "%.63s", reply);
   return CMD_OK;
 }
 
-/* Send `text` and wait for the marker. Returns CMD_OK, or CMD_ERROR with gnuplot's
- * message. */
-static int plot_send(vf_session *s, const char *text) {
+/* Send `text` and wait for the marker.  With `reply`, what gnuplot printed before the
+ * marker is returned there (a query); otherwise it is gnuplot's error: CMD_ERROR with
+ * its message, or CMD_OK after showing its warnings. */
+static int plot_exchange(vf_session *s, const char *text, char *reply, size_t rsz) {
   vf_plot *p = s->plot;
   char marker[64];
-  snprintf(marker, sizeof marker, "vesiflow-marker-%ld", ++p->serial);
+  snprintf(marker, sizeof marker, "vf-done-%ld", ++p->serial);
   fflush(s->out);
   if (fputs(text, p->to) < 0 || fprintf(p->to, "\nprint \"%s\"\n", marker) < 0 ||
       fflush(p->to) != 0) {
@@ -172,21 +190,39 @@ static int plot_send(vf_session *s, const char *text) {
     char *m = strstr(buf, marker);
     if (m) {
       *m = 0;
+      if (reply) {
+        char *e = buf + strlen(buf);
+        while (e > buf && (e[-1] == '\n' || e[-1] == ' ')) *--e = 0;
+        snprintf(reply, rsz, "%s", buf);
+        return CMD_OK;
+      }
       /* Keep gnuplot's messages, drop its echo of the input and the caret lines. */
-      char msg[1024];
-      size_t ml = 0;
-      msg[0] = 0;
+      char msg[1024], warn[1024];
+      size_t ml = 0, wl = 0;
+      msg[0] = warn[0] = 0;
       for (char *line = strtok(buf, "\n"); line; line = strtok(NULL, "\n")) {
         while (*line == ' ' || *line == '\t') ++line;
         if (!*line || strncmp(line, "gnuplot>", 8) == 0 || strspn(line, " ^") == strlen(line))
           continue;
         if (strncmp(line, "line ", 5) == 0 && strchr(line, ':')) line = strchr(line, ':') + 1;
         while (*line == ' ') ++line;
-        int w = snprintf(msg + ml, sizeof msg - ml, "%s%s", ml ? "; " : "", line);
-        if (w < 0 || (size_t)w >= sizeof msg - ml) break;
-        ml += (size_t)w;
+        const int is_warning = strncasecmp(line, "warning:", 8) == 0;
+        if (is_warning) {
+          line += 8;
+          while (*line == ' ') ++line;
+        }
+        char *d = is_warning ? warn : msg;
+        size_t *dl = is_warning ? &wl : &ml;
+        int w = snprintf(d + *dl, sizeof msg - *dl, "%s%s", *dl ? "; " : "", line);
+        if (w < 0 || (size_t)w >= sizeof msg - *dl) continue;
+        *dl += (size_t)w;
       }
       if (ml) return cli_error(s, "gnuplot: %s", msg);
+      if (wl) {
+        char text[1100];
+        snprintf(text, sizeof text, "plot: gnuplot: %s", warn);
+        cli_diag(s, "warning", text);
+      }
       return CMD_OK;
     }
     if (n >= sizeof buf - 1) { /* keep the tail, where the marker will be */
@@ -198,44 +234,717 @@ static int plot_send(vf_session *s, const char *text) {
   return cli_error(s, "lost contact with gnuplot");
 }
 
-/* The meridian as a datablock in the current units, rho >= 0 half. */
-static int shape_datablock(vf_session *s, const vf_scene *scene, FILE *f, double *unit) {
-  char err[256];
-  double u;
-  int st = scene_length_unit(scene, &u, err, sizeof err);
-  if (st) return cli_numeric(s, st, "%s", err);
-  *unit = u;
-  fprintf(f, "$shape << EOD\n# rho z\n");
-  const int m = 401;
-  for (int i = 0; i < m; ++i) {
-    double tau = (double)i / (m - 1), rho, z;
-    st = vf_shape_point(&scene->shape, tau, &rho, &z, NULL, NULL);
-    if (st) return cli_numeric(s, st, "shape");
-    if (!isfinite(rho) || !isfinite(z)) return cli_numeric(s, VF_ENONFINITE, "shape");
-    fprintf(f, "%.10g %.10g\n", rho / u == 0.0 ? 0.0 : rho / u, z / u == 0.0 ? 0.0 : z / u);
+/* ---- the data: a table of the `table` command, split into cells ---- */
+
+typedef struct plot_table {
+  char *text;
+  int ncol, nrow; /* nrow data rows after the header */
+  char **cell;    /* (nrow + 1) x ncol, row 0 the header; NULL where a row is short */
+} plot_table;
+
+static void table_free(plot_table *t) {
+  free(t->text);
+  free(t->cell);
+  memset(t, 0, sizeof *t);
+}
+
+/* Table `what` (with `arg` for mode K) from the writer of the `table` command. */
+static int table_get(vf_session *s, vf_scene *scene, const char *what, const char *arg,
+                     plot_table *t) {
+  memset(t, 0, sizeof *t);
+  size_t len = 0;
+  FILE *f = open_memstream(&t->text, &len);
+  if (!f) return cli_error(s, "out of memory");
+  int r = physics_table(s, scene, what, arg, f);
+  fclose(f);
+  if (r != CMD_OK) {
+    table_free(t);
+    return r;
   }
-  fprintf(f, "EOD\n");
+  int lines = 0;
+  for (char *c = t->text; *c; ++c) lines += *c == '\n';
+  char *nl = strchr(t->text, '\n');
+  t->ncol = 1;
+  for (char *c = t->text; nl && c < nl; ++c) t->ncol += *c == '\t';
+  t->cell = calloc((size_t)(lines + 1) * (size_t)t->ncol, sizeof *t->cell);
+  if (!t->cell) {
+    table_free(t);
+    return cli_error(s, "out of memory");
+  }
+  int row = 0;
+  for (char *line = t->text; *line && row <= lines;) {
+    char *end = strchr(line, '\n');
+    if (end) *end = 0;
+    int col = 0;
+    for (char *c = line; c && col < t->ncol; ++col) {
+      t->cell[row * t->ncol + col] = c;
+      c = strchr(c, '\t');
+      if (c) *c++ = 0;
+    }
+    ++row;
+    if (!end) break;
+    line = end + 1;
+  }
+  t->nrow = row > 0 ? row - 1 : 0;
   return CMD_OK;
 }
 
-static void shape_plot_commands(const vf_scene *scene, int dumb, FILE *f) {
-  const char *u = scene->units == UNITS_R0 ? "R0" : "a";
-  /* Equal aspect; the cells of the dumb terminal are about twice as high as wide. */
-  fprintf(f, "set size ratio %s\n", dumb ? "-0.5" : "-1");
-  fprintf(f,
-          "set xlabel \"rho/%s\"\nset ylabel \"z/%s\"\n"
-          "set title \"%s, N = %d\"\nunset key\n"
-          "plot $shape using 1:2 with lines lw 2 lc rgb \"#1f77b4\", \\\n"
-          "     $shape using (-$1):2 with lines lw 2 lc rgb \"#1f77b4\" notitle\n",
-          u, u, scene->branch, scene->shape.n_harmonics);
+static int table_col(const plot_table *t, const char *name) {
+  for (int c = 0; c < t->ncol; ++c)
+    if (t->cell[c] && strcmp(t->cell[c], name) == 0) return c;
+  return -1;
 }
 
+/* Cell of data row i (0-based) in column c, or "-". */
+static const char *table_at(const plot_table *t, int i, int c) {
+  const char *v = c >= 0 && i >= 0 && i < t->nrow ? t->cell[(i + 1) * t->ncol + c] : NULL;
+  return v && *v ? v : "-";
+}
+
+/* The numeric value of a cell; 0 when it is missing or not a number. */
+static int table_num(const plot_table *t, int i, int c, double *x) {
+  const char *v = table_at(t, i, c), *why;
+  return parse_number(v, x, &why);
+}
+
+/* The header names, for error messages: "a, b, c". */
+static void table_names(const plot_table *t, int from, char *buf, size_t n) {
+  size_t k = 0;
+  buf[0] = 0;
+  for (int c = from; c < t->ncol && k < n; ++c) {
+    int w = snprintf(buf + k, n - k, "%s%s", k ? ", " : "", t->cell[c] ? t->cell[c] : "");
+    if (w < 0) break;
+    k += (size_t)w;
+  }
+}
+
+/* ---- a plot in the making ---- */
+
+#define PLOT_WORDS 32
+
+typedef struct plot_job {
+  vf_session *s;
+  vf_scene *scene;
+  const struct plot_kind *kind;
+  const char *word[PLOT_WORDS]; /* the arguments after the kind */
+  int nword;
+  int n_modes; /* plot spectrum n=K */
+  int have_extent;
+  double x0, x1, y0, y1;
+  int dumb; /* drawn in character cells */
+  const char *unit;
+  FILE *f; /* datablocks and commands */
+} plot_job;
+
+typedef struct plot_kind {
+  const char *name;
+  const char *args;   /* synopsis of the arguments */
+  const char *data;   /* the table its data come from (NULL: the shape itself) */
+  const char *xlabel; /* axis labels ("%s" is the length unit); NULL: from the columns */
+  const char *ylabel;
+  int (*draw)(plot_job *j);
+} plot_kind;
+
+static int draw_spectrum(plot_job *j);
+
+/* A single-quoted gnuplot string ('' stands for '). */
+static void gp_string(FILE *f, const char *text) {
+  fputc('\'', f);
+  for (const unsigned char *c = (const unsigned char *)text; *c; ++c) {
+    if (*c == '\'')
+      fputs("''", f);
+    else
+      fputc(*c < 0x20 || *c == 0x7f ? '?' : *c, f);
+  }
+  fputc('\'', f);
+}
+
+/* The axis label of a table column, with its unit. */
+static void column_label(const plot_job *j, const char *name, char *buf, size_t n) {
+  static const char *const length[] = {"L", "R", "Rmax", "rho", "z", NULL};
+  static const char *const rate[] = {"rate", "lambda_sym", "lambda_asym", "re", "im", NULL};
+  static const char *const velocity[] = {"v_rho", "v_z", "v_n", "vn", NULL};
+  const char *u = j->unit;
+  for (int i = 0; length[i]; ++i)
+    if (strcmp(name, length[i]) == 0) {
+      snprintf(buf, n, "%s / %s", name, u);
+      return;
+    }
+  for (int i = 0; rate[i]; ++i)
+    if (strcmp(name, rate[i]) == 0) {
+      snprintf(buf, n, "%s  [kappa/(eta %s^3)]", name, u);
+      return;
+    }
+  for (int i = 0; velocity[i]; ++i)
+    if (strcmp(name, velocity[i]) == 0) {
+      snprintf(buf, n, "%s  [kappa/(eta %s^2)]", name, u);
+      return;
+    }
+  if (strcmp(name, "t") == 0 || strcmp(name, "dt") == 0)
+    snprintf(buf, n, "%s  [eta %s^3/kappa]", name, u);
+  else if (strcmp(name, "sigma") == 0 || strcmp(name, "sigma0") == 0)
+    snprintf(buf, n, "%s  [kappa/%s^2]", name, u);
+  else if (strcmp(name, "H") == 0)
+    snprintf(buf, n, "H  [1/%s]", u);
+  else if (strcmp(name, "e") == 0)
+    snprintf(buf, n, "e = E/(8 pi kappa)");
+  else
+    snprintf(buf, n, "%s", name);
+}
+
+/* `text` with "%s" replaced by the length unit. */
+static void with_unit(const plot_job *j, const char *text, char *buf, size_t n) {
+  size_t k = 0;
+  for (const char *c = text ? text : ""; *c && k + 1 < n; ++c) {
+    if (c[0] == '%' && c[1] == 's') {
+      for (const char *u = j->unit; *u && k + 1 < n; ++u) buf[k++] = *u;
+      ++c;
+    } else
+      buf[k++] = *c;
+  }
+  buf[k] = 0;
+}
+
+static void labels(plot_job *j, const char *x, const char *y) {
+  char bx[160], by[160];
+  with_unit(j, x, bx, sizeof bx);
+  with_unit(j, y, by, sizeof by);
+  fputs("set xlabel ", j->f);
+  gp_string(j->f, bx);
+  fputs(" noenhanced\nset ylabel ", j->f);
+  gp_string(j->f, by);
+  fputs(" noenhanced\n", j->f);
+}
+
+static void title(plot_job *j, const char *text) {
+  fputs("set title ", j->f);
+  gp_string(j->f, text);
+  fputs(" noenhanced\n", j->f);
+}
+
+/* The extent of the data drawn (for ranges gnuplot cannot choose: a single point). */
+static void extent(plot_job *j, double x, double y) {
+  if (!j->have_extent) {
+    j->x0 = j->x1 = x;
+    j->y0 = j->y1 = y;
+    j->have_extent = 1;
+  }
+  j->x0 = fmin(j->x0, x), j->x1 = fmax(j->x1, x);
+  j->y0 = fmin(j->y0, y), j->y1 = fmax(j->y1, y);
+}
+
+static void fix_ranges(plot_job *j) {
+  if (!j->have_extent) return;
+  const double lo[2] = {j->x0, j->y0}, hi[2] = {j->x1, j->y1};
+  for (int i = 0; i < 2; ++i) {
+    const double m = fmax(fabs(lo[i]), fabs(hi[i]));
+    if (hi[i] - lo[i] > 1e-9 * fmax(m, 1e-300)) continue;
+    const double d = m > 0.0 ? 0.05 * m : 1.0;
+    fprintf(j->f, "set %srange [%.10g:%.10g]\n", i ? "y" : "x", lo[i] - d, hi[i] + d);
+  }
+}
+
+/* Datablock $name holding columns cols[0..n) of the table rows for which keep() is
+ * true (all rows when keep is NULL).  Returns the number of rows whose first two
+ * columns are numbers. */
+static int datablock(plot_job *j, const char *name, const plot_table *t, const int *cols, int n,
+                     int (*keep)(const plot_table *, int, const void *), const void *ctx) {
+  const int nonplotted = j->kind->draw == draw_spectrum; /* its third column is k */
+  int valid = 0;
+  fprintf(j->f, "$%s << EOD\n#", name);
+  for (int c = 0; c < n; ++c) fprintf(j->f, " %s", t->cell[cols[c]]);
+  fputc('\n', j->f);
+  for (int i = 0; i < t->nrow; ++i) {
+    if (keep && !keep(t, i, ctx)) continue;
+    double x = 0.0, y;
+    int numeric = 1;
+    for (int c = 0; c < n; ++c) {
+      const char *v = table_at(t, i, cols[c]);
+      if (c < 2 && !table_num(t, i, cols[c], c ? &y : &x)) numeric = 0;
+      if (c > 0 && (c < 2 || !nonplotted) && table_num(t, i, cols[0], &x) &&
+          table_num(t, i, cols[c], &y))
+        extent(j, x, y);
+      fprintf(j->f, "%s%s", c ? " " : "", v);
+    }
+    fputc('\n', j->f);
+    valid += numeric;
+  }
+  fputs("EOD\n", j->f);
+  return valid;
+}
+
+/* ---- plot shape [with STATE...] ---- */
+
+/* The meridian as a datablock in the current units, rho >= 0 half. */
+static int shape_datablock(plot_job *j, const char *name, const vf_shape *shape, double u) {
+  vf_session *s = j->s;
+  fprintf(j->f, "$%s << EOD\n# rho z\n", name);
+  const int m = 401;
+  for (int i = 0; i < m; ++i) {
+    double tau = (double)i / (m - 1), rho, z;
+    int st = vf_shape_point(shape, tau, &rho, &z, NULL, NULL);
+    if (st) return cli_numeric(s, st, "shape");
+    if (!isfinite(rho) || !isfinite(z)) return cli_numeric(s, VF_ENONFINITE, "shape");
+    fprintf(j->f, "%.10g %.10g\n", rho / u == 0.0 ? 0.0 : rho / u, z / u == 0.0 ? 0.0 : z / u);
+  }
+  fprintf(j->f, "EOD\n");
+  return CMD_OK;
+}
+
+static int draw_shape(plot_job *j) {
+  vf_session *s = j->s;
+  const vf_scene *scene = j->scene;
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use sphere, spheroid or load)");
+  if (j->nword > 0 && strcmp(j->word[0], "with") != 0)
+    return cli_error(s, "shape: unexpected argument '%.60s' (expected with STATE...)", j->word[0]);
+  if (j->nword == 1) return cli_error(s, "shape: missing STATE file after with");
+  char err[VF_STATE_ERROR_MAX];
+  double u;
+  int st = scene_length_unit(scene, &u, err, sizeof err);
+  if (st) return cli_numeric(s, st, "%s", err);
+  int r = shape_datablock(j, "shape", &scene->shape, u);
+  if (r) return r;
+  vf_state *state = j->nword > 1 ? malloc(sizeof *state) : NULL;
+  if (j->nword > 1 && !state) return cli_error(s, "out of memory");
+  for (int i = 1; i < j->nword; ++i) {
+    if (vf_state_load(j->word[i], state, err, sizeof err) != VF_OK) {
+      free(state);
+      return cli_error(s, "%s", err);
+    }
+    char name[32];
+    snprintf(name, sizeof name, "with%d", i);
+    if ((r = shape_datablock(j, name, &state->shape, u)) != CMD_OK) {
+      free(state);
+      return r;
+    }
+  }
+  free(state);
+  /* Equal aspect; the cells of the dumb terminal are about twice as high as wide. */
+  fprintf(j->f, "set size ratio %s\n", j->dumb ? "-0.5" : "-1");
+  labels(j, j->kind->xlabel, j->kind->ylabel);
+  char t[96];
+  snprintf(t, sizeof t, "%s, N = %d", scene->branch, scene->shape.n_harmonics);
+  title(j, t);
+  static const char *const colour[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
+  if (j->nword <= 1) {
+    fputs("unset key\n"
+          "plot $shape using 1:2 with lines lw 2 lc rgb \"#1f77b4\", \\\n"
+          "     $shape using (-$1):2 with lines lw 2 lc rgb \"#1f77b4\" notitle\n",
+          j->f);
+    return CMD_OK;
+  }
+  fputs("set key top right\n"
+        "plot $shape using 1:2 with lines lw 2 lc rgb \"#1f77b4\" title 'current', \\\n"
+        "     $shape using (-$1):2 with lines lw 2 lc rgb \"#1f77b4\" notitle",
+        j->f);
+  for (int i = 1; i < j->nword; ++i) {
+    const char *c = colour[(i - 1) % 5];
+    fprintf(j->f, ", \\\n     $with%d using 1:2 with lines lw 2 dt %d lc rgb \"%s\" title ", i,
+            1 + (i % 4), c);
+    gp_string(j->f, j->word[i]);
+    fprintf(
+        j->f,
+        " noenhanced, \\\n     $with%d using (-$1):2 with lines lw 2 dt %d lc rgb \"%s\" notitle",
+        i, 1 + (i % 4), c);
+  }
+  fputc('\n', j->f);
+  return CMD_OK;
+}
+
+/* ---- columns against a column: history, profile ---- */
+
+/* Columns `names` of table `t` against column `x`; `what` names the plot. */
+static int draw_columns(plot_job *j, plot_table *t, const char *x, const char **names, int n,
+                        const char *block) {
+  vf_session *s = j->s;
+  int cols[PLOT_WORDS + 1];
+  char known[512];
+  table_names(t, 0, known, sizeof known);
+  cols[0] = table_col(t, x);
+  for (int i = 0; i <= n; ++i) {
+    const char *name = i ? names[i - 1] : x;
+    const int c = i ? table_col(t, name) : cols[0];
+    if (c < 0) return cli_error(s, "%s: unknown column '%.40s' (%s)", j->kind->name, name, known);
+    double v;
+    int numeric = 0;
+    for (int r = 0; r < t->nrow && !numeric; ++r) numeric = table_num(t, r, c, &v);
+    if (t->nrow > 0 && !numeric)
+      return cli_error(s, "%s: column '%.40s' has no numbers to plot", j->kind->name, name);
+    cols[i] = c;
+  }
+  datablock(j, block, t, cols, n + 1, NULL, NULL);
+  char lx[160], ly[160];
+  column_label(j, x, lx, sizeof lx);
+  if (n == 1)
+    column_label(j, names[0], ly, sizeof ly);
+  else
+    snprintf(ly, sizeof ly, "value");
+  labels(j, lx, ly);
+  fputs(n > 1 ? "set key top right\n" : "unset key\n", j->f);
+  fix_ranges(j);
+  fputs("plot ", j->f);
+  for (int i = 1; i <= n; ++i) {
+    fprintf(j->f, "%s$%s using 1:%d with linespoints pt 7 ps 0.6 lw 2 title ",
+            i > 1 ? ", \\\n     " : "", block, i + 1);
+    gp_string(j->f, names[i - 1]);
+    fputs(" noenhanced", j->f);
+  }
+  fputc('\n', j->f);
+  return CMD_OK;
+}
+
+static int draw_history(plot_job *j) {
+  vf_session *s = j->s;
+  if (j->nword == 0)
+    return cli_error(s, "history: missing column name (t, L, R, Rmax, e, sigma0, area_drift, "
+                        "volume_drift, vn, N, dt)");
+  plot_table t;
+  int r = table_get(s, j->scene, "history", NULL, &t);
+  if (r) return r;
+  if (t.nrow == 0) {
+    table_free(&t);
+    return cli_error(s, "history: no history yet (use run T)");
+  }
+  /* one name: against t; several: the others against the first */
+  const char *x = j->nword == 1 ? "t" : j->word[0];
+  const char **y = j->nword == 1 ? j->word : j->word + 1;
+  title(j, "history");
+  r = draw_columns(j, &t, x, y, j->nword == 1 ? 1 : j->nword - 1, "history");
+  table_free(&t);
+  return r;
+}
+
+static int draw_profile(plot_job *j) {
+  vf_session *s = j->s;
+  if (j->nword == 0)
+    return cli_error(s, "profile: missing column name (rho, z, H, sigma, v_rho, v_z, v_n)");
+  if (!j->scene->have_shape) return cli_error(s, "no shape yet (use sphere, spheroid or load)");
+  plot_table t;
+  int r = table_get(s, j->scene, "profile", NULL, &t);
+  if (r) return r;
+  char tt[96];
+  double time = 0.0;
+  if (scene_value(s, j->scene, "t", &time) < 0) {
+    table_free(&t);
+    return CMD_ERROR;
+  }
+  char b1[32];
+  snprintf(tt, sizeof tt, "profile at t = %s, N = %d", fmt_num(time, b1),
+           j->scene->shape.n_harmonics);
+  title(j, tt);
+  r = draw_columns(j, &t, "tau", j->word, j->nword, "profile");
+  table_free(&t);
+  return r;
+}
+
+/* ---- plot equilibria: e against v, one curve per branch ---- */
+
+static int same_branch(const plot_table *t, int i, const void *name) {
+  return strcmp(table_at(t, i, 0), name) == 0;
+}
+
+static int by_branch_v(const void *pa, const void *pb) {
+  char *const *a = pa, *const *b = pb;
+  int c = strcmp(a[0] ? a[0] : "", b[0] ? b[0] : "");
+  if (c) return c;
+  const double x = a[1] ? strtod(a[1], NULL) : 0.0, y = b[1] ? strtod(b[1], NULL) : 0.0;
+  return (x > y) - (x < y);
+}
+
+static int draw_equilibria(plot_job *j) {
+  vf_session *s = j->s;
+  if (j->nword) return cli_error(s, "equilibria: unexpected argument '%.60s'", j->word[0]);
+  plot_table t;
+  int r = table_get(s, j->scene, "equilibria", NULL, &t);
+  if (r) return r;
+  if (t.nrow == 0) {
+    table_free(&t);
+    return cli_error(s, "equilibria: no equilibria yet (use equilibrium v=X)");
+  }
+  /* rows sorted by branch, then v: each branch is a curve */
+  const int cv = table_col(&t, "v"), ce = table_col(&t, "e");
+  if (t.ncol >= 2 && cv == 1)
+    qsort(t.cell + t.ncol, (size_t)t.nrow, (size_t)t.ncol * sizeof *t.cell, by_branch_v);
+  static const char *const colour[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e"};
+  const char *names[8];
+  int nb = 0, cols[2] = {cv, ce}, valid[8];
+  for (int i = 0; i < t.nrow && nb < 8; ++i) {
+    int seen = 0;
+    for (int k = 0; k < nb; ++k) seen |= strcmp(names[k], table_at(&t, i, 0)) == 0;
+    if (seen) continue;
+    names[nb] = table_at(&t, i, 0);
+    char block[48];
+    snprintf(block, sizeof block, "eq%d", nb);
+    valid[nb] = datablock(j, block, &t, cols, 2, same_branch, names[nb]);
+    ++nb;
+  }
+  labels(j, j->kind->xlabel, j->kind->ylabel);
+  title(j, "equilibrium shapes");
+  fix_ranges(j);
+  fputs("set key top right\nplot ", j->f);
+  int first = 1;
+  for (int k = 0; k < nb; ++k) {
+    if (!valid[k]) continue;
+    fprintf(j->f, "%s$eq%d using 1:2 with linespoints pt 7 ps 0.8 lw 2 lc rgb \"%s\" title ",
+            first ? "" : ", \\\n     ", k, colour[k % 4]);
+    gp_string(j->f, names[k]);
+    fputs(" noenhanced", j->f);
+    first = 0;
+  }
+  fputc('\n', j->f);
+  table_free(&t);
+  return CMD_OK;
+}
+
+/* ---- plot branch [Y]: Y against the rate, the unstable part dashed, folds marked ---- */
+
+static int draw_branch(plot_job *j) {
+  vf_session *s = j->s;
+  if (j->nword > 1) return cli_error(s, "branch: unexpected argument '%.60s'", j->word[1]);
+  const char *y = j->nword ? j->word[0] : "L/L0";
+  plot_table t;
+  int r = table_get(s, j->scene, "branch", NULL, &t);
+  if (r) return r;
+  if (t.nrow == 0) {
+    table_free(&t);
+    return cli_error(s, "branch: no branch yet (use continue rate TO)");
+  }
+  const int relative = strcmp(y, "L/L0") == 0;
+  const int cr = table_col(&t, "rate"), cy = table_col(&t, relative ? "L" : y);
+  const int cs = table_col(&t, "stability"), cp = table_col(&t, "point");
+  if (cy < 0 || cy == cs || cy == cp || cy == cr) {
+    table_free(&t);
+    return cli_error(s,
+                     "branch: unknown column '%.40s' (L/L0, L, R, Rmax, e, sigma0, lambda_sym, "
+                     "lambda_asym)",
+                     y);
+  }
+  double l0 = 1.0;
+  if (relative) {
+    vf_scene ref = *j->scene;
+    ref.shape = j->scene->reference;
+    vf_observables o;
+    char err[256];
+    double u;
+    if (scene_length_unit(j->scene, &u, err, sizeof err) || scene_observables(&ref, &o) ||
+        !(o.half_length > 0.0)) {
+      table_free(&t);
+      return cli_error(s, "branch: no half-length L0 of the reference shape");
+    }
+    l0 = o.half_length / u;
+  }
+  /* stable and unstable runs; the point where the stability changes is in both */
+  char *stable = NULL, *unstable = NULL, *folds = NULL;
+  size_t ls, lu, lf;
+  FILE *fs = open_memstream(&stable, &ls), *fu = open_memstream(&unstable, &lu),
+       *ff = open_memstream(&folds, &lf);
+  if (!fs || !fu || !ff) {
+    if (fs) fclose(fs);
+    if (fu) fclose(fu);
+    if (ff) fclose(ff);
+    free(stable), free(unstable), free(folds);
+    table_free(&t);
+    return cli_error(s, "out of memory");
+  }
+  int ns = 0, nu = 0, nf = 0, prev = -1;
+  double px = 0, py = 0;
+  for (int i = 0; i < t.nrow; ++i) {
+    double x, v;
+    if (!table_num(&t, i, cr, &x) || !table_num(&t, i, cy, &v)) {
+      prev = -1;
+      continue;
+    }
+    v /= l0;
+    const int un = strcmp(table_at(&t, i, cs), "unstable") == 0;
+    FILE *g = un ? fu : fs;
+    if (prev >= 0 && prev != un) { /* join the runs */
+      fprintf(g, "\n%.10g %.10g\n", px, py);
+    } else if (prev < 0 && (un ? nu : ns) > 0)
+      fputc('\n', g);
+    fprintf(g, "%.10g %.10g\n", x, v);
+    extent(j, x, v);
+    un ? ++nu : ++ns;
+    if (strcmp(table_at(&t, i, cp), "fold") == 0) {
+      fprintf(ff, "%.10g %.10g\n", x, v);
+      ++nf;
+    }
+    prev = un, px = x, py = v;
+  }
+  fclose(fs), fclose(fu), fclose(ff);
+  if (ns + nu == 0) {
+    free(stable), free(unstable), free(folds);
+    table_free(&t);
+    return cli_error(s, "branch: column '%.40s' has no numbers to plot%s", y,
+                     strcmp(y, "lambda_asym") == 0 ? " (continue with asym)" : "");
+  }
+  fprintf(j->f, "$stable << EOD\n# rate %s\n%sEOD\n", y, stable);
+  fprintf(j->f, "$unstable << EOD\n# rate %s\n%sEOD\n", y, unstable);
+  fprintf(j->f, "$fold << EOD\n# rate %s\n%sEOD\n", y, folds);
+  free(stable), free(unstable), free(folds);
+  char lx[160], ly[160];
+  column_label(j, "rate", lx, sizeof lx);
+  if (relative)
+    snprintf(ly, sizeof ly, "L / L0  (L0 = %.6g %s at rest)", l0, j->unit);
+  else
+    column_label(j, y, ly, sizeof ly);
+  labels(j, lx, ly);
+  title(j, "stationary branch");
+  fix_ranges(j);
+  fputs("set key top left\nplot ", j->f);
+  const char *sep = "";
+  if (ns) {
+    fputs("$stable using 1:2 with lines lw 2 dt 1 lc rgb \"#1f77b4\" title 'stable'", j->f);
+    sep = ", \\\n     ";
+  }
+  if (nu) {
+    fprintf(j->f, "%s$unstable using 1:2 with lines lw 2 dt 2 lc rgb \"#d62728\" title 'unstable'",
+            sep);
+    sep = ", \\\n     ";
+  }
+  if (nf)
+    fprintf(j->f,
+            "%s$fold using 1:2 with points pt 7 ps 1.5 lc rgb \"black\" title 'fold', \\\n"
+            "     $fold using 1:2:(\"fold\") with labels left offset 1,0 notitle",
+            sep);
+  fputc('\n', j->f);
+  table_free(&t);
+  return CMD_OK;
+}
+
+/* ---- plot spectrum [index] [n=K] ---- */
+
+typedef struct mode_sel {
+  const char *parity, *kind;
+  int cp, ck, limit;
+} mode_sel;
+
+static int mode_keep(const plot_table *t, int i, const void *ctx) {
+  const mode_sel *m = ctx;
+  if (i >= m->limit) return 0;
+  if (strcmp(table_at(t, i, m->ck), m->kind) != 0) return 0;
+  return !m->parity || strcmp(table_at(t, i, m->cp), m->parity) == 0;
+}
+
+static int draw_spectrum(plot_job *j) {
+  vf_session *s = j->s;
+  int by_index = 0;
+  if (j->nword > 0) {
+    if (strcmp(j->word[0], "index") != 0)
+      return cli_error(s, "spectrum: unexpected argument '%.60s' (expected index or n=K)",
+                       j->word[0]);
+    by_index = 1;
+  }
+  if (j->nword > 1) return cli_error(s, "spectrum: unexpected argument '%.60s'", j->word[1]);
+  plot_table t;
+  int r = table_get(s, j->scene, "spectrum", NULL, &t);
+  if (r) return r;
+  if (t.nrow == 0) {
+    table_free(&t);
+    return cli_error(s, "spectrum: no spectrum yet (use spectrum)");
+  }
+  const int ck = table_col(&t, "k"), cre = table_col(&t, "re"), cim = table_col(&t, "im");
+  const int cols[3] = {by_index ? ck : cre, by_index ? cre : cim, ck};
+  const int limit = j->n_modes > 0 ? j->n_modes : 8;
+  mode_sel sym = {"sym", "shape", table_col(&t, "parity"), table_col(&t, "kind"), limit};
+  mode_sel asym = sym, tr = sym;
+  asym.parity = "asym";
+  tr.parity = NULL;
+  tr.kind = "translation";
+  const int nsym = datablock(j, "sym", &t, cols, 3, mode_keep, &sym);
+  const int nasym = datablock(j, "asym", &t, cols, 3, mode_keep, &asym);
+  const int ntr = datablock(j, "translation", &t, cols, 3, mode_keep, &tr);
+  char lx[160], ly[160];
+  if (by_index) {
+    snprintf(lx, sizeof lx, "mode k");
+    snprintf(ly, sizeof ly, "Re lambda  [kappa/(eta %s^3)]", j->unit);
+    fputs("set xzeroaxis\nset xtics 1\n", j->f);
+  } else {
+    snprintf(lx, sizeof lx, "Re lambda  [kappa/(eta %s^3)]", j->unit);
+    snprintf(ly, sizeof ly, "Im lambda  [kappa/(eta %s^3)]", j->unit);
+    fputs("set xzeroaxis\nset yzeroaxis\n", j->f);
+  }
+  labels(j, lx, ly);
+  char tt[96];
+  snprintf(tt, sizeof tt, "spectrum: the leading %d modes", limit < t.nrow ? limit : t.nrow);
+  title(j, tt);
+  fix_ranges(j);
+  fputs("set key top left\nset offsets graph 0.05, graph 0.05, graph 0.1, graph 0.1\nplot ", j->f);
+  const char *sep = "";
+  if (nsym) {
+    fputs("$sym using 1:2 with points pt 7 ps 1.2 lc rgb \"#1f77b4\" title 'sym'", j->f);
+    sep = ", \\\n     ";
+  }
+  if (nasym) {
+    fprintf(j->f, "%s$asym using 1:2 with points pt 5 ps 1.2 lc rgb \"#d62728\" title 'asym'", sep);
+    sep = ", \\\n     ";
+  }
+  if (ntr)
+    fprintf(j->f,
+            "%s$translation using 1:2 with points pt 6 ps 2 lc rgb \"black\" "
+            "title 'translation', \\\n"
+            "     $translation using 1:2:(\"translation\") with labels left offset 1,1 notitle",
+            sep);
+  fputc('\n', j->f);
+  table_free(&t);
+  return CMD_OK;
+}
+
+/* ---- plot mode K ---- */
+
+static int draw_mode(plot_job *j) {
+  vf_session *s = j->s;
+  if (j->nword == 0)
+    return cli_error(s, "mode: missing mode number K (see the k column of spectrum)");
+  if (j->nword > 1) return cli_error(s, "mode: unexpected argument '%.60s'", j->word[1]);
+  plot_table sp, t;
+  int r = table_get(s, j->scene, "mode", j->word[0], &t);
+  if (r) return r;
+  r = table_get(s, j->scene, "spectrum", NULL, &sp);
+  if (r) {
+    table_free(&t);
+    return r;
+  }
+  const int k = atoi(j->word[0]);
+  char tt[160];
+  const char *im = table_at(&sp, k, 2);
+  snprintf(tt, sizeof tt, "mode %d: lambda = %s%s%s%s (%s, %s)", k, table_at(&sp, k, 1),
+           strcmp(im, "0") == 0 ? ""
+           : im[0] == '-'       ? " "
+                                : " + ",
+           strcmp(im, "0") == 0 ? "" : im, strcmp(im, "0") == 0 ? "" : " i",
+           table_at(&sp, k, table_col(&sp, "parity")), table_at(&sp, k, table_col(&sp, "kind")));
+  table_free(&sp);
+  title(j, tt);
+  const int cols[2] = {0, 1};
+  datablock(j, "mode", &t, cols, 2, NULL, NULL);
+  labels(j, j->kind->xlabel, j->kind->ylabel);
+  fix_ranges(j);
+  fputs("unset key\nset xzeroaxis\nset xrange [0:1]\n"
+        "plot $mode using 1:2 with lines lw 2 lc rgb \"#1f77b4\"\n",
+        j->f);
+  table_free(&t);
+  return CMD_OK;
+}
+
+static const plot_kind plot_kinds[] = {
+    {"shape", "[with STATE...]", NULL, "rho/%s", "z/%s", draw_shape},
+    {"history", "X [Y...]", "history", NULL, NULL, draw_history},
+    {"equilibria", "", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria},
+    {"profile", "Y...", "profile", "tau", NULL, draw_profile},
+    {"branch", "[Y]", "branch", NULL, NULL, draw_branch},
+    {"spectrum", "[index] [n=K]", "spectrum", NULL, NULL, draw_spectrum},
+    {"mode", "K", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode},
+};
+static const int n_plot_kinds = sizeof plot_kinds / sizeof *plot_kinds;
+
+/* ---- terminals and files ---- */
+
 /* gnuplot terminal for a file name from its extension. */
-static const char *terminal_for(const char *path) {
+static const char *terminal_for(const char *path, int square) {
   const char *dot = strrchr(path, '.');
   if (!dot) return NULL;
-  if (strcmp(dot, ".png") == 0) return "pngcairo size 800,800";
-  if (strcmp(dot, ".svg") == 0) return "svg size 800,800";
+  if (strcmp(dot, ".png") == 0) return square ? "pngcairo size 800,800" : "pngcairo size 800,600";
+  if (strcmp(dot, ".svg") == 0) return square ? "svg size 800,800" : "svg size 800,600";
   if (strcmp(dot, ".pdf") == 0) return "pdfcairo";
   return NULL;
 }
@@ -246,92 +955,134 @@ static int quotable(const char *path) {
   return *path != 0;
 }
 
+void plot_default_terminal(vf_session *s) {
+  const char *d = getenv("DISPLAY"), *w = getenv("WAYLAND_DISPLAY");
+  if (((d && *d) || (w && *w)) && strcmp(s->scene.terminal, "dumb") == 0)
+    snprintf(s->scene.terminal, sizeof s->scene.terminal, "window");
+}
+
+/* Write a standalone script: the terminal, the data, the plot. */
+static int write_script(vf_session *s, const char *path, const char *line, const char *term,
+                        const char *to, const char *body) {
+  char *text = NULL;
+  size_t tlen = 0;
+  FILE *g = open_memstream(&text, &tlen);
+  if (!g) return cli_error(s, "out of memory");
+  fprintf(g, "# vesiflow: plot %s (gnuplot >= 5; run with: gnuplot -p %s)\n", line, path);
+  if (to)
+    fprintf(g, "set terminal %s\nset output \"%s\"\n", term, to);
+  else if (strcmp(term, "window") != 0)
+    fprintf(g, "set terminal %s\n", term);
+  fputs(body, g);
+  if (to) fprintf(g, "unset output\n");
+  fclose(g);
+  char err[VF_STATE_ERROR_MAX];
+  int status = CMD_OK;
+  if (vf_write_file_atomic(path, text, tlen, err, sizeof err) != VF_OK)
+    status = cli_error(s, "%s", err);
+  free(text);
+  return status;
+}
+
 int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *what = NULL, *to = NULL, *script = NULL;
-  if (arg_word(s, a, "WHAT (shape)", 1, &what) < 0) return CMD_ERROR;
+  plot_job j;
+  memset(&j, 0, sizeof j);
+  j.s = s;
+  j.scene = scene;
+  char known[160];
+  size_t kl = 0;
+  for (int i = 0; i < n_plot_kinds; ++i)
+    kl +=
+        (size_t)snprintf(known + kl, sizeof known - kl, "%s%s", i ? ", " : "", plot_kinds[i].name);
+  char need[200];
+  snprintf(need, sizeof need, "WHAT (%s)", known);
+  if (arg_word(s, a, need, 1, &what) < 0) return CMD_ERROR;
+  for (int i = 0; i < n_plot_kinds; ++i)
+    if (strcmp(what, plot_kinds[i].name) == 0) j.kind = &plot_kinds[i];
+  if (!j.kind) return cli_error(s, "unknown plot kind '%.60s' (known: %s)", what, known);
   for (;;) {
     const char *kw;
     if (arg_word(s, a, "", 0, &kw) <= 0) break;
     const char **slot = strcmp(kw, "to") == 0 ? &to : strcmp(kw, "script") == 0 ? &script : NULL;
-    if (!slot)
-      return cli_error(s, "unexpected argument '%.60s' (expected to FILE or script FILE)", kw);
+    if (!slot) {
+      if (j.nword == PLOT_WORDS) return cli_error(s, "too many arguments");
+      j.word[j.nword++] = kw;
+      continue;
+    }
     if (*slot) return cli_error(s, "%s given twice", kw);
     if (arg_word(s, a, kw[0] == 't' ? "FILE after to" : "FILE after script", 1, slot) < 0)
       return CMD_ERROR;
   }
+  if (j.kind->draw == draw_spectrum &&
+      arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &j.n_modes) < 0)
+    return CMD_ERROR;
   if (arg_finish(s, a) < 0) return CMD_ERROR;
-  if (strcmp(what, "shape") != 0)
-    return cli_error(s, "unknown plot kind '%.60s' (known: shape)", what);
-  if (!scene->have_shape) return cli_error(s, "no shape yet (use sphere, spheroid or load)");
   const char *term = NULL;
   if (to) {
     if (!quotable(to)) return cli_error(s, "%.60s: file name not usable in gnuplot", to);
-    term = terminal_for(to);
+    term = terminal_for(to, j.kind->draw == draw_shape);
     if (!term) return cli_error(s, "%.60s: expected a .png, .svg or .pdf file name", to);
   }
+  if (script && !*script) return cli_error(s, "empty file name after script");
   /* The plot as gnuplot text. */
   char *body = NULL;
   size_t blen = 0;
-  FILE *f = open_memstream(&body, &blen);
-  if (!f) return cli_error(s, "out of memory");
-  double unit;
-  int r = shape_datablock(s, scene, f, &unit);
+  j.f = open_memstream(&body, &blen);
+  if (!j.f) return cli_error(s, "out of memory");
+  j.unit = scene->units == UNITS_R0 ? "R0" : "a";
+  j.dumb = !to && strncmp(scene->terminal, "dumb", 4) == 0;
+  if (j.kind->data) fputs("set datafile missing \"-\"\n", j.f);
+  int r = j.kind->draw(&j);
+  fclose(j.f);
   if (r) {
-    fclose(f);
     free(body);
     return r;
   }
-  shape_plot_commands(scene, !to && strncmp(scene->terminal, "dumb", 4) == 0, f);
-  fclose(f);
+  char *gp = find_gnuplot();
+  if (!gp && !to && !script) {
+    free(body);
+    return cli_error(s,
+                     "gnuplot not found (install it or set GNUPLOT); 'plot %s to FILE' "
+                     "or 'plot %s script FILE.gp' writes a script instead",
+                     what, what);
+  }
+  /* the command as typed, for the script's first line */
+  char line[256];
+  snprintf(line, sizeof line, "%.250s", a->rest && *a->rest ? a->rest : what);
+  for (char *c = line; *c; ++c)
+    if (*c == '\n' || *c == '\r') *c = ' ';
 
-  char *gp = NULL;
   int status = CMD_OK;
-  char err[VF_STATE_ERROR_MAX];
-  if (script || (to && !(gp = find_gnuplot()))) {
-    /* A standalone script: the data, the terminal, the plot. */
-    char *path = NULL;
-    if (script)
-      path = strdup(script);
-    else {
-      path = malloc(strlen(to) + 4);
-      if (path) sprintf(path, "%s.gp", to);
-    }
-    char *text = NULL;
-    size_t tlen = 0;
-    FILE *g = path ? open_memstream(&text, &tlen) : NULL;
-    if (!g) {
-      free(path);
+  if (script) {
+    status = write_script(s, script, line, to ? term : scene->terminal, to, body);
+    if (status != CMD_OK || !to) {
       free(body);
-      return cli_error(s, "out of memory");
+      free(gp);
+      return status;
     }
-    fprintf(g, "# vesiflow plot shape (gnuplot >= 5)\n");
-    if (to)
-      fprintf(g, "set terminal %s\nset output \"%s\"\n", term, to);
-    else
-      fprintf(g, "set terminal %s\n", scene->terminal);
-    fputs(body, g);
-    if (to) fprintf(g, "unset output\n");
-    fclose(g);
-    if (vf_write_file_atomic(path, text, tlen, err, sizeof err) != VF_OK)
-      status = cli_error(s, "%s", err);
-    else if (!script) {
+  }
+  if (!gp) { /* `to FILE` without gnuplot: the script instead */
+    char *path = NULL;
+    if (!script) {
+      path = malloc(strlen(to) + 4);
+      if (!path) {
+        free(body);
+        return cli_error(s, "out of memory");
+      }
+      sprintf(path, "%s.gp", to);
+      status = write_script(s, path, line, term, to, body);
+    }
+    if (status == CMD_OK) {
       fflush(s->out);
       fprintf(stderr,
               "plot: gnuplot not found (install it or set GNUPLOT); wrote %s: run "
               "'gnuplot %s' to make %s\n",
-              path, path, to);
+              path ? path : script, path ? path : script, to);
     }
-    free(text);
     free(path);
-    free(gp);
     free(body);
     return status;
-  }
-  if (!gp) gp = find_gnuplot();
-  if (!gp) {
-    free(body);
-    return cli_error(s, "gnuplot not found (install it or set GNUPLOT); 'plot shape to FILE' "
-                        "or 'plot shape script FILE.gp' writes a script instead");
   }
   if (!s->plot && (r = plot_open(s, gp)) != CMD_OK) {
     free(gp);
@@ -351,6 +1102,15 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
     tmp = malloc(strlen(to) + 32);
     if (tmp) sprintf(tmp, "%s.tmp.%ld", to, (long)getpid());
     fprintf(c, "reset\nset terminal %s\nset output \"%s\"\n", term, tmp ? tmp : to);
+  } else if (strcmp(scene->terminal, "window") == 0) {
+    if (strcmp(s->plot->window, "unknown") == 0 || !s->plot->window[0]) {
+      fclose(c);
+      free(cmds);
+      free(body);
+      return cli_error(s, "this gnuplot has no window terminal (set terminal dumb, or plot to "
+                          "FILE)");
+    }
+    fprintf(c, "reset\nset terminal pop\nset terminal push\n");
   } else {
     fprintf(c, "reset\nset terminal %s\n", scene->terminal);
   }
@@ -358,7 +1118,7 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
   if (to) fprintf(c, "unset output\n");
   fclose(c);
   free(body);
-  status = plot_send(s, cmds);
+  status = plot_exchange(s, cmds, NULL, 0);
   free(cmds);
   if (to && tmp) {
     if (status == CMD_OK) {
