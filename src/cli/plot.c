@@ -790,7 +790,7 @@ static int draw_branch(plot_job *j) {
   labels(j, lx, ly);
   title(j, "stationary branch");
   fix_ranges(j);
-  fputs("set key top left\nplot ", j->f);
+  fputs("set key top left\nset offsets 0, graph 0.05, graph 0.05, graph 0.05\nplot ", j->f);
   const char *sep = "";
   if (ns) {
     fputs("$stable using 1:2 with lines lw 2 dt 1 lc rgb \"#1f77b4\" title 'stable'", j->f);
@@ -804,7 +804,7 @@ static int draw_branch(plot_job *j) {
   if (nf)
     fprintf(j->f,
             "%s$fold using 1:2 with points pt 7 ps 1.5 lc rgb \"black\" title 'fold', \\\n"
-            "     $fold using 1:2:(\"fold\") with labels left offset 1,0 notitle",
+            "     $fold using 1:2:(\"fold \") with labels right offset -1,0 notitle",
             sep);
   fputc('\n', j->f);
   table_free(&t);
