@@ -143,7 +143,8 @@ static int plot_open(vf_session *s, const char *gp) {
   char reply[256];
   int r = plot_exchange(s, "set terminal push\nprint GPVAL_TERM", reply, sizeof reply);
   if (r != CMD_OK) return r;
-  snprintf(p->window, sizeof p->window, "%.63s", reply);
+  const char *last = strrchr(reply, '\n'); /* after any start-up messages */
+  snprintf(p->window, sizeof p->window, "%.63s", last ? last + 1 : reply);
   return CMD_OK;
 }
 
@@ -345,8 +346,6 @@ typedef struct plot_kind {
   int (*draw)(plot_job *j);
 } plot_kind;
 
-static int draw_spectrum(plot_job *j);
-
 /* A single-quoted gnuplot string ('' stands for '). */
 static void gp_string(FILE *f, const char *text) {
   fputc('\'', f);
@@ -445,11 +444,10 @@ static void fix_ranges(plot_job *j) {
 }
 
 /* Datablock $name holding columns cols[0..n) of the table rows for which keep() is
- * true (all rows when keep is NULL).  Returns the number of rows whose first two
- * columns are numbers. */
+ * true (all rows when keep is NULL); columns 1..ny are drawn against column 0.
+ * Returns the number of rows whose first two columns are numbers. */
 static int datablock(plot_job *j, const char *name, const plot_table *t, const int *cols, int n,
-                     int (*keep)(const plot_table *, int, const void *), const void *ctx) {
-  const int nonplotted = j->kind->draw == draw_spectrum; /* its third column is k */
+                     int ny, int (*keep)(const plot_table *, int, const void *), const void *ctx) {
   int valid = 0;
   fprintf(j->f, "$%s << EOD\n#", name);
   for (int c = 0; c < n; ++c) fprintf(j->f, " %s", t->cell[cols[c]]);
@@ -461,8 +459,7 @@ static int datablock(plot_job *j, const char *name, const plot_table *t, const i
     for (int c = 0; c < n; ++c) {
       const char *v = table_at(t, i, cols[c]);
       if (c < 2 && !table_num(t, i, cols[c], c ? &y : &x)) numeric = 0;
-      if (c > 0 && (c < 2 || !nonplotted) && table_num(t, i, cols[0], &x) &&
-          table_num(t, i, cols[c], &y))
+      if (c > 0 && c <= ny && table_num(t, i, cols[0], &x) && table_num(t, i, cols[c], &y))
         extent(j, x, y);
       fprintf(j->f, "%s%s", c ? " " : "", v);
     }
@@ -572,7 +569,7 @@ static int draw_columns(plot_job *j, plot_table *t, const char *x, const char **
       return cli_error(s, "%s: column '%.40s' has no numbers to plot", j->kind->name, name);
     cols[i] = c;
   }
-  datablock(j, block, t, cols, n + 1, NULL, NULL);
+  datablock(j, block, t, cols, n + 1, n, NULL, NULL);
   char lx[160], ly[160];
   column_label(j, x, lx, sizeof lx);
   if (n == 1)
@@ -675,7 +672,7 @@ static int draw_equilibria(plot_job *j) {
     names[nb] = table_at(&t, i, 0);
     char block[48];
     snprintf(block, sizeof block, "eq%d", nb);
-    valid[nb] = datablock(j, block, &t, cols, 2, same_branch, names[nb]);
+    valid[nb] = datablock(j, block, &t, cols, 2, 1, same_branch, names[nb]);
     ++nb;
   }
   labels(j, j->kind->xlabel, j->kind->ylabel);
@@ -850,9 +847,9 @@ static int draw_spectrum(plot_job *j) {
   asym.parity = "asym";
   tr.parity = NULL;
   tr.kind = "translation";
-  const int nsym = datablock(j, "sym", &t, cols, 3, mode_keep, &sym);
-  const int nasym = datablock(j, "asym", &t, cols, 3, mode_keep, &asym);
-  const int ntr = datablock(j, "translation", &t, cols, 3, mode_keep, &tr);
+  const int nsym = datablock(j, "sym", &t, cols, 3, 1, mode_keep, &sym);
+  const int nasym = datablock(j, "asym", &t, cols, 3, 1, mode_keep, &asym);
+  const int ntr = datablock(j, "translation", &t, cols, 3, 1, mode_keep, &tr);
   char lx[160], ly[160];
   if (by_index) {
     snprintf(lx, sizeof lx, "mode k");
@@ -916,7 +913,7 @@ static int draw_mode(plot_job *j) {
   table_free(&sp);
   title(j, tt);
   const int cols[2] = {0, 1};
-  datablock(j, "mode", &t, cols, 2, NULL, NULL);
+  datablock(j, "mode", &t, cols, 2, 1, NULL, NULL);
   labels(j, j->kind->xlabel, j->kind->ylabel);
   fix_ranges(j);
   fputs("unset key\nset xzeroaxis\nset xrange [0:1]\n"
