@@ -9,9 +9,9 @@
  * when the pipe breaks the process is reaped and started again on the next plot.
  * Files are drawn into a temporary name and renamed when gnuplot has finished.
  *
- * Every kind of plot is a row of `plot_kinds` below: its name, its arguments, the
- * table its data come from (the same writer as the `table` command), its axis
- * labels, and a function that writes the datablocks and the plot command.  The
+ * Every kind of plot is a row of `plot_kinds` below: its name, the table its data
+ * come from (the same writer as the `table` command), its axis labels, and a
+ * function that reads its arguments and writes the datablocks and the plot command.  The
  * text a kind writes is the same for the session's gnuplot and for a standalone
  * script (`plot ... script FILE`, or `to FILE` without gnuplot). */
 #include <ctype.h>
@@ -339,7 +339,6 @@ typedef struct plot_job {
 
 typedef struct plot_kind {
   const char *name;
-  const char *args;   /* synopsis of the arguments */
   const char *data;   /* the table its data come from (NULL: the shape itself) */
   const char *xlabel; /* axis labels ("%s" is the length unit); NULL: from the columns */
   const char *ylabel;
@@ -571,7 +570,10 @@ static int draw_columns(plot_job *j, plot_table *t, const char *x, const char **
   }
   datablock(j, block, t, cols, n + 1, n, NULL, NULL);
   char lx[160], ly[160];
-  column_label(j, x, lx, sizeof lx);
+  if (j->kind->xlabel)
+    with_unit(j, j->kind->xlabel, lx, sizeof lx);
+  else
+    column_label(j, x, lx, sizeof lx);
   if (n == 1)
     column_label(j, names[0], ly, sizeof ly);
   else
@@ -596,7 +598,7 @@ static int draw_history(plot_job *j) {
     return cli_error(s, "history: missing column name (t, L, R, Rmax, e, sigma0, area_drift, "
                         "volume_drift, vn, N, dt)");
   plot_table t;
-  int r = table_get(s, j->scene, "history", NULL, &t);
+  int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
   if (t.nrow == 0) {
     table_free(&t);
@@ -617,7 +619,7 @@ static int draw_profile(plot_job *j) {
     return cli_error(s, "profile: missing column name (rho, z, H, sigma, v_rho, v_z, v_n)");
   if (!j->scene->have_shape) return cli_error(s, "no shape yet (use sphere, spheroid or load)");
   plot_table t;
-  int r = table_get(s, j->scene, "profile", NULL, &t);
+  int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
   char tt[96];
   double time = 0.0;
@@ -652,7 +654,7 @@ static int draw_equilibria(plot_job *j) {
   vf_session *s = j->s;
   if (j->nword) return cli_error(s, "equilibria: unexpected argument '%.60s'", j->word[0]);
   plot_table t;
-  int r = table_get(s, j->scene, "equilibria", NULL, &t);
+  int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
   if (t.nrow == 0) {
     table_free(&t);
@@ -700,7 +702,7 @@ static int draw_branch(plot_job *j) {
   if (j->nword > 1) return cli_error(s, "branch: unexpected argument '%.60s'", j->word[1]);
   const char *y = j->nword ? j->word[0] : "L/L0";
   plot_table t;
-  int r = table_get(s, j->scene, "branch", NULL, &t);
+  int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
   if (t.nrow == 0) {
     table_free(&t);
@@ -833,7 +835,7 @@ static int draw_spectrum(plot_job *j) {
   }
   if (j->nword > 1) return cli_error(s, "spectrum: unexpected argument '%.60s'", j->word[1]);
   plot_table t;
-  int r = table_get(s, j->scene, "spectrum", NULL, &t);
+  int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
   if (t.nrow == 0) {
     table_free(&t);
@@ -894,7 +896,7 @@ static int draw_mode(plot_job *j) {
     return cli_error(s, "mode: missing mode number K (see the k column of spectrum)");
   if (j->nword > 1) return cli_error(s, "mode: unexpected argument '%.60s'", j->word[1]);
   plot_table sp, t;
-  int r = table_get(s, j->scene, "mode", j->word[0], &t);
+  int r = table_get(s, j->scene, j->kind->data, j->word[0], &t);
   if (r) return r;
   r = table_get(s, j->scene, "spectrum", NULL, &sp);
   if (r) {
@@ -924,13 +926,13 @@ static int draw_mode(plot_job *j) {
 }
 
 static const plot_kind plot_kinds[] = {
-    {"shape", "[with STATE...]", NULL, "rho/%s", "z/%s", draw_shape},
-    {"history", "X [Y...]", "history", NULL, NULL, draw_history},
-    {"equilibria", "", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria},
-    {"profile", "Y...", "profile", "tau", NULL, draw_profile},
-    {"branch", "[Y]", "branch", NULL, NULL, draw_branch},
-    {"spectrum", "[index] [n=K]", "spectrum", NULL, NULL, draw_spectrum},
-    {"mode", "K", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode},
+    {"shape", NULL, "rho/%s", "z/%s", draw_shape},
+    {"history", "history", NULL, NULL, draw_history},
+    {"equilibria", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria},
+    {"profile", "profile", "tau", NULL, draw_profile},
+    {"branch", "branch", NULL, NULL, draw_branch},
+    {"spectrum", "spectrum", NULL, NULL, draw_spectrum},
+    {"mode", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode},
 };
 static const int n_plot_kinds = sizeof plot_kinds / sizeof *plot_kinds;
 
