@@ -37,6 +37,7 @@ struct vf_physics {
   double spectrum_rate;
   vf_shape spectrum_shape; /* what the last spectrum was computed on (for table mode) */
   vf_spectrum_options spectrum_options;
+  double spectrum_grading;
 };
 
 static vf_physics *physics(vf_session *s) {
@@ -523,6 +524,7 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   p->spectrum_rate = scene->rate;
   p->spectrum_shape = g;
   p->spectrum_options = o;
+  p->spectrum_grading = scene->gauge_grading;
   fprintf(s->out, "k\tre\tim\tparity\tkind\n");
   char b1[32], b2[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
@@ -635,8 +637,12 @@ static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) 
                      p->spectrum->count - 1);
   double *tau = malloc(2 * n * sizeof *tau);
   if (!tau) return cli_error(s, "out of memory");
+  /* the provider as it was for the spectrum */
+  const double grading = p->flow.gauge_grading;
+  p->flow.gauge_grading = p->flow_compare.gauge_grading = p->spectrum_grading;
   int st = vf_spectrum_mode_profile(vf_flow_velocity, &p->flow, &p->spectrum_shape,
                                     p->spectrum_rate, &p->spectrum_options, k, n, tau, tau + n);
+  p->flow.gauge_grading = p->flow_compare.gauge_grading = grading;
   if (!st)
     for (int i = 0; i < n; ++i)
       if (!isfinite(tau[i]) || !isfinite(tau[n + i])) st = VF_ENONFINITE;
