@@ -207,10 +207,16 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
+/* Write table `what` (equilibria, profile, history, branch, spectrum, or mode with
+ * `arg` = K) to f, tab-separated with one header line: the writer of both `table` and
+ * `plot`.  Errors are reported; returns CMD_*. */
+int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg, FILE *f);
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* plots */
 void plot_close(vf_session *s);
+/* An interactive session with a display plots in gnuplot's window (set terminal window). */
+void plot_default_terminal(vf_session *s);
 
 /* format a number for output: %.10g, -0 printed as 0 */
 const char *fmt_num(double x, char buf[32]);
