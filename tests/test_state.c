@@ -121,10 +121,10 @@ int main(void) {
       {"format = other\n", VF_EFORMAT,
        "bad.vf:1: not a vesiflow state file (expected 'format = vesiflow-state')"},
       {"format = vesiflow-state\n", VF_EFORMAT, "bad.vf:1: truncated: no 'version' line"},
-      {"format = vesiflow-state\nversion = 2\n", VF_EFORMAT,
-       "bad.vf:2: format version 2 is newer than this program reads (1)"},
+      {"format = vesiflow-state\nversion = 3\n", VF_EFORMAT,
+       "bad.vf:2: format version 3 is newer than this program reads (2)"},
       {"format = vesiflow-state\nversion = x\n", VF_EFORMAT, "bad.vf:2: bad version 'x'"},
-      {"format = vesiflow-state\nN = 2\n", VF_EFORMAT, "bad.vf:2: expected 'version = 1'"},
+      {"format = vesiflow-state\nN = 2\n", VF_EFORMAT, "bad.vf:2: expected 'version = 2'"},
       {"format = vesiflow-state\nversion = 1\nN = 2\nsymmetric = 0\n", VF_EFORMAT,
        "bad.vf:4: truncated: no coefficients"},
       {"format = vesiflow-state\nversion = 1\nN = 0\n", VF_EFORMAT,
@@ -174,6 +174,31 @@ int main(void) {
        "bad.vf:4: bad key '1x'"},
       {"format = vesiflow-state\nversion = 1\nN = 1\nend = 2\n", VF_EFORMAT,
        "bad.vf:4: key 'end' not allowed here"},
+      /* tables (version 2) */
+      {"format = vesiflow-state\nversion = 1\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 1 2\nt L\n0 1\nend\n",
+       VF_EFORMAT, "bad.vf:7: a table needs format version 2"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 1\nend\n",
+       VF_EFORMAT, "bad.vf:7: expected 'table NAME ROWS COLUMNS'"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 2 2\nt L\n0 1\nend\n",
+       VF_EFORMAT, "bad.vf:10: 'end' inside table 'h' after 1 of 2 rows"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 1 2\nt L\n0 nan\nend\n",
+       VF_EFORMAT, "bad.vf:9: table 'h': not a finite number: 'nan'"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 1 2\nt L\n0 1 2\nend\n",
+       VF_EFORMAT, "bad.vf:9: table 'h': expected 2 fields, got 3"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 1 2\nt 9L\n0 1\nend\n",
+       VF_EFORMAT, "bad.vf:8: table 'h': bad column name '9L'"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 99999 2\nt L\n0 1\nend\n",
+       VF_EFORMAT, "bad.vf:7: truncated: table 'h' of 99999 rows does not fit in the file"},
+      {"format = vesiflow-state\nversion = 2\nN = 1\nsymmetric = 0\n0 0 0\n1 0.5 0.5\n"
+       "table h 1 2\nt L\n",
+       VF_EFORMAT, "bad.vf:8: truncated: table 'h' has 0 of 1 rows"},
   };
   const int nb = sizeof bads / sizeof *bads;
   for (int i = 0; i < nb; ++i) {
@@ -223,6 +248,56 @@ int main(void) {
   tap_ok(rc == VF_EFORMAT && strstr(err, "empty.vf: empty file"), "empty file: %s", err);
   rc = vf_state_load("/dev/null", &back, err, sizeof err);
   tap_ok(rc == VF_EIO && strstr(err, "not a regular file"), "device: %s", err);
+
+  /* Tables (version 2): bit-exact round trip; files without tables stay version 1. */
+  {
+    vf_state_table tab[2];
+    memset(tab, 0, sizeof tab);
+    snprintf(tab[0].name, sizeof tab[0].name, "history");
+    tab[0].n_columns = 3;
+    snprintf(tab[0].columns[0], VF_STATE_KEY_MAX, "t");
+    snprintf(tab[0].columns[1], VF_STATE_KEY_MAX, "L");
+    snprintf(tab[0].columns[2], VF_STATE_KEY_MAX, "N");
+    tab[0].n_rows = 4;
+    double vals[12] = {0.0,   1.25, 16,  0.1 + 0.2, -0.0, 16, 4.9406564584124654e-324,
+                       1e300, 20,   2.0, 1.0 / 3.0, 24};
+    tab[0].values = vals;
+    snprintf(tab[1].name, sizeof tab[1].name, "empty");
+    tab[1].n_columns = 1;
+    snprintf(tab[1].columns[0], VF_STATE_KEY_MAX, "x");
+    vf_state ts;
+    vf_state_init(&ts, &sp);
+    vf_state_set(&ts, "t", "2");
+    snprintf(path, sizeof path, "%s/tables.vf", dir);
+    rc = vf_state_save_tables(path, &ts, tab, 2, err, sizeof err);
+    vf_state_table in[2];
+    int nt = -1;
+    vf_state tb;
+    if (!rc) rc = vf_state_load_tables(path, &tb, in, 2, &nt, err, sizeof err);
+    int same = rc == VF_OK && nt == 2 && in[0].n_rows == 4 && in[0].n_columns == 3 &&
+               strcmp(in[0].name, "history") == 0 && strcmp(in[0].columns[1], "L") == 0 &&
+               memcmp(in[0].values, vals, sizeof vals) == 0 && in[1].n_rows == 0 &&
+               same_bits(&tb.shape, &sp) && strcmp(vf_state_get(&tb, "t"), "2") == 0;
+    tap_ok(same, "tables round-trip bit for bit (%s)", rc ? err : "ok");
+    if (rc == VF_OK) vf_state_tables_free(in, nt);
+    rc = vf_state_load(path, &tb, err, sizeof err);
+    tap_ok(rc == VF_OK && same_bits(&tb.shape, &sp), "vf_state_load reads a file with tables");
+    rc = vf_state_load_tables(path, &tb, in, 1, &nt, err, sizeof err);
+    tap_ok(rc == VF_OK && nt == 1 && in[0].n_rows == 4, "tables beyond max_tables are skipped");
+    if (rc == VF_OK) vf_state_tables_free(in, nt);
+    char *txt = NULL;
+    size_t n = 0;
+    rc = vf_state_format_tables(&ts, tab, 2, &txt, &n);
+    tap_ok(rc == VF_OK && strstr(txt, "version = 2\n") && strstr(txt, "table history 4 3\nt L N\n"),
+           "a file with tables is version 2");
+    free(txt);
+    rc = vf_state_format(&ts, &txt, &n);
+    tap_ok(rc == VF_OK && strstr(txt, "version = 1\n"), "a file without tables is version 1");
+    free(txt);
+    vals[4] = NAN;
+    tap_ok(vf_state_format_tables(&ts, tab, 1, &txt, &n) == VF_ENONFINITE,
+           "a NaN in a table is not written");
+  }
 
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   system(cmd);

@@ -1,6 +1,7 @@
 /* vesiflow: state files, a versioned text format for a shape and its scene parameters.
  *
- * Format (version 1), one item per line, '\n' line ends:
+ * Format (version 2; version 1 is the same without tables), one item per line,
+ * '\n' line ends:
  *
  *   format = vesiflow-state          first line, exactly
  *   version = 1                      second line; a larger number is a newer format
@@ -11,6 +12,10 @@
  *   0 0 Z_0                          coefficient lines: j P_j Z_j for j = 0..N in order,
  *   1 P_1 Z_1                        written with %.17g so that a round trip is
  *   ...                              bit-exact (P_0 is always 0)
+ *   table NAME ROWS COLUMNS          version 2: optional numeric tables (a run's
+ *   COLUMN_NAME ...                  history), each a header, one line of column
+ *   x x ...                          names (identifiers) and ROWS lines of COLUMNS
+ *   ...                              finite numbers written with %.17g
  *   end                              last line: marks a complete file
  *
  * Lines starting with '#' and blank lines are ignored.  Keys are identifiers
@@ -22,6 +27,8 @@
  * Loading never changes the caller's state on failure.  Errors are described
  * in the caller's buffer as "PATH:LINE: reason" (or "PATH: reason").  Writing
  * is atomic: a temporary file in the same directory, fsync, then rename.
+ * A file is written as version 1 when it has no tables, so that older programs
+ * read it; version 2 otherwise.  Version 1 and 2 files are read.
  * All functions are thread-safe (no globals). */
 #ifndef VESIFLOW_STATE_H
 #define VESIFLOW_STATE_H
@@ -34,12 +41,14 @@
 extern "C" {
 #endif
 
-#define VF_STATE_VERSION 1
+#define VF_STATE_VERSION 2
 #define VF_STATE_MAX_PARAMS 32
 #define VF_STATE_KEY_MAX 32
 #define VF_STATE_VALUE_MAX 128
 #define VF_STATE_LINE_MAX 4096
 #define VF_STATE_ERROR_MAX 256 /* a sufficient size for the error buffer */
+#define VF_STATE_TABLE_COLUMNS 32
+#define VF_STATE_TABLE_ROWS 10000000L
 
 typedef struct vf_state_param {
   char key[VF_STATE_KEY_MAX];
@@ -52,6 +61,16 @@ typedef struct vf_state {
   int n_params;
   vf_state_param params[VF_STATE_MAX_PARAMS];
 } vf_state;
+
+/* A numeric table of a state file (version 2).  values holds n_rows x n_columns
+ * numbers row by row; the loaders allocate it (free with vf_state_tables_free). */
+typedef struct vf_state_table {
+  char name[VF_STATE_KEY_MAX];
+  int n_columns;
+  char columns[VF_STATE_TABLE_COLUMNS][VF_STATE_KEY_MAX];
+  long n_rows;
+  double *values;
+} vf_state_table;
 
 /* An empty state holding `shape` and no parameters. */
 int vf_state_init(vf_state *state, const vf_shape *shape);
@@ -77,6 +96,24 @@ int vf_state_format(const vf_state *state, char **text, size_t *len);
 
 /* Write a state file atomically (mode 0644). */
 int vf_state_save(const char *path, const vf_state *state, char *err, size_t err_size);
+
+/* The same with tables: n_tables tables after the coefficients (0: as above).
+ * VF_EINVAL for a bad table name or column name, VF_ENONFINITE for a value that
+ * is not finite. */
+int vf_state_format_tables(const vf_state *state, const vf_state_table *tables, int n_tables,
+                           char **text, size_t *len);
+int vf_state_save_tables(const char *path, const vf_state *state, const vf_state_table *tables,
+                         int n_tables, char *err, size_t err_size);
+
+/* Parse or read a state and up to max_tables of its tables (*n_tables of them
+ * filled; tables beyond max_tables are checked and skipped).  vf_state_parse and
+ * vf_state_load are these with max_tables = 0.  On failure nothing is allocated. */
+int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_state *state,
+                          vf_state_table *tables, int max_tables, int *n_tables, char *err,
+                          size_t err_size);
+int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tables, int max_tables,
+                         int *n_tables, char *err, size_t err_size);
+void vf_state_tables_free(vf_state_table *tables, int n_tables);
 
 /* Write `len` bytes to `path` atomically: a temporary file in the same directory,
  * fsync, rename.  Used for every file the programs write. */

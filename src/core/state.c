@@ -146,7 +146,22 @@ static int split(char *s, char **f, int max) {
 
 int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out, char *err,
                    size_t esz) {
-  if (!text || !out) return VF_EINVAL;
+  return vf_state_parse_tables(text, len, name, out, NULL, 0, NULL, err, esz);
+}
+
+void vf_state_tables_free(vf_state_table *tables, int n) {
+  for (int i = 0; tables && i < n; ++i) {
+    free(tables[i].values);
+    tables[i].values = NULL;
+    tables[i].n_rows = 0;
+  }
+}
+
+int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_state *out,
+                          vf_state_table *tables, int max_tables, int *n_tables, char *err,
+                          size_t esz) {
+  if (!text || !out || max_tables < 0 || (max_tables > 0 && !tables)) return VF_EINVAL;
+  if (n_tables) *n_tables = 0;
   if (!name) name = "<state>";
   if (len == 0) {
     set_err(err, esz, "%s: empty file", name);
@@ -168,8 +183,22 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
     return VF_ENOMEM;
   }
   int status = VF_EFORMAT;
-  enum { WANT_FORMAT, WANT_VERSION, HEADER, COEFFS, DONE } phase = WANT_FORMAT;
-  long n_harm = -1, symmetric = -1, next_j = 0, ln = 0;
+  enum {
+    WANT_FORMAT,
+    WANT_VERSION,
+    HEADER,
+    COEFFS,
+    TABLE_COLS,
+    TABLE_ROWS,
+    DONE
+  } phase = WANT_FORMAT;
+  long n_harm = -1, symmetric = -1, next_j = 0, ln = 0, version = 0;
+  /* the table being read: its shape, the next row, where it is stored (or NULL) */
+  long tab_rows = 0, tab_cols = 0, tab_row = 0;
+  char tab_name[VF_STATE_KEY_MAX] = "";
+  vf_state_table *cur = NULL;
+  int n_tab = 0;
+  char *fields[VF_STATE_TABLE_COLUMNS + 1];
   size_t pos = 0;
 #define FAIL(...)                                                                                  \
   do {                                                                                             \
@@ -191,6 +220,33 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
       continue;
     }
     if (!*s || *s == '#') continue;
+    if (phase == TABLE_COLS || phase == TABLE_ROWS) {
+      if (strcmp(s, "end") == 0)
+        FAIL("%s:%ld: 'end' inside table '%s' after %ld of %ld rows", name, ln, tab_name, tab_row,
+             tab_rows);
+      int nf = split(s, fields, VF_STATE_TABLE_COLUMNS);
+      if (nf != tab_cols)
+        FAIL("%s:%ld: table '%s': expected %ld fields, got %s%d", name, ln, tab_name, tab_cols,
+             nf > VF_STATE_TABLE_COLUMNS ? "more than " : "",
+             nf > VF_STATE_TABLE_COLUMNS ? VF_STATE_TABLE_COLUMNS : nf);
+      if (phase == TABLE_COLS) {
+        for (int k = 0; k < nf; ++k) {
+          if (!key_ok(fields[k]) || strlen(fields[k]) >= VF_STATE_KEY_MAX)
+            FAIL("%s:%ld: table '%s': bad column name '%.40s'", name, ln, tab_name, fields[k]);
+          if (cur) strcpy(cur->columns[k], fields[k]);
+        }
+        phase = tab_rows > 0 ? TABLE_ROWS : COEFFS;
+        continue;
+      }
+      for (int k = 0; k < nf; ++k) {
+        double x;
+        if (!parse_double(fields[k], &x))
+          FAIL("%s:%ld: table '%s': not a finite number: '%.40s'", name, ln, tab_name, fields[k]);
+        if (cur) cur->values[tab_row * tab_cols + k] = x;
+      }
+      if (++tab_row == tab_rows) phase = COEFFS;
+      continue;
+    }
     char *eq = strchr(s, '=');
     if (phase == WANT_FORMAT || phase == WANT_VERSION || (phase == HEADER && eq)) {
       if (!eq) {
@@ -207,13 +263,14 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
         continue;
       }
       if (phase == WANT_VERSION) {
-        long v;
+        long v = 0;
         if (strcmp(key, "version"))
           FAIL("%s:%ld: expected 'version = %d'", name, ln, VF_STATE_VERSION);
         if (!parse_long(val, &v) || v < 1) FAIL("%s:%ld: bad version '%s'", name, ln, val);
         if (v > VF_STATE_VERSION)
           FAIL("%s:%ld: format version %ld is newer than this program reads (%d)", name, ln, v,
                VF_STATE_VERSION);
+        version = v;
         phase = HEADER;
         continue;
       }
@@ -257,6 +314,41 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
       phase = DONE;
       continue;
     }
+    if (next_j > n_harm && strncmp(s, "table", 5) == 0 && (s[5] == ' ' || s[5] == '\t')) {
+      if (version < 2) FAIL("%s:%ld: a table needs format version 2", name, ln);
+      int nf = split(s, fields, 4);
+      long rows, cols;
+      if (nf != 4) FAIL("%s:%ld: expected 'table NAME ROWS COLUMNS'", name, ln);
+      if (!key_ok(fields[1]) || strlen(fields[1]) >= VF_STATE_KEY_MAX)
+        FAIL("%s:%ld: bad table name '%.40s'", name, ln, fields[1]);
+      if (!parse_long(fields[2], &rows) || rows < 0 || rows > VF_STATE_TABLE_ROWS)
+        FAIL("%s:%ld: table '%s': bad row count '%.40s'", name, ln, fields[1], fields[2]);
+      if (!parse_long(fields[3], &cols) || cols < 1 || cols > VF_STATE_TABLE_COLUMNS)
+        FAIL("%s:%ld: table '%s': the column count must be in 1..%d, got '%.40s'", name, ln,
+             fields[1], VF_STATE_TABLE_COLUMNS, fields[3]);
+      /* every number takes at least two bytes: a count the text cannot hold is corrupt */
+      if ((double)rows * (double)cols * 2.0 > (double)(len - pos) + 1.0)
+        FAIL("%s:%ld: truncated: table '%s' of %ld rows does not fit in the file", name, ln,
+             fields[1], rows);
+      snprintf(tab_name, sizeof tab_name, "%s", fields[1]);
+      tab_rows = rows, tab_cols = cols, tab_row = 0;
+      cur = NULL;
+      if (n_tab < max_tables) {
+        cur = &tables[n_tab];
+        memset(cur, 0, sizeof *cur);
+        cur->values = malloc((size_t)(rows > 0 ? rows : 1) * (size_t)cols * sizeof(double));
+        if (!cur->values) {
+          status = VF_ENOMEM;
+          FAIL("%s: out of memory", name);
+        }
+        snprintf(cur->name, sizeof cur->name, "%s", tab_name);
+        cur->n_columns = (int)cols;
+        cur->n_rows = rows;
+        ++n_tab;
+      }
+      phase = TABLE_COLS;
+      continue;
+    }
     if (eq) FAIL("%s:%ld: header line among the coefficients", name, ln);
     char *f[3];
     int nf = split(s, f, 3);
@@ -290,6 +382,9 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
   if (phase == WANT_FORMAT) FAIL("%s: empty file", name);
   if (phase == WANT_VERSION) FAIL("%s:%ld: truncated: no 'version' line", name, ln);
   if (phase == HEADER) FAIL("%s:%ld: truncated: no coefficients", name, ln);
+  if (phase == TABLE_COLS || phase == TABLE_ROWS)
+    FAIL("%s:%ld: truncated: table '%s' has %ld of %ld rows", name, ln, tab_name, tab_row,
+         tab_rows);
   if (phase == COEFFS) {
     if (next_j <= n_harm)
       FAIL("%s:%ld: truncated: %ld of %ld coefficient lines", name, ln, next_j, n_harm + 1);
@@ -298,13 +393,20 @@ int vf_state_parse(const char *text, size_t len, const char *name, vf_state *out
 #undef FAIL
   *out = *st;
   status = VF_OK;
+  if (n_tables) *n_tables = n_tab;
 out:
+  if (status != VF_OK) vf_state_tables_free(tables, n_tab);
   free(line);
   free(st);
   return status;
 }
 
 int vf_state_load(const char *path, vf_state *state, char *err, size_t esz) {
+  return vf_state_load_tables(path, state, NULL, 0, NULL, err, esz);
+}
+
+int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tables, int max_tables,
+                         int *n_tables, char *err, size_t esz) {
   if (!path || !state) return VF_EINVAL;
   int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
   if (fd < 0) {
@@ -327,22 +429,34 @@ int vf_state_load(const char *path, vf_state *state, char *err, size_t esz) {
     close(fd);
     return VF_EIO;
   }
-  /* A state file of VF_MAX_HARMONICS lines is well below this. */
-  const size_t limit = (size_t)(VF_MAX_HARMONICS + VF_STATE_MAX_PARAMS + 64) * 128 + (1u << 16);
+  /* A state file of VF_MAX_HARMONICS lines is well below this; tables (version 2)
+   * may hold a long history: 1 GiB at most. */
+  const size_t limit = (size_t)1 << 30;
   if ((unsigned long long)sb.st_size > limit) {
     set_err(err, esz, "%s: too large for a state file (%lld bytes)", path, (long long)sb.st_size);
     close(fd);
     return VF_EFORMAT;
   }
-  char *buf = malloc(limit + 1);
+  size_t cap = (size_t)sb.st_size + 4096, len = 0;
+  char *buf = malloc(cap);
   if (!buf) {
     close(fd);
     set_err(err, esz, "%s: out of memory", path);
     return VF_ENOMEM;
   }
-  size_t len = 0;
   for (;;) {
-    ssize_t r = read(fd, buf + len, limit + 1 - len);
+    if (len == cap) { /* the file grew while being read */
+      char *q = cap <= limit ? realloc(buf, 2 * cap) : NULL;
+      if (!q) {
+        set_err(err, esz, "%s: too large for a state file", path);
+        free(buf);
+        close(fd);
+        return VF_EFORMAT;
+      }
+      buf = q;
+      cap *= 2;
+    }
+    ssize_t r = read(fd, buf + len, cap - len);
     if (r < 0) {
       if (errno == EINTR) continue;
       set_err(err, esz, "%s: %s", path, errno_words(errno));
@@ -360,13 +474,18 @@ int vf_state_load(const char *path, vf_state *state, char *err, size_t esz) {
     }
   }
   close(fd);
-  int st = vf_state_parse(buf, len, path, state, err, esz);
+  int st = vf_state_parse_tables(buf, len, path, state, tables, max_tables, n_tables, err, esz);
   free(buf);
   return st;
 }
 
 int vf_state_format(const vf_state *state, char **text, size_t *len) {
-  if (!state || !text) return VF_EINVAL;
+  return vf_state_format_tables(state, NULL, 0, text, len);
+}
+
+int vf_state_format_tables(const vf_state *state, const vf_state_table *tables, int n_tables,
+                           char **text, size_t *len) {
+  if (!state || !text || n_tables < 0 || (n_tables > 0 && !tables)) return VF_EINVAL;
   const vf_shape *s = &state->shape;
   if (s->n_harmonics < 1 || s->n_harmonics > VF_MAX_HARMONICS) return VF_ERANGE;
   if (!vf_shape_is_finite(s)) return VF_ENONFINITE;
@@ -374,17 +493,38 @@ int vf_state_format(const vf_state *state, char **text, size_t *len) {
     if (!key_ok(state->params[i].key) || is_reserved(state->params[i].key) ||
         !value_ok(state->params[i].value))
       return VF_EINVAL;
+  for (int i = 0; i < n_tables; ++i) {
+    const vf_state_table *t = &tables[i];
+    if (!key_ok(t->name) || strlen(t->name) >= VF_STATE_KEY_MAX) return VF_EINVAL;
+    if (t->n_columns < 1 || t->n_columns > VF_STATE_TABLE_COLUMNS) return VF_ERANGE;
+    if (t->n_rows < 0 || t->n_rows > VF_STATE_TABLE_ROWS) return VF_ERANGE;
+    if (t->n_rows > 0 && !t->values) return VF_EINVAL;
+    for (int k = 0; k < t->n_columns; ++k)
+      if (!key_ok(t->columns[k]) || strlen(t->columns[k]) >= VF_STATE_KEY_MAX) return VF_EINVAL;
+    for (long r = 0; r < t->n_rows * t->n_columns; ++r)
+      if (!isfinite(t->values[r])) return VF_ENONFINITE;
+  }
   char *buf = NULL;
   size_t size = 0;
   FILE *f = open_memstream(&buf, &size);
   if (!f) return VF_ENOMEM;
-  fprintf(f, "format = vesiflow-state\nversion = %d\nN = %d\nsymmetric = %d\n", VF_STATE_VERSION,
-          s->n_harmonics, s->symmetric ? 1 : 0);
+  /* the oldest version that holds the content, so that older programs read it */
+  fprintf(f, "format = vesiflow-state\nversion = %d\nN = %d\nsymmetric = %d\n",
+          n_tables > 0 ? 2 : 1, s->n_harmonics, s->symmetric ? 1 : 0);
   for (int i = 0; i < state->n_params; ++i)
     fprintf(f, "%s = %s\n", state->params[i].key, state->params[i].value);
   fprintf(f, "# j P_j Z_j\n");
   for (int j = 0; j <= s->n_harmonics; ++j)
     fprintf(f, "%d %.17g %.17g\n", j, j == 0 ? 0.0 : s->rho[j], s->z[j]);
+  for (int i = 0; i < n_tables; ++i) {
+    const vf_state_table *t = &tables[i];
+    fprintf(f, "table %s %ld %d\n", t->name, t->n_rows, t->n_columns);
+    for (int k = 0; k < t->n_columns; ++k) fprintf(f, "%s%s", k ? " " : "", t->columns[k]);
+    fputc('\n', f);
+    for (long r = 0; r < t->n_rows; ++r)
+      for (int k = 0; k < t->n_columns; ++k)
+        fprintf(f, "%.17g%c", t->values[r * t->n_columns + k], k + 1 < t->n_columns ? ' ' : '\n');
+  }
   fprintf(f, "end\n");
   if (fclose(f) != 0) {
     free(buf);
@@ -445,10 +585,15 @@ fail:;
 }
 
 int vf_state_save(const char *path, const vf_state *state, char *err, size_t esz) {
+  return vf_state_save_tables(path, state, NULL, 0, err, esz);
+}
+
+int vf_state_save_tables(const char *path, const vf_state *state, const vf_state_table *tables,
+                         int n_tables, char *err, size_t esz) {
   if (!path || !state) return VF_EINVAL;
   char *text = NULL;
   size_t len = 0;
-  int st = vf_state_format(state, &text, &len);
+  int st = vf_state_format_tables(state, tables, n_tables, &text, &len);
   if (st) {
     set_err(err, esz, "%s: %s", path, vf_status_string(st));
     return st;
