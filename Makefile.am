@@ -64,7 +64,13 @@ vesiflow_SOURCES = \
 	src/cli/expr.c \
 	src/cli/repl.c \
 	src/cli/plot.c \
-	src/cli/physics.c
+	src/cli/physics.c \
+	src/cli/progress.c \
+	src/cli/autosave.c \
+	src/cli/dashboard.h
+if HAVE_CURSES
+vesiflow_SOURCES += src/cli/dashboard.c
+endif
 vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
 vesiflow_LDADD = libvesiflow.la $(GSL_LIBS) $(READLINE_LIBS) $(CURSES_LIBS)
 
@@ -100,6 +106,7 @@ SH_TESTS = \
 	tests/test_man.sh \
 	tests/test_plot.sh \
 	tests/test_repl.sh \
+	tests/test_watch.sh \
 	tests/test_cli_physics.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
@@ -125,7 +132,7 @@ tests_test_stokes_LDADD = libvesiflow.la
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
-EXTRA_DIST = tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
+EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
 EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes

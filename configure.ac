@@ -66,6 +66,7 @@ dnl ncursesw, falling back to ncurses
 PKG_CHECK_MODULES([CURSES], [ncursesw], [have_curses=yes; AC_DEFINE([HAVE_NCURSESW], [1], [ncursesw])],
   [PKG_CHECK_MODULES([CURSES], [ncurses], [have_curses=yes], [have_curses=no])])
 AS_IF([test "x$have_curses" = xyes], [AC_DEFINE([HAVE_CURSES], [1], [curses])])
+AM_CONDITIONAL([HAVE_CURSES], [test "x$have_curses" = xyes])
 
 AC_CONFIG_FILES([Makefile vesiflow.pc])
 AC_OUTPUT

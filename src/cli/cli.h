@@ -41,6 +41,8 @@ typedef struct vf_scene {
   int method;           /* vf_method of the time integrator (set method) */
   int symmetry_off;     /* 1: follow asymmetric perturbations (set symmetry off) */
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
+  double autosave;      /* wall-clock seconds between autosaves of long commands (0: off) */
+  char autosave_file[128];
 } vf_scene;
 
 void scene_init(vf_scene *scene);
@@ -132,6 +134,7 @@ typedef struct vf_define {
 
 typedef struct vf_plot vf_plot;
 typedef struct vf_physics vf_physics;
+typedef struct vf_progress vf_progress;
 
 typedef struct vf_session {
   vf_scene scene;
@@ -153,8 +156,9 @@ typedef struct vf_session {
   int record_depth;         /* only commands at this nesting depth are recorded */
   const char *current_line; /* the command text being run, for record */
   vf_plot *plot;
-  vf_physics *physics; /* tables and the velocity provider (physics.c) */
-  int fuzz_safe;       /* dispatch, but do not run, long or file-touching commands */
+  vf_physics *physics;   /* tables and the velocity provider (physics.c) */
+  int fuzz_safe;         /* dispatch, but do not run, long or file-touching commands */
+  vf_progress *progress; /* progress of the long command being run (progress.c) */
 } vf_session;
 
 extern volatile sig_atomic_t vf_interrupted;
@@ -208,6 +212,81 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
+
+/* history of run and relax, for autosave and load (rows in internal units) */
+int physics_history(vf_session *s, const vf_history_row **rows);
+int physics_set_history(vf_session *s, const vf_history_row *rows, int n);
+
+/* ---- progress of the long commands (progress.c) ----
+ * run, step, relax, stationary and continue report to the session through these:
+ * progress_begin when the computation starts (it hands back the velocity provider to
+ * use, which lets the display poll its keys between updates), progress_history and
+ * progress_branch at every history row or branch point, progress_end with the core's
+ * status.  The progress layer writes the autosave and drives a display hook: the
+ * line mode (one line per update on stderr) or the dashboard (dashboard.c). */
+typedef enum {
+  VF_TASK_NONE = 0,
+  VF_TASK_STEP,
+  VF_TASK_RUN,
+  VF_TASK_RELAX,
+  VF_TASK_STATIONARY,
+  VF_TASK_CONTINUE
+} vf_task_kind;
+
+typedef struct vf_task { /* internal units */
+  vf_task_kind kind;
+  double t0, t_end, every;    /* step, run */
+  double vn_tol, t_max;       /* relax */
+  double rate0, rate_end, ds; /* continue */
+  int folds, asym;            /* continue */
+  double u;                   /* length unit of the reports */
+} vf_task;
+
+typedef struct vf_progress_point { /* one update, internal units */
+  double t, rate, L, R, e, sigma0, vn, drift;
+  int N, have_vn;
+  const vf_shape *shape;
+} vf_progress_point;
+
+typedef struct vf_progress_hook {
+  void *ctx;
+  void (*begin)(void *ctx, vf_session *s, const vf_task *task);
+  void (*update)(void *ctx, vf_session *s, const vf_task *task, const vf_progress_point *pt);
+  /* between updates, at most every few milliseconds: keys, redraw; the shape is the
+   * latest one the velocity provider saw */
+  void (*tick)(void *ctx, vf_session *s, const vf_task *task, const vf_shape *shape);
+  void (*message)(void *ctx, vf_session *s, const char *msg);
+  void (*end)(void *ctx, vf_session *s, const vf_task *task, int status);
+} vf_progress_hook;
+
+extern const vf_progress_hook vf_line_progress;
+
+void progress_begin(vf_session *s, vf_scene *scene, const vf_task *task, vf_flow *flow,
+                    vf_velocity_fn *velocity, void **velocity_ctx, vf_jacobian_fn *jacobian);
+int progress_history(vf_session *s, const vf_history_row *row);
+void progress_branch(vf_session *s, const vf_shape *shape, double rate, double L, double R,
+                     double e, double sigma0);
+void progress_end(vf_session *s, vf_scene *scene, int status);
+/* A message for the display (the dashboard's message panel, or stderr in line mode);
+ * nothing without a display. */
+void progress_message(vf_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* The display hook of the command being run (NULL: none). */
+void progress_set_hook(vf_session *s, const vf_progress_hook *hook);
+void progress_free(vf_session *s);
+/* Seconds on a monotonic clock. */
+double progress_clock(void);
+int cmd_watch(vf_session *s, vf_scene *scene, vf_args *a);
+int cmd_resume(vf_session *s, vf_scene *scene, vf_args *a);
+
+/* autosave (autosave.c) */
+int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, char *err,
+                   size_t esz);
+/* After `load` parsed `state` from `path`: settings, history and the command to
+ * resume recorded by an autosave, into `scene` and the session.  CMD_OK or an error. */
+int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *state, const char *path);
+/* The interrupted command (set by progress_end, load): 1 when there is one. */
+int progress_resume_task(vf_session *s, vf_task *task);
+void progress_set_resume(vf_session *s, const vf_task *task);
 
 /* plots */
 void plot_close(vf_session *s);

@@ -83,6 +83,10 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
     snprintf(buf, n, "%.10g", scene->gauge_grading);
+  else if (strcmp(name, "autosave") == 0)
+    snprintf(buf, n, "%.10g", scene->autosave);
+  else if (strcmp(name, "autosave_file") == 0)
+    snprintf(buf, n, "%.100s", scene->autosave_file);
   else {
     double x;
     int r = scene_value(s, scene, name, &x);
@@ -198,12 +202,24 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
             (value[i] >= '0' && value[i] <= '9')))
         return cli_error(s, "terminal: bad name '%.60s'", value);
     snprintf(scene->terminal, sizeof scene->terminal, "%s", value);
+  } else if (strcmp(name, "autosave") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x >= 0.0 && x <= 1e9))
+      return cli_error(s, "%s: seconds must be in [0, 1e9] (0: off)", text);
+    scene->autosave = x;
+  } else if (strcmp(name, "autosave_file") == 0) {
+    size_t n = strlen(value);
+    if (n == 0) return cli_error(s, "autosave_file: empty file name");
+    if (n > 100) return cli_error(s, "autosave_file: name longer than 100 bytes");
+    snprintf(scene->autosave_file, sizeof scene->autosave_file, "%s", value);
   } else {
     for (int i = 0; vf_show_names[i]; ++i)
       if (strcmp(name, vf_show_names[i]) == 0)
         return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
     return cli_error(
-        s, "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal)",
+        s,
+        "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
+        "autosave, autosave_file)",
         name);
   }
   return CMD_OK;
@@ -287,6 +303,11 @@ static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
   next.tol = tol;
   if (units) next.units = strcmp(units, "R0") == 0 ? UNITS_R0 : UNITS_A;
   if (r0 > 0.0) next.r0 = r0;
+  r = autosave_load_extras(s, &next, st, path); /* settings, history, resume */
+  if (r) {
+    free(st);
+    return r;
+  }
   *scene = next;
   free(st);
   return CMD_OK;
@@ -466,7 +487,10 @@ const vf_command vf_commands[] = {
      "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
      "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
      "              central radius of the reference shape (time unit eta R0^3/kappa)\n"
-     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n",
+     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n"
+     "  autosave S  during run, step, relax and continue, save the scene and history\n"
+     "              every S seconds of wall time and on interrupt (default 300; 0 off)\n"
+     "  autosave_file F  where (default vesiflow-autosave.vf; see resume)\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"
@@ -498,6 +522,19 @@ const vf_command vf_commands[] = {
     {"cd", "[DIR]", "change the working directory", "  Without DIR, to $HOME.\n", cmd_cd,
      COMPLETE_FILE, 0},
     {"pwd", "", "print the working directory", "", cmd_pwd, COMPLETE_NONE, 1},
+    {"watch", "CMD [ARG...]", "run a long command under a full-screen dashboard",
+     "  CMD is run, step, relax, continue, stationary or resume. The terminal shows the\n"
+     "  meridian, the observables with their trend, a progress bar with ETA and the last\n"
+     "  messages. Keys: p pause/resume, i or Ctrl-C interrupt (the last good state is\n"
+     "  kept), q leave the view (the command goes on with line-mode progress). Without a\n"
+     "  terminal (or TERM dumb) one progress line per update goes to standard error.\n",
+     cmd_watch, COMPLETE_COMMAND, 0},
+    {"resume", "", "continue the interrupted command to its target",
+     "  After a run, step, relax or continue was interrupted (Ctrl-C), or after `load` of\n"
+     "  an autosave file, runs the command again from the current state to its original\n"
+     "  target: the end time of run, the tolerance and time limit of relax, the target\n"
+     "  rate of continue.\n",
+     cmd_resume, COMPLETE_NONE, 0},
     {"record", "FILE|stop", "record successful commands to a script",
      "  Starts writing every successful command to FILE, a script that replays the\n"
      "  session. The file is written atomically at `record stop` or at exit.\n",

@@ -26,6 +26,7 @@ void session_free(vf_session *s) {
   if (s->record) record_stop(s);
   plot_close(s);
   physics_free(s);
+  progress_free(s);
   for (int i = 0; i < s->ndefines; ++i) {
     free(s->defines[i].name);
     free(s->defines[i].value);

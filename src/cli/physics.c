@@ -35,6 +35,7 @@ struct vf_physics {
   int have_last_eq;
   vf_spectrum *spectrum;
   double spectrum_rate;
+  vf_session *session; /* for the progress reports of the callbacks */
 };
 
 static vf_physics *physics(vf_session *s) {
@@ -44,6 +45,7 @@ static vf_physics *physics(vf_session *s) {
     vf_flow_init(&p->flow, 0);
     vf_flow_init(&p->flow_compare, 0);
     p->flow_compare.gauge_rate = 2.5;
+    p->session = s;
     s->physics = p;
   }
   return s->physics;
@@ -159,7 +161,7 @@ static int on_history(void *ctx, const vf_history_row *row) {
     p->history[p->n_history++] = *row;
   else
     p->history_full = 1;
-  return VF_OK;
+  return progress_history(p->session, row);
 }
 
 static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
@@ -215,9 +217,18 @@ static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, doubl
   dynamics_options(scene, &o);
   vf_dynamics_report rep;
   double t = scene->t;
-  int st = vf_dynamics_run(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t,
-                           t + duration * u * u * u, every * u * u * u, &o, on_history, p, &rep);
+  vf_task task = {.kind = strcmp(what, "step") ? VF_TASK_RUN : VF_TASK_STEP,
+                  .t0 = t,
+                  .t_end = t + duration * u * u * u,
+                  .every = every * u * u * u,
+                  .u = u};
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  int st = vf_dynamics_run(vel, vctx, &scene->shape, scene->rate, &t, task.t_end, task.every, &o,
+                           on_history, p, &rep);
   scene->t = t;
+  progress_end(s, scene, st);
   return finish_run(s, scene, st, &rep, what);
 }
 
@@ -263,10 +274,18 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_dynamics_report rep;
   double t = scene->t;
   /* velocities in units u/t_u = u / (u^3) = 1/u^2 */
-  int st =
-      vf_dynamics_relax(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t, tol / (u * u),
-                        t + tmax * u * u * u, 0.5 * u * u * u, &o, on_history, p, &rep);
+  vf_task task = {.kind = VF_TASK_RELAX,
+                  .t0 = t,
+                  .vn_tol = tol / (u * u),
+                  .t_max = t + tmax * u * u * u,
+                  .u = u};
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  int st = vf_dynamics_relax(vel, vctx, &scene->shape, scene->rate, &t, task.vn_tol, task.t_max,
+                             0.5 * u * u * u, &o, on_history, p, &rep);
   scene->t = t;
+  progress_end(s, scene, st);
   if (st == VF_ENOCONV && t >= scene->t) {
     s->scene = *scene;
     return cli_numeric(s, st, "max |v.n| = %.3g still above %.3g at the time limit (state kept)",
@@ -294,7 +313,13 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   vf_stationary_report rep;
   vf_shape sh = scene->shape;
-  int st = vf_stationary_solve(vf_flow_velocity, &p->flow, &sh, scene->rate, &o, &rep);
+  vf_task task = {.kind = VF_TASK_STATIONARY, .t0 = scene->t, .rate0 = scene->rate, .u = 1.0};
+  units(s, scene, &task.u);
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  int st = vf_stationary_solve(vel, vctx, &sh, scene->rate, &o, &rep);
+  progress_end(s, scene, st);
   char seq[512] = "";
   for (int i = 0; i < rep.newton.n_residuals; ++i) {
     size_t len = strlen(seq);
@@ -372,6 +397,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     r.have_asym =
         leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, pt->jacobian, &r.lambda_asym) == VF_OK;
   p->branch[p->n_branch++] = r;
+  progress_branch(c->s, pt->shape, r.rate, r.L, r.R, r.e, r.sigma0);
   if (pt->is_fold) {
     p->fold_rate = r.rate;
     p->fold_L = r.L;
@@ -428,9 +454,20 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   continue_ctx c = {s, p, asym, u};
   double rate = scene->rate;
   vf_continuation_report rep;
-  int st = vf_stationary_continue(vf_flow_velocity, &p->flow, &scene->shape, &rate, &o,
-                                  on_branch_point, &c, &rep);
+  vf_task task = {.kind = VF_TASK_CONTINUE,
+                  .t0 = scene->t,
+                  .rate0 = rate,
+                  .rate_end = o.continuation.lambda_end,
+                  .ds = ds,
+                  .folds = folds,
+                  .asym = asym,
+                  .u = u};
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.stationary.jacobian);
+  int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
   scene->rate = rate;
+  progress_end(s, scene, st);
   char b1[32];
   if (st) {
     s->scene = *scene;
@@ -708,4 +745,24 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
               fmt_num(pre * u * u * u, b1), beta, err);
   }
   return CMD_OK;
+}
+
+/* ---- the history for autosave and load ---- */
+
+int physics_history(vf_session *s, const vf_history_row **rows) {
+  vf_physics *p = s->physics;
+  *rows = p ? p->history : NULL;
+  return p && p->history ? p->n_history : 0;
+}
+
+int physics_set_history(vf_session *s, const vf_history_row *rows, int n) {
+  vf_physics *p = physics(s);
+  if (!p) return VF_ENOMEM;
+  if (n > HISTORY_MAX) n = HISTORY_MAX;
+  if (!p->history && n > 0) p->history = malloc(HISTORY_MAX * sizeof *p->history);
+  if (!p->history && n > 0) return VF_ENOMEM;
+  if (n > 0) memcpy(p->history, rows, (size_t)n * sizeof *rows);
+  p->n_history = n;
+  p->history_full = 0;
+  return VF_OK;
 }

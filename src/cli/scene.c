@@ -11,6 +11,8 @@ void scene_init(vf_scene *scene) {
   scene->tol = 1e-8;
   scene->units = UNITS_A;
   snprintf(scene->terminal, sizeof scene->terminal, "dumb");
+  scene->autosave = 300.0;
+  snprintf(scene->autosave_file, sizeof scene->autosave_file, "vesiflow-autosave.vf");
 }
 
 const char *fmt_num(double x, char buf[32]) {
@@ -77,11 +79,13 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
 }
 
 const char *const vf_show_names[] = {
-    "v",      "area",     "volume",  "e",      "L",   "R",     "Rmax",   "sigma0",    "vn",
-    "t",      "rate",     "N",       "asym",   "tol", "units", "branch", "symmetric", "terminal",
-    "method", "symmetry", "grading", "rate_c", "L_c", "R_c",   NULL};
-const char *const vf_set_names[] = {"rate",     "tol",     "units",    "method",
-                                    "symmetry", "grading", "terminal", NULL};
+    "v",        "area",          "volume",  "e",      "L",         "R",
+    "Rmax",     "sigma0",        "vn",      "t",      "rate",      "N",
+    "asym",     "tol",           "units",   "branch", "symmetric", "terminal",
+    "method",   "symmetry",      "grading", "rate_c", "L_c",       "R_c",
+    "autosave", "autosave_file", NULL};
+const char *const vf_set_names[] = {"rate",    "tol",      "units",    "method",        "symmetry",
+                                    "grading", "terminal", "autosave", "autosave_file", NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v", "area", "volume",    "e",  "L",      "R", "Rmax",

@@ -1,0 +1,268 @@
+/* vesiflow workbench: the autosave of long commands and what `load` restores from it.
+ *
+ * An autosave is a state file (vesiflow(1), FILES) with the parameters of `save`,
+ * the settings that change the integration (method, symmetry, grading), the command
+ * to resume (resume = run|step|relax|continue and its target, internal units), and
+ * the history of run and relax as a table "history", and the reference shape (which
+ * fixes the units and the drift) as a table "reference" of j P_j Z_j (format
+ * version 2).  It is
+ * written atomically, so an interrupted write leaves the previous autosave. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+static const char *const history_columns[] = {
+    "t",  "L",  "R", "Rmax",   "e", "sigma0", "area_drift", "volume_drift",
+    "vn", "dt", "N", "method", NULL};
+#define HISTORY_COLUMNS 12
+
+static int set_num(vf_state *st, const char *key, double x) {
+  char num[64];
+  snprintf(num, sizeof num, "%.17g", isfinite(x) ? x : 0.0);
+  return vf_state_set(st, key, num);
+}
+
+int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, char *err,
+                   size_t esz) {
+  vf_state *st = malloc(sizeof *st);
+  if (!st) {
+    snprintf(err, esz, "out of memory");
+    return CMD_ERROR;
+  }
+  int r = vf_state_init(st, &scene->shape);
+  r = r ? r : vf_state_set(st, "branch", scene->branch);
+  r = r ? r : set_num(st, "rate", scene->rate);
+  r = r ? r : set_num(st, "t", scene->t);
+  r = r ? r : set_num(st, "tol", scene->tol);
+  r = r ? r : vf_state_set(st, "units", scene->units == UNITS_R0 ? "R0" : "a");
+  r = r ? r : set_num(st, "R0", scene->r0);
+  r = r ? r : vf_state_set(st, "method", vf_method_name((vf_method)scene->method));
+  r = r ? r : vf_state_set(st, "symmetry", scene->symmetry_off ? "off" : "on");
+  r = r ? r : set_num(st, "grading", scene->gauge_grading);
+  r = r ? r : set_num(st, "reference.symmetric", scene->reference.symmetric ? 1 : 0);
+  if (!r && task) {
+    switch (task->kind) {
+    case VF_TASK_STEP:
+    case VF_TASK_RUN:
+      r = vf_state_set(st, "resume", task->kind == VF_TASK_RUN ? "run" : "step");
+      r = r ? r : set_num(st, "resume.t_end", task->t_end);
+      r = r ? r : set_num(st, "resume.every", task->every);
+      break;
+    case VF_TASK_RELAX:
+      r = vf_state_set(st, "resume", "relax");
+      r = r ? r : set_num(st, "resume.vn_tol", task->vn_tol);
+      r = r ? r : set_num(st, "resume.t_max", task->t_max);
+      break;
+    case VF_TASK_CONTINUE:
+      r = vf_state_set(st, "resume", "continue");
+      r = r ? r : set_num(st, "resume.rate_end", task->rate_end);
+      r = r ? r : set_num(st, "resume.ds", task->ds);
+      r = r ? r : set_num(st, "resume.folds", task->folds);
+      r = r ? r : set_num(st, "resume.asym", task->asym);
+      break;
+    default: break;
+    }
+  }
+  if (r) {
+    snprintf(err, esz, "%s: %s", scene->autosave_file, vf_status_string(r));
+    free(st);
+    return CMD_ERROR;
+  }
+  const vf_history_row *rows;
+  const int n = physics_history(s, &rows);
+  vf_state_table tabs[2];
+  memset(tabs, 0, sizeof tabs);
+  vf_state_table *ref = &tabs[1];
+  snprintf(ref->name, sizeof ref->name, "reference");
+  ref->n_columns = 3;
+  snprintf(ref->columns[0], sizeof ref->columns[0], "j");
+  snprintf(ref->columns[1], sizeof ref->columns[1], "P");
+  snprintf(ref->columns[2], sizeof ref->columns[2], "Z");
+  double refv[3 * (VF_MAX_HARMONICS + 1)];
+  const vf_shape *rs = &scene->reference;
+  ref->n_rows =
+      rs->n_harmonics >= 1 && rs->n_harmonics <= VF_MAX_HARMONICS ? rs->n_harmonics + 1 : 0;
+  for (long j = 0; j < ref->n_rows; ++j) {
+    refv[3 * j] = (double)j;
+    refv[3 * j + 1] = j ? rs->rho[j] : 0.0;
+    refv[3 * j + 2] = rs->z[j];
+  }
+  ref->values = refv;
+  vf_state_table *h0 = &tabs[0];
+  snprintf(h0->name, sizeof h0->name, "history");
+  h0->n_columns = HISTORY_COLUMNS;
+  for (int k = 0; k < HISTORY_COLUMNS; ++k)
+    snprintf(h0->columns[k], sizeof h0->columns[k], "%s", history_columns[k]);
+  h0->values = n > 0 ? malloc((size_t)n * HISTORY_COLUMNS * sizeof(double)) : NULL;
+  if (n > 0 && !h0->values) {
+    snprintf(err, esz, "out of memory");
+    free(st);
+    return CMD_ERROR;
+  }
+  long m = 0;
+  for (int i = 0; i < n; ++i) {
+    const vf_history_row *h = &rows[i];
+    const double v[HISTORY_COLUMNS] = {
+        h->t,           h->half_length,   h->central_radius, h->max_radius,          h->e,
+        h->sigma0,      h->area_drift,    h->volume_drift,   h->max_normal_velocity, h->dt,
+        h->n_harmonics, (double)h->method};
+    int finite = 1;
+    for (int k = 0; k < HISTORY_COLUMNS; ++k) finite &= isfinite(v[k]) != 0;
+    if (!finite) continue; /* a row the file cannot hold; `table history` shows it as - */
+    memcpy(h0->values + m * HISTORY_COLUMNS, v, sizeof v);
+    ++m;
+  }
+  h0->n_rows = m;
+  r = vf_state_save_tables(scene->autosave_file, st, tabs, ref->n_rows > 0 ? 2 : 1, err, esz);
+  free(h0->values);
+  free(st);
+  return r ? CMD_ERROR : CMD_OK;
+}
+
+static int get_number(vf_session *s, const vf_state *st, const char *path, const char *key,
+                      double *x) {
+  const char *v = vf_state_get(st, key);
+  if (!v) return 0;
+  const char *why;
+  if (!parse_number(v, x, &why)) {
+    cli_error(s, "%s: %s = %.40s: %s", path, key, v, why);
+    return -1;
+  }
+  return 1;
+}
+
+int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path) {
+  const char *m = vf_state_get(st, "method");
+  const char *sym = vf_state_get(st, "symmetry");
+  double grading = scene->gauge_grading;
+  if (m) {
+    vf_method meth;
+    if (vf_method_from_name(m, &meth))
+      return cli_error(s, "%s: method = %.40s: unknown method (radau5, semi-implicit or dopri5)",
+                       path, m);
+    scene->method = (int)meth;
+  }
+  if (sym) {
+    if (strcmp(sym, "on") && strcmp(sym, "off"))
+      return cli_error(s, "%s: symmetry = %.40s: expected on or off", path, sym);
+    scene->symmetry_off = strcmp(sym, "off") == 0;
+  }
+  int g = get_number(s, st, path, "grading", &grading);
+  if (g < 0) return CMD_ERROR;
+  if (g && !(grading >= 0.0 && grading < 1.0))
+    return cli_error(s, "%s: grading must be in [0, 1)", path);
+  scene->gauge_grading = grading;
+  /* the command to resume */
+  vf_task task;
+  memset(&task, 0, sizeof task);
+  const char *what = vf_state_get(st, "resume");
+  if (what) {
+    double x[4] = {0, 0, 0, 0};
+    int ok = 1;
+    if (strcmp(what, "run") == 0 || strcmp(what, "step") == 0) {
+      task.kind = what[0] == 'r' ? VF_TASK_RUN : VF_TASK_STEP;
+      ok = get_number(s, st, path, "resume.t_end", &x[0]) == 1 &&
+           get_number(s, st, path, "resume.every", &x[1]) >= 0;
+      task.t_end = x[0];
+      task.every = x[1] > 0.0 ? x[1] : 0.0;
+    } else if (strcmp(what, "relax") == 0) {
+      task.kind = VF_TASK_RELAX;
+      ok = get_number(s, st, path, "resume.vn_tol", &x[0]) == 1 &&
+           get_number(s, st, path, "resume.t_max", &x[1]) == 1 && x[0] > 0.0;
+      task.vn_tol = x[0];
+      task.t_max = x[1];
+    } else if (strcmp(what, "continue") == 0) {
+      task.kind = VF_TASK_CONTINUE;
+      ok = get_number(s, st, path, "resume.rate_end", &x[0]) == 1 &&
+           get_number(s, st, path, "resume.ds", &x[1]) == 1 &&
+           get_number(s, st, path, "resume.folds", &x[2]) >= 0 &&
+           get_number(s, st, path, "resume.asym", &x[3]) >= 0 && x[1] > 0.0 && x[1] <= 10.0 &&
+           x[2] >= 0.0 && x[2] <= 8.0;
+      task.rate_end = x[0];
+      task.ds = x[1];
+      task.folds = (int)x[2];
+      task.asym = x[3] != 0.0;
+    } else {
+      return cli_error(s, "%s: resume = %.40s: expected run, step, relax or continue", path, what);
+    }
+    if (!ok) {
+      if (s->err_set) return CMD_ERROR;
+      return cli_error(s, "%s: incomplete resume.* parameters for '%s'", path, what);
+    }
+  }
+  /* the history table (read again with the tables) */
+  vf_state *tmp = malloc(sizeof *tmp);
+  if (!tmp) return cli_error(s, "out of memory");
+  vf_state_table tabs[2];
+  int nt = 0;
+  char err[VF_STATE_ERROR_MAX];
+  int r = vf_state_load_tables(path, tmp, tabs, 2, &nt, err, sizeof err);
+  free(tmp);
+  if (r) return cli_error(s, "%s", err);
+  vf_history_row *rows = NULL;
+  int n = 0;
+  vf_state_table *hist = NULL, *reft = NULL;
+  for (int i = 0; i < nt; ++i) {
+    if (strcmp(tabs[i].name, "history") == 0) hist = &tabs[i];
+    if (strcmp(tabs[i].name, "reference") == 0) reft = &tabs[i];
+  }
+  if (reft) {
+    double rsym = 0.0;
+    const long m = reft->n_rows;
+    if (reft->n_columns != 3 || m < 2 || m > VF_MAX_HARMONICS + 1 ||
+        get_number(s, st, path, "reference.symmetric", &rsym) < 0) {
+      vf_state_tables_free(tabs, nt);
+      return s->err_set ? CMD_ERROR : cli_error(s, "%s: bad table reference", path);
+    }
+    vf_shape ref;
+    vf_shape_init(&ref, (int)m - 1, rsym != 0.0);
+    for (long j = 0; j < m; ++j) {
+      ref.rho[j] = j ? reft->values[3 * j + 1] : 0.0;
+      ref.z[j] = reft->values[3 * j + 2];
+    }
+    vf_observables o;
+    if (vf_observables_compute(&ref, 0, &o) != VF_OK || !(o.volume > 0.0)) {
+      vf_state_tables_free(tabs, nt);
+      return cli_error(s, "%s: the reference shape is invalid", path);
+    }
+    scene->reference = ref;
+  }
+  if (hist && hist->n_rows > 0) {
+    int col[HISTORY_COLUMNS];
+    for (int k = 0; k < HISTORY_COLUMNS; ++k) {
+      col[k] = -1;
+      for (int c = 0; c < hist->n_columns; ++c)
+        if (strcmp(hist->columns[c], history_columns[k]) == 0) col[k] = c;
+    }
+    if (col[0] < 0) {
+      vf_state_tables_free(tabs, nt);
+      return cli_error(s, "%s: table history has no column t", path);
+    }
+    rows = calloc((size_t)hist->n_rows, sizeof *rows);
+    if (!rows) {
+      vf_state_tables_free(tabs, nt);
+      return cli_error(s, "out of memory");
+    }
+    for (long i = 0; i < hist->n_rows; ++i) {
+      double v[HISTORY_COLUMNS];
+      for (int k = 0; k < HISTORY_COLUMNS; ++k)
+        v[k] = col[k] >= 0 ? hist->values[i * hist->n_columns + col[k]] : NAN;
+      vf_history_row *h = &rows[n++];
+      h->t = v[0], h->half_length = v[1], h->central_radius = v[2], h->max_radius = v[3];
+      h->e = v[4], h->sigma0 = v[5], h->area_drift = v[6], h->volume_drift = v[7];
+      h->max_normal_velocity = v[8], h->dt = v[9];
+      h->n_harmonics = isfinite(v[10]) && fabs(v[10]) < 1e6 ? (int)v[10] : 0;
+      h->method = isfinite(v[11]) && v[11] >= 0.0 && v[11] <= 2.0 ? (vf_method)(int)v[11]
+                                                                  : (vf_method)scene->method;
+    }
+  }
+  vf_state_tables_free(tabs, nt);
+  /* commit: nothing below fails on input */
+  r = physics_set_history(s, rows, n);
+  free(rows);
+  if (r) return cli_error(s, "out of memory");
+  progress_set_resume(s, task.kind != VF_TASK_NONE ? &task : NULL);
+  return CMD_OK;
+}
