@@ -10,12 +10,12 @@
  *   i  interrupt: sets vf_interrupted, the same path as Ctrl-C (last good state kept)
  *   q  leave the view; the command goes on with line-mode progress on stderr
  *
- * Ctrl-C stays a signal (cbreak mode, not raw).  Resizes arrive as KEY_RESIZE (the
- * SIGWINCH handler is ncurses' own while the screen is up).  What the command prints
- * on the session's output meanwhile is captured, shown in the message panel and
- * written to the real output when the screen is left.  The meridian is drawn in
- * Unicode braille cells (2 x 4 dots per cell) when the locale is UTF-8, else in
- * ASCII half cells. */
+ * Ctrl-C stays a signal (cbreak mode, not raw).  While the screen is up the dashboard
+ * alone handles SIGWINCH: its handler sets a flag, and the next poll reads the new
+ * size, resizes the screen and redraws (the previous handler is restored after).  What the command
+ * prints on the session's output meanwhile is captured, shown in the message panel and written to
+ * the real output when the screen is left.  The meridian is drawn in Unicode braille cells (2 x 4
+ * dots per cell) when the locale is UTF-8, else in ASCII half cells. */
 #include "config.h"
 
 #ifdef HAVE_CURSES
@@ -23,8 +23,11 @@
 #include <langinfo.h>
 #include <locale.h>
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
 
 #include "dashboard.h"
 
@@ -57,6 +60,22 @@ typedef struct dash {
 } dash;
 
 static dash D;
+static volatile sig_atomic_t winch_seen;
+static struct sigaction old_winch;
+
+static void on_winch(int sig) {
+  (void)sig;
+  winch_seen = 1;
+}
+
+static void check_resize(void) {
+  if (!winch_seen || !D.up) return;
+  winch_seen = 0;
+  struct winsize ws;
+  if (ioctl(STDOUT_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_row > 0 && ws.ws_col > 0)
+    resizeterm(ws.ws_row, ws.ws_col);
+  clearok(stdscr, TRUE);
+}
 
 static void push_message(const char *msg) {
   if (D.nmsg == NMSG) {
@@ -328,6 +347,7 @@ static void leave_screen(vf_session *s) {
     delscreen(D.screen);
     D.screen = NULL;
     D.up = 0;
+    sigaction(SIGWINCH, &old_winch, NULL);
   }
   if (D.mem) {
     fclose(D.mem);
@@ -376,13 +396,17 @@ static void handle_key(vf_session *s, int ch) {
     progress_set_hook(s, &vf_line_progress);
     if (vf_line_progress.begin) vf_line_progress.begin(vf_line_progress.ctx, s, &D.task);
     break;
-  case KEY_RESIZE: clearok(stdscr, TRUE); break;
+  case KEY_RESIZE: clearok(stdscr, TRUE); break; /* if ncurses saw it first */
   default: break;
   }
 }
 
 static void poll_keys(vf_session *s) {
   int ch;
+  if (winch_seen && D.up) {
+    check_resize();
+    draw();
+  }
   while (D.up && (ch = getch()) != ERR) {
     handle_key(s, ch);
     if (D.up) draw();
@@ -390,6 +414,7 @@ static void poll_keys(vf_session *s) {
   if (D.up && D.paused) {
     timeout(100);
     while (D.up && D.paused && !vf_interrupted) {
+      check_resize();
       draw();
       ch = getch();
       if (ch != ERR) handle_key(s, ch);
@@ -424,6 +449,12 @@ static void dash_begin(void *ctx, vf_session *s, const vf_task *task) {
   }
   D.up = 1;
   set_term(D.screen);
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_winch;
+  sigemptyset(&sa.sa_mask);
+  winch_seen = 0;
+  sigaction(SIGWINCH, &sa, &old_winch);
   cbreak();
   noecho();
   nonl();

@@ -190,6 +190,8 @@ void progress_end(vf_session *s, vf_scene *scene, int status) {
   vf_progress *p = s->progress;
   if (!p || !p->active) return;
   p->active = 0;
+  /* the display first: the dashboard leaves the screen before anything is printed */
+  if (p->hook && p->hook->end) p->hook->end(p->hook->ctx, s, &p->task, status);
   const int resumable = p->task.kind == VF_TASK_RUN || p->task.kind == VF_TASK_STEP ||
                         p->task.kind == VF_TASK_RELAX || p->task.kind == VF_TASK_CONTINUE;
   if (status == VF_ECANCELLED && resumable) {
@@ -209,7 +211,6 @@ void progress_end(vf_session *s, vf_scene *scene, int status) {
   } else if (status == VF_OK && resumable) {
     p->have_resume = 0;
   }
-  if (p->hook && p->hook->end) p->hook->end(p->hook->ctx, s, &p->task, status);
 }
 
 void progress_message(vf_session *s, const char *fmt, ...) {
