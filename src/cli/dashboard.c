@@ -325,8 +325,6 @@ static void draw(void) {
     printw(" %3.0f%%  ETA %s", 100.0 * f, eta);
   else
     printw(" ETA -");
-  snprintf(line, sizeof line, " %.0fs", elapsed());
-  (void)b;
   /* messages */
   for (int i = 0; i < nmsg; ++i) {
     int k = D.nmsg - nmsg + i;

@@ -306,10 +306,10 @@ static int run_command(vf_session *s, char *text) {
   }
   *work = s->scene;
   s->current_line = record_text;
-  static const char *const heavy[] = {"equilibrium", "step", "run",    "relax",    "stationary",
-                                      "continue",    "fold", "fit",    "spectrum", "table",
-                                      "save",        "load", "source", "cd",       "record",
-                                      "plot",        "quit", "exit",   NULL};
+  static const char *const heavy[] = {
+      "equilibrium", "step",     "run",   "relax", "stationary", "continue", "fold",
+      "fit",         "spectrum", "table", "save",  "load",       "source",   "cd",
+      "record",      "plot",     "quit",  "exit",  "watch",      "resume",   NULL};
   int skip = 0;
   for (int i = 0; s->fuzz_safe && heavy[i]; ++i) skip |= strcmp(c->name, heavy[i]) == 0;
   status = skip ? CMD_OK : c->handler(s, work, a);
