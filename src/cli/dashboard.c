@@ -425,8 +425,15 @@ static void poll_keys(vf_session *s) {
   }
 }
 
+/* The terminal is restored even if the program exits with the screen up. */
+static void restore_at_exit(void) {
+  if (D.up) endwin();
+}
+
 static void dash_begin(void *ctx, vf_session *s, const vf_task *task) {
   (void)ctx;
+  static int registered;
+  if (!registered) registered = atexit(restore_at_exit) == 0;
   if (D.up) return;
   memset(&D, 0, sizeof D);
   D.task = *task;
