@@ -38,6 +38,13 @@ awk -F'\t' 'NR > 2 && $5 > prev + 1e-12 { bad = 1 } NR > 1 { prev = $5 } END { e
 ok $? "energy decreases along the relaxation"
 head -1 h.tsv | grep -q "^t	L	R	Rmax	e	sigma0	area_drift	volume_drift	vn	N	dt	method$"
 ok $? "history header"
+# N follows the coefficient tail during a run in flow (16 -> more), and an end time
+# that is a multiple of every= gives no extra row.
+vf -e 'spheroid v=0.9 N=16; set rate 1; run 0.06 every=0.02; table history hn.tsv' > runn.out 2>&1
+ok $? "run in flow with resolution changes"
+is "$(awk 'NR > 1' hn.tsv | wc -l | tr -d ' ')" "3" "three outputs, no duplicate end row"
+awk -F'\t' 'NR > 1 { if ($10 > 16) up = 1; if ($7 > 1e-7 || $8 > 1e-7) bad = 1 } END { exit !(up && !bad) }' hn.tsv
+ok $? "N raised from 16 and the drift stays below 1e-7"
 vf -e 'equilibrium v=0.9; table profile p.tsv'
 awk -F'\t' 'NR > 1 { n++ } END { exit !(n >= 48) }' p.tsv; ok $? "profile table has a row per node"
 

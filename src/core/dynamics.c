@@ -415,6 +415,9 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       if (every > 0.0) {
         const double k = floor(tt / every + 1e-9) + 1.0;
         target = fmin(t_end, k * every);
+        /* an end that differs from a multiple of `every` by round-off (t_end from a
+         * unit conversion) belongs to that output, not to an extra one */
+        if (t_end - target <= 1e-9 * every) target = t_end;
       }
       st = vf_stepper_integrate(&sys, &opt.stepper, &tt, target, y, &stats);
       steps += stats.steps, rejected += stats.rejected;
@@ -426,10 +429,13 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       vf_dynamics_unpack(y, &current);
       const int nn = adapted_harmonics(&current, &opt);
       if (nn != current.n_harmonics && tt < t_end) {
-        vf_shape_resample(&current, nn);
-        rep.resolution_changes++;
-        resized = 1;
-        break;
+        vf_shape resampled = current;
+        if (vf_shape_resample(&resampled, nn) == VF_OK) {
+          current = resampled; /* y keeps the old layout until the context is rebuilt */
+          rep.resolution_changes++;
+          resized = 1;
+          break;
+        }
       }
     }
     if (st) {
@@ -437,8 +443,10 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
       tt = c.t_last_good;
     }
-    vf_dynamics_unpack(y, &current);
-    if (!resized || st) break;
+    if (!resized || st) {
+      vf_dynamics_unpack(y, &current);
+      break;
+    }
     measure_drift(&c, y);
     ctx_free(&c);
     have_ctx = 0;
