@@ -20,6 +20,7 @@ libvesiflow_la_SOURCES = \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
 	src/core/kernel.c \
+	src/core/meridian.c \
 	src/core/quadrature.c \
 	src/core/tension.c \
 	src/core/velocity.c \
@@ -43,6 +44,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/equilibrium.h \
 	include/vesiflow/elliptic.h \
 	include/vesiflow/kernel.h \
+	include/vesiflow/meridian.h \
 	include/vesiflow/quadrature.h \
 	include/vesiflow/tension.h \
 	include/vesiflow/velocity.h \
@@ -91,6 +93,7 @@ check_PROGRAMS = \
 	tests/test_equilibrium \
 	tests/test_elliptic \
 	tests/test_kernel \
+	tests/test_meridian \
 	tests/test_stokes \
 	tests/test_velocity \
 	tests/test_cylinder \
@@ -112,7 +115,7 @@ SH_TESTS = \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
-	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
+	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
 	tests/test_flow tests/test_spectrum tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
@@ -131,6 +134,7 @@ tests_test_state_LDADD = libvesiflow.la
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la
+tests_test_meridian_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 

@@ -11,7 +11,9 @@
  * Area and volume are invariants of the exact dynamics; the run measures their
  * relative drift against the reference values at every accepted step and stops
  * with VF_EDRIFT when it exceeds drift_tol (1e-7 by default, the paper's
- * criterion), keeping the last good state. */
+ * criterion), keeping the last good state.  Every accepted step is also checked
+ * for pinching, self-intersection and node crowding (meridian.h): VF_EBADSHAPE,
+ * with the fault in words in the report. */
 #ifndef VESIFLOW_DYNAMICS_H
 #define VESIFLOW_DYNAMICS_H
 
@@ -118,6 +120,7 @@ typedef struct vf_dynamics_report {
   double max_normal_velocity;      /* at the end */
   int outputs;
   int resolution_changes; /* times N was raised or lowered */
+  char fault[128];        /* VF_EBADSHAPE: what is wrong with the meridian, in words */
 } vf_dynamics_report;
 
 /* Advance `shape` from *t to t_end at strain rate `rate`, calling `history` at

@@ -171,6 +171,7 @@ void session_free(vf_session *s);
 int cli_error(vf_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int cli_numeric(vf_session *s, int status, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+int cli_numeric_text(vf_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Print a diagnostic with the current location ("FILE:LINE: " in scripts). */
 void cli_diag(vf_session *s, const char *kind, const char *msg);
 

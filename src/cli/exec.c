@@ -59,6 +59,18 @@ int cli_numeric(vf_session *s, int status, const char *fmt, ...) {
   return CMD_NUMERIC;
 }
 
+/* A numerical failure described in full by the caller (no status string appended). */
+int cli_numeric_text(vf_session *s, const char *fmt, ...) {
+  if (!s->err_set) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s->err, sizeof s->err, fmt, ap);
+    va_end(ap);
+    s->err_set = 1;
+  }
+  return CMD_NUMERIC;
+}
+
 /* Print `msg` with control bytes escaped, so garbage input cannot corrupt the terminal. */
 static void put_clean(FILE *f, const char *msg) {
   for (const unsigned char *p = (const unsigned char *)msg; *p; ++p) {

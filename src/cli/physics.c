@@ -212,6 +212,9 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   }
   /* keep the last good state: commit it to the session, then report the failure */
   s->scene = *scene;
+  if (st == VF_EBADSHAPE && rep->fault[0])
+    return cli_numeric_text(s, "stopped at t=%s (last good state kept): %s",
+                            fmt_num(scene->t / (u * u * u), b1), rep->fault);
   return cli_numeric(s, st, "stopped at t=%s (last good state kept)",
                      fmt_num(scene->t / (u * u * u), b1));
 }

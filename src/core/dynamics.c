@@ -2,12 +2,14 @@
 #include "vesiflow/dynamics.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
+#include "vesiflow/meridian.h"
 #include "vesiflow/status.h"
 
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -70,6 +72,7 @@ typedef struct run_ctx {
   vf_jacobian_fn jacobian;
   double area_drift, volume_drift;
   vf_flow_info info;
+  vf_meridian_check meridian; /* of the last rejected state */
 } run_ctx;
 
 int vf_dynamics_rate(vf_velocity_fn velocity, void *vctx, const double *y, double rate,
@@ -282,6 +285,8 @@ static int run_observer(void *p, double t, const double *y, double h) {
   int st = measure_drift(c, y);
   if (st) return st;
   if (c->area_drift > c->drift_tol || c->volume_drift > c->drift_tol) return VF_EDRIFT;
+  st = vf_meridian_check_geometry(&c->geometry, &c->grid, NULL, &c->meridian);
+  if (st) return st;
   memcpy(c->last_good, y, (size_t)c->n * sizeof *y);
   c->t_last_good = t;
   return VF_OK;
@@ -442,6 +447,13 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       /* keep the last state that passed every check */
       memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
       tt = c.t_last_good;
+      if (st == VF_EBADSHAPE) {
+        if (c.meridian.fault != VF_MERIDIAN_OK)
+          vf_meridian_describe(&c.meridian, rep.fault, sizeof rep.fault);
+        else
+          snprintf(rep.fault, sizeof rep.fault,
+                   "the meridian reached the axis or stopped being a regular curve");
+      }
     }
     if (!resized || st) {
       vf_dynamics_unpack(y, &current);
@@ -509,6 +521,7 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     rep.area_drift = r.area_drift;
     rep.volume_drift = r.volume_drift;
     rep.outputs += r.outputs;
+    memcpy(rep.fault, r.fault, sizeof rep.fault);
     if (st) break;
   }
   if (report) *report = rep;

@@ -397,6 +397,15 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       if (h < o->h_min) status = VF_ENOCONV;
       continue;
     }
+    if ((s == VF_EBADSHAPE || s == VF_ENONFINITE) && o->h_fixed <= 0.0) {
+      /* a stage left the domain of the right-hand side (an invalid shape, a
+       * non-finite velocity): the step was too long; if it collapses, say why */
+      h *= 0.25;
+      rejected = 1;
+      st->rejected++;
+      if (h < o->h_min) status = s;
+      continue;
+    }
     if (s) {
       status = s;
       break;
