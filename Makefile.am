@@ -141,9 +141,10 @@ tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
-EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes
+EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes tests/bench_quadrature
 tests_bench_geometry_LDADD = libvesiflow.la
 tests_bench_stokes_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+tests_bench_quadrature_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 bench: tests/bench_stokes$(EXEEXT)
 	./tests/bench_stokes$(EXEEXT)
 .PHONY: bench
