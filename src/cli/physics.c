@@ -21,6 +21,10 @@ typedef struct branch_row {
   int have_sym, have_asym, is_fold;
 } branch_row;
 
+/* branch points kept for the second-resolution fold: enough to step back to
+ * 1 - rate/rate_c >= 0.05 on a branch that approaches the fold with small steps */
+#define BRANCH_RECENT 48
+
 struct vf_physics {
   vf_flow flow, flow_compare; /* the velocity provider; a second gauge for spectra */
   vf_history_row *history;
@@ -31,9 +35,9 @@ struct vf_physics {
   int have_fold;
   /* for the fold's error estimate: the branch point before the fold and the
    * continuation settings, and the fold found again at a second resolution */
-  vf_shape last_point, before_fold;
-  double last_point_rate, before_fold_rate, fold_ds, fold_area, fold_volume;
-  int have_last_point;
+  vf_shape recent[BRANCH_RECENT], before_fold; /* the last branch points, a ring */
+  double recent_rate[BRANCH_RECENT], before_fold_rate, fold_ds, fold_area, fold_volume;
+  int n_recent;
   double fold2_rate, fold2_L, fold2_R;
   int fold2_harmonics, have_fold2;
   vf_equilibrium *equilibria;
@@ -87,7 +91,7 @@ void physics_new_shape(vf_session *s) {
   if (!p) return;
   p->n_history = p->history_full = 0;
   p->n_branch = 0;
-  p->have_fold = p->have_fold2 = p->have_last_point = 0;
+  p->have_fold = p->have_fold2 = p->n_recent = 0;
 }
 
 static int units(vf_session *s, const vf_scene *scene, double *u) {
@@ -417,12 +421,27 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_R = r.R;
     p->have_fold = 1;
     p->have_fold2 = 0;
-    p->before_fold = p->last_point;
-    p->before_fold_rate = p->last_point_rate;
+    /* the newest point with 1 - rate/rate_c >= 0.05 (or the oldest kept): far enough
+     * back that the fold is still ahead at the second resolution and Newton there
+     * (from the resampled shape) is well inside its basin */
+    const int kept = p->n_recent < BRANCH_RECENT ? p->n_recent : BRANCH_RECENT;
+    int pick = -1;
+    for (int k = 0; k < kept; ++k) {
+      const int i = (p->n_recent - 1 - k) % BRANCH_RECENT;
+      pick = i;
+      if (1.0 - p->recent_rate[i] / r.rate >= 0.05) break;
+    }
+    if (pick >= 0) {
+      p->before_fold = p->recent[pick];
+      p->before_fold_rate = p->recent_rate[pick];
+    } else {
+      p->before_fold = *pt->shape;
+      p->before_fold_rate = pt->rate;
+    }
   } else {
-    p->last_point = *pt->shape;
-    p->last_point_rate = pt->rate;
-    p->have_last_point = 1;
+    p->recent[p->n_recent % BRANCH_RECENT] = *pt->shape;
+    p->recent_rate[p->n_recent % BRANCH_RECENT] = pt->rate;
+    p->n_recent++;
   }
   char b1[32], b2[32];
   const double u = c->u;
@@ -471,7 +490,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     o.stationary.volume = ref.volume;
   }
   p->n_branch = 0;
-  p->have_fold = p->have_fold2 = p->have_last_point = 0;
+  p->have_fold = p->have_fold2 = p->n_recent = 0;
   p->fold_ds = ds;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;
