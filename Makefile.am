@@ -24,6 +24,7 @@ libvesiflow_la_SOURCES = \
 	src/core/tension.c \
 	src/core/velocity.c \
 	src/core/flow.c \
+	src/core/pulling.c \
 	src/core/state.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
@@ -47,6 +48,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/tension.h \
 	include/vesiflow/velocity.h \
 	include/vesiflow/flow.h \
+	include/vesiflow/pulling.h \
 	include/vesiflow/state.h
 
 pkgconfigdir = $(libdir)/pkgconfig
@@ -90,6 +92,7 @@ check_PROGRAMS = \
 	tests/test_cylinder \
 	tests/test_jacobian \
 	tests/test_flow \
+	tests/test_pulling \
 	tests/test_state
 SH_LOG_COMPILER = $(SHELL)
 SH_TESTS = \
@@ -106,7 +109,7 @@ SH_TESTS = \
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
-	tests/test_flow tests/test_state $(SH_TESTS)
+	tests/test_flow tests/test_pulling tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
@@ -118,6 +121,7 @@ tests_bench_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_table_equilibria_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_jacobian_LDADD = libvesiflow.la
 tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_pulling_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la

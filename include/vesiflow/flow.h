@@ -21,6 +21,9 @@ typedef struct vf_flow {
   int nodes_rule;       /* fixed node count (0: the rule above) */
   double gauge_rate;    /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
   double gauge_grading; /* node grading towards the poles in [0, 1), default 0 */
+  double pull_force;    /* pulling force density at |z| = pull_scale (velocity.h), default 0 */
+  int pull_power;       /* its profile (z / pull_scale)^pull_power n, default 8 */
+  double pull_scale;    /* default 1 */
   int threads;          /* columns of vf_flow_jacobian in parallel (0: OpenMP's maximum) */
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */

@@ -49,6 +49,27 @@ typedef struct vf_velocity_workspace {
    * ends).  gauge_rate = 0 freezes the distribution instead.  Defaults: 1, 0. */
   double gauge_rate;
   double gauge_grading;
+  /* Pulling force (length-constrained states, pulling.h): an external force
+   * density per unit membrane area
+   *   f_pull = pull_force (z / pull_scale)^pull_power n       (kappa / a^3 for pull_force)
+   * with p = pull_power even (2..64), z measured from z = 0 (the centre of an
+   * up-down symmetric shape, whose net force then vanishes: int f_pull dS =
+   * pull_force int_V d/dz (z/l)^p dV e_z = 0) and n the outward normal, added to the
+   * bending force before the single layer and the tension solve, so that the
+   * membrane stays inextensible under it.  It is outward at both ends and
+   * concentrated on the outer 1/p or so of the length on each side (relative
+   * weight 0.17 at |z| = 0.8 L, 4e-3 at |z| = L/2 for p = 8), so near the poles
+   * it is nearly axial; pull_force > 0 extends.  A normal force density that
+   * is the variational derivative of a shape functional is the only kind whose
+   * work is an exact differential (a tangential or axial density at fixed
+   * parameter tau works also on the reparametrisation): here
+   *   int f_pull . dR dS = pull_force dLambda,  Lambda = int_V (z / pull_scale)^p dV,
+   * so the pulling work along a path of constrained states is exact.
+   * Defaults: pull_force 0 (the evaluation is then unchanged), pull_power 8,
+   * pull_scale 1. */
+  double pull_force;
+  int pull_power;
+  double pull_scale;
   vf_grid grid;
   vf_quadrature quad;
   double *d_even; /* n x n: node values of an even field -> d/dtau at nodes */

@@ -9,6 +9,7 @@
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/kernel.h"
+#include "vesiflow/pulling.h"
 #include "vesiflow/quadrature.h"
 #include "vesiflow/shape.h"
 #include "vesiflow/spectrum.h"

@@ -14,6 +14,9 @@ void vf_flow_init(vf_flow *flow, int n_nodes) {
   flow->nodes_rule = n_nodes > 0 ? n_nodes : 0;
   flow->gauge_rate = 1.0;
   flow->gauge_grading = 0.0;
+  flow->pull_force = 0.0;
+  flow->pull_power = 8;
+  flow->pull_scale = 1.0;
 }
 
 static void release_workspace(vf_flow *flow) {
@@ -60,6 +63,9 @@ int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *ra
   }
   flow->workspace.gauge_rate = flow->gauge_rate;
   flow->workspace.gauge_grading = flow->gauge_grading;
+  flow->workspace.pull_force = flow->pull_force;
+  flow->workspace.pull_power = flow->pull_power;
+  flow->workspace.pull_scale = flow->pull_scale;
   int st = vf_velocity_evaluate(&flow->workspace, shape, rate, &flow->result);
   if (st) return st;
   if (!isfinite(flow->result.max_vn) || !isfinite(flow->result.sigma0)) return VF_ENONFINITE;
@@ -97,6 +103,9 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
     helper->nodes_rule = flow->nodes_rule;
     helper->gauge_rate = flow->gauge_rate;
     helper->gauge_grading = flow->gauge_grading;
+    helper->pull_force = flow->pull_force;
+    helper->pull_power = flow->pull_power;
+    helper->pull_scale = flow->pull_scale;
     helper->threads = 1;
     contexts[k + 1] = helper;
   }

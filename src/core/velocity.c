@@ -26,6 +26,9 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   ws->n_sigma = n_sigma ? n_sigma : n - 1;
   ws->gauge_rate = 1.0;
   ws->gauge_grading = 0.0;
+  ws->pull_force = 0.0;
+  ws->pull_power = 8;
+  ws->pull_scale = 1.0;
   const size_t K = (size_t)ws->n_sigma + 1, nn = (size_t)n * n;
   int st = vf_grid_create(&ws->grid, n);
   if (!st) st = vf_quadrature_create(&ws->quad, &ws->grid);
@@ -129,6 +132,21 @@ static double midplane_tau(const vf_shape *shape) {
   return 0.5 * (a + b);
 }
 
+/* fk += mu (z_i / l)^p n_i: the pulling force density of velocity.h (per unit
+ * area, kappa/a^3 with mu = pull_force). */
+static int add_pulling_force(const vf_velocity_workspace *ws, double *fk) {
+  const int n = ws->n, p = ws->pull_power;
+  const double mu = ws->pull_force, l = ws->pull_scale;
+  if (!isfinite(mu) || p < 2 || p % 2 || p > 64 || !(l > 0.0) || !isfinite(l)) return VF_EINVAL;
+  const vf_geometry *g = &ws->geo;
+  for (int i = 0; i < n; ++i) {
+    const double h = mu * pow(g->z[i] / l, p);
+    fk[i] += h * g->normal_rho[i];
+    fk[n + i] += h * g->normal_z[i];
+  }
+  return VF_OK;
+}
+
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
                          vf_velocity_result *res) {
   if (!ws || !shape || !res || !isfinite(rate)) return VF_EINVAL;
@@ -175,6 +193,10 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       Fs[(size_t)i * K + k] = sgt * g->rho_tau[i] / s2 - sg * h * g->normal_rho[i];
       Fs[(size_t)(n + i) * K + k] = sgt * g->z_tau[i] / s2 - sg * h * g->normal_z[i];
     }
+  }
+  if (ws->pull_force != 0.0) {
+    st = add_pulling_force(ws, fk);
+    if (st) return st;
   }
   cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, K, (int)n2, 1.0, ws->A, (int)n2,
               Fs, K, 0.0, Vs, K);

@@ -1,0 +1,152 @@
+/* vesiflow: length-constrained stationary states, force-extension paths and
+ * energy barriers (paper section 2.2, eq. effective_energy).
+ *
+ * The pulling force is the normal density f = mu (z/l)^p n of velocity.h
+ * (p = flow->pull_power even, l = flow->pull_scale, concentrated near the two
+ * ends, outward), conjugate to the shape functional
+ *   Lambda(y) = int_V (z/l)^p dV :     int f . dR dS = mu dLambda   exactly.
+ * The length coordinate held fixed is the p-th volume moment of |z|,
+ *   L_p = l (Lambda / V0)^(1/p)      (a length; L_p -> the half-length as p grows),
+ * a smooth function of the shape (the pole position itself is not the
+ * conjugate of any smooth force density; an axial density attached to the
+ * parameter tau does work on the reparametrisation as well, so its work is
+ * not an exact differential).  Unknowns x = (packed y, mu_A, mu_V, mu/mu_s),
+ *   G = [ F(y; mu) + mu_A grad A + mu_V grad V ;
+ *         (A - A0)/A0 ; (V - V0)/V0 ; L_p(y) - L_target ],
+ * F(y; mu) the packed coefficient rate of the provider vf_flow_velocity;
+ * dG/dy from vf_flow_jacobian, dG/dmu by one difference quotient, exact up to
+ * round-off because the velocity is affine in the force density.  mu_s scales
+ * the force unknown to the branch (from the tangent at the start).  Up-down
+ * symmetric subspace only.
+ *
+ * Reported per point: the pole half-length L = (Z(0) - Z(1))/2 = 2 sum_{j odd}
+ * Z_j; the force conjugate to it along the path, F = (1/2) dF_eff/dL (so that
+ * F_eff = 2 int F dL: two end forces F, each end moving by dL), and the applied
+ * axial force on each half, mu int_{z>0} (z/l)^p n_z dS = mu int_{z>0}
+ * p z^(p-1)/l^p dV (divergence theorem; (z/l)^p = 0 at z = 0).  The two
+ * differ because the tips do not move rigidly (at v = 0.9 the pole moves
+ * about twice as far as the force-weighted surface); both vanish exactly at
+ * the stationary states.
+ *
+ * The reversible work from the first point of the path,
+ *   F_eff = int mu dLambda              (kappa units; both ends together),
+ * is the paper's F_kappa + F_eta with the whole vesicle's energy; at rate 0 it
+ * is E - E_start exactly (the constrained states are then equilibria of
+ * E - mu Lambda at fixed A, V), a check of the whole chain.  The
+ * quadrature is the cubic Hermite rule in Lambda with dmu/dLambda from the
+ * branch tangent,
+ *   int_a^b mu dLambda = h (mu_a + mu_b)/2 + h^2 (mu'_a - mu'_b)/12 + O(h^5),
+ * and its error is estimated by halving (the rule on every other point,
+ * difference / 15). */
+#ifndef VESIFLOW_PULLING_H
+#define VESIFLOW_PULLING_H
+
+#include "vesiflow/continuation.h"
+#include "vesiflow/flow.h"
+#include "vesiflow/shape.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct vf_pulling_options {
+  vf_newton_options newton;             /* tol applies to max |G| (default 1e-10) */
+  double fd_step;                       /* relative Jacobian step (default 1e-5) */
+  double area, volume;                  /* constraint values (0: those of the start shape) */
+  vf_continuation_options continuation; /* lambda = L_p; ds_max default 0.05 */
+  double length_max;                    /* stop when L_p passes this (0: 4 L_p at the start) */
+  int stop_at_zero_force; /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
+} vf_pulling_options;
+
+void vf_pulling_options_default(vf_pulling_options *options);
+
+/* The pole half-length L = (Z(0) - Z(1))/2 of a shape. */
+int vf_pulling_length(const vf_shape *shape, double *length);
+
+/* Lambda = int_V (z/l)^p dV, L_p = l (Lambda/volume)^(1/p) and the axial force
+ * per unit mu on each half, of `shape` on n_nodes (0: the flow's rule) with
+ * the profile of `flow` (p = flow->pull_power, l = flow->pull_scale); volume 0
+ * takes the shape's.  Any output may be NULL. */
+int vf_pulling_moment(const vf_flow *flow, const vf_shape *shape, double volume, double *lambda,
+                      double *weighted_length, double *axial_per_mu);
+
+typedef struct vf_pulling_report {
+  vf_newton_report newton;
+  double mu;             /* force density at the solution */
+  double force;          /* axial force on each half */
+  double multipliers[2]; /* mu_A, mu_V (vanish at a solution up to round-off) */
+} vf_pulling_report;
+
+/* Newton for the state with L_p = weighted_length at `rate` from `shape` and
+ * the density guess *mu.  On success `shape` and *mu are the solution
+ * (flow->pull_force is restored to its value on entry). */
+int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighted_length,
+                     double *mu, const vf_pulling_options *options, vf_pulling_report *report);
+
+/* One point of a force-extension path. */
+typedef struct vf_pull_point {
+  double length;          /* L, pole half-length */
+  double weighted_length; /* L_p, the continuation parameter */
+  double force;           /* F = (1/2) dF_eff/dL along the path: F_eff = 2 int F dL */
+  double force_applied;   /* the applied axial force on each half, mu int_{z>0} (z/l)^p n_z dS */
+  double mu, moment;      /* force density and Lambda */
+  double dmu;             /* dmu/dLambda from the branch tangent */
+  double work;            /* F_eff = int mu dLambda from the first point */
+  double energy;          /* E = (1/2) int H^2 dS, kappa = 1 (E = 8 pi e) */
+  double e;               /* E / (8 pi) */
+  double central_radius, max_radius;
+} vf_pull_point;
+
+typedef struct vf_pull_path {
+  int count, capacity;
+  vf_pull_point *points;
+  vf_shape last_shape;
+  double work_error; /* halving estimate of the work at the last point */
+  int reason;        /* 0: F returned to 0, 1: length_max, 2: max_points, 3: step collapse,
+                        4: lambda_end, 5: a fold in L_p */
+  vf_continuation_report continuation;
+} vf_pull_path;
+
+void vf_pull_path_init(vf_pull_path *path);
+void vf_pull_path_free(vf_pull_path *path);
+
+/* Continue from a constrained state (`shape` with the density `mu`, e.g. 0 at
+ * a stationary state) towards larger L_p (direction > 0) or smaller, recording
+ * the points in `path` and integrating the work.  flow->pull_scale is set to
+ * L_p of the start (restored on return).  On success path->reason says why it
+ * stopped. */
+int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu, int direction,
+                    const vf_pulling_options *options, vf_pull_path *path);
+
+/* The work from point 0 to Lambda = moment (between the first and the last
+ * point) by the Hermite interpolant of mu(Lambda), and the halving error
+ * estimate up to there (error may be NULL). */
+int vf_pull_path_work_at(const vf_pull_path *path, double moment, double *work, double *error);
+
+/* The root in Lambda of mu in the segment [k-1, k] (mu changes sign there). */
+int vf_pull_path_zero(const vf_pull_path *path, int k, double *moment);
+
+/* The barrier of the stationary state near `shape` at `rate` (solved first,
+ * F = 0): the path from it towards larger L_p until F returns to 0, the saddle
+ * (the unstable stationary state) refined by vf_stationary_solve from the
+ * path's point past the zero, barrier = F_eff at the saddle (kappa).  found =
+ * 0 when the path stopped without F returning to 0 (path->reason says why);
+ * then barrier is the largest F_eff met. */
+typedef struct vf_barrier_result {
+  int found;
+  double barrier, barrier_error;       /* kappa; error: Hermite halving estimate */
+  double length_stable, length_saddle; /* pole half-lengths */
+  double weighted_stable, weighted_saddle;
+  double force_max, length_force_max;
+  double e_stable, e_saddle;
+  vf_shape stable, saddle;
+} vf_barrier_result;
+
+int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
+                       const vf_pulling_options *options, vf_pull_path *path,
+                       vf_barrier_result *result);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

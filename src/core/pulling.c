@@ -1,0 +1,569 @@
+/* vesiflow: length-constrained stationary states, force-extension paths and
+ * energy barriers (see pulling.h). */
+#include "vesiflow/pulling.h"
+#include "vesiflow/dynamics.h"
+#include "vesiflow/geometry.h"
+#include "vesiflow/stationary.h"
+#include "vesiflow/status.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Private stop codes of the path callback (not vf_status values). */
+enum { STOP_ZERO = 1000, STOP_LENGTH = 1001, STOP_FOLD = 1002, STOP_PROBE = 1003 };
+
+void vf_pulling_options_default(vf_pulling_options *o) {
+  memset(o, 0, sizeof *o);
+  vf_newton_options_default(&o->newton);
+  o->newton.tol = 1e-10;
+  o->fd_step = 1e-5;
+  vf_continuation_options_default(&o->continuation);
+  o->continuation.newton = o->newton;
+  o->continuation.ds = 0.02;
+  o->continuation.ds_max = 0.05;
+  o->continuation.max_points = 400;
+  o->length_max = 0.0;
+  o->stop_at_zero_force = 1;
+}
+
+int vf_pulling_length(const vf_shape *s, double *length) {
+  if (!s || !length || s->n_harmonics < 1) return VF_EINVAL;
+  /* Z(0) - Z(1) = 2 sum_j Z_j (1 - (-1)^j) = 4 sum_{j odd} Z_j (shape.h series) */
+  double L = 0.0;
+  for (int j = 1; j <= s->n_harmonics; j += 2) L += 2.0 * s->z[j];
+  *length = L;
+  return VF_OK;
+}
+
+/* The moment functionals on a grid (see pulling.h):
+ *   Lambda = int_V (z/l)^p dV = -pi int_0^1 P^2 (Z/l)^p Z_tau dtau,
+ *   axial  = int_{z>0} p z^(p-1)/l^p dV = -(pi/2) int_0^1 P^2 p |Z|^(p-1)/l^p Z_tau dtau
+ * (symmetric shapes; the integrands are odd in tau, so the node rule of grid.h
+ * is spectral for Lambda; |Z|^(p-1) has a kink of order p-1 at the mid-plane,
+ * which leaves an O(n^-p) error in `axial`, a reported quantity only), and
+ * the gradient of L_p = l (Lambda/V0)^(1/p) from dLambda = int (z/l)^p n.dR dS,
+ * n.dR dS = 2 pi P (-Z_tau dP + P_tau dZ) dtau. */
+typedef struct moment_work {
+  vf_grid grid;
+  vf_geometry geo;
+  int ready;
+} moment_work;
+
+static void moment_free(moment_work *m) {
+  if (m->ready) {
+    vf_geometry_free(&m->geo);
+    vf_grid_free(&m->grid);
+  }
+  m->ready = 0;
+}
+
+static int moment_alloc(moment_work *m, int n) {
+  memset(m, 0, sizeof *m);
+  int st = vf_grid_create(&m->grid, n);
+  if (st) return st;
+  st = vf_geometry_alloc(&m->geo, n);
+  if (st) {
+    vf_grid_free(&m->grid);
+    return st;
+  }
+  m->ready = 1;
+  return VF_OK;
+}
+
+static int moment_eval(moment_work *m, const vf_shape *s, int p, double l, double volume,
+                       double *lam, double *lp, double *axial, double *grad_lp) {
+  int st = vf_geometry_compute(s, &m->grid, &m->geo);
+  if (st) return st;
+  const vf_grid *g = &m->grid;
+  const vf_geometry *geo = &m->geo;
+  const int n = g->n;
+  double L = 0.0, ax = 0.0, V = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double r2 = geo->rho[i] * geo->rho[i], zl = geo->z[i] / l;
+    L -= M_PI * g->weight[i] * r2 * pow(zl, p) * geo->z_tau[i];
+    ax -= 0.5 * M_PI * g->weight[i] * r2 * p * pow(fabs(zl), p - 1) / l * geo->z_tau[i];
+    V -= M_PI * g->weight[i] * r2 * geo->z_tau[i];
+  }
+  if (!(volume > 0.0)) volume = V;
+  if (!(L > 0.0) || !isfinite(L)) return VF_EBADSHAPE;
+  const double Lp = l * pow(L / volume, 1.0 / p);
+  if (grad_lp) {
+    const int N = s->n_harmonics;
+    int k = 0;
+    for (int part = 0; part < 2; ++part)
+      for (int j = s->symmetric ? 1 : (part ? 0 : 1); j <= N; j += s->symmetric ? 2 : 1) {
+        double sum = 0.0;
+        for (int i = 0; i < n; ++i) {
+          const double h = pow(geo->z[i] / l, p);
+          const double b = part ? 2.0 * g->cos_table[(size_t)i * n + j]
+                                : 2.0 * g->ksin_table[(size_t)i * n + j] / j;
+          const double nd = part ? geo->rho_tau[i] * b : -geo->z_tau[i] * b;
+          sum += 2.0 * M_PI * g->weight[i] * geo->rho[i] * h * nd;
+        }
+        grad_lp[k++] = sum * Lp / (p * L);
+      }
+  }
+  if (lam) *lam = L;
+  if (lp) *lp = Lp;
+  if (axial) *axial = ax;
+  return VF_OK;
+}
+
+int vf_pulling_moment(const vf_flow *flow, const vf_shape *shape, double volume, double *lambda,
+                      double *weighted_length, double *axial_per_mu) {
+  if (!flow || !shape) return VF_EINVAL;
+  moment_work m;
+  int st = moment_alloc(&m, vf_flow_nodes(flow, shape->n_harmonics));
+  if (st) return st;
+  st = moment_eval(&m, shape, flow->pull_power, flow->pull_scale, volume, lambda, weighted_length,
+                   axial_per_mu, NULL);
+  moment_free(&m);
+  return st;
+}
+
+typedef struct pull_ctx {
+  vf_flow *flow;
+  vf_shape shape;
+  double rate;
+  int n; /* packed shape unknowns; x has n + 3 */
+  double area0, volume0, fd_step;
+  double mu_scale; /* mu = mu_scale x[n + 2] */
+  moment_work mom;
+  double *f0, *f1, *xs, *gA, *gV, *gL, *jac;
+} pull_ctx;
+
+static int eval_f(pull_ctx *c, const double *x, double *f) {
+  c->flow->pull_force = c->mu_scale * x[c->n + 2];
+  return vf_dynamics_rate(vf_flow_velocity, c->flow, x, c->rate, &c->shape, f, NULL);
+}
+
+static int constraints(pull_ctx *c, const double *x, double target, double *cv) {
+  vf_dynamics_unpack(x, &c->shape);
+  double A, V, Lp;
+  int st = vf_dynamics_invariants(&c->shape, 0, &A, &V, NULL, c->gA, c->gV, NULL);
+  if (!st)
+    st = moment_eval(&c->mom, &c->shape, c->flow->pull_power, c->flow->pull_scale, c->volume0, NULL,
+                     &Lp, NULL, c->gL);
+  if (st) return st;
+  cv[0] = (A - c->area0) / c->area0;
+  cv[1] = (V - c->volume0) / c->volume0;
+  cv[2] = Lp - target;
+  return VF_OK;
+}
+
+static int pull_residual(void *p, const double *x, double target, double *g) {
+  pull_ctx *c = p;
+  const int n = c->n;
+  int st = eval_f(c, x, g);
+  double cv[3];
+  if (!st) st = constraints(c, x, target, cv);
+  if (st) return st;
+  for (int i = 0; i < n; ++i) g[i] += x[n] * c->gA[i] + x[n + 1] * c->gV[i];
+  for (int k = 0; k < 3; ++k) g[n + k] = cv[k];
+  return VF_OK;
+}
+
+static int pull_jacobian(void *p, const double *x, double target, double *jy, double *jl) {
+  pull_ctx *c = p;
+  const int n = c->n, nt = n + 3;
+  vf_dynamics_unpack(x, &c->shape);
+  vf_shape at = c->shape;
+  c->flow->pull_force = c->mu_scale * x[n + 2];
+  int st = vf_flow_jacobian(c->flow, &at, c->rate, c->fd_step, c->f0, c->jac);
+  if (st) return st;
+  /* dF/dx_mu: the velocity is affine in the force density, so one difference
+   * quotient is exact up to round-off */
+  const double dx = fmax(1.0, fabs(x[n + 2]));
+  memcpy(c->xs, x, (size_t)nt * sizeof *c->xs);
+  c->xs[n + 2] = x[n + 2] + dx;
+  st = eval_f(c, c->xs, c->f1);
+  c->flow->pull_force = c->mu_scale * x[n + 2];
+  if (st) return st;
+  double cv[3];
+  st = constraints(c, x, target, cv);
+  if (st) return st;
+  for (int i = 0; i < n; ++i) {
+    memcpy(jy + (size_t)i * nt, c->jac + (size_t)i * n, (size_t)n * sizeof(double));
+    jy[(size_t)i * nt + n] = c->gA[i];
+    jy[(size_t)i * nt + n + 1] = c->gV[i];
+    jy[(size_t)i * nt + n + 2] = (c->f1[i] - c->f0[i]) / dx;
+  }
+  /* constraint rows; the terms mu d(grad)/dy are dropped (mu = 0 at a solution) */
+  const double scale[3] = {1.0 / c->area0, 1.0 / c->volume0, 1.0};
+  const double *grads[3] = {c->gA, c->gV, c->gL};
+  for (int k = 0; k < 3; ++k) {
+    double *row = jy + (size_t)(n + k) * nt;
+    for (int j = 0; j < n; ++j) row[j] = grads[k][j] * scale[k];
+    for (int j = n; j < nt; ++j) row[j] = 0.0;
+  }
+  if (jl) {
+    for (int i = 0; i < nt; ++i) jl[i] = 0.0;
+    jl[n + 2] = -1.0; /* d(L_p - L_target)/dL_target */
+  }
+  return VF_OK;
+}
+
+static void ctx_free(pull_ctx *c) {
+  free(c->f0);
+  moment_free(&c->mom);
+}
+
+static int ctx_init(pull_ctx *c, vf_flow *flow, const vf_shape *shape, double rate,
+                    const vf_pulling_options *o) {
+  memset(c, 0, sizeof *c);
+  if (!shape->symmetric) return VF_EINVAL; /* the symmetric subspace only */
+  c->flow = flow;
+  c->shape = *shape;
+  c->rate = rate;
+  c->n = vf_dynamics_unknowns(shape);
+  c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
+  c->mu_scale = 1.0;
+  const size_t n3 = (size_t)c->n + 3;
+  c->f0 = malloc((6 * n3 + (size_t)c->n * c->n) * sizeof(double));
+  if (!c->f0) return VF_ENOMEM;
+  c->f1 = c->f0 + n3;
+  c->xs = c->f1 + n3;
+  c->gA = c->xs + n3;
+  c->gV = c->gA + n3;
+  c->gL = c->gV + n3;
+  c->jac = c->gL + n3;
+  int st = moment_alloc(&c->mom, vf_flow_nodes(flow, shape->n_harmonics));
+  if (st) return st;
+  double A, V;
+  st = vf_dynamics_invariants(shape, 0, &A, &V, NULL, NULL, NULL, NULL);
+  if (st) return st;
+  c->area0 = o->area > 0.0 ? o->area : A;
+  c->volume0 = o->volume > 0.0 ? o->volume : V;
+  return VF_OK;
+}
+
+int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighted_length,
+                     double *mu, const vf_pulling_options *o, vf_pulling_report *rep) {
+  if (!flow || !shape || !mu || !o || !isfinite(rate) || !isfinite(weighted_length) ||
+      !isfinite(*mu))
+    return VF_EINVAL;
+  const double saved = flow->pull_force;
+  pull_ctx c;
+  int st = ctx_init(&c, flow, shape, rate, o);
+  double *x = NULL;
+  vf_pulling_report r;
+  memset(&r, 0, sizeof r);
+  if (!st) {
+    x = calloc((size_t)c.n + 3, sizeof *x);
+    if (!x) st = VF_ENOMEM;
+  }
+  if (!st) {
+    vf_dynamics_pack(shape, x);
+    x[c.n + 2] = *mu;
+    vf_residual_system sys = {c.n + 3, pull_residual, pull_jacobian, &c};
+    st = vf_newton_solve(&sys, weighted_length, x, &o->newton, &r.newton);
+  }
+  double axial = 0.0;
+  vf_shape s = *shape;
+  if (!st) {
+    vf_dynamics_unpack(x, &s);
+    st = moment_eval(&c.mom, &s, flow->pull_power, flow->pull_scale, c.volume0, NULL, NULL, &axial,
+                     NULL);
+  }
+  if (!st) {
+    *shape = s;
+    *mu = r.mu = x[c.n + 2];
+    r.force = r.mu * axial;
+    r.multipliers[0] = x[c.n];
+    r.multipliers[1] = x[c.n + 1];
+  }
+  flow->pull_force = saved;
+  if (rep) *rep = r;
+  free(x);
+  ctx_free(&c);
+  return st;
+}
+
+void vf_pull_path_init(vf_pull_path *p) { memset(p, 0, sizeof *p); }
+
+void vf_pull_path_free(vf_pull_path *p) {
+  if (!p) return;
+  free(p->points);
+  memset(p, 0, sizeof *p);
+}
+
+/* int of the cubic Hermite interpolant of mu(Lambda) from a to a + t h. */
+static double hermite_integral(const vf_pull_point *a, const vf_pull_point *b, double t) {
+  const double h = b->moment - a->moment, t2 = t * t, t3 = t2 * t, t4 = t3 * t;
+  return h * (a->mu * (0.5 * t4 - t3 + t) + h * a->dmu * (0.25 * t4 - 2.0 * t3 / 3.0 + 0.5 * t2) +
+              b->mu * (-0.5 * t4 + t3) + h * b->dmu * (0.25 * t4 - t3 / 3.0));
+}
+
+static double hermite_value(const vf_pull_point *a, const vf_pull_point *b, double t) {
+  const double h = b->moment - a->moment, t2 = t * t, t3 = t2 * t;
+  return a->mu * (2.0 * t3 - 3.0 * t2 + 1.0) + h * a->dmu * (t3 - 2.0 * t2 + t) +
+         b->mu * (-2.0 * t3 + 3.0 * t2) + h * b->dmu * (t3 - t2);
+}
+
+/* The halving estimate of the work at point k: the rule on the points 0, 2,
+ * 4, ... (an odd last step taken whole) against the rule on all, / 15. */
+static double halving_error(const vf_pull_path *p, int k) {
+  if (k < 2) return 0.0;
+  double coarse = 0.0;
+  int i = 0;
+  for (; i + 2 <= k; i += 2) coarse += hermite_integral(&p->points[i], &p->points[i + 2], 1.0);
+  if (i < k) coarse += hermite_integral(&p->points[i], &p->points[k], 1.0);
+  return fabs(coarse - p->points[k].work) / 15.0;
+}
+
+typedef struct path_relay {
+  pull_ctx *c;
+  vf_pull_path *path;
+  const vf_pulling_options *o;
+  double length_max;
+  int direction;
+  int positive_seen;
+  int probe;
+  double probe_slope; /* |dx_mu/dL_p| at the start */
+} path_relay;
+
+static int record_point(void *p, const vf_branch_point *bp) {
+  path_relay *r = p;
+  pull_ctx *c = r->c;
+  vf_pull_path *path = r->path;
+  const int n = c->n, pw = c->flow->pull_power;
+  if (bp->is_fold) return STOP_FOLD; /* L_p passes a fold: mu(Lambda) is not single valued */
+  const double dl = bp->tangent[n + 3];
+  if (!(fabs(dl) > 0.0)) return STOP_FOLD;
+  if (r->probe) {
+    r->probe_slope = fabs(bp->tangent[n + 2] / dl);
+    return STOP_PROBE;
+  }
+  vf_shape s = c->shape;
+  vf_dynamics_unpack(bp->y, &s);
+  vf_observables obs;
+  double lam, lp, axial, L;
+  int st = vf_observables_compute(&s, 0, &obs);
+  if (!st)
+    st = moment_eval(&c->mom, &s, pw, c->flow->pull_scale, c->volume0, &lam, &lp, &axial, NULL);
+  if (!st) st = vf_pulling_length(&s, &L);
+  if (st) return st;
+  if (path->count == path->capacity) {
+    const int cap = path->capacity ? 2 * path->capacity : 64;
+    vf_pull_point *q = realloc(path->points, (size_t)cap * sizeof *q);
+    if (!q) return VF_ENOMEM;
+    path->points = q;
+    path->capacity = cap;
+  }
+  vf_pull_point *pt = &path->points[path->count];
+  pt->length = L;
+  pt->weighted_length = bp->lambda;
+  pt->mu = c->mu_scale * bp->y[n + 2];
+  pt->force_applied = pt->mu * axial;
+  pt->moment = lam;
+  /* F = (1/2) dF_eff/dL = (mu/2) (dLambda/ds)/(dL/ds): the force conjugate to
+   * the pole half-length along the path (dL/ds from the tangent; L is linear) */
+  vf_shape ts = c->shape;
+  vf_dynamics_unpack(bp->tangent, &ts);
+  double dLds;
+  vf_pulling_length(&ts, &dLds);
+  pt->force = fabs(dLds) > 1e-12 * fabs(dl) ? 0.5 * pt->mu * (dl * pw * lam / lp) / dLds
+                                            : pt->force_applied;
+  /* dLambda/dL_p = p Lambda / L_p on the path (L_p = lambda there) */
+  pt->dmu = c->mu_scale * bp->tangent[n + 2] / (dl * pw * lam / lp);
+  pt->energy = obs.energy;
+  pt->e = obs.e;
+  pt->central_radius = obs.central_radius;
+  pt->max_radius = obs.max_radius;
+  pt->work = path->count ? path->points[path->count - 1].work +
+                               hermite_integral(&path->points[path->count - 1], pt, 1.0)
+                         : 0.0;
+  if (!isfinite(pt->work) || !isfinite(pt->dmu) || !isfinite(pt->force) ||
+      !isfinite(pt->force_applied))
+    return VF_ENONFINITE;
+  path->count++;
+  path->last_shape = s;
+  if (r->o->stop_at_zero_force) {
+    if (pt->force > 0.0 && path->count > 1) r->positive_seen = 1;
+    if (r->positive_seen && pt->force <= 0.0) return STOP_ZERO;
+  }
+  if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
+  return VF_OK;
+}
+
+int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu, int direction,
+                    const vf_pulling_options *o, vf_pull_path *path) {
+  if (!flow || !shape || !o || !path || !isfinite(rate) || !isfinite(mu)) return VF_EINVAL;
+  const double saved = flow->pull_force, saved_scale = flow->pull_scale;
+  pull_ctx c;
+  double *x = NULL, lp0 = 0.0, axial = 0.0;
+  int st = ctx_init(&c, flow, shape, rate, o);
+  /* the profile's scale: L_p of the start, so that (z/l)^p is O(1) at the ends */
+  flow->pull_scale = 1.0;
+  if (!st)
+    st = moment_eval(&c.mom, shape, flow->pull_power, 1.0, c.volume0, NULL, &lp0, NULL, NULL);
+  if (!st) {
+    flow->pull_scale = lp0;
+    st = moment_eval(&c.mom, shape, flow->pull_power, lp0, c.volume0, NULL, NULL, &axial, NULL);
+  }
+  if (!st) {
+    x = calloc((size_t)c.n + 3, sizeof *x);
+    if (!x) st = VF_ENOMEM;
+  }
+  if (st) goto done;
+  /* force unknown: first in units of the axial force, then scaled by the
+   * start's slope |dF/dL_p| so that all unknowns change at O(1) per unit L_p
+   * (the arclength metric of continuation.h weighs them equally) */
+  c.mu_scale = axial > 0.0 ? 1.0 / axial : 1.0;
+  vf_dynamics_pack(shape, x);
+  x[c.n + 2] = mu / c.mu_scale;
+  path->count = 0;
+  path->work_error = 0.0;
+  direction = direction >= 0 ? 1 : -1;
+  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0};
+  relay.length_max = o->length_max > 0.0 ? o->length_max : (direction > 0 ? 4.0 * lp0 : 0.25 * lp0);
+  vf_residual_system sys = {c.n + 3, pull_residual, pull_jacobian, &c};
+  vf_continuation_options co = o->continuation;
+  co.max_points = 1;
+  double lambda = lp0;
+  st = vf_continuation_run(&sys, x, &lambda, direction, &co, record_point, &relay,
+                           &path->continuation);
+  if (st != STOP_PROBE) {
+    if (!st) st = VF_ENOCONV;
+    goto done;
+  }
+  const double k = fmin(1e4, fmax(1e-2, relay.probe_slope));
+  c.mu_scale *= k;
+  x[c.n + 2] /= k;
+  relay.probe = 0;
+  lambda = lp0;
+  st = vf_continuation_run(&sys, x, &lambda, direction, &o->continuation, record_point, &relay,
+                           &path->continuation);
+  if (st == STOP_ZERO)
+    path->reason = 0, st = VF_OK;
+  else if (st == STOP_LENGTH)
+    path->reason = 1, st = VF_OK;
+  else if (st == STOP_FOLD)
+    path->reason = 5, st = VF_OK;
+  else if (!st)
+    path->reason = path->continuation.reason == 0 ? 4 : 2;
+  else if (st == VF_ENOCONV && path->continuation.reason == 3 && path->count >= 2)
+    path->reason = 3, st = VF_OK;
+  if (path->count > 0) path->work_error = halving_error(path, path->count - 1);
+done:
+  flow->pull_force = saved;
+  if (st) flow->pull_scale = saved_scale;
+  free(x);
+  ctx_free(&c);
+  return st;
+}
+
+int vf_pull_path_work_at(const vf_pull_path *p, double moment, double *work, double *error) {
+  if (!p || !work || p->count < 1 || !isfinite(moment)) return VF_EINVAL;
+  const vf_pull_point *pt = p->points;
+  if (p->count == 1) {
+    if (moment != pt[0].moment) return VF_EDOMAIN;
+    *work = 0.0;
+    if (error) *error = 0.0;
+    return VF_OK;
+  }
+  const double dir = pt[p->count - 1].moment < pt[0].moment ? -1.0 : 1.0;
+  if (dir * (moment - pt[0].moment) < 0.0 || dir * (moment - pt[p->count - 1].moment) > 0.0)
+    return VF_EDOMAIN;
+  int k = 1;
+  while (k < p->count - 1 && dir * (pt[k].moment - moment) < 0.0) ++k;
+  const double t = (moment - pt[k - 1].moment) / (pt[k].moment - pt[k - 1].moment);
+  *work = pt[k - 1].work + hermite_integral(&pt[k - 1], &pt[k], t);
+  if (error) *error = halving_error(p, k);
+  return VF_OK;
+}
+
+int vf_pull_path_zero(const vf_pull_path *p, int k, double *moment) {
+  if (!p || !moment || k < 1 || k >= p->count) return VF_EINVAL;
+  const vf_pull_point *a = &p->points[k - 1], *b = &p->points[k];
+  if (a->mu * b->mu > 0.0) return VF_EDOMAIN;
+  double lo = 0.0, hi = 1.0;
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if ((hermite_value(a, b, mid) > 0.0) == (a->mu > 0.0))
+      lo = mid;
+    else
+      hi = mid;
+  }
+  *moment = a->moment + 0.5 * (lo + hi) * (b->moment - a->moment);
+  return VF_OK;
+}
+
+int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
+                       const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
+  if (!flow || !shape || !o || !path || !res || !isfinite(rate)) return VF_EINVAL;
+  vf_barrier_result r;
+  memset(&r, 0, sizeof r);
+  const double saved = flow->pull_force;
+  flow->pull_force = 0.0;
+  vf_stationary_options so;
+  vf_stationary_options_default(&so);
+  so.newton = o->newton;
+  so.fd_step = o->fd_step;
+  so.jacobian = vf_flow_jacobian;
+  double A0, V0;
+  int st = vf_dynamics_invariants(shape, 0, &A0, &V0, NULL, NULL, NULL, NULL);
+  so.area = o->area > 0.0 ? o->area : A0;
+  so.volume = o->volume > 0.0 ? o->volume : V0;
+  vf_pulling_options po = *o;
+  po.area = so.area;
+  po.volume = so.volume;
+  po.stop_at_zero_force = 1;
+  vf_shape stable = *shape;
+  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &stable, rate, &so, NULL);
+  if (!st) st = vf_pulling_path(flow, &stable, rate, 0.0, +1, &po, path);
+  if (st) goto done;
+  if (path->count < 1) {
+    st = VF_ENOCONV;
+    goto done;
+  }
+  r.stable = stable;
+  r.length_stable = path->points[0].length;
+  r.weighted_stable = path->points[0].weighted_length;
+  r.e_stable = path->points[0].e;
+  double wmax = 0.0;
+  for (int k = 0; k < path->count; ++k) {
+    if (k == 0 || path->points[k].force > r.force_max) {
+      r.force_max = path->points[k].force;
+      r.length_force_max = path->points[k].length;
+    }
+    wmax = fmax(wmax, path->points[k].work);
+  }
+  if (path->reason != 0) {
+    r.barrier = wmax;
+    r.barrier_error = path->work_error;
+    goto done;
+  }
+  /* mu returned to 0 between the last two points: the saddle */
+  const int k = path->count - 1;
+  double lam_zero;
+  st = vf_pull_path_zero(path, k, &lam_zero);
+  if (st) goto done;
+  vf_shape saddle = path->last_shape;
+  st = vf_stationary_solve(vf_flow_velocity, flow, &saddle, rate, &so, NULL);
+  double lam_s, lp_s;
+  if (!st) st = vf_pulling_moment(flow, &saddle, so.volume, &lam_s, &lp_s, NULL);
+  if (!st) st = vf_pulling_length(&saddle, &r.length_saddle);
+  if (st) goto done;
+  const double lo = fmin(path->points[k - 1].moment, path->points[k].moment);
+  const double hi = fmax(path->points[k - 1].moment, path->points[k].moment);
+  /* the saddle must be the zero of this path, not another stationary state */
+  if (fabs(lam_s - lam_zero) > hi - lo) {
+    st = VF_ENOCONV;
+    goto done;
+  }
+  st = vf_pull_path_work_at(path, fmin(hi, fmax(lo, lam_s)), &r.barrier, &r.barrier_error);
+  if (st) goto done;
+  vf_observables obs;
+  st = vf_observables_compute(&saddle, 0, &obs);
+  if (st) goto done;
+  r.weighted_saddle = lp_s;
+  r.e_saddle = obs.e;
+  r.saddle = saddle;
+  r.found = 1;
+done:
+  flow->pull_force = saved;
+  if (!st) *res = r;
+  return st;
+}

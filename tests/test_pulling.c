@@ -1,0 +1,154 @@
+/* Length-constrained stationary states and the pulling work (pulling.h):
+ * (a) at rate 0 the pulling work is the bending energy change (an exact
+ *     variational identity for the conjugate pair mu, Lambda), with the
+ *     Hermite rule's error shrinking as the steps are halved;
+ * (b) the energy and the force against the pole half-length for two profile
+ *     powers p (the profile's width, about 1/p of the length);
+ * (c) a constrained solve at the L_p of a free stationary state in flow
+ *     returns zero force and that state. */
+#include "tap.h"
+#include "vesiflow/vesiflow.h"
+
+#include <gsl/gsl_errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* E(L) on a rate-0 path by the cubic Hermite interpolant with dE/dL = 2F. */
+static int energy_at(const vf_pull_path *p, double L, double *E, double *F) {
+  for (int k = 1; k < p->count; ++k) {
+    const vf_pull_point *a = &p->points[k - 1], *b = &p->points[k];
+    if ((L - a->length) * (L - b->length) > 0.0) continue;
+    const double h = b->length - a->length, t = (L - a->length) / h, t2 = t * t, t3 = t2 * t;
+    *E = a->energy * (2 * t3 - 3 * t2 + 1) + h * 2 * a->force * (t3 - 2 * t2 + t) +
+         b->energy * (-2 * t3 + 3 * t2) + h * 2 * b->force * (t3 - t2);
+    *F = a->force + t * (b->force - a->force);
+    return 0;
+  }
+  return 1;
+}
+
+static int run_path(vf_flow *flow, const vf_shape *s, double rate, double dl, double ds_max,
+                    vf_pull_path *path) {
+  vf_pulling_options o;
+  vf_pulling_options_default(&o);
+  double lp;
+  int st = vf_pulling_moment(flow, s, 0.0, NULL, &lp, NULL);
+  if (st) return st;
+  flow->pull_scale = lp; /* vf_pulling_path sets it too; here for the start value */
+  o.length_max = lp + dl;
+  o.stop_at_zero_force = 0;
+  o.continuation.ds = 0.5 * ds_max;
+  o.continuation.ds_max = ds_max;
+  return vf_pulling_path(flow, s, rate, 0.0, +1, &o, path);
+}
+
+int main(void) {
+  gsl_set_error_handler_off();
+  const int N = 24;
+  vf_equilibrium eq;
+  int st = vf_equilibrium_solve(0.9, VF_BRANCH_PROLATE, NULL, NULL, &eq);
+  tap_ok(st == VF_OK, "equilibrium v = 0.9");
+  vf_shape s0 = eq.shape;
+  vf_shape_resample(&s0, N);
+  vf_flow flow;
+  vf_flow_init(&flow, 0);
+
+  /* (a) work = energy change at rate 0, p = 8, steps ds_max and ds_max / 2 */
+  double err[2] = {0, 0}, est[2] = {0, 0}, Wend = 0.0, dEend = 0.0;
+  vf_pull_path pa;
+  vf_pull_path_init(&pa);
+  for (int r = 0; r < 2; ++r) {
+    st = run_path(&flow, &s0, 0.0, 0.02, r ? 0.002 : 0.004, &pa);
+    const vf_pull_point *last = &pa.points[pa.count - 1];
+    double maxrel = 0.0;
+    for (int k = 1; k < pa.count; ++k) {
+      const double dE = pa.points[k].energy - pa.points[0].energy;
+      maxrel = fmax(maxrel, fabs(pa.points[k].work - dE) / dE);
+    }
+    err[r] = maxrel;
+    est[r] = pa.work_error / last->work;
+    Wend = last->work;
+    dEend = last->energy - pa.points[0].energy;
+    tap_ok(st == VF_OK && pa.count > 4 && pa.reason == 1,
+           "rate 0 path, ds_max %g: %d points, L %.6f -> %.6f, F_end %.6f, F_applied_end %.6f",
+           r ? 0.002 : 0.004, pa.count, pa.points[0].length, last->length, last->force,
+           last->force_applied);
+    if (r == 1) break;
+    vf_pull_path_free(&pa);
+  }
+  tap_ok(err[1] < 1e-6 && err[1] < 0.5 * err[0],
+         "F_eff = E - E0 at rate 0: max relative difference %.2e (steps halved: %.2e)", err[1],
+         err[0]);
+  tap_ok(est[1] < 1e-6 && est[1] > 0.0 && err[1] < 10.0 * est[1],
+         "halving estimate of the work error %.2e relative, within 10x of the true error (F_eff = "
+         "%.10f, E - E0 = %.10f)",
+         est[1], Wend, dEend);
+  /* 2 int F dL with the trapezoid on the points is the same work to O(h^2) */
+  double w2 = 0.0;
+  for (int k = 1; k < pa.count; ++k)
+    w2 += (pa.points[k].force + pa.points[k - 1].force) *
+          (pa.points[k].length - pa.points[k - 1].length);
+  tap_ok(fabs(w2 - Wend) < 1e-2 * Wend, "2 int F dL (trapezoid) %.8f vs F_eff %.8f", w2, Wend);
+
+  /* (b) profile powers 16 and 32 against 8: E(L) and F(L) at the same pole
+   * half-length, each against the next power up (N = 16, short paths) */
+  vf_shape s16 = eq.shape;
+  vf_shape_resample(&s16, 16);
+  vf_pull_path pp[3];
+  const int powers[3] = {8, 16, 32};
+  for (int q = 0; q < 3; ++q) {
+    vf_pull_path_init(&pp[q]);
+    flow.pull_power = powers[q];
+    st = run_path(&flow, &s16, 0.0, 0.012, 0.004, &pp[q]);
+    tap_ok(st == VF_OK && pp[q].count > 3, "rate 0 path with p = %d: %d points, L_end %.6f",
+           powers[q], pp[q].count, pp[q].points[pp[q].count - 1].length);
+  }
+  flow.pull_power = 8;
+  double dE[2] = {0, 0}, dF[2] = {0, 0};
+  for (int q = 0; q < 2; ++q) {
+    const vf_pull_path *lo = &pp[q], *hi = &pp[q + 1];
+    for (int k = 1; k < hi->count; ++k) {
+      double E, F;
+      if (energy_at(lo, hi->points[k].length, &E, &F)) continue;
+      dE[q] = fmax(dE[q],
+                   fabs(hi->points[k].energy - E) / (hi->points[k].energy - hi->points[0].energy));
+      dF[q] = fmax(dF[q], fabs(hi->points[k].force - F) / fabs(F));
+    }
+  }
+  tap_ok(dE[0] > 0.0 && dE[1] < 0.75 * dE[0],
+         "rate 0, E(L) - E0 at equal pole half-length: p = 8 vs 16 differ by %.2e relative, "
+         "16 vs 32 by %.2e (F: %.2e, %.2e): the constrained shapes depend on the profile and "
+         "converge as it narrows",
+         dE[0], dE[1], dF[0], dF[1]);
+  for (int q = 0; q < 3; ++q) vf_pull_path_free(&pp[q]);
+  vf_pull_path_free(&pa);
+
+  /* (c) zero force at a free stationary state in flow */
+  const double rate = 2.0;
+  vf_shape free_state = s0;
+  vf_stationary_options so;
+  vf_stationary_options_default(&so);
+  so.jacobian = vf_flow_jacobian;
+  st = vf_stationary_solve(vf_flow_velocity, &flow, &free_state, rate, &so, NULL);
+  double lp_free, L_free;
+  vf_pulling_length(&free_state, &L_free);
+  flow.pull_scale = 1.0;
+  if (!st) st = vf_pulling_moment(&flow, &free_state, 0.0, NULL, &lp_free, NULL);
+  vf_shape c = s0; /* from the rest shape, force guess 0 */
+  double mu = 0.0;
+  vf_pulling_options o;
+  vf_pulling_options_default(&o);
+  vf_pulling_report rep;
+  if (!st) st = vf_pulling_solve(&flow, &c, rate, lp_free, &mu, &o, &rep);
+  double dmax = 0.0;
+  for (int j = 1; j <= N; ++j)
+    dmax = fmax(dmax, fmax(fabs(c.rho[j] - free_state.rho[j]), fabs(c.z[j] - free_state.z[j])));
+  tap_ok(st == VF_OK && fabs(rep.force) < 1e-8 && dmax < 1e-9,
+         "rate %g: constrained state at L_p = %.10f (L = %.8f) has F = %.2e, shape within %.2e of "
+         "the free stationary state (%d Newton iterations)",
+         rate, lp_free, L_free, rep.force, dmax, rep.newton.iterations);
+  tap_ok(flow.pull_force == 0.0, "the provider's pulling force is restored");
+  vf_flow_free(&flow);
+  return tap_done();
+}
