@@ -66,7 +66,8 @@ vesiflow_SOURCES = \
 	src/cli/expr.c \
 	src/cli/repl.c \
 	src/cli/plot.c \
-	src/cli/physics.c
+	src/cli/physics.c \
+	src/cli/barrier.c
 vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
 vesiflow_LDADD = libvesiflow.la $(GSL_LIBS) $(READLINE_LIBS) $(CURSES_LIBS)
 

@@ -150,5 +150,53 @@ int main(void) {
          rate, lp_free, L_free, rep.force, dmax, rep.newton.iterations);
   tap_ok(flow.pull_force == 0.0, "the provider's pulling force is restored");
   vf_flow_free(&flow);
+
+  /* (d) the slender model: closed forms against quadrature and their limits */
+  vf_slender_model m;
+  st = vf_slender_init(&m, eq.area, eq.volume, eq.half_length, eq.central_radius, 8 * M_PI * eq.e);
+  double rc, B, Ls, Lu;
+  vf_slender_barrier(&m, 1.0, NULL, NULL, NULL, &rc);
+  const double rate_s = 0.5 * rc;
+  st = st ? st : vf_slender_barrier(&m, rate_s, &B, &Ls, &Lu, NULL);
+  double Fs, Fu, Wq = 0.0;
+  vf_slender_eval(&m, rate_s, Ls, &Fs, NULL);
+  vf_slender_eval(&m, rate_s, Lu, &Fu, NULL);
+  /* 2 int F dL by the 3-point Gauss rule, exact for the quadratic F */
+  const double gx[3] = {-sqrt(0.6), 0.0, sqrt(0.6)}, gw[3] = {5.0 / 9, 8.0 / 9, 5.0 / 9};
+  for (int i = 0; i < 3; ++i) {
+    double F;
+    vf_slender_eval(&m, rate_s, 0.5 * (Ls + Lu) + 0.5 * (Lu - Ls) * gx[i], &F, NULL);
+    Wq += gw[i] * F * (Lu - Ls);
+  }
+  double Wc;
+  vf_slender_eval(&m, rate_s, Lu, NULL, &Wc);
+  tap_ok(st == VF_OK && fabs(Fs) < 1e-9 * m.stiffness * Ls && fabs(Fu) < 1e-9 * m.stiffness * Lu &&
+             fabs(Wq - B) < 1e-12 * B && fabs(Wc - B) < 1e-10 * B,
+         "slender model at rate_c/2 = %.6f: F(L_s) = F(L_u) = 0, barrier %.10f = 2 int F dL "
+         "(Gauss %.10f, antiderivative %.10f)",
+         rate_s, B, Wq, Wc);
+  /* near the fold: barrier / (1 - rate/rate_c)^(3/2) -> (16/3) k L0^2 */
+  const double cfold = 16.0 / 3.0 * m.stiffness * m.length0 * m.length0;
+  double B1, B2;
+  vf_slender_barrier(&m, rc * (1 - 1e-3), &B1, NULL, NULL, NULL);
+  vf_slender_barrier(&m, rc * (1 - 1e-6), &B2, NULL, NULL, NULL);
+  B1 /= pow(1e-3, 1.5);
+  B2 /= pow(1e-6, 1.5);
+  tap_ok(fabs(B2 / cfold - 1) < 1e-5 && fabs(B1 / cfold - 1) < 1e-2 &&
+             fabs(B2 / cfold - 1) < fabs(B1 / cfold - 1),
+         "slender barrier at the fold: (16/3) k L0^2 (1 - rate/rate_c)^(3/2), ratio %.8f at "
+         "1e-3, %.8f at 1e-6 (the paper's square root is not what a saddle-node gives)",
+         B1 / cfold, B2 / cfold);
+  /* small rates: barrier rate^2 -> k^3 Lambda^2 / (3 pi^2), L_u rate -> k Lambda / pi */
+  const double csmall = pow(m.stiffness, 3) * m.log_factor * m.log_factor / (3 * M_PI * M_PI);
+  const double clu = m.stiffness * m.log_factor / M_PI;
+  double B3, Lu3;
+  vf_slender_barrier(&m, 1e-4 * rc, &B3, NULL, &Lu3, NULL);
+  tap_ok(fabs(B3 * 1e-8 * rc * rc / csmall - 1) < 1e-3 && fabs(Lu3 * 1e-4 * rc / clu - 1) < 1e-3,
+         "slender model at rate_c/1e4: barrier rate^2 / (k^3 Lambda^2 / (3 pi^2)) = %.6f, "
+         "L_u rate / (k Lambda / pi) = %.6f",
+         B3 * 1e-8 * rc * rc / csmall, Lu3 * 1e-4 * rc / clu);
+  tap_ok(vf_slender_barrier(&m, 1.01 * rc, &B3, NULL, NULL, NULL) == VF_EDOMAIN,
+         "slender model above rate_c = %.6f: no stationary state", rc);
   return tap_done();
 }

@@ -49,13 +49,22 @@
 extern "C" {
 #endif
 
+struct vf_pull_point;
+/* Called after each recorded path point; non-zero stops the path with that status. */
+typedef int (*vf_pull_callback)(void *ctx, const struct vf_pull_point *point);
+
 typedef struct vf_pulling_options {
   vf_newton_options newton;             /* tol applies to max |G| (default 1e-10) */
   double fd_step;                       /* relative Jacobian step (default 1e-5) */
   double area, volume;                  /* constraint values (0: those of the start shape) */
   vf_continuation_options continuation; /* lambda = L_p; ds_max default 0.05 */
   double length_max;                    /* stop when L_p passes this (0: 4 L_p at the start) */
-  int stop_at_zero_force; /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
+  double pole_length_max;               /* and when the pole half-length L passes this (0: none) */
+  double tail_max;           /* stop when the coefficient tail (dynamics.h, top fifth) exceeds this
+                                (default 1e-3: the shapes are no longer resolved at this N) */
+  int stop_at_zero_force;    /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
+  vf_pull_callback callback; /* may be NULL */
+  void *callback_ctx;
 } vf_pulling_options;
 
 void vf_pulling_options_default(vf_pulling_options *options);
@@ -103,7 +112,9 @@ typedef struct vf_pull_path {
   vf_shape last_shape;
   double work_error; /* halving estimate of the work at the last point */
   int reason;        /* 0: F returned to 0, 1: length_max, 2: max_points, 3: step collapse,
-                        4: lambda_end, 5: a fold in L_p */
+                        4: lambda_end, 5: a fold in L_p, 6: coefficient tail above tail_max,
+                        7: L_p stalls (10 points within 1e-7 relative while the force grows:
+                        no longer shape at this N reaches further) */
   vf_continuation_report continuation;
 } vf_pull_path;
 
@@ -145,6 +156,50 @@ typedef struct vf_barrier_result {
 int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
                        const vf_pulling_options *options, vf_pull_path *path,
                        vf_barrier_result *result);
+
+/* The slender model of paper section 2.1 (kappa = eta = 1).  A stretched
+ * vesicle is a tube of area S_tube = S - 4 pi a^2 (the volume in a ball of
+ * radius a = (3V/(4pi))^(1/3)) between the two ends; a tube of length 2L and
+ * radius r = S_tube/(4 pi L) has bending energy 8 pi^2 kappa L^2 / S_tube
+ * (eq. Helfrich_tube_energy with its prefactor), which the model writes as a
+ * spring about the equilibrium half-length L0,
+ *   E(L) = E0 + k (L - L0)^2,   k = 8 pi^2 kappa / S_tube,
+ * so that the force holding each end against bending is F_kappa = (1/2) dE/dL
+ * = k (L - L0).  The extensional flow drags each half outwards with the
+ * slender-body force (axial drag 2 pi eta / Lambda per unit length, relative
+ * velocity rate z, integrated over 0 < z < L)
+ *   F_eta(L) = pi eta rate L^2 / Lambda,   Lambda = ln(2 L0 / R0) >= 1 fixed
+ * (the paper's ln(# L/R) with # = 2, frozen at the reference shape).  The
+ * pulling force is F = F_kappa - F_eta = k (L - L0) - beta L^2, beta = pi
+ * rate / Lambda, and F_eff(L) = 2 int_{L_s}^{L} F dL' (both ends).  Closed
+ * forms: the stationary lengths are the roots L_s < L_u of F,
+ *   L_{s,u} = (k -+ sqrt(k^2 - 4 beta k L0)) / (2 beta),
+ * which merge at rate_c = k Lambda / (4 pi L0); the barrier is
+ *   F_eff(L_u) = (beta/3) (L_u - L_s)^3,
+ * -> (16/3) k L0^2 (1 - rate/rate_c)^(3/2) at the fold and
+ * -> k^3 Lambda^2 / (3 pi^2 rate^2) for rate << rate_c, with L_u -> k Lambda / (pi rate). */
+typedef struct vf_slender_model {
+  double area, volume;
+  double length0;    /* L0 */
+  double log_factor; /* Lambda */
+  double tube_area;  /* S_tube */
+  double stiffness;  /* k */
+  double energy0;    /* E0 */
+} vf_slender_model;
+
+/* From the vesicle's area and volume, the equilibrium half-length L0,
+ * central radius R0 and energy E0.  VF_EDOMAIN if S <= 4 pi a^2 (a sphere). */
+int vf_slender_init(vf_slender_model *model, double area, double volume, double length0,
+                    double radius0, double energy0);
+
+/* F(L) and F_eff(L) (from L_s; needs rate < rate_c) at `rate`; either may be NULL. */
+int vf_slender_eval(const vf_slender_model *model, double rate, double length, double *force,
+                    double *work);
+
+/* rate_c, L_s, L_u and the barrier at 0 < rate < rate_c (VF_EDOMAIN otherwise;
+ * rate_c is set in any case when the pointer is given). */
+int vf_slender_barrier(const vf_slender_model *model, double rate, double *barrier,
+                       double *length_stable, double *length_saddle, double *rate_c);
 
 #ifdef __cplusplus
 }

@@ -41,6 +41,8 @@ typedef struct vf_scene {
   int method;           /* vf_method of the time integrator (set method) */
   int symmetry_off;     /* 1: follow asymmetric perturbations (set symmetry off) */
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
+  double kappa_kT;      /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
+  int model;            /* 0: full computation, 1: slender model (set model) */
 } vf_scene;
 
 void scene_init(vf_scene *scene);
@@ -153,8 +155,9 @@ typedef struct vf_session {
   int record_depth;         /* only commands at this nesting depth are recorded */
   const char *current_line; /* the command text being run, for record */
   vf_plot *plot;
-  vf_physics *physics; /* tables and the velocity provider (physics.c) */
-  int fuzz_safe;       /* dispatch, but do not run, long or file-touching commands */
+  vf_physics *physics;              /* tables and the velocity provider (physics.c) */
+  int fuzz_safe;                    /* dispatch, but do not run, long or file-touching commands */
+  struct vf_barrier_state *barrier; /* the last pulling path (barrier.c) */
 } vf_session;
 
 extern volatile sig_atomic_t vf_interrupted;
@@ -208,6 +211,14 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
+
+/* barriers (barrier.c) */
+int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a);
+/* set kT / set model: CMD_OK or CMD_ERROR when the name is one of these, -1 otherwise. */
+int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *value,
+                const char *text);
+int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u);
+void barrier_free(vf_session *s);
 
 /* plots */
 void plot_close(vf_session *s);

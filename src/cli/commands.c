@@ -148,6 +148,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   double x;
+  int br;
   const char *why;
   char label[128];
   if (name_in_text)
@@ -198,12 +199,16 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
             (value[i] >= '0' && value[i] <= '9')))
         return cli_error(s, "terminal: bad name '%.60s'", value);
     snprintf(scene->terminal, sizeof scene->terminal, "%s", value);
+  } else if ((br = barrier_set(s, scene, name, value, text)) >= 0) {
+    return br;
   } else {
     for (int i = 0; vf_show_names[i]; ++i)
       if (strcmp(name, vf_show_names[i]) == 0)
         return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
     return cli_error(
-        s, "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal)",
+        s,
+        "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
+        "kT, model)",
         name);
   }
   return CMD_OK;
@@ -446,9 +451,20 @@ const vf_command vf_commands[] = {
      "  changing perturbations removed), as a table k re im parity kind. The translation\n"
      "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n",
      cmd_spectrum, COMPLETE_NONE, 0},
-    {"table", "equilibria|profile|history|branch|spectrum [FILE]", "print or write a table",
+    {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X]", "energy barrier of the stationary state",
+     "  From the stationary state at rate X (default: the current rate), continues in\n"
+     "  the length held by a pulling force until the force returns to zero at the\n"
+     "  saddle (the unstable stationary state), and prints barrier = F_eff(L_saddle),\n"
+     "  the reversible pulling work (paper eq. effective_energy) in kappa, in k_B T with\n"
+     "  `set kT`, with L_stable, L_saddle and the resolution. The force density is\n"
+     "  (z/l)^K n (K even, default 8), Lmax limits the half-length (default 4 L), ds the\n"
+     "  continuation step. With `set model slender`: the closed forms of the slender\n"
+     "  model (paper 2.1). The path is kept for `table path`.\n",
+     cmd_barrier, COMPLETE_NONE, 0},
+    {"table", "equilibria|profile|history|branch|spectrum|path [FILE]", "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
-     "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n",
+     "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
+     "  path: L F F_eff e R Rmax along the last barrier path.\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
@@ -466,7 +482,9 @@ const vf_command vf_commands[] = {
      "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
      "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
      "              central radius of the reference shape (time unit eta R0^3/kappa)\n"
-     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n",
+     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n"
+     "  kT K        kappa/(k_B T) (typically 10..25): barriers also in k_B T\n"
+     "  model M     full (default) or slender: the model `barrier` uses\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"

@@ -26,6 +26,7 @@ void session_free(vf_session *s) {
   if (s->record) record_stop(s);
   plot_close(s);
   physics_free(s);
+  barrier_free(s);
   for (int i = 0; i < s->ndefines; ++i) {
     free(s->defines[i].name);
     free(s->defines[i].value);
@@ -308,7 +309,7 @@ static int run_command(vf_session *s, char *text) {
   static const char *const heavy[] = {"equilibrium", "step", "run",    "relax",    "stationary",
                                       "continue",    "fold", "fit",    "spectrum", "table",
                                       "save",        "load", "source", "cd",       "record",
-                                      "plot",        "quit", "exit",   NULL};
+                                      "plot",        "quit", "exit",   "barrier",  NULL};
   int skip = 0;
   for (int i = 0; s->fuzz_safe && heavy[i]; ++i) skip |= strcmp(c->name, heavy[i]) == 0;
   status = skip ? CMD_OK : c->handler(s, work, a);

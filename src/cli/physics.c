@@ -618,7 +618,8 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   const char *what = NULL, *file = NULL;
-  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum)", 1, &what) < 0 ||
+  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, path)", 1,
+               &what) < 0 ||
       arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
     return CMD_ERROR;
   double u;
@@ -640,8 +641,10 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
     r = table_spectrum(p, f, u);
   else if (strcmp(what, "profile") == 0)
     r = table_profile(s, scene, p, f, u);
+  else if (strcmp(what, "path") == 0)
+    r = barrier_table(s, scene, f, u);
   else
-    r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum)",
+    r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, path)",
                   what);
   fclose(f);
   if (r == CMD_OK) {

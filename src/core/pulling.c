@@ -11,7 +11,14 @@
 #include <string.h>
 
 /* Private stop codes of the path callback (not vf_status values). */
-enum { STOP_ZERO = 1000, STOP_LENGTH = 1001, STOP_FOLD = 1002, STOP_PROBE = 1003 };
+enum {
+  STOP_ZERO = 1000,
+  STOP_LENGTH = 1001,
+  STOP_FOLD = 1002,
+  STOP_PROBE = 1003,
+  STOP_TAIL = 1004,
+  STOP_STALL = 1005
+};
 
 void vf_pulling_options_default(vf_pulling_options *o) {
   memset(o, 0, sizeof *o);
@@ -25,6 +32,7 @@ void vf_pulling_options_default(vf_pulling_options *o) {
   o->continuation.max_points = 400;
   o->length_max = 0.0;
   o->stop_at_zero_force = 1;
+  o->tail_max = 1e-3;
 }
 
 int vf_pulling_length(const vf_shape *s, double *length) {
@@ -379,11 +387,24 @@ static int record_point(void *p, const vf_branch_point *bp) {
     return VF_ENONFINITE;
   path->count++;
   path->last_shape = s;
+  if (r->o->callback) {
+    st = r->o->callback(r->o->callback_ctx, pt);
+    if (st) return st;
+  }
   if (r->o->stop_at_zero_force) {
     if (pt->force > 0.0 && path->count > 1) r->positive_seen = 1;
     if (r->positive_seen && pt->force <= 0.0) return STOP_ZERO;
   }
   if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
+  if (r->o->pole_length_max > 0.0 && r->direction * (L - r->o->pole_length_max) > 0.0)
+    return STOP_LENGTH;
+  if (r->o->tail_max > 0.0 && vf_dynamics_tail(&s, 0.2) > r->o->tail_max) return STOP_TAIL;
+  if (path->count > 10) {
+    const vf_pull_point *q = &path->points[path->count - 11];
+    if (fabs(pt->weighted_length - q->weighted_length) < 1e-7 * fabs(pt->weighted_length) &&
+        fabs(pt->mu) > fabs(q->mu))
+      return STOP_STALL;
+  }
   return VF_OK;
 }
 
@@ -441,6 +462,10 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     path->reason = 1, st = VF_OK;
   else if (st == STOP_FOLD)
     path->reason = 5, st = VF_OK;
+  else if (st == STOP_TAIL)
+    path->reason = 6, st = VF_OK;
+  else if (st == STOP_STALL)
+    path->reason = 7, st = VF_OK;
   else if (!st)
     path->reason = path->continuation.reason == 0 ? 4 : 2;
   else if (st == VF_ENOCONV && path->continuation.reason == 3 && path->count >= 2)
@@ -566,4 +591,63 @@ done:
   flow->pull_force = saved;
   if (!st) *res = r;
   return st;
+}
+
+/* ---- the slender model (pulling.h; paper section 2.1) ---- */
+
+int vf_slender_init(vf_slender_model *m, double area, double volume, double length0, double radius0,
+                    double energy0) {
+  if (!m || !(area > 0.0) || !(volume > 0.0) || !(length0 > 0.0) || !(radius0 > 0.0) ||
+      !isfinite(area) || !isfinite(volume) || !isfinite(length0) || !isfinite(radius0) ||
+      !isfinite(energy0))
+    return VF_EINVAL;
+  const double a = cbrt(3.0 * volume / (4.0 * M_PI));
+  const double st = area - 4.0 * M_PI * a * a;
+  if (!(st > 1e-12 * area)) return VF_EDOMAIN;
+  memset(m, 0, sizeof *m);
+  m->area = area;
+  m->volume = volume;
+  m->length0 = length0;
+  m->log_factor = fmax(1.0, log(2.0 * length0 / radius0));
+  m->tube_area = st;
+  m->stiffness = 8.0 * M_PI * M_PI / st;
+  m->energy0 = energy0;
+  return VF_OK;
+}
+
+int vf_slender_barrier(const vf_slender_model *m, double rate, double *barrier, double *ls,
+                       double *lu, double *rate_c) {
+  if (!m || !isfinite(rate)) return VF_EINVAL;
+  const double k = m->stiffness, L0 = m->length0;
+  if (rate_c) *rate_c = k * m->log_factor / (4.0 * M_PI * L0);
+  if (!(rate > 0.0)) return VF_EDOMAIN; /* no saddle at rest: F grows without bound */
+  const double beta = M_PI * rate / m->log_factor;
+  const double disc = k * k - 4.0 * beta * k * L0;
+  if (!(disc > 0.0)) return VF_EDOMAIN;
+  const double sq = sqrt(disc);
+  /* L_s = (k - sq)/(2 beta) without cancellation: 2 k L0 / (k + sq) */
+  const double Ls = 2.0 * k * L0 / (k + sq), Lu = (k + sq) / (2.0 * beta);
+  const double d = sq / beta;
+  if (barrier) *barrier = beta * d * d * d / 3.0;
+  if (ls) *ls = Ls;
+  if (lu) *lu = Lu;
+  return VF_OK;
+}
+
+int vf_slender_eval(const vf_slender_model *m, double rate, double L, double *force, double *work) {
+  if (!m || !isfinite(rate) || !isfinite(L) || rate < 0.0) return VF_EINVAL;
+  const double k = m->stiffness, L0 = m->length0, beta = M_PI * rate / m->log_factor;
+  if (force) *force = k * (L - L0) - beta * L * L;
+  if (work) {
+    double Ls = L0;
+    if (rate > 0.0) {
+      int st = vf_slender_barrier(m, rate, NULL, &Ls, NULL, NULL);
+      if (st) return st;
+    }
+    /* 2 int_{Ls}^{L} (k (x - L0) - beta x^2) dx */
+    const double P = k * (0.5 * L * L - L0 * L) - beta * L * L * L / 3.0;
+    const double Q = k * (0.5 * Ls * Ls - L0 * Ls) - beta * Ls * Ls * Ls / 3.0;
+    *work = 2.0 * (P - Q);
+  }
+  return VF_OK;
 }
