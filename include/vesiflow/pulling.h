@@ -148,7 +148,7 @@ typedef struct vf_barrier_result {
   double barrier, barrier_error;       /* kappa; error: Hermite halving estimate */
   double length_stable, length_saddle; /* pole half-lengths */
   double weighted_stable, weighted_saddle;
-  double force_max, length_force_max;
+  double force_max, length_force_max; /* largest applied axial force on the path */
   double e_stable, e_saddle;
   vf_shape stable, saddle;
 } vf_barrier_result;

@@ -68,14 +68,6 @@ int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *va
   return -1;
 }
 
-static int store_rows(vf_session *s, struct vf_barrier_state *b, int n) {
-  path_row *r = realloc(b->rows, (size_t)(n > 0 ? n : 1) * sizeof *r);
-  if (!r) return cli_error(s, "out of memory");
-  b->rows = r;
-  b->n_rows = 0;
-  return CMD_OK;
-}
-
 static void print_value(vf_session *s, const char *name, double x) {
   char nb[32];
   fprintf(s->out, "%s = %s\n", name, fmt_num(x, nb));
@@ -87,34 +79,42 @@ static void print_barrier(vf_session *s, const vf_scene *scene, double barrier, 
   if (scene->kappa_kT > 0.0) print_value(s, "barrier_kT", barrier * scene->kappa_kT);
 }
 
-/* The slender model's barrier from the reference shape's L0, R0, E0 (pulling.h). */
-static int slender_barrier(vf_session *s, vf_scene *scene, double rate, double u) {
+/* One barrier: what the single command prints and a sweep tabulates. */
+typedef struct barrier_out {
+  int found;             /* a saddle was found */
+  int no_state;          /* no stationary state at this rate (above the fold) */
+  double barrier, error; /* kappa */
+  double Ls, Lu, rate_c; /* internal units (rate_c: slender model only) */
+  double Lmax_reached, wmax;
+  int reason, points, harmonics, nodes;
+  double tail, ds_max, k, log_factor;
+} barrier_out;
+
+/* The slender model's barrier from the reference shape's L0, R0, E0 (pulling.h).
+ * VF_EDOMAIN with out->no_state above rate_c. */
+static int slender_compute(vf_session *s, const vf_scene *scene, double rate, int keep_path,
+                           barrier_out *out) {
   struct vf_barrier_state *b = state(s);
-  if (!b) return cli_error(s, "out of memory");
+  if (!b) return VF_ENOMEM;
+  memset(out, 0, sizeof *out);
   vf_observables ref;
   int st = vf_observables_compute(&scene->reference, 0, &ref);
-  if (st) return cli_numeric(s, st, "the reference shape");
+  if (st) return st;
   vf_slender_model m;
   st = vf_slender_init(&m, ref.area, ref.volume, ref.half_length, ref.central_radius, ref.energy);
-  if (st == VF_EDOMAIN)
-    return cli_error(s, "slender model: the vesicle has no excess area over a sphere");
-  if (st) return cli_numeric(s, st, "slender model");
-  double barrier, Ls, Lu, rc;
-  st = vf_slender_barrier(&m, rate, &barrier, &Ls, &Lu, &rc);
-  char nb[32], nc[32];
-  if (st == VF_EDOMAIN) {
-    if (!(rate > 0.0))
-      return cli_error(s, "slender model at rate 0 has no saddle (set rate X > 0)");
-    fmt_num(rate * u * u * u, nb);
-    fmt_num(rc * u * u * u, nc);
-    return cli_error(s,
-                     "slender model has no stationary state at rate %s: above its "
-                     "critical rate %s",
-                     nb, nc);
-  }
-  if (st) return cli_numeric(s, st, "slender model");
-  if (store_rows(s, b, SLENDER_ROWS) != CMD_OK) return CMD_ERROR;
-  const double L1 = Ls + 1.2 * (Lu - Ls);
+  if (st) return st;
+  out->k = m.stiffness;
+  out->log_factor = m.log_factor;
+  st = vf_slender_barrier(&m, rate, &out->barrier, &out->Ls, &out->Lu, &out->rate_c);
+  if (st == VF_EDOMAIN && rate > 0.0) out->no_state = 1;
+  if (st) return st;
+  out->found = 1;
+  if (!keep_path) return VF_OK;
+  path_row *rows = realloc(b->rows, SLENDER_ROWS * sizeof *rows);
+  if (!rows) return VF_ENOMEM;
+  b->rows = rows;
+  b->n_rows = 0;
+  const double Ls = out->Ls, L1 = Ls + 1.2 * (out->Lu - Ls);
   for (int i = 0; i < SLENDER_ROWS; ++i) {
     const double L = Ls + (L1 - Ls) * i / (SLENDER_ROWS - 1);
     double F, W;
@@ -128,23 +128,15 @@ static int slender_barrier(vf_session *s, vf_scene *scene, double rate, double u
     r->R = m.tube_area / (4.0 * M_PI * L);
     r->Rmax = cbrt(3.0 * m.volume / (4.0 * M_PI));
   }
-  fprintf(s->out,
-          "barrier: slender model (paper 2.1): k = 8 pi^2 kappa/S_tube = %s, Lambda = ln(2 L0/R0) "
-          "= %.6g, closed form\n",
-          fmt_num(m.stiffness * u, nb), m.log_factor);
-  print_barrier(s, scene, barrier, 0.0);
-  print_value(s, "L_stable", Ls / u);
-  print_value(s, "L_saddle", Lu / u);
-  print_value(s, "rate_c", rc * u * u * u);
-  return CMD_OK;
+  return VF_OK;
 }
 
-static int full_barrier(vf_session *s, vf_scene *scene, double rate, double u, double Lmax,
-                        int power, double ds) {
+/* The full computation from `*shape` (replaced by the stable state on success). */
+static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, double rate,
+                        double Lmax, int power, double ds, barrier_out *out) {
   struct vf_barrier_state *b = state(s);
-  if (!b) return cli_error(s, "out of memory");
-  if (!scene->shape.symmetric)
-    return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  if (!b) return VF_ENOMEM;
+  memset(out, 0, sizeof *out);
   vf_flow *flow = &b->flow;
   flow->gauge_grading = scene->gauge_grading;
   flow->pull_power = power;
@@ -163,97 +155,265 @@ static int full_barrier(vf_session *s, vf_scene *scene, double rate, double u, d
     o.volume = ref.volume;
   }
   double L_now;
-  vf_pulling_length(&scene->shape, &L_now);
+  vf_pulling_length(shape, &L_now);
   o.pole_length_max = Lmax > 0.0 ? Lmax : 4.0 * L_now;
   o.length_max = 1e300; /* the limit is on the pole half-length */
   vf_pull_path path;
   vf_pull_path_init(&path);
   vf_barrier_result res;
-  int st = vf_pulling_barrier(flow, &scene->shape, rate, &o, &path, &res);
+  int st = vf_pulling_barrier(flow, shape, rate, &o, &path, &res);
   if (st) {
     vf_pull_path_free(&path);
-    if (st == VF_ECANCELLED) return cli_numeric(s, st, "barrier interrupted; shape kept");
-    return cli_numeric(s, st,
-                       "the stationary state or the path could not be computed; shape "
-                       "kept");
+    return st;
   }
-  if (store_rows(s, b, path.count) != CMD_OK) {
+  path_row *rows = realloc(b->rows, (size_t)(path.count > 0 ? path.count : 1) * sizeof *rows);
+  if (!rows) {
     vf_pull_path_free(&path);
-    return CMD_ERROR;
+    return VF_ENOMEM;
   }
+  b->rows = rows;
+  b->n_rows = 0;
   for (int k = 0; k < path.count; ++k) {
     const vf_pull_point *p = &path.points[k];
     path_row *r = &b->rows[b->n_rows++];
     r->L = p->length;
-    r->F = p->force;
+    r->F = p->force_applied;
     r->work = p->work;
     r->e = p->e;
     r->R = p->central_radius;
     r->Rmax = p->max_radius;
   }
-  const double tail = vf_dynamics_tail(&path.last_shape, 0.2);
-  const int points = path.count, reason = path.reason;
-  const double L_last = points ? path.points[points - 1].length : L_now;
+  out->found = res.found;
+  out->barrier = res.barrier;
+  out->error = res.barrier_error;
+  out->Ls = res.length_stable;
+  out->Lu = res.length_saddle;
+  out->Lmax_reached = path.count ? path.points[path.count - 1].length : L_now;
+  out->wmax = res.barrier;
+  out->reason = path.reason;
+  out->points = path.count;
+  out->harmonics = res.stable.n_harmonics;
+  out->nodes = vf_flow_nodes(flow, res.stable.n_harmonics);
+  out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
+  out->ds_max = o.continuation.ds_max;
+  out->Lmax_reached = out->found ? out->Lu : out->Lmax_reached;
   vf_pull_path_free(&path);
-  scene->shape = res.stable;
+  *shape = res.stable;
+  (void)Lmax;
+  return VF_OK;
+}
+
+static const char *stop_reason(int reason) {
+  return reason == 1   ? "the length limit"
+         : reason == 3 ? "a collapse of the continuation step"
+         : reason == 5 ? "a fold of the path in the length"
+         : reason == 6 ? "the resolution (coefficient tail above 1e-3)"
+         : reason == 7 ? "a stall of the length at growing force (no longer shape at this N)"
+                       : "the point limit";
+}
+
+static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, double Lmax,
+                       int power, double ds) {
+  barrier_out r;
   char nb[32], nc[32];
+  if (scene->model == 1) {
+    int st = slender_compute(s, scene, rate, 1, &r);
+    if (st == VF_EDOMAIN && r.no_state)
+      return cli_error(s,
+                       "slender model has no stationary state at rate %s: above its critical "
+                       "rate %s",
+                       fmt_num(rate * u * u * u, nb), fmt_num(r.rate_c * u * u * u, nc));
+    if (st == VF_EDOMAIN)
+      return cli_error(s, "slender model: the vesicle has no excess area over a sphere");
+    if (st) return cli_numeric(s, st, "slender model");
+    fprintf(s->out,
+            "barrier: slender model (paper 2.1): k = 8 pi^2 kappa/S_tube = %s, Lambda = "
+            "ln(2 L0/R0) = %.6g, closed form\n",
+            fmt_num(r.k * u, nb), r.log_factor);
+    print_barrier(s, scene, r.barrier, 0.0);
+    print_value(s, "L_stable", r.Ls / u);
+    print_value(s, "L_saddle", r.Lu / u);
+    print_value(s, "rate_c", r.rate_c * u * u * u);
+    return CMD_OK;
+  }
+  if (!scene->shape.symmetric)
+    return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  vf_shape shape = scene->shape;
+  int st = full_compute(s, scene, &shape, rate, Lmax, power, ds, &r);
+  if (st == VF_ECANCELLED) return cli_numeric(s, st, "barrier interrupted; shape kept");
+  if (st)
+    return cli_numeric(s, st, "the stationary state or the path could not be computed; shape kept");
+  scene->shape = shape;
   fprintf(s->out,
           "barrier: N=%d, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
           "tail %.1e at the last point\n",
-          res.stable.n_harmonics, vf_flow_nodes(flow, res.stable.n_harmonics), power, points,
-          o.continuation.ds_max, tail);
-  if (tail > 1e-4)
+          r.harmonics, r.nodes, power, r.points, r.ds_max, r.tail);
+  if (r.tail > 1e-4)
     fprintf(s->out,
-            "barrier: warning: the shapes along the path are under-resolved at N=%d "
-            "(tail above 1e-4); the numbers below are not converged\n",
-            res.stable.n_harmonics);
-  if (!res.found) {
-    const char *why = reason == 1   ? "the length limit"
-                      : reason == 3 ? "a collapse of the continuation step"
-                      : reason == 5 ? "a fold of the path in the length"
-                      : reason == 6 ? "the resolution (coefficient tail above 1e-3)"
-                      : reason == 7 ? "a stall of the length at growing force (no longer shape "
-                                      "at this N)"
-                                    : "the point limit";
+            "barrier: warning: the shapes along the path are under-resolved at N=%d (tail "
+            "above 1e-4); the numbers below are not converged\n",
+            r.harmonics);
+  if (!r.found) {
     fprintf(s->out,
             "barrier: the pulling force did not return to zero up to L = %s (stopped by %s, "
             "limit L = %s): no saddle found on this path at this rate\n",
-            fmt_num(L_last / u, nb), why, fmt_num(o.pole_length_max / u, nc));
-    print_value(s, "L_stable", res.length_stable / u);
-    print_value(s, "F_eff_max", res.barrier);
+            fmt_num(r.Lmax_reached / u, nb), stop_reason(r.reason),
+            fmt_num((Lmax > 0.0 ? Lmax : 4.0 * r.Ls) / u, nc));
+    print_value(s, "L_stable", r.Ls / u);
+    print_value(s, "F_eff_max", r.wmax);
     return CMD_OK;
   }
-  print_barrier(s, scene, res.barrier, res.barrier_error);
-  print_value(s, "L_stable", res.length_stable / u);
-  print_value(s, "L_saddle", res.length_saddle / u);
-  print_value(s, "F_max", res.force_max * u);
+  print_barrier(s, scene, r.barrier, r.error);
+  print_value(s, "L_stable", r.Ls / u);
+  print_value(s, "L_saddle", r.Lu / u);
+  return CMD_OK;
+}
+
+/* Power-law fit of y against x over the rows with `in` set; prints one line. */
+static void fit_line(vf_session *s, const char *what, const double *x, const double *y,
+                     const int *in, int m, const char *paper) {
+  double *xs = malloc(2 * (size_t)(m > 0 ? m : 1) * sizeof *xs);
+  if (!xs) return;
+  double *ys = xs + m;
+  int k = 0;
+  for (int i = 0; i < m; ++i)
+    if (in[i]) xs[k] = x[i], ys[k] = y[i], ++k;
+  double beta, err, pre;
+  if (k >= 3 && vf_fit_power_law(xs, ys, k, 0.0, &beta, &err, &pre) == VF_OK)
+    fprintf(s->out, "fit: %s: exponent %.4f +- %.4f over %d rates (%s)\n", what, beta, err, k,
+            paper);
+  else
+    fprintf(s->out, "fit: %s: fewer than 3 usable rates in the window, no fit (%s)\n", what, paper);
+  free(xs);
+}
+
+static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, double Lmax,
+                         int power, double ds) {
+  const char *from_t, *to_t, *why;
+  if (arg_word(s, a, "FROM (first rate)", 1, &from_t) < 0 ||
+      arg_word(s, a, "TO (last rate)", 1, &to_t) < 0)
+    return CMD_ERROR;
+  int n = 10;
+  if (arg_int_range(s, a, "n", 2, 200, "number of rates", &n) < 0 || arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  double from, to;
+  if (!parse_number(from_t, &from, &why)) return cli_error(s, "FROM '%.40s': %s", from_t, why);
+  if (!parse_number(to_t, &to, &why)) return cli_error(s, "TO '%.40s': %s", to_t, why);
+  if (!(from > 0.0) || !(to > 0.0)) return cli_error(s, "the rates must be positive");
+  if (scene->model == 0 && !scene->shape.symmetric)
+    return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  double rate_c = 0.0;
+  if (scene->model == 0) {
+    double x;
+    if (physics_value(s, scene, "rate_c", u, &x) == 1 && x > 0.0) rate_c = x / (u * u * u);
+    s->err_set = 0; /* no fold yet is not an error here */
+  }
+  double *rate = calloc(4 * (size_t)n, sizeof *rate);
+  int *found = calloc((size_t)n, sizeof *found);
+  if (!rate || !found) {
+    free(rate);
+    free(found);
+    return cli_error(s, "out of memory");
+  }
+  double *bar = rate + n, *Ls = bar + n, *Lu = Ls + n;
+  vf_shape shape = scene->shape;
+  const double kT = scene->kappa_kT;
+  fprintf(s->out, "rate\tbarrier\tbarrier_error\tL_stable\tL_saddle%s\n",
+          kT > 0.0 ? "\tbarrier_kT" : "");
+  int any = 0;
+  char n1[32], n2[32], n3[32], n4[32], n5[32];
+  for (int i = 0; i < n; ++i) {
+    rate[i] = (from + (to - from) * i / (n - 1)) / (u * u * u);
+    barrier_out r;
+    int st;
+    if (scene->model == 1) {
+      st = slender_compute(s, scene, rate[i], i == n - 1, &r);
+      if (!st && rate_c == 0.0) rate_c = r.rate_c;
+      if (st == VF_EDOMAIN && r.no_state) rate_c = r.rate_c;
+    } else {
+      vf_shape try = shape;
+      st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, &r);
+      if (!st) shape = try;
+      if (st == VF_ECANCELLED) {
+        free(rate);
+        free(found);
+        return cli_numeric(s, st, "barrier sweep interrupted at rate %s",
+                           fmt_num(rate[i] * u * u * u, n1));
+      }
+    }
+    fmt_num(rate[i] * u * u * u, n1);
+    if (st || !r.found) {
+      fprintf(s->out, "%s\t-\t-\t%s\t-\t# %s\n", n1, st ? "-" : fmt_num(r.Ls / u, n4),
+              st ? (r.no_state ? "no stationary state" : vf_status_string(st))
+                 : stop_reason(r.reason));
+      continue;
+    }
+    found[i] = 1;
+    any = 1;
+    bar[i] = r.barrier;
+    Ls[i] = r.Ls;
+    Lu[i] = r.Lu;
+    fprintf(s->out, "%s\t%s\t%s\t%s\t%s", n1, fmt_num(r.barrier, n2), fmt_num(r.error, n3),
+            fmt_num(r.Ls / u, n4), fmt_num(r.Lu / u, n5));
+    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r.barrier * kT, n2));
+    fputc('\n', s->out);
+  }
+  if (!any) fprintf(s->out, "barrier sweep: no barrier found at any of the rates\n");
+  if (any && rate_c > 0.0) {
+    double *x1 = calloc(2 * (size_t)n, sizeof *x1);
+    int *in = calloc(2 * (size_t)n, sizeof *in);
+    if (x1 && in) {
+      double *x2 = x1 + n;
+      int *in2 = in + n;
+      for (int i = 0; i < n; ++i) {
+        x1[i] = 1.0 - rate[i] / rate_c;
+        x2[i] = rate_c / rate[i];
+        in[i] = found[i] && x1[i] > 0.0 && x1[i] <= 0.2;
+        in2[i] = found[i] && rate[i] <= 0.2 * rate_c;
+      }
+      fprintf(s->out, "fit: rate_c = %s (%s)\n", fmt_num(rate_c * u * u * u, n1),
+              scene->model == 1 ? "slender model, closed form" : "the last fold of continue");
+      fit_line(s, "barrier against 1 - rate/rate_c <= 0.2", x1, bar, in, n,
+               "paper 2.2: 1/2; the saddle-node normal form and the slender model: 3/2");
+      fit_line(s, "barrier against rate_c/rate >= 5", x2, bar, in2, n, "paper 2.2: 2");
+      fit_line(s, "L_saddle against rate_c/rate >= 5", x2, Lu, in2, n, "paper 2.2: 1");
+    }
+    free(x1);
+    free(in);
+  } else if (any) {
+    fprintf(s->out, "fit: no rate_c (run continue rate TO past the fold first): no fits\n");
+  }
+  if (scene->model == 0) scene->shape = shape;
+  free(rate);
+  free(found);
   return CMD_OK;
 }
 
 int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
   double rate_arg = 0.0, Lmax = 0.0, ds = 0.0;
   int power = 8;
-  int rr = arg_double(s, a, "rate", &rate_arg);
+  int sweep = arg_flag(s, a, "sweep");
+  int rr = sweep ? 0 : arg_double(s, a, "rate", &rate_arg);
   int rl = arg_double_range(s, a, "Lmax", 0.0, 1, 1e6, 0, "length limit", &Lmax);
   int rp = arg_int_range(s, a, "p", 2, 64, "profile power", &power);
   int rd = arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "continuation step", &ds);
-  if (rr < 0 || rl < 0 || rp < 0 || rd < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (rr < 0 || rl < 0 || rp < 0 || rd < 0 || (!sweep && arg_finish(s, a) < 0)) return CMD_ERROR;
   if (power % 2) return cli_error(s, "p=%d: profile power must be even", power);
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   char err[256];
   double u;
   if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);
+  if (sweep) return barrier_sweep(s, scene, a, u, Lmax * u, power, ds);
   double rate = scene->rate;
   if (rr) {
     if (!(rate_arg > 0.0))
       return cli_error(s, "rate=%g: the strain rate must be positive", rate_arg);
     rate = rate_arg / (u * u * u);
   }
-  if (scene->model == 1) return slender_barrier(s, scene, rate, u);
   if (!(rate > 0.0))
     return cli_error(s, "at rate 0 there is no saddle: give rate=X > 0 or set rate X");
-  int r = full_barrier(s, scene, rate, u, Lmax * u, power, ds);
-  if (r == CMD_OK) scene->rate = rate;
+  int r = one_barrier(s, scene, rate, u, Lmax * u, power, ds);
+  if (r == CMD_OK && scene->model == 0) scene->rate = rate;
   return r;
 }
 

@@ -451,7 +451,8 @@ const vf_command vf_commands[] = {
      "  changing perturbations removed), as a table k re im parity kind. The translation\n"
      "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n",
      cmd_spectrum, COMPLETE_NONE, 0},
-    {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X]", "energy barrier of the stationary state",
+    {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X] | sweep FROM TO [n=K]",
+     "energy barrier of the stationary state",
      "  From the stationary state at rate X (default: the current rate), continues in\n"
      "  the length held by a pulling force until the force returns to zero at the\n"
      "  saddle (the unstable stationary state), and prints barrier = F_eff(L_saddle),\n"
@@ -459,7 +460,10 @@ const vf_command vf_commands[] = {
      "  `set kT`, with L_stable, L_saddle and the resolution. The force density is\n"
      "  (z/l)^K n (K even, default 8), Lmax limits the half-length (default 4 L), ds the\n"
      "  continuation step. With `set model slender`: the closed forms of the slender\n"
-     "  model (paper 2.1). The path is kept for `table path`.\n",
+     "  model (paper 2.1). The path is kept for `table path`. `sweep FROM TO n=K`:\n"
+     "  K rates (default 10), a table of barrier, L_stable, L_saddle, and power-law fits\n"
+     "  against 1 - rate/rate_c and rate_c/rate beside the paper's laws (rate_c from the\n"
+     "  last fold of `continue`, or the slender model's).\n",
      cmd_barrier, COMPLETE_NONE, 0},
     {"table", "equilibria|profile|history|branch|spectrum|path [FILE]", "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"

@@ -391,9 +391,9 @@ static int record_point(void *p, const vf_branch_point *bp) {
     st = r->o->callback(r->o->callback_ctx, pt);
     if (st) return st;
   }
-  if (r->o->stop_at_zero_force) {
-    if (pt->force > 0.0 && path->count > 1) r->positive_seen = 1;
-    if (r->positive_seen && pt->force <= 0.0) return STOP_ZERO;
+  if (r->o->stop_at_zero_force) { /* on the applied force (the sign of mu) */
+    if (pt->force_applied > 0.0 && path->count > 1) r->positive_seen = 1;
+    if (r->positive_seen && pt->force_applied <= 0.0) return STOP_ZERO;
   }
   if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
   if (r->o->pole_length_max > 0.0 && r->direction * (L - r->o->pole_length_max) > 0.0)
@@ -549,8 +549,8 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
   r.e_stable = path->points[0].e;
   double wmax = 0.0;
   for (int k = 0; k < path->count; ++k) {
-    if (k == 0 || path->points[k].force > r.force_max) {
-      r.force_max = path->points[k].force;
+    if (k == 0 || path->points[k].force_applied > r.force_max) {
+      r.force_max = path->points[k].force_applied;
       r.length_force_max = path->points[k].length;
     }
     wmax = fmax(wmax, path->points[k].work);
