@@ -58,8 +58,9 @@ typedef struct vf_pulling_options {
   double fd_step;                       /* relative Jacobian step (default 1e-5) */
   double area, volume;                  /* constraint values (0: those of the start shape) */
   vf_continuation_options continuation; /* lambda = L_p; ds_max default 0.05 */
-  double length_max;                    /* stop when L_p passes this (0: 4 L_p at the start) */
-  double pole_length_max;               /* and when the pole half-length L passes this (0: none) */
+  double
+      length_max; /* stop when L_p passes this (0: 4 L_p of the start going up, 1/4 going down) */
+  double pole_length_max;    /* and when the pole half-length L passes this (0: none) */
   double tail_max;           /* stop when the coefficient tail (dynamics.h, top fifth) exceeds this
                                 (default 1e-3: the shapes are no longer resolved at this N) */
   int stop_at_zero_force;    /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
@@ -142,10 +143,14 @@ int vf_pull_path_zero(const vf_pull_path *path, int k, double *moment);
  * (the unstable stationary state) refined by vf_stationary_solve from the
  * path's point past the zero, barrier = F_eff at the saddle (kappa).  found =
  * 0 when the path stopped without F returning to 0 (path->reason says why);
- * then barrier is the largest F_eff met. */
+ * then barrier is the largest F_eff met.  The stiffness dF/dL at the start
+ * tells which state Newton found: negative at the saddle, whereupon the path
+ * runs the other way (see started_at_saddle). */
 typedef struct vf_barrier_result {
   int found;
-  double barrier, barrier_error;       /* kappa; error: Hermite halving estimate */
+  int started_at_saddle;         /* the stationary state near `shape` was the saddle: the path went
+                                    down in L to the stable state (barrier = minus the work there) */
+  double barrier, barrier_error; /* kappa; error: Hermite halving estimate */
   double length_stable, length_saddle; /* pole half-lengths */
   double weighted_stable, weighted_saddle;
   double force_max, length_force_max; /* largest applied axial force on the path */

@@ -86,7 +86,7 @@ typedef struct barrier_out {
   double barrier, error; /* kappa */
   double Ls, Lu, rate_c; /* internal units (rate_c: slender model only) */
   double Lmax_reached, wmax;
-  int reason, points, harmonics, nodes;
+  int reason, points, harmonics, nodes, from_saddle;
   double tail, ds_max, k, log_factor;
 } barrier_out;
 
@@ -178,12 +178,13 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
     path_row *r = &b->rows[b->n_rows++];
     r->L = p->length;
     r->F = p->force_applied;
-    r->work = p->work;
+    r->work = res.started_at_saddle ? p->work + res.barrier : p->work; /* 0 at L_stable */
     r->e = p->e;
     r->R = p->central_radius;
     r->Rmax = p->max_radius;
   }
   out->found = res.found;
+  out->from_saddle = res.started_at_saddle;
   out->barrier = res.barrier;
   out->error = res.barrier_error;
   out->Ls = res.length_stable;
@@ -253,6 +254,9 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             "barrier: warning: the shapes along the path are under-resolved at N=%d (tail "
             "above 1e-4); the numbers below are not converged\n",
             r.harmonics);
+  if (r.from_saddle)
+    fprintf(s->out, "barrier: the stationary state reached is the saddle (negative stiffness "
+                    "dF/dL); the path ran down in L to the stable state\n");
   if (!r.found) {
     fprintf(s->out,
             "barrier: the pulling force did not return to zero up to L = %s (stopped by %s, "

@@ -392,6 +392,8 @@ static int record_point(void *p, const vf_branch_point *bp) {
     if (st) return st;
   }
   if (r->o->stop_at_zero_force) { /* on the applied force (the sign of mu) */
+    /* between the stable state and the saddle the holding force is positive
+     * whichever way the path runs; the stop is where it comes back through 0 */
     if (pt->force_applied > 0.0 && path->count > 1) r->positive_seen = 1;
     if (r->positive_seen && pt->force_applied <= 0.0) return STOP_ZERO;
   }
@@ -541,6 +543,65 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
   if (st) goto done;
   if (path->count < 1) {
     st = VF_ENOCONV;
+    goto done;
+  }
+  /* A negative stiffness dF/dL at the start: the stationary state reached is
+   * the saddle (unstable), not the stable state.  Then the path goes down in L
+   * (the holding force is positive between the two states) to the stable
+   * state, and the barrier is minus the work there. */
+  if (path->points[0].dmu < 0.0) {
+    r.started_at_saddle = 1;
+    vf_shape saddle0 = stable;
+    vf_pulling_options down = po;
+    down.length_max = 0.0; /* the default lower limit, L_p / 4 */
+    down.pole_length_max = 0.0;
+    st = vf_pulling_path(flow, &saddle0, rate, 0.0, -1, &down, path);
+    if (st) goto done;
+    if (path->count < 2) {
+      st = VF_ENOCONV;
+      goto done;
+    }
+    r.saddle = saddle0;
+    r.length_saddle = path->points[0].length;
+    r.weighted_saddle = path->points[0].weighted_length;
+    r.e_saddle = path->points[0].e;
+    for (int k = 0; k < path->count; ++k)
+      if (k == 0 || path->points[k].force_applied > r.force_max) {
+        r.force_max = path->points[k].force_applied;
+        r.length_force_max = path->points[k].length;
+      }
+    if (path->reason != 0) {
+      double wmin = 0.0;
+      for (int k = 0; k < path->count; ++k) wmin = fmin(wmin, path->points[k].work);
+      r.barrier = -wmin; /* the work down from the saddle so far (a lower bound) */
+      r.barrier_error = path->work_error;
+      goto done;
+    }
+    const int k = path->count - 1;
+    double lam_zero, lam_s, lp_s;
+    st = vf_pull_path_zero(path, k, &lam_zero);
+    vf_shape st_shape = path->last_shape;
+    if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &st_shape, rate, &so, NULL);
+    if (!st) st = vf_pulling_moment(flow, &st_shape, so.volume, &lam_s, &lp_s, NULL);
+    if (!st) st = vf_pulling_length(&st_shape, &r.length_stable);
+    if (st) goto done;
+    const double lo = fmin(path->points[k - 1].moment, path->points[k].moment);
+    const double hi = fmax(path->points[k - 1].moment, path->points[k].moment);
+    if (fabs(lam_s - lam_zero) > hi - lo) {
+      st = VF_ENOCONV;
+      goto done;
+    }
+    double w;
+    st = vf_pull_path_work_at(path, fmin(hi, fmax(lo, lam_s)), &w, &r.barrier_error);
+    if (st) goto done;
+    vf_observables obs;
+    st = vf_observables_compute(&st_shape, 0, &obs);
+    if (st) goto done;
+    r.barrier = -w;
+    r.stable = st_shape;
+    r.weighted_stable = lp_s;
+    r.e_stable = obs.e;
+    r.found = 1;
     goto done;
   }
   r.stable = stable;
