@@ -173,8 +173,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   }
   b->rows = rows;
   b->n_rows = 0;
-  for (int k = 0; k < path.count; ++k) {
-    const vf_pull_point *p = &path.points[k];
+  for (int k = 0; k < path.count; ++k) { /* in increasing L from the stable side */
+    const vf_pull_point *p = &path.points[res.started_at_saddle ? path.count - 1 - k : k];
     path_row *r = &b->rows[b->n_rows++];
     r->L = p->length;
     r->F = p->force_applied;
