@@ -20,6 +20,7 @@ libvesiflow_la_SOURCES = \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
 	src/core/kernel.c \
+	src/core/meridian.c \
 	src/core/quadrature.c \
 	src/core/tension.c \
 	src/core/velocity.c \
@@ -44,6 +45,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/equilibrium.h \
 	include/vesiflow/elliptic.h \
 	include/vesiflow/kernel.h \
+	include/vesiflow/meridian.h \
 	include/vesiflow/quadrature.h \
 	include/vesiflow/tension.h \
 	include/vesiflow/velocity.h \
@@ -67,7 +69,13 @@ vesiflow_SOURCES = \
 	src/cli/repl.c \
 	src/cli/plot.c \
 	src/cli/physics.c \
-	src/cli/barrier.c
+	src/cli/barrier.c \
+	src/cli/progress.c \
+	src/cli/autosave.c \
+	src/cli/dashboard.h
+if HAVE_CURSES
+vesiflow_SOURCES += src/cli/dashboard.c
+endif
 vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
 vesiflow_LDADD = libvesiflow.la $(GSL_LIBS) $(READLINE_LIBS) $(CURSES_LIBS)
 
@@ -88,11 +96,13 @@ check_PROGRAMS = \
 	tests/test_equilibrium \
 	tests/test_elliptic \
 	tests/test_kernel \
+	tests/test_meridian \
 	tests/test_stokes \
 	tests/test_velocity \
 	tests/test_cylinder \
 	tests/test_jacobian \
 	tests/test_flow \
+	tests/test_spectrum \
 	tests/test_pulling \
 	tests/test_barrier \
 	tests/test_state
@@ -105,13 +115,14 @@ SH_TESTS = \
 	tests/test_man.sh \
 	tests/test_plot.sh \
 	tests/test_repl.sh \
+	tests/test_watch.sh \
 	tests/test_cli_physics.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
-	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel \
+	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
-	tests/test_flow tests/test_pulling tests/test_barrier tests/test_state $(SH_TESTS)
+	tests/test_flow tests/test_spectrum tests/test_pulling tests/test_barrier tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
@@ -125,19 +136,22 @@ tests_test_jacobian_LDADD = libvesiflow.la
 tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_barrier_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la
+tests_test_meridian_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_kernel_LDADD = libvesiflow.la
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
-EXTRA_DIST = tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
+EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
-EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes
+EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes tests/bench_quadrature
 tests_bench_geometry_LDADD = libvesiflow.la
 tests_bench_stokes_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+tests_bench_quadrature_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 bench: tests/bench_stokes$(EXEEXT)
 	./tests/bench_stokes$(EXEEXT)
 .PHONY: bench

@@ -65,6 +65,29 @@ static int cmd_spheroid(vf_session *s, vf_scene *scene, vf_args *a) {
   return scene_new_shape(s, scene, &sh, oblate ? "oblate" : "prolate");
 }
 
+/* The current shape carried with another number of harmonics: zero padding is
+ * exact, truncation drops the tail (its size is reported). */
+static int cmd_resample(vf_session *s, vf_scene *scene, vf_args *a) {
+  int n = 0;
+  const int r = get_harmonics(s, a, &n);
+  if (r < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (r == 0) return cli_error(s, "missing N=n (the number of harmonics, 1..%d)", VF_MAX_HARMONICS);
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_shape sh = scene->shape;
+  double dropped = 0.0, largest = 0.0;
+  for (int j = 1; j <= sh.n_harmonics; ++j) {
+    const double c = fmax(fabs(sh.rho[j]), fabs(sh.z[j]));
+    largest = fmax(largest, c);
+    if (j > n) dropped = fmax(dropped, c);
+  }
+  int st = vf_shape_resample(&sh, n);
+  if (st) return cli_numeric(s, st, "resample N=%d", n);
+  scene->shape = sh;
+  fprintf(s->out, "resample: N=%d, largest dropped coefficient %.2e (relative), tail %.2e\n", n,
+          largest > 0.0 ? dropped / largest : 0.0, vf_dynamics_tail(&sh, 0.2));
+  return CMD_OK;
+}
+
 static void show_line(vf_session *s, const char *name, const char *value) {
   fprintf(s->out, "%s = %s\n", name, value);
 }
@@ -83,6 +106,10 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
     snprintf(buf, n, "%.10g", scene->gauge_grading);
+  else if (strcmp(name, "autosave") == 0)
+    snprintf(buf, n, "%.10g", scene->autosave);
+  else if (strcmp(name, "autosave_file") == 0)
+    snprintf(buf, n, "%.100s", scene->autosave_file);
   else {
     double x;
     int r = scene_value(s, scene, name, &x);
@@ -199,6 +226,16 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
             (value[i] >= '0' && value[i] <= '9')))
         return cli_error(s, "terminal: bad name '%.60s'", value);
     snprintf(scene->terminal, sizeof scene->terminal, "%s", value);
+  } else if (strcmp(name, "autosave") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x >= 0.0 && x <= 1e9))
+      return cli_error(s, "%s: seconds must be in [0, 1e9] (0: off)", text);
+    scene->autosave = x;
+  } else if (strcmp(name, "autosave_file") == 0) {
+    size_t n = strlen(value);
+    if (n == 0) return cli_error(s, "autosave_file: empty file name");
+    if (n > 100) return cli_error(s, "autosave_file: name longer than 100 bytes");
+    snprintf(scene->autosave_file, sizeof scene->autosave_file, "%s", value);
   } else if ((br = barrier_set(s, scene, name, value, text)) >= 0) {
     return br;
   } else {
@@ -208,7 +245,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(
         s,
         "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
-        "kT, model)",
+        "autosave, autosave_file, kT, model)",
         name);
   }
   return CMD_OK;
@@ -292,6 +329,11 @@ static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
   next.tol = tol;
   if (units) next.units = strcmp(units, "R0") == 0 ? UNITS_R0 : UNITS_A;
   if (r0 > 0.0) next.r0 = r0;
+  r = autosave_load_extras(s, &next, st, path); /* settings, history, resume */
+  if (r) {
+    free(st);
+    return r;
+  }
   *scene = next;
   free(st);
   return CMD_OK;
@@ -414,6 +456,11 @@ const vf_command vf_commands[] = {
      "  on the same branch continues from the previous equilibrium. Prints N, the\n"
      "  iterations, the shape-equation residual, e, sigma and p = p_in - p_out.\n",
      cmd_equilibrium, COMPLETE_NONE, 0},
+    {"resample", "N=n", "carry the current shape with n harmonics",
+     "  Zero padding (exact) or truncation of the Fourier series of the current shape;\n"
+     "  prints the largest dropped coefficient and the tail of the result. The shape\n"
+     "  keeps its place as the scene's shape; t and the reference are unchanged.\n",
+     cmd_resample, COMPLETE_NONE, 0},
     {"step", "DT", "advance the dynamics by DT",
      "  Integrates dR/dt . n = v . n over DT (current units) with `set method` and\n"
      "  error control `set tol`. Area and volume drift above 1e-7 stop the run.\n",
@@ -436,14 +483,17 @@ const vf_command vf_commands[] = {
      "  folds if folds=K. Each point gets its leading symmetric growth rate (and the\n"
      "  asymmetric one with `asym`): see table branch.\n",
      cmd_continue, COMPLETE_NONE, 0},
-    {"fold", "", "print the fold of the last branch",
-     "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`).\n", cmd_fold,
-     COMPLETE_NONE, 0},
+    {"fold", "", "print the fold of the last branch with an error estimate",
+     "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
+     "  each with an error estimate: the fold is found again at 1.5 N by continuation\n"
+     "  from the branch point before it, and the differences are printed.\n",
+     cmd_fold, COMPLETE_NONE, 0},
     {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
-     "  Fits L_c - L and lambda_c - lambda (the leading symmetric growth rate) against\n"
-     "  1 - rate/rate_c over the branch points on the stable side with\n"
-     "  1 - rate/rate_c <= W (default 0.1), and prints the exponents with their standard\n"
-     "  errors: 1/2 for a saddle-node, against a power-law divergence of L.\n",
+     "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"
+     "  against 1 - rate/rate_c over the branch points on both sides of the fold with\n"
+     "  1 - rate/rate_c <= W (default 0.1): plain log-log, then with the normal form's\n"
+     "  corrections; exponents with their errors: 1/2 for a saddle-node, against a\n"
+     "  power-law divergence of L.\n",
      cmd_fit, COMPLETE_NONE, 0},
     {"spectrum", "[sym|asym|all] [n=K]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"
@@ -465,9 +515,12 @@ const vf_command vf_commands[] = {
      "  against 1 - rate/rate_c and rate_c/rate beside the paper's laws (rate_c from the\n"
      "  last fold of `continue`, or the slender model's).\n",
      cmd_barrier, COMPLETE_NONE, 0},
-    {"table", "equilibria|profile|history|branch|spectrum|path [FILE]", "print or write a table",
+    {"table", "equilibria|profile|history|branch|spectrum|mode K|path [FILE]",
+     "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
      "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
+     "  mode K: tau normal_displacement of mode K (the k column) of the last spectrum,\n"
+     "  normalised to max |n.dR| = 1.\n"
      "  path: L F F_eff e R Rmax along the last barrier path.\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
@@ -486,7 +539,12 @@ const vf_command vf_commands[] = {
      "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
      "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
      "              central radius of the reference shape (time unit eta R0^3/kappa)\n"
-     "  terminal T  gnuplot terminal for plots not sent to a file (default dumb)\n"
+     "  terminal T  gnuplot terminal for plots not sent to a file: dumb (characters on\n"
+     "              the output), window (gnuplot's own window; the default of an\n"
+     "              interactive session with a display), or any gnuplot terminal name\n"
+     "  autosave S  during run, step, relax and continue, save the scene and history\n"
+     "              every S seconds of wall time and on interrupt (default 300; 0 off)\n"
+     "  autosave_file F  where (default vesiflow-autosave.vf; see resume)\n"
      "  kT K        kappa/(k_B T) (typically 10..25): barriers also in k_B T\n"
      "  model M     full (default) or slender: the model `barrier` uses\n",
      cmd_set, COMPLETE_SET, 0},
@@ -511,15 +569,38 @@ const vf_command vf_commands[] = {
      "  rate, N, tol), pi, + - * / ^ and parentheses, and the functions sqrt, exp,\n"
      "  log, sin, cos, tan, abs. Example: print 2*pi*R/L\n",
      cmd_print, COMPLETE_NAME, 0},
-    {"plot", "shape [to FILE.png|svg|pdf] [script FILE.gp]", "plot the meridian with gnuplot",
-     "  Draws the meridian cross-section (equal aspect) through one gnuplot process per\n"
-     "  session, on `set terminal` or into FILE (type from the extension). `script FILE`\n"
-     "  writes a standalone gnuplot script with the data instead. Without gnuplot, `to\n"
-     "  FILE` writes FILE.gp and its data for later use.\n",
+    {"plot", "KIND [ARGS] [to FILE.png|svg|pdf] [script FILE.gp]", "plot with gnuplot",
+     "  Kinds (the data are those of `table`, in the current units):\n"
+     "    shape [with STATE...]   the meridian (equal aspect), with shapes of state files\n"
+     "    history X [Y...]        history columns Y... against X; one name: against t\n"
+     "    equilibria              e against v, one curve per branch\n"
+     "    profile Y...            per-node columns (rho z H sigma v_rho v_z v_n) against tau\n"
+     "    branch [Y]              L/L0 (or column Y) against rate: unstable part dashed,\n"
+     "                            folds marked\n"
+     "    spectrum [index] [n=K]  Re against Im of the leading K (8) growth rates, or Re\n"
+     "                            against k; sym and asym apart, translation labelled\n"
+     "    mode K                  normal displacement of mode K of the last spectrum\n"
+     "  One gnuplot process per session draws on `set terminal` or into FILE (type from\n"
+     "  the extension); its errors are shown. `script FILE` writes a standalone gnuplot\n"
+     "  script with the data (run it with gnuplot FILE). Without gnuplot, `to FILE`\n"
+     "  writes FILE.gp and its data instead.\n",
      cmd_plot, COMPLETE_FILE, 0},
     {"cd", "[DIR]", "change the working directory", "  Without DIR, to $HOME.\n", cmd_cd,
      COMPLETE_FILE, 0},
     {"pwd", "", "print the working directory", "", cmd_pwd, COMPLETE_NONE, 1},
+    {"watch", "CMD [ARG...]", "run a long command under a full-screen dashboard",
+     "  CMD is run, step, relax, continue, stationary or resume. The terminal shows the\n"
+     "  meridian, the observables with their trend, a progress bar with ETA and the last\n"
+     "  messages. Keys: p pause/resume, i or Ctrl-C interrupt (the last good state is\n"
+     "  kept), q leave the view (the command goes on with line-mode progress). Without a\n"
+     "  terminal (or TERM dumb) one progress line per update goes to standard error.\n",
+     cmd_watch, COMPLETE_COMMAND, 0},
+    {"resume", "", "continue the interrupted command to its target",
+     "  After a run, step, relax or continue was interrupted (Ctrl-C), or after `load` of\n"
+     "  an autosave file, runs the command again from the current state to its original\n"
+     "  target: the end time of run, the tolerance and time limit of relax, the target\n"
+     "  rate of continue.\n",
+     cmd_resume, COMPLETE_NONE, 0},
     {"record", "FILE|stop", "record successful commands to a script",
      "  Starts writing every successful command to FILE, a script that replays the\n"
      "  session. The file is written atomically at `record stop` or at exit.\n",

@@ -27,6 +27,7 @@ void session_free(vf_session *s) {
   plot_close(s);
   physics_free(s);
   barrier_free(s);
+  progress_free(s);
   for (int i = 0; i < s->ndefines; ++i) {
     free(s->defines[i].name);
     free(s->defines[i].value);
@@ -54,6 +55,18 @@ int cli_numeric(vf_session *s, int status, const char *fmt, ...) {
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     snprintf(s->err, sizeof s->err, "%s: %s", msg, vf_status_string(status));
+    s->err_set = 1;
+  }
+  return CMD_NUMERIC;
+}
+
+/* A numerical failure described in full by the caller (no status string appended). */
+int cli_numeric_text(vf_session *s, const char *fmt, ...) {
+  if (!s->err_set) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s->err, sizeof s->err, fmt, ap);
+    va_end(ap);
     s->err_set = 1;
   }
   return CMD_NUMERIC;
@@ -306,10 +319,10 @@ static int run_command(vf_session *s, char *text) {
   }
   *work = s->scene;
   s->current_line = record_text;
-  static const char *const heavy[] = {"equilibrium", "step", "run",    "relax",    "stationary",
-                                      "continue",    "fold", "fit",    "spectrum", "table",
-                                      "save",        "load", "source", "cd",       "record",
-                                      "plot",        "quit", "exit",   "barrier",  NULL};
+  static const char *const heavy[] = {
+      "equilibrium", "step",  "run",   "relax",  "stationary", "continue", "fold",   "fit",
+      "spectrum",    "table", "save",  "load",   "source",     "cd",       "record", "plot",
+      "quit",        "exit",  "watch", "resume", "barrier",    NULL};
   int skip = 0;
   for (int i = 0; s->fuzz_safe && heavy[i]; ++i) skip |= strcmp(c->name, heavy[i]) == 0;
   status = skip ? CMD_OK : c->handler(s, work, a);

@@ -29,12 +29,23 @@ struct vf_physics {
   int n_branch;
   double fold_rate, fold_L, fold_R;
   int have_fold;
+  /* for the fold's error estimate: the branch point before the fold and the
+   * continuation settings, and the fold found again at a second resolution */
+  vf_shape last_point, before_fold;
+  double last_point_rate, before_fold_rate, fold_ds, fold_area, fold_volume;
+  int have_last_point;
+  double fold2_rate, fold2_L, fold2_R;
+  int fold2_harmonics, have_fold2;
   vf_equilibrium *equilibria;
   int n_equilibria;
   vf_equilibrium last_eq;
   int have_last_eq;
   vf_spectrum *spectrum;
   double spectrum_rate;
+  vf_shape spectrum_shape; /* what the last spectrum was computed on (for table mode) */
+  vf_spectrum_options spectrum_options;
+  double spectrum_grading;
+  vf_session *session; /* for the progress reports of the callbacks */
 };
 
 static vf_physics *physics(vf_session *s) {
@@ -44,6 +55,7 @@ static vf_physics *physics(vf_session *s) {
     vf_flow_init(&p->flow, 0);
     vf_flow_init(&p->flow_compare, 0);
     p->flow_compare.gauge_rate = 2.5;
+    p->session = s;
     s->physics = p;
   }
   return s->physics;
@@ -75,7 +87,7 @@ void physics_new_shape(vf_session *s) {
   if (!p) return;
   p->n_history = p->history_full = 0;
   p->n_branch = 0;
-  p->have_fold = 0;
+  p->have_fold = p->have_fold2 = p->have_last_point = 0;
 }
 
 static int units(vf_session *s, const vf_scene *scene, double *u) {
@@ -159,7 +171,7 @@ static int on_history(void *ctx, const vf_history_row *row) {
     p->history[p->n_history++] = *row;
   else
     p->history_full = 1;
-  return VF_OK;
+  return progress_history(p->session, row);
 }
 
 static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
@@ -200,6 +212,9 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   }
   /* keep the last good state: commit it to the session, then report the failure */
   s->scene = *scene;
+  if (st == VF_EBADSHAPE && rep->fault[0])
+    return cli_numeric_text(s, "stopped at t=%s (last good state kept): %s",
+                            fmt_num(scene->t / (u * u * u), b1), rep->fault);
   return cli_numeric(s, st, "stopped at t=%s (last good state kept)",
                      fmt_num(scene->t / (u * u * u), b1));
 }
@@ -215,9 +230,18 @@ static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, doubl
   dynamics_options(scene, &o);
   vf_dynamics_report rep;
   double t = scene->t;
-  int st = vf_dynamics_run(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t,
-                           t + duration * u * u * u, every * u * u * u, &o, on_history, p, &rep);
+  vf_task task = {.kind = strcmp(what, "step") ? VF_TASK_RUN : VF_TASK_STEP,
+                  .t0 = t,
+                  .t_end = t + duration * u * u * u,
+                  .every = every * u * u * u,
+                  .u = u};
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  int st = vf_dynamics_run(vel, vctx, &scene->shape, scene->rate, &t, task.t_end, task.every, &o,
+                           on_history, p, &rep);
   scene->t = t;
+  progress_end(s, scene, st);
   return finish_run(s, scene, st, &rep, what);
 }
 
@@ -263,10 +287,18 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_dynamics_report rep;
   double t = scene->t;
   /* velocities in units u/t_u = u / (u^3) = 1/u^2 */
-  int st =
-      vf_dynamics_relax(vf_flow_velocity, &p->flow, &scene->shape, scene->rate, &t, tol / (u * u),
-                        t + tmax * u * u * u, 0.5 * u * u * u, &o, on_history, p, &rep);
+  vf_task task = {.kind = VF_TASK_RELAX,
+                  .t0 = t,
+                  .vn_tol = tol / (u * u),
+                  .t_max = t + tmax * u * u * u,
+                  .u = u};
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  int st = vf_dynamics_relax(vel, vctx, &scene->shape, scene->rate, &t, task.vn_tol, task.t_max,
+                             0.5 * u * u * u, &o, on_history, p, &rep);
   scene->t = t;
+  progress_end(s, scene, st);
   if (st == VF_ENOCONV && t >= scene->t) {
     s->scene = *scene;
     return cli_numeric(s, st, "max |v.n| = %.3g still above %.3g at the time limit (state kept)",
@@ -294,7 +326,13 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   vf_stationary_report rep;
   vf_shape sh = scene->shape;
-  int st = vf_stationary_solve(vf_flow_velocity, &p->flow, &sh, scene->rate, &o, &rep);
+  vf_task task = {.kind = VF_TASK_STATIONARY, .t0 = scene->t, .rate0 = scene->rate, .u = 1.0};
+  units(s, scene, &task.u);
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  int st = vf_stationary_solve(vel, vctx, &sh, scene->rate, &o, &rep);
+  progress_end(s, scene, st);
   char seq[512] = "";
   for (int i = 0; i < rep.newton.n_residuals; ++i) {
     size_t len = strlen(seq);
@@ -372,11 +410,19 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     r.have_asym =
         leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, pt->jacobian, &r.lambda_asym) == VF_OK;
   p->branch[p->n_branch++] = r;
+  progress_branch(c->s, pt->shape, r.rate, r.L, r.R, r.e, r.sigma0);
   if (pt->is_fold) {
     p->fold_rate = r.rate;
     p->fold_L = r.L;
     p->fold_R = r.R;
     p->have_fold = 1;
+    p->have_fold2 = 0;
+    p->before_fold = p->last_point;
+    p->before_fold_rate = p->last_point_rate;
+  } else {
+    p->last_point = *pt->shape;
+    p->last_point_rate = pt->rate;
+    p->have_last_point = 1;
   }
   char b1[32], b2[32];
   const double u = c->u;
@@ -384,6 +430,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     fprintf(c->s->out, "%s rate=%s L=%s%s\n", pt->is_fold ? "fold" : "point",
             fmt_num(r.rate * u * u * u, b1), fmt_num(r.L / u, b2),
             r.have_sym && r.lambda_sym > 0.0 ? " (unstable)" : "");
+  fflush(c->s->out); /* progress of a long continuation, also when piped */
   return VF_OK;
 }
 
@@ -424,13 +471,27 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     o.stationary.volume = ref.volume;
   }
   p->n_branch = 0;
-  p->have_fold = 0;
+  p->have_fold = p->have_fold2 = p->have_last_point = 0;
+  p->fold_ds = ds;
+  p->fold_area = o.stationary.area;
+  p->fold_volume = o.stationary.volume;
   continue_ctx c = {s, p, asym, u};
   double rate = scene->rate;
   vf_continuation_report rep;
-  int st = vf_stationary_continue(vf_flow_velocity, &p->flow, &scene->shape, &rate, &o,
-                                  on_branch_point, &c, &rep);
+  vf_task task = {.kind = VF_TASK_CONTINUE,
+                  .t0 = scene->t,
+                  .rate0 = rate,
+                  .rate_end = o.continuation.lambda_end,
+                  .ds = ds,
+                  .folds = folds,
+                  .asym = asym,
+                  .u = u};
+  vf_velocity_fn vel;
+  void *vctx;
+  progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.stationary.jacobian);
+  int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
   scene->rate = rate;
+  progress_end(s, scene, st);
   char b1[32];
   if (st) {
     s->scene = *scene;
@@ -442,6 +503,49 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
+static int fold_observables(void *ctx, const vf_stationary_point *pt) {
+  return pt->is_fold ? vf_observables_compute(pt->shape, 0, ctx) : VF_OK;
+}
+
+/* The fold found again at 1.5 N from the branch point before it: the difference
+ * is the error estimate of the fold at N. */
+static int fold_again(vf_physics *p, int *harmonics) {
+  vf_shape s = p->before_fold;
+  int n2 = (3 * s.n_harmonics + 1) / 2;
+  if (n2 > VF_MAX_HARMONICS) n2 = VF_MAX_HARMONICS;
+  if (n2 <= s.n_harmonics) return VF_ERANGE;
+  int st = vf_shape_resample(&s, n2);
+  if (st) return st;
+  *harmonics = n2;
+  vf_stationary_branch_options o;
+  vf_stationary_branch_options_default(&o);
+  o.stationary.jacobian = vf_flow_jacobian;
+  o.stationary.area = p->fold_area;
+  o.stationary.volume = p->fold_volume;
+  o.continuation.ds = 0.25 * p->fold_ds;
+  o.continuation.ds_max = 20 * p->fold_ds;
+  o.continuation.lambda_end = INFINITY;
+  o.continuation.stop_after_folds = 1;
+  o.continuation.max_points = 200;
+  o.continuation.fold_tol = 1e-9;
+  o.continuation.newton.cancel = (volatile int *)&vf_interrupted;
+  o.stationary.newton.cancel = (volatile int *)&vf_interrupted;
+  double rate = p->before_fold_rate;
+  vf_continuation_report rep;
+  vf_observables ob;
+  memset(&ob, 0, sizeof ob);
+  st = vf_stationary_continue(vf_flow_velocity, &p->flow, &s, &rate, &o, fold_observables, &ob,
+                              &rep);
+  if (st) return st;
+  if (rep.folds < 1 || !(ob.half_length > 0.0)) return VF_ENOCONV;
+  p->fold2_rate = rep.fold_lambda[0];
+  p->fold2_L = ob.half_length;
+  p->fold2_R = ob.central_radius;
+  p->fold2_harmonics = n2;
+  p->have_fold2 = 1;
+  return VF_OK;
+}
+
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -449,9 +553,22 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
-  char b1[32], b2[32], b3[32];
-  fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
-          fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
+  char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
+  const int N = p->before_fold.n_harmonics;
+  int n2 = 0, st = VF_OK;
+  if (!p->have_fold2) st = fold_again(p, &n2);
+  if (st) {
+    fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
+            fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
+    return cli_numeric(s, st, "fold at N=%d: no error estimate (the fold at N=%d failed)", N, n2);
+  }
+  fprintf(s->out, "rate_c = %s +- %s\nL_c = %s +- %s\nR_c = %s +- %s\n",
+          fmt_num(p->fold_rate * u * u * u, b1),
+          fmt_num(fabs(p->fold2_rate - p->fold_rate) * u * u * u, e1), fmt_num(p->fold_L / u, b2),
+          fmt_num(fabs(p->fold2_L - p->fold_L) / u, e2), fmt_num(p->fold_R / u, b3),
+          fmt_num(fabs(p->fold2_R - p->fold_R) / u, e3));
+  fprintf(s->out, "  (N=%d; the errors are the differences from the fold found again at N=%d)\n", N,
+          p->fold2_harmonics);
   return CMD_OK;
 }
 
@@ -519,6 +636,9 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!st) st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g, scene->rate, &o, p->spectrum);
   if (st) return cli_numeric(s, st, "at rate %g", scene->rate);
   p->spectrum_rate = scene->rate;
+  p->spectrum_shape = g;
+  p->spectrum_options = o;
+  p->spectrum_grading = scene->gauge_grading;
   fprintf(s->out, "k\tre\tim\tparity\tkind\n");
   char b1[32], b2[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
@@ -614,38 +734,74 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
   return CMD_OK;
 }
 
-int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
+/* Normal displacement of mode K of the last spectrum (normalised to max |n.dR| = 1). */
+static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) {
+  double x;
+  const char *why;
+  if (!which) return cli_error(s, "missing mode number K (see the k column of spectrum)");
+  if (!parse_number(which, &x, &why)) return cli_error(s, "mode %.40s: %s", which, why);
+  if (!(x >= 0.0 && x <= VF_SPECTRUM_MAX && x == floor(x)))
+    return cli_error(s, "mode %.40s: K must be a whole number >= 0", which);
+  if (!p->spectrum || p->spectrum->count == 0)
+    return cli_error(s, "no spectrum yet (use spectrum)");
+  const int k = (int)x, n = 200;
+  if (k >= p->spectrum->count)
+    return cli_error(s, "mode %d: the last spectrum has %d mode%s (K = 0..%d)", k,
+                     p->spectrum->count, p->spectrum->count == 1 ? "" : "s",
+                     p->spectrum->count - 1);
+  double *tau = malloc(2 * n * sizeof *tau);
+  if (!tau) return cli_error(s, "out of memory");
+  /* the provider as it was for the spectrum */
+  const double grading = p->flow.gauge_grading;
+  p->flow.gauge_grading = p->flow_compare.gauge_grading = p->spectrum_grading;
+  int st = vf_spectrum_mode_profile(vf_flow_velocity, &p->flow, &p->spectrum_shape,
+                                    p->spectrum_rate, &p->spectrum_options, k, n, tau, tau + n);
+  p->flow.gauge_grading = p->flow_compare.gauge_grading = grading;
+  if (!st)
+    for (int i = 0; i < n; ++i)
+      if (!isfinite(tau[i]) || !isfinite(tau[n + i])) st = VF_ENONFINITE;
+  if (st) {
+    free(tau);
+    return cli_numeric(s, st, "mode %d", k);
+  }
+  fprintf(f, "tau\tnormal_displacement\n");
+  char b1[32], b2[32];
+  for (int i = 0; i < n; ++i) fprintf(f, "%s\t%s\n", fmt_num(tau[i], b1), fmt_num(tau[n + i], b2));
+  free(tau);
+  return CMD_OK;
+}
+
+int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg, FILE *f) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
-  const char *what = NULL, *file = NULL;
-  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, path)", 1,
-               &what) < 0 ||
-      arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
-    return CMD_ERROR;
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   if (strcmp(what, "profile") == 0 && !scene->have_shape)
     return cli_error(s, "table profile: no shape yet");
+  if (strcmp(what, "equilibria") == 0) return table_equilibria(p, f, u);
+  if (strcmp(what, "history") == 0) return table_history(p, f, u);
+  if (strcmp(what, "branch") == 0) return table_branch(p, f, u);
+  if (strcmp(what, "spectrum") == 0) return table_spectrum(p, f, u);
+  if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
+  if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f);
+  if (strcmp(what, "path") == 0) return barrier_table(s, scene, f, u);
+  return cli_error(
+      s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, path)",
+      what);
+}
+
+int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *what = NULL, *k = NULL, *file = NULL;
+  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, mode, path)", 1,
+               &what) < 0 ||
+      (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0) ||
+      arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
+    return CMD_ERROR;
   char *text = NULL;
   size_t len = 0;
   FILE *f = open_memstream(&text, &len);
   if (!f) return cli_error(s, "out of memory");
-  int r;
-  if (strcmp(what, "equilibria") == 0)
-    r = table_equilibria(p, f, u);
-  else if (strcmp(what, "history") == 0)
-    r = table_history(p, f, u);
-  else if (strcmp(what, "branch") == 0)
-    r = table_branch(p, f, u);
-  else if (strcmp(what, "spectrum") == 0)
-    r = table_spectrum(p, f, u);
-  else if (strcmp(what, "profile") == 0)
-    r = table_profile(s, scene, p, f, u);
-  else if (strcmp(what, "path") == 0)
-    r = barrier_table(s, scene, f, u);
-  else
-    r = cli_error(s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, path)",
-                  what);
+  int r = physics_table(s, scene, what, k, f);
   fclose(f);
   if (r == CMD_OK) {
     if (file) {
@@ -675,7 +831,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
-  /* points on the branch before the fold (the stable side) within the window */
+  /* points on both sides of the fold (stable and unstable branch) within the window */
   double x[BRANCH_MAX > 4096 ? 4096 : BRANCH_MAX], yl[4096], yg[4096];
   int m = 0, mg = 0;
   double lam_c = NAN;
@@ -683,7 +839,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
     if (p->branch[i].is_fold && p->branch[i].have_sym) lam_c = p->branch[i].lambda_sym;
   for (int i = 0; i < p->n_branch && m < 4096; ++i) {
     const branch_row *r = &p->branch[i];
-    if (r->is_fold) break;
+    if (r->is_fold) continue;
     const double d = 1.0 - r->rate / p->fold_rate;
     if (!(d > 0.0 && d <= window)) continue;
     x[m] = d;
@@ -696,19 +852,44 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
                      "fit fold: %d branch points within 1 - rate/rate_c <= %g (need 3; "
                      "continue with a smaller ds or widen window=)",
                      m, window);
-  double beta, err, pre;
+  double beta, err, pre, cb, ce, cc;
   int st = vf_fit_power_law(x, yl, m, p->fold_L, &beta, &err, &pre);
   if (st) return cli_numeric(s, st, "fit of L - L_c");
   char b1[32];
   fprintf(s->out,
-          "L_c - L = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points; "
+          "|L - L_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points; "
           "saddle-node: 1/2)\n",
           fmt_num(pre / u, b1), beta, err, m);
+  if (m >= 4 && vf_fit_power_law_corrected(x, yl, m, p->fold_L, &cb, &ce, &pre, &cc) == VF_OK)
+    fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);
   if (mg == m && isfinite(lam_c)) {
     st = vf_fit_power_law(x, yg, mg, lam_c, &beta, &err, &pre);
     if (!st)
-      fprintf(s->out, "lambda_c - lambda = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f\n",
+      fprintf(s->out, "|lambda - lambda_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f\n",
               fmt_num(pre * u * u * u, b1), beta, err);
+    if (!st && mg >= 4 &&
+        vf_fit_power_law_corrected(x, yg, mg, lam_c, &cb, &ce, &pre, &cc) == VF_OK)
+      fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);
   }
   return CMD_OK;
+}
+
+/* ---- the history for autosave and load ---- */
+
+int physics_history(vf_session *s, const vf_history_row **rows) {
+  vf_physics *p = s->physics;
+  *rows = p ? p->history : NULL;
+  return p && p->history ? p->n_history : 0;
+}
+
+int physics_set_history(vf_session *s, const vf_history_row *rows, int n) {
+  vf_physics *p = physics(s);
+  if (!p) return VF_ENOMEM;
+  if (n > HISTORY_MAX) n = HISTORY_MAX;
+  if (!p->history && n > 0) p->history = malloc(HISTORY_MAX * sizeof *p->history);
+  if (!p->history && n > 0) return VF_ENOMEM;
+  if (n > 0) memcpy(p->history, rows, (size_t)n * sizeof *rows);
+  p->n_history = n;
+  p->history_full = 0;
+  return VF_OK;
 }

@@ -2,12 +2,14 @@
 #include "vesiflow/dynamics.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
+#include "vesiflow/meridian.h"
 #include "vesiflow/status.h"
 
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -70,6 +72,7 @@ typedef struct run_ctx {
   vf_jacobian_fn jacobian;
   double area_drift, volume_drift;
   vf_flow_info info;
+  vf_meridian_check meridian; /* of the last rejected state */
 } run_ctx;
 
 int vf_dynamics_rate(vf_velocity_fn velocity, void *vctx, const double *y, double rate,
@@ -282,6 +285,8 @@ static int run_observer(void *p, double t, const double *y, double h) {
   int st = measure_drift(c, y);
   if (st) return st;
   if (c->area_drift > c->drift_tol || c->volume_drift > c->drift_tol) return VF_EDRIFT;
+  st = vf_meridian_check_geometry(&c->geometry, &c->grid, NULL, &c->meridian);
+  if (st) return st;
   memcpy(c->last_good, y, (size_t)c->n * sizeof *y);
   c->t_last_good = t;
   return VF_OK;
@@ -415,6 +420,9 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       if (every > 0.0) {
         const double k = floor(tt / every + 1e-9) + 1.0;
         target = fmin(t_end, k * every);
+        /* an end that differs from a multiple of `every` by round-off (t_end from a
+         * unit conversion) belongs to that output, not to an extra one */
+        if (t_end - target <= 1e-9 * every) target = t_end;
       }
       st = vf_stepper_integrate(&sys, &opt.stepper, &tt, target, y, &stats);
       steps += stats.steps, rejected += stats.rejected;
@@ -426,19 +434,31 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       vf_dynamics_unpack(y, &current);
       const int nn = adapted_harmonics(&current, &opt);
       if (nn != current.n_harmonics && tt < t_end) {
-        vf_shape_resample(&current, nn);
-        rep.resolution_changes++;
-        resized = 1;
-        break;
+        vf_shape resampled = current;
+        if (vf_shape_resample(&resampled, nn) == VF_OK) {
+          current = resampled; /* y keeps the old layout until the context is rebuilt */
+          rep.resolution_changes++;
+          resized = 1;
+          break;
+        }
       }
     }
     if (st) {
       /* keep the last state that passed every check */
       memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
       tt = c.t_last_good;
+      if (st == VF_EBADSHAPE) {
+        if (c.meridian.fault != VF_MERIDIAN_OK)
+          vf_meridian_describe(&c.meridian, rep.fault, sizeof rep.fault);
+        else
+          snprintf(rep.fault, sizeof rep.fault,
+                   "the meridian reached the axis or stopped being a regular curve");
+      }
     }
-    vf_dynamics_unpack(y, &current);
-    if (!resized || st) break;
+    if (!resized || st) {
+      vf_dynamics_unpack(y, &current);
+      break;
+    }
     measure_drift(&c, y);
     ctx_free(&c);
     have_ctx = 0;
@@ -501,6 +521,7 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     rep.area_drift = r.area_drift;
     rep.volume_drift = r.volume_drift;
     rep.outputs += r.outputs;
+    memcpy(rep.fault, r.fault, sizeof rep.fault);
     if (st) break;
   }
   if (report) *report = rep;
