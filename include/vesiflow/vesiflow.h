@@ -10,6 +10,7 @@
 #include "vesiflow/grid.h"
 #include "vesiflow/kernel.h"
 #include "vesiflow/meridian.h"
+#include "vesiflow/pulling.h"
 #include "vesiflow/quadrature.h"
 #include "vesiflow/shape.h"
 #include "vesiflow/spectrum.h"

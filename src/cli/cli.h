@@ -43,6 +43,8 @@ typedef struct vf_scene {
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
   double autosave;      /* wall-clock seconds between autosaves of long commands (0: off) */
   char autosave_file[128];
+  double kappa_kT; /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
+  int model;       /* 0: full computation, 1: slender model (set model) */
 } vf_scene;
 
 void scene_init(vf_scene *scene);
@@ -156,9 +158,10 @@ typedef struct vf_session {
   int record_depth;         /* only commands at this nesting depth are recorded */
   const char *current_line; /* the command text being run, for record */
   vf_plot *plot;
-  vf_physics *physics;   /* tables and the velocity provider (physics.c) */
-  int fuzz_safe;         /* dispatch, but do not run, long or file-touching commands */
-  vf_progress *progress; /* progress of the long command being run (progress.c) */
+  vf_physics *physics;              /* tables and the velocity provider (physics.c) */
+  int fuzz_safe;                    /* dispatch, but do not run, long or file-touching commands */
+  vf_progress *progress;            /* progress of the long command being run (progress.c) */
+  struct vf_barrier_state *barrier; /* the last pulling path (barrier.c) */
 } vf_session;
 
 extern volatile sig_atomic_t vf_interrupted;
@@ -292,6 +295,13 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *state, 
 /* The interrupted command (set by progress_end, load): 1 when there is one. */
 int progress_resume_task(vf_session *s, vf_task *task);
 void progress_set_resume(vf_session *s, const vf_task *task);
+/* barriers (barrier.c) */
+int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a);
+/* set kT / set model: CMD_OK or CMD_ERROR when the name is one of these, -1 otherwise. */
+int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *value,
+                const char *text);
+int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u);
+void barrier_free(vf_session *s);
 
 /* plots */
 void plot_close(vf_session *s);

@@ -175,6 +175,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   double x;
+  int br;
   const char *why;
   char label[128];
   if (name_in_text)
@@ -235,6 +236,8 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (n == 0) return cli_error(s, "autosave_file: empty file name");
     if (n > 100) return cli_error(s, "autosave_file: name longer than 100 bytes");
     snprintf(scene->autosave_file, sizeof scene->autosave_file, "%s", value);
+  } else if ((br = barrier_set(s, scene, name, value, text)) >= 0) {
+    return br;
   } else {
     for (int i = 0; vf_show_names[i]; ++i)
       if (strcmp(name, vf_show_names[i]) == 0)
@@ -242,7 +245,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(
         s,
         "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
-        "autosave, autosave_file)",
+        "autosave, autosave_file, kT, model)",
         name);
   }
   return CMD_OK;
@@ -498,11 +501,27 @@ const vf_command vf_commands[] = {
      "  changing perturbations removed), as a table k re im parity kind. The translation\n"
      "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n",
      cmd_spectrum, COMPLETE_NONE, 0},
-    {"table", "equilibria|profile|history|branch|spectrum|mode K [FILE]", "print or write a table",
+    {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X] | sweep FROM TO [n=K]",
+     "energy barrier of the stationary state",
+     "  From the stationary state at rate X (default: the current rate), continues in\n"
+     "  the length held by a pulling force until the force returns to zero at the\n"
+     "  saddle (the unstable stationary state), and prints barrier = F_eff(L_saddle),\n"
+     "  the reversible pulling work (paper eq. effective_energy) in kappa, in k_B T with\n"
+     "  `set kT`, with L_stable, L_saddle and the resolution. The force density is\n"
+     "  (z/l)^K n (K even, default 8), Lmax limits the half-length (default 4 L), ds the\n"
+     "  continuation step. With `set model slender`: the closed forms of the slender\n"
+     "  model (paper 2.1). The path is kept for `table path`. `sweep FROM TO n=K`:\n"
+     "  K rates (default 10), a table of barrier, L_stable, L_saddle, and power-law fits\n"
+     "  against 1 - rate/rate_c and rate_c/rate beside the paper's laws (rate_c from the\n"
+     "  last fold of `continue`, or the slender model's).\n",
+     cmd_barrier, COMPLETE_NONE, 0},
+    {"table", "equilibria|profile|history|branch|spectrum|mode K|path [FILE]",
+     "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
      "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
      "  mode K: tau normal_displacement of mode K (the k column) of the last spectrum,\n"
-     "  normalised to max |n.dR| = 1.\n",
+     "  normalised to max |n.dR| = 1.\n"
+     "  path: L F F_eff e R Rmax along the last barrier path.\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
@@ -525,7 +544,9 @@ const vf_command vf_commands[] = {
      "              interactive session with a display), or any gnuplot terminal name\n"
      "  autosave S  during run, step, relax and continue, save the scene and history\n"
      "              every S seconds of wall time and on interrupt (default 300; 0 off)\n"
-     "  autosave_file F  where (default vesiflow-autosave.vf; see resume)\n",
+     "  autosave_file F  where (default vesiflow-autosave.vf; see resume)\n"
+     "  kT K        kappa/(k_B T) (typically 10..25): barriers also in k_B T\n"
+     "  model M     full (default) or slender: the model `barrier` uses\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"

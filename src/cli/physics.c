@@ -803,13 +803,15 @@ int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *
   if (strcmp(what, "spectrum") == 0) return table_spectrum(p, f, u);
   if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
   if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f);
+  if (strcmp(what, "path") == 0) return barrier_table(s, scene, f, u);
   return cli_error(
-      s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode)", what);
+      s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, path)",
+      what);
 }
 
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *what = NULL, *k = NULL, *file = NULL;
-  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, mode)", 1,
+  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, mode, path)", 1,
                &what) < 0 ||
       (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0) ||
       arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
