@@ -6,6 +6,10 @@
 # since they depend on the order of floating-point operations of the BLAS in use.
 # Regenerate one with: VF_GOLDEN_UPDATE=1 make check TESTS=tests/test_cli_golden.sh
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+# The tour takes minutes under AddressSanitizer (it finds a fold); its numbers are
+# compared in the normal build, the code paths are exercised by the unit tests there.
+build=$(dirname "$VESIFLOW")
+grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null && { echo "ok 1 # SKIP sanitizer build"; echo "1..1"; exit 0; }
 for exp in "$TOP"/tests/golden/*.out; do
   name=$(basename "$exp" .out)
   script=$TOP/scripts/$name.vf
