@@ -19,10 +19,11 @@ export LD_LIBRARY_PATH="$build/.libs${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 export ASAN_OPTIONS=detect_leaks=1
 clang $CF "$TOP/tests/fuzz/fuzz_state.c" "$TOP/src/core/state.c" $LIBS -o fuzz_state 2> build_state.err
 ok $? "build the state-file fuzzer"
-cli="exec args commands scene expr physics plot repl"
+# every workbench source but main.c (the harness has its own entry point)
 srcs=""
-for f in $cli; do srcs="$srcs $TOP/src/cli/$f.c"; done
-clang $CF "$TOP/tests/fuzz/fuzz_commands.c" $srcs $LIBS $(pkg-config --libs readline 2>/dev/null || echo -lreadline) -o fuzz_commands 2> build_commands.err
+for f in "$TOP"/src/cli/*.c; do [ "$(basename "$f")" = main.c ] || srcs="$srcs $f"; done
+curses=$(pkg-config --libs ncursesw 2>/dev/null || pkg-config --libs ncurses 2>/dev/null)
+clang $CF "$TOP/tests/fuzz/fuzz_commands.c" $srcs $LIBS $(pkg-config --libs readline 2>/dev/null || echo -lreadline) $curses -o fuzz_commands 2> build_commands.err
 ok $? "build the command-language fuzzer"
 for t in state commands; do
   mkdir -p "corpus_$t"
