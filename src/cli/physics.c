@@ -453,6 +453,23 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   return VF_OK;
 }
 
+/* Continuation settings of the workbench: the provider's Jacobian, folds to 1e-9
+ * in the rate, Ctrl-C, steps from ds up to 20 ds, constraints A and V. */
+static void branch_options(double ds, double area, double volume, double lambda_end, int folds,
+                           vf_stationary_branch_options *o) {
+  vf_stationary_branch_options_default(o);
+  o->stationary.jacobian = vf_flow_jacobian;
+  o->stationary.area = area;
+  o->stationary.volume = volume;
+  o->continuation.ds = ds;
+  o->continuation.ds_max = 20 * ds;
+  o->continuation.lambda_end = lambda_end;
+  o->continuation.stop_after_folds = folds;
+  o->continuation.fold_tol = 1e-9;
+  o->continuation.newton.cancel = (volatile int *)&vf_interrupted;
+  o->stationary.newton.cancel = (volatile int *)&vf_interrupted;
+}
+
 int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
@@ -474,21 +491,10 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!parse_number(to, &target, &why)) return cli_error(s, "target rate '%.40s': %s", to, why);
   if (units(s, scene, &u)) return CMD_ERROR;
   apply_symmetry(scene);
-  vf_stationary_branch_options o;
-  vf_stationary_branch_options_default(&o);
-  o.stationary.jacobian = vf_flow_jacobian;
-  o.continuation.ds = ds;
-  o.continuation.ds_max = 20 * ds;
-  o.continuation.lambda_end = target / (u * u * u);
-  o.continuation.stop_after_folds = folds;
-  o.continuation.fold_tol = 1e-9;
-  o.continuation.newton.cancel = (volatile int *)&vf_interrupted;
-  o.stationary.newton.cancel = (volatile int *)&vf_interrupted;
   vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
-    o.stationary.area = ref.area;
-    o.stationary.volume = ref.volume;
-  }
+  if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
+  vf_stationary_branch_options o;
+  branch_options(ds, ref.area, ref.volume, target / (u * u * u), folds, &o);
   p->n_branch = 0;
   p->have_fold = p->have_fold2 = p->n_recent = 0;
   p->fold_ds = ds;
@@ -537,18 +543,9 @@ static int fold_again(vf_physics *p, int *harmonics) {
   if (st) return st;
   *harmonics = n2;
   vf_stationary_branch_options o;
-  vf_stationary_branch_options_default(&o);
-  o.stationary.jacobian = vf_flow_jacobian;
-  o.stationary.area = p->fold_area;
-  o.stationary.volume = p->fold_volume;
-  o.continuation.ds = 0.25 * p->fold_ds;
+  branch_options(0.25 * p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &o);
   o.continuation.ds_max = 20 * p->fold_ds;
-  o.continuation.lambda_end = INFINITY;
-  o.continuation.stop_after_folds = 1;
   o.continuation.max_points = 200;
-  o.continuation.fold_tol = 1e-9;
-  o.continuation.newton.cancel = (volatile int *)&vf_interrupted;
-  o.stationary.newton.cancel = (volatile int *)&vf_interrupted;
   double rate = p->before_fold_rate;
   vf_continuation_report rep;
   vf_observables ob;
