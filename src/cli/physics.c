@@ -585,6 +585,9 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
           fmt_num(fabs(p->fold2_R - p->fold_R) / u, e3));
   fprintf(s->out, "  (N=%d; the errors are the differences from the fold found again at N=%d)\n", N,
           p->fold2_harmonics);
+  fprintf(s->out, "  at N=%d: rate_c = %s, L_c = %s, R_c = %s\n", p->fold2_harmonics,
+          fmt_num(p->fold2_rate * u * u * u, b1), fmt_num(p->fold2_L / u, b2),
+          fmt_num(p->fold2_R / u, b3));
   return CMD_OK;
 }
 
