@@ -121,18 +121,6 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
   return r ? CMD_ERROR : CMD_OK;
 }
 
-static int get_number(vf_session *s, const vf_state *st, const char *path, const char *key,
-                      double *x) {
-  const char *v = vf_state_get(st, key);
-  if (!v) return 0;
-  const char *why;
-  if (!parse_number(v, x, &why)) {
-    cli_error(s, "%s: %s = %.40s: %s", path, key, v, why);
-    return -1;
-  }
-  return 1;
-}
-
 int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path) {
   const char *m = vf_state_get(st, "method");
   const char *sym = vf_state_get(st, "symmetry");
@@ -149,7 +137,7 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
       return cli_error(s, "%s: symmetry = %.40s: expected on or off", path, sym);
     scene->symmetry_off = strcmp(sym, "off") == 0;
   }
-  int g = get_number(s, st, path, "grading", &grading);
+  int g = state_number(s, st, path, "grading", &grading);
   if (g < 0) return CMD_ERROR;
   if (g && !(grading >= 0.0 && grading < 1.0))
     return cli_error(s, "%s: grading must be in [0, 1)", path);
@@ -163,22 +151,22 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
     int ok = 1;
     if (strcmp(what, "run") == 0 || strcmp(what, "step") == 0) {
       task.kind = what[0] == 'r' ? VF_TASK_RUN : VF_TASK_STEP;
-      ok = get_number(s, st, path, "resume.t_end", &x[0]) == 1 &&
-           get_number(s, st, path, "resume.every", &x[1]) >= 0;
+      ok = state_number(s, st, path, "resume.t_end", &x[0]) == 1 &&
+           state_number(s, st, path, "resume.every", &x[1]) >= 0;
       task.t_end = x[0];
       task.every = x[1] > 0.0 ? x[1] : 0.0;
     } else if (strcmp(what, "relax") == 0) {
       task.kind = VF_TASK_RELAX;
-      ok = get_number(s, st, path, "resume.vn_tol", &x[0]) == 1 &&
-           get_number(s, st, path, "resume.t_max", &x[1]) == 1 && x[0] > 0.0;
+      ok = state_number(s, st, path, "resume.vn_tol", &x[0]) == 1 &&
+           state_number(s, st, path, "resume.t_max", &x[1]) == 1 && x[0] > 0.0;
       task.vn_tol = x[0];
       task.t_max = x[1];
     } else if (strcmp(what, "continue") == 0) {
       task.kind = VF_TASK_CONTINUE;
-      ok = get_number(s, st, path, "resume.rate_end", &x[0]) == 1 &&
-           get_number(s, st, path, "resume.ds", &x[1]) == 1 &&
-           get_number(s, st, path, "resume.folds", &x[2]) >= 0 &&
-           get_number(s, st, path, "resume.asym", &x[3]) >= 0 && x[1] > 0.0 && x[1] <= 10.0 &&
+      ok = state_number(s, st, path, "resume.rate_end", &x[0]) == 1 &&
+           state_number(s, st, path, "resume.ds", &x[1]) == 1 &&
+           state_number(s, st, path, "resume.folds", &x[2]) >= 0 &&
+           state_number(s, st, path, "resume.asym", &x[3]) >= 0 && x[1] > 0.0 && x[1] <= 10.0 &&
            x[2] >= 0.0 && x[2] <= 8.0;
       task.rate_end = x[0];
       task.ds = x[1];
@@ -212,7 +200,7 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
     double rsym = 0.0;
     const long m = reft->n_rows;
     if (reft->n_columns != 3 || m < 2 || m > VF_MAX_HARMONICS + 1 ||
-        get_number(s, st, path, "reference.symmetric", &rsym) < 0) {
+        state_number(s, st, path, "reference.symmetric", &rsym) < 0) {
       vf_state_tables_free(tabs, nt);
       return s->err_set ? CMD_ERROR : cli_error(s, "%s: bad table reference", path);
     }

@@ -175,6 +175,8 @@ int cli_error(vf_session *s, const char *fmt, ...) __attribute__((format(printf,
 int cli_numeric(vf_session *s, int status, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 int cli_numeric_text(vf_session *s, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* A number of a state file's key: 1 read, 0 absent, -1 malformed (error given, naming FILE). */
+int state_number(vf_session *s, const vf_state *st, const char *path, const char *key, double *x);
 /* Print a diagnostic with the current location ("FILE:LINE: " in scripts). */
 void cli_diag(vf_session *s, const char *kind, const char *msg);
 

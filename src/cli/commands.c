@@ -279,8 +279,7 @@ static int cmd_save(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
-static int load_number(vf_session *s, const vf_state *st, const char *path, const char *key,
-                       double *x) {
+int state_number(vf_session *s, const vf_state *st, const char *path, const char *key, double *x) {
   const char *v = vf_state_get(st, key);
   if (!v) return 0;
   const char *why;
@@ -304,8 +303,8 @@ static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   vf_scene next = *scene;
   double rate = 0.0, t = 0.0, tol = scene->tol, r0 = 0.0;
-  if (load_number(s, st, path, "rate", &rate) < 0 || load_number(s, st, path, "t", &t) < 0 ||
-      load_number(s, st, path, "tol", &tol) < 0 || load_number(s, st, path, "R0", &r0) < 0) {
+  if (state_number(s, st, path, "rate", &rate) < 0 || state_number(s, st, path, "t", &t) < 0 ||
+      state_number(s, st, path, "tol", &tol) < 0 || state_number(s, st, path, "R0", &r0) < 0) {
     free(st);
     return CMD_ERROR;
   }

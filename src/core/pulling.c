@@ -517,6 +517,26 @@ int vf_pull_path_zero(const vf_pull_path *p, int k, double *moment) {
   return VF_OK;
 }
 
+/* The free stationary state where the path's force returned to zero between its
+ * last two points: Newton from the path's last shape (in/out), its weighted and
+ * pole lengths, and the path's work there.  VF_ENOCONV if Newton lands on another
+ * stationary state than the zero of this path. */
+static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
+                          const vf_stationary_options *so, vf_shape *shape, double *weighted,
+                          double *length, double *work, double *work_error) {
+  const int k = path->count - 1;
+  double lam_zero, lam;
+  int st = vf_pull_path_zero(path, k, &lam_zero);
+  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, shape, rate, so, NULL);
+  if (!st) st = vf_pulling_moment(flow, shape, so->volume, &lam, weighted, NULL);
+  if (!st) st = vf_pulling_length(shape, length);
+  if (st) return st;
+  const double lo = fmin(path->points[k - 1].moment, path->points[k].moment);
+  const double hi = fmax(path->points[k - 1].moment, path->points[k].moment);
+  if (fabs(lam - lam_zero) > hi - lo) return VF_ENOCONV;
+  return vf_pull_path_work_at(path, fmin(hi, fmax(lo, lam)), work, work_error);
+}
+
 int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
                        const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
   if (!flow || !shape || !o || !path || !res || !isfinite(rate)) return VF_EINVAL;
@@ -577,22 +597,10 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
       r.barrier_error = path->work_error;
       goto done;
     }
-    const int k = path->count - 1;
-    double lam_zero, lam_s, lp_s;
-    st = vf_pull_path_zero(path, k, &lam_zero);
     vf_shape st_shape = path->last_shape;
-    if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &st_shape, rate, &so, NULL);
-    if (!st) st = vf_pulling_moment(flow, &st_shape, so.volume, &lam_s, &lp_s, NULL);
-    if (!st) st = vf_pulling_length(&st_shape, &r.length_stable);
-    if (st) goto done;
-    const double lo = fmin(path->points[k - 1].moment, path->points[k].moment);
-    const double hi = fmax(path->points[k - 1].moment, path->points[k].moment);
-    if (fabs(lam_s - lam_zero) > hi - lo) {
-      st = VF_ENOCONV;
-      goto done;
-    }
-    double w;
-    st = vf_pull_path_work_at(path, fmin(hi, fmax(lo, lam_s)), &w, &r.barrier_error);
+    double lp_s, w;
+    st = path_end_state(flow, path, rate, &so, &st_shape, &lp_s, &r.length_stable, &w,
+                        &r.barrier_error);
     if (st) goto done;
     vf_observables obs;
     st = vf_observables_compute(&st_shape, 0, &obs);
@@ -622,24 +630,10 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
     goto done;
   }
   /* mu returned to 0 between the last two points: the saddle */
-  const int k = path->count - 1;
-  double lam_zero;
-  st = vf_pull_path_zero(path, k, &lam_zero);
-  if (st) goto done;
   vf_shape saddle = path->last_shape;
-  st = vf_stationary_solve(vf_flow_velocity, flow, &saddle, rate, &so, NULL);
-  double lam_s, lp_s;
-  if (!st) st = vf_pulling_moment(flow, &saddle, so.volume, &lam_s, &lp_s, NULL);
-  if (!st) st = vf_pulling_length(&saddle, &r.length_saddle);
-  if (st) goto done;
-  const double lo = fmin(path->points[k - 1].moment, path->points[k].moment);
-  const double hi = fmax(path->points[k - 1].moment, path->points[k].moment);
-  /* the saddle must be the zero of this path, not another stationary state */
-  if (fabs(lam_s - lam_zero) > hi - lo) {
-    st = VF_ENOCONV;
-    goto done;
-  }
-  st = vf_pull_path_work_at(path, fmin(hi, fmax(lo, lam_s)), &r.barrier, &r.barrier_error);
+  double lp_s;
+  st = path_end_state(flow, path, rate, &so, &saddle, &lp_s, &r.length_saddle, &r.barrier,
+                      &r.barrier_error);
   if (st) goto done;
   vf_observables obs;
   st = vf_observables_compute(&saddle, 0, &obs);
