@@ -59,4 +59,14 @@ out=$(vf -e 'spheroid v=0.9 N=24; relax tol=1e-12 tmax=0.01; show t' 2>&1)
 st=$?
 is "$st" "3" "relax that cannot reach its tolerance exits with the numerical-failure status"
 printf '%s\n' "$out" | grep -q "still above" ; ok $? "and says why"
+# A shape that needs more harmonics than `set nmax` allows stops the run in words,
+# keeping the state of the last output (whose tail is then above the tolerance).
+out=$(vf -k -e 'equilibrium v=0.9; set nmax 16; set tol 1e-10; set rate 2; run 1 every=0.05; show t N' 2>&1)
+st=$?
+is "$st" "3" "a run at the resolution limit exits with the numerical-failure status"
+printf '%s\n' "$out" | grep -q 'error: run: stopped at t=[0-9.]* (last good state kept): the coefficient tail [0-9.e-]* is above 1e-09 and N = 29 cannot be raised (limit 16)'
+ok $? "the resolution limit is reported in words"
+tk=$(printf '%s\n' "$out" | sed -n 's/^t = //p')
+awk -v t="$tk" 'BEGIN { exit !(t > 0 && t < 1) }'; ok $? "the state of the stop is kept (t = $tk)"
+
 done_testing

@@ -24,7 +24,8 @@ typedef enum vf_status {
   VF_EIO = 9,         /* a file could not be read or written */
   VF_EFORMAT = 10,    /* a file is malformed, truncated or of an unknown version */
   VF_ECANCELLED = 11, /* the caller's cancel flag was raised */
-  VF_EDRIFT = 12      /* area or volume drifted beyond the tolerance */
+  VF_EDRIFT = 12,     /* area or volume drifted beyond the tolerance */
+  VF_ERESOLUTION = 13 /* N reached its maximum with the coefficient tail above tolerance */
 } vf_status;
 
 /* A constant English description of a status code. */

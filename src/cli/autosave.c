@@ -41,6 +41,7 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
   r = r ? r : vf_state_set(st, "method", vf_method_name((vf_method)scene->method));
   r = r ? r : vf_state_set(st, "symmetry", scene->symmetry_off ? "off" : "on");
   r = r ? r : set_num(st, "grading", scene->gauge_grading);
+  r = r ? r : set_num(st, "nmax", scene->max_harmonics);
   r = r ? r : set_num(st, "reference.symmetric", scene->reference.symmetric ? 1 : 0);
   if (!r && task) {
     switch (task->kind) {
@@ -141,7 +142,13 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   if (g < 0) return CMD_ERROR;
   if (g && !(grading >= 0.0 && grading < 1.0))
     return cli_error(s, "%s: grading must be in [0, 1)", path);
+  double nmax = scene->max_harmonics;
+  int k = state_number(s, st, path, "nmax", &nmax);
+  if (k < 0) return CMD_ERROR;
+  if (k && !(nmax >= 8.0 && nmax <= VF_MAX_HARMONICS && nmax == floor(nmax)))
+    return cli_error(s, "%s: nmax must be an integer in [8, %d]", path, VF_MAX_HARMONICS);
   scene->gauge_grading = grading;
+  scene->max_harmonics = (int)nmax;
   /* the command to resume */
   vf_task task;
   memset(&task, 0, sizeof task);

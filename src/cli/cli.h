@@ -43,8 +43,9 @@ typedef struct vf_scene {
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
   double autosave;      /* wall-clock seconds between autosaves of long commands (0: off) */
   char autosave_file[128];
-  double kappa_kT; /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
-  int model;       /* 0: full computation, 1: slender model (set model) */
+  double kappa_kT;   /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
+  int model;         /* 0: full computation, 1: slender model (set model) */
+  int max_harmonics; /* the largest N a run may raise the resolution to (set nmax) */
 } vf_scene;
 
 void scene_init(vf_scene *scene);

@@ -108,7 +108,16 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%.10g", scene->gauge_grading);
   else if (strcmp(name, "autosave") == 0)
     snprintf(buf, n, "%.10g", scene->autosave);
-  else if (strcmp(name, "autosave_file") == 0)
+  else if (strcmp(name, "nmax") == 0)
+    snprintf(buf, n, "%d", scene->max_harmonics);
+  else if (strcmp(name, "model") == 0)
+    snprintf(buf, n, "%s", scene->model ? "slender" : "full");
+  else if (strcmp(name, "kT") == 0) {
+    if (scene->kappa_kT > 0.0)
+      snprintf(buf, n, "%.10g", scene->kappa_kT);
+    else
+      snprintf(buf, n, "unset");
+  } else if (strcmp(name, "autosave_file") == 0)
     snprintf(buf, n, "%.100s", scene->autosave_file);
   else {
     double x;
@@ -231,6 +240,11 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (!(x >= 0.0 && x <= 1e9))
       return cli_error(s, "%s: seconds must be in [0, 1e9] (0: off)", text);
     scene->autosave = x;
+  } else if (strcmp(name, "nmax") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x >= 8.0 && x <= VF_MAX_HARMONICS) || x != floor(x))
+      return cli_error(s, "%s: nmax must be an integer in [8, %d]", text, VF_MAX_HARMONICS);
+    scene->max_harmonics = (int)x;
   } else if (strcmp(name, "autosave_file") == 0) {
     size_t n = strlen(value);
     if (n == 0) return cli_error(s, "autosave_file: empty file name");
@@ -245,7 +259,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(
         s,
         "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
-        "autosave, autosave_file, kT, model)",
+        "autosave, autosave_file, nmax, kT, model)",
         name);
   }
   return CMD_OK;
@@ -525,7 +539,9 @@ const vf_command vf_commands[] = {
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
      "  e (E/(8 pi kappa)), L (half-length), R (central radius), Rmax (largest radius),\n"
-     "  asym (up-down asymmetry), t, rate, N, symmetric, tol, units, branch, terminal.\n"
+     "  asym (up-down asymmetry), t, rate, N, symmetric, tol, units, branch, terminal,\n"
+     "  and the other settings of `set` (method, symmetry, grading, autosave,\n"
+     "  autosave_file, nmax, kT, model).\n"
      "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
      cmd_show, COMPLETE_NAME, 0},
     {"set", "NAME VALUE", "change a setting (rate, tol, units, terminal)",
@@ -545,7 +561,10 @@ const vf_command vf_commands[] = {
      "              every S seconds of wall time and on interrupt (default 300; 0 off)\n"
      "  autosave_file F  where (default vesiflow-autosave.vf; see resume)\n"
      "  kT K        kappa/(k_B T) (typically 10..25): barriers also in k_B T\n"
-     "  model M     full (default) or slender: the model `barrier` uses\n",
+     "  model M     full (default) or slender: the model `barrier` uses\n"
+     "  nmax N      the largest N that run, step and relax may raise the resolution to\n"
+     "              (default 256); a shape that needs more stops the run with the\n"
+     "              last state kept\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"

@@ -187,7 +187,7 @@ static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
   o->stepper.cancel = (volatile int *)&vf_interrupted;
   double tail = 10.0 * scene->tol;
   o->tail_tol = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
-  o->max_harmonics = 256;
+  o->max_harmonics = scene->max_harmonics;
   o->min_harmonics = 8;
   /* drift is measured against the reference shape of the scene */
   vf_observables ref;
@@ -216,7 +216,7 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   }
   /* keep the last good state: commit it to the session, then report the failure */
   s->scene = *scene;
-  if (st == VF_EBADSHAPE && rep->fault[0])
+  if ((st == VF_EBADSHAPE || st == VF_ERESOLUTION) && rep->fault[0])
     return cli_numeric_text(s, "stopped at t=%s (last good state kept): %s",
                             fmt_num(scene->t / (u * u * u), b1), rep->fault);
   return cli_numeric(s, st, "stopped at t=%s (last good state kept)",

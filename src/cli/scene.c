@@ -12,6 +12,7 @@ void scene_init(vf_scene *scene) {
   scene->units = UNITS_A;
   snprintf(scene->terminal, sizeof scene->terminal, "dumb");
   scene->autosave = 300.0;
+  scene->max_harmonics = 256;
   snprintf(scene->autosave_file, sizeof scene->autosave_file, "vesiflow-autosave.vf");
 }
 
@@ -83,9 +84,10 @@ const char *const vf_show_names[] = {
     "Rmax",     "sigma0",        "vn",      "t",      "rate",      "N",
     "asym",     "tol",           "units",   "branch", "symmetric", "terminal",
     "method",   "symmetry",      "grading", "rate_c", "L_c",       "R_c",
-    "autosave", "autosave_file", NULL};
+    "autosave", "autosave_file", "nmax",    "kT",     "model",     NULL};
 const char *const vf_set_names[] = {"rate",    "tol",      "units",    "method",        "symmetry",
-                                    "grading", "terminal", "autosave", "autosave_file", NULL};
+                                    "grading", "terminal", "autosave", "autosave_file", "nmax",
+                                    "kT",      "model",    NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v", "area", "volume",    "e",  "L",      "R", "Rmax",

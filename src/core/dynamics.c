@@ -362,13 +362,15 @@ double vf_dynamics_tail(const vf_shape *s, double fraction) {
   return all > 0.0 ? top / all : 0.0;
 }
 
-/* New N from the tail rule, or the same N. */
+/* New N from the tail rule, or the same N; -1 when the tail is above tail_tol
+ * and N is already at its maximum, so that more resolution cannot be had. */
 static int adapted_harmonics(const vf_shape *s, const vf_dynamics_options *o) {
   const int N = s->n_harmonics;
   if (!(o->tail_tol > 0.0)) return N;
   const int nmax = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
   const int nmin = o->min_harmonics > 0 ? o->min_harmonics : 8;
-  if (vf_dynamics_tail(s, 0.2) > o->tail_tol && N < nmax) {
+  if (vf_dynamics_tail(s, 0.2) > o->tail_tol) {
+    if (N >= nmax) return -1;
     int n = N + (N + 3) / 4;
     return n > nmax ? nmax : n;
   }
@@ -431,9 +433,25 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       rep.outputs++;
       st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
       if (st) break;
+      rep.max_normal_velocity = c.info.max_normal_velocity; /* of this output's state */
       vf_dynamics_unpack(y, &current);
       const int nn = adapted_harmonics(&current, &opt);
-      if (nn != current.n_harmonics && tt < t_end) {
+      if (nn < 0) {
+        /* The shape now needs more harmonics than allowed: the state at this
+         * output still passed every check, so it is kept and the run stops
+         * rather than go on unresolved. */
+        memcpy(c.last_good, y, (size_t)c.n * sizeof *y);
+        c.t_last_good = tt;
+        snprintf(rep.fault, sizeof rep.fault,
+                 "the coefficient tail %.2g is above %.2g and N = %d cannot be raised (limit %d)",
+                 vf_dynamics_tail(&current, 0.2), opt.tail_tol, current.n_harmonics,
+                 opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS);
+        st = VF_ERESOLUTION;
+        break;
+      }
+      /* raised at the end too (relax runs in chunks that each end there), lowered
+       * only while the run goes on */
+      if (nn > current.n_harmonics || (nn < current.n_harmonics && tt < t_end)) {
         vf_shape resampled = current;
         if (vf_shape_resample(&resampled, nn) == VF_OK) {
           current = resampled; /* y keeps the old layout until the context is rebuilt */
@@ -447,7 +465,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       /* keep the last state that passed every check */
       memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
       tt = c.t_last_good;
-      if (st == VF_EBADSHAPE) {
+      if (st == VF_EBADSHAPE && !rep.fault[0]) {
         if (c.meridian.fault != VF_MERIDIAN_OK)
           vf_meridian_describe(&c.meridian, rep.fault, sizeof rep.fault);
         else
@@ -468,7 +486,8 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       measure_drift(&c, y);
       rep.area_drift = c.area_drift;
       rep.volume_drift = c.volume_drift;
-      rep.max_normal_velocity = c.info.max_normal_velocity;
+      /* max |v.n| is that of the last output: a context rebuilt at the end for a
+       * new N (the same shape, exactly resampled) has not evaluated the velocity */
     }
     ctx_free(&c);
   }

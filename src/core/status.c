@@ -16,6 +16,7 @@ const char *vf_status_string(int status) {
   case VF_EFORMAT: return "malformed file";
   case VF_ECANCELLED: return "interrupted";
   case VF_EDRIFT: return "area or volume drift above tolerance";
+  case VF_ERESOLUTION: return "resolution limit reached (N at its maximum, tail above tolerance)";
   default: return "unknown error";
   }
 }
