@@ -117,6 +117,7 @@ SH_TESTS = \
 	tests/test_repl.sh \
 	tests/test_watch.sh \
 	tests/test_cli_physics.sh \
+	tests/test_strong_flow.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
@@ -148,10 +149,12 @@ tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
-EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes tests/bench_quadrature
+EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes tests/bench_quadrature \
+	tests/bench_integrators
 tests_bench_geometry_LDADD = libvesiflow.la
 tests_bench_stokes_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 tests_bench_quadrature_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+tests_bench_integrators_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 bench: tests/bench_stokes$(EXEEXT)
 	./tests/bench_stokes$(EXEEXT)
 .PHONY: bench

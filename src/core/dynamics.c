@@ -73,7 +73,13 @@ typedef struct run_ctx {
   double area_drift, volume_drift;
   vf_flow_info info;
   vf_meridian_check meridian; /* of the last rejected state */
+  double tail_tol;            /* the resolution rule's tolerance (0: N fixed) */
+  int can_raise;              /* N is below its maximum */
 } run_ctx;
+
+/* Returned by the observer to end an integration at an accepted step whose
+ * coefficient tail asks for more harmonics; not a failure, never escapes. */
+#define RUN_NEEDS_HARMONICS 1000
 
 int vf_dynamics_rate(vf_velocity_fn velocity, void *vctx, const double *y, double rate,
                      vf_shape *shape, double *f, vf_flow_info *info) {
@@ -289,6 +295,11 @@ static int run_observer(void *p, double t, const double *y, double h) {
   if (st) return st;
   memcpy(c->last_good, y, (size_t)c->n * sizeof *y);
   c->t_last_good = t;
+  /* A shape that outgrows its harmonics between outputs would lose area and
+   * volume through the truncated tension series before the next output could
+   * raise N, so the tail is watched at every accepted step (O(N)). */
+  if (c->can_raise && c->tail_tol > 0.0 && vf_dynamics_tail(&c->shape, 0.2) > c->tail_tol)
+    return RUN_NEEDS_HARMONICS;
   return VF_OK;
 }
 
@@ -304,6 +315,9 @@ static int ctx_init(run_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_sh
   c->drift_tol = o->drift_tol > 0.0 ? o->drift_tol : 1e-7;
   c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
   c->jacobian = o->jacobian;
+  c->tail_tol = o->tail_tol;
+  c->can_raise =
+      shape->n_harmonics < (o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS);
   const int n = c->n;
   c->f0 = malloc(4 * (size_t)n * sizeof(double));
   if (!c->f0) return VF_ENOMEM;
@@ -429,6 +443,21 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       st = vf_stepper_integrate(&sys, &opt.stepper, &tt, target, y, &stats);
       steps += stats.steps, rejected += stats.rejected;
       rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
+      if (st == RUN_NEEDS_HARMONICS) {
+        /* an accepted step between outputs: raise N and go on to the same output */
+        st = VF_OK;
+        vf_dynamics_unpack(y, &current);
+        const int nn = adapted_harmonics(&current, &opt);
+        vf_shape resampled = current;
+        if (nn > current.n_harmonics && vf_shape_resample(&resampled, nn) == VF_OK) {
+          current = resampled;
+          rep.resolution_changes++;
+          resized = 1;
+          break;
+        }
+        c.can_raise = 0; /* cannot raise after all: the next output says so */
+        continue;
+      }
       if (st) break;
       rep.outputs++;
       st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
