@@ -16,7 +16,7 @@ is "$out" "-e:1: error: plot: gnuplot not found (install it or set GNUPLOT); 'pl
 is $st 1 "  exit 1"
 
 # Argument errors.
-is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode)" "unknown plot kind"
+is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"
 is "$($V -n -e 'plot shape' 2>&1)" "-e:1: error: plot: no shape yet (use sphere, spheroid or load)" "no shape"
@@ -54,7 +54,9 @@ m1:mode 1
 hi:history L
 hi2:history t L R
 sh:shape
-shw:shape with st.vf'
+shw:shape with st.vf
+pa:path
+pa2:path F e'
 scene() { # the scene, with one plot command per kind: $1 the command, ARGS and STEM
   # standing for the kind's arguments and file stem
   line() { for k in "$@"; do
@@ -70,6 +72,8 @@ scene() { # the scene, with one plot command per kind: $1 the command, ARGS and 
   line sp spi m1
   echo 'save st.vf; spheroid v=0.9 N=24; run 0.05 every=0.01'
   line hi hi2 sh shw
+  echo 'equilibrium v=0.4; set model slender; barrier rate=0.3'
+  line pa pa2
 }
 stems=$(echo "$KINDS" | sed 's/:.*//')
 

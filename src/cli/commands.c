@@ -598,6 +598,8 @@ const vf_command vf_commands[] = {
      "    spectrum [index] [n=K]  Re against Im of the leading K (8) growth rates, or Re\n"
      "                            against k; sym and asym apart, translation labelled\n"
      "    mode K                  normal displacement of mode K of the last spectrum\n"
+     "    path [Y...]             F_eff (or columns F, e, R, Rmax) against L along the\n"
+     "                            last barrier path\n"
      "  One gnuplot process per session draws on `set terminal` or into FILE (type from\n"
      "  the extension); its errors are shown. `script FILE` writes a standalone gnuplot\n"
      "  script with the data (run it with gnuplot FILE). Without gnuplot, `to FILE`\n"

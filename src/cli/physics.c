@@ -173,8 +173,13 @@ static int on_history(void *ctx, const vf_history_row *row) {
   if (!p->history) return VF_OK;
   if (p->n_history < HISTORY_MAX)
     p->history[p->n_history++] = *row;
-  else
+  else if (!p->history_full) {
+    /* bounded: a long run keeps its first HISTORY_MAX rows (about 20 MB) */
     p->history_full = 1;
+    char msg[128];
+    snprintf(msg, sizeof msg, "history full (%d rows): later rows are not kept", HISTORY_MAX);
+    cli_diag(p->session, "note", msg);
+  }
   return progress_history(p->session, row);
 }
 

@@ -925,6 +925,20 @@ static int draw_mode(plot_job *j) {
   return CMD_OK;
 }
 
+/* ---- plot path [Y...]: the barrier path, F_eff (or columns Y) against L ---- */
+
+static int draw_path(plot_job *j) {
+  vf_session *s = j->s;
+  plot_table t;
+  int r = table_get(s, j->scene, j->kind->data, NULL, &t);
+  if (r) return r;
+  static const char *defaults[] = {"F_eff"};
+  title(j, "barrier path: work of the pulling force from the stable state");
+  r = draw_columns(j, &t, "L", j->nword ? j->word : defaults, j->nword ? j->nword : 1, "path");
+  table_free(&t);
+  return r;
+}
+
 static const plot_kind plot_kinds[] = {
     {"shape", NULL, "rho/%s", "z/%s", draw_shape},
     {"history", "history", NULL, NULL, draw_history},
@@ -933,6 +947,7 @@ static const plot_kind plot_kinds[] = {
     {"branch", "branch", NULL, NULL, draw_branch},
     {"spectrum", "spectrum", NULL, NULL, draw_spectrum},
     {"mode", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode},
+    {"path", "path", NULL, NULL, draw_path},
 };
 static const int n_plot_kinds = sizeof plot_kinds / sizeof *plot_kinds;
 
