@@ -110,6 +110,8 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%.10g", scene->autosave);
   else if (strcmp(name, "nmax") == 0)
     snprintf(buf, n, "%d", scene->max_harmonics);
+  else if (strcmp(name, "viscosity_ratio") == 0)
+    snprintf(buf, n, "1");
   else if (strcmp(name, "model") == 0)
     snprintf(buf, n, "%s", scene->model ? "slender" : "full");
   else if (strcmp(name, "kT") == 0) {
@@ -240,6 +242,17 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (!(x >= 0.0 && x <= 1e9))
       return cli_error(s, "%s: seconds must be in [0, 1e9] (0: off)", text);
     scene->autosave = x;
+  } else if (strcmp(name, "viscosity_ratio") == 0) {
+    /* The inner-to-outer viscosity ratio enters through the double-layer
+     * potential, which is not implemented: the model is that of ratio 1. */
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x > 0.0)) return cli_error(s, "%s: the viscosity ratio must be positive", text);
+    if (x != 1.0)
+      return cli_error(s,
+                       "%s: only 1 is implemented (a ratio other than 1 needs the double-layer "
+                       "term, which is not); stationary states do not depend on the ratio, "
+                       "dynamics and spectra do",
+                       text);
   } else if (strcmp(name, "nmax") == 0) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     if (!(x >= 8.0 && x <= VF_MAX_HARMONICS) || x != floor(x))
@@ -259,7 +272,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(
         s,
         "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
-        "autosave, autosave_file, nmax, kT, model)",
+        "autosave, autosave_file, nmax, kT, model, viscosity_ratio)",
         name);
   }
   return CMD_OK;
@@ -564,7 +577,10 @@ const vf_command vf_commands[] = {
      "  model M     full (default) or slender: the model `barrier` uses\n"
      "  nmax N      the largest N that run, step and relax may raise the resolution to\n"
      "              (default 256); a shape that needs more stops the run with the\n"
-     "              last state kept\n",
+     "              last state kept\n"
+     "  viscosity_ratio X  inner over outer viscosity: only 1 is implemented (the\n"
+     "              double-layer term of other ratios is not); stationary states do not\n"
+     "              depend on it, dynamics and spectra do\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"

@@ -84,10 +84,11 @@ const char *const vf_show_names[] = {
     "Rmax",     "sigma0",        "vn",      "t",      "rate",      "N",
     "asym",     "tol",           "units",   "branch", "symmetric", "terminal",
     "method",   "symmetry",      "grading", "rate_c", "L_c",       "R_c",
-    "autosave", "autosave_file", "nmax",    "kT",     "model",     NULL};
-const char *const vf_set_names[] = {"rate",    "tol",      "units",    "method",        "symmetry",
-                                    "grading", "terminal", "autosave", "autosave_file", "nmax",
-                                    "kT",      "model",    NULL};
+    "autosave", "autosave_file", "nmax",    "kT",     "model",     "viscosity_ratio",
+    NULL};
+const char *const vf_set_names[] = {
+    "rate",     "tol",           "units", "method", "symmetry", "grading",         "terminal",
+    "autosave", "autosave_file", "nmax",  "kT",     "model",    "viscosity_ratio", NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v", "area", "volume",    "e",  "L",      "R", "Rmax",
