@@ -91,6 +91,7 @@ check_PROGRAMS = \
 	tests/test_shape \
 	tests/test_geometry \
 	tests/test_stepper \
+	tests/test_stability \
 	tests/test_continuation \
 	tests/test_dynamics \
 	tests/test_equilibrium \
@@ -120,7 +121,7 @@ SH_TESTS = \
 	tests/test_strong_flow.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
-TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_continuation \
+TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
 	tests/test_flow tests/test_spectrum tests/test_pulling tests/test_barrier tests/test_state $(SH_TESTS)
@@ -128,6 +129,9 @@ check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_stepper_LDADD = libvesiflow.la
+tests_test_stability_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
+tests_test_stability_SOURCES = tests/test_stability.c tests/stability_probe.h
+tests_bench_integrators_SOURCES = tests/bench_integrators.c tests/stability_probe.h
 tests_test_dynamics_LDADD = libvesiflow.la
 tests_test_continuation_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 tests_test_equilibrium_LDADD = libvesiflow.la $(GSL_LIBS)

@@ -18,6 +18,7 @@
  *   stability  method  N     h_max_stable  wall_s
  * Usage: bench_integrators [wp|stability]...   (OMP_NUM_THREADS: threads of the
  * Jacobian; scripts/plot-integrators charts the output) */
+#include "stability_probe.h"
 #include "vesiflow/vesiflow.h"
 
 #include <gsl/gsl_errno.h>
@@ -106,48 +107,6 @@ static int bench_wp(void) {
   return VF_OK;
 }
 
-/* The state after `steps` fixed steps of h (h_fixed > 0) or, with h_fixed = 0,
- * after the same time by Radau IIA at rtol 1e-10 (the reference). */
-static int advance(vf_flow *flow, const vf_shape *from, vf_method m, double h, int steps,
-                   double h_fixed, vf_shape *to) {
-  vf_dynamics_options o;
-  vf_dynamics_options_default(&o);
-  o.jacobian = vf_flow_jacobian;
-  o.stepper.method = h_fixed > 0.0 ? m : VF_METHOD_RADAU5;
-  o.stepper.h_fixed = h_fixed;
-  if (h_fixed <= 0.0) o.stepper.rtol = 1e-10, o.stepper.atol = 1e-12;
-  o.tail_tol = 0.0;
-  o.drift_tol = 1.0;
-  *to = *from;
-  double t = 0.0;
-  vf_dynamics_report rep;
-  return vf_dynamics_run(vf_flow_velocity, flow, to, 0.0, &t, steps * h, 0.0, &o, NULL, NULL, &rep);
-}
-
-static double distance(const vf_shape *a, const vf_shape *b) {
-  double d = 0.0;
-  for (int j = 0; j <= a->n_harmonics; ++j)
-    d = fmax(d, fmax(fabs(a->rho[j] - b->rho[j]), fabs(a->z[j] - b->z[j])));
-  return d;
-}
-
-/* 1 if 100 fixed steps of h from the perturbed equilibrium stay within twice the
- * perturbation of the accurate solution: an A-stable method can be off by at most
- * that much (|R^100 - e^(100 h lambda)| <= 2 for every decaying mode), an explicit
- * method beyond its stability limit is off by |R|^100 >> 2. */
-static int stable_at(vf_flow *flow, const vf_shape *eq, const vf_shape *perturbed, vf_method m,
-                     double h) {
-  const int steps = 100;
-  vf_shape a, ref;
-  int st = advance(flow, perturbed, m, h, steps, h, &a);
-  if (!st) st = advance(flow, perturbed, m, h, steps, 0.0, &ref);
-  const double d0 = distance(perturbed, eq), d1 = st ? INFINITY : distance(&a, &ref);
-  if (getenv("VF_BENCH_DEBUG"))
-    fprintf(stderr, "%s h %.3g: %s d0 %.3g err %.3g\n", vf_method_name(m), h, vf_status_string(st),
-            d0, d1);
-  return isfinite(d1) && d1 <= 2.0 * d0;
-}
-
 static int bench_stability(void) {
   vf_equilibrium eq;
   int st = vf_equilibrium_solve(0.9, VF_BRANCH_PROLATE, NULL, NULL, &eq);
@@ -155,48 +114,25 @@ static int bench_stability(void) {
   static const int Ns[] = {12, 16, 24, 32, 48};
   static const vf_method methods[] = {VF_METHOD_DOPRI5, VF_METHOD_SEMI_IMPLICIT, VF_METHOD_RADAU5};
   for (size_t k = 0; k < sizeof Ns / sizeof Ns[0]; ++k) {
-    vf_shape e = eq.shape;
-    if ((st = vf_shape_resample(&e, Ns[k]))) return st;
-    /* the resampled shape is not exactly stationary: relax it first so that the
-     * perturbation, not the residual motion, is what is measured */
-    vf_flow flow;
-    vf_flow_init(&flow, 0);
-    vf_stationary_options so;
-    vf_stationary_options_default(&so);
-    vf_stationary_report sr;
-    if ((st = vf_stationary_solve(vf_flow_velocity, &flow, &e, 0.0, &so, &sr))) return st;
-    vf_shape p = e;
-    unsigned seed = 7u;
-    for (int j = 1; j <= e.n_harmonics; ++j) {
-      seed = seed * 1103515245u + 12345u;
-      const double u = ((seed >> 8) / 16777216.0 - 0.5) * 2e-7;
-      if (e.symmetric && j % 2 == 0) continue;
-      p.rho[j] += u * (fabs(e.rho[1]) + fabs(e.z[1]));
-      p.z[j] += u * (fabs(e.rho[1]) + fabs(e.z[1]));
+    stability_probe p;
+    if ((st = stability_probe_init(&p, &eq.shape, Ns[k]))) {
+      stability_probe_free(&p);
+      return st;
     }
     for (size_t m = 0; m < sizeof methods / sizeof methods[0]; ++m) {
       const double t0 = now();
-      double hi;
-      if (methods[m] != VF_METHOD_DOPRI5 && stable_at(&flow, &e, &p, methods[m], 1e-4) &&
-          stable_at(&flow, &e, &p, methods[m], 1e-2) && stable_at(&flow, &e, &p, methods[m], 1.0)) {
+      if (methods[m] != VF_METHOD_DOPRI5 && stability_probe_stable(&p, methods[m], 1e-4) &&
+          stability_probe_stable(&p, methods[m], 1e-2) &&
+          stability_probe_stable(&p, methods[m], 1.0)) {
         printf("stability\t%s\t%d\t>=1\t%.2f\n", vf_method_name(methods[m]), Ns[k], now() - t0);
         fflush(stdout);
         continue;
       }
-      double lo = log(1e-8);
-      hi = log(1.0);
-      for (int it = 0; it < 14; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        if (stable_at(&flow, &e, &p, methods[m], exp(mid)))
-          lo = mid;
-        else
-          hi = mid;
-      }
-      printf("stability\t%s\t%d\t%.3e\t%.2f\n", vf_method_name(methods[m]), Ns[k], exp(lo),
-             now() - t0);
+      const double h = stability_probe_largest_step(&p, methods[m], 1e-8, 1.0, 14);
+      printf("stability\t%s\t%d\t%.3e\t%.2f\n", vf_method_name(methods[m]), Ns[k], h, now() - t0);
       fflush(stdout);
     }
-    vf_flow_free(&flow);
+    stability_probe_free(&p);
   }
   return VF_OK;
 }
