@@ -69,4 +69,18 @@ ok $? "the resolution limit is reported in words"
 tk=$(printf '%s\n' "$out" | sed -n 's/^t = //p')
 awk -v t="$tk" 'BEGIN { exit !(t > 0 && t < 1) }'; ok $? "the state of the stop is kept (t = $tk)"
 
+# Newton on the stationary problem: a singular system (the exact sphere, where area and
+# volume fix the shape) and a divergence (v = 0.4 far beyond its fold) are reported in
+# words and keep the shape.
+out=$(vf -k -e 'sphere; set rate 1; stationary; show v' 2>&1); st=$?
+is "$st" "3" "stationary on the sphere: numerical-failure status"
+printf '%s\n' "$out" | grep -q 'error: stationary: Newton failed after 0 iterations (residuals [0-9.e+-]*); shape kept: singular linear problem'
+ok $? "  singular system said in words"
+printf '%s\n' "$out" | grep -q '^v = 1$'; ok $? "  the sphere is kept"
+out=$(vf -k -e 'equilibrium v=0.4; resample N=48; set rate 5; stationary; show v L' 2>&1); st=$?
+is "$st" "3" "stationary far beyond the fold: numerical-failure status"
+printf '%s\n' "$out" | grep -q 'error: stationary: Newton failed after [0-9]* iterations (residuals [0-9.e+, -]*); shape kept: iteration did not converge'
+ok $? "  divergence said in words"
+printf '%s\n' "$out" | grep -q '^L = 4.91409' ; ok $? "  the shape is kept (L = 4.91409...)"
+
 done_testing
