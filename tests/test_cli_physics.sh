@@ -83,4 +83,14 @@ printf '%s\n' "$out" | grep -q 'error: stationary: Newton failed after [0-9]* it
 ok $? "  divergence said in words"
 printf '%s\n' "$out" | grep -q '^L = 4.91409' ; ok $? "  the shape is kept (L = 4.91409...)"
 
+# Above v_c the stationary shape tends to the spheroid of the same v as the rate grows
+# (Narsimhan et al. 2014): the distance is 0 for a spheroid (identity) and falls
+# steadily along the v = 0.9 branch.
+out=$(vf -e 'spheroid v=0.8; show spheroid_distance')
+awk -v d="${out#spheroid_distance = }" 'BEGIN { exit !(d < 1e-13) }'; ok $? "a spheroid is at distance 0 from itself ($out)"
+out=$(vf -e 'equilibrium v=0.9; show spheroid_distance; set rate 3; stationary; show spheroid_distance; set rate 10; stationary; show spheroid_distance; set rate 30; stationary; show spheroid_distance' 2>&1)
+ds=$(printf '%s\n' "$out" | sed -n 's/^spheroid_distance = //p' | tr '\n' ' ')
+printf '%s\n' "$ds" | awk '{ exit !(NF == 4 && $1 > $2 && $2 > $3 && $3 > $4 && $4 < 0.01 && $1 > 0.05) }'
+ok $? "v = 0.9: spheroid_distance at rates 0, 3, 10, 30 falls to below 0.01: $ds"
+
 done_testing

@@ -70,6 +70,13 @@ typedef struct vf_observables {
 /* Observables of DESIGN.md section 3 computed on a grid of n_nodes (0: default). */
 int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *obs);
 
+/* The largest distance of the meridian from the prolate spheroid with the same
+ * volume and reduced volume (aligned with z, centred at the volume centroid),
+ * over n_nodes Fejer nodes and the poles (0: the default count), relative to
+ * a = (3V/(4 pi))^(1/3).  Stationary shapes of v > v_c tend to this spheroid as
+ * the strain rate grows (Narsimhan et al. 2014; the paper's appendix C). */
+int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance);
+
 /* Shift Z_0 so that the volume centroid is at z = 0. */
 int vf_shape_centre(vf_shape *shape);
 

@@ -530,6 +530,17 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   fprintf(s->out, "continue: %d points, %d fold%s, rate=%s\n", rep.points, rep.folds,
           rep.folds == 1 ? "" : "s", fmt_num(rate * u * u * u, b1));
+  /* Above v_c ~ 0.75 there is no fold and the stationary shape tends to the
+   * spheroid of the same v as the rate grows (Narsimhan et al. 2014): say how far
+   * the last point is from it. */
+  vf_observables ob;
+  double d;
+  if (rep.folds == 0 && rate > 0.0 && vf_observables_compute(&scene->shape, 0, &ob) == VF_OK &&
+      ob.reduced_volume > 0.75 && vf_shape_spheroid_distance(&scene->shape, 0, &d) == VF_OK)
+    fprintf(s->out,
+            "continue: no fold (v = %.4g > v_c ~ 0.75); distance from the large-rate limit, "
+            "the spheroid of the same v: spheroid_distance = %.3g a\n",
+            ob.reduced_volume, d);
   return CMD_OK;
 }
 

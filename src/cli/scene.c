@@ -79,20 +79,57 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
   return VF_OK;
 }
 
-const char *const vf_show_names[] = {
-    "v",        "area",          "volume",  "e",      "L",         "R",
-    "Rmax",     "sigma0",        "vn",      "t",      "rate",      "N",
-    "asym",     "tol",           "units",   "branch", "symmetric", "terminal",
-    "method",   "symmetry",      "grading", "rate_c", "L_c",       "R_c",
-    "autosave", "autosave_file", "nmax",    "kT",     "model",     "viscosity_ratio",
-    NULL};
+const char *const vf_show_names[] = {"v",
+                                     "area",
+                                     "volume",
+                                     "e",
+                                     "L",
+                                     "R",
+                                     "Rmax",
+                                     "sigma0",
+                                     "vn",
+                                     "t",
+                                     "rate",
+                                     "N",
+                                     "asym",
+                                     "tol",
+                                     "units",
+                                     "branch",
+                                     "symmetric",
+                                     "terminal",
+                                     "method",
+                                     "symmetry",
+                                     "grading",
+                                     "rate_c",
+                                     "L_c",
+                                     "R_c",
+                                     "autosave",
+                                     "autosave_file",
+                                     "nmax",
+                                     "kT",
+                                     "model",
+                                     "viscosity_ratio",
+                                     "spheroid_distance",
+                                     NULL};
 const char *const vf_set_names[] = {
     "rate",     "tol",           "units", "method", "symmetry", "grading",         "terminal",
     "autosave", "autosave_file", "nmax",  "kT",     "model",    "viscosity_ratio", NULL};
 
 static int needs_shape(const char *name) {
-  static const char *const shape_names[] = {"v", "area", "volume",    "e",  "L",      "R", "Rmax",
-                                            "N", "asym", "symmetric", "vn", "sigma0", NULL};
+  static const char *const shape_names[] = {"v",
+                                            "area",
+                                            "volume",
+                                            "e",
+                                            "L",
+                                            "R",
+                                            "Rmax",
+                                            "N",
+                                            "asym",
+                                            "symmetric",
+                                            "vn",
+                                            "sigma0",
+                                            "spheroid_distance",
+                                            NULL};
   for (int i = 0; shape_names[i]; ++i)
     if (strcmp(name, shape_names[i]) == 0) return 1;
   return 0;
@@ -129,7 +166,14 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
     x = scene->shape.n_harmonics;
   else if (strcmp(name, "symmetric") == 0)
     x = scene->shape.symmetric;
-  else {
+  else if (strcmp(name, "spheroid_distance") == 0) {
+    /* relative to a, in every unit system */
+    st = vf_shape_spheroid_distance(&scene->shape, 0, &x);
+    if (st) {
+      cli_error(s, "%s: %s", name, vf_status_string(st));
+      return -1;
+    }
+  } else {
     vf_observables o;
     st = scene_observables(scene, &o);
     if (st) {

@@ -168,6 +168,54 @@ int vf_shape_centre(vf_shape *shape) {
   return VF_OK;
 }
 
+/* Distance of (r, z) from the ellipse (A sin t, C cos t), t in [0, pi]: Newton on
+ * the stationarity condition g(t) = 0 of the squared distance, from the point's
+ * elliptic angle. */
+static double ellipse_distance(double A, double C, double r, double z) {
+  double t = atan2(r / A, z / C);
+  for (int it = 0; it < 40; ++it) {
+    const double s = sin(t), c = cos(t);
+    const double g = -A * r * c + C * z * s + (A * A - C * C) * s * c;
+    const double dg = A * r * s + C * z * c + (A * A - C * C) * (c * c - s * s);
+    if (!(dg > 0.0)) break; /* not at a minimum: keep the angle guess */
+    double tn = t - g / dg;
+    if (tn < 0.0) tn = 0.0;
+    if (tn > M_PI) tn = M_PI;
+    const double step = fabs(tn - t);
+    t = tn;
+    if (step < 1e-15) break;
+  }
+  return hypot(r - A * sin(t), z - C * cos(t));
+}
+
+int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance) {
+  if (!shape || !distance) return VF_EINVAL;
+  vf_observables o;
+  int st = vf_observables_compute(shape, n_nodes, &o);
+  if (st) return st;
+  vf_shape spheroid;
+  double ratio; /* polar over equatorial semi-axis */
+  st = vf_shape_spheroid(&spheroid, fmin(o.reduced_volume, 1.0), 0, 1, &ratio);
+  if (st) return st;
+  const double a = cbrt(3.0 * o.volume / (4.0 * M_PI));
+  const double A = a / cbrt(ratio), C = A * ratio; /* A^2 C = a^3 */
+  vf_grid grid;
+  st = vf_grid_create(&grid, o.n_nodes);
+  if (st) return st;
+  double d = 0.0;
+  for (int i = -1; i <= grid.n; ++i) {
+    const double tau = i < 0 ? 0.0 : i == grid.n ? 1.0 : grid.tau[i];
+    double r, z;
+    st = vf_shape_point(shape, tau, &r, &z, NULL, NULL);
+    if (st) break;
+    d = fmax(d, ellipse_distance(A, C, fabs(r), z - o.z_centroid));
+  }
+  vf_grid_free(&grid);
+  if (st) return st;
+  *distance = d / a;
+  return VF_OK;
+}
+
 /* Newton refinement of a stationary point of component `comp` (0: rho, 1: z) of the
  * meridian near tau0, kept inside [lo, hi]; returns the refined tau. */
 static double refine_extremum(const vf_shape *shape, int comp, double tau0, double lo, double hi) {
