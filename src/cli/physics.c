@@ -355,6 +355,15 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   units(s, scene, &u);
   fprintf(s->out, "stationary: %d iterations, residuals%s, max |v.n| = %.3g, N=%d\n",
           rep.newton.iterations, seq, rep.max_normal_velocity * u * u, sh.n_harmonics);
+  /* Newton solved the discrete problem, in which the area and volume multipliers
+   * absorb the velocity the truncated tension series does not conserve: a max |v.n|
+   * well above round-off says N is too coarse for this shape (it falls spectrally
+   * with N: 5.8e-4, 2.4e-5, 3.0e-8, 3.2e-11 at N = 24, 32, 48, 64 for v = 0.5 at
+   * rate 0.3). */
+  if (rep.max_normal_velocity * u * u > 1e-6)
+    cli_diag(s, "warning",
+             "stationary: max |v.n| is above 1e-6 at the solution: the shape is under-resolved "
+             "at this N (raise it with resample)");
   return CMD_OK;
 }
 
@@ -665,9 +674,14 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_flow_info info;
   vf_shape ds;
   int st = vf_flow_velocity(&p->flow, &g, scene->rate, &ds, &info);
+  /* At a stationary state of the discrete problem the area and volume multipliers
+   * absorb what the truncated tension series fails to conserve, so max |v.n| there
+   * measures the resolution; far from one, it measures the distance. */
   if (!st && info.max_normal_velocity > 1e-6)
-    fprintf(s->out, "# warning: not a stationary state (max |v.n| = %.3g); run stationary first\n",
-            info.max_normal_velocity * u * u);
+    fprintf(s->out,
+            "# warning: max |v.n| = %.3g: not a stationary state (run stationary), or one that "
+            "N = %d does not resolve (raise N with resample)\n",
+            info.max_normal_velocity * u * u, g.n_harmonics);
   if (!st) st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g, scene->rate, &o, p->spectrum);
   if (st) return cli_numeric(s, st, "at rate %g", scene->rate);
   p->spectrum_rate = scene->rate;
