@@ -93,4 +93,19 @@ ds=$(printf '%s\n' "$out" | sed -n 's/^spheroid_distance = //p' | tr '\n' ' ')
 printf '%s\n' "$ds" | awk '{ exit !(NF == 4 && $1 > $2 && $2 > $3 && $3 > $4 && $4 < 0.01 && $1 > 0.05) }'
 ok $? "v = 0.9: spheroid_distance at rates 0, 3, 10, 30 falls to below 0.01: $ds"
 
+# spectrum ... error: each growth rate with the difference to the spectrum at 1.5 N (at the
+# stationary state of that resolution); checked against the actual error, the difference
+# to an independent finer resolution N = 40.
+out=$(vf -e 'equilibrium v=0.9; resample N=16; set rate 1.5; stationary; spectrum sym n=2 error; resample N=40; stationary; spectrum sym n=2' 2>/dev/null)
+printf '%s\n' "$out" | grep -q '^# error: |lambda(N=16) - lambda(N=24)|'; ok $? "spectrum error: second resolution N = 24"
+printf '%s\n' "$out" | awk -F'\t' '
+  $1 == "k" { block++; next }
+  block == 1 && $4 == "sym" { re16[$1] = $2; est[$1] = $6 }
+  block == 2 && $4 == "sym" { re40[$1] = $2 }
+  END { for (k = 0; k < 2; k++) { d = re16[k] - re40[k]; if (d < 0) d = -d
+          printf "# mode %d: estimate %s, actual %.4g\n", k, est[k], d
+          if (!(est[k] > 0.5 * d && est[k] < 2 * d)) bad = 1 }
+        exit bad }'
+ok $? "the error estimates of the two leading modes are within a factor 2 of the actual errors"
+
 done_testing

@@ -521,11 +521,13 @@ const vf_command vf_commands[] = {
      "  corrections; exponents with their errors: 1/2 for a saddle-node, against a\n"
      "  power-law divergence of L.\n",
      cmd_fit, COMPLETE_NONE, 0},
-    {"spectrum", "[sym|asym|all] [n=K]", "growth rates of normal perturbations",
+    {"spectrum", "[sym|asym|all] [n=K] [error]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"
      "  stationary state, in the space of normal displacements (gauge and area/volume\n"
      "  changing perturbations removed), as a table k re im parity kind. The translation\n"
-     "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n",
+     "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n"
+     "  error: a column with |lambda(N) - lambda(1.5 N)|, the spectrum again at the\n"
+     "  stationary state of 1.5 N harmonics (several times the cost).\n",
      cmd_spectrum, COMPLETE_NONE, 0},
     {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X] | sweep FROM TO [n=K]",
      "energy barrier of the stationary state",

@@ -642,12 +642,59 @@ int physics_value(vf_session *s, const vf_scene *scene, const char *name, double
 
 /* ---- spectrum ---- */
 
+static const char *num(double x, char buf[32]);
+
+/* The error estimate of each growth rate of `sp`: the spectrum again at 1.5 N, at
+ * the stationary state of that resolution (Newton from the resampled shape, the
+ * reference area and volume), each mode matched to the nearest one of its parity
+ * there; err[i] = |lambda_i(N) - lambda_match(1.5 N)|, NAN when not available.
+ * Returns the second N, or 0 if the second resolution could not be computed. */
+static int spectrum_errors(vf_physics *p, const vf_scene *scene, const vf_shape *g,
+                           const vf_spectrum_options *o, const vf_spectrum *sp, double *err) {
+  for (int i = 0; i < sp->count; ++i) err[i] = NAN;
+  int n2 = (3 * g->n_harmonics + 1) / 2;
+  if (n2 > VF_MAX_HARMONICS) n2 = VF_MAX_HARMONICS;
+  vf_shape g2 = *g;
+  if (n2 <= g->n_harmonics || vf_shape_resample(&g2, n2) != VF_OK) return 0;
+  vf_stationary_options so;
+  vf_stationary_options_default(&so);
+  so.jacobian = vf_flow_jacobian;
+  so.newton.cancel = (volatile int *)&vf_interrupted;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    so.area = ref.area;
+    so.volume = ref.volume;
+  }
+  vf_stationary_report sr;
+  if (vf_stationary_solve(vf_flow_velocity, &p->flow, &g2, scene->rate, &so, &sr) != VF_OK)
+    return 0;
+  vf_spectrum *sp2 = malloc(sizeof *sp2);
+  if (!sp2) return 0;
+  vf_spectrum_options o2 = *o;
+  o2.jacobian_matrix = NULL;
+  int st = vf_spectrum_compute(vf_flow_velocity, &p->flow, &g2, scene->rate, &o2, sp2);
+  if (!st)
+    for (int i = 0; i < sp->count; ++i) {
+      const vf_mode *m = &sp->modes[i];
+      for (int j = 0; j < sp2->count; ++j) {
+        const vf_mode *q = &sp2->modes[j];
+        if (q->parity != m->parity || q->kind != m->kind) continue;
+        const double d = hypot(q->re - m->re, q->im - m->im);
+        if (!(d >= err[i])) err[i] = d; /* NAN compares false: the first match */
+      }
+    }
+  free(sp2);
+  return st ? 0 : n2;
+}
+
 int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   int k = 8, parity = -1;
   const char *which = NULL;
+  const int with_error = arg_flag(s, a, "error");
+  if (with_error < 0) return CMD_ERROR;
   if (arg_word(s, a, "parity", 0, &which) < 0 ||
       arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &k) < 0 ||
       arg_finish(s, a) < 0)
@@ -688,13 +735,26 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   p->spectrum_shape = g;
   p->spectrum_options = o;
   p->spectrum_grading = scene->gauge_grading;
-  fprintf(s->out, "k\tre\tim\tparity\tkind\n");
-  char b1[32], b2[32];
+  double err[VF_SPECTRUM_MAX];
+  int n2 = 0;
+  if (with_error) {
+    n2 = spectrum_errors(p, scene, &g, &o, p->spectrum, err);
+    if (n2)
+      fprintf(s->out, "# error: |lambda(N=%d) - lambda(N=%d)| at the stationary state of each\n",
+              g.n_harmonics, n2);
+    else
+      fprintf(s->out, "# warning: no second resolution (the stationary state at 1.5 N was not "
+                      "found): no error estimate\n");
+  }
+  fprintf(s->out, "k\tre\tim\tparity\tkind%s\n", with_error ? "\terror" : "");
+  char b1[32], b2[32], b3[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
     const vf_mode *m = &p->spectrum->modes[i];
-    fprintf(s->out, "%d\t%s\t%s\t%s\t%s\n", i, fmt_num(m->re * u * u * u, b1),
+    fprintf(s->out, "%d\t%s\t%s\t%s\t%s", i, fmt_num(m->re * u * u * u, b1),
             fmt_num(m->im * u * u * u, b2), m->parity == VF_PARITY_SYM ? "sym" : "asym",
             m->kind == VF_MODE_TRANSLATION ? "translation" : "shape");
+    if (with_error) fprintf(s->out, "\t%s", num(err[i] * u * u * u, b3));
+    fputc('\n', s->out);
   }
   return CMD_OK;
 }
