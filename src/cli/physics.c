@@ -318,6 +318,19 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
 
 /* ---- stationary states, continuation, fold ---- */
 
+/* Newton options of the session for the stationary problem: the flow provider's
+ * Jacobian, Ctrl-C, and the area and volume of the scene's reference shape. */
+static void stationary_options(const vf_scene *scene, vf_stationary_options *o) {
+  vf_stationary_options_default(o);
+  o->jacobian = vf_flow_jacobian;
+  o->newton.cancel = (volatile int *)&vf_interrupted;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    o->area = ref.area;
+    o->volume = ref.volume;
+  }
+}
+
 int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
@@ -325,14 +338,7 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   apply_symmetry(scene);
   vf_stationary_options o;
-  vf_stationary_options_default(&o);
-  o.jacobian = vf_flow_jacobian;
-  o.newton.cancel = (volatile int *)&vf_interrupted;
-  vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
-    o.area = ref.area;
-    o.volume = ref.volume;
-  }
+  stationary_options(scene, &o);
   vf_stationary_report rep;
   vf_shape sh = scene->shape;
   vf_task task = {.kind = VF_TASK_STATIONARY, .t0 = scene->t, .rate0 = scene->rate, .u = 1.0};
@@ -657,14 +663,7 @@ static int spectrum_errors(vf_physics *p, const vf_scene *scene, const vf_shape 
   vf_shape g2 = *g;
   if (n2 <= g->n_harmonics || vf_shape_resample(&g2, n2) != VF_OK) return 0;
   vf_stationary_options so;
-  vf_stationary_options_default(&so);
-  so.jacobian = vf_flow_jacobian;
-  so.newton.cancel = (volatile int *)&vf_interrupted;
-  vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
-    so.area = ref.area;
-    so.volume = ref.volume;
-  }
+  stationary_options(scene, &so);
   vf_stationary_report sr;
   if (vf_stationary_solve(vf_flow_velocity, &p->flow, &g2, scene->rate, &so, &sr) != VF_OK)
     return 0;
