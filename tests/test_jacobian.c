@@ -96,6 +96,7 @@ int main(void) {
     vf_flow team;
     vf_flow_init(&team, n);
     team.threads = 2;
+    team.jacobian_differences = 1; /* the central differences over the team */
     double *Jt = malloc((size_t)m * m * sizeof *Jt), *ft = malloc((size_t)m * sizeof *ft);
     double *fs = malloc((size_t)m * sizeof *fs);
     t0 = now();

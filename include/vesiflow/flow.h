@@ -17,14 +17,16 @@ extern "C" {
 #endif
 
 typedef struct vf_flow {
-  int n_nodes;          /* 0: not allocated */
-  int nodes_rule;       /* fixed node count (0: the rule above) */
-  double gauge_rate;    /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
-  double gauge_grading; /* node grading towards the poles in [0, 1), default 0 */
-  double pull_force;    /* pulling force density at |z| = pull_scale (velocity.h), default 0 */
-  int pull_power;       /* its profile (z / pull_scale)^pull_power n, default 8 */
-  double pull_scale;    /* default 1 */
-  int threads;          /* columns of vf_flow_jacobian in parallel (0: OpenMP's maximum) */
+  int n_nodes;              /* 0: not allocated */
+  int nodes_rule;           /* fixed node count (0: the rule above) */
+  double gauge_rate;        /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
+  double gauge_grading;     /* node grading towards the poles in [0, 1), default 0 */
+  double pull_force;        /* pulling force density at |z| = pull_scale (velocity.h), default 0 */
+  int pull_power;           /* its profile (z / pull_scale)^pull_power n, default 8 */
+  double pull_scale;        /* default 1 */
+  int threads;              /* columns of vf_flow_jacobian in parallel (0: OpenMP's maximum) */
+  int jacobian_differences; /* vf_flow_jacobian: 0 the analytic Jacobian (velocity.h),
+                               1 central differences of the velocity (the check) */
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */
   struct vf_flow *team;      /* threads - 1 helpers, allocated on first use */
@@ -43,9 +45,10 @@ int vf_flow_nodes(const vf_flow *flow, int n_harmonics);
 int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
                      vf_flow_info *info);
 
-/* vf_jacobian_fn of dynamics.h with ctx = vf_flow *: the central-difference
- * Jacobian of vf_dynamics_jacobian, its columns evaluated by flow->threads
- * providers concurrently (the flow and its team). */
+/* vf_jacobian_fn of dynamics.h with ctx = vf_flow *: the analytic Jacobian of
+ * vf_velocity_jacobian (fd_step unused), or with flow->jacobian_differences the
+ * central-difference Jacobian of vf_dynamics_jacobian, its columns evaluated by
+ * flow->threads providers concurrently (the flow and its team). */
 int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step, double *f,
                      double *jac);
 

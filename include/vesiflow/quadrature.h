@@ -71,6 +71,28 @@ void vf_quadrature_free(vf_quadrature *quad);
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
                            const vf_geometry *geometry, double *A);
 
+/* The shape derivative of the single layer at a fixed node density (the part
+ * of the Stokes core's Jacobian that the quadrature owns).  With the density f
+ * (2n: f_rho, f_z at the nodes, force per unit area) held fixed at the nodes,
+ * the velocity v = A f moves with the coefficients through the positions of
+ * the target nodes and of the source points of every panel:
+ *     d_rho[(a n + i) (N+1) + j] = dv_a(tau_i) / dP_j   (j = 1..N; column 0 is 0),
+ *     d_z[(a n + i) (N+1) + j]   = dv_a(tau_i) / dZ_j   (j = 0..N),
+ * a = 0 (rho), 1 (z), N = shape->n_harmonics.  Not included: the change of the
+ * arc-length weight |R_tau| of the density, which is A applied to f d|R_tau|/|R_tau|,
+ * and the dependence of the panel layout on the shape, which is of the size of
+ * the quadrature error.  The kernel gradient is taken by fourth-order central
+ * differences of the ring Stokeslet on the scale of the pair distance (relative
+ * error ~1e-12), and on the touching panels the same product integration as in
+ * vf_single_layer_matrix is applied to the combined integrand
+ *     dS . (dx_source - dx_target) + (d_source S + d_target S) . dx_target,
+ * whose first part is smooth plus an analytic multiple of ln m1 and whose second
+ * part is log-singular only (the 1/r parts cancel), so the rule converges as
+ * fast as that of A.  Uses OpenMP over targets when available. */
+int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
+                                     const vf_shape *shape, const vf_geometry *geometry,
+                                     const double *density, double *d_rho, double *d_z);
+
 #ifdef __cplusplus
 }
 #endif

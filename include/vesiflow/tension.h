@@ -38,6 +38,10 @@ typedef struct vf_tension_info {
 int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
                    vf_tension_info *info);
 
+/* The same for nrhs right-hand sides at once (B m x nrhs, X k x nrhs, row-major):
+ * one factorisation, used by the Jacobian of the velocity (velocity.h). */
+int vf_tension_lsq_many(const double *G, const double *B, int m, int k, int nrhs, double *X);
+
 #ifdef __cplusplus
 }
 #endif

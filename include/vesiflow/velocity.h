@@ -78,8 +78,9 @@ typedef struct vf_velocity_workspace {
   int have_shape;
   vf_shape shape;
   vf_geometry geo;
-  double *A;       /* 2n x 2n single-layer matrix of `shape` */
-  double *scratch; /* per-call scratch */
+  double *A;              /* 2n x 2n single-layer matrix of `shape` */
+  double *scratch;        /* per-call scratch */
+  double *gauge_integral; /* n x n: node values of g -> of int_0^tau g dtau (the gauge) */
 } vf_velocity_workspace;
 
 typedef struct vf_velocity_result {
@@ -115,8 +116,27 @@ void vf_velocity_result_free(vf_velocity_result *res);
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
                          vf_velocity_result *result);
 
-/* The Jacobian of d(coefficients)/dt is vf_dynamics_jacobian (dynamics.h), on the
- * velocity provider vf_flow_velocity (flow.h): one Jacobian for every layer. */
+/* The Jacobian of the coefficient rates: jac[r count + c] = d rate_r / d x_c for
+ * the `count` coefficients x_c = P_j (component[c] = 0, harmonic[c] = j >= 1) or
+ * Z_j (component 1, j >= 0), rows in the same order; `result` receives the
+ * evaluation at `shape`.  The linearisation of vf_velocity_evaluate, term by term:
+ *  - the single layer's shape derivative at the fixed node force (quadrature.h:
+ *    vf_single_layer_shape_derivative), plus the single layer of the force's
+ *    change (bending and pulling force, tension force at fixed node values of
+ *    sigma and sigma_tau, arc-length weight);
+ *  - the tension's response from the same least-squares matrix (one QR for all
+ *    columns, vf_tension_lsq_many): Gm dsigma = -d(div_s v)|_sigma;
+ *  - the tangent of the gauge and of the projection on the Fourier basis.
+ * The node geometry's derivatives (|R_tau|, n, e_tau, c1, H, f_kappa, div_s at
+ * fixed v) come from fourth-order central differences of vf_geometry_compute,
+ * which is O(n N) per call, so no new O(n^2) evaluation enters.  Checked against
+ * central differences of the whole evaluation in tests/test_jacobian_analytic. */
+int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
+                         const int *component, const int *harmonic, vf_velocity_result *result,
+                         double *jac);
+
+/* The layers above take this Jacobian through the provider vf_flow_jacobian
+ * (flow.h), in the packing of vf_dynamics_pack (dynamics.h). */
 
 #ifdef __cplusplus
 }

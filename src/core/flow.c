@@ -44,10 +44,8 @@ int vf_flow_nodes(const vf_flow *flow, int n_harmonics) {
   return n;
 }
 
-int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
-                     vf_flow_info *info) {
-  vf_flow *flow = ctx;
-  if (!flow || !shape || !rate_of_change || !isfinite(rate)) return VF_EINVAL;
+/* The workspace for `shape`'s node count, with the flow's settings. */
+static int prepare_workspace(vf_flow *flow, const vf_shape *shape) {
   const int n = vf_flow_nodes(flow, shape->n_harmonics);
   if (shape->n_harmonics >= n) return VF_ERANGE;
   if (flow->n_nodes != n) {
@@ -66,7 +64,16 @@ int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *ra
   flow->workspace.pull_force = flow->pull_force;
   flow->workspace.pull_power = flow->pull_power;
   flow->workspace.pull_scale = flow->pull_scale;
-  int st = vf_velocity_evaluate(&flow->workspace, shape, rate, &flow->result);
+  return VF_OK;
+}
+
+int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
+                     vf_flow_info *info) {
+  vf_flow *flow = ctx;
+  if (!flow || !shape || !rate_of_change || !isfinite(rate)) return VF_EINVAL;
+  int st = prepare_workspace(flow, shape);
+  if (st) return st;
+  st = vf_velocity_evaluate(&flow->workspace, shape, rate, &flow->result);
   if (st) return st;
   if (!isfinite(flow->result.max_vn) || !isfinite(flow->result.sigma0)) return VF_ENONFINITE;
   *rate_of_change = flow->result.rate;
@@ -79,10 +86,52 @@ int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *ra
   return VF_OK;
 }
 
+/* The analytic Jacobian (velocity.h) in the packing of vf_dynamics_pack. */
+static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, double *f,
+                             double *jac) {
+  if (!isfinite(rate)) return VF_EINVAL;
+  int st = prepare_workspace(flow, shape);
+  if (st) return st;
+  const int m = vf_dynamics_unknowns(shape);
+  /* which coefficient each packed entry is: pack a shape whose entries name themselves */
+  vf_shape *code = malloc(sizeof *code);
+  double *y = malloc((size_t)m * sizeof *y);
+  int *comp = malloc(2 * (size_t)m * sizeof *comp);
+  if (!code || !y || !comp) {
+    free(code);
+    free(y);
+    free(comp);
+    return VF_ENOMEM;
+  }
+  *code = *shape;
+  for (int j = 0; j <= VF_MAX_HARMONICS; ++j) {
+    code->rho[j] = j;
+    code->z[j] = -1.0 - j;
+  }
+  vf_dynamics_pack(code, y);
+  int *harm = comp + m;
+  for (int c = 0; c < m; ++c) {
+    comp[c] = y[c] < 0.0;
+    harm[c] = comp[c] ? (int)(-y[c] - 1.0) : (int)y[c];
+  }
+  st = vf_velocity_jacobian(&flow->workspace, shape, rate, m, comp, harm, &flow->result, jac);
+  if (!st && f) {
+    *code = flow->result.rate;
+    code->n_harmonics = shape->n_harmonics;
+    code->symmetric = shape->symmetric;
+    vf_dynamics_pack(code, f);
+  }
+  free(code);
+  free(y);
+  free(comp);
+  return st;
+}
+
 int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step, double *f,
                      double *jac) {
   vf_flow *flow = ctx;
   if (!flow || !shape || !jac) return VF_EINVAL;
+  if (!flow->jacobian_differences) return analytic_jacobian(flow, shape, rate, f, jac);
   int threads = flow->threads;
 #ifdef _OPENMP
   if (threads <= 0) threads = omp_get_max_threads();
@@ -107,6 +156,7 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
     helper->pull_power = flow->pull_power;
     helper->pull_scale = flow->pull_scale;
     helper->threads = 1;
+    helper->jacobian_differences = 1;
     contexts[k + 1] = helper;
   }
   return vf_dynamics_jacobian_parallel(vf_flow_velocity, contexts, threads, shape, rate, fd_step, f,

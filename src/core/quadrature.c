@@ -140,6 +140,109 @@ static int side_panels(double len, double d0, double dmax, double *ends, int cap
   return np;
 }
 
+/* Pair geometry of the field point (rho, .) and the ring at offsets dr = rho1 - rho,
+ * dz = z1 - z: the same arithmetic as vf__ring_geom_set, with r^2 from the offsets
+ * (cancellation-free when they come from shape_diff). */
+static inline void pair_geom(double rho, double rho1, double dr, double dz, vf__ring_geom *g) {
+  g->s = rho1;
+  g->s0 = rho;
+  g->dz = dz;
+  const double sp = rho1 + rho;
+  g->rp2 = dz * dz + sp * sp;
+  g->r2 = dz * dz + dr * dr;
+  g->rp = sqrt(g->rp2);
+  g->m = 4.0 * rho * rho1 / g->rp2;
+  g->m1 = g->r2 / g->rp2;
+}
+
+/* The Gauss points of one panel of target i: theta, the plain weight d w_j, the
+ * log weight 2 d c_j (panels touching the target only, else 0), the ring radius
+ * and the offsets of ring from target. */
+typedef struct panel_points {
+  double th[VF_QUAD_POINTS], wq[VF_QUAD_POINTS], wl[VF_QUAD_POINTS];
+  double rho1[VF_QUAD_POINTS], dr[VF_QUAD_POINTS], dz[VF_QUAD_POINTS];
+  double c1[VF_QUAD_POINTS], s1[VF_QUAD_POINTS]; /* cos, sin of theta */
+} panel_points;
+
+static void panel_fill(const vf_quadrature *quad, const vf_shape *sh, double th_i, double rho_i,
+                       double z_i, double sgn, double start, double d, int touching,
+                       panel_points *P) {
+  const int q = quad->q;
+  for (int j = 0; j < q; ++j) {
+    P->th[j] = th_i + sgn * (start + d * quad->u[j]);
+    P->wq[j] = d * quad->w[j];
+    P->wl[j] = touching ? 2.0 * d * quad->logc[j] : 0.0;
+    P->c1[j] = cos(P->th[j]);
+    P->s1[j] = sin(P->th[j]);
+  }
+  if (touching) {
+    for (int j = 0; j < q; ++j) {
+      shape_diff(sh, P->th[j], th_i, &P->dr[j], &P->dz[j]);
+      P->rho1[j] = rho_i + P->dr[j];
+    }
+  } else {
+    double z1[VF_QUAD_POINTS];
+    shape_at_points(sh, P->th, P->rho1, z1);
+    for (int j = 0; j < q; ++j) {
+      P->dr[j] = P->rho1[j] - rho_i;
+      P->dz[j] = z1[j] - z_i;
+    }
+  }
+}
+
+/* Length of the two panels touching target i: half the distance to the poles and
+ * to the kernel's complex singularities (~ rho_i / |R_theta| away), which keeps
+ * m1 <= 1/16 on them, where the log split is analytic and of moderate size in a
+ * complex neighbourhood. */
+static double touching_length(const vf_quadrature *quad, const vf_grid *grid,
+                              const vf_geometry *geo, int i) {
+  const double th_i = grid->theta[i], speed_theta = geo->speed[i] / M_PI; /* |R_theta| */
+  return fmin(0.5 * fmin(th_i, M_PI - th_i), fmin(quad->dmax, 0.5 * geo->rho[i] / speed_theta));
+}
+
+/* Moments of one panel against the Fourier modes, the rotation recurrence run
+ * across the panel's points so that it vectorises:
+ *   S0[k-1] += sum_j ws0_j sin(k th_j), S1 likewise (k = 1..ks),
+ *   C0[k] += sum_j wc0_j cos(k th_j), C1 likewise (k = 0..kc). */
+static void panel_moments(const panel_points *P, const double *ws0, const double *ws1,
+                          const double *wc0, const double *wc1, int ks, int kc, double *S0,
+                          double *S1, double *C0, double *C1) {
+  double cq[VF_QUAD_POINTS], sq[VF_QUAD_POINTS];
+  double a0 = 0.0, a1 = 0.0;
+  for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+    cq[j] = 1.0;
+    sq[j] = 0.0;
+    a0 += wc0[j];
+    a1 += wc1[j];
+  }
+  C0[0] += a0;
+  C1[0] += a1;
+  const int kmax = ks > kc ? ks : kc;
+  for (int k = 1; k <= kmax; ++k) {
+    double b0 = 0.0, b1 = 0.0, b2 = 0.0, b3 = 0.0;
+#ifdef _OPENMP
+#pragma omp simd reduction(+ : b0, b1, b2, b3)
+#endif
+    for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+      const double cn = cq[j] * P->c1[j] - sq[j] * P->s1[j];
+      sq[j] = sq[j] * P->c1[j] + cq[j] * P->s1[j];
+      cq[j] = cn;
+      b0 += ws0[j] * sq[j];
+      b1 += ws1[j] * sq[j];
+      b2 += wc0[j] * cq[j];
+      b3 += wc1[j] * cq[j];
+    }
+    if (k <= ks) {
+      S0[k - 1] += b0;
+      S1[k - 1] += b1;
+    }
+    if (k <= kc) {
+      C0[k] += b2;
+      C1[k] += b3;
+    }
+  }
+}
+
 /* Moments of target i: M[a][b][k], a velocity comp, b force comp,
  * b = rho: sin(k theta), k = 1..n stored at k-1; b = z: cos(k theta), k = 0..n-1. */
 static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const vf_geometry *geo,
@@ -147,12 +250,7 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
                            double *Mzz) {
   const int n = quad->n, q = quad->q;
   const double th_i = grid->theta[i], rho_i = geo->rho[i], z_i = geo->z[i];
-  const double speed_theta = geo->speed[i] / M_PI; /* |R_theta| */
-  /* Half the distance to the poles and to the kernel's complex singularities
-   * (~ rho_i / |R_theta| away): keeps m1 <= 1/16 on the touching panels, where
-   * the log split is analytic and of moderate size in a complex neighbourhood. */
-  const double d0 =
-      fmin(0.5 * fmin(th_i, M_PI - th_i), fmin(quad->dmax, 0.5 * rho_i / speed_theta));
+  const double d0 = touching_length(quad, grid, geo, i);
   memset(Mrr, 0, (size_t)n * sizeof *Mrr);
   memset(Mzr, 0, (size_t)n * sizeof *Mzr);
   memset(Mrz, 0, (size_t)n * sizeof *Mrz);
@@ -165,76 +263,191 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
     double start = 0.0;
     for (int p = 0; p < np; ++p) {
       const double d = ends[p] - start;
-      double th[VF_QUAD_POINTS], wS[4][VF_QUAD_POINTS];
-      double cq[VF_QUAD_POINTS], sq[VF_QUAD_POINTS], c1[VF_QUAD_POINTS], s1[VF_QUAD_POINTS];
-      double rho_p[VF_QUAD_POINTS], z_p[VF_QUAD_POINTS];
+      panel_points P;
+      panel_fill(quad, sh, th_i, rho_i, z_i, sgn, start, d, p == 0, &P);
+      double wS[4][VF_QUAD_POINTS];
       for (int j = 0; j < q; ++j) {
-        const double dist = start + d * quad->u[j];
-        th[j] = th_i + sgn * dist;
-        double S[4];
+        double S[4], L[4] = {0.0, 0.0, 0.0, 0.0};
         vf__ring_geom g;
-        if (p == 0) {
-          double dr, dz;
-          shape_diff(sh, th[j], th_i, &dr, &dz);
-          const double rho1 = rho_i + dr;
-          g.s = rho1;
-          g.s0 = rho_i;
-          g.dz = dz;
-          const double sp = rho1 + rho_i;
-          g.rp2 = dz * dz + sp * sp;
-          g.r2 = dz * dz + dr * dr;
-          g.rp = sqrt(g.rp2);
-          g.m = 4.0 * rho_i * rho1 / g.rp2;
-          g.m1 = g.r2 / g.rp2;
-          double L[4];
-          vf__ring_stokeslet(&g, S);
-          ring_log(&g, L);
-          for (int k = 0; k < 4; ++k)
-            wS[k][j] = pref * (d * quad->w[j] * S[k] + 2.0 * d * quad->logc[j] * L[k]);
-        } else {
-          if (j == 0) {
-            for (int k = 0; k < q; ++k) th[k] = th_i + sgn * (start + d * quad->u[k]);
-            shape_at_points(sh, th, rho_p, z_p);
-          }
-          vf__ring_geom_set(&g, rho_i, z_i, rho_p[j], z_p[j]);
-          vf__ring_stokeslet(&g, S);
-          for (int k = 0; k < 4; ++k) wS[k][j] = pref * d * quad->w[j] * S[k];
-        }
-        c1[j] = cos(th[j]);
-        s1[j] = sin(th[j]);
-        cq[j] = 1.0;
-        sq[j] = 0.0;
+        pair_geom(rho_i, P.rho1[j], P.dr[j], P.dz[j], &g);
+        vf__ring_stokeslet(&g, S);
+        if (p == 0) ring_log(&g, L);
+        for (int k = 0; k < 4; ++k)
+          wS[k][j] =
+              p == 0 ? pref * (P.wq[j] * S[k] + P.wl[j] * L[k]) : pref * d * quad->w[j] * S[k];
       }
-      /* accumulate against the interpolation bases; the rotation recurrence
-       * runs across the panel's points so that it vectorises */
-      double a1 = 0.0, a3 = 0.0;
-      for (int j = 0; j < q; ++j) a1 += wS[1][j], a3 += wS[3][j];
-      Mrz[0] += a1;
-      Mzz[0] += a3;
-      for (int k = 1; k <= n; ++k) {
-        double b0 = 0.0, b1 = 0.0, b2 = 0.0, b3 = 0.0;
-#ifdef _OPENMP
-#pragma omp simd reduction(+ : b0, b1, b2, b3)
-#endif
-        for (int j = 0; j < VF_QUAD_POINTS; ++j) {
-          const double cn = cq[j] * c1[j] - sq[j] * s1[j];
-          sq[j] = sq[j] * c1[j] + cq[j] * s1[j];
-          cq[j] = cn;
-          b0 += wS[0][j] * sq[j];
-          b2 += wS[2][j] * sq[j];
-          b1 += wS[1][j] * cq[j];
-          b3 += wS[3][j] * cq[j];
-        }
-        Mrr[k - 1] += b0;
-        Mzr[k - 1] += b2;
-        if (k < n) {
-          Mrz[k] += b1;
-          Mzz[k] += b3;
-        }
-      }
+      panel_moments(&P, wS[0], wS[2], wS[1], wS[3], n, n - 1, Mrr, Mzr, Mrz, Mzz);
       start = ends[p];
     }
   }
+}
+
+/* dS/dx at a pair by fourth-order central differences (S is analytic in a disc
+ * of radius ~r about the pair, so the step h = 1e-3 r leaves a truncation error
+ * ~4e-12 and a rounding error ~eps/1e-3 relative), in the directions
+ * x = rho1 (0), z1 (1) and the field point's rho (2); the field point's z is
+ * -d/dz1.  With `with_log`, the same for the log coefficient S_log, which is analytic
+ * at coincidence (radius ~rho), with a step below r/4 so that the stencil stays
+ * off the pair. */
+static void kernel_gradient(double rho, double rho1, double dr, double dz, int with_log,
+                            double dS[3][4], double dL[3][4]) {
+  const double r = sqrt(dr * dr + dz * dz), small = fmin(rho, rho1);
+  const double hs = fmin(1e-3 * r, 0.2 * small), hl = fmin(0.25 * r, 1e-3 * small);
+  static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
+  for (int dir = 0; dir < 3; ++dir) {
+    for (int k = 0; k < 4; ++k) dS[dir][k] = dL[dir][k] = 0.0;
+    for (int o = 0; o < 4; ++o) {
+      vf__ring_geom g;
+      double S[4];
+      for (int pass = 0; pass < (with_log ? 2 : 1); ++pass) {
+        const double e = off[o] * (pass ? hl : hs);
+        if (dir == 0)
+          pair_geom(rho, rho1 + e, dr + e, dz, &g);
+        else if (dir == 1)
+          pair_geom(rho, rho1, dr, dz + e, &g);
+        else
+          pair_geom(rho + e, rho1, dr - e, dz, &g);
+        double *out = pass ? dL[dir] : dS[dir];
+        if (pass)
+          ring_log(&g, S);
+        else
+          vf__ring_stokeslet(&g, S);
+        for (int k = 0; k < 4; ++k) out[k] += wt[o] * S[k];
+      }
+    }
+    for (int k = 0; k < 4; ++k) {
+      dS[dir][k] /= 12.0 * hs;
+      dL[dir][k] /= 12.0 * hl;
+    }
+  }
+}
+
+/* The band-limited interpolants of the node density at a panel's points:
+ * qr = sum_{k=1..n} b_k sin(k th), qz = sum_{k<n} a_k cos(k th). */
+static void density_at_points(const panel_points *P, const double *b, const double *a, int n,
+                              double *qr, double *qz) {
+  double cq[VF_QUAD_POINTS], sq[VF_QUAD_POINTS];
+  for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+    cq[j] = 1.0;
+    sq[j] = 0.0;
+    qr[j] = 0.0;
+    qz[j] = a[0];
+  }
+  for (int k = 1; k <= n; ++k) {
+    const double bk = b[k - 1], ak = k < n ? a[k] : 0.0;
+#ifdef _OPENMP
+#pragma omp simd
+#endif
+    for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+      const double cn = cq[j] * P->c1[j] - sq[j] * P->s1[j];
+      sq[j] = sq[j] * P->c1[j] + cq[j] * P->s1[j];
+      cq[j] = cn;
+      qr[j] += bk * sq[j];
+      qz[j] += ak * cq[j];
+    }
+  }
+}
+
+/* Shape derivative for target i (see quadrature.h): rows a = rho, z of the
+ * columns dP_j (j = 1..N) and dZ_j (j = 0..N). */
+static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *sh,
+                                    const vf_geometry *geo, const vf_grid *grid, int i,
+                                    const double *b, const double *a, int N, double *Dr_rho,
+                                    double *Dr_z, double *Dz_rho, double *Dz_z) {
+  const int n = quad->n, q = quad->q;
+  const double th_i = grid->theta[i], rho_i = geo->rho[i], z_i = geo->z[i];
+  const double d0 = touching_length(quad, grid, geo, i);
+  memset(Dr_rho, 0, (size_t)(N + 1) * sizeof *Dr_rho);
+  memset(Dr_z, 0, (size_t)(N + 1) * sizeof *Dr_z);
+  memset(Dz_rho, 0, (size_t)(N + 1) * sizeof *Dz_rho);
+  memset(Dz_z, 0, (size_t)(N + 1) * sizeof *Dz_z);
+  const double pref = 1.0 / (8.0 * M_PI * M_PI);
+  double target[2][2] = {{0.0, 0.0}, {0.0, 0.0}}; /* [velocity comp][moved target coordinate] */
+  double ends[256];
+  for (int side = 0; side < 2; ++side) {
+    const double len = side ? M_PI - th_i : th_i, sgn = side ? 1.0 : -1.0;
+    const int np = side_panels(len, d0, quad->dmax, ends, 256);
+    double start = 0.0;
+    for (int p = 0; p < np; ++p) {
+      const double d = ends[p] - start;
+      panel_points P;
+      panel_fill(quad, sh, th_i, rho_i, z_i, sgn, start, d, p == 0, &P);
+      double qr[VF_QUAD_POINTS], qz[VF_QUAD_POINTS];
+      density_at_points(&P, b, a, n, qr, qz);
+      /* weighted dS q: [velocity comp][source coordinate rho1, z1] at the points */
+      double w[2][2][VF_QUAD_POINTS];
+      for (int j = 0; j < q; ++j) {
+        double dS[3][4], dL[3][4];
+        kernel_gradient(rho_i, P.rho1[j], P.dr[j], P.dz[j], p == 0, dS, dL);
+        double c[3][2]; /* (w dS + wl dL) q per direction and velocity comp */
+        for (int dir = 0; dir < 3; ++dir)
+          for (int al = 0; al < 2; ++al) {
+            const double *s = dS[dir] + 2 * al, *l = dL[dir] + 2 * al;
+            c[dir][al] = pref * (P.wq[j] * (s[0] * qr[j] + s[1] * qz[j]) +
+                                 P.wl[j] * (l[0] * qr[j] + l[1] * qz[j]));
+          }
+        for (int al = 0; al < 2; ++al) {
+          w[al][0][j] = 2.0 * c[0][al]; /* the perturbation 2 sin(j theta) of P_j */
+          w[al][1][j] = c[1][al];
+          target[al][0] += c[2][al];
+          target[al][1] -= c[1][al]; /* d/dz = -d/dz1 */
+        }
+      }
+      /* Z_j moves z by 2 cos(j theta) (j >= 1) and Z_0 by 1 */
+      double wz[2][VF_QUAD_POINTS];
+      for (int j = 0; j < q; ++j) wz[0][j] = 2.0 * w[0][1][j], wz[1][j] = 2.0 * w[1][1][j];
+      panel_moments(&P, w[0][0], w[1][0], wz[0], wz[1], N, N, Dr_rho + 1, Dr_z + 1, Dz_rho, Dz_z);
+      start = ends[p];
+    }
+  }
+  Dz_rho[0] *= 0.5; /* the moments above took 2 cos(0 theta) for Z_0 */
+  Dz_z[0] *= 0.5;
+  /* the target's own displacement: d rho_i = sum 2 dP_j sin(j theta_i), d z_i likewise */
+  for (int j = 0; j <= N; ++j) {
+    const double sj = 2.0 * sin(j * th_i), cj = j ? 2.0 * cos(j * th_i) : 1.0;
+    if (j > 0) {
+      Dr_rho[j] += target[0][0] * sj;
+      Dr_z[j] += target[1][0] * sj;
+    }
+    Dz_rho[j] += target[0][1] * cj;
+    Dz_z[j] += target[1][1] * cj;
+  }
+  Dr_rho[0] = Dr_z[0] = 0.0;
+}
+
+int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
+                                     const vf_shape *shape, const vf_geometry *geometry,
+                                     const double *density, double *d_rho, double *d_z) {
+  if (!quad || !grid || !shape || !geometry || !density || !d_rho || !d_z) return VF_EINVAL;
+  const int n = grid->n, N = shape->n_harmonics;
+  if (quad->n != n || geometry->n < n || N >= n || N < 1) return VF_EINVAL;
+  /* interpolation coefficients of q = f |R_tau| */
+  double *coef = malloc(2 * (size_t)n * sizeof *coef), *qn = malloc(2 * (size_t)n * sizeof *qn);
+  if (!coef || !qn) {
+    free(coef);
+    free(qn);
+    return VF_ENOMEM;
+  }
+  for (int j = 0; j < n; ++j) {
+    qn[j] = density[j] * geometry->speed[j];
+    qn[n + j] = density[n + j] * geometry->speed[j];
+  }
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, quad->sin_coef, n, qn, 1, 0.0, coef, 1);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, quad->cos_coef, n, qn + n, 1, 0.0, coef + n,
+              1);
+  const size_t w = (size_t)N + 1;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1)
+#endif
+  for (int i = 0; i < n; ++i)
+    target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, d_rho + i * w,
+                            d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
+  free(coef);
+  free(qn);
+  int st = VF_OK;
+  for (size_t k = 0; k < 2 * (size_t)n * w; ++k)
+    if (!isfinite(d_rho[k]) || !isfinite(d_z[k])) st = VF_ENONFINITE;
+  return st;
 }
 
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,

@@ -9,9 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
-                   vf_tension_info *info) {
-  if (!G || !b || !x || k < 1 || m < k) return VF_EINVAL;
+/* min || G X - B || for nrhs right-hand sides (B m x nrhs, X k x nrhs, row-major)
+ * by one pivoted QR with the truncation of tension.h. */
+static int qr_solve(const double *G, const double *B, int m, int k, int nrhs, double *X,
+                    int *rank_out, double *rcond_out) {
   gsl_matrix *QR = gsl_matrix_alloc((size_t)m, (size_t)k);
   gsl_vector *tau = gsl_vector_alloc((size_t)k);
   gsl_vector *norm = gsl_vector_alloc((size_t)k);
@@ -24,12 +25,12 @@ int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
     st = VF_ENOMEM;
     goto done;
   }
-  for (int i = 0; i < m; ++i) {
-    if (!isfinite(b[i])) {
+  for (size_t i = 0; i < (size_t)m * nrhs; ++i)
+    if (!isfinite(B[i])) {
       st = VF_ENONFINITE;
       goto done;
     }
-    gsl_vector_set(qb, (size_t)i, b[i]);
+  for (int i = 0; i < m; ++i)
     for (int j = 0; j < k; ++j) {
       const double g = G[(size_t)i * k + j];
       if (!isfinite(g)) {
@@ -38,7 +39,6 @@ int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
       }
       gsl_matrix_set(QR, (size_t)i, (size_t)j, g);
     }
-  }
   /* G P = Q R with |R_00| >= |R_11| >= ... (Businger-Golub column pivoting) */
   if (gsl_linalg_QRPT_decomp(QR, tau, p, &signum, norm) != GSL_SUCCESS) {
     st = VF_ENOCONV;
@@ -53,30 +53,23 @@ int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
   while (rank < k && fabs(gsl_matrix_get(QR, (size_t)rank, (size_t)rank)) > VF_TENSION_RTOL * r00)
     ++rank;
   double rcond = 0.0;
-  if (gsl_linalg_QRPT_rcond(QR, &rcond, work) != GSL_SUCCESS) rcond = 0.0;
+  if (rcond_out && gsl_linalg_QRPT_rcond(QR, &rcond, work) != GSL_SUCCESS) rcond = 0.0;
   /* y = [R11^{-1} (Q^T b)_1; 0], x = P y */
-  gsl_linalg_QR_QTvec(QR, tau, qb);
-  for (int i = rank - 1; i >= 0; --i) {
-    double s = gsl_vector_get(qb, (size_t)i);
-    for (int j = i + 1; j < rank; ++j)
-      s -= gsl_matrix_get(QR, (size_t)i, (size_t)j) * gsl_vector_get(y, (size_t)j);
-    gsl_vector_set(y, (size_t)i, s / gsl_matrix_get(QR, (size_t)i, (size_t)i));
+  for (int c = 0; c < nrhs; ++c) {
+    for (int i = 0; i < m; ++i) gsl_vector_set(qb, (size_t)i, B[(size_t)i * nrhs + c]);
+    gsl_linalg_QR_QTvec(QR, tau, qb);
+    for (int i = rank - 1; i >= 0; --i) {
+      double s = gsl_vector_get(qb, (size_t)i);
+      for (int j = i + 1; j < rank; ++j)
+        s -= gsl_matrix_get(QR, (size_t)i, (size_t)j) * gsl_vector_get(y, (size_t)j);
+      gsl_vector_set(y, (size_t)i, s / gsl_matrix_get(QR, (size_t)i, (size_t)i));
+    }
+    for (int i = rank; i < k; ++i) gsl_vector_set(y, (size_t)i, 0.0);
+    gsl_permute_vector_inverse(p, y);
+    for (int j = 0; j < k; ++j) X[(size_t)j * nrhs + c] = gsl_vector_get(y, (size_t)j);
   }
-  for (int i = rank; i < k; ++i) gsl_vector_set(y, (size_t)i, 0.0);
-  gsl_permute_vector_inverse(p, y);
-  double res2 = 0.0;
-  for (int i = 0; i < m; ++i) {
-    double r = -b[i];
-    for (int j = 0; j < k; ++j) r += G[(size_t)i * k + j] * gsl_vector_get(y, (size_t)j);
-    res2 += r * r;
-  }
-  for (int j = 0; j < k; ++j) x[j] = gsl_vector_get(y, (size_t)j);
-  if (info) {
-    info->n_modes = k;
-    info->rank = rank;
-    info->cond = rcond > 0.0 ? 1.0 / rcond : INFINITY;
-    info->residual = sqrt(res2 / m);
-  }
+  *rank_out = rank;
+  if (rcond_out) *rcond_out = rcond;
 done:
   gsl_matrix_free(QR);
   gsl_vector_free(tau);
@@ -86,4 +79,32 @@ done:
   gsl_vector_free(y);
   gsl_permutation_free(p);
   return st;
+}
+
+int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
+                   vf_tension_info *info) {
+  if (!G || !b || !x || k < 1 || m < k) return VF_EINVAL;
+  int rank = 0;
+  double rcond = 0.0;
+  const int st = qr_solve(G, b, m, k, 1, x, &rank, &rcond);
+  if (st) return st;
+  double res2 = 0.0;
+  for (int i = 0; i < m; ++i) {
+    double r = -b[i];
+    for (int j = 0; j < k; ++j) r += G[(size_t)i * k + j] * x[j];
+    res2 += r * r;
+  }
+  if (info) {
+    info->n_modes = k;
+    info->rank = rank;
+    info->cond = rcond > 0.0 ? 1.0 / rcond : INFINITY;
+    info->residual = sqrt(res2 / m);
+  }
+  return VF_OK;
+}
+
+int vf_tension_lsq_many(const double *G, const double *B, int m, int k, int nrhs, double *X) {
+  if (!G || !B || !X || k < 1 || m < k || nrhs < 1) return VF_EINVAL;
+  int rank = 0;
+  return qr_solve(G, B, m, k, nrhs, X, &rank, NULL);
 }

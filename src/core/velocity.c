@@ -4,6 +4,9 @@
 
 #include <gsl/gsl_cblas.h>
 #include <math.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <stdlib.h>
 #include <string.h>
 
@@ -15,6 +18,7 @@ void vf_velocity_workspace_free(vf_velocity_workspace *ws) {
   free(ws->d_even);
   free(ws->A);
   free(ws->scratch);
+  free(ws->gauge_integral);
   memset(ws, 0, sizeof *ws);
 }
 
@@ -40,7 +44,8 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   ws->d_even = malloc(2 * nn * sizeof(double));
   ws->A = malloc(4 * nn * sizeof(double));
   ws->scratch = malloc((7 * K * n + 16 * (size_t)n + K) * sizeof(double));
-  if (!ws->d_even || !ws->A || !ws->scratch) {
+  ws->gauge_integral = malloc(nn * sizeof(double));
+  if (!ws->d_even || !ws->A || !ws->scratch || !ws->gauge_integral) {
     vf_velocity_workspace_free(ws);
     return VF_ENOMEM;
   }
@@ -61,6 +66,19 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
       ws->d_even[(size_t)i * n + j] = de;
       ws->d_odd[(size_t)i * n + j] = dodd;
     }
+  /* u = U g: u(tau_i) = int_0^tau_i g dtau for an even g by its cosine series
+   * (u_i = sum_k a_k sin(k theta_i) / (pi k), the gauge of vf_velocity_evaluate) */
+  double *ks = malloc(nn * sizeof *ks);
+  if (!ks) {
+    vf_velocity_workspace_free(ws);
+    return VF_ENOMEM;
+  }
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k)
+      ks[(size_t)i * n + k] = k ? g->ksin_table[(size_t)i * n + k] / (M_PI * (double)k * k) : 0.0;
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0, ks, n, ws->quad.cos_coef, n,
+              0.0, ws->gauge_integral, n);
+  free(ks);
   return VF_OK;
 }
 
@@ -134,17 +152,81 @@ static double midplane_tau(const vf_shape *shape) {
 
 /* fk += mu (z_i / l)^p n_i: the pulling force density of velocity.h (per unit
  * area, kappa/a^3 with mu = pull_force). */
-static int add_pulling_force(const vf_velocity_workspace *ws, double *fk) {
+static int add_pulling_force(const vf_velocity_workspace *ws, const vf_geometry *g, double *fk) {
   const int n = ws->n, p = ws->pull_power;
   const double mu = ws->pull_force, l = ws->pull_scale;
   if (!isfinite(mu) || p < 2 || p % 2 || p > 64 || !(l > 0.0) || !isfinite(l)) return VF_EINVAL;
-  const vf_geometry *g = &ws->geo;
   for (int i = 0; i < n; ++i) {
     const double h = mu * pow(g->z[i] / l, p);
     fk[i] += h * g->normal_rho[i];
     fk[n + i] += h * g->normal_z[i];
   }
   return VF_OK;
+}
+
+/* Pointers into the workspace scratch of one evaluation (kept after it for the
+ * Jacobian). */
+typedef struct eval_scratch {
+  double *Fs;   /* 2n x K: tension force of each mode */
+  double *Vs;   /* 2n x K: its velocity */
+  double *Gm;   /* n x K: its surface divergence */
+  double *d1;   /* n x K scratch */
+  double *d2;   /* n x K scratch */
+  double *fk;   /* 2n: bending (and pulling) force */
+  double *vb;   /* 2n: v_ext + SL f_kappa */
+  double *rhs;  /* n */
+  double *v;    /* 2n: total velocity */
+  double *dv;   /* n: div of v */
+  double *gt;   /* n: tangential gauge integrand */
+  double *coef; /* n: its cosine coefficients */
+  double *tmp;  /* 2n */
+  double *sig;  /* K: tension coefficients */
+  double *vns;  /* n: v . n */
+  double *us;   /* n: tangential velocity */
+} eval_scratch;
+
+static void scratch_layout(const vf_velocity_workspace *ws, eval_scratch *s) {
+  const size_t n = (size_t)ws->n, n2 = 2 * n, K = (size_t)ws->n_sigma + 1;
+  s->Fs = ws->scratch;
+  s->Vs = s->Fs + n2 * K;
+  s->Gm = s->Vs + n2 * K;
+  s->d1 = s->Gm + n * K;
+  s->d2 = s->d1 + n * K;
+  s->fk = s->d2 + n * K;
+  s->vb = s->fk + n2;
+  s->rhs = s->vb + n2;
+  s->v = s->rhs + n;
+  s->dv = s->v + n2;
+  s->gt = s->dv + n;
+  s->coef = s->gt + n;
+  s->tmp = s->coef + n;
+  s->sig = s->tmp + n2;
+  s->vns = s->sig + K;
+  s->us = s->vns + n;
+}
+
+/* The gauge's target (velocity.h): q_i = ln(psi_i L / S_i) before centring, its
+ * arc-length mean and the meridian length L = int_0^1 S dtau (S is even: the
+ * node mean is exact). */
+static void gauge_target(const vf_velocity_workspace *ws, const vf_geometry *g, double *q,
+                         double *qmean, double *length) {
+  const int n = ws->n;
+  const vf_grid *grid = &ws->grid;
+  const double beta = ws->gauge_grading;
+  double L = 0.0, psi_norm = 0.0, qm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double c = cos(M_PI * grid->tau[i]);
+    L += g->speed[i] / n;
+    psi_norm += (1.0 - beta * c * c) / n;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double c = cos(M_PI * grid->tau[i]);
+    const double psi = (1.0 - beta * c * c) / psi_norm;
+    q[i] = log(psi * L / g->speed[i]);
+    qm += q[i] * g->speed[i] / n;
+  }
+  *qmean = qm / L;
+  *length = L;
 }
 
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
@@ -165,22 +247,11 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   const vf_geometry *g = &ws->geo;
   const vf_grid *grid = &ws->grid;
   const size_t n2 = 2 * (size_t)n;
-  double *Fs = ws->scratch;        /* 2n x K: tension force of each mode */
-  double *Vs = Fs + n2 * K;        /* 2n x K: its velocity */
-  double *Gm = Vs + n2 * K;        /* n x K: its surface divergence */
-  double *d1 = Gm + (size_t)n * K; /* n x K scratch */
-  double *d2 = d1 + (size_t)n * K; /* n x K scratch */
-  double *fk = d2 + (size_t)n * K; /* 2n: bending force */
-  double *vb = fk + n2;            /* 2n: v_ext + SL f_kappa */
-  double *rhs = vb + n2;           /* n */
-  double *v = rhs + n;             /* 2n: total velocity */
-  double *dv = v + n2;             /* n: div of v */
-  double *gt = dv + n;             /* n: tangential gauge integrand */
-  double *coef = gt + n;           /* n: its cosine coefficients */
-  double *tmp = coef + n;          /* 2n */
-  double *sig = tmp + n2;          /* K */
-  double *vns = sig + K;           /* n: v . n */
-  double *us = vns + n;            /* n: tangential velocity */
+  eval_scratch sc;
+  scratch_layout(ws, &sc);
+  double *Fs = sc.Fs, *Vs = sc.Vs, *Gm = sc.Gm, *d1 = sc.d1, *d2 = sc.d2, *fk = sc.fk, *vb = sc.vb;
+  double *rhs = sc.rhs, *v = sc.v, *dv = sc.dv, *gt = sc.gt, *coef = sc.coef, *tmp = sc.tmp;
+  double *sig = sc.sig, *vns = sc.vns, *us = sc.us;
 
   /* f_kappa = (f_kappa . n) n; f_sigma[cos(pi k tau)] = sigma_tau e_tau / S - sigma H n */
   for (int i = 0; i < n; ++i) {
@@ -195,7 +266,7 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     }
   }
   if (ws->pull_force != 0.0) {
-    st = add_pulling_force(ws, fk);
+    st = add_pulling_force(ws, &ws->geo, fk);
     if (st) return st;
   }
   cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, K, (int)n2, 1.0, ws->A, (int)n2,
@@ -232,20 +303,9 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
    * shape has a unique parametrisation (no neutral gauge modes: they decay at
    * -gamma).  Both terms have zero arc-length mean, so u(1) = 0 too. */
   const double lam = num / den;
-  double length = 0.0, psi_norm = 0.0, qmean = 0.0;
-  const double beta = ws->gauge_grading, gamma = ws->gauge_rate;
-  for (int i = 0; i < n; ++i) {
-    const double c = cos(M_PI * grid->tau[i]);
-    length += g->speed[i] / n; /* int_0^1 S dtau: S is even, the node mean is exact */
-    psi_norm += (1.0 - beta * c * c) / n;
-  }
-  for (int i = 0; i < n; ++i) {
-    const double c = cos(M_PI * grid->tau[i]);
-    const double psi = (1.0 - beta * c * c) / psi_norm;
-    us[i] = log(psi * length / g->speed[i]); /* q before centring (us is scratch here) */
-    qmean += us[i] * g->speed[i] / n;
-  }
-  qmean /= length;
+  const double gamma = ws->gauge_rate;
+  double length, qmean;
+  gauge_target(ws, g, us, &qmean, &length); /* q before centring (us is scratch here) */
   for (int i = 0; i < n; ++i)
     gt[i] = g->speed[i] * (lam - g->c1[i] * vns[i] + (gamma > 0.0 ? gamma * (us[i] - qmean) : 0.0));
   vf_grid_cosine_coefficients(grid, gt, coef);
@@ -296,4 +356,237 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   res->tension = info;
   res->rate = r;
   return VF_OK;
+}
+
+/* Node fields of one geometry that the Jacobian differentiates (FD_FIELDS rows
+ * of n): S, n, e_tau, c1, the membrane force at fixed node values of the
+ * tension and its tau-derivative (sigma, sigma_tau), and div_s v at fixed node
+ * values of v and of its tau-derivatives (v, vd). */
+enum { FD_SPEED, FD_NR, FD_NZ, FD_TR, FD_TZ, FD_C1, FD_FR, FD_FZ, FD_DIV, FD_FIELDS };
+
+static int node_record(const vf_velocity_workspace *ws, const vf_geometry *g, const double *sigma,
+                       const double *sigma_tau, const double *v, const double *vd, double *rec) {
+  const int n = ws->n;
+  double *f = rec + (size_t)FD_FR * n; /* FD_FR and FD_FZ rows are adjacent: a 2n force */
+  for (int i = 0; i < n; ++i) {
+    const double s = g->speed[i], s2 = s * s, h = g->mean_curvature[i];
+    rec[(size_t)FD_SPEED * n + i] = s;
+    rec[(size_t)FD_NR * n + i] = g->normal_rho[i];
+    rec[(size_t)FD_NZ * n + i] = g->normal_z[i];
+    rec[(size_t)FD_TR * n + i] = g->rho_tau[i] / s;
+    rec[(size_t)FD_TZ * n + i] = g->z_tau[i] / s;
+    rec[(size_t)FD_C1 * n + i] = g->c1[i];
+    /* f = f_kappa n + sigma_tau e_tau / S - sigma H n (as in vf_velocity_evaluate) */
+    f[i] = g->bending_force[i] * g->normal_rho[i] + sigma_tau[i] * g->rho_tau[i] / s2 -
+           sigma[i] * h * g->normal_rho[i];
+    f[n + i] = g->bending_force[i] * g->normal_z[i] + sigma_tau[i] * g->z_tau[i] / s2 -
+               sigma[i] * h * g->normal_z[i];
+    rec[(size_t)FD_DIV * n + i] =
+        (g->rho_tau[i] * vd[i] + g->z_tau[i] * vd[n + i]) / s2 + v[i] / g->rho[i];
+  }
+  return ws->pull_force != 0.0 ? add_pulling_force(ws, g, f) : VF_OK;
+}
+
+/* Columns [c0, c1) of the geometric derivatives by fourth-order central
+ * differences of the geometry (steps 1e-3 S_min / (2 pi j): the change of
+ * |R_tau| stays 1e-3 of it, so the truncation error is ~1e-12): dgeo holds
+ * FD_FIELDS blocks of n x count. */
+static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape *shape, int count,
+                                 const int *component, const int *harmonic, const double *sigma,
+                                 const double *sigma_tau, const double *v, const double *vd, int c0,
+                                 int c1, double *dgeo) {
+  const int n = ws->n;
+  double smin = INFINITY;
+  for (int i = 0; i < n; ++i) smin = fmin(smin, ws->geo.speed[i]);
+  vf_geometry g;
+  int st = vf_geometry_alloc(&g, n);
+  double *rec = malloc(4 * (size_t)FD_FIELDS * n * sizeof *rec);
+  vf_shape *sh = malloc(sizeof *sh);
+  if (st || !rec || !sh) {
+    if (!st) vf_geometry_free(&g);
+    free(rec);
+    free(sh);
+    return st ? st : VF_ENOMEM;
+  }
+  static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
+  for (int c = c0; c < c1 && !st; ++c) {
+    const int j = harmonic[c];
+    const double h = 1e-3 * smin / (2.0 * M_PI * (j > 1 ? j : 1));
+    for (int o = 0; o < 4 && !st; ++o) {
+      *sh = *shape;
+      double *x = component[c] ? &sh->z[j] : &sh->rho[j];
+      *x += off[o] * h;
+      st = vf_geometry_compute(sh, &ws->grid, &g);
+      if (!st) st = node_record(ws, &g, sigma, sigma_tau, v, vd, rec + (size_t)o * FD_FIELDS * n);
+    }
+    for (int f = 0; f < FD_FIELDS && !st; ++f)
+      for (int i = 0; i < n; ++i) {
+        double d = 0.0;
+        for (int o = 0; o < 4; ++o) d += wt[o] * rec[((size_t)o * FD_FIELDS + f) * n + i];
+        dgeo[((size_t)f * n + i) * count + c] = d / (12.0 * h);
+      }
+  }
+  vf_geometry_free(&g);
+  free(rec);
+  free(sh);
+  return st;
+}
+
+int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
+                         const int *component, const int *harmonic, vf_velocity_result *res,
+                         double *jac) {
+  if (!ws || !shape || !res || !jac || !component || !harmonic || count < 1) return VF_EINVAL;
+  const int N = shape->n_harmonics;
+  for (int c = 0; c < count; ++c)
+    if ((component[c] != 0 && component[c] != 1) || harmonic[c] > N ||
+        harmonic[c] < (component[c] ? 0 : 1))
+      return VF_EINVAL;
+  int st = vf_velocity_evaluate(ws, shape, rate, res);
+  if (st) return st;
+  const int n = ws->n, K = ws->n_sigma + 1, C = count;
+  const size_t n2 = 2 * (size_t)n, w = (size_t)N + 1;
+  const vf_geometry *g = &ws->geo;
+  const vf_grid *grid = &ws->grid;
+  eval_scratch sc;
+  scratch_layout(ws, &sc);
+  /* work arrays */
+  const size_t need = 3 * n2 + 2 * (size_t)n + 2 * n2 * w + (size_t)FD_FIELDS * n * C + 5 * n2 * C +
+                      4 * (size_t)n * C + (size_t)K * C + (size_t)C * n2;
+  double *work = malloc(need * sizeof *work);
+  if (!work) return VF_ENOMEM;
+  double *ftot = work, *vv = ftot + n2, *vd = vv + n2, *sgt = vd + n2, *qg = sgt + n;
+  double *Dr = qg + n, *Dz = Dr + n2 * w, *dgeo = Dz + n2 * w;
+  double *Q0 = dgeo + (size_t)FD_FIELDS * n * C, *W = Q0 + n2 * C, *dV = W + n2 * C;
+  double *DR = dV + n2 * C, *tmp2 = DR + n2 * C, *DIV = tmp2 + n2 * C;
+  double *R = DIV + (size_t)n * C, *GT = R + (size_t)n * C, *UG = GT + (size_t)n * C;
+  double *dS = UG + (size_t)n * C, *Proj = dS + (size_t)K * C;
+  /* base state: total force, velocity and its tau-derivatives, sigma_tau */
+  memcpy(ftot, sc.fk, n2 * sizeof *ftot);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, K, 1.0, sc.Fs, K, sc.sig, 1, 1.0, ftot, 1);
+  memcpy(vv, res->v_rho, (size_t)n * sizeof *vv);
+  memcpy(vv + n, res->v_z, (size_t)n * sizeof *vv);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->d_odd, n, vv, 1, 0.0, vd, 1);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->d_even, n, vv + n, 1, 0.0, vd + n, 1);
+  for (int i = 0; i < n; ++i) {
+    double s = 0.0;
+    for (int k = 0; k < K; ++k) s -= M_PI * sc.sig[k] * grid->ksin_table[(size_t)i * n + k];
+    sgt[i] = s;
+  }
+  /* the single layer's own shape derivative at the fixed density */
+  st = vf_single_layer_shape_derivative(&ws->quad, grid, shape, g, ftot, Dr, Dz);
+  /* geometric derivatives, columns over threads */
+#ifdef _OPENMP
+#pragma omp parallel if (C > 8)
+#endif
+  {
+    int t = 0, nt = 1;
+#ifdef _OPENMP
+    t = omp_get_thread_num();
+    nt = omp_get_num_threads();
+#endif
+    const int c0 = (int)((long)C * t / nt), c1 = (int)((long)C * (t + 1) / nt);
+    int stt = st ? st
+                 : geometric_derivatives(ws, shape, C, component, harmonic, res->sigma, sgt, vv, vd,
+                                         c0, c1, dgeo);
+    if (stt) {
+#ifdef _OPENMP
+#pragma omp critical(vf_velocity_jacobian_status)
+#endif
+      if (!st) st = stt;
+    }
+  }
+  if (st) goto done;
+#define DG(f, i, c) dgeo[((size_t)(f)*n + (i)) * C + (c)]
+  /* W = dv_ext + dSL[f] (positions), Q0 = df (fixed sigma) + f dS/S (arc-length weight) */
+  for (int c = 0; c < C; ++c) {
+    const int j = harmonic[c], zc = component[c];
+    const double *D = zc ? Dz : Dr;
+    for (int i = 0; i < n; ++i) {
+      const double bas =
+          zc ? (j ? 2.0 * grid->cos_table[(size_t)i * n + j] : 1.0)
+             : 2.0 * grid->ksin_table[(size_t)i * n + j] / j; /* d rho or d z at node i */
+      const double rs = DG(FD_SPEED, i, c) / g->speed[i];
+      W[(size_t)i * C + c] = D[(size_t)i * w + j] + (zc ? 0.0 : -0.5 * rate * bas);
+      W[((size_t)n + i) * C + c] = D[((size_t)n + i) * w + j] + (zc ? rate * bas : 0.0);
+      Q0[(size_t)i * C + c] = DG(FD_FR, i, c) + ftot[i] * rs;
+      Q0[((size_t)n + i) * C + c] = DG(FD_FZ, i, c) + ftot[n + i] * rs;
+      DIV[(size_t)i * C + c] = DG(FD_DIV, i, c);
+    }
+  }
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, C, (int)n2, 1.0, ws->A, (int)n2,
+              Q0, C, 1.0, W, C);
+  /* the tension's response: Gm dsigma = -(d div|_sigma) */
+  surface_div(ws, W, C, tmp2, tmp2 + (size_t)n * C, R);
+  for (size_t k = 0; k < (size_t)n * C; ++k) R[k] = -(R[k] + DIV[k]);
+  st = vf_tension_lsq_many(sc.Gm, R, n, K, C, dS);
+  if (st) goto done;
+  memcpy(dV, W, n2 * C * sizeof *dV);
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, C, K, 1.0, sc.Vs, K, dS, C, 1.0,
+              dV, C);
+  /* tangent of the gauge and of dR/dt = v_n n + u e_tau (vf_velocity_evaluate) */
+  double L, qmean, num = 0.0, den = 0.0;
+  gauge_target(ws, g, qg, &qmean, &L);
+  for (int i = 0; i < n; ++i) {
+    num += g->speed[i] * g->c1[i] * res->v_n[i];
+    den += g->speed[i];
+  }
+  const double lam = num / den, gamma = ws->gauge_rate;
+  for (int c = 0; c < C; ++c) {
+    double dnum = 0.0, dden = 0.0, dq = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double dvn = dV[(size_t)i * C + c] * g->normal_rho[i] +
+                         dV[((size_t)n + i) * C + c] * g->normal_z[i] + vv[i] * DG(FD_NR, i, c) +
+                         vv[n + i] * DG(FD_NZ, i, c);
+      R[(size_t)i * C + c] = dvn; /* R is free now */
+      const double s = g->speed[i], ds = DG(FD_SPEED, i, c);
+      dnum += ds * g->c1[i] * res->v_n[i] + s * DG(FD_C1, i, c) * res->v_n[i] + s * g->c1[i] * dvn;
+      dden += ds;
+    }
+    const double dlam = (dnum - lam * dden) / den, dL = dden / n;
+    for (int i = 0; i < n; ++i) {
+      const double dqi = dL / L - DG(FD_SPEED, i, c) / g->speed[i];
+      dq += dqi * g->speed[i] + qg[i] * DG(FD_SPEED, i, c);
+    }
+    const double dqmean = dq / n / L - qmean * dL / L;
+    for (int i = 0; i < n; ++i) {
+      const double s = g->speed[i], ds = DG(FD_SPEED, i, c), vn = res->v_n[i];
+      const double dvn = R[(size_t)i * C + c];
+      const double gti = s * (lam - g->c1[i] * vn + (gamma > 0.0 ? gamma * (qg[i] - qmean) : 0.0));
+      const double dqi = dL / L - ds / s;
+      GT[(size_t)i * C + c] = ds * gti / s + s * (dlam - DG(FD_C1, i, c) * vn - g->c1[i] * dvn +
+                                                  (gamma > 0.0 ? gamma * (dqi - dqmean) : 0.0));
+    }
+  }
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, C, n, 1.0, ws->gauge_integral, n, GT, C,
+              0.0, UG, C);
+  for (int i = 0; i < n; ++i) {
+    const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
+    const double vn = res->v_n[i], u = res->u_t[i];
+    for (int c = 0; c < C; ++c) {
+      const double dvn = R[(size_t)i * C + c], du = UG[(size_t)i * C + c];
+      DR[(size_t)i * C + c] =
+          dvn * g->normal_rho[i] + vn * DG(FD_NR, i, c) + du * tr + u * DG(FD_TR, i, c);
+      DR[((size_t)n + i) * C + c] =
+          dvn * g->normal_z[i] + vn * DG(FD_NZ, i, c) + du * tz + u * DG(FD_TZ, i, c);
+    }
+  }
+#undef DG
+  /* rows: the discrete projection of vf_velocity_evaluate for each coefficient */
+  memset(Proj, 0, (size_t)C * n2 * sizeof *Proj);
+  for (int r = 0; r < C; ++r) {
+    const int j = harmonic[r];
+    for (int i = 0; i < n; ++i) {
+      if (component[r])
+        Proj[(size_t)r * n2 + n + i] = grid->cos_table[(size_t)i * n + j] / n;
+      else
+        Proj[(size_t)r * n2 + i] = grid->ksin_table[(size_t)i * n + j] / j / n;
+    }
+  }
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, C, C, (int)n2, 1.0, Proj, (int)n2, DR, C,
+              0.0, jac, C);
+  for (size_t k = 0; k < (size_t)C * C; ++k)
+    if (!isfinite(jac[k])) st = VF_ENONFINITE;
+done:
+  free(work);
+  return st;
 }
