@@ -1,7 +1,10 @@
 /* Benchmarks of the Stokes core (not a test): tab-separated
  *   scene  settings  result  error  seconds
  * for complete elliptic pairs K,E (ours vs GSL), the single-layer assembly and
- * one velocity evaluation at n = 32, 64, 128 against an n = 256 reference.
+ * one velocity evaluation at n = 32, 64, 128 against an n = 256 reference, and
+ * for the v = 0.6 and v = 0.2 equilibria the velocity against n and the
+ * Jacobian at N = 32, 64, 128 (analytic on 1 and 2 threads; central differences
+ * for N <= 64).
  * The error is max_j |d(coef_j)/dt - ref| / max_j |ref| combined (max) with the
  * relative error of sigma0.
  * Usage: bench_stokes [repeats-scale]   (OMP_NUM_THREADS selects the threads) */
@@ -13,6 +16,24 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#ifdef HAVE_OPENBLAS_SET_NUM_THREADS
+void openblas_set_num_threads(int threads);
+#endif
+
+/* threads for the OpenMP regions (0: back to the default) */
+static void omp_like_threads(int threads) {
+#ifdef _OPENMP
+  static int dflt = 0;
+  if (!dflt) dflt = omp_get_max_threads();
+  omp_set_num_threads(threads > 0 ? threads : dflt);
+#else
+  (void)threads;
+#endif
+}
 
 static double now(void) {
   struct timespec t;
@@ -112,33 +133,107 @@ static void bench_velocity(const char *scene, const vf_shape *shape, double rate
   vf_velocity_result_free(&ref);
 }
 
-static void bench_jacobian(const char *scene, const vf_shape *shape, double rate) {
-  const int ns[2] = {32, 64};
-  for (int k = 0; k < 2; ++k) {
-    vf_flow flow;
-    vf_flow_init(&flow, ns[k]);
-    const int m = vf_dynamics_unknowns(shape);
-    double *J = malloc((size_t)m * m * sizeof *J);
+/* One velocity evaluation of a new shape: seconds per call (median of `reps`
+ * batches) and the error of the rates against a reference resolution. */
+static double velocity_seconds(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
+                               vf_velocity_result *r, int reps) {
+  double best[5];
+  for (int b = 0; b < 5; ++b) {
     const double t0 = now();
-    const int st = vf_dynamics_jacobian(vf_flow_velocity, &flow, shape, rate, 0.0, NULL, J);
-    const double t = now() - t0;
-    double tr = 0.0;
-    for (int a = 0; a < m; ++a) tr += J[(size_t)a * m + a];
-    printf("%s\tn=%d N=%d jacobian %dx%d (central differences)\ttrace=%.10g status=%d\t-\t%.4g\n",
-           scene, ns[k], shape->n_harmonics, m, m, tr, st, t);
-    const double t1 = now();
-    const int st2 = vf_flow_jacobian(&flow, shape, rate, 0.0, NULL, J);
-    const double tt = now() - t1;
-    printf("%s\tn=%d N=%d jacobian %dx%d (columns over the flow's team)\tstatus=%d\tspeedup "
-           "%.2fx\t%.4g\n",
-           scene, ns[k], shape->n_harmonics, m, m, st2, t / tt, tt);
+    for (int q = 0; q < reps; ++q) {
+      ws->have_shape = 0;
+      vf_velocity_evaluate(ws, shape, rate, r);
+    }
+    best[b] = (now() - t0) / reps;
+  }
+  for (int a = 0; a < 5; ++a) /* median of five */
+    for (int b = a + 1; b < 5; ++b)
+      if (best[b] < best[a]) {
+        const double t = best[a];
+        best[a] = best[b];
+        best[b] = t;
+      }
+  return best[2];
+}
+
+/* Velocity of an equilibrium shape in flow against the node count, then the
+ * analytic Jacobian (and, for small N, the central-difference one) at the
+ * provider's node rule for N = 32, 64, 128. */
+static void bench_equilibrium_shape(const char *scene, double v, double rate, double scale) {
+  vf_equilibrium eq;
+  if (vf_equilibrium_solve(v, VF_BRANCH_PROLATE, NULL, NULL, &eq)) {
+    printf("%s\tequilibrium failed\n", scene);
+    return;
+  }
+  const vf_shape *shape = &eq.shape;
+  const int nref = 2 * shape->n_harmonics + 200 > 512 ? 512 : 2 * shape->n_harmonics + 200;
+  vf_velocity_workspace ws;
+  vf_velocity_result ref;
+  vf_velocity_workspace_alloc(&ws, nref, 0);
+  vf_velocity_result_alloc(&ref, nref, 0);
+  vf_velocity_evaluate(&ws, shape, rate, &ref);
+  vf_velocity_workspace_free(&ws);
+  for (int n = shape->n_harmonics + 4; n <= 4 * shape->n_harmonics + 16 && n <= 512;
+       n += (shape->n_harmonics + 15) / 16 * 4) {
+    vf_velocity_result r;
+    vf_velocity_workspace_alloc(&ws, n, 0);
+    vf_velocity_result_alloc(&r, n, 0);
+    vf_velocity_evaluate(&ws, shape, rate, &r);
+    const double err = rate_error(&r, &ref, shape->n_harmonics);
+    const int reps = (int)(scale * (n <= 128 ? 10 : 2)) + 1;
+    const double t = velocity_seconds(&ws, shape, rate, &r, reps);
+    printf("%s\tN=%d n=%d rate=%g velocity (new shape; error against n=%d)\tsigma0=%.12g\t%.3g\t%.4g\n",
+           scene, shape->n_harmonics, n, rate, nref, r.sigma0, err, t);
+    vf_velocity_result_free(&r);
+    vf_velocity_workspace_free(&ws);
+    if (err < 1e-12) break;
+  }
+  vf_velocity_result_free(&ref);
+  const int Ns[3] = {32, 64, 128};
+  for (int k = 0; k < 3; ++k) {
+    vf_shape s = *shape;
+    vf_shape_resample(&s, Ns[k]);
+    vf_flow flow;
+    vf_flow_init(&flow, 0);
+    const int m = vf_dynamics_unknowns(&s), nodes = vf_flow_nodes(&flow, Ns[k]);
+    double *J = malloc((size_t)m * m * sizeof *J), *Jf = malloc((size_t)m * m * sizeof *Jf);
+    for (int threads = 1; threads <= 2; ++threads) {
+      omp_like_threads(threads);
+      double t0 = now();
+      int st = vf_flow_jacobian(&flow, &s, rate, 0.0, NULL, J);
+      const double ta = now() - t0;
+      double err = -1.0;
+      if (threads == 2 && Ns[k] <= 64) {
+        flow.jacobian_differences = 1;
+        t0 = now();
+        st |= vf_flow_jacobian(&flow, &s, rate, 0.0, NULL, Jf);
+        const double tf = now() - t0;
+        flow.jacobian_differences = 0;
+        double e = 0.0, sc = 0.0;
+        for (size_t a = 0; a < (size_t)m * m; ++a) {
+          e = fmax(e, fabs(J[a] - Jf[a]));
+          sc = fmax(sc, fabs(Jf[a]));
+        }
+        err = e / sc;
+        printf("%s\tN=%d n=%d jacobian %dx%d central differences, 2 threads\tstatus=%d\t-\t%.4g\n",
+               scene, Ns[k], nodes, m, m, st, tf);
+      }
+      printf("%s\tN=%d n=%d jacobian %dx%d analytic, %d thread%s\tstatus=%d\t%s%.3g\t%.4g\n",
+             scene, Ns[k], nodes, m, m, threads, threads > 1 ? "s" : "", st,
+             err >= 0 ? "vs differences " : "", err >= 0 ? err : 0.0, ta);
+    }
+    omp_like_threads(0);
     free(J);
+    free(Jf);
     vf_flow_free(&flow);
   }
 }
 
 int main(int argc, char **argv) {
   gsl_set_error_handler_off();
+#ifdef HAVE_OPENBLAS_SET_NUM_THREADS
+  openblas_set_num_threads(1); /* as the program does: the parallelism is OpenMP's */
+#endif
   const double scale = argc > 1 ? atof(argv[1]) : 1.0;
   printf("scene\tsettings\tresult\terror\tseconds\n");
   bench_elliptic(scale);
@@ -149,6 +244,7 @@ int main(int argc, char **argv) {
   vf_shape_spheroid(&s, 0.9, 0, 1, NULL);
   vf_shape_resample(&s, 16);
   bench_velocity("spheroid_v0.9", &s, 1.0, scale);
-  bench_jacobian("spheroid_v0.9_sym", &s, 1.0);
+  bench_equilibrium_shape("equilibrium_v0.6", 0.6, 1.0, scale);
+  bench_equilibrium_shape("equilibrium_v0.2", 0.2, 0.3, scale);
   return 0;
 }
