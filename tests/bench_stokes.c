@@ -182,7 +182,8 @@ static void bench_equilibrium_shape(const char *scene, double v, double rate, do
     const double err = rate_error(&r, &ref, shape->n_harmonics);
     const int reps = (int)(scale * (n <= 128 ? 10 : 2)) + 1;
     const double t = velocity_seconds(&ws, shape, rate, &r, reps);
-    printf("%s\tN=%d n=%d rate=%g velocity (new shape; error against n=%d)\tsigma0=%.12g\t%.3g\t%.4g\n",
+    printf("%s\tN=%d n=%d rate=%g velocity (new shape; error against "
+           "n=%d)\tsigma0=%.12g\t%.3g\t%.4g\n",
            scene, shape->n_harmonics, n, rate, nref, r.sigma0, err, t);
     vf_velocity_result_free(&r);
     vf_velocity_workspace_free(&ws);
@@ -218,8 +219,8 @@ static void bench_equilibrium_shape(const char *scene, double v, double rate, do
         printf("%s\tN=%d n=%d jacobian %dx%d central differences, 2 threads\tstatus=%d\t-\t%.4g\n",
                scene, Ns[k], nodes, m, m, st, tf);
       }
-      printf("%s\tN=%d n=%d jacobian %dx%d analytic, %d thread%s\tstatus=%d\t%s%.3g\t%.4g\n",
-             scene, Ns[k], nodes, m, m, threads, threads > 1 ? "s" : "", st,
+      printf("%s\tN=%d n=%d jacobian %dx%d analytic, %d thread%s\tstatus=%d\t%s%.3g\t%.4g\n", scene,
+             Ns[k], nodes, m, m, threads, threads > 1 ? "s" : "", st,
              err >= 0 ? "vs differences " : "", err >= 0 ? err : 0.0, ta);
     }
     omp_like_threads(0);

@@ -11,12 +11,18 @@ int vf_fejer_weights(int n, double *w) {
   if (n < 1 || !w) return VF_EINVAL;
   /* Fejer's first rule (Waldvogel 2006): w_i = (2/n)(1 - 2 sum_{k=1}^{n/2} cos(2k th_i)/(4k^2-1)).
    */
+  /* 2 k th_i = 2 k (2i+1) pi / (2n), reduced exactly mod 4n: 4n distinct cosines */
+  double *c = malloc(4 * (size_t)n * sizeof *c);
+  if (!c) return VF_ENOMEM;
+  for (int m = 0; m < 4 * n; ++m) c[m] = cos(m * M_PI / (2.0 * n));
   for (int i = 0; i < n; ++i) {
-    const double th = (i + 0.5) * M_PI / n;
     double s = 0.0;
-    for (int k = 1; k <= n / 2; ++k) s += cos(2.0 * k * th) / (4.0 * k * k - 1.0);
+    const int step = (2 * (2 * i + 1)) % (4 * n);
+    for (int k = 1, m = step; k <= n / 2; ++k, m = m + step >= 4 * n ? m + step - 4 * n : m + step)
+      s += c[m] / (4.0 * k * k - 1.0);
     w[i] = 2.0 / n * (1.0 - 2.0 * s);
   }
+  free(c);
   return VF_OK;
 }
 
@@ -44,22 +50,37 @@ int vf_grid_create(vf_grid *grid, int n) {
   grid->weight = grid->tau + 2 * n;
   grid->ksin_table = grid->cos_table + nn;
   grid->ku_table = grid->cos_table + 2 * nn;
-  vf_fejer_weights(n, grid->weight);
+  if (vf_fejer_weights(n, grid->weight)) {
+    vf_grid_free(grid);
+    return VF_ENOMEM;
+  }
+  /* k theta_i = (2i+1) k pi / (2n) reduced exactly mod 4n: only the 4n angles
+   * m pi / (2n) occur, so their sines and cosines are computed once. */
+  double *cm = malloc(8 * (size_t)n * sizeof *cm);
+  if (!cm) {
+    vf_grid_free(grid);
+    return VF_ENOMEM;
+  }
+  double *sm = cm + 4 * (size_t)n;
+  for (int m = 0; m < 4 * n; ++m) {
+    const double a = m * M_PI / (2.0 * n);
+    cm[m] = cos(a);
+    sm[m] = sin(a);
+  }
   for (int i = 0; i < n; ++i) {
     const double th = (i + 0.5) * M_PI / n, st = sin(th);
     grid->tau[i] = (i + 0.5) / n;
     grid->theta[i] = th;
     grid->weight[i] /= M_PI * st;
-    for (int k = 0; k < n; ++k) {
-      /* k theta_i reduced exactly: (2i+1) k pi / (2n), argument reduced mod 4n. */
-      const long m = ((long)(2 * i + 1) * k) % (4L * n);
-      const double a = m * M_PI / (2.0 * n);
-      const double sk = sin(a);
-      grid->cos_table[(size_t)i * n + k] = cos(a);
+    const int step = (2 * i + 1) % (4 * n);
+    for (int k = 0, m = 0; k < n; ++k, m = m + step >= 4 * n ? m + step - 4 * n : m + step) {
+      const double sk = sm[m];
+      grid->cos_table[(size_t)i * n + k] = cm[m];
       grid->ksin_table[(size_t)i * n + k] = k * sk;
       grid->ku_table[(size_t)i * n + k] = k * sk / st;
     }
   }
+  free(cm);
   return VF_OK;
 }
 
