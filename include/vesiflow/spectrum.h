@@ -62,9 +62,12 @@ typedef struct vf_spectrum_options {
                                   * gauge modes (0: use the normal-displacement test alone) */
   /* Optional second provider context of the same velocity function whose gauge
    * relaxes at compare_gauge_rate != gauge_rate: only eigenvalues found in both
-   * spectra (within 1e-6 max(1, |lambda|)) are kept.  Physical growth rates do not
-   * depend on the gauge; the top tangential modes of the truncated series leak
-   * into the normal displacement and sit at -gamma - mu(N), so they move. */
+   * spectra (within 1e-3 max(1, |lambda|)) are kept, each with its shift as
+   * gauge_shift.  Physical growth rates do not depend on the gauge (their shift
+   * is the discretisation error: 1e-7..1e-5 measured at v = 0.4 near its fold,
+   * N = 64..96); the top tangential modes of the truncated series leak into the
+   * normal displacement and sit at -gamma - mu(N), so they move (by 1e-2..0.4
+   * there). */
   void *compare_ctx;
   double compare_gauge_rate;
 } vf_spectrum_options;

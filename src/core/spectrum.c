@@ -199,7 +199,7 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
         double best = INFINITY;
         for (int q = 0; q < other->count; ++q)
           best = fmin(best, hypot(m.re - other->modes[q].re, m.im - other->modes[q].im));
-        if (best <= 1e-6 * fmax(1.0, hypot(m.re, m.im))) {
+        if (best <= 1e-3 * fmax(1.0, hypot(m.re, m.im))) {
           m.gauge_shift = best;
           res->modes[kept++] = m;
         } else {
