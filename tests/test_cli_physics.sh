@@ -108,4 +108,10 @@ printf '%s\n' "$out" | awk -F'\t' '
         exit bad }'
 ok $? "the error estimates of the two leading modes are within a factor 2 of the actual errors"
 
+# stationary and continue start from the gauge's own parametrisation of the curve: from an
+# equilibrium (arc-length nodes) with graded nodes, in the general space at rate 0 (where
+# the translation is neutral), Newton needs two iterations, not a failed twenty.
+out=$(vf -e 'equilibrium v=0.5; resample N=40; set grading 0.8; set symmetry off; stationary' 2>&1)
+printf '%s\n' "$out" | grep -q '^stationary: [1-3] iterations'; ok $? "graded general-space stationary from the equilibrium: $(printf '%s\n' "$out" | grep '^stationary' | cut -c1-60)"
+
 done_testing

@@ -78,5 +78,49 @@ int main(void) {
   TAP_CLOSE(A, 4 * M_PI / 3 * 0.36 * 1.5, 2e-4, "contour fit volume (400 chord samples)");
   tap_ok(fabs(A - 4 * M_PI / 3 * 0.36 * 1.5) < fabs(prevA - 4 * M_PI / 3 * 0.36 * 1.5),
          "contour fit improves with N");
+  /* Reparametrisation to the gauge's node distribution (S / L proportional to
+   * 1 - G cos^2(pi tau)): the sphere in arc length is left as it is; a prolate is
+   * the same curve afterwards (area, volume, L) with the target relative speed. */
+  {
+    vf_shape sp, sp0;
+    vf_shape_sphere(&sp, 1.3, 8);
+    sp0 = sp;
+    int st = vf_shape_reparametrise(&sp, 0.0);
+    double d = 0.0;
+    for (int j = 0; j <= 8; ++j)
+      d = fmax(d, fmax(fabs(sp.rho[j] - sp0.rho[j]), fabs(sp.z[j] - sp0.z[j])));
+    tap_ok(st == VF_OK && d < 1e-14,
+           "reparametrise: a sphere is uniform in arc length already (%.2e)", d);
+    vf_shape pr;
+    vf_shape_spheroid(&pr, 0.7, 0, 1, NULL);
+    vf_shape_resample(&pr, 48);
+    vf_observables o0, o1;
+    vf_observables_compute(&pr, 0, &o0);
+    const double G = 0.8;
+    st = vf_shape_reparametrise(&pr, G);
+    vf_observables_compute(&pr, 0, &o1);
+    /* relative speed against the target on a fine set of points */
+    double len = 0.0, e = 0.0;
+    const int m = 400;
+    double sp_[400];
+    for (int i = 0; i < m; ++i) {
+      double pt, zt;
+      vf_shape_point(&pr, (i + 0.5) / m, NULL, NULL, &pt, &zt);
+      sp_[i] = hypot(pt, zt);
+      len += sp_[i] / m;
+    }
+    for (int i = 0; i < m; ++i) {
+      const double c = cos(M_PI * (i + 0.5) / m);
+      e = fmax(e, fabs(sp_[i] / len - (1.0 - G * c * c) / (1.0 - 0.5 * G)));
+    }
+    const double da = fabs(o1.area - o0.area) / o0.area,
+                 dv = fabs(o1.volume - o0.volume) / o0.volume;
+    const double dl = fabs(o1.half_length - o0.half_length) / o0.half_length;
+    tap_ok(st == VF_OK && e < 1e-4 && da < 1e-8 && dv < 1e-8 && dl < 1e-8,
+           "reparametrise a v = 0.7 spheroid (N = 48) to grading 0.8: relative speed on target to "
+           "%.2e, area, volume, L unchanged to %.1e, %.1e, %.1e",
+           e, da, dv, dl);
+    tap_ok(vf_shape_reparametrise(&pr, 1.0) == VF_EINVAL, "reparametrise: grading 1 refused");
+  }
   return tap_done();
 }

@@ -58,6 +58,15 @@ int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, in
 /* Change the number of harmonics: truncation (N' < N) or zero padding (N' > N). */
 int vf_shape_resample(vf_shape *shape, int n_harmonics);
 
+/* The same curve in the parametrisation that the tangential gauge of the velocity
+ * core holds stationary (velocity.h): relative speed |R_tau| / L proportional to
+ * 1 - grading cos^2(pi tau), grading in [0, 1) (0: uniform in arc length).  The
+ * curve is sampled at the new parameter values (arc length by Gauss-Legendre,
+ * inverted by Newton) and projected on the same N harmonics, so the change of the
+ * curve is of the size of its coefficient tail.  A stationary state is found from
+ * here by Newton without having to move its nodes along the curve first. */
+int vf_shape_reparametrise(vf_shape *shape, double grading);
+
 /* Scale all lengths by `factor` > 0. */
 int vf_shape_scale(vf_shape *shape, double factor);
 

@@ -341,6 +341,9 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   stationary_options(scene, &o);
   vf_stationary_report rep;
   vf_shape sh = scene->shape;
+  /* start from the gauge's own parametrisation of the curve: Newton then has only
+   * the shape to find, not a large motion of the nodes along it */
+  if (vf_shape_reparametrise(&sh, scene->gauge_grading) != VF_OK) sh = scene->shape;
   vf_task task = {.kind = VF_TASK_STATIONARY, .t0 = scene->t, .rate0 = scene->rate, .u = 1.0};
   units(s, scene, &task.u);
   vf_velocity_fn vel;
@@ -534,10 +537,13 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.stationary.jacobian);
+  const vf_shape start = scene->shape;
+  if (vf_shape_reparametrise(&scene->shape, scene->gauge_grading) != VF_OK) scene->shape = start;
   int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
   scene->rate = rate;
   progress_end(s, scene, st);
   char b1[32];
+  if (st && rep.points == 0) scene->shape = start; /* nothing found: the scene as it was */
   if (st) {
     s->scene = *scene;
     return cli_numeric(s, st, "stopped at rate=%s after %d points (last point kept)",

@@ -285,3 +285,82 @@ done:
   free(t);
   return st;
 }
+
+/* |R_tau| at tau. */
+static double shape_speed(const vf_shape *s, double tau) {
+  double pt, zt;
+  vf_shape_point(s, tau, NULL, NULL, &pt, &zt);
+  return hypot(pt, zt);
+}
+
+int vf_shape_reparametrise(vf_shape *shape, double grading) {
+  if (!shape || !(grading >= 0.0 && grading < 1.0)) return VF_EINVAL;
+  if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
+  const int N = shape->n_harmonics, M = 8 * N + 64, G = 8; /* Fejer nodes; Gauss per cell */
+  /* Arc length s(tau) at the cell ends tau = k / M by Gauss-Legendre on each cell
+   * (S is smooth: the rule is exact to round-off for the resolved shape). */
+  static const double gx[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
+                               -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
+                               0.7966664774136267,  0.9602898564975363};
+  static const double gw[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
+                               0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
+                               0.2223810344533745, 0.1012285362903763};
+  double *sc = malloc(3 * ((size_t)M + 1) * sizeof *sc);
+  if (!sc) return VF_ENOMEM;
+  double *rho = sc + M + 1, *z = rho + M + 1;
+  sc[0] = 0.0;
+  for (int k = 0; k < M; ++k) {
+    double a = 0.0;
+    for (int q = 0; q < G; ++q) a += gw[q] * shape_speed(shape, (k + 0.5 + 0.5 * gx[q]) / M);
+    sc[k + 1] = sc[k] + 0.5 * a / M;
+  }
+  const double L = sc[M];
+  int st = L > 0.0 && isfinite(L) ? VF_OK : VF_EBADSHAPE;
+  /* the gauge's stationary parametrisation: S / L = psi / int psi, psi = 1 - G cos^2(pi tau)
+   * (velocity.h), i.e. s(tau_old) = L Psi(tau_new), Psi(t) = (t - G (t/2 + sin(2 pi t)/(4 pi)))
+   * / (1 - G/2); tau_old by Newton on s from the enclosing cell */
+  for (int i = 0; i < M && !st; ++i) {
+    const double t = (i + 0.5) / M;
+    const double target =
+        L * (t - grading * (0.5 * t + sin(2.0 * M_PI * t) / (4.0 * M_PI))) / (1.0 - 0.5 * grading);
+    int k = 0;
+    while (k < M - 1 && sc[k + 1] < target) ++k;
+    double tau = (k + 0.5) / M, lo = (double)k / M, hi = (k + 1.0) / M;
+    for (int it = 0; it < 30; ++it) {
+      /* s(tau) = sc[k] + int_{k/M}^{tau} S by Gauss on [k/M, tau] */
+      double a = 0.0;
+      for (int q = 0; q < G; ++q)
+        a += gw[q] * shape_speed(shape, lo + (tau - lo) * 0.5 * (1 + gx[q]));
+      const double f = sc[k] + 0.5 * (tau - lo) * a - target, d = shape_speed(shape, tau);
+      const double step = f / d;
+      tau -= step;
+      if (tau < lo) tau = lo;
+      if (tau > hi) tau = hi;
+      if (fabs(step) < 1e-15) break;
+    }
+    vf_shape_point(shape, tau, &rho[i], &z[i], NULL, NULL);
+  }
+  if (!st) {
+    /* coefficients by the discrete orthogonality on the M Fejer nodes theta_i:
+     * P_j = (1/M) sum rho_i sin(j theta_i), Z_j = (1/M) sum z_i cos(j theta_i) */
+    vf_shape out;
+    vf_shape_init(&out, N, shape->symmetric);
+    for (int j = 0; j <= N; ++j) {
+      double a = 0.0, b = 0.0;
+      for (int i = 0; i < M; ++i) {
+        const double th = M_PI * (i + 0.5) / M;
+        a += rho[i] * sin(j * th);
+        b += z[i] * cos(j * th);
+      }
+      out.rho[j] = j > 0 ? a / M : 0.0;
+      out.z[j] = b / M;
+      if (shape->symmetric && j % 2 == 0) out.rho[j] = out.z[j] = 0.0;
+    }
+    if (vf_shape_is_finite(&out))
+      *shape = out;
+    else
+      st = VF_ENONFINITE;
+  }
+  free(sc);
+  return st;
+}
