@@ -199,7 +199,8 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
         double best = INFINITY;
         for (int q = 0; q < other->count; ++q)
           best = fmin(best, hypot(m.re - other->modes[q].re, m.im - other->modes[q].im));
-        if (best <= 1e-3 * fmax(1.0, hypot(m.re, m.im))) {
+        const double scale = fmax(1.0, hypot(m.re, m.im));
+        if (best <= 1e-3 * scale || (best <= 1e-2 * scale && m.normal_fraction >= 0.2)) {
           m.gauge_shift = best;
           res->modes[kept++] = m;
         } else {
