@@ -1,0 +1,35 @@
+#!/bin/sh
+# The saddle-node of the v = 0.3 prolate (L0/R0 = 24.5): continuation from the equilibrium
+# through the fold onto the unstable branch, the fold found again at 1.5 N, and the
+# square-root laws.  N = 48 against N = 72 (both from scripts/branch.vf's recipe); the
+# converged values (N = 96 against 144, rate_c = 0.333793 to 2e-6) are in README.
+. "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+vf() { "$VESIFLOW" -n -q "$@"; }
+build=$(dirname "$VESIFLOW")
+# about 12 s here, minutes under AddressSanitizer: the code paths are the unit tests' there
+grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null && { echo "ok 1 # SKIP sanitizer build"; echo "1..1"; exit 0; }
+
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b.tsv; fold; fit fold window=0.2' 2>&1)
+ok $? "continuation through the fold, fold at 1.5 N and fit succeed"
+printf '%s\n' "$out" | grep -E '^(fold|rate_c|L_c|  at|\||  with)' | sed 's/^/# /'
+# rate_c and L_c at N = 48 and at N = 72
+set -- $(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
+  s/^  at N=72: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
+awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
+  exit !(r1 > 0.3 && r1 < 0.4 && (r1 - r2) / r2 < 5e-3 && (r2 - r1) / r2 < 5e-3 &&
+         (l1 - l2) / l2 < 1e-2 && (l2 - l1) / l2 < 1e-2) }'
+ok $? "rate_c and L_c agree between N = 48 and N = 72 to 0.5 % and 1 % ($1, $2; $3, $4)"
+# the square-root laws, each exponent 1/2 within the fit's own uncertainty
+beta_l=$(printf '%s\n' "$out" | grep -A1 '^|L - L_c|' | sed -n 's/^  with the normal form.s correction: beta = \([^ ]*\) +- \([^ ]*\)$/\1 \2/p')
+beta_g=$(printf '%s\n' "$out" | sed -n 's/^|lambda - lambda_c| = .* beta = \([^ ]*\) +- \([^ ]*\)$/\1 \2/p')
+printf '%s\n' "$beta_l" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.2) }'
+ok $? "L: exponent 1/2 within the corrected fit's uncertainty ($beta_l)"
+printf '%s\n' "$beta_g" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.2) }'
+ok $? "leading symmetric growth rate: exponent 1/2 within the fit's uncertainty ($beta_g)"
+# the branch: L grows monotonically; past the fold the rate falls and the state is unstable
+# with a positive leading symmetric growth rate; before it that rate is negative
+awk -F'\t' 'NR > 1 { if ($10 == "fold") fold = 1; else if (!fold) { if (!($7 < 0)) bad = 1; if ($2 <= L) bad = 1 }
+  else { past++; if (!($7 > 0) || $1 >= rf) bad = 1 } L = $2; if ($10 == "fold") rf = $1 }
+  END { exit !(fold && past >= 1 && !bad) }' b.tsv
+ok $? "lambda_sym < 0 up to the fold, L increasing; past it lambda_sym > 0 and the rate falls"
+done_testing
