@@ -8,6 +8,9 @@
  * The error is max_j |d(coef_j)/dt - ref| / max_j |ref| combined (max) with the
  * relative error of sigma0.
  * Usage: bench_stokes [repeats-scale]   (OMP_NUM_THREADS selects the threads) */
+#ifdef HAVE_CONFIG_H
+#include <config.h>
+#endif
 #include "vesiflow/vesiflow.h"
 
 #include <gsl/gsl_errno.h>
@@ -167,6 +170,7 @@ static void bench_equilibrium_shape(const char *scene, double v, double rate, do
   }
   const vf_shape *shape = &eq.shape;
   const int nref = 2 * shape->n_harmonics + 200 > 512 ? 512 : 2 * shape->n_harmonics + 200;
+  printf("%s\tequilibrium v=%g: N=%d\t-\t-\t-\n", scene, v, shape->n_harmonics);
   vf_velocity_workspace ws;
   vf_velocity_result ref;
   vf_velocity_workspace_alloc(&ws, nref, 0);
@@ -197,12 +201,20 @@ static void bench_equilibrium_shape(const char *scene, double v, double rate, do
     vf_flow flow;
     vf_flow_init(&flow, 0);
     const int m = vf_dynamics_unknowns(&s), nodes = vf_flow_nodes(&flow, Ns[k]);
+    omp_like_threads(0);
     double *J = malloc((size_t)m * m * sizeof *J), *Jf = malloc((size_t)m * m * sizeof *Jf);
+    int st = vf_flow_jacobian(&flow, &s, rate, 0.0, NULL, J); /* warm-up: workspace set-up */
     for (int threads = 1; threads <= 2; ++threads) {
       omp_like_threads(threads);
-      double t0 = now();
-      int st = vf_flow_jacobian(&flow, &s, rate, 0.0, NULL, J);
-      const double ta = now() - t0;
+      double t[3];
+      for (int r = 0; r < 3; ++r) {
+        const double t0 = now();
+        st |= vf_flow_jacobian(&flow, &s, rate, 0.0, NULL, J);
+        t[r] = now() - t0;
+      }
+      /* median of three */
+      const double ta = fmax(fmin(t[0], t[1]), fmin(fmax(t[0], t[1]), t[2]));
+      double t0;
       double err = -1.0;
       if (threads == 2 && Ns[k] <= 64) {
         flow.jacobian_differences = 1;
