@@ -239,6 +239,48 @@ static void convergence_test(void) {
   free(Jr);
 }
 
+/* The evaluation is affine in the gauge rate: a second provider at another gauge
+ * rate takes its Jacobian from the first one's (gauge_partner) and must get the
+ * Jacobian it would compute itself. */
+static void gauge_partner_test(const vf_shape *shape) {
+  const int m = vf_dynamics_unknowns(shape);
+  double *J1 = malloc((size_t)m * m * sizeof *J1), *J2 = malloc((size_t)m * m * sizeof *J2);
+  double *f1 = malloc((size_t)m * sizeof *f1), *f2 = malloc((size_t)m * sizeof *f2);
+  vf_flow a, b, c;
+  vf_flow_init(&a, 48);
+  vf_flow_init(&b, 48);
+  vf_flow_init(&c, 48);
+  a.gauge_grading = b.gauge_grading = c.gauge_grading = 0.5;
+  b.gauge_rate = c.gauge_rate = 2.5;
+  b.gauge_partner = &a;
+  int st = vf_flow_jacobian(&a, shape, 0.9, 0.0, NULL, J1);
+  double t0 = now();
+  st |= vf_flow_jacobian(&b, shape, 0.9, 0.0, f1, J1);
+  const double tb = now() - t0;
+  st |= vf_flow_jacobian(&c, shape, 0.9, 0.0, f2, J2);
+  double df = 0.0, sf = 0.0;
+  for (int k = 0; k < m; ++k) {
+    df = fmax(df, fabs(f1[k] - f2[k]));
+    sf = fmax(sf, fabs(f2[k]));
+  }
+  const double e = rel_diff(J1, J2, m);
+  tap_ok(st == 0 && e < 1e-12 && df <= 1e-12 * sf && b.n_nodes == 0,
+         "another gauge rate from the partner's Jacobian (no evaluation, %.2g s): J to %.2e, F to "
+         "%.2e", tb, e, df / sf);
+  /* a different shape is not taken from the partner */
+  vf_shape other = *shape;
+  other.rho[1] *= 1.0 + 1e-9;
+  st = vf_flow_jacobian(&b, &other, 0.9, 0.0, NULL, J1);
+  tap_ok(st == 0 && b.n_nodes == 48, "another shape: the provider evaluates its own Jacobian");
+  vf_flow_free(&a);
+  vf_flow_free(&b);
+  vf_flow_free(&c);
+  free(J1);
+  free(J2);
+  free(f1);
+  free(f2);
+}
+
 int main(void) {
   vf_shape sym;
   vf_shape_spheroid(&sym, 0.8, 0, 1, NULL);
@@ -265,6 +307,7 @@ int main(void) {
   compare("symmetric, pulling force 0.3", &flow, &sym, 0.5, 1e-9);
   flow.pull_force = 0.0;
   vf_flow_free(&flow);
+  gauge_partner_test(&gen);
   shape_derivative_tests();
   convergence_test();
   return tap_done();

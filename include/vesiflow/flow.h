@@ -27,6 +27,17 @@ typedef struct vf_flow {
   int threads;              /* columns of vf_flow_jacobian in parallel (0: OpenMP's maximum) */
   int jacobian_differences; /* vf_flow_jacobian: 0 the analytic Jacobian (velocity.h),
                                1 central differences of the velocity (the check) */
+  /* A provider with the same settings but another gauge_rate (the spectra's
+   * second gauge): when its last analytic Jacobian is of the same shape and
+   * rate, vf_flow_jacobian takes this flow's from it (the evaluation is affine in
+   * the gauge rate) instead of evaluating.  NULL: none. */
+  const struct vf_flow *gauge_partner;
+  /* the last analytic Jacobian, its gauge-rate derivative, the rates and theirs */
+  double *cache;
+  int cache_m, cache_valid;
+  vf_shape cache_shape;
+  double cache_rate, cache_gauge_rate;
+  double cache_settings[5]; /* grading, pull force, power, scale, nodes of the cached Jacobian */
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */
   struct vf_flow *team;      /* threads - 1 helpers, allocated on first use */

@@ -130,10 +130,14 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
  * The node geometry's derivatives (|R_tau|, n, e_tau, c1, H, f_kappa, div_s at
  * fixed v) come from fourth-order central differences of vf_geometry_compute,
  * which is O(n N) per call, so no new O(n^2) evaluation enters.  Checked against
- * central differences of the whole evaluation in tests/test_jacobian_analytic. */
+ * central differences of the whole evaluation in tests/test_jacobian_analytic.
+ * The evaluation is affine in the gauge rate gamma (velocity.h): jac_gauge
+ * (count x count) and rate_gauge (count), each may be NULL, receive d jac/d gamma
+ * and d rate/d gamma, so that the Jacobian and the rates at another gauge rate
+ * cost no new evaluation (the spectra compare two gauges). */
 int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
                          const int *component, const int *harmonic, vf_velocity_result *result,
-                         double *jac);
+                         double *jac, double *jac_gauge, double *rate_gauge);
 
 /* The layers above take this Jacobian through the provider vf_flow_jacobian
  * (flow.h), in the packing of vf_dynamics_pack (dynamics.h). */

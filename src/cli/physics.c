@@ -59,6 +59,7 @@ static vf_physics *physics(vf_session *s) {
     vf_flow_init(&p->flow, 0);
     vf_flow_init(&p->flow_compare, 0);
     p->flow_compare.gauge_rate = 2.5;
+    p->flow_compare.gauge_partner = &p->flow; /* its Jacobians from the flow's (same shape) */
     p->session = s;
     s->physics = p;
   }

@@ -33,6 +33,10 @@ void vf_flow_free(vf_flow *flow) {
   free(flow->team);
   flow->team = NULL;
   flow->team_size = 0;
+  free(flow->cache);
+  flow->cache = NULL;
+  flow->cache_m = 0;
+  flow->cache_valid = 0;
   release_workspace(flow);
 }
 
@@ -114,12 +118,36 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
     comp[c] = y[c] < 0.0;
     harm[c] = comp[c] ? (int)(-y[c] - 1.0) : (int)y[c];
   }
-  st = vf_velocity_jacobian(&flow->workspace, shape, rate, m, comp, harm, &flow->result, jac);
-  if (!st && f) {
+  /* the cache: this Jacobian, its gauge-rate derivative, the rates and theirs */
+  if (flow->cache_m != m) {
+    free(flow->cache);
+    flow->cache = malloc((2 * (size_t)m * m + 2 * (size_t)m) * sizeof *flow->cache);
+    flow->cache_m = flow->cache ? m : 0;
+  }
+  flow->cache_valid = 0;
+  double *jg = flow->cache ? flow->cache + (size_t)m * m : NULL;
+  double *rg = jg ? jg + (size_t)m * m + m : NULL;
+  st = vf_velocity_jacobian(&flow->workspace, shape, rate, m, comp, harm, &flow->result, jac, jg,
+                            rg);
+  if (!st) {
     *code = flow->result.rate;
     code->n_harmonics = shape->n_harmonics;
     code->symmetric = shape->symmetric;
-    vf_dynamics_pack(code, f);
+    double *fc = jg ? jg + (size_t)m * m : y; /* y is free now */
+    vf_dynamics_pack(code, fc);
+    if (f) memcpy(f, fc, (size_t)m * sizeof *f);
+    if (flow->cache) {
+      memcpy(flow->cache, jac, (size_t)m * m * sizeof *jac);
+      flow->cache_shape = *shape;
+      flow->cache_rate = rate;
+      flow->cache_gauge_rate = flow->gauge_rate;
+      flow->cache_settings[0] = flow->gauge_grading;
+      flow->cache_settings[1] = flow->pull_force;
+      flow->cache_settings[2] = flow->pull_power;
+      flow->cache_settings[3] = flow->pull_scale;
+      flow->cache_settings[4] = flow->n_nodes;
+      flow->cache_valid = 1;
+    }
   }
   free(code);
   free(y);
@@ -127,11 +155,37 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
   return st;
 }
 
+/* The partner's cached Jacobian at another gauge rate, if it is of this shape,
+ * rate and settings: J(gamma) = J(gamma') + (gamma - gamma') dJ/dgamma. */
+static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate, double *f,
+                        double *jac) {
+  const vf_flow *p = flow->gauge_partner;
+  const int m = vf_dynamics_unknowns(shape);
+  if (!p || !p->cache_valid || p->cache_m != m || p->cache_rate != rate ||
+      p->cache_settings[0] != flow->gauge_grading || p->cache_settings[1] != flow->pull_force ||
+      p->cache_settings[2] != flow->pull_power || p->cache_settings[3] != flow->pull_scale ||
+      p->cache_settings[4] != vf_flow_nodes(flow, shape->n_harmonics) ||
+      p->cache_shape.n_harmonics != shape->n_harmonics ||
+      p->cache_shape.symmetric != shape->symmetric ||
+      memcmp(p->cache_shape.rho, shape->rho, (size_t)(shape->n_harmonics + 1) * sizeof(double)) ||
+      memcmp(p->cache_shape.z, shape->z, (size_t)(shape->n_harmonics + 1) * sizeof(double)))
+    return 0;
+  const double dg = flow->gauge_rate - p->cache_gauge_rate;
+  const double *jg = p->cache + (size_t)m * m, *fc = jg + (size_t)m * m, *fg = fc + m;
+  for (size_t k = 0; k < (size_t)m * m; ++k) jac[k] = p->cache[k] + dg * jg[k];
+  if (f)
+    for (int k = 0; k < m; ++k) f[k] = fc[k] + dg * fg[k];
+  return 1;
+}
+
 int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step, double *f,
                      double *jac) {
   vf_flow *flow = ctx;
   if (!flow || !shape || !jac) return VF_EINVAL;
-  if (!flow->jacobian_differences) return analytic_jacobian(flow, shape, rate, f, jac);
+  if (!flow->jacobian_differences) {
+    if (from_partner(flow, shape, rate, f, jac)) return VF_OK;
+    return analytic_jacobian(flow, shape, rate, f, jac);
+  }
   int threads = flow->threads;
 #ifdef _OPENMP
   if (threads <= 0) threads = omp_get_max_threads();

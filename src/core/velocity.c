@@ -434,7 +434,7 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
 
 int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
                          const int *component, const int *harmonic, vf_velocity_result *res,
-                         double *jac) {
+                         double *jac, double *jac_gauge, double *rate_gauge) {
   if (!ws || !shape || !res || !jac || !component || !harmonic || count < 1) return VF_EINVAL;
   const int N = shape->n_harmonics;
   for (int c = 0; c < count; ++c)
@@ -460,6 +460,12 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   double *DR = dV + n2 * C, *tmp2 = DR + n2 * C, *DIV = tmp2 + n2 * C;
   double *R = DIV + (size_t)n * C, *GT = R + (size_t)n * C, *UG = GT + (size_t)n * C;
   double *dS = UG + (size_t)n * C, *Proj = dS + (size_t)K * C;
+  const int gauge_part = jac_gauge || rate_gauge;
+  double *GTg = gauge_part ? malloc((2 * (size_t)n * C + 3 * (size_t)n) * sizeof *GTg) : NULL;
+  if (gauge_part && !GTg) {
+    free(work);
+    return VF_ENOMEM;
+  }
   /* base state: total force, velocity and its tau-derivatives, sigma_tau */
   memcpy(ftot, sc.fk, n2 * sizeof *ftot);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, K, 1.0, sc.Fs, K, sc.sig, 1, 1.0, ftot, 1);
@@ -555,6 +561,8 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       const double dqi = dL / L - ds / s;
       GT[(size_t)i * C + c] = ds * gti / s + s * (dlam - DG(FD_C1, i, c) * vn - g->c1[i] * dvn +
                                                   (gamma > 0.0 ? gamma * (dqi - dqmean) : 0.0));
+      /* the part proportional to gamma: the evaluation is affine in the gauge rate */
+      if (gauge_part) GTg[(size_t)i * C + c] = ds * (qg[i] - qmean) + s * (dqi - dqmean);
     }
   }
   cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, C, n, 1.0, ws->gauge_integral, n, GT, C,
@@ -586,7 +594,37 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
               0.0, jac, C);
   for (size_t k = 0; k < (size_t)C * C; ++k)
     if (!isfinite(jac[k])) st = VF_ENONFINITE;
+  if (gauge_part && !st) {
+    /* d/dgamma of the rates and of the Jacobian: u_g = U [S (q - <q>)], its tangent
+     * U GTg, through dR/dt = ... + u e_tau and the projection */
+    double *UGg = GTg + (size_t)n * C, *gq = UGg + (size_t)n * C, *ug = gq + n, *rg = ug + n;
+    for (int i = 0; i < n; ++i) gq[i] = g->speed[i] * (qg[i] - qmean);
+    cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->gauge_integral, n, gq, 1, 0.0, ug, 1);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, C, n, 1.0, ws->gauge_integral, n, GTg,
+                C, 0.0, UGg, C);
+    for (int i = 0; i < n; ++i) {
+      const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
+      for (int c = 0; c < C; ++c) {
+        const double du = UGg[(size_t)i * C + c];
+        DR[(size_t)i * C + c] = du * tr + ug[i] * dgeo[((size_t)FD_TR * n + i) * C + c];
+        DR[((size_t)n + i) * C + c] = du * tz + ug[i] * dgeo[((size_t)FD_TZ * n + i) * C + c];
+      }
+      rg[i] = ug[i] * tr;
+      gq[i] = ug[i] * tz; /* gq is free now: the z part of u_g e_tau */
+    }
+    if (jac_gauge)
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, C, C, (int)n2, 1.0, Proj, (int)n2, DR,
+                  C, 0.0, jac_gauge, C);
+    if (rate_gauge)
+      for (int r = 0; r < C; ++r) {
+        double a = 0.0;
+        for (int i = 0; i < n; ++i)
+          a += Proj[(size_t)r * n2 + i] * rg[i] + Proj[(size_t)r * n2 + n + i] * gq[i];
+        rate_gauge[r] = a;
+      }
+  }
 done:
   free(work);
+  free(GTg);
   return st;
 }
