@@ -62,15 +62,16 @@ typedef struct vf_spectrum_options {
                                   * gauge modes (0: use the normal-displacement test alone) */
   /* Optional second provider context of the same velocity function whose gauge
    * relaxes at compare_gauge_rate != gauge_rate: only eigenvalues found in both
-   * spectra are kept, each with its shift as gauge_shift: within 1e-3 s, or
-   * within 1e-2 s when at least a fifth of the eigenvector is normal
-   * displacement (s = max(1, |lambda|)).  Physical growth rates do not depend on
-   * the gauge: their shift is the discretisation error (1e-7..1e-5 measured at
-   * v = 0.4 near its fold with N = 64..96, up to 1.6e-3 at v = 0.3, N = 48, next
-   * to the fold), and their normal fraction is 0.3..0.75.  The top tangential
-   * modes of the truncated series leak into the normal displacement and sit near
-   * -gamma - mu(N), so they move (by 1e-2..0.4) and are mostly tangential
-   * (normal fraction 0.001..0.06 there). */
+   * spectra are kept, each with its shift as gauge_shift: within 1e-6 max(1, |lambda|),
+   * or, for a near-marginal mode (|lambda| below a tenth of both gauge rates) of
+   * which at least a fifth is normal displacement, within 1e-2.  Physical growth
+   * rates do not depend on the gauge: their shift is the discretisation error
+   * (1e-7..1e-5 measured at v = 0.4 near its fold with N = 64..96, up to 1.6e-3
+   * at v = 0.3, N = 48, next to the fold); the near-marginal ones decide stability
+   * and are kept through that error (with 1e-6 alone the leading modes of
+   * under-resolved states were dropped).  The top tangential modes of the
+   * truncated series leak into the normal displacement and sit near
+   * -gamma - mu(N), so they move (by 1e-2..0.4) and are mostly tangential. */
   void *compare_ctx;
   double compare_gauge_rate;
 } vf_spectrum_options;

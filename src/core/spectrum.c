@@ -200,7 +200,11 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
         for (int q = 0; q < other->count; ++q)
           best = fmin(best, hypot(m.re - other->modes[q].re, m.im - other->modes[q].im));
         const double scale = fmax(1.0, hypot(m.re, m.im));
-        if (best <= 1e-3 * scale || (best <= 1e-2 * scale && m.normal_fraction >= 0.2)) {
+        /* near-marginal modes (|lambda| below a tenth of the gauge rate, far from the
+         * spurious cluster at -gamma) decide stability: for them a larger shift is the
+         * discretisation error of an under-resolved state, not a gauge mode */
+        const int marginal = hypot(m.re, m.im) < 0.1 * fmin(o->gauge_rate, o->compare_gauge_rate);
+        if (best <= 1e-6 * scale || (marginal && best <= 1e-2 && m.normal_fraction >= 0.2)) {
           m.gauge_shift = best;
           res->modes[kept++] = m;
         } else {
