@@ -114,4 +114,13 @@ ok $? "the error estimates of the two leading modes are within a factor 2 of the
 out=$(vf -e 'equilibrium v=0.5; resample N=40; set grading 0.8; set symmetry off; stationary' 2>&1)
 printf '%s\n' "$out" | grep -q '^stationary: [1-3] iterations'; ok $? "graded general-space stationary from the equilibrium: $(printf '%s\n' "$out" | grep '^stationary' | cut -c1-60)"
 
+# A moderately deflated vesicle (v = 0.7, between 0.65 and v_c = 0.75) loses stability to an
+# asymmetric mode before any symmetric fold (Zhao & Shaqfeh 2013, Narsimhan et al. 2014): along
+# the branch the leading asymmetric growth rate crosses zero between rates 5 and 5.2.
+out=$(vf -e 'equilibrium v=0.7; resample N=48; continue rate 5 ds=1; spectrum asym n=2; continue rate 5.2 ds=1; spectrum asym n=2' 2>&1)
+set -- $(printf '%s\n' "$out" | awk -F'\t' '$4 == "asym" && $5 == "shape" && $1 == 1 { print $2 }')
+folds=$(printf '%s\n' "$out" | sed -n 's/^continue: .* \([0-9]*\) folds.*/\1/p' | tr '\n' ' ')
+awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < 0 && b > 0) }' && [ "$folds" = "0 0 " ]
+ok $? "v = 0.7: leading asymmetric rate $1 at rate 5, $2 at 5.2, no symmetric fold ($folds); crossing at $(awk -v a="$1" -v b="$2" 'BEGIN { printf "%.4f", 5 + 0.2 * a / (a - b) }')"
+
 done_testing
