@@ -3,14 +3,20 @@
 # through the fold onto the unstable branch, the fold found again at 1.5 N, and the
 # square-root laws.  N = 48 against N = 72 (both from scripts/branch.vf's recipe); the
 # converged values (N = 96 against 144, rate_c = 0.333793 to 2e-6) are in README.
+# Then the v = 0.2 prolate at N = 64 against 96, with the signs of its marginal modes.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 vf() { "$VESIFLOW" -n -q "$@"; }
 build=$(dirname "$VESIFLOW")
 # about 12 s here, minutes under AddressSanitizer: the code paths are the unit tests' there
 grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null && { echo "ok 1 # SKIP sanitizer build"; echo "1..1"; exit 0; }
 
-out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b.tsv; fold; fit fold window=0.2' 2>&1)
-ok $? "continuation through the fold, fold at 1.5 N and fit succeed"
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b.tsv; fold; fit fold window=0.2; stationary' 2>&1)
+ok $? "continuation through the fold, fold at 1.5 N, fit and Newton at the last point succeed"
+# the last point (past the fold, under-resolved at N = 48: its nodes sit 4 % off the gauge's
+# target spacing) is a stationary state as it is: Newton from it converges at once
+its=$(printf '%s\n' "$out" | sed -n 's/^stationary: \([0-9]*\) iterations, residuals \([^ ]*\) .*/\1 \2/p')
+printf '%s\n' "$its" | awk '{ exit !(NF == 2 && $1 <= 3 && $2 < 1e-4) }'
+ok $? "stationary from the continuation's last point: iterations and first residual ($its)"
 printf '%s\n' "$out" | grep -E '^(fold|rate_c|L_c|  at|\||  with)' | sed 's/^/# /'
 # rate_c and L_c at N = 48 and at N = 72
 set -- $(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
@@ -32,4 +38,29 @@ awk -F'\t' 'NR > 1 { if ($10 == "fold") fold = 1; else if (!fold) { if (!($7 < 0
   else { past++; if (!($7 > 0) || $1 >= rf) bad = 1 } L = $2; if ($10 == "fold") rf = $1 }
   END { exit !(fold && past >= 1 && !bad) }' b.tsv
 ok $? "lambda_sym < 0 up to the fold, L increasing; past it lambda_sym > 0 and the rate falls"
+
+# The v = 0.2 prolate (L0/R0 = 55.8): the fold at N = 64 against N = 96, the leading
+# growth rates along the branch (paper section 2.2: the symmetric one vanishes like
+# sqrt(1 - rate/rate_c), the asymmetric one stays negative up to the fold)
+out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b2.tsv; fold; fit fold window=0.2' 2>&1)
+ok $? "v = 0.2: continuation through the fold, fold at 1.5 N and fit succeed"
+printf '%s\n' "$out" | grep -E '^(rate_c|L_c|  at|\||  with)' | sed 's/^/# /'
+set -- $(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
+  s/^  at N=96: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
+awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
+  exit !(r1 > 0.15 && r1 < 0.25 && (r1 - r2) / r2 < 1e-4 && (r2 - r1) / r2 < 1e-4 &&
+         (l1 - l2) / l2 < 1e-3 && (l2 - l1) / l2 < 1e-3) }'
+ok $? "v = 0.2: rate_c and L_c agree between N = 64 and N = 96 to 1e-4 and 1e-3 ($1, $2; $3, $4)"
+# the leading-order fits over the window are biased by the next order (0.41 for L, 0.58
+# for lambda); the fits with the normal form's correction are the test
+corrected() { printf '%s\n' "$out" | grep -A1 "$1" | sed -n 's/^  with the normal form.s correction: beta = \([^ ]*\) +- \([^ ]*\)$/\1 \2/p'; }
+beta_l=$(corrected '^|L - L_c|')
+beta_g=$(corrected '^|lambda - lambda_c|')
+printf '%s\n' "$beta_l" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05) }'
+ok $? "v = 0.2: L - L_c with exponent 1/2 within the corrected fit's uncertainty ($beta_l)"
+printf '%s\n' "$beta_g" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05) }'
+ok $? "v = 0.2: leading symmetric growth rate vanishes with exponent 1/2 within the corrected fit's uncertainty ($beta_g)"
+awk -F'\t' 'NR > 1 && !fold { n++; if (!($8 < 0)) bad = 1; if ($10 == "fold") fold = 1 }
+  END { exit !(fold && n >= 10 && !bad) }' b2.tsv
+ok $? "v = 0.2: the leading asymmetric growth rate is negative at every branch point up to the fold"
 done_testing

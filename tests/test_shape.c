@@ -1,5 +1,7 @@
 /* Fourier shape: constructors, evaluation, resampling, contour fit. */
 #include "tap.h"
+
+#include <string.h>
 #include "vesiflow/vesiflow.h"
 
 int main(void) {
@@ -121,6 +123,24 @@ int main(void) {
            "%.2e, area, volume, L unchanged to %.1e, %.1e, %.1e",
            e, da, dv, dl);
     tap_ok(vf_shape_reparametrise(&pr, 1.0) == VF_EINVAL, "reparametrise: grading 1 refused");
+    /* idempotent: the output is within VF_REPARAMETRISE_THRESHOLD of its target, so a
+     * second call leaves it alone (resampling again would only add truncation error) */
+    vf_shape again = pr;
+    double dev = 1.0;
+    st = vf_shape_parametrisation_error(&pr, G, &dev) || vf_shape_reparametrise(&again, G);
+    tap_ok(st == VF_OK && dev < VF_REPARAMETRISE_THRESHOLD && !memcmp(&again, &pr, sizeof pr),
+           "reparametrise twice: the second call is the identity (deviation %.2e)", dev);
+    /* the exact deviation of the uniformly parametrised sphere from the graded target:
+     * speed pi against pi (1 - G cos^2(pi tau))/(1 - G/2), largest at the midpoint
+     * tau = 1/(2M) nearest the pole (M = 8N + 64 cells, shape.h) */
+    vf_shape sphere;
+    vf_shape_sphere(&sphere, 1.0, 8);
+    st = vf_shape_parametrisation_error(&sphere, G, &dev);
+    const double c1 = cos(M_PI / (2.0 * (8 * 8 + 64)));
+    const double exact = (1.0 - 0.5 * G) / (1.0 - G * c1 * c1) - 1.0;
+    tap_ok(st == VF_OK && fabs(dev - exact) < 1e-12,
+           "parametrisation error of the uniform sphere against grading 0.8: %.12f, exact %.12f",
+           dev, exact);
   }
   return tap_done();
 }

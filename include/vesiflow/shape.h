@@ -63,9 +63,20 @@ int vf_shape_resample(vf_shape *shape, int n_harmonics);
  * 1 - grading cos^2(pi tau), grading in [0, 1) (0: uniform in arc length).  The
  * curve is sampled at the new parameter values (arc length by Gauss-Legendre,
  * inverted by Newton) and projected on the same N harmonics, so the change of the
- * curve is of the size of its coefficient tail.  A stationary state is found from
+ * curve is of the size of its coefficient tail; a curve already within
+ * VF_REPARAMETRISE_THRESHOLD of it is returned unchanged.  A stationary state is found from
  * here by Newton without having to move its nodes along the curve first. */
 int vf_shape_reparametrise(vf_shape *shape, double grading);
+
+/* Curves whose relative speed is within this of the target are left unchanged by
+ * vf_shape_reparametrise (its own output is at the level of the coefficient tail). */
+#define VF_REPARAMETRISE_THRESHOLD 1e-3
+
+/* max over tau of | |R_tau| / (L psi(tau)) - 1 |, psi = (1 - grading cos^2(pi tau)) /
+ * (1 - grading/2), L the meridian length: how far the curve is from the gauge's
+ * stationary parametrisation (tau at the midpoints of M = 8N + 64 equal cells, L by
+ * 8-point Gauss-Legendre on each). */
+int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error);
 
 /* Scale all lengths by `factor` > 0. */
 int vf_shape_scale(vf_shape *shape, double factor);

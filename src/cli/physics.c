@@ -332,6 +332,30 @@ static void stationary_options(const vf_scene *scene, vf_stationary_options *o) 
   }
 }
 
+/* Largest Fourier coefficient of a rate of change. */
+static double coefficient_max(const vf_shape *d) {
+  double m = fabs(d->z[0]);
+  for (int j = 1; j <= d->n_harmonics; ++j) m = fmax(m, fmax(fabs(d->rho[j]), fabs(d->z[j])));
+  return m;
+}
+
+/* The start of Newton or of a continuation: the curve in the gauge's own
+ * parametrisation (Newton then has only the shape to find, not a large motion of
+ * the nodes along it), unless the shape as it is has the smaller residual max |dR/dt|:
+ * a stationary state of an under-resolved branch (near a fold) sits off the target
+ * parametrisation by several per cent, and resampling it would throw it off the branch. */
+static vf_shape newton_start(vf_physics *p, const vf_scene *scene) {
+  vf_shape re = scene->shape;
+  if (vf_shape_reparametrise(&re, scene->gauge_grading) != VF_OK) return scene->shape;
+  vf_shape dr;
+  vf_flow_info info;
+  double r0 = INFINITY, r1 = INFINITY;
+  if (vf_flow_velocity(&p->flow, &scene->shape, scene->rate, &dr, &info) == VF_OK)
+    r0 = coefficient_max(&dr);
+  if (vf_flow_velocity(&p->flow, &re, scene->rate, &dr, &info) == VF_OK) r1 = coefficient_max(&dr);
+  return r1 < r0 ? re : scene->shape;
+}
+
 int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
@@ -341,10 +365,7 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_stationary_options o;
   stationary_options(scene, &o);
   vf_stationary_report rep;
-  vf_shape sh = scene->shape;
-  /* start from the gauge's own parametrisation of the curve: Newton then has only
-   * the shape to find, not a large motion of the nodes along it */
-  if (vf_shape_reparametrise(&sh, scene->gauge_grading) != VF_OK) sh = scene->shape;
+  vf_shape sh = newton_start(p, scene);
   vf_task task = {.kind = VF_TASK_STATIONARY, .t0 = scene->t, .rate0 = scene->rate, .u = 1.0};
   units(s, scene, &task.u);
   vf_velocity_fn vel;
@@ -539,7 +560,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.stationary.jacobian);
   const vf_shape start = scene->shape;
-  if (vf_shape_reparametrise(&scene->shape, scene->gauge_grading) != VF_OK) scene->shape = start;
+  scene->shape = newton_start(p, scene);
   int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
   scene->rate = rate;
   progress_end(s, scene, st);

@@ -293,18 +293,49 @@ static double shape_speed(const vf_shape *s, double tau) {
   return hypot(pt, zt);
 }
 
+/* Gauss-Legendre nodes and weights on [-1, 1], 8 points. */
+static const double gauss_x[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
+                                  -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
+                                  0.7966664774136267,  0.9602898564975363};
+static const double gauss_w[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
+                                  0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
+                                  0.2223810344533745, 0.1012285362903763};
+
+int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error) {
+  if (!shape || !error || !(grading >= 0.0 && grading < 1.0)) return VF_EINVAL;
+  if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
+  const int M = 8 * shape->n_harmonics + 64;
+  /* meridian length by Gauss-Legendre on M cells, then the speed at the cell
+   * midpoints against L (1 - G cos^2(pi tau)) / (1 - G/2) */
+  double L = 0.0;
+  for (int k = 0; k < M; ++k)
+    for (int q = 0; q < 8; ++q)
+      L += 0.5 * gauss_w[q] * shape_speed(shape, (k + 0.5 + 0.5 * gauss_x[q]) / M) / M;
+  if (!(L > 0.0 && isfinite(L))) return VF_EBADSHAPE;
+  double e = 0.0;
+  for (int k = 0; k < M; ++k) {
+    const double tau = (k + 0.5) / M, c = cos(M_PI * tau);
+    const double target = L * (1.0 - grading * c * c) / (1.0 - 0.5 * grading);
+    e = fmax(e, fabs(shape_speed(shape, tau) / target - 1.0));
+  }
+  *error = e;
+  return VF_OK;
+}
+
 int vf_shape_reparametrise(vf_shape *shape, double grading) {
   if (!shape || !(grading >= 0.0 && grading < 1.0)) return VF_EINVAL;
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
+  /* A curve already in the parametrisation (a stationary state of the same gauge,
+   * or the output of this function) is left alone: resampling it again would only
+   * add its truncation error, which near a fold is enough to stop Newton. */
+  double deviation;
+  int st0 = vf_shape_parametrisation_error(shape, grading, &deviation);
+  if (st0) return st0;
+  if (deviation < VF_REPARAMETRISE_THRESHOLD) return VF_OK;
   const int N = shape->n_harmonics, M = 8 * N + 64, G = 8; /* Fejer nodes; Gauss per cell */
   /* Arc length s(tau) at the cell ends tau = k / M by Gauss-Legendre on each cell
    * (S is smooth: the rule is exact to round-off for the resolved shape). */
-  static const double gx[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
-                               -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
-                               0.7966664774136267,  0.9602898564975363};
-  static const double gw[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
-                               0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
-                               0.2223810344533745, 0.1012285362903763};
+  const double *gx = gauss_x, *gw = gauss_w;
   double *sc = malloc(3 * ((size_t)M + 1) * sizeof *sc);
   if (!sc) return VF_ENOMEM;
   double *rho = sc + M + 1, *z = rho + M + 1;
