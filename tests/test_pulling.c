@@ -4,6 +4,8 @@
  *     Hermite rule's error shrinking as the steps are halved;
  * (b) the energy and the force against the pole half-length for two profile
  *     powers p (the profile's width, about 1/p of the length);
+ * (b') a path that raises N from the coefficient tail gives the work of a
+ *     fixed fine N;
  * (c) a constrained solve at the L_p of a free stationary state in flow
  *     returns zero force and that state. */
 #include "tap.h"
@@ -123,6 +125,56 @@ int main(void) {
          dE[0], dE[1], dF[0], dF[1]);
   for (int q = 0; q < 3; ++q) vf_pull_path_free(&pp[q]);
   vf_pull_path_free(&pa);
+
+  /* (b') resolution that follows the path (refine_tail): from N = 12 (tail 5e-7) the
+   * path raises N by half whenever the tail passes 1e-9; the work to the same L_p
+   * is that of a fixed N = 36 path, which the N = 12 path misses by 3e-4 */
+  double wr[3] = {0, 0, 0}, er[3] = {0, 0, 0};
+  int refinements = 0, n_end = 0, monotone = 1;
+  const int n_start[3] = {12, 12, 36};
+  const double refine[3] = {1e-9, 0.0, 0.0};
+  for (int q = 0; q < 3; ++q) {
+    vf_shape sq = eq.shape;
+    vf_shape_resample(&sq, n_start[q]);
+    vf_pulling_options o;
+    vf_pulling_options_default(&o);
+    double lp;
+    vf_pulling_moment(&flow, &sq, 0.0, NULL, &lp, NULL);
+    o.length_max = 1e300;
+    o.continuation.lambda_end = lp + 0.02; /* the last point lands on it by Newton */
+    o.stop_at_zero_force = 0;
+    o.continuation.ds = 0.001;
+    o.continuation.ds_max = 0.002;
+    o.refine_tail = refine[q];
+    o.max_harmonics = 64;
+    vf_pull_path pr;
+    vf_pull_path_init(&pr);
+    st = vf_pulling_path(&flow, &sq, 0.0, 0.0, +1, &o, &pr);
+    if (st || pr.count < 2 || pr.reason != 4) {
+      tap_ok(0, "rate 0 path from N = %d (refine_tail %g): status %d, reason %d", n_start[q],
+             refine[q], st, pr.reason);
+      vf_pull_path_free(&pr);
+      continue;
+    }
+    wr[q] = pr.points[pr.count - 1].work;
+    er[q] = pr.points[pr.count - 1].energy;
+    if (q == 0) {
+      refinements = pr.refinements;
+      n_end = pr.points[pr.count - 1].harmonics;
+      for (int k = 1; k < pr.count; ++k)
+        if (pr.points[k].harmonics < pr.points[k - 1].harmonics) monotone = 0;
+    }
+    vf_pull_path_free(&pr);
+  }
+  tap_ok(refinements >= 2 && n_end > 27 && monotone,
+         "refine_tail 1e-9 from N = 12: %d refinements, N = %d at the end, never lowered",
+         refinements, n_end);
+  tap_ok(fabs(wr[0] - wr[2]) < 1e-5 * wr[2] && fabs(wr[0] - wr[2]) < 0.05 * fabs(wr[1] - wr[2]) &&
+             fabs(er[0] - er[2]) < 1e-7 * er[2],
+         "work to L_p + 0.02: refined %.10f, fixed N = 36 %.10f, fixed N = 12 %.10f (relative "
+         "errors %.1e, %.1e); energies agree to %.1e",
+         wr[0], wr[2], wr[1], fabs(wr[0] - wr[2]) / wr[2], fabs(wr[1] - wr[2]) / wr[2],
+         fabs(er[0] - er[2]) / er[2]);
 
   /* (c) zero force at a free stationary state in flow */
   const double rate = 2.0;

@@ -63,6 +63,8 @@ typedef struct vf_pulling_options {
   double pole_length_max;    /* and when the pole half-length L passes this (0: none) */
   double tail_max;           /* stop when the coefficient tail (dynamics.h, top fifth) exceeds this
                                 (default 1e-3: the shapes are no longer resolved at this N) */
+  double refine_tail;        /* raise N by half when the tail exceeds this (0: never), up to */
+  int max_harmonics;         /* this N (0: VF_MAX_HARMONICS); tail_max then still stops */
   int stop_at_zero_force;    /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
   vf_pull_callback callback; /* may be NULL */
   void *callback_ctx;
@@ -105,6 +107,7 @@ typedef struct vf_pull_point {
   double energy;          /* E = (1/2) int H^2 dS, kappa = 1 (E = 8 pi e) */
   double e;               /* E / (8 pi) */
   double central_radius, max_radius;
+  int harmonics; /* N of this point's shape */
 } vf_pull_point;
 
 typedef struct vf_pull_path {
@@ -116,6 +119,7 @@ typedef struct vf_pull_path {
                         4: lambda_end, 5: a fold in L_p, 6: coefficient tail above tail_max,
                         7: L_p stalls (10 points within 1e-7 relative while the force grows:
                         no longer shape at this N reaches further) */
+  int refinements;   /* times N was raised along the path (refine_tail) */
   vf_continuation_report continuation;
 } vf_pull_path;
 

@@ -86,7 +86,7 @@ typedef struct barrier_out {
   double barrier, error; /* kappa */
   double Ls, Lu, rate_c; /* internal units (rate_c: slender model only) */
   double Lmax_reached, wmax;
-  int reason, points, harmonics, nodes, from_saddle;
+  int reason, points, harmonics, harmonics_last, nodes, from_saddle;
   double tail, ds_max, k, log_factor;
 } barrier_out;
 
@@ -131,6 +131,23 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
   return VF_OK;
 }
 
+/* Progress of a long path, one line per point (not with -q). */
+typedef struct path_progress_ctx {
+  vf_session *s;
+  double u; /* length unit */
+} path_progress_ctx;
+
+static int path_progress(void *ctx, const vf_pull_point *pt) {
+  const path_progress_ctx *c = ctx;
+  char b1[32], b2[32], b3[32];
+  if (!c->s->quiet) {
+    fprintf(c->s->out, "path L=%s F=%s F_eff=%s N=%d\n", fmt_num(pt->length / c->u, b1),
+            fmt_num(pt->force_applied * c->u, b2), fmt_num(pt->work, b3), pt->harmonics);
+    fflush(c->s->out);
+  }
+  return VF_OK;
+}
+
 /* The full computation from `*shape` (replaced by the stable state on success). */
 static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, double rate,
                         double Lmax, int power, double ds, barrier_out *out) {
@@ -149,6 +166,16 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
     o.continuation.ds = fmin(o.continuation.ds, ds);
   }
   o.continuation.max_points = 2000;
+  /* resolution that follows the path, by the rule of run (physics.c): the tail
+   * against 10 tol within [1e-10, 1e-6], up to set nmax */
+  const double tail = 10.0 * scene->tol;
+  o.refine_tail = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+  o.max_harmonics = scene->max_harmonics;
+  path_progress_ctx pc = {s, 1.0};
+  char err[256];
+  if (scene_length_unit(scene, &pc.u, err, sizeof err)) pc.u = 1.0;
+  o.callback = path_progress;
+  o.callback_ctx = &pc;
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
     o.area = ref.area;
@@ -194,6 +221,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   out->reason = path.reason;
   out->points = path.count;
   out->harmonics = res.stable.n_harmonics;
+  out->harmonics_last = path.last_shape.n_harmonics;
   out->nodes = vf_flow_nodes(flow, res.stable.n_harmonics);
   out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
   out->ds_max = o.continuation.ds_max;
@@ -245,15 +273,18 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
   if (st)
     return cli_numeric(s, st, "the stationary state or the path could not be computed; shape kept");
   scene->shape = shape;
+  char nr[32] = "";
+  if (r.harmonics_last != r.harmonics)
+    snprintf(nr, sizeof nr, " (N=%d at the end)", r.harmonics_last);
   fprintf(s->out,
-          "barrier: N=%d, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
+          "barrier: N=%d%s, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
           "tail %.1e at the last point\n",
-          r.harmonics, r.nodes, power, r.points, r.ds_max, r.tail);
+          r.harmonics, nr, r.nodes, power, r.points, r.ds_max, r.tail);
   if (r.tail > 1e-4)
     fprintf(s->out,
             "barrier: warning: the shapes along the path are under-resolved at N=%d (tail "
             "above 1e-4); the numbers below are not converged\n",
-            r.harmonics);
+            r.harmonics_last);
   if (r.from_saddle)
     fprintf(s->out, "barrier: the stationary state reached is the saddle (negative stiffness "
                     "dF/dL); the path ran down in L to the stable state\n");

@@ -17,7 +17,8 @@ enum {
   STOP_FOLD = 1002,
   STOP_PROBE = 1003,
   STOP_TAIL = 1004,
-  STOP_STALL = 1005
+  STOP_STALL = 1005,
+  STOP_REFINE = 1006
 };
 
 void vf_pulling_options_default(vf_pulling_options *o) {
@@ -379,6 +380,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   pt->e = obs.e;
   pt->central_radius = obs.central_radius;
   pt->max_radius = obs.max_radius;
+  pt->harmonics = s.n_harmonics;
   pt->work = path->count ? path->points[path->count - 1].work +
                                hermite_integral(&path->points[path->count - 1], pt, 1.0)
                          : 0.0;
@@ -400,7 +402,11 @@ static int record_point(void *p, const vf_branch_point *bp) {
   if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
   if (r->o->pole_length_max > 0.0 && r->direction * (L - r->o->pole_length_max) > 0.0)
     return STOP_LENGTH;
-  if (r->o->tail_max > 0.0 && vf_dynamics_tail(&s, 0.2) > r->o->tail_max) return STOP_TAIL;
+  const double tail = vf_dynamics_tail(&s, 0.2);
+  if (r->o->refine_tail > 0.0 && tail > r->o->refine_tail &&
+      s.n_harmonics < (r->o->max_harmonics > 0 ? r->o->max_harmonics : VF_MAX_HARMONICS))
+    return STOP_REFINE;
+  if (r->o->tail_max > 0.0 && tail > r->o->tail_max) return STOP_TAIL;
   if (path->count > 10) {
     const vf_pull_point *q = &path->points[path->count - 11];
     if (fabs(pt->weighted_length - q->weighted_length) < 1e-7 * fabs(pt->weighted_length) &&
@@ -437,6 +443,7 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   vf_dynamics_pack(shape, x);
   x[c.n + 2] = mu / c.mu_scale;
   path->count = 0;
+  path->refinements = 0;
   path->work_error = 0.0;
   direction = direction >= 0 ? 1 : -1;
   path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0};
@@ -456,8 +463,42 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   x[c.n + 2] /= k;
   relay.probe = 0;
   lambda = lp0;
-  st = vf_continuation_run(&sys, x, &lambda, direction, &o->continuation, record_point, &relay,
-                           &path->continuation);
+  for (;;) {
+    st = vf_continuation_run(&sys, x, &lambda, direction, &o->continuation, record_point, &relay,
+                             &path->continuation);
+    if (st != STOP_REFINE) break;
+    /* The last point's coefficient tail is above refine_tail: the same point again
+     * at 1.5 N (zero padding is exact), which replaces it on the path; the
+     * continuation resumes from there.  Area, volume, the profile and the force's
+     * scale are those of the start. */
+    const vf_pull_point last = path->points[path->count - 1];
+    vf_shape s = path->last_shape;
+    const int cap = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
+    int n2 = (3 * s.n_harmonics + 1) / 2;
+    if (n2 > cap) n2 = cap;
+    st = vf_shape_resample(&s, n2);
+    if (st) break;
+    const double mu_scale = c.mu_scale;
+    vf_pulling_options ro = *o;
+    ro.area = c.area0;
+    ro.volume = c.volume0;
+    ctx_free(&c);
+    free(x);
+    x = NULL;
+    st = ctx_init(&c, flow, &s, rate, &ro);
+    if (!st) {
+      x = calloc((size_t)c.n + 3, sizeof *x);
+      if (!x) st = VF_ENOMEM;
+    }
+    if (st) break;
+    c.mu_scale = mu_scale;
+    vf_dynamics_pack(&s, x);
+    x[c.n + 2] = last.mu / mu_scale;
+    sys.n = c.n + 3;
+    path->count--;
+    lambda = last.weighted_length;
+    path->refinements++;
+  }
   if (st == STOP_ZERO)
     path->reason = 0, st = VF_OK;
   else if (st == STOP_LENGTH)
