@@ -39,6 +39,20 @@ awk -F'\t' 'NR > 1 { if ($10 == "fold") fold = 1; else if (!fold) { if (!($7 < 0
   END { exit !(fold && past >= 1 && !bad) }' b.tsv
 ok $? "lambda_sym < 0 up to the fold, L increasing; past it lambda_sym > 0 and the rate falls"
 
+# The same fold with the resolution following the branch (continue ... refine): from
+# N = 32 (tail 2e-5) N is raised by half whenever a point's tail passes 10 tol = 1e-5;
+# the fold then agrees with the one found again at 1.5 N (its own N) to 2e-5 in the rate,
+# where the fixed N = 48 branch above is off by 3e-3
+out=$(vf -e 'equilibrium v=0.3; resample N=32; set grading 0.8; set tol 1e-6; continue rate 2 ds=0.5 folds=1 refine; show N; fold' 2>&1)
+ok $? "continue refine from N = 32 through the fold, and fold, succeed"
+printf '%s\n' "$out" | grep -E '^(N =|rate_c|L_c|  at|  \()' | sed 's/^/# /'
+set -- $(printf '%s\n' "$out" | sed -n 's/^N = \([0-9]*\)$/\1/p; s/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
+  s/^  at N=\([0-9]*\): rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2 \3/p')
+awk -v n="$1" -v r1="$2" -v l1="$3" -v n2="$4" -v r2="$5" -v l2="$6" 'BEGIN {
+  exit !(n > 48 && n2 > 72 && (r1 - r2) / r2 < 2e-5 && (r2 - r1) / r2 < 2e-5 &&
+         (l1 - l2) / l2 < 1e-3 && (l2 - l1) / l2 < 1e-3) }'
+ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 at N = $4"
+
 # The v = 0.2 prolate (L0/R0 = 55.8): the fold at N = 64 against N = 96, the leading
 # growth rates along the branch (paper section 2.2: the symmetric one vanishes like
 # sqrt(1 - rate/rate_c), the asymmetric one stays negative up to the fold)

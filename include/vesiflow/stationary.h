@@ -63,6 +63,14 @@ typedef int (*vf_stationary_callback)(void *ctx, const vf_stationary_point *poin
 typedef struct vf_stationary_branch_options {
   vf_stationary_options stationary;
   vf_continuation_options continuation; /* lambda = rate */
+  /* Resolution that follows the branch: when a regular point's coefficient tail
+   * (vf_dynamics_tail, top fifth) exceeds refine_tail, the continuation restarts
+   * from that point at 1.5 N (exact zero padding, Newton at its rate), in the
+   * direction its tangent had, up to max_harmonics (0: VF_MAX_HARMONICS).  The
+   * refined start is not passed to the callback again; points, folds and the
+   * fold count of stop_after_folds run on across restarts.  0: fixed N. */
+  double refine_tail;
+  int max_harmonics;
 } vf_stationary_branch_options;
 
 void vf_stationary_branch_options_default(vf_stationary_branch_options *options);

@@ -503,11 +503,13 @@ const vf_command vf_commands[] = {
      "  v.n = 0 with area and volume held at the reference values and the gauge fixed;\n"
      "  prints the residual sequence (quadratic convergence) and max |v.n|.\n",
      cmd_stationary, COMPLETE_NONE, 0},
-    {"continue", "rate TO [ds=X] [folds=K] [asym]", "follow the stationary branch in the rate",
+    {"continue", "rate TO [ds=X] [folds=K] [asym] [refine]",
+     "follow the stationary branch in the rate",
      "  Pseudo-arclength continuation from the current stationary state towards rate TO,\n"
      "  past folds (located to 1e-9 in the rate) onto the unstable branch; stops after K\n"
      "  folds if folds=K. Each point gets its leading symmetric growth rate (and the\n"
-     "  asymmetric one with `asym`): see table branch.\n",
+     "  asymmetric one with `asym`): see table branch. With `refine`, N is raised by half\n"
+     "  whenever a point's coefficient tail passes 10 tol (the rule of run), up to nmax.\n",
      cmd_continue, COMPLETE_NONE, 0},
     {"fold", "", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"

@@ -40,6 +40,7 @@ struct vf_physics {
   int n_recent;
   double fold2_rate, fold2_L, fold2_R;
   int fold2_harmonics, have_fold2;
+  int fold_harmonics; /* N at the fold (continue refine may raise it along the branch) */
   vf_equilibrium *equilibria;
   int n_equilibria;
   vf_equilibrium last_eq;
@@ -464,6 +465,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_rate = r.rate;
     p->fold_L = r.L;
     p->fold_R = r.R;
+    p->fold_harmonics = pt->shape->n_harmonics;
     p->have_fold = 1;
     p->have_fold2 = 0;
     /* the newest point with 1 - rate/rate_c >= 0.05 (or the oldest kept): far enough
@@ -527,6 +529,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
   if (arg_word(s, a, "target rate TO", 1, &to) < 0) return CMD_ERROR;
   int asym = arg_flag(s, a, "asym");
+  int refine = arg_flag(s, a, "refine");
   if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 ||
       arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &folds) < 0 ||
       arg_finish(s, a) < 0)
@@ -540,6 +543,11 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
   vf_stationary_branch_options o;
   branch_options(ds, ref.area, ref.volume, target / (u * u * u), folds, &o);
+  if (refine) { /* N follows the branch, by the tail rule of run */
+    const double tail = 10.0 * scene->tol;
+    o.refine_tail = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+    o.max_harmonics = scene->max_harmonics;
+  }
   p->n_branch = 0;
   p->have_fold = p->have_fold2 = p->n_recent = 0;
   p->fold_ds = ds;
@@ -595,9 +603,10 @@ static int fold_observables(void *ctx, const vf_stationary_point *pt) {
  * is the error estimate of the fold at N. */
 static int fold_again(vf_physics *p, int *harmonics) {
   vf_shape s = p->before_fold;
-  int n2 = (3 * s.n_harmonics + 1) / 2;
+  const int n1 = p->fold_harmonics > s.n_harmonics ? p->fold_harmonics : s.n_harmonics;
+  int n2 = (3 * n1 + 1) / 2;
   if (n2 > VF_MAX_HARMONICS) n2 = VF_MAX_HARMONICS;
-  if (n2 <= s.n_harmonics) return VF_ERANGE;
+  if (n2 <= n1) return VF_ERANGE;
   int st = vf_shape_resample(&s, n2);
   if (st) return st;
   *harmonics = n2;
@@ -629,7 +638,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
-  const int N = p->before_fold.n_harmonics;
+  const int N = p->fold_harmonics;
   int n2 = 0, st = VF_OK;
   if (!p->have_fold2) st = fold_again(p, &n2);
   if (st) {

@@ -17,6 +17,8 @@ void vf_stationary_branch_options_default(vf_stationary_branch_options *o) {
   vf_stationary_options_default(&o->stationary);
   vf_continuation_options_default(&o->continuation);
   o->continuation.newton = o->stationary.newton;
+  o->refine_tail = 0.0;
+  o->max_harmonics = 0;
 }
 
 typedef struct stat_ctx {
@@ -165,17 +167,46 @@ done:
   return st;
 }
 
+struct branch_relay;
+static int relay_callback(struct branch_relay *r, const vf_branch_point *bp, const vf_shape *shape);
+
+/* Private stop code of the relay: raise N and go on (not a vf_status value). */
+enum { STOP_REFINE = 1100 };
+
 typedef struct branch_relay {
   stat_ctx *c;
   vf_stationary_callback callback;
   void *ctx;
+  double refine_tail;
+  int max_harmonics;
+  int skip_start;   /* the refined restart's first point is the last one again */
+  vf_shape refined; /* the point to refine, with its rate and tangent direction */
+  double refined_rate;
+  int refined_direction;
 } branch_relay;
 
 static int relay_point(void *p, const vf_branch_point *bp) {
   branch_relay *r = p;
-  if (!r->callback) return VF_OK;
+  if (r->skip_start) {
+    r->skip_start = 0;
+    return VF_OK;
+  }
   vf_shape s = r->c->shape;
   vf_dynamics_unpack(bp->y, &s);
+  if (r->refine_tail > 0.0 && !bp->is_fold && s.n_harmonics < r->max_harmonics &&
+      vf_dynamics_tail(&s, 0.2) > r->refine_tail) {
+    int st = r->callback ? relay_callback(r, bp, &s) : VF_OK;
+    if (st) return st;
+    r->refined = s;
+    r->refined_rate = bp->lambda;
+    r->refined_direction = bp->tangent[r->c->n + r->c->m] >= 0.0 ? +1 : -1;
+    return STOP_REFINE;
+  }
+  return r->callback ? relay_callback(r, bp, &s) : VF_OK;
+}
+
+static int relay_callback(branch_relay *r, const vf_branch_point *bp, const vf_shape *shape) {
+  vf_shape s = *shape;
   vf_stationary_point sp = {bp->lambda, &s, bp->tangent[r->c->n + r->c->m], bp->is_fold, NULL};
   if (bp->jacobian) { /* the F block of G_y */
     const int n = r->c->n, nt = n + r->c->m;
@@ -197,15 +228,63 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
   if (!st) st = packed_start(&c, shape, &x);
   if (st) goto done;
   vf_residual_system sys = {c.n + c.m, stat_residual, stat_jacobian, &c};
-  branch_relay relay = {&c, cb, cb_ctx};
+  branch_relay relay = {.c = &c,
+                        .callback = cb,
+                        .ctx = cb_ctx,
+                        .refine_tail = o->refine_tail,
+                        .max_harmonics =
+                            o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS};
   double lambda = *rate;
-  const int direction = o->continuation.lambda_end >= *rate ? +1 : -1;
-  st = vf_continuation_run(&sys, x, &lambda, direction, &o->continuation, relay_point, &relay,
-                           report);
-  vf_shape s = *shape;
-  vf_dynamics_unpack(x, &s);
-  *shape = s;
-  *rate = lambda;
+  int direction = o->continuation.lambda_end >= *rate ? +1 : -1;
+  vf_continuation_options co = o->continuation;
+  vf_continuation_report total, seg;
+  memset(&total, 0, sizeof total);
+  for (;;) {
+    st = vf_continuation_run(&sys, x, &lambda, direction, &co, relay_point, &relay, &seg);
+    /* the segments add up (a restart's first point is the previous segment's last) */
+    const int skipped = total.points > 0;
+    for (int k = 0; k < seg.folds; ++k)
+      if (total.folds + k < 8) total.fold_lambda[total.folds + k] = seg.fold_lambda[k];
+    total.folds += seg.folds;
+    total.points += seg.points - skipped;
+    total.jacobians += seg.jacobians;
+    total.lambda_last = seg.lambda_last;
+    total.reason = seg.reason;
+    if (st != STOP_REFINE) break;
+    /* restart from the point to refine at 1.5 N */
+    vf_shape s2 = relay.refined;
+    int n2 = (3 * s2.n_harmonics + 1) / 2;
+    if (n2 > relay.max_harmonics) n2 = relay.max_harmonics;
+    st = vf_shape_resample(&s2, n2);
+    if (st) break;
+    vf_stationary_options so = o->stationary;
+    so.area = c.area0;
+    so.volume = c.volume0;
+    const int m = c.m;
+    ctx_free(&c);
+    free(x);
+    x = NULL;
+    st = ctx_init(&c, velocity, vctx, &s2, relay.refined_rate, &so);
+    c.m = m;
+    if (!st) st = packed_start(&c, &s2, &x);
+    if (st) break;
+    sys.n = c.n + c.m;
+    lambda = relay.refined_rate;
+    direction = relay.refined_direction;
+    relay.skip_start = 1;
+    if (co.max_points > 0) co.max_points = o->continuation.max_points - total.points + 1;
+    if (o->continuation.stop_after_folds > 0)
+      co.stop_after_folds = o->continuation.stop_after_folds - total.folds;
+    if (co.max_points < 2 || (o->continuation.stop_after_folds > 0 && co.stop_after_folds < 1))
+      break;
+  }
+  if (report) *report = total;
+  if (x) { /* the last point reached (a failed restart keeps the input) */
+    vf_shape s = c.shape;
+    vf_dynamics_unpack(x, &s);
+    *shape = s;
+    *rate = lambda;
+  }
 done:
   free(x);
   ctx_free(&c);
