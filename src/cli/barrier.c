@@ -166,10 +166,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
     o.continuation.ds = fmin(o.continuation.ds, ds);
   }
   o.continuation.max_points = 2000;
-  /* resolution that follows the path, by the rule of run (physics.c): the tail
-   * against 10 tol within [1e-10, 1e-6], up to set nmax */
-  const double tail = 10.0 * scene->tol;
-  o.refine_tail = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+  /* resolution that follows the path, by the rule of run, up to set nmax */
+  o.refine_tail = scene_tail_tolerance(scene);
   o.max_harmonics = scene->max_harmonics;
   path_progress_ctx pc = {s, 1.0};
   char err[256];

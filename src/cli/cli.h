@@ -55,6 +55,9 @@ int scene_observables(const vf_scene *scene, vf_observables *out);
 
 /* Length unit for reports, in internal units: a = (3V/4pi)^(1/3) or R0. */
 int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz);
+/* The coefficient tail above which a run, a branch (continue refine) or a barrier path
+ * raises N: 10 tol, within [1e-10, 1e-6]. */
+double scene_tail_tolerance(const vf_scene *scene);
 
 /* ---- arguments ---- */
 

@@ -192,8 +192,7 @@ static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
   o->stepper.rtol = scene->tol;
   o->stepper.atol = 1e-2 * scene->tol;
   o->stepper.cancel = (volatile int *)&vf_interrupted;
-  double tail = 10.0 * scene->tol;
-  o->tail_tol = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+  o->tail_tol = scene_tail_tolerance(scene);
   o->max_harmonics = scene->max_harmonics;
   o->min_harmonics = 8;
   /* drift is measured against the reference shape of the scene */
@@ -544,8 +543,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_stationary_branch_options o;
   branch_options(ds, ref.area, ref.volume, target / (u * u * u), folds, &o);
   if (refine) { /* N follows the branch, by the tail rule of run */
-    const double tail = 10.0 * scene->tol;
-    o.refine_tail = tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+    o.refine_tail = scene_tail_tolerance(scene);
     o.max_harmonics = scene->max_harmonics;
   }
   p->n_branch = 0;

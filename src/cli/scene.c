@@ -47,6 +47,11 @@ int scene_observables(const vf_scene *scene, vf_observables *out) {
   return VF_OK;
 }
 
+double scene_tail_tolerance(const vf_scene *scene) {
+  const double tail = 10.0 * scene->tol;
+  return tail < 1e-10 ? 1e-10 : tail > 1e-6 ? 1e-6 : tail;
+}
+
 int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz) {
   if (!scene->have_shape) {
     *unit = 1.0;
