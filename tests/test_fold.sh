@@ -6,6 +6,17 @@
 # Then the v = 0.2 prolate at N = 64 against 96, with the signs of its marginal modes.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 vf() { "$VESIFLOW" -n -q "$@"; }
+# rate_c and L_c printed by `fold`, then those of its second resolution: "r1 l1 r2 l2"
+fold_pair() {
+  printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
+    s/^  at N=[0-9]*: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p'
+}
+# agree LO HI RTOL LTOL r1 l1 r2 l2: LO < r1 < HI, the rates and lengths within RTOL, LTOL
+agree() {
+  awk -v lo="$1" -v hi="$2" -v rt="$3" -v lt="$4" -v r1="$5" -v l1="$6" -v r2="$7" -v l2="$8" 'BEGIN {
+    exit !(r1 > lo && r1 < hi && (r1 - r2) / r2 < rt && (r2 - r1) / r2 < rt &&
+           (l1 - l2) / l2 < lt && (l2 - l1) / l2 < lt) }'
+}
 build=$(dirname "$VESIFLOW")
 # about 12 s here, minutes under AddressSanitizer: the code paths are the unit tests' there
 grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null && { echo "ok 1 # SKIP sanitizer build"; echo "1..1"; exit 0; }
@@ -19,11 +30,8 @@ printf '%s\n' "$its" | awk '{ exit !(NF == 2 && $1 <= 3 && $2 < 1e-4) }'
 ok $? "stationary from the continuation's last point: iterations and first residual ($its)"
 printf '%s\n' "$out" | grep -E '^(fold|rate_c|L_c|  at|\||  with)' | sed 's/^/# /'
 # rate_c and L_c at N = 48 and at N = 72
-set -- $(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
-  s/^  at N=72: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
-awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
-  exit !(r1 > 0.3 && r1 < 0.4 && (r1 - r2) / r2 < 5e-3 && (r2 - r1) / r2 < 5e-3 &&
-         (l1 - l2) / l2 < 1e-2 && (l2 - l1) / l2 < 1e-2) }'
+set -- $(fold_pair)
+agree 0.3 0.4 5e-3 1e-2 "$@"
 ok $? "rate_c and L_c agree between N = 48 and N = 72 to 0.5 % and 1 % ($1, $2; $3, $4)"
 # the square-root laws, each exponent 1/2 within the fit's own uncertainty
 beta_l=$(printf '%s\n' "$out" | grep -A1 '^|L - L_c|' | sed -n 's/^  with the normal form.s correction: beta = \([^ ]*\) +- \([^ ]*\)$/\1 \2/p')
@@ -59,11 +67,8 @@ ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 a
 out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b2.tsv; fold; fit fold window=0.2' 2>&1)
 ok $? "v = 0.2: continuation through the fold, fold at 1.5 N and fit succeed"
 printf '%s\n' "$out" | grep -E '^(rate_c|L_c|  at|\||  with)' | sed 's/^/# /'
-set -- $(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
-  s/^  at N=96: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
-awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
-  exit !(r1 > 0.15 && r1 < 0.25 && (r1 - r2) / r2 < 1e-4 && (r2 - r1) / r2 < 1e-4 &&
-         (l1 - l2) / l2 < 1e-3 && (l2 - l1) / l2 < 1e-3) }'
+set -- $(fold_pair)
+agree 0.15 0.25 1e-4 1e-3 "$@"
 ok $? "v = 0.2: rate_c and L_c agree between N = 64 and N = 96 to 1e-4 and 1e-3 ($1, $2; $3, $4)"
 # the leading-order fits over the window are biased by the next order (0.41 for L, 0.58
 # for lambda); the fits with the normal form's correction are the test
