@@ -27,6 +27,24 @@ static int bratu_residual(void *ctx, const double *u, double lambda, double *g) 
   }
   return 0;
 }
+/* A problem with a floor no step can remove: G1 = max(|y1 - 1|, f), f within f of
+ * y1 = 1, where Newton's steps only move y1 about; and a soft
+ * direction G2 = 1e-4 (y2 - 1), whose Newton step is 1e4 times its residual (as along
+ * the null vector near a fold). */
+static int floor_residual(void *ctx, const double *y, double lambda, double *g) {
+  (void)lambda;
+  g[0] = fmax(fabs(y[0] - 1.0), *(const double *)ctx);
+  g[1] = 1e-4 * (y[1] - 1.0);
+  return 0;
+}
+static int floor_jacobian(void *ctx, const double *y, double lambda, double *jy, double *jl) {
+  (void)ctx, (void)lambda;
+  jy[0] = y[0] >= 1.0 ? 1.0 : -1.0, jy[1] = 0.0;
+  jy[2] = 0.0, jy[3] = 1e-4;
+  if (jl) jl[0] = jl[1] = 0.0;
+  return 0;
+}
+
 static int bratu_jacobian(void *ctx, const double *u, double lambda, double *jy, double *jl) {
   const bratu *b = ctx;
   const int n = b->n;
@@ -153,6 +171,31 @@ int main(void) {
       snprintf(seq + len, sizeof seq - len, " %.1e", rep.residual[i]);
     }
     tap_ok(st == VF_OK && quad, "Newton quadratic: residuals%s", seq);
+  }
+  /* The roundoff floor: Newton stops converged on a floor within VF_NEWTON_FLOOR tol
+   * (3 tol here) reached by a small step or by a large one that cut the residual
+   * tenfold, and fails on a floor above it (1e3 tol), keeping y. */
+  {
+    double f = 1.5e-10, y[2] = {1.0 + 1e-8, 1.0};
+    vf_residual_system sys = {2, floor_residual, floor_jacobian, &f};
+    vf_newton_options o;
+    vf_newton_options_default(&o);
+    o.tol = 1e-10;
+    vf_newton_report rep;
+    st = vf_newton_solve(&sys, 0.0, y, &o, &rep);
+    tap_ok(st == VF_OK && fabs(y[0] - 1.0) <= 3e-10 && rep.final_residual > o.tol &&
+               rep.final_residual <= VF_NEWTON_FLOOR * o.tol,
+           "Newton converged on a floor of 3 tol: y - 1 = %.1e, residual %.1e", y[0] - 1.0,
+           rep.final_residual);
+    y[0] = 1.0 + 1e-8, y[1] = 1.0 + 1e-4;
+    st = vf_newton_solve(&sys, 0.0, y, &o, &rep);
+    tap_ok(st == VF_OK && fabs(y[1] - 1.0) <= 1e-12,
+           "and after a step of 1e-4 along a soft direction: y2 - 1 = %.1e (%d iterations)",
+           y[1] - 1.0, rep.iterations);
+    f = 5e-8, y[0] = 1.0 + 1e-8, y[1] = 1.0;
+    st = vf_newton_solve(&sys, 0.0, y, &o, &rep);
+    tap_ok(st == VF_ENOCONV && y[0] == 1.0 + 1e-8,
+           "Newton fails on a floor of 1e3 tol, y kept (%s)", vf_status_string(st));
   }
   free(c);
   return tap_done();

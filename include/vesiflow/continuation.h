@@ -34,6 +34,11 @@ typedef struct vf_residual_system {
 
 #define VF_NEWTON_HISTORY 64
 
+/* Newton also stops converged when no step reduces max |G| any more (the roundoff
+ * floor) and max |G| <= VF_NEWTON_FLOOR tol after a step below step_tol or one that cut
+ * max |G| tenfold. */
+#define VF_NEWTON_FLOOR 100.0
+
 typedef struct vf_newton_options {
   double tol;         /* converged when max |G| <= tol and the last step is small */
   double step_tol;    /* and max |dy| <= step_tol (0: 1e3 tol) */

@@ -521,7 +521,7 @@ const vf_command vf_commands[] = {
      "  against 1 - rate/rate_c over the branch points on both sides of the fold with\n"
      "  1 - rate/rate_c <= W (default 0.1): plain log-log, then with the normal form's\n"
      "  corrections; exponents with their errors: 1/2 for a saddle-node, against a\n"
-     "  power-law divergence of L.\n",
+     "  power-law divergence of L. Only the points at the fold's N enter (refine).\n",
      cmd_fit, COMPLETE_NONE, 0},
     {"spectrum", "[sym|asym|all] [n=K] [error]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"

@@ -19,6 +19,7 @@
 typedef struct branch_row {
   double rate, L, R, Rmax, e, sigma0, lambda_sym, lambda_asym;
   int have_sym, have_asym, is_fold;
+  int harmonics; /* N of the point: with continue ... refine it changes along the branch */
 } branch_row;
 
 /* branch points kept for the second-resolution fold: enough to step back to
@@ -449,6 +450,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   r.Rmax = o.max_radius;
   r.e = o.e;
   r.is_fold = pt->is_fold;
+  r.harmonics = pt->shape->n_harmonics;
   vf_flow_info info;
   vf_shape ds;
   if (vf_flow_velocity(&p->flow, pt->shape, pt->rate, &ds, &info) == VF_OK)
@@ -828,21 +830,21 @@ static int table_history(vf_physics *p, FILE *f, double u) {
 
 static int table_branch(vf_physics *p, FILE *f, double u) {
   const double r3 = u * u * u;
-  fprintf(f, "rate\tL\tR\tRmax\te\tsigma0\tlambda_sym\tlambda_asym\tstability\tpoint\n");
+  fprintf(f, "rate\tL\tR\tRmax\te\tsigma0\tlambda_sym\tlambda_asym\tstability\tpoint\tN\n");
   char b[8][32];
   for (int i = 0; i < p->n_branch; ++i) {
     const branch_row *r = &p->branch[i];
     const int unstable =
         (r->have_sym && r->lambda_sym > 0.0) || (r->have_asym && r->lambda_asym > 0.0);
     const int known = r->have_sym;
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(r->rate * r3, b[0]),
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\n", num(r->rate * r3, b[0]),
             num(r->L / u, b[1]), num(r->R / u, b[2]), num(r->Rmax / u, b[3]), num(r->e, b[4]),
             num(r->sigma0 * u * u, b[5]), r->have_sym ? num(r->lambda_sym * r3, b[6]) : "-",
             r->have_asym ? num(r->lambda_asym * r3, b[7]) : "-",
             !known     ? "-"
             : unstable ? "unstable"
                        : "stable",
-            r->is_fold ? "fold" : "regular");
+            r->is_fold ? "fold" : "regular", r->harmonics);
   }
   return CMD_OK;
 }
@@ -974,9 +976,14 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
-  /* points on both sides of the fold (stable and unstable branch) within the window */
+  /* points on both sides of the fold (stable and unstable branch) within the window,
+   * at the fold's own N only: near the fold 1 - rate/rate_c is smaller than the
+   * difference the resolution makes to the rate (at v = 0.4 the rate at N = 162 and at
+   * N = 243 differ by 1e-7, as much as 1 - rate/rate_c one step from the fold), so
+   * points of a branch whose N was raised along the way (continue ... refine) would
+   * bend the fit */
   double x[BRANCH_MAX > 4096 ? 4096 : BRANCH_MAX], yl[4096], yg[4096];
-  int m = 0, mg = 0;
+  int m = 0, mg = 0, other_n = 0;
   double lam_c = NAN;
   for (int i = 0; i < p->n_branch; ++i)
     if (p->branch[i].is_fold && p->branch[i].have_sym) lam_c = p->branch[i].lambda_sym;
@@ -985,11 +992,21 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
     if (r->is_fold) continue;
     const double d = 1.0 - r->rate / p->fold_rate;
     if (!(d > 0.0 && d <= window)) continue;
+    if (r->harmonics != p->fold_harmonics) {
+      other_n++;
+      continue;
+    }
     x[m] = d;
     yl[m] = r->L;
     if (r->have_sym) yg[mg++] = r->lambda_sym;
     ++m;
   }
+  if (m < 3 && other_n > 0)
+    return cli_error(s,
+                     "fit fold: %d branch points at the fold's N=%d within 1 - rate/rate_c <= %g "
+                     "(need 3; %d more are at other N, which would bend the fit): continue "
+                     "from the fold at fixed N (without refine) on both sides first",
+                     m, p->fold_harmonics, window, other_n);
   if (m < 3)
     return cli_error(s,
                      "fit fold: %d branch points within 1 - rate/rate_c <= %g (need 3; "
@@ -1000,9 +1017,12 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   if (st) return cli_numeric(s, st, "fit of L - L_c");
   char b1[32];
   fprintf(s->out,
-          "|L - L_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points; "
+          "|L - L_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points at N=%d; "
           "saddle-node: 1/2)\n",
-          fmt_num(pre / u, b1), beta, err, m);
+          fmt_num(pre / u, b1), beta, err, m, p->fold_harmonics);
+  if (other_n > 0)
+    fprintf(s->out, "  (%d points at other N left out: only the fold's resolution is fitted)\n",
+            other_n);
   if (m >= 4 && vf_fit_power_law_corrected(x, yl, m, p->fold_L, &cb, &ce, &pre, &cc) == VF_OK)
     fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);
   if (mg == m && isfinite(lam_c)) {

@@ -74,7 +74,7 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
   const int maxit = o->max_iterations > 0 ? o->max_iterations : 30;
   int st = sys->residual(sys->ctx, y, lambda, g);
   double res = st ? INFINITY : max_abs(n, g);
-  double last_step = INFINITY;
+  double last_step = INFINITY, prev_res = INFINITY;
   if (!st && !(res < INFINITY)) st = VF_ENONFINITE;
   while (!st) {
     if (r->n_residuals < VF_NEWTON_HISTORY) r->residual[r->n_residuals++] = res;
@@ -103,10 +103,19 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
       }
     }
     if (!(rt < INFINITY) || (rt >= res && rt > o->tol)) {
+      /* No step reduces max |G|: the roundoff floor of the residual (it grows with N,
+       * the residual holding fourth derivatives of the shape: 2e-10 at N = 243).  A
+       * point already within 100 tol, reached by a step below step_tol or by one that
+       * cut max |G| tenfold (near a fold the step along the soft direction is large),
+       * is converged as far as the arithmetic allows; anything else is a failure. */
+      if (res <= VF_NEWTON_FLOOR * o->tol && r->iterations > 0 &&
+          (last_step <= step_tol || res <= 0.1 * prev_res))
+        break;
       st = VF_ENOCONV;
       break;
     }
     last_step = alpha * max_abs(n, dy);
+    prev_res = res;
     memcpy(y, trial, (size_t)n * sizeof *y);
     memcpy(g, gt, (size_t)n * sizeof *g);
     res = rt;
@@ -220,7 +229,12 @@ static int corrector(const vf_residual_system *sys, cont_work *w, const double *
     }
     if (it == maxit) return VF_ENOCONV;
     if (it > 0 && res > 0.5 * prev_res && res > o->tol) {
-      /* slow: a Newton step from here; if even that did not help, give up */
+      /* slow: a Newton step from here; if even that did not help, give up, unless
+       * this is the roundoff floor (as in vf_newton_solve) */
+      if (fresh && res <= VF_NEWTON_FLOOR * o->tol && last <= step_tol) {
+        *iterations = it;
+        return VF_OK;
+      }
       if (fresh || refreshes >= 4) return VF_ENOCONV;
       st = jacobian_at(sys, w, w->x);
       if (!st) st = bordered_factor(w, t0, w->w2 * t0[n]);
