@@ -147,6 +147,49 @@ int main(void) {
   tap_ok(st == VF_OK && fabs(cb - 0.5) < fmax(3.0 * ce, 1e-3) && fabs(cb - 0.5) < fabs(beta - 0.5),
          "corrected fit: exponent %.5f +- %.5f (correction %.3g), closer to 1/2 than %.4f", cb, ce,
          cc, beta);
+  /* Both sides of the fold: the half-width between them at equal lambda goes like
+   * (1 - lambda/lambda_c)^(1/2), without u_c; so a wrong u_c (here off by 1e-3, larger
+   * than the fold's own error) bends the one-sided fits but not this one. */
+  {
+    const int n = 63;
+    bratu b = {n, 1.0 / (n + 1)};
+    vf_residual_system sys = {n, bratu_residual, bratu_jacobian, &b};
+    double *u = calloc((size_t)n, sizeof *u), lambda = 3.3; /* the lower branch, near the fold */
+    vf_continuation_options o;
+    vf_continuation_options_default(&o);
+    o.ds = o.ds_max = 0.02, o.lambda_weight = 1.0;
+    o.max_points = 300;
+    memset(c, 0, sizeof *c);
+    c->n = n;
+    vf_continuation_report r;
+    st = vf_continuation_run(&sys, u, &lambda, +1, &o, on_point, c, &r);
+    free(u);
+    double xs[2000], as[2000], xu[2000], au[2000];
+    int ms = 0, mu = 0;
+    for (int i = 0; i < c->count; ++i) {
+      const double d = 1 - c->lambda[i] / c->fold_lambda;
+      if (!(d > 1e-6 && d < 0.02)) continue;
+      if (c->umax[i] < c->fold_umax)
+        xs[ms] = d, as[ms++] = c->umax[i];
+      else
+        xu[mu] = d, au[mu++] = c->umax[i];
+    }
+    double wb = 0, we = 0, wp = 0, sb = 0, se = 0, scc = 0;
+    int pairs = 0;
+    const int sw = vf_fit_fold_width(xu, au, mu, xs, as, ms, &wb, &we, &wp, &pairs);
+    tap_ok(st == VF_OK && r.folds == 1 && sw == VF_OK && pairs >= 6 && fabs(wb - 0.5) <= 3 * we &&
+               we < 3e-3,
+           "fold half-width: exponent %.5f +- %.5f from %d pairs (%d and %d points each side)", wb,
+           we, pairs, mu, ms);
+    double xa[4000], aa[4000];
+    int ma = 0;
+    for (int i = 0; i < ms; ++i) xa[ma] = xs[i], aa[ma++] = as[i];
+    for (int i = 0; i < mu; ++i) xa[ma] = xu[i], aa[ma++] = au[i];
+    const int s2 =
+        vf_fit_power_law_corrected(xa, aa, ma, c->fold_umax * (1 + 1e-3), &sb, &se, NULL, &scc);
+    tap_ok(s2 == VF_OK && fabs(sb - 0.5) > fabs(wb - 0.5),
+           "with u_c off by 1e-3 the corrected one-sided fit gives %.5f +- %.5f", sb, se);
+  }
   /* Newton converges quadratically from a perturbed solution. */
   {
     const int n = 63;

@@ -64,9 +64,10 @@ ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 a
 # The v = 0.2 prolate (L0/R0 = 55.8): the fold at N = 64 against N = 96, the leading
 # growth rates along the branch (paper section 2.2: the symmetric one vanishes like
 # sqrt(1 - rate/rate_c), the asymmetric one stays negative up to the fold)
-out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b2.tsv; fold; fit fold window=0.2' 2>&1)
+# (on past the fold to 1 - rate/rate_c = 0.05 on the unstable branch, for the half-width)
+out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; continue rate 2 ds=0.5 folds=1 beyond=0.05 asym; table branch b2.tsv; fold; fit fold window=0.2' 2>&1)
 ok $? "v = 0.2: continuation through the fold, fold at 1.5 N and fit succeed"
-printf '%s\n' "$out" | grep -E '^(rate_c|L_c|  at|\||  with)' | sed 's/^/# /'
+printf '%s\n' "$out" | grep -E '^(rate_c|L_c|  at|\||  with|half)' | sed 's/^/# /'
 set -- $(fold_pair)
 agree 0.15 0.25 1e-4 1e-3 "$@"
 ok $? "v = 0.2: rate_c and L_c agree between N = 64 and N = 96 to 1e-4 and 1e-3 ($1, $2; $3, $4)"
@@ -79,6 +80,15 @@ printf '%s\n' "$beta_l" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1
 ok $? "v = 0.2: L - L_c with exponent 1/2 within the corrected fit's uncertainty ($beta_l)"
 printf '%s\n' "$beta_g" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05) }'
 ok $? "v = 0.2: leading symmetric growth rate vanishes with exponent 1/2 within the corrected fit's uncertainty ($beta_g)"
+# the half-width between the stable and unstable branch at equal rate: A x^(1/2) (1 + O(x)),
+# with neither L_c nor lambda_c in it
+width() { printf '%s\n' "$out" | sed -n "s/^half-width |$1.* beta = \([^ ]*\) +- \([^ ]*\) (\([0-9]*\) pairs.*/\1 \2 \3/p"; }
+wl=$(width L_u)
+wg=$(width lambda_u)
+printf '%s\n' "$wl" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05 && $3 >= 10) }'
+ok $? "v = 0.2: half-width in L with exponent 1/2 within its uncertainty (beta, error, pairs: $wl)"
+printf '%s\n' "$wg" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05 && $3 >= 10) }'
+ok $? "v = 0.2: half-width in lambda_sym with exponent 1/2 within its uncertainty ($wg)"
 awk -F'\t' 'NR > 1 && !fold { n++; if (!($8 < 0)) bad = 1; if ($10 == "fold") fold = 1 }
   END { exit !(fold && n >= 10 && !bad) }' b2.tsv
 ok $? "v = 0.2: the leading asymmetric growth rate is negative at every branch point up to the fold"

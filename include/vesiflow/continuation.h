@@ -114,6 +114,17 @@ int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double
 int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c, double *beta,
                                double *beta_error, double *prefactor, double *correction);
 
+/* The half-width of a fold from its two sides, which needs neither a_c nor the even term:
+ * near a saddle-node a = a_c +- A x^(1/2) + B x + O(x^(3/2)) (x = 1 - rate/rate_c), so
+ * W(x) = |a_paired(x) - a_other(x)| / 2 = A x^(1/2) (1 + O(x)).  Each paired point is
+ * matched with the other side at its x (the quadratic x(a) through the three points of
+ * that side nearest in x: x is smooth in a through a fold, a(x) is not); points outside
+ * the other side's range of x are skipped.  Fits log W = log A + beta log x, then with
+ * + c x; beta_error as in vf_fit_power_law_corrected.  *pairs: points used (3 needed). */
+int vf_fit_fold_width(const double *x_paired, const double *a_paired, int m_paired,
+                      const double *x_other, const double *a_other, int m_other, double *beta,
+                      double *beta_error, double *prefactor, int *pairs);
+
 #ifdef __cplusplus
 }
 #endif

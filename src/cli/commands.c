@@ -503,11 +503,13 @@ const vf_command vf_commands[] = {
      "  v.n = 0 with area and volume held at the reference values and the gauge fixed;\n"
      "  prints the residual sequence (quadratic convergence) and max |v.n|.\n",
      cmd_stationary, COMPLETE_NONE, 0},
-    {"continue", "rate TO [ds=X] [folds=K] [asym] [refine]",
+    {"continue", "rate TO [ds=X] [folds=K] [beyond=W] [asym] [refine]",
      "follow the stationary branch in the rate",
      "  Pseudo-arclength continuation from the current stationary state towards rate TO,\n"
      "  past folds (located to 1e-9 in the rate) onto the unstable branch; stops after K\n"
-     "  folds if folds=K. Each point gets its leading symmetric growth rate (and the\n"
+     "  folds if folds=K, or with beyond=W at the first point after them with\n"
+     "  |1 - rate/rate_c| >= W (both sides for fit fold). Each point gets its leading\n"
+     "  symmetric growth rate (and the\n"
      "  asymmetric one with `asym`): see table branch. With `refine`, N is raised by half\n"
      "  whenever a point's coefficient tail passes 10 tol (the rule of run), up to nmax.\n",
      cmd_continue, COMPLETE_NONE, 0},
@@ -521,7 +523,9 @@ const vf_command vf_commands[] = {
      "  against 1 - rate/rate_c over the branch points on both sides of the fold with\n"
      "  1 - rate/rate_c <= W (default 0.1): plain log-log, then with the normal form's\n"
      "  corrections; exponents with their errors: 1/2 for a saddle-node, against a\n"
-     "  power-law divergence of L. Only the points at the fold's N enter (refine).\n",
+     "  power-law divergence of L. Only the points at the fold's N enter (refine).\n"
+     "  With points on both sides (continue ... beyond=W), also the half-width between\n"
+     "  them at equal rate, which needs neither L_c nor lambda_c.\n",
      cmd_fit, COMPLETE_NONE, 0},
     {"spectrum", "[sym|asym|all] [n=K] [error]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"

@@ -42,6 +42,7 @@ struct vf_physics {
   double fold2_rate, fold2_L, fold2_R;
   int fold2_harmonics, have_fold2;
   int fold_harmonics; /* N at the fold (continue refine may raise it along the branch) */
+  int fold_row;       /* its row in the branch table */
   vf_equilibrium *equilibria;
   int n_equilibria;
   vf_equilibrium last_eq;
@@ -432,6 +433,9 @@ typedef struct continue_ctx {
   vf_physics *p;
   int with_asym;
   double u;
+  /* beyond=W: stop at the first point after `folds` folds with |1 - rate/rate_c| >= W */
+  double beyond;
+  int folds, folds_seen, stopped;
 } continue_ctx;
 
 static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
@@ -462,7 +466,11 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
         leading_rate(p, pt->shape, pt->rate, VF_PARITY_ASYM, pt->jacobian, &r.lambda_asym) == VF_OK;
   p->branch[p->n_branch++] = r;
   progress_branch(c->s, pt->shape, r.rate, r.L, r.R, r.e, r.sigma0);
-  if (pt->is_fold) {
+  /* beyond=W: a further fold before W means the branch is not a single saddle-node
+   * there (at low N the unstable branch can wiggle): keep the fold asked for, stop */
+  const int extra_fold = c->beyond > 0.0 && pt->is_fold && c->folds_seen >= c->folds;
+  if (pt->is_fold && !extra_fold) {
+    p->fold_row = p->n_branch - 1;
     p->fold_rate = r.rate;
     p->fold_L = r.L;
     p->fold_R = r.R;
@@ -498,6 +506,18 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
             fmt_num(r.rate * u * u * u, b1), fmt_num(r.L / u, b2),
             r.have_sym && r.lambda_sym > 0.0 ? " (unstable)" : "");
   fflush(c->s->out); /* progress of a long continuation, also when piped */
+  if (c->beyond > 0.0) {
+    if (extra_fold) {
+      c->stopped = 2;
+      return VF_ECANCELLED; /* a stop, not a failure: cmd_continue tells them apart */
+    }
+    if (pt->is_fold)
+      c->folds_seen++;
+    else if (c->folds_seen >= c->folds && fabs(1.0 - r.rate / p->fold_rate) >= c->beyond) {
+      c->stopped = 1;
+      return VF_ECANCELLED;
+    }
+  }
   return VF_OK;
 }
 
@@ -525,6 +545,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *what = NULL, *to = NULL;
   double ds = 0.05, u;
   int folds = 0;
+  double beyond = 0.0;
   if (arg_word(s, a, "parameter (rate)", 1, &what) < 0) return CMD_ERROR;
   if (strcmp(what, "rate") != 0)
     return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
@@ -533,8 +554,11 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   int refine = arg_flag(s, a, "refine");
   if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 ||
       arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &folds) < 0 ||
+      arg_double_range(s, a, "beyond", 0.0, 1, 1.0, 0, "distance past the fold in 1 - rate/rate_c",
+                       &beyond) < 0 ||
       arg_finish(s, a) < 0)
     return CMD_ERROR;
+  if (beyond > 0.0 && folds < 1) folds = 1; /* beyond the first fold unless told otherwise */
   double target;
   const char *why;
   if (!parse_number(to, &target, &why)) return cli_error(s, "target rate '%.40s': %s", to, why);
@@ -543,7 +567,8 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
   vf_stationary_branch_options o;
-  branch_options(ds, ref.area, ref.volume, target / (u * u * u), folds, &o);
+  /* with beyond=, the stop after the folds is the callback's */
+  branch_options(ds, ref.area, ref.volume, target / (u * u * u), beyond > 0.0 ? 0 : folds, &o);
   if (refine) { /* N follows the branch, by the tail rule of run */
     o.refine_tail = scene_tail_tolerance(scene);
     o.max_harmonics = scene->max_harmonics;
@@ -553,7 +578,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   p->fold_ds = ds;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;
-  continue_ctx c = {s, p, asym, u};
+  continue_ctx c = {s, p, asym, u, beyond, folds, 0, 0};
   double rate = scene->rate;
   vf_continuation_report rep;
   vf_task task = {.kind = VF_TASK_CONTINUE,
@@ -570,9 +595,15 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   const vf_shape start = scene->shape;
   scene->shape = newton_start(p, scene);
   int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
+  char b1[32];
+  if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */
+  if (c.stopped == 2)
+    fprintf(s->out,
+            "continue: another fold at rate=%s before 1 - rate/rate_c = %g: the branch is not "
+            "a single saddle-node there (raise N); stopped\n",
+            fmt_num(rate * u * u * u, b1), beyond);
   scene->rate = rate;
   progress_end(s, scene, st);
-  char b1[32];
   if (st && rep.points == 0) scene->shape = start; /* nothing found: the scene as it was */
   if (st) {
     s->scene = *scene;
@@ -963,6 +994,49 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
 
 /* ---- fit fold: the square-root laws of a saddle-node ---- */
 
+/* The half-width between the two sides of the fold at equal rate (vf_fit_fold_width):
+ * needs neither L_c nor lambda_c, so it does not inherit the error of the fold's own
+ * location.  Each point of the sparser side is paired with the denser one. */
+static void fit_fold_width(vf_session *s, const double *x, const double *yl, const double *yg,
+                           const int *after, int m, double u) {
+  double *w = malloc((size_t)(m > 0 ? m : 1) * 6 * sizeof *w);
+  if (!w) return;
+  double *xa = w, *la = w + m, *ga = w + 2 * m, *xb = w + 3 * m, *lb = w + 4 * m, *gb = w + 5 * m;
+  int na = 0, nb = 0;
+  for (int i = 0; i < m; ++i)
+    if (after[i])
+      xa[na] = x[i], la[na] = yl[i], ga[na++] = yg ? yg[i] : NAN;
+    else
+      xb[nb] = x[i], lb[nb] = yl[i], gb[nb++] = yg ? yg[i] : NAN;
+  if (na < 3 || nb < 3) {
+    fprintf(s->out,
+            "  (no half-width fit: %d and %d points on the two sides, need 3 each; "
+            "continue ... beyond=W goes on past the fold)\n",
+            nb, na);
+    free(w);
+    return;
+  }
+  const int a_paired = na <= nb;
+  const double *xp = a_paired ? xa : xb, *xo = a_paired ? xb : xa;
+  const int np = a_paired ? na : nb, no = a_paired ? nb : na;
+  double beta, err, pre;
+  int pairs = 0;
+  char b1[32];
+  if (vf_fit_fold_width(xp, a_paired ? la : lb, np, xo, a_paired ? lb : la, no, &beta, &err, &pre,
+                        &pairs) == VF_OK)
+    fprintf(s->out,
+            "half-width |L_u - L_s|/2 = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d pairs; "
+            "no L_c needed)\n",
+            fmt_num(pre / u, b1), beta, err, pairs);
+  if (yg && vf_fit_fold_width(xp, a_paired ? ga : gb, np, xo, a_paired ? gb : ga, no, &beta, &err,
+                              &pre, &pairs) == VF_OK)
+    fprintf(s->out,
+            "half-width |lambda_u - lambda_s|/2 = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f "
+            "(%d pairs)\n",
+            fmt_num(pre * u * u * u, b1), beta, err, pairs);
+  free(w);
+}
+
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -985,8 +1059,9 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   double x[BRANCH_MAX > 4096 ? 4096 : BRANCH_MAX], yl[4096], yg[4096];
   int m = 0, mg = 0, other_n = 0;
   double lam_c = NAN;
-  for (int i = 0; i < p->n_branch; ++i)
-    if (p->branch[i].is_fold && p->branch[i].have_sym) lam_c = p->branch[i].lambda_sym;
+  const int fold_row = p->fold_row;
+  if (p->branch[fold_row].have_sym) lam_c = p->branch[fold_row].lambda_sym;
+  int after[4096]; /* the side of the fold: after it along the branch, or before */
   for (int i = 0; i < p->n_branch && m < 4096; ++i) {
     const branch_row *r = &p->branch[i];
     if (r->is_fold) continue;
@@ -998,6 +1073,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
     }
     x[m] = d;
     yl[m] = r->L;
+    after[m] = i > fold_row;
     if (r->have_sym) yg[mg++] = r->lambda_sym;
     ++m;
   }
@@ -1034,6 +1110,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
         vf_fit_power_law_corrected(x, yg, mg, lam_c, &cb, &ce, &pre, &cc) == VF_OK)
       fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);
   }
+  fit_fold_width(s, x, yl, mg == m ? yg : NULL, after, m, u);
   return CMD_OK;
 }
 
