@@ -17,6 +17,12 @@ tol = 1e-10
 N = 9
 symmetric = 1" "scene parameters restored"
 is "$($V -n -e 'spheroid v=0.6 oblate N=9; show v e L R' 2>&1)" "$($V -n -e 'load a.vf; set units a; show v e L R' 2>&1)" "observables identical after load"
+# the settings that define the discrete problem travel with the shape: a stationary
+# state is stationary for its own gauge
+$V -n -e 'spheroid v=0.6 oblate N=9; set grading 0.7; set method dopri5; set nmax 40; save g.vf' 2>&1
+is "$($V -n -e 'set grading 0.2; load g.vf; show grading method nmax' 2>&1)" "grading = 0.7
+method = dopri5
+nmax = 40" "grading, method and nmax saved and restored"
 
 # Editing a number by hand changes the shape; a broken line is rejected with its number.
 sed 's/^3 .*/3 0.01 oops/' a.vf > broken.vf
@@ -31,7 +37,8 @@ $V -n -e 'sphere; save a.vf' 2>&1
 is "$(ls | grep -v "^home$")" "a.vf
 b.vf
 broken.vf
-err.txt" "no temporary files"
+err.txt
+g.vf" "no temporary files"
 grep -q '^branch = sphere$' a.vf; ok $? "file replaced"
 # A read-only directory: the save fails, the old file survives.
 mkdir ro && cp a.vf ro/ && chmod 555 ro

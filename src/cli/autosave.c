@@ -24,15 +24,11 @@ static int set_num(vf_state *st, const char *key, double x) {
   return vf_state_set(st, key, num);
 }
 
-int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, char *err,
-                   size_t esz) {
-  vf_state *st = malloc(sizeof *st);
-  if (!st) {
-    snprintf(err, esz, "out of memory");
-    return CMD_ERROR;
-  }
-  int r = vf_state_init(st, &scene->shape);
-  r = r ? r : vf_state_set(st, "branch", scene->branch);
+/* The shape's settings, shared by save and autosave: what defines the discrete problem
+ * (the gauge's grading, N's limit, the symmetry) as well as the rate, time and units, so
+ * that a loaded stationary state is stationary for the same equations. */
+int state_put_settings(vf_state *st, const vf_scene *scene) {
+  int r = vf_state_set(st, "branch", scene->branch);
   r = r ? r : set_num(st, "rate", scene->rate);
   r = r ? r : set_num(st, "t", scene->t);
   r = r ? r : set_num(st, "tol", scene->tol);
@@ -43,6 +39,18 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
   r = r ? r : set_num(st, "grading", scene->gauge_grading);
   r = r ? r : set_num(st, "nmax", scene->max_harmonics);
   r = r ? r : set_num(st, "reference.symmetric", scene->reference.symmetric ? 1 : 0);
+  return r;
+}
+
+int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, char *err,
+                   size_t esz) {
+  vf_state *st = malloc(sizeof *st);
+  if (!st) {
+    snprintf(err, esz, "out of memory");
+    return CMD_ERROR;
+  }
+  int r = vf_state_init(st, &scene->shape);
+  r = r ? r : state_put_settings(st, scene);
   if (!r && task) {
     switch (task->kind) {
     case VF_TASK_STEP:

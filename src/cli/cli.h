@@ -293,6 +293,7 @@ int cmd_watch(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_resume(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* autosave (autosave.c) */
+int state_put_settings(vf_state *st, const vf_scene *scene);
 int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, char *err,
                    size_t esz);
 /* After `load` parsed `state` from `path`: settings, history and the command to

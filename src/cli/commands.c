@@ -287,17 +287,7 @@ static int cmd_save(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!*path) return cli_error(s, "empty file name");
   vf_state st;
   int r = vf_state_init(&st, &scene->shape);
-  char num[64];
-  r = r ? r : vf_state_set(&st, "branch", scene->branch);
-  snprintf(num, sizeof num, "%.17g", scene->rate);
-  r = r ? r : vf_state_set(&st, "rate", num);
-  snprintf(num, sizeof num, "%.17g", scene->t);
-  r = r ? r : vf_state_set(&st, "t", num);
-  snprintf(num, sizeof num, "%.17g", scene->tol);
-  r = r ? r : vf_state_set(&st, "tol", num);
-  r = r ? r : vf_state_set(&st, "units", scene->units == UNITS_R0 ? "R0" : "a");
-  snprintf(num, sizeof num, "%.17g", scene->r0);
-  r = r ? r : vf_state_set(&st, "R0", num);
+  r = r ? r : state_put_settings(&st, scene);
   if (r) return cli_numeric(s, r, "save %s", path);
   char err[VF_STATE_ERROR_MAX];
   r = vf_state_save(path, &st, err, sizeof err);
@@ -591,8 +581,9 @@ const vf_command vf_commands[] = {
      "              depend on it, dynamics and spectra do\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
-     "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0)\n"
-     "  to FILE in the vesiflow state format (see vesiflow(1), FILES), atomically.\n"
+     "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0,\n"
+     "  method, symmetry, grading, nmax) to FILE in the vesiflow state format (see\n"
+     "  vesiflow(1), FILES), atomically.\n"
      "  Numbers are written with 17 digits: `load` restores them bit for bit.\n",
      cmd_save, COMPLETE_FILE, 0},
     {"load", "FILE", "read a state file",
