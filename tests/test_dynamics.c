@@ -37,6 +37,19 @@ static int grow_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds
   return 0;
 }
 
+/* Uniform dilation at a rate that falls with N, 1e-4/N^4: a drift that more harmonics cure,
+ * as the truncation error of the tension series does in the Stokes problem. */
+static int resolution_drift_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
+                                     vf_flow_info *info) {
+  (void)ctx, (void)rate;
+  *ds = *s;
+  const double n = s->n_harmonics, g = 1e-4 / (n * n * n * n);
+  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = g * s->rho[j], ds->z[j] = g * s->z[j];
+  info->max_normal_velocity = g;
+  info->tension_midplane = 0;
+  return 0;
+}
+
 typedef struct rows {
   int count;
   double t[64];
@@ -138,6 +151,34 @@ int main(void) {
                fabs(a.rho[3] - want3) < 1e-9 && fabs(a.rho[1] - want1) < 1e-9,
            "N lowered from 40 to %d in %d changes as the tail decays; low harmonics exact",
            a.n_harmonics, rep.resolution_changes);
+  }
+  {
+    /* The drift budget (half of drift_tol over the run): at N = 8 the volume drifts at
+     * 3e-4/8^4 = 7.3e-8 per unit time, 1.5e-7 by t = 2, a failure with N fixed; with the
+     * resolution rule on, the first interval overspends its budget (2.5e-8 per unit
+     * time) and is done again at N = 10, then 13 (3e-4/13^4 = 1.1e-8). */
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.tail_tol = 0.0; /* N fixed */
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    double t = 0;
+    vf_dynamics_report rep;
+    int st = vf_dynamics_run(resolution_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.25, &o, NULL,
+                             NULL, &rep);
+    tap_ok(st == VF_EDRIFT && a.n_harmonics == 8,
+           "N fixed at 8: the run stops on the drift (%s, t = %.2f)", vf_status_string(st), t);
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    o.tail_tol = 1e-3; /* the coefficient tail alone would not move N */
+    o.min_harmonics = 8;
+    t = 0;
+    st = vf_dynamics_run(resolution_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL,
+                         &rep);
+    const double want = 3e-4 / pow(a.n_harmonics, 4); /* the drift rate at the final N */
+    tap_ok(st == VF_OK && t == 2.0 && rep.drift_refinements == 2 && a.n_harmonics == 13 &&
+               rep.volume_drift < 0.5e-7 && rep.volume_drift > 2.0 * want * 0.5,
+           "drift budget: N raised to %d in %d redone intervals, volume drift %.2e at t = 2",
+           a.n_harmonics, rep.drift_refinements, rep.volume_drift);
   }
   return tap_done();
 }

@@ -120,6 +120,7 @@ typedef struct vf_dynamics_report {
   double max_normal_velocity;      /* at the end */
   int outputs;
   int resolution_changes; /* times N was raised or lowered */
+  int drift_refinements;  /* output intervals done again at higher N for the drift budget */
   char fault[128];        /* VF_EBADSHAPE: what is wrong with the meridian, in words */
 } vf_dynamics_report;
 

@@ -220,6 +220,11 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
             what, fmt_num(scene->t / (u * u * u), b1), rep->stats.steps, rep->stats.rejected,
             scene->shape.n_harmonics, rep->area_drift, rep->volume_drift,
             rep->max_normal_velocity * u * u * u / u);
+    if (rep->drift_refinements > 0)
+      fprintf(s->out,
+              "%s: %d output interval%s done again at a quarter more harmonics: the drift "
+              "outran its budget (half of 1e-7 over the run, in proportion to time)\n",
+              what, rep->drift_refinements, rep->drift_refinements == 1 ? "" : "s");
     return CMD_OK;
   }
   /* keep the last good state: commit it to the session, then report the failure */

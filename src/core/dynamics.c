@@ -316,8 +316,7 @@ static int ctx_init(run_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_sh
   c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
   c->jacobian = o->jacobian;
   c->tail_tol = o->tail_tol;
-  c->can_raise =
-      shape->n_harmonics < (o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS);
+  c->can_raise = shape->n_harmonics < (o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS);
   const int n = c->n;
   c->f0 = malloc(4 * (size_t)n * sizeof(double));
   if (!c->f0) return VF_ENOMEM;
@@ -376,6 +375,22 @@ double vf_dynamics_tail(const vf_shape *s, double fraction) {
   return all > 0.0 ? top / all : 0.0;
 }
 
+/* The tail that decides whether N may be lowered: that of the top two fifths, measured
+ * against the central radius R when R is below the largest coefficient (the tail itself
+ * is relative to the largest one, which grows with the length).  Dropping harmonics
+ * moves the curve by about the absolute tail, and a thin tube's area and volume feel that
+ * relative to R: the v = 0.2 run at 1.15 rate_c (R 0.23 -> 0.1 while L grows to 18)
+ * lowered N from 191 to 99 on the plain tail and lost area and volume beyond 1e-7 by
+ * t = 64; at N = 191 throughout the drift stays 2e-10 to t = 94. */
+static double lowering_tail(const vf_shape *s) {
+  const double tail = vf_dynamics_tail(s, 0.4);
+  double largest = 0.0;
+  for (int j = 1; j <= s->n_harmonics; ++j) largest = fmax(largest, hypot(s->rho[j], s->z[j]));
+  vf_observables ob;
+  if (vf_observables_compute(s, 0, &ob) != VF_OK || !(ob.central_radius > 0.0)) return tail;
+  return ob.central_radius < largest ? tail * largest / ob.central_radius : tail;
+}
+
 /* New N from the tail rule, or the same N; -1 when the tail is above tail_tol
  * and N is already at its maximum, so that more resolution cannot be had. */
 static int adapted_harmonics(const vf_shape *s, const vf_dynamics_options *o) {
@@ -388,7 +403,7 @@ static int adapted_harmonics(const vf_shape *s, const vf_dynamics_options *o) {
     int n = N + (N + 3) / 4;
     return n > nmax ? nmax : n;
   }
-  if (vf_dynamics_tail(s, 0.4) < 0.01 * o->tail_tol && N > nmin) {
+  if (lowering_tail(s) < 0.01 * o->tail_tol && N > nmin) {
     int n = N - N / 5;
     return n < nmin ? nmin : n;
   }
@@ -406,6 +421,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
   memset(&rep, 0, sizeof rep);
   vf_shape current = *shape;
   double tt = *t;
+  const double t_run0 = *t;
   int st = VF_OK;
   vf_stepper_stats stats;
   memset(&stats, 0, sizeof stats);
@@ -431,6 +447,22 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
     c.t_last_good = tt;
     vf_ode_system sys = {c.n, run_rhs, run_jacobian, run_observer, &c};
     int resized = 0;
+    /* The drift budget: area and volume may drift by half of drift_tol over the whole
+     * run, in proportion to time.  An output interval that spends more than its share
+     * is done again from the last output at a quarter more harmonics (and N is not
+     * lowered below that for the rest of the run): the tail rule measures the shape's
+     * coefficients, but the truncated tension series shows first in the conservation
+     * (the v = 0.2 run at 1.15 rate_c kept its tail below tolerance at N = 123 while
+     * its drift grew from 1e-10 to 1e-7 as the tube thinned). */
+    double *y_output = malloc((size_t)c.n * sizeof *y_output);
+    if (!y_output) {
+      st = VF_ENOMEM;
+      break;
+    }
+    memcpy(y_output, y, (size_t)c.n * sizeof *y);
+    double t_output = tt, drift_output = 0.0;
+    if (measure_drift(&c, y) == VF_OK) drift_output = fmax(c.area_drift, c.volume_drift);
+    const double budget = t_end > t_run0 ? 0.5 * c.drift_tol / (t_end - t_run0) : 0.0;
     while (tt < t_end) {
       double target = t_end;
       if (every > 0.0) {
@@ -459,6 +491,28 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
         continue;
       }
       if (st) break;
+      if (budget > 0.0 && opt.tail_tol > 0.0 && measure_drift(&c, y) == VF_OK) {
+        const double drift = fmax(c.area_drift, c.volume_drift);
+        const int nmax = opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS;
+        if (drift - drift_output > budget * (tt - t_output) && current.n_harmonics < nmax) {
+          vf_dynamics_unpack(y_output, &current);
+          int nn = current.n_harmonics + (current.n_harmonics + 3) / 4;
+          if (nn > nmax) nn = nmax;
+          vf_shape resampled = current;
+          if (vf_shape_resample(&resampled, nn) == VF_OK) {
+            current = resampled;
+            tt = t_output;
+            if (opt.min_harmonics < nn) opt.min_harmonics = nn;
+            rep.resolution_changes++;
+            rep.drift_refinements++;
+            resized = 1;
+            break;
+          }
+        }
+        memcpy(y_output, y, (size_t)c.n * sizeof *y);
+        t_output = tt;
+        drift_output = drift;
+      }
       rep.outputs++;
       st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
       if (st) break;
@@ -490,6 +544,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
         }
       }
     }
+    free(y_output);
     if (st) {
       /* keep the last state that passed every check */
       memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
