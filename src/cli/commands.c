@@ -483,7 +483,9 @@ const vf_command vf_commands[] = {
      cmd_step, COMPLETE_NONE, 0},
     {"run", "T [every=DT]", "advance the dynamics by T, recording the history",
      "  As step, with a history row (table history) every DT and at the end. N follows\n"
-     "  the coefficient tail. Ctrl-C interrupts between steps and keeps the state.\n",
+     "  the coefficient tail, and an interval whose area/volume drift outruns its budget\n"
+     "  (half of 1e-7 over the run) is done again at more harmonics. Ctrl-C interrupts\n"
+     "  between steps and keeps the state.\n",
      cmd_run, COMPLETE_NONE, 0},
     {"relax", "[tol=X] [tmax=T]", "run until the shape stops changing",
      "  Runs until max |v.n| <= X (default 1e-6, current units) or until T more time\n"
