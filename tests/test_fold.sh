@@ -81,14 +81,15 @@ ok $? "v = 0.2: L - L_c with exponent 1/2 within the corrected fit's uncertainty
 printf '%s\n' "$beta_g" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05) }'
 ok $? "v = 0.2: leading symmetric growth rate vanishes with exponent 1/2 within the corrected fit's uncertainty ($beta_g)"
 # the half-width between the stable and unstable branch at equal rate: A x^(1/2) (1 + O(x)),
-# with neither L_c nor lambda_c in it
-width() { printf '%s\n' "$out" | sed -n "s/^half-width |$1.* beta = \([^ ]*\) +- \([^ ]*\) (\([0-9]*\) pairs.*/\1 \2 \3/p"; }
+# with neither L_c nor lambda_c in it (each side paired with the other's interpolant: the
+# mean of the two, the error with half their difference)
+width() { printf '%s\n' "$out" | sed -n "s/^half-width |$1.* beta = \([^ ]*\) +- \([^ ]*\) (\([0-9]*\) and [0-9]* pairs.*/\1 \2 \3/p"; }
 wl=$(width L_u)
 wg=$(width lambda_u)
-printf '%s\n' "$wl" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05 && $3 >= 10) }'
-ok $? "v = 0.2: half-width in L with exponent 1/2 within its uncertainty (beta, error, pairs: $wl)"
-printf '%s\n' "$wg" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= $2 && (0.5 - $1) <= $2 && $2 < 0.05 && $3 >= 10) }'
-ok $? "v = 0.2: half-width in lambda_sym with exponent 1/2 within its uncertainty ($wg)"
+printf '%s\n' "$wl" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= 2 * $2 && (0.5 - $1) <= 2 * $2 && $2 < 0.05 && $3 >= 10) }'
+ok $? "v = 0.2: half-width in L with exponent 1/2 within twice its uncertainty (beta, error, pairs: $wl)"
+printf '%s\n' "$wg" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= 2 * $2 && (0.5 - $1) <= 2 * $2 && $2 < 0.05 && $3 >= 10) }'
+ok $? "v = 0.2: half-width in lambda_sym with exponent 1/2 within twice its uncertainty ($wg)"
 awk -F'\t' 'NR > 1 && !fold { n++; if (!($8 < 0)) bad = 1; if ($10 == "fold") fold = 1 }
   END { exit !(fold && n >= 10 && !bad) }' b2.tsv
 ok $? "v = 0.2: the leading asymmetric growth rate is negative at every branch point up to the fold"

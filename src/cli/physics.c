@@ -1001,7 +1001,7 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
 
 /* The half-width between the two sides of the fold at equal rate (vf_fit_fold_width):
  * needs neither L_c nor lambda_c, so it does not inherit the error of the fold's own
- * location.  Each point of the sparser side is paired with the denser one. */
+ * location.  Each side is paired with the other's interpolant, both ways. */
 static void fit_fold_width(vf_session *s, const double *x, const double *yl, const double *yg,
                            const int *after, int m, double u) {
   double *w = malloc((size_t)(m > 0 ? m : 1) * 6 * sizeof *w);
@@ -1021,24 +1021,28 @@ static void fit_fold_width(vf_session *s, const double *x, const double *yl, con
     free(w);
     return;
   }
-  const int a_paired = na <= nb;
-  const double *xp = a_paired ? xa : xb, *xo = a_paired ? xb : xa;
-  const int np = a_paired ? na : nb, no = a_paired ? nb : na;
-  double beta, err, pre;
-  int pairs = 0;
   char b1[32];
-  if (vf_fit_fold_width(xp, a_paired ? la : lb, np, xo, a_paired ? lb : la, no, &beta, &err, &pre,
-                        &pairs) == VF_OK)
+  const char *name[2] = {"|L_u - L_s|/2", "|lambda_u - lambda_s|/2"};
+  for (int q = 0; q < (yg ? 2 : 1); ++q) {
+    const double *ya = q ? ga : la, *yb = q ? gb : lb;
+    double beta[2], err[2], pre[2];
+    int pairs[2] = {0, 0};
+    const int s0 = vf_fit_fold_width(xa, ya, na, xb, yb, nb, &beta[0], &err[0], &pre[0], &pairs[0]);
+    const int s1 = vf_fit_fold_width(xb, yb, nb, xa, ya, na, &beta[1], &err[1], &pre[1], &pairs[1]);
+    if (s0 && s1) continue;
+    /* either side paired with the other one's interpolant: the mean, with half the
+     * difference between the two added to the error (how much the pairing matters) */
+    const double b = !s0 && !s1 ? 0.5 * (beta[0] + beta[1]) : (!s0 ? beta[0] : beta[1]);
+    const double d = !s0 && !s1 ? 0.5 * fabs(beta[0] - beta[1]) : 0.0;
+    const double e0 = !s0 && !s1 ? fmax(err[0], err[1]) : (!s0 ? err[0] : err[1]);
+    const double e = sqrt(e0 * e0 + d * d);
+    const double a = !s0 ? pre[0] : pre[1];
     fprintf(s->out,
-            "half-width |L_u - L_s|/2 = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d pairs; "
-            "no L_c needed)\n",
-            fmt_num(pre / u, b1), beta, err, pairs);
-  if (yg && vf_fit_fold_width(xp, a_paired ? ga : gb, np, xo, a_paired ? gb : ga, no, &beta, &err,
-                              &pre, &pairs) == VF_OK)
-    fprintf(s->out,
-            "half-width |lambda_u - lambda_s|/2 = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f "
-            "(%d pairs)\n",
-            fmt_num(pre * u * u * u, b1), beta, err, pairs);
+            "half-width %s = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d and %d pairs; "
+            "no %s_c needed)\n",
+            name[q], fmt_num(q ? a * u * u * u : a / u, b1), b, e, pairs[0], pairs[1],
+            q ? "lambda" : "L");
+  }
   free(w);
 }
 
