@@ -9,7 +9,10 @@
 V=$VESIFLOW
 OPENBLAS_NUM_THREADS=1
 export OPENBLAS_NUM_THREADS
-scene='equilibrium v=0.9; set rate 1'
+# tol 1e-11: steps small enough that the runs below last seconds of wall time (run 0.3
+# takes 3.7 s on an idle machine; at the default tol it took 0.8 s and ended before the
+# interrupts the test sends)
+scene='equilibrium v=0.9; set rate 1; set tol 1e-11'
 
 # ---- line mode: standard output is not a terminal ----
 echo "$scene; watch run 0.04 every=0.02" | $V -n > lm.out 2> lm.err
@@ -73,6 +76,17 @@ echo "# after kill -9: max coefficient difference, count: $d"
 awk -v d="${d% *}" 'BEGIN { exit !(d <= 1e-8) }'; ok $? "  same final shape to 1e-8 ($d)"
 $V -n -e 'set autosave 0; sphere; step 0.01' > /dev/null 2>&1
 [ ! -e vesiflow-autosave.vf ]; ok $? "set autosave 0: no autosave"
+
+# resume of a continuation keeps `refine` (N follows the branch: 10 -> 23 here); a file
+# without resume.refine (written before it was kept) resumes at fixed N
+$V -n -q -e 'equilibrium v=0.9; resample N=10; set tol 1e-6; save c.vf' > /dev/null 2>&1
+sed '/^# j P_j Z_j/i resume = continue\nresume.rate_end = 2\nresume.ds = 1\nresume.folds = 0\nresume.asym = 0\nresume.refine = 1' c.vf > c1.vf
+grep -v '^resume.refine' c1.vf > c0.vf
+n1=$($V -n -q -e 'load c1.vf; resume; show N' 2>&1 | tail -n 1)
+n0=$($V -n -q -e 'load c0.vf; resume; show N' 2>&1 | tail -n 1)
+fresh=$($V -n -q -e 'equilibrium v=0.9; resample N=10; set tol 1e-6; continue rate 2 ds=1 refine; show N' 2>&1 | tail -n 1)
+[ "$n1" = "$fresh" ] && [ "$n1" != "N = 10" ] && [ "$n0" = "N = 10" ]
+ok $? "resume continue refine: $n1 as without the interruption ($fresh); old files at fixed N ($n0)"
 
 # ---- the dashboard under tmux ----
 if ! command -v tmux >/dev/null 2>&1; then

@@ -70,6 +70,7 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
       r = r ? r : set_num(st, "resume.ds", task->ds);
       r = r ? r : set_num(st, "resume.folds", task->folds);
       r = r ? r : set_num(st, "resume.asym", task->asym);
+      r = r ? r : set_num(st, "resume.refine", task->refine);
       break;
     default: break;
     }
@@ -187,6 +188,10 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
       task.ds = x[1];
       task.folds = (int)x[2];
       task.asym = x[3] != 0.0;
+      /* absent from files written before refine was kept: 0, N fixed */
+      double refine = 0.0;
+      if (ok && state_number(s, st, path, "resume.refine", &refine) < 0) ok = 0;
+      task.refine = refine != 0.0;
     } else {
       return cli_error(s, "%s: resume = %.40s: expected run, step, relax or continue", path, what);
     }

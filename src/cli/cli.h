@@ -252,7 +252,7 @@ typedef struct vf_task { /* internal units */
   double t0, t_end, every;    /* step, run */
   double vn_tol, t_max;       /* relax */
   double rate0, rate_end, ds; /* continue */
-  int folds, asym;            /* continue */
+  int folds, asym, refine;    /* continue */
   double u;                   /* length unit of the reports */
 } vf_task;
 

@@ -593,6 +593,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
                   .ds = ds,
                   .folds = folds,
                   .asym = asym,
+                  .refine = refine,
                   .u = u};
   vf_velocity_fn vel;
   void *vctx;
