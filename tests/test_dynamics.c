@@ -5,6 +5,7 @@
 #include "vesiflow/dynamics.h"
 #include "vesiflow/vesiflow.h"
 
+#include <math.h>
 #include <string.h>
 
 /* Linear relaxation of every coefficient towards a sphere of radius 1 with the
@@ -73,6 +74,38 @@ int main(void) {
          "pack/unpack general (15 unknowns)");
   vf_shape_spheroid(&s, 0.9, 0, 7, NULL);
   tap_ok(vf_dynamics_unknowns(&s) == 8, "symmetric N=7: 8 unknowns");
+
+  /* Displacements of two exact perturbations of a general shape: the dilation
+   * dy = y moves R by R itself (normal R.n, tangential R.t), the translation
+   * dZ_0 = 1 by e_z (normal n_z); n = (-Z_tau, P_tau)/S as in geometry.h. */
+  {
+    vf_shape g;
+    vf_shape_spheroid(&g, 0.9, 0, 7, NULL);
+    g.symmetric = 0;
+    g.z[2] = 0.03, g.rho[2] = -0.02, g.z[0] = 0.1;
+    const int n = vf_dynamics_unknowns(&g), nodes = 40;
+    double yg[64], tz[64] = {0}, tau[40], nd[40], td[40], nt[40], nb[40 * 64], tb[40 * 64];
+    vf_dynamics_pack(&g, yg);
+    tz[g.n_harmonics] = 1.0; /* P_1..P_N, then Z_0 */
+    int st = vf_dynamics_displacement(&g, yg, nodes, tau, nd, td, NULL, NULL);
+    if (!st) st = vf_dynamics_displacement(&g, tz, nodes, NULL, nt, NULL, NULL, NULL);
+    if (!st) st = vf_dynamics_displacement_basis(&g, nodes, NULL, nb, tb, NULL, NULL);
+    double e_dil = 0.0, e_tr = 0.0, e_basis = 0.0;
+    for (int i = 0; i < nodes && !st; ++i) {
+      double p, z, pt, zt;
+      st = vf_shape_point(&g, tau[i], &p, &z, &pt, &zt);
+      const double S = hypot(pt, zt);
+      e_dil = fmax(e_dil, fabs(nd[i] - (-p * zt + z * pt) / S));
+      e_dil = fmax(e_dil, fabs(td[i] - (p * pt + z * zt) / S));
+      e_tr = fmax(e_tr, fabs(nt[i] - pt / S));
+      e_basis = fmax(e_basis, fabs(nb[(size_t)i * n + g.n_harmonics] - pt / S));
+      e_basis = fmax(e_basis, fabs(tb[(size_t)i * n + g.n_harmonics] - zt / S));
+    }
+    tap_ok(st == VF_OK && e_dil < 1e-13 && e_tr < 1e-13 && e_basis < 1e-13,
+           "displacements: dilation R.n, R.t to %.1e, translation n_z to %.1e, basis column Z_0 "
+           "(n_z, t_z) to %.1e",
+           e_dil, e_tr, e_basis);
+  }
 
   for (int m = 0; m < 3; ++m) {
     vf_shape a;

@@ -82,6 +82,15 @@ int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_node
                              double *normal, double *tangential, double *surface_weight,
                              double *normal_z);
 
+/* The same map as a matrix, for many perturbations at once: normal_basis[i * n + k]
+ * and tangential_basis[i * n + k] are the normal and tangential displacements at
+ * node i of the k-th packed unknown (n = vf_dynamics_unknowns), on a grid of
+ * n_nodes; tau, surface_weight and normal_z (n_nodes values each) as above.  Any
+ * output pointer may be NULL. */
+int vf_dynamics_displacement_basis(const vf_shape *shape, int n_nodes, double *tau,
+                                   double *normal_basis, double *tangential_basis,
+                                   double *surface_weight, double *normal_z);
+
 typedef struct vf_history_row {
   double t, half_length, central_radius, max_radius, e, sigma0;
   double area_drift, volume_drift; /* relative to the reference area and volume */

@@ -238,33 +238,54 @@ int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, dou
   return VF_OK;
 }
 
-int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_nodes, double *tau,
-                             double *normal, double *tangential, double *surface_weight,
-                             double *normal_z) {
-  if (!shape || !dy) return VF_EINVAL;
+int vf_dynamics_displacement_basis(const vf_shape *shape, int n_nodes, double *tau,
+                                   double *normal_basis, double *tangential_basis,
+                                   double *surface_weight, double *normal_z) {
+  if (!shape) return VF_EINVAL;
   vf_grid grid;
   vf_geometry g;
   int st = with_geometry(shape, n_nodes, &grid, &g);
   if (st) return st;
   const int n = vf_dynamics_unknowns(shape);
   for (int i = 0; i < grid.n; ++i) {
-    double dr = 0.0, dz = 0.0;
     for (int k = 0; k < n; ++k) {
       double br, bz;
       unknown_basis(shape, &grid, k, i, &br, &bz);
-      dr += dy[k] * br;
-      dz += dy[k] * bz;
+      if (normal_basis) normal_basis[(size_t)i * n + k] = g.normal_rho[i] * br + g.normal_z[i] * bz;
+      /* unit tangent (P_tau, Z_tau)/S = (n_z, -n_rho) */
+      if (tangential_basis)
+        tangential_basis[(size_t)i * n + k] = g.normal_z[i] * br - g.normal_rho[i] * bz;
     }
     if (tau) tau[i] = grid.tau[i];
-    if (normal) normal[i] = g.normal_rho[i] * dr + g.normal_z[i] * dz;
-    /* unit tangent (P_tau, Z_tau)/S = (n_z, -n_rho) */
-    if (tangential) tangential[i] = g.normal_z[i] * dr - g.normal_rho[i] * dz;
     if (surface_weight) surface_weight[i] = g.surface_weight[i];
     if (normal_z) normal_z[i] = g.normal_z[i];
   }
   vf_geometry_free(&g);
   vf_grid_free(&grid);
   return VF_OK;
+}
+
+int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_nodes, double *tau,
+                             double *normal, double *tangential, double *surface_weight,
+                             double *normal_z) {
+  if (!shape || !dy) return VF_EINVAL;
+  const int nodes = n_nodes > 0 ? n_nodes : vf_geometry_default_nodes(shape->n_harmonics);
+  const int n = vf_dynamics_unknowns(shape);
+  double *nb = malloc(2 * (size_t)nodes * n * sizeof *nb);
+  if (!nb) return VF_ENOMEM;
+  double *tb = nb + (size_t)nodes * n;
+  int st = vf_dynamics_displacement_basis(shape, nodes, tau, nb, tb, surface_weight, normal_z);
+  for (int i = 0; i < nodes && !st; ++i) {
+    double dn = 0.0, dt = 0.0;
+    for (int k = 0; k < n; ++k) {
+      dn += nb[(size_t)i * n + k] * dy[k];
+      dt += tb[(size_t)i * n + k] * dy[k];
+    }
+    if (normal) normal[i] = dn;
+    if (tangential) tangential[i] = dt;
+  }
+  free(nb);
+  return st;
 }
 
 static int run_jacobian(void *p, double t, const double *y, double *jac) {

@@ -137,8 +137,14 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
   spec_work w;
   int st = spec_decompose(velocity, vctx, shape, rate, o, &w);
   if (st) return st;
-  const int n = w.n, nodes = 4 * shape->n_harmonics < 64 ? 64 : 4 * shape->n_harmonics;
-  double *buf = malloc((4 * (size_t)n + 6 * (size_t)nodes) * sizeof *buf);
+  const int n = w.n, nw = w.nw, nodes = 4 * shape->n_harmonics < 64 ? 64 : 4 * shape->n_harmonics;
+  /* All modes at once (BLAS): the coefficient perturbations C = Q_W U (real and
+   * imaginary parts, n x nw) and their normal and tangential node displacements
+   * B C (nodes x nw), with B the displacement basis of the unknowns. */
+  const size_t nb_size = (size_t)nodes * n, c_size = (size_t)n * nw, d_size = (size_t)nodes * nw;
+  double *buf = malloc((2 * nb_size + 2 * (size_t)nw * nw + 2 * c_size + 4 * d_size +
+                        2 * (size_t)nodes + 2 * (size_t)n) *
+                       sizeof *buf);
   vf_spectrum *res = malloc(sizeof *res);
   if (!buf || !res) {
     free(buf);
@@ -146,21 +152,49 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
     spec_free(&w);
     return VF_ENOMEM;
   }
-  double *re = buf, *im = re + n, *nre = im + n, *nim = nre + nodes, *tre = nim + nodes,
-         *tim = tre + nodes, *dS = tim + nodes, *nz = dS + nodes;
+  double *nb = buf, *tb = nb + nb_size, *er = tb + nb_size, *ei = er + (size_t)nw * nw,
+         *cr = ei + (size_t)nw * nw, *ci = cr + c_size, *nre = ci + c_size, *nim = nre + d_size,
+         *tre = nim + d_size, *tim = tre + d_size, *dS = tim + d_size, *nz = dS + nodes,
+         *re = nz + nodes, *im = re + n;
   memset(res, 0, sizeof *res);
-  for (int k = 0; k < w.nw && !st; ++k) {
+  st = vf_dynamics_displacement_basis(shape, nodes, NULL, nb, tb, dS, nz);
+  if (!st) {
+    for (int j = 0; j < nw; ++j)
+      for (int k = 0; k < nw; ++k) {
+        const gsl_complex u = gsl_matrix_complex_get(w.evec, (size_t)j, (size_t)k);
+        er[(size_t)j * nw + k] = GSL_REAL(u);
+        ei[(size_t)j * nw + k] = GSL_IMAG(u);
+      }
+    gsl_matrix_const_view QW = gsl_matrix_const_submatrix(w.q, 0, 2, (size_t)n, (size_t)nw);
+    gsl_matrix_view ER = gsl_matrix_view_array(er, (size_t)nw, (size_t)nw),
+                    EI = gsl_matrix_view_array(ei, (size_t)nw, (size_t)nw),
+                    CR = gsl_matrix_view_array(cr, (size_t)n, (size_t)nw),
+                    CI = gsl_matrix_view_array(ci, (size_t)n, (size_t)nw),
+                    NB = gsl_matrix_view_array(nb, (size_t)nodes, (size_t)n),
+                    TB = gsl_matrix_view_array(tb, (size_t)nodes, (size_t)n);
+    gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, &QW.matrix, &ER.matrix, 0.0, &CR.matrix);
+    gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, &QW.matrix, &EI.matrix, 0.0, &CI.matrix);
+    double *out[4] = {nre, nim, tre, tim};
+    const gsl_matrix *basis[4] = {&NB.matrix, &NB.matrix, &TB.matrix, &TB.matrix};
+    const gsl_matrix *coef[4] = {&CR.matrix, &CI.matrix, &CR.matrix, &CI.matrix};
+    for (int q = 0; q < 4; ++q) {
+      gsl_matrix_view D = gsl_matrix_view_array(out[q], (size_t)nodes, (size_t)nw);
+      gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, basis[q], coef[q], 0.0, &D.matrix);
+    }
+  }
+  for (int k = 0; k < nw && !st; ++k) {
     const gsl_complex lam = gsl_vector_complex_get(w.eval, (size_t)k);
-    mode_coefficients(&w, k, re, im);
-    st = vf_dynamics_displacement(shape, re, nodes, NULL, nre, tre, dS, nz);
-    if (!st) st = vf_dynamics_displacement(shape, im, nodes, NULL, nim, tim, NULL, NULL);
-    if (st) break;
+    for (int i = 0; i < n; ++i) {
+      re[i] = cr[(size_t)i * nw + k];
+      im[i] = ci[(size_t)i * nw + k];
+    }
     double nn = 0.0, tt = 0.0, cz_re = 0.0, cz_im = 0.0, zz = 0.0;
     for (int i = 0; i < nodes; ++i) {
-      nn += (nre[i] * nre[i] + nim[i] * nim[i]) * dS[i];
-      tt += (tre[i] * tre[i] + tim[i] * tim[i]) * dS[i];
-      cz_re += nre[i] * nz[i] * dS[i];
-      cz_im += nim[i] * nz[i] * dS[i];
+      const size_t ik = (size_t)i * nw + k;
+      nn += (nre[ik] * nre[ik] + nim[ik] * nim[ik]) * dS[i];
+      tt += (tre[ik] * tre[ik] + tim[ik] * tim[ik]) * dS[i];
+      cz_re += nre[ik] * nz[i] * dS[i];
+      cz_im += nim[ik] * nz[i] * dS[i];
       zz += nz[i] * nz[i] * dS[i];
     }
     const double frac = sqrt(nn / (nn + tt));
