@@ -49,6 +49,10 @@ void vf_geometry_free(vf_geometry *geometry);
  * or S = 0, and with VF_ENONFINITE on non-finite input. */
 int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry *geometry);
 
+/* The same from a curve already evaluated at the grid's nodes to order 2
+ * (vf_shape_eval at grid->tau): for callers that perturb the curve directly. */
+int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *geometry);
+
 /* Principal curvatures at one point tau in [0, 1], poles included. */
 int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, double *c2);
 

@@ -55,14 +55,21 @@ int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry 
   vf_curve c;
   int st = vf_curve_alloc(&c, n);
   if (st) return st;
-  double *work = malloc(3 * (size_t)n * sizeof *work);
-  if (!work) {
-    vf_curve_free(&c);
-    return VF_ENOMEM;
-  }
-  double *h_tautau = work + n, *h_tau_over_sin = work + 2 * n;
   st = vf_shape_eval(shape, grid->tau, n, 2, &c);
-  if (st) goto done;
+  if (!st) st = vf_geometry_from_curve(&c, grid, g);
+  vf_curve_free(&c);
+  return st;
+}
+
+int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
+  if (!curve || !grid || !g || g->n < grid->n || curve->n < grid->n || curve->max_order < 2)
+    return VF_EINVAL;
+  const int n = grid->n;
+  const vf_curve c = *curve;
+  int st = VF_OK;
+  double *work = malloc(3 * (size_t)n * sizeof *work);
+  if (!work) return VF_ENOMEM;
+  double *h_tautau = work + n, *h_tau_over_sin = work + 2 * n;
   double area = 0.0, volume = 0.0, energy = 0.0;
   for (int i = 0; i < n; ++i) {
     const double p = c.rho[0][i], p1 = c.rho[1][i], p2 = c.rho[2][i];
@@ -116,7 +123,6 @@ int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry 
   if (!isfinite(area) || !isfinite(volume) || !isfinite(energy)) st = VF_ENONFINITE;
 done:
   free(work);
-  vf_curve_free(&c);
   return st;
 }
 

@@ -401,22 +401,50 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
   vf_geometry g;
   int st = vf_geometry_alloc(&g, n);
   double *rec = malloc(4 * (size_t)FD_FIELDS * n * sizeof *rec);
-  vf_shape *sh = malloc(sizeof *sh);
-  if (st || !rec || !sh) {
-    if (!st) vf_geometry_free(&g);
+  vf_curve base, pert;
+  memset(&base, 0, sizeof base);
+  memset(&pert, 0, sizeof pert);
+  if (!st) st = vf_curve_alloc(&base, n);
+  if (!st) st = vf_curve_alloc(&pert, n);
+  if (!st) st = rec ? vf_shape_eval(shape, ws->grid.tau, n, 2, &base) : VF_ENOMEM;
+  if (st) {
+    vf_geometry_free(&g);
+    vf_curve_free(&base);
+    vf_curve_free(&pert);
     free(rec);
-    free(sh);
-    return st ? st : VF_ENOMEM;
+    return st;
   }
+  pert.max_order = 2;
   static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
   for (int c = c0; c < c1 && !st; ++c) {
     const int j = harmonic[c];
     const double h = 1e-3 * smin / (2.0 * M_PI * (j > 1 ? j : 1));
+    /* A single harmonic moves the curve by 2 h sin(pi j tau) (rho) or 2 h cos(pi j
+     * tau) (z; h for z_0), as in vf_shape_eval, whose symmetric series skips the
+     * even harmonics: the perturbed curve is the base curve plus that, in O(n). */
+    const int in_series = !(shape->symmetric && j > 0 && j % 2 == 0);
+    const double k = M_PI * j, amp = in_series ? (j == 0 ? 1.0 : 2.0) : 0.0;
     for (int o = 0; o < 4 && !st; ++o) {
-      *sh = *shape;
-      double *x = component[c] ? &sh->z[j] : &sh->rho[j];
-      *x += off[o] * h;
-      st = vf_geometry_compute(sh, &ws->grid, &g);
+      const double a = amp * off[o] * h;
+      for (int i = 0; i < n; ++i) {
+        const size_t ij = (size_t)i * n + (size_t)j;
+        const double cj = ws->grid.cos_table[ij];
+        const double sj = j > 0 ? ws->grid.ksin_table[ij] / j : 0.0;
+        for (int m = 0; m < 3; ++m) {
+          pert.rho[m][i] = base.rho[m][i];
+          pert.z[m][i] = base.z[m][i];
+        }
+        if (component[c]) { /* z: cos, -k sin, -k^2 cos */
+          pert.z[0][i] += a * cj;
+          pert.z[1][i] -= a * k * sj;
+          pert.z[2][i] -= a * k * k * cj;
+        } else { /* rho: sin, k cos, -k^2 sin */
+          pert.rho[0][i] += a * sj;
+          pert.rho[1][i] += a * k * cj;
+          pert.rho[2][i] -= a * k * k * sj;
+        }
+      }
+      st = vf_geometry_from_curve(&pert, &ws->grid, &g);
       if (!st) st = node_record(ws, &g, sigma, sigma_tau, v, vd, rec + (size_t)o * FD_FIELDS * n);
     }
     for (int f = 0; f < FD_FIELDS && !st; ++f)
@@ -427,8 +455,9 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
       }
   }
   vf_geometry_free(&g);
+  vf_curve_free(&base);
+  vf_curve_free(&pert);
   free(rec);
-  free(sh);
   return st;
 }
 
