@@ -45,6 +45,18 @@ static int floor_jacobian(void *ctx, const double *y, double lambda, double *jy,
   return 0;
 }
 
+static int square_residual(void *ctx, const double *y, double lambda, double *g) {
+  (void)ctx, (void)lambda;
+  g[0] = y[0] * y[0] - 4.0;
+  return 0;
+}
+static int square_jacobian(void *ctx, const double *y, double lambda, double *jy, double *jl) {
+  (void)ctx, (void)lambda;
+  jy[0] = 2.0 * y[0];
+  if (jl) jl[0] = 0.0;
+  return 0;
+}
+
 static int bratu_jacobian(void *ctx, const double *u, double lambda, double *jy, double *jl) {
   const bratu *b = ctx;
   const int n = b->n;
@@ -214,6 +226,40 @@ int main(void) {
       snprintf(seq + len, sizeof seq - len, " %.1e", rep.residual[i]);
     }
     tap_ok(st == VF_OK && quad, "Newton quadratic: residuals%s", seq);
+    /* Chord (simplified) Newton near the solution: the same solution with one
+     * Jacobian. */
+    double full[63], ch[63];
+    vf_newton_solve(&sys, 2.0, u, &o, &rep);
+    for (int i = 0; i < n; ++i) full[i] = u[i], ch[i] = u[i] * 1.01;
+    vf_newton_report rf, rc;
+    for (int i = 0; i < n; ++i) u[i] = ch[i];
+    const int sf = vf_newton_solve(&sys, 2.0, u, &o, &rf);
+    vf_newton_options oc = o;
+    oc.chord = 1;
+    const int sc = vf_newton_solve(&sys, 2.0, ch, &oc, &rc);
+    double d = 0.0;
+    for (int i = 0; i < n; ++i) d = fmax(d, fabs(ch[i] - full[i]));
+    tap_ok(sf == VF_OK && sc == VF_OK && d < 1e-12 && rc.jacobians == 1 && rf.jacobians > 1 &&
+               rc.chord_rejected == 0,
+           "chord Newton from u * 1.01: the same solution (%.1e) with %d Jacobian against %d, "
+           "%d residuals",
+           d, rc.jacobians, rf.jacobians, rc.n_residuals);
+  }
+  /* Chord Newton far from the root of y^2 - 4 from y = 10: the Jacobian at 10 contracts
+   * a chord step by |1 - 4/20| = 0.8 only, so steps are rejected and the Jacobian
+   * is evaluated again; it converges to 2. */
+  {
+    vf_residual_system sys = {1, square_residual, square_jacobian, NULL};
+    vf_newton_options oc;
+    vf_newton_options_default(&oc);
+    oc.chord = 1;
+    vf_newton_report rc;
+    double y = 10.0;
+    st = vf_newton_solve(&sys, 0.0, &y, &oc, &rc);
+    tap_ok(st == VF_OK && fabs(y * y - 4.0) <= oc.tol && rc.chord_rejected > 0,
+           "chord Newton from y = 10 on y^2 = 4: y = %.15g, %d Jacobians, %d chord steps "
+           "rejected",
+           y, rc.jacobians, rc.chord_rejected);
   }
   /* The roundoff floor: Newton stops converged on a floor within VF_NEWTON_FLOOR tol
    * (3 tol here) reached by a small step or by a large one that cut the residual

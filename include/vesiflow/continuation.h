@@ -44,6 +44,10 @@ typedef struct vf_newton_options {
   double step_tol;    /* and max |dy| <= step_tol (0: 1e3 tol) */
   int max_iterations; /* default 30 */
   volatile int *cancel;
+  /* 1: simplified (chord) Newton: the last Jacobian's factors are kept while a step
+   * with them cuts max |G| tenfold, and the Jacobian is evaluated again where one
+   * does not; 0 (default): a Jacobian at every iterate (quadratic convergence). */
+  int chord;
 } vf_newton_options;
 
 typedef struct vf_newton_report {
@@ -51,6 +55,8 @@ typedef struct vf_newton_report {
   double residual[VF_NEWTON_HISTORY]; /* max |G| before each iteration, then at the end */
   int n_residuals;
   double final_residual;
+  int jacobians;      /* Jacobian evaluations */
+  int chord_rejected; /* chord steps that did not cut max |G| tenfold */
 } vf_newton_report;
 
 void vf_newton_options_default(vf_newton_options *options);

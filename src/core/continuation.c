@@ -35,28 +35,27 @@ static double max_abs(int n, const double *v) {
   return m;
 }
 
-/* Dense LU solve of the m x m row-major matrix a (overwritten) with b -> x. */
-static int dense_solve(int m, double *a, double *b) {
+/* LU factors of the m x m row-major matrix a (overwritten) into a and p; an
+ * exactly singular or numerically rank-deficient pivot is VF_ESINGULAR. */
+static int lu_factor(int m, double *a, gsl_permutation *p) {
   gsl_matrix_view A = gsl_matrix_view_array(a, (size_t)m, (size_t)m);
-  gsl_vector_view B = gsl_vector_view_array(b, (size_t)m);
-  gsl_permutation *p = gsl_permutation_alloc((size_t)m);
-  if (!p) return VF_ENOMEM;
-  int sign, st = VF_OK;
-  if (gsl_linalg_LU_decomp(&A.matrix, p, &sign)) st = VF_ESINGULAR;
-  if (!st) {
-    /* reject exactly singular or numerically rank-deficient pivots */
-    double big = 0.0, small = INFINITY;
-    for (int i = 0; i < m; ++i) {
-      double d = fabs(gsl_matrix_get(&A.matrix, (size_t)i, (size_t)i));
-      if (d > big) big = d;
-      if (d < small) small = d;
-    }
-    if (!(small > 1e-15 * big)) st = VF_ESINGULAR;
+  int sign;
+  if (gsl_linalg_LU_decomp(&A.matrix, p, &sign)) return VF_ESINGULAR;
+  double big = 0.0, small = INFINITY;
+  for (int i = 0; i < m; ++i) {
+    double d = fabs(gsl_matrix_get(&A.matrix, (size_t)i, (size_t)i));
+    if (d > big) big = d;
+    if (d < small) small = d;
   }
-  if (!st && gsl_linalg_LU_svx(&A.matrix, p, &B.vector)) st = VF_ESINGULAR;
-  gsl_permutation_free(p);
-  if (!st && !(max_abs(m, b) < INFINITY)) st = VF_ENONFINITE;
-  return st;
+  return small > 1e-15 * big ? VF_OK : VF_ESINGULAR;
+}
+
+/* b -> x with the factors of lu_factor. */
+static int lu_solve(int m, const double *lu, const gsl_permutation *p, double *b) {
+  gsl_matrix_const_view A = gsl_matrix_const_view_array(lu, (size_t)m, (size_t)m);
+  gsl_vector_view B = gsl_vector_view_array(b, (size_t)m);
+  if (gsl_linalg_LU_svx(&A.matrix, p, &B.vector)) return VF_ESINGULAR;
+  return max_abs(m, b) < INFINITY ? VF_OK : VF_ENONFINITE;
 }
 
 int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
@@ -67,7 +66,12 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
   vf_newton_report *r = rep ? rep : &local;
   memset(r, 0, sizeof *r);
   double *y = malloc((size_t)n * (5 + (size_t)n) * sizeof *y);
-  if (!y) return VF_ENOMEM;
+  gsl_permutation *perm = gsl_permutation_alloc((size_t)n);
+  if (!y || !perm) {
+    free(y);
+    if (perm) gsl_permutation_free(perm);
+    return VF_ENOMEM;
+  }
   double *g = y + n, *dy = g + n, *trial = dy + n, *gt = trial + n, *jac = gt + n;
   memcpy(y, y0, (size_t)n * sizeof *y);
   const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
@@ -75,9 +79,12 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
   int st = sys->residual(sys->ctx, y, lambda, g);
   double res = st ? INFINITY : max_abs(n, g);
   double last_step = INFINITY, prev_res = INFINITY;
+  int have_factors = 0; /* jac holds the LU factors of a Jacobian (chord) */
   if (!st && !(res < INFINITY)) st = VF_ENONFINITE;
+  int retry = 0; /* the same iterate again, after a rejected chord step */
   while (!st) {
-    if (r->n_residuals < VF_NEWTON_HISTORY) r->residual[r->n_residuals++] = res;
+    if (!retry && r->n_residuals < VF_NEWTON_HISTORY) r->residual[r->n_residuals++] = res;
+    retry = 0;
     if (res <= o->tol && (r->iterations == 0 || last_step <= step_tol)) break;
     if (r->iterations >= maxit) {
       st = VF_ENOCONV;
@@ -87,19 +94,39 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
       st = VF_ECANCELLED;
       break;
     }
-    st = sys->jacobian(sys->ctx, y, lambda, jac, NULL);
-    if (st) break;
+    const int fresh = !(o->chord && have_factors);
+    if (fresh) {
+      st = sys->jacobian(sys->ctx, y, lambda, jac, NULL);
+      if (!st) st = lu_factor(n, jac, perm);
+      if (st) break;
+      have_factors = 1;
+      r->jacobians++;
+    }
     for (int i = 0; i < n; ++i) dy[i] = -g[i];
-    st = dense_solve(n, jac, dy);
+    st = lu_solve(n, jac, perm, dy);
     if (st) break;
-    /* Backtracking on max|G|: full steps near the solution (quadratic convergence),
-     * damped far from it. */
     double alpha = 1.0, rt = INFINITY;
-    for (int k = 0; k < 8; ++k, alpha *= 0.5) {
-      for (int i = 0; i < n; ++i) trial[i] = y[i] + alpha * dy[i];
-      if (sys->residual(sys->ctx, trial, lambda, gt) == VF_OK) {
-        rt = max_abs(n, gt);
-        if (rt < (1.0 - 1e-4 * alpha) * res || rt <= o->tol) break;
+    if (!fresh) {
+      /* a chord step with an old Jacobian: taken whole if it cuts max |G| tenfold
+       * (or reaches tol), otherwise the Jacobian is evaluated here and the step
+       * done again as a Newton step */
+      for (int i = 0; i < n; ++i) trial[i] = y[i] + dy[i];
+      if (sys->residual(sys->ctx, trial, lambda, gt) == VF_OK) rt = max_abs(n, gt);
+      if (!(rt <= 0.1 * res || rt <= o->tol)) {
+        have_factors = 0;
+        r->chord_rejected++;
+        retry = 1;
+        continue;
+      }
+    } else {
+      /* Backtracking on max|G|: full steps near the solution (quadratic
+       * convergence), damped far from it. */
+      for (int k = 0; k < 8; ++k, alpha *= 0.5) {
+        for (int i = 0; i < n; ++i) trial[i] = y[i] + alpha * dy[i];
+        if (sys->residual(sys->ctx, trial, lambda, gt) == VF_OK) {
+          rt = max_abs(n, gt);
+          if (rt < (1.0 - 1e-4 * alpha) * res || rt <= o->tol) break;
+        }
       }
     }
     if (!(rt < INFINITY) || (rt >= res && rt > o->tol)) {
@@ -123,6 +150,7 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
   }
   r->final_residual = res;
   if (!st) memcpy(y0, y, (size_t)n * sizeof *y);
+  gsl_permutation_free(perm);
   free(y);
   return st;
 }
