@@ -96,7 +96,7 @@ ok $? "v = 0.9: spheroid_distance at rates 0, 3, 10, 30 falls to below 0.01: $ds
 # spectrum ... error: each growth rate with the difference to the spectrum at 1.5 N (at the
 # stationary state of that resolution); checked against the actual error, the difference
 # to an independent finer resolution N = 40.
-out=$(vf -e 'equilibrium v=0.9; resample N=16; set rate 1.5; stationary; spectrum sym n=2 error; resample N=40; stationary; spectrum sym n=2' 2>/dev/null)
+out=$(vf -e 'equilibrium v=0.9; resample N=16; set rate 1.5; stationary; spectrum sym n=2 error; resample N=40; stationary; spectrum sym n=2 noerror' 2>/dev/null)
 printf '%s\n' "$out" | grep -q '^# error: |lambda(N=16) - lambda(N=24)|'; ok $? "spectrum error: second resolution N = 24"
 printf '%s\n' "$out" | awk -F'\t' '
   $1 == "k" { block++; next }
@@ -107,6 +107,17 @@ printf '%s\n' "$out" | awk -F'\t' '
           if (!(est[k] > 0.5 * d && est[k] < 2 * d)) bad = 1 }
         exit bad }'
 ok $? "the error estimates of the two leading modes are within a factor 2 of the actual errors"
+
+# the error column is the default; noerror leaves it out, and table spectrum carries
+# the last spectrum's column ("-" without one)
+out=$(vf -e 'equilibrium v=0.9; resample N=16; set rate 1.5; stationary; spectrum sym n=2; table spectrum; spectrum sym n=2 noerror; table spectrum' 2>/dev/null)
+printf '%s
+' "$out" | awk -F'\t' '
+  $1 == "k" { block++; cols[block] = NF; next }
+  block == 1 && $1 == 0 { e1 = $6 } block == 2 && $1 == 0 { t1 = $6 }
+  block == 4 && $1 == 0 { t2 = $6 }
+  END { exit !(cols[1] == 6 && cols[2] == 6 && cols[3] == 5 && cols[4] == 6 && e1 > 0 && t1 == e1 && t2 == "-") }'
+ok $? "spectrum: error column by default (6 columns), noerror 5; table spectrum with the same error, '-' after noerror"
 
 # stationary and continue start from the gauge's own parametrisation of the curve: from an
 # equilibrium (arc-length nodes) with graded nodes, in the general space at rate 0 (where

@@ -519,13 +519,13 @@ const vf_command vf_commands[] = {
      "  With points on both sides (continue ... beyond=W), also the half-width between\n"
      "  them at equal rate, which needs neither L_c nor lambda_c.\n",
      cmd_fit, COMPLETE_NONE, 0},
-    {"spectrum", "[sym|asym|all] [n=K] [error]", "growth rates of normal perturbations",
+    {"spectrum", "[sym|asym|all] [n=K] [noerror]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"
      "  stationary state, in the space of normal displacements (gauge and area/volume\n"
-     "  changing perturbations removed), as a table k re im parity kind. The translation\n"
-     "  along z (growth rate = rate) is labelled. Equal inner and outer viscosity.\n"
-     "  error: a column with |lambda(N) - lambda(1.5 N)|, the spectrum again at the\n"
-     "  stationary state of 1.5 N harmonics (several times the cost).\n",
+     "  changing perturbations removed), as a table k re im parity kind error. The\n"
+     "  translation along z (growth rate = rate) is labelled. Equal inner and outer\n"
+     "  viscosity. error: |lambda(N) - lambda(1.5 N)|, the spectrum again at the\n"
+     "  stationary state of 1.5 N harmonics; noerror leaves it out (a third of the cost).\n",
      cmd_spectrum, COMPLETE_NONE, 0},
     {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X] | sweep FROM TO [n=K]",
      "energy barrier of the stationary state",

@@ -52,6 +52,10 @@ struct vf_physics {
   vf_shape spectrum_shape; /* what the last spectrum was computed on (for table mode) */
   vf_spectrum_options spectrum_options;
   double spectrum_grading;
+  /* the error column of the last spectrum (|lambda(N) - lambda(N2)|, NAN: none) and
+   * its second resolution N2 (0: none, noerror or not found) */
+  double spectrum_error[VF_SPECTRUM_MAX];
+  int spectrum_error_harmonics;
   vf_session *session; /* for the progress reports of the callbacks */
 };
 
@@ -509,7 +513,10 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   if (!c->s->quiet)
     fprintf(c->s->out, "%s rate=%s L=%s%s\n", pt->is_fold ? "fold" : "point",
             fmt_num(r.rate * u * u * u, b1), fmt_num(r.L / u, b2),
-            r.have_sym && r.lambda_sym > 0.0 ? " (unstable)" : "");
+            /* at the fold the leading symmetric rate is zero: its computed sign is noise */
+            pt->is_fold                        ? " (marginal)"
+            : r.have_sym && r.lambda_sym > 0.0 ? " (unstable)"
+                                               : "");
   fflush(c->s->out); /* progress of a long continuation, also when piped */
   if (c->beyond > 0.0) {
     if (extra_fold) {
@@ -723,6 +730,7 @@ int physics_value(vf_session *s, const vf_scene *scene, const char *name, double
 /* ---- spectrum ---- */
 
 static const char *num(double x, char buf[32]);
+static const char *err_num(double x, char buf[32]);
 
 /* The error estimate of each growth rate of `sp`: the spectrum again at 1.5 N, at
  * the stationary state of that resolution (Newton from the resampled shape, the
@@ -738,6 +746,9 @@ static int spectrum_errors(vf_physics *p, const vf_scene *scene, const vf_shape 
   if (n2 <= g->n_harmonics || vf_shape_resample(&g2, n2) != VF_OK) return 0;
   vf_stationary_options so;
   stationary_options(scene, &so);
+  /* the resampled state is within the truncation error of the solution: chord
+   * steps with its Jacobian converge there, one Jacobian instead of two or three */
+  so.newton.chord = 1;
   vf_stationary_report sr;
   if (vf_stationary_solve(vf_flow_velocity, &p->flow, &g2, scene->rate, &so, &sr) != VF_OK)
     return 0;
@@ -766,8 +777,13 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p) return cli_error(s, "out of memory");
   int k = 8, parity = -1;
   const char *which = NULL;
-  const int with_error = arg_flag(s, a, "error");
-  if (with_error < 0) return CMD_ERROR;
+  /* The error column is the default (each growth rate with its estimate from a
+   * second resolution); `noerror` skips the second resolution, `error` is
+   * accepted for scripts written when it was opt-in. */
+  const int error_word = arg_flag(s, a, "error"), no_error = arg_flag(s, a, "noerror");
+  if (error_word < 0 || no_error < 0) return CMD_ERROR;
+  if (error_word && no_error) return cli_error(s, "give either error or noerror, not both");
+  const int with_error = !no_error;
   if (arg_word(s, a, "parity", 0, &which) < 0 ||
       arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &k) < 0 ||
       arg_finish(s, a) < 0)
@@ -808,7 +824,8 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   p->spectrum_shape = g;
   p->spectrum_options = o;
   p->spectrum_grading = scene->gauge_grading;
-  double err[VF_SPECTRUM_MAX];
+  double *err = p->spectrum_error;
+  for (int i = 0; i < VF_SPECTRUM_MAX; ++i) err[i] = NAN;
   int n2 = 0;
   if (with_error) {
     n2 = spectrum_errors(p, scene, &g, &o, p->spectrum, err);
@@ -819,6 +836,7 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
       fprintf(s->out, "# warning: no second resolution (the stationary state at 1.5 N was not "
                       "found): no error estimate\n");
   }
+  p->spectrum_error_harmonics = n2;
   fprintf(s->out, "k\tre\tim\tparity\tkind%s\n", with_error ? "\terror" : "");
   char b1[32], b2[32], b3[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
@@ -826,7 +844,7 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
     fprintf(s->out, "%d\t%s\t%s\t%s\t%s", i, fmt_num(m->re * u * u * u, b1),
             fmt_num(m->im * u * u * u, b2), m->parity == VF_PARITY_SYM ? "sym" : "asym",
             m->kind == VF_MODE_TRANSLATION ? "translation" : "shape");
-    if (with_error) fprintf(s->out, "\t%s", num(err[i] * u * u * u, b3));
+    if (with_error) fprintf(s->out, "\t%s", err_num(err[i] * u * u * u, b3));
     fputc('\n', s->out);
   }
   return CMD_OK;
@@ -835,6 +853,13 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
 /* ---- tables ---- */
 
 static const char *num(double x, char buf[32]) { return isfinite(x) ? fmt_num(x, buf) : "-"; }
+
+/* An error estimate: three digits are all it carries ("-" when there is none). */
+static const char *err_num(double x, char buf[32]) {
+  if (!isfinite(x)) return "-";
+  snprintf(buf, 32, "%.3g", x);
+  return buf;
+}
 
 static int table_equilibria(vf_physics *p, FILE *f, double u) {
   fprintf(f, "branch\tv\te\tsigma\tp\tL\tR\tRmax\tL/R\tN\tresidual\n");
@@ -878,23 +903,29 @@ static int table_branch(vf_physics *p, FILE *f, double u) {
             num(r->L / u, b[1]), num(r->R / u, b[2]), num(r->Rmax / u, b[3]), num(r->e, b[4]),
             num(r->sigma0 * u * u, b[5]), r->have_sym ? num(r->lambda_sym * r3, b[6]) : "-",
             r->have_asym ? num(r->lambda_asym * r3, b[7]) : "-",
-            !known     ? "-"
-            : unstable ? "unstable"
-                       : "stable",
+            /* a fold is marginal (its leading symmetric rate is zero, the computed
+             * sign noise) unless an asymmetric mode grows there */
+            !known                                                  ? "-"
+            : r->is_fold && !(r->have_asym && r->lambda_asym > 0.0) ? "marginal"
+            : unstable                                              ? "unstable"
+                                                                    : "stable",
             r->is_fold ? "fold" : "regular", r->harmonics);
   }
   return CMD_OK;
 }
 
 static int table_spectrum(vf_physics *p, FILE *f, double u) {
-  fprintf(f, "k\tre\tim\tparity\tkind\n");
+  /* error: |lambda(N) - lambda(N2)| of the spectrum command, "-" without one */
+  fprintf(f, "k\tre\tim\tparity\tkind\terror\n");
   if (!p->spectrum) return CMD_OK;
-  char b1[32], b2[32];
+  char b1[32], b2[32], b3[32];
+  const double r3 = u * u * u;
   for (int i = 0; i < p->spectrum->count; ++i) {
     const vf_mode *m = &p->spectrum->modes[i];
-    fprintf(f, "%d\t%s\t%s\t%s\t%s\n", i, num(m->re * u * u * u, b1), num(m->im * u * u * u, b2),
+    fprintf(f, "%d\t%s\t%s\t%s\t%s\t%s\n", i, num(m->re * r3, b1), num(m->im * r3, b2),
             m->parity == VF_PARITY_SYM ? "sym" : "asym",
-            m->kind == VF_MODE_TRANSLATION ? "translation" : "shape");
+            m->kind == VF_MODE_TRANSLATION ? "translation" : "shape",
+            p->spectrum_error_harmonics ? err_num(p->spectrum_error[i] * r3, b3) : "-");
   }
   return CMD_OK;
 }
