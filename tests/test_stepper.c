@@ -48,9 +48,11 @@ static void test_orders(void) {
     double order;
   } cases[] = {{VF_METHOD_RADAU5, 5}, {VF_METHOD_DOPRI5, 5}, {VF_METHOD_SEMI_IMPLICIT, 2}};
   for (int c = 0; c < 3; ++c) {
+    /* at a fixed step the tolerance only ends the implicit iterations: 1e-14 keeps
+     * their error (~0.03 tol per step) below the finest step's 2.7e-12 */
     const double hs[3] = {0.1, 0.05, 0.025};
     double e[3];
-    for (int k = 0; k < 3; ++k) e[k] = run_smooth(cases[c].m, hs[k], 1e-12, NULL);
+    for (int k = 0; k < 3; ++k) e[k] = run_smooth(cases[c].m, hs[k], 1e-14, NULL);
     double p1 = log2(e[0] / e[1]), p2 = log2(e[1] / e[2]);
     tap_ok(fabs(p1 - cases[c].order) < 0.4 && fabs(p2 - cases[c].order) < 0.4,
            "%s fixed-step order %.0f: observed %.2f, %.2f (errors %.2e %.2e %.2e)",
@@ -216,9 +218,29 @@ static void test_cancel(void) {
          "cancel flag stops between steps with the accepted state (t=%.3g)", t);
 }
 
+/* Radau's simplified Newton iterations start from the last step's collocation
+ * polynomial, extrapolated: on the smooth trajectory at tol 1e-10 a step then needs
+ * two iterations (7 evaluations with the one at the new point); from zero starting
+ * values it needed four (12.3 evaluations per step). */
+static void test_starting_values(void) {
+  vf_ode_system sys = {3, smooth_rhs, smooth_jac, NULL, NULL};
+  vf_stepper_options o;
+  vf_stepper_options_default(&o);
+  o.rtol = o.atol = 1e-10;
+  double y[3] = {1, 1, 0}, t = 0;
+  vf_stepper_stats st = {0};
+  const int s = vf_stepper_integrate(&sys, &o, &t, 2.0, y, &st);
+  const double per_step = (double)st.rhs_evaluations / (double)(st.steps + st.rejected);
+  tap_ok(s == VF_OK && per_step < 8.0 && smooth_error(y, t) < 1e-11,
+         "radau5 from extrapolated starting values: %.2f evaluations per step (%ld steps, %ld "
+         "Jacobians), error %.1e",
+         per_step, st.steps, st.jacobian_evaluations, smooth_error(y, t));
+}
+
 int main(void) {
   test_orders();
   test_error_control();
+  test_starting_values();
   test_stiffness();
   test_failure();
   test_cancel();

@@ -59,6 +59,11 @@ typedef struct vf_stepper_options {
   double h_fixed;       /* > 0: fixed steps of this size, no error control (for order tests) */
   long max_steps;       /* 0: no limit */
   volatile int *cancel; /* polled between steps: non-zero -> VF_ECANCELLED */
+  /* Radau keeps the Jacobian for the next step only if the last step's simplified
+   * Newton iteration contracted by at most this (0: 1e-3, Hairer and Wanner's
+   * default, right when a Jacobian costs a few evaluations, as the analytic one
+   * does; about 0.1 when it costs many, as central differences do). */
+  double jacobian_reuse_theta;
 } vf_stepper_options;
 
 typedef struct vf_stepper_stats {

@@ -220,9 +220,13 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   units(s, scene, &u);
   char b1[32];
   if (st == VF_OK) {
-    fprintf(s->out, "%s: t=%s steps=%ld rejected=%ld N=%d drift area=%.1e volume=%.1e vn=%.3g\n",
+    /* the work: velocity evaluations and Jacobians, the two costs of a step */
+    fprintf(s->out,
+            "%s: t=%s steps=%ld rejected=%ld evaluations=%ld jacobians=%ld N=%d drift area=%.1e "
+            "volume=%.1e vn=%.3g\n",
             what, fmt_num(scene->t / (u * u * u), b1), rep->stats.steps, rep->stats.rejected,
-            scene->shape.n_harmonics, rep->area_drift, rep->volume_drift,
+            rep->stats.rhs_evaluations, rep->stats.jacobian_evaluations, scene->shape.n_harmonics,
+            rep->area_drift, rep->volume_drift,
             rep->max_normal_velocity * u * u * u / u);
     if (rep->drift_refinements > 0)
       fprintf(s->out,

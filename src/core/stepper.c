@@ -61,6 +61,8 @@ typedef struct stepper_work {
   int n;
   double *f0, *y1, *tmp, *err, *jac;
   double *z, *dz, *fz, *rhs3; /* 3n each (Radau stages) */
+  double *z_last;             /* 3n: the stage increments of the last accepted Radau step */
+  double h_last;              /* its step size; 0: none (the first step) */
   double *k[7];               /* Dormand-Prince stages */
   gsl_matrix *m3, *m1;        /* 3n x 3n and n x n LU factors */
   gsl_permutation *p3, *p1;
@@ -78,7 +80,7 @@ static int work_alloc(stepper_work *w, int n, vf_method method) {
   memset(w, 0, sizeof *w);
   w->n = n;
   const size_t nn = (size_t)n;
-  w->f0 = calloc(4 * nn + nn * nn + 12 * nn + 7 * nn, sizeof(double));
+  w->f0 = calloc(4 * nn + nn * nn + 15 * nn + 7 * nn, sizeof(double));
   if (!w->f0) return VF_ENOMEM;
   w->y1 = w->f0 + nn;
   w->tmp = w->f0 + 2 * nn;
@@ -89,6 +91,7 @@ static int work_alloc(stepper_work *w, int n, vf_method method) {
   w->fz = w->dz + 3 * nn;
   w->rhs3 = w->fz + 3 * nn;
   for (int s = 0; s < 7; ++s) w->k[s] = w->rhs3 + 3 * nn + (size_t)s * nn;
+  w->z_last = w->k[6] + nn;
   if (method != VF_METHOD_DOPRI5) {
     w->m1 = gsl_matrix_alloc(nn, nn);
     w->p1 = gsl_permutation_alloc(nn);
@@ -160,7 +163,29 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
   int status = radau_factor(w, h);
   if (status) return status;
   st->decompositions++;
-  memset(w->z, 0, 3 * (size_t)n * sizeof(double));
+  if (w->h_last > 0.0 && !first_or_rejected) {
+    /* Starting values from the last step's collocation polynomial u(tau), the
+     * increment through (0, 0) and (c_q, z_q), extrapolated to the new stages:
+     * z_s = u(1 + c_s h / h_last) - u(1) (Hairer & Wanner II, IV.8, starting values
+     * of RADAU5).  Near the solution they leave one or two iterations where zero
+     * starting values need three or four. */
+    const double r = h / w->h_last;
+    for (int s = 0; s < 3; ++s) {
+      const double x = 1.0 + RADAU_C[s] * r;
+      double l[3]; /* Lagrange weights of z_1..z_3 on the nodes 0, c_1, c_2, 1 at x */
+      for (int q = 0; q < 3; ++q) {
+        double num = x, den = RADAU_C[q]; /* the factor of the node 0 */
+        for (int m = 0; m < 3; ++m)
+          if (m != q) num *= x - RADAU_C[m], den *= RADAU_C[q] - RADAU_C[m];
+        l[q] = num / den;
+      }
+      for (int i = 0; i < n; ++i)
+        w->z[s * n + i] =
+            l[0] * w->z_last[i] + l[1] * w->z_last[n + i] + (l[2] - 1.0) * w->z_last[2 * n + i];
+    }
+  } else {
+    memset(w->z, 0, 3 * (size_t)n * sizeof(double));
+  }
   double prev = 0.0, theta = 0.0;
   int converged = 0;
   for (int it = 0; it < 10; ++it) {
@@ -195,6 +220,9 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
         break;
       }
     } else if (norm <= 1e-3) {
+      /* a first correction is enough only when it is tiny: accepting one on the
+       * last step's contraction rate (Hairer's FACCON) took the global error of
+       * tests/test_stepper at tol 1e-10 from 2e-13 to 5e-10 */
       converged = 1;
       break;
     }
@@ -342,6 +370,7 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
   if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
   int have_jac = 0, rejected = 1, jac_current = 0, newton_failed = 0;
   double theta = 1.0;
+  const double reuse_theta = o->jacobian_reuse_theta > 0.0 ? o->jacobian_reuse_theta : 1e-3;
   while (status == VF_OK && *t < t_end) {
     if (o->cancel && *o->cancel) {
       status = VF_ECANCELLED;
@@ -356,13 +385,13 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       h = t_end - *t;
       last = 1;
     }
-    /* Jacobian reuse (it is expensive: 2n velocity evaluations): Radau keeps J
-     * while the simplified Newton iteration contracts fast (theta <= 0.1) and
+    /* Jacobian reuse: Radau keeps J while the simplified Newton iteration
+     * contracts fast (theta <= jacobian_reuse_theta) and
      * recomputes it at the current state after a Newton failure or slow
      * contraction; a rejection by the error test keeps a J that is current.
      * The semi-implicit method needs J of the current state every step. */
     if (o->method != VF_METHOD_DOPRI5 &&
-        (!have_jac || (!jac_current && (newton_failed || theta > 0.1)) ||
+        (!have_jac || (!jac_current && (newton_failed || theta > reuse_theta)) ||
          (o->method == VF_METHOD_SEMI_IMPLICIT && !jac_current))) {
       status = sys->jacobian(sys->ctx, *t, y, w.jac);
       st->jacobian_evaluations++;
@@ -436,6 +465,10 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
       st->steps++;
       st->h_last = h;
       st->error_last = err;
+      if (o->method == VF_METHOD_RADAU5) { /* for the next step's starting values */
+        memcpy(w.z_last, w.z, 3 * (size_t)n * sizeof(double));
+        w.h_last = h;
+      }
       rejected = 0;
       if (sys->observer) {
         s = sys->observer(sys->ctx, *t, y, h);
