@@ -194,6 +194,32 @@ int main(void) {
     setup_free(&s);
   }
 
+  /* The mirrored assembly of a symmetric shape (rows of the lower half from the upper
+   * half) against the same matrix integrated row by row (the shape in the general
+   * space with Z_0 = 1e-300, which moves no node but is not mirror-symmetric), for an
+   * even and an odd node count (the middle row is its own mirror image). */
+  {
+    const vf_shape *shapes[2] = {&pro, &cigar};
+    const int nodes[2] = {64, 127};
+    for (int c = 0; c < 2; ++c) {
+      vf_shape full = *shapes[c];
+      full.symmetric = 0;
+      full.z[0] = 1e-300;
+      setup a, b;
+      const int sa = setup_make(&a, shapes[c], nodes[c]), sb = setup_make(&b, &full, nodes[c]);
+      double d = 0.0, big = 0.0;
+      for (size_t k = 0; k < 4 * (size_t)nodes[c] * nodes[c]; ++k) {
+        d = fmax(d, fabs(a.A[k] - b.A[k]));
+        big = fmax(big, fabs(b.A[k]));
+      }
+      tap_ok(sa == 0 && sb == 0 && d <= 1e-13 * big,
+             "%s, n = %d: mirrored single-layer matrix = integrated one to %.2g (relative)",
+             c ? "q=10 spheroid" : "prolate v=0.6", nodes[c], d / big);
+      setup_free(&a);
+      setup_free(&b);
+    }
+  }
+
   const int ns1[] = {8, 12, 16, 20, 24};
   test_convergence("sphere", &sphere, ns1, 5, 64, 1e-13, -0.5);
   const int ns2[] = {16, 24, 32, 40, 48, 56, 64};

@@ -450,12 +450,30 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
   return st;
 }
 
+/* Up-down symmetry of the curve itself (P(1 - tau) = P(tau), Z(1 - tau) = -Z(tau)):
+ * the symmetric subspace, or a general shape whose even harmonics and Z_0 are zero
+ * (the spectrum's general space at a symmetric state). */
+static int mirror_symmetric(const vf_shape *s) {
+  if (s->symmetric) return 1;
+  if (s->z[0] != 0.0) return 0;
+  for (int j = 2; j <= s->n_harmonics; j += 2)
+    if (s->rho[j] != 0.0 || s->z[j] != 0.0) return 0;
+  return 1;
+}
+
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
                            const vf_geometry *geometry, double *A) {
   if (!quad || !grid || !shape || !geometry || !A) return VF_EINVAL;
   const int n = grid->n;
   if (quad->n != n || geometry->n < n) return VF_EINVAL;
   if (shape->n_harmonics >= n) return VF_EINVAL;
+  /* For a mirror-symmetric curve the targets of the lower half are the mirror
+   * images of those of the upper half (tau_{n-1-i} = 1 - tau_i, and the panels of
+   * target i mirrored are those of n-1-i), so only rows i < h are integrated and
+   * the rest follow from A(i', j') = D A(i, j) D, D = diag(1, -1) on (rho, z):
+   * the rho components are even under z -> -z, the z components odd.  This halves
+   * the cost of every evaluation in the symmetric subspace. */
+  const int h = mirror_symmetric(shape) ? (n + 1) / 2 : n;
   /* moments: rows [v_rho; v_z] (2n), columns n modes, for each force comp */
   double *Mr = malloc(2 * (size_t)n * n * sizeof *Mr); /* against sine modes (f_rho) */
   double *Mz = malloc(2 * (size_t)n * n * sizeof *Mz); /* against cosine modes (f_z) */
@@ -469,24 +487,42 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1)
 #endif
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < h; ++i)
     target_moments(quad, shape, geometry, grid, i, Mr + (size_t)i * n, Mr + (size_t)(n + i) * n,
                    Mz + (size_t)i * n, Mz + (size_t)(n + i) * n);
-  /* A[:, rho cols] = Mr sin_coef diag(speed); A[:, z cols] = Mz cos_coef diag(speed).
-   * The products go to scratch first: A is written only on success. */
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, 2 * n, n, n, 1.0, Mr, n, quad->sin_coef, n,
-              0.0, B, n);
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, 2 * n, n, n, 1.0, Mz, n, quad->cos_coef, n,
-              0.0, Mr, n);
+  /* A[:, rho cols] = Mr sin_coef diag(speed); A[:, z cols] = Mz cos_coef diag(speed),
+   * for the integrated rows (the v_rho block and the v_z block, h rows each).  The
+   * products go to scratch first: A is written only on success. */
+  for (int blk = 0; blk < 2; ++blk) {
+    const size_t r0 = (size_t)blk * n * n;
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, h, n, n, 1.0, Mr + r0, n, quad->sin_coef,
+                n, 0.0, B + r0, n);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, h, n, n, 1.0, Mz + r0, n, quad->cos_coef,
+                n, 0.0, Mr + r0, n);
+  }
   int st = VF_OK;
-  for (size_t k = 0; k < 2 * (size_t)n * n; ++k)
-    if (!isfinite(B[k]) || !isfinite(Mr[k])) st = VF_ENONFINITE;
-  if (st == VF_OK)
-    for (int r = 0; r < 2 * n; ++r)
-      for (int j = 0; j < n; ++j) {
-        A[(size_t)r * 2 * n + j] = B[(size_t)r * n + j] * geometry->speed[j];
-        A[(size_t)r * 2 * n + n + j] = Mr[(size_t)r * n + j] * geometry->speed[j];
+  for (int blk = 0; blk < 2 && st == VF_OK; ++blk)
+    for (size_t k = (size_t)blk * n * n; k < ((size_t)blk * n + h) * n; ++k)
+      if (!isfinite(B[k]) || !isfinite(Mr[k])) st = VF_ENONFINITE;
+  if (st == VF_OK) {
+    for (int blk = 0; blk < 2; ++blk)
+      for (int i = 0; i < h; ++i) {
+        const int r = blk * n + i;
+        for (int j = 0; j < n; ++j) {
+          A[(size_t)r * 2 * n + j] = B[(size_t)r * n + j] * geometry->speed[j];
+          A[(size_t)r * 2 * n + n + j] = Mr[(size_t)r * n + j] * geometry->speed[j];
+        }
       }
+    for (int blk = 0; blk < 2; ++blk) /* the mirrored rows */
+      for (int i = h; i < n; ++i) {
+        const size_t r = (size_t)(blk * n + i) * 2 * n, r0 = (size_t)(blk * n + n - 1 - i) * 2 * n;
+        const double s_rho = blk ? -1.0 : 1.0; /* D on the row times D on the column */
+        for (int j = 0; j < n; ++j) {
+          A[r + j] = s_rho * A[r0 + (n - 1 - j)];
+          A[r + n + j] = -s_rho * A[r0 + n + (n - 1 - j)];
+        }
+      }
+  }
   free(Mr);
   free(Mz);
   free(B);
