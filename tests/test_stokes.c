@@ -215,6 +215,42 @@ int main(void) {
       tap_ok(sa == 0 && sb == 0 && d <= 1e-13 * big,
              "%s, n = %d: mirrored single-layer matrix = integrated one to %.2g (relative)",
              c ? "q=10 spheroid" : "prolate v=0.6", nodes[c], d / big);
+      /* its shape derivative at the symmetric density f = (1 + z^2/2) n + (0, 0.3 z),
+       * every harmonic (odd: symmetric, even and Z_0: antisymmetric perturbations) */
+      const int n = nodes[c], w = shapes[c]->n_harmonics + 1;
+      double *f = malloc((2 * (size_t)n + 8 * (size_t)n * w) * sizeof *f);
+      double *dra = f + 2 * n, *dza = dra + 2 * (size_t)n * w, *drb = dza + 2 * (size_t)n * w,
+             *dzb = drb + 2 * (size_t)n * w;
+      for (int i = 0; i < n; ++i) {
+        const double g = 1.0 + 0.5 * a.geo.z[i] * a.geo.z[i];
+        f[i] = g * a.geo.normal_rho[i];
+        f[n + i] = g * a.geo.normal_z[i] + 0.3 * a.geo.z[i];
+      }
+      const int ta =
+          vf_single_layer_shape_derivative(&a.quad, &a.grid, shapes[c], &a.geo, f, dra, dza);
+      const int tb = vf_single_layer_shape_derivative(&b.quad, &b.grid, &full, &b.geo, f, drb, dzb);
+      d = big = 0.0;
+      for (size_t k = 0; k < 2 * (size_t)n * w; ++k) {
+        d = fmax(d, fmax(fabs(dra[k] - drb[k]), fabs(dza[k] - dzb[k])));
+        big = fmax(big, fmax(fabs(drb[k]), fabs(dzb[k])));
+      }
+      double worst_col = 0.0; /* the worst column relative to its own size */
+      for (int col = 0; col < 2 * w; ++col) {
+        const double *x = col < w ? dra : dza, *y = col < w ? drb : dzb;
+        double dc = 0.0, bc = 0.0;
+        for (int r = 0; r < 2 * n; ++r) {
+          dc = fmax(dc, fabs(x[(size_t)r * w + col % w] - y[(size_t)r * w + col % w]));
+          bc = fmax(bc, fabs(y[(size_t)r * w + col % w]));
+        }
+        if (bc > 1e-8 * big) worst_col = fmax(worst_col, dc / bc);
+      }
+      /* the derivative itself is accurate to ~3e-11 (kernel gradients by differences,
+       * tests/test_jacobian_analytic): the two agree to that, a wrong sign would be O(1) */
+      tap_ok(ta == 0 && tb == 0 && d <= 1e-10 * big && worst_col < 1e-9,
+             "and its mirrored shape derivative = the integrated one to %.2g (relative; worst "
+             "column %.2g)",
+             d / big, worst_col);
+      free(f);
       setup_free(&a);
       setup_free(&b);
     }

@@ -415,6 +415,28 @@ static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *s
   Dr_rho[0] = Dr_z[0] = 0.0;
 }
 
+/* Up-down symmetry of the curve itself (P(1 - tau) = P(tau), Z(1 - tau) = -Z(tau)):
+ * the symmetric subspace, or a general shape whose even harmonics and Z_0 are zero
+ * (the spectrum's general space at a symmetric state). */
+static int mirror_symmetric(const vf_shape *s) {
+  if (s->symmetric) return 1;
+  if (s->z[0] != 0.0) return 0;
+  for (int j = 2; j <= s->n_harmonics; j += 2)
+    if (s->rho[j] != 0.0 || s->z[j] != 0.0) return 0;
+  return 1;
+}
+
+/* A node density of the symmetric kind: f_rho even and f_z odd under tau -> 1 - tau,
+ * to 1e-12 of its size (the force of a mirror-symmetric shape is, to round-off). */
+static int density_mirror_symmetric(const double *f, int n) {
+  double big = 0.0, odd = 0.0;
+  for (int i = 0; i < n; ++i) {
+    big = fmax(big, fmax(fabs(f[i]), fabs(f[n + i])));
+    odd = fmax(odd, fmax(fabs(f[i] - f[n - 1 - i]), fabs(f[n + i] + f[2 * n - 1 - i])));
+  }
+  return odd <= 1e-12 * big;
+}
+
 int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
                                      const vf_shape *shape, const vf_geometry *geometry,
                                      const double *density, double *d_rho, double *d_z) {
@@ -422,7 +444,7 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
   const int n = grid->n, N = shape->n_harmonics;
   if (quad->n != n || geometry->n < n || N >= n || N < 1) return VF_EINVAL;
   /* interpolation coefficients of q = f |R_tau| */
-  double *coef = malloc(2 * (size_t)n * sizeof *coef), *qn = malloc(2 * (size_t)n * sizeof *qn);
+  double *coef = malloc(2 * (size_t)n * sizeof *coef), *qn = calloc(2 * (size_t)n, sizeof *qn);
   if (!coef || !qn) {
     free(coef);
     free(qn);
@@ -436,29 +458,33 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
   cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, quad->cos_coef, n, qn + n, 1, 0.0, coef + n,
               1);
   const size_t w = (size_t)N + 1;
+  /* A mirror-symmetric shape and density: the targets of the lower half are mirror
+   * images (see vf_single_layer_matrix), and the harmonic j moves the curve
+   * symmetrically for odd j and antisymmetrically for even j (Z_0 included), so
+   * dv_a(tau_{n-1-i})/dc_j = s_a (-1)^(j+1) dv_a(tau_i)/dc_j with s_rho = 1, s_z = -1. */
+  const int h = mirror_symmetric(shape) && density_mirror_symmetric(density, n) ? (n + 1) / 2 : n;
 #ifdef _OPENMP
 #pragma omp parallel for schedule(dynamic, 1)
 #endif
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < h; ++i)
     target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, d_rho + i * w,
                             d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
+  for (int i = h; i < n; ++i) {
+    const int i0 = n - 1 - i;
+    for (size_t j = 0; j < w; ++j) {
+      const double sj = j % 2 ? 1.0 : -1.0;
+      d_rho[i * w + j] = sj * d_rho[i0 * w + j];
+      d_z[i * w + j] = sj * d_z[i0 * w + j];
+      d_rho[(n + i) * w + j] = -sj * d_rho[(n + i0) * w + j];
+      d_z[(n + i) * w + j] = -sj * d_z[(n + i0) * w + j];
+    }
+  }
   free(coef);
   free(qn);
   int st = VF_OK;
   for (size_t k = 0; k < 2 * (size_t)n * w; ++k)
     if (!isfinite(d_rho[k]) || !isfinite(d_z[k])) st = VF_ENONFINITE;
   return st;
-}
-
-/* Up-down symmetry of the curve itself (P(1 - tau) = P(tau), Z(1 - tau) = -Z(tau)):
- * the symmetric subspace, or a general shape whose even harmonics and Z_0 are zero
- * (the spectrum's general space at a symmetric state). */
-static int mirror_symmetric(const vf_shape *s) {
-  if (s->symmetric) return 1;
-  if (s->z[0] != 0.0) return 0;
-  for (int j = 2; j <= s->n_harmonics; j += 2)
-    if (s->rho[j] != 0.0 || s->z[j] != 0.0) return 0;
-  return 1;
 }
 
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
