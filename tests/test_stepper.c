@@ -237,8 +237,39 @@ static void test_starting_values(void) {
          per_step, st.steps, st.jacobian_evaluations, smooth_error(y, t));
 }
 
+/* A run with output times: the same trajectory in 20 calls of 0.1 with the cache
+ * (F, the Jacobian and the stage values carried over) against 20 cold calls: the same
+ * accuracy, at least the F of each of the 19 continued calls fewer, and fewer
+ * Jacobians (a cold call evaluates one at its start). */
+static void test_cache(void) {
+  vf_ode_system sys = {3, smooth_rhs, smooth_jac, NULL, NULL};
+  vf_stepper_options o;
+  vf_stepper_options_default(&o);
+  o.rtol = o.atol = 1e-10;
+  long rhs[2] = {0, 0}, jac[2] = {0, 0};
+  double err[2];
+  int ok = 1;
+  for (int warm = 0; warm < 2; ++warm) {
+    double y[3] = {1, 1, 0}, t = 0;
+    vf_stepper_stats st = {0};
+    vf_stepper_cache cache = {0};
+    for (int k = 1; k <= 20 && ok; ++k) {
+      ok &=
+          vf_stepper_integrate_cached(&sys, &o, &t, 0.1 * k, y, &st, warm ? &cache : NULL) == VF_OK;
+      rhs[warm] += st.rhs_evaluations, jac[warm] += st.jacobian_evaluations;
+    }
+    err[warm] = smooth_error(y, t);
+    vf_stepper_cache_free(&cache);
+  }
+  tap_ok(ok && err[1] < 1e-11 && err[0] < 1e-11 && rhs[1] + 19 <= rhs[0] && jac[1] < jac[0],
+         "radau5 over 20 output intervals: %ld evaluations and %ld Jacobians with the cache, "
+         "%ld and %ld without; errors %.1e and %.1e",
+         rhs[1], jac[1], rhs[0], jac[0], err[1], err[0]);
+}
+
 int main(void) {
   test_orders();
+  test_cache();
   test_error_control();
   test_starting_values();
   test_stiffness();

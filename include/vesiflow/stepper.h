@@ -86,6 +86,28 @@ void vf_stepper_options_default(vf_stepper_options *options);
 int vf_stepper_integrate(const vf_ode_system *system, const vf_stepper_options *options, double *t,
                          double t_end, double *y, vf_stepper_stats *stats);
 
+/* What a call leaves for the next one that continues from where it ended (same t,
+ * the same y bit for bit, the same n and method): F at the end state, the Jacobian
+ * and whether it may be kept, and Radau's last stage values for the next starting
+ * values.  A run with output times calls the stepper once per output interval; without
+ * the cache each interval began with a new F, a new Jacobian and zero starting
+ * values.  Zero-initialise it; vf_stepper_cache_free releases it. */
+typedef struct vf_stepper_cache {
+  int n; /* 0: empty */
+  vf_method method;
+  double t;
+  double *y, *f, *jac, *z_last; /* n, n, n x n, 3n */
+  double h_last, theta;
+  int have_jac, jac_current;
+} vf_stepper_cache;
+void vf_stepper_cache_free(vf_stepper_cache *cache);
+
+/* vf_stepper_integrate that starts from `cache` when it continues it, and fills it
+ * at the end (cache may be NULL). */
+int vf_stepper_integrate_cached(const vf_ode_system *system, const vf_stepper_options *options,
+                                double *t, double t_end, double *y, vf_stepper_stats *stats,
+                                vf_stepper_cache *cache);
+
 #ifdef __cplusplus
 }
 #endif

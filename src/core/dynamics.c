@@ -446,6 +446,10 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
   int st = VF_OK;
   vf_stepper_stats stats;
   memset(&stats, 0, sizeof stats);
+  /* F, the Jacobian and Radau's stage values carry over from one output interval to
+   * the next (not across a change of N or a redone interval: a different y) */
+  vf_stepper_cache cache;
+  memset(&cache, 0, sizeof cache);
   long steps = 0, rejected = 0, rhs = 0, jac = 0;
   run_ctx c;
   int have_ctx = 0;
@@ -493,7 +497,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
          * unit conversion) belongs to that output, not to an extra one */
         if (t_end - target <= 1e-9 * every) target = t_end;
       }
-      st = vf_stepper_integrate(&sys, &opt.stepper, &tt, target, y, &stats);
+      st = vf_stepper_integrate_cached(&sys, &opt.stepper, &tt, target, y, &stats, &cache);
       steps += stats.steps, rejected += stats.rejected;
       rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
       if (st == RUN_NEEDS_HARMONICS) {
@@ -596,6 +600,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
     }
     ctx_free(&c);
   }
+  vf_stepper_cache_free(&cache);
   rep.stats = stats;
   rep.stats.steps = steps, rep.stats.rejected = rejected;
   rep.stats.rhs_evaluations = rhs, rep.stats.jacobian_evaluations = jac;

@@ -332,8 +332,47 @@ static int semi_step(const vf_ode_system *sys, const vf_stepper_options *o, step
   return VF_OK;
 }
 
+void vf_stepper_cache_free(vf_stepper_cache *c) {
+  if (!c) return;
+  free(c->y);
+  memset(c, 0, sizeof *c);
+}
+
+/* The end state of a call into the cache (arrays reallocated when n changes). */
+static void cache_store(vf_stepper_cache *c, const vf_stepper_options *o, const stepper_work *w,
+                        double t, const double *y, int have_jac, int jac_current, double theta) {
+  const int n = w->n;
+  const size_t nn = (size_t)n;
+  if (c->n != n || !c->y) {
+    free(c->y);
+    memset(c, 0, sizeof *c);
+    c->y = malloc((5 * nn + nn * nn) * sizeof(double));
+    if (!c->y) return; /* an empty cache: the next call starts cold */
+    c->f = c->y + nn;
+    c->z_last = c->f + nn;
+    c->jac = c->z_last + 3 * nn;
+  }
+  c->n = n;
+  c->method = o->method;
+  c->t = t;
+  memcpy(c->y, y, nn * sizeof(double));
+  memcpy(c->f, w->f0, nn * sizeof(double));
+  memcpy(c->z_last, w->z_last, 3 * nn * sizeof(double));
+  if (have_jac) memcpy(c->jac, w->jac, nn * nn * sizeof(double));
+  c->h_last = w->h_last;
+  c->theta = theta;
+  c->have_jac = have_jac;
+  c->jac_current = jac_current;
+}
+
 int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, double *t,
                          double t_end, double *y, vf_stepper_stats *stats) {
+  return vf_stepper_integrate_cached(sys, o, t, t_end, y, stats, NULL);
+}
+
+int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_options *o, double *t,
+                                double t_end, double *y, vf_stepper_stats *stats,
+                                vf_stepper_cache *cache) {
   if (!sys || !o || !t || !y || sys->n < 1 || !sys->rhs) return VF_EINVAL;
   if (!(o->rtol > 0.0) || !(o->atol >= 0.0) || !isfinite(t_end) || !isfinite(*t)) return VF_EINVAL;
   if (o->method != VF_METHOD_DOPRI5 && !sys->jacobian) return VF_EINVAL;
@@ -352,8 +391,17 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
   const double expo = o->method == VF_METHOD_RADAU5   ? 0.25
                       : o->method == VF_METHOD_DOPRI5 ? 0.2
                                                       : 0.5;
-  status = sys->rhs(sys->ctx, *t, y, w.f0);
-  st->rhs_evaluations++;
+  const int warm = cache && cache->n == n && cache->y && cache->method == o->method &&
+                   cache->t == *t && memcmp(cache->y, y, (size_t)n * sizeof *y) == 0;
+  if (warm) {
+    memcpy(w.f0, cache->f, (size_t)n * sizeof *y);
+    memcpy(w.z_last, cache->z_last, 3 * (size_t)n * sizeof *y);
+    w.h_last = cache->h_last;
+    if (cache->have_jac) memcpy(w.jac, cache->jac, (size_t)n * n * sizeof *y);
+  } else {
+    status = sys->rhs(sys->ctx, *t, y, w.f0);
+    st->rhs_evaluations++;
+  }
   double h;
   if (o->h_fixed > 0.0)
     h = o->h_fixed;
@@ -368,8 +416,9 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
     if (o->method != VF_METHOD_DOPRI5) h *= 10.0;
   }
   if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
-  int have_jac = 0, rejected = 1, jac_current = 0, newton_failed = 0;
-  double theta = 1.0;
+  int have_jac = warm && cache->have_jac, rejected = !warm;
+  int jac_current = warm && cache->jac_current, newton_failed = 0;
+  double theta = warm ? cache->theta : 1.0;
   const double reuse_theta = o->jacobian_reuse_theta > 0.0 ? o->jacobian_reuse_theta : 1e-3;
   while (status == VF_OK && *t < t_end) {
     if (o->cancel && *o->cancel) {
@@ -408,7 +457,7 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
     int s;
     switch (o->method) {
     case VF_METHOD_RADAU5:
-      s = radau_step(sys, o, &w, *t, y, h, &err, &theta, st, rejected || st->steps == 0);
+      s = radau_step(sys, o, &w, *t, y, h, &err, &theta, st, rejected || (st->steps == 0 && !warm));
       break;
     case VF_METHOD_SEMI_IMPLICIT: s = semi_step(sys, o, &w, *t, y, h, &err, st); break;
     default: s = dopri_step(sys, o, &w, *t, y, h, &err, st); break;
@@ -495,6 +544,7 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
     if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
   }
   st->h_next = h;
+  if (cache) cache_store(cache, o, &w, *t, y, have_jac, jac_current, theta);
   work_free(&w);
   return status;
 }
