@@ -229,10 +229,23 @@ static void gauge_target(const vf_velocity_workspace *ws, const vf_geometry *g, 
   *length = L;
 }
 
+/* The tension modes that enter: cos(pi m tau) for m = 0..K-1, or, in the symmetric
+ * subspace, the even m only (the tension of an up-down symmetric shape is even about
+ * the equator; the odd modes' divergences are antisymmetric, orthogonal to the even
+ * ones and to the symmetric right-hand side, so they drop out of the least squares
+ * exactly).  Column c of the tension arrays is the mode m = stride c. */
+static int tension_columns(const vf_velocity_workspace *ws, const vf_shape *shape, int *stride) {
+  const int K = ws->n_sigma + 1;
+  *stride = shape->symmetric ? 2 : 1;
+  return shape->symmetric ? (K + 1) / 2 : K;
+}
+
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
                          vf_velocity_result *res) {
   if (!ws || !shape || !res || !isfinite(rate)) return VF_EINVAL;
-  const int n = ws->n, K = ws->n_sigma + 1;
+  const int n = ws->n, Kall = ws->n_sigma + 1;
+  int ms;
+  const int K = tension_columns(ws, shape, &ms);
   if (res->n != n || res->n_sigma != ws->n_sigma) return VF_EINVAL;
   if (shape->n_harmonics >= n || shape->n_harmonics < 1) return VF_EINVAL;
   int st;
@@ -259,8 +272,8 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     fk[n + i] = g->bending_force[i] * g->normal_z[i];
     const double s2 = g->speed[i] * g->speed[i], h = g->mean_curvature[i];
     for (int k = 0; k < K; ++k) {
-      const double sg = grid->cos_table[(size_t)i * n + k];
-      const double sgt = -M_PI * grid->ksin_table[(size_t)i * n + k];
+      const double sg = grid->cos_table[(size_t)i * n + ms * k];
+      const double sgt = -M_PI * grid->ksin_table[(size_t)i * n + ms * k];
       Fs[(size_t)i * K + k] = sgt * g->rho_tau[i] / s2 - sg * h * g->normal_rho[i];
       Fs[(size_t)(n + i) * K + k] = sgt * g->z_tau[i] / s2 - sg * h * g->normal_z[i];
     }
@@ -336,20 +349,21 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   /* tension at the nodes and at the mid-plane */
   const double tm = midplane_tau(shape);
   double s0 = 0.0;
-  for (int k = 0; k < K; ++k) s0 += sig[k] * cos(M_PI * k * tm);
+  for (int k = 0; k < K; ++k) s0 += sig[k] * cos(M_PI * ms * k * tm);
   int finite = isfinite(s0) && isfinite(lam);
   for (size_t k = 0; k < n2; ++k) finite = finite && isfinite(v[k]);
   if (!finite) return VF_ENONFINITE;
   for (int i = 0; i < n; ++i) {
     double sv = 0.0;
-    for (int k = 0; k < K; ++k) sv += sig[k] * grid->cos_table[(size_t)i * n + k];
+    for (int k = 0; k < K; ++k) sv += sig[k] * grid->cos_table[(size_t)i * n + ms * k];
     res->sigma[i] = sv;
     res->v_rho[i] = v[i];
     res->v_z[i] = v[n + i];
     res->v_n[i] = vns[i];
     res->u_t[i] = us[i];
   }
-  memcpy(res->sigma_coef, sig, (size_t)K * sizeof *sig);
+  memset(res->sigma_coef, 0, (size_t)Kall * sizeof *sig); /* per mode m, the odd ones 0 */
+  for (int k = 0; k < K; ++k) res->sigma_coef[ms * k] = sig[k];
   res->sigma0 = s0;
   res->max_vn = maxvn;
   res->div_rms = sqrt(div2 / n);
@@ -472,7 +486,8 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       return VF_EINVAL;
   int st = vf_velocity_evaluate(ws, shape, rate, res);
   if (st) return st;
-  const int n = ws->n, K = ws->n_sigma + 1, C = count;
+  int ms;
+  const int n = ws->n, K = tension_columns(ws, shape, &ms), C = count;
   const size_t n2 = 2 * (size_t)n, w = (size_t)N + 1;
   const vf_geometry *g = &ws->geo;
   const vf_grid *grid = &ws->grid;
@@ -504,7 +519,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->d_even, n, vv + n, 1, 0.0, vd + n, 1);
   for (int i = 0; i < n; ++i) {
     double s = 0.0;
-    for (int k = 0; k < K; ++k) s -= M_PI * sc.sig[k] * grid->ksin_table[(size_t)i * n + k];
+    for (int k = 0; k < K; ++k) s -= M_PI * sc.sig[k] * grid->ksin_table[(size_t)i * n + ms * k];
     sgt[i] = s;
   }
   /* the single layer's own shape derivative at the fixed density */
