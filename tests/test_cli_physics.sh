@@ -38,6 +38,20 @@ awk -F'\t' 'NR > 2 && $5 > prev + 1e-12 { bad = 1 } NR > 1 { prev = $5 } END { e
 ok $? "energy decreases along the relaxation"
 head -1 h.tsv | grep -q "^t	L	R	Rmax	e	sigma0	area_drift	volume_drift	vn	N	dt	method$"
 ok $? "history header"
+
+# A v = 0.9 vesicle in flow (rate 2) relaxes to the same stationary shape from two starts,
+# the equilibrium and the spheroid of the same v and volume (L differ by 0.09), and Newton
+# (stationary) from the relaxed shape agrees: L and R to 1e-8 (relax stops at max |v.n|
+# 1e-7, within about 1e-8 of the state for the leading decay rate -6.6).  At N = 24 the
+# stationary state's own max |v.n| stays above 1e-7, so the equilibrium's N = 29 is used.
+out=$(vf -e 'equilibrium v=0.9; show L; set rate 2; relax tol=1e-7; show L R; spheroid v=0.9 N=29; show L; set rate 2; relax tol=1e-7; show L R; stationary; show L R' 2>&1)
+ok $? "relax in flow from the equilibrium and from the spheroid, then stationary"
+printf '%s\n' "$out" | awk '$1 == "L" { L[++nl] = $3 } $1 == "R" { R[++nr] = $3 }
+  function d(a, b) { return a > b ? a - b : b - a }
+  END { printf "# starts L %s, %s; relaxed L %s, %s, Newton %s; R %s, %s, %s\n", L[1], L[3], L[2], L[4], L[5], R[1], R[2], R[3]
+        exit !(nl == 5 && nr == 3 && d(L[1], L[3]) > 0.05 && d(L[2], L[4]) < 1e-8 && d(L[4], L[5]) < 1e-8 &&
+               d(R[1], R[2]) < 1e-8 && d(R[2], R[3]) < 1e-8) }'
+ok $? "the same stationary shape from both starts, and from Newton, to 1e-8 in L and R"
 # N follows the coefficient tail during a run in flow (16 -> more), and an end time
 # that is a multiple of every= gives no extra row.
 vf -e 'spheroid v=0.9 N=16; set rate 1; run 0.06 every=0.02; table history hn.tsv' > runn.out 2>&1
