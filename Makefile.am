@@ -8,6 +8,7 @@ lib_LTLIBRARIES = libvesiflow.la
 libvesiflow_la_SOURCES = \
 	src/core/status.c \
 	src/core/shape.c \
+	src/core/gauge.c \
 	src/core/grid.c \
 	src/core/geometry.c \
 	src/core/stepper.c \
@@ -35,6 +36,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/vesiflow.h \
 	include/vesiflow/status.h \
 	include/vesiflow/shape.h \
+	include/vesiflow/gauge.h \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
 	include/vesiflow/stepper.h \
@@ -89,6 +91,7 @@ AM_TESTS_ENVIRONMENT = top_srcdir='$(top_srcdir)' top_builddir='$(top_builddir)'
 
 check_PROGRAMS = \
 	tests/test_shape \
+	tests/test_gauge \
 	tests/test_geometry \
 	tests/test_stepper \
 	tests/test_stability \
@@ -123,12 +126,13 @@ SH_TESTS = \
 	tests/test_fold.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
-TESTS = tests/test_shape tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
+TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_barrier tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
+tests_test_gauge_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
 tests_test_stepper_LDADD = libvesiflow.la
 tests_test_stability_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)

@@ -148,4 +148,16 @@ folds=$(printf '%s\n' "$out" | sed -n 's/^continue: .* \([0-9]*\) folds.*/\1/p' 
 awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < 0 && b > 0) }' && [ "$folds" = "0 0 " ]
 ok $? "v = 0.7: leading asymmetric rate $1 at rate 5, $2 at 5.2, no symmetric fold ($folds); crossing at $(awk -v a="$1" -v b="$2" 'BEGIN { printf "%.4f", 5 + 0.2 * a / (a - b) }')"
 
+# The gauge's neck term (set neck, gauge.h): the v = 0.4 prolate at rate 0.56, near its fold,
+# a tube with end bulbs whose coefficients are limited by the two necks.  With the nodes
+# graded to the poles (0.8), N = 128 is 2.5e-4 off in L; with grading 0.5 and the density
+# raised at the necks, N = 128 is 2e-6 off and N = 96 3e-5 (against the neck gauge at N = 160).
+out=$(vf -e 'equilibrium v=0.4; resample N=64; set grading 0.8; continue rate 0.56 ds=0.5; save c64.vfs; resample N=128; stationary; show L; load c64.vfs; set grading 0.5; set neck auto; show neck; resample N=96; stationary; show L; resample N=128; stationary; show L; resample N=160; stationary; show L' 2>&1)
+printf '%s\n' "$out" | grep -E '^(neck|L) = ' | sed 's/^/# /'
+set -- $(printf '%s\n' "$out" | sed -n 's/^L = //p')
+awk -v g="$1" -v a="$2" -v b="$3" -v c="$4" 'BEGIN { eg = g - c; ea = a - c; eb = b - c
+  if (eg < 0) eg = -eg; if (ea < 0) ea = -ea; if (eb < 0) eb = -eb
+  exit !(NF = 1 && c > 9 && c < 9.5 && eb < eg / 30 && eb < ea / 5 && eb < 1e-5) }'
+ok $? "neck gauge at v = 0.4, rate 0.56: L at N = 96, 128 off by $(awk -v a="$2" -v c="$4" 'BEGIN { printf "%.1e", a - c }'), $(awk -v a="$3" -v c="$4" 'BEGIN { printf "%.1e", a - c }') from N = 160; pole-graded N = 128 off by $(awk -v a="$1" -v c="$4" 'BEGIN { printf "%.1e", a - c }')"
+
 done_testing

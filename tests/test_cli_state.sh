@@ -19,10 +19,13 @@ symmetric = 1" "scene parameters restored"
 is "$($V -n -e 'spheroid v=0.6 oblate N=9; show v e L R' 2>&1)" "$($V -n -e 'load a.vf; set units a; show v e L R' 2>&1)" "observables identical after load"
 # the settings that define the discrete problem travel with the shape: a stationary
 # state is stationary for its own gauge
-$V -n -e 'spheroid v=0.6 oblate N=9; set grading 0.7; set method dopri5; set nmax 40; save g.vf' 2>&1
-is "$($V -n -e 'set grading 0.2; load g.vf; show grading method nmax' 2>&1)" "grading = 0.7
+$V -n -e 'spheroid v=0.6 oblate N=9; set grading 0.7; set neck 0.15; set neck_density 3; set neck_width 0.05; set method dopri5; set nmax 40; save g.vf' 2>&1
+is "$($V -n -e 'set grading 0.2; load g.vf; show grading neck neck_density neck_width method nmax' 2>&1)" "grading = 0.7
+neck = 0.15
+neck_density = 3
+neck_width = 0.05
 method = dopri5
-nmax = 40" "grading, method and nmax saved and restored"
+nmax = 40" "grading, the neck of the gauge, method and nmax saved and restored"
 
 # Editing a number by hand changes the shape; a broken line is rejected with its number.
 sed 's/^3 .*/3 0.01 oops/' a.vf > broken.vf

@@ -266,7 +266,8 @@ static void gauge_partner_test(const vf_shape *shape) {
   const double e = rel_diff(J1, J2, m);
   tap_ok(st == 0 && e < 1e-12 && df <= 1e-12 * sf && b.n_nodes == 0,
          "another gauge rate from the partner's Jacobian (no evaluation, %.2g s): J to %.2e, F to "
-         "%.2e", tb, e, df / sf);
+         "%.2e",
+         tb, e, df / sf);
   /* a different shape is not taken from the partner */
   vf_shape other = *shape;
   other.rho[1] *= 1.0 + 1e-9;
@@ -301,6 +302,14 @@ int main(void) {
   compare("general, graded gauge 0.6, rate 2.5", &flow, &gen, 0.7, 1e-9);
   flow.gauge_rate = 0.0;
   compare("general, frozen gauge", &flow, &gen, 0.7, 1e-9);
+  /* the neck term of the profile (gauge.h) is a fixed function of tau as well */
+  flow.gauge_rate = 1.5;
+  flow.gauge_grading = 0.5;
+  flow.gauge_neck_density = 3.0;
+  flow.gauge_neck_position = 0.2;
+  flow.gauge_neck_width = 0.08;
+  compare("symmetric, graded gauge 0.5 with necks (f = 3 at tau = 0.2)", &flow, &sym, 0.9, 1e-9);
+  flow.gauge_neck_density = 1.0;
   flow.gauge_rate = 1.0;
   flow.gauge_grading = 0.0;
   flow.pull_force = 0.3;

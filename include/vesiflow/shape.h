@@ -68,6 +68,11 @@ int vf_shape_resample(vf_shape *shape, int n_harmonics);
  * here by Newton without having to move its nodes along the curve first. */
 int vf_shape_reparametrise(vf_shape *shape, double grading);
 
+/* The same for any target profile of the gauge (gauge.h); vf_shape_reparametrise is
+ * this with the graded profile. */
+struct vf_gauge_profile;
+int vf_shape_reparametrise_profile(vf_shape *shape, const struct vf_gauge_profile *profile);
+
 /* Curves whose relative speed is within this of the target are left unchanged by
  * vf_shape_reparametrise (its own output is at the level of the coefficient tail). */
 #define VF_REPARAMETRISE_THRESHOLD 1e-3
@@ -77,6 +82,8 @@ int vf_shape_reparametrise(vf_shape *shape, double grading);
  * stationary parametrisation (tau at the midpoints of M = 8N + 64 equal cells, L by
  * 8-point Gauss-Legendre on each). */
 int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error);
+int vf_shape_parametrisation_error_profile(const vf_shape *shape,
+                                           const struct vf_gauge_profile *profile, double *error);
 
 /* Scale all lengths by `factor` > 0. */
 int vf_shape_scale(vf_shape *shape, double factor);

@@ -12,15 +12,13 @@
  *     du/ds = <c1 v_n> - c1 v_n + gamma (q - <q>),   q = ln(psi L / S),
  * (<.> the arc-length mean) makes S/L relax at the rate gamma = gauge_rate to a
  * target profile psi (uniform in arc length by default, graded towards the poles
- * with gauge_grading), so that nodes follow the shape as it elongates and a
- * stationary shape has one parametrisation: the gauge modes decay at -gamma
- * instead of being neutral.  gamma = 0 freezes S/L instead.  A rigid
- * translation is reproduced exactly (u = U e_z . e_tau plus the unchanged gauge
- * term), so translation is an exact mode of the Jacobian.  The rates are
- * the least-squares (here: discrete
- * orthogonal) projection of dR/dt at the nodes onto the sine/cosine basis:
- *     dP_j/dt = (1/n) sum_i (dR/dt)_rho,i sin(pi j tau_i),
- *     dZ_j/dt = (1/n) sum_i (dR/dt)_z,i cos(pi j tau_i),  dZ_0/dt = (1/n) sum_i (dR/dt)_z,i.
+ * with gauge_grading and denser at two necks with gauge_neck_density; gauge.h), so that nodes
+ * follow the shape as it elongates and a stationary shape has one parametrisation: the gauge modes
+ * decay at -gamma instead of being neutral.  gamma = 0 freezes S/L instead.  A rigid translation is
+ * reproduced exactly (u = U e_z . e_tau plus the unchanged gauge term), so translation is an exact
+ * mode of the Jacobian.  The rates are the least-squares (here: discrete orthogonal) projection of
+ * dR/dt at the nodes onto the sine/cosine basis: dP_j/dt = (1/n) sum_i (dR/dt)_rho,i sin(pi j
+ * tau_i), dZ_j/dt = (1/n) sum_i (dR/dt)_z,i cos(pi j tau_i),  dZ_0/dt = (1/n) sum_i (dR/dt)_z,i.
  *
  * A workspace holds the grid, the shape-independent quadrature tables and the
  * last shape's geometry and single-layer matrix (reused if the same shape comes
@@ -46,9 +44,15 @@ typedef struct vf_velocity_workspace {
    * parametrisation relaxes at rate gauge_rate towards the target profile
    * psi(tau) proportional to 1 - gauge_grading cos^2(pi tau) (grading 0: uniform
    * in arc length; towards 1: nodes crowd at the poles, for tubes with bulbous
-   * ends).  gauge_rate = 0 freezes the distribution instead.  Defaults: 1, 0. */
+   * ends), with the node density raised by gauge_neck_density at gauge_neck_position
+   * and 1 - gauge_neck_position over gauge_neck_width in tau (the necks of a tube
+   * with end bulbs; gauge.h gives the profile).  gauge_rate = 0 freezes the
+   * distribution instead.  Defaults: 1, 0, 1 (no neck term), 1/4, 0.06. */
   double gauge_rate;
   double gauge_grading;
+  double gauge_neck_density;
+  double gauge_neck_position;
+  double gauge_neck_width;
   /* Pulling force (length-constrained states, pulling.h): an external force
    * density per unit membrane area
    *   f_pull = pull_force (z / pull_scale)^pull_power n       (kappa / a^3 for pull_force)

@@ -6,6 +6,7 @@
 #include "vesiflow/elliptic.h"
 #include "vesiflow/equilibrium.h"
 #include "vesiflow/flow.h"
+#include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/kernel.h"

@@ -37,6 +37,9 @@ int state_put_settings(vf_state *st, const vf_scene *scene) {
   r = r ? r : vf_state_set(st, "method", vf_method_name((vf_method)scene->method));
   r = r ? r : vf_state_set(st, "symmetry", scene->symmetry_off ? "off" : "on");
   r = r ? r : set_num(st, "grading", scene->gauge_grading);
+  r = r ? r : set_num(st, "neck.density", scene->gauge_neck_density);
+  r = r ? r : set_num(st, "neck.position", scene->gauge_neck_position);
+  r = r ? r : set_num(st, "neck.width", scene->gauge_neck_width);
   r = r ? r : set_num(st, "nmax", scene->max_harmonics);
   r = r ? r : set_num(st, "reference.symmetric", scene->reference.symmetric ? 1 : 0);
   return r;
@@ -151,12 +154,27 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   if (g < 0) return CMD_ERROR;
   if (g && !(grading >= 0.0 && grading < 1.0))
     return cli_error(s, "%s: grading must be in [0, 1)", path);
+  vf_gauge_profile neck;
+  scene_gauge_profile(scene, &neck);
+  neck.grading = g ? grading : scene->gauge_grading;
+  if (state_number(s, st, path, "neck.density", &neck.neck_density) < 0 ||
+      state_number(s, st, path, "neck.position", &neck.neck_position) < 0 ||
+      state_number(s, st, path, "neck.width", &neck.neck_width) < 0)
+    return CMD_ERROR;
+  if (vf_gauge_profile_check(&neck))
+    return cli_error(s,
+                     "%s: neck.density must be in [1, 10], neck.width in (0, 0.2] and "
+                     "neck.position in (0, 0.5)",
+                     path);
   double nmax = scene->max_harmonics;
   int k = state_number(s, st, path, "nmax", &nmax);
   if (k < 0) return CMD_ERROR;
   if (k && !(nmax >= 8.0 && nmax <= VF_MAX_HARMONICS && nmax == floor(nmax)))
     return cli_error(s, "%s: nmax must be an integer in [8, %d]", path, VF_MAX_HARMONICS);
   scene->gauge_grading = grading;
+  scene->gauge_neck_density = neck.neck_density;
+  scene->gauge_neck_position = neck.neck_position;
+  scene->gauge_neck_width = neck.neck_width;
   scene->max_harmonics = (int)nmax;
   /* the command to resume */
   vf_task task;

@@ -156,6 +156,9 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   memset(out, 0, sizeof *out);
   vf_flow *flow = &b->flow;
   flow->gauge_grading = scene->gauge_grading;
+  flow->gauge_neck_density = scene->gauge_neck_density;
+  flow->gauge_neck_position = scene->gauge_neck_position;
+  flow->gauge_neck_width = scene->gauge_neck_width;
   flow->pull_power = power;
   vf_pulling_options o;
   vf_pulling_options_default(&o);

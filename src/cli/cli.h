@@ -41,7 +41,9 @@ typedef struct vf_scene {
   int method;           /* vf_method of the time integrator (set method) */
   int symmetry_off;     /* 1: follow asymmetric perturbations (set symmetry off) */
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
-  double autosave;      /* wall-clock seconds between autosaves of long commands (0: off) */
+  /* the gauge's neck term (gauge.h): node density factor (1: off), position and width in tau */
+  double gauge_neck_density, gauge_neck_position, gauge_neck_width;
+  double autosave; /* wall-clock seconds between autosaves of long commands (0: off) */
   char autosave_file[128];
   double kappa_kT;   /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
   int model;         /* 0: full computation, 1: slender model (set model) */
@@ -316,6 +318,8 @@ void plot_close(vf_session *s);
 void plot_default_terminal(vf_session *s);
 
 /* format a number for output: %.10g, -0 printed as 0 */
+/* The target profile of the tangential gauge set for the scene (set grading, set neck). */
+void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g);
 const char *fmt_num(double x, char buf[32]);
 
 #endif

@@ -106,6 +106,15 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
     snprintf(buf, n, "%.10g", scene->gauge_grading);
+  else if (strcmp(name, "neck") == 0) {
+    if (scene->gauge_neck_density == 1.0)
+      snprintf(buf, n, "off");
+    else
+      snprintf(buf, n, "%.10g", scene->gauge_neck_position);
+  } else if (strcmp(name, "neck_density") == 0)
+    snprintf(buf, n, "%.10g", scene->gauge_neck_density);
+  else if (strcmp(name, "neck_width") == 0)
+    snprintf(buf, n, "%.10g", scene->gauge_neck_width);
   else if (strcmp(name, "autosave") == 0)
     snprintf(buf, n, "%.10g", scene->autosave);
   else if (strcmp(name, "nmax") == 0)
@@ -168,6 +177,46 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
+/* set neck off | auto | TAU: the neck term of the gauge profile (gauge.h).  auto places
+ * it at the neck of the current shape and turns it on with the default density. */
+static int set_neck(vf_session *s, vf_scene *scene, const char *value, const char *text) {
+  if (strcmp(value, "off") == 0) {
+    scene->gauge_neck_density = 1.0;
+    return CMD_OK;
+  }
+  vf_gauge_profile g;
+  scene_gauge_profile(scene, &g);
+  if (g.neck_density == 1.0) g.neck_density = VF_GAUGE_NECK_DENSITY;
+  if (strcmp(value, "auto") == 0) {
+    if (!scene->have_shape) return cli_error(s, "%s: no shape yet to find the neck on", text);
+    double arc;
+    const int st = vf_gauge_locate_neck(&scene->shape, &g, &arc);
+    if (st == VF_EDOMAIN)
+      return cli_error(s,
+                       "%s: the shape has no neck (its meridian curvature keeps the sign "
+                       "of the pole's on the upper half)",
+                       text);
+    if (st) return cli_numeric(s, st, "%s", text);
+    char b1[32], b2[32];
+    double u = 1.0;
+    char err[256];
+    if (scene_length_unit(scene, &u, err, sizeof err)) u = 1.0;
+    if (!s->quiet)
+      fprintf(s->out, "neck = %s (tau; at arc length %s from the pole), density %g, width %g\n",
+              fmt_num(g.neck_position, b1), fmt_num(arc / u, b2), g.neck_density, g.neck_width);
+  } else {
+    const char *why;
+    double x;
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s (or off, auto)", text, why);
+    if (!(x > 0.0 && x < 0.5))
+      return cli_error(s, "%s: the neck's position in tau must be in (0, 0.5)", text);
+    g.neck_position = x;
+  }
+  scene->gauge_neck_density = g.neck_density;
+  scene->gauge_neck_position = g.neck_position;
+  return CMD_OK;
+}
+
 static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *name = NULL, *value = NULL, *text = NULL;
   int name_in_text = 0;
@@ -221,6 +270,18 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     if (!(x >= 0.0 && x < 1.0)) return cli_error(s, "%s: grading must be in [0, 1)", text);
     scene->gauge_grading = x;
+  } else if (strcmp(name, "neck") == 0) {
+    return set_neck(s, scene, value, text);
+  } else if (strcmp(name, "neck_density") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x >= 1.0 && x <= 10.0))
+      return cli_error(s, "%s: the neck's node density factor must be in [1, 10] (1: off)", text);
+    scene->gauge_neck_density = x;
+  } else if (strcmp(name, "neck_width") == 0) {
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (!(x > 0.0 && x <= 0.2))
+      return cli_error(s, "%s: the neck's width in tau must be in (0, 0.2]", text);
+    scene->gauge_neck_width = x;
   } else if (strcmp(name, "symmetry") == 0) {
     if (strcmp(value, "on") == 0)
       scene->symmetry_off = 0;
@@ -271,8 +332,9 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
         return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
     return cli_error(
         s,
-        "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, terminal, "
-        "autosave, autosave_file, nmax, kT, model, viscosity_ratio)",
+        "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, neck, "
+        "neck_density, neck_width, terminal, autosave, autosave_file, nmax, kT, model, "
+        "viscosity_ratio)",
         name);
   }
   return CMD_OK;
@@ -553,7 +615,8 @@ const vf_command vf_commands[] = {
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
      "  e (E/(8 pi kappa)), L (half-length), R (central radius), Rmax (largest radius),\n"
      "  asym (up-down asymmetry), t, rate, N, symmetric, tol, units, branch, terminal,\n"
-     "  and the other settings of `set` (method, symmetry, grading, autosave,\n"
+     "  and the other settings of `set` (method, symmetry, grading, neck, neck_density,\n"
+     "  neck_width, autosave,\n"
      "  autosave_file, nmax, kT, model).\n"
      "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
      cmd_show, COMPLETE_NAME, 0},
@@ -564,6 +627,13 @@ const vf_command vf_commands[] = {
      "              subspace; off: follow asymmetric perturbations too\n"
      "  grading G   node grading of the tangential gauge towards the poles, 0 <= G < 1\n"
      "              (default 0: uniform in arc length; 0.8 for tubes with bulbous ends)\n"
+     "  neck P      off (default), auto or a position 0 < P < 0.5 in tau: the gauge\n"
+     "              raises the node density at the two necks tau = P and 1 - P, where\n"
+     "              a tube meets its end bulbs; auto finds the neck of the current shape\n"
+     "              (largest meridian curvature of the sign opposite to the pole's)\n"
+     "  neck_density F, neck_width W\n"
+     "              the density factor there, 1 <= F <= 10 (default 2.5), and the width\n"
+     "              in tau, 0 < W <= 0.2 (default 0.06)\n"
      "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
      "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
      "              central radius of the reference shape (time unit eta R0^3/kappa)\n"

@@ -51,7 +51,7 @@ struct vf_physics {
   double spectrum_rate;
   vf_shape spectrum_shape; /* what the last spectrum was computed on (for table mode) */
   vf_spectrum_options spectrum_options;
-  double spectrum_grading;
+  vf_gauge_profile spectrum_gauge; /* the gauge of the last spectrum */
   /* the error column of the last spectrum (|lambda(N) - lambda(N2)|, NAN: none) and
    * its second resolution N2 (0: none, noerror or not found) */
   double spectrum_error[VF_SPECTRUM_MAX];
@@ -73,10 +73,23 @@ static vf_physics *physics(vf_session *s) {
   return s->physics;
 }
 
-/* The session's provider set up for the scene: the node grading of the gauge. */
+/* A provider's gauge profile (grading and neck term) set to g. */
+static void flow_set_gauge(vf_flow *flow, const vf_gauge_profile *g) {
+  flow->gauge_grading = g->grading;
+  flow->gauge_neck_density = g->neck_density;
+  flow->gauge_neck_position = g->neck_position;
+  flow->gauge_neck_width = g->neck_width;
+}
+
+/* The session's provider set up for the scene: the target profile of the gauge. */
 static vf_physics *physics_for(vf_session *s, const vf_scene *scene) {
   vf_physics *p = physics(s);
-  if (p) p->flow.gauge_grading = p->flow_compare.gauge_grading = scene->gauge_grading;
+  if (p) {
+    vf_gauge_profile g;
+    scene_gauge_profile(scene, &g);
+    flow_set_gauge(&p->flow, &g);
+    flow_set_gauge(&p->flow_compare, &g);
+  }
   return p;
 }
 
@@ -226,8 +239,7 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
             "volume=%.1e vn=%.3g\n",
             what, fmt_num(scene->t / (u * u * u), b1), rep->stats.steps, rep->stats.rejected,
             rep->stats.rhs_evaluations, rep->stats.jacobian_evaluations, scene->shape.n_harmonics,
-            rep->area_drift, rep->volume_drift,
-            rep->max_normal_velocity * u * u * u / u);
+            rep->area_drift, rep->volume_drift, rep->max_normal_velocity * u * u * u / u);
     if (rep->drift_refinements > 0)
       fprintf(s->out,
               "%s: %d output interval%s done again at a quarter more harmonics: the drift "
@@ -361,7 +373,9 @@ static double coefficient_max(const vf_shape *d) {
  * parametrisation by several per cent, and resampling it would throw it off the branch. */
 static vf_shape newton_start(vf_physics *p, const vf_scene *scene) {
   vf_shape re = scene->shape;
-  if (vf_shape_reparametrise(&re, scene->gauge_grading) != VF_OK) return scene->shape;
+  vf_gauge_profile g;
+  scene_gauge_profile(scene, &g);
+  if (vf_shape_reparametrise_profile(&re, &g) != VF_OK) return scene->shape;
   vf_shape dr;
   vf_flow_info info;
   double r0 = INFINITY, r1 = INFINITY;
@@ -827,7 +841,7 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   p->spectrum_rate = scene->rate;
   p->spectrum_shape = g;
   p->spectrum_options = o;
-  p->spectrum_grading = scene->gauge_grading;
+  scene_gauge_profile(scene, &p->spectrum_gauge);
   double *err = p->spectrum_error;
   for (int i = 0; i < VF_SPECTRUM_MAX; ++i) err[i] = NAN;
   int n2 = 0;
@@ -969,11 +983,14 @@ static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) 
   double *tau = malloc(2 * n * sizeof *tau);
   if (!tau) return cli_error(s, "out of memory");
   /* the provider as it was for the spectrum */
-  const double grading = p->flow.gauge_grading;
-  p->flow.gauge_grading = p->flow_compare.gauge_grading = p->spectrum_grading;
+  const vf_gauge_profile now = {p->flow.gauge_grading, p->flow.gauge_neck_density,
+                                p->flow.gauge_neck_position, p->flow.gauge_neck_width};
+  flow_set_gauge(&p->flow, &p->spectrum_gauge);
+  flow_set_gauge(&p->flow_compare, &p->spectrum_gauge);
   int st = vf_spectrum_mode_profile(vf_flow_velocity, &p->flow, &p->spectrum_shape,
                                     p->spectrum_rate, &p->spectrum_options, k, n, tau, tau + n);
-  p->flow.gauge_grading = p->flow_compare.gauge_grading = grading;
+  flow_set_gauge(&p->flow, &now);
+  flow_set_gauge(&p->flow_compare, &now);
   if (!st)
     for (int i = 0; i < n; ++i)
       if (!isfinite(tau[i]) || !isfinite(tau[n + i])) st = VF_ENONFINITE;

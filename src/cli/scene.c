@@ -13,7 +13,17 @@ void scene_init(vf_scene *scene) {
   snprintf(scene->terminal, sizeof scene->terminal, "dumb");
   scene->autosave = 300.0;
   scene->max_harmonics = 256;
+  scene->gauge_neck_density = 1.0;
+  scene->gauge_neck_position = 0.25;
+  scene->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
   snprintf(scene->autosave_file, sizeof scene->autosave_file, "vesiflow-autosave.vf");
+}
+
+void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g) {
+  g->grading = scene->gauge_grading;
+  g->neck_density = scene->gauge_neck_density;
+  g->neck_position = scene->gauge_neck_position;
+  g->neck_width = scene->gauge_neck_width;
 }
 
 const char *fmt_num(double x, char buf[32]) {
@@ -105,6 +115,9 @@ const char *const vf_show_names[] = {"v",
                                      "method",
                                      "symmetry",
                                      "grading",
+                                     "neck",
+                                     "neck_density",
+                                     "neck_width",
                                      "rate_c",
                                      "L_c",
                                      "R_c",
@@ -117,8 +130,9 @@ const char *const vf_show_names[] = {"v",
                                      "spheroid_distance",
                                      NULL};
 const char *const vf_set_names[] = {
-    "rate",     "tol",           "units", "method", "symmetry", "grading",         "terminal",
-    "autosave", "autosave_file", "nmax",  "kT",     "model",    "viscosity_ratio", NULL};
+    "rate", "tol",          "units",      "method",          "symmetry", "grading",
+    "neck", "neck_density", "neck_width", "terminal",        "autosave", "autosave_file",
+    "nmax", "kT",           "model",      "viscosity_ratio", NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v",

@@ -1,5 +1,6 @@
 /* vesiflow: velocity provider on the Stokes core (see flow.h). */
 #include "vesiflow/flow.h"
+#include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
 #ifdef _OPENMP
@@ -14,6 +15,9 @@ void vf_flow_init(vf_flow *flow, int n_nodes) {
   flow->nodes_rule = n_nodes > 0 ? n_nodes : 0;
   flow->gauge_rate = 1.0;
   flow->gauge_grading = 0.0;
+  flow->gauge_neck_density = 1.0;
+  flow->gauge_neck_position = 0.25;
+  flow->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
   flow->pull_force = 0.0;
   flow->pull_power = 8;
   flow->pull_scale = 1.0;
@@ -65,6 +69,9 @@ static int prepare_workspace(vf_flow *flow, const vf_shape *shape) {
   }
   flow->workspace.gauge_rate = flow->gauge_rate;
   flow->workspace.gauge_grading = flow->gauge_grading;
+  flow->workspace.gauge_neck_density = flow->gauge_neck_density;
+  flow->workspace.gauge_neck_position = flow->gauge_neck_position;
+  flow->workspace.gauge_neck_width = flow->gauge_neck_width;
   flow->workspace.pull_force = flow->pull_force;
   flow->workspace.pull_power = flow->pull_power;
   flow->workspace.pull_scale = flow->pull_scale;
@@ -146,6 +153,9 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
       flow->cache_settings[2] = flow->pull_power;
       flow->cache_settings[3] = flow->pull_scale;
       flow->cache_settings[4] = flow->n_nodes;
+      flow->cache_settings[5] = flow->gauge_neck_density;
+      flow->cache_settings[6] = flow->gauge_neck_position;
+      flow->cache_settings[7] = flow->gauge_neck_width;
       flow->cache_valid = 1;
     }
   }
@@ -165,6 +175,9 @@ static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate,
       p->cache_settings[0] != flow->gauge_grading || p->cache_settings[1] != flow->pull_force ||
       p->cache_settings[2] != flow->pull_power || p->cache_settings[3] != flow->pull_scale ||
       p->cache_settings[4] != vf_flow_nodes(flow, shape->n_harmonics) ||
+      p->cache_settings[5] != flow->gauge_neck_density ||
+      p->cache_settings[6] != flow->gauge_neck_position ||
+      p->cache_settings[7] != flow->gauge_neck_width ||
       p->cache_shape.n_harmonics != shape->n_harmonics ||
       p->cache_shape.symmetric != shape->symmetric ||
       memcmp(p->cache_shape.rho, shape->rho, (size_t)(shape->n_harmonics + 1) * sizeof(double)) ||
@@ -206,6 +219,9 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
     helper->nodes_rule = flow->nodes_rule;
     helper->gauge_rate = flow->gauge_rate;
     helper->gauge_grading = flow->gauge_grading;
+    helper->gauge_neck_density = flow->gauge_neck_density;
+    helper->gauge_neck_position = flow->gauge_neck_position;
+    helper->gauge_neck_width = flow->gauge_neck_width;
     helper->pull_force = flow->pull_force;
     helper->pull_power = flow->pull_power;
     helper->pull_scale = flow->pull_scale;

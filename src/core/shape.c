@@ -1,5 +1,6 @@
 /* vesiflow: Fourier shape: construction, evaluation, resampling, contour fit. */
 #include "vesiflow/shape.h"
+#include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_errno.h>
@@ -302,20 +303,30 @@ static const double gauss_w[8] = {0.1012285362903763, 0.2223810344533745, 0.3137
                                   0.2223810344533745, 0.1012285362903763};
 
 int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error) {
-  if (!shape || !error || !(grading >= 0.0 && grading < 1.0)) return VF_EINVAL;
+  vf_gauge_profile g;
+  vf_gauge_profile_graded(&g, grading);
+  return vf_shape_parametrisation_error_profile(shape, &g, error);
+}
+
+int vf_shape_parametrisation_error_profile(const vf_shape *shape, const vf_gauge_profile *profile,
+                                           double *error) {
+  if (!shape || !error || vf_gauge_profile_check(profile)) return VF_EINVAL;
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
   const int M = 8 * shape->n_harmonics + 64;
   /* meridian length by Gauss-Legendre on M cells, then the speed at the cell
-   * midpoints against L (1 - G cos^2(pi tau)) / (1 - G/2) */
-  double L = 0.0;
+   * midpoints against L psi(tau) / int psi (gauge.h) */
+  double L = 0.0, norm = 0.0;
   for (int k = 0; k < M; ++k)
-    for (int q = 0; q < 8; ++q)
-      L += 0.5 * gauss_w[q] * shape_speed(shape, (k + 0.5 + 0.5 * gauss_x[q]) / M) / M;
+    for (int q = 0; q < 8; ++q) {
+      const double tau = (k + 0.5 + 0.5 * gauss_x[q]) / M;
+      L += 0.5 * gauss_w[q] * shape_speed(shape, tau) / M;
+      norm += 0.5 * gauss_w[q] * vf_gauge_psi(profile, tau) / M;
+    }
   if (!(L > 0.0 && isfinite(L))) return VF_EBADSHAPE;
   double e = 0.0;
   for (int k = 0; k < M; ++k) {
-    const double tau = (k + 0.5) / M, c = cos(M_PI * tau);
-    const double target = L * (1.0 - grading * c * c) / (1.0 - 0.5 * grading);
+    const double tau = (k + 0.5) / M;
+    const double target = L * vf_gauge_psi(profile, tau) / norm;
     e = fmax(e, fabs(shape_speed(shape, tau) / target - 1.0));
   }
   *error = e;
@@ -323,22 +334,28 @@ int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double
 }
 
 int vf_shape_reparametrise(vf_shape *shape, double grading) {
-  if (!shape || !(grading >= 0.0 && grading < 1.0)) return VF_EINVAL;
+  vf_gauge_profile g;
+  vf_gauge_profile_graded(&g, grading);
+  return vf_shape_reparametrise_profile(shape, &g);
+}
+
+int vf_shape_reparametrise_profile(vf_shape *shape, const vf_gauge_profile *profile) {
+  if (!shape || vf_gauge_profile_check(profile)) return VF_EINVAL;
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
   /* A curve already in the parametrisation (a stationary state of the same gauge,
    * or the output of this function) is left alone: resampling it again would only
    * add its truncation error, which near a fold is enough to stop Newton. */
   double deviation;
-  int st0 = vf_shape_parametrisation_error(shape, grading, &deviation);
+  int st0 = vf_shape_parametrisation_error_profile(shape, profile, &deviation);
   if (st0) return st0;
   if (deviation < VF_REPARAMETRISE_THRESHOLD) return VF_OK;
   const int N = shape->n_harmonics, M = 8 * N + 64, G = 8; /* Fejer nodes; Gauss per cell */
   /* Arc length s(tau) at the cell ends tau = k / M by Gauss-Legendre on each cell
    * (S is smooth: the rule is exact to round-off for the resolved shape). */
   const double *gx = gauss_x, *gw = gauss_w;
-  double *sc = malloc(3 * ((size_t)M + 1) * sizeof *sc);
+  double *sc = malloc(5 * ((size_t)M + 1) * sizeof *sc);
   if (!sc) return VF_ENOMEM;
-  double *rho = sc + M + 1, *z = rho + M + 1;
+  double *rho = sc + M + 1, *z = rho + M + 1, *tnew = z + M + 1, *frac = tnew + M + 1;
   sc[0] = 0.0;
   for (int k = 0; k < M; ++k) {
     double a = 0.0;
@@ -347,13 +364,12 @@ int vf_shape_reparametrise(vf_shape *shape, double grading) {
   }
   const double L = sc[M];
   int st = L > 0.0 && isfinite(L) ? VF_OK : VF_EBADSHAPE;
-  /* the gauge's stationary parametrisation: S / L = psi / int psi, psi = 1 - G cos^2(pi tau)
-   * (velocity.h), i.e. s(tau_old) = L Psi(tau_new), Psi(t) = (t - G (t/2 + sin(2 pi t)/(4 pi)))
-   * / (1 - G/2); tau_old by Newton on s from the enclosing cell */
+  /* the gauge's stationary parametrisation: S / L = psi / int psi (gauge.h), i.e.
+   * s(tau_old) = L Psi(tau_new); tau_old by Newton on s from the enclosing cell */
+  for (int i = 0; i < M; ++i) tnew[i] = (i + 0.5) / M;
+  if (!st) st = vf_gauge_cumulative(profile, tnew, M, frac);
   for (int i = 0; i < M && !st; ++i) {
-    const double t = (i + 0.5) / M;
-    const double target =
-        L * (t - grading * (0.5 * t + sin(2.0 * M_PI * t) / (4.0 * M_PI))) / (1.0 - 0.5 * grading);
+    const double target = L * frac[i];
     int k = 0;
     while (k < M - 1 && sc[k + 1] < target) ++k;
     double tau = (k + 0.5) / M, lo = (double)k / M, hi = (k + 1.0) / M;

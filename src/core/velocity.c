@@ -1,5 +1,6 @@
 /* vesiflow: membrane velocity, tension and coefficient rates (velocity.h). */
 #include "vesiflow/velocity.h"
+#include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_cblas.h>
@@ -30,6 +31,9 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   ws->n_sigma = n_sigma ? n_sigma : n - 1;
   ws->gauge_rate = 1.0;
   ws->gauge_grading = 0.0;
+  ws->gauge_neck_density = 1.0;
+  ws->gauge_neck_position = 0.25;
+  ws->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
   ws->pull_force = 0.0;
   ws->pull_power = 8;
   ws->pull_scale = 1.0;
@@ -212,16 +216,17 @@ static void gauge_target(const vf_velocity_workspace *ws, const vf_geometry *g, 
                          double *qmean, double *length) {
   const int n = ws->n;
   const vf_grid *grid = &ws->grid;
-  const double beta = ws->gauge_grading;
+  const vf_gauge_profile profile = {ws->gauge_grading, ws->gauge_neck_density,
+                                    ws->gauge_neck_position, ws->gauge_neck_width};
   double L = 0.0, psi_norm = 0.0, qm = 0.0;
+  /* psi at the nodes first (q is the scratch), then normalised by its node mean */
   for (int i = 0; i < n; ++i) {
-    const double c = cos(M_PI * grid->tau[i]);
+    q[i] = vf_gauge_psi(&profile, grid->tau[i]);
     L += g->speed[i] / n;
-    psi_norm += (1.0 - beta * c * c) / n;
+    psi_norm += q[i] / n;
   }
   for (int i = 0; i < n; ++i) {
-    const double c = cos(M_PI * grid->tau[i]);
-    const double psi = (1.0 - beta * c * c) / psi_norm;
+    const double psi = q[i] / psi_norm;
     q[i] = log(psi * L / g->speed[i]);
     qm += q[i] * g->speed[i] / n;
   }
