@@ -160,4 +160,14 @@ awk -v g="$1" -v a="$2" -v b="$3" -v c="$4" 'BEGIN { eg = g - c; ea = a - c; eb 
   exit !(NF = 1 && c > 9 && c < 9.5 && eb < eg / 30 && eb < ea / 5 && eb < 1e-5) }'
 ok $? "neck gauge at v = 0.4, rate 0.56: L at N = 96, 128 off by $(awk -v a="$2" -v c="$4" 'BEGIN { printf "%.1e", a - c }'), $(awk -v a="$3" -v c="$4" 'BEGIN { printf "%.1e", a - c }') from N = 160; pole-graded N = 128 off by $(awk -v a="$1" -v c="$4" 'BEGIN { printf "%.1e", a - c }')"
 
+# set neck auto with continue ... refine: at each raise of N the neck term moves to the
+# refined shape's neck, and the scene keeps the gauge of its shape (Newton from the last
+# point converges at once; with the neck where it was set it would first move the nodes)
+out=$(vf -e 'equilibrium v=0.4; resample N=24; set grading 0.5; set neck auto; show neck; set tol 1e-5; continue rate 0.45 ds=0.5 refine; show N neck; stationary' 2>&1)
+printf '%s\n' "$out" | grep -E '^(neck|N) = |moved' | sed 's/^/# /'
+set -- $(printf '%s\n' "$out" | sed -n 's/^neck = //p') $(printf '%s\n' "$out" | sed -n 's/^N = //p') $(printf '%s\n' "$out" | sed -n 's/^stationary: \([0-9]*\) iterations, residuals \([^ ]*\) .*/\1 \2/p')
+awk -v n0="$1" -v n1="$2" -v N="$3" -v it="$4" -v r="$5" 'BEGIN {
+  exit !(n1 != n0 && n1 > 0.1 && n1 < 0.4 && N > 24 && it <= 2 && r < 1e-6) }'
+ok $? "neck auto follows N: moved from $1 to $2 as N rose to $3; Newton from the last point: $4 iteration(s), first residual $5"
+
 done_testing

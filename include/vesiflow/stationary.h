@@ -71,6 +71,13 @@ typedef struct vf_stationary_branch_options {
    * fold count of stop_after_folds run on across restarts.  0: fixed N. */
   double refine_tail;
   int max_harmonics;
+  /* Called at each refined restart with the resampled shape, before Newton there:
+   * it may change the velocity provider's gauge and reparametrise the shape to it
+   * (the workbench moves the gauge's neck term to the shape's neck, gauge.h), so
+   * that the gauge follows a shape that changes along the branch.  A non-zero
+   * return stops the continuation with that status.  NULL (default): none. */
+  int (*restart)(void *ctx, vf_shape *shape);
+  void *restart_ctx;
 } vf_stationary_branch_options;
 
 void vf_stationary_branch_options_default(vf_stationary_branch_options *options);

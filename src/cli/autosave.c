@@ -40,6 +40,7 @@ int state_put_settings(vf_state *st, const vf_scene *scene) {
   r = r ? r : set_num(st, "neck.density", scene->gauge_neck_density);
   r = r ? r : set_num(st, "neck.position", scene->gauge_neck_position);
   r = r ? r : set_num(st, "neck.width", scene->gauge_neck_width);
+  r = r ? r : set_num(st, "neck.auto", scene->gauge_neck_auto);
   r = r ? r : set_num(st, "nmax", scene->max_harmonics);
   r = r ? r : set_num(st, "reference.symmetric", scene->reference.symmetric ? 1 : 0);
   return r;
@@ -161,6 +162,10 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
       state_number(s, st, path, "neck.position", &neck.neck_position) < 0 ||
       state_number(s, st, path, "neck.width", &neck.neck_width) < 0)
     return CMD_ERROR;
+  double neck_auto = scene->gauge_neck_auto;
+  if (state_number(s, st, path, "neck.auto", &neck_auto) < 0) return CMD_ERROR;
+  if (neck_auto != 0.0 && neck_auto != 1.0)
+    return cli_error(s, "%s: neck.auto must be 0 or 1", path);
   if (vf_gauge_profile_check(&neck))
     return cli_error(s,
                      "%s: neck.density must be in [1, 10], neck.width in (0, 0.2] and "
@@ -175,6 +180,7 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   scene->gauge_neck_density = neck.neck_density;
   scene->gauge_neck_position = neck.neck_position;
   scene->gauge_neck_width = neck.neck_width;
+  scene->gauge_neck_auto = (int)neck_auto;
   scene->max_harmonics = (int)nmax;
   /* the command to resume */
   vf_task task;

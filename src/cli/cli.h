@@ -43,7 +43,9 @@ typedef struct vf_scene {
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
   /* the gauge's neck term (gauge.h): node density factor (1: off), position and width in tau */
   double gauge_neck_density, gauge_neck_position, gauge_neck_width;
-  double autosave; /* wall-clock seconds between autosaves of long commands (0: off) */
+  int gauge_neck_auto; /* set neck auto: continue ... refine places the neck again at each raise of
+                          N */
+  double autosave;     /* wall-clock seconds between autosaves of long commands (0: off) */
   char autosave_file[128];
   double kappa_kT;   /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
   int model;         /* 0: full computation, 1: slender model (set model) */

@@ -182,6 +182,7 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
 static int set_neck(vf_session *s, vf_scene *scene, const char *value, const char *text) {
   if (strcmp(value, "off") == 0) {
     scene->gauge_neck_density = 1.0;
+    scene->gauge_neck_auto = 0;
     return CMD_OK;
   }
   vf_gauge_profile g;
@@ -214,6 +215,7 @@ static int set_neck(vf_session *s, vf_scene *scene, const char *value, const cha
   }
   scene->gauge_neck_density = g.neck_density;
   scene->gauge_neck_position = g.neck_position;
+  scene->gauge_neck_auto = strcmp(value, "auto") == 0;
   return CMD_OK;
 }
 

@@ -568,6 +568,30 @@ static void branch_options(double ds, double area, double volume, double lambda_
   o->stationary.newton.cancel = (volatile int *)&vf_interrupted;
 }
 
+/* set neck auto with continue ... refine: at each raise of N the gauge's neck term
+ * moves to the neck of the refined shape (gauge.h), which drifts in tau as the tube
+ * lengthens, and the shape is reparametrised to it; a shape without a neck keeps the
+ * term where it was. */
+typedef struct neck_follow {
+  vf_physics *p;
+  int moves;
+} neck_follow;
+
+static int follow_neck(void *ctx, vf_shape *shape) {
+  neck_follow *nf = ctx;
+  vf_flow *f = &nf->p->flow;
+  vf_gauge_profile g = {f->gauge_grading, f->gauge_neck_density, f->gauge_neck_position,
+                        f->gauge_neck_width};
+  vf_shape re = *shape;
+  if (vf_gauge_locate_neck(shape, &g, NULL) != VF_OK || vf_shape_reparametrise_profile(&re, &g))
+    return VF_OK;
+  flow_set_gauge(f, &g);
+  flow_set_gauge(&nf->p->flow_compare, &g);
+  *shape = re;
+  nf->moves++;
+  return VF_OK;
+}
+
 int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
@@ -599,9 +623,14 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_stationary_branch_options o;
   /* with beyond=, the stop after the folds is the callback's */
   branch_options(ds, ref.area, ref.volume, target / (u * u * u), beyond > 0.0 ? 0 : folds, &o);
+  neck_follow nf = {p, 0};
   if (refine) { /* N follows the branch, by the tail rule of run */
     o.refine_tail = scene_tail_tolerance(scene);
     o.max_harmonics = scene->max_harmonics;
+    if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
+      o.restart = follow_neck;
+      o.restart_ctx = &nf;
+    }
   }
   p->n_branch = 0;
   p->have_fold = p->have_fold2 = p->n_recent = 0;
@@ -627,6 +656,12 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   scene->shape = newton_start(p, scene);
   int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
   char b1[32];
+  if (nf.moves > 0) { /* the scene's gauge is the one of its shape */
+    scene->gauge_neck_position = p->flow.gauge_neck_position;
+    if (!s->quiet)
+      fprintf(s->out, "continue: the neck of the gauge moved %d time%s with N, now neck = %.6g\n",
+              nf.moves, nf.moves == 1 ? "" : "s", scene->gauge_neck_position);
+  }
   if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */
   if (c.stopped == 2)
     fprintf(s->out,

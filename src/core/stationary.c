@@ -19,6 +19,8 @@ void vf_stationary_branch_options_default(vf_stationary_branch_options *o) {
   o->continuation.newton = o->stationary.newton;
   o->refine_tail = 0.0;
   o->max_harmonics = 0;
+  o->restart = NULL;
+  o->restart_ctx = NULL;
 }
 
 typedef struct stat_ctx {
@@ -256,6 +258,7 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
     int n2 = (3 * s2.n_harmonics + 1) / 2;
     if (n2 > relay.max_harmonics) n2 = relay.max_harmonics;
     st = vf_shape_resample(&s2, n2);
+    if (!st && o->restart) st = o->restart(o->restart_ctx, &s2);
     if (st) break;
     vf_stationary_options so = o->stationary;
     so.area = c.area0;
