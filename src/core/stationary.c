@@ -185,6 +185,14 @@ typedef struct branch_relay {
   vf_shape refined; /* the point to refine, with its rate and tangent direction */
   double refined_rate;
   int refined_direction;
+  /* the last RECENT regular points (ring), for a restart further back when Newton
+   * at the refined point's fixed rate fails (next to a fold its basin is narrow,
+   * and at the new N the fold may have moved below that rate) */
+#define RECENT 6
+  vf_shape recent[RECENT];
+  double recent_rate[RECENT];
+  int recent_direction[RECENT];
+  int n_recent;
 } branch_relay;
 
 static int relay_point(void *p, const vf_branch_point *bp) {
@@ -195,6 +203,12 @@ static int relay_point(void *p, const vf_branch_point *bp) {
   }
   vf_shape s = r->c->shape;
   vf_dynamics_unpack(bp->y, &s);
+  if (!bp->is_fold) {
+    const int k = r->n_recent++ % RECENT;
+    r->recent[k] = s;
+    r->recent_rate[k] = bp->lambda;
+    r->recent_direction[k] = bp->tangent[r->c->n + r->c->m] >= 0.0 ? +1 : -1;
+  }
   if (r->refine_tail > 0.0 && !bp->is_fold && s.n_harmonics < r->max_harmonics &&
       vf_dynamics_tail(&s, 0.2) > r->refine_tail) {
     int st = r->callback ? relay_callback(r, bp, &s) : VF_OK;
@@ -241,10 +255,11 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
   vf_continuation_options co = o->continuation;
   vf_continuation_report total, seg;
   memset(&total, 0, sizeof total);
+  int restarted = 0, back = 0, n_refined = 0, n_ring = 0, ring_newest = 0;
   for (;;) {
     st = vf_continuation_run(&sys, x, &lambda, direction, &co, relay_point, &relay, &seg);
     /* the segments add up (a restart's first point is the previous segment's last) */
-    const int skipped = total.points > 0;
+    const int skipped = total.points > 0 && seg.points > 0;
     for (int k = 0; k < seg.folds; ++k)
       if (total.folds + k < 8) total.fold_lambda[total.folds + k] = seg.fold_lambda[k];
     total.folds += seg.folds;
@@ -252,12 +267,32 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
     total.jacobians += seg.jacobians;
     total.lambda_last = seg.lambda_last;
     total.reason = seg.reason;
-    if (st != STOP_REFINE) break;
-    /* restart from the point to refine at 1.5 N */
+    if (st != STOP_REFINE && !(restarted && seg.points == 0 && back < 3 && st != VF_ECANCELLED))
+      break;
+    /* restart from the point to refine at 1.5 N; when Newton failed there at its rate
+     * (seg.points == 0), from a point 2, then 4 steps further back at the coarse N */
+    if (st == STOP_REFINE) {
+      back = 0;
+      n_refined = (3 * relay.refined.n_harmonics + 1) / 2;
+      if (n_refined > relay.max_harmonics) n_refined = relay.max_harmonics;
+      /* the ring keeps this N's points until the next segment records its own */
+      n_ring = relay.n_recent < RECENT ? relay.n_recent : RECENT;
+      ring_newest = (relay.n_recent - 1) % RECENT;
+      relay.n_recent = 0;
+    } else {
+      back += 1;
+      if (2 * back >= n_ring) break; /* no point that far back: keep the failure */
+    }
     vf_shape s2 = relay.refined;
-    int n2 = (3 * s2.n_harmonics + 1) / 2;
-    if (n2 > relay.max_harmonics) n2 = relay.max_harmonics;
-    st = vf_shape_resample(&s2, n2);
+    double rate2 = relay.refined_rate;
+    int direction2 = relay.refined_direction;
+    if (back > 0) {
+      const int k = (ring_newest - 2 * back + 2 * RECENT) % RECENT;
+      s2 = relay.recent[k];
+      rate2 = relay.recent_rate[k];
+      direction2 = relay.recent_direction[k];
+    }
+    st = vf_shape_resample(&s2, n_refined);
     if (!st && o->restart) st = o->restart(o->restart_ctx, &s2);
     if (st) break;
     vf_stationary_options so = o->stationary;
@@ -267,14 +302,15 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
     ctx_free(&c);
     free(x);
     x = NULL;
-    st = ctx_init(&c, velocity, vctx, &s2, relay.refined_rate, &so);
+    st = ctx_init(&c, velocity, vctx, &s2, rate2, &so);
     c.m = m;
     if (!st) st = packed_start(&c, &s2, &x);
     if (st) break;
     sys.n = c.n + c.m;
-    lambda = relay.refined_rate;
-    direction = relay.refined_direction;
+    lambda = rate2;
+    direction = direction2;
     relay.skip_start = 1;
+    restarted = 1;
     if (co.max_points > 0) co.max_points = o->continuation.max_points - total.points + 1;
     if (o->continuation.stop_after_folds > 0)
       co.stop_after_folds = o->continuation.stop_after_folds - total.folds;
