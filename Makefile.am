@@ -18,6 +18,7 @@ libvesiflow_la_SOURCES = \
 	src/core/spectrum.c \
 	src/core/equilibrium.c \
 	src/core/elliptic_impl.h \
+	src/core/gauss_impl.h \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
 	src/core/kernel.c \

@@ -1,5 +1,6 @@
 /* vesiflow: the target profile of the tangential gauge (gauge.h). */
 #include "vesiflow/gauge.h"
+#include "gauss_impl.h"
 #include "vesiflow/status.h"
 
 #include <math.h>
@@ -41,13 +42,6 @@ double vf_gauge_psi(const vf_gauge_profile *g, double tau) {
     }
   return 1.0 / (1.0 / graded + (g->neck_density - 1.0) * bump);
 }
-
-static const double gauss_x[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
-                                  -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
-                                  0.7966664774136267,  0.9602898564975363};
-static const double gauss_w[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
-                                  0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
-                                  0.2223810344533745, 0.1012285362903763};
 
 /* int_a^b psi by 8-point Gauss-Legendre */
 static double psi_integral(const vf_gauge_profile *g, double a, double b) {

@@ -1,5 +1,6 @@
 /* vesiflow: Fourier shape: construction, evaluation, resampling, contour fit. */
 #include "vesiflow/shape.h"
+#include "gauss_impl.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
@@ -293,14 +294,6 @@ static double shape_speed(const vf_shape *s, double tau) {
   vf_shape_point(s, tau, NULL, NULL, &pt, &zt);
   return hypot(pt, zt);
 }
-
-/* Gauss-Legendre nodes and weights on [-1, 1], 8 points. */
-static const double gauss_x[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
-                                  -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
-                                  0.7966664774136267,  0.9602898564975363};
-static const double gauss_w[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
-                                  0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
-                                  0.2223810344533745, 0.1012285362903763};
 
 int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error) {
   vf_gauge_profile g;
