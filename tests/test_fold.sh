@@ -46,6 +46,14 @@ awk -F'\t' 'NR > 1 { if ($10 == "fold") fold = 1; else if (!fold) { if (!($7 < 0
   else { past++; if (!($7 > 0) || $1 >= rf) bad = 1 } L = $2; if ($10 == "fold") rf = $1 }
   END { exit !(fold && past >= 1 && !bad) }' b.tsv
 ok $? "lambda_sym < 0 up to the fold, L increasing; past it lambda_sym > 0 and the rate falls"
+# fold says when branch points lie above the fold it located (the tangent's zero depends on
+# the Jacobian, the points do not): here none does, by the table, and fold says nothing
+awk -F'\t' 'NR > 1 && $10 == "fold" { rc = $1 } NR > 1 { r[NR] = $1 } END {
+  for (i in r) if (r[i] > rc * (1 + 1e-9)) exit 1; exit !(rc > 0) }' b.tsv
+above=$?
+printf '%s\n' "$out" | grep -q 'rise above it\|lies .* above it'; said=$?
+[ $above = 0 ] && [ $said = 1 ]
+ok $? "no branch point above the located fold (by the table), and fold reports none"
 
 # The same fold with the resolution following the branch (continue ... refine): from
 # N = 32 (tail 2e-5) N is raised by half whenever a point's tail passes 10 tol = 1e-5;

@@ -572,7 +572,10 @@ const vf_command vf_commands[] = {
     {"fold", "", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
      "  each with an error estimate: the fold is found again at 1.5 N by continuation\n"
-     "  from the branch point before it, and the differences are printed.\n",
+     "  from the branch point before it, and the differences are printed. When branch\n"
+     "  points lie above the located fold (a zero of the tangent's rate component,\n"
+     "  which depends on the Jacobian) by more than that, it says so and prints their\n"
+     "  largest rate.\n",
      cmd_fold, COMPLETE_NONE, 0},
     {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
      "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"

@@ -727,6 +727,37 @@ static int fold_again(vf_physics *p, int *harmonics) {
   return VF_OK;
 }
 
+/* The largest rate among the branch points at the fold's N, which solve the residual
+ * and do not depend on the Jacobian (the located fold, a zero of the tangent's rate
+ * component, does).  Returns 2 with the vertex of the parabola rate(L) through the
+ * highest point and its two neighbours in branch order, 1 with the highest point
+ * itself when it has no neighbour on one side (the last point), 0 without points. */
+static int branch_rate_maximum(const vf_physics *p, double *rate, double *L) {
+  int k = -1;
+  for (int i = 0; i < p->n_branch; ++i)
+    if (p->branch[i].harmonics == p->fold_harmonics &&
+        (k < 0 || p->branch[i].rate > p->branch[k].rate))
+      k = i;
+  if (k < 0) return 0;
+  *rate = p->branch[k].rate;
+  *L = p->branch[k].L;
+  if (k == 0 || k == p->n_branch - 1 || p->branch[k - 1].harmonics != p->fold_harmonics ||
+      p->branch[k + 1].harmonics != p->fold_harmonics)
+    return 1;
+  const double x0 = p->branch[k - 1].L, y0 = p->branch[k - 1].rate, x1 = p->branch[k].L,
+               y1 = p->branch[k].rate, x2 = p->branch[k + 1].L, y2 = p->branch[k + 1].rate;
+  /* divided differences: y = y1 + d1 (x - x1) + d2 (x - x1)(x - x0) */
+  const double d01 = (y1 - y0) / (x1 - x0), d12 = (y2 - y1) / (x2 - x1);
+  const double d2 = (d12 - d01) / (x2 - x0);
+  if (!(d2 < 0.0) || !isfinite(d2)) return 1;
+  /* y = y1 + d01 (x - x1) + d2 (x - x1)(x - x0): y' = d01 + d2 (2x - x1 - x0) = 0 */
+  const double xm = 0.5 * (x0 + x1) - d01 / (2.0 * d2);
+  if (!(xm >= fmin(x0, x2) && xm <= fmax(x0, x2))) return 1;
+  *L = xm;
+  *rate = y1 + d01 * (xm - x1) + d2 * (xm - x1) * (xm - x0);
+  return 2;
+}
+
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -753,6 +784,26 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   fprintf(s->out, "  at N=%d: rate_c = %s, L_c = %s, R_c = %s\n", p->fold2_harmonics,
           fmt_num(p->fold2_rate * u * u * u, b1), fmt_num(p->fold2_L / u, b2),
           fmt_num(p->fold2_R / u, b3));
+  /* The fold is located where the tangent's rate component vanishes, which depends on
+   * the Jacobian; next to a fold the smallest singular value of G_y is ~1e-8 of its
+   * norm, and at v = 0.4 the analytic Jacobian is off by more than that (README): say so
+   * when branch points lie above the located fold by more than its error estimate. */
+  double rmax, Lmax;
+  const int how = branch_rate_maximum(p, &rmax, &Lmax);
+  const double excess = rmax - p->fold_rate;
+  if (how && excess > fmax(fabs(p->fold2_rate - p->fold_rate), 1e-9 * p->fold_rate)) {
+    if (how == 2)
+      fprintf(s->out,
+              "  but the branch points rise above it: largest rate %s at L = %s (the parabola "
+              "through the three highest points at N=%d), %.3g above rate_c; the located fold "
+              "is biased\n",
+              fmt_num(rmax * u * u * u, b1), fmt_num(Lmax / u, b2), N, excess * u * u * u);
+    else
+      fprintf(s->out,
+              "  but the branch point at L = %s lies %.3g above it and is the highest so far: "
+              "the located fold is biased (continue ... beyond=W for the points past it)\n",
+              fmt_num(Lmax / u, b2), excess * u * u * u);
+  }
   return CMD_OK;
 }
 
