@@ -41,8 +41,8 @@ static double col_diff(const double *a, const double *b, int m) {
 /* The analytic Jacobian against central differences at steps h and h/2: the
  * differences must fall like h^2 (the analytic Jacobian is their limit) and
  * agree with their Richardson extrapolation (4 J(h/2) - J(h)) / 3. */
-static void compare(const char *what, vf_flow *flow, const vf_shape *shape, double rate,
-                    double tol) {
+static void compare_at(const char *what, vf_flow *flow, const vf_shape *shape, double rate,
+                       double tol, double col_tol, double h) {
   const int m = vf_dynamics_unknowns(shape);
   const size_t mm = (size_t)m * m;
   double *Ja = malloc(mm * sizeof *Ja), *J1 = malloc(mm * sizeof *J1);
@@ -52,7 +52,6 @@ static void compare(const char *what, vf_flow *flow, const vf_shape *shape, doub
   double t0 = now();
   int st = vf_flow_jacobian(flow, shape, rate, 0.0, fa, Ja);
   const double ta = now() - t0;
-  const double h = 2e-5;
   t0 = now();
   st |= vf_dynamics_jacobian(vf_flow_velocity, flow, shape, rate, h, ff, J1);
   const double tf = now() - t0;
@@ -68,7 +67,7 @@ static void compare(const char *what, vf_flow *flow, const vf_shape *shape, doub
   tap_ok(st == 0 && df == 0.0 && fabs(order - 2.0) < 0.2,
          "%s: central differences approach the analytic Jacobian at order %.3f (%.2e, %.2e)", what,
          order, e1, e2);
-  tap_ok(st == 0 && er < tol && ec < 10 * tol,
+  tap_ok(st == 0 && er < tol && ec < col_tol,
          "%s: analytic = extrapolated central differences to %.2e (worst column %.2e)", what, er,
          ec);
   free(Ja);
@@ -77,6 +76,40 @@ static void compare(const char *what, vf_flow *flow, const vf_shape *shape, doub
   free(JR);
   free(fa);
   free(ff);
+}
+
+static void compare(const char *what, vf_flow *flow, const vf_shape *shape, double rate,
+                    double tol) {
+  compare_at(what, flow, shape, rate, tol, 10 * tol, 2e-5);
+}
+
+/* A thin tube between two bulbs (the shape of a v = 0.4 vesicle near its fold): the
+ * radius of the tube, 0.06, is far below the scale |R_tau| / (2 pi) ~ 0.5 of the
+ * parametrisation, so the geometry is nonlinear in the harmonics on the scale of the
+ * radius.  With steps set by |R_tau| alone the Jacobian was off by 8e-7 of itself (7e-6
+ * in its worst column).  The worst column is allowed 3e-7: the touching panels of the
+ * single layer follow rho / |R_tau| (quadrature.c), and the derivative of the
+ * quadrature error through that layout, not in the analytic Jacobian, is 1e-7 of the
+ * smallest column here (it is below 1e-9 on the resolved v = 0.4 states). */
+static void thin_tube_test(void) {
+  enum { M = 1201 };
+  double rho[M], z[M];
+  for (int i = 0; i < M; ++i) {
+    const double th = M_PI * i / (M - 1), c = cos(th);
+    rho[i] = sin(th) * (0.06 + 1.2 * pow(c, 8)); /* bulbs of radius ~0.3 at |z| ~ 2.8 */
+    z[i] = 3.0 * c;
+  }
+  vf_shape tube;
+  int st = vf_shape_fit_contour(&tube, rho, z, M, 40, 1);
+  vf_flow flow;
+  vf_flow_init(&flow, 0);
+  flow.gauge_grading = 0.5;
+  if (!st)
+    compare_at("thin tube between bulbs (radius 0.06, half-length 3), N=40", &flow, &tube, 0.5,
+               1e-9, 3e-7, 5e-6);
+  else
+    tap_ok(0, "thin tube fitted (status %d)", st);
+  vf_flow_free(&flow);
 }
 
 /* The single layer's shape derivative at a fixed density on one shape. */
@@ -317,6 +350,7 @@ int main(void) {
   flow.pull_force = 0.0;
   vf_flow_free(&flow);
   gauge_partner_test(&gen);
+  thin_tube_test();
   shape_derivative_tests();
   convergence_test();
   return tap_done();

@@ -406,10 +406,34 @@ static int node_record(const vf_velocity_workspace *ws, const vf_geometry *g, co
   return ws->pull_force != 0.0 ? add_pulling_force(ws, g, f) : VF_OK;
 }
 
+/* The length scale of the geometry's dependence on harmonic j: the fields are
+ * nonlinear in |R_tau| (through 1/S, the normal and the gauge target ln S) and in
+ * rho (through the azimuthal curvature n_rho / rho and v_rho / rho in div_s v).  A
+ * harmonic moves R_tau by up to 2 pi j times its amplitude and rho_i by
+ * 2 |sin(pi j tau_i)| times it, so the scale is the smaller of S_min / (2 pi j) and
+ * min_i rho_i / (2 |sin(pi j tau_i)|).  The second bounds the rho harmonics; it is
+ * used for the z harmonics too, where it only costs a smaller step (the rounding error
+ * stays far below the truncation error, see below).  On a thin tube it is the smaller
+ * by far (0.04 against 1.6 on the v = 0.4 state at rate 0.56, N = 64), and the step
+ * from S alone left the Jacobian off by 1.7e-7 of itself, enough to move the zero of
+ * a test function at a fold. */
+static double harmonic_scale(const vf_velocity_workspace *ws, int j, double smin) {
+  const int n = ws->n;
+  const int jj = j > 1 ? j : 1;
+  double scale = smin / (2.0 * M_PI * jj);
+  for (int i = 0; i < n; ++i) {
+    const double s = fabs(ws->grid.ksin_table[(size_t)i * n + jj]) / jj; /* |sin(pi j tau_i)| */
+    if (2.0 * s * scale > ws->geo.rho[i]) scale = ws->geo.rho[i] / (2.0 * s);
+  }
+  return scale;
+}
+
 /* Columns [c0, c1) of the geometric derivatives by fourth-order central
- * differences of the geometry (steps 1e-3 S_min / (2 pi j): the change of
- * |R_tau| stays 1e-3 of it, so the truncation error is ~1e-12): dgeo holds
- * FD_FIELDS blocks of n x count. */
+ * differences of the geometry, at steps 1e-3 of harmonic_scale, so that every field
+ * changes by about 1e-3 of itself.  On the v = 0.4 state above the Jacobian then
+ * agrees with extrapolated differences of the evaluation to 2.4e-10 (Frobenius), and
+ * steps 40 times smaller give the same agreement: the rounding error is not felt.
+ * dgeo holds FD_FIELDS blocks of n x count. */
 static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape *shape, int count,
                                  const int *component, const int *harmonic, const double *sigma,
                                  const double *sigma_tau, const double *v, const double *vd, int c0,
@@ -437,7 +461,7 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
   static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
   for (int c = c0; c < c1 && !st; ++c) {
     const int j = harmonic[c];
-    const double h = 1e-3 * smin / (2.0 * M_PI * (j > 1 ? j : 1));
+    const double h = 1e-3 * harmonic_scale(ws, j, smin);
     /* A single harmonic moves the curve by 2 h sin(pi j tau) (rho) or 2 h cos(pi j
      * tau) (z; h for z_0), as in vf_shape_eval, whose symmetric series skips the
      * even harmonics: the perturbed curve is the base curve plus that, in O(n). */
