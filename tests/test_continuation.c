@@ -142,6 +142,49 @@ int main(void) {
   tap_ok(fabs(l1 - lc) / fabs(l2 - lc) > 3.5 && fabs(l1 - lc) / fabs(l2 - lc) < 4.5,
          "fold error falls like h^2: ratio %.3f", fabs(l1 - lc) / fabs(l2 - lc));
   TAP_CLOSE(extrap, lc, 1e-6, "Richardson-extrapolated fold");
+  /* The fold solved for directly (vf_fold_solve) from a point of the lower branch at
+   * lambda = 3.3, 6 % below the fold: the same fold as the continuation located, and
+   * the same h^2 convergence to the closed form. */
+  {
+    double lf[2];
+    const int ns[2] = {63, 127};
+    const double lcont[2] = {l1, l2};
+    for (int k = 0; k < 2; ++k) {
+      const int n = ns[k];
+      bratu b = {n, 1.0 / (n + 1)};
+      vf_residual_system sys = {n, bratu_residual, bratu_jacobian, &b};
+      double *u = calloc((size_t)n, sizeof *u), *v = calloc((size_t)n, sizeof *v), lambda = 3.3;
+      vf_newton_options no;
+      vf_newton_options_default(&no);
+      no.tol = 1e-10;
+      vf_newton_report nr;
+      int st = vf_newton_solve(&sys, lambda, u, &no, &nr);
+      vf_fold_options fo;
+      vf_fold_options_default(&fo);
+      fo.newton.tol = 1e-9; /* G carries 1/h^2 ~ 1.6e4 at n = 127 */
+      vf_fold_report fr;
+      st |= vf_fold_solve(&sys, u, &lambda, NULL, v, &fo, &fr);
+      char seq[256] = "";
+      for (int i = 0; i < fr.iterations && i < 12; ++i) {
+        const size_t len = strlen(seq);
+        snprintf(seq + len, sizeof seq - len, " %.1e", fr.lambda_step[i]);
+      }
+      /* the null vector of G_y at the fold is the branch's tangent: one-signed, like u */
+      int positive = 1;
+      for (int i = 0; i < n; ++i) positive &= v[i] * v[n / 2] > 0.0;
+      tap_ok(st == VF_OK && fabs(lambda - lcont[k]) < 1e-10 * lcont[k] && fr.iterations <= 10 &&
+                 positive,
+             "n=%d fold solved directly: lambda_c = %.13f (continuation %.13f), %d iterations, "
+             "%d Jacobians, |dlambda|%s",
+             n, lambda, lcont[k], fr.iterations, fr.jacobians, seq);
+      lf[k] = lambda;
+      free(u);
+      free(v);
+    }
+    const double ratio = fabs(lf[0] - lc) / fabs(lf[1] - lc);
+    tap_ok(ratio > 3.5 && ratio < 4.5, "directly solved folds converge like h^2: ratio %.3f",
+           ratio);
+  }
   /* Square-root law near the fold: umax - umax_c ~ (1 - lambda/lambda_c)^(1/2). */
   double x[2000], a[2000];
   int k = 0;

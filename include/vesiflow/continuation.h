@@ -105,6 +105,45 @@ int vf_continuation_run(const vf_residual_system *system, double *y, double *lam
                         const vf_continuation_options *options, vf_branch_callback callback,
                         void *ctx, vf_continuation_report *report);
 
+/* A fold (limit point) solved for directly: Newton on the minimally augmented system
+ * (Govaerts 2000, ch. 4; Govaerts and Kuznetsov's MATCONT)
+ *   G(y, lambda) = 0,   g(y, lambda) = 0,
+ * where g is the last entry of the solution of the bordered system
+ *   [[G_y, b], [c^T, 0]] [v; g] = [0; 1]
+ * and vanishes exactly where G_y is singular (b, c: the latest left and right null
+ * vectors, normalised; at the start b = G_lambda, which lies outside the range of G_y
+ * at a regular fold, and c = `direction` or G_y^{-1} G_lambda).  The derivatives of g
+ * come from the transposed system [[G_y^T, c], [b^T, 0]] [w; g] = [0; 1]:
+ *   g_y = -w^T G_yy(v, .),   g_lambda = -w^T G_ylambda v,
+ * and G_yy(v, .) = d/de G_y(y + e v) by symmetry of the second derivatives, so an
+ * iteration costs two Jacobians: at (y, lambda) and at (y + h v, lambda) (a forward
+ * difference of step h = fd_step max(1, max|y|) / max|v|; its error only slows the
+ * convergence, the solution is the zero of G and g at the Jacobian's own point).
+ * Converged when max |G| <= newton.tol, max |dy| <= newton.step_tol and
+ * |dlambda| <= lambda_tol |lambda|.  On success y, *lambda hold the fold and
+ * null_vector (n values, may be NULL) the right null vector v of G_y, scaled to
+ * max |v| = 1; on failure they are unchanged. */
+typedef struct vf_fold_options {
+  vf_newton_options newton; /* tol, step_tol, max_iterations (default 30), cancel */
+  double lambda_tol;        /* relative change of lambda at convergence (default 1e-10) */
+  double fd_step;           /* relative step along v for G_yy (default 1e-6) */
+} vf_fold_options;
+
+void vf_fold_options_default(vf_fold_options *options);
+
+typedef struct vf_fold_report {
+  int iterations;
+  int jacobians;
+  double residual[VF_NEWTON_HISTORY];    /* max |G| before each iteration, then at the end */
+  double lambda_step[VF_NEWTON_HISTORY]; /* |dlambda| of each iteration */
+  int n_residuals;
+  double test_function; /* g at the last Jacobian */
+} vf_fold_report;
+
+int vf_fold_solve(const vf_residual_system *system, double *y, double *lambda,
+                  const double *direction, double *null_vector, const vf_fold_options *options,
+                  vf_fold_report *report);
+
 /* Least-squares fit of log|a - a_c| = log A + beta log x (x > 0): exponent beta,
  * its standard error, and the prefactor A.  Used for square-root laws near folds. */
 int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,

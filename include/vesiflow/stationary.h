@@ -46,6 +46,27 @@ typedef struct vf_stationary_report {
 int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
                         const vf_stationary_options *options, vf_stationary_report *report);
 
+/* The fold of the stationary states solved for directly, from a stationary state or a
+ * shape near one (a located fold resampled to another N, where it may be far from the
+ * new fold: 0.9 in L at v = 0.4 from N = 96 to 144).  First a walk along the branch in
+ * the half-length L = (z(0) - z(1)) / 2, which is a regular parameter through the fold
+ * (it is linear in the coefficients): stationary states at fixed L with the rate free,
+ * each from a predictor along the tangent dX/dL, and secant steps on the slope
+ * d rate / d L, which vanishes at the fold (the rate's maximum on the branch); steps
+ * of at most 2 % of L, halved while Newton fails.  Within 0.2 % of L the fold's own
+ * Newton (vf_fold_solve) finishes on the bordered system above, with the centroid
+ * pinned in the general space as along a branch.  On success `shape` and *rate are the
+ * fold, to rate_tol relative in the rate (0: 1e-10). */
+typedef struct vf_stationary_fold_report {
+  vf_fold_report fold;        /* the fold's Newton at the end of the walk */
+  int length_steps;           /* fixed-length solves of the walk */
+  double max_normal_velocity; /* at the fold */
+} vf_stationary_fold_report;
+
+int vf_stationary_fold(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double *rate,
+                       const vf_stationary_options *options, double rate_tol,
+                       vf_stationary_fold_report *report);
+
 /* A point on a branch of stationary states, for the callback. */
 typedef struct vf_stationary_point {
   double rate;

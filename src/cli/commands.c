@@ -569,13 +569,14 @@ const vf_command vf_commands[] = {
      "  asymmetric one with `asym`): see table branch. With `refine`, N is raised by half\n"
      "  whenever a point's coefficient tail passes 10 tol (the rule of run), up to nmax.\n",
      cmd_continue, COMPLETE_NONE, 0},
-    {"fold", "", "print the fold of the last branch with an error estimate",
+    {"fold", "[N=K | tol=T]", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
-     "  each with an error estimate: the fold is found again at 1.5 N by continuation\n"
-     "  from the branch point before it, and the differences are printed. When branch\n"
-     "  points lie above the located fold (a zero of the tangent's rate component,\n"
-     "  which depends on the Jacobian) by more than that, it says so and prints their\n"
-     "  largest rate.\n",
+     "  each with an error estimate: the fold solved for again at 1.5 N (a walk along\n"
+     "  the branch at fixed half-length, then Newton on the fold's own equations) and\n"
+     "  the differences. N=K: the fold solved at K harmonics becomes the fold. tol=T:\n"
+     "  N raised by half at a time until two successive rate_c agree to T (relative),\n"
+     "  up to nmax. When branch points lie above the fold located by continue by more\n"
+     "  than its error estimate, it says so and prints their largest rate.\n",
      cmd_fold, COMPLETE_NONE, 0},
     {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
      "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"

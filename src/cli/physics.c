@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "cli.h"
 
@@ -37,6 +38,7 @@ struct vf_physics {
   /* for the fold's error estimate: the branch point before the fold and the
    * continuation settings, and the fold found again at a second resolution */
   vf_shape recent[BRANCH_RECENT], before_fold; /* the last branch points, a ring */
+  vf_shape fold_shape;                         /* the located fold */
   double recent_rate[BRANCH_RECENT], before_fold_rate, fold_ds, fold_area, fold_volume;
   int n_recent;
   double fold2_rate, fold2_L, fold2_R;
@@ -502,6 +504,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_L = r.L;
     p->fold_R = r.R;
     p->fold_harmonics = pt->shape->n_harmonics;
+    p->fold_shape = *pt->shape;
     p->have_fold = 1;
     p->have_fold2 = 0;
     /* the newest point with 1 - rate/rate_c >= 0.05 (or the oldest kept): far enough
@@ -696,30 +699,43 @@ static int fold_observables(void *ctx, const vf_stationary_point *pt) {
   return pt->is_fold ? vf_observables_compute(pt->shape, 0, ctx) : VF_OK;
 }
 
-/* The fold found again at 1.5 N from the branch point before it: the difference
- * is the error estimate of the fold at N. */
+/* The fold found again at 1.5 N: solved for directly (vf_stationary_fold) from the
+ * located fold resampled, and, should that fail, by continuation from the branch point
+ * before it.  The difference is the error estimate of the fold at N. */
 static int fold_again(vf_physics *p, int *harmonics) {
-  vf_shape s = p->before_fold;
-  const int n1 = p->fold_harmonics > s.n_harmonics ? p->fold_harmonics : s.n_harmonics;
+  const int n1 = p->fold_harmonics;
   int n2 = (3 * n1 + 1) / 2;
   if (n2 > VF_MAX_HARMONICS) n2 = VF_MAX_HARMONICS;
   if (n2 <= n1) return VF_ERANGE;
-  int st = vf_shape_resample(&s, n2);
-  if (st) return st;
   *harmonics = n2;
   vf_stationary_branch_options o;
   branch_options(0.25 * p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &o);
-  o.continuation.ds_max = 20 * p->fold_ds;
-  o.continuation.max_points = 200;
-  double rate = p->before_fold_rate;
-  vf_continuation_report rep;
   vf_observables ob;
   memset(&ob, 0, sizeof ob);
-  st = vf_stationary_continue(vf_flow_velocity, &p->flow, &s, &rate, &o, fold_observables, &ob,
-                              &rep);
-  if (st) return st;
-  if (rep.folds < 1 || !(ob.half_length > 0.0)) return VF_ENOCONV;
-  p->fold2_rate = rep.fold_lambda[0];
+  vf_shape s = p->fold_shape;
+  double rate = p->fold_rate;
+  int st = vf_shape_resample(&s, n2);
+  if (!st) {
+    vf_stationary_fold_report fr;
+    st = vf_stationary_fold(vf_flow_velocity, &p->flow, &s, &rate, &o.stationary, 1e-10, &fr);
+    if (!st) st = vf_observables_compute(&s, 0, &ob);
+  }
+  if (st) { /* by continuation from the point before the fold */
+    s = p->before_fold;
+    rate = p->before_fold_rate;
+    st = vf_shape_resample(&s, n2);
+    if (st) return st;
+    o.continuation.ds_max = 20 * p->fold_ds;
+    o.continuation.max_points = 200;
+    vf_continuation_report rep;
+    st = vf_stationary_continue(vf_flow_velocity, &p->flow, &s, &rate, &o, fold_observables, &ob,
+                                &rep);
+    if (st) return st;
+    if (rep.folds < 1) return VF_ENOCONV;
+    rate = rep.fold_lambda[0];
+  }
+  if (!(ob.half_length > 0.0)) return VF_ENOCONV;
+  p->fold2_rate = rate;
   p->fold2_L = ob.half_length;
   p->fold2_R = ob.central_radius;
   p->fold2_harmonics = n2;
@@ -758,17 +774,126 @@ static int branch_rate_maximum(const vf_physics *p, double *rate, double *L) {
   return 2;
 }
 
+static double seconds_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* The fold solved for directly at N harmonics (vf_stationary_fold) from `shape` (the
+ * fold at another N, resampled), at the rate *rate; with set neck auto the gauge's neck
+ * is placed on the resampled shape first (the providers keep that gauge).  On success
+ * shape and *rate are the fold at N and ob its observables. */
+static int fold_at_harmonics(vf_physics *p, const vf_scene *scene, int N, vf_shape *shape,
+                             double *rate, vf_observables *ob, vf_stationary_fold_report *fr) {
+  vf_shape sh = *shape;
+  int st = vf_shape_resample(&sh, N);
+  if (st) return st;
+  if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
+    neck_follow nf = {p, 0};
+    st = follow_neck(&nf, &sh);
+    if (st) return st;
+  }
+  vf_stationary_branch_options o;
+  branch_options(p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &o);
+  double r = *rate;
+  st = vf_stationary_fold(vf_flow_velocity, &p->flow, &sh, &r, &o.stationary, 1e-11, fr);
+  if (!st) st = vf_observables_compute(&sh, 0, ob);
+  if (st) return st;
+  *shape = sh;
+  *rate = r;
+  return VF_OK;
+}
+
+/* fold N=K and fold tol=T: the located fold solved for again at K harmonics, or at N
+ * raised by half at a time until two successive resolutions agree to T (relative) in
+ * the rate.  The fold of the last resolution becomes the fold (show rate_c), with the
+ * previous one (tol=) or the one at 1.5 K (N=) as its error estimate. */
+static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int target, double tol,
+                       double u) {
+  vf_shape sh = p->fold_shape;
+  double rate = p->fold_rate, prev_rate = p->fold_rate, prev_L = p->fold_L, prev_R = p->fold_R;
+  int N = p->fold_harmonics, prev_N = N;
+  const int nmax =
+      scene->max_harmonics < VF_MAX_HARMONICS ? scene->max_harmonics : VF_MAX_HARMONICS;
+  char b1[32], b2[32], b3[32];
+  for (int k = 0;; ++k) {
+    int next = target > 0 ? target : (3 * N + 1) / 2;
+    if (next > nmax) {
+      if (target > 0) return cli_error(s, "fold: N=%d is above nmax = %d (set nmax)", next, nmax);
+      /* a smaller raise than a quarter would compare two nearly equal discretisations
+       * and understate the error */
+      if (4 * nmax < 5 * N) {
+        if (k == 0)
+          return cli_error(
+              s, "fold: N=%d cannot be raised by a quarter within nmax = %d (set nmax)", N, nmax);
+        return cli_error(s,
+                         "fold: rate_c changed by %.2g (relative) between N=%d and %d, and N "
+                         "cannot be raised by a quarter within nmax = %d (set nmax); the fold "
+                         "at N=%d is kept",
+                         fabs(p->fold_rate - p->fold2_rate) / p->fold_rate, prev_N, N, nmax, N);
+      }
+      next = nmax;
+    }
+    vf_observables ob;
+    vf_stationary_fold_report fr;
+    const double t0 = seconds_now();
+    const int st = fold_at_harmonics(p, scene, next, &sh, &rate, &ob, &fr);
+    if (st)
+      return cli_numeric(s, st, "fold: not solved at N=%d (the fold at N=%d is kept)", next,
+                         p->fold_harmonics);
+    fprintf(s->out,
+            "fold at N=%d: rate_c = %s, L_c = %s, R_c = %s, max |v.n| = %.2g (%d fixed-length "
+            "solves, %d fold iterations, %.1f s)\n",
+            next, fmt_num(rate * u * u * u, b1), fmt_num(ob.half_length / u, b2),
+            fmt_num(ob.central_radius / u, b3), p->flow.result.max_vn * u * u, fr.length_steps,
+            fr.fold.iterations, seconds_now() - t0);
+    fflush(s->out);
+    prev_N = N;
+    N = next;
+    p->fold2_rate = prev_rate, p->fold2_L = prev_L, p->fold2_R = prev_R;
+    p->fold2_harmonics = prev_N;
+    p->fold_rate = rate, p->fold_L = ob.half_length, p->fold_R = ob.central_radius;
+    p->fold_harmonics = N;
+    p->fold_shape = sh;
+    p->have_fold2 = 1;
+    prev_rate = rate, prev_L = ob.half_length, prev_R = ob.central_radius;
+    if (target > 0) {
+      p->have_fold2 = 0; /* the error from 1.5 K, by cmd_fold */
+      return VF_OK;
+    }
+    if (fabs(p->fold_rate - p->fold2_rate) <= tol * p->fold_rate) return VF_OK;
+    if (N >= nmax)
+      return cli_error(s,
+                       "fold: N reached nmax = %d with rate_c still changing by %.2g (relative) "
+                       "between N=%d and %d (set nmax)",
+                       nmax, fabs(p->fold_rate - p->fold2_rate) / p->fold_rate, prev_N, N);
+    if (vf_interrupted) return cli_numeric(s, VF_ECANCELLED, "fold: interrupted at N=%d", N);
+  }
+}
+
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
-  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  int target = 0;
+  double tol = 0.0;
+  if (arg_int_range(s, a, "N", 4, VF_MAX_HARMONICS, "harmonics of the fold", &target) < 0 ||
+      arg_double_range(s, a, "tol", 0.0, 1, 1e-2, 0, "relative change of rate_c", &tol) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  if (target > 0 && tol > 0.0) return cli_error(s, "fold: give N=K or tol=T, not both");
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
+  if ((target > 0 || tol > 0.0) && fold_refine(s, scene, p, target, tol, u) != VF_OK) {
+    physics_for(s, scene); /* the scene's gauge again */
+    return CMD_ERROR;
+  }
   const int N = p->fold_harmonics;
   int n2 = 0, st = VF_OK;
   if (!p->have_fold2) st = fold_again(p, &n2);
+  physics_for(s, scene);
   if (st) {
     fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
             fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
@@ -779,7 +904,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
           fmt_num(fabs(p->fold2_rate - p->fold_rate) * u * u * u, e1), fmt_num(p->fold_L / u, b2),
           fmt_num(fabs(p->fold2_L - p->fold_L) / u, e2), fmt_num(p->fold_R / u, b3),
           fmt_num(fabs(p->fold2_R - p->fold_R) / u, e3));
-  fprintf(s->out, "  (N=%d; the errors are the differences from the fold found again at N=%d)\n", N,
+  fprintf(s->out, "  (N=%d; the errors are the differences from the fold at N=%d)\n", N,
           p->fold2_harmonics);
   fprintf(s->out, "  at N=%d: rate_c = %s, L_c = %s, R_c = %s\n", p->fold2_harmonics,
           fmt_num(p->fold2_rate * u * u * u, b1), fmt_num(p->fold2_L / u, b2),

@@ -2,6 +2,7 @@
 #include "vesiflow/stationary.h"
 #include "vesiflow/status.h"
 
+#include <gsl/gsl_linalg.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -164,6 +165,220 @@ int vf_stationary_solve(vf_velocity_fn velocity, void *vctx, vf_shape *shape, do
   }
 done:
   if (rep) *rep = r;
+  free(x);
+  ctx_free(&c);
+  return st;
+}
+
+/* The stationary states at a fixed half-length L = (z(0) - z(1)) / 2 =
+ * 2 sum_{j odd} Z_j (the poles' distance, linear in the coefficients), the rate
+ * free: unknowns X = (x, rate), G_L(X) = [G(x, rate); (L(x) - L*) / L*].  L is a
+ * regular parameter through a fold of the rate, so Newton converges there from a
+ * shape resampled from another N, where at a fixed rate near the fold it may not. */
+typedef struct length_ctx {
+  stat_ctx *c;
+  double length;
+  double *grad; /* dL/dx, n + m */
+  double *jy, *jl;
+} length_ctx;
+
+static int length_residual(void *p, const double *X, double unused, double *g) {
+  (void)unused;
+  length_ctx *l = p;
+  const int nt = l->c->n + l->c->m;
+  int st = stat_residual(l->c, X, X[nt], g);
+  if (st) return st;
+  double L = 0.0;
+  for (int i = 0; i < nt; ++i) L += l->grad[i] * X[i];
+  g[nt] = (L - l->length) / l->length;
+  return VF_OK;
+}
+
+static int length_jacobian(void *p, const double *X, double unused, double *J, double *jl) {
+  (void)unused;
+  length_ctx *l = p;
+  const int nt = l->c->n + l->c->m, m = nt + 1;
+  int st = stat_jacobian(l->c, X, X[nt], l->jy, l->jl);
+  if (st) return st;
+  for (int i = 0; i < nt; ++i) {
+    memcpy(J + (size_t)i * m, l->jy + (size_t)i * nt, (size_t)nt * sizeof *J);
+    J[(size_t)i * m + nt] = l->jl[i];
+  }
+  for (int j = 0; j < nt; ++j) J[(size_t)nt * m + j] = l->grad[j] / l->length;
+  J[(size_t)nt * m + nt] = 0.0;
+  if (jl)
+    for (int i = 0; i < m; ++i) jl[i] = 0.0;
+  return VF_OK;
+}
+
+/* The length walk of vf_stationary_fold: unknowns X = (x, rate) in m = nt + 1. */
+typedef struct length_walk {
+  length_ctx l;
+  int nt, m;
+  double *X, *J, *t; /* the point, G_L's Jacobian there, d X / d L* */
+  gsl_permutation *perm;
+} length_walk;
+
+static void walk_free(length_walk *w) {
+  free(w->l.jy);
+  if (w->perm) gsl_permutation_free(w->perm);
+}
+
+static int walk_init(length_walk *w, stat_ctx *c, const double *x, double rate) {
+  memset(w, 0, sizeof *w);
+  w->l.c = c;
+  w->nt = c->n + c->m;
+  w->m = w->nt + 1;
+  const size_t nt = (size_t)w->nt, m = (size_t)w->m;
+  double *work = malloc((nt * nt + m * m + 5 * m) * sizeof *work);
+  w->perm = gsl_permutation_alloc(m);
+  if (!work || !w->perm) {
+    free(work);
+    w->l.jy = NULL;
+    walk_free(w);
+    return VF_ENOMEM;
+  }
+  w->l.jy = work;
+  w->l.jl = w->l.jy + nt * nt;
+  w->l.grad = w->l.jl + m;
+  w->X = w->l.grad + m;
+  w->t = w->X + m;
+  w->J = w->t + m;
+  vf_shape code = c->shape; /* dL/dZ_j = 2 for odd j, packed */
+  memset(code.rho, 0, sizeof code.rho);
+  memset(code.z, 0, sizeof code.z);
+  for (int j = 1; j <= code.n_harmonics; j += 2) code.z[j] = 2.0;
+  for (size_t i = 0; i < m; ++i) w->l.grad[i] = 0.0;
+  vf_dynamics_pack(&code, w->l.grad);
+  memcpy(w->X, x, nt * sizeof *w->X);
+  w->X[nt] = rate;
+  return VF_OK;
+}
+
+static double walk_length(const length_walk *w, const double *X) {
+  double L = 0.0;
+  for (int i = 0; i < w->nt; ++i) L += w->l.grad[i] * X[i];
+  return L;
+}
+
+/* Newton at the half-length `length` from w->X (chord steps), then the tangent
+ * d X / d L* at the solution from G_L's Jacobian there: its rate entry is the
+ * slope d rate / d L of the branch, zero at the fold. */
+static int walk_solve(length_walk *w, double length, const vf_newton_options *no, double *slope) {
+  w->l.length = length;
+  vf_residual_system sys = {w->m, length_residual, length_jacobian, &w->l};
+  vf_newton_report nr;
+  int st = vf_newton_solve(&sys, 0.0, w->X, no, &nr);
+  if (!st) st = length_jacobian(&w->l, w->X, 0.0, w->J, NULL);
+  if (st) return st;
+  gsl_matrix_view A = gsl_matrix_view_array(w->J, (size_t)w->m, (size_t)w->m);
+  gsl_vector_view T = gsl_vector_view_array(w->t, (size_t)w->m);
+  int sign;
+  if (gsl_linalg_LU_decomp(&A.matrix, w->perm, &sign)) return VF_ESINGULAR;
+  for (int i = 0; i < w->m; ++i) w->t[i] = 0.0;
+  w->t[w->nt] = 1.0 / length; /* d(row L)/dL* = -1/L*, moved to the right */
+  if (gsl_linalg_LU_svx(&A.matrix, w->perm, &T.vector)) return VF_ESINGULAR;
+  *slope = w->t[w->nt];
+  return isfinite(*slope) ? VF_OK : VF_ENONFINITE;
+}
+
+int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
+                       const vf_stationary_options *o, double rate_tol,
+                       vf_stationary_fold_report *rep) {
+  if (!velocity || !shape || !rate || !o || !isfinite(*rate)) return VF_EINVAL;
+  stat_ctx c;
+  int st = ctx_init(&c, velocity, vctx, shape, *rate, o);
+  double *x = NULL;
+  c.m = shape->symmetric ? 2 : 3; /* as along a branch */
+  vf_stationary_fold_report r;
+  memset(&r, 0, sizeof r);
+  length_walk w;
+  memset(&w, 0, sizeof w);
+  if (!st) st = packed_start(&c, shape, &x);
+  if (!st) st = walk_init(&w, &c, x, *rate);
+  double *good = st ? NULL : malloc(2 * (size_t)w.m * sizeof *good);
+  if (!st && !good) st = VF_ENOMEM;
+  if (st) goto done;
+  const int nt = w.nt;
+  const double tol = rate_tol > 0.0 ? rate_tol : 1e-10;
+  vf_newton_options no = o->newton;
+  no.chord = 1; /* every start is a predictor near the solution */
+  /* The walk: the fold is the largest rate along the branch, where the slope
+   * s(L) = d rate / d L of the fixed-length states vanishes; L is a regular parameter
+   * there.  Secant steps on s(L), each start predicted along the tangent, at most 2 %
+   * of L at a time; the fold's own Newton (vf_fold_solve) finishes from within 0.2 %
+   * of L, where it converges quadratically. */
+  double L = walk_length(&w, w.X), slope = 0.0, L_prev = NAN, s_prev = NAN;
+  const double L0 = L;
+  st = L > 0.0 ? walk_solve(&w, L, &no, &slope) : VF_EDOMAIN;
+  r.length_steps = 1;
+  double dL = 0.0;
+  for (int it = 0; !st; ++it) {
+    if (it >= 40) {
+      st = VF_ENOCONV;
+      break;
+    }
+    double step;
+    const double secant = isfinite(s_prev) ? (slope - s_prev) / (L - L_prev) : NAN;
+    if (isfinite(secant) && secant < 0.0)
+      step = -slope / secant;
+    else /* not yet where the slope falls: towards larger rates, growing */
+      step = (slope > 0.0 ? 1.0 : -1.0) * (dL != 0.0 ? 2.0 * fabs(dL) : 0.01 * L0);
+    if (fabs(step) > 0.02 * L0) step = copysign(0.02 * L0, step);
+    /* near enough: the fold's Newton from here */
+    if (fabs(step) <= 2e-3 * L0) {
+      double lam = w.X[nt];
+      memcpy(x, w.X, (size_t)nt * sizeof *x);
+      vf_residual_system sys = {nt, stat_residual, stat_jacobian, &c};
+      vf_fold_options fo;
+      vf_fold_options_default(&fo);
+      fo.newton = o->newton;
+      fo.lambda_tol = tol;
+      if (vf_fold_solve(&sys, x, &lam, w.t, NULL, &fo, &r.fold) == VF_OK) {
+        w.X[nt] = lam;
+        memcpy(w.X, x, (size_t)nt * sizeof *x);
+        break;
+      }
+      /* or on by secant steps until the rate settles */
+      if (fabs(step * slope) <= tol * fabs(w.X[nt])) break;
+    }
+    /* predictor along the tangent, halved while Newton fails from it (a long
+     * predictor on a thin tube leaves the chord's basin) */
+    memcpy(good, w.X, (size_t)w.m * sizeof *good);
+    memcpy(good + w.m, w.t, (size_t)w.m * sizeof *good);
+    for (int tries = 0;; ++tries) {
+      for (int i = 0; i < w.m; ++i) w.X[i] = good[i] + step * good[w.m + i];
+      double s_new;
+      st = walk_solve(&w, L + step, &no, &s_new);
+      r.length_steps++;
+      if (!st) {
+        L_prev = L;
+        s_prev = slope;
+        L += step;
+        slope = s_new;
+        dL = step;
+        break;
+      }
+      if (st == VF_ECANCELLED || tries >= 4) break;
+      step *= 0.5;
+      memcpy(w.t, good + w.m, (size_t)w.m * sizeof *w.t);
+    }
+  }
+  if (!st) {
+    vf_shape s = *shape;
+    vf_dynamics_unpack(w.X, &s);
+    vf_shape tmp = s;
+    st = velocity(vctx, &s, w.X[nt], &tmp, &c.info);
+    if (!st) {
+      r.max_normal_velocity = c.info.max_normal_velocity;
+      *shape = s;
+      *rate = w.X[nt];
+    }
+  }
+done:
+  if (rep) *rep = r;
+  free(good);
+  walk_free(&w);
   free(x);
   ctx_free(&c);
   return st;
