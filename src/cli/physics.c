@@ -820,15 +820,15 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
   for (int k = 0;; ++k) {
     int next = target > 0 ? target : (3 * N + 1) / 2;
     if (next > nmax) {
-      if (target > 0) return cli_error(s, "fold: N=%d is above nmax = %d (set nmax)", next, nmax);
+      if (target > 0) return cli_error(s, "N=%d is above nmax = %d (set nmax)", next, nmax);
       /* a smaller raise than a quarter would compare two nearly equal discretisations
        * and understate the error */
       if (4 * nmax < 5 * N) {
         if (k == 0)
-          return cli_error(
-              s, "fold: N=%d cannot be raised by a quarter within nmax = %d (set nmax)", N, nmax);
+          return cli_error(s, "N=%d cannot be raised by a quarter within nmax = %d (set nmax)", N,
+                           nmax);
         return cli_error(s,
-                         "fold: rate_c changed by %.2g (relative) between N=%d and %d, and N "
+                         "rate_c changed by %.2g (relative) between N=%d and %d, and N "
                          "cannot be raised by a quarter within nmax = %d (set nmax); the fold "
                          "at N=%d is kept",
                          fabs(p->fold_rate - p->fold2_rate) / p->fold_rate, prev_N, N, nmax, N);
@@ -840,7 +840,7 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     const double t0 = seconds_now();
     const int st = fold_at_harmonics(p, scene, next, &sh, &rate, &ob, &fr);
     if (st)
-      return cli_numeric(s, st, "fold: not solved at N=%d (the fold at N=%d is kept)", next,
+      return cli_numeric(s, st, "not solved at N=%d (the fold at N=%d is kept)", next,
                          p->fold_harmonics);
     fprintf(s->out,
             "fold at N=%d: rate_c = %s, L_c = %s, R_c = %s, max |v.n| = %.2g (%d fixed-length "
@@ -865,10 +865,10 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     if (fabs(p->fold_rate - p->fold2_rate) <= tol * p->fold_rate) return VF_OK;
     if (N >= nmax)
       return cli_error(s,
-                       "fold: N reached nmax = %d with rate_c still changing by %.2g (relative) "
+                       "N reached nmax = %d with rate_c still changing by %.2g (relative) "
                        "between N=%d and %d (set nmax)",
                        nmax, fabs(p->fold_rate - p->fold2_rate) / p->fold_rate, prev_N, N);
-    if (vf_interrupted) return cli_numeric(s, VF_ECANCELLED, "fold: interrupted at N=%d", N);
+    if (vf_interrupted) return cli_numeric(s, VF_ECANCELLED, "interrupted at N=%d", N);
   }
 }
 
@@ -881,7 +881,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
       arg_double_range(s, a, "tol", 0.0, 1, 1e-2, 0, "relative change of rate_c", &tol) < 0 ||
       arg_finish(s, a) < 0)
     return CMD_ERROR;
-  if (target > 0 && tol > 0.0) return cli_error(s, "fold: give N=K or tol=T, not both");
+  if (target > 0 && tol > 0.0) return cli_error(s, "give N=K or tol=T, not both");
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
