@@ -55,6 +55,16 @@ printf '%s\n' "$out" | grep -q 'rise above it\|lies .* above it'; said=$?
 [ $above = 0 ] && [ $said = 1 ]
 ok $? "no branch point above the located fold (by the table), and fold reports none"
 
+# The fold solved for directly at the same N (fold N=48: the walk in L from the located
+# fold, then Newton on the fold's equations) is the fold continuation located, the zero of
+# the tangent's rate component: both are exact for the same discrete problem
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1; show rate_c L_c; fold N=48' 2>&1)
+set -- $(printf '%s\n' "$out" | sed -n '1,/^fold at/s/^\(rate_c\|L_c\) = \([^ ]*\)$/\2/p') \
+  $(printf '%s\n' "$out" | sed -n 's/^fold at N=48: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
+awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
+  exit !(r1 > 0 && (r1 - r2) / r1 < 1e-9 && (r2 - r1) / r1 < 1e-9 && (l1 - l2) / l1 < 1e-6 && (l2 - l1) / l1 < 1e-6) }'
+ok $? "fold solved for directly at N = 48: rate_c $3, L_c $4 against the located $1, $2"
+
 # The same fold with the resolution following the branch (continue ... refine): from
 # N = 32 (tail 2e-5) N is raised by half whenever a point's tail passes 10 tol = 1e-5;
 # the fold then agrees with the one found again at 1.5 N (its own N) to 2e-5 in the rate,
@@ -68,6 +78,26 @@ awk -v n="$1" -v r1="$2" -v l1="$3" -v n2="$4" -v r2="$5" -v l2="$6" 'BEGIN {
   exit !(n > 48 && n2 > 72 && (r1 - r2) / r2 < 2e-5 && (r2 - r1) / r2 < 2e-5 &&
          (l1 - l2) / l2 < 1e-3 && (l2 - l1) / l2 < 1e-3) }'
 ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 at N = $4"
+
+# The v = 0.4 prolate (L0/R0 = 13.6), a thin tube between end bulbs at its fold, with the
+# gauge's neck term (set neck auto): continuation at N = 48 to the fold, then the fold solved
+# for directly at N raised by half until two resolutions agree to 1e-5 in rate_c.  N = 48
+# is far from converged (rate_c 0.5661, L_c 10.0), and the ladder 72, 108, 162, 243 walks to
+# the fold of each N from the last one (0.9 in L from 108 to 162).  The converged fold,
+# 0.569340013 at N = 365 (1.2e-9 from N = 243), is in README.
+out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; continue rate 0.6 ds=0.5 folds=1; fold tol=1e-5' 2>&1)
+ok $? "v = 0.4: continuation at N = 48 through the fold, and fold tol=1e-5, succeed"
+printf '%s\n' "$out" | grep -E '^(fold at|rate_c|L_c|  at|  \()' | sed 's/^/# /'
+# the ladder: N, rate_c, L_c of each resolution
+ladder=$(printf '%s\n' "$out" | sed -n 's/^fold at N=\([0-9]*\): rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2 \3/p')
+printf '%s\n' "$ladder" | awk '{ n[NR] = $1; r[NR] = $2; l[NR] = $3 }
+  function ab(x) { return x < 0 ? -x : x }
+  END {
+    k = NR; if (k < 3) exit 1
+    d1 = ab(r[k] - r[k-1]) / r[k]; d0 = ab(r[k-1] - r[k-2]) / r[k]
+    exit !(n[k] >= 1.4 * n[k-1] && d1 < 1e-5 && d1 < d0 / 30 && ab(l[k] - l[k-1]) / l[k] < 1e-3 &&
+           r[k] > 0.55 && r[k] < 0.59) }'
+ok $? "v = 0.4: the last two resolutions agree in rate_c to 1e-5 and in L_c to 1e-3, 30 times closer than the two before ($(printf '%s\n' "$ladder" | tail -n 3 | tr '\n' ';'))"
 
 # The v = 0.2 prolate (L0/R0 = 55.8): the fold at N = 64 against N = 96, the leading
 # growth rates along the branch (paper section 2.2: the symmetric one vanishes like
