@@ -65,6 +65,18 @@ awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
   exit !(r1 > 0 && (r1 - r2) / r1 < 1e-9 && (r2 - r1) / r1 < 1e-9 && (l1 - l2) / l1 < 1e-6 && (l2 - l1) / l1 < 1e-6) }'
 ok $? "fold solved for directly at N = 48: rate_c $3, L_c $4 against the located $1, $2"
 
+# fold keep makes the fold the scene's state; stationary length=L holds the half-length and
+# frees the rate, which reaches both sides of the fold from there (at a fixed rate near the
+# fold Newton has two nearby solutions or none).  Both sides lie below rate_c, and Newton at
+# the fixed rate found keeps the state where it is (L unchanged)
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1; fold keep; show rate; stationary length=12.2; show rate; stationary; show L; stationary length=13.2; show rate L' 2>&1)
+ok $? "fold keep, then stationary length= on both sides of the fold and stationary, succeed"
+set -- $(printf '%s\n' "$out" | sed -n 's/^rate = //p; s/^L = //p') $(printf '%s\n' "$out" | sed -n 's/^stationary: \([0-9]*\) iterations, .*/\1/p' | sed -n 2p)
+awk -v rc="$1" -v r1="$2" -v l1="$3" -v r2="$4" -v l2="$5" -v its="$6" 'BEGIN {
+  d1 = (l1 - 12.2) / 12.2; d2 = (l2 - 13.2) / 13.2
+  exit !(r1 < rc && r2 < rc && 1 - r1 / rc < 0.01 && 1 - r2 / rc < 0.01 && d1 * d1 < 1e-18 && d2 * d2 < 1e-18 && its <= 2) }'
+ok $? "stable side at L = 12.2: rate $2, unstable side at L = 13.2: rate $4, both below rate_c = $1; Newton at the stable side's rate keeps L = $3 ($6 iterations)"
+
 # The same fold with the resolution following the branch (continue ... refine): from
 # N = 32 (tail 2e-5) N is raised by half whenever a point's tail passes 10 tol = 1e-5;
 # the fold then agrees with the one found again at 1.5 N (its own N) to 2e-5 in the rate,

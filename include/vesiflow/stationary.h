@@ -46,6 +46,15 @@ typedef struct vf_stationary_report {
 int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
                         const vf_stationary_options *options, vf_stationary_report *report);
 
+/* Newton on the stationary states at a fixed half-length L = (z(0) - z(1)) / 2 with the
+ * rate free (its multiplier, in a sense: the rate at which that length is stationary),
+ * from `shape` at *rate.  L is a regular parameter through a fold of the rate, so this
+ * reaches either side of a fold from the fold itself.  On success shape and *rate are
+ * the stationary state. */
+int vf_stationary_solve_length(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                               double *rate, double length, const vf_stationary_options *options,
+                               vf_stationary_report *report);
+
 /* The fold of the stationary states solved for directly, from a stationary state or a
  * shape near one (a located fold resampled to another N, where it may be far from the
  * new fold: 0.9 in L at v = 0.4 from N = 96 to 144).  First a walk along the branch in

@@ -555,9 +555,11 @@ const vf_command vf_commands[] = {
      "  Runs until max |v.n| <= X (default 1e-6, current units) or until T more time\n"
      "  (default 1000) has passed, which is reported as a failure.\n",
      cmd_relax, COMPLETE_NONE, 0},
-    {"stationary", "", "Newton on the stationary problem at the current rate",
+    {"stationary", "[length=L]", "Newton on the stationary problem at the current rate",
      "  v.n = 0 with area and volume held at the reference values and the gauge fixed;\n"
-     "  prints the residual sequence (quadratic convergence) and max |v.n|.\n",
+     "  prints the residual sequence (quadratic convergence) and max |v.n|. length=L:\n"
+     "  the half-length held at L with the rate free (a regular parameter through a\n"
+     "  fold: from `fold keep` it reaches either side); the scene's rate becomes it.\n",
      cmd_stationary, COMPLETE_NONE, 0},
     {"continue", "rate TO [ds=X] [folds=K] [beyond=W] [asym] [refine]",
      "follow the stationary branch in the rate",
@@ -569,14 +571,15 @@ const vf_command vf_commands[] = {
      "  asymmetric one with `asym`): see table branch. With `refine`, N is raised by half\n"
      "  whenever a point's coefficient tail passes 10 tol (the rule of run), up to nmax.\n",
      cmd_continue, COMPLETE_NONE, 0},
-    {"fold", "[N=K | tol=T]", "print the fold of the last branch with an error estimate",
+    {"fold", "[N=K | tol=T] [keep]", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
      "  each with an error estimate: the fold solved for again at 1.5 N (a walk along\n"
      "  the branch at fixed half-length, then Newton on the fold's own equations) and\n"
      "  the differences. N=K: the fold solved at K harmonics becomes the fold. tol=T:\n"
      "  N raised by half at a time until two successive rate_c agree to T (relative),\n"
-     "  up to nmax. When branch points lie above the fold located by continue by more\n"
-     "  than its error estimate, it says so and prints their largest rate.\n",
+     "  up to nmax. keep: the scene becomes the fold (shape, rate, the neck's place).\n"
+     "  When branch points lie above the fold located by continue by more than its\n"
+     "  error estimate, it says so and prints their largest rate.\n",
      cmd_fold, COMPLETE_NONE, 0},
     {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
      "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"

@@ -39,6 +39,7 @@ struct vf_physics {
    * continuation settings, and the fold found again at a second resolution */
   vf_shape recent[BRANCH_RECENT], before_fold; /* the last branch points, a ring */
   vf_shape fold_shape;                         /* the located fold */
+  vf_gauge_profile fold_gauge;                 /* the gauge of fold_shape */
   double recent_rate[BRANCH_RECENT], before_fold_rate, fold_ds, fold_area, fold_volume;
   int n_recent;
   double fold2_rate, fold2_L, fold2_R;
@@ -391,7 +392,11 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
-  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  double length = 0.0, u = 1.0;
+  if (arg_double_range(s, a, "length", 0.0, 1, INFINITY, 0, "half-length", &length) < 0 ||
+      arg_finish(s, a) < 0)
+    return CMD_ERROR;
+  if (units(s, scene, &u)) return CMD_ERROR;
   apply_symmetry(scene);
   vf_stationary_options o;
   stationary_options(scene, &o);
@@ -402,7 +407,10 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
-  int st = vf_stationary_solve(vel, vctx, &sh, scene->rate, &o, &rep);
+  double rate = scene->rate;
+  /* length=L: the half-length held (in the scene's unit), the rate free */
+  int st = length > 0.0 ? vf_stationary_solve_length(vel, vctx, &sh, &rate, length * u, &o, &rep)
+                        : vf_stationary_solve(vel, vctx, &sh, scene->rate, &o, &rep);
   progress_end(s, scene, st);
   char seq[512] = "";
   for (int i = 0; i < rep.newton.n_residuals; ++i) {
@@ -413,10 +421,14 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_numeric(s, st, "Newton failed after %d iterations (residuals%s); shape kept",
                        rep.newton.iterations, seq);
   scene->shape = sh;
-  double u = 1.0;
-  units(s, scene, &u);
   fprintf(s->out, "stationary: %d iterations, residuals%s, max |v.n| = %.3g, N=%d\n",
           rep.newton.iterations, seq, rep.max_normal_velocity * u * u, sh.n_harmonics);
+  if (length > 0.0) {
+    char b1[32];
+    scene->rate = rate;
+    fprintf(s->out, "stationary: at L = %.10g the rate is %s\n", length,
+            fmt_num(rate * u * u * u, b1));
+  }
   /* Newton solved the discrete problem, in which the area and volume multipliers
    * absorb the velocity the truncated tension series does not conserve: a max |v.n|
    * well above round-off says N is too coarse for this shape (it falls spectrally
@@ -505,6 +517,8 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_R = r.R;
     p->fold_harmonics = pt->shape->n_harmonics;
     p->fold_shape = *pt->shape;
+    p->fold_gauge = (vf_gauge_profile){p->flow.gauge_grading, p->flow.gauge_neck_density,
+                                       p->flow.gauge_neck_position, p->flow.gauge_neck_width};
     p->have_fold = 1;
     p->have_fold2 = 0;
     /* the newest point with 1 - rate/rate_c >= 0.05 (or the oldest kept): far enough
@@ -856,6 +870,8 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     p->fold_rate = rate, p->fold_L = ob.half_length, p->fold_R = ob.central_radius;
     p->fold_harmonics = N;
     p->fold_shape = sh;
+    p->fold_gauge = (vf_gauge_profile){p->flow.gauge_grading, p->flow.gauge_neck_density,
+                                       p->flow.gauge_neck_position, p->flow.gauge_neck_width};
     p->have_fold2 = 1;
     prev_rate = rate, prev_L = ob.half_length, prev_R = ob.central_radius;
     if (target > 0) {
@@ -877,6 +893,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p) return cli_error(s, "out of memory");
   int target = 0;
   double tol = 0.0;
+  const int keep = arg_flag(s, a, "keep");
   if (arg_int_range(s, a, "N", 4, VF_MAX_HARMONICS, "harmonics of the fold", &target) < 0 ||
       arg_double_range(s, a, "tol", 0.0, 1, 1e-2, 0, "relative change of rate_c", &tol) < 0 ||
       arg_finish(s, a) < 0)
@@ -928,6 +945,13 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
               "  but the branch point at L = %s lies %.3g above it and is the highest so far: "
               "the located fold is biased (continue ... beyond=W for the points past it)\n",
               fmt_num(Lmax / u, b2), excess * u * u * u);
+  }
+  if (keep) { /* the fold becomes the scene's state, in its own gauge */
+    scene->shape = p->fold_shape;
+    scene->rate = p->fold_rate;
+    if (scene->gauge_neck_density > 1.0) scene->gauge_neck_position = p->fold_gauge.neck_position;
+    fprintf(s->out, "fold: the scene is the fold at N=%d, rate=%s\n", N,
+            fmt_num(p->fold_rate * u * u * u, b1));
   }
   return CMD_OK;
 }

@@ -282,6 +282,44 @@ static int walk_solve(length_walk *w, double length, const vf_newton_options *no
   return isfinite(*slope) ? VF_OK : VF_ENONFINITE;
 }
 
+int vf_stationary_solve_length(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
+                               double length, const vf_stationary_options *o,
+                               vf_stationary_report *rep) {
+  if (!velocity || !shape || !rate || !o || !isfinite(*rate) || !(length > 0.0)) return VF_EINVAL;
+  stat_ctx c;
+  int st = ctx_init(&c, velocity, vctx, shape, *rate, o);
+  double *x = NULL;
+  c.m = shape->symmetric ? 2 : 3; /* as along a branch */
+  vf_stationary_report r;
+  memset(&r, 0, sizeof r);
+  length_walk w;
+  memset(&w, 0, sizeof w);
+  if (!st) st = packed_start(&c, shape, &x);
+  if (!st) st = walk_init(&w, &c, x, *rate);
+  if (!st) {
+    w.l.length = length;
+    vf_residual_system sys = {w.m, length_residual, length_jacobian, &w.l};
+    st = vf_newton_solve(&sys, 0.0, w.X, &o->newton, &r.newton);
+  }
+  if (!st) {
+    vf_shape s = *shape;
+    vf_dynamics_unpack(w.X, &s);
+    vf_shape tmp = s;
+    st = velocity(vctx, &s, w.X[w.nt], &tmp, &c.info);
+    if (!st) {
+      r.max_normal_velocity = c.info.max_normal_velocity;
+      for (int k = 0; k < c.m; ++k) r.multipliers[k] = w.X[c.n + k];
+      *shape = s;
+      *rate = w.X[w.nt];
+    }
+  }
+  if (rep) *rep = r;
+  walk_free(&w);
+  free(x);
+  ctx_free(&c);
+  return st;
+}
+
 int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
                        const vf_stationary_options *o, double rate_tol,
                        vf_stationary_fold_report *rep) {
