@@ -9,7 +9,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "cli.h"
 
@@ -788,12 +787,6 @@ static int branch_rate_maximum(const vf_physics *p, double *rate, double *L) {
   return 2;
 }
 
-static double seconds_now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 /* The fold solved for directly at N harmonics (vf_stationary_fold) from `shape` (the
  * fold at another N, resampled), at the rate *rate; with set neck auto the gauge's neck
  * is placed on the resampled shape first (the providers keep that gauge).  On success
@@ -851,17 +844,16 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     }
     vf_observables ob;
     vf_stationary_fold_report fr;
-    const double t0 = seconds_now();
     const int st = fold_at_harmonics(p, scene, next, &sh, &rate, &ob, &fr);
     if (st)
       return cli_numeric(s, st, "not solved at N=%d (the fold at N=%d is kept)", next,
                          p->fold_harmonics);
     fprintf(s->out,
             "fold at N=%d: rate_c = %s, L_c = %s, R_c = %s, max |v.n| = %.2g (%d fixed-length "
-            "solves, %d fold iterations, %.1f s)\n",
+            "solves, %d fold iterations)\n",
             next, fmt_num(rate * u * u * u, b1), fmt_num(ob.half_length / u, b2),
             fmt_num(ob.central_radius / u, b3), p->flow.result.max_vn * u * u, fr.length_steps,
-            fr.fold.iterations, seconds_now() - t0);
+            fr.fold.iterations);
     fflush(s->out);
     prev_N = N;
     N = next;
