@@ -13,7 +13,6 @@ libvesiflow_la_SOURCES = \
 	src/core/geometry.c \
 	src/core/stepper.c \
 	src/core/continuation.c \
-	src/core/fold.c \
 	src/core/dynamics.c \
 	src/core/stationary.c \
 	src/core/spectrum.c \

@@ -282,37 +282,51 @@ static int walk_solve(length_walk *w, double length, const vf_newton_options *no
   return isfinite(*slope) ? VF_OK : VF_ENONFINITE;
 }
 
+/* The problem of a branch (the centroid pinned in the general space) from `shape` at
+ * rate, with its length walk; the caller frees c, w and *x whatever the status. */
+static int walk_setup(stat_ctx *c, length_walk *w, double **x, vf_velocity_fn velocity, void *vctx,
+                      const vf_shape *shape, double rate, const vf_stationary_options *o) {
+  memset(w, 0, sizeof *w);
+  *x = NULL;
+  int st = ctx_init(c, velocity, vctx, shape, rate, o);
+  c->m = shape->symmetric ? 2 : 3;
+  if (!st) st = packed_start(c, shape, x);
+  if (!st) st = walk_init(w, c, *x, rate);
+  return st;
+}
+
+/* The walk's point into shape and *rate (unchanged on failure), with max |v.n| there. */
+static int walk_result(const length_walk *w, stat_ctx *c, vf_shape *shape, double *rate,
+                       double *max_normal_velocity) {
+  vf_shape s = *shape;
+  vf_dynamics_unpack(w->X, &s);
+  vf_shape tmp = s;
+  const int st = c->velocity(c->velocity_ctx, &s, w->X[w->nt], &tmp, &c->info);
+  if (st) return st;
+  *max_normal_velocity = c->info.max_normal_velocity;
+  *shape = s;
+  *rate = w->X[w->nt];
+  return VF_OK;
+}
+
 int vf_stationary_solve_length(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
                                double length, const vf_stationary_options *o,
                                vf_stationary_report *rep) {
   if (!velocity || !shape || !rate || !o || !isfinite(*rate) || !(length > 0.0)) return VF_EINVAL;
   stat_ctx c;
-  int st = ctx_init(&c, velocity, vctx, shape, *rate, o);
-  double *x = NULL;
-  c.m = shape->symmetric ? 2 : 3; /* as along a branch */
+  length_walk w;
+  double *x;
   vf_stationary_report r;
   memset(&r, 0, sizeof r);
-  length_walk w;
-  memset(&w, 0, sizeof w);
-  if (!st) st = packed_start(&c, shape, &x);
-  if (!st) st = walk_init(&w, &c, x, *rate);
+  int st = walk_setup(&c, &w, &x, velocity, vctx, shape, *rate, o);
   if (!st) {
     w.l.length = length;
     vf_residual_system sys = {w.m, length_residual, length_jacobian, &w.l};
     st = vf_newton_solve(&sys, 0.0, w.X, &o->newton, &r.newton);
   }
-  if (!st) {
-    vf_shape s = *shape;
-    vf_dynamics_unpack(w.X, &s);
-    vf_shape tmp = s;
-    st = velocity(vctx, &s, w.X[w.nt], &tmp, &c.info);
-    if (!st) {
-      r.max_normal_velocity = c.info.max_normal_velocity;
-      for (int k = 0; k < c.m; ++k) r.multipliers[k] = w.X[c.n + k];
-      *shape = s;
-      *rate = w.X[w.nt];
-    }
-  }
+  if (!st) st = walk_result(&w, &c, shape, rate, &r.max_normal_velocity);
+  if (!st)
+    for (int k = 0; k < c.m; ++k) r.multipliers[k] = w.X[c.n + k];
   if (rep) *rep = r;
   walk_free(&w);
   free(x);
@@ -325,15 +339,11 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
                        vf_stationary_fold_report *rep) {
   if (!velocity || !shape || !rate || !o || !isfinite(*rate)) return VF_EINVAL;
   stat_ctx c;
-  int st = ctx_init(&c, velocity, vctx, shape, *rate, o);
-  double *x = NULL;
-  c.m = shape->symmetric ? 2 : 3; /* as along a branch */
+  length_walk w;
+  double *x;
   vf_stationary_fold_report r;
   memset(&r, 0, sizeof r);
-  length_walk w;
-  memset(&w, 0, sizeof w);
-  if (!st) st = packed_start(&c, shape, &x);
-  if (!st) st = walk_init(&w, &c, x, *rate);
+  int st = walk_setup(&c, &w, &x, velocity, vctx, shape, *rate, o);
   double *good = st ? NULL : malloc(2 * (size_t)w.m * sizeof *good);
   if (!st && !good) st = VF_ENOMEM;
   if (st) goto done;
@@ -402,17 +412,7 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
       memcpy(w.t, good + w.m, (size_t)w.m * sizeof *w.t);
     }
   }
-  if (!st) {
-    vf_shape s = *shape;
-    vf_dynamics_unpack(w.X, &s);
-    vf_shape tmp = s;
-    st = velocity(vctx, &s, w.X[nt], &tmp, &c.info);
-    if (!st) {
-      r.max_normal_velocity = c.info.max_normal_velocity;
-      *shape = s;
-      *rate = w.X[nt];
-    }
-  }
+  if (!st) st = walk_result(&w, &c, shape, rate, &r.max_normal_velocity);
 done:
   if (rep) *rep = r;
   free(good);
