@@ -816,6 +816,7 @@ static int fold_at_harmonics(vf_physics *p, const vf_scene *scene, int N, vf_sha
  * raised by half at a time until two successive resolutions agree to T (relative) in
  * the rate.  The fold of the last resolution becomes the fold (show rate_c), with the
  * previous one (tol=) or the one at 1.5 K (N=) as its error estimate. */
+/* Returns CMD_OK, or the command status of the failure. */
 static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int target, double tol,
                        double u) {
   vf_shape sh = p->fold_shape;
@@ -868,9 +869,9 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     prev_rate = rate, prev_L = ob.half_length, prev_R = ob.central_radius;
     if (target > 0) {
       p->have_fold2 = 0; /* the error from 1.5 K, by cmd_fold */
-      return VF_OK;
+      return CMD_OK;
     }
-    if (fabs(p->fold_rate - p->fold2_rate) <= tol * p->fold_rate) return VF_OK;
+    if (fabs(p->fold_rate - p->fold2_rate) <= tol * p->fold_rate) return CMD_OK;
     if (N >= nmax)
       return cli_error(s,
                        "N reached nmax = %d with rate_c still changing by %.2g (relative) "
@@ -895,9 +896,13 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
-  if ((target > 0 || tol > 0.0) && fold_refine(s, scene, p, target, tol, u) != VF_OK) {
-    physics_for(s, scene); /* the scene's gauge again */
-    return CMD_ERROR;
+  if (target > 0 || tol > 0.0) {
+    /* CMD_ERROR for a limit (nmax), CMD_NUMERIC for a fold that was not solved */
+    const int r = fold_refine(s, scene, p, target, tol, u);
+    if (r != CMD_OK) {
+      physics_for(s, scene); /* the scene's gauge again */
+      return r;
+    }
   }
   const int N = p->fold_harmonics;
   int n2 = 0, st = VF_OK;
