@@ -371,10 +371,10 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
       st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, &r);
       if (!st) shape = try;
       if (st == VF_ECANCELLED) {
+        fmt_num(rate[i] * u * u * u, n1); /* before the array goes */
         free(rate);
         free(found);
-        return cli_numeric(s, st, "barrier sweep interrupted at rate %s",
-                           fmt_num(rate[i] * u * u * u, n1));
+        return cli_numeric(s, st, "barrier sweep interrupted at rate %s", n1);
       }
     }
     fmt_num(rate[i] * u * u * u, n1);
