@@ -148,6 +148,23 @@ folds=$(printf '%s\n' "$out" | sed -n 's/^continue: .* \([0-9]*\) folds.*/\1/p' 
 awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < 0 && b > 0) }' && [ "$folds" = "0 0 " ]
 ok $? "v = 0.7: leading asymmetric rate $1 at rate 5, $2 at 5.2, no symmetric fold ($folds); crossing at $(awk -v a="$1" -v b="$2" 'BEGIN { printf "%.4f", 5 + 0.2 * a / (a - b) }')"
 
+# The asymmetric escape of the same vesicle (barrier asym, paper appendix C): below the
+# crossing the symmetric state is guarded by a barrier through an asymmetric saddle, which
+# vanishes at the crossing as (1 - rate/rate_a)^2 (times rate_a/rate); above it there is none.
+out=$(vf -e 'equilibrium v=0.7; resample N=32; barrier asym rate=4.5; table path; barrier asym rate=5.3; barrier sweep 4 5 n=5 asym' 2>&1)
+b=$(printf '%s\n' "$out" | sed -n 's/^barrier = //p' | sed -n 1p)
+ss=$(printf '%s\n' "$out" | sed -n 's/^s_saddle = //p' | sed -n 1p)
+hdr=$(printf '%s\n' "$out" | grep '^s	F_s	F_eff	e	L	R	Rmax$')
+awk -v b="$b" -v s="$ss" 'BEGIN { exit !(b > 0.02 && b < 0.03 && s > 0.02 && s < 0.035) }' && [ -n "$hdr" ]
+ok $? "barrier asym at rate 4.5: barrier = $b kappa at s_saddle = $ss; table path is s F_s F_eff e L R Rmax"
+printf '%s\n' "$out" | grep -q '^barrier: the symmetric stationary state is unstable to the asymmetric perturbation at this rate'
+ok $? "barrier asym at rate 5.3 (past the crossing): unstable in words, no barrier"
+fit=$(printf '%s\n' "$out" | sed -n 's/^fit: barrier x rate\/rate_a against 1 - rate\/rate_a: exponent \([^ ]*\) +- \([^ ]*\) over.*/\1 \2/p')
+ra=$(printf '%s\n' "$out" | sed -n 's/^fit: rate_a = \([^ ]*\) .*/\1/p')
+set -- $fit
+awk -v x="$1" -v ra="$ra" 'BEGIN { exit !(x > 1.95 && x < 2.05 && ra > 5.1 && ra < 5.2) }'
+ok $? "barrier sweep asym: rate_a = $ra (the spectrum's crossing: 5.147), exponent $1 +- $2 (appendix C: 2)"
+
 # The gauge's neck term (set neck, gauge.h): the v = 0.4 prolate at rate 0.56, near its fold,
 # a tube with end bulbs whose coefficients are limited by the two necks.  With the nodes
 # graded to the poles (0.8), N = 128 is 2.5e-4 off in L; with grading 0.5 and the density

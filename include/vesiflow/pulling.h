@@ -37,7 +37,24 @@
  * branch tangent,
  *   int_a^b mu dLambda = h (mu_a + mu_b)/2 + h^2 (mu'_a - mu'_b)/12 + O(h^5),
  * and its error is estimated by halving (the rule on every other point,
- * difference / 15). */
+ * difference / 15).
+ *
+ * The asymmetric escape (paper appendix C): an odd p (3 by default in the
+ * workbench) holds instead the asymmetry coordinate
+ *   s = Lambda / V0,   Lambda = int_V (zeta/l)^p dV,   zeta = z - z_c,
+ * the p-th volume moment about the volume centroid z_c, with l the pole
+ * half-length of the start (s = 0 for every up-down symmetric shape; s > 0
+ * when the volume sits further out on the z > 0 side).  Its conjugate density
+ * (velocity.h) is the variation of Lambda with the centroid's own variation,
+ * translation invariant and free of a net force, so the work is again exact:
+ * dF_eff = mu dLambda = F_s ds with the force F_s = mu V0 (kappa; reported as
+ * force and force_applied, and the path's weighted_length is s).  The shape
+ * is in the general space (symmetric = 0); at rate 0 the centroid is pinned by
+ * a fourth multiplier, as in stationary.c.  By the mirror symmetry F_s(-s) =
+ * -F_s(s), so paths go towards s > 0 only.  The barrier runs from the
+ * symmetric stationary state (s = 0, F_s = 0) until F_s returns to 0 at the
+ * asymmetric saddle; dF_s/ds < 0 at s = 0 means the symmetric state is itself
+ * unstable to the asymmetry (barrier result unstable_start). */
 #ifndef VESIFLOW_PULLING_H
 #define VESIFLOW_PULLING_H
 
@@ -58,8 +75,8 @@ typedef struct vf_pulling_options {
   double fd_step;                       /* relative Jacobian step (default 1e-5) */
   double area, volume;                  /* constraint values (0: those of the start shape) */
   vf_continuation_options continuation; /* lambda = L_p; ds_max default 0.05 */
-  double
-      length_max; /* stop when L_p passes this (0: 4 L_p of the start going up, 1/4 going down) */
+  double length_max;         /* stop when L_p passes this (0: 4 L_p of the start going up, 1/4 going
+                                down); odd p: when |s| passes it (0: 1/2) */
   double pole_length_max;    /* and when the pole half-length L passes this (0: none) */
   double tail_max;           /* stop when the coefficient tail (dynamics.h, top fifth) exceeds this
                                 (default 1e-3: the shapes are no longer resolved at this N) */
@@ -154,6 +171,11 @@ typedef struct vf_barrier_result {
   int found;
   int started_at_saddle;         /* the stationary state near `shape` was the saddle: the path went
                                     down in L to the stable state (barrier = minus the work there) */
+  int unstable_start;            /* odd p: the state reached has dF/ds < 0 at s = 0, unstable to
+                                    the asymmetry itself; no path, found = 0 */
+  double stiffness;              /* odd p: dF_s/ds at the start (kappa), F_s = mu V0 the force
+                                    conjugate to s; it vanishes where the leading asymmetric
+                                    growth rate crosses zero */
   double barrier, barrier_error; /* kappa; error: Hermite halving estimate */
   double length_stable, length_saddle; /* pole half-lengths */
   double weighted_stable, weighted_saddle;

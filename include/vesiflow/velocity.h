@@ -70,7 +70,13 @@ typedef struct vf_velocity_workspace {
    *   int f_pull . dR dS = pull_force dLambda,  Lambda = int_V (z / pull_scale)^p dV,
    * so the pulling work along a path of constrained states is exact.
    * Defaults: pull_force 0 (the evaluation is then unchanged), pull_power 8,
-   * pull_scale 1. */
+   * pull_scale 1.
+   * An odd p (3..63) selects the asymmetry density instead (general shapes,
+   * pulling.h): f_pull = pull_force ((zeta/l)^p - c zeta/l) n, zeta = z - z_c
+   * from the volume centroid z_c, c = p int_V (zeta/l)^(p-1) dV / V, the
+   * variation of Lambda = int_V (zeta/l)^p dV including the centroid's own
+   * (translation invariant, no net force); it pushes one end out and the other
+   * in. */
   double pull_force;
   int pull_power;
   double pull_scale;

@@ -7,7 +7,9 @@
  * between the two, F_eff = F_kappa + F_eta of the paper (eq. effective_energy)
  * in kappa and, with `set kT K` (K = kappa/(k_B T)), in k_B T.  With `set model
  * slender` the same numbers come from the closed forms of the slender model
- * (paper section 2.1).  The last path is kept for `table path`. */
+ * (paper section 2.1).  `barrier asym` holds the asymmetry s instead (pulling.h,
+ * paper appendix C): the escape through an asymmetric saddle.  The last path
+ * is kept for `table path`. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,13 +20,14 @@
 #define SLENDER_ROWS 201
 
 typedef struct path_row {
-  double L, F, work, e, R, Rmax; /* internal units */
+  double s, L, F, work, e, R, Rmax; /* internal units (s: the asymmetry, asymmetric paths) */
 } path_row;
 
 struct vf_barrier_state {
   vf_flow flow;
   path_row *rows;
   int n_rows;
+  int asymmetric; /* the rows are of an asymmetric path */
 };
 
 static struct vf_barrier_state *state(vf_session *s) {
@@ -88,6 +91,8 @@ typedef struct barrier_out {
   double Lmax_reached, wmax;
   int reason, points, harmonics, harmonics_last, nodes, from_saddle;
   double tail, ds_max, k, log_factor;
+  int unstable;                          /* asymmetric: dF_s/ds < 0 at s = 0 */
+  double s_saddle, s_reached, stiffness; /* asymmetric */
 } barrier_out;
 
 /* The slender model's barrier from the reference shape's L0, R0, E0 (pulling.h).
@@ -114,6 +119,7 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
   if (!rows) return VF_ENOMEM;
   b->rows = rows;
   b->n_rows = 0;
+  b->asymmetric = 0;
   const double Ls = out->Ls, L1 = Ls + 1.2 * (out->Lu - Ls);
   for (int i = 0; i < SLENDER_ROWS; ++i) {
     const double L = Ls + (L1 - Ls) * i / (SLENDER_ROWS - 1);
@@ -121,6 +127,7 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
     vf_slender_eval(&m, rate, L, &F, &W);
     const double E = m.energy0 + m.stiffness * (L - m.length0) * (L - m.length0);
     path_row *r = &b->rows[b->n_rows++];
+    r->s = 0.0;
     r->L = L;
     r->F = F;
     r->work = W;
@@ -135,12 +142,17 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
 typedef struct path_progress_ctx {
   vf_session *s;
   double u; /* length unit */
+  int asymmetric;
 } path_progress_ctx;
 
 static int path_progress(void *ctx, const vf_pull_point *pt) {
   const path_progress_ctx *c = ctx;
   char b1[32], b2[32], b3[32];
-  if (!c->s->quiet) {
+  if (!c->s->quiet && c->asymmetric) {
+    fprintf(c->s->out, "path s=%s F_s=%s F_eff=%s N=%d\n", fmt_num(pt->weighted_length, b1),
+            fmt_num(pt->force_applied, b2), fmt_num(pt->work, b3), pt->harmonics);
+    fflush(c->s->out);
+  } else if (!c->s->quiet) {
     fprintf(c->s->out, "path L=%s F=%s F_eff=%s N=%d\n", fmt_num(pt->length / c->u, b1),
             fmt_num(pt->force_applied * c->u, b2), fmt_num(pt->work, b3), pt->harmonics);
     fflush(c->s->out);
@@ -148,9 +160,11 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
   return VF_OK;
 }
 
-/* The full computation from `*shape` (replaced by the stable state on success). */
+/* The full computation from `*shape` (replaced by the stable state on success).
+ * An odd power holds the asymmetry s up to smax in the general space; the stable
+ * state is returned in the space of `*shape`. */
 static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, double rate,
-                        double Lmax, int power, double ds, barrier_out *out) {
+                        double Lmax, int power, double ds, double smax, barrier_out *out) {
   struct vf_barrier_state *b = state(s);
   if (!b) return VF_ENOMEM;
   memset(out, 0, sizeof *out);
@@ -172,7 +186,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   /* resolution that follows the path, by the rule of run, up to set nmax */
   o.refine_tail = scene_tail_tolerance(scene);
   o.max_harmonics = scene->max_harmonics;
-  path_progress_ctx pc = {s, 1.0};
+  const int asym = power % 2, was_symmetric = shape->symmetric;
+  path_progress_ctx pc = {s, 1.0, asym};
   char err[256];
   if (scene_length_unit(scene, &pc.u, err, sizeof err)) pc.u = 1.0;
   o.callback = path_progress;
@@ -185,11 +200,13 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   double L_now;
   vf_pulling_length(shape, &L_now);
   o.pole_length_max = Lmax > 0.0 ? Lmax : 4.0 * L_now;
-  o.length_max = 1e300; /* the limit is on the pole half-length */
+  o.length_max = asym ? smax : 1e300; /* the limit is on the pole half-length */
   vf_pull_path path;
   vf_pull_path_init(&path);
   vf_barrier_result res;
-  int st = vf_pulling_barrier(flow, shape, rate, &o, &path, &res);
+  vf_shape start = *shape;
+  if (asym) start.symmetric = 0; /* the same shape in the general space */
+  int st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
   if (st) {
     vf_pull_path_free(&path);
     return st;
@@ -201,9 +218,11 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   }
   b->rows = rows;
   b->n_rows = 0;
+  b->asymmetric = asym;
   for (int k = 0; k < path.count; ++k) { /* in increasing L from the stable side */
     const vf_pull_point *p = &path.points[res.started_at_saddle ? path.count - 1 - k : k];
     path_row *r = &b->rows[b->n_rows++];
+    r->s = asym ? p->weighted_length : 0.0;
     r->L = p->length;
     r->F = p->force_applied;
     r->work = res.started_at_saddle ? p->work + res.barrier : p->work; /* 0 at L_stable */
@@ -227,9 +246,20 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
   out->ds_max = o.continuation.ds_max;
   out->Lmax_reached = out->found ? out->Lu : out->Lmax_reached;
+  out->unstable = res.unstable_start;
+  out->stiffness = res.stiffness;
+  out->s_saddle = res.weighted_saddle;
+  out->s_reached = path.count ? path.points[path.count - 1].weighted_length : 0.0;
   vf_pull_path_free(&path);
-  *shape = res.stable;
-  (void)Lmax;
+  vf_shape stable = res.stable;
+  if (was_symmetric && !stable.symmetric) {
+    /* back to the symmetric subspace: the state from a symmetric start is symmetric
+     * up to round-off in its even harmonics */
+    stable.symmetric = 1;
+    stable.z[0] = 0.0;
+    for (int j = 2; j <= stable.n_harmonics; j += 2) stable.rho[j] = stable.z[j] = 0.0;
+  }
+  *shape = stable;
   return VF_OK;
 }
 
@@ -242,8 +272,41 @@ static const char *stop_reason(int reason) {
                        : "the point limit";
 }
 
+/* What `barrier asym` prints (r from full_compute with an odd power). */
+static int print_asymmetric(vf_session *s, const vf_scene *scene, const barrier_out *r, double u,
+                            double smax) {
+  char nb[32], nc[32];
+  if (r->unstable) {
+    fprintf(s->out,
+            "barrier: the symmetric stationary state is unstable to the asymmetric perturbation "
+            "at this rate (dF_s/ds = %s < 0 at s = 0): no barrier\n",
+            fmt_num(r->stiffness, nb));
+    print_value(s, "L_stable", r->Ls / u);
+    print_value(s, "stiffness", r->stiffness);
+    return CMD_OK;
+  }
+  if (!r->found) {
+    fprintf(s->out,
+            "barrier: the force F_s did not return to zero up to s = %s (stopped by %s, limit "
+            "s = %s): no asymmetric saddle found on this path at this rate\n",
+            fmt_num(r->s_reached, nb),
+            r->reason == 1 ? "the asymmetry limit smax" : stop_reason(r->reason),
+            fmt_num(smax, nc));
+    print_value(s, "L_stable", r->Ls / u);
+    print_value(s, "stiffness", r->stiffness);
+    print_value(s, "F_eff_max", r->wmax);
+    return CMD_OK;
+  }
+  print_barrier(s, scene, r->barrier, r->error);
+  print_value(s, "s_saddle", r->s_saddle);
+  print_value(s, "L_stable", r->Ls / u);
+  print_value(s, "L_saddle", r->Lu / u);
+  print_value(s, "stiffness", r->stiffness);
+  return CMD_OK;
+}
+
 static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, double Lmax,
-                       int power, double ds) {
+                       int power, double ds, double smax) {
   barrier_out r;
   char nb[32], nc[32];
   if (scene->model == 1) {
@@ -269,7 +332,7 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
   vf_shape shape = scene->shape;
-  int st = full_compute(s, scene, &shape, rate, Lmax, power, ds, &r);
+  int st = full_compute(s, scene, &shape, rate, Lmax, power, ds, smax, &r);
   if (st == VF_ECANCELLED) return cli_numeric(s, st, "barrier interrupted; shape kept");
   if (st)
     return cli_numeric(s, st, "the stationary state or the path could not be computed; shape kept");
@@ -277,15 +340,23 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
   char nr[32] = "";
   if (r.harmonics_last != r.harmonics)
     snprintf(nr, sizeof nr, " (N=%d at the end)", r.harmonics_last);
-  fprintf(s->out,
-          "barrier: N=%d%s, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
-          "tail %.1e at the last point\n",
-          r.harmonics, nr, r.nodes, power, r.points, r.ds_max, r.tail);
+  if (power % 2)
+    fprintf(s->out,
+            "barrier: asymmetric escape (paper appendix C), s = <((z - z_c)/l)^%d> over the "
+            "volume, l = L_stable; general space, N=%d%s, %d nodes, %d path points (ds_max %g), "
+            "coefficient tail %.1e at the last point\n",
+            power, r.harmonics, nr, r.nodes, r.points, r.ds_max, r.tail);
+  else
+    fprintf(s->out,
+            "barrier: N=%d%s, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
+            "tail %.1e at the last point\n",
+            r.harmonics, nr, r.nodes, power, r.points, r.ds_max, r.tail);
   if (r.tail > 1e-4)
     fprintf(s->out,
             "barrier: warning: the shapes along the path are under-resolved at N=%d (tail "
             "above 1e-4); the numbers below are not converged\n",
             r.harmonics_last);
+  if (power % 2) return print_asymmetric(s, scene, &r, u, smax);
   if (r.from_saddle)
     fprintf(s->out, "barrier: the stationary state reached is the saddle (negative stiffness "
                     "dF/dL); the path ran down in L to the stable state\n");
@@ -323,8 +394,108 @@ static void fit_line(vf_session *s, const char *what, const double *x, const dou
   free(xs);
 }
 
+/* The rate where the stiffness dF_s/ds at s = 0 crosses zero (the leading
+ * asymmetric growth rate does there), by linear interpolation between the last
+ * positive and the next rate, or extrapolation of the last two positives.
+ * 0 when there are fewer than two rates with a stiffness. */
+static double stiffness_zero(const double *rate, const double *k, const int *have, int n,
+                             int *extrapolated) {
+  int last = -1, prev = -1;
+  for (int i = 0; i < n; ++i) {
+    if (!have[i]) continue;
+    if (last >= 0 && k[last] > 0.0 && k[i] <= 0.0) {
+      *extrapolated = 0;
+      return rate[last] + (rate[i] - rate[last]) * k[last] / (k[last] - k[i]);
+    }
+    prev = last;
+    last = i;
+  }
+  if (prev < 0 || !(k[last] < k[prev]) || !(k[last] > 0.0)) return 0.0;
+  *extrapolated = 1;
+  return rate[last] + (rate[last] - rate[prev]) * k[last] / (k[prev] - k[last]);
+}
+
+/* `barrier sweep FROM TO [n=K] asym`: the asymmetric barrier against the rate,
+ * the crossing rate rate_a from the stiffness, and the fits of appendix C. */
+static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const double *rate, int n,
+                            double Lmax, int power, double ds, double smax) {
+  double *bar = calloc(4 * (size_t)n, sizeof *bar);
+  int *found = calloc(2 * (size_t)n, sizeof *found);
+  if (!bar || !found) {
+    free(bar);
+    free(found);
+    return cli_error(s, "out of memory");
+  }
+  double *k = bar + n, *x1 = k + n, *y1 = x1 + n;
+  int *have_k = found + n;
+  vf_shape shape = scene->shape;
+  const double kT = scene->kappa_kT;
+  fprintf(s->out, "rate\tbarrier\tbarrier_error\ts_saddle\tL_stable\tstiffness%s\n",
+          kT > 0.0 ? "\tbarrier_kT" : "");
+  char n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
+  for (int i = 0; i < n; ++i) {
+    barrier_out r;
+    vf_shape try = shape;
+    int st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, smax, &r);
+    fmt_num(rate[i] * u * u * u, n1);
+    if (st == VF_ECANCELLED) {
+      free(bar);
+      free(found);
+      return cli_numeric(s, st, "barrier sweep interrupted at rate %s", n1);
+    }
+    if (st) {
+      fprintf(s->out, "%s\t-\t-\t-\t-\t-\t# %s\n", n1, vf_status_string(st));
+      continue;
+    }
+    shape = try;
+    k[i] = r.stiffness;
+    have_k[i] = 1;
+    fmt_num(r.Ls / u, n4);
+    fmt_num(r.stiffness, n5);
+    if (!r.found) {
+      fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n4, n1, n5,
+              r.unstable ? "symmetric state unstable to the asymmetry" : stop_reason(r.reason));
+      continue;
+    }
+    found[i] = 1;
+    bar[i] = r.barrier;
+    fprintf(s->out, "%s\t%s\t%s\t%s\t%s\t%s", n1, fmt_num(r.barrier, n2), fmt_num(r.error, n3),
+            fmt_num(r.s_saddle, n6), n4, n5);
+    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r.barrier * kT, n2));
+    fputc('\n', s->out);
+  }
+  int extrapolated = 0;
+  const double rate_a = stiffness_zero(rate, k, have_k, n, &extrapolated);
+  if (rate_a > 0.0) {
+    int *in = calloc(2 * (size_t)n, sizeof *in);
+    if (in) {
+      for (int i = 0; i < n; ++i) {
+        x1[i] = 1.0 - rate[i] / rate_a;
+        y1[i] = bar[i] * rate[i] / rate_a;
+        in[i] = found[i] && x1[i] > 0.0 && x1[i] <= 0.2;
+        in[n + i] = found[i] && x1[i] > 0.0;
+      }
+      fprintf(s->out, "fit: rate_a = %s (stiffness dF_s/ds = 0, %s)\n",
+              fmt_num(rate_a * u * u * u, n1),
+              extrapolated ? "extrapolated from the last two rates" : "interpolated");
+      fit_line(s, "barrier against 1 - rate/rate_a <= 0.2", x1, bar, in, n,
+               "appendix C: 2, a subcritical pitchfork");
+      fit_line(s, "barrier x rate/rate_a against 1 - rate/rate_a", x1, y1, in + n, n,
+               "appendix C: 2");
+    }
+    free(in);
+  } else {
+    fprintf(s->out, "fit: the stiffness does not approach zero over these rates: no rate_a, no "
+                    "fits\n");
+  }
+  scene->shape = shape;
+  free(bar);
+  free(found);
+  return CMD_OK;
+}
+
 static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, double Lmax,
-                         int power, double ds) {
+                         int power, double ds, double smax) {
   const char *from_t, *to_t, *why;
   if (arg_word(s, a, "FROM (first rate)", 1, &from_t) < 0 ||
       arg_word(s, a, "TO (last rate)", 1, &to_t) < 0)
@@ -338,6 +509,14 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
   if (!(from > 0.0) || !(to > 0.0)) return cli_error(s, "the rates must be positive");
   if (scene->model == 0 && !scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  if (power % 2) {
+    double *rates = malloc((size_t)n * sizeof *rates);
+    if (!rates) return cli_error(s, "out of memory");
+    for (int i = 0; i < n; ++i) rates[i] = (from + (to - from) * i / (n - 1)) / (u * u * u);
+    const int r = asymmetric_sweep(s, scene, u, rates, n, Lmax, power, ds, smax);
+    free(rates);
+    return r;
+  }
   double rate_c = 0.0;
   if (scene->model == 0) {
     double x;
@@ -368,7 +547,7 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
       if (st == VF_EDOMAIN && r.no_state) rate_c = r.rate_c;
     } else {
       vf_shape try = shape;
-      st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, &r);
+      st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, 0.0, &r);
       if (!st) shape = try;
       if (st == VF_ECANCELLED) {
         fmt_num(rate[i] * u * u * u, n1); /* before the array goes */
@@ -426,20 +605,30 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
 }
 
 int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
-  double rate_arg = 0.0, Lmax = 0.0, ds = 0.0;
-  int power = 8;
+  double rate_arg = 0.0, Lmax = 0.0, ds = 0.0, smax = 0.5;
+  int power = 0;
   int sweep = arg_flag(s, a, "sweep");
+  const int asym = arg_flag(s, a, "asym");
   int rr = sweep ? 0 : arg_double(s, a, "rate", &rate_arg);
   int rl = arg_double_range(s, a, "Lmax", 0.0, 1, 1e6, 0, "length limit", &Lmax);
   int rp = arg_int_range(s, a, "p", 2, 64, "profile power", &power);
   int rd = arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "continuation step", &ds);
-  if (rr < 0 || rl < 0 || rp < 0 || rd < 0 || (!sweep && arg_finish(s, a) < 0)) return CMD_ERROR;
-  if (power % 2) return cli_error(s, "p=%d: profile power must be even", power);
+  int rs = arg_double_range(s, a, "smax", 0.0, 1, 10.0, 0, "asymmetry limit", &smax);
+  if (rr < 0 || rl < 0 || rp < 0 || rd < 0 || rs < 0 || (!sweep && arg_finish(s, a) < 0))
+    return CMD_ERROR;
+  if (rs > 0 && !asym) return cli_error(s, "smax= applies to barrier asym only");
+  if (power == 0) power = asym ? 3 : 8;
+  if (asym && power % 2 == 0)
+    return cli_error(s, "p=%d: the asymmetry profile power must be odd", power);
+  if (!asym && power % 2) return cli_error(s, "p=%d: profile power must be even", power);
+  if (asym && scene->model == 1)
+    return cli_error(s,
+                     "barrier asym: the slender model has no asymmetric escape (set model full)");
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   char err[256];
   double u;
   if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);
-  if (sweep) return barrier_sweep(s, scene, a, u, Lmax * u, power, ds);
+  if (sweep) return barrier_sweep(s, scene, a, u, Lmax * u, power, ds, smax);
   double rate = scene->rate;
   if (rr) {
     if (!(rate_arg > 0.0))
@@ -448,7 +637,7 @@ int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   if (!(rate > 0.0))
     return cli_error(s, "at rate 0 there is no saddle: give rate=X > 0 or set rate X");
-  int r = one_barrier(s, scene, rate, u, Lmax * u, power, ds);
+  int r = one_barrier(s, scene, rate, u, Lmax * u, power, ds, smax);
   if (r == CMD_OK && scene->model == 0) scene->rate = rate;
   return r;
 }
@@ -457,13 +646,22 @@ int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u) {
   (void)scene;
   struct vf_barrier_state *b = s->barrier;
   if (!b || b->n_rows == 0) return cli_error(s, "no path yet (use barrier)");
-  fprintf(f, "L\tF\tF_eff\te\tR\tRmax\n");
-  char n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
+  const int asym = b->asymmetric;
+  fprintf(f, asym ? "s\tF_s\tF_eff\te\tL\tR\tRmax\n" : "L\tF\tF_eff\te\tR\tRmax\n");
+  char n0[32], n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
   for (int k = 0; k < b->n_rows && k < PATH_ROWS_MAX; ++k) {
     const path_row *r = &b->rows[k];
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\n", fmt_num(r->L / u, n1), fmt_num(r->F * u, n2),
-            fmt_num(r->work, n3), fmt_num(r->e, n4), fmt_num(r->R / u, n5),
-            fmt_num(r->Rmax / u, n6));
+    /* F_s is in kappa (s is a number), F in kappa per length */
+    fmt_num(r->L / u, n1);
+    fmt_num(asym ? r->F : r->F * u, n2);
+    fmt_num(r->work, n3);
+    fmt_num(r->e, n4);
+    fmt_num(r->R / u, n5);
+    fmt_num(r->Rmax / u, n6);
+    if (asym)
+      fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\n", fmt_num(r->s, n0), n2, n3, n4, n1, n5, n6);
+    else
+      fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\n", n1, n2, n3, n4, n5, n6);
   }
   return CMD_OK;
 }

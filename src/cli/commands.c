@@ -598,7 +598,7 @@ const vf_command vf_commands[] = {
      "  viscosity. error: |lambda(N) - lambda(1.5 N)|, the spectrum again at the\n"
      "  stationary state of 1.5 N harmonics; noerror leaves it out (a third of the cost).\n",
      cmd_spectrum, COMPLETE_NONE, 0},
-    {"barrier", "[rate=X] [Lmax=Y] [p=K] [ds=X] | sweep FROM TO [n=K]",
+    {"barrier", "[asym] [rate=X] [Lmax=Y] [p=K] [ds=X] [smax=S] | sweep FROM TO [n=K] [asym]",
      "energy barrier of the stationary state",
      "  From the stationary state at rate X (default: the current rate), continues in\n"
      "  the length held by a pulling force until the force returns to zero at the\n"
@@ -610,7 +610,14 @@ const vf_command vf_commands[] = {
      "  model (paper 2.1). The path is kept for `table path`. `sweep FROM TO n=K`:\n"
      "  K rates (default 10), a table of barrier, L_stable, L_saddle, and power-law fits\n"
      "  against 1 - rate/rate_c and rate_c/rate beside the paper's laws (rate_c from the\n"
-     "  last fold of `continue`, or the slender model's).\n",
+     "  last fold of `continue`, or the slender model's).\n"
+     "  asym: the asymmetric escape (paper appendix C). Holds the asymmetry\n"
+     "  s = <((z - z_c)/l)^K> (volume mean about the centroid, l = L_stable, K odd,\n"
+     "  default 3) by its conjugate force F_s (kappa) in the general space, up to\n"
+     "  |s| = smax (default 0.5), and prints barrier, s_saddle, L_stable, L_saddle and\n"
+     "  stiffness = dF_s/ds at s = 0 (zero where the leading asymmetric growth rate\n"
+     "  crosses zero). `sweep ... asym`: rate barrier barrier_error s_saddle L_stable\n"
+     "  stiffness, rate_a where the stiffness vanishes, and the fits of appendix C.\n",
      cmd_barrier, COMPLETE_NONE, 0},
     {"table", "equilibria|profile|history|branch|spectrum|mode K|path [FILE]",
      "print or write a table",
@@ -618,7 +625,8 @@ const vf_command vf_commands[] = {
      "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
      "  mode K: tau normal_displacement of mode K (the k column) of the last spectrum,\n"
      "  normalised to max |n.dR| = 1.\n"
-     "  path: L F F_eff e R Rmax along the last barrier path.\n",
+     "  path: L F F_eff e R Rmax along the last barrier path (barrier asym:\n"
+     "  s F_s F_eff e L R Rmax).\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"

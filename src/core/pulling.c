@@ -56,11 +56,13 @@ int vf_pulling_length(const vf_shape *s, double *length) {
 typedef struct moment_work {
   vf_grid grid;
   vf_geometry geo;
+  double *h; /* n: the functional's normal density at the nodes */
   int ready;
 } moment_work;
 
 static void moment_free(moment_work *m) {
   if (m->ready) {
+    free(m->h);
     vf_geometry_free(&m->geo);
     vf_grid_free(&m->grid);
   }
@@ -76,7 +78,74 @@ static int moment_alloc(moment_work *m, int n) {
     vf_grid_free(&m->grid);
     return st;
   }
+  m->h = malloc((size_t)n * sizeof *m->h);
+  if (!m->h) {
+    vf_geometry_free(&m->geo);
+    vf_grid_free(&m->grid);
+    return VF_ENOMEM;
+  }
   m->ready = 1;
+  return VF_OK;
+}
+
+/* The gradient of a functional int h dn dS with respect to the packed
+ * coefficients (vf_dynamics_pack order), h at the nodes, times `factor`:
+ * n.dR dS = 2 pi P (-Z_tau dP + P_tau dZ) dtau. */
+static void normal_gradient(const vf_grid *g, const vf_geometry *geo, const vf_shape *s,
+                            const double *h, double factor, double *grad) {
+  const int n = g->n, N = s->n_harmonics;
+  int k = 0;
+  for (int part = 0; part < 2; ++part)
+    for (int j = s->symmetric ? 1 : (part ? 0 : 1); j <= N; j += s->symmetric ? 2 : 1) {
+      double sum = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double b = part ? (j ? 2.0 * g->cos_table[(size_t)i * n + j] : 1.0)
+                              : 2.0 * g->ksin_table[(size_t)i * n + j] / j;
+        const double nd = part ? geo->rho_tau[i] * b : -geo->z_tau[i] * b;
+        sum += 2.0 * M_PI * g->weight[i] * geo->rho[i] * h[i] * nd;
+      }
+      grad[k++] = sum * factor;
+    }
+}
+
+/* The asymmetry coordinate of an odd power p (velocity.h):
+ *   Lambda = int_V (zeta/l)^p dV,  zeta = z - z_c,   s = Lambda / V0,
+ * its gradient (1/V0) int h dn dS with h = (zeta/l)^p - (p M / V) zeta/l,
+ * M = int_V (zeta/l)^(p-1) dV (the centroid's variation included), and in
+ * place of the axial force the factor V0 that makes mu V0 the force conjugate
+ * to s (dF_eff = mu dLambda = mu V0 ds). */
+static int asymmetry_eval(const vf_grid *g, const vf_geometry *geo, const vf_shape *s, int p,
+                          double l, double volume, double *h, double *lam, double *sp,
+                          double *axial, double *grad) {
+  const int n = g->n;
+  double V = 0.0, Z = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double dv = -M_PI * g->weight[i] * geo->rho[i] * geo->rho[i] * geo->z_tau[i];
+    V += dv;
+    Z += dv * geo->z[i];
+  }
+  if (!(V > 0.0) || !isfinite(Z)) return VF_EBADSHAPE;
+  if (!(volume > 0.0)) volume = V;
+  const double zc = Z / V;
+  double L = 0.0, M = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double dv = -M_PI * g->weight[i] * geo->rho[i] * geo->rho[i] * geo->z_tau[i];
+    const double zeta = (geo->z[i] - zc) / l;
+    L += dv * pow(zeta, p);
+    M += dv * pow(zeta, p - 1);
+  }
+  if (!isfinite(L)) return VF_ENONFINITE;
+  if (grad) {
+    const double c = p * M / V;
+    for (int i = 0; i < n; ++i) {
+      const double zeta = (geo->z[i] - zc) / l;
+      h[i] = pow(zeta, p) - c * zeta;
+    }
+    normal_gradient(g, geo, s, h, 1.0 / volume, grad);
+  }
+  if (lam) *lam = L;
+  if (sp) *sp = L / volume;
+  if (axial) *axial = volume;
   return VF_OK;
 }
 
@@ -87,6 +156,7 @@ static int moment_eval(moment_work *m, const vf_shape *s, int p, double l, doubl
   const vf_grid *g = &m->grid;
   const vf_geometry *geo = &m->geo;
   const int n = g->n;
+  if (p % 2) return asymmetry_eval(g, geo, s, p, l, volume, m->h, lam, lp, axial, grad_lp);
   double L = 0.0, ax = 0.0, V = 0.0;
   for (int i = 0; i < n; ++i) {
     const double r2 = geo->rho[i] * geo->rho[i], zl = geo->z[i] / l;
@@ -98,20 +168,8 @@ static int moment_eval(moment_work *m, const vf_shape *s, int p, double l, doubl
   if (!(L > 0.0) || !isfinite(L)) return VF_EBADSHAPE;
   const double Lp = l * pow(L / volume, 1.0 / p);
   if (grad_lp) {
-    const int N = s->n_harmonics;
-    int k = 0;
-    for (int part = 0; part < 2; ++part)
-      for (int j = s->symmetric ? 1 : (part ? 0 : 1); j <= N; j += s->symmetric ? 2 : 1) {
-        double sum = 0.0;
-        for (int i = 0; i < n; ++i) {
-          const double h = pow(geo->z[i] / l, p);
-          const double b = part ? 2.0 * g->cos_table[(size_t)i * n + j]
-                                : 2.0 * g->ksin_table[(size_t)i * n + j] / j;
-          const double nd = part ? geo->rho_tau[i] * b : -geo->z_tau[i] * b;
-          sum += 2.0 * M_PI * g->weight[i] * geo->rho[i] * h * nd;
-        }
-        grad_lp[k++] = sum * Lp / (p * L);
-      }
+    for (int i = 0; i < n; ++i) m->h[i] = pow(geo->z[i] / l, p);
+    normal_gradient(g, geo, s, m->h, Lp / (p * L), grad_lp);
   }
   if (lam) *lam = L;
   if (lp) *lp = Lp;
@@ -135,11 +193,13 @@ typedef struct pull_ctx {
   vf_flow *flow;
   vf_shape shape;
   double rate;
-  int n; /* packed shape unknowns; x has n + 3 */
+  int n; /* packed shape unknowns; x has n + m */
+  int m; /* 3 (mu_A, mu_V, mu) or 4 (+ the centroid's multiplier: general shapes at rate 0,
+            where the translation is neutral, as in stationary.c) */
   double area0, volume0, fd_step;
   double mu_scale; /* mu = mu_scale x[n + 2] */
   moment_work mom;
-  double *f0, *f1, *xs, *gA, *gV, *gL, *jac;
+  double *f0, *f1, *xs, *gA, *gV, *gL, *gM, *jac;
 } pull_ctx;
 
 static int eval_f(pull_ctx *c, const double *x, double *f) {
@@ -149,8 +209,8 @@ static int eval_f(pull_ctx *c, const double *x, double *f) {
 
 static int constraints(pull_ctx *c, const double *x, double target, double *cv) {
   vf_dynamics_unpack(x, &c->shape);
-  double A, V, Lp;
-  int st = vf_dynamics_invariants(&c->shape, 0, &A, &V, NULL, c->gA, c->gV, NULL);
+  double A, V, M, Lp;
+  int st = vf_dynamics_invariants(&c->shape, 0, &A, &V, &M, c->gA, c->gV, c->gM);
   if (!st)
     st = moment_eval(&c->mom, &c->shape, c->flow->pull_power, c->flow->pull_scale, c->volume0, NULL,
                      &Lp, NULL, c->gL);
@@ -158,6 +218,7 @@ static int constraints(pull_ctx *c, const double *x, double target, double *cv) 
   cv[0] = (A - c->area0) / c->area0;
   cv[1] = (V - c->volume0) / c->volume0;
   cv[2] = Lp - target;
+  cv[3] = M / (c->volume0 * sqrt(c->area0));
   return VF_OK;
 }
 
@@ -165,17 +226,20 @@ static int pull_residual(void *p, const double *x, double target, double *g) {
   pull_ctx *c = p;
   const int n = c->n;
   int st = eval_f(c, x, g);
-  double cv[3];
+  double cv[4];
   if (!st) st = constraints(c, x, target, cv);
   if (st) return st;
-  for (int i = 0; i < n; ++i) g[i] += x[n] * c->gA[i] + x[n + 1] * c->gV[i];
-  for (int k = 0; k < 3; ++k) g[n + k] = cv[k];
+  for (int i = 0; i < n; ++i) {
+    g[i] += x[n] * c->gA[i] + x[n + 1] * c->gV[i];
+    if (c->m == 4) g[i] += x[n + 3] * c->gM[i];
+  }
+  for (int k = 0; k < c->m; ++k) g[n + k] = cv[k];
   return VF_OK;
 }
 
 static int pull_jacobian(void *p, const double *x, double target, double *jy, double *jl) {
   pull_ctx *c = p;
-  const int n = c->n, nt = n + 3;
+  const int n = c->n, nt = n + c->m;
   vf_dynamics_unpack(x, &c->shape);
   vf_shape at = c->shape;
   c->flow->pull_force = c->mu_scale * x[n + 2];
@@ -189,7 +253,7 @@ static int pull_jacobian(void *p, const double *x, double target, double *jy, do
   st = eval_f(c, c->xs, c->f1);
   c->flow->pull_force = c->mu_scale * x[n + 2];
   if (st) return st;
-  double cv[3];
+  double cv[4];
   st = constraints(c, x, target, cv);
   if (st) return st;
   for (int i = 0; i < n; ++i) {
@@ -197,11 +261,13 @@ static int pull_jacobian(void *p, const double *x, double target, double *jy, do
     jy[(size_t)i * nt + n] = c->gA[i];
     jy[(size_t)i * nt + n + 1] = c->gV[i];
     jy[(size_t)i * nt + n + 2] = (c->f1[i] - c->f0[i]) / dx;
+    if (c->m == 4) jy[(size_t)i * nt + n + 3] = c->gM[i];
   }
   /* constraint rows; the terms mu d(grad)/dy are dropped (mu = 0 at a solution) */
-  const double scale[3] = {1.0 / c->area0, 1.0 / c->volume0, 1.0};
-  const double *grads[3] = {c->gA, c->gV, c->gL};
-  for (int k = 0; k < 3; ++k) {
+  const double scale[4] = {1.0 / c->area0, 1.0 / c->volume0, 1.0,
+                           1.0 / (c->volume0 * sqrt(c->area0))};
+  const double *grads[4] = {c->gA, c->gV, c->gL, c->gM};
+  for (int k = 0; k < c->m; ++k) {
     double *row = jy + (size_t)(n + k) * nt;
     for (int j = 0; j < n; ++j) row[j] = grads[k][j] * scale[k];
     for (int j = n; j < nt; ++j) row[j] = 0.0;
@@ -221,22 +287,26 @@ static void ctx_free(pull_ctx *c) {
 static int ctx_init(pull_ctx *c, vf_flow *flow, const vf_shape *shape, double rate,
                     const vf_pulling_options *o) {
   memset(c, 0, sizeof *c);
-  if (!shape->symmetric) return VF_EINVAL; /* the symmetric subspace only */
+  /* the length profile (even p) in the symmetric subspace, the asymmetry (odd p)
+   * in the general space */
+  if ((flow->pull_power % 2 == 0) != (shape->symmetric != 0)) return VF_EINVAL;
   c->flow = flow;
   c->shape = *shape;
   c->rate = rate;
   c->n = vf_dynamics_unknowns(shape);
+  c->m = !shape->symmetric && rate == 0.0 ? 4 : 3;
   c->fd_step = o->fd_step > 0.0 ? o->fd_step : 1e-5;
   c->mu_scale = 1.0;
-  const size_t n3 = (size_t)c->n + 3;
-  c->f0 = malloc((6 * n3 + (size_t)c->n * c->n) * sizeof(double));
+  const size_t n3 = (size_t)c->n + 4;
+  c->f0 = malloc((7 * n3 + (size_t)c->n * c->n) * sizeof(double));
   if (!c->f0) return VF_ENOMEM;
   c->f1 = c->f0 + n3;
   c->xs = c->f1 + n3;
   c->gA = c->xs + n3;
   c->gV = c->gA + n3;
   c->gL = c->gV + n3;
-  c->jac = c->gL + n3;
+  c->gM = c->gL + n3;
+  c->jac = c->gM + n3;
   int st = moment_alloc(&c->mom, vf_flow_nodes(flow, shape->n_harmonics));
   if (st) return st;
   double A, V;
@@ -259,13 +329,13 @@ int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighte
   vf_pulling_report r;
   memset(&r, 0, sizeof r);
   if (!st) {
-    x = calloc((size_t)c.n + 3, sizeof *x);
+    x = calloc((size_t)c.n + c.m, sizeof *x);
     if (!x) st = VF_ENOMEM;
   }
   if (!st) {
     vf_dynamics_pack(shape, x);
     x[c.n + 2] = *mu;
-    vf_residual_system sys = {c.n + 3, pull_residual, pull_jacobian, &c};
+    vf_residual_system sys = {c.n + c.m, pull_residual, pull_jacobian, &c};
     st = vf_newton_solve(&sys, weighted_length, x, &o->newton, &r.newton);
   }
   double axial = 0.0;
@@ -338,7 +408,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   vf_pull_path *path = r->path;
   const int n = c->n, pw = c->flow->pull_power;
   if (bp->is_fold) return STOP_FOLD; /* L_p passes a fold: mu(Lambda) is not single valued */
-  const double dl = bp->tangent[n + 3];
+  const double dl = bp->tangent[n + c->m];
   if (!(fabs(dl) > 0.0)) return STOP_FOLD;
   if (r->probe) {
     r->probe_slope = fabs(bp->tangent[n + 2] / dl);
@@ -372,10 +442,15 @@ static int record_point(void *p, const vf_branch_point *bp) {
   vf_dynamics_unpack(bp->tangent, &ts);
   double dLds;
   vf_pulling_length(&ts, &dLds);
-  pt->force = fabs(dLds) > 1e-12 * fabs(dl) ? 0.5 * pt->mu * (dl * pw * lam / lp) / dLds
-                                            : pt->force_applied;
-  /* dLambda/dL_p = p Lambda / L_p on the path (L_p = lambda there) */
-  pt->dmu = c->mu_scale * bp->tangent[n + 2] / (dl * pw * lam / lp);
+  /* dLambda/dL_p = p Lambda / L_p on the path (L_p = lambda there); for the
+   * asymmetry s = Lambda / V0, dLambda/ds = V0 and the force is mu V0 itself */
+  const double dlam = pw % 2 ? c->volume0 : pw * lam / lp;
+  if (pw % 2)
+    pt->force = pt->force_applied;
+  else
+    pt->force =
+        fabs(dLds) > 1e-12 * fabs(dl) ? 0.5 * pt->mu * (dl * dlam) / dLds : pt->force_applied;
+  pt->dmu = c->mu_scale * bp->tangent[n + 2] / (dl * dlam);
   pt->energy = obs.energy;
   pt->e = obs.e;
   pt->central_radius = obs.central_radius;
@@ -423,16 +498,25 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   pull_ctx c;
   double *x = NULL, lp0 = 0.0, axial = 0.0;
   int st = ctx_init(&c, flow, shape, rate, o);
-  /* the profile's scale: L_p of the start, so that (z/l)^p is O(1) at the ends */
+  /* the profile's scale: L_p of the start, so that (z/l)^p is O(1) at the ends;
+   * for the asymmetry the pole half-length of the start (s is O(1) for a shape
+   * with all its volume at one end) */
   flow->pull_scale = 1.0;
-  if (!st)
+  if (!st && flow->pull_power % 2) {
+    st = vf_pulling_length(shape, &lp0);
+    if (!st && !(lp0 > 0.0)) st = VF_EBADSHAPE;
+    if (!st) flow->pull_scale = lp0;
+  } else if (!st)
     st = moment_eval(&c.mom, shape, flow->pull_power, 1.0, c.volume0, NULL, &lp0, NULL, NULL);
-  if (!st) {
+  if (!st && flow->pull_power % 2)
+    st = moment_eval(&c.mom, shape, flow->pull_power, flow->pull_scale, c.volume0, NULL, &lp0,
+                     &axial, NULL);
+  else if (!st) {
     flow->pull_scale = lp0;
     st = moment_eval(&c.mom, shape, flow->pull_power, lp0, c.volume0, NULL, NULL, &axial, NULL);
   }
   if (!st) {
-    x = calloc((size_t)c.n + 3, sizeof *x);
+    x = calloc((size_t)c.n + c.m, sizeof *x);
     if (!x) st = VF_ENOMEM;
   }
   if (st) goto done;
@@ -447,8 +531,12 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   path->work_error = 0.0;
   direction = direction >= 0 ? 1 : -1;
   path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0};
-  relay.length_max = o->length_max > 0.0 ? o->length_max : (direction > 0 ? 4.0 * lp0 : 0.25 * lp0);
-  vf_residual_system sys = {c.n + 3, pull_residual, pull_jacobian, &c};
+  if (flow->pull_power % 2) /* |s| up to length_max (default 1/2) */
+    relay.length_max = direction * (o->length_max > 0.0 ? o->length_max : 0.5);
+  else
+    relay.length_max =
+        o->length_max > 0.0 ? o->length_max : (direction > 0 ? 4.0 * lp0 : 0.25 * lp0);
+  vf_residual_system sys = {c.n + c.m, pull_residual, pull_jacobian, &c};
   vf_continuation_options co = o->continuation;
   co.max_points = 1;
   double lambda = lp0;
@@ -487,14 +575,14 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     x = NULL;
     st = ctx_init(&c, flow, &s, rate, &ro);
     if (!st) {
-      x = calloc((size_t)c.n + 3, sizeof *x);
+      x = calloc((size_t)c.n + c.m, sizeof *x);
       if (!x) st = VF_ENOMEM;
     }
     if (st) break;
     c.mu_scale = mu_scale;
     vf_dynamics_pack(&s, x);
     x[c.n + 2] = last.mu / mu_scale;
-    sys.n = c.n + 3;
+    sys.n = c.n + c.m;
     path->count--;
     lambda = last.weighted_length;
     path->refinements++;
@@ -610,6 +698,18 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
    * the saddle (unstable), not the stable state.  Then the path goes down in L
    * (the holding force is positive between the two states) to the stable
    * state, and the barrier is minus the work there. */
+  if (flow->pull_power % 2) /* dF_s/ds = V0^2 dmu/dLambda (F_s = mu V0, s = Lambda/V0) */
+    r.stiffness = path->points[0].dmu * po.volume * po.volume;
+  if (path->points[0].dmu < 0.0 && flow->pull_power % 2) {
+    /* the asymmetry: dF/ds < 0 at the state reached, which is unstable to the
+     * asymmetric perturbation itself (past the crossing of its growth rate) */
+    r.unstable_start = 1;
+    r.stable = stable;
+    r.length_stable = path->points[0].length;
+    r.weighted_stable = path->points[0].weighted_length;
+    r.e_stable = path->points[0].e;
+    goto done;
+  }
   if (path->points[0].dmu < 0.0) {
     r.started_at_saddle = 1;
     vf_shape saddle0 = stable;

@@ -154,14 +154,36 @@ static double midplane_tau(const vf_shape *shape) {
   return 0.5 * (a + b);
 }
 
-/* fk += mu (z_i / l)^p n_i: the pulling force density of velocity.h (per unit
- * area, kappa/a^3 with mu = pull_force). */
+/* fk += mu h_i n_i: the pulling force density of velocity.h (per unit area,
+ * kappa/a^3 with mu = pull_force).  Even p: h = (z/l)^p.  Odd p: the centred
+ * asymmetry density h = (zeta/l)^p - c zeta/l, zeta = z - z_c, z_c the volume
+ * centroid and c = p M / V, M = int_V (zeta/l)^(p-1) dV: the variation of
+ * Lambda = int_V (zeta/l)^p dV, whose second term comes from the centroid's
+ * own variation dz_c = int zeta dn dS / V and makes the net force vanish
+ * (int_V d/dz h dV = (p/l)(M - c V) = 0).  The volume integrals use the node
+ * rule of grid.h, as in pulling.c (the integrands are odd in theta). */
 static int add_pulling_force(const vf_velocity_workspace *ws, const vf_geometry *g, double *fk) {
   const int n = ws->n, p = ws->pull_power;
   const double mu = ws->pull_force, l = ws->pull_scale;
-  if (!isfinite(mu) || p < 2 || p % 2 || p > 64 || !(l > 0.0) || !isfinite(l)) return VF_EINVAL;
+  if (!isfinite(mu) || p < 2 || p > 64 || !(l > 0.0) || !isfinite(l)) return VF_EINVAL;
+  double zc = 0.0, c = 0.0;
+  if (p % 2) {
+    const double *w = ws->grid.weight;
+    double V = 0.0, Z = 0.0, M = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double dv = -M_PI * w[i] * g->rho[i] * g->rho[i] * g->z_tau[i];
+      V += dv;
+      Z += dv * g->z[i];
+    }
+    if (!(V > 0.0)) return VF_EBADSHAPE;
+    zc = Z / V;
+    for (int i = 0; i < n; ++i)
+      M -= M_PI * w[i] * g->rho[i] * g->rho[i] * g->z_tau[i] * pow((g->z[i] - zc) / l, p - 1);
+    c = p * M / V;
+  }
   for (int i = 0; i < n; ++i) {
-    const double h = mu * pow(g->z[i] / l, p);
+    const double zeta = (g->z[i] - zc) / l;
+    const double h = mu * (pow(zeta, p) - c * zeta);
     fk[i] += h * g->normal_rho[i];
     fk[n + i] += h * g->normal_z[i];
   }
