@@ -453,7 +453,7 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
     fmt_num(r.Ls / u, n4);
     fmt_num(r.stiffness, n5);
     if (!r.found) {
-      fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n4, n1, n5,
+      fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n1, n4, n5,
               r.unstable ? "symmetric state unstable to the asymmetry" : stop_reason(r.reason));
       continue;
     }

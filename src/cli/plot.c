@@ -925,7 +925,8 @@ static int draw_mode(plot_job *j) {
   return CMD_OK;
 }
 
-/* ---- plot path [Y...]: the barrier path, F_eff (or columns Y) against L ---- */
+/* ---- plot path [Y...]: the barrier path, F_eff (or columns Y) against L, or against
+ * the asymmetry s after barrier asym (its table starts with s) ---- */
 
 static int draw_path(plot_job *j) {
   vf_session *s = j->s;
@@ -933,8 +934,11 @@ static int draw_path(plot_job *j) {
   int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
   static const char *defaults[] = {"F_eff"};
-  title(j, "barrier path: work of the pulling force from the stable state");
-  r = draw_columns(j, &t, "L", j->nword ? j->word : defaults, j->nword ? j->nword : 1, "path");
+  const int asym = t.ncol > 0 && t.cell[0] && strcmp(t.cell[0], "s") == 0;
+  title(j, asym ? "asymmetric barrier path: work of the force holding the asymmetry s"
+                : "barrier path: work of the pulling force from the stable state");
+  r = draw_columns(j, &t, asym ? "s" : "L", j->nword ? j->word : defaults, j->nword ? j->nword : 1,
+                   "path");
   table_free(&t);
   return r;
 }
