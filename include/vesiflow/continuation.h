@@ -159,6 +159,13 @@ int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double
 int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c, double *beta,
                                double *beta_error, double *prefactor, double *correction);
 
+/* The same for data whose corrections are even in x, a = A x^beta (1 + c x^2 + c' x^4):
+ * pair means on the two sides of a fold at equal distance x from it (the odd orders
+ * cancel).  Fits log|a| = log A + beta log x + c x^2 (+ c' x^4 with 5 or more points);
+ * beta_error as in vf_fit_power_law_corrected.  Needs m >= 4 usable points. */
+int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
+                          double *prefactor);
+
 /* The half-width of a fold from its two sides, which needs neither a_c nor the even term:
  * near a saddle-node a = a_c +- A x^(1/2) + B x + O(x^(3/2)) (x = 1 - rate/rate_c), so
  * W(x) = |a_paired(x) - a_other(x)| / 2 = A x^(1/2) (1 + O(x)).  Each paired point is

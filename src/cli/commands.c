@@ -581,14 +581,21 @@ const vf_command vf_commands[] = {
      "  When branch points lie above the fold located by continue by more than its\n"
      "  error estimate, it says so and prints their largest rate.\n",
      cmd_fold, COMPLETE_NONE, 0},
-    {"fit", "fold [window=W]", "fit the square-root laws at the last fold",
+    {"fit", "fold [window=W] | fold lengths [d=D] [n=K] [asym]",
+     "fit the square-root laws at the last fold",
      "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"
      "  against 1 - rate/rate_c over the branch points on both sides of the fold with\n"
      "  1 - rate/rate_c <= W (default 0.1): plain log-log, then with the normal form's\n"
      "  corrections; exponents with their errors: 1/2 for a saddle-node, against a\n"
      "  power-law divergence of L. Only the points at the fold's N enter (refine).\n"
      "  With points on both sides (continue ... beyond=W), also the half-width between\n"
-     "  them at equal rate, which needs neither L_c nor lambda_c.\n",
+     "  them at equal rate, which needs neither L_c nor lambda_c.\n"
+     "  lengths: instead solves K (default 6) pairs of stationary states at fixed\n"
+     "  half-length L_c (1 -+ d), d = D 2^k (D default 0.001), at the fold's N, and fits\n"
+     "  the pair means (the odd orders of the normal form cancel; the rate differences\n"
+     "  remove rate_c): exponents of L - L_c and of lambda_sym against 1 - rate/rate_c\n"
+     "  with their errors. asym: also the leading asymmetric growth rate on the stable\n"
+     "  side.\n",
      cmd_fit, COMPLETE_NONE, 0},
     {"spectrum", "[sym|asym|all] [n=K] [noerror]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"

@@ -1331,19 +1331,147 @@ static void fit_fold_width(vf_session *s, const double *x, const double *yl, con
   free(w);
 }
 
+/* fit fold lengths [d=D] [n=K] [asym]: the square-root laws from pairs of stationary
+ * states at fixed half-length on the two sides of the fold, L = L_c (1 -+ d_k),
+ * d_k = D 2^k (k < K), each solved with the rate free (vf_stationary_solve_length) at
+ * the fold's N and gauge.  Near a saddle-node rate_c - rate = a dL^2 + b dL^3 + O(dL^4)
+ * and lambda = c dL + e dL^2 + O(dL^3), so the pair means
+ *   rate_k = (rate(+) + rate(-)) / 2 = rate_c - a dL^2 (1 + O(dL^2)),
+ *   lambda_k = (lambda(+) - lambda(-)) / 2 = c dL (1 + O(dL^2))
+ * cancel the odd orders that bias a fit along one branch, and the differences
+ * rate_k - rate_(k+1) = 3 a dL_k^2 (1 + O(dL^2)) remove rate_c itself: a fold rate
+ * that is off by 1e-9 would bend the smallest pairs (1 - rate/rate_c ~ 1e-6 there).
+ * The slope beta of log(rate_k - rate_(k+1)) against log d gives the exponent of
+ * |L - L_c| against 1 - rate/rate_c, 1/beta (1/2 at a saddle-node), and the slope of
+ * log lambda_k over beta that of the growth rate (1/2).  From 5 points on the fits carry
+ * the even corrections c d^2 + c' d^4 of the pair means, and each error combines the
+ * standard error with the change of the exponent by the second of them; with fewer,
+ * plain fits.  asym: also
+ * the leading asymmetric growth rate of each stable-side state (the paper's claim that it stays
+ * negative up to the fold). */
+typedef struct length_pair {
+  double d, L[2], rate[2], lambda[2], lambda_asym;
+  int have_asym;
+} length_pair;
+
+/* The exponent of |y| against d over the first m pairs: with the even corrections of
+ * the pair means and their truncation error from 5 points on (vf_fit_power_law_even;
+ * with 4 its one degree of freedom would not measure the error), else the plain fit. */
+static int pair_exponent(const double *x, const double *y, int m, double *beta, double *err,
+                         double *pre) {
+  if (m >= 5) return vf_fit_power_law_even(x, y, m, beta, err, pre);
+  return vf_fit_power_law(x, y, m, 0.0, beta, err, pre);
+}
+
+static int fit_fold_lengths(vf_session *s, vf_physics *p, double d0, int K, int asym, double u) {
+  length_pair pr[8];
+  vf_stationary_branch_options o;
+  branch_options(p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &o);
+  p->flow.gauge_grading = p->fold_gauge.grading;
+  p->flow.gauge_neck_density = p->fold_gauge.neck_density;
+  p->flow.gauge_neck_position = p->fold_gauge.neck_position;
+  p->flow.gauge_neck_width = p->fold_gauge.neck_width;
+  const double Lc = p->fold_L, rc = p->fold_rate;
+  char b[7][32];
+  fprintf(s->out,
+          "fit fold lengths: pairs at L = L_c (1 -+ d) about the fold at N=%d (L_c = %s, "
+          "rate_c = %s)\n",
+          p->fold_harmonics, fmt_num(Lc / u, b[0]), fmt_num(rc * u * u * u, b[1]));
+  fprintf(s->out,
+          "d\tL_stable\trate_stable\tlambda_stable\tL_unstable\trate_unstable\t"
+          "lambda_unstable%s\n",
+          asym ? "\tlambda_asym_stable" : "");
+  vf_shape prev[2] = {p->fold_shape, p->fold_shape}; /* the last state of each side */
+  double prev_rate[2] = {rc, rc};
+  for (int k = 0; k < K; ++k) {
+    length_pair *q = &pr[k];
+    q->d = d0 * ldexp(1.0, k);
+    q->have_asym = 0;
+    for (int side = 0; side < 2; ++side) { /* 0: the stable side, shorter */
+      vf_shape sh = prev[side];
+      double rate = prev_rate[side];
+      q->L[side] = Lc * (side ? 1.0 + q->d : 1.0 - q->d);
+      int st = vf_stationary_solve_length(vf_flow_velocity, &p->flow, &sh, &rate, q->L[side],
+                                          &o.stationary, NULL);
+      if (!st) st = leading_rate(p, &sh, rate, VF_PARITY_SYM, NULL, &q->lambda[side]);
+      if (!st && asym && side == 0) {
+        st = leading_rate(p, &sh, rate, VF_PARITY_ASYM, NULL, &q->lambda_asym);
+        q->have_asym = !st;
+      }
+      if (st)
+        return cli_numeric(s, st, "fit fold lengths: no stationary state at L = %s",
+                           fmt_num(q->L[side] / u, b[0]));
+      q->rate[side] = rate;
+      prev[side] = sh;
+      prev_rate[side] = rate;
+    }
+    fprintf(s->out, "%.6g\t%s\t%s\t%s\t%s\t%s\t%s", q->d, fmt_num(q->L[0] / u, b[0]),
+            fmt_num(q->rate[0] * u * u * u, b[1]), fmt_num(q->lambda[0] * u * u * u, b[2]),
+            fmt_num(q->L[1] / u, b[3]), fmt_num(q->rate[1] * u * u * u, b[4]),
+            fmt_num(q->lambda[1] * u * u * u, b[5]));
+    if (asym) fprintf(s->out, "\t%s", fmt_num(q->lambda_asym * u * u * u, b[6]));
+    fputc('\n', s->out);
+    fflush(s->out);
+  }
+  double d[8], dr[8], lam[8];
+  for (int k = 0; k < K; ++k) {
+    d[k] = pr[k].d;
+    lam[k] = 0.5 * (pr[k].lambda[1] - pr[k].lambda[0]);
+    if (k + 1 < K)
+      dr[k] = 0.5 * (pr[k].rate[0] + pr[k].rate[1]) - 0.5 * (pr[k + 1].rate[0] + pr[k + 1].rate[1]);
+    if (!(lam[k] > 0.0) || (k + 1 < K && !(dr[k] > 0.0)))
+      return cli_numeric(s, VF_EDOMAIN,
+                         "fit fold lengths: at d = %g the pairs do not straddle a fold (the mean "
+                         "rate does not fall with d, or the growth rates are not of opposite "
+                         "sign)",
+                         pr[k].d);
+  }
+  double beta, err, pre, bl, el, pl;
+  int st = pair_exponent(d, dr, K - 1, &beta, &err, &pre);
+  if (!st) st = pair_exponent(d, lam, K, &bl, &el, &pl);
+  if (st) return cli_numeric(s, st, "fit fold lengths: the fits");
+  fprintf(s->out,
+          "|L - L_c| ~ (1 - rate/rate_c)^nu from the pair means: nu = %.6f +- %.2g (rate "
+          "differences ~ d^%.5f over %d pairs; saddle-node: 1/2)\n",
+          1.0 / beta, err / (beta * beta), beta, K);
+  const double mu = bl / beta, emu = mu * hypot(el / bl, err / beta);
+  fprintf(s->out,
+          "|lambda_sym| ~ (1 - rate/rate_c)^nu from the pair means: nu = %.6f +- %.2g "
+          "(lambda ~ d^%.5f; saddle-node: 1/2)\n",
+          mu, emu, bl);
+  if (asym) {
+    int negative = 0;
+    for (int k = 0; k < K; ++k) negative += pr[k].have_asym && pr[k].lambda_asym < 0.0;
+    fprintf(s->out, "lambda_asym < 0 at %d of the %d stable-side states\n", negative, K);
+  }
+  return CMD_OK;
+}
+
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   const char *what = NULL;
-  double window = 0.1;
-  if (arg_word(s, a, "what to fit (fold)", 1, &what) < 0 ||
-      arg_double_range(s, a, "window", 0.0, 1, 1.0, 0, "window in 1 - rate/rate_c", &window) < 0 ||
-      arg_finish(s, a) < 0)
-    return CMD_ERROR;
+  double window = 0.1, d0 = 0.001;
+  int K = 6;
+  if (arg_word(s, a, "what to fit (fold)", 1, &what) < 0) return CMD_ERROR;
+  const int lengths = arg_flag(s, a, "lengths"), asym = arg_flag(s, a, "asym");
+  const int rw =
+      arg_double_range(s, a, "window", 0.0, 1, 1.0, 0, "window in 1 - rate/rate_c", &window);
+  const int rd = arg_double_range(s, a, "d", 0.0, 1, 0.05, 0, "relative half-length step", &d0);
+  const int rn = arg_int_range(s, a, "n", 4, 8, "number of pairs", &K);
+  if (rw < 0 || rd < 0 || rn < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
   if (strcmp(what, "fold") != 0) return cli_error(s, "can only fit 'fold', not '%.40s'", what);
+  if (!lengths && (rd > 0 || rn > 0 || asym))
+    return cli_error(s, "d=, n= and asym apply to fit fold lengths only");
+  if (lengths && rw > 0) return cli_error(s, "window= applies to the branch fit, not to lengths");
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
+  if (lengths) {
+    if (d0 * ldexp(1.0, K - 1) >= 0.5)
+      return cli_error(s, "d=%g with n=%d reaches beyond half of L_c", d0, K);
+    return fit_fold_lengths(s, p, d0, K, asym, u);
+  }
   /* points on both sides of the fold (stable and unstable branch) within the window,
    * at the fold's own N only: near the fold 1 - rate/rate_c is smaller than the
    * difference the resolution makes to the rate (at v = 0.4 the rate at N = 162 and at

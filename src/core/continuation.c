@@ -590,6 +590,43 @@ int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a
   return VF_OK;
 }
 
+/* Least squares of log|a| on [1, log x, x^2, x^4] (first p columns). */
+static int even_fit(const double *x, const double *a, int m, int p, double *beta,
+                    double *beta_error, double *log_prefactor) {
+  double *cols = malloc((size_t)m * 5 * sizeof *cols);
+  if (!cols) return VF_ENOMEM;
+  double *ly = cols + 4 * (size_t)m;
+  int k = 0;
+  for (int i = 0; i < m; ++i) {
+    const double d = fabs(a[i]);
+    if (!(x[i] > 0.0 && d > 0.0 && isfinite(d) && isfinite(x[i]))) continue;
+    const double x2 = x[i] * x[i], col[4] = {1.0, log(x[i]), x2, x2 * x2};
+    for (int j = 0; j < p; ++j) cols[k * p + j] = col[j];
+    ly[k++] = log(d);
+  }
+  double c;
+  const int st = exponent_lsq(k, p, cols, ly, beta, beta_error, log_prefactor, &c);
+  free(cols);
+  return st;
+}
+
+int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
+                          double *prefactor) {
+  if (!x || !a || m < 4) return VF_EINVAL;
+  double b1, e1, l1, b2, e2, l2;
+  int st = even_fit(x, a, m, 3, &b1, &e1, &l1);
+  if (st) return st;
+  double b = b1, e = e1, l = l1;
+  if (even_fit(x, a, m, 4, &b2, &e2, &l2) == VF_OK) { /* the next order, as above */
+    b = b2, l = l2;
+    e = sqrt(e2 * e2 + (b2 - b1) * (b2 - b1));
+  }
+  if (beta) *beta = b;
+  if (beta_error) *beta_error = e;
+  if (prefactor) *prefactor = exp(l);
+  return VF_OK;
+}
+
 /* a on the other side at x: the quadratic x(a) through the three points of (xs, as) nearest
  * in x, solved for x by Newton from the nearest one.  x is smooth in a through a fold
  * (a(x) has a square root there).  Returns 0 when x is outside the side's range. */
