@@ -1367,10 +1367,8 @@ static int fit_fold_lengths(vf_session *s, vf_physics *p, double d0, int K, int 
   length_pair pr[8];
   vf_stationary_branch_options o;
   branch_options(p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &o);
-  p->flow.gauge_grading = p->fold_gauge.grading;
-  p->flow.gauge_neck_density = p->fold_gauge.neck_density;
-  p->flow.gauge_neck_position = p->fold_gauge.neck_position;
-  p->flow.gauge_neck_width = p->fold_gauge.neck_width;
+  flow_set_gauge(&p->flow, &p->fold_gauge); /* the gauge of the fold's shape */
+  flow_set_gauge(&p->flow_compare, &p->fold_gauge);
   const double Lc = p->fold_L, rc = p->fold_rate;
   char b[7][32];
   fprintf(s->out,
