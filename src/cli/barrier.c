@@ -398,6 +398,15 @@ static void fit_line(vf_session *s, const char *what, const double *x, const dou
  * asymmetric growth rate does there), by linear interpolation between the last
  * positive and the next rate, or extrapolation of the last two positives.
  * 0 when there are fewer than two rates with a stiffness. */
+/* Why a sweep's rate has no barrier, when the computation failed. */
+static const char *sweep_failure(int st, int no_state) {
+  if (no_state) return "no stationary state";
+  if (st == VF_ENOCONV)
+    return "no stationary state reached by Newton from the previous state (continue the branch to "
+           "this rate first, or take closer rates)";
+  return vf_status_string(st);
+}
+
 static double stiffness_zero(const double *rate, const double *k, const int *have, int n,
                              int *extrapolated) {
   int last = -1, prev = -1;
@@ -444,7 +453,7 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
       return cli_numeric(s, st, "barrier sweep interrupted at rate %s", n1);
     }
     if (st) {
-      fprintf(s->out, "%s\t-\t-\t-\t-\t-\t# %s\n", n1, vf_status_string(st));
+      fprintf(s->out, "%s\t-\t-\t-\t-\t-\t# %s\n", n1, sweep_failure(st, 0));
       continue;
     }
     shape = try;
@@ -559,8 +568,7 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
     fmt_num(rate[i] * u * u * u, n1);
     if (st || !r.found) {
       fprintf(s->out, "%s\t-\t-\t%s\t-\t# %s\n", n1, st ? "-" : fmt_num(r.Ls / u, n4),
-              st ? (r.no_state ? "no stationary state" : vf_status_string(st))
-                 : stop_reason(r.reason));
+              st ? sweep_failure(st, r.no_state) : stop_reason(r.reason));
       continue;
     }
     found[i] = 1;
