@@ -11,16 +11,28 @@
  *    q_z (even in theta) by the cosine series k = 0..n-1, q_rho (odd) by the
  *    sine series k = 1..n.  The geometry is the exact Fourier shape.  Both are
  *    entire functions of theta, so off-grid evaluation is spectrally accurate.
- *  - [0, pi] is split at theta_i into panels of Gauss-Legendre rules with q
- *    points; the two panels touching theta_i have length d0 = min(theta_i / 2,
- *    (pi - theta_i) / 2, rho_i / (2 |R_theta|), dmax) and the others grow geometrically
- *    (ratio 2) away from theta_i up to dmax = 6 pi / n (three periods of the
- *    highest interpolated mode: 16 Gauss points integrate it to ~1e-14).  Every panel is at
- *    least half its length away from the target, from its mirror images
- *    -theta_i and 2 pi - theta_i (the same ring seen across the axis, where
- *    the integrand is singular too) and from the complex singularities of the
- *    ring kernel (at distance ~ rho_i / |R_theta| from theta_i), so the
- *    Gauss rule converges geometrically on it (error ~ (2 + sqrt 3)^(-2q)).
+ *  - [0, pi] is cut once, independently of the shape, into n_panels equal
+ *    global panels of length dg <= dmax = 6 pi / n (three periods of the
+ *    highest interpolated mode: 16 Gauss points integrate it to ~1e-14), with
+ *    q Gauss-Legendre points each.  For target i the near region is the
+ *    global panel holding theta_i and its two neighbours; every other (far)
+ *    global panel is at least its own length dg away from theta_i, so its
+ *    Gauss rule converges like (3 + sqrt 8)^(-2q) for the integrand's
+ *    singularities at theta_i, at the mirror images -theta_i and 2 pi - theta_i
+ *    (the same ring seen across the axis, where the integrand is singular too,
+ *    and which are farther still) and at the complex singularities of the ring
+ *    kernel (at distance ~ rho_i / |R_theta| from theta_i, closer to theta_i
+ *    than to any far panel).  The far points are shared by all targets: the
+ *    shape and density there are computed once per call, and the far moments
+ *    are products of the matrix of weighted kernel values (targets x points)
+ *    with tables of the Fourier modes at the points (BLAS).
+ *  - The near region is split at theta_i into panels of q points: the two
+ *    panels touching theta_i have length d0 = min(theta_i / 2, (pi - theta_i) / 2,
+ *    rho_i / (2 |R_theta|), dmax) (or less, at a near boundary) and the others
+ *    grow geometrically (ratio 2) away from theta_i up to dmax, out to the ends of
+ *    the near region.  Every such panel is at least half its length away from
+ *    the target, its mirror images and the kernel's complex singularities, so
+ *    the Gauss rule converges geometrically on it (error ~ (2 + sqrt 3)^(-2q)).
  *    On the touching panels m1 = r^2 / R+^2 <= 1/16, so the exact and the
  *    truncated log splits coincide there and stay small in a complex
  *    neighbourhood (a panel reaching the pole, where m1 = 1, would not).
@@ -56,6 +68,14 @@ typedef struct vf_quadrature {
   double *logc;     /* c_j = int_0^1 l_j(u) ln u du - w_j ln u_j */
   double *cos_coef; /* n x n: node values -> cosine coefficients a_k, k = 0..n-1 */
   double *sin_coef; /* n x n: node values -> sine coefficients b_k, k = 1..n (row k-1) */
+  /* The global far-field layout: [0, pi] in n_panels equal panels of length
+   * `panel` <= dmax with q Gauss points each (P = n_points = q n_panels). */
+  int n_panels, n_points;
+  double panel;
+  double *theta_g;  /* P: the points theta_p, panel by panel */
+  double *weight_g; /* P: their Gauss weights panel w_j */
+  double *four_sin; /* P x n: sin(k theta_p), k = 1..n (column k-1) */
+  double *four_cos; /* P x n: cos(k theta_p), k = 0..n-1 (column k) */
 } vf_quadrature;
 
 /* Shape-independent tables for `grid` (read-only afterwards, shareable). */

@@ -8,12 +8,53 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 void vf_quadrature_free(vf_quadrature *quad) {
   if (!quad) return;
   free(quad->u);
   free(quad->cos_coef);
+  free(quad->theta_g);
+  free(quad->four_sin);
   memset(quad, 0, sizeof *quad);
+}
+
+/* The global far-field layout (quadrature.h): n_panels equal panels of [0, pi] no
+ * longer than dmax, their Gauss points and the Fourier modes there.  The modes
+ * come from the rotation recurrence in long double (where it is wider than double),
+ * so that sin(k theta_p) for k up to n ~ 1000 keeps its last digits. */
+static int global_layout(vf_quadrature *quad) {
+  const int n = quad->n, q = quad->q;
+  const int np = (int)ceil(M_PI / quad->dmax * (1.0 - 1e-12));
+  const int P = np * q;
+  quad->theta_g = malloc(2 * (size_t)P * sizeof(double));
+  quad->four_sin = malloc(2 * (size_t)P * n * sizeof(double));
+  if (!quad->theta_g || !quad->four_sin) return VF_ENOMEM;
+  quad->n_panels = np;
+  quad->n_points = P;
+  quad->panel = M_PI / np;
+  quad->weight_g = quad->theta_g + P;
+  quad->four_cos = quad->four_sin + (size_t)P * n;
+  for (int k = 0; k < np; ++k)
+    for (int j = 0; j < q; ++j) {
+      const int p = k * q + j;
+      quad->theta_g[p] = k * quad->panel + quad->panel * quad->u[j];
+      quad->weight_g[p] = quad->panel * quad->w[j];
+      const long double c1 = cosl(quad->theta_g[p]), s1 = sinl(quad->theta_g[p]);
+      long double c = 1.0L, s = 0.0L;
+      double *fs = quad->four_sin + (size_t)p * n, *fc = quad->four_cos + (size_t)p * n;
+      fc[0] = 1.0;
+      for (int m = 1; m <= n; ++m) {
+        const long double cn = c * c1 - s * s1;
+        s = s * c1 + c * s1;
+        c = cn;
+        fs[m - 1] = (double)s;
+        if (m < n) fc[m] = (double)c;
+      }
+    }
+  return VF_OK;
 }
 
 int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
@@ -65,6 +106,10 @@ int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
       const double s = sin(m * M_PI / (2.0 * n));
       quad->sin_coef[(size_t)k * n + j] = (kk == n ? 1.0 : 2.0) / n * s;
     }
+  if (global_layout(quad)) {
+    vf_quadrature_free(quad);
+    return VF_ENOMEM;
+  }
   return VF_OK;
 }
 
@@ -125,19 +170,63 @@ static void ring_log(const vf__ring_geom *g, double S_log[4]) {
   vf__ring_near(g, -kl, -el, F11, F31, S_log);
 }
 
-/* One panel side: the distances from theta_i of the panel ends, outward. */
+/* One side of the near region of a target, of length len: the distances from
+ * theta_i of the panel ends, outward.  The touching panel is at most d0 long, the
+ * others double up to dmax; a short remainder is merged into the last panel only
+ * where that panel stays at least half its length away from theta_i (else it is a
+ * panel of its own, which is farther away than it is long). */
 static int side_panels(double len, double d0, double dmax, double *ends, int cap) {
   int np = 0;
   double at = 0.0, d = d0;
   while (at < len && np < cap) {
     double next = at + d;
     const double dn = fmin(2.0 * d, dmax);
-    if (next >= len || len - next < 0.5 * dn) next = len;
+    if (next >= len || (np > 0 && len - next < 0.5 * dn && len - at <= 2.0 * at)) next = len;
     ends[np++] = next;
     at = next;
     d = dn;
   }
   return np;
+}
+
+/* The near region of the target at th_i: the global panels k0..k1 (the one that
+ * holds th_i and its neighbours), [lo, hi] in theta.  Every other global panel is
+ * then at least its own length away from th_i, and farther still from the mirror
+ * images -th_i, 2 pi - th_i and from the kernel's complex singularities (within
+ * ~ 2 rho_i / |R_theta| of th_i, which the near region holds or which are closer to
+ * th_i than the panel): the Gauss rule on it converges like (3 + sqrt 8)^(-2q). */
+static void near_region(const vf_quadrature *quad, double th_i, int *k0, int *k1, double *lo,
+                        double *hi) {
+  const int np = quad->n_panels;
+  int c = (int)(th_i / quad->panel);
+  if (c > np - 1) c = np - 1;
+  if (c < 0) c = 0;
+  *k0 = c > 0 ? c - 1 : 0;
+  *k1 = c < np - 1 ? c + 1 : np - 1;
+  *lo = *k0 > 0 ? *k0 * quad->panel : 0.0;
+  *hi = *k1 < np - 1 ? (*k1 + 1) * quad->panel : M_PI;
+}
+
+/* rho and z of the shape at the global points: the Fourier tables times the
+ * coefficients (2 P_j, Z_0, 2 Z_j; N < n). */
+static void global_shape(const vf_quadrature *quad, const vf_shape *sh, double *rho, double *z) {
+  const int N = sh->n_harmonics, n = quad->n, P = quad->n_points;
+  double cr[VF_MAX_HARMONICS + 1], cz[VF_MAX_HARMONICS + 1];
+  for (int j = 1; j <= N; ++j) cr[j - 1] = 2.0 * sh->rho[j], cz[j] = 2.0 * sh->z[j];
+  cz[0] = sh->z[0];
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, P, N, 1.0, quad->four_sin, n, cr, 1, 0.0, rho, 1);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, P, N + 1, 1.0, quad->four_cos, n, cz, 1, 0.0, z, 1);
+}
+
+/* Target rows per block of the far-field products: enough blocks to share among
+ * the threads, enough rows for BLAS to run near its peak. */
+static int block_rows(int h) {
+  int nt = 1;
+#ifdef _OPENMP
+  nt = omp_get_max_threads();
+#endif
+  int b = (h + 4 * nt - 1) / (4 * nt);
+  return b < 8 ? 8 : b > 32 ? 32 : b;
 }
 
 /* Pair geometry of the field point (rho, .) and the ring at offsets dr = rho1 - rho,
@@ -243,13 +332,16 @@ static void panel_moments(const panel_points *P, const double *ws0, const double
   }
 }
 
-/* Moments of target i: M[a][b][k], a velocity comp, b force comp,
+/* Moments of the near region of target i: M[a][b][k], a velocity comp, b force comp,
  * b = rho: sin(k theta), k = 1..n stored at k-1; b = z: cos(k theta), k = 0..n-1. */
 static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const vf_geometry *geo,
                            const vf_grid *grid, int i, double *Mrr, double *Mzr, double *Mrz,
                            double *Mzz) {
   const int n = quad->n, q = quad->q;
   const double th_i = grid->theta[i], rho_i = geo->rho[i], z_i = geo->z[i];
+  int k0, k1;
+  double lo, hi;
+  near_region(quad, th_i, &k0, &k1, &lo, &hi);
   const double d0 = touching_length(quad, grid, geo, i);
   memset(Mrr, 0, (size_t)n * sizeof *Mrr);
   memset(Mzr, 0, (size_t)n * sizeof *Mzr);
@@ -258,7 +350,7 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
   const double pref = 1.0 / (8.0 * M_PI * M_PI);
   double ends[256];
   for (int side = 0; side < 2; ++side) {
-    const double len = side ? M_PI - th_i : th_i, sgn = side ? 1.0 : -1.0;
+    const double len = side ? hi - th_i : th_i - lo, sgn = side ? 1.0 : -1.0;
     const int np = side_panels(len, d0, quad->dmax, ends, 256);
     double start = 0.0;
     for (int p = 0; p < np; ++p) {
@@ -278,6 +370,33 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
       }
       panel_moments(&P, wS[0], wS[2], wS[1], wS[3], n, n - 1, Mrr, Mzr, Mrz, Mzz);
       start = ends[p];
+    }
+  }
+}
+
+/* Weighted kernel values of target i at the global points of its far panels (zero
+ * on the near panels k0..k1): W_k[p] = w_p S_k / (8 pi^2). */
+static void far_row_matrix(const vf_quadrature *quad, double rho_i, double z_i, int k0, int k1,
+                           const double *rho_g, const double *z_g, double *W0, double *W1,
+                           double *W2, double *W3) {
+  const int q = quad->q;
+  const double pref = 1.0 / (8.0 * M_PI * M_PI);
+  for (int k = 0; k < quad->n_panels; ++k) {
+    const int p0 = k * q;
+    if (k >= k0 && k <= k1) {
+      for (int p = p0; p < p0 + q; ++p) W0[p] = W1[p] = W2[p] = W3[p] = 0.0;
+      continue;
+    }
+    for (int p = p0; p < p0 + q; ++p) {
+      double S[4];
+      vf__ring_geom g;
+      pair_geom(rho_i, rho_g[p], rho_g[p] - rho_i, z_g[p] - z_i, &g);
+      vf__ring_stokeslet(&g, S);
+      const double wp = pref * quad->weight_g[p];
+      W0[p] = wp * S[0];
+      W1[p] = wp * S[1];
+      W2[p] = wp * S[2];
+      W3[p] = wp * S[3];
     }
   }
 }
@@ -348,24 +467,29 @@ static void density_at_points(const panel_points *P, const double *b, const doub
   }
 }
 
-/* Shape derivative for target i (see quadrature.h): rows a = rho, z of the
- * columns dP_j (j = 1..N) and dZ_j (j = 0..N). */
+/* Shape derivative of the near region of target i (see quadrature.h): rows a = rho, z
+ * of the columns dP_j (j = 1..N) and dZ_j (j = 0..N), the Z_0 column still doubled;
+ * targ[a][c] collects the integrand's derivative with respect to the target's own
+ * coordinate c = rho, z (over all points: the far part adds its share). */
 static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *sh,
                                     const vf_geometry *geo, const vf_grid *grid, int i,
                                     const double *b, const double *a, int N, double *Dr_rho,
-                                    double *Dr_z, double *Dz_rho, double *Dz_z) {
+                                    double *Dr_z, double *Dz_rho, double *Dz_z, double targ[2][2]) {
   const int n = quad->n, q = quad->q;
   const double th_i = grid->theta[i], rho_i = geo->rho[i], z_i = geo->z[i];
   const double d0 = touching_length(quad, grid, geo, i);
+  int k0, k1;
+  double lo, hi;
+  near_region(quad, th_i, &k0, &k1, &lo, &hi);
   memset(Dr_rho, 0, (size_t)(N + 1) * sizeof *Dr_rho);
   memset(Dr_z, 0, (size_t)(N + 1) * sizeof *Dr_z);
   memset(Dz_rho, 0, (size_t)(N + 1) * sizeof *Dz_rho);
   memset(Dz_z, 0, (size_t)(N + 1) * sizeof *Dz_z);
   const double pref = 1.0 / (8.0 * M_PI * M_PI);
-  double target[2][2] = {{0.0, 0.0}, {0.0, 0.0}}; /* [velocity comp][moved target coordinate] */
+  targ[0][0] = targ[0][1] = targ[1][0] = targ[1][1] = 0.0; /* [velocity comp][target coord] */
   double ends[256];
   for (int side = 0; side < 2; ++side) {
-    const double len = side ? M_PI - th_i : th_i, sgn = side ? 1.0 : -1.0;
+    const double len = side ? hi - th_i : th_i - lo, sgn = side ? 1.0 : -1.0;
     const int np = side_panels(len, d0, quad->dmax, ends, 256);
     double start = 0.0;
     for (int p = 0; p < np; ++p) {
@@ -389,28 +513,71 @@ static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *s
         for (int al = 0; al < 2; ++al) {
           w[al][0][j] = 2.0 * c[0][al]; /* the perturbation 2 sin(j theta) of P_j */
           w[al][1][j] = c[1][al];
-          target[al][0] += c[2][al];
-          target[al][1] -= c[1][al]; /* d/dz = -d/dz1 */
+          targ[al][0] += c[2][al];
+          targ[al][1] -= c[1][al]; /* d/dz = -d/dz1 */
         }
       }
-      /* Z_j moves z by 2 cos(j theta) (j >= 1) and Z_0 by 1 */
+      /* Z_j moves z by 2 cos(j theta) (j >= 1) and Z_0 by 1 (halved in target_finish) */
       double wz[2][VF_QUAD_POINTS];
       for (int j = 0; j < q; ++j) wz[0][j] = 2.0 * w[0][1][j], wz[1][j] = 2.0 * w[1][1][j];
       panel_moments(&P, w[0][0], w[1][0], wz[0], wz[1], N, N, Dr_rho + 1, Dr_z + 1, Dz_rho, Dz_z);
       start = ends[p];
     }
   }
-  Dz_rho[0] *= 0.5; /* the moments above took 2 cos(0 theta) for Z_0 */
+}
+
+/* The far part of the shape derivative of target i: the weighted integrand at the
+ * global points of its far panels (zero on k0..k1) for the moments against
+ * 2 sin(j theta) (W_rho, velocity comp a) and 2 cos(j theta) (W_z), and its share
+ * of targ (see target_shape_derivative). */
+static void far_row_shape_derivative(const vf_quadrature *quad, double rho_i, double z_i, int k0,
+                                     int k1, const double *rho_g, const double *z_g,
+                                     const double *qr_g, const double *qz_g, double *Wr0,
+                                     double *Wr1, double *Wz0, double *Wz1, double targ[2][2]) {
+  const int q = quad->q;
+  const double pref = 1.0 / (8.0 * M_PI * M_PI);
+  for (int k = 0; k < quad->n_panels; ++k) {
+    const int p0 = k * q;
+    if (k >= k0 && k <= k1) {
+      for (int p = p0; p < p0 + q; ++p) Wr0[p] = Wr1[p] = Wz0[p] = Wz1[p] = 0.0;
+      continue;
+    }
+    for (int p = p0; p < p0 + q; ++p) {
+      double dS[3][4], dL[3][4];
+      kernel_gradient(rho_i, rho_g[p], rho_g[p] - rho_i, z_g[p] - z_i, 0, dS, dL);
+      const double wp = pref * quad->weight_g[p];
+      double c[3][2];
+      for (int dir = 0; dir < 3; ++dir)
+        for (int al = 0; al < 2; ++al) {
+          const double *s = dS[dir] + 2 * al;
+          c[dir][al] = wp * (s[0] * qr_g[p] + s[1] * qz_g[p]);
+        }
+      Wr0[p] = 2.0 * c[0][0];
+      Wr1[p] = 2.0 * c[0][1];
+      Wz0[p] = 2.0 * c[1][0];
+      Wz1[p] = 2.0 * c[1][1];
+      for (int al = 0; al < 2; ++al) {
+        targ[al][0] += c[2][al];
+        targ[al][1] -= c[1][al];
+      }
+    }
+  }
+}
+
+/* The last terms of target i's shape derivative, once near and far moments are in. */
+static void target_finish(double th_i, int N, const double targ[2][2], double *Dr_rho, double *Dr_z,
+                          double *Dz_rho, double *Dz_z) {
+  Dz_rho[0] *= 0.5; /* the moments took 2 cos(0 theta) for Z_0 */
   Dz_z[0] *= 0.5;
   /* the target's own displacement: d rho_i = sum 2 dP_j sin(j theta_i), d z_i likewise */
   for (int j = 0; j <= N; ++j) {
     const double sj = 2.0 * sin(j * th_i), cj = j ? 2.0 * cos(j * th_i) : 1.0;
     if (j > 0) {
-      Dr_rho[j] += target[0][0] * sj;
-      Dr_z[j] += target[1][0] * sj;
+      Dr_rho[j] += targ[0][0] * sj;
+      Dr_z[j] += targ[1][0] * sj;
     }
-    Dz_rho[j] += target[0][1] * cj;
-    Dz_z[j] += target[1][1] * cj;
+    Dz_rho[j] += targ[0][1] * cj;
+    Dz_z[j] += targ[1][1] * cj;
   }
   Dr_rho[0] = Dr_z[0] = 0.0;
 }
@@ -441,13 +608,16 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
                                      const vf_shape *shape, const vf_geometry *geometry,
                                      const double *density, double *d_rho, double *d_z) {
   if (!quad || !grid || !shape || !geometry || !density || !d_rho || !d_z) return VF_EINVAL;
-  const int n = grid->n, N = shape->n_harmonics;
+  const int n = grid->n, N = shape->n_harmonics, P = quad->n_points;
   if (quad->n != n || geometry->n < n || N >= n || N < 1) return VF_EINVAL;
-  /* interpolation coefficients of q = f |R_tau| */
+  /* interpolation coefficients of q = f |R_tau|, and the shape and q at the global
+   * points (shared by all targets) */
   double *coef = malloc(2 * (size_t)n * sizeof *coef), *qn = calloc(2 * (size_t)n, sizeof *qn);
-  if (!coef || !qn) {
+  double *glob = malloc(4 * (size_t)P * sizeof *glob);
+  if (!coef || !qn || !glob) {
     free(coef);
     free(qn);
+    free(glob);
     return VF_ENOMEM;
   }
   for (int j = 0; j < n; ++j) {
@@ -457,18 +627,73 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
   cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, quad->sin_coef, n, qn, 1, 0.0, coef, 1);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, quad->cos_coef, n, qn + n, 1, 0.0, coef + n,
               1);
+  double *rho_g = glob, *z_g = glob + P, *qr_g = glob + 2 * P, *qz_g = glob + 3 * P;
+  global_shape(quad, shape, rho_g, z_g);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, P, n, 1.0, quad->four_sin, n, coef, 1, 0.0, qr_g, 1);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, P, n, 1.0, quad->four_cos, n, coef + n, 1, 0.0, qz_g, 1);
   const size_t w = (size_t)N + 1;
   /* A mirror-symmetric shape and density: the targets of the lower half are mirror
    * images (see vf_single_layer_matrix), and the harmonic j moves the curve
    * symmetrically for odd j and antisymmetrically for even j (Z_0 included), so
    * dv_a(tau_{n-1-i})/dc_j = s_a (-1)^(j+1) dv_a(tau_i)/dc_j with s_rho = 1, s_z = -1. */
   const int h = mirror_symmetric(shape) && density_mirror_symmetric(density, n) ? (n + 1) / 2 : n;
+  /* Targets in blocks: the near region of each by its own panels, the far part as
+   * products of the block's weighted integrands with the Fourier tables (columns
+   * 1..N of four_sin: sin(j theta), j = 1..N; 0..N of four_cos). */
+  const int bt = block_rows(h), nblk = (h + bt - 1) / bt;
+  int st = VF_OK;
 #ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel
 #endif
-  for (int i = 0; i < h; ++i)
-    target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, d_rho + i * w,
-                            d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
+  {
+    double *W = malloc(4 * (size_t)bt * P * sizeof *W);
+    double(*targ)[2][2] = malloc((size_t)bt * sizeof *targ);
+    if (!W || !targ) {
+#ifdef _OPENMP
+#pragma omp critical(vf_single_layer_status)
+#endif
+      st = VF_ENOMEM;
+    }
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 1)
+#endif
+    for (int blk = 0; blk < nblk; ++blk) {
+      if (!W || !targ) continue;
+      const int i0 = blk * bt, rows = i0 + bt < h ? bt : h - i0;
+      double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
+             *W3 = W + 3 * (size_t)bt * P;
+      for (int r = 0; r < rows; ++r) {
+        const int i = i0 + r;
+        int k0, k1;
+        double lo, hi;
+        near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
+        target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, d_rho + i * w,
+                                d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w, targ[r]);
+        const size_t o = (size_t)r * P;
+        far_row_shape_derivative(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, qr_g,
+                                 qz_g, W0 + o, W1 + o, W2 + o, W3 + o, targ[r]);
+      }
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W0, P, quad->four_sin,
+                  n, 1.0, d_rho + i0 * w + 1, (int)w);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W1, P, quad->four_sin,
+                  n, 1.0, d_rho + (n + i0) * w + 1, (int)w);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W2, P,
+                  quad->four_cos, n, 1.0, d_z + i0 * w, (int)w);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W3, P,
+                  quad->four_cos, n, 1.0, d_z + (n + i0) * w, (int)w);
+      for (int r = 0; r < rows; ++r) {
+        const int i = i0 + r;
+        target_finish(grid->theta[i], N, (const double(*)[2])targ[r], d_rho + i * w,
+                      d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
+      }
+    }
+    free(W);
+    free(targ);
+  }
+  free(coef);
+  free(qn);
+  free(glob);
+  if (st) return st;
   for (int i = h; i < n; ++i) {
     const int i0 = n - 1 - i;
     for (size_t j = 0; j < w; ++j) {
@@ -479,9 +704,6 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
       d_z[(n + i) * w + j] = -sj * d_z[(n + i0) * w + j];
     }
   }
-  free(coef);
-  free(qn);
-  int st = VF_OK;
   for (size_t k = 0; k < 2 * (size_t)n * w; ++k)
     if (!isfinite(d_rho[k]) || !isfinite(d_z[k])) st = VF_ENONFINITE;
   return st;
@@ -490,7 +712,7 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
                            const vf_geometry *geometry, double *A) {
   if (!quad || !grid || !shape || !geometry || !A) return VF_EINVAL;
-  const int n = grid->n;
+  const int n = grid->n, P = quad->n_points;
   if (quad->n != n || geometry->n < n) return VF_EINVAL;
   if (shape->n_harmonics >= n) return VF_EINVAL;
   /* For a mirror-symmetric curve the targets of the lower half are the mirror
@@ -504,18 +726,69 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
   double *Mr = malloc(2 * (size_t)n * n * sizeof *Mr); /* against sine modes (f_rho) */
   double *Mz = malloc(2 * (size_t)n * n * sizeof *Mz); /* against cosine modes (f_z) */
   double *B = malloc(2 * (size_t)n * n * sizeof *B);
-  if (!Mr || !Mz || !B) {
+  double *glob = malloc(2 * (size_t)P * sizeof *glob);
+  if (!Mr || !Mz || !B || !glob) {
     free(Mr);
     free(Mz);
     free(B);
+    free(glob);
     return VF_ENOMEM;
   }
+  double *rho_g = glob, *z_g = glob + P;
+  global_shape(quad, shape, rho_g, z_g);
+  /* Targets in blocks: the near moments of each by its own panels, then the far
+   * moments of the block at once, weighted kernel values times the Fourier tables. */
+  const int bt = block_rows(h), nblk = (h + bt - 1) / bt;
+  int st = VF_OK;
 #ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel
 #endif
-  for (int i = 0; i < h; ++i)
-    target_moments(quad, shape, geometry, grid, i, Mr + (size_t)i * n, Mr + (size_t)(n + i) * n,
-                   Mz + (size_t)i * n, Mz + (size_t)(n + i) * n);
+  {
+    double *W = malloc(4 * (size_t)bt * P * sizeof *W);
+    if (!W) {
+#ifdef _OPENMP
+#pragma omp critical(vf_single_layer_status)
+#endif
+      st = VF_ENOMEM;
+    }
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 1)
+#endif
+    for (int blk = 0; blk < nblk; ++blk) {
+      if (!W) continue;
+      const int i0 = blk * bt, rows = i0 + bt < h ? bt : h - i0;
+      double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
+             *W3 = W + 3 * (size_t)bt * P;
+      for (int r = 0; r < rows; ++r) {
+        const int i = i0 + r;
+        int k0, k1;
+        double lo, hi;
+        near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
+        target_moments(quad, shape, geometry, grid, i, Mr + (size_t)i * n, Mr + (size_t)(n + i) * n,
+                       Mz + (size_t)i * n, Mz + (size_t)(n + i) * n);
+        const size_t o = (size_t)r * P;
+        far_row_matrix(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, W0 + o, W1 + o,
+                       W2 + o, W3 + o);
+      }
+      /* S[0] (v_rho, f_rho), S[2] (v_z, f_rho) against sin; S[1], S[3] against cos */
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W0, P, quad->four_sin,
+                  n, 1.0, Mr + (size_t)i0 * n, n);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W2, P, quad->four_sin,
+                  n, 1.0, Mr + (size_t)(n + i0) * n, n);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W1, P, quad->four_cos,
+                  n, 1.0, Mz + (size_t)i0 * n, n);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W3, P, quad->four_cos,
+                  n, 1.0, Mz + (size_t)(n + i0) * n, n);
+    }
+    free(W);
+  }
+  free(glob);
+  if (st) {
+    free(Mr);
+    free(Mz);
+    free(B);
+    return st;
+  }
   /* A[:, rho cols] = Mr sin_coef diag(speed); A[:, z cols] = Mz cos_coef diag(speed),
    * for the integrated rows (the v_rho block and the v_z block, h rows each).  The
    * products go to scratch first: A is written only on success. */
@@ -526,7 +799,6 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
     cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, h, n, n, 1.0, Mz + r0, n, quad->cos_coef,
                 n, 0.0, Mr + r0, n);
   }
-  int st = VF_OK;
   for (int blk = 0; blk < 2 && st == VF_OK; ++blk)
     for (size_t k = (size_t)blk * n * n; k < ((size_t)blk * n + h) * n; ++k)
       if (!isfinite(B[k]) || !isfinite(Mr[k])) st = VF_ENONFINITE;
