@@ -101,6 +101,7 @@ check_PROGRAMS = \
 	tests/test_equilibrium \
 	tests/test_elliptic \
 	tests/test_kernel \
+	tests/test_quadrature \
 	tests/test_meridian \
 	tests/test_stokes \
 	tests/test_velocity \
@@ -128,7 +129,7 @@ SH_TESTS = \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
-	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_meridian \
+	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_barrier tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
@@ -156,6 +157,7 @@ tests_test_velocity_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la
 tests_test_meridian_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_kernel_LDADD = libvesiflow.la
+tests_test_quadrature_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
 EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
