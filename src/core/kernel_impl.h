@@ -128,6 +128,100 @@ static inline void vf__ring_stokeslet(const vf__ring_geom *g, double S[4]) {
   S[0] = 32.0 * s * s * s0 * (F11 - dz * dz * F31 / r2) / (rp2 * rp);
 }
 
+/* d/dm of a power series sum_k c_k m^k (term by term, Horner). */
+static inline double vf__horner_deriv(const double *c, int n, double x) {
+  double s = (n - 1) * c[n - 1];
+  for (int k = n - 2; k >= 1; --k) s = s * x + k * c[k];
+  return s;
+}
+
+/* S at the pair g (s, s0 > 0, not coincident) and its derivatives dS[dir] with respect
+ * to the ring radius rho1 = s (dir 0), the ring height z1 (dir 1) and the field
+ * radius rho = s0 (dir 2), dr = s - s0 being given without cancellation (as r2 is).
+ * The chain rule through the forms of vf__ring_stokeslet, branch by branch, with
+ *     dK/dm = (E - m1 K) / (2 m m1),  dE/dm = (E - K) / (2 m)  (DLMF 19.4.1),
+ * which give for the direct forms of F11 and F31 (m1 = 1 - m)
+ *     dF11/dm = (E - m1 K) / (4 m1 m^2) - 2 F11 / m,  dF31/dm = 3 (K - E) / (4 m^2) - 2 F31 / m,
+ * and the series differentiated term by term for m < 0.5 (as F11, F31 themselves).
+ * dm is taken as -dm1 = -(dr2 - m1 drp2) / rp2 where m1 < 0.5 (the form 4 d(s s0) / rp2
+ * - m drp2 / rp2 cancels to O(r) at coincidence) and from that form elsewhere.  The
+ * relative rounding of dK, dE for small m (E - m1 K and E - K are O(m)) is multiplied
+ * by dm = O(m), so it stays at eps of the gradient. */
+static inline void vf__ring_stokeslet_gradient(const vf__ring_geom *g, double dr, double S[4],
+                                               double dS[3][4]) {
+  const double s = g->s, s0 = g->s0, dz = g->dz, r2 = g->r2, rp = g->rp, rp2 = g->rp2;
+  const double m = g->m, m1 = g->m1, sp = s + s0;
+  double K, E, F11, F31, F11p, F31p;
+  vf__ke(m, m1, &K, &E);
+  const double Kp = (E - m1 * K) / (2.0 * m * m1), Ep = (E - K) / (2.0 * m);
+  const int near = m1 < 0.5;
+  if (near || m >= 0.5) {
+    const double im2 = 1.0 / (m * m), h = 1.0 - 0.5 * m;
+    F11 = (h * K - E) * im2;
+    F31 = (h * E - m1 * K) * im2;
+    F11p = (E - m1 * K) / (4.0 * m1) * im2 - 2.0 * F11 / m;
+    F31p = 0.75 * (K - E) * im2 - 2.0 * F31 / m;
+  } else {
+    const int nt = m < 0.1 ? 18 : m < 0.3 ? 34 : VF_F_TERMS;
+    F11 = vf__horner(f11_coef, nt, m);
+    F31 = vf__horner(f31_coef, nt, m);
+    F11p = vf__horner_deriv(f11_coef, nt, m);
+    F31p = vf__horner_deriv(f31_coef, nt, m);
+  }
+  const double dz2 = dz * dz, ds2 = dr * sp; /* s^2 - s0^2 */
+  const double A3 = K + dz2 * E / r2, A0 = F11 - dz2 * F31 / r2;
+  S[3] = 4.0 * s * A3 / rp;
+  S[0] = 32.0 * s * s * s0 * A0 / (rp2 * rp);
+  double A2, A1;
+  if (near) {
+    A2 = K + E * (ds2 - dz2) / r2;
+    A1 = -K + E * (dz2 + ds2) / r2;
+    S[2] = 2.0 * dz * A2 / rp;
+    S[1] = 2.0 * s * dz / s0 * A1 / rp;
+  } else {
+    A2 = E - 8.0 * s0 * s0 * F31 / rp2; /* B2, B1 of the far forms */
+    A1 = 8.0 * s * s * F31 / rp2 - E;
+    S[2] = 4.0 * s * s * dz / (rp * r2) * A2;
+    S[1] = 4.0 * s * s0 * dz / (rp * r2) * A1;
+  }
+  static const double d_s[3] = {1.0, 0.0, 0.0}, d_z[3] = {0.0, 1.0, 0.0}, d_s0[3] = {0.0, 0.0, 1.0};
+  static const double d_r[3] = {1.0, 0.0, -1.0};
+  for (int dir = 0; dir < 3; ++dir) {
+    const double ds = d_s[dir], ddz = d_z[dir], ds0 = d_s0[dir], ddr = d_r[dir];
+    const double dr2 = 2.0 * (dz * ddz + dr * ddr), drp2 = 2.0 * (dz * ddz + sp * (ds + ds0));
+    const double drp = drp2 / (2.0 * rp);
+    const double dm =
+        near ? -(dr2 - m1 * drp2) / rp2 : (4.0 * (ds * s0 + s * ds0) - m * drp2) / rp2;
+    const double dK = Kp * dm, dE = Ep * dm, dF11 = F11p * dm, dF31 = F31p * dm;
+    const double ddz2 = 2.0 * dz * ddz, dds2 = 2.0 * (s * ds - s0 * ds0);
+    const double dA3 = dK + (ddz2 * E + dz2 * dE) / r2 - dz2 * E * dr2 / (r2 * r2);
+    const double dA0 = dF11 - (ddz2 * F31 + dz2 * dF31) / r2 + dz2 * F31 * dr2 / (r2 * r2);
+    dS[dir][3] = 4.0 * (ds * A3 + s * dA3) / rp - S[3] * drp / rp;
+    dS[dir][0] = 32.0 * s * ((2.0 * ds * s0 + s * ds0) * A0 + s * s0 * dA0) / (rp2 * rp) -
+                 3.0 * S[0] * drp / rp;
+    if (near) {
+      const double dA2 =
+          dK + (dE * (ds2 - dz2) + E * (dds2 - ddz2)) / r2 - E * (ds2 - dz2) * dr2 / (r2 * r2);
+      const double dA1 =
+          -dK + (dE * (dz2 + ds2) + E * (ddz2 + dds2)) / r2 - E * (dz2 + ds2) * dr2 / (r2 * r2);
+      dS[dir][2] = 2.0 * (ddz * A2 + dz * dA2) / rp - S[2] * drp / rp;
+      dS[dir][1] = 2.0 * ((ds * dz + s * ddz) * A1 + s * dz * dA1) / (s0 * rp) -
+                   S[1] * (ds0 / s0 + drp / rp);
+    } else {
+      const double dA2 = dE - 8.0 * (2.0 * s0 * ds0 * F31 + s0 * s0 * dF31) / rp2 +
+                         8.0 * s0 * s0 * F31 * drp2 / (rp2 * rp2);
+      const double dA1 = 8.0 * (2.0 * s * ds * F31 + s * s * dF31) / rp2 -
+                         8.0 * s * s * F31 * drp2 / (rp2 * rp2) - dE;
+      const double ir = 1.0 / (rp * r2), dl = drp / rp + dr2 / r2;
+      dS[dir][2] =
+          4.0 * ((2.0 * s * ds * dz + s * s * ddz) * A2 + s * s * dz * dA2) * ir - S[2] * dl;
+      dS[dir][1] =
+          4.0 * ((ds * s0 * dz + s * ds0 * dz + s * s0 * ddz) * A1 + s * s0 * dz * dA1) * ir -
+          S[1] * dl;
+    }
+  }
+}
+
 /* Log split S = S_reg + S_log ln(m1) (s, s0 > 0): the near forms applied to
  * the regular and log parts of K, E (truncated split) and of F11, F31. */
 static inline void vf__ring_split(const vf__ring_geom *g, double S_reg[4], double S_log[4]) {
