@@ -101,9 +101,9 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
  * a = 0 (rho), 1 (z), N = shape->n_harmonics.  Not included: the change of the
  * arc-length weight |R_tau| of the density, which is A applied to f d|R_tau|/|R_tau|,
  * and the dependence of the panel layout on the shape, which is of the size of
- * the quadrature error.  The kernel gradient is taken by fourth-order central
- * differences of the ring Stokeslet on the scale of the pair distance (relative
- * error ~1e-12), and on the touching panels the same product integration as in
+ * the quadrature error.  The kernel gradient is analytic (kernel_impl.h; the log
+ * coefficient's, on the touching panels, by fourth-order central differences), and
+ * on the touching panels the same product integration as in
  * vf_single_layer_matrix is applied to the combined integrand
  *     dS . (dx_source - dx_target) + (d_source S + d_target S) . dx_target,
  * whose first part is smooth plus an analytic multiple of ln m1 and whose second

@@ -401,43 +401,36 @@ static void far_row_matrix(const vf_quadrature *quad, double rho_i, double z_i, 
   }
 }
 
-/* dS/dx at a pair by fourth-order central differences (S is analytic in a disc
- * of radius ~r about the pair, so the step h = 1e-3 r leaves a truncation error
- * ~4e-12 and a rounding error ~eps/1e-3 relative), in the directions
- * x = rho1 (0), z1 (1) and the field point's rho (2); the field point's z is
- * -d/dz1.  With `with_log`, the same for the log coefficient S_log, which is analytic
- * at coincidence (radius ~rho), with a step below r/4 so that the stencil stays
- * off the pair. */
+/* dS/dx at a pair in the directions x = rho1 (0), z1 (1) and the field point's rho
+ * (2), by the analytic gradient (vf__ring_stokeslet_gradient; rho1 > 0 at every
+ * Gauss point); the field point's z is -d/dz1.  With `with_log`, the same for the log
+ * coefficient S_log by fourth-order central differences: S_log is analytic at
+ * coincidence (radius ~rho), and a step below r/4 keeps the stencil off the pair
+ * (truncation ~(h/rho)^4, rounding ~eps rho/h relative). */
 static void kernel_gradient(double rho, double rho1, double dr, double dz, int with_log,
                             double dS[3][4], double dL[3][4]) {
-  const double r = sqrt(dr * dr + dz * dz), small = fmin(rho, rho1);
-  const double hs = fmin(1e-3 * r, 0.2 * small), hl = fmin(0.25 * r, 1e-3 * small);
+  vf__ring_geom g;
+  double S[4];
+  pair_geom(rho, rho1, dr, dz, &g);
+  vf__ring_stokeslet_gradient(&g, dr, S, dS);
+  for (int dir = 0; dir < 3; ++dir)
+    for (int k = 0; k < 4; ++k) dL[dir][k] = 0.0;
+  if (!with_log) return;
+  const double r = sqrt(dr * dr + dz * dz), hl = fmin(0.25 * r, 1e-3 * fmin(rho, rho1));
   static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
   for (int dir = 0; dir < 3; ++dir) {
-    for (int k = 0; k < 4; ++k) dS[dir][k] = dL[dir][k] = 0.0;
     for (int o = 0; o < 4; ++o) {
-      vf__ring_geom g;
-      double S[4];
-      for (int pass = 0; pass < (with_log ? 2 : 1); ++pass) {
-        const double e = off[o] * (pass ? hl : hs);
-        if (dir == 0)
-          pair_geom(rho, rho1 + e, dr + e, dz, &g);
-        else if (dir == 1)
-          pair_geom(rho, rho1, dr, dz + e, &g);
-        else
-          pair_geom(rho + e, rho1, dr - e, dz, &g);
-        double *out = pass ? dL[dir] : dS[dir];
-        if (pass)
-          ring_log(&g, S);
-        else
-          vf__ring_stokeslet(&g, S);
-        for (int k = 0; k < 4; ++k) out[k] += wt[o] * S[k];
-      }
+      const double e = off[o] * hl;
+      if (dir == 0)
+        pair_geom(rho, rho1 + e, dr + e, dz, &g);
+      else if (dir == 1)
+        pair_geom(rho, rho1, dr, dz + e, &g);
+      else
+        pair_geom(rho + e, rho1, dr - e, dz, &g);
+      ring_log(&g, S);
+      for (int k = 0; k < 4; ++k) dL[dir][k] += wt[o] * S[k];
     }
-    for (int k = 0; k < 4; ++k) {
-      dS[dir][k] /= 12.0 * hs;
-      dL[dir][k] /= 12.0 * hl;
-    }
+    for (int k = 0; k < 4; ++k) dL[dir][k] /= 12.0 * hl;
   }
 }
 
