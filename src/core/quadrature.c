@@ -23,9 +23,12 @@ void vf_quadrature_free(vf_quadrature *quad) {
 
 /* The global far-field layout (quadrature.h): n_panels equal panels of [0, pi] no
  * longer than dmax, their Gauss points and the Fourier modes there.  The modes
- * come from the rotation recurrence in long double (where it is wider than double),
- * so that sin(k theta_p) for k up to n ~ 1000 keeps its last digits. */
+ * m = 16 a + b come from sin/cos(16 a theta) and sin/cos(b theta) by the addition
+ * theorem, both factors by rotation recurrences in long double (where it is wider
+ * than double; 16 + n / 16 steps per point), so that sin(m theta_p) for m up to
+ * n ~ 1000 is good to a few ulp without a serial chain of n rotations. */
 static int global_layout(vf_quadrature *quad) {
+  enum { B = 16 };
   const int n = quad->n, q = quad->q;
   const int np = (int)ceil(M_PI / quad->dmax * (1.0 - 1e-12));
   const int P = np * q;
@@ -40,18 +43,34 @@ static int global_layout(vf_quadrature *quad) {
   for (int k = 0; k < np; ++k)
     for (int j = 0; j < q; ++j) {
       const int p = k * q + j;
-      quad->theta_g[p] = k * quad->panel + quad->panel * quad->u[j];
+      const double th = k * quad->panel + quad->panel * quad->u[j];
+      quad->theta_g[p] = th;
       quad->weight_g[p] = quad->panel * quad->w[j];
-      const long double c1 = cosl(quad->theta_g[p]), s1 = sinl(quad->theta_g[p]);
+      double cb[B], sb[B]; /* cos, sin (b theta), b < B */
       long double c = 1.0L, s = 0.0L;
-      double *fs = quad->four_sin + (size_t)p * n, *fc = quad->four_cos + (size_t)p * n;
-      fc[0] = 1.0;
-      for (int m = 1; m <= n; ++m) {
+      const long double c1 = cosl(th), s1 = sinl(th), cB = cosl(B * (long double)th),
+                        sB = sinl(B * (long double)th);
+      for (int b = 0; b < B; ++b) {
+        cb[b] = (double)c;
+        sb[b] = (double)s;
         const long double cn = c * c1 - s * s1;
         s = s * c1 + c * s1;
         c = cn;
-        fs[m - 1] = (double)s;
-        if (m < n) fc[m] = (double)c;
+      }
+      double *fs = quad->four_sin + (size_t)p * n, *fc = quad->four_cos + (size_t)p * n;
+      c = 1.0L;
+      s = 0.0L;
+      for (int m0 = 0; m0 <= n; m0 += B) { /* block m0 = B a: c, s = cos, sin(m0 theta) */
+        const double ca = (double)c, sa = (double)s;
+        const int top = m0 + B - 1 < n ? m0 + B - 1 : n;
+        for (int m = m0; m <= top; ++m) {
+          const int b = m - m0;
+          if (m >= 1) fs[m - 1] = sa * cb[b] + ca * sb[b];
+          if (m < n) fc[m] = ca * cb[b] - sa * sb[b];
+        }
+        const long double cn = c * cB - s * sB;
+        s = s * cB + c * sB;
+        c = cn;
       }
     }
   return VF_OK;
