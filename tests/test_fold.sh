@@ -97,7 +97,7 @@ ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 a
 # is far from converged (rate_c 0.5661, L_c 10.0), and the ladder 72, 108, 162, 243 walks to
 # the fold of each N from the last one (0.9 in L from 108 to 162).  The converged fold,
 # 0.569340013 at N = 365 (1.2e-9 from N = 243), is in README.
-out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; continue rate 0.6 ds=0.5 folds=1; fold tol=1e-5 keep; fit fold lengths; spectrum asym n=2 noerror' 2>&1)
+out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; continue rate 0.6 ds=0.5 folds=1; fold tol=1e-5 keep; fit fold lengths asym; spectrum asym n=2 noerror' 2>&1)
 ok $? "v = 0.4: continuation at N = 48 through the fold, fold tol=1e-5 and fit fold lengths succeed"
 printf '%s\n' "$out" | grep -E '^(fold at|rate_c|L_c|  at|  \()' | sed 's/^/# /'
 # the ladder: N, rate_c, L_c of each resolution
@@ -121,10 +121,13 @@ printf '%s\n' "$nl" | awk '{ d = $1 - 0.5; if (d < 0) d = -d; exit !(NF == 2 && 
 ok $? "v = 0.4, N = 243: |L - L_c| ~ (1 - rate/rate_c)^nu, nu = 1/2 within its error ($nl)"
 printf '%s\n' "$ng" | awk '{ d = $1 - 0.5; if (d < 0) d = -d; exit !(NF == 2 && d <= $2 && $2 < 0.01) }'
 ok $? "v = 0.4, N = 243: leading symmetric growth rate ~ (1 - rate/rate_c)^nu, nu = 1/2 within its error ($ng)"
-# and the asymmetric modes decay at the fold itself (the paper's claim for v <= 0.5)
+# and the asymmetric modes decay at the six stable-side states and at the fold itself (the
+# paper's claim for v <= 0.5)
 la=$(printf '%s\n' "$out" | awk -F'\t' '$4 == "asym" && $5 == "shape" { print $2; exit }')
-awk -v x="$la" 'BEGIN { exit !(x < 0 && x > -1e-3) }'
-ok $? "v = 0.4, N = 243: leading asymmetric growth rate at the fold $la < 0"
+las=$(printf '%s\n' "$out" | awk -F'\t' '/^fit fold lengths/ { on = 1; next } on && NF == 8 && $1 != "d" { printf "%s ", $8 } /^\|/ { on = 0 }')
+printf '%s\n' "$out" | grep -q '^lambda_asym < 0 at 6 of the 6 stable-side states$' &&
+  awk -v x="$la" 'BEGIN { exit !(x < 0 && x > -1e-3) }'
+ok $? "v = 0.4, N = 243: leading asymmetric growth rate negative at L_c (1 - d), d = 0.001 .. 0.032 ($las) and at the fold ($la)"
 
 # The v = 0.2 prolate (L0/R0 = 55.8): the fold at N = 64 against N = 96, the leading
 # growth rates along the branch (paper section 2.2: the symmetric one vanishes like
