@@ -272,6 +272,13 @@ static const char *stop_reason(int reason) {
                        : "the point limit";
 }
 
+/* Why an asymmetric path stopped (its coordinate is s, not the length). */
+static const char *asymmetric_stop_reason(int reason) {
+  return reason == 1   ? "the asymmetry limit smax"
+         : reason == 5 ? "a fold of the path in s (s turns back before F_s returns to zero)"
+                       : stop_reason(reason);
+}
+
 /* What `barrier asym` prints (r from full_compute with an odd power). */
 static int print_asymmetric(vf_session *s, const vf_scene *scene, const barrier_out *r, double u,
                             double smax) {
@@ -289,9 +296,7 @@ static int print_asymmetric(vf_session *s, const vf_scene *scene, const barrier_
     fprintf(s->out,
             "barrier: the force F_s did not return to zero up to s = %s (stopped by %s, limit "
             "s = %s): no asymmetric saddle found on this path at this rate\n",
-            fmt_num(r->s_reached, nb),
-            r->reason == 1 ? "the asymmetry limit smax" : stop_reason(r->reason),
-            fmt_num(smax, nc));
+            fmt_num(r->s_reached, nb), asymmetric_stop_reason(r->reason), fmt_num(smax, nc));
     print_value(s, "L_stable", r->Ls / u);
     print_value(s, "stiffness", r->stiffness);
     print_value(s, "F_eff_max", r->wmax);
@@ -463,7 +468,8 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
     fmt_num(r.stiffness, n5);
     if (!r.found) {
       fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n1, n4, n5,
-              r.unstable ? "symmetric state unstable to the asymmetry" : stop_reason(r.reason));
+              r.unstable ? "symmetric state unstable to the asymmetry"
+                         : asymmetric_stop_reason(r.reason));
       continue;
     }
     found[i] = 1;
