@@ -19,6 +19,7 @@ libvesiflow_la_SOURCES = \
 	src/core/equilibrium.c \
 	src/core/elliptic_impl.h \
 	src/core/gauss_impl.h \
+	src/core/geometry_impl.h \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
 	src/core/kernel.c \
@@ -105,6 +106,7 @@ check_PROGRAMS = \
 	tests/test_meridian \
 	tests/test_stokes \
 	tests/test_velocity \
+	tests/test_tension \
 	tests/test_cylinder \
 	tests/test_jacobian \
 	tests/test_jacobian_analytic \
@@ -131,7 +133,7 @@ SH_TESTS = \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
-	tests/test_stokes tests/test_velocity tests/test_cylinder tests/test_jacobian \
+	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_barrier tests/test_asymmetry tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
@@ -156,6 +158,7 @@ tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
+tests_test_tension_LDADD = libvesiflow.la
 tests_test_stokes_LDADD = libvesiflow.la
 tests_test_meridian_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_kernel_LDADD = libvesiflow.la

@@ -48,6 +48,9 @@ dnl OpenBLAS's own threads spin against OpenMP's: the program keeps it serial
 save_LIBS=$LIBS
 LIBS="$CBLAS_LIBS $LIBS"
 AC_CHECK_FUNCS([openblas_set_num_threads])
+dnl LAPACK's blocked pivoted QR for the tension solve (OpenBLAS carries LAPACK); GSL's
+dnl unblocked QRPT otherwise
+AC_CHECK_FUNCS([dgeqp3_ dormqr_ dtrcon_])
 LIBS=$save_LIBS
 AC_SUBST([CBLAS_LIBS])
 AC_DEFINE_UNQUOTED([VF_CBLAS_NAME], ["$CBLAS_NAME"], [CBLAS under GSL])

@@ -16,9 +16,11 @@
  * constant-tension column is numerically zero, is pivoted last and dropped, so
  * sigma_0 = 0: the tension is then defined up to this constant, which is
  * physically the undetermined pressure jump.  The reported condition number is
- * GSL's 1-norm estimate 1/rcond of R (infinite when R is singular). */
+ * the 1-norm estimate 1/rcond of R (infinite when R is singular). */
 #ifndef VESIFLOW_TENSION_H
 #define VESIFLOW_TENSION_H
+
+#include <stddef.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -32,6 +34,40 @@ typedef struct vf_tension_info {
   double cond;     /* 1-norm condition estimate of the pivoted R (inf if singular) */
   double residual; /* rms over the nodes of div_s v after the solve */
 } vf_tension_info;
+
+/* The pivoted QR of G, kept to solve for several right-hand sides (the velocity's
+ * evaluation and its Jacobian share one).  With LAPACK (the one of OpenBLAS, found by
+ * configure) the factorisation is LAPACK's blocked dgeqp3, otherwise GSL's QRPT; both
+ * pivot columns by norm (Businger-Golub) and give the truncation above.  Not shared
+ * between threads: solving uses the factor's scratch. */
+typedef struct vf_tension_factor {
+  int m, k;         /* rows and columns of G */
+  int rank;         /* columns kept */
+  double rcond;     /* the 1-norm reciprocal condition estimate of R (0 if singular) */
+  double *a;        /* the factors (m k) */
+  double *tau;      /* Householder scalars (k) */
+  int *perm;        /* column j of G P is column perm[j] of G (k) */
+  double *scratch;  /* for the solves */
+  size_t capacity;  /* doubles in a */
+  size_t scratch_n; /* doubles in scratch */
+} vf_tension_factor;
+
+/* An empty factor (no allocation); vf_tension_factor_free releases what the others
+ * allocated. */
+void vf_tension_factor_init(vf_tension_factor *f);
+void vf_tension_factor_free(vf_tension_factor *f);
+
+/* Factor an m x k row-major G (m >= k): VF_ENONFINITE for a non-finite entry,
+ * VF_ESINGULAR for G = 0; f is reused (its storage grows as needed). */
+int vf_tension_factor_compute(vf_tension_factor *f, const double *G, int m, int k);
+
+/* X = the basic least-squares solution of G X = B for nrhs right-hand sides (B m x nrhs,
+ * X k x nrhs, row-major) with the factor of vf_tension_factor_compute. */
+int vf_tension_factor_solve(vf_tension_factor *f, const double *B, int nrhs, double *X);
+
+/* vf_tension_lsq below with the factor kept in f. */
+int vf_tension_factor_lsq(vf_tension_factor *f, const double *G, const double *b, int m, int k,
+                          double *x, vf_tension_info *info);
 
 /* Solve min || G x - b ||_2 for an m x k row-major G (m >= k) by pivoted QR
  * with the truncation above; x has k entries.  Fails with VF_ESINGULAR if G = 0. */

@@ -88,9 +88,10 @@ typedef struct vf_velocity_workspace {
   int have_shape;
   vf_shape shape;
   vf_geometry geo;
-  double *A;              /* 2n x 2n single-layer matrix of `shape` */
-  double *scratch;        /* per-call scratch */
-  double *gauge_integral; /* n x n: node values of g -> of int_0^tau g dtau (the gauge) */
+  double *A;                 /* 2n x 2n single-layer matrix of `shape` */
+  vf_tension_factor tension; /* the last evaluation's tension QR (its Jacobian reuses it) */
+  double *scratch;           /* per-call scratch */
+  double *gauge_integral;    /* n x n: node values of g -> of int_0^tau g dtau (the gauge) */
 } vf_velocity_workspace;
 
 typedef struct vf_velocity_result {

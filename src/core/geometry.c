@@ -1,5 +1,6 @@
 /* vesiflow: curvatures, bending force, integrals and observables (paper appendix A). */
 #include "vesiflow/geometry.h"
+#include "geometry_impl.h"
 #include "vesiflow/status.h"
 
 #include <math.h>
@@ -61,24 +62,16 @@ int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry 
   return st;
 }
 
-int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
-  if (!curve || !grid || !g || g->n < grid->n || curve->n < grid->n || curve->max_order < 2)
-    return VF_EINVAL;
+/* The pointwise fields of the curve, up to the mean curvature, and the integrals. */
+int vf__geometry_pointwise(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
   const int n = grid->n;
   const vf_curve c = *curve;
-  int st = VF_OK;
-  double *work = malloc(3 * (size_t)n * sizeof *work);
-  if (!work) return VF_ENOMEM;
-  double *h_tautau = work + n, *h_tau_over_sin = work + 2 * n;
   double area = 0.0, volume = 0.0, energy = 0.0;
   for (int i = 0; i < n; ++i) {
     const double p = c.rho[0][i], p1 = c.rho[1][i], p2 = c.rho[2][i];
     const double z1 = c.z[1][i], z2 = c.z[2][i];
     const double s = hypot(p1, z1);
-    if (!(p > 0.0) || !(s > 0.0)) {
-      st = VF_EBADSHAPE;
-      goto done;
-    }
+    if (!(p > 0.0) || !(s > 0.0)) return VF_EBADSHAPE;
     g->rho[i] = p;
     g->z[i] = c.z[0][i];
     g->rho_tau[i] = p1;
@@ -95,33 +88,46 @@ int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geomet
     volume -= M_PI * grid->weight[i] * p * p * z1; /* Z decreases with tau */
     energy += 0.5 * g->mean_curvature[i] * g->mean_curvature[i] * g->surface_weight[i];
   }
-  /* H is even in tau: spectral derivatives from its cosine series. */
-  double *tmp = malloc((size_t)n * sizeof *tmp);
-  if (!tmp) {
-    st = VF_ENOMEM;
-    goto done;
-  }
-  vf_grid_derivatives(grid, g->mean_curvature, g->mean_curvature_s, h_tautau, h_tau_over_sin, tmp);
-  free(tmp);
-  for (int i = 0; i < n; ++i) {
-    const double s = g->speed[i], p1 = c.rho[1][i], z1 = c.z[1][i];
-    const double s_tau = (p1 * c.rho[2][i] + z1 * c.z[2][i]) / s;
-    const double h_tau = g->mean_curvature_s[i];
-    const double p_over_sin = g->rho[i] / sin(grid->theta[i]);
-    /* Lap H = (1/S^2) [H_tt + P_t H_t / P - S_t H_t / S], with H_t/P = (H_t/sin)/(P/sin). */
-    g->laplacian_h[i] =
-        (h_tautau[i] + p1 * h_tau_over_sin[i] / p_over_sin - s_tau * h_tau / s) / (s * s);
-    g->mean_curvature_s[i] = h_tau / s;
-    const double h = g->mean_curvature[i];
-    g->bending_force[i] = 0.5 * h * h * h - 2.0 * h * g->gaussian_curvature[i] + g->laplacian_h[i];
-  }
   g->area = area;
   g->volume = volume;
   g->energy = energy;
   g->e = energy / (8.0 * M_PI);
   g->reduced_volume = volume / (4.0 * M_PI / 3.0 * pow(area / (4.0 * M_PI), 1.5));
-  if (!isfinite(area) || !isfinite(volume) || !isfinite(energy)) st = VF_ENONFINITE;
-done:
+  return isfinite(area) && isfinite(volume) && isfinite(energy) ? VF_OK : VF_ENONFINITE;
+}
+
+/* The fields that need the tau-derivatives of H (h_tau, h_tautau, h_tau / sin(theta)
+ * at the nodes, from its cosine series): the Laplacian of H and the bending force. */
+void vf__geometry_finish(const vf_curve *curve, const vf_grid *grid, const double *h_tau,
+                         const double *h_tautau, const double *h_tau_over_sin, vf_geometry *g) {
+  const int n = grid->n;
+  const vf_curve c = *curve;
+  for (int i = 0; i < n; ++i) {
+    const double s = g->speed[i], p1 = c.rho[1][i], z1 = c.z[1][i];
+    const double s_tau = (p1 * c.rho[2][i] + z1 * c.z[2][i]) / s;
+    const double p_over_sin = g->rho[i] / sin(grid->theta[i]);
+    /* Lap H = (1/S^2) [H_tt + P_t H_t / P - S_t H_t / S], with H_t/P = (H_t/sin)/(P/sin). */
+    g->laplacian_h[i] =
+        (h_tautau[i] + p1 * h_tau_over_sin[i] / p_over_sin - s_tau * h_tau[i] / s) / (s * s);
+    g->mean_curvature_s[i] = h_tau[i] / s;
+    const double h = g->mean_curvature[i];
+    g->bending_force[i] = 0.5 * h * h * h - 2.0 * h * g->gaussian_curvature[i] + g->laplacian_h[i];
+  }
+}
+
+int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
+  if (!curve || !grid || !g || g->n < grid->n || curve->n < grid->n || curve->max_order < 2)
+    return VF_EINVAL;
+  const int n = grid->n;
+  double *work = malloc(4 * (size_t)n * sizeof *work);
+  if (!work) return VF_ENOMEM;
+  double *h_tau = work + n, *h_tautau = work + 2 * n, *h_tau_over_sin = work + 3 * n;
+  int st = vf__geometry_pointwise(curve, grid, g);
+  if (st == VF_OK || st == VF_ENONFINITE) {
+    /* H is even in tau: spectral derivatives from its cosine series. */
+    vf_grid_derivatives(grid, g->mean_curvature, h_tau, h_tautau, h_tau_over_sin, work);
+    vf__geometry_finish(curve, grid, h_tau, h_tautau, h_tau_over_sin, g);
+  }
   free(work);
   return st;
 }

@@ -1,5 +1,6 @@
 /* vesiflow: membrane velocity, tension and coefficient rates (velocity.h). */
 #include "vesiflow/velocity.h"
+#include "geometry_impl.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
@@ -11,11 +12,38 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* C = alpha A B + beta C (row-major; A m x k, B k x cols, C m x cols) with the columns
+ * shared over the OpenMP threads, each block a serial BLAS product: the BLAS itself is
+ * kept serial (its threads would spin against OpenMP's, src/cli/main.c), and these
+ * products (the single layer applied to the tension modes and to the Jacobian's
+ * columns) are the largest of an evaluation.  Blocks of whole multiples of 8 columns. */
+static void gemm_columns(int m, int cols, int k, double alpha, const double *A, int lda,
+                         const double *B, int ldb, double beta, double *C, int ldc) {
+#ifdef _OPENMP
+  const long work = (long)m * cols * k;
+#pragma omp parallel if (work > 4000000L && cols >= 16)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const int blocks = (cols + 7) / 8;
+    const int c0 = 8 * (int)((long)blocks * t / nt);
+    int c1 = 8 * (int)((long)blocks * (t + 1) / nt);
+    if (c1 > cols) c1 = cols;
+    if (c1 > c0)
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, c1 - c0, k, alpha, A, lda, B + c0,
+                  ldb, beta, C + c0, ldc);
+  }
+#else
+  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, cols, k, alpha, A, lda, B, ldb, beta, C,
+              ldc);
+#endif
+}
+
 void vf_velocity_workspace_free(vf_velocity_workspace *ws) {
   if (!ws) return;
   vf_grid_free(&ws->grid);
   vf_quadrature_free(&ws->quad);
   vf_geometry_free(&ws->geo);
+  vf_tension_factor_free(&ws->tension);
   free(ws->d_even);
   free(ws->A);
   free(ws->scratch);
@@ -80,8 +108,7 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < n; ++k)
       ks[(size_t)i * n + k] = k ? g->ksin_table[(size_t)i * n + k] / (M_PI * (double)k * k) : 0.0;
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0, ks, n, ws->quad.cos_coef, n,
-              0.0, ws->gauge_integral, n);
+  gemm_columns(n, n, n, 1.0, ks, n, ws->quad.cos_coef, n, 0.0, ws->gauge_integral, n);
   free(ks);
   return VF_OK;
 }
@@ -122,10 +149,8 @@ static void surface_div(const vf_velocity_workspace *ws, const double *V, int co
                         double *dvz, double *out) {
   const int n = ws->n;
   const vf_geometry *g = &ws->geo;
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, cols, n, 1.0, ws->d_odd, n, V, cols,
-              0.0, dvr, cols);
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, cols, n, 1.0, ws->d_even, n,
-              V + (size_t)n * cols, cols, 0.0, dvz, cols);
+  gemm_columns(n, cols, n, 1.0, ws->d_odd, n, V, cols, 0.0, dvr, cols);
+  gemm_columns(n, cols, n, 1.0, ws->d_even, n, V + (size_t)n * cols, cols, 0.0, dvz, cols);
   for (int i = 0; i < n; ++i) {
     const double s2 = g->speed[i] * g->speed[i];
     for (int c = 0; c < cols; ++c) {
@@ -309,8 +334,7 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     st = add_pulling_force(ws, &ws->geo, fk);
     if (st) return st;
   }
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, K, (int)n2, 1.0, ws->A, (int)n2,
-              Fs, K, 0.0, Vs, K);
+  gemm_columns((int)n2, K, (int)n2, 1.0, ws->A, (int)n2, Fs, K, 0.0, Vs, K);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, (int)n2, 1.0, ws->A, (int)n2, fk, 1, 0.0, vb,
               1);
   for (int i = 0; i < n; ++i) {
@@ -321,7 +345,7 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   surface_div(ws, vb, 1, tmp, tmp + n, rhs);
   for (int i = 0; i < n; ++i) rhs[i] = -rhs[i];
   vf_tension_info info;
-  st = vf_tension_lsq(Gm, rhs, n, K, sig, &info);
+  st = vf_tension_factor_lsq(&ws->tension, Gm, rhs, n, K, sig, &info);
   if (st) return st;
   /* total velocity, its divergence, normal part */
   memcpy(v, vb, n2 * sizeof *v);
@@ -450,6 +474,41 @@ static double harmonic_scale(const vf_velocity_workspace *ws, int j, double smin
   return scale;
 }
 
+/* The perturbed curve of column c at offset a (in units of the harmonic's amplitude):
+ * a single harmonic moves the curve by 2 a sin(pi j tau) (rho) or 2 a cos(pi j tau)
+ * (z; a for z_0), as in vf_shape_eval, whose symmetric series skips the even
+ * harmonics: the perturbed curve is the base curve plus that, in O(n). */
+static void perturbed_curve(const vf_velocity_workspace *ws, const vf_shape *shape, int zc, int j,
+                            double a, const vf_curve *base, vf_curve *pert) {
+  const int n = ws->n;
+  const int in_series = !(shape->symmetric && j > 0 && j % 2 == 0);
+  const double k = M_PI * j;
+  a *= in_series ? (j == 0 ? 1.0 : 2.0) : 0.0;
+  for (int m = 0; m < 3; ++m) {
+    memcpy(pert->rho[m], base->rho[m], (size_t)n * sizeof(double));
+    memcpy(pert->z[m], base->z[m], (size_t)n * sizeof(double));
+  }
+  for (int i = 0; i < n; ++i) {
+    const size_t ij = (size_t)i * n + (size_t)j;
+    const double cj = ws->grid.cos_table[ij];
+    const double sj = j > 0 ? ws->grid.ksin_table[ij] / j : 0.0;
+    if (zc) { /* z: cos, -k sin, -k^2 cos */
+      pert->z[0][i] += a * cj;
+      pert->z[1][i] -= a * k * sj;
+      pert->z[2][i] -= a * k * k * cj;
+    } else { /* rho: sin, k cos, -k^2 sin */
+      pert->rho[0][i] += a * sj;
+      pert->rho[1][i] += a * k * cj;
+      pert->rho[2][i] -= a * k * k * sj;
+    }
+  }
+}
+
+/* Columns per block of geometric_derivatives: 4 perturbed curves each, whose mean
+ * curvatures are differentiated together by matrix products (the memory traffic of
+ * the n x n tables once per block instead of once per curve). */
+#define GEO_BLOCK 8
+
 /* Columns [c0, c1) of the geometric derivatives by fourth-order central
  * differences of the geometry, at steps 1e-3 of harmonic_scale, so that every field
  * changes by about 1e-3 of itself.  On the v = 0.4 state above the Jacobian then
@@ -460,64 +519,73 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
                                  const int *component, const int *harmonic, const double *sigma,
                                  const double *sigma_tau, const double *v, const double *vd, int c0,
                                  int c1, double *dgeo) {
-  const int n = ws->n;
+  const int n = ws->n, Q = 4 * GEO_BLOCK;
+  const vf_grid *grid = &ws->grid;
   double smin = INFINITY;
   for (int i = 0; i < n; ++i) smin = fmin(smin, ws->geo.speed[i]);
   vf_geometry g;
   int st = vf_geometry_alloc(&g, n);
-  double *rec = malloc(4 * (size_t)FD_FIELDS * n * sizeof *rec);
+  /* rec: the node fields of the 4 offsets; H and its derivatives for a block (n x Q) */
+  double *rec =
+      malloc((4 * (size_t)FD_FIELDS * n + 5 * (size_t)n * Q + 3 * (size_t)n) * sizeof *rec);
+  double *Hm = rec ? rec + 4 * (size_t)FD_FIELDS * n : NULL, *Ac = Hm ? Hm + (size_t)n * Q : NULL;
+  double *Ht = Ac ? Ac + (size_t)n * Q : NULL, *Hs = Ht ? Ht + (size_t)n * Q : NULL;
+  double *Htt = Hs ? Hs + (size_t)n * Q : NULL, *col = Htt ? Htt + (size_t)n * Q : NULL;
   vf_curve base, pert;
   memset(&base, 0, sizeof base);
   memset(&pert, 0, sizeof pert);
   if (!st) st = vf_curve_alloc(&base, n);
   if (!st) st = vf_curve_alloc(&pert, n);
-  if (!st) st = rec ? vf_shape_eval(shape, ws->grid.tau, n, 2, &base) : VF_ENOMEM;
-  if (st) {
-    vf_geometry_free(&g);
-    vf_curve_free(&base);
-    vf_curve_free(&pert);
-    free(rec);
-    return st;
-  }
+  if (!st) st = rec ? vf_shape_eval(shape, grid->tau, n, 2, &base) : VF_ENOMEM;
   pert.max_order = 2;
   static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
-  for (int c = c0; c < c1 && !st; ++c) {
-    const int j = harmonic[c];
-    const double h = 1e-3 * harmonic_scale(ws, j, smin);
-    /* A single harmonic moves the curve by 2 h sin(pi j tau) (rho) or 2 h cos(pi j
-     * tau) (z; h for z_0), as in vf_shape_eval, whose symmetric series skips the
-     * even harmonics: the perturbed curve is the base curve plus that, in O(n). */
-    const int in_series = !(shape->symmetric && j > 0 && j % 2 == 0);
-    const double k = M_PI * j, amp = in_series ? (j == 0 ? 1.0 : 2.0) : 0.0;
-    for (int o = 0; o < 4 && !st; ++o) {
-      const double a = amp * off[o] * h;
-      for (int i = 0; i < n; ++i) {
-        const size_t ij = (size_t)i * n + (size_t)j;
-        const double cj = ws->grid.cos_table[ij];
-        const double sj = j > 0 ? ws->grid.ksin_table[ij] / j : 0.0;
-        for (int m = 0; m < 3; ++m) {
-          pert.rho[m][i] = base.rho[m][i];
-          pert.z[m][i] = base.z[m][i];
-        }
-        if (component[c]) { /* z: cos, -k sin, -k^2 cos */
-          pert.z[0][i] += a * cj;
-          pert.z[1][i] -= a * k * sj;
-          pert.z[2][i] -= a * k * k * cj;
-        } else { /* rho: sin, k cos, -k^2 sin */
-          pert.rho[0][i] += a * sj;
-          pert.rho[1][i] += a * k * cj;
-          pert.rho[2][i] -= a * k * k * sj;
-        }
+  for (int cb = c0; cb < c1 && !st; cb += GEO_BLOCK) {
+    const int nb = c1 - cb < GEO_BLOCK ? c1 - cb : GEO_BLOCK, q = 4 * nb;
+    /* the mean curvatures of the block's curves, one column each */
+    for (int c = cb; c < cb + nb && !st; ++c) {
+      const double h = 1e-3 * harmonic_scale(ws, harmonic[c], smin);
+      for (int o = 0; o < 4 && !st; ++o) {
+        perturbed_curve(ws, shape, component[c], harmonic[c], off[o] * h, &base, &pert);
+        st = vf__geometry_pointwise(&pert, grid, &g);
+        for (int i = 0; i < n; ++i) Hm[(size_t)i * Q + 4 * (c - cb) + o] = g.mean_curvature[i];
       }
-      st = vf_geometry_from_curve(&pert, &ws->grid, &g);
-      if (!st) st = node_record(ws, &g, sigma, sigma_tau, v, vd, rec + (size_t)o * FD_FIELDS * n);
     }
-    for (int f = 0; f < FD_FIELDS && !st; ++f)
-      for (int i = 0; i < n; ++i) {
-        double d = 0.0;
-        for (int o = 0; o < 4; ++o) d += wt[o] * rec[((size_t)o * FD_FIELDS + f) * n + i];
-        dgeo[((size_t)f * n + i) * count + c] = d / (12.0 * h);
+    if (st) break;
+    /* their cosine coefficients and tau-derivatives (vf_grid_derivatives, q at once) */
+    cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, n, q, n, 2.0 / n, grid->cos_table, n, Hm,
+                Q, 0.0, Ac, Q);
+    for (int k = 0; k < q; ++k) Ac[k] *= 0.5;
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, q, n, -M_PI, grid->ksin_table, n, Ac,
+                Q, 0.0, Ht, Q);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, q, n, -M_PI, grid->ku_table, n, Ac, Q,
+                0.0, Hs, Q);
+    for (int k = 0; k < n; ++k)
+      for (int c = 0; c < q; ++c) Ac[(size_t)k * Q + c] *= (double)k * k;
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, q, n, -M_PI * M_PI, grid->cos_table,
+                n, Ac, Q, 0.0, Htt, Q);
+    /* each curve's geometry finished, its node fields, and the difference quotients */
+    for (int c = cb; c < cb + nb && !st; ++c) {
+      const double h = 1e-3 * harmonic_scale(ws, harmonic[c], smin);
+      for (int o = 0; o < 4 && !st; ++o) {
+        const int qc = 4 * (c - cb) + o;
+        perturbed_curve(ws, shape, component[c], harmonic[c], off[o] * h, &base, &pert);
+        st = vf__geometry_pointwise(&pert, grid, &g);
+        if (st) break;
+        for (int i = 0; i < n; ++i) {
+          col[i] = Ht[(size_t)i * Q + qc];
+          col[n + i] = Htt[(size_t)i * Q + qc];
+          col[2 * n + i] = Hs[(size_t)i * Q + qc];
+        }
+        vf__geometry_finish(&pert, grid, col, col + n, col + 2 * n, &g);
+        st = node_record(ws, &g, sigma, sigma_tau, v, vd, rec + (size_t)o * FD_FIELDS * n);
       }
+      for (int f = 0; f < FD_FIELDS && !st; ++f)
+        for (int i = 0; i < n; ++i) {
+          double d = 0.0;
+          for (int o = 0; o < 4; ++o) d += wt[o] * rec[((size_t)o * FD_FIELDS + f) * n + i];
+          dgeo[((size_t)f * n + i) * count + c] = d / (12.0 * h);
+        }
+    }
   }
   vf_geometry_free(&g);
   vf_curve_free(&base);
@@ -614,16 +682,15 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       DIV[(size_t)i * C + c] = DG(FD_DIV, i, c);
     }
   }
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, C, (int)n2, 1.0, ws->A, (int)n2,
-              Q0, C, 1.0, W, C);
+  gemm_columns((int)n2, C, (int)n2, 1.0, ws->A, (int)n2, Q0, C, 1.0, W, C);
   /* the tension's response: Gm dsigma = -(d div|_sigma) */
   surface_div(ws, W, C, tmp2, tmp2 + (size_t)n * C, R);
   for (size_t k = 0; k < (size_t)n * C; ++k) R[k] = -(R[k] + DIV[k]);
-  st = vf_tension_lsq_many(sc.Gm, R, n, K, C, dS);
+  /* the factor of sc.Gm from the evaluation above */
+  st = vf_tension_factor_solve(&ws->tension, R, C, dS);
   if (st) goto done;
   memcpy(dV, W, n2 * C * sizeof *dV);
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, (int)n2, C, K, 1.0, sc.Vs, K, dS, C, 1.0,
-              dV, C);
+  gemm_columns((int)n2, C, K, 1.0, sc.Vs, K, dS, C, 1.0, dV, C);
   /* tangent of the gauge and of dR/dt = v_n n + u e_tau (vf_velocity_evaluate) */
   double L, qmean, num = 0.0, den = 0.0;
   gauge_target(ws, g, qg, &qmean, &L);
@@ -660,8 +727,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       if (gauge_part) GTg[(size_t)i * C + c] = ds * (qg[i] - qmean) + s * (dqi - dqmean);
     }
   }
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, C, n, 1.0, ws->gauge_integral, n, GT, C,
-              0.0, UG, C);
+  gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GT, C, 0.0, UG, C);
   for (int i = 0; i < n; ++i) {
     const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
     const double vn = res->v_n[i], u = res->u_t[i];
@@ -685,8 +751,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
         Proj[(size_t)r * n2 + i] = grid->ksin_table[(size_t)i * n + j] / j / n;
     }
   }
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, C, C, (int)n2, 1.0, Proj, (int)n2, DR, C,
-              0.0, jac, C);
+  gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac, C);
   for (size_t k = 0; k < (size_t)C * C; ++k)
     if (!isfinite(jac[k])) st = VF_ENONFINITE;
   if (gauge_part && !st) {
@@ -695,8 +760,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     double *UGg = GTg + (size_t)n * C, *gq = UGg + (size_t)n * C, *ug = gq + n, *rg = ug + n;
     for (int i = 0; i < n; ++i) gq[i] = g->speed[i] * (qg[i] - qmean);
     cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->gauge_integral, n, gq, 1, 0.0, ug, 1);
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, C, n, 1.0, ws->gauge_integral, n, GTg,
-                C, 0.0, UGg, C);
+    gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GTg, C, 0.0, UGg, C);
     for (int i = 0; i < n; ++i) {
       const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
       for (int c = 0; c < C; ++c) {
@@ -707,9 +771,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       rg[i] = ug[i] * tr;
       gq[i] = ug[i] * tz; /* gq is free now: the z part of u_g e_tau */
     }
-    if (jac_gauge)
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, C, C, (int)n2, 1.0, Proj, (int)n2, DR,
-                  C, 0.0, jac_gauge, C);
+    if (jac_gauge) gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac_gauge, C);
     if (rate_gauge)
       for (int r = 0; r < C; ++r) {
         double a = 0.0;
