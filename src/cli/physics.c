@@ -825,8 +825,23 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
   const int nmax =
       scene->max_harmonics < VF_MAX_HARMONICS ? scene->max_harmonics : VF_MAX_HARMONICS;
   char b1[32], b2[32], b3[32];
+  /* the last two differences of rate_c between rungs (relative) and their raises of N */
+  double diff_prev = NAN, diff_last = NAN;
+  int raise_prev = 0, raise_last = 0;
   for (int k = 0;; ++k) {
     int next = target > 0 ? target : (3 * N + 1) / 2;
+    /* Spectral convergence makes the error fall geometrically in N, e(N) ~ C q^N, so the
+     * two last differences (each the error of its coarser rung once the finer one is far
+     * smaller) predict the error of the current rung: e(N) ~ diff_last (diff_last /
+     * diff_prev)^(raise_last / raise_prev).  When that prediction is a quarter of tol or
+     * less the next rung only has to confirm it: a raise by a quarter, the least that
+     * still leaves the finer error well below the coarser one.  The stop is still the
+     * measured difference; a prediction that was too low costs one more rung. */
+    if (target == 0 && raise_prev > 0 && diff_last < 0.5 * diff_prev) {
+      const double predicted =
+          diff_last * pow(diff_last / diff_prev, (double)raise_last / raise_prev);
+      if (predicted <= 0.25 * tol) next = (5 * N + 3) / 4;
+    }
     if (next > nmax) {
       if (target > 0) return cli_error(s, "N=%d is above nmax = %d (set nmax)", next, nmax);
       /* a smaller raise than a quarter would compare two nearly equal discretisations
@@ -867,6 +882,12 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
                                        p->flow.gauge_neck_position, p->flow.gauge_neck_width};
     p->have_fold2 = 1;
     prev_rate = rate, prev_L = ob.half_length, prev_R = ob.central_radius;
+    /* the first rung's difference is from the located fold (a zero of the tangent's rate
+     * component at the branch's N), not from a fold solved for: not a rung's error */
+    if (k > 0) {
+      diff_prev = diff_last, raise_prev = raise_last;
+      diff_last = fabs(p->fold_rate - p->fold2_rate) / p->fold_rate, raise_last = N - prev_N;
+    }
     if (target > 0) {
       p->have_fold2 = 0; /* the error from 1.5 K, by cmd_fold */
       return CMD_OK;

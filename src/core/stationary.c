@@ -360,8 +360,31 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
   const double L0 = L;
   st = L > 0.0 ? walk_solve(&w, L, &no, &slope) : VF_EDOMAIN;
   r.length_steps = 1;
+  /* A start at a fold already (the fold at a lower N, resampled, moves by 0.05 % of L
+   * from N = 162 to 243 at v = 0.4): the fold's Newton at once, from the start, kept
+   * when it ends within 0.2 % of L of it, where the walk would hand over to the same
+   * Newton; otherwise the walk from the start.  A few iterations decide: within that
+   * distance the Newton converges quadratically. */
+  int direct = 0;
+  if (!st) {
+    double lam = w.X[nt];
+    memcpy(x, w.X, (size_t)nt * sizeof *x);
+    vf_residual_system sys = {nt, stat_residual, stat_jacobian, &c};
+    vf_fold_options fo;
+    vf_fold_options_default(&fo);
+    fo.newton = o->newton;
+    fo.newton.max_iterations = 6;
+    fo.lambda_tol = tol;
+    const int fs = vf_fold_solve(&sys, x, &lam, w.t, NULL, &fo, &r.fold);
+    if (fs == VF_ECANCELLED) st = fs;
+    if (fs == VF_OK && fabs(walk_length(&w, x) - L) <= 2e-3 * L0) {
+      w.X[nt] = lam;
+      memcpy(w.X, x, (size_t)nt * sizeof *x);
+      direct = 1;
+    }
+  }
   double dL = 0.0;
-  for (int it = 0; !st; ++it) {
+  for (int it = 0; !st && !direct; ++it) {
     if (it >= 40) {
       st = VF_ENOCONV;
       break;
