@@ -829,7 +829,9 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
   double diff_prev = NAN, diff_last = NAN;
   int raise_prev = 0, raise_last = 0;
   for (int k = 0;; ++k) {
-    int next = target > 0 ? target : (3 * N + 1) / 2;
+    /* with tol=, the located fold (a zero of the tangent's rate component) is first solved
+     * for at its own N, so that every difference is between two solved folds */
+    int next = target > 0 ? target : k == 0 ? N : (3 * N + 1) / 2;
     /* Spectral convergence makes the error fall geometrically in N, e(N) ~ C q^N, so the
      * two last differences (each the error of its coarser rung once the finer one is far
      * smaller) predict the error of the current rung: e(N) ~ diff_last (diff_last /
@@ -847,7 +849,7 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
       /* a smaller raise than a quarter would compare two nearly equal discretisations
        * and understate the error */
       if (4 * nmax < 5 * N) {
-        if (k == 0)
+        if (k <= 1) /* no two resolutions yet */
           return cli_error(s, "N=%d cannot be raised by a quarter within nmax = %d (set nmax)", N,
                            nmax);
         return cli_error(s,
@@ -882,9 +884,10 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
                                        p->flow.gauge_neck_position, p->flow.gauge_neck_width};
     p->have_fold2 = 1;
     prev_rate = rate, prev_L = ob.half_length, prev_R = ob.central_radius;
-    /* the first rung's difference is from the located fold (a zero of the tangent's rate
-     * component at the branch's N), not from a fold solved for: not a rung's error */
-    if (k > 0) {
+    /* rung 0 is the located fold solved for at its own N (no raise), the branch's coarse
+     * N: its difference from rung 1 is left out of the prediction too (at v = 0.4 it
+     * falls 36-fold from N = 48 to 72 against 72 to 108, and then barely to 162) */
+    if (k > 1) {
       diff_prev = diff_last, raise_prev = raise_last;
       diff_last = fabs(p->fold_rate - p->fold2_rate) / p->fold_rate, raise_last = N - prev_N;
     }
@@ -892,6 +895,7 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
       p->have_fold2 = 0; /* the error from 1.5 K, by cmd_fold */
       return CMD_OK;
     }
+    if (k == 0) continue; /* the same N again */
     if (fabs(p->fold_rate - p->fold2_rate) <= tol * p->fold_rate) return CMD_OK;
     if (N >= nmax)
       return cli_error(s,

@@ -1,5 +1,6 @@
 /* vesiflow: spectra of normal perturbations at stationary states (see spectrum.h). */
 #include "vesiflow/spectrum.h"
+#include "vesiflow/grid.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_blas.h>
@@ -137,7 +138,11 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
   spec_work w;
   int st = spec_decompose(velocity, vctx, shape, rate, o, &w);
   if (st) return st;
-  const int n = w.n, nw = w.nw, nodes = 4 * shape->n_harmonics < 64 ? 64 : 4 * shape->n_harmonics;
+  /* 4N nodes, at most VF_MAX_NODES: more than 2N still integrate the products of two
+   * displacement fields of harmonics up to N exactly */
+  int nodes = 4 * shape->n_harmonics < 64 ? 64 : 4 * shape->n_harmonics;
+  if (nodes > VF_MAX_NODES) nodes = VF_MAX_NODES;
+  const int n = w.n, nw = w.nw;
   /* All modes at once (BLAS): the coefficient perturbations C = Q_W U (real and
    * imaginary parts, n x nw) and their normal and tangential node displacements
    * B C (nodes x nw), with B the displacement basis of the unknowns. */
