@@ -161,4 +161,20 @@ ok $? "v = 0.2: half-width in lambda_sym with exponent 1/2 within twice its unce
 awk -F'\t' 'NR > 1 && !fold { n++; if (!($8 < 0)) bad = 1; if ($10 == "fold") fold = 1 }
   END { exit !(fold && n >= 10 && !bad) }' b2.tsv
 ok $? "v = 0.2: the leading asymmetric growth rate is negative at every branch point up to the fold"
+
+# The v = 0.2 fold converged in N to 1e-10 (fold tol=): the located fold solved for at
+# N = 64, then 96, 144 and 216, by half each time; once the last two differences predict
+# the rung at 216 within tol/4 (they fall from 5e-8 to 3e-10), a raise by a quarter only
+# (270) has to confirm it, and the stop is still its measured difference.
+out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; set nmax 400; continue rate 2 ds=0.5 folds=1; fold tol=1e-10' 2>&1)
+ok $? "v = 0.2: fold tol=1e-10 succeeds"
+printf '%s\n' "$out" | grep -E '^(fold at|rate_c|L_c|  \()' | sed 's/^/# /'
+ladder=$(printf '%s\n' "$out" | sed -n 's/^fold at N=\([0-9]*\): rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2 \3/p')
+err=$(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- \([^ ]*\)$/\1 \2/p')
+printf '%s\n' "$ladder" | awk -v e="$err" '{ n[NR] = $1; r[NR] = $2; l[NR] = $3 }
+  END {
+    split(e, x, " ")
+    exit !(NR == 5 && n[1] == 64 && n[2] == 96 && n[3] == 144 && n[4] == 216 && n[5] == 270 &&
+           x[2] < 1e-10 * x[1] && x[1] == r[5] && r[5] == r[4] && l[5] == l[4]) }'
+ok $? "v = 0.2: ladder 64, 96, 144, 216 and a quarter to 270, last difference below 1e-10 ($(printf '%s\n' "$ladder" | cut -d' ' -f1 | tr '\n' ' ')| $err)"
 done_testing
