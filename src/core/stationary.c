@@ -334,6 +334,31 @@ int vf_stationary_solve_length(vf_velocity_fn velocity, void *vctx, vf_shape *sh
   return st;
 }
 
+/* The fold's Newton (vf_fold_solve on the problem of c) from the walk's point, bordered
+ * by its tangent, to tol in the rate, with at most max_iterations (0: the Newton
+ * options').  On success, and when the fold lies within max_shift of the point in L,
+ * the fold becomes the walk's point; otherwise the point is kept and the status is the
+ * solve's, or VF_ENOCONV for a fold too far.  x is scratch (nt entries). */
+static int walk_fold_newton(length_walk *w, stat_ctx *c, const vf_stationary_options *o, double tol,
+                            int max_iterations, double max_shift, double *x,
+                            vf_fold_report *report) {
+  const int nt = w->nt;
+  double lam = w->X[nt];
+  memcpy(x, w->X, (size_t)nt * sizeof *x);
+  vf_residual_system sys = {nt, stat_residual, stat_jacobian, c};
+  vf_fold_options fo;
+  vf_fold_options_default(&fo);
+  fo.newton = o->newton;
+  if (max_iterations > 0) fo.newton.max_iterations = max_iterations;
+  fo.lambda_tol = tol;
+  const int st = vf_fold_solve(&sys, x, &lam, w->t, NULL, &fo, report);
+  if (st) return st;
+  if (!(fabs(walk_length(w, x) - walk_length(w, w->X)) <= max_shift)) return VF_ENOCONV;
+  w->X[nt] = lam;
+  memcpy(w->X, x, (size_t)nt * sizeof *x);
+  return VF_OK;
+}
+
 int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
                        const vf_stationary_options *o, double rate_tol,
                        vf_stationary_fold_report *rep) {
@@ -367,21 +392,9 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
    * distance the Newton converges quadratically. */
   int direct = 0;
   if (!st) {
-    double lam = w.X[nt];
-    memcpy(x, w.X, (size_t)nt * sizeof *x);
-    vf_residual_system sys = {nt, stat_residual, stat_jacobian, &c};
-    vf_fold_options fo;
-    vf_fold_options_default(&fo);
-    fo.newton = o->newton;
-    fo.newton.max_iterations = 6;
-    fo.lambda_tol = tol;
-    const int fs = vf_fold_solve(&sys, x, &lam, w.t, NULL, &fo, &r.fold);
+    const int fs = walk_fold_newton(&w, &c, o, tol, 6, 2e-3 * L0, x, &r.fold);
     if (fs == VF_ECANCELLED) st = fs;
-    if (fs == VF_OK && fabs(walk_length(&w, x) - L) <= 2e-3 * L0) {
-      w.X[nt] = lam;
-      memcpy(w.X, x, (size_t)nt * sizeof *x);
-      direct = 1;
-    }
+    direct = fs == VF_OK;
   }
   double dL = 0.0;
   for (int it = 0; !st && !direct; ++it) {
@@ -398,18 +411,7 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
     if (fabs(step) > 0.02 * L0) step = copysign(0.02 * L0, step);
     /* near enough: the fold's Newton from here */
     if (fabs(step) <= 2e-3 * L0) {
-      double lam = w.X[nt];
-      memcpy(x, w.X, (size_t)nt * sizeof *x);
-      vf_residual_system sys = {nt, stat_residual, stat_jacobian, &c};
-      vf_fold_options fo;
-      vf_fold_options_default(&fo);
-      fo.newton = o->newton;
-      fo.lambda_tol = tol;
-      if (vf_fold_solve(&sys, x, &lam, w.t, NULL, &fo, &r.fold) == VF_OK) {
-        w.X[nt] = lam;
-        memcpy(w.X, x, (size_t)nt * sizeof *x);
-        break;
-      }
+      if (walk_fold_newton(&w, &c, o, tol, 0, INFINITY, x, &r.fold) == VF_OK) break;
       /* or on by secant steps until the rate settles */
       if (fabs(step * slope) <= tol * fabs(w.X[nt])) break;
     }
