@@ -576,8 +576,10 @@ const vf_command vf_commands[] = {
      "  each with an error estimate: the fold solved for again at 1.5 N (a walk along\n"
      "  the branch at fixed half-length, then Newton on the fold's own equations) and\n"
      "  the differences. N=K: the fold solved at K harmonics becomes the fold. tol=T:\n"
-     "  N raised by half at a time until two successive rate_c agree to T (relative),\n"
-     "  up to nmax. keep: the scene becomes the fold (shape, rate, the neck's place).\n"
+     "  the fold solved at its own N, then N raised by half at a time (by a quarter\n"
+     "  once the last two differences predict the error within T/4) until two\n"
+     "  successive rate_c agree to T (relative), up to nmax. keep: the scene becomes\n"
+     "  the fold (shape, rate, the neck's place).\n"
      "  When branch points lie above the fold located by continue by more than its\n"
      "  error estimate, it says so and prints their largest rate.\n",
      cmd_fold, COMPLETE_NONE, 0},
