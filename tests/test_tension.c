@@ -87,10 +87,11 @@ int main(void) {
   if (!st) st = vf_tension_factor_solve(&f, b2, 1, x2);
   double e2 = 0.0;
   for (int j = 0; j < K2; ++j) e2 = fmax(e2, fabs(x2[j] - xt2[j]));
+  double X3[K * R];
   int st3 = vf_tension_factor_compute(&f, G, M, K);
-  if (!st3) st3 = vf_tension_factor_solve(&f, B, R, x2 /* K x R fits in K2 */);
+  if (!st3) st3 = vf_tension_factor_solve(&f, B, R, X3);
   double e3 = 0.0;
-  for (int i = 0; i < K * R; ++i) e3 = fmax(e3, fabs(x2[i] - X[i]));
+  for (int i = 0; i < K * R; ++i) e3 = fmax(e3, fabs(X3[i] - X[i]));
   tap_ok(st == VF_OK && st3 == VF_OK && e2 < 1e-12 && e3 == 0.0,
          "one factor for %dx%d then %dx%d: errors %.2g and %.2g", M2, K2, M, K, e2, e3);
 
