@@ -73,6 +73,10 @@ int main(void) {
   o.area = eq.area;
   o.volume = eq.volume;
   o.continuation.ds_max = 0.02;
+  /* Newton to 1e-12: at 1e-10 the two paths' barriers differ by 3e-9 (3e-7 of it),
+   * the constrained states' own error, above the rule's (1e-11) */
+  o.newton.tol = 1e-12;
+  o.continuation.newton.tol = 1e-12;
   o.tail_max = 0.0; /* the discrete model, resolved or not */
   o.pole_length_max = 3.0 * eq.half_length;
   o.length_max = 1e300;

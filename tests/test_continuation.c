@@ -11,6 +11,7 @@
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_min.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -128,6 +129,39 @@ static double fold_at(int n, collect *c) {
   tap_ok(st == VF_OK && r.folds == 1, "n=%d continuation passes one fold (%d points)", n, r.points);
   free(u);
   return r.fold_lambda[0];
+}
+
+/* The unit circle y^2 + lambda^2 = 1: a branch of constant curvature 1, on which
+ * the tangent predictor misses the branch by about ds^2 / 2 and the cubic Hermite
+ * one through the last two points by O(ds^4). */
+static int circle_residual(void *ctx, const double *y, double lambda, double *g) {
+  (void)ctx;
+  g[0] = y[0] * y[0] + lambda * lambda - 1.0;
+  return VF_OK;
+}
+
+static int circle_jacobian(void *ctx, const double *y, double lambda, double *jy, double *jl) {
+  (void)ctx;
+  jy[0] = 2.0 * y[0];
+  if (jl) jl[0] = 2.0 * lambda;
+  return VF_OK;
+}
+
+typedef struct fixed_step {
+  double step, distance[64], taken[64];
+  int count;
+} fixed_step;
+
+/* holds every step at `step` (the callback's say over the next step) and records
+ * the predictor's distance to each point */
+static int fixed_step_point(void *ctx, const vf_branch_point *p) {
+  fixed_step *f = ctx;
+  if (p->next_step) *p->next_step = f->step;
+  if (p->step > 0.0 && f->count < 64) {
+    f->distance[f->count] = p->predictor_distance;
+    f->taken[f->count++] = p->step;
+  }
+  return VF_OK;
 }
 
 int main(void) {
@@ -328,6 +362,41 @@ int main(void) {
     st = vf_newton_solve(&sys, 0.0, y, &o, &rep);
     tap_ok(st == VF_ENOCONV && y[0] == 1.0 + 1e-8,
            "Newton fails on a floor of 1e3 tol, y kept (%s)", vf_status_string(st));
+  }
+  /* The predictors' order on the circle, steps fixed by the callback at h and h/2
+   * from lambda = 0 to 0.8: the predictor's distance to the point, after the
+   * first steps, falls 4x (tangent, O(h^2)) and 16x (Hermite, O(h^4)). */
+  {
+    vf_residual_system sys = {1, circle_residual, circle_jacobian, NULL};
+    double dist[2][2] = {{0, 0}, {0, 0}};
+    int held = 1;
+    for (int pred = 0; pred < 2; ++pred)
+      for (int r = 0; r < 2; ++r) {
+        vf_continuation_options co;
+        vf_continuation_options_default(&co);
+        co.newton.tol = 1e-14;
+        co.predictor = pred;
+        co.ds = r ? 0.05 : 0.1;
+        co.ds_max = 1.0;
+        co.lambda_end = 0.8;
+        fixed_step f = {co.ds, {0}, {0}, 0};
+        double y = 1.0, lambda = 0.0;
+        vf_continuation_report rep;
+        int st = vf_continuation_run(&sys, &y, &lambda, +1, &co, fixed_step_point, &f, &rep);
+        /* the point at lambda_end is landed on, not predicted: left out */
+        for (int k = 2; k + 1 < f.count; ++k) dist[pred][r] = fmax(dist[pred][r], f.distance[k]);
+        for (int k = 0; k + 1 < f.count; ++k) held = held && fabs(f.taken[k] - co.ds) < 1e-15;
+        if (st || f.count < 6) dist[pred][r] = NAN;
+      }
+    const double rt = dist[0][0] / dist[0][1], rh = dist[1][0] / dist[1][1];
+    tap_ok(held && rt > 3.6 && rt < 4.4 && fabs(dist[0][0] / 0.005 - 1.0) < 0.1,
+           "circle: tangent predictor misses by %.3e at ds = 0.1 (ds^2/2 = 5e-3), %.3e at 0.05: "
+           "ratio %.2f (h^2: 4); the steps are the callback's",
+           dist[0][0], dist[0][1], rt);
+    tap_ok(
+        rh > 13.0 && rh < 20.0 && dist[1][0] < 0.02 * dist[0][0],
+        "circle: Hermite predictor misses by %.3e at ds = 0.1, %.3e at 0.05: ratio %.2f (h^4: 16)",
+        dist[1][0], dist[1][1], rh);
   }
   free(c);
   return tap_done();

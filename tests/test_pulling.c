@@ -42,6 +42,7 @@ static int run_path(vf_flow *flow, const vf_shape *s, double rate, double dl, do
   o.stop_at_zero_force = 0;
   o.continuation.ds = 0.5 * ds_max;
   o.continuation.ds_max = ds_max;
+  o.work_tol = 0.0; /* steps of ds_max: the rule's convergence in the step */
   return vf_pulling_path(flow, s, rate, 0.0, +1, &o, path);
 }
 
@@ -73,9 +74,10 @@ int main(void) {
     Wend = last->work;
     dEend = last->energy - pa.points[0].energy;
     tap_ok(st == VF_OK && pa.count > 4 && pa.reason == 1,
-           "rate 0 path, ds_max %g: %d points, L %.6f -> %.6f, F_end %.6f, F_applied_end %.6f",
+           "rate 0 path, ds_max %g: %d points, L %.6f -> %.6f, F_end %.6f, F_applied_end %.6f "
+           "(at the end F_eff - (E - E0) = %.2e)",
            r ? 0.002 : 0.004, pa.count, pa.points[0].length, last->length, last->force,
-           last->force_applied);
+           last->force_applied, Wend - dEend);
     if (r == 1) break;
     vf_pull_path_free(&pa);
   }

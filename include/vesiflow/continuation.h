@@ -72,6 +72,15 @@ typedef struct vf_branch_point {
   int is_fold;           /* 1 for a located fold point */
   int newton_iterations;
   const double *jacobian; /* n x n G_y at this point when the run evaluated it there, else NULL */
+  double step;            /* the arclength step that reached this point (0 at the start) */
+  double predictor_distance; /* weighted distance from the predictor to this point (0 at the
+                                start and at folds): O(step^2) for the tangent predictor,
+                                O(step^4) for the Hermite one */
+  /* the step proposed for the next point (from the corrector's iterations); the
+   * callback may change it, e.g. from an error estimate of its own, and the run
+   * keeps it within [ds_min, ds_max].  NULL where the step is not the callback's
+   * to set (the start, folds, the end at lambda_end). */
+  double *next_step;
 } vf_branch_point;
 
 /* Called at each point on the branch; non-zero stops with that status. */
@@ -85,6 +94,10 @@ typedef struct vf_continuation_options {
   int max_points;       /* ... or after this many points */
   int stop_after_folds; /* stop when this many folds have been passed (0: never) */
   double fold_tol;      /* relative accuracy of the fold's lambda (default 1e-10) */
+  /* 0 (default): the predictor x0 + ds t0 along the tangent; 1: the cubic Hermite
+   * extrapolation through the last two points and their tangents (error O(ds^4)),
+   * for long smooth branches where the step is set by an accuracy of the caller's */
+  int predictor;
   vf_newton_options newton;
 } vf_continuation_options;
 

@@ -74,7 +74,14 @@ typedef struct vf_pulling_options {
   vf_newton_options newton;             /* tol applies to max |G| (default 1e-10) */
   double fd_step;                       /* relative Jacobian step (default 1e-5) */
   double area, volume;                  /* constraint values (0: those of the start shape) */
-  vf_continuation_options continuation; /* lambda = L_p; ds_max default 0.05 */
+  vf_continuation_options continuation; /* lambda = L_p; ds_max default 1, Hermite predictor */
+  /* the step of the path is also kept so that the local error of the work's rule
+   * (vf_pull_path_work_at; the rule with one point fewer against it, on the last
+   * step) stays below work_tol S h / |lambda - lambda_0|, S the largest |work| +
+   * |mu (Lambda - Lambda_0)| so far, h the step in lambda: the whole path's
+   * quadrature error is then a few work_tol S at most.  0: no such control (steps
+   * set by the corrector and ds_max alone).  Default 1e-8. */
+  double work_tol;
   double length_max;         /* stop when L_p passes this (0: 4 L_p of the start going up, 1/4 going
                                 down); odd p: when |s| passes it (0: 1/2) */
   double pole_length_max;    /* and when the pole half-length L passes this (0: none) */
@@ -120,6 +127,7 @@ typedef struct vf_pull_point {
   double force_applied;   /* the applied axial force on each half, mu int_{z>0} (z/l)^p n_z dS */
   double mu, moment;      /* force density and Lambda */
   double dmu;             /* dmu/dLambda from the branch tangent */
+  double force_weighted;  /* mu dLambda/dL_p, the force conjugate to L_p: the work's integrand */
   double work;            /* F_eff = int mu dLambda from the first point */
   double energy;          /* E = (1/2) int H^2 dS, kappa = 1 (E = 8 pi e) */
   double e;               /* E / (8 pi) */
@@ -131,7 +139,7 @@ typedef struct vf_pull_path {
   int count, capacity;
   vf_pull_point *points;
   vf_shape last_shape;
-  double work_error; /* halving estimate of the work at the last point */
+  double work_error; /* estimate of the work's error at the last point (vf_pull_path_work_at) */
   int reason;        /* 0: F returned to 0, 1: length_max, 2: max_points, 3: step collapse,
                         4: lambda_end, 5: a fold in L_p, 6: coefficient tail above tail_max,
                         7: L_p stalls (10 points within 1e-7 relative while the force grows:
@@ -151,10 +159,14 @@ void vf_pull_path_free(vf_pull_path *path);
 int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu, int direction,
                     const vf_pulling_options *options, vf_pull_path *path);
 
-/* The work from point 0 to Lambda = moment (between the first and the last
- * point) by the Hermite interpolant of mu(Lambda), and the halving error
- * estimate up to there (error may be NULL). */
-int vf_pull_path_work_at(const vf_pull_path *path, double moment, double *work, double *error);
+/* The work from point 0 to L_p = weighted_length (between the first and the last
+ * point; for odd p the asymmetry s) by the path's rule: on each step the
+ * polynomial through the six nearest points of mu dLambda/dL_p against L_p,
+ * integrated exactly (error O(h^6) over the path).  error (may be NULL): the
+ * path's work_error, the halving estimate (the rule on every other point against
+ * the rule on all, / 63). */
+int vf_pull_path_work_at(const vf_pull_path *path, double weighted_length, double *work,
+                         double *error);
 
 /* The root in Lambda of mu in the segment [k-1, k] (mu changes sign there). */
 int vf_pull_path_zero(const vf_pull_path *path, int k, double *moment);

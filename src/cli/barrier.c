@@ -185,6 +185,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   o.continuation.max_points = 2000;
   /* resolution that follows the path, by the rule of run, up to set nmax */
   o.refine_tail = scene_tail_tolerance(scene);
+  /* the work's rule at the tolerance (within [1e-10, 1e-6]) */
+  o.work_tol = fmin(1e-6, fmax(1e-10, scene->tol));
   o.max_harmonics = scene->max_harmonics;
   const int asym = power % 2, was_symmetric = shape->symmetric;
   path_progress_ctx pc = {s, 1.0, asym};

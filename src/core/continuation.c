@@ -242,7 +242,8 @@ static int tangent_at(const vf_residual_system *sys, cont_work *w, const double 
   return VF_OK;
 }
 
-/* Corrector from the predictor xp = x0 + ds t0: Newton on [G; t0 . (x - xp)] = 0.
+/* Corrector from the predictor xp = x0 + ds t0: Newton on [G; t0 . (x - xp)] = 0,
+ * started from xp or from `start` (the Hermite predictor; the hyperplane is the same).
  * Chord iterations on the last Jacobian (that of the previous point, a distance
  * ds away, so the contraction is O(ds)); when an iteration reduces the residual
  * by less than half the Jacobian is evaluated afresh at the iterate.  Each
@@ -250,9 +251,10 @@ static int tangent_at(const vf_residual_system *sys, cont_work *w, const double 
  * in the physics layers, is evaluated about once per point (by the tangent).
  * On success w->x holds the point. */
 static int corrector(const vf_residual_system *sys, cont_work *w, const double *x0,
-                     const double *t0, double ds, const vf_newton_options *o, int *iterations) {
+                     const double *t0, double ds, const double *start, const vf_newton_options *o,
+                     int *iterations) {
   const int n = w->n, m = n + 1;
-  for (int j = 0; j < m; ++j) w->x[j] = x0[j] + ds * t0[j];
+  for (int j = 0; j < m; ++j) w->x[j] = start ? start[j] : x0[j] + ds * t0[j];
   const int maxit = o->max_iterations > 0 ? 2 * o->max_iterations : 60;
   const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
   double last = INFINITY, prev_res = INFINITY;
@@ -301,6 +303,47 @@ static int corrector(const vf_residual_system *sys, cont_work *w, const double *
   return VF_ENOCONV;
 }
 
+/* The cubic Hermite extrapolation of the branch through the last two points, in
+ * arclength: x(s) with x(-h) = xprev, x'(-h) = tprev, x(0) = x0, x'(0) = t0 (unit
+ * tangents in the weighted metric, h the arclength between the points), evaluated
+ * where it meets the hyperplane t0 . (x - x0) = ds, into out.  Its error is O(ds^4) against O(ds^2)
+ * for the tangent predictor x0 + ds t0, so the chord corrector starts much closer on a smooth
+ * branch and the step can grow.  0 (out untouched) when the two tangents differ by more than 60
+ * degrees (the branch turns too fast for a cubic) or the step is more than twice the last (too far
+ * an extrapolation). */
+static int hermite_predictor(const cont_work *w, const double *xprev, const double *tprev,
+                             const double *x0, const double *t0, double ds, double *out) {
+  const int n = w->n, m = n + 1;
+  double h2 = 0.0, dot = 0.0;
+  for (int j = 0; j < m; ++j) {
+    const double wj = j == n ? w->w2 : 1.0, d = x0[j] - xprev[j];
+    h2 += wj * d * d;
+    dot += wj * tprev[j] * t0[j];
+  }
+  const double chord = sqrt(h2);
+  if (!(chord > 0.0) || !(dot > 0.5) || ds > 2.0 * chord) return 0;
+  /* The cubic must be parametrised by arclength (the tangents have unit speed), and
+   * the point sought is where the branch meets the corrector's hyperplane, at
+   * projected distance ds along t0, not at arclength ds: both differ from the chord
+   * and from ds at O(h^3), which would leave the predictor O(h^3).  With the arc
+   * of a circle through the two points (turning angle theta between the tangents,
+   * curvature k = theta / h): h = chord (theta/2) / sin(theta/2), and the hyperplane
+   * is met at arclength asin(k ds) / k. */
+  const double theta = acos(fmin(1.0, dot));
+  const double h = theta > 1e-8 ? chord * 0.5 * theta / sin(0.5 * theta) : chord;
+  const double curvature = theta / h;
+  if (curvature * ds >= 0.9) return 0;
+  const double s = curvature * ds > 1e-8 ? asin(curvature * ds) / curvature : ds;
+  const double tau = 1.0 + s / h, t2 = tau * tau, t3 = t2 * tau;
+  const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0, h10 = t3 - 2.0 * t2 + tau;
+  const double h01 = -2.0 * t3 + 3.0 * t2, h11 = t3 - t2;
+  for (int j = 0; j < m; ++j)
+    out[j] = h00 * xprev[j] + h10 * h * tprev[j] + h01 * x0[j] + h11 * h * t0[j];
+  for (int j = 0; j < m; ++j)
+    if (!isfinite(out[j])) return 0;
+  return 1;
+}
+
 /* The Jacobian G_y for the callback if it was evaluated at x, else NULL. */
 static const double *jacobian_for(const cont_work *w, const double *x) {
   if (!w->have_jac) return NULL;
@@ -318,7 +361,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   cont_work w;
   w.n = n;
   w.w2 = o->lambda_weight * o->lambda_weight;
-  double *block = malloc(((size_t)n * n + (size_t)m * m + 11 * (size_t)m) * sizeof(double));
+  double *block = malloc(((size_t)n * n + (size_t)m * m + 13 * (size_t)m) * sizeof(double));
   w.perm = gsl_permutation_alloc((size_t)m);
   if (!block || !w.perm) {
     free(block);
@@ -336,6 +379,8 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   w.xt = w.x + m;
   double *x0 = w.xt + m, *t0 = x0 + m, *t1 = t0 + m, *x1 = t1 + m;
   w.jac_at = x1 + m;
+  double *xprev = w.jac_at + m, *tprev = xprev + m;
+  int have_prev = 0; /* xprev, tprev: the point before x0 on the branch (Hermite predictor) */
   /* Start: converge at fixed lambda, tangent with the requested orientation. */
   vf_newton_report nr;
   int st = vf_newton_solve(sys, *lambda, y, &o->newton, &nr);
@@ -347,7 +392,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   if ((direction >= 0) != (t0[n] >= 0.0))
     for (int j = 0; j < m; ++j) t0[j] = -t0[j];
   if (cb) {
-    vf_branch_point p = {x0[n], x0, t0, 0, nr.iterations, jacobian_for(&w, x0)};
+    vf_branch_point p = {x0[n], x0, t0, 0, nr.iterations, jacobian_for(&w, x0), 0.0, 0.0, NULL};
     st = cb(ctx, &p);
     if (st) goto done;
   }
@@ -360,7 +405,17 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       break;
     }
     int its = 0;
-    st = corrector(sys, &w, x0, t0, ds, &o->newton, &its);
+    const double *start = NULL;
+    if (o->predictor == 1 && have_prev && hermite_predictor(&w, xprev, tprev, x0, t0, ds, w.xt))
+      start = w.xt;
+    double predicted = 0.0; /* the predictor's distance to the point, for the callback */
+    st = corrector(sys, &w, x0, t0, ds, start, &o->newton, &its);
+    if (!st)
+      for (int j = 0; j < m; ++j) {
+        const double d = w.x[j] - (start ? start[j] : x0[j] + ds * t0[j]);
+        predicted += (j == n ? w.w2 : 1.0) * d * d;
+      }
+    predicted = sqrt(predicted);
     if (st) {
       if (st == VF_ECANCELLED) break;
       /* a Jacobian refreshed at a diverging iterate is no chord for the retry */
@@ -395,7 +450,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
         /* Illinois-modified regula falsi on s -> t_lambda(s). */
         double s = sb - fb * (sb - sa) / (fb - fa);
         int ci;
-        if (corrector(sys, &w, x0, t0, s, &o->newton, &ci)) break;
+        if (corrector(sys, &w, x0, t0, s, NULL, &o->newton, &ci)) break;
         double *tt = w.xt; /* scratch, m values */
         if (tangent_at(sys, &w, w.x, t0, tt)) break;
         memcpy(xf, w.x, (size_t)m * sizeof *xf);
@@ -422,7 +477,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       if (r->folds < 8) r->fold_lambda[r->folds] = xf[n];
       r->folds++;
       if (cb) {
-        vf_branch_point p = {xf[n], xf, tf, 1, 0, jacobian_for(&w, xf)};
+        vf_branch_point p = {xf[n], xf, tf, 1, 0, jacobian_for(&w, xf), 0.0, 0.0, NULL};
         st = cb(ctx, &p);
       }
       free(tf);
@@ -442,17 +497,27 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       memcpy(x0, x1, (size_t)m * sizeof *x0);
       r->points++;
       if (cb) {
-        vf_branch_point p = {x0[n], x0, t1, 0, its, jacobian_for(&w, x0)};
+        vf_branch_point p = {x0[n], x0, t1, 0, its, jacobian_for(&w, x0), ds, 0.0, NULL};
         st = cb(ctx, &p);
       }
       r->reason = 0;
       break;
     }
+    memcpy(xprev, x0, (size_t)m * sizeof *xprev);
+    memcpy(tprev, t0, (size_t)m * sizeof *tprev);
+    /* a fold between the two points: the Hermite cubic through them is no guide */
+    have_prev = t0[n] * t1[n] >= 0.0;
     memcpy(x0, x1, (size_t)m * sizeof *x0);
     memcpy(t0, t1, (size_t)m * sizeof *t0);
     r->points++;
+    /* chord iterations: about 4 when the step is well inside the contraction */
+    double next = ds;
+    if (its <= 5)
+      next *= 1.5;
+    else if (its > 10)
+      next *= 0.6;
     if (cb) {
-      vf_branch_point p = {x0[n], x0, t0, 0, its, jacobian_for(&w, x0)};
+      vf_branch_point p = {x0[n], x0, t0, 0, its, jacobian_for(&w, x0), ds, predicted, &next};
       st = cb(ctx, &p);
       if (st) break;
     }
@@ -460,12 +525,8 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       r->reason = 2;
       break;
     }
-    /* chord iterations: about 4 when the step is well inside the contraction */
-    if (its <= 5)
-      ds *= 1.5;
-    else if (its > 10)
-      ds *= 0.6;
-    if (ds > o->ds_max) ds = o->ds_max;
+    if (!(next > 0.0)) next = ds; /* a callback's nonsense is ignored */
+    ds = fmin(fmax(next, o->ds_min), o->ds_max);
   }
   memcpy(y, x0, (size_t)n * sizeof *y);
   *lambda = x0[n];

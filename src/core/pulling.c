@@ -29,7 +29,10 @@ void vf_pulling_options_default(vf_pulling_options *o) {
   vf_continuation_options_default(&o->continuation);
   o->continuation.newton = o->newton;
   o->continuation.ds = 0.02;
-  o->continuation.ds_max = 0.05;
+  /* the path is smooth: the Hermite predictor and the work's error set the step */
+  o->continuation.ds_max = 1.0;
+  o->continuation.predictor = 1;
+  o->work_tol = 1e-8;
   o->continuation.max_points = 400;
   o->length_max = 0.0;
   o->stop_at_zero_force = 1;
@@ -367,28 +370,107 @@ void vf_pull_path_free(vf_pull_path *p) {
   memset(p, 0, sizeof *p);
 }
 
-/* int of the cubic Hermite interpolant of mu(Lambda) from a to a + t h. */
-static double hermite_integral(const vf_pull_point *a, const vf_pull_point *b, double t) {
-  const double h = b->moment - a->moment, t2 = t * t, t3 = t2 * t, t4 = t3 * t;
-  return h * (a->mu * (0.5 * t4 - t3 + t) + h * a->dmu * (0.25 * t4 - 2.0 * t3 / 3.0 + 0.5 * t2) +
-              b->mu * (-0.5 * t4 + t3) + h * b->dmu * (0.25 * t4 - t3 / 3.0));
-}
-
+/* The cubic Hermite interpolant of mu(Lambda) from a to b at a + t h (the zero of the force). */
 static double hermite_value(const vf_pull_point *a, const vf_pull_point *b, double t) {
   const double h = b->moment - a->moment, t2 = t * t, t3 = t2 * t;
   return a->mu * (2.0 * t3 - 3.0 * t2 + 1.0) + h * a->dmu * (t3 - 2.0 * t2 + t) +
          b->mu * (-2.0 * t3 + 3.0 * t2) + h * b->dmu * (t3 - t2);
 }
 
-/* The halving estimate of the work at point k: the rule on the points 0, 2,
- * 4, ... (an odd last step taken whole) against the rule on all, / 15. */
-static double halving_error(const vf_pull_path *p, int k) {
-  if (k < 2) return 0.0;
-  double coarse = 0.0;
-  int i = 0;
-  for (; i + 2 <= k; i += 2) coarse += hermite_integral(&p->points[i], &p->points[i + 2], 1.0);
-  if (i < k) coarse += hermite_integral(&p->points[i], &p->points[k], 1.0);
-  return fabs(coarse - p->points[k].work) / 15.0;
+/* The work's rule.  F_eff = int mu dLambda = int g dL_p with g = mu dLambda/dL_p
+ * (force_weighted), integrated in the continuation parameter L_p, where the
+ * points are about evenly spaced: on each step, the polynomial through the
+ * WORK_STENCIL points nearest to it (values only: the slopes from the tangent carry
+ * the error of an inexact Jacobian), integrated by 4-point Gauss-Legendre (exact up
+ * to degree 7).  The error per step is O(h^7); the rule with one point fewer,
+ * O(h^6), differs from it by about its own error, and that difference is the
+ * estimate (for the step control and the path's work_error). */
+#define WORK_STENCIL 6
+
+/* the polynomial through (x_j, g_j), j = first .. first + m - 1, at x (Neville) */
+static double stencil_value(const vf_pull_point *pts, int first, int m, double x) {
+  double q[WORK_STENCIL];
+  for (int j = 0; j < m; ++j) q[j] = pts[first + j].force_weighted;
+  for (int level = 1; level < m; ++level)
+    for (int j = 0; j + level < m; ++j) {
+      const double xj = pts[first + j].weighted_length, xl = pts[first + j + level].weighted_length;
+      q[j] = ((x - xl) * q[j] + (xj - x) * q[j + 1]) / (xj - xl);
+    }
+  return q[0];
+}
+
+static double stencil_integral(const vf_pull_point *pts, int first, int m, double xa, double xb) {
+  static const double node[4] = {-0.8611363115940526, -0.3399810435848563, 0.3399810435848563,
+                                 0.8611363115940526};
+  static const double weight[4] = {0.3478548451374538, 0.6521451548625461, 0.6521451548625461,
+                                   0.3478548451374538};
+  const double mid = 0.5 * (xa + xb), half = 0.5 * (xb - xa);
+  double sum = 0.0;
+  for (int i = 0; i < 4; ++i) sum += weight[i] * stencil_value(pts, first, m, mid + half * node[i]);
+  return half * sum;
+}
+
+/* The first point of the m-point stencil of step k (from point k - 1 to k) among
+ * points 0 .. last: as centred on the step as the ends allow. */
+static int stencil_first(int k, int last, int m) {
+  int first = k - m / 2;
+  if (first > last - m + 1) first = last - m + 1;
+  return first < 0 ? 0 : first;
+}
+
+/* The work over step k from point k - 1 to x with the m-point stencil from
+ * `first`, and its difference to the rule of one point fewer (signed; may be NULL;
+ * that stencil drops the point farther from the step). */
+static double stencil_work(const vf_pull_point *pts, int k, int first, int m, double x,
+                           double *error) {
+  const double xa = pts[k - 1].weighted_length;
+  const double w = stencil_integral(pts, first, m, xa, x);
+  if (error) {
+    *error = 0.0;
+    if (m > 2) {
+      const int drop_first = k - first > first + m - 1 - (k - 1);
+      *error = w - stencil_integral(pts, first + drop_first, m - 1, xa, x);
+    }
+  }
+  return w;
+}
+
+/* The same with the stencil as centred on the step as the points 0 .. last allow. */
+static double step_work(const vf_pull_point *pts, int k, int last, double x, double *error) {
+  const int m = last + 1 < WORK_STENCIL ? last + 1 : WORK_STENCIL;
+  return stencil_work(pts, k, stencil_first(k, last, m), m, x, error);
+}
+
+/* The composite rule over points 0 .. last of pts: the work at last. */
+static double composite_work(const vf_pull_point *pts, int last) {
+  double w = 0.0;
+  for (int k = 1; k <= last; ++k) w += step_work(pts, k, last, pts[k].weighted_length, NULL);
+  return w;
+}
+
+/* The works of all points again with the centred stencils the whole path now
+ * allows, and the path's error estimate by halving: the rule on every other point
+ * (0, 2, 4, ..., and the last) against the rule on all; the rule's error goes as
+ * h^6 over the path, so the difference is 63 times the error of the finer. */
+static void path_integrate(vf_pull_path *p) {
+  if (p->count > 0) p->points[0].work = 0.0;
+  for (int k = 1; k < p->count; ++k)
+    p->points[k].work = p->points[k - 1].work +
+                        step_work(p->points, k, p->count - 1, p->points[k].weighted_length, NULL);
+  p->work_error = 0.0;
+  const int last = p->count - 1;
+  if (last < 4) return; /* no coarse rule to compare with: the estimate is 0 */
+  const int half = last / 2 + (last % 2 ? 2 : 1);
+  vf_pull_point *coarse = malloc((size_t)half * sizeof *coarse);
+  if (!coarse) {
+    p->work_error = INFINITY; /* unknown */
+    return;
+  }
+  int c = 0;
+  for (int k = 0; k <= last; k += 2) coarse[c++] = p->points[k];
+  if (last % 2) coarse[c++] = p->points[last];
+  p->work_error = fabs(composite_work(coarse, c - 1) - p->points[last].work) / 63.0;
+  free(coarse);
 }
 
 typedef struct path_relay {
@@ -401,6 +483,53 @@ typedef struct path_relay {
   int probe;
   double probe_slope; /* |dx_mu/dL_p| at the start */
 } path_relay;
+
+/* The next step from the error estimate of the work's rule over the last step
+ * (one-sided stencils: the points after it are not there yet), against the target
+ * work_tol S h / lambda_scale (pulling.h).  With m points the estimate (the rule of
+ * m - 1 points against that of m) goes as h^m per step, h^(m-1) per unit length,
+ * so the step is scaled by (target / error)^(1/(m-1)), by at most 2 and at least
+ * 0.3, with a safety factor 0.8.  The stencil holds only points at the N of the
+ * last (across a raise of N it would see the change of the discrete model); with
+ * fewer than three such points the step is held.  The first steps, with short
+ * stencils, are held to the same target by the lower rules' larger errors.  Only ever lowers the
+ * corrector's proposal. */
+static void step_from_work_error(path_relay *r, const vf_branch_point *bp) {
+  const vf_pull_path *path = r->path;
+  const int k = path->count - 1;
+  if (k < 1 || !(bp->step > 0.0)) return;
+  const vf_pull_point *pts = path->points;
+  int m = 1; /* the last points at the N of point k, up to a full stencil */
+  while (m < WORK_STENCIL && m <= k && pts[k - m].harmonics == pts[k].harmonics) ++m;
+  if (m < 3) { /* no estimate yet: hold the step */
+    if (bp->step < *bp->next_step) *bp->next_step = bp->step;
+    return;
+  }
+  double error;
+  stencil_work(pts, k, k - m + 1, m, pts[k].weighted_length, &error);
+  error = fabs(error);
+  /* the work scale: the largest so far, but at least what the start's stiffness
+   * does up to here, or over a hundredth of the moment's range (near the start the
+   * work is quadratic in the moment, and so small that it would set no scale) */
+  const vf_pull_point *p0 = &pts[0];
+  const int odd = r->c->flow->pull_power % 2;
+  const double range = odd ? r->c->volume0 * fabs(r->length_max) : fabs(p0->moment);
+  const double reach = fmax(fabs(pts[k].moment - p0->moment), 0.01 * range);
+  double big = fabs(p0->dmu) * reach * reach;
+  for (int j = 0; j <= k; ++j)
+    big = fmax(big, fabs(pts[j].work) + fabs(pts[j].mu * (pts[j].moment - p0->moment)));
+  /* lambda's scale: the range covered so far (the end is not known), so that the
+   * steps' targets add up to about work_tol S ln(range / first step) on a short
+   * path as on a long one */
+  const double scale = fmax(fabs(pts[k].weighted_length - p0->weighted_length),
+                            1e-3 * (odd ? fabs(r->length_max) : fabs(p0->weighted_length)));
+  const double h = fabs(pts[k].weighted_length - pts[k - 1].weighted_length);
+  const double target = r->o->work_tol * big * h / scale;
+  if (!(target > 0.0) || !isfinite(error)) return;
+  const double factor =
+      error > 0.0 ? fmin(2.0, fmax(0.3, 0.8 * pow(target / error, 1.0 / (m - 1)))) : 2.0;
+  if (factor * bp->step < *bp->next_step) *bp->next_step = factor * bp->step;
+}
 
 static int record_point(void *p, const vf_branch_point *bp) {
   path_relay *r = p;
@@ -456,9 +585,11 @@ static int record_point(void *p, const vf_branch_point *bp) {
   pt->central_radius = obs.central_radius;
   pt->max_radius = obs.max_radius;
   pt->harmonics = s.n_harmonics;
-  pt->work = path->count ? path->points[path->count - 1].work +
-                               hermite_integral(&path->points[path->count - 1], pt, 1.0)
-                         : 0.0;
+  pt->force_weighted = pt->mu * dlam;
+  pt->work = path->count
+                 ? path->points[path->count - 1].work +
+                       step_work(path->points, path->count, path->count, pt->weighted_length, NULL)
+                 : 0.0;
   if (!isfinite(pt->work) || !isfinite(pt->dmu) || !isfinite(pt->force) ||
       !isfinite(pt->force_applied))
     return VF_ENONFINITE;
@@ -474,6 +605,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
     if (pt->force_applied > 0.0 && path->count > 1) r->positive_seen = 1;
     if (r->positive_seen && pt->force_applied <= 0.0) return STOP_ZERO;
   }
+  if (bp->next_step && r->o->work_tol > 0.0) step_from_work_error(r, bp);
   if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
   if (r->o->pole_length_max > 0.0 && r->direction * (L - r->o->pole_length_max) > 0.0)
     return STOP_LENGTH;
@@ -601,7 +733,7 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     path->reason = path->continuation.reason == 0 ? 4 : 2;
   else if (st == VF_ENOCONV && path->continuation.reason == 3 && path->count >= 2)
     path->reason = 3, st = VF_OK;
-  if (path->count > 0) path->work_error = halving_error(path, path->count - 1);
+  path_integrate(path);
 done:
   flow->pull_force = saved;
   if (st) flow->pull_scale = saved_scale;
@@ -610,23 +742,25 @@ done:
   return st;
 }
 
-int vf_pull_path_work_at(const vf_pull_path *p, double moment, double *work, double *error) {
-  if (!p || !work || p->count < 1 || !isfinite(moment)) return VF_EINVAL;
+int vf_pull_path_work_at(const vf_pull_path *p, double weighted_length, double *work,
+                         double *error) {
+  if (!p || !work || p->count < 1 || !isfinite(weighted_length)) return VF_EINVAL;
   const vf_pull_point *pt = p->points;
+  const double x = weighted_length;
   if (p->count == 1) {
-    if (moment != pt[0].moment) return VF_EDOMAIN;
+    if (x != pt[0].weighted_length) return VF_EDOMAIN;
     *work = 0.0;
     if (error) *error = 0.0;
     return VF_OK;
   }
-  const double dir = pt[p->count - 1].moment < pt[0].moment ? -1.0 : 1.0;
-  if (dir * (moment - pt[0].moment) < 0.0 || dir * (moment - pt[p->count - 1].moment) > 0.0)
+  const int last = p->count - 1;
+  const double dir = pt[last].weighted_length < pt[0].weighted_length ? -1.0 : 1.0;
+  if (dir * (x - pt[0].weighted_length) < 0.0 || dir * (x - pt[last].weighted_length) > 0.0)
     return VF_EDOMAIN;
   int k = 1;
-  while (k < p->count - 1 && dir * (pt[k].moment - moment) < 0.0) ++k;
-  const double t = (moment - pt[k - 1].moment) / (pt[k].moment - pt[k - 1].moment);
-  *work = pt[k - 1].work + hermite_integral(&pt[k - 1], &pt[k], t);
-  if (error) *error = halving_error(p, k);
+  while (k < last && dir * (pt[k].weighted_length - x) < 0.0) ++k;
+  *work = pt[k - 1].work + step_work(pt, k, last, x, NULL);
+  if (error) *error = p->work_error;
   return VF_OK;
 }
 
@@ -663,7 +797,9 @@ static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
   const double lo = fmin(path->points[k - 1].moment, path->points[k].moment);
   const double hi = fmax(path->points[k - 1].moment, path->points[k].moment);
   if (fabs(lam - lam_zero) > hi - lo) return VF_ENOCONV;
-  return vf_pull_path_work_at(path, fmin(hi, fmax(lo, lam)), work, work_error);
+  const double wlo = fmin(path->points[k - 1].weighted_length, path->points[k].weighted_length);
+  const double whi = fmax(path->points[k - 1].weighted_length, path->points[k].weighted_length);
+  return vf_pull_path_work_at(path, fmin(whi, fmax(wlo, *weighted)), work, work_error);
 }
 
 int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
