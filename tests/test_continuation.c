@@ -398,6 +398,42 @@ int main(void) {
         "circle: Hermite predictor misses by %.3e at ds = 0.1, %.3e at 0.05: ratio %.2f (h^4: 16)",
         dist[1][0], dist[1][1], rh);
   }
+  /* The barrier near a saddle-node (vf_fit_power_law_regular): the work between the
+   * roots of F(u) = x - u^2 + g u^3, exactly by the antiderivative at the roots found
+   * by bisection, for x = 1 - rate/rate_c from 0.005 to 0.2 (as a barrier sweep has
+   * them): the plain fit's exponent drifts off 3/2, the regular series' does not. */
+  {
+    const double g = 0.8;
+    double xs[20], ws[20];
+    for (int i = 0; i < 20; ++i) {
+      const double xv = 0.005 + (0.2 - 0.005) * i / 19.0;
+      double r[2];
+      for (int side = 0; side < 2; ++side) { /* the roots near -+sqrt(x) */
+        double lo = side ? 0.0 : -2.0 * sqrt(xv), hi = side ? 2.0 * sqrt(xv) : 0.0;
+        for (int it = 0; it < 200; ++it) {
+          const double mid = 0.5 * (lo + hi), f = xv - mid * mid + g * mid * mid * mid;
+          if ((f > 0.0) == (side == 0))
+            hi = mid;
+          else
+            lo = mid;
+        }
+        r[side] = 0.5 * (lo + hi);
+      }
+      /* int F du = x u - u^3/3 + g u^4/4 */
+      const double W1 = xv * r[1] - r[1] * r[1] * r[1] / 3.0 + g * pow(r[1], 4) / 4.0;
+      const double W0 = xv * r[0] - r[0] * r[0] * r[0] / 3.0 + g * pow(r[0], 4) / 4.0;
+      xs[i] = xv;
+      ws[i] = W1 - W0;
+    }
+    double bp, ep, Ap, br, er, Ar;
+    int s1 = vf_fit_power_law(xs, ws, 20, 0.0, &bp, &ep, &Ap);
+    int s2 = vf_fit_power_law_regular(xs, ws, 20, &br, &er, &Ar);
+    tap_ok(s1 == VF_OK && s2 == VF_OK && fabs(br - 1.5) < 3e-3 && fabs(br - 1.5) <= er &&
+               fabs(bp - 1.5) > 10.0 * fabs(br - 1.5) && fabs(Ar / (4.0 / 3.0) - 1.0) < 1e-2,
+           "saddle-node work W(x) ~ (4/3) x^(3/2) (1 + O(x)), x = 0.005..0.2: regular series "
+           "exponent %.6f +- %.1e, prefactor %.5f (4/3); plain fit %.4f",
+           br, er, Ar, bp);
+  }
   free(c);
   return tap_done();
 }

@@ -179,6 +179,16 @@ int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a
 int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
                           double *prefactor);
 
+/* The same for a power times a function regular in x, a = A x^beta (1 + c x + c' x^2):
+ * the barrier near a saddle-node, where x = 1 - rate/rate_c unfolds the fold.  There
+ * the force-extension curve is F = b (L - L_2)(L_1 - L)(1 + g (L - L_c) + ...) between
+ * its roots L_1,2 = m +- s, s ~ x^(1/2), m ~ x, and its integral is (4/3) b s^3 (1 +
+ * g m + ...): no half-integer orders beyond the leading x^(3/2).  Fits log|a| = log A
+ * + beta log x + c x (+ c' x^2 with 5 or more points); beta_error as in
+ * vf_fit_power_law_corrected.  Needs m >= 4 usable points. */
+int vf_fit_power_law_regular(const double *x, const double *a, int m, double *beta,
+                             double *beta_error, double *prefactor);
+
 /* The half-width of a fold from its two sides, which needs neither a_c nor the even term:
  * near a saddle-node a = a_c +- A x^(1/2) + B x + O(x^(3/2)) (x = 1 - rate/rate_c), so
  * W(x) = |a_paired(x) - a_other(x)| / 2 = A x^(1/2) (1 + O(x)).  Each paired point is

@@ -384,8 +384,11 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
 }
 
 /* Power-law fit of y against x over the rows with `in` set; prints one line. */
+/* The least-squares exponent of y against x over the rates marked in `in`; with
+ * `regular`, in the series of vf_fit_power_law_regular (the saddle-node's
+ * corrections in x; 4 rates at least). */
 static void fit_line(vf_session *s, const char *what, const double *x, const double *y,
-                     const int *in, int m, const char *paper) {
+                     const int *in, int m, int regular, const char *paper) {
   double *xs = malloc(2 * (size_t)(m > 0 ? m : 1) * sizeof *xs);
   if (!xs) return;
   double *ys = xs + m;
@@ -393,11 +396,16 @@ static void fit_line(vf_session *s, const char *what, const double *x, const dou
   for (int i = 0; i < m; ++i)
     if (in[i]) xs[k] = x[i], ys[k] = y[i], ++k;
   double beta, err, pre;
-  if (k >= 3 && vf_fit_power_law(xs, ys, k, 0.0, &beta, &err, &pre) == VF_OK)
+  const int need = regular ? 4 : 3;
+  const int st = k < need  ? VF_EINVAL
+                 : regular ? vf_fit_power_law_regular(xs, ys, k, &beta, &err, &pre)
+                           : vf_fit_power_law(xs, ys, k, 0.0, &beta, &err, &pre);
+  if (!st)
     fprintf(s->out, "fit: %s: exponent %.4f +- %.4f over %d rates (%s)\n", what, beta, err, k,
             paper);
   else
-    fprintf(s->out, "fit: %s: fewer than 3 usable rates in the window, no fit (%s)\n", what, paper);
+    fprintf(s->out, "fit: %s: fewer than %d usable rates in the window, no fit (%s)\n", what, need,
+            paper);
   free(xs);
 }
 
@@ -495,9 +503,9 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
       fprintf(s->out, "fit: rate_a = %s (stiffness dF_s/ds = 0, %s)\n",
               fmt_num(rate_a * u * u * u, n1),
               extrapolated ? "extrapolated from the last two rates" : "interpolated");
-      fit_line(s, "barrier against 1 - rate/rate_a <= 0.2", x1, bar, in, n,
+      fit_line(s, "barrier against 1 - rate/rate_a <= 0.2", x1, bar, in, n, 0,
                "appendix C: 2, a subcritical pitchfork");
-      fit_line(s, "barrier x rate/rate_a against 1 - rate/rate_a", x1, y1, in + n, n,
+      fit_line(s, "barrier x rate/rate_a against 1 - rate/rate_a", x1, y1, in + n, n, 0,
                "appendix C: 2");
     }
     free(in);
@@ -604,10 +612,15 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
       }
       fprintf(s->out, "fit: rate_c = %s (%s)\n", fmt_num(rate_c * u * u * u, n1),
               scene->model == 1 ? "slender model, closed form" : "the last fold of continue");
-      fit_line(s, "barrier against 1 - rate/rate_c <= 0.2", x1, bar, in, n,
+      fit_line(s, "barrier against 1 - rate/rate_c <= 0.2", x1, bar, in, n, 0,
                "paper 2.2: 1/2; the saddle-node normal form and the slender model: 3/2");
-      fit_line(s, "barrier against rate_c/rate >= 5", x2, bar, in2, n, "paper 2.2: 2");
-      fit_line(s, "L_saddle against rate_c/rate >= 5", x2, Lu, in2, n, "paper 2.2: 1");
+      fit_line(
+          s,
+          "the same with the saddle-node's corrections, barrier = A x^beta (1 + c x + c' x^2), "
+          "x = 1 - rate/rate_c",
+          x1, bar, in, n, 1, "3/2 at the fold; the error includes the change of order");
+      fit_line(s, "barrier against rate_c/rate >= 5", x2, bar, in2, n, 0, "paper 2.2: 2");
+      fit_line(s, "L_saddle against rate_c/rate >= 5", x2, Lu, in2, n, 0, "paper 2.2: 1");
     }
     free(x1);
     free(in);

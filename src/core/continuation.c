@@ -651,9 +651,9 @@ int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a
   return VF_OK;
 }
 
-/* Least squares of log|a| on [1, log x, x^2, x^4] (first p columns). */
-static int even_fit(const double *x, const double *a, int m, int p, double *beta,
-                    double *beta_error, double *log_prefactor) {
+/* Least squares of log|a| on [1, log x, x^q, x^(2q)] (first p columns). */
+static int series_fit(const double *x, const double *a, int m, int p, int q, double *beta,
+                      double *beta_error, double *log_prefactor) {
   double *cols = malloc((size_t)m * 5 * sizeof *cols);
   if (!cols) return VF_ENOMEM;
   double *ly = cols + 4 * (size_t)m;
@@ -661,7 +661,7 @@ static int even_fit(const double *x, const double *a, int m, int p, double *beta
   for (int i = 0; i < m; ++i) {
     const double d = fabs(a[i]);
     if (!(x[i] > 0.0 && d > 0.0 && isfinite(d) && isfinite(x[i]))) continue;
-    const double x2 = x[i] * x[i], col[4] = {1.0, log(x[i]), x2, x2 * x2};
+    const double xq = q == 2 ? x[i] * x[i] : x[i], col[4] = {1.0, log(x[i]), xq, xq * xq};
     for (int j = 0; j < p; ++j) cols[k * p + j] = col[j];
     ly[k++] = log(d);
   }
@@ -671,14 +671,16 @@ static int even_fit(const double *x, const double *a, int m, int p, double *beta
   return st;
 }
 
-int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
-                          double *prefactor) {
+/* The fit in the series [1, log x, x^q, x^(2q)] to two orders, the change between them
+ * added to the standard error (as in vf_fit_power_law_corrected). */
+static int series_power_law(const double *x, const double *a, int m, int q, double *beta,
+                            double *beta_error, double *prefactor) {
   if (!x || !a || m < 4) return VF_EINVAL;
   double b1, e1, l1, b2, e2, l2;
-  int st = even_fit(x, a, m, 3, &b1, &e1, &l1);
+  int st = series_fit(x, a, m, 3, q, &b1, &e1, &l1);
   if (st) return st;
   double b = b1, e = e1, l = l1;
-  if (even_fit(x, a, m, 4, &b2, &e2, &l2) == VF_OK) { /* the next order, as above */
+  if (series_fit(x, a, m, 4, q, &b2, &e2, &l2) == VF_OK) { /* the next order, as above */
     b = b2, l = l2;
     e = sqrt(e2 * e2 + (b2 - b1) * (b2 - b1));
   }
@@ -686,6 +688,16 @@ int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta,
   if (beta_error) *beta_error = e;
   if (prefactor) *prefactor = exp(l);
   return VF_OK;
+}
+
+int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
+                          double *prefactor) {
+  return series_power_law(x, a, m, 2, beta, beta_error, prefactor);
+}
+
+int vf_fit_power_law_regular(const double *x, const double *a, int m, double *beta,
+                             double *beta_error, double *prefactor) {
+  return series_power_law(x, a, m, 1, beta, beta_error, prefactor);
 }
 
 /* a on the other side at x: the quadratic x(a) through the three points of (xs, as) nearest
