@@ -81,7 +81,7 @@ int main(void) {
   for (int r = 0; r < 2; ++r) {
     vf_pull_path p;
     vf_pull_path_init(&p);
-    st = rate0_path(&flow, &s24, 0.02, r ? 0.004 : 0.008, &p);
+    st = rate0_path(&flow, &s24, 0.04, r ? 0.01 : 0.02, &p);
     const vf_pull_point *last = p.count ? &p.points[p.count - 1] : NULL;
     if (last) {
       dE = last->energy - p.points[0].energy;
@@ -93,13 +93,15 @@ int main(void) {
     tap_ok(st == VF_OK && last && p.reason == 1 && last->weighted_length >= 0.02 &&
                fabs(p.points[0].weighted_length) < 1e-12,
            "rate 0 asymmetry path, ds_max %g: %d points, s 0 -> %.5f, F_s %.6f, L %.6f",
-           r ? 0.004 : 0.008, p.count, last ? last->weighted_length : 0.0, last ? last->force : 0.0,
+           r ? 0.01 : 0.02, p.count, last ? last->weighted_length : 0.0, last ? last->force : 0.0,
            last ? last->length : 0.0);
     vf_pull_path_free(&p);
   }
   /* the largest difference is made in the first steps, where the step grows; the
    * rule (six-point stencils, O(h^6) over the path) must gain at least 8x when the
-   * steps are halved, as a third-order rule would */
+   * steps are halved, as a third-order rule would.  The steps are long enough
+   * (s up to 0.04 in steps of 0.02 and 0.01) for the rule's error to stand above
+   * that of the constrained states (Newton to 1e-10: about 2e-11 in the work) */
   tap_ok(err[1] < 5e-9 && err[1] < err[0] / 8.0 && end[1] < end[0] / 8.0,
          "F_eff = E - E0 at rate 0 (E - E0 = %.8f): largest difference %.2e of it (%.2e with steps "
          "twice as long), at the end %.2e (%.2e)",

@@ -64,12 +64,16 @@ int main(void) {
   for (int r = 0; r < 2; ++r) {
     st = run_path(&flow, &s0, 0.0, 0.02, r ? 0.002 : 0.004, &pa);
     const vf_pull_point *last = &pa.points[pa.count - 1];
-    double maxrel = 0.0;
+    /* the largest difference along the path relative to the end's energy change (the
+     * work's scale, as for the estimate): relative to each point's own dE the first
+     * point, where dE is 1e-4, would show the constrained states' Newton error
+     * (about 3e-11) instead of the rule's */
+    double maxabs = 0.0;
     for (int k = 1; k < pa.count; ++k) {
       const double dE = pa.points[k].energy - pa.points[0].energy;
-      maxrel = fmax(maxrel, fabs(pa.points[k].work - dE) / dE);
+      maxabs = fmax(maxabs, fabs(pa.points[k].work - dE));
     }
-    err[r] = maxrel;
+    err[r] = maxabs / (last->energy - pa.points[0].energy);
     est[r] = pa.work_error / last->work;
     Wend = last->work;
     dEend = last->energy - pa.points[0].energy;

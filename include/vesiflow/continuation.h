@@ -98,6 +98,13 @@ typedef struct vf_continuation_options {
    * extrapolation through the last two points and their tangents (error O(ds^4)),
    * for long smooth branches where the step is set by an accuracy of the caller's */
   int predictor;
+  /* 0 (default): the corrector's chord iterations start on the Jacobian of the last
+   * point, a step away; 1: on a Jacobian evaluated at the predicted point (with the
+   * Hermite predictor within O(ds^4) of the solution), for strongly nonlinear
+   * systems (fine resolutions) where the last point's Jacobian is no contraction at
+   * the step the caller's accuracy allows: a second Jacobian per point, and two to
+   * four iterations instead of six to ten with a refresh. */
+  int corrector_jacobian;
   vf_newton_options newton;
 } vf_continuation_options;
 

@@ -251,17 +251,18 @@ static int tangent_at(const vf_residual_system *sys, cont_work *w, const double 
  * in the physics layers, is evaluated about once per point (by the tangent).
  * On success w->x holds the point. */
 static int corrector(const vf_residual_system *sys, cont_work *w, const double *x0,
-                     const double *t0, double ds, const double *start, const vf_newton_options *o,
-                     int *iterations) {
+                     const double *t0, double ds, const double *start, int fresh_start,
+                     const vf_newton_options *o, int *iterations) {
   const int n = w->n, m = n + 1;
   for (int j = 0; j < m; ++j) w->x[j] = start ? start[j] : x0[j] + ds * t0[j];
   const int maxit = o->max_iterations > 0 ? 2 * o->max_iterations : 60;
   const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
   double last = INFINITY, prev_res = INFINITY;
-  int st = w->have_jac ? VF_OK : jacobian_at(sys, w, w->x);
+  int st = w->have_jac && !fresh_start ? VF_OK : jacobian_at(sys, w, w->x);
   if (!st) st = bordered_factor(w, t0, w->w2 * t0[n]);
   if (st) return st;
-  int fresh = 0, refreshes = 0; /* fresh: the factors are of the Jacobian at the last iterate */
+  /* fresh: the factors are of the Jacobian at the last iterate */
+  int fresh = fresh_start, refreshes = 0;
   for (int it = 0; it <= maxit; ++it) {
     if (o->cancel && *o->cancel) return VF_ECANCELLED;
     st = sys->residual(sys->ctx, w->x, w->x[n], w->g);
@@ -409,7 +410,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
     if (o->predictor == 1 && have_prev && hermite_predictor(&w, xprev, tprev, x0, t0, ds, w.xt))
       start = w.xt;
     double predicted = 0.0; /* the predictor's distance to the point, for the callback */
-    st = corrector(sys, &w, x0, t0, ds, start, &o->newton, &its);
+    st = corrector(sys, &w, x0, t0, ds, start, o->corrector_jacobian, &o->newton, &its);
     if (!st)
       for (int j = 0; j < m; ++j) {
         const double d = w.x[j] - (start ? start[j] : x0[j] + ds * t0[j]);
@@ -450,7 +451,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
         /* Illinois-modified regula falsi on s -> t_lambda(s). */
         double s = sb - fb * (sb - sa) / (fb - fa);
         int ci;
-        if (corrector(sys, &w, x0, t0, s, NULL, &o->newton, &ci)) break;
+        if (corrector(sys, &w, x0, t0, s, NULL, 0, &o->newton, &ci)) break;
         double *tt = w.xt; /* scratch, m values */
         if (tangent_at(sys, &w, w.x, t0, tt)) break;
         memcpy(xf, w.x, (size_t)m * sizeof *xf);

@@ -32,6 +32,7 @@ void vf_pulling_options_default(vf_pulling_options *o) {
   /* the path is smooth: the Hermite predictor and the work's error set the step */
   o->continuation.ds_max = 1.0;
   o->continuation.predictor = 1;
+  o->continuation.corrector_jacobian = 1;
   o->work_tol = 1e-8;
   o->continuation.max_points = 400;
   o->length_max = 0.0;
@@ -482,6 +483,7 @@ typedef struct path_relay {
   int positive_seen;
   int probe;
   double probe_slope; /* |dx_mu/dL_p| at the start */
+  double next_step;   /* the step proposed after the last point (0: none yet) */
 } path_relay;
 
 /* The next step from the error estimate of the work's rule over the last step
@@ -501,7 +503,7 @@ static void step_from_work_error(path_relay *r, const vf_branch_point *bp) {
   const vf_pull_point *pts = path->points;
   int m = 1; /* the last points at the N of point k, up to a full stencil */
   while (m < WORK_STENCIL && m <= k && pts[k - m].harmonics == pts[k].harmonics) ++m;
-  if (m < 3) { /* no estimate yet: hold the step */
+  if (m < 4) { /* no estimate yet: hold the step */
     if (bp->step < *bp->next_step) *bp->next_step = bp->step;
     return;
   }
@@ -606,6 +608,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
     if (r->positive_seen && pt->force_applied <= 0.0) return STOP_ZERO;
   }
   if (bp->next_step && r->o->work_tol > 0.0) step_from_work_error(r, bp);
+  if (bp->next_step) r->next_step = *bp->next_step;
   if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
   if (r->o->pole_length_max > 0.0 && r->direction * (L - r->o->pole_length_max) > 0.0)
     return STOP_LENGTH;
@@ -662,7 +665,7 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   path->refinements = 0;
   path->work_error = 0.0;
   direction = direction >= 0 ? 1 : -1;
-  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0};
+  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0, 0.0};
   if (flow->pull_power % 2) /* |s| up to length_max (default 1/2) */
     relay.length_max = direction * (o->length_max > 0.0 ? o->length_max : 0.5);
   else
@@ -683,8 +686,9 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   x[c.n + 2] /= k;
   relay.probe = 0;
   lambda = lp0;
+  vf_continuation_options run = o->continuation;
   for (;;) {
-    st = vf_continuation_run(&sys, x, &lambda, direction, &o->continuation, record_point, &relay,
+    st = vf_continuation_run(&sys, x, &lambda, direction, &run, record_point, &relay,
                              &path->continuation);
     if (st != STOP_REFINE) break;
     /* The last point's coefficient tail is above refine_tail: the same point again
@@ -718,6 +722,14 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     path->count--;
     lambda = last.weighted_length;
     path->refinements++;
+    /* resume with the step the path had reached, not the first step: the start's
+     * small steps are for the quadratic work there, and growing back from them by
+     * 1.5 per point cost about ten points per raise.  (The arclength metric is
+     * that of the packed coefficients, which the zero padding leaves unchanged.) */
+    if (relay.next_step > 0.0) run.ds = fmin(fmax(relay.next_step, run.ds_min), run.ds_max);
+    /* the padded point is within the truncation error of the solution at 1.5 N:
+     * chord steps on one Jacobian get there */
+    run.newton.chord = 1;
   }
   if (st == STOP_ZERO)
     path->reason = 0, st = VF_OK;
@@ -790,7 +802,11 @@ static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
   const int k = path->count - 1;
   double lam_zero, lam;
   int st = vf_pull_path_zero(path, k, &lam_zero);
-  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, shape, rate, so, NULL);
+  /* from a path point within a step of the zero: chord steps (a fresh Jacobian
+   * whenever one does not cut the residual tenfold) */
+  vf_stationary_options end = *so;
+  end.newton.chord = 1;
+  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, shape, rate, &end, NULL);
   if (!st) st = vf_pulling_moment(flow, shape, so->volume, &lam, weighted, NULL);
   if (!st) st = vf_pulling_length(shape, length);
   if (st) return st;
