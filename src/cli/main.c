@@ -14,6 +14,10 @@
 
 #include "cli.h"
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #ifdef HAVE_OPENBLAS_SET_NUM_THREADS
 void openblas_set_num_threads(int threads);
 #endif
@@ -81,6 +85,14 @@ int main(int argc, char **argv) {
    * against those and cost more than they give (one velocity evaluation at
    * n = 128: 18 ms with them, 11 ms without, tests/bench_stokes). */
   openblas_set_num_threads(1);
+#endif
+#if defined(__GLIBC__) && defined(M_MMAP_THRESHOLD)
+  /* The Jacobian's work arrays (50 MB at N = 324) are allocated and freed at every
+   * evaluation; above glibc's mmap threshold (at most 32 MB by default) each would
+   * be mapped afresh and faulted in page by page, 8 % of a barrier path's time at
+   * N = 216 to 324.  Kept in the heap, they are reused. */
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
 #endif
   signal(SIGPIPE, SIG_IGN);
   static const struct option longopts[] = {{"keep-going", no_argument, NULL, 'k'},
