@@ -245,11 +245,12 @@ static int tangent_at(const vf_residual_system *sys, cont_work *w, const double 
 /* Corrector from the predictor xp = x0 + ds t0: Newton on [G; t0 . (x - xp)] = 0,
  * started from xp or from `start` (the Hermite predictor; the hyperplane is the same).
  * Chord iterations on the last Jacobian (that of the previous point, a distance
- * ds away, so the contraction is O(ds)); when an iteration reduces the residual
- * by less than half the Jacobian is evaluated afresh at the iterate.  Each
- * iteration is one residual; the Jacobian, 2n residuals by central differences
- * in the physics layers, is evaluated about once per point (by the tangent).
- * On success w->x holds the point. */
+ * ds away, so the contraction is O(ds)), or with fresh_start on one evaluated at
+ * the start (corrector_jacobian in continuation.h); when an iteration reduces the
+ * residual by less than half the Jacobian is evaluated afresh at the iterate.  Each
+ * iteration is one residual; the Jacobian (analytic, or 2n residuals by central
+ * differences in the physics layers) is evaluated about once per point by the
+ * tangent, twice with fresh_start.  On success w->x holds the point. */
 static int corrector(const vf_residual_system *sys, cont_work *w, const double *x0,
                      const double *t0, double ds, const double *start, int fresh_start,
                      const vf_newton_options *o, int *iterations) {

@@ -493,7 +493,8 @@ typedef struct path_relay {
  * so the step is scaled by (target / error)^(1/(m-1)), by at most 2 and at least
  * 0.3, with a safety factor 0.8.  The stencil holds only points at the N of the
  * last (across a raise of N it would see the change of the discrete model); with
- * fewer than three such points the step is held.  The first steps, with short
+ * fewer than four such points (a three-point estimate is too crude: it cut the step
+ * after every raise) the step is held.  The first steps, with short
  * stencils, are held to the same target by the lower rules' larger errors.  Only ever lowers the
  * corrector's proposal. */
 static void step_from_work_error(path_relay *r, const vf_branch_point *bp) {
