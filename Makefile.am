@@ -17,6 +17,7 @@ libvesiflow_la_SOURCES = \
 	src/core/stationary.c \
 	src/core/spectrum.c \
 	src/core/equilibrium.c \
+	src/core/blas_impl.h \
 	src/core/elliptic_impl.h \
 	src/core/gauss_impl.h \
 	src/core/geometry_impl.h \

@@ -1,5 +1,6 @@
 /* vesiflow: panel product integration for the log-singular single layer. */
 #include "vesiflow/quadrature.h"
+#include "blas_impl.h"
 #include "kernel_impl.h"
 #include "vesiflow/status.h"
 
@@ -806,10 +807,8 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
    * products go to scratch first: A is written only on success. */
   for (int blk = 0; blk < 2; ++blk) {
     const size_t r0 = (size_t)blk * n * n;
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, h, n, n, 1.0, Mr + r0, n, quad->sin_coef,
-                n, 0.0, B + r0, n);
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, h, n, n, 1.0, Mz + r0, n, quad->cos_coef,
-                n, 0.0, Mr + r0, n);
+    vf__gemm_columns(h, n, n, 1.0, Mr + r0, n, quad->sin_coef, n, 0.0, B + r0, n);
+    vf__gemm_columns(h, n, n, 1.0, Mz + r0, n, quad->cos_coef, n, 0.0, Mr + r0, n);
   }
   for (int blk = 0; blk < 2 && st == VF_OK; ++blk)
     for (size_t k = (size_t)blk * n * n; k < ((size_t)blk * n + h) * n; ++k)

@@ -1,5 +1,6 @@
 /* vesiflow: membrane velocity, tension and coefficient rates (velocity.h). */
 #include "vesiflow/velocity.h"
+#include "blas_impl.h"
 #include "geometry_impl.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
@@ -11,32 +12,6 @@
 #endif
 #include <stdlib.h>
 #include <string.h>
-
-/* C = alpha A B + beta C (row-major; A m x k, B k x cols, C m x cols) with the columns
- * shared over the OpenMP threads, each block a serial BLAS product: the BLAS itself is
- * kept serial (its threads would spin against OpenMP's, src/cli/main.c), and these
- * products (the single layer applied to the tension modes and to the Jacobian's
- * columns) are the largest of an evaluation.  Blocks of whole multiples of 8 columns. */
-static void gemm_columns(int m, int cols, int k, double alpha, const double *A, int lda,
-                         const double *B, int ldb, double beta, double *C, int ldc) {
-#ifdef _OPENMP
-  const long work = (long)m * cols * k;
-#pragma omp parallel if (work > 4000000L && cols >= 16)
-  {
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const int blocks = (cols + 7) / 8;
-    const int c0 = 8 * (int)((long)blocks * t / nt);
-    int c1 = 8 * (int)((long)blocks * (t + 1) / nt);
-    if (c1 > cols) c1 = cols;
-    if (c1 > c0)
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, c1 - c0, k, alpha, A, lda, B + c0,
-                  ldb, beta, C + c0, ldc);
-  }
-#else
-  cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, cols, k, alpha, A, lda, B, ldb, beta, C,
-              ldc);
-#endif
-}
 
 void vf_velocity_workspace_free(vf_velocity_workspace *ws) {
   if (!ws) return;
@@ -87,19 +62,10 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
    * odd f = sum_{k=1..n} b_k sin(k theta): f_tau = pi sum k b_k cos(k theta)
    * (the k = n term has cos(n theta_i) = 0 at the nodes). */
   const vf_grid *g = &ws->grid;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      double de = 0.0, dodd = 0.0;
-      for (int k = 1; k < n; ++k) {
-        de -= M_PI * g->ksin_table[(size_t)i * n + k] * ws->quad.cos_coef[(size_t)k * n + j];
-        dodd +=
-            M_PI * k * g->cos_table[(size_t)i * n + k] * ws->quad.sin_coef[(size_t)(k - 1) * n + j];
-      }
-      ws->d_even[(size_t)i * n + j] = de;
-      ws->d_odd[(size_t)i * n + j] = dodd;
-    }
-  /* u = U g: u(tau_i) = int_0^tau_i g dtau for an even g by its cosine series
-   * (u_i = sum_k a_k sin(k theta_i) / (pi k), the gauge of vf_velocity_evaluate) */
+  /* as products (node values of the derivative's series) x (coefficients from node
+   * values): d_even = E cos_coef with E_ik = -pi k sin(k theta_i) (k >= 1), d_odd =
+   * O sin_coef with O_i,k-1 = pi k cos(k theta_i) (k = 1..n-1; sin_coef's row k - 1
+   * is the coefficient of sin(k theta)); a triple loop took 0.4 s at n = 656 */
   double *ks = malloc(nn * sizeof *ks);
   if (!ks) {
     vf_velocity_workspace_free(ws);
@@ -107,8 +73,19 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   }
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < n; ++k)
+      ks[(size_t)i * n + k] = k ? -M_PI * g->ksin_table[(size_t)i * n + k] : 0.0;
+  vf__gemm_columns(n, n, n, 1.0, ks, n, ws->quad.cos_coef, n, 0.0, ws->d_even, n);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k)
+      ks[(size_t)i * n + k] =
+          k + 1 < n ? M_PI * (k + 1) * g->cos_table[(size_t)i * n + k + 1] : 0.0;
+  vf__gemm_columns(n, n, n, 1.0, ks, n, ws->quad.sin_coef, n, 0.0, ws->d_odd, n);
+  /* u = U g: u(tau_i) = int_0^tau_i g dtau for an even g by its cosine series
+   * (u_i = sum_k a_k sin(k theta_i) / (pi k), the gauge of vf_velocity_evaluate) */
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k)
       ks[(size_t)i * n + k] = k ? g->ksin_table[(size_t)i * n + k] / (M_PI * (double)k * k) : 0.0;
-  gemm_columns(n, n, n, 1.0, ks, n, ws->quad.cos_coef, n, 0.0, ws->gauge_integral, n);
+  vf__gemm_columns(n, n, n, 1.0, ks, n, ws->quad.cos_coef, n, 0.0, ws->gauge_integral, n);
   free(ks);
   return VF_OK;
 }
@@ -149,8 +126,8 @@ static void surface_div(const vf_velocity_workspace *ws, const double *V, int co
                         double *dvz, double *out) {
   const int n = ws->n;
   const vf_geometry *g = &ws->geo;
-  gemm_columns(n, cols, n, 1.0, ws->d_odd, n, V, cols, 0.0, dvr, cols);
-  gemm_columns(n, cols, n, 1.0, ws->d_even, n, V + (size_t)n * cols, cols, 0.0, dvz, cols);
+  vf__gemm_columns(n, cols, n, 1.0, ws->d_odd, n, V, cols, 0.0, dvr, cols);
+  vf__gemm_columns(n, cols, n, 1.0, ws->d_even, n, V + (size_t)n * cols, cols, 0.0, dvz, cols);
   for (int i = 0; i < n; ++i) {
     const double s2 = g->speed[i] * g->speed[i];
     for (int c = 0; c < cols; ++c) {
@@ -334,7 +311,7 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     st = add_pulling_force(ws, &ws->geo, fk);
     if (st) return st;
   }
-  gemm_columns((int)n2, K, (int)n2, 1.0, ws->A, (int)n2, Fs, K, 0.0, Vs, K);
+  vf__gemm_columns((int)n2, K, (int)n2, 1.0, ws->A, (int)n2, Fs, K, 0.0, Vs, K);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, (int)n2, 1.0, ws->A, (int)n2, fk, 1, 0.0, vb,
               1);
   for (int i = 0; i < n; ++i) {
@@ -682,7 +659,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       DIV[(size_t)i * C + c] = DG(FD_DIV, i, c);
     }
   }
-  gemm_columns((int)n2, C, (int)n2, 1.0, ws->A, (int)n2, Q0, C, 1.0, W, C);
+  vf__gemm_columns((int)n2, C, (int)n2, 1.0, ws->A, (int)n2, Q0, C, 1.0, W, C);
   /* the tension's response: Gm dsigma = -(d div|_sigma) */
   surface_div(ws, W, C, tmp2, tmp2 + (size_t)n * C, R);
   for (size_t k = 0; k < (size_t)n * C; ++k) R[k] = -(R[k] + DIV[k]);
@@ -690,7 +667,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   st = vf_tension_factor_solve(&ws->tension, R, C, dS);
   if (st) goto done;
   memcpy(dV, W, n2 * C * sizeof *dV);
-  gemm_columns((int)n2, C, K, 1.0, sc.Vs, K, dS, C, 1.0, dV, C);
+  vf__gemm_columns((int)n2, C, K, 1.0, sc.Vs, K, dS, C, 1.0, dV, C);
   /* tangent of the gauge and of dR/dt = v_n n + u e_tau (vf_velocity_evaluate) */
   double L, qmean, num = 0.0, den = 0.0;
   gauge_target(ws, g, qg, &qmean, &L);
@@ -727,7 +704,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       if (gauge_part) GTg[(size_t)i * C + c] = ds * (qg[i] - qmean) + s * (dqi - dqmean);
     }
   }
-  gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GT, C, 0.0, UG, C);
+  vf__gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GT, C, 0.0, UG, C);
   for (int i = 0; i < n; ++i) {
     const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
     const double vn = res->v_n[i], u = res->u_t[i];
@@ -751,7 +728,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
         Proj[(size_t)r * n2 + i] = grid->ksin_table[(size_t)i * n + j] / j / n;
     }
   }
-  gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac, C);
+  vf__gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac, C);
   for (size_t k = 0; k < (size_t)C * C; ++k)
     if (!isfinite(jac[k])) st = VF_ENONFINITE;
   if (gauge_part && !st) {
@@ -760,7 +737,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     double *UGg = GTg + (size_t)n * C, *gq = UGg + (size_t)n * C, *ug = gq + n, *rg = ug + n;
     for (int i = 0; i < n; ++i) gq[i] = g->speed[i] * (qg[i] - qmean);
     cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->gauge_integral, n, gq, 1, 0.0, ug, 1);
-    gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GTg, C, 0.0, UGg, C);
+    vf__gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GTg, C, 0.0, UGg, C);
     for (int i = 0; i < n; ++i) {
       const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
       for (int c = 0; c < C; ++c) {
@@ -771,7 +748,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       rg[i] = ug[i] * tr;
       gq[i] = ug[i] * tz; /* gq is free now: the z part of u_g e_tau */
     }
-    if (jac_gauge) gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac_gauge, C);
+    if (jac_gauge) vf__gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac_gauge, C);
     if (rate_gauge)
       for (int r = 0; r < C; ++r) {
         double a = 0.0;
