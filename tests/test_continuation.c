@@ -147,9 +147,28 @@ static int circle_jacobian(void *ctx, const double *y, double lambda, double *jy
   return VF_OK;
 }
 
+/* sinh(4 y) = lambda: along the branch the Jacobian 4 cosh(4 y) changes by a large
+ * factor over a step near y = 0, so chord steps on the last point's Jacobian contract
+ * slowly there, while Newton from the predicted point converges quadratically. */
+static int sinh_residual(void *ctx, const double *y, double lambda, double *g) {
+  (void)ctx;
+  g[0] = sinh(4.0 * y[0]) - lambda;
+  return VF_OK;
+}
+
+static int sinh_jacobian(void *ctx, const double *y, double lambda, double *jy, double *jl) {
+  (void)ctx;
+  (void)lambda;
+  jy[0] = 4.0 * cosh(4.0 * y[0]);
+  if (jl) jl[0] = -1.0;
+  return VF_OK;
+}
+
 typedef struct fixed_step {
   double step, distance[64], taken[64];
   int count;
+  int iterations[64];
+  double point[64][2]; /* (y_0, lambda) */
 } fixed_step;
 
 /* holds every step at `step` (the callback's say over the next step) and records
@@ -159,6 +178,9 @@ static int fixed_step_point(void *ctx, const vf_branch_point *p) {
   if (p->next_step) *p->next_step = f->step;
   if (p->step > 0.0 && f->count < 64) {
     f->distance[f->count] = p->predictor_distance;
+    f->iterations[f->count] = p->newton_iterations;
+    f->point[f->count][0] = p->y[0];
+    f->point[f->count][1] = p->lambda;
     f->taken[f->count++] = p->step;
   }
   return VF_OK;
@@ -397,6 +419,46 @@ int main(void) {
         rh > 13.0 && rh < 20.0 && dist[1][0] < 0.02 * dist[0][0],
         "circle: Hermite predictor misses by %.3e at ds = 0.1, %.3e at 0.05: ratio %.2f (h^4: 16)",
         dist[1][0], dist[1][1], rh);
+  }
+  /* The corrector's Jacobian at the predicted point (corrector_jacobian = 1) against
+   * chord steps on the last point's (0), on sinh(4 y) = lambda with the Hermite
+   * predictor and the same fixed steps: the same points (the same hyperplanes), in
+   * two to four Newton iterations against up to a dozen chord iterations, for one
+   * more Jacobian per point. */
+  {
+    vf_residual_system sys = {1, sinh_residual, sinh_jacobian, NULL};
+    fixed_step f[2];
+    int jacobians[2] = {0, 0}, sum[2] = {0, 0}, most[2] = {0, 0}, ok = 1;
+    for (int cj = 0; cj < 2; ++cj) {
+      vf_continuation_options co;
+      vf_continuation_options_default(&co);
+      co.newton.tol = 1e-13;
+      co.predictor = 1;
+      co.corrector_jacobian = cj;
+      co.ds = 0.3;
+      co.max_points = 21;
+      memset(&f[cj], 0, sizeof f[cj]);
+      f[cj].step = co.ds;
+      double y = 0.0, lambda = 0.0;
+      vf_continuation_report rep;
+      ok = ok &&
+           vf_continuation_run(&sys, &y, &lambda, +1, &co, fixed_step_point, &f[cj], &rep) == VF_OK;
+      jacobians[cj] = rep.jacobians;
+      for (int k = 0; k < f[cj].count; ++k) {
+        sum[cj] += f[cj].iterations[k];
+        most[cj] = f[cj].iterations[k] > most[cj] ? f[cj].iterations[k] : most[cj];
+      }
+    }
+    double diff = 0.0;
+    ok = ok && f[0].count == 20 && f[1].count == 20;
+    for (int k = 0; ok && k < f[0].count; ++k)
+      diff = fmax(diff, fmax(fabs(f[0].point[k][0] - f[1].point[k][0]),
+                             fabs(f[0].point[k][1] - f[1].point[k][1])));
+    tap_ok(ok && diff < 1e-10 && most[1] <= 4 && most[0] >= 8 && 2 * sum[1] < sum[0],
+           "sinh(4y) = lambda, 20 fixed steps of 0.3: the Jacobian at the predicted point gives "
+           "the chord's points to %.1e in %d iterations (at most %d) against %d (at most %d), "
+           "for %d Jacobians against %d",
+           diff, sum[1], most[1], sum[0], most[0], jacobians[1], jacobians[0]);
   }
   /* The barrier near a saddle-node (vf_fit_power_law_regular): the work between the
    * roots of F(u) = x - u^2 + g u^3, exactly by the antiderivative at the roots found
