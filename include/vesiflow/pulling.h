@@ -82,13 +82,22 @@ typedef struct vf_pulling_options {
    * quadrature error is then a few work_tol S at most.  0: no such control (steps
    * set by the corrector and ds_max alone).  Default 1e-8. */
   double work_tol;
-  double length_max;         /* stop when L_p passes this (0: 4 L_p of the start going up, 1/4 going
-                                down); odd p: when |s| passes it (0: 1/2) */
-  double pole_length_max;    /* and when the pole half-length L passes this (0: none) */
-  double tail_max;           /* stop when the coefficient tail (dynamics.h, top fifth) exceeds this
-                                (default 1e-3: the shapes are no longer resolved at this N) */
-  double refine_tail;        /* raise N by half when the tail exceeds this (0: never), up to */
-  int max_harmonics;         /* this N (0: VF_MAX_HARMONICS); tail_max then still stops */
+  double length_max;      /* stop when L_p passes this (0: 4 L_p of the start going up, 1/4 going
+                             down); odd p: when |s| passes it (0: 1/2) */
+  double pole_length_max; /* and when the pole half-length L passes this (0: none) */
+  double tail_max;        /* stop when the coefficient tail (dynamics.h, top fifth) exceeds this
+                             (default 1e-3: the shapes are no longer resolved at this N) */
+  double refine_tail;     /* raise N by half when the tail exceeds this (0: never), up to */
+  int max_harmonics;      /* this N (0: VF_MAX_HARMONICS); tail_max then still stops */
+  /* 1: with the flow's neck term on (gauge_neck_density > 1, gauge.h), the neck is
+   * placed again on the path's shape (vf_gauge_locate_neck) at each raise of N and
+   * whenever it has drifted by more than a quarter of its width in tau; the point is
+   * reparametrised to the new profile and solved again at the same L_p, and the path
+   * goes on from there.  A stretched tube's necks move towards the poles in tau as it
+   * lengthens, and a neck term left where the start had its neck no longer helps.
+   * The flow's neck position is left at the last placement: the path's shapes (and
+   * the barrier's saddle) are stationary in that gauge.  0 (default): fixed gauge. */
+  int follow_neck;
   int stop_at_zero_force;    /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
   vf_pull_callback callback; /* may be NULL */
   void *callback_ctx;
@@ -133,6 +142,7 @@ typedef struct vf_pull_point {
   double e;               /* E / (8 pi) */
   double central_radius, max_radius;
   int harmonics; /* N of this point's shape */
+  int segment;   /* points solved in the same discrete model (N and gauge) share it */
 } vf_pull_point;
 
 typedef struct vf_pull_path {
@@ -145,6 +155,7 @@ typedef struct vf_pull_path {
                         7: L_p stalls (10 points within 1e-7 relative while the force grows:
                         no longer shape at this N reaches further) */
   int refinements;   /* times N was raised along the path (refine_tail) */
+  int neck_moves;    /* times the gauge's neck was placed again (follow_neck) */
   vf_continuation_report continuation;
 } vf_pull_path;
 

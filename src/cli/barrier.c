@@ -90,6 +90,8 @@ typedef struct barrier_out {
   double Ls, Lu, rate_c; /* internal units (rate_c: slender model only) */
   double Lmax_reached, wmax;
   int reason, points, harmonics, harmonics_last, nodes, from_saddle;
+  int neck_moves;   /* set neck auto: times the neck was placed again along the path */
+  double neck_last; /* and its position in tau at the end */
   double tail, ds_max, k, log_factor;
   int unstable;                          /* asymmetric: dF_s/ds < 0 at s = 0 */
   double s_saddle, s_reached, stiffness; /* asymmetric */
@@ -174,6 +176,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   flow->gauge_neck_position = scene->gauge_neck_position;
   flow->gauge_neck_width = scene->gauge_neck_width;
   flow->pull_power = power;
+  flow->pull_force = 0.0;
+  *shape = gauge_start(flow, shape, rate); /* e.g. after set neck */
   vf_pulling_options o;
   vf_pulling_options_default(&o);
   o.newton.cancel = (volatile int *)&vf_interrupted;
@@ -188,6 +192,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   /* the work's rule at the tolerance (within [1e-10, 1e-6]) */
   o.work_tol = fmin(1e-6, fmax(1e-10, scene->tol));
   o.max_harmonics = scene->max_harmonics;
+  /* set neck auto: the neck follows the stretched tube along the path */
+  o.follow_neck = scene->gauge_neck_auto;
   const int asym = power % 2, was_symmetric = shape->symmetric;
   path_progress_ctx pc = {s, 1.0, asym};
   char err[256];
@@ -244,6 +250,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   out->points = path.count;
   out->harmonics = res.stable.n_harmonics;
   out->harmonics_last = path.last_shape.n_harmonics;
+  out->neck_moves = path.neck_moves;
+  out->neck_last = flow->gauge_neck_position;
   out->nodes = vf_flow_nodes(flow, res.stable.n_harmonics);
   out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
   out->ds_max = o.continuation.ds_max;
@@ -358,6 +366,11 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             "barrier: N=%d%s, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
             "tail %.1e at the last point\n",
             r.harmonics, nr, r.nodes, power, r.points, r.ds_max, r.tail);
+  if (r.neck_moves > 0)
+    fprintf(
+        s->out,
+        "barrier: the gauge's neck placed again %d times along the path, tau = %.6g at the end\n",
+        r.neck_moves, r.neck_last);
   if (r.tail > 1e-4)
     fprintf(s->out,
             "barrier: warning: the shapes along the path are under-resolved at N=%d (tail "

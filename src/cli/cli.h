@@ -216,6 +216,9 @@ void physics_new_shape(vf_session *s);
 /* vn, sigma0, rate_c, L_c, R_c in reporting units (u the length unit): 1 found, 0 not a
  * physics name, -1 error reported. */
 int physics_value(vf_session *s, const vf_scene *scene, const char *name, double u, double *x);
+/* `shape` reparametrised to the gauge profile of `flow`, or as it is when that has the
+ * smaller residual at `rate` (a branch state off the target parametrisation). */
+vf_shape gauge_start(vf_flow *flow, const vf_shape *shape, double rate);
 int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_step(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_run(vf_session *s, vf_scene *scene, vf_args *a);

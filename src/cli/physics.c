@@ -373,18 +373,22 @@ static double coefficient_max(const vf_shape *d) {
  * the nodes along it), unless the shape as it is has the smaller residual max |dR/dt|:
  * a stationary state of an under-resolved branch (near a fold) sits off the target
  * parametrisation by several per cent, and resampling it would throw it off the branch. */
-static vf_shape newton_start(vf_physics *p, const vf_scene *scene) {
-  vf_shape re = scene->shape;
-  vf_gauge_profile g;
-  scene_gauge_profile(scene, &g);
-  if (vf_shape_reparametrise_profile(&re, &g) != VF_OK) return scene->shape;
+vf_shape gauge_start(vf_flow *flow, const vf_shape *shape, double rate) {
+  vf_shape re = *shape;
+  const vf_gauge_profile g = {flow->gauge_grading, flow->gauge_neck_density,
+                              flow->gauge_neck_position, flow->gauge_neck_width};
+  if (vf_shape_reparametrise_profile(&re, &g) != VF_OK) return *shape;
   vf_shape dr;
   vf_flow_info info;
   double r0 = INFINITY, r1 = INFINITY;
-  if (vf_flow_velocity(&p->flow, &scene->shape, scene->rate, &dr, &info) == VF_OK)
-    r0 = coefficient_max(&dr);
-  if (vf_flow_velocity(&p->flow, &re, scene->rate, &dr, &info) == VF_OK) r1 = coefficient_max(&dr);
-  return r1 < r0 ? re : scene->shape;
+  if (vf_flow_velocity(flow, shape, rate, &dr, &info) == VF_OK) r0 = coefficient_max(&dr);
+  if (vf_flow_velocity(flow, &re, rate, &dr, &info) == VF_OK) r1 = coefficient_max(&dr);
+  return r1 < r0 ? re : *shape;
+}
+
+/* physics_for has set the provider's gauge to the scene's */
+static vf_shape newton_start(vf_physics *p, const vf_scene *scene) {
+  return gauge_start(&p->flow, &scene->shape, scene->rate);
 }
 
 int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {

@@ -2,6 +2,7 @@
  * energy barriers (see pulling.h). */
 #include "vesiflow/pulling.h"
 #include "vesiflow/dynamics.h"
+#include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/stationary.h"
 #include "vesiflow/status.h"
@@ -18,7 +19,8 @@ enum {
   STOP_PROBE = 1003,
   STOP_TAIL = 1004,
   STOP_STALL = 1005,
-  STOP_REFINE = 1006
+  STOP_REFINE = 1006,
+  STOP_REGAUGE = 1007
 };
 
 void vf_pulling_options_default(vf_pulling_options *o) {
@@ -484,7 +486,22 @@ typedef struct path_relay {
   int probe;
   double probe_slope; /* |dx_mu/dL_p| at the start */
   double next_step;   /* the step proposed after the last point (0: none yet) */
+  int segment;        /* the discrete model's count: raised at each raise of N or neck move */
 } path_relay;
+
+/* The flow's gauge profile with its neck placed at the neck of `shape`
+ * (follow_neck, pulling.h).  VF_EDOMAIN when the shape has no neck. */
+static int neck_profile(const vf_flow *flow, const vf_shape *shape, vf_gauge_profile *g) {
+  g->grading = flow->gauge_grading;
+  g->neck_density = flow->gauge_neck_density;
+  g->neck_position = flow->gauge_neck_position;
+  g->neck_width = flow->gauge_neck_width;
+  return vf_gauge_locate_neck(shape, g, NULL);
+}
+
+static int following_neck(const vf_pulling_options *o, const vf_flow *flow) {
+  return o->follow_neck && flow->gauge_neck_density > 1.0;
+}
 
 /* The next step from the error estimate of the work's rule over the last step
  * (one-sided stencils: the points after it are not there yet), against the target
@@ -503,7 +520,7 @@ static void step_from_work_error(path_relay *r, const vf_branch_point *bp) {
   if (k < 1 || !(bp->step > 0.0)) return;
   const vf_pull_point *pts = path->points;
   int m = 1; /* the last points at the N of point k, up to a full stencil */
-  while (m < WORK_STENCIL && m <= k && pts[k - m].harmonics == pts[k].harmonics) ++m;
+  while (m < WORK_STENCIL && m <= k && pts[k - m].segment == pts[k].segment) ++m;
   if (m < 4) { /* no estimate yet: hold the step */
     if (bp->step < *bp->next_step) *bp->next_step = bp->step;
     return;
@@ -588,6 +605,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   pt->central_radius = obs.central_radius;
   pt->max_radius = obs.max_radius;
   pt->harmonics = s.n_harmonics;
+  pt->segment = r->segment;
   pt->force_weighted = pt->mu * dlam;
   pt->work = path->count
                  ? path->points[path->count - 1].work +
@@ -617,6 +635,14 @@ static int record_point(void *p, const vf_branch_point *bp) {
   if (r->o->refine_tail > 0.0 && tail > r->o->refine_tail &&
       s.n_harmonics < (r->o->max_harmonics > 0 ? r->o->max_harmonics : VF_MAX_HARMONICS))
     return STOP_REFINE;
+  /* (not on the first point of a model: that is the point just placed) */
+  if (following_neck(r->o, c->flow) && path->count > 1 &&
+      path->points[path->count - 2].segment == r->segment) {
+    vf_gauge_profile g;
+    if (neck_profile(c->flow, &s, &g) == VF_OK &&
+        fabs(g.neck_position - c->flow->gauge_neck_position) > 0.25 * g.neck_width)
+      return STOP_REGAUGE;
+  }
   if (r->o->tail_max > 0.0 && tail > r->o->tail_max) return STOP_TAIL;
   if (path->count > 10) {
     const vf_pull_point *q = &path->points[path->count - 11];
@@ -664,9 +690,10 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   x[c.n + 2] = mu / c.mu_scale;
   path->count = 0;
   path->refinements = 0;
+  path->neck_moves = 0;
   path->work_error = 0.0;
   direction = direction >= 0 ? 1 : -1;
-  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0, 0.0};
+  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0, 0.0, 0};
   if (flow->pull_power % 2) /* |s| up to length_max (default 1/2) */
     relay.length_max = direction * (o->length_max > 0.0 ? o->length_max : 0.5);
   else
@@ -691,18 +718,32 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   for (;;) {
     st = vf_continuation_run(&sys, x, &lambda, direction, &run, record_point, &relay,
                              &path->continuation);
-    if (st != STOP_REFINE) break;
+    if (st != STOP_REFINE && st != STOP_REGAUGE) break;
     /* The last point's coefficient tail is above refine_tail: the same point again
      * at 1.5 N (zero padding is exact), which replaces it on the path; the
      * continuation resumes from there.  Area, volume, the profile and the force's
-     * scale are those of the start. */
+     * scale are those of the start.  Or its neck has moved (follow_neck): the
+     * same point in the gauge with the neck placed there.  With follow_neck a
+     * raise places the neck too. */
     const vf_pull_point last = path->points[path->count - 1];
     vf_shape s = path->last_shape;
-    const int cap = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
-    int n2 = (3 * s.n_harmonics + 1) / 2;
-    if (n2 > cap) n2 = cap;
-    st = vf_shape_resample(&s, n2);
-    if (st) break;
+    if (st == STOP_REFINE) {
+      const int cap = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
+      int n2 = (3 * s.n_harmonics + 1) / 2;
+      if (n2 > cap) n2 = cap;
+      st = vf_shape_resample(&s, n2);
+      if (st) break;
+      path->refinements++;
+    }
+    vf_gauge_profile g;
+    if (following_neck(o, flow) && neck_profile(flow, &s, &g) == VF_OK) {
+      /* the shape is the same curve to its coefficient tail (shape.h) */
+      st = vf_shape_reparametrise_profile(&s, &g);
+      if (st) break;
+      flow->gauge_neck_position = g.neck_position;
+      path->neck_moves++;
+    }
+    relay.segment++;
     const double mu_scale = c.mu_scale;
     vf_pulling_options ro = *o;
     ro.area = c.area0;
@@ -722,7 +763,6 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     sys.n = c.n + c.m;
     path->count--;
     lambda = last.weighted_length;
-    path->refinements++;
     /* resume with the step the path had reached, not the first step: the start's
      * small steps are for the quadratic work there, and growing back from them by
      * 1.5 per point cost about ten points per raise.  (The arclength metric is
