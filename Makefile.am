@@ -114,6 +114,7 @@ check_PROGRAMS = \
 	tests/test_flow \
 	tests/test_spectrum \
 	tests/test_pulling \
+	tests/test_pulling_neck \
 	tests/test_barrier \
 	tests/test_asymmetry \
 	tests/test_state
@@ -135,7 +136,7 @@ SH_TESTS = \
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
-	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_barrier tests/test_asymmetry tests/test_state $(SH_TESTS)
+	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_gauge_LDADD = libvesiflow.la
@@ -153,6 +154,7 @@ tests_test_jacobian_LDADD = libvesiflow.la
 tests_test_jacobian_analytic_LDADD = libvesiflow.la
 tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_pulling_neck_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_barrier_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_asymmetry_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
