@@ -187,4 +187,18 @@ awk -v n0="$1" -v n1="$2" -v N="$3" -v it="$4" -v r="$5" 'BEGIN {
   exit !(n1 != n0 && n1 > 0.1 && n1 < 0.4 && N > 24 && it <= 2 && r < 1e-6) }'
 ok $? "neck auto follows N: moved from $1 to $2 as N rose to $3; Newton from the last point: $4 iteration(s), first residual $5"
 
+# Between raises of N (here none: nmax is the start's N) the neck term is placed again
+# where the branch's neck has drifted by a quarter of its width: from tau = 0.208 at the
+# equilibrium to 0.26 at rate 0.5.  The stationary state at N = 32 then has the smaller
+# normal velocity (the under-resolution of the discrete shape) than with the neck left.
+out=$("$VESIFLOW" -n -e 'equilibrium v=0.4; resample N=32; set grading 0.5; set neck auto; set tol 1e-5; set nmax 32; continue rate 0.5 ds=0.5 refine; show neck; stationary; set neck auto' 2>&1)
+moves=$(printf '%s\n' "$out" | sed -n 's/^continue: the neck of the gauge moved \([0-9]*\) time.*/\1/p')
+set -- $(printf '%s\n' "$out" | sed -n 's/^neck = \([^ ]*\).*/\1/p') $(printf '%s\n' "$out" | sed -n 's/.*max |v.n| = \([^,]*\), N=.*/\1/p')
+out2=$(vf -e 'equilibrium v=0.4; resample N=32; set grading 0.5; set neck auto; set tol 1e-5; continue rate 0.5 ds=0.5; stationary' 2>&1)
+fixed=$(printf '%s\n' "$out2" | sed -n 's/.*max |v.n| = \([^,]*\), N=.*/\1/p')
+awk -v m="${moves:-0}" -v n0="$1" -v n1="$2" -v n2="$3" -v v="$4" -v vf="$fixed" 'BEGIN {
+  d = n1 - n2; if (d < 0) d = -d
+  exit !(m >= 1 && n1 - n0 > 0.03 && d < 0.015 && v > 0 && v < 0.5 * vf) }'
+ok $? "neck follows the branch at fixed N = 32: moved $moves times, $1 -> $2 (the shape's neck: $3); max |v.n| $4 against $fixed with the neck left"
+
 done_testing

@@ -108,6 +108,12 @@ typedef struct vf_stationary_branch_options {
    * return stops the continuation with that status.  NULL (default): none. */
   int (*restart)(void *ctx, vf_shape *shape);
   void *restart_ctx;
+  /* Called (with restart_ctx) at each regular point after the first of a segment,
+   * when refine_tail > 0 and restart is set: non-zero asks for a restart from this
+   * point at the same N through `restart` (the workbench asks when the shape's neck
+   * has moved from the gauge's by a quarter of the neck term's width: along a branch
+   * the neck drifts between raises of N).  NULL (default): restarts at raises only. */
+  int (*restart_wanted)(void *ctx, const vf_shape *shape);
 } vf_stationary_branch_options;
 
 void vf_stationary_branch_options_default(vf_stationary_branch_options *options);

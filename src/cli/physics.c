@@ -588,8 +588,9 @@ static void branch_options(double ds, double area, double volume, double lambda_
   o->stationary.newton.cancel = (volatile int *)&vf_interrupted;
 }
 
-/* set neck auto with continue ... refine: at each raise of N the gauge's neck term
- * moves to the neck of the refined shape (gauge.h), which drifts in tau as the tube
+/* set neck auto with continue ... refine: at each raise of N, and at a point where the
+ * neck has drifted by a quarter of the term's width since it was placed, the gauge's
+ * neck term moves to the neck of the shape (gauge.h), which drifts in tau as the tube
  * lengthens, and the shape is reparametrised to it; a shape without a neck keeps the
  * term where it was. */
 typedef struct neck_follow {
@@ -610,6 +611,16 @@ static int follow_neck(void *ctx, vf_shape *shape) {
   *shape = re;
   nf->moves++;
   return VF_OK;
+}
+
+/* The neck has drifted from the gauge's neck term by a quarter of its width in tau:
+ * time to place it again (vf_stationary_branch_options.restart_wanted). */
+static int neck_drifted(void *ctx, const vf_shape *shape) {
+  const vf_flow *f = &((neck_follow *)ctx)->p->flow;
+  vf_gauge_profile g = {f->gauge_grading, f->gauge_neck_density, f->gauge_neck_position,
+                        f->gauge_neck_width};
+  return vf_gauge_locate_neck(shape, &g, NULL) == VF_OK &&
+         fabs(g.neck_position - f->gauge_neck_position) > 0.25 * g.neck_width;
 }
 
 int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
@@ -649,6 +660,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     o.max_harmonics = scene->max_harmonics;
     if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
       o.restart = follow_neck;
+      o.restart_wanted = neck_drifted;
       o.restart_ctx = &nf;
     }
   }
@@ -679,7 +691,8 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (nf.moves > 0) { /* the scene's gauge is the one of its shape */
     scene->gauge_neck_position = p->flow.gauge_neck_position;
     if (!s->quiet)
-      fprintf(s->out, "continue: the neck of the gauge moved %d time%s with N, now neck = %.6g\n",
+      fprintf(s->out,
+              "continue: the neck of the gauge moved %d time%s along the branch, now neck = %.6g\n",
               nf.moves, nf.moves == 1 ? "" : "s", scene->gauge_neck_position);
   }
   if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */

@@ -22,6 +22,7 @@ void vf_stationary_branch_options_default(vf_stationary_branch_options *o) {
   o->max_harmonics = 0;
   o->restart = NULL;
   o->restart_ctx = NULL;
+  o->restart_wanted = NULL;
 }
 
 typedef struct stat_ctx {
@@ -459,8 +460,12 @@ typedef struct branch_relay {
   void *ctx;
   double refine_tail;
   int max_harmonics;
-  int skip_start;   /* the refined restart's first point is the last one again */
-  vf_shape refined; /* the point to refine, with its rate and tangent direction */
+  int skip_start; /* the refined restart's first point is the last one again */
+  int (*restart_wanted)(void *ctx, const vf_shape *shape);
+  void *restart_ctx;
+  int segment_points; /* points of the current segment passed on */
+  int same_harmonics; /* the restart asked for keeps N (restart_wanted) */
+  vf_shape refined;   /* the point to refine, with its rate and tangent direction */
   double refined_rate;
   int refined_direction;
   /* the last RECENT regular points (ring), for a restart further back when Newton
@@ -487,10 +492,15 @@ static int relay_point(void *p, const vf_branch_point *bp) {
     r->recent_rate[k] = bp->lambda;
     r->recent_direction[k] = bp->tangent[r->c->n + r->c->m] >= 0.0 ? +1 : -1;
   }
-  if (r->refine_tail > 0.0 && !bp->is_fold && s.n_harmonics < r->max_harmonics &&
-      vf_dynamics_tail(&s, 0.2) > r->refine_tail) {
+  r->segment_points++;
+  const int raise = r->refine_tail > 0.0 && !bp->is_fold && s.n_harmonics < r->max_harmonics &&
+                    vf_dynamics_tail(&s, 0.2) > r->refine_tail;
+  const int regauge = !raise && r->refine_tail > 0.0 && r->restart_wanted && !bp->is_fold &&
+                      r->segment_points > 1 && r->restart_wanted(r->restart_ctx, &s);
+  if (raise || regauge) {
     int st = r->callback ? relay_callback(r, bp, &s) : VF_OK;
     if (st) return st;
+    r->same_harmonics = regauge;
     r->refined = s;
     r->refined_rate = bp->lambda;
     r->refined_direction = bp->tangent[r->c->n + r->c->m] >= 0.0 ? +1 : -1;
@@ -526,6 +536,8 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
                         .callback = cb,
                         .ctx = cb_ctx,
                         .refine_tail = o->refine_tail,
+                        .restart_wanted = o->restart ? o->restart_wanted : NULL,
+                        .restart_ctx = o->restart_ctx,
                         .max_harmonics =
                             o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS};
   double lambda = *rate;
@@ -551,7 +563,8 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
      * (seg.points == 0), from a point 2, then 4 steps further back at the coarse N */
     if (st == STOP_REFINE) {
       back = 0;
-      n_refined = (3 * relay.refined.n_harmonics + 1) / 2;
+      n_refined = relay.same_harmonics ? relay.refined.n_harmonics
+                                       : (3 * relay.refined.n_harmonics + 1) / 2;
       if (n_refined > relay.max_harmonics) n_refined = relay.max_harmonics;
       /* the ring keeps this N's points until the next segment records its own */
       n_ring = relay.n_recent < RECENT ? relay.n_recent : RECENT;
@@ -588,6 +601,7 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
     lambda = rate2;
     direction = direction2;
     relay.skip_start = 1;
+    relay.segment_points = 0;
     restarted = 1;
     if (co.max_points > 0) co.max_points = o->continuation.max_points - total.points + 1;
     if (o->continuation.stop_after_folds > 0)
