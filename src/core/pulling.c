@@ -838,16 +838,33 @@ int vf_pull_path_zero(const vf_pull_path *p, int k, double *moment) {
  * pole lengths, and the path's work there.  VF_ENOCONV if Newton lands on another
  * stationary state than the zero of this path. */
 static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
-                          const vf_stationary_options *so, vf_shape *shape, double *weighted,
-                          double *length, double *work, double *work_error) {
+                          const vf_stationary_options *so, const vf_pulling_options *po,
+                          vf_shape *shape, double *weighted, double *length, double *work,
+                          double *work_error) {
   const int k = path->count - 1;
   double lam_zero, lam;
   int st = vf_pull_path_zero(path, k, &lam_zero);
-  /* from a path point within a step of the zero: chord steps (a fresh Jacobian
-   * whenever one does not cut the residual tenfold) */
+  if (st) return st;
+  /* First the constrained state at the zero's L_p (interpolated in the moment): the
+   * last step may have passed the zero by far (its length is set by the work's
+   * rule, not by mu), and Newton for the free state from there can fail, while the
+   * constrained problem is the path's own and the last point is within a step of
+   * the target.  The free state is then a small correction away.  If that solve
+   * fails, the free Newton starts from the last point itself. */
+  const vf_pull_point *a = &path->points[k - 1], *b = &path->points[k];
+  const double t = (lam_zero - a->moment) / (b->moment - a->moment);
+  const double lp_zero = a->weighted_length + t * (b->weighted_length - a->weighted_length);
+  vf_shape held = *shape;
+  double mu = 0.0;
+  vf_pulling_options hold = *po;
+  hold.area = so->area;
+  hold.volume = so->volume;
+  if (isfinite(lp_zero) && vf_pulling_solve(flow, &held, rate, lp_zero, &mu, &hold, NULL) == VF_OK)
+    *shape = held;
+  /* chord steps (a fresh Jacobian whenever one does not cut the residual tenfold) */
   vf_stationary_options end = *so;
   end.newton.chord = 1;
-  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, shape, rate, &end, NULL);
+  st = vf_stationary_solve(vf_flow_velocity, flow, shape, rate, &end, NULL);
   if (!st) st = vf_pulling_moment(flow, shape, so->volume, &lam, weighted, NULL);
   if (!st) st = vf_pulling_length(shape, length);
   if (st) return st;
@@ -933,7 +950,7 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
     }
     vf_shape st_shape = path->last_shape;
     double lp_s, w;
-    st = path_end_state(flow, path, rate, &so, &st_shape, &lp_s, &r.length_stable, &w,
+    st = path_end_state(flow, path, rate, &so, &po, &st_shape, &lp_s, &r.length_stable, &w,
                         &r.barrier_error);
     if (st) goto done;
     vf_observables obs;
@@ -966,7 +983,7 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
   /* mu returned to 0 between the last two points: the saddle */
   vf_shape saddle = path->last_shape;
   double lp_s;
-  st = path_end_state(flow, path, rate, &so, &saddle, &lp_s, &r.length_saddle, &r.barrier,
+  st = path_end_state(flow, path, rate, &so, &po, &saddle, &lp_s, &r.length_saddle, &r.barrier,
                       &r.barrier_error);
   if (st) goto done;
   vf_observables obs;
