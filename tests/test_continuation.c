@@ -401,7 +401,7 @@ int main(void) {
         co.ds = r ? 0.05 : 0.1;
         co.ds_max = 1.0;
         co.lambda_end = 0.8;
-        fixed_step f = {co.ds, {0}, {0}, 0};
+        fixed_step f = {.step = co.ds};
         double y = 1.0, lambda = 0.0;
         vf_continuation_report rep;
         int st = vf_continuation_run(&sys, &y, &lambda, +1, &co, fixed_step_point, &f, &rep);
