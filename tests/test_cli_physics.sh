@@ -201,4 +201,15 @@ awk -v m="${moves:-0}" -v n0="$1" -v n1="$2" -v n2="$3" -v v="$4" -v vf="$fixed"
   exit !(m >= 1 && n1 - n0 > 0.03 && d < 0.015 && v > 0 && v < 0.5 * vf) }'
 ok $? "neck follows the branch at fixed N = 32: moved $moves times, $1 -> $2 (the shape's neck: $3); max |v.n| $4 against $fixed with the neck left"
 
+# A barrier below a fold from a scene just past it on the unstable side (where
+# `continue ... folds=1` stops): Newton from there does not reach a stationary state at
+# 0.99 rate_c, so the start is carried along the branch, back through the fold to the
+# stable state, which equals the one the branch reaches from the stable side.
+out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.6 ds=0.5 folds=1; barrier rate=0.561453 Lmax=9.6' 2>&1)
+ls=$(printf '%s\n' "$out" | sed -n 's/^L_stable = //p')
+led=$(printf '%s\n' "$out" | grep -c "its branch was followed there first")
+ref=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.561453 ds=0.5; show L' 2>&1 | sed -n 's/^L = //p')
+num "${ls:-0}" "${ref:-1}" 1e-8 && [ "$led" = 1 ]
+ok $? "barrier from just past the fold: the start led back through it, L_stable = $ls (the stable branch: $ref)"
+
 done_testing

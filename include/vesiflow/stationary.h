@@ -114,6 +114,11 @@ typedef struct vf_stationary_branch_options {
    * has moved from the gauge's by a quarter of the neck term's width: along a branch
    * the neck drifts between raises of N).  NULL (default): restarts at raises only. */
   int (*restart_wanted)(void *ctx, const vf_shape *shape);
+  /* 0 (default): the continuation starts towards continuation.lambda_end; +1 / -1:
+   * towards increasing / decreasing rate whatever lambda_end is, and still stops where
+   * the rate crosses lambda_end (from just past a fold, back through it to a rate on
+   * the other branch) */
+  int direction;
 } vf_stationary_branch_options;
 
 void vf_stationary_branch_options_default(vf_stationary_branch_options *options);

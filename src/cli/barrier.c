@@ -90,6 +90,7 @@ typedef struct barrier_out {
   double Ls, Lu, rate_c; /* internal units (rate_c: slender model only) */
   double Lmax_reached, wmax;
   int reason, points, harmonics, harmonics_last, nodes, from_saddle;
+  int led_in;       /* the start was carried along its branch from another rate first */
   int neck_moves;   /* set neck auto: times the neck was placed again along the path */
   double neck_last; /* and its position in tau at the end */
   double tail, ds_max, k, log_factor;
@@ -162,11 +163,13 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
   return VF_OK;
 }
 
-/* The full computation from `*shape` (replaced by the stable state on success).
- * An odd power holds the asymmetry s up to smax in the general space; the stable
- * state is returned in the space of `*shape`. */
-static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, double rate,
-                        double Lmax, int power, double ds, double smax, barrier_out *out) {
+/* The full computation from `*shape` (replaced by the stable state on success), a
+ * stationary state at shape_rate (NAN: not known).  An odd power holds the asymmetry
+ * s up to smax in the general space; the stable state is returned in the space of
+ * `*shape`. */
+static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, double shape_rate,
+                        double rate, double Lmax, int power, double ds, double smax,
+                        barrier_out *out) {
   struct vf_barrier_state *b = state(s);
   if (!b) return VF_ENOMEM;
   memset(out, 0, sizeof *out);
@@ -215,6 +218,20 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   vf_shape start = *shape;
   if (asym) start.symmetric = 0; /* the same shape in the general space */
   int st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
+  if (st && st != VF_ECANCELLED && path.count == 0 && !asym && isfinite(shape_rate) &&
+      shape_rate != rate) {
+    /* Newton from the shape found no stationary state at this rate: the shape is one
+     * at shape_rate too far from it (just past a fold, where the stable and unstable
+     * branches meet and Newton's basin is narrow), so its branch is followed to the
+     * rate first, as `continue` would (past the fold on the unstable side that branch
+     * leads to the saddle, from which the path runs down to the stable state) */
+    vf_shape led = *shape;
+    if (physics_branch_to(scene, flow, &led, shape_rate, rate) == VF_OK) {
+      out->led_in = 1;
+      start = led;
+      st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
+    }
+  }
   if (st) {
     vf_pull_path_free(&path);
     return st;
@@ -347,7 +364,7 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
   vf_shape shape = scene->shape;
-  int st = full_compute(s, scene, &shape, rate, Lmax, power, ds, smax, &r);
+  int st = full_compute(s, scene, &shape, scene->rate, rate, Lmax, power, ds, smax, &r);
   if (st == VF_ECANCELLED) return cli_numeric(s, st, "barrier interrupted; shape kept");
   if (st)
     return cli_numeric(s, st, "the stationary state or the path could not be computed; shape kept");
@@ -366,6 +383,13 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             "barrier: N=%d%s, %d nodes, profile (z/l)^%d, %d path points (ds_max %g), coefficient "
             "tail %.1e at the last point\n",
             r.harmonics, nr, r.nodes, power, r.points, r.ds_max, r.tail);
+  if (r.led_in) {
+    char n1[32], n2[32];
+    fprintf(s->out,
+            "barrier: Newton from the shape (a state at rate %s) found no stationary state at "
+            "rate %s; its branch was followed there first\n",
+            fmt_num(scene->rate * u * u * u, n1), fmt_num(rate * u * u * u, n2));
+  }
   if (r.neck_moves > 0)
     fprintf(
         s->out,
@@ -473,7 +497,7 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
   for (int i = 0; i < n; ++i) {
     barrier_out r;
     vf_shape try = shape;
-    int st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, smax, &r);
+    int st = full_compute(s, scene, &try, NAN, rate[i], Lmax, power, ds, smax, &r);
     fmt_num(rate[i] * u * u * u, n1);
     if (st == VF_ECANCELLED) {
       free(bar);
@@ -570,6 +594,7 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
   }
   double *bar = rate + n, *Ls = bar + n, *Lu = Ls + n;
   vf_shape shape = scene->shape;
+  double shape_rate = scene->rate; /* the rate of which `shape` is a stationary state */
   const double kT = scene->kappa_kT;
   fprintf(s->out, "rate\tbarrier\tbarrier_error\tL_stable\tL_saddle%s\n",
           kT > 0.0 ? "\tbarrier_kT" : "");
@@ -585,8 +610,11 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
       if (st == VF_EDOMAIN && r.no_state) rate_c = r.rate_c;
     } else {
       vf_shape try = shape;
-      st = full_compute(s, scene, &try, rate[i], Lmax, power, ds, 0.0, &r);
-      if (!st) shape = try;
+      st = full_compute(s, scene, &try, shape_rate, rate[i], Lmax, power, ds, 0.0, &r);
+      if (!st) shape = try, shape_rate = rate[i];
+      if (!st && r.led_in)
+        fprintf(s->out, "# the stationary state at rate %s was reached along its branch\n",
+                fmt_num(rate[i] * u * u * u, n1));
       if (st == VF_ECANCELLED) {
         fmt_num(rate[i] * u * u * u, n1); /* before the array goes */
         free(rate);

@@ -623,6 +623,38 @@ static int neck_drifted(void *ctx, const vf_shape *shape) {
          fabs(g.neck_position - f->gauge_neck_position) > 0.25 * g.neck_width;
 }
 
+int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from,
+                      double to) {
+  if (!isfinite(from) || !isfinite(to) || from == to) return VF_EINVAL;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
+  vf_stationary_branch_options o;
+  branch_options(0.5, ref.area, ref.volume, to, 0, &o);
+  o.refine_tail = scene_tail_tolerance(scene);
+  o.max_harmonics = scene->max_harmonics;
+  vf_shape s = gauge_start(flow, shape, from);
+  double rate = from, L0, L1;
+  vf_continuation_report rep;
+  /* One step towards `to` says which branch the shape is on: on the stable one the
+   * length follows the rate, past a fold on the unstable one it runs against it.
+   * From there the continuation goes back through the fold to `to` on the stable
+   * branch, whose tubes are shorter and cheaper than the unstable one's, and from
+   * whose state the path starts as usual. */
+  o.continuation.max_points = 2;
+  int st = vf_pulling_length(&s, &L0);
+  if (!st) st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
+  if (!st) st = vf_pulling_length(&s, &L1);
+  if (st) return st;
+  if (rep.reason != 0) { /* not there yet */
+    o.continuation.max_points = 1000;
+    if ((L1 - L0) * (rate - from) < 0.0) o.direction = to < rate ? +1 : -1;
+    st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
+    if (!st && rep.reason != 0) st = VF_ENOCONV; /* stopped short of `to` */
+  }
+  if (!st) *shape = s;
+  return st;
+}
+
 int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);

@@ -23,6 +23,7 @@ void vf_stationary_branch_options_default(vf_stationary_branch_options *o) {
   o->restart = NULL;
   o->restart_ctx = NULL;
   o->restart_wanted = NULL;
+  o->direction = 0;
 }
 
 typedef struct stat_ctx {
@@ -541,7 +542,8 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
                         .max_harmonics =
                             o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS};
   double lambda = *rate;
-  int direction = o->continuation.lambda_end >= *rate ? +1 : -1;
+  int direction =
+      o->direction ? (o->direction > 0 ? +1 : -1) : (o->continuation.lambda_end >= *rate ? +1 : -1);
   vf_continuation_options co = o->continuation;
   vf_continuation_report total, seg;
   memset(&total, 0, sizeof total);
