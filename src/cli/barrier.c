@@ -223,8 +223,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
     /* Newton from the shape found no stationary state at this rate: the shape is one
      * at shape_rate too far from it (just past a fold, where the stable and unstable
      * branches meet and Newton's basin is narrow), so its branch is followed to the
-     * rate first, as `continue` would (past the fold on the unstable side that branch
-     * leads to the saddle, from which the path runs down to the stable state) */
+     * rate first, from the unstable side back through the fold to the stable state
+     * (physics_branch_to) */
     vf_shape led = *shape;
     if (physics_branch_to(scene, flow, &led, shape_rate, rate) == VF_OK) {
       out->led_in = 1;

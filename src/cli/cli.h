@@ -221,7 +221,9 @@ int physics_value(vf_session *s, const vf_scene *scene, const char *name, double
 vf_shape gauge_start(vf_flow *flow, const vf_shape *shape, double rate);
 /* The stationary branch continued from `shape`, a stationary state at rate `from`, to
  * rate `to` in `flow` (as `continue rate TO ds=0.5 refine`: N by the scene's tail
- * rule); *shape becomes the state at `to`, unchanged on failure (a status). */
+ * rule), from just past a fold on its unstable side back through the fold to the stable
+ * state at a lower `to`; *shape becomes the state at `to`, unchanged on failure (a
+ * status). */
 int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from,
                       double to);
 int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a);

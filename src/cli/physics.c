@@ -636,10 +636,12 @@ int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, dou
   double rate = from, L0, L1;
   vf_continuation_report rep;
   /* One step towards `to` says which branch the shape is on: on the stable one the
-   * length follows the rate, past a fold on the unstable one it runs against it.
-   * From there the continuation goes back through the fold to `to` on the stable
-   * branch, whose tubes are shorter and cheaper than the unstable one's, and from
-   * whose state the path starts as usual. */
+   * length follows the rate, past a fold (a largest rate) on the unstable one it runs
+   * against it.  With `to` below, the continuation then goes up in the rate, back
+   * through the fold and down the stable branch to `to`: its tubes are shorter and
+   * cheaper than the unstable one's, and the path starts from its state as usual.
+   * (With `to` above, between the shape's rate and the fold, the unstable branch
+   * reaches it first: the state there is the saddle, and the path runs down from it.) */
   o.continuation.max_points = 2;
   int st = vf_pulling_length(&s, &L0);
   if (!st) st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
@@ -647,7 +649,7 @@ int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, dou
   if (st) return st;
   if (rep.reason != 0) { /* not there yet */
     o.continuation.max_points = 1000;
-    if ((L1 - L0) * (rate - from) < 0.0) o.direction = to < rate ? +1 : -1;
+    if ((L1 - L0) * (rate - from) < 0.0 && to < rate) o.direction = +1;
     st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
     if (!st && rep.reason != 0) st = VF_ENOCONV; /* stopped short of `to` */
   }
