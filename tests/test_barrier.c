@@ -33,6 +33,36 @@ static int on_point(void *ctx, const vf_stationary_point *p) {
   return 0;
 }
 
+/* What options.stable_callback heard, and when (after how many path points). */
+typedef struct stable_heard {
+  int calls, points, points_at_call;
+  vf_shape shape;
+  double length;
+} stable_heard;
+
+static int count_point(void *ctx, const vf_pull_point *p) {
+  (void)p;
+  ((stable_heard *)ctx)->points++;
+  return 0;
+}
+
+static int hear_stable(void *ctx, const vf_shape *stable, double length) {
+  stable_heard *h = ctx;
+  h->calls++;
+  h->points_at_call = h->points;
+  h->shape = *stable;
+  h->length = length;
+  return 0;
+}
+
+/* The same coefficients. */
+static int same_shape(const vf_shape *a, const vf_shape *b) {
+  if (a->n_harmonics != b->n_harmonics) return 0;
+  for (int j = 0; j <= a->n_harmonics; ++j)
+    if (a->rho[j] != b->rho[j] || a->z[j] != b->z[j]) return 0;
+  return 1;
+}
+
 int main(void) {
   gsl_set_error_handler_off();
   vf_equilibrium eq;
@@ -87,8 +117,21 @@ int main(void) {
     vf_pull_path path;
     vf_pull_path_init(&path);
     vf_barrier_result res;
-    st = vf_pulling_barrier(&flow, &rec.stable, r, &o, &path, &res);
+    stable_heard heard;
+    memset(&heard, 0, sizeof heard);
+    vf_pulling_options oq = o;
+    oq.callback = count_point;
+    oq.callback_ctx = &heard;
+    oq.stable_callback = hear_stable;
+    oq.stable_ctx = &heard;
+    st = vf_pulling_barrier(&flow, &rec.stable, r, &oq, &path, &res);
     bar[q] = res.barrier;
+    /* a sweep starts its next rate from the stable state as soon as Newton has it */
+    tap_ok(st == VF_OK && heard.calls == 1 && heard.points_at_call == 0 && heard.points > 1 &&
+               same_shape(&heard.shape, &res.stable) && heard.length == res.length_stable,
+           "the stable state handed over once, before the path's first point callback of %d: "
+           "L = %.8f",
+           heard.points, heard.length);
     tap_ok(st == VF_OK && res.found && !res.started_at_saddle && res.barrier > 0.0,
            "1 - rate/rate_c = %g: barrier %.10g kappa (error estimate %.1e), L_stable %.8f, "
            "L_saddle %.8f, %d path points",
@@ -114,7 +157,14 @@ int main(void) {
       vf_pull_path p2;
       vf_pull_path_init(&p2);
       vf_barrier_result r2;
-      int s2 = vf_pulling_barrier(&flow, &u, r, &o, &p2, &r2);
+      memset(&heard, 0, sizeof heard);
+      int s2 = vf_pulling_barrier(&flow, &u, r, &oq, &p2, &r2);
+      /* the path up from the saddle stops at its first point (dF/dL < 0 there) */
+      tap_ok(s2 == VF_OK && heard.calls == 1 && heard.points == p2.count + 1 &&
+                 heard.points_at_call == heard.points && same_shape(&heard.shape, &r2.stable) &&
+                 heard.length == r2.length_stable,
+             "from the saddle: one point up, %d down, the stable state handed over at the end",
+             p2.count);
       const double tol = 10.0 * (res.barrier_error + r2.barrier_error) + 1e-10;
       tap_ok(s2 == VF_OK && r2.found && r2.started_at_saddle &&
                  fabs(r2.barrier - res.barrier) < tol &&

@@ -101,6 +101,13 @@ typedef struct vf_pulling_options {
   int stop_at_zero_force;    /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
   vf_pull_callback callback; /* may be NULL */
   void *callback_ctx;
+  /* vf_pulling_barrier only: called once with the stable state as soon as it is
+   * known (after the path's first point when Newton reached it, at the end when
+   * the path ran down from the saddle), before the path is done: a sweep over
+   * rates starts the next rate from it while this path goes on.  Non-zero stops
+   * the path with that status.  May be NULL; not called when the barrier fails. */
+  int (*stable_callback)(void *ctx, const vf_shape *stable, double length);
+  void *stable_ctx;
 } vf_pulling_options;
 
 void vf_pulling_options_default(vf_pulling_options *options);

@@ -13,6 +13,10 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "cli.h"
 
@@ -23,11 +27,16 @@ typedef struct path_row {
   double s, L, F, work, e, R, Rmax; /* internal units (s: the asymmetry, asymmetric paths) */
 } path_row;
 
-struct vf_barrier_state {
-  vf_flow flow;
+/* A path as `table path` prints it. */
+typedef struct path_store {
   path_row *rows;
   int n_rows;
   int asymmetric; /* the rows are of an asymmetric path */
+} path_store;
+
+struct vf_barrier_state {
+  vf_flow flow;
+  path_store path; /* the last one */
 };
 
 static struct vf_barrier_state *state(vf_session *s) {
@@ -44,7 +53,7 @@ void barrier_free(vf_session *s) {
   struct vf_barrier_state *b = s->barrier;
   if (!b) return;
   vf_flow_free(&b->flow);
-  free(b->rows);
+  free(b->path.rows);
   free(b);
   s->barrier = NULL;
 }
@@ -118,18 +127,18 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
   if (st) return st;
   out->found = 1;
   if (!keep_path) return VF_OK;
-  path_row *rows = realloc(b->rows, SLENDER_ROWS * sizeof *rows);
+  path_row *rows = realloc(b->path.rows, SLENDER_ROWS * sizeof *rows);
   if (!rows) return VF_ENOMEM;
-  b->rows = rows;
-  b->n_rows = 0;
-  b->asymmetric = 0;
+  b->path.rows = rows;
+  b->path.n_rows = 0;
+  b->path.asymmetric = 0;
   const double Ls = out->Ls, L1 = Ls + 1.2 * (out->Lu - Ls);
   for (int i = 0; i < SLENDER_ROWS; ++i) {
     const double L = Ls + (L1 - Ls) * i / (SLENDER_ROWS - 1);
     double F, W;
     vf_slender_eval(&m, rate, L, &F, &W);
     const double E = m.energy0 + m.stiffness * (L - m.length0) * (L - m.length0);
-    path_row *r = &b->rows[b->n_rows++];
+    path_row *r = &b->path.rows[b->path.n_rows++];
     r->s = 0.0;
     r->L = L;
     r->F = F;
@@ -141,15 +150,26 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
   return VF_OK;
 }
 
-/* Progress of a long path, one line per point (not with -q). */
+/* At each path point: a line of progress (not with -q), and in a sweep the cores
+ * that the other paths have left, taken up by this one. */
 typedef struct path_progress_ctx {
   vf_session *s;
   double u; /* length unit */
-  int asymmetric;
+  int asymmetric, print;
+  int *spare; /* a sweep's threads that have no rate left (NULL: none) */
 } path_progress_ctx;
 
 static int path_progress(void *ctx, const vf_pull_point *pt) {
   const path_progress_ctx *c = ctx;
+#ifdef _OPENMP
+  if (c->spare) {
+    int spare;
+#pragma omp atomic read
+    spare = *c->spare;
+    if (1 + spare > omp_get_max_threads()) omp_set_num_threads(1 + spare);
+  }
+#endif
+  if (!c->print) return VF_OK;
   char b1[32], b2[32], b3[32];
   if (!c->s->quiet && c->asymmetric) {
     fprintf(c->s->out, "path s=%s F_s=%s F_eff=%s N=%d\n", fmt_num(pt->weighted_length, b1),
@@ -163,17 +183,35 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
   return VF_OK;
 }
 
-/* The full computation from `*shape` (replaced by the stable state on success), a
- * stationary state at shape_rate (NAN: not known).  An odd power holds the asymmetry
- * s up to smax in the general space; the stable state is returned in the space of
- * `*shape`. */
-static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, double shape_rate,
-                        double rate, double Lmax, int power, double ds, double smax,
-                        barrier_out *out) {
+/* Where one full computation runs: its provider (one per thread), where its path's
+ * rows go, whether it prints a line per path point, and who hears of the stable
+ * state as soon as it is known (a sweep's next rate; pulling.h). */
+typedef struct barrier_job {
+  vf_flow *flow;
+  path_store *store;
+  int progress;
+  int (*stable_callback)(void *ctx, const vf_shape *stable, double length);
+  void *stable_ctx;
+  int *spare; /* path_progress_ctx */
+} barrier_job;
+
+/* The job of a command in the session's own provider and path. */
+static int session_job(vf_session *s, barrier_job *job) {
   struct vf_barrier_state *b = state(s);
   if (!b) return VF_ENOMEM;
+  *job = (barrier_job){&b->flow, &b->path, 1, NULL, NULL, NULL};
+  return VF_OK;
+}
+
+/* The full computation from `*shape` (replaced by the stable state on success, when
+ * one was found), a stationary state at shape_rate (NAN: not known).  An odd power
+ * holds the asymmetry s up to smax in the general space; the stable state is
+ * returned in the space of `*shape`. */
+static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job *job,
+                        vf_shape *shape, double shape_rate, double rate, double Lmax, int power,
+                        double ds, double smax, barrier_out *out) {
   memset(out, 0, sizeof *out);
-  vf_flow *flow = &b->flow;
+  vf_flow *flow = job->flow;
   flow->gauge_grading = scene->gauge_grading;
   flow->gauge_neck_density = scene->gauge_neck_density;
   flow->gauge_neck_position = scene->gauge_neck_position;
@@ -198,11 +236,13 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   /* set neck auto: the neck follows the stretched tube along the path */
   o.follow_neck = scene->gauge_neck_auto;
   const int asym = power % 2, was_symmetric = shape->symmetric;
-  path_progress_ctx pc = {s, 1.0, asym};
+  path_progress_ctx pc = {s, 1.0, asym, job->progress, job->spare};
   char err[256];
   if (scene_length_unit(scene, &pc.u, err, sizeof err)) pc.u = 1.0;
   o.callback = path_progress;
   o.callback_ctx = &pc;
+  o.stable_callback = job->stable_callback;
+  o.stable_ctx = job->stable_ctx;
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
     o.area = ref.area;
@@ -236,17 +276,18 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
     vf_pull_path_free(&path);
     return st;
   }
-  path_row *rows = realloc(b->rows, (size_t)(path.count > 0 ? path.count : 1) * sizeof *rows);
+  path_store *ps = job->store;
+  path_row *rows = realloc(ps->rows, (size_t)(path.count > 0 ? path.count : 1) * sizeof *rows);
   if (!rows) {
     vf_pull_path_free(&path);
     return VF_ENOMEM;
   }
-  b->rows = rows;
-  b->n_rows = 0;
-  b->asymmetric = asym;
+  ps->rows = rows;
+  ps->n_rows = 0;
+  ps->asymmetric = asym;
   for (int k = 0; k < path.count; ++k) { /* in increasing L from the stable side */
     const vf_pull_point *p = &path.points[res.started_at_saddle ? path.count - 1 - k : k];
-    path_row *r = &b->rows[b->n_rows++];
+    path_row *r = &ps->rows[ps->n_rows++];
     r->s = asym ? p->weighted_length : 0.0;
     r->L = p->length;
     r->F = p->force_applied;
@@ -278,7 +319,9 @@ static int full_compute(vf_session *s, const vf_scene *scene, vf_shape *shape, d
   out->s_saddle = res.weighted_saddle;
   out->s_reached = path.count ? path.points[path.count - 1].weighted_length : 0.0;
   vf_pull_path_free(&path);
-  vf_shape stable = res.stable;
+  /* down from the saddle without reaching the stable state: the saddle is the
+   * stationary state at this rate that is known */
+  vf_shape stable = res.started_at_saddle && !res.found ? res.saddle : res.stable;
   if (was_symmetric && !stable.symmetric) {
     /* back to the symmetric subspace: the state from a symmetric start is symmetric
      * up to round-off in its even harmonics */
@@ -364,7 +407,9 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
   vf_shape shape = scene->shape;
-  int st = full_compute(s, scene, &shape, scene->rate, rate, Lmax, power, ds, smax, &r);
+  barrier_job job;
+  int st = session_job(s, &job);
+  if (!st) st = full_compute(s, scene, &job, &shape, scene->rate, rate, Lmax, power, ds, smax, &r);
   if (st == VF_ECANCELLED) return cli_numeric(s, st, "barrier interrupted; shape kept");
   if (st)
     return cli_numeric(s, st, "the stationary state or the path could not be computed; shape kept");
@@ -494,10 +539,12 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
   fprintf(s->out, "rate\tbarrier\tbarrier_error\ts_saddle\tL_stable\tstiffness%s\n",
           kT > 0.0 ? "\tbarrier_kT" : "");
   char n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
+  barrier_job job;
   for (int i = 0; i < n; ++i) {
     barrier_out r;
     vf_shape try = shape;
-    int st = full_compute(s, scene, &try, NAN, rate[i], Lmax, power, ds, smax, &r);
+    int st = session_job(s, &job);
+    if (!st) st = full_compute(s, scene, &job, &try, NAN, rate[i], Lmax, power, ds, smax, &r);
     fmt_num(rate[i] * u * u * u, n1);
     if (st == VF_ECANCELLED) {
       free(bar);
@@ -556,6 +603,192 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
   return CMD_OK;
 }
 
+/* One rate of a sweep: its result, where it started and where the next rate starts. */
+typedef struct sweep_slot {
+  int st;
+  barrier_out r;
+  int done;
+  vf_shape start; /* a stationary state at start_rate */
+  double start_rate;
+  int next_ready; /* the next rate's start is known: this rate's stable state, or its start */
+  vf_shape next;
+  double next_rate;
+} sweep_slot;
+
+/* The rates of a full-model sweep run as a pipeline on the threads, a path per
+ * thread on one core each: two paths side by side on the two cores get further than
+ * one path on both, whose parallel part is about two thirds (the v = 0.2 barrier of
+ * scripts/bench: 16.4 s each for two side by side on one thread, 9.5 s for one on
+ * two).  Rate i starts from rate i - 1's stable state, as one after the other, and
+ * vf_pulling_barrier hands that over as soon as Newton has it (stable_callback),
+ * long before that path is done. */
+typedef struct sweep_run {
+  vf_session *s;
+  const vf_scene *scene;
+  const double *rate;
+  int n, power;
+  double u, Lmax, ds;
+  sweep_slot *slot;
+  int taken, printed, cancelled;
+  int spare;       /* threads with no rate left */
+  path_store last; /* the path of the last rate that has one, for table path */
+  int last_index;
+} sweep_run;
+
+typedef struct sweep_hand {
+  sweep_run *run;
+  int i;
+} sweep_hand;
+
+static int sweep_stable(void *ctx, const vf_shape *stable, double length) {
+  (void)length;
+  const sweep_hand *h = ctx;
+  sweep_slot *sl = &h->run->slot[h->i];
+#ifdef _OPENMP
+#pragma omp critical(vf_sweep)
+#endif
+  if (!sl->next_ready) {
+    sl->next = *stable;
+    sl->next_rate = h->run->rate[h->i];
+    sl->next_ready = 1;
+  }
+  return VF_OK;
+}
+
+/* A sweep's row: the rate, the barrier, its error, L_stable, L_saddle[, in k_B T]. */
+static void sweep_row(vf_session *s, double u, double kT, double rate, int st,
+                      const barrier_out *r) {
+  char n1[32], n2[32], n3[32], n4[32], n5[32];
+  fmt_num(rate * u * u * u, n1);
+  if (!st && r->led_in)
+    fprintf(s->out, "# the stationary state at rate %s was reached along its branch\n", n1);
+  if (st || !r->found) {
+    fprintf(s->out, "%s\t-\t-\t%s\t-\t# %s\n", n1, st ? "-" : fmt_num(r->Ls / u, n4),
+            st ? sweep_failure(st, r->no_state) : stop_reason(r->reason));
+    return;
+  }
+  fprintf(s->out, "%s\t%s\t%s\t%s\t%s", n1, fmt_num(r->barrier, n2), fmt_num(r->error, n3),
+          fmt_num(r->Ls / u, n4), fmt_num(r->Lu / u, n5));
+  if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r->barrier * kT, n2));
+  fputc('\n', s->out);
+}
+
+/* The rows done, in the order of the rates (under the sweep's lock). */
+static void sweep_print(sweep_run *run) {
+  while (run->printed < run->n && run->slot[run->printed].done &&
+         run->slot[run->printed].st != VF_ECANCELLED) {
+    const sweep_slot *sl = &run->slot[run->printed];
+    sweep_row(run->s, run->u, run->scene->kappa_kT, run->rate[run->printed], sl->st, &sl->r);
+    run->printed++;
+  }
+  fflush(run->s->out);
+}
+
+/* Takes the next rate, waits for its start, computes it; until none is left.  A line
+ * per path point with `progress` (one worker: the lines of two would mix). */
+static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
+  path_store store = {NULL, 0, 0};
+  sweep_hand hand = {run, 0};
+  const barrier_job job = {flow, &store, progress, sweep_stable, &hand, &run->spare};
+  for (;;) {
+    int i = -1;
+#ifdef _OPENMP
+#pragma omp critical(vf_sweep)
+#endif
+    if (!run->cancelled && run->taken < run->n) i = run->taken++;
+    if (i < 0) break;
+    sweep_slot *sl = &run->slot[i];
+    for (int ready = 0; !ready;) { /* rate i - 1 knows where rate i starts */
+#ifdef _OPENMP
+#pragma omp critical(vf_sweep)
+#endif
+      if (i == 0 || run->slot[i - 1].next_ready) {
+        ready = 1;
+        if (i > 0) {
+          sl->start = run->slot[i - 1].next;
+          sl->start_rate = run->slot[i - 1].next_rate;
+        }
+      }
+      if (!ready) nanosleep(&(struct timespec){0, 2000000}, NULL);
+    }
+    hand.i = i;
+    vf_shape shape = sl->start;
+    barrier_out r;
+    const int st = full_compute(run->s, run->scene, &job, &shape, sl->start_rate, run->rate[i],
+                                run->Lmax, run->power, run->ds, 0.0, &r);
+#ifdef _OPENMP
+#pragma omp critical(vf_sweep)
+#endif
+    {
+      sl->st = st;
+      sl->r = r;
+      sl->done = 1;
+      if (!sl->next_ready) { /* no stable state here: the next rate starts where this one did */
+        sl->next = sl->start;
+        sl->next_rate = sl->start_rate;
+        sl->next_ready = 1;
+      }
+      if (st == VF_ECANCELLED) run->cancelled = 1;
+      if (!st && i > run->last_index) {
+        const path_store keep = run->last;
+        run->last = store;
+        store = keep;
+        run->last_index = i;
+      }
+      sweep_print(run);
+    }
+  }
+  free(store.rows);
+#ifdef _OPENMP
+#pragma omp atomic
+  run->spare++;
+#endif
+}
+
+/* The full model's rates of a sweep (printed as they are done, in order) into `slot`.
+ * Returns VF_ECANCELLED when interrupted; the scene is then left as it was, else it
+ * is left at the last rate's stable state. */
+static int sweep_full(vf_session *s, vf_scene *scene, double u, const double *rate, int n,
+                      double Lmax, int power, double ds, sweep_slot *slot) {
+  struct vf_barrier_state *b = state(s);
+  if (!b) return VF_ENOMEM;
+  sweep_run run = {s, scene, rate, n, power, u, Lmax, ds, slot, 0, 0, 0, 0, {NULL, 0, 0}, -1};
+  slot[0].start = scene->shape;
+  slot[0].start_rate = scene->rate; /* the rate of which the shape is a stationary state */
+#ifdef _OPENMP
+  int workers = omp_get_max_threads();
+  if (workers > n) workers = n;
+  if (workers < 1) workers = 1;
+  /* a path's own parallel regions: one thread while the others have rates, more as
+   * they run out of them (path_progress) */
+  const int levels = omp_get_max_active_levels();
+  if (workers > 1 && levels < 2) omp_set_max_active_levels(2);
+#pragma omp parallel num_threads(workers) if (workers > 1)
+  {
+    vf_flow own, *flow = &b->flow;
+    if (omp_get_thread_num() > 0) {
+      vf_flow_init(&own, 0);
+      flow = &own;
+    }
+    const int team = omp_get_num_threads();
+    if (team > 1) omp_set_num_threads(1); /* each path on one core */
+    sweep_worker(&run, flow, team == 1);
+    if (flow != &b->flow) vf_flow_free(flow);
+  }
+  omp_set_max_active_levels(levels);
+#else
+  sweep_worker(&run, &b->flow, 1);
+#endif
+  if (run.last_index >= 0) {
+    free(b->path.rows);
+    b->path = run.last;
+  }
+  if (run.cancelled) return VF_ECANCELLED;
+  scene->shape = slot[n - 1].next;
+  scene->rate = slot[n - 1].next_rate;
+  return VF_OK;
+}
+
 static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, double Lmax,
                          int power, double ds, double smax) {
   const char *from_t, *to_t, *why;
@@ -593,51 +826,49 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
     return cli_error(s, "out of memory");
   }
   double *bar = rate + n, *Ls = bar + n, *Lu = Ls + n;
-  vf_shape shape = scene->shape;
-  double shape_rate = scene->rate; /* the rate of which `shape` is a stationary state */
+  sweep_slot *slot = calloc((size_t)n, sizeof *slot);
+  if (!slot) {
+    free(rate);
+    free(found);
+    return cli_error(s, "out of memory");
+  }
   const double kT = scene->kappa_kT;
   fprintf(s->out, "rate\tbarrier\tbarrier_error\tL_stable\tL_saddle%s\n",
           kT > 0.0 ? "\tbarrier_kT" : "");
+  for (int i = 0; i < n; ++i) rate[i] = (from + (to - from) * i / (n - 1)) / (u * u * u);
+  if (scene->model == 1) {
+    for (int i = 0; i < n; ++i) {
+      sweep_slot *sl = &slot[i];
+      sl->st = slender_compute(s, scene, rate[i], i == n - 1, &sl->r);
+      if (!sl->st && rate_c == 0.0) rate_c = sl->r.rate_c;
+      if (sl->st == VF_EDOMAIN && sl->r.no_state) rate_c = sl->r.rate_c;
+      sweep_row(s, u, kT, rate[i], sl->st, &sl->r);
+    }
+  } else {
+    const int st = sweep_full(s, scene, u, rate, n, Lmax, power, ds, slot);
+    if (st) {
+      int i = 0;
+      while (i < n - 1 && slot[i].done && slot[i].st != VF_ECANCELLED) ++i;
+      char at[32];
+      fmt_num(rate[i] * u * u * u, at); /* before the array goes */
+      free(rate);
+      free(found);
+      free(slot);
+      return st == VF_ECANCELLED ? cli_numeric(s, st, "barrier sweep interrupted at rate %s", at)
+                                 : cli_numeric(s, st, "barrier sweep");
+    }
+  }
   int any = 0;
-  char n1[32], n2[32], n3[32], n4[32], n5[32];
+  char n1[32];
   for (int i = 0; i < n; ++i) {
-    rate[i] = (from + (to - from) * i / (n - 1)) / (u * u * u);
-    barrier_out r;
-    int st;
-    if (scene->model == 1) {
-      st = slender_compute(s, scene, rate[i], i == n - 1, &r);
-      if (!st && rate_c == 0.0) rate_c = r.rate_c;
-      if (st == VF_EDOMAIN && r.no_state) rate_c = r.rate_c;
-    } else {
-      vf_shape try = shape;
-      st = full_compute(s, scene, &try, shape_rate, rate[i], Lmax, power, ds, 0.0, &r);
-      if (!st) shape = try, shape_rate = rate[i];
-      if (!st && r.led_in)
-        fprintf(s->out, "# the stationary state at rate %s was reached along its branch\n",
-                fmt_num(rate[i] * u * u * u, n1));
-      if (st == VF_ECANCELLED) {
-        fmt_num(rate[i] * u * u * u, n1); /* before the array goes */
-        free(rate);
-        free(found);
-        return cli_numeric(s, st, "barrier sweep interrupted at rate %s", n1);
-      }
-    }
-    fmt_num(rate[i] * u * u * u, n1);
-    if (st || !r.found) {
-      fprintf(s->out, "%s\t-\t-\t%s\t-\t# %s\n", n1, st ? "-" : fmt_num(r.Ls / u, n4),
-              st ? sweep_failure(st, r.no_state) : stop_reason(r.reason));
-      continue;
-    }
+    if (slot[i].st || !slot[i].r.found) continue;
     found[i] = 1;
     any = 1;
-    bar[i] = r.barrier;
-    Ls[i] = r.Ls;
-    Lu[i] = r.Lu;
-    fprintf(s->out, "%s\t%s\t%s\t%s\t%s", n1, fmt_num(r.barrier, n2), fmt_num(r.error, n3),
-            fmt_num(r.Ls / u, n4), fmt_num(r.Lu / u, n5));
-    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r.barrier * kT, n2));
-    fputc('\n', s->out);
+    bar[i] = slot[i].r.barrier;
+    Ls[i] = slot[i].r.Ls;
+    Lu[i] = slot[i].r.Lu;
   }
+  free(slot);
   if (!any) fprintf(s->out, "barrier sweep: no barrier found at any of the rates\n");
   if (any && rate_c > 0.0) {
     double *x1 = calloc(2 * (size_t)n, sizeof *x1);
@@ -668,7 +899,6 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
   } else if (any) {
     fprintf(s->out, "fit: no rate_c (run continue rate TO past the fold first): no fits\n");
   }
-  if (scene->model == 0) scene->shape = shape;
   free(rate);
   free(found);
   return CMD_OK;
@@ -715,12 +945,12 @@ int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
 int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u) {
   (void)scene;
   struct vf_barrier_state *b = s->barrier;
-  if (!b || b->n_rows == 0) return cli_error(s, "no path yet (use barrier)");
-  const int asym = b->asymmetric;
+  if (!b || b->path.n_rows == 0) return cli_error(s, "no path yet (use barrier)");
+  const int asym = b->path.asymmetric;
   fprintf(f, asym ? "s\tF_s\tF_eff\te\tL\tR\tRmax\n" : "L\tF\tF_eff\te\tR\tRmax\n");
   char n0[32], n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
-  for (int k = 0; k < b->n_rows && k < PATH_ROWS_MAX; ++k) {
-    const path_row *r = &b->rows[k];
+  for (int k = 0; k < b->path.n_rows && k < PATH_ROWS_MAX; ++k) {
+    const path_row *r = &b->path.rows[k];
     /* F_s is in kappa (s is a number), F in kappa per length */
     fmt_num(r->L / u, n1);
     fmt_num(asym ? r->F : r->F * u, n2);

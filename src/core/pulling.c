@@ -20,7 +20,8 @@ enum {
   STOP_TAIL = 1004,
   STOP_STALL = 1005,
   STOP_REFINE = 1006,
-  STOP_REGAUGE = 1007
+  STOP_REGAUGE = 1007,
+  STOP_SADDLE = 1008 /* vf_pulling_barrier: the path's first point is not the stable state */
 };
 
 void vf_pulling_options_default(vf_pulling_options *o) {
@@ -876,6 +877,27 @@ static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
   return vf_pull_path_work_at(path, fmin(whi, fmax(wlo, *weighted)), work, work_error);
 }
 
+/* The path's first point tells whether Newton reached the stable state
+ * (dmu/dLambda > 0) or the saddle.  With the former, options->stable_callback hears
+ * of it there, before the path's own callback; with the latter the path up in L
+ * stops there (beyond the saddle it would run on to the length limit). */
+typedef struct stable_watch {
+  const vf_pulling_options *o;
+  const vf_shape *stable;
+  int points;
+} stable_watch;
+
+static int watch_stable(void *ctx, const vf_pull_point *pt) {
+  stable_watch *w = ctx;
+  const int first = w->points++ == 0;
+  if (first && pt->dmu > 0.0 && w->o->stable_callback) {
+    const int st = w->o->stable_callback(w->o->stable_ctx, w->stable, pt->length);
+    if (st) return st;
+  }
+  const int st = w->o->callback ? w->o->callback(w->o->callback_ctx, pt) : VF_OK;
+  return st ? st : first && pt->dmu < 0.0 ? STOP_SADDLE : VF_OK;
+}
+
 int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
                        const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
   if (!flow || !shape || !o || !path || !res || !isfinite(rate)) return VF_EINVAL;
@@ -897,8 +919,12 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
   po.volume = so.volume;
   po.stop_at_zero_force = 1;
   vf_shape stable = *shape;
+  stable_watch watch = {o, &stable, 0};
+  po.callback = watch_stable;
+  po.callback_ctx = &watch;
   if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &stable, rate, &so, NULL);
   if (!st) st = vf_pulling_path(flow, &stable, rate, 0.0, +1, &po, path);
+  if (st == STOP_SADDLE) st = VF_OK; /* one point, dmu < 0: below */
   if (st) goto done;
   if (path->count < 1) {
     st = VF_ENOCONV;
@@ -924,6 +950,8 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
     r.started_at_saddle = 1;
     vf_shape saddle0 = stable;
     vf_pulling_options down = po;
+    down.callback = o->callback; /* the stable state comes at the end */
+    down.callback_ctx = o->callback_ctx;
     down.length_max = 0.0; /* the default lower limit, L_p / 4 */
     down.pole_length_max = 0.0;
     st = vf_pulling_path(flow, &saddle0, rate, 0.0, -1, &down, path);
@@ -961,6 +989,7 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
     r.weighted_stable = lp_s;
     r.e_stable = obs.e;
     r.found = 1;
+    if (o->stable_callback) st = o->stable_callback(o->stable_ctx, &r.stable, r.length_stable);
     goto done;
   }
   r.stable = stable;
