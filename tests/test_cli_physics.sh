@@ -230,4 +230,18 @@ printf '%s\n%s\n' "$one" "$two" | awk -F'\t' -v ref="${ref:-0}" '
   END { exit !(n == 3 && m == 3 && !bad && rate == 0.962 && abs(last - ref) <= 1e-8 * ref && L == last) }'
 ok $? "barrier sweep on two threads: the rows of one thread within their errors, L_stable at 0.962 = $ref (the stable branch), the scene left there"
 
+# From the same scene just past the fold, at a rate between its own and the fold's,
+# Newton reaches the unstable state (the saddle): the path runs down from it, and the
+# barrier is the one from the stable state below (the branch from the equilibrium).
+down=$(vf -e 'load sweep0.vfs; barrier rate=0.9675' 2>&1)
+up=$(vf -e "$pre; continue rate 0.9675 ds=0.5; barrier rate=0.9675" 2>&1)
+printf '%s\n%s\n' "$down" "$up" | awk '
+  function abs(x) { return x < 0 ? -x : x }
+  /the stationary state reached is the saddle/ { saddle++ }
+  /^barrier = / { b[++nb] = $3 } /^barrier_error = / { e[++ne] = $3 }
+  /^L_stable = / { s[++ns] = $3 } /^L_saddle = / { u[++nu] = $3 }
+  END { exit !(saddle == 1 && nb == 2 && abs(b[1] - b[2]) <= 10 * (e[1] + e[2]) + 1e-10 &&
+               abs(s[1] - s[2]) <= 1e-8 * s[2] && abs(u[1] - u[2]) <= 1e-8 * u[2]) }'
+ok $? "barrier from the saddle (Newton from just past the fold at 0.9675): $(printf '%s\n' "$down" | sed -n 's/^barrier = //p'), from the stable state $(printf '%s\n' "$up" | sed -n 's/^barrier = //p')"
+
 done_testing
