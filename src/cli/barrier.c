@@ -155,8 +155,11 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
 typedef struct path_progress_ctx {
   vf_session *s;
   double u; /* length unit */
-  int asymmetric, print;
-  int *spare; /* a sweep's threads that have no rate left (NULL: none) */
+  int asymmetric;
+  int print;   /* 0: no lines, 1: lines, 2: lines that name the rate (a sweep's paths side by
+                  side) */
+  double rate; /* internal units */
+  int *spare;  /* a sweep's threads that have no rate left (NULL: none) */
 } path_progress_ctx;
 
 static int path_progress(void *ctx, const vf_pull_point *pt) {
@@ -169,17 +172,20 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
     if (1 + spare > omp_get_max_threads()) omp_set_num_threads(1 + spare);
   }
 #endif
-  if (!c->print) return VF_OK;
-  char b1[32], b2[32], b3[32];
-  if (!c->s->quiet && c->asymmetric) {
-    fprintf(c->s->out, "path s=%s F_s=%s F_eff=%s N=%d\n", fmt_num(pt->weighted_length, b1),
-            fmt_num(pt->force_applied, b2), fmt_num(pt->work, b3), pt->harmonics);
-    fflush(c->s->out);
-  } else if (!c->s->quiet) {
-    fprintf(c->s->out, "path L=%s F=%s F_eff=%s N=%d\n", fmt_num(pt->length / c->u, b1),
-            fmt_num(pt->force_applied * c->u, b2), fmt_num(pt->work, b3), pt->harmonics);
-    fflush(c->s->out);
+  if (!c->print || c->s->quiet) return VF_OK;
+  char b0[48] = "", b1[32], b2[32], b3[32];
+  if (c->print == 2) {
+    char nr[32];
+    snprintf(b0, sizeof b0, "rate=%s ", fmt_num(c->rate * c->u * c->u * c->u, nr));
   }
+  /* one call per line: the lines of two paths side by side do not mix within a line */
+  if (c->asymmetric)
+    fprintf(c->s->out, "path %ss=%s F_s=%s F_eff=%s N=%d\n", b0, fmt_num(pt->weighted_length, b1),
+            fmt_num(pt->force_applied, b2), fmt_num(pt->work, b3), pt->harmonics);
+  else
+    fprintf(c->s->out, "path %sL=%s F=%s F_eff=%s N=%d\n", b0, fmt_num(pt->length / c->u, b1),
+            fmt_num(pt->force_applied * c->u, b2), fmt_num(pt->work, b3), pt->harmonics);
+  fflush(c->s->out);
   return VF_OK;
 }
 
@@ -189,7 +195,7 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
 typedef struct barrier_job {
   vf_flow *flow;
   path_store *store;
-  int progress;
+  int progress; /* path_progress_ctx.print */
   int (*stable_callback)(void *ctx, const vf_shape *stable, double length);
   void *stable_ctx;
   int *spare; /* path_progress_ctx */
@@ -236,7 +242,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   /* set neck auto: the neck follows the stretched tube along the path */
   o.follow_neck = scene->gauge_neck_auto;
   const int asym = power % 2, was_symmetric = shape->symmetric;
-  path_progress_ctx pc = {s, 1.0, asym, job->progress, job->spare};
+  path_progress_ctx pc = {s, 1.0, asym, job->progress, rate, job->spare};
   char err[256];
   if (scene_length_unit(scene, &pc.u, err, sizeof err)) pc.u = 1.0;
   o.callback = path_progress;
@@ -685,7 +691,7 @@ static void sweep_print(sweep_run *run) {
 }
 
 /* Takes the next rate, waits for its start, computes it; until none is left.  A line
- * per path point with `progress` (one worker: the lines of two would mix). */
+ * per path point (`progress` as path_progress_ctx.print). */
 static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
   path_store store = {NULL, 0, 0};
   sweep_hand hand = {run, 0};
@@ -772,7 +778,7 @@ static int sweep_full(vf_session *s, vf_scene *scene, double u, const double *ra
     }
     const int team = omp_get_num_threads();
     if (team > 1) omp_set_num_threads(1); /* each path on one core */
-    sweep_worker(&run, flow, team == 1);
+    sweep_worker(&run, flow, team == 1 ? 1 : 2);
     if (flow != &b->flow) vf_flow_free(flow);
   }
   omp_set_max_active_levels(levels);
