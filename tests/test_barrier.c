@@ -159,11 +159,12 @@ int main(void) {
       vf_barrier_result r2;
       memset(&heard, 0, sizeof heard);
       int s2 = vf_pulling_barrier(&flow, &u, r, &oq, &p2, &r2);
-      /* the path up from the saddle stops at its first point (dF/dL < 0 there) */
-      tap_ok(s2 == VF_OK && heard.calls == 1 && heard.points == p2.count + 1 &&
+      /* the path up from the saddle stops at its first point (dF/dL < 0 there), which the
+       * path down reports again: the callback hears of the path kept */
+      tap_ok(s2 == VF_OK && heard.calls == 1 && heard.points == p2.count &&
                  heard.points_at_call == heard.points && same_shape(&heard.shape, &r2.stable) &&
                  heard.length == r2.length_stable,
-             "from the saddle: one point up, %d down, the stable state handed over at the end",
+             "from the saddle: the %d points down, the stable state handed over at the end",
              p2.count);
       const double tol = 10.0 * (res.barrier_error + r2.barrier_error) + 1e-10;
       tap_ok(s2 == VF_OK && r2.found && r2.started_at_saddle &&

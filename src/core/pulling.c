@@ -878,9 +878,9 @@ static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
 }
 
 /* The path's first point tells whether Newton reached the stable state
- * (dmu/dLambda > 0) or the saddle.  With the former, options->stable_callback hears
+ * (dmu/dLambda >= 0) or the saddle.  With the former, options->stable_callback hears
  * of it there, before the path's own callback; with the latter the path up in L
- * stops there (beyond the saddle it would run on to the length limit). */
+ * stops there, unreported (beyond the saddle it would run on to the length limit). */
 typedef struct stable_watch {
   const vf_pulling_options *o;
   const vf_shape *stable;
@@ -890,12 +890,12 @@ typedef struct stable_watch {
 static int watch_stable(void *ctx, const vf_pull_point *pt) {
   stable_watch *w = ctx;
   const int first = w->points++ == 0;
-  if (first && pt->dmu > 0.0 && w->o->stable_callback) {
+  if (first && pt->dmu < 0.0) return STOP_SADDLE; /* the path down reports this point again */
+  if (first && w->o->stable_callback) {
     const int st = w->o->stable_callback(w->o->stable_ctx, w->stable, pt->length);
     if (st) return st;
   }
-  const int st = w->o->callback ? w->o->callback(w->o->callback_ctx, pt) : VF_OK;
-  return st ? st : first && pt->dmu < 0.0 ? STOP_SADDLE : VF_OK;
+  return w->o->callback ? w->o->callback(w->o->callback_ctx, pt) : VF_OK;
 }
 
 int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
