@@ -19,8 +19,9 @@ for exp in "$TOP"/tests/golden/*.out; do
   "$VESIFLOW" -n "$script" > raw.out 2>&1; st=$?
   # and every other number is compared to 6 significant digits: the tenth digit of a
   # point next to a fold, and the seventh of an error estimate there, move with the
-  # rounding of a changed summation order
-  mask() { sed -E 's/[-+]?[0-9]+(\.[0-9]+)?e-(0?[7-9]|[1-9][0-9]+)/~0/g' "$1" |
+  # rounding of a changed summation order.  The progress lines of a sweep's paths side
+  # by side (`path rate=...`) come in the order the threads reach them: left out.
+  mask() { sed -E '/^path rate=/d; s/[-+]?[0-9]+(\.[0-9]+)?e-(0?[7-9]|[1-9][0-9]+)/~0/g' "$1" |
     perl -pe 's/(?<![\w.])([-+]?[0-9]+\.[0-9]+(?:e[-+]?[0-9]+)?)/sprintf("%.6g", $1)/ge'; }
   mask raw.out > got.out
   if [ "${VF_GOLDEN_UPDATE:-0}" = 1 ]; then cp got.out "$exp"; fi

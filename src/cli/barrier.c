@@ -189,6 +189,15 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
   return VF_OK;
 }
 
+/* Back to the symmetric subspace: a state from a symmetric start, computed in the
+ * general space (barrier asym), is symmetric up to round-off in its even harmonics. */
+static void to_symmetric(vf_shape *shape) {
+  if (shape->symmetric) return;
+  shape->symmetric = 1;
+  shape->z[0] = 0.0;
+  for (int j = 2; j <= shape->n_harmonics; j += 2) shape->rho[j] = shape->z[j] = 0.0;
+}
+
 /* Where one full computation runs: its provider (one per thread), where its path's
  * rows go, whether it prints a line per path point, and who hears of the stable
  * state as soon as it is known (a sweep's next rate; pulling.h). */
@@ -328,13 +337,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   /* down from the saddle without reaching the stable state: the saddle is the
    * stationary state at this rate that is known */
   vf_shape stable = res.started_at_saddle && !res.found ? res.saddle : res.stable;
-  if (was_symmetric && !stable.symmetric) {
-    /* back to the symmetric subspace: the state from a symmetric start is symmetric
-     * up to round-off in its even harmonics */
-    stable.symmetric = 1;
-    stable.z[0] = 0.0;
-    for (int j = 2; j <= stable.n_harmonics; j += 2) stable.rho[j] = stable.z[j] = 0.0;
-  }
+  if (was_symmetric) to_symmetric(&stable);
   *shape = stable;
   return VF_OK;
 }
@@ -497,10 +500,6 @@ static void fit_line(vf_session *s, const char *what, const double *x, const dou
   free(xs);
 }
 
-/* The rate where the stiffness dF_s/ds at s = 0 crosses zero (the leading
- * asymmetric growth rate does there), by linear interpolation between the last
- * positive and the next rate, or extrapolation of the last two positives.
- * 0 when there are fewer than two rates with a stiffness. */
 /* Why a sweep's rate has no barrier, when the computation failed. */
 static const char *sweep_failure(int st, int no_state) {
   if (no_state) return "no stationary state";
@@ -510,6 +509,10 @@ static const char *sweep_failure(int st, int no_state) {
   return vf_status_string(st);
 }
 
+/* The rate where the stiffness dF_s/ds at s = 0 crosses zero (the leading
+ * asymmetric growth rate does there), by linear interpolation between the last
+ * positive and the next rate, or extrapolation of the last two positives.
+ * 0 when there are fewer than two rates with a stiffness. */
 static double stiffness_zero(const double *rate, const double *k, const int *have, int n,
                              int *extrapolated) {
   int last = -1, prev = -1;
@@ -525,88 +528,6 @@ static double stiffness_zero(const double *rate, const double *k, const int *hav
   if (prev < 0 || !(k[last] < k[prev]) || !(k[last] > 0.0)) return 0.0;
   *extrapolated = 1;
   return rate[last] + (rate[last] - rate[prev]) * k[last] / (k[prev] - k[last]);
-}
-
-/* `barrier sweep FROM TO [n=K] asym`: the asymmetric barrier against the rate,
- * the crossing rate rate_a from the stiffness, and the fits of appendix C. */
-static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const double *rate, int n,
-                            double Lmax, int power, double ds, double smax) {
-  double *bar = calloc(4 * (size_t)n, sizeof *bar);
-  int *found = calloc(2 * (size_t)n, sizeof *found);
-  if (!bar || !found) {
-    free(bar);
-    free(found);
-    return cli_error(s, "out of memory");
-  }
-  double *k = bar + n, *x1 = k + n, *y1 = x1 + n;
-  int *have_k = found + n;
-  vf_shape shape = scene->shape;
-  const double kT = scene->kappa_kT;
-  fprintf(s->out, "rate\tbarrier\tbarrier_error\ts_saddle\tL_stable\tstiffness%s\n",
-          kT > 0.0 ? "\tbarrier_kT" : "");
-  char n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
-  barrier_job job;
-  for (int i = 0; i < n; ++i) {
-    barrier_out r;
-    vf_shape try = shape;
-    int st = session_job(s, &job);
-    if (!st) st = full_compute(s, scene, &job, &try, NAN, rate[i], Lmax, power, ds, smax, &r);
-    fmt_num(rate[i] * u * u * u, n1);
-    if (st == VF_ECANCELLED) {
-      free(bar);
-      free(found);
-      return cli_numeric(s, st, "barrier sweep interrupted at rate %s", n1);
-    }
-    if (st) {
-      fprintf(s->out, "%s\t-\t-\t-\t-\t-\t# %s\n", n1, sweep_failure(st, 0));
-      continue;
-    }
-    shape = try;
-    k[i] = r.stiffness;
-    have_k[i] = 1;
-    fmt_num(r.Ls / u, n4);
-    fmt_num(r.stiffness, n5);
-    if (!r.found) {
-      fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n1, n4, n5,
-              r.unstable ? "symmetric state unstable to the asymmetry"
-                         : asymmetric_stop_reason(r.reason));
-      continue;
-    }
-    found[i] = 1;
-    bar[i] = r.barrier;
-    fprintf(s->out, "%s\t%s\t%s\t%s\t%s\t%s", n1, fmt_num(r.barrier, n2), fmt_num(r.error, n3),
-            fmt_num(r.s_saddle, n6), n4, n5);
-    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r.barrier * kT, n2));
-    fputc('\n', s->out);
-  }
-  int extrapolated = 0;
-  const double rate_a = stiffness_zero(rate, k, have_k, n, &extrapolated);
-  if (rate_a > 0.0) {
-    int *in = calloc(2 * (size_t)n, sizeof *in);
-    if (in) {
-      for (int i = 0; i < n; ++i) {
-        x1[i] = 1.0 - rate[i] / rate_a;
-        y1[i] = bar[i] * rate[i] / rate_a;
-        in[i] = found[i] && x1[i] > 0.0 && x1[i] <= 0.2;
-        in[n + i] = found[i] && x1[i] > 0.0;
-      }
-      fprintf(s->out, "fit: rate_a = %s (stiffness dF_s/ds = 0, %s)\n",
-              fmt_num(rate_a * u * u * u, n1),
-              extrapolated ? "extrapolated from the last two rates" : "interpolated");
-      fit_line(s, "barrier against 1 - rate/rate_a <= 0.2", x1, bar, in, n, 0,
-               "appendix C: 2, a subcritical pitchfork");
-      fit_line(s, "barrier x rate/rate_a against 1 - rate/rate_a", x1, y1, in + n, n, 0,
-               "appendix C: 2");
-    }
-    free(in);
-  } else {
-    fprintf(s->out, "fit: the stiffness does not approach zero over these rates: no rate_a, no "
-                    "fits\n");
-  }
-  scene->shape = shape;
-  free(bar);
-  free(found);
-  return CMD_OK;
 }
 
 /* One rate of a sweep: its result, where it started and where the next rate starts. */
@@ -632,8 +553,8 @@ typedef struct sweep_run {
   vf_session *s;
   const vf_scene *scene;
   const double *rate;
-  int n, power;
-  double u, Lmax, ds;
+  int n, power; /* an odd power: the asymmetric escape */
+  double u, Lmax, ds, smax;
   sweep_slot *slot;
   int taken, printed, cancelled;
   int spare;       /* threads with no rate left */
@@ -655,17 +576,39 @@ static int sweep_stable(void *ctx, const vf_shape *stable, double length) {
 #endif
   if (!sl->next_ready) {
     sl->next = *stable;
+    if (h->run->scene->shape.symmetric) to_symmetric(&sl->next); /* as full_compute returns it */
     sl->next_rate = h->run->rate[h->i];
     sl->next_ready = 1;
   }
   return VF_OK;
 }
 
-/* A sweep's row: the rate, the barrier, its error, L_stable, L_saddle[, in k_B T]. */
-static void sweep_row(vf_session *s, double u, double kT, double rate, int st,
+/* A sweep's row: the rate, the barrier, its error, L_stable, L_saddle[, in k_B T];
+ * asymmetric: the rate, the barrier, its error, s_saddle, L_stable, the stiffness[, in
+ * k_B T]. */
+static void sweep_row(vf_session *s, double u, double kT, double rate, int asymmetric, int st,
                       const barrier_out *r) {
-  char n1[32], n2[32], n3[32], n4[32], n5[32];
+  char n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
   fmt_num(rate * u * u * u, n1);
+  if (asymmetric) {
+    if (st) {
+      fprintf(s->out, "%s\t-\t-\t-\t-\t-\t# %s\n", n1, sweep_failure(st, 0));
+      return;
+    }
+    fmt_num(r->Ls / u, n4);
+    fmt_num(r->stiffness, n5);
+    if (!r->found) {
+      fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n1, n4, n5,
+              r->unstable ? "symmetric state unstable to the asymmetry"
+                          : asymmetric_stop_reason(r->reason));
+      return;
+    }
+    fprintf(s->out, "%s\t%s\t%s\t%s\t%s\t%s", n1, fmt_num(r->barrier, n2), fmt_num(r->error, n3),
+            fmt_num(r->s_saddle, n6), n4, n5);
+    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r->barrier * kT, n2));
+    fputc('\n', s->out);
+    return;
+  }
   if (!st && r->led_in)
     fprintf(s->out, "# the stationary state at rate %s was reached along its branch\n", n1);
   if (st || !r->found) {
@@ -684,7 +627,8 @@ static void sweep_print(sweep_run *run) {
   while (run->printed < run->n && run->slot[run->printed].done &&
          run->slot[run->printed].st != VF_ECANCELLED) {
     const sweep_slot *sl = &run->slot[run->printed];
-    sweep_row(run->s, run->u, run->scene->kappa_kT, run->rate[run->printed], sl->st, &sl->r);
+    sweep_row(run->s, run->u, run->scene->kappa_kT, run->rate[run->printed], run->power % 2, sl->st,
+              &sl->r);
     run->printed++;
   }
   fflush(run->s->out);
@@ -720,8 +664,10 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
     hand.i = i;
     vf_shape shape = sl->start;
     barrier_out r;
-    const int st = full_compute(run->s, run->scene, &job, &shape, sl->start_rate, run->rate[i],
-                                run->Lmax, run->power, run->ds, 0.0, &r);
+    /* the lead-in along the branch is the symmetric barrier's (full_compute) */
+    const double shape_rate = run->power % 2 ? NAN : sl->start_rate;
+    const int st = full_compute(run->s, run->scene, &job, &shape, shape_rate, run->rate[i],
+                                run->Lmax, run->power, run->ds, run->smax, &r);
 #ifdef _OPENMP
 #pragma omp critical(vf_sweep)
 #endif
@@ -729,9 +675,12 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
       sl->st = st;
       sl->r = r;
       sl->done = 1;
-      if (!sl->next_ready) { /* no stable state here: the next rate starts where this one did */
-        sl->next = sl->start;
-        sl->next_rate = sl->start_rate;
+      if (!sl->next_ready) {
+        /* no stable state handed over: the next rate starts from the stationary state
+         * found here (the saddle, or a state unstable to the asymmetry), or where this
+         * one started when none was */
+        sl->next = st ? sl->start : shape;
+        sl->next_rate = st ? sl->start_rate : run->rate[i];
         sl->next_ready = 1;
       }
       if (st == VF_ECANCELLED) run->cancelled = 1;
@@ -755,10 +704,10 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
  * Returns VF_ECANCELLED when interrupted; the scene is then left as it was, else it
  * is left at the last rate's stable state. */
 static int sweep_full(vf_session *s, vf_scene *scene, double u, const double *rate, int n,
-                      double Lmax, int power, double ds, sweep_slot *slot) {
+                      double Lmax, int power, double ds, double smax, sweep_slot *slot) {
   struct vf_barrier_state *b = state(s);
   if (!b) return VF_ENOMEM;
-  sweep_run run = {s, scene, rate, n, power, u, Lmax, ds, slot, 0, 0, 0, 0, {NULL, 0, 0}, -1};
+  sweep_run run = {s, scene, rate, n, power, u, Lmax, ds, smax, slot, 0, 0, 0, 0, {NULL, 0, 0}, -1};
   slot[0].start = scene->shape;
   slot[0].start_rate = scene->rate; /* the rate of which the shape is a stationary state */
 #ifdef _OPENMP
@@ -793,6 +742,79 @@ static int sweep_full(vf_session *s, vf_scene *scene, double u, const double *ra
   scene->shape = slot[n - 1].next;
   scene->rate = slot[n - 1].next_rate;
   return VF_OK;
+}
+
+/* `barrier sweep FROM TO [n=K] asym`: the asymmetric barrier against the rate,
+ * the crossing rate rate_a from the stiffness, and the fits of appendix C. */
+static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const double *rate, int n,
+                            double Lmax, int power, double ds, double smax) {
+  double *bar = calloc(4 * (size_t)n, sizeof *bar);
+  int *found = calloc(2 * (size_t)n, sizeof *found);
+  if (!bar || !found) {
+    free(bar);
+    free(found);
+    return cli_error(s, "out of memory");
+  }
+  double *k = bar + n, *x1 = k + n, *y1 = x1 + n;
+  int *have_k = found + n;
+  sweep_slot *slot = calloc((size_t)n, sizeof *slot);
+  if (!slot) {
+    free(bar);
+    free(found);
+    return cli_error(s, "out of memory");
+  }
+  const double kT = scene->kappa_kT;
+  fprintf(s->out, "rate\tbarrier\tbarrier_error\ts_saddle\tL_stable\tstiffness%s\n",
+          kT > 0.0 ? "\tbarrier_kT" : "");
+  char n1[32];
+  const int st = sweep_full(s, scene, u, rate, n, Lmax, power, ds, smax, slot);
+  if (st) {
+    int i = 0;
+    while (i < n - 1 && slot[i].done && slot[i].st != VF_ECANCELLED) ++i;
+    fmt_num(rate[i] * u * u * u, n1);
+    free(bar);
+    free(found);
+    free(slot);
+    return st == VF_ECANCELLED ? cli_numeric(s, st, "barrier sweep interrupted at rate %s", n1)
+                               : cli_numeric(s, st, "barrier sweep");
+  }
+  for (int i = 0; i < n; ++i) {
+    const barrier_out *r = &slot[i].r;
+    if (slot[i].st) continue;
+    k[i] = r->stiffness;
+    have_k[i] = 1;
+    if (!r->found) continue;
+    found[i] = 1;
+    bar[i] = r->barrier;
+  }
+  free(slot);
+  int extrapolated = 0;
+  const double rate_a = stiffness_zero(rate, k, have_k, n, &extrapolated);
+  if (rate_a > 0.0) {
+    int *in = calloc(2 * (size_t)n, sizeof *in);
+    if (in) {
+      for (int i = 0; i < n; ++i) {
+        x1[i] = 1.0 - rate[i] / rate_a;
+        y1[i] = bar[i] * rate[i] / rate_a;
+        in[i] = found[i] && x1[i] > 0.0 && x1[i] <= 0.2;
+        in[n + i] = found[i] && x1[i] > 0.0;
+      }
+      fprintf(s->out, "fit: rate_a = %s (stiffness dF_s/ds = 0, %s)\n",
+              fmt_num(rate_a * u * u * u, n1),
+              extrapolated ? "extrapolated from the last two rates" : "interpolated");
+      fit_line(s, "barrier against 1 - rate/rate_a <= 0.2", x1, bar, in, n, 0,
+               "appendix C: 2, a subcritical pitchfork");
+      fit_line(s, "barrier x rate/rate_a against 1 - rate/rate_a", x1, y1, in + n, n, 0,
+               "appendix C: 2");
+    }
+    free(in);
+  } else {
+    fprintf(s->out, "fit: the stiffness does not approach zero over these rates: no rate_a, no "
+                    "fits\n");
+  }
+  free(bar);
+  free(found);
+  return CMD_OK;
 }
 
 static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, double Lmax,
@@ -848,10 +870,10 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
       sl->st = slender_compute(s, scene, rate[i], i == n - 1, &sl->r);
       if (!sl->st && rate_c == 0.0) rate_c = sl->r.rate_c;
       if (sl->st == VF_EDOMAIN && sl->r.no_state) rate_c = sl->r.rate_c;
-      sweep_row(s, u, kT, rate[i], sl->st, &sl->r);
+      sweep_row(s, u, kT, rate[i], 0, sl->st, &sl->r);
     }
   } else {
-    const int st = sweep_full(s, scene, u, rate, n, Lmax, power, ds, slot);
+    const int st = sweep_full(s, scene, u, rate, n, Lmax, power, ds, 0.0, slot);
     if (st) {
       int i = 0;
       while (i < n - 1 && slot[i].done && slot[i].st != VF_ECANCELLED) ++i;
