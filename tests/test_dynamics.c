@@ -213,5 +213,57 @@ int main(void) {
            "drift budget: N raised to %d in %d redone intervals, volume drift %.2e at t = 2",
            a.n_harmonics, rep.drift_refinements, rep.volume_drift);
   }
+  /* Area, volume and their first variations (vf_dynamics_invariants): the spheroid of
+   * volume-equivalent radius 1 has V = 4 pi / 3 and, at reduced volume v, A = 4 pi
+   * v^(-2/3) exactly; the gradients against central differences of A and V on a
+   * perturbed shape; the grid kept between calls (vf_dynamics_invariants_kept) gives
+   * the same numbers to the bit, also after a change of N rebuilds it. */
+  {
+    vf_shape sp;
+    vf_shape_spheroid(&sp, 0.7, 0, 9, NULL);
+    double A, V;
+    int st = vf_dynamics_invariants(&sp, 0, &A, &V, NULL, NULL, NULL, NULL);
+    const double A0 = 4.0 * M_PI * pow(0.7, -2.0 / 3.0), V0 = 4.0 * M_PI / 3.0;
+    tap_ok(st == VF_OK && fabs(A / A0 - 1.0) < 1e-12 && fabs(V / V0 - 1.0) < 1e-12,
+           "spheroid v = 0.7: area %.15g (closed form %.15g), volume %.15g (%.15g)", A, A0, V, V0);
+    sp.rho[3] += 0.02;
+    sp.z[5] -= 0.015;
+    const int nu = vf_dynamics_unknowns(&sp);
+    double gA[64], gV[64], gM[64], kA[64], kV[64], kM[64], M, kAa, kVa, kMa;
+    vf_invariants_work w;
+    vf_invariants_work_init(&w);
+    int same = 1;
+    for (int pass = 0; pass < 3 && same; ++pass) {
+      if (pass == 2) vf_shape_resample(&sp, 15); /* a new node count: rebuilt */
+      const int m = vf_dynamics_unknowns(&sp);
+      st = vf_dynamics_invariants(&sp, 0, &A, &V, &M, gA, gV, gM);
+      if (!st) st = vf_dynamics_invariants_kept(&w, &sp, &kAa, &kVa, &kMa, kA, kV, kM);
+      same = !st && A == kAa && V == kVa && M == kMa && !memcmp(gA, kA, m * sizeof *gA) &&
+             !memcmp(gV, kV, m * sizeof *gV) && !memcmp(gM, kM, m * sizeof *gM);
+    }
+    vf_invariants_work_free(&w);
+    tap_ok(same, "the kept grid: the same area, volume, moment and gradients to the bit, also "
+                 "after N = 9 -> 15");
+    vf_shape_resample(&sp, 9);
+    double y[64], e = 0.0, scale = 0.0;
+    vf_dynamics_pack(&sp, y);
+    vf_dynamics_invariants(&sp, 0, NULL, NULL, NULL, gA, gV, NULL);
+    for (int k = 0; k < nu; ++k) {
+      const double h = 1e-5, keep = y[k];
+      double Ap, Vp, Am, Vm;
+      vf_shape q = sp;
+      y[k] = keep + h;
+      vf_dynamics_unpack(y, &q);
+      vf_dynamics_invariants(&q, 0, &Ap, &Vp, NULL, NULL, NULL, NULL);
+      y[k] = keep - h;
+      vf_dynamics_unpack(y, &q);
+      vf_dynamics_invariants(&q, 0, &Am, &Vm, NULL, NULL, NULL, NULL);
+      y[k] = keep;
+      e = fmax(e, fmax(fabs((Ap - Am) / (2 * h) - gA[k]), fabs((Vp - Vm) / (2 * h) - gV[k])));
+      scale = fmax(scale, fmax(fabs(gA[k]), fabs(gV[k])));
+    }
+    tap_ok(e < 1e-8 * scale, "dA, dV against central differences: %.1e of %.3g (%d unknowns)", e,
+           scale, nu);
+  }
   return tap_done();
 }

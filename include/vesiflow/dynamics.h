@@ -17,6 +17,8 @@
 #ifndef VESIFLOW_DYNAMICS_H
 #define VESIFLOW_DYNAMICS_H
 
+#include "vesiflow/geometry.h"
+#include "vesiflow/grid.h"
 #include "vesiflow/shape.h"
 #include "vesiflow/stepper.h"
 
@@ -74,6 +76,23 @@ typedef int (*vf_jacobian_fn)(void *ctx, const vf_shape *shape, double rate, dou
 int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, double *volume,
                            double *moment, double *grad_area, double *grad_volume,
                            double *grad_moment);
+
+/* The same on the default grid kept in `work` between calls (rebuilt when the node
+ * count changes): a solver's constraints at every residual would otherwise build the
+ * grid's trigonometric tables each time, which cost more than the geometry.  `work`
+ * starts zeroed (or from vf_invariants_work_init) and is released by
+ * vf_invariants_work_free; one per thread. */
+typedef struct vf_invariants_work {
+  int n; /* nodes of grid and geometry (0: none yet) */
+  vf_grid grid;
+  vf_geometry geometry;
+} vf_invariants_work;
+
+void vf_invariants_work_init(vf_invariants_work *work);
+void vf_invariants_work_free(vf_invariants_work *work);
+int vf_dynamics_invariants_kept(vf_invariants_work *work, const vf_shape *shape, double *area,
+                                double *volume, double *moment, double *grad_area,
+                                double *grad_volume, double *grad_moment);
 
 /* Normal and tangential node displacements of a packed coefficient perturbation
  * dy on the default grid of the shape: normal[i] = n . dR(tau_i); the node

@@ -205,6 +205,33 @@ static int with_geometry(const vf_shape *shape, int n_nodes, vf_grid *grid, vf_g
   return st;
 }
 
+/* The invariants of `shape` from its geometry on `grid`. */
+static void invariants_from(const vf_shape *shape, const vf_grid *grid, const vf_geometry *g,
+                            double *area, double *volume, double *moment, double *gA, double *gV,
+                            double *gM) {
+  double mom = 0.0;
+  for (int i = 0; i < grid->n; ++i)
+    mom -= M_PI * grid->weight[i] * g->rho[i] * g->rho[i] * g->z[i] * g->z_tau[i];
+  if (area) *area = g->area;
+  if (volume) *volume = g->volume;
+  if (moment) *moment = mom;
+  const int n = vf_dynamics_unknowns(shape);
+  for (int k = 0; k < n; ++k) {
+    double a = 0.0, v = 0.0, m = 0.0;
+    for (int i = 0; i < grid->n; ++i) {
+      double br, bz;
+      unknown_basis(shape, grid, k, i, &br, &bz);
+      const double dn = (g->normal_rho[i] * br + g->normal_z[i] * bz) * g->surface_weight[i];
+      a += g->mean_curvature[i] * dn;
+      v += dn;
+      m += g->z[i] * dn;
+    }
+    if (gA) gA[k] = a;
+    if (gV) gV[k] = v;
+    if (gM) gM[k] = m;
+  }
+}
+
 int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, double *volume,
                            double *moment, double *gA, double *gV, double *gM) {
   if (!shape) return VF_EINVAL;
@@ -212,29 +239,42 @@ int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, dou
   vf_geometry g;
   int st = with_geometry(shape, n_nodes, &grid, &g);
   if (st) return st;
-  double mom = 0.0;
-  for (int i = 0; i < grid.n; ++i)
-    mom -= M_PI * grid.weight[i] * g.rho[i] * g.rho[i] * g.z[i] * g.z_tau[i];
-  if (area) *area = g.area;
-  if (volume) *volume = g.volume;
-  if (moment) *moment = mom;
-  const int n = vf_dynamics_unknowns(shape);
-  for (int k = 0; k < n; ++k) {
-    double a = 0.0, v = 0.0, m = 0.0;
-    for (int i = 0; i < grid.n; ++i) {
-      double br, bz;
-      unknown_basis(shape, &grid, k, i, &br, &bz);
-      const double dn = (g.normal_rho[i] * br + g.normal_z[i] * bz) * g.surface_weight[i];
-      a += g.mean_curvature[i] * dn;
-      v += dn;
-      m += g.z[i] * dn;
-    }
-    if (gA) gA[k] = a;
-    if (gV) gV[k] = v;
-    if (gM) gM[k] = m;
-  }
+  invariants_from(shape, &grid, &g, area, volume, moment, gA, gV, gM);
   vf_geometry_free(&g);
   vf_grid_free(&grid);
+  return VF_OK;
+}
+
+void vf_invariants_work_init(vf_invariants_work *w) {
+  if (w) memset(w, 0, sizeof *w);
+}
+
+void vf_invariants_work_free(vf_invariants_work *w) {
+  if (!w || w->n == 0) return;
+  vf_geometry_free(&w->geometry);
+  vf_grid_free(&w->grid);
+  w->n = 0;
+}
+
+int vf_dynamics_invariants_kept(vf_invariants_work *w, const vf_shape *shape, double *area,
+                                double *volume, double *moment, double *gA, double *gV,
+                                double *gM) {
+  if (!w || !shape) return VF_EINVAL;
+  const int nodes = vf_geometry_default_nodes(shape->n_harmonics);
+  if (w->n != nodes) {
+    vf_invariants_work_free(w);
+    int st = vf_grid_create(&w->grid, nodes);
+    if (st) return st;
+    st = vf_geometry_alloc(&w->geometry, nodes);
+    if (st) {
+      vf_grid_free(&w->grid);
+      return st;
+    }
+    w->n = nodes;
+  }
+  const int st = vf_geometry_compute(shape, &w->grid, &w->geometry);
+  if (st) return st;
+  invariants_from(shape, &w->grid, &w->geometry, area, volume, moment, gA, gV, gM);
   return VF_OK;
 }
 

@@ -206,6 +206,7 @@ typedef struct pull_ctx {
   double area0, volume0, fd_step;
   double mu_scale; /* mu = mu_scale x[n + 2] */
   moment_work mom;
+  vf_invariants_work invariants; /* the constraints' grid, kept between residuals */
   double *f0, *f1, *xs, *gA, *gV, *gL, *gM, *jac;
 } pull_ctx;
 
@@ -217,7 +218,7 @@ static int eval_f(pull_ctx *c, const double *x, double *f) {
 static int constraints(pull_ctx *c, const double *x, double target, double *cv) {
   vf_dynamics_unpack(x, &c->shape);
   double A, V, M, Lp;
-  int st = vf_dynamics_invariants(&c->shape, 0, &A, &V, &M, c->gA, c->gV, c->gM);
+  int st = vf_dynamics_invariants_kept(&c->invariants, &c->shape, &A, &V, &M, c->gA, c->gV, c->gM);
   if (!st)
     st = moment_eval(&c->mom, &c->shape, c->flow->pull_power, c->flow->pull_scale, c->volume0, NULL,
                      &Lp, NULL, c->gL);
@@ -288,7 +289,9 @@ static int pull_jacobian(void *p, const double *x, double target, double *jy, do
 
 static void ctx_free(pull_ctx *c) {
   free(c->f0);
+  c->f0 = NULL;
   moment_free(&c->mom);
+  vf_invariants_work_free(&c->invariants);
 }
 
 static int ctx_init(pull_ctx *c, vf_flow *flow, const vf_shape *shape, double rate,

@@ -37,6 +37,7 @@ typedef struct stat_ctx {
   vf_jacobian_fn jacobian;
   double *f0, *f1, *gA, *gV, *gM, *jac;
   vf_flow_info info;
+  vf_invariants_work invariants; /* the constraints' grid, kept between residuals */
 } stat_ctx;
 
 static int eval_f(stat_ctx *c, const double *y, double rate, double *f) {
@@ -47,7 +48,7 @@ static int eval_f(stat_ctx *c, const double *y, double rate, double *f) {
 static int constraints(stat_ctx *c, const double *y, double *cv) {
   vf_dynamics_unpack(y, &c->shape);
   double A, V, M;
-  int st = vf_dynamics_invariants(&c->shape, 0, &A, &V, &M, c->gA, c->gV, c->gM);
+  int st = vf_dynamics_invariants_kept(&c->invariants, &c->shape, &A, &V, &M, c->gA, c->gV, c->gM);
   if (st) return st;
   cv[0] = (A - c->area0) / c->area0;
   cv[1] = (V - c->volume0) / c->volume0;
@@ -106,7 +107,11 @@ static int stat_jacobian(void *p, const double *x, double rate, double *jy, doub
   return VF_OK;
 }
 
-static void ctx_free(stat_ctx *c) { free(c->f0); }
+static void ctx_free(stat_ctx *c) {
+  free(c->f0);
+  c->f0 = NULL;
+  vf_invariants_work_free(&c->invariants);
+}
 
 static int ctx_init(stat_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_shape *shape,
                     double rate, const vf_stationary_options *o) {
