@@ -29,6 +29,14 @@ is "$r0" "0.5" "rate in R0 units reads back"
 awk -v ra="$ra" -v R="$R" 'BEGIN { w = 0.5 / (R * R * R); d = ra - w; if (d < 0) d = -d; exit !(d < 1e-8 * w) }'
 ok $? "rate in a units = 0.5 / R0^3 ($ra, R0 = $R)"
 
+# show keeps its last unit and observables with what they came from: a change of units,
+# shape or tolerance is seen at once.
+out=$(vf -e 'spheroid v=0.5 N=24; show L L; set units R0; show L; set units a; show L; set tol 1e-6; show L; equilibrium v=0.9; show L')
+printf '%s\n' "$out" | sed -n 's/^L = //p' | awk '{ l[NR] = $1 } END {
+  d = l[6] - 1.4803725; if (d < 0) d = -d
+  exit !(NR == 6 && l[1] == l[2] && l[3] != l[1] && l[4] == l[1] && l[5] == l[1] && d < 1e-6) }'
+ok $? "show after units, tolerance and shape change: $(printf '%s\n' "$out" | sed -n 's/^L = //p' | tr '\n' ' ')"
+
 # Dynamics at rest from a spheroid: energy falls; the history table is written atomically.
 vf -e 'spheroid v=0.9 N=24; run 0.3 every=0.1; table history h.tsv' > run.out 2>&1
 ok $? "run with history"

@@ -170,12 +170,14 @@ typedef struct vf_session {
   int fuzz_safe;                    /* dispatch, but do not run, long or file-touching commands */
   vf_progress *progress;            /* progress of the long command being run (progress.c) */
   struct vf_barrier_state *barrier; /* the last pulling path (barrier.c) */
+  struct vf_value_cache *values;    /* scene_value's last unit and observables (scene.c) */
 } vf_session;
 
 extern volatile sig_atomic_t vf_interrupted;
 
 void session_init(vf_session *s);
 void session_free(vf_session *s);
+void scene_value_cache_free(vf_session *s);
 
 /* Report an error of the current command (formatted with location by the caller of
  * the command).  Always returns CMD_ERROR; use session_numeric for CMD_NUMERIC. */

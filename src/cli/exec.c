@@ -28,6 +28,7 @@ void session_free(vf_session *s) {
   physics_free(s);
   barrier_free(s);
   progress_free(s);
+  scene_value_cache_free(s);
   for (int i = 0; i < s->ndefines; ++i) {
     free(s->defines[i].name);
     free(s->defines[i].value);

@@ -1,6 +1,7 @@
 /* vesiflow workbench: the scene, its units, and the values `show` and `print` see. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -154,6 +155,74 @@ static int needs_shape(const char *name) {
   return 0;
 }
 
+/* `show` asks for many values of one scene, and each needs the length unit (the
+ * reference's volume on grids doubled to round-off) and the shape's observables on
+ * grids doubled to the tolerance: at N = 512 that is seconds a value.  The last of
+ * each is kept with what it was computed from. */
+struct vf_value_cache {
+  int have_unit, unit_units, unit_have_shape;
+  double unit_r0, unit;
+  vf_shape unit_reference;
+  int have_observables;
+  double observables_tol;
+  vf_shape observables_shape;
+  vf_observables observables;
+};
+
+void scene_value_cache_free(vf_session *s) {
+  free(s->values);
+  s->values = NULL;
+}
+
+static int same_shape(const vf_shape *a, const vf_shape *b) {
+  if (a->n_harmonics != b->n_harmonics || a->symmetric != b->symmetric) return 0;
+  const size_t m = (size_t)a->n_harmonics + 1;
+  return !memcmp(a->rho, b->rho, m * sizeof *a->rho) && !memcmp(a->z, b->z, m * sizeof *a->z);
+}
+
+static struct vf_value_cache *value_cache(vf_session *s) {
+  if (!s->values) s->values = calloc(1, sizeof *s->values);
+  return s->values;
+}
+
+static int cached_length_unit(vf_session *s, const vf_scene *scene, double *u, char *err,
+                              size_t esz) {
+  struct vf_value_cache *c = value_cache(s);
+  if (c && c->have_unit && c->unit_units == (int)scene->units &&
+      c->unit_have_shape == scene->have_shape && c->unit_r0 == scene->r0 &&
+      same_shape(&c->unit_reference, &scene->reference)) {
+    *u = c->unit;
+    return VF_OK;
+  }
+  const int st = scene_length_unit(scene, u, err, esz);
+  if (!st && c) {
+    c->have_unit = 1;
+    c->unit_units = (int)scene->units;
+    c->unit_have_shape = scene->have_shape;
+    c->unit_r0 = scene->r0;
+    c->unit_reference = scene->reference;
+    c->unit = *u;
+  }
+  return st;
+}
+
+static int cached_observables(vf_session *s, const vf_scene *scene, vf_observables *o) {
+  struct vf_value_cache *c = value_cache(s);
+  if (c && c->have_observables && c->observables_tol == scene->tol &&
+      same_shape(&c->observables_shape, &scene->shape)) {
+    *o = c->observables;
+    return VF_OK;
+  }
+  const int st = scene_observables(scene, o);
+  if (!st && c) {
+    c->have_observables = 1;
+    c->observables_tol = scene->tol;
+    c->observables_shape = scene->shape;
+    c->observables = *o;
+  }
+  return st;
+}
+
 int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
   int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate") == 0 ||
               strcmp(name, "tol") == 0 || strcmp(name, "rate_c") == 0 || strcmp(name, "L_c") == 0 ||
@@ -165,7 +234,7 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
   }
   char err[256];
   double u;
-  int st = scene_length_unit(scene, &u, err, sizeof err);
+  int st = cached_length_unit(s, scene, &u, err, sizeof err);
   if (st) {
     cli_error(s, "%s: %s", name, err);
     return -1;
@@ -194,7 +263,7 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
     }
   } else {
     vf_observables o;
-    st = scene_observables(scene, &o);
+    st = cached_observables(s, scene, &o);
     if (st) {
       cli_error(s, "%s: %s", name, vf_status_string(st));
       return -1;
