@@ -252,4 +252,20 @@ printf '%s\n%s\n' "$down" "$up" | awk '
                abs(s[1] - s[2]) <= 1e-8 * s[2] && abs(u[1] - u[2]) <= 1e-8 * u[2]) }'
 ok $? "barrier from the saddle (Newton from just past the fold at 0.9675): $(printf '%s\n' "$down" | sed -n 's/^barrier = //p'), from the stable state $(printf '%s\n' "$up" | sed -n 's/^barrier = //p')"
 
+# Near the asymmetry's threshold the saddle lies within the path's first steps: a path
+# of under five points has no halving estimate, so barrier runs it again with smaller
+# steps until its error is within the tolerance (1e-6 relative).  The result agrees with a
+# path of steps forty times smaller (ds=0.0005) to that tolerance; the single path of four
+# points was 1.3e-3 off.
+pre='equilibrium v=0.7; resample N=32; barrier asym rate=4.5; barrier asym rate=4.75'
+near=$(vf -e "$pre; barrier asym rate=5" 2>&1 | tail -n 9)
+fine=$(vf -e "$pre; barrier asym rate=5 ds=0.0005" 2>&1 | tail -n 9)
+printf '%s\n%s\n' "$near" "$fine" | awk '
+  function abs(x) { return x < 0 ? -x : x }
+  /^barrier = / { b[++nb] = $3 } /^barrier_error = / { e[++ne] = $3 }
+  /path points/ { p = $0; sub(/ path points.*/, "", p); sub(/.* /, "", p); n[++np] = p }
+  END { exit !(nb == 2 && ne == 2 && n[1] + 0 >= 5 && e[1] > 0 && e[1] <= 1e-6 * b[1] &&
+               abs(b[1] - b[2]) <= 1e-6 * b[2]) }'
+ok $? "barrier asym at rate 5 (saddle near the start): $(printf '%s\n' "$near" | sed -n 's/^barrier = //p') +- $(printf '%s\n' "$near" | sed -n 's/^barrier_error = //p'), with steps of 0.0005: $(printf '%s\n' "$fine" | sed -n 's/^barrier = //p')"
+
 done_testing

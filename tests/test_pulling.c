@@ -99,6 +99,24 @@ int main(void) {
           (pa.points[k].length - pa.points[k - 1].length);
   tap_ok(fabs(w2 - Wend) < 1e-2 * Wend, "2 int F dL (trapezoid) %.8f vs F_eff %.8f", w2, Wend);
 
+  /* (a') paths of two to four points, too short for the halving: the estimate is
+   * the rule of one point fewer against the rule used (on two points the work
+   * itself); it must be there, and at least the true error */
+  for (int want = 2; want <= 4; ++want) {
+    vf_pull_path ps;
+    vf_pull_path_init(&ps);
+    const double dl = 0.02, ds_max = want == 2 ? 0.2 : want == 3 ? 0.06 : 0.03;
+    st = run_path(&flow, &s0, 0.0, dl, ds_max, &ps);
+    const vf_pull_point *a = &ps.points[0], *b = &ps.points[ps.count - 1];
+    const double dE = b->energy - a->energy, e = fabs(b->work - dE) / dE,
+                 r = ps.work_error / b->work;
+    tap_ok(st == VF_OK && ps.count == want && r > 0.0 && e <= r && r <= 1.0,
+           "rate 0, %d points (ds_max %.4f): work error estimate %.2e relative, true error "
+           "%.2e",
+           ps.count, ds_max, r, e);
+    vf_pull_path_free(&ps);
+  }
+
   /* (b) profile powers 16 and 32 against 8: E(L) and F(L) at the same pole
    * half-length, each against the next power up (N = 16, short paths) */
   vf_shape s16 = eq.shape;

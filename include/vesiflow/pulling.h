@@ -182,7 +182,9 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
  * polynomial through the six nearest points of mu dLambda/dL_p against L_p,
  * integrated exactly (error O(h^6) over the path).  error (may be NULL): the
  * path's work_error, the halving estimate (the rule on every other point against
- * the rule on all, / 63). */
+ * the rule on all, / 63); on paths of three to four points the sum over the steps
+ * of the difference to the rule of one point fewer, and on two points the work
+ * itself (the trapezoid has no estimate of its own). */
 int vf_pull_path_work_at(const vf_pull_path *path, double weighted_length, double *work,
                          double *error);
 

@@ -466,7 +466,22 @@ static void path_integrate(vf_pull_path *p) {
                         step_work(p->points, k, p->count - 1, p->points[k].weighted_length, NULL);
   p->work_error = 0.0;
   const int last = p->count - 1;
-  if (last < 4) return; /* no coarse rule to compare with: the estimate is 0 */
+  if (last < 1) return;
+  if (last < 4) {
+    /* Too few points for the halving (every other point leaves fewer than three):
+     * on each step the rule of one point fewer, whose difference to the rule used
+     * estimates the lower order's error, so bounds the rule's.  Two points (the
+     * trapezoid) carry no estimate of their own: the error is the work itself. */
+    if (last == 1)
+      p->work_error = fabs(p->points[1].work);
+    else
+      for (int k = 1; k <= last; ++k) {
+        double e;
+        stencil_work(p->points, k, 0, last + 1, p->points[k].weighted_length, &e);
+        p->work_error += fabs(e);
+      }
+    return;
+  }
   const int half = last / 2 + (last % 2 ? 2 : 1);
   vf_pull_point *coarse = malloc((size_t)half * sizeof *coarse);
   if (!coarse) {
@@ -901,9 +916,8 @@ static int watch_stable(void *ctx, const vf_pull_point *pt) {
   return w->o->callback ? w->o->callback(w->o->callback_ctx, pt) : VF_OK;
 }
 
-int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
-                       const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
-  if (!flow || !shape || !o || !path || !res || !isfinite(rate)) return VF_EINVAL;
+static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
+                        const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
   vf_barrier_result r;
   memset(&r, 0, sizeof r);
   const double saved = flow->pull_force;
@@ -1028,6 +1042,41 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
 done:
   flow->pull_force = saved;
   if (!st) *res = r;
+  return st;
+}
+
+/* Near the fold (or the asymmetry's threshold) the saddle can lie within the
+ * path's first few steps.  step_from_work_error holds those steps (its stencil is
+ * short), and a path of under five points has no halving estimate: the work was
+ * never held to work_tol, and its estimate (path_integrate) is the lower rule's.
+ * Then the path runs again from the stable state with its first step cut
+ * fourfold, until the estimate is within work_tol of the barrier or the path is
+ * long enough for the halving (at most three times).  A run that fails keeps
+ * the coarser result. */
+#define BARRIER_SHORT_PATH 5
+
+int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
+                       const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
+  if (!flow || !shape || !o || !path || !res || !isfinite(rate)) return VF_EINVAL;
+  int st = barrier_once(flow, shape, rate, o, path, res);
+  vf_pulling_options again = *o;
+  again.stable_callback = NULL; /* heard of the stable state once already */
+  for (int retry = 0; !st && res->found && path->count < BARRIER_SHORT_PATH && retry < 3 &&
+                      !(res->barrier_error <= o->work_tol * fabs(res->barrier));
+       ++retry) {
+    again.continuation.ds *= 0.25;
+    vf_pull_path fine;
+    vf_pull_path_init(&fine);
+    vf_barrier_result r;
+    const vf_shape start = res->stable;
+    if (barrier_once(flow, &start, rate, &again, &fine, &r) != VF_OK || !r.found) {
+      vf_pull_path_free(&fine);
+      break;
+    }
+    vf_pull_path_free(path);
+    *path = fine;
+    *res = r;
+  }
   return st;
 }
 
