@@ -99,22 +99,44 @@ int main(void) {
           (pa.points[k].length - pa.points[k - 1].length);
   tap_ok(fabs(w2 - Wend) < 1e-2 * Wend, "2 int F dL (trapezoid) %.8f vs F_eff %.8f", w2, Wend);
 
-  /* (a') paths of two to four points, too short for the halving: the estimate is
-   * the rule of one point fewer against the rule used (on two points the work
-   * itself); it must be there, and at least the true error */
-  for (int want = 2; want <= 4; ++want) {
+  /* (a') paths of two to ten points, too short for the halving at full order: the
+   * estimate is the rule of one point fewer against the rule used, summed over the
+   * steps (on two points the work itself), or the halving if larger; it must be
+   * there, and at least the true error. */
+  const double ds_list[] = {0.2, 0.06, 0.03, 0.02, 0.016, 0.013, 0.011, 0.009, 0.007};
+  for (int q = 0; q < 9; ++q) {
     vf_pull_path ps;
     vf_pull_path_init(&ps);
-    const double dl = 0.02, ds_max = want == 2 ? 0.2 : want == 3 ? 0.06 : 0.03;
+    const double dl = 0.02, ds_max = ds_list[q];
     st = run_path(&flow, &s0, 0.0, dl, ds_max, &ps);
     const vf_pull_point *a = &ps.points[0], *b = &ps.points[ps.count - 1];
     const double dE = b->energy - a->energy, e = fabs(b->work - dE) / dE,
                  r = ps.work_error / b->work;
-    tap_ok(st == VF_OK && ps.count == want && r > 0.0 && e <= r && r <= 1.0,
+    tap_ok(st == VF_OK && ps.count <= 10 && r > 0.0 && e <= r && r <= 1.0,
            "rate 0, %d points (ds_max %.4f): work error estimate %.2e relative, true error "
            "%.2e",
            ps.count, ds_max, r, e);
     vf_pull_path_free(&ps);
+  }
+
+  /* (a'') the halving on longer paths, at N = 32, where the rate-0 identity holds to
+   * about 1e-11 (at N = 24 the work and the energy change part at 5e-9, above the
+   * rule's error on 47 points): the estimate within a factor 2.5 of the true error */
+  {
+    vf_shape s32 = eq.shape;
+    vf_shape_resample(&s32, 32);
+    for (int q = 0; q < 2; ++q) {
+      vf_pull_path ph;
+      vf_pull_path_init(&ph);
+      const double ds_max = q ? 0.001 : 0.002;
+      st = run_path(&flow, &s32, 0.0, 0.02, ds_max, &ph);
+      const vf_pull_point *a = &ph.points[0], *b = &ph.points[ph.count - 1];
+      const double e = fabs(b->work - (b->energy - a->energy)), r = ph.work_error;
+      tap_ok(st == VF_OK && ph.count > 20 && r > 0.0 && e < 2.5 * r && r < 2.5 * e,
+             "rate 0, N = 32, %d points (ds_max %g): halving estimate %.2e, true error %.2e",
+             ph.count, ds_max, r, e);
+      vf_pull_path_free(&ph);
+    }
   }
 
   /* (b) profile powers 16 and 32 against 8: E(L) and F(L) at the same pole

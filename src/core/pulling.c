@@ -461,25 +461,25 @@ static double composite_work(const vf_pull_point *pts, int last) {
  * h^6 over the path, so the difference is 63 times the error of the finer. */
 static void path_integrate(vf_pull_path *p) {
   if (p->count > 0) p->points[0].work = 0.0;
-  for (int k = 1; k < p->count; ++k)
-    p->points[k].work = p->points[k - 1].work +
-                        step_work(p->points, k, p->count - 1, p->points[k].weighted_length, NULL);
   p->work_error = 0.0;
   const int last = p->count - 1;
+  /* the lower rule's difference, summed over the steps: the rule of one point fewer
+   * on each step against the rule used estimates the lower order's error, so
+   * bounds the rule's (by 4x to 30x on the rate-0 paths of tests/test_pulling) */
+  double lower = 0.0;
+  for (int k = 1; k <= last; ++k) {
+    double e;
+    p->points[k].work =
+        p->points[k - 1].work + step_work(p->points, k, last, p->points[k].weighted_length, &e);
+    lower += fabs(e);
+  }
   if (last < 1) return;
-  if (last < 4) {
-    /* Too few points for the halving (every other point leaves fewer than three):
-     * on each step the rule of one point fewer, whose difference to the rule used
-     * estimates the lower order's error, so bounds the rule's.  Two points (the
-     * trapezoid) carry no estimate of their own: the error is the work itself. */
-    if (last == 1)
-      p->work_error = fabs(p->points[1].work);
-    else
-      for (int k = 1; k <= last; ++k) {
-        double e;
-        stencil_work(p->points, k, 0, last + 1, p->points[k].weighted_length, &e);
-        p->work_error += fabs(e);
-      }
+  if (last == 1) { /* the trapezoid carries no estimate of its own: the work itself */
+    p->work_error = fabs(p->points[1].work);
+    return;
+  }
+  if (last < 4) { /* every other point would leave fewer than three */
+    p->work_error = lower;
     return;
   }
   const int half = last / 2 + (last % 2 ? 2 : 1);
@@ -491,8 +491,17 @@ static void path_integrate(vf_pull_path *p) {
   int c = 0;
   for (int k = 0; k <= last; k += 2) coarse[c++] = p->points[k];
   if (last % 2) coarse[c++] = p->points[last];
-  p->work_error = fabs(composite_work(coarse, c - 1) - p->points[last].work) / 63.0;
+  const double diff = fabs(composite_work(coarse, c - 1) - p->points[last].work);
   free(coarse);
+  if (c >= WORK_STENCIL) {
+    p->work_error = diff / 63.0;
+    return;
+  }
+  /* Fewer than WORK_STENCIL coarse points: the coarse rule's order (h^c over the
+   * path) is below the fine one's, so diff / (2^c - 1) is the estimate; on these
+   * short paths, not yet in the asymptotic range, it fell 15x below the true error
+   * (six points), and the lower rule's difference bounds it. */
+  p->work_error = fmax(diff / (double)((1 << c) - 1), lower);
 }
 
 typedef struct path_relay {
