@@ -273,17 +273,20 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   vf_shape start = *shape;
   if (asym) start.symmetric = 0; /* the same shape in the general space */
   int st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
-  if (st && st != VF_ECANCELLED && path.count == 0 && !asym && isfinite(shape_rate) &&
-      shape_rate != rate) {
+  if (st && st != VF_ECANCELLED && path.count == 0 && isfinite(shape_rate) && shape_rate != rate) {
     /* Newton from the shape found no stationary state at this rate: the shape is one
      * at shape_rate too far from it (just past a fold, where the stable and unstable
      * branches meet and Newton's basin is narrow), so its branch is followed to the
      * rate first, from the unstable side back through the fold to the stable state
-     * (physics_branch_to) */
+     * (physics_branch_to).  Or it is a state at a rate far from this one (the
+     * equilibrium, for `barrier asym rate=X` near the asymmetry's threshold).  The
+     * branch is the symmetric one in both cases: asym starts from its state in the
+     * general space. */
     vf_shape led = *shape;
     if (physics_branch_to(scene, flow, &led, shape_rate, rate) == VF_OK) {
       out->led_in = 1;
       start = led;
+      if (asym) start.symmetric = 0;
       st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
     }
   }
@@ -664,9 +667,8 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
     hand.i = i;
     vf_shape shape = sl->start;
     barrier_out r;
-    /* the lead-in along the branch is the symmetric barrier's (full_compute) */
-    const double shape_rate = run->power % 2 ? NAN : sl->start_rate;
-    const int st = full_compute(run->s, run->scene, &job, &shape, shape_rate, run->rate[i],
+    /* with the lead-in along the symmetric branch where Newton fails (full_compute) */
+    const int st = full_compute(run->s, run->scene, &job, &shape, sl->start_rate, run->rate[i],
                                 run->Lmax, run->power, run->ds, run->smax, &r);
 #ifdef _OPENMP
 #pragma omp critical(vf_sweep)
