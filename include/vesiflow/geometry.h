@@ -44,6 +44,10 @@ typedef struct vf_geometry {
 int vf_geometry_alloc(vf_geometry *geometry, int n);
 void vf_geometry_free(vf_geometry *geometry);
 
+/* A grid of n nodes (vf_grid_create) and a geometry allocated for it: both or,
+ * on failure, neither.  Released by vf_geometry_free and vf_grid_free. */
+int vf_geometry_grid_alloc(vf_grid *grid, vf_geometry *geometry, int n);
+
 /* All node quantities and totals of `shape` on `grid`.  `geometry` must be
  * allocated for grid->n nodes.  Fails with VF_EBADSHAPE if rho <= 0 at a node
  * or S = 0, and with VF_ENONFINITE on non-finite input. */

@@ -194,10 +194,9 @@ static void unknown_basis(const vf_shape *s, const vf_grid *g, int k, int i, dou
 
 static int with_geometry(const vf_shape *shape, int n_nodes, vf_grid *grid, vf_geometry *geo) {
   const int nodes = n_nodes > 0 ? n_nodes : vf_geometry_default_nodes(shape->n_harmonics);
-  int st = vf_grid_create(grid, nodes);
+  int st = vf_geometry_grid_alloc(grid, geo, nodes);
   if (st) return st;
-  st = vf_geometry_alloc(geo, nodes);
-  if (!st) st = vf_geometry_compute(shape, grid, geo);
+  st = vf_geometry_compute(shape, grid, geo);
   if (st) {
     vf_geometry_free(geo);
     vf_grid_free(grid);
@@ -263,13 +262,8 @@ int vf_dynamics_invariants_kept(vf_invariants_work *w, const vf_shape *shape, do
   const int nodes = vf_geometry_default_nodes(shape->n_harmonics);
   if (w->n != nodes) {
     vf_invariants_work_free(w);
-    int st = vf_grid_create(&w->grid, nodes);
+    const int st = vf_geometry_grid_alloc(&w->grid, &w->geometry, nodes);
     if (st) return st;
-    st = vf_geometry_alloc(&w->geometry, nodes);
-    if (st) {
-      vf_grid_free(&w->grid);
-      return st;
-    }
     w->n = nodes;
   }
   const int st = vf_geometry_compute(shape, &w->grid, &w->geometry);
@@ -384,8 +378,7 @@ static int ctx_init(run_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_sh
   c->y1 = c->f0 + n;
   c->last_good = c->y1 + n;
   const int nodes = vf_geometry_default_nodes(shape->n_harmonics);
-  int st = vf_grid_create(&c->grid, nodes);
-  if (!st) st = vf_geometry_alloc(&c->geometry, nodes);
+  int st = vf_geometry_grid_alloc(&c->grid, &c->geometry, nodes);
   if (!st) st = vf_geometry_compute(shape, &c->grid, &c->geometry);
   if (st) return st;
   c->area0 = o->reference_area > 0.0 ? o->reference_area : c->geometry.area;

@@ -665,13 +665,8 @@ static int finish(const state *s, int branch, int n_nodes_hint, vf_equilibrium *
   const int n = n_nodes_hint > 0 ? n_nodes_hint : nodes_for(shape.n_harmonics);
   vf_grid grid;
   vf_geometry g;
-  st = vf_grid_create(&grid, n);
+  st = vf_geometry_grid_alloc(&grid, &g, n);
   if (st) return st;
-  st = vf_geometry_alloc(&g, n);
-  if (st) {
-    vf_grid_free(&grid);
-    return st;
-  }
   st = vf_geometry_compute(&shape, &grid, &g);
   vf_observables o;
   if (!st) st = vf_observables_compute(&shape, n, &o);

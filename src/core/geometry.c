@@ -35,6 +35,15 @@ int vf_geometry_alloc(vf_geometry *g, int n) {
   return VF_OK;
 }
 
+int vf_geometry_grid_alloc(vf_grid *grid, vf_geometry *geometry, int n) {
+  if (!grid || !geometry) return VF_EINVAL;
+  int st = vf_grid_create(grid, n);
+  if (st) return st;
+  st = vf_geometry_alloc(geometry, n);
+  if (st) vf_grid_free(grid);
+  return st;
+}
+
 void vf_geometry_free(vf_geometry *g) {
   if (!g) return;
   free(g->rho);
@@ -260,13 +269,8 @@ int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *o
   const int n = n_nodes > 0 ? n_nodes : vf_geometry_default_nodes(shape->n_harmonics);
   vf_grid grid;
   vf_geometry g;
-  int st = vf_grid_create(&grid, n);
+  int st = vf_geometry_grid_alloc(&grid, &g, n);
   if (st) return st;
-  st = vf_geometry_alloc(&g, n);
-  if (st) {
-    vf_grid_free(&grid);
-    return st;
-  }
   st = vf_geometry_compute(shape, &grid, &g);
   if (st) goto done;
   vf_observables r;

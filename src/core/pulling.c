@@ -78,13 +78,8 @@ static void moment_free(moment_work *m) {
 
 static int moment_alloc(moment_work *m, int n) {
   memset(m, 0, sizeof *m);
-  int st = vf_grid_create(&m->grid, n);
+  const int st = vf_geometry_grid_alloc(&m->grid, &m->geo, n);
   if (st) return st;
-  st = vf_geometry_alloc(&m->geo, n);
-  if (st) {
-    vf_grid_free(&m->grid);
-    return st;
-  }
   m->h = malloc((size_t)n * sizeof *m->h);
   if (!m->h) {
     vf_geometry_free(&m->geo);
