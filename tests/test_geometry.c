@@ -190,5 +190,21 @@ int main(void) {
   smooth_shape(&base, 12);
   test_variational("non-convex peanut", &base, 3);
   test_convergence();
+  {
+    /* a grid and its geometry, both or neither */
+    vf_grid grid;
+    vf_geometry geo;
+    const int bad = vf_geometry_grid_alloc(&grid, &geo, 0);
+    const int good = vf_geometry_grid_alloc(&grid, &geo, 16);
+    tap_ok(bad != VF_OK && good == VF_OK && grid.n == 16 && geo.n == 16,
+           "vf_geometry_grid_alloc: n = 0 refused (%d), n = 16 gives both for 16 nodes", bad);
+    if (good == VF_OK) {
+      vf_shape_spheroid(&base, 0.8, 0, 1, NULL);
+      const int st = vf_geometry_compute(&base, &grid, &geo);
+      tap_ok(st == VF_OK && geo.area > 0.0, "and the geometry computes on it");
+      vf_geometry_free(&geo);
+      vf_grid_free(&grid);
+    }
+  }
   return tap_done();
 }
