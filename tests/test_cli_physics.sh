@@ -276,4 +276,18 @@ printf '%s\n%s\n' "$near" "$led" | awk '
   END { exit !(nb == 2 && led == 1 && abs(b[1] - b[2]) <= 1e-6 * b[1]) }'
 ok $? "barrier asym rate=5 from the equilibrium: led along the branch, $(printf '%s\n' "$led" | sed -n 's/^barrier = //p')"
 
+# The barrier's error in flow: barrier_error is the quadrature's estimate plus the
+# resolution's (the integrand's change where N was raised, over each stretch by the tail,
+# and the last point at 1.5 N).  At tol 1e-6 it must be within a factor 2 below and 10
+# above the difference to tol 1e-8 (2.7e-3 on 144.17); at tol 1e-8 it is smaller.
+OMP_NUM_THREADS=2 vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; set nmax 400; continue rate 0.16603 ds=0.5; save barrier02.vfs' > /dev/null 2>&1
+b6=$(OMP_NUM_THREADS=2 vf -e 'load barrier02.vfs; set tol 1e-6; barrier rate=0.16603' 2>&1)
+b8=$(OMP_NUM_THREADS=2 vf -e 'load barrier02.vfs; set tol 1e-8; barrier rate=0.16603' 2>&1)
+printf '%s\n%s\n' "$b6" "$b8" | awk '
+  function abs(x) { return x < 0 ? -x : x }
+  /^barrier = / { b[++nb] = $3 } /^barrier_error = / { e[++ne] = $3 }
+  /^barrier: error = quadrature .* \+ resolution / { r++ }
+  END { d = abs(b[1] - b[2]); exit !(nb == 2 && ne == 2 && r == 2 && e[1] >= 0.5 * d && e[1] <= 10 * d && e[2] < e[1] / 3) }'
+ok $? "barrier_error in flow (v = 0.2, 0.9 rate_c): $(printf '%s\n' "$b6" | sed -n 's/^barrier_error = //p') at tol 1e-6, $(printf '%s\n' "$b8" | sed -n 's/^barrier_error = //p') at 1e-8; the barriers $(printf '%s\n' "$b6" | sed -n 's/^barrier = //p') and $(printf '%s\n' "$b8" | sed -n 's/^barrier = //p')"
+
 done_testing

@@ -13,6 +13,7 @@
 
 #include <gsl/gsl_errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -175,13 +176,16 @@ int main(void) {
   /* (b') resolution that follows the path (refine_tail): from N = 12 (tail 5e-7) the
    * path raises N by half whenever the tail passes 1e-9; the work to the same L_p
    * is that of a fixed N = 36 path, which the N = 12 path misses by 3e-4 */
-  double wr[3] = {0, 0, 0}, er[3] = {0, 0, 0};
-  int refinements = 0, n_end = 0, monotone = 1;
-  const int n_start[3] = {12, 12, 36};
-  const double refine[3] = {1e-9, 0.0, 0.0};
-  for (int q = 0; q < 3; ++q) {
+  double wr[6] = {0}, er[6] = {0}, res[6] = {0};
+  int refinements = 0, n_end = 0, monotone = 1, measured[6] = {0};
+  const int n_start[6] = {12, 12, 36, 12, 12, 12};
+  const double refine[6] = {1e-9, 0.0, 0.0, 1e-7, 1e-6, 0.0};
+  for (int q = 0; q < 6; ++q) {
     vf_shape sq = eq.shape;
     vf_shape_resample(&sq, n_start[q]);
+    /* path 5: the N = 12 start padded to N = 36 (the same curve, area, volume and
+     * profile scale as the refined paths' start: the same functional L_p) */
+    if (q == 5) vf_shape_resample(&sq, 36);
     vf_pulling_options o;
     vf_pulling_options_default(&o);
     double lp;
@@ -204,6 +208,8 @@ int main(void) {
     }
     wr[q] = pr.points[pr.count - 1].work;
     er[q] = pr.points[pr.count - 1].energy;
+    res[q] = pr.resolution_error;
+    measured[q] = pr.resolution_measured;
     if (q == 0) {
       refinements = pr.refinements;
       n_end = pr.points[pr.count - 1].harmonics;
@@ -221,6 +227,20 @@ int main(void) {
          "errors %.1e, %.1e); energies agree to %.1e",
          wr[0], wr[2], wr[1], fabs(wr[0] - wr[2]) / wr[2], fabs(wr[1] - wr[2]) / wr[2],
          fabs(er[0] - er[2]) / er[2]);
+
+  /* the resolution's error estimate (pulling.h, resolution_error) of paths refined by
+   * coarser tail rules, against their true error: the difference to the fixed N = 36
+   * path from the same start (the quadrature's error is about 2e-11).  At rate 0 the
+   * work is an energy difference, second order in the shape's error while g is first
+   * order: the estimate bounds the error, by 1.5x at 1e-7 and 21x at 1e-6 (in flow
+   * it is within a few times of it: tests/test_cli_physics.sh) */
+  for (int q = 3; q < 5; ++q) {
+    const double e = fabs(wr[q] - wr[5]);
+    tap_ok(measured[q] && res[q] >= e && res[q] <= 50.0 * e,
+           "refine_tail %g: resolution error estimate %.2e, true error %.2e", refine[q], res[q], e);
+  }
+  tap_ok(!measured[1] && !measured[2] && !measured[5],
+         "fixed N: the resolution's error is not measured");
 
   /* (c) zero force at a free stationary state in flow */
   const double rate = 2.0;

@@ -150,6 +150,11 @@ typedef struct vf_pull_point {
   double central_radius, max_radius;
   int harmonics; /* N of this point's shape */
   int segment;   /* points solved in the same discrete model (N and gauge) share it */
+  double tail;   /* the shape's coefficient tail (vf_dynamics_tail, fraction 0.2) */
+  /* where this point replaced the same L_p solved in the previous discrete model (a
+   * raise of N or a move of the neck): the estimated error of the work over that
+   * model's stretch of points (vf_pull_path resolution_error); 0 elsewhere */
+  double model_error;
 } vf_pull_point;
 
 typedef struct vf_pull_path {
@@ -157,12 +162,27 @@ typedef struct vf_pull_path {
   vf_pull_point *points;
   vf_shape last_shape;
   double work_error; /* estimate of the work's error at the last point (vf_pull_path_work_at) */
-  int reason;        /* 0: F returned to 0, 1: length_max, 2: max_points, 3: step collapse,
-                        4: lambda_end, 5: a fold in L_p, 6: coefficient tail above tail_max,
-                        7: L_p stalls (10 points within 1e-7 relative while the force grows:
-                        no longer shape at this N reaches further) */
-  int refinements;   /* times N was raised along the path (refine_tail) */
-  int neck_moves;    /* times the gauge's neck was placed again (follow_neck) */
+  /* Estimate of the work's error from the discrete model (N and gauge), beside the
+   * quadrature's work_error.  Where a point is solved again in the next model (a
+   * raise of N, a move of the neck), the change of the work's integrand g there (at
+   * equal L_p) is the old model's error at the end of its stretch; along the stretch the error is
+   * taken to grow as the coefficient tail (the tail rule's premise), so the stretch's work error is
+   * that change times the integral of tail / tail_end over the stretch in L_p.  The last stretch's
+   * change comes from its last point solved again at 1.5 N (with refine_tail, below the cap of N);
+   * at the cap, from the last change measured, scaled by the tail (its tail may grow beyond the
+   * rule's threshold there).  The sum over the stretches; resolution_measured = 0 when no change
+   * was measured (resolution_error 0 then means unknown). */
+  double resolution_error;
+  double end_change;       /* the last point's change of g at 1.5 N, at equal L (0: none) */
+  double last_change;      /* the last change measured where a model took over (0: none) */
+  double last_change_tail; /* and the replaced point's tail */
+  int resolution_measured;
+  int reason;      /* 0: F returned to 0, 1: length_max, 2: max_points, 3: step collapse,
+                      4: lambda_end, 5: a fold in L_p, 6: coefficient tail above tail_max,
+                      7: L_p stalls (10 points within 1e-7 relative while the force grows:
+                      no longer shape at this N reaches further) */
+  int refinements; /* times N was raised along the path (refine_tail) */
+  int neck_moves;  /* times the gauge's neck was placed again (follow_neck) */
   vf_continuation_report continuation;
 } vf_pull_path;
 
@@ -208,7 +228,9 @@ typedef struct vf_barrier_result {
   double stiffness;              /* odd p: dF_s/ds at the start (kappa), F_s = mu V0 the force
                                     conjugate to s; it vanishes where the leading asymmetric
                                     growth rate crosses zero */
-  double barrier, barrier_error; /* kappa; error: Hermite halving estimate */
+  double barrier, barrier_error; /* kappa; error: the quadrature's estimate (work_error) */
+  double resolution_error;       /* the discrete model's (vf_pull_path resolution_error) */
+  int resolution_measured;
   double length_stable, length_saddle; /* pole half-lengths */
   double weighted_stable, weighted_saddle;
   double force_max, length_force_max; /* largest applied axial force on the path */

@@ -95,7 +95,9 @@ static void print_barrier(vf_session *s, const vf_scene *scene, double barrier, 
 typedef struct barrier_out {
   int found;             /* a saddle was found */
   int no_state;          /* no stationary state at this rate (above the fold) */
-  double barrier, error; /* kappa */
+  double barrier, error; /* kappa; error = quadrature + resolution */
+  double quadrature_error, resolution_error;
+  int resolution_measured;
   double Ls, Lu, rate_c; /* internal units (rate_c: slender model only) */
   double Lmax_reached, wmax;
   int reason, points, harmonics, harmonics_last, nodes, from_saddle;
@@ -317,18 +319,22 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   out->found = res.found;
   out->from_saddle = res.started_at_saddle;
   out->barrier = res.barrier;
-  out->error = res.barrier_error;
+  out->quadrature_error = res.barrier_error;
+  out->resolution_error = res.resolution_error;
+  out->resolution_measured = res.resolution_measured;
+  out->error = res.barrier_error + res.resolution_error;
   out->Ls = res.length_stable;
   out->Lu = res.length_saddle;
   out->Lmax_reached = path.count ? path.points[path.count - 1].length : L_now;
   out->wmax = res.barrier;
   out->reason = path.reason;
   out->points = path.count;
-  out->harmonics = res.stable.n_harmonics;
+  /* the stable state's N (the saddle's when a path down from it did not get there) */
+  out->harmonics = res.stable.n_harmonics > 0 ? res.stable.n_harmonics : res.saddle.n_harmonics;
   out->harmonics_last = path.last_shape.n_harmonics;
   out->neck_moves = path.neck_moves;
   out->neck_last = flow->gauge_neck_position;
-  out->nodes = vf_flow_nodes(flow, res.stable.n_harmonics);
+  out->nodes = vf_flow_nodes(flow, out->harmonics);
   out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
   out->ds_max = o.continuation.ds_max;
   out->Lmax_reached = out->found ? out->Lu : out->Lmax_reached;
@@ -452,6 +458,19 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
         s->out,
         "barrier: the gauge's neck placed again %d times along the path, tau = %.6g at the end\n",
         r.neck_moves, r.neck_last);
+  {
+    char nq[32], nr2[32];
+    if (r.resolution_measured)
+      fprintf(s->out,
+              "barrier: error = quadrature %s + resolution %s (the force's change where N was "
+              "raised, and at 1.5 N at the end, over each stretch)\n",
+              fmt_num(r.quadrature_error, nq), fmt_num(r.resolution_error, nr2));
+    else
+      fprintf(s->out,
+              "barrier: error = quadrature %s; the resolution's not measured (N at the cap "
+              "throughout)\n",
+              fmt_num(r.quadrature_error, nq));
+  }
   if (r.tail > 1e-4)
     fprintf(s->out,
             "barrier: warning: the shapes along the path are under-resolved at N=%d (tail "

@@ -454,7 +454,55 @@ static double composite_work(const vf_pull_point *pts, int last) {
  * allows, and the path's error estimate by halving: the rule on every other point
  * (0, 2, 4, ..., and the last) against the rule on all; the rule's error goes as
  * h^6 over the path, so the difference is 63 times the error of the finer. */
+/* The work error of a stretch of points first .. last in one discrete model whose
+ * integrand g is off by `change` at L_p = end_lp, where the tail is end_tail
+ * (pulling.h, resolution_error): change int tail / end_tail dL_p by the trapezoid,
+ * up to end_lp (beyond the last point when the end point was replaced). */
+static double stretch_error(const vf_pull_point *pts, int first, int last, double end_lp,
+                            double end_tail, double change) {
+  if (last < first) return 0.0; /* the model's only point was the one replaced */
+  if (!(end_tail > 0.0)) return change * fabs(end_lp - pts[first].weighted_length);
+  double w = 0.0;
+  for (int j = first + 1; j <= last; ++j)
+    w += 0.5 * (pts[j].tail + pts[j - 1].tail) *
+         fabs(pts[j].weighted_length - pts[j - 1].weighted_length);
+  w += 0.5 * (pts[last].tail + end_tail) * fabs(end_lp - pts[last].weighted_length);
+  return change * w / end_tail;
+}
+
+/* The change of the work's integrand g from point `old` to `now_pt`, the same L_p
+ * solved in the next discrete model: the old model's error there.  (At equal L_p:
+ * the work is int g dL_p with L_p computed to spectral accuracy in either model;
+ * carried to equal L instead, by the path's slope, the change took up the models'
+ * difference in L times dg/dL, and was 30 times the true error at rate 0.) */
+static double model_change(const vf_pull_point *old, const vf_pull_point *now_pt) {
+  return fabs(now_pt->force_weighted - old->force_weighted);
+}
+
+/* The path's resolution_error (pulling.h): the stretches' errors recorded where the
+ * next model took over, and the last stretch's from end_change. */
+static void path_resolution(vf_pull_path *p) {
+  p->resolution_error = 0.0;
+  p->resolution_measured = p->end_change > 0.0;
+  int first = 0; /* the first point of the last stretch */
+  for (int k = 1; k < p->count; ++k)
+    if (p->points[k].segment != p->points[k - 1].segment) {
+      p->resolution_error += p->points[k].model_error;
+      p->resolution_measured = 1;
+      first = k;
+    }
+  if (p->count > 0 && p->end_change > 0.0) {
+    const vf_pull_point *e = &p->points[p->count - 1];
+    p->resolution_error +=
+        stretch_error(p->points, first, p->count - 1, e->weighted_length, e->tail, p->end_change);
+  } else if (p->count > 0 && p->last_change > 0.0) /* at the cap: the last change by the tail */
+    p->resolution_error +=
+        stretch_error(p->points, first, p->count - 1, p->points[p->count - 1].weighted_length,
+                      p->last_change_tail, p->last_change);
+}
+
 static void path_integrate(vf_pull_path *p) {
+  path_resolution(p);
   if (p->count > 0) p->points[0].work = 0.0;
   p->work_error = 0.0;
   const int last = p->count - 1;
@@ -510,6 +558,8 @@ typedef struct path_relay {
   double probe_slope; /* |dx_mu/dL_p| at the start */
   double next_step;   /* the step proposed after the last point (0: none yet) */
   int segment;        /* the discrete model's count: raised at each raise of N or neck move */
+  int replacing;      /* the next point replaces `replaced` in a new discrete model */
+  vf_pull_point replaced;
 } path_relay;
 
 /* The flow's gauge profile with its neck placed at the neck of `shape`
@@ -630,6 +680,18 @@ static int record_point(void *p, const vf_branch_point *bp) {
   pt->harmonics = s.n_harmonics;
   pt->segment = r->segment;
   pt->force_weighted = pt->mu * dlam;
+  pt->tail = vf_dynamics_tail(&s, 0.2);
+  pt->model_error = 0.0;
+  if (r->replacing) { /* the old model's stretch: its points before this one */
+    const vf_pull_point *old = &r->replaced;
+    int first = path->count;
+    while (first > 0 && path->points[first - 1].segment == old->segment) --first;
+    path->last_change = model_change(old, pt);
+    path->last_change_tail = old->tail;
+    pt->model_error = stretch_error(path->points, first, path->count - 1, pt->weighted_length,
+                                    old->tail, path->last_change);
+  }
+  r->replacing = 0;
   pt->work = path->count
                  ? path->points[path->count - 1].work +
                        step_work(path->points, path->count, path->count, pt->weighted_length, NULL)
@@ -654,7 +716,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   if (r->direction * (bp->lambda - r->length_max) > 0.0) return STOP_LENGTH;
   if (r->o->pole_length_max > 0.0 && r->direction * (L - r->o->pole_length_max) > 0.0)
     return STOP_LENGTH;
-  const double tail = vf_dynamics_tail(&s, 0.2);
+  const double tail = pt->tail;
   if (r->o->refine_tail > 0.0 && tail > r->o->refine_tail &&
       s.n_harmonics < (r->o->max_harmonics > 0 ? r->o->max_harmonics : VF_MAX_HARMONICS))
     return STOP_REFINE;
@@ -673,6 +735,35 @@ static int record_point(void *p, const vf_branch_point *bp) {
         fabs(pt->mu) > fabs(q->mu))
       return STOP_STALL;
   }
+  return VF_OK;
+}
+
+/* The last point of the path solved again at 1.5 N (chord steps from the zero-padded
+ * shape, which is within the truncation error of the solution there): the change of
+ * the work's integrand at the same L_p.  VF_EDOMAIN at the cap of N. */
+static int end_model_change(vf_flow *flow, const vf_pull_path *path, double rate, double area,
+                            double volume, const vf_pulling_options *o, double *change) {
+  const vf_pull_point *last = &path->points[path->count - 1];
+  const int cap = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
+  vf_shape s = path->last_shape;
+  int n2 = (3 * s.n_harmonics + 1) / 2;
+  if (n2 > cap) n2 = cap;
+  if (n2 <= s.n_harmonics) return VF_EDOMAIN;
+  int st = vf_shape_resample(&s, n2);
+  if (st) return st;
+  vf_pulling_options ro = *o;
+  ro.area = area;
+  ro.volume = volume;
+  ro.newton.chord = 1;
+  const int power = flow->pull_power;
+  double mu = last->mu, lam, lp;
+  st = vf_pulling_solve(flow, &s, rate, last->weighted_length, &mu, &ro, NULL);
+  if (!st) st = vf_pulling_moment(flow, &s, volume, &lam, &lp, NULL);
+  if (st) return st;
+  vf_pull_point now_pt = *last;
+  now_pt.force_weighted = mu * (power % 2 ? volume : power * lam / lp);
+  if (!isfinite(now_pt.force_weighted)) return VF_ENONFINITE;
+  *change = model_change(last, &now_pt);
   return VF_OK;
 }
 
@@ -715,8 +806,9 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   path->refinements = 0;
   path->neck_moves = 0;
   path->work_error = 0.0;
+  path->end_change = path->last_change = path->last_change_tail = 0.0;
   direction = direction >= 0 ? 1 : -1;
-  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0, 0.0, 0};
+  path_relay relay = {&c, path, o, 0.0, direction, 0, 1, 0.0, 0.0, 0, 0, {.length = 0.0}};
   if (flow->pull_power % 2) /* |s| up to length_max (default 1/2) */
     relay.length_max = direction * (o->length_max > 0.0 ? o->length_max : 0.5);
   else
@@ -785,6 +877,8 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     x[c.n + 2] = last.mu / mu_scale;
     sys.n = c.n + c.m;
     path->count--;
+    relay.replacing = 1;
+    relay.replaced = last;
     lambda = last.weighted_length;
     /* resume with the step the path had reached, not the first step: the start's
      * small steps are for the quadratic work there, and growing back from them by
@@ -795,6 +889,12 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
      * chord steps on one Jacobian get there */
     run.newton.chord = 1;
   }
+  /* the last stretch's model change (resolution_error); a failed probe leaves it
+   * unmeasured */
+  if ((st == STOP_ZERO || st == STOP_LENGTH || st == STOP_FOLD || st == STOP_TAIL ||
+       st == STOP_STALL || st == VF_OK) &&
+      o->refine_tail > 0.0 && path->count > 0)
+    end_model_change(flow, path, rate, c.area0, c.volume0, o, &path->end_change);
   if (st == STOP_ZERO)
     path->reason = 0, st = VF_OK;
   else if (st == STOP_LENGTH)
@@ -1045,6 +1145,8 @@ static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
   r.found = 1;
 done:
   flow->pull_force = saved;
+  r.resolution_error = path->resolution_error;
+  r.resolution_measured = path->resolution_measured;
   if (!st) *res = r;
   return st;
 }
