@@ -165,15 +165,17 @@ typedef struct vf_pull_path {
   /* Estimate of the work's error from the discrete model (N and gauge), beside the
    * quadrature's work_error.  Where a point is solved again in the next model (a
    * raise of N, a move of the neck), the change of the work's integrand g there (at
-   * equal L_p) is the old model's error at the end of its stretch; along the stretch the error is
-   * taken to grow as the coefficient tail (the tail rule's premise), so the stretch's work error is
-   * that change times the integral of tail / tail_end over the stretch in L_p.  The last stretch's
-   * change comes from its last point solved again at 1.5 N (with refine_tail, below the cap of N);
-   * at the cap, from the last change measured, scaled by the tail (its tail may grow beyond the
-   * rule's threshold there).  The sum over the stretches; resolution_measured = 0 when no change
-   * was measured (resolution_error 0 then means unknown). */
+   * equal L_p) is the old model's error at the end of its stretch; along the stretch
+   * the error is taken to grow as the coefficient tail (the tail rule's premise), so
+   * the stretch's work error is that change times the integral of tail / tail_end
+   * over the stretch in L_p.  The last stretch's error is the last change measured,
+   * scaled by the tail in the same way (at the cap of N its tail may grow beyond the
+   * rule's threshold); on a path without a raise its last point is solved again at
+   * 1.5 N for it (with refine_tail, below the cap).  The sum over the stretches;
+   * resolution_measured = 0 when no change was measured (resolution_error 0 then
+   * means unknown). */
   double resolution_error;
-  double end_change;       /* the last point's change of g at 1.5 N, at equal L (0: none) */
+  double end_change;       /* the last point's change of g at 1.5 N (0: none) */
   double last_change;      /* the last change measured where a model took over (0: none) */
   double last_change_tail; /* and the replaced point's tail */
   int resolution_measured;

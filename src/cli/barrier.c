@@ -462,8 +462,8 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
     char nq[32], nr2[32];
     if (r.resolution_measured)
       fprintf(s->out,
-              "barrier: error = quadrature %s + resolution %s (the force's change where N was "
-              "raised, and at 1.5 N at the end, over each stretch)\n",
+              "barrier: error = quadrature %s + resolution %s (the integrand solved again where "
+              "N was raised, over each stretch by the coefficient tail)\n",
               fmt_num(r.quadrature_error, nq), fmt_num(r.resolution_error, nr2));
     else
       fprintf(s->out,

@@ -495,7 +495,7 @@ static void path_resolution(vf_pull_path *p) {
     const vf_pull_point *e = &p->points[p->count - 1];
     p->resolution_error +=
         stretch_error(p->points, first, p->count - 1, e->weighted_length, e->tail, p->end_change);
-  } else if (p->count > 0 && p->last_change > 0.0) /* at the cap: the last change by the tail */
+  } else if (p->count > 0 && p->last_change > 0.0) /* the last raise's change by the tail */
     p->resolution_error +=
         stretch_error(p->points, first, p->count - 1, p->points[p->count - 1].weighted_length,
                       p->last_change_tail, p->last_change);
@@ -889,11 +889,13 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
      * chord steps on one Jacobian get there */
     run.newton.chord = 1;
   }
-  /* the last stretch's model change (resolution_error); a failed probe leaves it
-   * unmeasured */
+  /* the last stretch's model change (resolution_error) when no raise measured one: the
+   * last point at 1.5 N (a failed probe leaves it unmeasured).  After a raise the last
+   * change, scaled by the tail, serves: the solve at 1.5 N cost 14 % of the v = 0.2
+   * barrier of scripts/bench. */
   if ((st == STOP_ZERO || st == STOP_LENGTH || st == STOP_FOLD || st == STOP_TAIL ||
        st == STOP_STALL || st == VF_OK) &&
-      o->refine_tail > 0.0 && path->count > 0)
+      o->refine_tail > 0.0 && path->count > 0 && !(path->last_change > 0.0))
     end_model_change(flow, path, rate, c.area0, c.volume0, o, &path->end_change);
   if (st == STOP_ZERO)
     path->reason = 0, st = VF_OK;
