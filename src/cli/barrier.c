@@ -467,8 +467,8 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
               fmt_num(r.quadrature_error, nq), fmt_num(r.resolution_error, nr2));
     else
       fprintf(s->out,
-              "barrier: error = quadrature %s; the resolution's not measured (N at the cap "
-              "throughout)\n",
+              "barrier: error = quadrature %s; the resolution's not measured (N not raised "
+              "along the path, and at the cap nmax at its end)\n",
               fmt_num(r.quadrature_error, nq));
   }
   if (r.tail > 1e-4)

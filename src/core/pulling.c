@@ -495,10 +495,12 @@ static void path_resolution(vf_pull_path *p) {
     const vf_pull_point *e = &p->points[p->count - 1];
     p->resolution_error +=
         stretch_error(p->points, first, p->count - 1, e->weighted_length, e->tail, p->end_change);
-  } else if (p->count > 0 && p->last_change > 0.0) /* the last raise's change by the tail */
+  } else if (p->count > 0 && p->last_change > 0.0) { /* the last raise's change by the tail */
     p->resolution_error +=
         stretch_error(p->points, first, p->count - 1, p->points[p->count - 1].weighted_length,
                       p->last_change_tail, p->last_change);
+    p->resolution_measured = 1; /* (also when N was raised only at the first point) */
+  }
 }
 
 static void path_integrate(vf_pull_path *p) {
