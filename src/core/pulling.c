@@ -450,10 +450,6 @@ static double composite_work(const vf_pull_point *pts, int last) {
   return w;
 }
 
-/* The works of all points again with the centred stencils the whole path now
- * allows, and the path's error estimate by halving: the rule on every other point
- * (0, 2, 4, ..., and the last) against the rule on all; the rule's error goes as
- * h^6 over the path, so the difference is 63 times the error of the finer. */
 /* The work error of a stretch of points first .. last in one discrete model whose
  * integrand g is off by `change` at L_p = end_lp, where the tail is end_tail
  * (pulling.h, resolution_error): change int tail / end_tail dL_p by the trapezoid,
@@ -503,6 +499,11 @@ static void path_resolution(vf_pull_path *p) {
   }
 }
 
+/* The works of all points again with the centred stencils the whole path now
+ * allows, and the path's error estimate by halving: the rule on every other point
+ * (0, 2, 4, ..., and the last) against the rule on all; the rule's error goes as
+ * h^6 over the path, so the difference is 63 times the error of the finer (short
+ * paths below).  And the resolution's error (path_resolution). */
 static void path_integrate(vf_pull_path *p) {
   path_resolution(p);
   if (p->count > 0) p->points[0].work = 0.0;
@@ -510,7 +511,7 @@ static void path_integrate(vf_pull_path *p) {
   const int last = p->count - 1;
   /* the lower rule's difference, summed over the steps: the rule of one point fewer
    * on each step against the rule used estimates the lower order's error, so
-   * bounds the rule's (by 4x to 30x on the rate-0 paths of tests/test_pulling) */
+   * bounds the rule's (by 4x to 18x on the short rate-0 paths of tests/test_pulling) */
   double lower = 0.0;
   for (int k = 1; k <= last; ++k) {
     double e;
