@@ -13,6 +13,7 @@
 #include "vesiflow/meridian.h"
 #include "vesiflow/pulling.h"
 #include "vesiflow/quadrature.h"
+#include "vesiflow/resolution.h"
 #include "vesiflow/shape.h"
 #include "vesiflow/spectrum.h"
 #include "vesiflow/state.h"
