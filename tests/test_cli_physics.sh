@@ -99,10 +99,10 @@ is "$st" "3" "stationary on the sphere: numerical-failure status"
 printf '%s\n' "$out" | grep -q 'error: stationary: Newton failed after 0 iterations (residuals [0-9.e+-]*); shape kept: singular linear problem'
 ok $? "  singular system said in words"
 printf '%s\n' "$out" | grep -q '^v = 1$'; ok $? "  the sphere is kept"
-out=$(vf -k -e 'equilibrium v=0.4; resample N=48; set rate 5; stationary; show v L' 2>&1); st=$?
+out=$(vf -k -e 'equilibrium v=0.4; resample N=48; set nmax 48; set rate 5; stationary; show v L' 2>&1); st=$?
 is "$st" "3" "stationary far beyond the fold: numerical-failure status"
-printf '%s\n' "$out" | grep -q 'error: stationary: Newton failed after [0-9]* iterations (residuals [0-9.e+, -]*); shape kept: iteration did not converge'
-ok $? "  divergence said in words"
+printf '%s\n' "$out" | grep -q 'error: stationary: no stationary state at rate 5 on this branch: it turns back at a fold at rate 0.5[0-9]* (shape kept)'
+ok $? "  said in words: the branch from the equilibrium turns back at its fold"
 printf '%s\n' "$out" | grep -q '^L = 4.91409' ; ok $? "  the shape is kept (L = 4.91409...)"
 
 # Above v_c the stationary shape tends to the spheroid of the same v as the rate grows
@@ -150,7 +150,7 @@ printf '%s\n' "$out" | grep -q '^stationary: [1-3] iterations'; ok $? "graded ge
 # A moderately deflated vesicle (v = 0.7, between 0.65 and v_c = 0.75) loses stability to an
 # asymmetric mode before any symmetric fold (Zhao & Shaqfeh 2013, Narsimhan et al. 2014): along
 # the branch the leading asymmetric growth rate crosses zero between rates 5 and 5.2.
-out=$(vf -e 'equilibrium v=0.7; resample N=48; continue rate 5 ds=1; spectrum asym n=2; continue rate 5.2 ds=1; spectrum asym n=2' 2>&1)
+out=$(vf -e 'equilibrium v=0.7; resample N=48; continue rate 5 ds=1 fixed; spectrum asym n=2; continue rate 5.2 ds=1 fixed; spectrum asym n=2' 2>&1)
 set -- $(printf '%s\n' "$out" | awk -F'\t' '$4 == "asym" && $5 == "shape" && $1 == 1 { print $2 }')
 folds=$(printf '%s\n' "$out" | sed -n 's/^continue: .* \([0-9]*\) folds.*/\1/p' | tr '\n' ' ')
 awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < 0 && b > 0) }' && [ "$folds" = "0 0 " ]
@@ -177,7 +177,7 @@ ok $? "barrier sweep asym: rate_a = $ra (the spectrum's crossing: 5.147), expone
 # a tube with end bulbs whose coefficients are limited by the two necks.  With the nodes
 # graded to the poles (0.8), N = 128 is 2.5e-4 off in L; with grading 0.5 and the density
 # raised at the necks, N = 128 is 2e-6 off and N = 96 3e-5 (against the neck gauge at N = 160).
-out=$(vf -e 'equilibrium v=0.4; resample N=64; set grading 0.8; continue rate 0.56 ds=0.5; save c64.vfs; resample N=128; stationary; show L; load c64.vfs; set grading 0.5; set neck auto; show neck; resample N=96; stationary; show L; resample N=128; stationary; show L; resample N=160; stationary; show L' 2>&1)
+out=$(vf -e 'equilibrium v=0.4; resample N=64; set grading 0.8; continue rate 0.56 ds=0.5 fixed; save c64.vfs; resample N=128; stationary; show L; load c64.vfs; set grading 0.5; set neck auto; show neck; resample N=96; stationary; show L; resample N=128; stationary; show L; resample N=160; stationary; show L' 2>&1)
 printf '%s\n' "$out" | grep -E '^(neck|L) = ' | sed 's/^/# /'
 set -- $(printf '%s\n' "$out" | sed -n 's/^L = //p')
 awk -v g="$1" -v a="$2" -v b="$3" -v c="$4" 'BEGIN { eg = g - c; ea = a - c; eb = b - c
@@ -202,7 +202,7 @@ ok $? "neck auto follows N: moved from $1 to $2 as N rose to $3; Newton from the
 out=$("$VESIFLOW" -n -e 'equilibrium v=0.4; resample N=32; set grading 0.5; set neck auto; set tol 1e-5; set nmax 32; continue rate 0.5 ds=0.5 refine; show neck; stationary; set neck auto' 2>&1)
 moves=$(printf '%s\n' "$out" | sed -n 's/^continue: the neck of the gauge moved \([0-9]*\) time.*/\1/p')
 set -- $(printf '%s\n' "$out" | sed -n 's/^neck = \([^ ]*\).*/\1/p') $(printf '%s\n' "$out" | sed -n 's/.*max |v.n| = \([^,]*\), N=.*/\1/p')
-out2=$(vf -e 'equilibrium v=0.4; resample N=32; set grading 0.5; set neck auto; set tol 1e-5; continue rate 0.5 ds=0.5; stationary' 2>&1)
+out2=$(vf -e 'equilibrium v=0.4; resample N=32; set grading 0.5; set neck auto; set tol 1e-5; continue rate 0.5 ds=0.5 fixed; stationary' 2>&1)
 fixed=$(printf '%s\n' "$out2" | sed -n 's/.*max |v.n| = \([^,]*\), N=.*/\1/p')
 awk -v m="${moves:-0}" -v n0="$1" -v n1="$2" -v n2="$3" -v v="$4" -v vf="$fixed" 'BEGIN {
   d = n1 - n2; if (d < 0) d = -d
@@ -213,10 +213,10 @@ ok $? "neck follows the branch at fixed N = 32: moved $moves times, $1 -> $2 (th
 # `continue ... folds=1` stops): Newton from there does not reach a stationary state at
 # 0.99 rate_c, so the start is carried along the branch, back through the fold to the
 # stable state, which equals the one the branch reaches from the stable side.
-out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.6 ds=0.5 folds=1; barrier rate=0.561453 Lmax=9.6' 2>&1)
+out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.6 ds=0.5 folds=1 fixed; barrier rate=0.561453 Lmax=9.6' 2>&1)
 ls=$(printf '%s\n' "$out" | sed -n 's/^L_stable = //p')
 led=$(printf '%s\n' "$out" | grep -c "its branch was followed there first")
-ref=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.561453 ds=0.5; show L' 2>&1 | sed -n 's/^L = //p')
+ref=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.561453 ds=0.5 fixed; show L' 2>&1 | sed -n 's/^L = //p')
 num "${ls:-0}" "${ref:-1}" 1e-8 && [ "$led" = 1 ]
 ok $? "barrier from just past the fold: the start led back through it, L_stable = $ls (the stable branch: $ref)"
 
@@ -224,11 +224,11 @@ ok $? "barrier from just past the fold: the start led back through it, L_stable 
 # previous rate's stable state, so the rows are those of one thread within their error
 # estimates, each L_stable is the free stationary state at its rate (the stable branch
 # from below), and the scene is left at the last rate's state.
-pre='equilibrium v=0.5 tol=1e-5; set nmax 43'
-OMP_NUM_THREADS=1 vf -e "$pre; continue rate 2 ds=0.5 folds=1; save sweep0.vfs" > /dev/null 2>&1
+pre='equilibrium v=0.5 tol=1e-5; set nmax 43; resample N=43'
+OMP_NUM_THREADS=1 vf -e "$pre; continue rate 2 ds=0.5 folds=1 fixed; save sweep0.vfs" > /dev/null 2>&1
 one=$(OMP_NUM_THREADS=1 vf -e 'load sweep0.vfs; barrier sweep 0.966 0.962 n=3' 2>&1)
 two=$(OMP_NUM_THREADS=2 vf -e 'load sweep0.vfs; barrier sweep 0.966 0.962 n=3; show rate L' 2>&1)
-ref=$(OMP_NUM_THREADS=1 vf -e "$pre; continue rate 0.962 ds=0.5; show L" 2>&1 | sed -n 's/^L = //p')
+ref=$(OMP_NUM_THREADS=1 vf -e "$pre; continue rate 0.962 ds=0.5 fixed; show L" 2>&1 | sed -n 's/^L = //p')
 printf '%s\n%s\n' "$one" "$two" | awk -F'\t' -v ref="${ref:-0}" '
   function abs(x) { return x < 0 ? -x : x }
   /^0\.9/ && NF >= 5 { k = (r[$1] == "") ? 0 : 1; if (!k) { r[$1] = $2; e[$1] = $3; l[$1] = $4; n++ }
@@ -242,7 +242,7 @@ ok $? "barrier sweep on two threads: the rows of one thread within their errors,
 # Newton reaches the unstable state (the saddle): the path runs down from it, and the
 # barrier is the one from the stable state below (the branch from the equilibrium).
 down=$(vf -e 'load sweep0.vfs; barrier rate=0.9675' 2>&1)
-up=$(vf -e "$pre; continue rate 0.9675 ds=0.5; barrier rate=0.9675" 2>&1)
+up=$(vf -e "$pre; continue rate 0.9675 ds=0.5 fixed; barrier rate=0.9675" 2>&1)
 printf '%s\n%s\n' "$down" "$up" | awk '
   function abs(x) { return x < 0 ? -x : x }
   /the stationary state reached is the saddle/ { saddle++ }
@@ -280,7 +280,7 @@ ok $? "barrier asym rate=5 from the equilibrium: led along the branch, $(printf 
 # resolution's (the integrand's change where N was raised, over each stretch by the tail,
 # and the last point at 1.5 N).  At tol 1e-6 it must be within a factor 2 below and 10
 # above the difference to tol 1e-8 (2.7e-3 on 144.17); at tol 1e-8 it is smaller.
-OMP_NUM_THREADS=2 vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; set nmax 400; continue rate 0.16603 ds=0.5; save barrier02.vfs' > /dev/null 2>&1
+OMP_NUM_THREADS=2 vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; set nmax 400; continue rate 0.16603 ds=0.5 fixed; save barrier02.vfs' > /dev/null 2>&1
 b6=$(OMP_NUM_THREADS=2 vf -e 'load barrier02.vfs; set tol 1e-6; barrier rate=0.16603' 2>&1)
 b8=$(OMP_NUM_THREADS=2 vf -e 'load barrier02.vfs; set tol 1e-8; barrier rate=0.16603' 2>&1)
 printf '%s\n%s\n' "$b6" "$b8" | awk '

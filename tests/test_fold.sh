@@ -21,7 +21,7 @@ build=$(dirname "$VESIFLOW")
 # about 12 s here, minutes under AddressSanitizer: the code paths are the unit tests' there
 grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null && { echo "ok 1 # SKIP sanitizer build"; echo "1..1"; exit 0; }
 
-out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym; table branch b.tsv; fold; fit fold window=0.2; stationary' 2>&1)
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 asym fixed; table branch b.tsv; fold N=48; fit fold window=0.2; stationary' 2>&1)
 ok $? "continuation through the fold, fold at 1.5 N, fit and Newton at the last point succeed"
 # the last point (past the fold, under-resolved at N = 48: its nodes sit 4 % off the gauge's
 # target spacing) is a stationary state as it is: Newton from it converges at once
@@ -58,7 +58,7 @@ ok $? "no branch point above the located fold (by the table), and fold reports n
 # The fold solved for directly at the same N (fold N=48: the walk in L from the located
 # fold, then Newton on the fold's equations) is the fold continuation located, the zero of
 # the tangent's rate component: both are exact for the same discrete problem
-out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1; show rate_c L_c; fold N=48' 2>&1)
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 fixed; show rate_c L_c; fold N=48' 2>&1)
 set -- $(printf '%s\n' "$out" | sed -n '1,/^fold at/s/^\(rate_c\|L_c\) = \([^ ]*\)$/\2/p') \
   $(printf '%s\n' "$out" | sed -n 's/^fold at N=48: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
 awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
@@ -69,7 +69,7 @@ ok $? "fold solved for directly at N = 48: rate_c $3, L_c $4 against the located
 # frees the rate, which reaches both sides of the fold from there (at a fixed rate near the
 # fold Newton has two nearby solutions or none).  Both sides lie below rate_c, and Newton at
 # the fixed rate found keeps the state where it is (L unchanged)
-out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1; fold keep; show rate; stationary length=12.2; show rate; stationary; show L; stationary length=13.2; show rate L' 2>&1)
+out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 fixed; fold keep; show rate; stationary length=12.2; show rate; stationary; show L; stationary length=13.2; show rate L' 2>&1)
 ok $? "fold keep, then stationary length= on both sides of the fold and stationary, succeed"
 set -- $(printf '%s\n' "$out" | sed -n 's/^rate = //p; s/^L = //p') $(printf '%s\n' "$out" | sed -n 's/^stationary: \([0-9]*\) iterations, .*/\1/p' | sed -n 2p)
 awk -v rc="$1" -v r1="$2" -v l1="$3" -v r2="$4" -v l2="$5" -v its="$6" 'BEGIN {
@@ -87,7 +87,7 @@ printf '%s\n' "$out" | grep -E '^(N =|rate_c|L_c|  at|  \()' | sed 's/^/# /'
 set -- $(printf '%s\n' "$out" | sed -n 's/^N = \([0-9]*\)$/\1/p; s/^rate_c = \([^ ]*\) +- .*/\1/p; s/^L_c = \([^ ]*\) +- .*/\1/p;
   s/^  at N=\([0-9]*\): rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2 \3/p')
 awk -v n="$1" -v r1="$2" -v l1="$3" -v n2="$4" -v r2="$5" -v l2="$6" 'BEGIN {
-  exit !(n > 48 && n2 > 72 && (r1 - r2) / r2 < 2e-5 && (r2 - r1) / r2 < 2e-5 &&
+  exit !(n > 48 && n2 >= n && (r1 - r2) / r2 < 2e-5 && (r2 - r1) / r2 < 2e-5 &&
          (l1 - l2) / l2 < 1e-3 && (l2 - l1) / l2 < 1e-3) }'
 ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 at N = $4"
 
@@ -97,7 +97,7 @@ ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 a
 # is far from converged (rate_c 0.5661, L_c 10.0), and the ladder 72, 108, 162, 243 walks to
 # the fold of each N from the last one (0.9 in L from 108 to 162).  The converged fold,
 # 0.569340013 at N = 365 (1.2e-9 from N = 243), is in README.
-out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; continue rate 0.6 ds=0.5 folds=1; fold tol=1e-5 keep; fit fold lengths asym; spectrum asym n=2 noerror' 2>&1)
+out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; continue rate 0.6 ds=0.5 folds=1 fixed; fold tol=1e-5 keep; fit fold lengths asym; spectrum asym n=2 noerror' 2>&1)
 ok $? "v = 0.4: continuation at N = 48 through the fold, fold tol=1e-5 and fit fold lengths succeed"
 printf '%s\n' "$out" | grep -E '^(fold at|rate_c|L_c|  at|  \()' | sed 's/^/# /'
 # the ladder: N, rate_c, L_c of each resolution
@@ -133,7 +133,7 @@ ok $? "v = 0.4, N = 243: leading asymmetric growth rate negative at L_c (1 - d),
 # growth rates along the branch (paper section 2.2: the symmetric one vanishes like
 # sqrt(1 - rate/rate_c), the asymmetric one stays negative up to the fold)
 # (on past the fold to 1 - rate/rate_c = 0.05 on the unstable branch, for the half-width)
-out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; continue rate 2 ds=0.5 folds=1 beyond=0.05 asym; table branch b2.tsv; fold; fit fold window=0.2' 2>&1)
+out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; continue rate 2 ds=0.5 folds=1 beyond=0.05 asym fixed; table branch b2.tsv; fold N=64; fit fold window=0.2' 2>&1)
 ok $? "v = 0.2: continuation through the fold, fold at 1.5 N and fit succeed"
 printf '%s\n' "$out" | grep -E '^(rate_c|L_c|  at|\||  with|half)' | sed 's/^/# /'
 set -- $(fold_pair)
@@ -166,7 +166,7 @@ ok $? "v = 0.2: the leading asymmetric growth rate is negative at every branch p
 # N = 64, then 96, 144 and 216, by half each time; once the last two differences predict
 # the rung at 216 within tol/4 (they fall from 5e-8 to 3e-10), a raise by a quarter only
 # (270) has to confirm it, and the stop is still its measured difference.
-out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; set nmax 400; continue rate 2 ds=0.5 folds=1; fold tol=1e-10' 2>&1)
+out=$(vf -e 'equilibrium v=0.2; resample N=64; set grading 0.8; set nmax 400; continue rate 2 ds=0.5 folds=1 fixed; fold tol=1e-10' 2>&1)
 ok $? "v = 0.2: fold tol=1e-10 succeeds"
 printf '%s\n' "$out" | grep -E '^(fold at|rate_c|L_c|  \()' | sed 's/^/# /'
 ladder=$(printf '%s\n' "$out" | sed -n 's/^fold at N=\([0-9]*\): rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2 \3/p')

@@ -149,6 +149,7 @@ typedef struct vf_dynamics_report {
   int outputs;
   int resolution_changes; /* times N was raised or lowered */
   int drift_refinements;  /* output intervals done again at higher N for the drift budget */
+  int floor_raises;       /* relax: raises of N where max |v.n| stopped falling (its floor) */
   char fault[128];        /* VF_EBADSHAPE: what is wrong with the meridian, in words */
 } vf_dynamics_report;
 

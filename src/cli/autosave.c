@@ -182,6 +182,8 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   scene->gauge_neck_width = neck.neck_width;
   scene->gauge_neck_auto = (int)neck_auto;
   scene->max_harmonics = (int)nmax;
+  /* a saved state is in the gauge and at the N it was saved with */
+  scene->resolution_chosen = 1;
   /* the command to resume */
   vf_task task;
   memset(&task, 0, sizeof task);

@@ -50,6 +50,18 @@ typedef struct vf_scene {
   double kappa_kT;   /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
   int model;         /* 0: full computation, 1: slender model (set model) */
   int max_harmonics; /* the largest N a run may raise the resolution to (set nmax) */
+  /* The resolution policy (resolution.h): with gauge_auto the commands that make or
+   * follow a state choose the gauge's profile and N for a shape no command has resolved
+   * yet (resolution_chosen 0: a new equilibrium, spheroid or sphere); set grading and
+   * set neck are overrides, resample fixes N. */
+  int gauge_auto;
+  int resolution_chosen;
+  int harmonics_fixed;       /* resample set N: stationary does not raise it */
+  char resolution_note[200]; /* what was chosen and why (show resolution) */
+  /* the rate at which the shape is known to be a stationary state (an equilibrium: 0;
+   * after stationary, continue, relax); NAN when not known.  stationary follows the
+   * branch from it where Newton from the shape alone fails. */
+  double stationary_rate;
 } vf_scene;
 
 void scene_init(vf_scene *scene);

@@ -31,6 +31,10 @@ int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const
   scene->r0 = o.central_radius;
   scene->have_shape = 1;
   scene->t = 0.0;
+  scene->resolution_chosen = 0;
+  scene->harmonics_fixed = 0;
+  scene->resolution_note[0] = 0;
+  scene->stationary_rate = NAN;
   snprintf(scene->branch, sizeof scene->branch, "%s", branch);
   physics_new_shape(s);
   return CMD_OK;
@@ -83,6 +87,9 @@ static int cmd_resample(vf_session *s, vf_scene *scene, vf_args *a) {
   int st = vf_shape_resample(&sh, n);
   if (st) return cli_numeric(s, st, "resample N=%d", n);
   scene->shape = sh;
+  scene->resolution_chosen = 1;
+  scene->harmonics_fixed = 1;
+  snprintf(scene->resolution_note, sizeof scene->resolution_note, "N=%d by resample", n);
   fprintf(s->out, "resample: N=%d, largest dropped coefficient %.2e (relative), tail %.2e\n", n,
           largest > 0.0 ? dropped / largest : 0.0, vf_dynamics_tail(&sh, 0.2));
   return CMD_OK;
@@ -105,7 +112,15 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
   else if (strcmp(name, "symmetry") == 0)
     snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
-    snprintf(buf, n, "%.10g", scene->gauge_grading);
+    snprintf(buf, n, scene->gauge_auto ? "auto (%.10g)" : "%.10g", scene->gauge_grading);
+  else if (strcmp(name, "resolution") == 0)
+    snprintf(buf, n, "%s",
+             scene->resolution_note[0] ? scene->resolution_note
+             : !scene->have_shape      ? "no shape yet"
+             : scene->gauge_auto ? "not chosen yet: the next command that makes or follows a state "
+                                   "chooses the gauge and N for tol"
+                                 : "not chosen yet: the next command chooses N for tol in the "
+                                   "gauge set by hand");
   else if (strcmp(name, "neck") == 0) {
     if (scene->gauge_neck_density == 1.0)
       snprintf(buf, n, "off");
@@ -164,7 +179,7 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
       for (int i = 0; all_shape[i]; ++i) names[k++] = all_shape[i];
   }
   /* Compute everything first: a failing show prints nothing. */
-  char(*vals)[128] = calloc((size_t)k, sizeof *vals);
+  char(*vals)[256] = calloc((size_t)k, sizeof *vals);
   if (!vals) return cli_error(s, "out of memory");
   for (int i = 0; i < k; ++i)
     if (show_value(s, scene, names[i], vals[i], sizeof vals[i]) < 0) {
@@ -269,21 +284,31 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
       return cli_error(s, "%s: unknown method (radau5, semi-implicit or dopri5)", text);
     scene->method = (int)m;
   } else if (strcmp(name, "grading") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
+    if (strcmp(value, "auto") == 0) { /* the resolution policy chooses the whole gauge */
+      scene->gauge_auto = 1;
+      scene->resolution_chosen = 0;
+      return CMD_OK;
+    }
+    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s (or auto)", text, why);
     if (!(x >= 0.0 && x < 1.0)) return cli_error(s, "%s: grading must be in [0, 1)", text);
     scene->gauge_grading = x;
+    scene->gauge_auto = 0;
   } else if (strcmp(name, "neck") == 0) {
-    return set_neck(s, scene, value, text);
+    const int r = set_neck(s, scene, value, text);
+    if (r == CMD_OK) scene->gauge_auto = 0;
+    return r;
   } else if (strcmp(name, "neck_density") == 0) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     if (!(x >= 1.0 && x <= 10.0))
       return cli_error(s, "%s: the neck's node density factor must be in [1, 10] (1: off)", text);
     scene->gauge_neck_density = x;
+    scene->gauge_auto = 0;
   } else if (strcmp(name, "neck_width") == 0) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     if (!(x > 0.0 && x <= 0.2))
       return cli_error(s, "%s: the neck's width in tau must be in (0, 0.2]", text);
     scene->gauge_neck_width = x;
+    scene->gauge_auto = 0;
   } else if (strcmp(name, "symmetry") == 0) {
     if (strcmp(value, "on") == 0)
       scene->symmetry_off = 0;
@@ -553,29 +578,38 @@ const vf_command vf_commands[] = {
      cmd_run, COMPLETE_NONE, 0},
     {"relax", "[tol=X] [tmax=T]", "run until the shape stops changing",
      "  Runs until max |v.n| <= X (default 1e-6, current units) or until T more time\n"
-     "  (default 1000) has passed, which is reported as a failure.\n",
+     "  (default 1000) has passed, which is reported as a failure. Where max |v.n|\n"
+     "  stops falling above X (the floor of the truncated series), N is raised by half.\n",
      cmd_relax, COMPLETE_NONE, 0},
     {"stationary", "[length=L]", "Newton on the stationary problem at the current rate",
      "  v.n = 0 with area and volume held at the reference values and the gauge fixed;\n"
      "  prints the residual sequence (quadratic convergence) and max |v.n|. length=L:\n"
      "  the half-length held at L with the rate free (a regular parameter through a\n"
-     "  fold: from `fold keep` it reaches either side); the scene's rate becomes it.\n",
+     "  fold: from `fold keep` it reaches either side); the scene's rate becomes it.\n"
+     "  Where Newton from the shape fails, the branch is followed from the rate at\n"
+     "  which the shape is known to be stationary (0 for an equilibrium), as continue\n"
+     "  does. At the solution N is raised by half until max |v.n| <= tol (kappa/(eta\n"
+     "  a^2)) and the coefficient tail is below 10 tol, up to nmax (else a warning).\n",
      cmd_stationary, COMPLETE_NONE, 0},
-    {"continue", "rate TO [ds=X] [folds=K] [beyond=W] [asym] [refine]",
+    {"continue", "rate TO [ds=X] [folds=K] [beyond=W] [asym] [fixed]",
      "follow the stationary branch in the rate",
      "  Pseudo-arclength continuation from the current stationary state towards rate TO,\n"
      "  past folds (located to 1e-9 in the rate) onto the unstable branch; stops after K\n"
      "  folds if folds=K, or with beyond=W at the first point after them with\n"
      "  |1 - rate/rate_c| >= W (both sides for fit fold). Each point gets its leading\n"
      "  symmetric growth rate (and the\n"
-     "  asymmetric one with `asym`): see table branch. With `refine`, N is raised by half\n"
-     "  whenever a point's coefficient tail passes 10 tol (the rule of run), up to nmax.\n",
+     "  asymmetric one with `asym`): see table branch (stability stable_sym: only the\n"
+     "  symmetric modes were computed). N is raised by half whenever a point's\n"
+     "  coefficient tail passes 10 tol (the rule of run), up to nmax; `fixed` holds N.\n"
+     "  Without folds= or beyond=, a branch that turns back at a fold stops at\n"
+     "  1 - rate/rate_c = 0.002 on the unstable side. ds defaults to 0.5.\n",
      cmd_continue, COMPLETE_NONE, 0},
     {"fold", "[N=K | tol=T] [keep]", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
-     "  each with an error estimate: the fold solved for again at 1.5 N (a walk along\n"
-     "  the branch at fixed half-length, then Newton on the fold's own equations) and\n"
-     "  the differences. N=K: the fold solved at K harmonics becomes the fold. tol=T:\n"
+     "  converged in N to tol=T (default: set tol), each with an error estimate, the\n"
+     "  difference of the last two resolutions. N=K: the fold solved at K harmonics\n"
+     "  becomes the fold, its error from the fold again at 1.5 K (a walk along\n"
+     "  the branch at fixed half-length, then Newton on the fold's own equations). tol=T:\n"
      "  the fold solved at its own N, then N raised by half at a time (by a quarter\n"
      "  once the last two differences predict the error within T/4) until two\n"
      "  successive rate_c agree to T (relative), up to nmax. keep: the scene becomes\n"
@@ -655,6 +689,7 @@ const vf_command vf_commands[] = {
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
      "  e (E/(8 pi kappa)), L (half-length), R (central radius), Rmax (largest radius),\n"
      "  asym (up-down asymmetry), t, rate, N, symmetric, tol, units, branch, terminal,\n"
+     "  resolution (what the policy chose for the shape and why),\n"
      "  and the other settings of `set` (method, symmetry, grading, neck, neck_density,\n"
      "  neck_width, autosave,\n"
      "  autosave_file, nmax, kT, model).\n"
@@ -665,8 +700,10 @@ const vf_command vf_commands[] = {
      "  method M    time integrator: radau5 (default), semi-implicit, dopri5\n"
      "  symmetry S  on (default): keep up-down symmetric shapes in the odd-harmonic\n"
      "              subspace; off: follow asymmetric perturbations too\n"
-     "  grading G   node grading of the tangential gauge towards the poles, 0 <= G < 1\n"
-     "              (default 0: uniform in arc length; 0.8 for tubes with bulbous ends)\n"
+     "  grading G   node grading of the tangential gauge towards the poles, 0 <= G < 1,\n"
+     "              or auto (default): the commands that make or follow a state choose\n"
+     "              the grading, the neck term and N for a new shape (show resolution);\n"
+     "              a grading or neck set by hand is kept\n"
      "  neck P      off (default), auto or a position 0 < P < 0.5 in tau: the gauge\n"
      "              raises the node density at the two necks tau = P and 1 - P, where\n"
      "              a tube meets its end bulbs; auto finds the neck of the current shape\n"

@@ -44,6 +44,7 @@ struct vf_physics {
   double fold2_rate, fold2_L, fold2_R;
   int fold2_harmonics, have_fold2;
   int fold_harmonics; /* N at the fold (continue refine may raise it along the branch) */
+  int fold_refined;   /* the branch of the fold had N follow its tail (not `fixed`) */
   int fold_row;       /* its row in the branch table */
   vf_equilibrium *equilibria;
   int n_equilibria;
@@ -60,6 +61,9 @@ struct vf_physics {
   int spectrum_error_harmonics;
   vf_session *session; /* for the progress reports of the callbacks */
 };
+
+static int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from, double to,
+                     int stop_at_fold, double *fold_rate);
 
 static vf_physics *physics(vf_session *s) {
   if (!s->physics) {
@@ -123,6 +127,62 @@ static int units(vf_session *s, const vf_scene *scene, double *u) {
   return CMD_OK;
 }
 
+/* The resolution policy (resolution.h) on a shape no command has resolved yet: the
+ * gauge's profile (unless set grading or set neck chose it) and the coarsest N that
+ * meets the scene's coefficient tail (10 tol), padded first so that the new
+ * parametrisation has room.  The providers are set to the chosen gauge.  Along a run,
+ * a branch or a path the tail rule then raises N as the shape asks. */
+static int scene_resolve(vf_session *s, vf_scene *scene, const char *what) {
+  if (scene->resolution_chosen || !scene->have_shape) return CMD_OK;
+  vf_resolution_options o;
+  vf_resolution_options_default(&o);
+  o.tail_tol = scene_tail_tolerance(scene);
+  o.max_harmonics = scene->max_harmonics;
+  /* the modes of the spectrum need more harmonics than the shape: at v = 0.9 the tail
+   * is met at N = 14, where the leading symmetric rate is -29.8 against -6.605 */
+  o.min_harmonics = scene->max_harmonics < 32 ? scene->max_harmonics : 32;
+  o.choose_gauge = scene->gauge_auto;
+  scene_gauge_profile(scene, &o.profile);
+  vf_shape sh = scene->shape;
+  if (scene->symmetry_off) sh.symmetric = 0;
+  vf_resolution r;
+  const int st = vf_resolution_choose(&sh, &o, &r);
+  if (st) return cli_numeric(s, st, "%s: choosing the resolution", what);
+  if (!r.met) {
+    snprintf(scene->resolution_note, sizeof scene->resolution_note,
+             "N=%d kept: no profile meets the coefficient tail %.1e within nmax = %d", r.n_before,
+             o.tail_tol, scene->max_harmonics);
+    scene->resolution_chosen = 1;
+    if (!s->quiet) fprintf(s->out, "%s: resolution %s\n", what, scene->resolution_note);
+    return CMD_OK;
+  }
+  scene->shape = sh;
+  if (scene->gauge_auto) {
+    scene->gauge_grading = r.profile.grading;
+    scene->gauge_neck_density = r.profile.neck_density;
+    scene->gauge_neck_position = r.profile.neck_position;
+    scene->gauge_neck_width = r.profile.neck_width;
+    scene->gauge_neck_auto = r.neck; /* the neck term follows the neck along a branch */
+  }
+  scene->resolution_chosen = 1;
+  char neck[64] = "";
+  if (r.profile.neck_density > 1.0)
+    snprintf(neck, sizeof neck, ", neck term at tau = %.4g", r.profile.neck_position);
+  char how[48];
+  if (scene->gauge_auto)
+    snprintf(how, sizeof how, "the best of %d profiles", r.candidates);
+  else
+    snprintf(how, sizeof how, "set by hand");
+  snprintf(scene->resolution_note, sizeof scene->resolution_note,
+           "N=%d (from %d), grading %g%s (%s): the coarsest with coefficient tail %.1e below "
+           "%.1e%s",
+           r.n_harmonics, r.n_before, r.profile.grading, neck, how, r.tail, o.tail_tol,
+           r.met ? "" : "; NOT met within nmax");
+  if (!s->quiet) fprintf(s->out, "%s: resolution %s\n", what, scene->resolution_note);
+  physics_for(s, scene);
+  return CMD_OK;
+}
+
 /* The velocity of the scene's shape at its rate (for show vn, sigma0, table profile). */
 int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
   vf_physics *p = physics_for(s, scene);
@@ -172,6 +232,7 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   if (st) return cli_numeric(s, st, "%s", vf_branch_name(branch));
   int r = scene_new_shape(s, scene, &eq.shape, vf_branch_name(branch));
   if (r != CMD_OK) return r;
+  scene->stationary_rate = 0.0;
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   p->last_eq = eq;
@@ -242,6 +303,11 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
             what, fmt_num(scene->t / (u * u * u), b1), rep->stats.steps, rep->stats.rejected,
             rep->stats.rhs_evaluations, rep->stats.jacobian_evaluations, scene->shape.n_harmonics,
             rep->area_drift, rep->volume_drift, rep->max_normal_velocity * u * u * u / u);
+    if (rep->floor_raises > 0)
+      fprintf(s->out,
+              "%s: N raised by half %d time%s where max |v.n| stopped falling above the "
+              "tolerance (the floor of the truncated series)\n",
+              what, rep->floor_raises, rep->floor_raises == 1 ? "" : "s");
     if (rep->drift_refinements > 0)
       fprintf(s->out,
               "%s: %d output interval%s done again at a quarter more harmonics: the drift "
@@ -265,10 +331,12 @@ static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, doubl
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   apply_symmetry(scene);
+  if (scene_resolve(s, scene, what) != CMD_OK) return CMD_NUMERIC;
   vf_dynamics_options o;
   dynamics_options(scene, &o);
   vf_dynamics_report rep;
   double t = scene->t;
+  scene->stationary_rate = NAN; /* the state moves */
   vf_task task = {.kind = strcmp(what, "step") ? VF_TASK_RUN : VF_TASK_STEP,
                   .t0 = t,
                   .t_end = t + duration * u * u * u,
@@ -321,10 +389,12 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
     return CMD_ERROR;
   if (units(s, scene, &u)) return CMD_ERROR;
   apply_symmetry(scene);
+  if (scene_resolve(s, scene, "relax") != CMD_OK) return CMD_NUMERIC;
   vf_dynamics_options o;
   dynamics_options(scene, &o);
   vf_dynamics_report rep;
   double t = scene->t;
+  scene->stationary_rate = NAN;
   /* velocities in units u/t_u = u / (u^3) = 1/u^2 */
   vf_task task = {.kind = VF_TASK_RELAX,
                   .t0 = t,
@@ -343,6 +413,7 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_numeric(s, st, "max |v.n| = %.3g still above %.3g at the time limit (state kept)",
                        rep.max_normal_velocity * u * u, tol);
   }
+  if (st == VF_OK) scene->stationary_rate = scene->rate;
   return finish_run(s, scene, st, &rep, "relax");
 }
 
@@ -391,6 +462,15 @@ static vf_shape newton_start(vf_physics *p, const vf_scene *scene) {
   return gauge_start(&p->flow, &scene->shape, scene->rate);
 }
 
+/* Newton's residuals as text, for the report. */
+static void residual_text(const vf_stationary_report *rep, char *seq, size_t n) {
+  seq[0] = 0;
+  for (int i = 0; i < rep->newton.n_residuals; ++i) {
+    size_t len = strlen(seq);
+    snprintf(seq + len, n - len, " %.2e", rep->newton.residual[i]);
+  }
+}
+
 int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
@@ -401,6 +481,7 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
     return CMD_ERROR;
   if (units(s, scene, &u)) return CMD_ERROR;
   apply_symmetry(scene);
+  if (scene_resolve(s, scene, "stationary") != CMD_OK) return CMD_NUMERIC;
   vf_stationary_options o;
   stationary_options(scene, &o);
   vf_stationary_report rep;
@@ -414,33 +495,126 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   /* length=L: the half-length held (in the scene's unit), the rate free */
   int st = length > 0.0 ? vf_stationary_solve_length(vel, vctx, &sh, &rate, length * u, &o, &rep)
                         : vf_stationary_solve(vel, vctx, &sh, scene->rate, &o, &rep);
-  progress_end(s, scene, st);
-  char seq[512] = "";
-  for (int i = 0; i < rep.newton.n_residuals; ++i) {
-    size_t len = strlen(seq);
-    snprintf(seq + len, sizeof seq - len, " %.2e", rep.newton.residual[i]);
+  char seq[512];
+  residual_text(&rep, seq, sizeof seq);
+  /* Newton from the shape alone fails far from the state (0.9 rate_c from the
+   * equilibrium): the branch from the rate where the shape is known to be stationary
+   * reaches it, by the continuation of `continue` with N following the tail. */
+  int followed = 0;
+  if (st && st != VF_ECANCELLED && length == 0.0 && isfinite(scene->stationary_rate) &&
+      scene->stationary_rate != scene->rate) {
+    char b1[32], b2[32];
+    if (!s->quiet)
+      fprintf(s->out,
+              "stationary: Newton from the shape failed after %d iterations (residuals%s); "
+              "following the branch from rate %s to %s\n",
+              rep.newton.iterations, seq, fmt_num(scene->stationary_rate * u * u * u, b1),
+              fmt_num(scene->rate * u * u * u, b2));
+    fflush(s->out);
+    vf_shape b = scene->shape;
+    double rate_c = NAN;
+    st = branch_to(scene, &p->flow, &b, scene->stationary_rate, scene->rate, 1, &rate_c);
+    if (st == VF_EDOMAIN) {
+      progress_end(s, scene, st);
+      return cli_numeric_text(s,
+                              "no stationary state at rate %s on this branch: it turns back at "
+                              "a fold at rate %s (shape kept)",
+                              fmt_num(scene->rate * u * u * u, b2),
+                              fmt_num(rate_c * u * u * u, b1));
+    }
+    if (!st) {
+      sh = b;
+      st = vf_stationary_solve(vel, vctx, &sh, scene->rate, &o, &rep);
+      residual_text(&rep, seq, sizeof seq);
+      followed = 1;
+    }
   }
-  if (st)
-    return cli_numeric(s, st, "Newton failed after %d iterations (residuals%s); shape kept",
-                       rep.newton.iterations, seq);
+  if (st) {
+    progress_end(s, scene, st);
+    if (followed || !isfinite(scene->stationary_rate) || scene->stationary_rate == scene->rate ||
+        length > 0.0)
+      return cli_numeric(s, st, "Newton failed after %d iterations (residuals%s); shape kept",
+                         rep.newton.iterations, seq);
+    return cli_numeric(s, st,
+                       "Newton failed, and so did the branch from the shape's own rate; "
+                       "shape kept");
+  }
+  /* The resolution at the solution: Newton solved the discrete problem, in which the
+   * area and volume multipliers absorb the velocity the truncated tension series does
+   * not conserve, so max |v.n| (falling spectrally with N) and the coefficient tail say
+   * whether N suffices.  N is raised by half and Newton run again until max |v.n| is
+   * below tol (kappa/(eta a^2)) and the tail below the scene's tail tolerance. */
+  const double vn_goal = scene->tol, tail_goal = scene_tail_tolerance(scene);
+  const int nmax =
+      scene->max_harmonics < VF_MAX_HARMONICS ? scene->max_harmonics : VF_MAX_HARMONICS;
+  const int n_first = sh.n_harmonics;
+  int raises = 0, unresolved = 0;
+  double vn_before = INFINITY, tail_before = INFINITY;
+  while (rep.max_normal_velocity > vn_goal || vf_dynamics_tail(&sh, 0.2) > tail_goal) {
+    if (scene->harmonics_fixed) { /* resample chose N: an override, said when not enough */
+      unresolved = 4;
+      break;
+    }
+    if (sh.n_harmonics >= nmax) {
+      unresolved = 1;
+      break;
+    }
+    /* spectral convergence cuts both by far more than 4 a raise by half; where neither
+     * falls so (long tubes near a fold: the floor of max |v.n| is set by more than the
+     * series' truncation) more harmonics only cost */
+    if (raises > 0 && rep.max_normal_velocity > 0.25 * vn_before &&
+        vf_dynamics_tail(&sh, 0.2) > 0.25 * tail_before) {
+      unresolved = 3;
+      break;
+    }
+    vn_before = rep.max_normal_velocity, tail_before = vf_dynamics_tail(&sh, 0.2);
+    int n2 = (3 * sh.n_harmonics + 1) / 2;
+    if (n2 > nmax) n2 = nmax;
+    vf_shape finer = sh;
+    vf_stationary_report r2;
+    double rate2 = rate;
+    int st2 = vf_shape_resample(&finer, n2);
+    if (!st2)
+      st2 = length > 0.0
+                ? vf_stationary_solve_length(vel, vctx, &finer, &rate2, length * u, &o, &r2)
+                : vf_stationary_solve(vel, vctx, &finer, rate, &o, &r2);
+    if (st2) {
+      unresolved = 2;
+      break;
+    }
+    sh = finer, rate = rate2, rep = r2;
+    raises++;
+  }
+  progress_end(s, scene, VF_OK);
+  residual_text(&rep, seq, sizeof seq);
   scene->shape = sh;
   fprintf(s->out, "stationary: %d iterations, residuals%s, max |v.n| = %.3g, N=%d\n",
           rep.newton.iterations, seq, rep.max_normal_velocity * u * u, sh.n_harmonics);
+  if (raises > 0 && !s->quiet)
+    fprintf(s->out,
+            "stationary: N raised from %d to %d for max |v.n| below %.1e and tail below %.1e\n",
+            n_first, sh.n_harmonics, vn_goal, tail_goal);
   if (length > 0.0) {
     char b1[32];
     scene->rate = rate;
     fprintf(s->out, "stationary: at L = %.10g the rate is %s\n", length,
             fmt_num(rate * u * u * u, b1));
   }
-  /* Newton solved the discrete problem, in which the area and volume multipliers
-   * absorb the velocity the truncated tension series does not conserve: a max |v.n|
-   * well above round-off says N is too coarse for this shape (it falls spectrally
-   * with N: 5.8e-4, 2.4e-5, 3.0e-8, 3.2e-11 at N = 24, 32, 48, 64 for v = 0.5 at
-   * rate 0.3). */
-  if (rep.max_normal_velocity * u * u > 1e-6)
-    cli_diag(s, "warning",
-             "stationary: max |v.n| is above 1e-6 at the solution: the shape is under-resolved "
-             "at this N (raise it with resample)");
+  scene->stationary_rate = scene->rate;
+  if (unresolved) {
+    char msg[256];
+    snprintf(msg, sizeof msg,
+             "stationary: max |v.n| = %.2g and coefficient tail %.2g at N=%d, above %.1e and "
+             "%.1e: the state is under-resolved (%s)",
+             rep.max_normal_velocity, vf_dynamics_tail(&sh, 0.2), sh.n_harmonics, vn_goal,
+             tail_goal,
+             unresolved == 1   ? "N is at nmax: set nmax"
+             : unresolved == 2 ? "Newton failed at 1.5 N"
+             : unresolved == 4 ? "N was set by resample: raise it, or let stationary choose "
+                                 "after a new shape"
+                               : "they no longer fall as N is raised");
+    cli_diag(s, "warning", msg);
+  }
   return CMD_OK;
 }
 
@@ -625,6 +799,13 @@ static int neck_drifted(void *ctx, const vf_shape *shape) {
 
 int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from,
                       double to) {
+  return branch_to(scene, flow, shape, from, to, 0, NULL);
+}
+
+/* stop_at_fold: the branch from the shape only (no way back through a fold): a fold met
+ * before `to` means no state at `to` on this branch, VF_EDOMAIN with *fold_rate. */
+static int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from, double to,
+                     int stop_at_fold, double *fold_rate) {
   if (!isfinite(from) || !isfinite(to) || from == to) return VF_EINVAL;
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
@@ -649,8 +830,15 @@ int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, dou
   if (st) return st;
   if (rep.reason != 0) { /* not there yet */
     o.continuation.max_points = 1000;
-    if ((L1 - L0) * (rate - from) < 0.0 && to < rate) o.direction = +1;
+    if (stop_at_fold)
+      o.continuation.stop_after_folds = 1;
+    else if ((L1 - L0) * (rate - from) < 0.0 && to < rate)
+      o.direction = +1;
     st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
+    if (!st && stop_at_fold && rep.reason == 2) {
+      if (fold_rate) *fold_rate = rep.fold_lambda[0];
+      return VF_EDOMAIN;
+    }
     if (!st && rep.reason != 0) st = VF_ENOCONV; /* stopped short of `to` */
   }
   if (!st) *shape = s;
@@ -662,7 +850,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   const char *what = NULL, *to = NULL;
-  double ds = 0.05, u;
+  double ds = 0.5, u;
   int folds = 0;
   double beyond = 0.0;
   if (arg_word(s, a, "parameter (rate)", 1, &what) < 0) return CMD_ERROR;
@@ -670,19 +858,29 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
   if (arg_word(s, a, "target rate TO", 1, &to) < 0) return CMD_ERROR;
   int asym = arg_flag(s, a, "asym");
+  /* N follows the branch by the tail rule unless `fixed` (`refine` is the default) */
+  const int fixed = arg_flag(s, a, "fixed");
   int refine = arg_flag(s, a, "refine");
-  if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 ||
-      arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &folds) < 0 ||
-      arg_double_range(s, a, "beyond", 0.0, 1, 1.0, 0, "distance past the fold in 1 - rate/rate_c",
-                       &beyond) < 0 ||
-      arg_finish(s, a) < 0)
+  if (fixed && refine) return cli_error(s, "give refine or fixed, not both");
+  refine = !fixed;
+  const int rf = arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &folds);
+  const int rb = arg_double_range(s, a, "beyond", 0.0, 1, 1.0, 0,
+                                  "distance past the fold in 1 - rate/rate_c", &beyond);
+  if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 || rf < 0 ||
+      rb < 0 || arg_finish(s, a) < 0)
     return CMD_ERROR;
+  /* Past a fold the branch turns back in the rate and cannot reach a target beyond it:
+   * without folds= or beyond= the continuation stops a little way down the unstable
+   * branch (the fold bracketed, its unstable side seen). */
+  const int default_stop = rf == 0 && rb == 0;
+  if (default_stop) beyond = 0.002;
   if (beyond > 0.0 && folds < 1) folds = 1; /* beyond the first fold unless told otherwise */
   double target;
   const char *why;
   if (!parse_number(to, &target, &why)) return cli_error(s, "target rate '%.40s': %s", to, why);
   if (units(s, scene, &u)) return CMD_ERROR;
   apply_symmetry(scene);
+  if (scene_resolve(s, scene, "continue") != CMD_OK) return CMD_NUMERIC;
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
   vf_stationary_branch_options o;
@@ -701,6 +899,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   p->n_branch = 0;
   p->have_fold = p->have_fold2 = p->n_recent = 0;
   p->fold_ds = ds;
+  p->fold_refined = refine;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;
   continue_ctx c = {s, p, asym, u, beyond, folds, 0, 0};
@@ -730,6 +929,11 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
               nf.moves, nf.moves == 1 ? "" : "s", scene->gauge_neck_position);
   }
   if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */
+  if (c.stopped == 1 && default_stop && !s->quiet)
+    fprintf(s->out,
+            "continue: the branch turned back at a fold and does not reach rate %s; stopped on "
+            "the unstable branch at 1 - rate/rate_c = %g (beyond=W or folds=K to go on)\n",
+            to, beyond);
   if (c.stopped == 2)
     fprintf(s->out,
             "continue: another fold at rate=%s before 1 - rate/rate_c = %g: the branch is not "
@@ -738,6 +942,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   scene->rate = rate;
   progress_end(s, scene, st);
   if (st && rep.points == 0) scene->shape = start; /* nothing found: the scene as it was */
+  if (!(st && rep.points == 0)) scene->stationary_rate = rate;
   if (st) {
     s->scene = *scene;
     return cli_numeric(s, st, "stopped at rate=%s after %d points (last point kept)",
@@ -868,8 +1073,36 @@ static int fold_at_harmonics(vf_physics *p, const vf_scene *scene, int N, vf_sha
  * the rate.  The fold of the last resolution becomes the fold (show rate_c), with the
  * previous one (tol=) or the one at 1.5 K (N=) as its error estimate. */
 /* Returns CMD_OK, or the command status of the failure. */
+/* With `down` (the default fold, after a branch whose N followed its tail) the fold at its
+ * own N is first checked against the fold at a quarter fewer harmonics: under spectral
+ * convergence their difference bounds the error of the coarser one, and so of the finer
+ * one kept, at an eighth of the cost of the rung above.  Should they differ by more than
+ * tol, the ladder goes up from the fold's own N as without it. */
+static int fold_check_down(vf_session *s, const vf_scene *scene, vf_physics *p, double tol,
+                           double u) {
+  const int nd = (3 * p->fold_harmonics + 2) / 4;
+  vf_shape sd = p->fold_shape;
+  double rd = p->fold_rate;
+  vf_observables ob;
+  vf_stationary_fold_report fr;
+  const int st = fold_at_harmonics(p, scene, nd, &sd, &rd, &ob, &fr);
+  if (st) return 0;
+  char b1[32], b2[32], b3[32];
+  fprintf(s->out,
+          "fold at N=%d (a quarter fewer, to check): rate_c = %s, L_c = %s, R_c = %s, max |v.n| "
+          "= %.2g\n",
+          nd, fmt_num(rd * u * u * u, b1), fmt_num(ob.half_length / u, b2),
+          fmt_num(ob.central_radius / u, b3), p->flow.result.max_vn * u * u);
+  fflush(s->out);
+  if (!(fabs(rd - p->fold_rate) <= tol * p->fold_rate)) return 0;
+  p->fold2_rate = rd, p->fold2_L = ob.half_length, p->fold2_R = ob.central_radius;
+  p->fold2_harmonics = nd;
+  p->have_fold2 = 1;
+  return 1;
+}
+
 static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int target, double tol,
-                       double u) {
+                       double u, int down) {
   vf_shape sh = p->fold_shape;
   double rate = p->fold_rate, prev_rate = p->fold_rate, prev_L = p->fold_L, prev_R = p->fold_R;
   int N = p->fold_harmonics, prev_N = N;
@@ -880,6 +1113,15 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
   double diff_prev = NAN, diff_last = NAN;
   int raise_prev = 0, raise_last = 0;
   for (int k = 0;; ++k) {
+    if (down && k == 1) {
+      if (fold_check_down(s, scene, p, tol, u)) return CMD_OK;
+      /* the fold at N again for the providers' gauge (the check moved the neck term) */
+      if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
+        neck_follow nf = {p, 0};
+        vf_shape again = sh;
+        follow_neck(&nf, &again);
+      }
+    }
     /* with tol=, the located fold (a zero of the tangent's rate component) is first solved
      * for at its own N, so that every difference is between two solved folds */
     int next = target > 0 ? target : k == 0 ? N : (3 * N + 1) / 2;
@@ -969,12 +1211,19 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
     return CMD_ERROR;
   if (target > 0 && tol > 0.0) return cli_error(s, "give N=K or tol=T, not both");
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
+  /* by default the fold is converged in N to the scene's tolerance, checked first a
+   * quarter below its own N when the branch's N followed its tail */
+  int down = 0;
+  if (target == 0 && tol == 0.0) {
+    tol = scene->tol < 1e-2 ? scene->tol : 1e-2;
+    down = p->fold_refined && p->fold_harmonics >= 48;
+  }
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
   if (target > 0 || tol > 0.0) {
     /* CMD_ERROR for a limit (nmax), CMD_NUMERIC for a fold that was not solved */
-    const int r = fold_refine(s, scene, p, target, tol, u);
+    const int r = fold_refine(s, scene, p, target, tol, u, down);
     if (r != CMD_OK) {
       physics_for(s, scene); /* the scene's gauge again */
       return r;
@@ -1022,6 +1271,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   if (keep) { /* the fold becomes the scene's state, in its own gauge */
     scene->shape = p->fold_shape;
     scene->rate = p->fold_rate;
+    scene->stationary_rate = p->fold_rate;
     if (scene->gauge_neck_density > 1.0) scene->gauge_neck_position = p->fold_gauge.neck_position;
     fprintf(s->out, "fold: the scene is the fold at N=%d, rate=%s\n", N,
             fmt_num(p->fold_rate * u * u * u, b1));
@@ -1234,7 +1484,9 @@ static int table_branch(vf_physics *p, FILE *f, double u) {
             !known                                                  ? "-"
             : r->is_fold && !(r->have_asym && r->lambda_asym > 0.0) ? "marginal"
             : unstable                                              ? "unstable"
-                                                                    : "stable",
+            /* without asym only the symmetric modes were computed: say so */
+            : r->have_asym ? "stable"
+                           : "stable_sym",
             r->is_fold ? "fold" : "regular", r->harmonics);
   }
   return CMD_OK;

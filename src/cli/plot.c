@@ -745,7 +745,7 @@ static int draw_branch(plot_job *j) {
     table_free(&t);
     return cli_error(s, "out of memory");
   }
-  int ns = 0, nu = 0, nf = 0, prev = -1;
+  int ns = 0, nu = 0, nf = 0, prev = -1, symmetric_only = 0;
   double px = 0, py = 0;
   for (int i = 0; i < t.nrow; ++i) {
     double x, v;
@@ -755,6 +755,7 @@ static int draw_branch(plot_job *j) {
     }
     v /= l0;
     const int un = strcmp(table_at(&t, i, cs), "unstable") == 0;
+    if (strcmp(table_at(&t, i, cs), "stable_sym") == 0) symmetric_only = 1;
     FILE *g = un ? fu : fs;
     if (prev >= 0 && prev != un) { /* join the runs */
       fprintf(g, "\n%.10g %.10g\n", px, py);
@@ -792,7 +793,8 @@ static int draw_branch(plot_job *j) {
   fputs("set key top left\nset offsets 0, graph 0.05, graph 0.05, graph 0.05\nplot ", j->f);
   const char *sep = "";
   if (ns) {
-    fputs("$stable using 1:2 with lines lw 2 dt 1 lc rgb \"#1f77b4\" title 'stable'", j->f);
+    fprintf(j->f, "$stable using 1:2 with lines lw 2 dt 1 lc rgb \"#1f77b4\" title '%s'",
+            symmetric_only ? "stable to symmetric modes" : "stable");
     sep = ", \\\n     ";
   }
   if (nu) {

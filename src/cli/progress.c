@@ -495,7 +495,8 @@ int cmd_resume(vf_session *s, vf_scene *scene, vf_args *a) {
       in->argv[in->argc++] = (vf_arg){.text = w[2], .key = "folds", .value = w[2] + 6};
     }
     if (task.asym) in->argv[in->argc++] = (vf_arg){.text = "asym", .value = "asym"};
-    if (task.refine) in->argv[in->argc++] = (vf_arg){.text = "refine", .value = "refine"};
+    /* N follows the branch unless the continuation held it (`fixed`) */
+    if (!task.refine) in->argv[in->argc++] = (vf_arg){.text = "fixed", .value = "fixed"};
     break;
   default: free(in); return cli_error(s, "nothing to resume");
   }

@@ -13,10 +13,12 @@ void scene_init(vf_scene *scene) {
   scene->units = UNITS_A;
   snprintf(scene->terminal, sizeof scene->terminal, "dumb");
   scene->autosave = 300.0;
-  scene->max_harmonics = 256;
+  scene->max_harmonics = 400;
   scene->gauge_neck_density = 1.0;
   scene->gauge_neck_position = 0.25;
   scene->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
+  scene->gauge_auto = 1;
+  scene->stationary_rate = NAN;
   snprintf(scene->autosave_file, sizeof scene->autosave_file, "vesiflow-autosave.vf");
 }
 
@@ -129,6 +131,7 @@ const char *const vf_show_names[] = {"v",
                                      "model",
                                      "viscosity_ratio",
                                      "spheroid_distance",
+                                     "resolution",
                                      NULL};
 const char *const vf_set_names[] = {
     "rate", "tol",          "units",      "method",          "symmetry", "grading",

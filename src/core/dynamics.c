@@ -662,6 +662,8 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     if (opt.reference_volume <= 0.0) opt.reference_volume = ob.volume;
   }
   int st = VF_OK;
+  double vn_last = INFINITY;
+  const int nmax = opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS;
   while (1) {
     vf_shape ds = *shape;
     vf_flow_info info;
@@ -669,6 +671,26 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     if (st) break;
     rep.max_normal_velocity = info.max_normal_velocity;
     if (info.max_normal_velocity <= vn_tol) break;
+    /* A max |v.n| that no longer falls is the floor of the truncated series, not a slow
+     * mode (a mode of growth rate -lambda falls by exp(-lambda check_every) an
+     * interval; 0.97 is lambda below 0.06 at check_every = 0.5): the shape's tail can
+     * be below tail_tol while the velocity is not resolved (a spheroid in a strongly
+     * graded gauge).  N is raised by half, zero padding being exact. */
+    if (opt.tail_tol > 0.0 && info.max_normal_velocity > 0.97 * vn_last &&
+        shape->n_harmonics < nmax) {
+      int n2 = shape->n_harmonics + (shape->n_harmonics + 1) / 2;
+      if (n2 > nmax) n2 = nmax;
+      vf_shape finer = *shape;
+      if (vf_shape_resample(&finer, n2) == VF_OK) {
+        *shape = finer;
+        if (opt.min_harmonics < n2) opt.min_harmonics = n2;
+        rep.resolution_changes++;
+        rep.floor_raises++;
+        vn_last = INFINITY;
+        continue;
+      }
+    }
+    vn_last = info.max_normal_velocity;
     if (*t >= t_max) {
       st = VF_ENOCONV;
       break;
@@ -683,6 +705,8 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     rep.area_drift = r.area_drift;
     rep.volume_drift = r.volume_drift;
     rep.outputs += r.outputs;
+    rep.resolution_changes += r.resolution_changes;
+    rep.drift_refinements += r.drift_refinements;
     memcpy(rep.fault, r.fault, sizeof rep.fault);
     if (st) break;
   }

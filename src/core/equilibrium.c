@@ -42,6 +42,7 @@
 #include "vesiflow/status.h"
 
 #include <complex.h>
+#include <float.h>
 #include <gsl/gsl_cblas.h>
 #include <gsl/gsl_linalg.h>
 #include <gsl/gsl_matrix.h>
@@ -922,6 +923,22 @@ int vf_equilibrium_solve(double v, int branch, const vf_equilibrium_options *opt
   }
   if (st == VF_ENOCONV) sf = finish(&s, branch, 0, &out);
   if (sf) return st ? st : sf;
+  /* A warm start already resolved at its N changes no level, and so measures no error:
+   * the energy at a fifth more harmonics is the estimate then (an error of 0 is not one). */
+  if (!st && !(isfinite(change) && change > 0.0) && s.shape.n_harmonics < opt.max_harmonics) {
+    state up = s;
+    int n_up = s.shape.n_harmonics + s.shape.n_harmonics / 5 + 2;
+    if (n_up > opt.max_harmonics) n_up = opt.max_harmonics;
+    if (up.shape.symmetric && n_up % 2 == 0) --n_up;
+    level_report lr_up;
+    double change_up;
+    int it_up = 0;
+    vf_equilibrium out_up;
+    if (n_up > s.shape.n_harmonics && !vf_shape_resample(&up.shape, n_up) &&
+        !solve_resolved(&up, branch, tail_target, 1e-14, &opt, &it_up, &lr_up, &change_up) &&
+        !finish(&up, branch, 0, &out_up))
+      change = fmax(fabs(out_up.energy - out.energy) / out.energy, DBL_EPSILON);
+  }
   out.iterations = iters;
   out.final_iterations = lr.iterations;
   out.history_length = lr.newton.history_length;

@@ -1,0 +1,56 @@
+#!/bin/sh
+# Accurate by default: the commands a new user types first, with no settings, against
+# an independent reference (the energy minimiser, a finer resolution, the continuation),
+# and the warnings of a resolution held low on purpose.
+. "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+vf() { "$VESIFLOW" -n -q "$@"; }
+val() { printf '%s\n' "$1" | sed -n "s/^$2 = //p" | tail -1; }
+lt() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'; }
+absdiff() { awk -v a="$1" -v b="$2" 'BEGIN { d = a - b; if (d < 0) d = -d; printf "%.3g", d }'; }
+
+# relax from a spheroid reaches the equilibrium (the energy minimiser) to 1e-8 in e;
+# at the default N = 16 it used to stop at t = 0 with a drift.
+eq=$(vf -e 'equilibrium v=0.8; show e')
+out=$(vf -e 'spheroid v=0.8; relax; show e N resolution' 2>&1)
+d=$(absdiff "$(val "$out" e)" "$(val "$eq" e)")
+lt "$d" 1e-8; ok $? "spheroid v=0.8; relax: e = $(val "$out" e), the minimiser's $(val "$eq" e), |diff| = $d"
+printf '%s\n' "$out" | grep -q '^resolution = N=.*grading'; ok $? "show resolution says what was chosen: $(val "$out" resolution | cut -c1-60)"
+
+# stationary raises N until max |v.n| <= tol, no warning (v = 0.9 at a high rate)
+out=$(vf -e 'equilibrium v=0.9; continue rate 200; stationary; show vn N' 2>&1)
+vn=$(val "$out" vn)
+lt "$vn" 1e-8; ok $? "continue rate 200; stationary: max |v.n| = $vn at N = $(val "$out" N)"
+printf '%s\n' "$out" | grep -q warning; is $? 1 "no warning once resolved"
+# ... and says so, naming the state and the fix, where nmax holds it low
+out=$(vf -e 'equilibrium v=0.9; set nmax 12; set rate 200; stationary' 2>&1)
+printf '%s\n' "$out" | grep -q 'warning: stationary: max |v.n| = .* under-resolved (N is at nmax: set nmax)'
+ok $? "under-resolved on purpose (nmax 12): the warning names max |v.n| and the fix"
+
+# the same state from two warm starts agrees within the printed tolerance: stationary
+# after continue (N chosen by the branch) against stationary from the equilibrium
+a=$(vf -e 'equilibrium v=0.7; set rate 4; stationary; show L')
+b=$(vf -e 'equilibrium v=0.7; equilibrium v=0.9; equilibrium v=0.7; continue rate 4; stationary; show L')
+d=$(absdiff "$(val "$a" L)" "$(val "$b" L)")
+lt "$d" 1e-8; ok $? "v=0.7 at rate 4 from two histories: L = $(val "$a" L), $(val "$b" L)"
+
+# stability labels say what was computed
+out=$(vf -e 'equilibrium v=0.9; continue rate 3; table branch')
+printf '%s\n' "$out" | awk -F'\t' 'NF >= 11 && $1 != "rate" { n++; if ($9 != "stable_sym") bad = 1 } END { exit bad || n < 2 }'
+ok $? "continue without asym labels its points stable_sym"
+out=$(vf -e 'equilibrium v=0.9; continue rate 3 asym; table branch')
+printf '%s\n' "$out" | awk -F'\t' 'NF >= 11 && $1 != "rate" { n++; if ($9 != "stable") bad = 1 } END { exit bad || n < 2 }'
+ok $? "with asym, stable"
+
+# an equilibrium from a warm start that changes no resolution still has an error estimate
+out=$(vf -e 'equilibrium v=0.7; equilibrium v=0.9')
+printf '%s\n' "$out" | tail -1 | grep -q '(error 0.0e+00)'; is $? 1 "warm-started equilibrium: $(printf '%s\n' "$out" | tail -1 | sed 's/.*(error/(error/; s/).*/)/')"
+
+# settings by hand are overrides, kept; auto gives the choice back
+out=$(vf -e 'equilibrium v=0.9; set grading 0.3; stationary; show grading resolution')
+is "$(val "$out" grading)" "0.3" "set grading by hand is kept"
+printf '%s\n' "$out" | grep -q '^resolution = .*set by hand'; ok $? "and show resolution says so"
+out=$(vf -e 'set grading 0.3; set grading auto; show grading')
+printf '%s\n' "$out" | grep -q '^grading = auto'; ok $? "set grading auto"
+out=$(vf -e 'set grading x' 2>&1)
+printf '%s\n' "$out" | grep -q "grading x: .*(or auto)"; ok $? "bad grading named: $out"
+done_testing
