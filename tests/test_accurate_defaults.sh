@@ -53,4 +53,18 @@ out=$(vf -e 'set grading 0.3; set grading auto; show grading')
 printf '%s\n' "$out" | grep -q '^grading = auto'; ok $? "set grading auto"
 out=$(vf -e 'set grading x' 2>&1)
 printf '%s\n' "$out" | grep -q "grading x: .*(or auto)"; ok $? "bad grading named: $out"
+# the fold from the equilibrium with no settings: exactly one fold, rate_c against the
+# converged value of the fold ladder to tol 1e-10 at N = 216 (README, Folds: 0.1844815137).
+# Seconds here, minutes under AddressSanitizer: there the unit tests cover the paths.
+build=$(dirname "$VESIFLOW")
+if grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null; then
+  echo "ok $((tap_n + 1)) # SKIP sanitizer build"; tap_n=$((tap_n + 1))
+else
+  out=$(vf -e 'equilibrium v=0.2; continue rate 100; fold' 2>&1)
+  nf=$(printf '%s\n' "$out" | sed -n 's/^continue: [0-9]* points, \([0-9]*\) folds*,.*/\1/p')
+  rc=$(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p')
+  d=$(absdiff "$rc" 0.1844815137)
+  [ "$nf" = 1 ] && lt "$d" 1e-9
+  ok $? "v=0.2, continue rate 100; fold with no settings: $nf fold, rate_c = $rc ($d from the converged)"
+fi
 done_testing

@@ -601,8 +601,8 @@ const vf_command vf_commands[] = {
      "  asymmetric one with `asym`): see table branch (stability stable_sym: only the\n"
      "  symmetric modes were computed). N is raised by half whenever a point's\n"
      "  coefficient tail passes 10 tol (the rule of run), up to nmax; `fixed` holds N.\n"
-     "  Without folds= or beyond=, a branch that turns back at a fold stops at\n"
-     "  1 - rate/rate_c = 0.002 on the unstable side. ds defaults to 0.5.\n",
+     "  Without folds= or beyond=, a branch that turns back at a fold stops at the\n"
+     "  first point past it, on the unstable side. ds defaults to 0.5.\n",
      cmd_continue, COMPLETE_NONE, 0},
     {"fold", "[N=K | tol=T] [keep]", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"

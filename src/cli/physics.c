@@ -138,8 +138,8 @@ static int scene_resolve(vf_session *s, vf_scene *scene, const char *what) {
   vf_resolution_options_default(&o);
   o.tail_tol = scene_tail_tolerance(scene);
   o.max_harmonics = scene->max_harmonics;
-  /* the modes of the spectrum need more harmonics than the shape: at v = 0.9 the tail
-   * is met at N = 14, where the leading symmetric rate is -29.8 against -6.605 */
+  /* the modes of the spectrum (the stability of every branch point) need more harmonics
+   * than the shape's tail asks for a nearly round shape: a floor (docs/performance.md) */
   o.min_harmonics = scene->max_harmonics < 32 ? scene->max_harmonics : 32;
   o.choose_gauge = scene->gauge_auto;
   scene_gauge_profile(scene, &o.profile);
@@ -175,9 +175,8 @@ static int scene_resolve(vf_session *s, vf_scene *scene, const char *what) {
     snprintf(how, sizeof how, "set by hand");
   snprintf(scene->resolution_note, sizeof scene->resolution_note,
            "N=%d (from %d), grading %g%s (%s): the coarsest with coefficient tail %.1e below "
-           "%.1e%s",
-           r.n_harmonics, r.n_before, r.profile.grading, neck, how, r.tail, o.tail_tol,
-           r.met ? "" : "; NOT met within nmax");
+           "%.1e",
+           r.n_harmonics, r.n_before, r.profile.grading, neck, how, r.tail, o.tail_tol);
   if (!s->quiet) fprintf(s->out, "%s: resolution %s\n", what, scene->resolution_note);
   physics_for(s, scene);
   return CMD_OK;
@@ -870,10 +869,11 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
       rb < 0 || arg_finish(s, a) < 0)
     return CMD_ERROR;
   /* Past a fold the branch turns back in the rate and cannot reach a target beyond it:
-   * without folds= or beyond= the continuation stops a little way down the unstable
-   * branch (the fold bracketed, its unstable side seen). */
+   * without folds= or beyond= the continuation stops at the first point past the first
+   * fold (the fold bracketed, its unstable side seen; the way down the unstable branch,
+   * over ever longer tubes, cost a third of the v = 0.4 fold from the equilibrium). */
   const int default_stop = rf == 0 && rb == 0;
-  if (default_stop) beyond = 0.002;
+  if (default_stop) folds = 1;
   if (beyond > 0.0 && folds < 1) folds = 1; /* beyond the first fold unless told otherwise */
   double target;
   const char *why;
@@ -929,11 +929,11 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
               nf.moves, nf.moves == 1 ? "" : "s", scene->gauge_neck_position);
   }
   if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */
-  if (c.stopped == 1 && default_stop && !s->quiet)
+  if (!st && default_stop && rep.reason == 2 && !s->quiet)
     fprintf(s->out,
-            "continue: the branch turned back at a fold and does not reach rate %s; stopped on "
-            "the unstable branch at 1 - rate/rate_c = %g (beyond=W or folds=K to go on)\n",
-            to, beyond);
+            "continue: the branch turned back at a fold and does not reach rate %s; stopped at "
+            "the first point past it (beyond=W or folds=K to go on)\n",
+            to);
   if (c.stopped == 2)
     fprintf(s->out,
             "continue: another fold at rate=%s before 1 - rate/rate_c = %g: the branch is not "
