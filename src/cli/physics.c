@@ -1113,15 +1113,8 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
   double diff_prev = NAN, diff_last = NAN;
   int raise_prev = 0, raise_last = 0;
   for (int k = 0;; ++k) {
-    if (down && k == 1) {
-      if (fold_check_down(s, scene, p, tol, u)) return CMD_OK;
-      /* the fold at N again for the providers' gauge (the check moved the neck term) */
-      if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
-        neck_follow nf = {p, 0};
-        vf_shape again = sh;
-        follow_neck(&nf, &again);
-      }
-    }
+    /* (the rung above places the neck term on its own shape, as every rung does) */
+    if (down && k == 1 && fold_check_down(s, scene, p, tol, u)) return CMD_OK;
     /* with tol=, the located fold (a zero of the tangent's rate component) is first solved
      * for at its own N, so that every difference is between two solved folds */
     int next = target > 0 ? target : k == 0 ? N : (3 * N + 1) / 2;
