@@ -268,12 +268,15 @@ printf '%s\n%s\n' "$near" "$fine" | awk '
                abs(b[1] - b[2]) <= 1e-6 * b[2]) }'
 ok $? "barrier asym at rate 5 (saddle near the start): $(printf '%s\n' "$near" | sed -n 's/^barrier = //p') +- $(printf '%s\n' "$near" | sed -n 's/^barrier_error = //p'), with steps of 0.0005: $(printf '%s\n' "$fine" | sed -n 's/^barrier = //p')"
 # From the equilibrium at rate 0 Newton finds no state at rate 5: the symmetric branch is
-# followed there first, and the asymmetric barrier is the one above.
+# followed there first (N raised along it as its tail asks), and the asymmetric barrier is
+# the one above within the two printed errors.
 led=$(vf -e 'equilibrium v=0.7; resample N=32; barrier asym rate=5' 2>&1)
 printf '%s\n%s\n' "$near" "$led" | awk '
   function abs(x) { return x < 0 ? -x : x }
-  /^barrier = / { b[++nb] = $3 } /its branch was followed there first/ { led++ }
-  END { exit !(nb == 2 && led == 1 && abs(b[1] - b[2]) <= 1e-6 * b[1]) }'
+  /^barrier = / { b[++nb] = $3 } /^barrier_error = / { e[++ne] = $3 }
+  /its branch was followed there first/ { led++ }
+  END { exit !(nb == 2 && ne == 2 && led == 1 && e[2] <= 1e-5 * b[2] &&
+               abs(b[1] - b[2]) <= e[1] + e[2]) }'
 ok $? "barrier asym rate=5 from the equilibrium: led along the branch, $(printf '%s\n' "$led" | sed -n 's/^barrier = //p')"
 
 # The barrier's error in flow: barrier_error is the quadrature's estimate plus the

@@ -4,6 +4,7 @@
 #include "tap.h"
 
 #include "vesiflow/vesiflow.h"
+#include <stdlib.h>
 #include <string.h>
 
 /* The N of vf_resolution_harmonics for |c_j| = q^j on every j, from its definition: the
@@ -39,6 +40,38 @@ int main(void) {
     tap_ok(st == VF_OK && n == 20 && !met,
            "a series too short for the tail: its own N (%d) and not met", n);
     tap_ok(vf_resolution_harmonics(&s, 0.0, 8, &n, &met) == VF_EINVAL, "tail tolerance 0 rejected");
+  }
+
+  /* vf_resolution_predict on |c_j| = q^j truncated at N: the N' whose tail first falls
+   * below the target, from the definition of the tail (its first harmonic ceil(0.8 N')) */
+  {
+    const double qs[] = {0.8, 0.85, 0.9};
+    const double targets[] = {1e-6, 1e-5, 2e-3};
+    for (int k = 0; k < 3; ++k) {
+      const int N = 60;
+      vf_shape s;
+      vf_shape_init(&s, N, 0);
+      for (int j = 1; j <= N; ++j) s.rho[j] = pow(qs[k], j);
+      int want = N;
+      while (pow(qs[k], ceil(0.8 * want)) / qs[k] >= targets[k]) ++want;
+      int n = 0;
+      const int st = vf_resolution_predict(&s, targets[k], 0, &n);
+      tap_ok(st == VF_OK && abs(n - want) <= 1 && want > N + N / 8 && want < 3 * N / 2,
+             "predicted N for q=%g, tail %.0e: %d, from the definition %d", qs[k], targets[k], n,
+             want);
+    }
+    vf_shape s;
+    vf_shape_init(&s, 40, 0);
+    for (int j = 1; j <= 40; ++j) s.rho[j] = 1.0;
+    int n = 0, st = vf_resolution_predict(&s, 1e-7, 0, &n);
+    tap_ok(st == VF_OK && n == 60, "coefficients that do not fall: 3 N / 2 = %d", n);
+    st = vf_resolution_predict(&s, 1e-7, 50, &n);
+    tap_ok(st == VF_OK && n == 50, "capped at nmax: %d", n);
+    for (int j = 1; j <= 40; ++j) s.rho[j] = pow(0.5, j);
+    st = vf_resolution_predict(&s, 1e-3, 0, &n);
+    tap_ok(st == VF_OK && n == 45, "a tail already below the target: the least raise, N + 5 = %d",
+           n);
+    tap_ok(vf_resolution_predict(&s, 0.0, 0, &n) == VF_EINVAL, "target 0 rejected");
   }
 
   /* The spheroid v = 0.8 (exact with one harmonic in its own parametrisation) carried to

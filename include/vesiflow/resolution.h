@@ -50,6 +50,16 @@ typedef struct vf_resolution {
 int vf_resolution_harmonics(const vf_shape *shape, double tail_tol, int min_harmonics, int *n,
                             int *met);
 
+/* The N at which a shape whose coefficients fall geometrically would have its tail at
+ * `target` (below its present tail): the decay rate is the least-squares slope of the
+ * logarithm of the coefficient envelope (the largest |(P_k, Z_k)| at or above j) over the
+ * upper half of the series, and the tail of N' harmonics is taken as that of N times the
+ * decay over 0.8 (N' - N) harmonics (the tail's first harmonic is 0.8 N').  The result
+ * lies in [N + max(4, N / 8), 3 N / 2] (a shape whose coefficients do not fall gets the
+ * upper end) and below max_harmonics.  Used to raise N along a branch to what it needs
+ * rather than by a fixed factor. */
+int vf_resolution_predict(const vf_shape *shape, double target, int max_harmonics, int *n);
+
 /* Carry `shape` to the chosen profile (or options->profile) and truncate it to the
  * coarsest N that meets the tail; the series is first padded to twice its N (up to
  * max_harmonics) so that the new parametrisation has room.  Candidate profiles: the

@@ -95,10 +95,11 @@ typedef struct vf_stationary_branch_options {
   vf_continuation_options continuation; /* lambda = rate */
   /* Resolution that follows the branch: when a regular point's coefficient tail
    * (vf_dynamics_tail, top fifth) exceeds refine_tail, the continuation restarts
-   * from that point at 1.5 N (exact zero padding, Newton at its rate), in the
-   * direction its tangent had, up to max_harmonics (0: VF_MAX_HARMONICS).  The
-   * refined start is not passed to the callback again; points, folds and the
-   * fold count of stop_after_folds run on across restarts.  0: fixed N. */
+   * from that point at the N where its tail is predicted at a tenth of refine_tail
+   * (vf_resolution_predict: between 1.125 N and 1.5 N; exact zero padding, Newton at its rate), in
+   * the direction its tangent had, up to max_harmonics (0: VF_MAX_HARMONICS).  The refined start is
+   * not passed to the callback again; points, folds and the fold count of stop_after_folds run on
+   * across restarts.  0: fixed N. */
   double refine_tail;
   int max_harmonics;
   /* Called at each refined restart with the resampled shape, before Newton there:

@@ -1130,6 +1130,10 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
           diff_last * pow(diff_last / diff_prev, (double)raise_last / raise_prev);
       if (predicted <= 0.25 * tol) next = (5 * N + 3) / 4;
     }
+    /* a rung within a quarter of nmax would leave no room for the raise that checks it:
+     * stop it at 0.8 nmax while that is still a raise by a quarter */
+    if (target == 0 && k > 0 && 5 * next > 4 * nmax && next < nmax && 4 * (4 * nmax / 5) >= 5 * N)
+      next = 4 * nmax / 5;
     if (next > nmax) {
       if (target > 0) return cli_error(s, "N=%d is above nmax = %d (set nmax)", next, nmax);
       /* a smaller raise than a quarter would compare two nearly equal discretisations

@@ -44,6 +44,38 @@ int vf_resolution_harmonics(const vf_shape *shape, double tail_tol, int min_harm
   return VF_OK;
 }
 
+int vf_resolution_predict(const vf_shape *shape, double target, int max_harmonics, int *n) {
+  if (!shape || !n || !(target > 0.0) || shape->n_harmonics < 8) return VF_EINVAL;
+  if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
+  const int N = shape->n_harmonics;
+  int lo = N + (N / 8 > 4 ? N / 8 : 4), hi = (3 * N + 1) / 2;
+  const int cap =
+      max_harmonics > 0 && max_harmonics < VF_MAX_HARMONICS ? max_harmonics : VF_MAX_HARMONICS;
+  if (hi > cap) hi = cap;
+  if (lo > hi) lo = hi;
+  /* the envelope from above, its logarithm fitted over j in [N/2, N] */
+  double env = 0.0, sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0;
+  int k = 0;
+  for (int j = N; j >= N / 2; --j) {
+    env = fmax(env, hypot(shape->rho[j], shape->z[j]));
+    if (!(env > 0.0)) continue;
+    const double y = log(env);
+    sx += j, sy += y, sxx += (double)j * j, sxy += j * y, ++k;
+  }
+  const double tail = vf_dynamics_tail(shape, 0.2);
+  const double den = k * sxx - sx * sx;
+  const double slope = k >= 4 && den > 0.0 ? (k * sxy - sx * sy) / den : 0.0;
+  int want = hi;
+  if (slope < 0.0 && tail > 0.0 && tail > target) {
+    const double extra = log(target / tail) / (0.8 * slope);
+    if (extra < (double)(hi - N)) want = N + (int)ceil(extra);
+  } else if (tail > 0.0 && tail <= target) {
+    want = lo;
+  }
+  *n = want < lo ? lo : want > hi ? hi : want;
+  return VF_OK;
+}
+
 /* The shape carried to `profile` at N_pad harmonics, then truncated to the N its tail
  * needs; *need is that N (a large number when the tail is not met). */
 static int candidate(const vf_shape *shape, int n_pad, const vf_gauge_profile *profile,

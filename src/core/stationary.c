@@ -1,5 +1,6 @@
 /* vesiflow: Newton and continuation for stationary shapes (see stationary.h). */
 #include "vesiflow/stationary.h"
+#include "vesiflow/resolution.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_linalg.h>
@@ -566,12 +567,16 @@ int vf_stationary_continue(vf_velocity_fn velocity, void *vctx, vf_shape *shape,
     total.reason = seg.reason;
     if (st != STOP_REFINE && !(restarted && seg.points == 0 && back < 3 && st != VF_ECANCELLED))
       break;
-    /* restart from the point to refine at 1.5 N; when Newton failed there at its rate
+    /* restart from the point to refine at the raised N; when Newton failed there at its rate
      * (seg.points == 0), from a point 2, then 4 steps further back at the coarse N */
     if (st == STOP_REFINE) {
       back = 0;
-      n_refined = relay.same_harmonics ? relay.refined.n_harmonics
-                                       : (3 * relay.refined.n_harmonics + 1) / 2;
+      /* N raised to where the tail is predicted at a tenth of refine_tail (the tube
+       * goes on thinning), not by a fixed half: the cost of a point grows like N^3 */
+      n_refined = relay.refined.n_harmonics;
+      if (!relay.same_harmonics && vf_resolution_predict(&relay.refined, 0.1 * relay.refine_tail,
+                                                         relay.max_harmonics, &n_refined) != VF_OK)
+        n_refined = (3 * relay.refined.n_harmonics + 1) / 2;
       if (n_refined > relay.max_harmonics) n_refined = relay.max_harmonics;
       /* the ring keeps this N's points until the next segment records its own */
       n_ring = relay.n_recent < RECENT ? relay.n_recent : RECENT;
