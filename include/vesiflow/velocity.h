@@ -127,6 +127,16 @@ void vf_velocity_result_free(vf_velocity_result *res);
 int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
                          vf_velocity_result *result);
 
+/* The force density of the evaluation that produced `result` on `ws` (whose
+ * cached shape must still be that evaluation's): the force per unit area that
+ * the membrane exerts on the fluid, f = f_kappa n + grad_s sigma - sigma H n
+ * (+ the pulling force), at the nodes, f[i] = f_rho, f[n + i] = f_z (2n).  The
+ * membrane velocity is v_ext + A f with the workspace's single-layer matrix A;
+ * the flow field (field.h) integrates the same f off the membrane.  VF_EINVAL
+ * if the workspace holds no shape or the sizes differ. */
+int vf_velocity_force_density(const vf_velocity_workspace *ws, const vf_velocity_result *result,
+                              double *f);
+
 /* The Jacobian of the coefficient rates: jac[r count + c] = d rate_r / d x_c for
  * the `count` coefficients x_c = P_j (component[c] = 0, harmonic[c] = j >= 1) or
  * Z_j (component 1, j >= 0), rows in the same order; `result` receives the

@@ -400,6 +400,39 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   return VF_OK;
 }
 
+int vf_velocity_force_density(const vf_velocity_workspace *ws, const vf_velocity_result *result,
+                              double *f) {
+  if (!ws || !result || !f || !ws->have_shape) return VF_EINVAL;
+  const int n = ws->n, K = ws->n_sigma + 1;
+  if (result->n != n || result->n_sigma != ws->n_sigma) return VF_EINVAL;
+  const vf_geometry *g = &ws->geo;
+  const vf_grid *grid = &ws->grid;
+  double *tmp = malloc(2 * (size_t)n * sizeof *tmp);
+  if (!tmp) return VF_ENOMEM;
+  /* sigma_tau from the tension's cosine modes, as the tension force of
+   * vf_velocity_evaluate (the odd modes of a symmetric shape are stored as 0) */
+  for (int i = 0; i < n; ++i) {
+    double sv = 0.0, st = 0.0;
+    for (int k = 0; k < K; ++k) {
+      sv += result->sigma_coef[k] * grid->cos_table[(size_t)i * n + k];
+      st -= M_PI * result->sigma_coef[k] * grid->ksin_table[(size_t)i * n + k];
+    }
+    const double s2 = g->speed[i] * g->speed[i], h = g->mean_curvature[i];
+    const double fn = g->bending_force[i] - sv * h;
+    tmp[i] = fn * g->normal_rho[i] + st * g->rho_tau[i] / s2;
+    tmp[n + i] = fn * g->normal_z[i] + st * g->z_tau[i] / s2;
+  }
+  const int status = ws->pull_force != 0.0 ? add_pulling_force(ws, g, tmp) : VF_OK;
+  for (int k = 0; k < 2 * n && !status; ++k)
+    if (!isfinite(tmp[k])) {
+      free(tmp);
+      return VF_ENONFINITE;
+    }
+  if (!status) memcpy(f, tmp, 2 * (size_t)n * sizeof *f);
+  free(tmp);
+  return status;
+}
+
 /* Node fields of one geometry that the Jacobian differentiates (FD_FIELDS rows
  * of n): S, n, e_tau, c1, the membrane force at fixed node values of the
  * tension and its tau-derivative (sigma, sigma_tau), and div_s v at fixed node
