@@ -29,6 +29,7 @@ libvesiflow_la_SOURCES = \
 	src/core/tension.c \
 	src/core/velocity.c \
 	src/core/flow.c \
+	src/core/field.c \
 	src/core/pulling.c \
 	src/core/resolution.c \
 	src/core/state.c
@@ -38,6 +39,7 @@ libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 vesiflowincludedir = $(includedir)/vesiflow
 vesiflowinclude_HEADERS = \
 	include/vesiflow/vesiflow.h \
+	include/vesiflow/field.h \
 	include/vesiflow/status.h \
 	include/vesiflow/shape.h \
 	include/vesiflow/gauge.h \
@@ -120,7 +122,8 @@ check_PROGRAMS = \
 	tests/test_barrier \
 	tests/test_asymmetry \
 	tests/test_state \
-	tests/test_resolution
+	tests/test_resolution \
+	tests/test_field
 SH_LOG_COMPILER = $(SHELL)
 SH_TESTS = \
 	tests/test_cli_invocation.sh \
@@ -140,7 +143,7 @@ SH_TESTS = \
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
-	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution $(SH_TESTS)
+	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_gauge_LDADD = libvesiflow.la
@@ -164,6 +167,7 @@ tests_test_asymmetry_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
 tests_test_resolution_LDADD = libvesiflow.la
+tests_test_field_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_tension_LDADD = libvesiflow.la

@@ -5,6 +5,7 @@
 #include "vesiflow/dynamics.h"
 #include "vesiflow/elliptic.h"
 #include "vesiflow/equilibrium.h"
+#include "vesiflow/field.h"
 #include "vesiflow/flow.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
