@@ -148,6 +148,22 @@ int main(void) {
            "sphere, uniform F e_z: translating-sphere flow outside (r/a = 1.00001..10), max rel. "
            "error %.2e",
            eout);
+    /* accuracy and cost against the distance from the membrane (outside, at
+     * 40 degrees from the axis) */
+    char line[400] = "";
+    double eworst = 0.0;
+    for (int j = 1; j <= 9 && !st; j += 2) {
+      const double r = a * (1.0 + pow(10.0, -j)), x = r * sin(0.7), y = r * cos(0.7);
+      double u, w, er, ez;
+      st = vf_field_velocity(&fd, &x, &y, 1, NULL, &u, &w, &info);
+      sphere_flow(a, U, x, y, &er, &ez);
+      const double e = hypot(u - er, w - ez) / U;
+      eworst = fmax(eworst, e);
+      const size_t len = strlen(line);
+      snprintf(line + len, sizeof line - len, " d/a = 1e-%d: %.0e, %ld;", j, e,
+               info.kernel_evaluations);
+    }
+    tap_ok(st == 0 && eworst < 1e-11, "near the sphere (n = 32), error and kernels:%s", line);
     vf_field_free(&fd);
   }
 
