@@ -18,8 +18,8 @@ static double now(void) {
 }
 
 /* The field of the density f = c0 n + F e_z on `shape` at n nodes. */
-static int density_field(const vf_shape *shape, int n, double c0, double F, vf_field *field,
-                         vf_geometry *geo_out) {
+static int density_field(const vf_shape *shape, int n, double c0, double F, double rate,
+                         vf_field *field, vf_geometry *geo_out) {
   vf_grid grid;
   vf_geometry geo;
   int st = vf_geometry_grid_alloc(&grid, &geo, n);
@@ -30,7 +30,7 @@ static int density_field(const vf_shape *shape, int n, double c0, double F, vf_f
     f[i] = c0 * geo.normal_rho[i];
     f[n + i] = c0 * geo.normal_z[i] + F;
   }
-  if (!st) st = vf_field_from_density(field, shape, n, f, NULL, 0.0);
+  if (!st) st = vf_field_from_density(field, shape, n, f, NULL, rate);
   free(f);
   if (geo_out && !st) {
     *geo_out = geo;
@@ -101,7 +101,7 @@ int main(void) {
   for (int s = 0; s < 2; ++s) {
     vf_field fd;
     vf_geometry geo;
-    int st = density_field(shapes[s], nodes[s], 1.0, 0.0, &fd, &geo);
+    int st = density_field(shapes[s], nodes[s], 1.0, 0.0, 0.0, &fd, &geo);
     const int m = st ? 0 : test_points(&geo, rho, z);
     if (!st) st = vf_field_velocity(&fd, rho, z, m, NULL, ur, uz, &info);
     const double e = st ? INFINITY : max_abs2(ur, uz, m);
@@ -121,7 +121,7 @@ int main(void) {
     vf_shape sa;
     vf_shape_sphere(&sa, a, 3);
     vf_field fd;
-    int st = density_field(&sa, 32, 0.0, F, &fd, NULL);
+    int st = density_field(&sa, 32, 0.0, F, 0.0, &fd, NULL);
     static const double rr[] = {0.0, 0.5, 0.9, 0.999, 0.99999, 1.00001, 1.001, 1.1, 1.5, 3.0, 10.0};
     static const double ang[] = {0.0, 0.4, 1.1, 1.9, 2.9};
     int m = 0;
@@ -343,6 +343,67 @@ int main(void) {
     tap_ok(st == 0, "cost: %.1f us per point of a 20 x 20 map at n = %d (%.0f kernels per point)",
            1e6 * (t1 - t0) / M, fd.n, (double)info.kernel_evaluations / M);
     free(x);
+  }
+
+  /* 8. The stream function: the translating sphere's plus rate rho^2 z / 2
+   * (u_z = (1/rho) dpsi/drho, u_rho = -(1/rho) dpsi/dz), on lines that cross
+   * the sphere and lines that do not; on a real state its derivatives against
+   * the velocity. */
+  {
+    const double a = 1.3, F = 0.7, U = 2.0 * a * F / 3.0, rate = 0.5;
+    vf_shape sa;
+    vf_shape_sphere(&sa, a, 3);
+    vf_field fs;
+    st = density_field(&sa, 32, 0.0, F, rate, &fs, NULL);
+    static const double pr[] = {0.0, 0.2, 0.9, 1.5, 3.0}, pz[] = {0.0, 0.5, -0.97, 1.2};
+    double x[20], y[20], ps[20];
+    int m = 0;
+    for (int i = 0; i < 5; ++i)
+      for (int j = 0; j < 4; ++j) {
+        x[m] = a * pr[i];
+        y[m++] = a * pz[j];
+      }
+    if (!st) st = vf_field_stream_function(&fs, x, y, m, NULL, ps, &info);
+    double e = 0.0;
+    for (int k = 0; k < m && !st; ++k) {
+      const double r2 = x[k] * x[k] + y[k] * y[k], r = sqrt(r2);
+      double want = r <= a ? 0.5 * U * x[k] * x[k]
+                           : 0.25 * U * x[k] * x[k] * (3.0 * a / r - a * a * a / (r2 * r));
+      want += 0.5 * rate * x[k] * x[k] * y[k];
+      e = fmax(e, fabs(ps[k] - want));
+    }
+    tap_ok(st == 0 && e < 1e-10,
+           "stream function of the sphere (F e_z, rate 0.5) at %d points, inside and outside: max "
+           "error %.2e (%ld kernels)",
+           m, e, info.kernel_evaluations);
+    vf_field_free(&fs);
+    const double qx[4] = {0.3, 1.4, 0.5, 0.9}, qz[4] = {0.2, 0.3, 1.9, -0.8}, hs[2] = {1e-2, 1e-3};
+    double eu[2] = {0.0, 0.0}, us = 0.0;
+    for (int k = 0; k < 4 && !st; ++k)
+      for (int j = 0; j < 2 && !st; ++j) {
+        const double h = hs[j];
+        double xs[4] = {qx[k] + h, qx[k] - h, qx[k], qx[k]};
+        double ys[4] = {qz[k], qz[k], qz[k] + h, qz[k] - h}, p4[4], u, w;
+        st = vf_field_stream_function(&fd, xs, ys, 4, NULL, p4, NULL);
+        if (!st) st = vf_field_velocity(&fd, &qx[k], &qz[k], 1, NULL, &u, &w, &info);
+        const double dz = (p4[0] - p4[1]) / (2.0 * h * qx[k]);
+        const double dr = -(p4[2] - p4[3]) / (2.0 * h * qx[k]);
+        eu[j] = fmax(eu[j], hypot(dz - w, dr - u));
+        us = fmax(us, hypot(u, w));
+      }
+    tap_ok(st == 0 && eu[1] < 1e-5 * us && eu[1] < eu[0] / 30.0,
+           "spheroid at rate 1: (1/rho) dpsi/drho = u_z and -(1/rho) dpsi/dz = u_rho by central "
+           "differences: max error %.2e at h = 1e-2, %.2e at h = 1e-3 (O(h^2); max |u| %.2f)",
+           eu[0], eu[1], us);
+    double x2[2] = {-0.7, 0.7}, y2[2] = {0.4, 0.4}, p2[2] = {5.0, 5.0};
+    int ok = vf_field_stream_function(&fd, x2, y2, 2, NULL, p2, NULL) == VF_OK && p2[0] == p2[1];
+    x2[1] = NAN;
+    p2[0] = p2[1] = 5.0;
+    ok &= vf_field_stream_function(&fd, x2, y2, 2, NULL, p2, NULL) == VF_EINVAL;
+    ok &= vf_field_stream_function(&fd, x2, y2, -1, NULL, p2, NULL) == VF_EINVAL;
+    ok &= vf_field_stream_function(&fd, NULL, y2, 2, NULL, p2, NULL) == VF_EINVAL;
+    ok &= p2[0] == 5.0 && p2[1] == 5.0;
+    tap_ok(ok, "stream function: even in rho; bad input gives VF_EINVAL and writes nothing");
   }
 
   /* 8. Bad input: VF_EINVAL and nothing written. */

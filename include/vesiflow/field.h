@@ -114,6 +114,19 @@ int vf_field_velocity(const vf_field *field, const double *rho, const double *z,
                       const vf_field_options *options, double *u_rho, double *u_z,
                       vf_field_info *info);
 
+/* The Stokes stream function psi at the m points, with
+ *     u_z = (1/rho) dpsi/drho,  u_rho = -(1/rho) dpsi/dz,  psi = 0 on the axis
+ * (psi(-rho, z) = psi(rho, z)): psi(rho, z) = int_0^rho u_z(s, z) s ds along the
+ * line of constant z.  The field is only continuous where that line crosses the
+ * membrane (du/dn jumps by -f_t) and smooth on each side, so the line is cut at
+ * the crossings and each piece integrated by adaptive Gauss-Legendre (bisection
+ * until a panel agrees with its two halves to the tolerance times the scale
+ * max|v| rho^2), with the velocities of vf_field_velocity.  Cost: about 3 q
+ * field points per piece and level, a few hundred per point.  The same
+ * arguments, failures and options as vf_field_velocity. */
+int vf_field_stream_function(const vf_field *field, const double *rho, const double *z, int m,
+                             const vf_field_options *options, double *psi, vf_field_info *info);
+
 #ifdef __cplusplus
 }
 #endif

@@ -405,3 +405,143 @@ int vf_field_velocity(const vf_field *field, const double *rho, const double *z,
   free(out);
   return st;
 }
+
+/* The rho of the crossings of the line z = z0 with the meridian in (0, rmax),
+ * ascending (at most `cap`): sign changes of Z - z0 on a uniform sampling of
+ * theta, refined by bisection. */
+static int line_crossings(const vf_field *fd, double z0, double rmax, double *out, int cap) {
+  const int M = 4 * (fd->n > fd->shape.n_harmonics ? fd->n : fd->shape.n_harmonics);
+  int c = 0;
+  double r[2], tp = 0.0;
+  curve_at(fd, 0.0, r, NULL, NULL, NULL);
+  double fp = r[1] - z0;
+  for (int k = 1; k <= M; ++k) {
+    const double t = M_PI * k / M;
+    curve_at(fd, t, r, NULL, NULL, NULL);
+    const double fv = r[1] - z0;
+    if ((fp < 0.0) != (fv < 0.0) && fp != 0.0) {
+      double a = tp, b = t, fa = fp;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (a + b);
+        curve_at(fd, mid, r, NULL, NULL, NULL);
+        if ((r[1] - z0 < 0.0) == (fa < 0.0)) {
+          a = mid;
+          fa = r[1] - z0;
+        } else {
+          b = mid;
+        }
+      }
+      curve_at(fd, 0.5 * (a + b), r, NULL, NULL, NULL);
+      if (r[0] > 0.0 && r[0] < rmax && c < cap) out[c++] = r[0];
+    }
+    tp = t;
+    fp = fv;
+  }
+  for (int i = 1; i < c; ++i) /* insertion sort: a few crossings */
+    for (int j = i; j > 0 && out[j] < out[j - 1]; --j) {
+      const double t = out[j];
+      out[j] = out[j - 1];
+      out[j - 1] = t;
+    }
+  return c;
+}
+
+/* int_a^b u_z(s, z0) s ds by q-point Gauss-Legendre on [a, b]. */
+static int line_panel(const vf_field *fd, double a, double b, double z0,
+                      const vf_field_options *opt, double *work, double *value,
+                      vf_field_info *inf) {
+  const int q = fd->q;
+  double *x = work, *y = x + q, *ur = y + q, *uz = ur + q;
+  for (int j = 0; j < q; ++j) {
+    x[j] = a + (b - a) * fd->gl_u[j];
+    y[j] = z0;
+  }
+  vf_field_info pi;
+  const int st = vf_field_velocity(fd, x, y, q, opt, ur, uz, &pi);
+  if (st) return st;
+  double s = 0.0;
+  for (int j = 0; j < q; ++j) s += (b - a) * fd->gl_w[j] * uz[j] * x[j];
+  *value = s;
+  inf->kernel_evaluations += pi.kernel_evaluations;
+  inf->max_depth = pi.max_depth > inf->max_depth ? pi.max_depth : inf->max_depth;
+  inf->snapped += pi.snapped;
+  inf->depth_limited += pi.depth_limited;
+  inf->min_distance = fmin(inf->min_distance, pi.min_distance);
+  return VF_OK;
+}
+
+int vf_field_stream_function(const vf_field *field, const double *rho, const double *z, int m,
+                             const vf_field_options *options, double *psi, vf_field_info *info) {
+  if (!field || !field->q_sin || m < 0) return VF_EINVAL;
+  if (m > 0 && (!rho || !z || !psi)) return VF_EINVAL;
+  vf_field_options opt;
+  vf_field_options_default(&opt);
+  if (options) opt = *options;
+  if (!(opt.tolerance > 0.0 && opt.tolerance < 1.0) || !(opt.snap_distance >= 0.0) ||
+      !isfinite(opt.snap_distance) || opt.max_depth < 0 || opt.max_depth > 60)
+    return VF_EINVAL;
+  for (int k = 0; k < m; ++k)
+    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_EINVAL;
+  vf_field_info inf = {0, 0, 0, 0, INFINITY};
+  enum { CAP = 64, LINE_DEPTH = 30 };
+  const int q = field->q;
+  double *out = malloc(((size_t)m + 4 * (size_t)q) * sizeof *out);
+  if (!out) return VF_ENOMEM;
+  double *work = out + m;
+  int st = VF_OK;
+  for (int k = 0; k < m && !st; ++k) {
+    const double x = fabs(rho[k]), y = z[k];
+    double cut[CAP + 2];
+    cut[0] = 0.0;
+    const int c = line_crossings(field, y, x, cut + 1, CAP);
+    cut[c + 1] = x;
+    double total = 0.0;
+    for (int p = 0; p <= c && !st; ++p) {
+      /* adaptive bisection on [cut[p], cut[p+1]], depth first (stack of pieces) */
+      struct {
+        double a, b, whole;
+        int depth;
+      } stack[2 * LINE_DEPTH + 4];
+      int top = 0;
+      double whole;
+      if (!(cut[p + 1] > cut[p])) continue;
+      st = line_panel(field, cut[p], cut[p + 1], y, &opt, work, &whole, &inf);
+      if (st) break;
+      stack[top].a = cut[p];
+      stack[top].b = cut[p + 1];
+      stack[top].whole = whole;
+      stack[top++].depth = 0;
+      while (top > 0 && !st) {
+        const double a = stack[top - 1].a, b = stack[top - 1].b, w = stack[top - 1].whole;
+        const int depth = stack[--top].depth;
+        const double mid = 0.5 * (a + b);
+        double left, right;
+        st = line_panel(field, a, mid, y, &opt, work, &left, &inf);
+        if (!st) st = line_panel(field, mid, b, y, &opt, work, &right, &inf);
+        if (st) break;
+        const double scale = opt.tolerance * field->vscale * b * (b - a);
+        if (fabs(left + right - w) <= scale || depth + 1 >= LINE_DEPTH) {
+          if (fabs(left + right - w) > scale) inf.depth_limited++;
+          total += left + right;
+        } else {
+          stack[top].a = a;
+          stack[top].b = mid;
+          stack[top].whole = left;
+          stack[top++].depth = depth + 1;
+          stack[top].a = mid;
+          stack[top].b = b;
+          stack[top].whole = right;
+          stack[top++].depth = depth + 1;
+        }
+      }
+    }
+    if (!st && !isfinite(total)) st = VF_ENONFINITE;
+    out[k] = total;
+  }
+  if (!st) {
+    memcpy(psi, out, (size_t)m * sizeof *psi);
+    if (info) *info = inf;
+  }
+  free(out);
+  return st;
+}
