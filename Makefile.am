@@ -138,6 +138,7 @@ SH_TESTS = \
 	tests/test_strong_flow.sh \
 	tests/test_fold.sh \
 	tests/test_accurate_defaults.sh \
+	tests/test_field_cli.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \

@@ -16,7 +16,7 @@ is "$out" "-e:1: error: plot: gnuplot not found (install it or set GNUPLOT); 'pl
 is $st 1 "  exit 1"
 
 # Argument errors.
-is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path)" "unknown plot kind"
+is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path, field)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"
 is "$($V -n -e 'plot shape' 2>&1)" "-e:1: error: plot: no shape yet (use sphere, spheroid or load)" "no shape"
@@ -51,6 +51,7 @@ br2:branch sigma0
 sp:spectrum
 spi:spectrum index n=3
 m1:mode 1
+fi:field vz_over_z
 hi:history L
 hi2:history t L R
 sh:shape
@@ -69,13 +70,16 @@ scene() { # the scene, with one plot command per kind: $1 the command, ARGS and 
   echo 'continue rate 1 ds=1'
   line br br2
   echo 'spectrum n=4'
-  line sp spi m1
+  line sp spi m1 fi
   echo 'save st.vf; spheroid v=0.9 N=24; run 0.05 every=0.01'
   line hi hi2 sh shw
   echo 'equilibrium v=0.4; set model slender; barrier rate=0.3'
   line pa pa2
 }
 stems=$(echo "$KINDS" | sed 's/:.*//')
+
+# plot field: the quantity is one of the table's columns
+is "$($V -n -e 'sphere; plot field pressure' 2>&1)" "-e:1: error: plot: field: unknown quantity 'pressure' (speed, vz_over_z, psi, u_rho, u_z)" "plot field: unknown quantity"
 
 # table mode K
 out=$($V -n -e 'equilibrium v=0.9; spectrum n=4; table mode 1 m.tsv; table mode 99' 2>&1 >/dev/null)

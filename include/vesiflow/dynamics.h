@@ -135,6 +135,16 @@ typedef struct vf_dynamics_options {
    * fifth when the top two fifths are below tail_tol/100.  0 disables. */
   double tail_tol;
   int min_harmonics, max_harmonics;
+  /* relax: the stationary state solved for from the current shape where the approach
+   * to it is slow (max |v.n| falls by less than a factor 0.9 an interval: a mode of
+   * growth rate above -0.2 at check_every = 0.5, as near a fold).  finish(ctx, shape,
+   * rate, &max_vn) solves in place (Newton, stationary.h) and returns a status; its state
+   * is accepted when it converged, its half-length differs from the current one by at
+   * most ten times the distance the slow mode has left to go (max |v.n| over its decay
+   * rate) plus tail_tol, and max |v.n| there meets the tolerance; otherwise the
+   * dynamics goes on.  NULL: none. */
+  int (*finish)(void *ctx, vf_shape *shape, double rate, double *max_normal_velocity);
+  void *finish_ctx;
 } vf_dynamics_options;
 
 /* The coefficient tail measure used for the resolution rule. */
@@ -150,6 +160,9 @@ typedef struct vf_dynamics_report {
   int resolution_changes; /* times N was raised or lowered */
   int drift_refinements;  /* output intervals done again at higher N for the drift budget */
   int floor_raises;       /* relax: raises of N where max |v.n| stopped falling (its floor) */
+  int finished;           /* relax: 1 when the stationary state was solved for (finish) */
+  double finish_t;        /* the time of the dynamics' last state then */
+  double finish_decay;    /* the decay rate of max |v.n| measured there (per unit time) */
   char fault[128];        /* VF_EBADSHAPE: what is wrong with the meridian, in words */
 } vf_dynamics_report;
 

@@ -252,7 +252,15 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
 /* Write table `what` (equilibria, profile, history, branch, spectrum, or mode with
  * `arg` = K) to f, tab-separated with one header line: the writer of both `table` and
  * `plot`.  Errors are reported; returns CMD_*. */
-int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg, FILE *f);
+/* table field's grid: n x n cell centres on [0, rmax] x [0, zmax] ([-zmax, zmax] without
+ * up-down symmetry; 0: 1.5 Rmax and 1.3 L), with the stream function when psi */
+typedef struct field_request {
+  int n;
+  double rmax, zmax;
+  int psi;
+} field_request;
+int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,
+                  const field_request *field, FILE *f);
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* history of run and relax, for autosave and load (rows in internal units) */

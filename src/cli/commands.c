@@ -676,14 +676,18 @@ const vf_command vf_commands[] = {
      "  crosses zero). `sweep ... asym`: rate barrier barrier_error s_saddle L_stable\n"
      "  stiffness, rate_a where the stiffness vanishes, and the fits of appendix C.\n",
      cmd_barrier, COMPLETE_NONE, 0},
-    {"table", "equilibria|profile|history|branch|spectrum|mode K|path [FILE]",
+    {"table", "equilibria|profile|history|branch|spectrum|mode K|path|field [FILE]",
      "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
      "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
      "  mode K: tau normal_displacement of mode K (the k column) of the last spectrum,\n"
      "  normalised to max |n.dR| = 1.\n"
      "  path: L F F_eff e R Rmax along the last barrier path (barrier asym:\n"
-     "  s F_s F_eff e L R Rmax).\n",
+     "  s F_s F_eff e L R Rmax).\n"
+     "  field [n=K] [rmax=X] [zmax=Y] [psi]: rho z u_rho u_z speed vz_over_z [psi] inside,\n"
+     "  the fluid velocity of the current state and rate on K x K cell centres of\n"
+     "  [0, X] x [0, Y] ([-Y, Y] without up-down symmetry; K = 40, X = 1.5 Rmax,\n"
+     "  Y = 1.3 L by default), psi the Stokes stream function (slower).\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
@@ -764,6 +768,8 @@ const vf_command vf_commands[] = {
      "    mode K                  normal displacement of mode K of the last spectrum\n"
      "    path [Y...]             F_eff (or columns F, e, R, Rmax) against L along the\n"
      "                            last barrier path\n"
+     "    field [Q]               the fluid's Q = speed (default), vz_over_z, psi\n"
+     "                            (streamlines), u_rho or u_z as a map, the membrane over it\n"
      "  One gnuplot process per session draws on `set terminal` or into FILE (type from\n"
      "  the extension); its errors are shown. `script FILE` writes a standalone gnuplot\n"
      "  script with the data (run it with gnuplot FILE). Without gnuplot, `to FILE`\n"

@@ -377,6 +377,39 @@ int cmd_run(vf_session *s, vf_scene *scene, vf_args *a) {
   return cmd_run_common(s, scene, T, every, "run");
 }
 
+static void stationary_options(const vf_scene *scene, vf_stationary_options *o);
+
+typedef struct relax_finish_ctx {
+  const vf_scene *scene;
+  vf_velocity_fn velocity; /* the run's provider and Jacobian (progress may wrap them) */
+  void *velocity_ctx;
+  vf_jacobian_fn jacobian;
+  double vn_tol;
+} relax_finish_ctx;
+
+/* relax's finish (dynamics.h): Newton on the stationary state, with N raised by half
+ * (exact zero padding) while max |v.n| there is above the relaxation's tolerance, as
+ * stationary does: the slow approach is left at the N the dynamics had */
+static int relax_finish(void *ctx, vf_shape *shape, double rate, double *max_vn) {
+  const relax_finish_ctx *c = ctx;
+  vf_stationary_options o;
+  stationary_options(c->scene, &o);
+  o.jacobian = c->jacobian;
+  vf_shape sh = *shape;
+  for (;;) {
+    vf_stationary_report rep;
+    const int st = vf_stationary_solve(c->velocity, c->velocity_ctx, &sh, rate, &o, &rep);
+    if (st) return st;
+    *max_vn = rep.max_normal_velocity;
+    const int N = sh.n_harmonics, nmax = c->scene->max_harmonics;
+    if (rep.max_normal_velocity <= c->vn_tol || N >= nmax) break;
+    const int n2 = (3 * N + 1) / 2 < nmax ? (3 * N + 1) / 2 : nmax;
+    if (vf_shape_resample(&sh, n2) != VF_OK) break;
+  }
+  *shape = sh;
+  return VF_OK;
+}
+
 int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   vf_physics *p = physics_for(s, scene);
@@ -403,10 +436,18 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
+  relax_finish_ctx fc = {scene, vel, vctx, o.jacobian, task.vn_tol};
+  o.finish = relax_finish;
+  o.finish_ctx = &fc;
   int st = vf_dynamics_relax(vel, vctx, &scene->shape, scene->rate, &t, task.vn_tol, task.t_max,
                              0.5 * u * u * u, &o, on_history, p, &rep);
   scene->t = t;
   progress_end(s, scene, st);
+  if (st == VF_OK && rep.finished && !s->quiet)
+    fprintf(s->out,
+            "relax: the approach slowed at t=%.6g (max |v.n| falling at %.3g per unit time, a soft "
+            "mode): the stationary state it approaches solved for by Newton\n",
+            rep.finish_t / (u * u * u), rep.finish_decay * u * u * u);
   if (st == VF_ENOCONV && t >= scene->t) {
     s->scene = *scene;
     return cli_numeric(s, st, "max |v.n| = %.3g still above %.3g at the time limit (state kept)",
@@ -1562,7 +1603,87 @@ static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) 
   return CMD_OK;
 }
 
-int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg, FILE *f) {
+/* 1 if (rho, z) lies inside the closed meridian (mirrored across the axis): the crossings
+ * of a ray in +rho, on the polygon of m samples of the curve (even-odd rule) */
+static int inside_meridian(const double *mr, const double *mz, int m, double rho, double z) {
+  int in = 0;
+  for (int side = -1; side <= 1; side += 2)
+    for (int i = 0; i + 1 < m; ++i) {
+      const double r0 = side * mr[i], z0 = mz[i], r1 = side * mr[i + 1], z1 = mz[i + 1];
+      if ((z0 > z) != (z1 > z) && rho < r0 + (z - z0) * (r1 - r0) / (z1 - z0)) in = !in;
+    }
+  return in;
+}
+
+/* table field: the fluid velocity on a grid of cell centres (no point on the axis or the
+ * mid-plane, where v_z / z is a limit), from the single layer of the current state
+ * (field.h).  Units: lengths in u, velocities in u / t_u. */
+static int table_field(vf_session *s, vf_scene *scene, vf_physics *p, const field_request *q,
+                       FILE *f, double u) {
+  if (!scene->have_shape) return cli_error(s, "table field: no shape yet");
+  vf_shape rate_of_change = scene->shape;
+  vf_flow_info info;
+  int st = vf_flow_velocity(&p->flow, &scene->shape, scene->rate, &rate_of_change, &info);
+  vf_field field;
+  if (!st) st = vf_field_create(&field, &p->flow.workspace, &p->flow.result, scene->rate);
+  if (st) return cli_numeric(s, st, "table field: the membrane's velocity");
+  vf_observables ob;
+  st = vf_observables_compute(&scene->shape, 0, &ob);
+  const int K = q->n, M = 2001, sym = scene->shape.symmetric;
+  const double rmax = q->rmax > 0.0 ? q->rmax * u : 1.5 * ob.max_radius;
+  const double zmax = q->zmax > 0.0 ? q->zmax * u : 1.3 * ob.half_length;
+  const double zmin = sym ? 0.0 : -zmax;
+  const size_t np = (size_t)K * K;
+  double *w = malloc((4 * np + 3 * (size_t)M) * sizeof *w);
+  if (!w) {
+    vf_field_free(&field);
+    return cli_error(s, "out of memory");
+  }
+  double *rho = w, *z = w + np, *ur = w + 2 * np, *uz = w + 3 * np, *tau = w + 4 * np;
+  for (size_t k = 0; k < np; ++k) {
+    rho[k] = (k % K + 0.5) * rmax / K;
+    z[k] = zmin + (k / K + 0.5) * (zmax - zmin) / K;
+  }
+  vf_field_info fi;
+  if (!st) st = vf_field_velocity(&field, rho, z, (int)np, NULL, ur, uz, &fi);
+  double *psi = NULL;
+  if (!st && q->psi) {
+    psi = malloc(np * sizeof *psi);
+    st = psi ? vf_field_stream_function(&field, rho, z, (int)np, NULL, psi, NULL) : VF_ENOMEM;
+  }
+  /* the meridian sampled for the inside test */
+  vf_curve cv;
+  if (!st) st = vf_curve_alloc(&cv, M);
+  if (!st) {
+    for (int i = 0; i < M; ++i) tau[i] = (double)i / (M - 1);
+    st = vf_shape_eval(&scene->shape, tau, M, 0, &cv);
+    if (st) vf_curve_free(&cv);
+  }
+  if (st) {
+    free(psi);
+    free(w);
+    vf_field_free(&field);
+    return cli_numeric(s, st, "table field");
+  }
+  const double v1 = u * u, r1 = u * u * u; /* velocity and 1/time to the user's units */
+  fprintf(f, "rho\tz\tu_rho\tu_z\tspeed\tvz_over_z\t%sinside\n", psi ? "psi\t" : "");
+  char b[7][32];
+  for (size_t k = 0; k < np; ++k) {
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t", num(rho[k] / u, b[0]), num(z[k] / u, b[1]),
+            num(ur[k] * v1, b[2]), num(uz[k] * v1, b[3]), num(hypot(ur[k], uz[k]) * v1, b[4]),
+            num(uz[k] / z[k] * r1, b[5]));
+    if (psi) fprintf(f, "%s\t", num(psi[k], b[6]));
+    fprintf(f, "%d\n", inside_meridian(cv.rho[0], cv.z[0], M, rho[k], z[k]));
+  }
+  vf_curve_free(&cv);
+  free(psi);
+  free(w);
+  vf_field_free(&field);
+  return CMD_OK;
+}
+
+int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,
+                  const field_request *field, FILE *f) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
   double u;
@@ -1576,23 +1697,33 @@ int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *
   if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
   if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f);
   if (strcmp(what, "path") == 0) return barrier_table(s, scene, f, u);
+  if (strcmp(what, "field") == 0) return table_field(s, scene, p, field, f, u);
   return cli_error(
-      s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, path)",
+      s,
+      "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, path, field)",
       what);
 }
 
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *what = NULL, *k = NULL, *file = NULL;
-  if (arg_word(s, a, "table name (equilibria, profile, history, branch, spectrum, mode, path)", 1,
+  field_request fq = {40, 0.0, 0.0, 0};
+  if (arg_word(s, a,
+               "table name (equilibria, profile, history, branch, spectrum, mode, path, field)", 1,
                &what) < 0 ||
-      (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0) ||
-      arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0)
+      (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0))
     return CMD_ERROR;
+  if (strcmp(what, "field") == 0 &&
+      (arg_int_range(s, a, "n", 2, 400, "points per side of the grid", &fq.n) < 0 ||
+       arg_double_range(s, a, "rmax", 0.0, 1, 1e6, 0, "the grid's extent in rho", &fq.rmax) < 0 ||
+       arg_double_range(s, a, "zmax", 0.0, 1, 1e6, 0, "the grid's extent in z", &fq.zmax) < 0))
+    return CMD_ERROR;
+  if (strcmp(what, "field") == 0) fq.psi = arg_flag(s, a, "psi");
+  if (arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
   char *text = NULL;
   size_t len = 0;
   FILE *f = open_memstream(&text, &len);
   if (!f) return cli_error(s, "out of memory");
-  int r = physics_table(s, scene, what, k, f);
+  int r = physics_table(s, scene, what, k, &fq, f);
   fclose(f);
   if (r == CMD_OK) {
     if (file) {

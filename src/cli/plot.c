@@ -249,14 +249,15 @@ static void table_free(plot_table *t) {
   memset(t, 0, sizeof *t);
 }
 
-/* Table `what` (with `arg` for mode K) from the writer of the `table` command. */
-static int table_get(vf_session *s, vf_scene *scene, const char *what, const char *arg,
-                     plot_table *t) {
+/* Table `what` (with `arg` for mode K, fq for field) from the writer of the `table`
+ * command. */
+static int table_get_field(vf_session *s, vf_scene *scene, const char *what, const char *arg,
+                           const field_request *fq, plot_table *t) {
   memset(t, 0, sizeof *t);
   size_t len = 0;
   FILE *f = open_memstream(&t->text, &len);
   if (!f) return cli_error(s, "out of memory");
-  int r = physics_table(s, scene, what, arg, f);
+  int r = physics_table(s, scene, what, arg, fq, f);
   fclose(f);
   if (r != CMD_OK) {
     table_free(t);
@@ -288,6 +289,12 @@ static int table_get(vf_session *s, vf_scene *scene, const char *what, const cha
   }
   t->nrow = row > 0 ? row - 1 : 0;
   return CMD_OK;
+}
+
+static int table_get(vf_session *s, vf_scene *scene, const char *what, const char *arg,
+                     plot_table *t) {
+  const field_request fq = {40, 0.0, 0.0, 0};
+  return table_get_field(s, scene, what, arg, &fq, t);
 }
 
 static int table_col(const plot_table *t, const char *name) {
@@ -945,6 +952,88 @@ static int draw_path(plot_job *j) {
   return r;
 }
 
+/* ---- plot field [speed|vz_over_z|psi|u_rho|u_z]: the fluid's velocity as a map, the
+ * membrane drawn over it (both halves in rho, as the paper's flow figures) ---- */
+
+static int draw_field(plot_job *j) {
+  vf_session *s = j->s;
+  static const char *const quantities[] = {"speed", "vz_over_z", "psi", "u_rho", "u_z"};
+  const char *q = j->nword > 0 ? j->word[0] : "speed";
+  int known = 0;
+  for (int i = 0; i < 5; ++i) known |= strcmp(q, quantities[i]) == 0;
+  if (!known)
+    return cli_error(s, "field: unknown quantity '%.40s' (speed, vz_over_z, psi, u_rho, u_z)", q);
+  if (j->nword > 1) return cli_error(s, "field: unexpected argument '%.60s'", j->word[1]);
+  if (!j->scene->have_shape)
+    return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  char err[VF_STATE_ERROR_MAX];
+  double u;
+  int st = scene_length_unit(j->scene, &u, err, sizeof err);
+  if (st) return cli_numeric(s, st, "%s", err);
+  /* the stream function costs about a hundred velocities a point */
+  const int psi = strcmp(q, "psi") == 0;
+  const field_request fq = {psi ? 48 : 120, 0.0, 0.0, psi};
+  plot_table t;
+  int r = table_get_field(s, j->scene, "field", NULL, &fq, &t);
+  if (r) return r;
+  /* scan lines of constant z apart by a blank line: the grid gnuplot contours */
+  const int c = table_col(&t, q);
+  double lo = INFINITY, hi = -INFINITY;
+  for (int i = 0; i < t.nrow; ++i) {
+    double v;
+    if (table_num(&t, i, c, &v)) lo = fmin(lo, v), hi = fmax(hi, v);
+  }
+  fputs("$field << EOD\n", j->f);
+  for (int i = 0; i < t.nrow; ++i) {
+    if (i > 0 && strcmp(table_at(&t, i, 1), table_at(&t, i - 1, 1)) != 0) fputc('\n', j->f);
+    fprintf(j->f, "%s %s %s\n", table_at(&t, i, 0), table_at(&t, i, 1), table_at(&t, i, c));
+  }
+  fputs("EOD\n", j->f);
+  table_free(&t);
+  if ((r = shape_datablock(j, "shape", &j->scene->shape, u)) != CMD_OK) return r;
+  fprintf(j->f, "set size ratio %s\n", j->dumb ? "-0.5" : "-1");
+  labels(j, j->kind->xlabel, j->kind->ylabel);
+  char tt[160];
+  snprintf(tt, sizeof tt, "%s of the flow, rate = %.6g", q, j->scene->rate * u * u * u);
+  title(j, tt);
+  fputs("unset key\nset cblabel ", j->f);
+  gp_string(j->f, q);
+  fputs(" noenhanced\n", j->f);
+  /* the data hold z >= 0 for an up-down symmetric shape: mirrored in z too */
+  const char *zm = j->scene->shape.symmetric ? "(-$2)" : NULL;
+  /* psi and u_z are odd in z, the others even */
+  const char *zv = strcmp(q, "psi") == 0 || strcmp(q, "u_z") == 0 ? "(-$3)" : "3";
+  if (psi && hi > lo) {
+    /* streamlines: 24 levels between the extremes, none at the ends (psi = 0 on the axis
+     * and, at a stationary state, on the membrane and in the still interior) */
+    const double d = (hi - lo) / 24;
+    fprintf(j->f,
+            "set contour base\nset cntrparam levels incremental %.17g, %.17g, %.17g\n"
+            "unset surface\nset view map\nset table $lines\nsplot $field using 1:2:3 with "
+            "lines\nunset table\nunset contour\n",
+            lo + 0.5 * d, d, hi);
+  }
+  fputs("plot $field using 1:2:3 with image, $field using (-$1):2:3 with image", j->f);
+  if (zm)
+    fprintf(j->f, ", \\\n     $field using 1:%s:%s with image, $field using (-$1):%s:%s with image",
+            zm, zv, zm, zv);
+  if (psi && hi > lo) {
+    fputs(", \\\n     $lines using 1:2 with lines lc rgb \"#404040\", $lines using (-$1):2 with "
+          "lines lc rgb \"#404040\"",
+          j->f);
+    if (zm)
+      fprintf(j->f,
+              ", \\\n     $lines using 1:%s with lines lc rgb \"#404040\", $lines using (-$1):%s "
+              "with lines lc rgb \"#404040\"",
+              zm, zm);
+  }
+  fputs(", \\\n", j->f);
+  fputs("     $shape using 1:2 with lines lw 2 lc rgb \"white\", \\\n"
+        "     $shape using (-$1):2 with lines lw 2 lc rgb \"white\"\n",
+        j->f);
+  return CMD_OK;
+}
+
 static const plot_kind plot_kinds[] = {
     {"shape", NULL, "rho/%s", "z/%s", draw_shape},
     {"history", "history", NULL, NULL, draw_history},
@@ -954,6 +1043,7 @@ static const plot_kind plot_kinds[] = {
     {"spectrum", "spectrum", NULL, NULL, draw_spectrum},
     {"mode", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode},
     {"path", "path", NULL, NULL, draw_path},
+    {"field", "field", "rho/%s", "z/%s", draw_field},
 };
 static const int n_plot_kinds = sizeof plot_kinds / sizeof *plot_kinds;
 

@@ -662,7 +662,7 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     if (opt.reference_volume <= 0.0) opt.reference_volume = ob.volume;
   }
   int st = VF_OK;
-  double vn_last = INFINITY;
+  double vn_last = INFINITY, vn_tried = INFINITY;
   const int nmax = opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS;
   while (1) {
     vf_shape ds = *shape;
@@ -671,6 +671,32 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
     if (st) break;
     rep.max_normal_velocity = info.max_normal_velocity;
     if (info.max_normal_velocity <= vn_tol) break;
+    /* A slow approach (a soft mode near a fold relaxes over hundreds of time units):
+     * the state it approaches solved for directly, tried again only once max |v.n|
+     * has halved since the last try */
+    const double vn = info.max_normal_velocity;
+    if (opt.finish && vn_last < INFINITY && vn > 0.9 * vn_last && vn < vn_last &&
+        vn < 0.5 * vn_tried) {
+      vn_tried = vn;
+      const double decay = log(vn_last / vn) / check_every;
+      vf_shape trial = *shape;
+      double vn_f = INFINITY;
+      vf_observables now, then;
+      if (opt.finish(opt.finish_ctx, &trial, rate, &vn_f) == VF_OK && vn_f <= vn_tol &&
+          vf_observables_compute(shape, 0, &now) == VF_OK &&
+          vf_observables_compute(&trial, 0, &then) == VF_OK &&
+          fabs(then.half_length - now.half_length) <=
+              10.0 * vn / decay + opt.tail_tol * now.half_length) {
+        *shape = trial;
+        rep.finished = 1;
+        rep.finish_t = *t;
+        rep.finish_decay = decay;
+        rep.max_normal_velocity = vn_f;
+        rep.area_drift = fabs(then.area - opt.reference_area) / opt.reference_area;
+        rep.volume_drift = fabs(then.volume - opt.reference_volume) / opt.reference_volume;
+        break;
+      }
+    }
     /* A max |v.n| that no longer falls is the floor of the truncated series, not a slow
      * mode (a mode of growth rate -lambda falls by exp(-lambda check_every) an
      * interval; 0.97 is lambda below 0.06 at check_every = 0.5): the shape's tail can
