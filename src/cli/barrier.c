@@ -82,7 +82,7 @@ int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *va
 
 static void print_value(vf_session *s, const char *name, double x) {
   char nb[32];
-  fprintf(s->out, "%s = %s\n", name, fmt_num(x, nb));
+  fprintf(s->out, "%s = %s\n", name, fmt_num(s->scene.digits, x, nb));
 }
 
 static void print_barrier(vf_session *s, const vf_scene *scene, double barrier, double error) {
@@ -178,15 +178,20 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
   char b0[48] = "", b1[32], b2[32], b3[32];
   if (c->print == 2) {
     char nr[32];
-    snprintf(b0, sizeof b0, "rate=%s ", fmt_num(c->rate * c->u * c->u * c->u, nr));
+    snprintf(b0, sizeof b0, "rate=%s ",
+             fmt_num(c->s->scene.digits, c->rate * c->u * c->u * c->u, nr));
   }
   /* one call per line: the lines of two paths side by side do not mix within a line */
   if (c->asymmetric)
-    fprintf(c->s->out, "path %ss=%s F_s=%s F_eff=%s N=%d\n", b0, fmt_num(pt->weighted_length, b1),
-            fmt_num(pt->force_applied, b2), fmt_num(pt->work, b3), pt->harmonics);
+    fprintf(c->s->out, "path %ss=%s F_s=%s F_eff=%s N=%d\n", b0,
+            fmt_num(c->s->scene.digits, pt->weighted_length, b1),
+            fmt_num(c->s->scene.digits, pt->force_applied, b2),
+            fmt_num(c->s->scene.digits, pt->work, b3), pt->harmonics);
   else
-    fprintf(c->s->out, "path %sL=%s F=%s F_eff=%s N=%d\n", b0, fmt_num(pt->length / c->u, b1),
-            fmt_num(pt->force_applied * c->u, b2), fmt_num(pt->work, b3), pt->harmonics);
+    fprintf(c->s->out, "path %sL=%s F=%s F_eff=%s N=%d\n", b0,
+            fmt_num(c->s->scene.digits, pt->length / c->u, b1),
+            fmt_num(c->s->scene.digits, pt->force_applied * c->u, b2),
+            fmt_num(c->s->scene.digits, pt->work, b3), pt->harmonics);
   fflush(c->s->out);
   return VF_OK;
 }
@@ -375,7 +380,7 @@ static int print_asymmetric(vf_session *s, const vf_scene *scene, const barrier_
     fprintf(s->out,
             "barrier: the symmetric stationary state is unstable to the asymmetric perturbation "
             "at this rate (dF_s/ds = %s < 0 at s = 0): no barrier\n",
-            fmt_num(r->stiffness, nb));
+            fmt_num(scene->digits, r->stiffness, nb));
     print_value(s, "L_stable", r->Ls / u);
     print_value(s, "stiffness", r->stiffness);
     return CMD_OK;
@@ -384,7 +389,8 @@ static int print_asymmetric(vf_session *s, const vf_scene *scene, const barrier_
     fprintf(s->out,
             "barrier: the force F_s did not return to zero up to s = %s (stopped by %s, limit "
             "s = %s): no asymmetric saddle found on this path at this rate\n",
-            fmt_num(r->s_reached, nb), asymmetric_stop_reason(r->reason), fmt_num(smax, nc));
+            fmt_num(scene->digits, r->s_reached, nb), asymmetric_stop_reason(r->reason),
+            fmt_num(scene->digits, smax, nc));
     print_value(s, "L_stable", r->Ls / u);
     print_value(s, "stiffness", r->stiffness);
     print_value(s, "F_eff_max", r->wmax);
@@ -408,14 +414,15 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
       return cli_error(s,
                        "slender model has no stationary state at rate %s: above its critical "
                        "rate %s",
-                       fmt_num(rate * u * u * u, nb), fmt_num(r.rate_c * u * u * u, nc));
+                       fmt_num(scene->digits, rate * u * u * u, nb),
+                       fmt_num(scene->digits, r.rate_c * u * u * u, nc));
     if (st == VF_EDOMAIN)
       return cli_error(s, "slender model: the vesicle has no excess area over a sphere");
     if (st) return cli_numeric(s, st, "slender model");
     fprintf(s->out,
             "barrier: slender model (paper 2.1): k = 8 pi^2 kappa/S_tube = %s, Lambda = "
             "ln(2 L0/R0) = %.6g, closed form\n",
-            fmt_num(r.k * u, nb), r.log_factor);
+            fmt_num(scene->digits, r.k * u, nb), r.log_factor);
     print_barrier(s, scene, r.barrier, 0.0);
     print_value(s, "L_stable", r.Ls / u);
     print_value(s, "L_saddle", r.Lu / u);
@@ -451,7 +458,8 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
     fprintf(s->out,
             "barrier: Newton from the shape (a state at rate %s) found no stationary state at "
             "rate %s; its branch was followed there first\n",
-            fmt_num(scene->rate * u * u * u, n1), fmt_num(rate * u * u * u, n2));
+            fmt_num(scene->digits, scene->rate * u * u * u, n1),
+            fmt_num(scene->digits, rate * u * u * u, n2));
   }
   if (r.neck_moves > 0)
     fprintf(
@@ -464,12 +472,13 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
       fprintf(s->out,
               "barrier: error = quadrature %s + resolution %s (the integrand solved again where "
               "N was raised, over each stretch by the coefficient tail)\n",
-              fmt_num(r.quadrature_error, nq), fmt_num(r.resolution_error, nr2));
+              fmt_num(scene->digits, r.quadrature_error, nq),
+              fmt_num(scene->digits, r.resolution_error, nr2));
     else
       fprintf(s->out,
               "barrier: error = quadrature %s; the resolution's not measured (N not raised "
               "along the path, and at the cap nmax at its end)\n",
-              fmt_num(r.quadrature_error, nq));
+              fmt_num(scene->digits, r.quadrature_error, nq));
   }
   if (r.tail > 1e-4)
     fprintf(s->out,
@@ -484,8 +493,8 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
     fprintf(s->out,
             "barrier: the pulling force did not return to zero up to L = %s (stopped by %s, "
             "limit L = %s): no saddle found on this path at this rate\n",
-            fmt_num(r.Lmax_reached / u, nb), stop_reason(r.reason),
-            fmt_num((Lmax > 0.0 ? Lmax : 4.0 * r.Ls) / u, nc));
+            fmt_num(scene->digits, r.Lmax_reached / u, nb), stop_reason(r.reason),
+            fmt_num(scene->digits, (Lmax > 0.0 ? Lmax : 4.0 * r.Ls) / u, nc));
     print_value(s, "L_stable", r.Ls / u);
     print_value(s, "F_eff_max", r.wmax);
     return CMD_OK;
@@ -611,36 +620,39 @@ static int sweep_stable(void *ctx, const vf_shape *stable, double length) {
 static void sweep_row(vf_session *s, double u, double kT, double rate, int asymmetric, int st,
                       const barrier_out *r) {
   char n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
-  fmt_num(rate * u * u * u, n1);
+  fmt_num(s->scene.digits, rate * u * u * u, n1);
   if (asymmetric) {
     if (st) {
       fprintf(s->out, "%s\t-\t-\t-\t-\t-\t# %s\n", n1, sweep_failure(st, 0));
       return;
     }
-    fmt_num(r->Ls / u, n4);
-    fmt_num(r->stiffness, n5);
+    fmt_num(s->scene.digits, r->Ls / u, n4);
+    fmt_num(s->scene.digits, r->stiffness, n5);
     if (!r->found) {
       fprintf(s->out, "%s\t-\t-\t-\t%s\t%s\t# %s\n", n1, n4, n5,
               r->unstable ? "symmetric state unstable to the asymmetry"
                           : asymmetric_stop_reason(r->reason));
       return;
     }
-    fprintf(s->out, "%s\t%s\t%s\t%s\t%s\t%s", n1, fmt_num(r->barrier, n2), fmt_num(r->error, n3),
-            fmt_num(r->s_saddle, n6), n4, n5);
-    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r->barrier * kT, n2));
+    fprintf(s->out, "%s\t%s\t%s\t%s\t%s\t%s", n1, fmt_num(s->scene.digits, r->barrier, n2),
+            fmt_num(s->scene.digits, r->error, n3), fmt_num(s->scene.digits, r->s_saddle, n6), n4,
+            n5);
+    if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(s->scene.digits, r->barrier * kT, n2));
     fputc('\n', s->out);
     return;
   }
   if (!st && r->led_in)
     fprintf(s->out, "# the stationary state at rate %s was reached along its branch\n", n1);
   if (st || !r->found) {
-    fprintf(s->out, "%s\t-\t-\t%s\t-\t# %s\n", n1, st ? "-" : fmt_num(r->Ls / u, n4),
+    fprintf(s->out, "%s\t-\t-\t%s\t-\t# %s\n", n1,
+            st ? "-" : fmt_num(s->scene.digits, r->Ls / u, n4),
             st ? sweep_failure(st, r->no_state) : stop_reason(r->reason));
     return;
   }
-  fprintf(s->out, "%s\t%s\t%s\t%s\t%s", n1, fmt_num(r->barrier, n2), fmt_num(r->error, n3),
-          fmt_num(r->Ls / u, n4), fmt_num(r->Lu / u, n5));
-  if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(r->barrier * kT, n2));
+  fprintf(s->out, "%s\t%s\t%s\t%s\t%s", n1, fmt_num(s->scene.digits, r->barrier, n2),
+          fmt_num(s->scene.digits, r->error, n3), fmt_num(s->scene.digits, r->Ls / u, n4),
+          fmt_num(s->scene.digits, r->Lu / u, n5));
+  if (kT > 0.0) fprintf(s->out, "\t%s", fmt_num(s->scene.digits, r->barrier * kT, n2));
   fputc('\n', s->out);
 }
 
@@ -792,7 +804,7 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
   if (st) {
     int i = 0;
     while (i < n - 1 && slot[i].done && slot[i].st != VF_ECANCELLED) ++i;
-    fmt_num(rate[i] * u * u * u, n1);
+    fmt_num(scene->digits, rate[i] * u * u * u, n1);
     free(bar);
     free(found);
     free(slot);
@@ -821,7 +833,7 @@ static int asymmetric_sweep(vf_session *s, vf_scene *scene, double u, const doub
         in[n + i] = found[i] && x1[i] > 0.0;
       }
       fprintf(s->out, "fit: rate_a = %s (stiffness dF_s/ds = 0, %s)\n",
-              fmt_num(rate_a * u * u * u, n1),
+              fmt_num(scene->digits, rate_a * u * u * u, n1),
               extrapolated ? "extrapolated from the last two rates" : "interpolated");
       fit_line(s, "barrier against 1 - rate/rate_a <= 0.2", x1, bar, in, n, 0,
                "appendix C: 2, a subcritical pitchfork");
@@ -899,7 +911,7 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
       int i = 0;
       while (i < n - 1 && slot[i].done && slot[i].st != VF_ECANCELLED) ++i;
       char at[32];
-      fmt_num(rate[i] * u * u * u, at); /* before the array goes */
+      fmt_num(scene->digits, rate[i] * u * u * u, at); /* before the array goes */
       free(rate);
       free(found);
       free(slot);
@@ -931,7 +943,7 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
         in[i] = found[i] && x1[i] > 0.0 && x1[i] <= 0.2;
         in2[i] = found[i] && rate[i] <= 0.2 * rate_c;
       }
-      fprintf(s->out, "fit: rate_c = %s (%s)\n", fmt_num(rate_c * u * u * u, n1),
+      fprintf(s->out, "fit: rate_c = %s (%s)\n", fmt_num(scene->digits, rate_c * u * u * u, n1),
               scene->model == 1 ? "slender model, closed form" : "the last fold of continue");
       fit_line(s, "barrier against 1 - rate/rate_c <= 0.2", x1, bar, in, n, 0,
                "paper 2.2: 1/2; the saddle-node normal form and the slender model: 3/2");
@@ -1001,14 +1013,15 @@ int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u) {
   for (int k = 0; k < b->path.n_rows && k < PATH_ROWS_MAX; ++k) {
     const path_row *r = &b->path.rows[k];
     /* F_s is in kappa (s is a number), F in kappa per length */
-    fmt_num(r->L / u, n1);
-    fmt_num(asym ? r->F : r->F * u, n2);
-    fmt_num(r->work, n3);
-    fmt_num(r->e, n4);
-    fmt_num(r->R / u, n5);
-    fmt_num(r->Rmax / u, n6);
+    fmt_num(scene->digits, r->L / u, n1);
+    fmt_num(scene->digits, asym ? r->F : r->F * u, n2);
+    fmt_num(scene->digits, r->work, n3);
+    fmt_num(scene->digits, r->e, n4);
+    fmt_num(scene->digits, r->R / u, n5);
+    fmt_num(scene->digits, r->Rmax / u, n6);
     if (asym)
-      fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\n", fmt_num(r->s, n0), n2, n3, n4, n1, n5, n6);
+      fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\n", fmt_num(scene->digits, r->s, n0), n2, n3, n4, n1,
+              n5, n6);
     else
       fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\n", n1, n2, n3, n4, n5, n6);
   }

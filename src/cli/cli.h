@@ -22,6 +22,9 @@ enum {
 #define VF_SOURCE_DEPTH_MAX 16
 #define VF_LINE_MAX (1 << 20) /* longest accepted input line, in bytes */
 #define VF_DEFAULT_HARMONICS 16
+/* set digits: 17 significant digits are enough for any double to read back exactly */
+#define VF_DIGITS_DEFAULT 10
+#define VF_DIGITS_FULL 17
 
 typedef enum { UNITS_A = 0, UNITS_R0 = 1 } vf_units;
 
@@ -50,6 +53,7 @@ typedef struct vf_scene {
   double kappa_kT;   /* kappa/(k_B T) for barriers in k_B T (set kT), 0: not set */
   int model;         /* 0: full computation, 1: slender model (set model) */
   int max_harmonics; /* the largest N a run may raise the resolution to (set nmax) */
+  int digits;        /* significant digits of show, print and tables (set digits) */
   /* The resolution policy (resolution.h): with gauge_auto the commands that make or
    * follow a state choose the gauge's profile and N for a shape no command has resolved
    * yet (resolution_chosen 0: a new equilibrium, spheroid or sphere); set grading and
@@ -343,9 +347,11 @@ void plot_close(vf_session *s);
 /* An interactive session with a display plots in gnuplot's window (set terminal window). */
 void plot_default_terminal(vf_session *s);
 
-/* format a number for output: %.10g, -0 printed as 0 */
 /* The target profile of the tangential gauge set for the scene (set grading, set neck). */
 void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g);
-const char *fmt_num(double x, char buf[32]);
+/* Format a number for output with `digits` significant digits (%.*g; the scene's
+ * `set digits`, VF_DIGITS_FULL for data that must read back exactly), -0 printed as 0,
+ * "undefined" when not finite. */
+const char *fmt_num(int digits, double x, char buf[32]);
 
 #endif

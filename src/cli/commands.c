@@ -134,6 +134,8 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%.10g", scene->autosave);
   else if (strcmp(name, "nmax") == 0)
     snprintf(buf, n, "%d", scene->max_harmonics);
+  else if (strcmp(name, "digits") == 0)
+    snprintf(buf, n, "%d", scene->digits);
   else if (strcmp(name, "viscosity_ratio") == 0)
     snprintf(buf, n, "1");
   else if (strcmp(name, "model") == 0)
@@ -157,7 +159,7 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     if (strcmp(name, "N") == 0 || strcmp(name, "symmetric") == 0)
       snprintf(buf, n, "%d", (int)x);
     else
-      snprintf(buf, n, "%s", fmt_num(x, nb));
+      snprintf(buf, n, "%s", fmt_num(scene->digits, x, nb));
   }
   return 1;
 }
@@ -219,7 +221,8 @@ static int set_neck(vf_session *s, vf_scene *scene, const char *value, const cha
     if (scene_length_unit(scene, &u, err, sizeof err)) u = 1.0;
     if (!s->quiet)
       fprintf(s->out, "neck = %s (tau; at arc length %s from the pole), density %g, width %g\n",
-              fmt_num(g.neck_position, b1), fmt_num(arc / u, b2), g.neck_density, g.neck_width);
+              fmt_num(scene->digits, g.neck_position, b1), fmt_num(scene->digits, arc / u, b2),
+              g.neck_density, g.neck_width);
   } else {
     const char *why;
     double x;
@@ -346,6 +349,13 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     if (!(x >= 8.0 && x <= VF_MAX_HARMONICS) || x != floor(x))
       return cli_error(s, "%s: nmax must be an integer in [8, %d]", text, VF_MAX_HARMONICS);
     scene->max_harmonics = (int)x;
+  } else if (strcmp(name, "digits") == 0) {
+    if (!parse_number(value, &x, &why))
+      return cli_error(s, "%s: %s (digits must be an integer in [1, %d])", text, why,
+                       VF_DIGITS_FULL);
+    if (!(x >= 1.0 && x <= VF_DIGITS_FULL) || x != floor(x))
+      return cli_error(s, "%s: digits must be an integer in [1, %d]", text, VF_DIGITS_FULL);
+    scene->digits = (int)x;
   } else if (strcmp(name, "autosave_file") == 0) {
     size_t n = strlen(value);
     if (n == 0) return cli_error(s, "autosave_file: empty file name");
@@ -360,7 +370,7 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(
         s,
         "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, neck, "
-        "neck_density, neck_width, terminal, autosave, autosave_file, nmax, kT, model, "
+        "neck_density, neck_width, terminal, autosave, autosave_file, nmax, digits, kT, model, "
         "viscosity_ratio)",
         name);
   }
@@ -475,7 +485,7 @@ static int cmd_print(vf_session *s, vf_scene *scene, vf_args *a) {
   double x;
   if (expr_eval(s, scene, a->rest, &x) < 0) return CMD_ERROR;
   char nb[32];
-  fprintf(s->out, "%s\n", fmt_num(x, nb));
+  fprintf(s->out, "%s\n", fmt_num(scene->digits, x, nb));
   return CMD_OK;
 }
 
@@ -692,7 +702,7 @@ const vf_command vf_commands[] = {
      "  resolution (what the policy chose for the shape and why),\n"
      "  and the other settings of `set` (method, symmetry, grading, neck, neck_density,\n"
      "  neck_width, autosave,\n"
-     "  autosave_file, nmax, kT, model).\n"
+     "  autosave_file, nmax, digits, kT, model).\n"
      "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
      cmd_show, COMPLETE_NAME, 0},
     {"set", "NAME VALUE", "change a setting (rate, tol, units, terminal)",
@@ -725,6 +735,9 @@ const vf_command vf_commands[] = {
      "  nmax N      the largest N that run, step and relax may raise the resolution to\n"
      "              (default 256); a shape that needs more stops the run with the\n"
      "              last state kept\n"
+     "  digits D    significant digits of show, print and tables, 1 <= D <= 17\n"
+     "              (default 10); 17 prints every number so that it reads back exactly.\n"
+     "              Plot data always carry 17, state files always 17\n"
      "  viscosity_ratio X  inner over outer viscosity: only 1 is implemented (the\n"
      "              double-layer term of other ratios is not); stationary states do not\n"
      "              depend on it, dynamics and spectra do\n",

@@ -243,8 +243,10 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
           "equilibrium %s v=%.10g: N=%d nodes=%d iterations=%d residual=%.3g e=%s "
           "(error %.1e) sigma=%s p=%s L/R=%s\n",
           vf_branch_name(branch), eq.reduced_volume, eq.n_harmonics, eq.n_nodes, eq.iterations,
-          eq.residual, fmt_num(eq.e, b1), eq.energy_error, fmt_num(eq.tension * u * u, b2),
-          fmt_num(eq.pressure * u * u * u, b3), fmt_num(eq.half_length / eq.central_radius, b4));
+          eq.residual, fmt_num(scene->digits, eq.e, b1), eq.energy_error,
+          fmt_num(scene->digits, eq.tension * u * u, b2),
+          fmt_num(scene->digits, eq.pressure * u * u * u, b3),
+          fmt_num(scene->digits, eq.half_length / eq.central_radius, b4));
   return CMD_OK;
 }
 
@@ -299,9 +301,10 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
     fprintf(s->out,
             "%s: t=%s steps=%ld rejected=%ld evaluations=%ld jacobians=%ld N=%d drift area=%.1e "
             "volume=%.1e vn=%.3g\n",
-            what, fmt_num(scene->t / (u * u * u), b1), rep->stats.steps, rep->stats.rejected,
-            rep->stats.rhs_evaluations, rep->stats.jacobian_evaluations, scene->shape.n_harmonics,
-            rep->area_drift, rep->volume_drift, rep->max_normal_velocity * u * u * u / u);
+            what, fmt_num(scene->digits, scene->t / (u * u * u), b1), rep->stats.steps,
+            rep->stats.rejected, rep->stats.rhs_evaluations, rep->stats.jacobian_evaluations,
+            scene->shape.n_harmonics, rep->area_drift, rep->volume_drift,
+            rep->max_normal_velocity * u * u * u / u);
     if (rep->floor_raises > 0)
       fprintf(s->out,
               "%s: N raised by half %d time%s where max |v.n| stopped falling above the "
@@ -318,9 +321,9 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   s->scene = *scene;
   if ((st == VF_EBADSHAPE || st == VF_ERESOLUTION) && rep->fault[0])
     return cli_numeric_text(s, "stopped at t=%s (last good state kept): %s",
-                            fmt_num(scene->t / (u * u * u), b1), rep->fault);
+                            fmt_num(scene->digits, scene->t / (u * u * u), b1), rep->fault);
   return cli_numeric(s, st, "stopped at t=%s (last good state kept)",
-                     fmt_num(scene->t / (u * u * u), b1));
+                     fmt_num(scene->digits, scene->t / (u * u * u), b1));
 }
 
 static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, double every,
@@ -507,8 +510,9 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
       fprintf(s->out,
               "stationary: Newton from the shape failed after %d iterations (residuals%s); "
               "following the branch from rate %s to %s\n",
-              rep.newton.iterations, seq, fmt_num(scene->stationary_rate * u * u * u, b1),
-              fmt_num(scene->rate * u * u * u, b2));
+              rep.newton.iterations, seq,
+              fmt_num(scene->digits, scene->stationary_rate * u * u * u, b1),
+              fmt_num(scene->digits, scene->rate * u * u * u, b2));
     fflush(s->out);
     vf_shape b = scene->shape;
     double rate_c = NAN;
@@ -518,8 +522,8 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
       return cli_numeric_text(s,
                               "no stationary state at rate %s on this branch: it turns back at "
                               "a fold at rate %s (shape kept)",
-                              fmt_num(scene->rate * u * u * u, b2),
-                              fmt_num(rate_c * u * u * u, b1));
+                              fmt_num(scene->digits, scene->rate * u * u * u, b2),
+                              fmt_num(scene->digits, rate_c * u * u * u, b1));
     }
     if (!st) {
       sh = b;
@@ -597,7 +601,7 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
     char b1[32];
     scene->rate = rate;
     fprintf(s->out, "stationary: at L = %.10g the rate is %s\n", length,
-            fmt_num(rate * u * u * u, b1));
+            fmt_num(scene->digits, rate * u * u * u, b1));
   }
   scene->stationary_rate = scene->rate;
   if (unresolved) {
@@ -723,7 +727,8 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   const double u = c->u;
   if (!c->s->quiet)
     fprintf(c->s->out, "%s rate=%s L=%s%s\n", pt->is_fold ? "fold" : "point",
-            fmt_num(r.rate * u * u * u, b1), fmt_num(r.L / u, b2),
+            fmt_num(c->s->scene.digits, r.rate * u * u * u, b1),
+            fmt_num(c->s->scene.digits, r.L / u, b2),
             /* at the fold the leading symmetric rate is zero: its computed sign is noise */
             pt->is_fold                        ? " (marginal)"
             : r.have_sym && r.lambda_sym > 0.0 ? " (unstable)"
@@ -938,7 +943,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     fprintf(s->out,
             "continue: another fold at rate=%s before 1 - rate/rate_c = %g: the branch is not "
             "a single saddle-node there (raise N); stopped\n",
-            fmt_num(rate * u * u * u, b1), beyond);
+            fmt_num(scene->digits, rate * u * u * u, b1), beyond);
   scene->rate = rate;
   progress_end(s, scene, st);
   if (st && rep.points == 0) scene->shape = start; /* nothing found: the scene as it was */
@@ -946,10 +951,10 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   if (st) {
     s->scene = *scene;
     return cli_numeric(s, st, "stopped at rate=%s after %d points (last point kept)",
-                       fmt_num(rate * u * u * u, b1), rep.points);
+                       fmt_num(scene->digits, rate * u * u * u, b1), rep.points);
   }
   fprintf(s->out, "continue: %d points, %d fold%s, rate=%s\n", rep.points, rep.folds,
-          rep.folds == 1 ? "" : "s", fmt_num(rate * u * u * u, b1));
+          rep.folds == 1 ? "" : "s", fmt_num(scene->digits, rate * u * u * u, b1));
   /* Above v_c ~ 0.75 there is no fold and the stationary shape tends to the
    * spheroid of the same v as the rate grows (Narsimhan et al. 2014): say how far
    * the last point is from it. */
@@ -1091,8 +1096,9 @@ static int fold_check_down(vf_session *s, const vf_scene *scene, vf_physics *p, 
   fprintf(s->out,
           "fold at N=%d (a quarter fewer, to check): rate_c = %s, L_c = %s, R_c = %s, max |v.n| "
           "= %.2g\n",
-          nd, fmt_num(rd * u * u * u, b1), fmt_num(ob.half_length / u, b2),
-          fmt_num(ob.central_radius / u, b3), p->flow.result.max_vn * u * u);
+          nd, fmt_num(scene->digits, rd * u * u * u, b1),
+          fmt_num(scene->digits, ob.half_length / u, b2),
+          fmt_num(scene->digits, ob.central_radius / u, b3), p->flow.result.max_vn * u * u);
   fflush(s->out);
   if (!(fabs(rd - p->fold_rate) <= tol * p->fold_rate)) return 0;
   p->fold2_rate = rd, p->fold2_L = ob.half_length, p->fold2_R = ob.central_radius;
@@ -1155,9 +1161,10 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     fprintf(s->out,
             "fold at N=%d: rate_c = %s, L_c = %s, R_c = %s, max |v.n| = %.2g (%d fixed-length "
             "solves, %d fold iterations)\n",
-            next, fmt_num(rate * u * u * u, b1), fmt_num(ob.half_length / u, b2),
-            fmt_num(ob.central_radius / u, b3), p->flow.result.max_vn * u * u, fr.length_steps,
-            fr.fold.iterations);
+            next, fmt_num(scene->digits, rate * u * u * u, b1),
+            fmt_num(scene->digits, ob.half_length / u, b2),
+            fmt_num(scene->digits, ob.central_radius / u, b3), p->flow.result.max_vn * u * u,
+            fr.length_steps, fr.fold.iterations);
     fflush(s->out);
     prev_N = N;
     N = next;
@@ -1227,20 +1234,23 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!p->have_fold2) st = fold_again(p, &n2);
   physics_for(s, scene);
   if (st) {
-    fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n", fmt_num(p->fold_rate * u * u * u, b1),
-            fmt_num(p->fold_L / u, b2), fmt_num(p->fold_R / u, b3));
+    fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n",
+            fmt_num(scene->digits, p->fold_rate * u * u * u, b1),
+            fmt_num(scene->digits, p->fold_L / u, b2), fmt_num(scene->digits, p->fold_R / u, b3));
     return cli_numeric(s, st, "fold at N=%d: no error estimate (the fold at N=%d failed)", N, n2);
   }
   fprintf(s->out, "rate_c = %s +- %s\nL_c = %s +- %s\nR_c = %s +- %s\n",
-          fmt_num(p->fold_rate * u * u * u, b1),
-          fmt_num(fabs(p->fold2_rate - p->fold_rate) * u * u * u, e1), fmt_num(p->fold_L / u, b2),
-          fmt_num(fabs(p->fold2_L - p->fold_L) / u, e2), fmt_num(p->fold_R / u, b3),
-          fmt_num(fabs(p->fold2_R - p->fold_R) / u, e3));
+          fmt_num(scene->digits, p->fold_rate * u * u * u, b1),
+          fmt_num(scene->digits, fabs(p->fold2_rate - p->fold_rate) * u * u * u, e1),
+          fmt_num(scene->digits, p->fold_L / u, b2),
+          fmt_num(scene->digits, fabs(p->fold2_L - p->fold_L) / u, e2),
+          fmt_num(scene->digits, p->fold_R / u, b3),
+          fmt_num(scene->digits, fabs(p->fold2_R - p->fold_R) / u, e3));
   fprintf(s->out, "  (N=%d; the errors are the differences from the fold at N=%d)\n", N,
           p->fold2_harmonics);
   fprintf(s->out, "  at N=%d: rate_c = %s, L_c = %s, R_c = %s\n", p->fold2_harmonics,
-          fmt_num(p->fold2_rate * u * u * u, b1), fmt_num(p->fold2_L / u, b2),
-          fmt_num(p->fold2_R / u, b3));
+          fmt_num(scene->digits, p->fold2_rate * u * u * u, b1),
+          fmt_num(scene->digits, p->fold2_L / u, b2), fmt_num(scene->digits, p->fold2_R / u, b3));
   /* The fold is located where the tangent's rate component vanishes, which depends on
    * the Jacobian; next to a fold the smallest singular value of G_y is ~1e-8 of its
    * norm, and at v = 0.4 the analytic Jacobian is off by more than that (README): say so
@@ -1254,12 +1264,13 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
               "  but the branch points rise above it: largest rate %s at L = %s (the parabola "
               "through the three highest points at N=%d), %.3g above rate_c; the located fold "
               "is biased\n",
-              fmt_num(rmax * u * u * u, b1), fmt_num(Lmax / u, b2), N, excess * u * u * u);
+              fmt_num(scene->digits, rmax * u * u * u, b1), fmt_num(scene->digits, Lmax / u, b2), N,
+              excess * u * u * u);
     else
       fprintf(s->out,
               "  but the branch point at L = %s lies %.3g above it and is the highest so far: "
               "the located fold is biased (continue ... beyond=W for the points past it)\n",
-              fmt_num(Lmax / u, b2), excess * u * u * u);
+              fmt_num(scene->digits, Lmax / u, b2), excess * u * u * u);
   }
   if (keep) { /* the fold becomes the scene's state, in its own gauge */
     scene->shape = p->fold_shape;
@@ -1267,7 +1278,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
     scene->stationary_rate = p->fold_rate;
     if (scene->gauge_neck_density > 1.0) scene->gauge_neck_position = p->fold_gauge.neck_position;
     fprintf(s->out, "fold: the scene is the fold at N=%d, rate=%s\n", N,
-            fmt_num(p->fold_rate * u * u * u, b1));
+            fmt_num(scene->digits, p->fold_rate * u * u * u, b1));
   }
   return CMD_OK;
 }
@@ -1298,7 +1309,7 @@ int physics_value(vf_session *s, const vf_scene *scene, const char *name, double
 
 /* ---- spectrum ---- */
 
-static const char *num(double x, char buf[32]);
+static const char *num(int digits, double x, char buf[32]);
 static const char *err_num(double x, char buf[32]);
 
 /* The error estimate of each growth rate of `sp`: the spectrum again at 1.5 N, at
@@ -1410,8 +1421,9 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   char b1[32], b2[32], b3[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
     const vf_mode *m = &p->spectrum->modes[i];
-    fprintf(s->out, "%d\t%s\t%s\t%s\t%s", i, fmt_num(m->re * u * u * u, b1),
-            fmt_num(m->im * u * u * u, b2), m->parity == VF_PARITY_SYM ? "sym" : "asym",
+    fprintf(s->out, "%d\t%s\t%s\t%s\t%s", i, fmt_num(scene->digits, m->re * u * u * u, b1),
+            fmt_num(scene->digits, m->im * u * u * u, b2),
+            m->parity == VF_PARITY_SYM ? "sym" : "asym",
             m->kind == VF_MODE_TRANSLATION ? "translation" : "shape");
     if (with_error) fprintf(s->out, "\t%s", err_num(err[i] * u * u * u, b3));
     fputc('\n', s->out);
@@ -1421,7 +1433,9 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
 
 /* ---- tables ---- */
 
-static const char *num(double x, char buf[32]) { return isfinite(x) ? fmt_num(x, buf) : "-"; }
+static const char *num(int digits, double x, char buf[32]) {
+  return isfinite(x) ? fmt_num(digits, x, buf) : "-";
+}
 
 /* An error estimate: three digits are all it carries ("-" when there is none). */
 static const char *err_num(double x, char buf[32]) {
@@ -1430,36 +1444,38 @@ static const char *err_num(double x, char buf[32]) {
   return buf;
 }
 
-static int table_equilibria(vf_physics *p, FILE *f, double u) {
+static int table_equilibria(vf_physics *p, FILE *f, double u, int digits) {
   fprintf(f, "branch\tv\te\tsigma\tp\tL\tR\tRmax\tL/R\tN\tresidual\n");
   char b[9][32];
   for (int i = 0; i < p->n_equilibria; ++i) {
     const vf_equilibrium *q = &p->equilibria[i];
     fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\t%.3g\n", vf_branch_name(q->branch),
-            num(q->reduced_volume, b[0]), num(q->e, b[1]), num(q->tension * u * u, b[2]),
-            num(q->pressure * u * u * u, b[3]), num(q->half_length / u, b[4]),
-            num(q->central_radius / u, b[5]), num(q->max_radius / u, b[6]),
-            num(q->half_length / q->central_radius, b[7]), q->n_harmonics, q->residual);
+            num(digits, q->reduced_volume, b[0]), num(digits, q->e, b[1]),
+            num(digits, q->tension * u * u, b[2]), num(digits, q->pressure * u * u * u, b[3]),
+            num(digits, q->half_length / u, b[4]), num(digits, q->central_radius / u, b[5]),
+            num(digits, q->max_radius / u, b[6]),
+            num(digits, q->half_length / q->central_radius, b[7]), q->n_harmonics, q->residual);
   }
   return CMD_OK;
 }
 
-static int table_history(vf_physics *p, FILE *f, double u) {
+static int table_history(vf_physics *p, FILE *f, double u, int digits) {
   const double t3 = u * u * u;
   fprintf(f, "t\tL\tR\tRmax\te\tsigma0\tarea_drift\tvolume_drift\tvn\tN\tdt\tmethod\n");
   char b[9][32];
   for (int i = 0; i < p->n_history; ++i) {
     const vf_history_row *r = &p->history[i];
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%.3e\t%.3e\t%s\t%d\t%s\t%s\n", num(r->t / t3, b[0]),
-            num(r->half_length / u, b[1]), num(r->central_radius / u, b[2]),
-            num(r->max_radius / u, b[3]), num(r->e, b[4]), num(r->sigma0 * u * u, b[5]),
-            r->area_drift, r->volume_drift, num(r->max_normal_velocity * u * u, b[6]),
-            r->n_harmonics, num(r->dt / t3, b[7]), vf_method_name(r->method));
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%.3e\t%.3e\t%s\t%d\t%s\t%s\n", num(digits, r->t / t3, b[0]),
+            num(digits, r->half_length / u, b[1]), num(digits, r->central_radius / u, b[2]),
+            num(digits, r->max_radius / u, b[3]), num(digits, r->e, b[4]),
+            num(digits, r->sigma0 * u * u, b[5]), r->area_drift, r->volume_drift,
+            num(digits, r->max_normal_velocity * u * u, b[6]), r->n_harmonics,
+            num(digits, r->dt / t3, b[7]), vf_method_name(r->method));
   }
   return CMD_OK;
 }
 
-static int table_branch(vf_physics *p, FILE *f, double u) {
+static int table_branch(vf_physics *p, FILE *f, double u, int digits) {
   const double r3 = u * u * u;
   fprintf(f, "rate\tL\tR\tRmax\te\tsigma0\tlambda_sym\tlambda_asym\tstability\tpoint\tN\n");
   char b[8][32];
@@ -1468,10 +1484,12 @@ static int table_branch(vf_physics *p, FILE *f, double u) {
     const int unstable =
         (r->have_sym && r->lambda_sym > 0.0) || (r->have_asym && r->lambda_asym > 0.0);
     const int known = r->have_sym;
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\n", num(r->rate * r3, b[0]),
-            num(r->L / u, b[1]), num(r->R / u, b[2]), num(r->Rmax / u, b[3]), num(r->e, b[4]),
-            num(r->sigma0 * u * u, b[5]), r->have_sym ? num(r->lambda_sym * r3, b[6]) : "-",
-            r->have_asym ? num(r->lambda_asym * r3, b[7]) : "-",
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\n", num(digits, r->rate * r3, b[0]),
+            num(digits, r->L / u, b[1]), num(digits, r->R / u, b[2]),
+            num(digits, r->Rmax / u, b[3]), num(digits, r->e, b[4]),
+            num(digits, r->sigma0 * u * u, b[5]),
+            r->have_sym ? num(digits, r->lambda_sym * r3, b[6]) : "-",
+            r->have_asym ? num(digits, r->lambda_asym * r3, b[7]) : "-",
             /* a fold is marginal (its leading symmetric rate is zero, the computed
              * sign noise) unless an asymmetric mode grows there */
             !known                                                  ? "-"
@@ -1485,7 +1503,7 @@ static int table_branch(vf_physics *p, FILE *f, double u) {
   return CMD_OK;
 }
 
-static int table_spectrum(vf_physics *p, FILE *f, double u) {
+static int table_spectrum(vf_physics *p, FILE *f, double u, int digits) {
   /* error: |lambda(N) - lambda(N2)| of the spectrum command, "-" without one */
   fprintf(f, "k\tre\tim\tparity\tkind\terror\n");
   if (!p->spectrum) return CMD_OK;
@@ -1493,8 +1511,8 @@ static int table_spectrum(vf_physics *p, FILE *f, double u) {
   const double r3 = u * u * u;
   for (int i = 0; i < p->spectrum->count; ++i) {
     const vf_mode *m = &p->spectrum->modes[i];
-    fprintf(f, "%d\t%s\t%s\t%s\t%s\t%s\n", i, num(m->re * r3, b1), num(m->im * r3, b2),
-            m->parity == VF_PARITY_SYM ? "sym" : "asym",
+    fprintf(f, "%d\t%s\t%s\t%s\t%s\t%s\n", i, num(digits, m->re * r3, b1),
+            num(digits, m->im * r3, b2), m->parity == VF_PARITY_SYM ? "sym" : "asym",
             m->kind == VF_MODE_TRANSLATION ? "translation" : "shape",
             p->spectrum_error_harmonics ? err_num(p->spectrum_error[i] * r3, b3) : "-");
   }
@@ -1507,19 +1525,20 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
   if (st) return cli_numeric(s, st, "profile: velocity evaluation");
   const vf_velocity_result *r = &p->flow.result;
   const vf_velocity_workspace *w = &p->flow.workspace;
+  const int digits = scene->digits;
   fprintf(f, "tau\trho\tz\tH\tsigma\tv_rho\tv_z\tv_n\n");
   char b[8][32];
   for (int i = 0; i < r->n; ++i)
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(w->grid.tau[i], b[0]),
-            num(w->geo.rho[i] / u, b[1]), num(w->geo.z[i] / u, b[2]),
-            num(w->geo.mean_curvature[i] * u, b[3]), num(r->sigma[i] * u * u, b[4]),
-            num(r->v_rho[i] * u * u, b[5]), num(r->v_z[i] * u * u, b[6]),
-            num(r->v_n[i] * u * u, b[7]));
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(digits, w->grid.tau[i], b[0]),
+            num(digits, w->geo.rho[i] / u, b[1]), num(digits, w->geo.z[i] / u, b[2]),
+            num(digits, w->geo.mean_curvature[i] * u, b[3]), num(digits, r->sigma[i] * u * u, b[4]),
+            num(digits, r->v_rho[i] * u * u, b[5]), num(digits, r->v_z[i] * u * u, b[6]),
+            num(digits, r->v_n[i] * u * u, b[7]));
   return CMD_OK;
 }
 
 /* Normal displacement of mode K of the last spectrum (normalised to max |n.dR| = 1). */
-static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) {
+static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f, int digits) {
   double x;
   const char *why;
   if (!which) return cli_error(s, "missing mode number K (see the k column of spectrum)");
@@ -1553,7 +1572,8 @@ static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f) 
   }
   fprintf(f, "tau\tnormal_displacement\n");
   char b1[32], b2[32];
-  for (int i = 0; i < n; ++i) fprintf(f, "%s\t%s\n", fmt_num(tau[i], b1), fmt_num(tau[n + i], b2));
+  for (int i = 0; i < n; ++i)
+    fprintf(f, "%s\t%s\n", fmt_num(digits, tau[i], b1), fmt_num(digits, tau[n + i], b2));
   free(tau);
   return CMD_OK;
 }
@@ -1565,12 +1585,12 @@ int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *
   if (units(s, scene, &u)) return CMD_ERROR;
   if (strcmp(what, "profile") == 0 && !scene->have_shape)
     return cli_error(s, "table profile: no shape yet");
-  if (strcmp(what, "equilibria") == 0) return table_equilibria(p, f, u);
-  if (strcmp(what, "history") == 0) return table_history(p, f, u);
-  if (strcmp(what, "branch") == 0) return table_branch(p, f, u);
-  if (strcmp(what, "spectrum") == 0) return table_spectrum(p, f, u);
+  if (strcmp(what, "equilibria") == 0) return table_equilibria(p, f, u, scene->digits);
+  if (strcmp(what, "history") == 0) return table_history(p, f, u, scene->digits);
+  if (strcmp(what, "branch") == 0) return table_branch(p, f, u, scene->digits);
+  if (strcmp(what, "spectrum") == 0) return table_spectrum(p, f, u, scene->digits);
   if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
-  if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f);
+  if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f, scene->digits);
   if (strcmp(what, "path") == 0) return barrier_table(s, scene, f, u);
   return cli_error(
       s, "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, path)",
@@ -1646,8 +1666,8 @@ static void fit_fold_width(vf_session *s, const double *x, const double *yl, con
     fprintf(s->out,
             "half-width %s = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d and %d pairs; "
             "no %s_c needed)\n",
-            name[q], fmt_num(q ? a * u * u * u : a / u, b1), b, e, pairs[0], pairs[1],
-            q ? "lambda" : "L");
+            name[q], fmt_num(s->scene.digits, q ? a * u * u * u : a / u, b1), b, e, pairs[0],
+            pairs[1], q ? "lambda" : "L");
   }
   free(w);
 }
@@ -1695,7 +1715,8 @@ static int fit_fold_lengths(vf_session *s, vf_physics *p, double d0, int K, int 
   fprintf(s->out,
           "fit fold lengths: pairs at L = L_c (1 -+ d) about the fold at N=%d (L_c = %s, "
           "rate_c = %s)\n",
-          p->fold_harmonics, fmt_num(Lc / u, b[0]), fmt_num(rc * u * u * u, b[1]));
+          p->fold_harmonics, fmt_num(s->scene.digits, Lc / u, b[0]),
+          fmt_num(s->scene.digits, rc * u * u * u, b[1]));
   fprintf(s->out,
           "d\tL_stable\trate_stable\tlambda_stable\tL_unstable\trate_unstable\t"
           "lambda_unstable%s\n",
@@ -1719,16 +1740,19 @@ static int fit_fold_lengths(vf_session *s, vf_physics *p, double d0, int K, int 
       }
       if (st)
         return cli_numeric(s, st, "fit fold lengths: no stationary state at L = %s",
-                           fmt_num(q->L[side] / u, b[0]));
+                           fmt_num(s->scene.digits, q->L[side] / u, b[0]));
       q->rate[side] = rate;
       prev[side] = sh;
       prev_rate[side] = rate;
     }
-    fprintf(s->out, "%.6g\t%s\t%s\t%s\t%s\t%s\t%s", q->d, fmt_num(q->L[0] / u, b[0]),
-            fmt_num(q->rate[0] * u * u * u, b[1]), fmt_num(q->lambda[0] * u * u * u, b[2]),
-            fmt_num(q->L[1] / u, b[3]), fmt_num(q->rate[1] * u * u * u, b[4]),
-            fmt_num(q->lambda[1] * u * u * u, b[5]));
-    if (asym) fprintf(s->out, "\t%s", fmt_num(q->lambda_asym * u * u * u, b[6]));
+    fprintf(s->out, "%.6g\t%s\t%s\t%s\t%s\t%s\t%s", q->d,
+            fmt_num(s->scene.digits, q->L[0] / u, b[0]),
+            fmt_num(s->scene.digits, q->rate[0] * u * u * u, b[1]),
+            fmt_num(s->scene.digits, q->lambda[0] * u * u * u, b[2]),
+            fmt_num(s->scene.digits, q->L[1] / u, b[3]),
+            fmt_num(s->scene.digits, q->rate[1] * u * u * u, b[4]),
+            fmt_num(s->scene.digits, q->lambda[1] * u * u * u, b[5]));
+    if (asym) fprintf(s->out, "\t%s", fmt_num(s->scene.digits, q->lambda_asym * u * u * u, b[6]));
     fputc('\n', s->out);
     fflush(s->out);
   }
@@ -1836,7 +1860,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   fprintf(s->out,
           "|L - L_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f (%d points at N=%d; "
           "saddle-node: 1/2)\n",
-          fmt_num(pre / u, b1), beta, err, m, p->fold_harmonics);
+          fmt_num(scene->digits, pre / u, b1), beta, err, m, p->fold_harmonics);
   if (other_n > 0)
     fprintf(s->out, "  (%d points at other N left out: only the fold's resolution is fitted)\n",
             other_n);
@@ -1846,7 +1870,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
     st = vf_fit_power_law(x, yg, mg, lam_c, &beta, &err, &pre);
     if (!st)
       fprintf(s->out, "|lambda - lambda_c| = %s (1 - rate/rate_c)^beta: beta = %.4f +- %.4f\n",
-              fmt_num(pre * u * u * u, b1), beta, err);
+              fmt_num(scene->digits, pre * u * u * u, b1), beta, err);
     if (!st && mg >= 4 &&
         vf_fit_power_law_corrected(x, yg, mg, lam_c, &cb, &ce, &pre, &cc) == VF_OK)
       fprintf(s->out, "  with the normal form's correction: beta = %.4f +- %.4f\n", cb, ce);

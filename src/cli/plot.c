@@ -256,7 +256,11 @@ static int table_get(vf_session *s, vf_scene *scene, const char *what, const cha
   size_t len = 0;
   FILE *f = open_memstream(&t->text, &len);
   if (!f) return cli_error(s, "out of memory");
+  /* gnuplot gets the data at full precision, whatever `set digits` shows */
+  const int digits = scene->digits;
+  scene->digits = VF_DIGITS_FULL;
   int r = physics_table(s, scene, what, arg, f);
+  scene->digits = digits;
   fclose(f);
   if (r != CMD_OK) {
     table_free(t);
@@ -481,7 +485,7 @@ static int shape_datablock(plot_job *j, const char *name, const vf_shape *shape,
     int st = vf_shape_point(shape, tau, &rho, &z, NULL, NULL);
     if (st) return cli_numeric(s, st, "shape");
     if (!isfinite(rho) || !isfinite(z)) return cli_numeric(s, VF_ENONFINITE, "shape");
-    fprintf(j->f, "%.10g %.10g\n", rho / u == 0.0 ? 0.0 : rho / u, z / u == 0.0 ? 0.0 : z / u);
+    fprintf(j->f, "%.17g %.17g\n", rho / u == 0.0 ? 0.0 : rho / u, z / u == 0.0 ? 0.0 : z / u);
   }
   fprintf(j->f, "EOD\n");
   return CMD_OK;
@@ -628,7 +632,7 @@ static int draw_profile(plot_job *j) {
     return CMD_ERROR;
   }
   char b1[32];
-  snprintf(tt, sizeof tt, "profile at t = %s, N = %d", fmt_num(time, b1),
+  snprintf(tt, sizeof tt, "profile at t = %s, N = %d", fmt_num(j->scene->digits, time, b1),
            j->scene->shape.n_harmonics);
   title(j, tt);
   r = draw_columns(j, &t, "tau", j->word, j->nword, "profile");
@@ -758,14 +762,14 @@ static int draw_branch(plot_job *j) {
     if (strcmp(table_at(&t, i, cs), "stable_sym") == 0) symmetric_only = 1;
     FILE *g = un ? fu : fs;
     if (prev >= 0 && prev != un) { /* join the runs */
-      fprintf(g, "\n%.10g %.10g\n", px, py);
+      fprintf(g, "\n%.17g %.17g\n", px, py);
     } else if (prev < 0 && (un ? nu : ns) > 0)
       fputc('\n', g);
-    fprintf(g, "%.10g %.10g\n", x, v);
+    fprintf(g, "%.17g %.17g\n", x, v);
     extent(j, x, v);
     un ? ++nu : ++ns;
     if (strcmp(table_at(&t, i, cp), "fold") == 0) {
-      fprintf(ff, "%.10g %.10g\n", x, v);
+      fprintf(ff, "%.17g %.17g\n", x, v);
       ++nf;
     }
     prev = un, px = x, py = v;

@@ -14,6 +14,7 @@ void scene_init(vf_scene *scene) {
   snprintf(scene->terminal, sizeof scene->terminal, "dumb");
   scene->autosave = 300.0;
   scene->max_harmonics = 400;
+  scene->digits = VF_DIGITS_DEFAULT;
   scene->gauge_neck_density = 1.0;
   scene->gauge_neck_position = 0.25;
   scene->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
@@ -29,11 +30,12 @@ void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g) {
   g->neck_width = scene->gauge_neck_width;
 }
 
-const char *fmt_num(double x, char buf[32]) {
+const char *fmt_num(int digits, double x, char buf[32]) {
+  if (digits < 1 || digits > VF_DIGITS_FULL) digits = VF_DIGITS_DEFAULT;
   if (!isfinite(x))
     snprintf(buf, 32, "undefined");
   else
-    snprintf(buf, 32, "%.10g", x == 0.0 ? 0.0 : x);
+    snprintf(buf, 32, "%.*g", digits, x == 0.0 ? 0.0 : x);
   return buf;
 }
 
@@ -127,6 +129,7 @@ const char *const vf_show_names[] = {"v",
                                      "autosave",
                                      "autosave_file",
                                      "nmax",
+                                     "digits",
                                      "kT",
                                      "model",
                                      "viscosity_ratio",
@@ -134,9 +137,9 @@ const char *const vf_show_names[] = {"v",
                                      "resolution",
                                      NULL};
 const char *const vf_set_names[] = {
-    "rate", "tol",          "units",      "method",          "symmetry", "grading",
-    "neck", "neck_density", "neck_width", "terminal",        "autosave", "autosave_file",
-    "nmax", "kT",           "model",      "viscosity_ratio", NULL};
+    "rate", "tol",          "units",      "method",   "symmetry",        "grading",
+    "neck", "neck_density", "neck_width", "terminal", "autosave",        "autosave_file",
+    "nmax", "digits",       "kT",         "model",    "viscosity_ratio", NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v",
