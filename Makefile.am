@@ -126,6 +126,7 @@ SH_TESTS = \
 	tests/test_cli_invocation.sh \
 	tests/test_cli_bad_input.sh \
 	tests/test_cli_state.sh \
+	tests/test_cli_digits.sh \
 	tests/test_cli_golden.sh \
 	tests/test_man.sh \
 	tests/test_plot.sh \
