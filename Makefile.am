@@ -20,6 +20,7 @@ libvesiflow_la_SOURCES = \
 	src/core/blas_impl.h \
 	src/core/elliptic_impl.h \
 	src/core/gauss_impl.h \
+	src/core/gsl_guard_impl.h \
 	src/core/geometry_impl.h \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \

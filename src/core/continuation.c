@@ -1,6 +1,7 @@
 /* vesiflow: Newton, pseudo-arclength continuation, fold location, and folds solved for
  * directly (see continuation.h). */
 #include "vesiflow/continuation.h"
+#include "gsl_guard_impl.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_blas.h>
@@ -57,6 +58,8 @@ static int lu_factor(int m, double *a, gsl_permutation *p) {
 static int lu_solve(int m, const double *lu, const gsl_permutation *p, double *b) {
   gsl_matrix_const_view A = gsl_matrix_const_view_array(lu, (size_t)m, (size_t)m);
   gsl_vector_view B = gsl_vector_view_array(b, (size_t)m);
+  const int pivots = vf__lu_pivots_check(&A.matrix);
+  if (pivots) return pivots;
   if (gsl_linalg_LU_svx(&A.matrix, p, &B.vector)) return VF_ESINGULAR;
   return max_abs(m, b) < INFINITY ? VF_OK : VF_ENONFINITE;
 }
@@ -216,6 +219,8 @@ static int bordered_solve(cont_work *w, double *b) {
   const int m = w->n + 1;
   gsl_matrix_view A = gsl_matrix_view_array(w->big, (size_t)m, (size_t)m);
   gsl_vector_view B = gsl_vector_view_array(b, (size_t)m);
+  const int pivots = vf__lu_pivots_check(&A.matrix);
+  if (pivots) return pivots;
   if (gsl_linalg_LU_svx(&A.matrix, w->perm, &B.vector)) return VF_ESINGULAR;
   return max_abs(m, b) < INFINITY ? VF_OK : VF_ENONFINITE;
 }
@@ -581,6 +586,9 @@ int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double
 static int exponent_lsq(int k, int p, const double *cols, const double *ly, double *beta,
                         double *beta_error, double *log_prefactor, double *correction) {
   if (k < p + 1) return VF_EDOMAIN;
+  /* the SVD under gsl_multifit_linear gets finite numbers only */
+  if (!vf__array_finite(cols, (size_t)k * p) || !vf__array_finite(ly, (size_t)k))
+    return VF_ENONFINITE;
   gsl_matrix *X = gsl_matrix_alloc((size_t)k, (size_t)p),
              *cov = gsl_matrix_alloc((size_t)p, (size_t)p);
   gsl_vector *y = gsl_vector_alloc((size_t)k), *c = gsl_vector_alloc((size_t)p);

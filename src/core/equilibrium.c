@@ -37,6 +37,7 @@
  * Continuation in v from the
  * sphere (or from the caller's start) uses a secant predictor and an adaptive step. */
 #include "vesiflow/equilibrium.h"
+#include "gsl_guard_impl.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/status.h"
@@ -410,6 +411,7 @@ typedef struct newton_report {
 static int initial_multipliers(problem *pb, const double *x, double *lambda, double *F,
                                double *jac) {
   const int m = pb->m, nc = pb->nc;
+  if (m < nc || nc < 1) return VF_EINVAL; /* gsl_linalg_QR_lssolve needs M >= N */
   for (int k = 0; k < nc; ++k) lambda[k] = 0.0;
   int st = problem_eval(pb, x, lambda, F, jac, NULL);
   if (st) return st;

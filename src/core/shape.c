@@ -1,6 +1,7 @@
 /* vesiflow: Fourier shape: construction, evaluation, resampling, contour fit. */
 #include "vesiflow/shape.h"
 #include "gauss_impl.h"
+#include "gsl_guard_impl.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
@@ -79,7 +80,10 @@ int vf_shape_spheroid(vf_shape *shape, double reduced_volume, int oblate, int n_
     struct spheroid_target t = {v};
     gsl_function f = {spheroid_residual, &t};
     double lo = oblate ? -40.0 : 0.0, hi = oblate ? 0.0 : 40.0;
-    if (spheroid_residual(lo, &t) * spheroid_residual(hi, &t) > 0.0) return VF_EDOMAIN;
+    const double f_lo = spheroid_residual(lo, &t), f_hi = spheroid_residual(hi, &t);
+    /* the tests of gsl_root_fsolver_set: finite values of opposite signs */
+    if (!isfinite(f_lo) || !isfinite(f_hi)) return VF_ENONFINITE;
+    if (f_lo * f_hi > 0.0) return VF_EDOMAIN;
     gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     if (!solver) return VF_ENOMEM;
     int st = gsl_root_fsolver_set(solver, &f, lo, hi);
@@ -226,6 +230,10 @@ int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, in
   if (!(t[m - 1] > 0.0)) {
     free(t);
     return VF_EINVAL;
+  }
+  if (!isfinite(t[m - 1])) { /* the chord length overflowed: no finite fit */
+    free(t);
+    return VF_ENONFINITE;
   }
   for (int k = 1; k < m; ++k) t[k] /= t[m - 1];
   int st = VF_OK;

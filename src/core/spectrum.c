@@ -1,5 +1,6 @@
 /* vesiflow: spectra of normal perturbations at stationary states (see spectrum.h). */
 #include "vesiflow/spectrum.h"
+#include "gsl_guard_impl.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/status.h"
 
@@ -85,7 +86,11 @@ static int spec_decompose(vf_velocity_fn velocity, void *vctx, const vf_shape *s
   }
   gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, &J.matrix, &QW.matrix, 0.0, tmp);
   gsl_blas_dgemm(CblasTrans, CblasNoTrans, 1.0, &QW.matrix, tmp, 0.0, b);
-  if (gsl_eigen_nonsymmv(b, w->eval, w->evec, ew)) st = VF_ENOCONV;
+  /* the QR iteration of the eigensolver gets finite numbers only */
+  if (!vf__matrix_finite(b))
+    st = VF_ENONFINITE;
+  else if (gsl_eigen_nonsymmv(b, w->eval, w->evec, ew))
+    st = VF_ENOCONV;
 done:
   if (g) gsl_matrix_free(g);
   if (tau) gsl_vector_free(tau);

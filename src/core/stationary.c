@@ -1,5 +1,6 @@
 /* vesiflow: Newton and continuation for stationary shapes (see stationary.h). */
 #include "vesiflow/stationary.h"
+#include "gsl_guard_impl.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_linalg.h>
@@ -282,6 +283,8 @@ static int walk_solve(length_walk *w, double length, const vf_newton_options *no
   gsl_vector_view T = gsl_vector_view_array(w->t, (size_t)w->m);
   int sign;
   if (gsl_linalg_LU_decomp(&A.matrix, w->perm, &sign)) return VF_ESINGULAR;
+  const int pivots = vf__lu_pivots_check(&A.matrix);
+  if (pivots) return pivots;
   for (int i = 0; i < w->m; ++i) w->t[i] = 0.0;
   w->t[w->nt] = 1.0 / length; /* d(row L)/dL* = -1/L*, moved to the right */
   if (gsl_linalg_LU_svx(&A.matrix, w->perm, &T.vector)) return VF_ESINGULAR;
