@@ -121,7 +121,8 @@ check_PROGRAMS = \
 	tests/test_barrier \
 	tests/test_asymmetry \
 	tests/test_state \
-	tests/test_resolution
+	tests/test_resolution \
+	tests/test_no_abort
 SH_LOG_COMPILER = $(SHELL)
 SH_TESTS = \
 	tests/test_cli_invocation.sh \
@@ -142,7 +143,7 @@ SH_TESTS = \
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
-	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution $(SH_TESTS)
+	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_gauge_LDADD = libvesiflow.la
@@ -166,6 +167,8 @@ tests_test_asymmetry_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
 tests_test_resolution_LDADD = libvesiflow.la
+# GSL only for gsl_set_error_handler: the library itself must not need the caller's help
+tests_test_no_abort_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_tension_LDADD = libvesiflow.la
