@@ -138,6 +138,7 @@ SH_TESTS = \
 	tests/test_strong_flow.sh \
 	tests/test_fold.sh \
 	tests/test_accurate_defaults.sh \
+	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
@@ -145,6 +146,10 @@ TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
+# The users' first program (docs/library.md), run by tests/test_example.sh: only
+# libvesiflow on its link line, GSL's handler untouched.
+check_PROGRAMS += docs/examples/equilibrium_spectrum
+docs_examples_equilibrium_spectrum_LDADD = libvesiflow.la
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_gauge_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
