@@ -20,6 +20,7 @@ libvesiflow_la_SOURCES = \
 	src/core/blas_impl.h \
 	src/core/elliptic_impl.h \
 	src/core/gauss_impl.h \
+	src/core/gsl_guard_impl.h \
 	src/core/geometry_impl.h \
 	src/core/elliptic.c \
 	src/core/kernel_impl.h \
@@ -123,12 +124,14 @@ check_PROGRAMS = \
 	tests/test_asymmetry \
 	tests/test_state \
 	tests/test_resolution \
-	tests/test_field
+	tests/test_field \
+	tests/test_no_abort
 SH_LOG_COMPILER = $(SHELL)
 SH_TESTS = \
 	tests/test_cli_invocation.sh \
 	tests/test_cli_bad_input.sh \
 	tests/test_cli_state.sh \
+	tests/test_cli_digits.sh \
 	tests/test_cli_golden.sh \
 	tests/test_man.sh \
 	tests/test_plot.sh \
@@ -139,13 +142,18 @@ SH_TESTS = \
 	tests/test_fold.sh \
 	tests/test_accurate_defaults.sh \
 	tests/test_field_cli.sh \
+	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
-	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field $(SH_TESTS)
+	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
+# The users' first program (docs/library.md), run by tests/test_example.sh: only
+# libvesiflow on its link line, GSL's handler untouched.
+check_PROGRAMS += docs/examples/equilibrium_spectrum
+docs_examples_equilibrium_spectrum_LDADD = libvesiflow.la
 tests_test_shape_LDADD = libvesiflow.la
 tests_test_gauge_LDADD = libvesiflow.la
 tests_test_geometry_LDADD = libvesiflow.la
@@ -169,6 +177,8 @@ tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
 tests_test_resolution_LDADD = libvesiflow.la
 tests_test_field_LDADD = libvesiflow.la $(GSL_LIBS)
+# GSL only for gsl_set_error_handler: the library itself must not need the caller's help
+tests_test_no_abort_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_cylinder_LDADD = libvesiflow.la
 tests_test_velocity_LDADD = libvesiflow.la
 tests_test_tension_LDADD = libvesiflow.la
