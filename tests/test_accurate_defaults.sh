@@ -33,6 +33,16 @@ b=$(vf -e 'equilibrium v=0.7; equilibrium v=0.9; equilibrium v=0.7; continue rat
 d=$(absdiff "$(val "$a" L)" "$(val "$b" L)")
 lt "$d" 1e-8; ok $? "v=0.7 at rate 4 from two histories: L = $(val "$a" L), $(val "$b" L)"
 
+# a loaded shape (no known history): Newton at rate 200 fails, the rate at which its
+# half-length is stationary is found (0, an equilibrium) and the branch followed from it
+a=$(vf -e 'equilibrium v=0.9; continue rate 200; stationary; show L')
+w=$(mktemp -d); trap 'rm -rf "$w"' EXIT
+b=$("$VESIFLOW" -n -e "equilibrium v=0.9; save $w/e.vf; load $w/e.vf; set rate 200; stationary; show L" 2>&1)
+printf '%s\n' "$b" | grep -q 'following the branch from rate 0 to 200'
+ok $? "stationary from a loaded equilibrium at rate 200 follows the branch from rate 0"
+d=$(absdiff "$(val "$a" L)" "$(val "$b" L)")
+lt "$d" 1e-8; ok $? "  the same state as continue; stationary: L = $(val "$b" L), $(val "$a" L)"
+
 # stability labels say what was computed
 out=$(vf -e 'equilibrium v=0.9; continue rate 3; table branch')
 printf '%s\n' "$out" | awk -F'\t' 'NF >= 11 && $1 != "rate" { n++; if ($9 != "stable_sym") bad = 1 } END { exit bad || n < 2 }'

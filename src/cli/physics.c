@@ -544,20 +544,30 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
    * equilibrium): the branch from the rate where the shape is known to be stationary
    * reaches it, by the continuation of `continue` with N following the tail. */
   int followed = 0;
-  if (st && st != VF_ECANCELLED && length == 0.0 && isfinite(scene->stationary_rate) &&
-      scene->stationary_rate != scene->rate) {
+  double from = scene->stationary_rate;
+  if (st && st != VF_ECANCELLED && length == 0.0 && !isfinite(from)) {
+    /* a shape of unknown history (loaded, or set by hand): the rate at which a state of
+     * its half-length is stationary, by Newton with that length held (regular through a
+     * fold), is where its branch is known */
+    vf_shape b = scene->shape;
+    double L, r0 = scene->rate;
+    vf_stationary_report r2;
+    if (vf_pulling_length(&b, &L) == VF_OK &&
+        vf_stationary_solve_length(vel, vctx, &b, &r0, L, &o, &r2) == VF_OK && isfinite(r0))
+      from = fabs(r0) < 1e-10 ? 0.0 : r0; /* a shape at rest: its rate is zero to round-off */
+  }
+  if (st && st != VF_ECANCELLED && length == 0.0 && isfinite(from) && from != scene->rate) {
     char b1[32], b2[32];
     if (!s->quiet)
       fprintf(s->out,
               "stationary: Newton from the shape failed after %d iterations (residuals%s); "
               "following the branch from rate %s to %s\n",
-              rep.newton.iterations, seq,
-              fmt_num(scene->digits, scene->stationary_rate * u * u * u, b1),
+              rep.newton.iterations, seq, fmt_num(scene->digits, from * u * u * u, b1),
               fmt_num(scene->digits, scene->rate * u * u * u, b2));
     fflush(s->out);
     vf_shape b = scene->shape;
     double rate_c = NAN;
-    st = branch_to(scene, &p->flow, &b, scene->stationary_rate, scene->rate, 1, &rate_c);
+    st = branch_to(scene, &p->flow, &b, from, scene->rate, 1, &rate_c);
     if (st == VF_EDOMAIN) {
       progress_end(s, scene, st);
       return cli_numeric_text(s,
@@ -575,8 +585,7 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   if (st) {
     progress_end(s, scene, st);
-    if (followed || !isfinite(scene->stationary_rate) || scene->stationary_rate == scene->rate ||
-        length > 0.0)
+    if (followed || !isfinite(from) || from == scene->rate || length > 0.0)
       return cli_numeric(s, st, "Newton failed after %d iterations (residuals%s); shape kept",
                          rep.newton.iterations, seq);
     return cli_numeric(s, st,
@@ -1691,8 +1700,8 @@ static int table_field(vf_session *s, vf_scene *scene, vf_physics *p, const fiel
   char b[7][32];
   for (size_t k = 0; k < np; ++k) {
     fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t", num(d, rho[k] / u, b[0]), num(d, z[k] / u, b[1]),
-            num(d, ur[k] * v1, b[2]), num(d, uz[k] * v1, b[3]), num(d, hypot(ur[k], uz[k]) * v1, b[4]),
-            num(d, uz[k] / z[k] * r1, b[5]));
+            num(d, ur[k] * v1, b[2]), num(d, uz[k] * v1, b[3]),
+            num(d, hypot(ur[k], uz[k]) * v1, b[4]), num(d, uz[k] / z[k] * r1, b[5]));
     if (psi) fprintf(f, "%s\t", num(d, psi[k], b[6]));
     fprintf(f, "%d\n", inside_meridian(cv.rho[0], cv.z[0], M, rho[k], z[k]));
   }
