@@ -256,11 +256,12 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a);
 /* Write table `what` (equilibria, profile, history, branch, spectrum, or mode with
  * `arg` = K) to f, tab-separated with one header line: the writer of both `table` and
  * `plot`.  Errors are reported; returns CMD_*. */
-/* table field's grid: n x n cell centres on [0, rmax] x [0, zmax] ([-zmax, zmax] without
- * up-down symmetry; 0: 1.5 Rmax and 1.3 L), with the stream function when psi */
+/* table field's grid: n x n cell centres on [rmin, rmax] x [zmin, zmax] (zmin NAN: 0, or
+ * -zmax without up-down symmetry; rmax, zmax 0: 1.5 Rmax and 1.3 L), with the stream
+ * function when psi */
 typedef struct field_request {
   int n;
-  double rmax, zmax;
+  double rmin, rmax, zmin, zmax;
   int psi;
 } field_request;
 int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,

@@ -1658,10 +1658,19 @@ static int table_field(vf_session *s, vf_scene *scene, vf_physics *p, const fiel
   if (st) return cli_numeric(s, st, "table field: the membrane's velocity");
   vf_observables ob;
   st = vf_observables_compute(&scene->shape, 0, &ob);
+  if (st) {
+    vf_field_free(&field);
+    return cli_numeric(s, st, "table field: the shape's extent");
+  }
   const int K = q->n, M = 2001, sym = scene->shape.symmetric;
   const double rmax = q->rmax > 0.0 ? q->rmax * u : 1.5 * ob.max_radius;
   const double zmax = q->zmax > 0.0 ? q->zmax * u : 1.3 * ob.half_length;
-  const double zmin = sym ? 0.0 : -zmax;
+  const double zmin = isfinite(q->zmin) ? q->zmin * u : sym ? 0.0 : -zmax, rmin = q->rmin * u;
+  if (!(rmax > rmin) || !(zmax > zmin)) {
+    vf_field_free(&field);
+    return cli_error(s, "table field: the grid [%g, %g] x [%g, %g] is empty", rmin / u, rmax / u,
+                     zmin / u, zmax / u);
+  }
   const size_t np = (size_t)K * K;
   double *w = malloc((4 * np + 3 * (size_t)M) * sizeof *w);
   if (!w) {
@@ -1670,7 +1679,7 @@ static int table_field(vf_session *s, vf_scene *scene, vf_physics *p, const fiel
   }
   double *rho = w, *z = w + np, *ur = w + 2 * np, *uz = w + 3 * np, *tau = w + 4 * np;
   for (size_t k = 0; k < np; ++k) {
-    rho[k] = (k % K + 0.5) * rmax / K;
+    rho[k] = rmin + (k % K + 0.5) * (rmax - rmin) / K;
     z[k] = zmin + (k / K + 0.5) * (zmax - zmin) / K;
   }
   vf_field_info fi;
@@ -1736,7 +1745,7 @@ int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *
 
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *what = NULL, *k = NULL, *file = NULL;
-  field_request fq = {40, 0.0, 0.0, 0};
+  field_request fq = {.n = 40, .zmin = NAN};
   if (arg_word(s, a,
                "table name (equilibria, profile, history, branch, spectrum, mode, path, field)", 1,
                &what) < 0 ||
@@ -1745,7 +1754,9 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   if (strcmp(what, "field") == 0 &&
       (arg_int_range(s, a, "n", 2, 400, "points per side of the grid", &fq.n) < 0 ||
        arg_double_range(s, a, "rmax", 0.0, 1, 1e6, 0, "the grid's extent in rho", &fq.rmax) < 0 ||
-       arg_double_range(s, a, "zmax", 0.0, 1, 1e6, 0, "the grid's extent in z", &fq.zmax) < 0))
+       arg_double_range(s, a, "zmax", 0.0, 1, 1e6, 0, "the grid's extent in z", &fq.zmax) < 0 ||
+       arg_double_range(s, a, "rmin", 0.0, 0, 1e6, 0, "the grid's start in rho", &fq.rmin) < 0 ||
+       arg_double_range(s, a, "zmin", -1e6, 0, 1e6, 0, "the grid's start in z", &fq.zmin) < 0))
     return CMD_ERROR;
   if (strcmp(what, "field") == 0) fq.psi = arg_flag(s, a, "psi");
   if (arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;

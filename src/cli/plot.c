@@ -297,7 +297,7 @@ static int table_get_field(vf_session *s, vf_scene *scene, const char *what, con
 
 static int table_get(vf_session *s, vf_scene *scene, const char *what, const char *arg,
                      plot_table *t) {
-  const field_request fq = {40, 0.0, 0.0, 0};
+  const field_request fq = {.n = 40, .zmin = NAN};
   return table_get_field(s, scene, what, arg, &fq, t);
 }
 
@@ -976,7 +976,7 @@ static int draw_field(plot_job *j) {
   if (st) return cli_numeric(s, st, "%s", err);
   /* the stream function costs about a hundred velocities a point */
   const int psi = strcmp(q, "psi") == 0;
-  const field_request fq = {psi ? 48 : 120, 0.0, 0.0, psi};
+  const field_request fq = {.n = psi ? 48 : 120, .zmin = NAN, .psi = psi};
   plot_table t;
   int r = table_get_field(s, j->scene, "field", NULL, &fq, &t);
   if (r) return r;
