@@ -75,7 +75,7 @@ typedef struct vf_observables {
   int n_harmonics, n_nodes;
 } vf_observables;
 
-/* Observables of DESIGN.md section 3 computed on a grid of n_nodes (0: default). */
+/* Observables of docs/design.md section 3 computed on a grid of n_nodes (0: default). */
 int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *obs);
 
 /* The largest distance of the meridian from the prolate spheroid with the same

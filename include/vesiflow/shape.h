@@ -1,4 +1,4 @@
-/* vesiflow: the Fourier shape of an axisymmetric vesicle (DESIGN.md section 2).
+/* vesiflow: the Fourier shape of an axisymmetric vesicle (docs/design.md section 2).
  *
  * The meridian R(tau) = (P(tau), Z(tau)), tau in [0,1], in the (rho, z) half plane:
  *   P(tau) = sum_{j=1..N} P_j 2 sin(pi j tau),

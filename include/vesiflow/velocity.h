@@ -1,4 +1,4 @@
-/* vesiflow: one velocity evaluation (DESIGN.md section 2, paper 1.1.3-1.2.4).
+/* vesiflow: one velocity evaluation (docs/design.md section 2, paper 1.1.3-1.2.4).
  *
  * Given a shape and a strain rate: the bending force f_kappa n, the tension
  * (tension.h), the membrane velocity v = v_ext + SL[f_kappa n + f_sigma] at the
