@@ -64,7 +64,7 @@ printf '%s\n' "$out" | grep -q '^grading = auto'; ok $? "set grading auto"
 out=$(vf -e 'set grading x' 2>&1)
 printf '%s\n' "$out" | grep -q "grading x: .*(or auto)"; ok $? "bad grading named: $out"
 # the fold from the equilibrium with no settings: exactly one fold, rate_c against the
-# converged value of the fold ladder to tol 1e-10 at N = 216 (README, Folds: 0.1844815137).
+# converged value of the fold ladder to tol 1e-10 at N = 216 (docs/validation.md, Folds: 0.1844815137).
 # Seconds here, minutes under AddressSanitizer: there the unit tests cover the paths.
 build=$(dirname "$VESIFLOW")
 if grep -q "^SANITIZER_FLAGS = -f" "$build/Makefile" 2>/dev/null; then

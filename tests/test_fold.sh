@@ -2,7 +2,7 @@
 # The saddle-node of the v = 0.3 prolate (L0/R0 = 24.5): continuation from the equilibrium
 # through the fold onto the unstable branch, the fold found again at 1.5 N, and the
 # square-root laws.  N = 48 against N = 72 (both from scripts/branch.vf's recipe); the
-# converged values (N = 96 against 144, rate_c = 0.333793 to 2e-6) are in README.
+# converged values (N = 96 against 144, rate_c = 0.333793 to 2e-6) are in docs/validation.md.
 # Then the v = 0.2 prolate at N = 64 against 96, with the signs of its marginal modes.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 vf() { "$VESIFLOW" -n -q "$@"; }
@@ -96,7 +96,7 @@ ok $? "refined fold: N = $1 at the end, rate_c $2 and L_c $3 against $5 and $6 a
 # for directly at N raised by half until two resolutions agree to 1e-5 in rate_c.  N = 48
 # is far from converged (rate_c 0.5661, L_c 10.0), and the ladder 72, 108, 162, 243 walks to
 # the fold of each N from the last one (0.9 in L from 108 to 162).  The converged fold,
-# 0.569340013 at N = 365 (1.2e-9 from N = 243), is in README.
+# 0.569340013 at N = 365 (1.2e-9 from N = 243), is in docs/validation.md.
 out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; continue rate 0.6 ds=0.5 folds=1 fixed; fold tol=1e-5 keep; fit fold lengths asym; spectrum asym n=2 noerror' 2>&1)
 ok $? "v = 0.4: continuation at N = 48 through the fold, fold tol=1e-5 and fit fold lengths succeed"
 printf '%s\n' "$out" | grep -E '^(fold at|rate_c|L_c|  at|  \()' | sed 's/^/# /'

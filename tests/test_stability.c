@@ -2,7 +2,7 @@
  * step of the explicit Dormand-Prince method falls like N^-3 (bending: growth
  * rates ~ k^3), while Radau IIA and the linearly implicit scheme stay stable at
  * h = 1 (eta a^3/kappa, thousands of times the explicit limit).  The same probe at
- * N = 12 ... 48 makes the stability chart of README (scripts/plot-integrators):
+ * N = 12 ... 48 makes the stability chart of docs/validation.md (scripts/plot-integrators):
  * slope -3.28 there. */
 #include "stability_probe.h"
 #include "tap.h"

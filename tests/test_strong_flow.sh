@@ -1,6 +1,6 @@
 #!/bin/sh
 # Area and volume are conserved while a v = 0.4 prolate is pulled apart by a flow
-# of seven times its critical rate (rate_c = 0.566 in a units, see README): the
+# of seven times its critical rate (rate_c = 0.566 in a units, see docs/validation.md): the
 # paper's criterion is a drift below 1e-7.  The shape outgrows its harmonics
 # between outputs (N 48 -> ~94 within one output interval), so this also checks
 # that the resolution follows the shape at every accepted step and not only at

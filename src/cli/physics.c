@@ -1307,7 +1307,7 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
           fmt_num(scene->digits, p->fold2_L / u, b2), fmt_num(scene->digits, p->fold2_R / u, b3));
   /* The fold is located where the tangent's rate component vanishes, which depends on
    * the Jacobian; next to a fold the smallest singular value of G_y is ~1e-8 of its
-   * norm, and at v = 0.4 the analytic Jacobian is off by more than that (README): say so
+   * norm, and at v = 0.4 the analytic Jacobian is off by more than that (docs/method.md): say so
    * when branch points lie above the located fold by more than its error estimate. */
   double rmax, Lmax;
   const int how = branch_rate_maximum(p, &rmax, &Lmax);
