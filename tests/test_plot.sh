@@ -28,6 +28,16 @@ if gp=$(command -v gnuplot); then
   grep -q '<svg' b.svg; ok $? "  b.svg is SVG"
   [ "$(head -c 4 c.pdf)" = "%PDF" ]; ok $? "  c.pdf is PDF"
   ls | grep -q '\.tmp\.'; ok $((1 - $?)) "  no temporary files left"
+  # An output file that cannot be created: a clear error, nothing on standard output.
+  $V -n -e 'sphere; plot shape to /nonexistent/s.png' > out.txt 2> err.txt; st=$?
+  is "$(cat err.txt)" "-e:1: error: plot: cannot write /nonexistent/s.png: No such file or directory" "unwritable output file: the file and the reason"
+  is $st 1 "  exit 1"
+  is "$(wc -c < out.txt | tr -d ' ')" 0 "  nothing on standard output"
+  mkdir d.png
+  $V -n -e 'sphere; plot shape to d.png' > out.txt 2> err.txt; st=$?
+  is "$(cat err.txt)" "-e:1: error: plot: d.png: Is a directory" "output file is a directory"
+  is "$(wc -c < out.txt | tr -d ' ')-$st" 0-1 "  exit 1, nothing on standard output"
+  ls | grep -q '\.tmp\.'; ok $((1 - $?)) "  no temporary files left"
   out=$($V -n -e 'sphere; set terminal dumb; plot shape' 2>&1)
   echo "$out" | grep -q 'sphere, N = 16'; ok $? "dumb terminal draws on standard output"
   out=$($V -n -e 'sphere; set terminal nosuchterminal; plot shape' 2>&1); st=$?
@@ -39,7 +49,7 @@ if gp=$(command -v gnuplot); then
   is "$(cat gp.err)" "" "  without errors"
   "$gp" s.png.gp 2> gp.err && [ -s s.png ]; ok $? "the fallback FILE.gp makes FILE"
 else
-  for i in 1 2 3 4 5 6 7 8 9 10 11 12; do skip "gnuplot not installed"; done
+  for i in 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18; do skip "gnuplot not installed"; done
 fi
 
 # Every kind, on small fast scenes.  KINDS: file stem and plot arguments.

@@ -1214,8 +1214,26 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   if (to) {
     tmp = malloc(strlen(to) + 32);
-    if (tmp) sprintf(tmp, "%s.tmp.%ld", to, (long)getpid());
-    fprintf(c, "reset\nset terminal %s\nset output \"%s\"\n", term, tmp ? tmp : to);
+    if (!tmp) {
+      fclose(c);
+      free(cmds);
+      free(body);
+      return cli_error(s, "out of memory");
+    }
+    sprintf(tmp, "%s.tmp.%ld", to, (long)getpid());
+    /* Create the temporary here: when gnuplot cannot open its output it draws on
+     * standard output instead, which would pour the image onto the terminal. */
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) {
+      int e = errno;
+      fclose(c);
+      free(cmds);
+      free(body);
+      free(tmp);
+      return cli_error(s, "cannot write %.200s: %s", to, strerror(e));
+    }
+    close(fd);
+    fprintf(c, "reset\nset terminal %s\nset output \"%s\"\n", term, tmp);
   } else if (strcmp(scene->terminal, "window") == 0) {
     if (strcmp(s->plot->window, "unknown") == 0 || !s->plot->window[0]) {
       fclose(c);
