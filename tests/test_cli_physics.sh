@@ -293,4 +293,12 @@ printf '%s\n%s\n' "$b6" "$b8" | awk '
   END { d = abs(b[1] - b[2]); exit !(nb == 2 && ne == 2 && r == 2 && e[1] >= 0.5 * d && e[1] <= 10 * d && e[2] < e[1] / 3) }'
 ok $? "barrier_error in flow (v = 0.2, 0.9 rate_c): $(printf '%s\n' "$b6" | sed -n 's/^barrier_error = //p') at tol 1e-6, $(printf '%s\n' "$b8" | sed -n 's/^barrier_error = //p') at 1e-8; the barriers $(printf '%s\n' "$b6" | sed -n 's/^barrier = //p') and $(printf '%s\n' "$b8" | sed -n 's/^barrier = //p')"
 
+# Below the prolate branch's reach: said in words, with v, and no uninitialised numbers.
+for v in 0.001 0.05; do
+  out=$(vf -e "equilibrium v=$v" 2>&1); st=$?
+  is "$out" "-e:1: error: equilibrium: no converged prolate shape for v = $v: below v = 0.1, the smallest reduced volume the equilibrium's resolution (N <= 340 harmonics) reaches; thinner tubes need more harmonics" "equilibrium v=$v: the reach of the resolution, in words"
+  is $st 3 "  exit 3 (numerical failure)"
+  echo "$out" | grep -Eq 'e-[0-9]{3}|N=[0-9]{4}'; ok $((1 - $?)) "  no absurd residual or N"
+done
+
 done_testing

@@ -192,6 +192,10 @@ int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
 
 /* ---- equilibrium ---- */
 
+/* The smallest v the prolate branch is resolved at with the default options (at v = 0.1
+ * it needs N = 339 of the 340 harmonics the equilibrium allows). */
+#define PROLATE_REACH 0.1
+
 int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -216,15 +220,30 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_equilibrium_options o;
   vf_equilibrium_options_default(&o);
   o.tolerance = tol;
+  /* Zeroed: on a failure the solver fills it only when it reached a shape at v. */
   vf_equilibrium eq;
+  memset(&eq, 0, sizeof eq);
   const vf_equilibrium *start =
       p->have_last_eq && p->last_eq.branch == branch && rv ? &p->last_eq : NULL;
   int st =
       ra ? vf_equilibrium_aspect(aspect, &o, &eq) : vf_equilibrium_solve(v, branch, &o, start, &eq);
-  if (st == VF_ENOCONV && eq.n_harmonics > 0)
+  if (st == VF_ENOCONV && eq.n_harmonics > 0 && isfinite(eq.residual))
     return cli_numeric(s, st, "%s v=%.10g: no converged shape (best residual %.3g at N=%d)",
                        vf_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual,
                        eq.n_harmonics);
+  if (st == VF_ENOCONV && rv && branch == VF_BRANCH_PROLATE && v < PROLATE_REACH)
+    return cli_numeric_text(s,
+                            "no converged prolate shape for v = %.10g: below v = %g, the smallest "
+                            "reduced volume the equilibrium's resolution (N <= %d harmonics) "
+                            "reaches; thinner tubes need more harmonics",
+                            v, PROLATE_REACH, o.max_harmonics);
+  if (st == VF_ENOCONV)
+    return cli_numeric_text(s,
+                            "no converged %s shape for %s = %.10g: following the branch from the "
+                            "sphere, the continuation stalled before reaching it (at most N = %d "
+                            "harmonics)",
+                            vf_branch_name(branch), rv ? "v" : "aspect", rv ? v : aspect,
+                            o.max_harmonics);
   if (st == VF_EDOMAIN)
     return cli_error(s, "no %s shape at %s=%.10g", vf_branch_name(branch), rv ? "v" : "aspect",
                      rv ? v : aspect);
