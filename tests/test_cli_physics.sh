@@ -41,7 +41,7 @@ ok $? "show after units, tolerance and shape change: $(printf '%s\n' "$out" | se
 vf -e 'spheroid v=0.9 N=24; run 0.3 every=0.1; table history h.tsv' > run.out 2>&1
 ok $? "run with history"
 rows=$(awk 'NR > 1' h.tsv | wc -l)
-is "$rows" "3" "history has one row per output"
+is "$rows" "4" "history has the start and one row per output"
 awk -F'\t' 'NR > 2 && $5 > prev + 1e-12 { bad = 1 } NR > 1 { prev = $5 } END { exit bad }' h.tsv
 ok $? "energy decreases along the relaxation"
 head -1 h.tsv | grep -q "^t	L	R	Rmax	e	sigma0	area_drift	volume_drift	vn	N	dt	method$"
@@ -64,7 +64,7 @@ ok $? "the same stationary shape from both starts, and from Newton, to 1e-8 in L
 # that is a multiple of every= gives no extra row.
 vf -e 'spheroid v=0.9 N=16; set rate 1; run 0.06 every=0.02; table history hn.tsv' > runn.out 2>&1
 ok $? "run in flow with resolution changes"
-is "$(awk 'NR > 1' hn.tsv | wc -l | tr -d ' ')" "3" "three outputs, no duplicate end row"
+is "$(awk 'NR > 1' hn.tsv | wc -l | tr -d ' ')" "4" "the start and three outputs, no duplicate end row"
 awk -F'\t' 'NR > 1 { if ($10 > 16) up = 1; if ($7 > 1e-7 || $8 > 1e-7) bad = 1 } END { exit !(up && !bad) }' hn.tsv
 ok $? "N raised from 16 and the drift stays below 1e-7"
 vf -e 'equilibrium v=0.9; table profile p.tsv'
@@ -292,6 +292,12 @@ printf '%s\n%s\n' "$b6" "$b8" | awk '
   /^barrier: error = quadrature .* \+ resolution / { r++ }
   END { d = abs(b[1] - b[2]); exit !(nb == 2 && ne == 2 && r == 2 && e[1] >= 0.5 * d && e[1] <= 10 * d && e[2] < e[1] / 3) }'
 ok $? "barrier_error in flow (v = 0.2, 0.9 rate_c): $(printf '%s\n' "$b6" | sed -n 's/^barrier_error = //p') at tol 1e-6, $(printf '%s\n' "$b8" | sed -n 's/^barrier_error = //p') at 1e-8; the barriers $(printf '%s\n' "$b6" | sed -n 's/^barrier = //p') and $(printf '%s\n' "$b8" | sed -n 's/^barrier = //p')"
+
+# The history starts with the state the run starts from, and has a row at every output.
+out=$(vf -e 'equilibrium v=0.9; show L; set rate 2; run 1 every=0.1; table history' 2>&1)
+L0=$(printf '%s\n' "$out" | sed -n 's/^L = //p')
+is "$(printf '%s\n' "$out" | awk -F'\t' '$1 == "t" { h = 1; next } h { printf "%s ", $1 }')" "0 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 1 " "run 1 every=0.1: history rows at t = 0 and every multiple of 0.1"
+is "$(printf '%s\n' "$out" | awk -F'\t' '$1 == "0" { print $2 }')" "$L0" "  the t = 0 row holds the equilibrium's L ($L0)"
 
 # Below the prolate branch's reach: said in words, with v, and no uninitialised numbers.
 for v in 0.001 0.05; do

@@ -287,6 +287,34 @@ static int on_history(void *ctx, const vf_history_row *row) {
   return progress_history(p->session, row);
 }
 
+/* The state a history starts from, as its first row (the dynamics reports only the
+ * states it reaches).  Only for an empty history: a later run continues from its last
+ * row, and an interrupted one from a state between outputs, which is not an output. */
+static void history_start(vf_session *s, const vf_scene *scene, vf_physics *p,
+                          const vf_dynamics_options *o) {
+  if (p->n_history > 0) return;
+  vf_observables ob;
+  vf_flow_info info;
+  if (vf_observables_compute(&scene->shape, 0, &ob) != VF_OK ||
+      physics_velocity(s, scene, &info) != VF_OK)
+    return;
+  const double a0 = o->reference_area > 0.0 ? o->reference_area : ob.area;
+  const double v0 = o->reference_volume > 0.0 ? o->reference_volume : ob.volume;
+  vf_history_row row = {scene->t,
+                        ob.half_length,
+                        ob.central_radius,
+                        ob.max_radius,
+                        ob.e,
+                        info.tension_midplane,
+                        fabs(ob.area - a0) / a0,
+                        fabs(ob.volume - v0) / v0,
+                        info.max_normal_velocity,
+                        0.0, /* no step taken yet */
+                        scene->shape.n_harmonics,
+                        (vf_method)scene->method};
+  on_history(p, &row);
+}
+
 static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
   vf_dynamics_options_default(o);
   o->jacobian = vf_flow_jacobian;
@@ -363,6 +391,7 @@ static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, doubl
                   .t_end = t + duration * u * u * u,
                   .every = every * u * u * u,
                   .u = u};
+  history_start(s, scene, p, &o);
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
@@ -455,6 +484,7 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
                   .vn_tol = tol / (u * u),
                   .t_max = t + tmax * u * u * u,
                   .u = u};
+  history_start(s, scene, p, &o);
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);

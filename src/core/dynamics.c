@@ -533,7 +533,11 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       st = vf_stepper_integrate_cached(&sys, &opt.stepper, &tt, target, y, &stats, &cache);
       steps += stats.steps, rejected += stats.rejected;
       rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
-      if (st == RUN_NEEDS_HARMONICS) {
+      if (st == RUN_NEEDS_HARMONICS && tt >= target) {
+        /* the step that outgrew N landed on the output time: output that state first
+         * (below, where N is then raised), or the output would be skipped */
+        st = VF_OK;
+      } else if (st == RUN_NEEDS_HARMONICS) {
         /* an accepted step between outputs: raise N and go on to the same output */
         st = VF_OK;
         vf_dynamics_unpack(y, &current);
