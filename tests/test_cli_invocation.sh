@@ -89,6 +89,18 @@ is "$($V -n -e 'sphere; print 2*pi*R - 2*pi; print 2^3^2; print -(1+2)*3; print 
 512
 -9
 2" "print arithmetic on numbers and observables"
+is "$($V -n -e 'print nmax; print tol*10' 2>&1)" "400
+1e-07" "print takes settings: nmax, tol"
+# Every name show gives a number for, print gives the same number.
+scene='equilibrium v=0.9; set neck 0.3; set kT 25'
+bad=""
+for name in $($V --list-names); do
+  shown=$($V -n -q -e "$scene" -e "show $name" 2>/dev/null | sed -n "s/^$name = //p")
+  case $shown in ''|*[!0-9.e+-]*) continue ;; esac
+  printed=$($V -n -q -e "$scene" -e "print $name" 2>&1 | tail -n 1)
+  [ "$printed" = "$shown" ] || bad="$bad $name ($printed, shown $shown)"
+done
+is "$bad" "" "print gives every number show gives"
 
 # help comes from the command table.
 $V -n -e 'help' | grep -q '^  spheroid v=X'; ok $? "help lists commands with their synopsis"

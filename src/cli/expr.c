@@ -93,7 +93,12 @@ static int ex_atom(ex_t *e, double *out) {
     }
     int r = scene_value(e->s, e->scene, name, out);
     if (r < 0) return -1;
-    if (r == 0) return cli_error(e->s, "unknown name '%s'", name), -1;
+    if (r == 0) {
+      for (int i = 0; vf_show_names[i]; ++i)
+        if (strcmp(name, vf_show_names[i]) == 0)
+          return cli_error(e->s, "'%s' is not a number (use show %s)", name, name), -1;
+      return cli_error(e->s, "unknown name '%s'", name), -1;
+    }
     --e->depth;
     return 0;
   }

@@ -229,7 +229,42 @@ static int cached_observables(vf_session *s, const vf_scene *scene, vf_observabl
   return st;
 }
 
+/* The numeric settings `show` knows, for `print` (show formats them itself). */
+static int setting_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
+  if (strcmp(name, "nmax") == 0)
+    *out = scene->max_harmonics;
+  else if (strcmp(name, "digits") == 0)
+    *out = scene->digits;
+  else if (strcmp(name, "grading") == 0)
+    *out = scene->gauge_grading;
+  else if (strcmp(name, "neck_density") == 0)
+    *out = scene->gauge_neck_density;
+  else if (strcmp(name, "neck_width") == 0)
+    *out = scene->gauge_neck_width;
+  else if (strcmp(name, "autosave") == 0)
+    *out = scene->autosave;
+  else if (strcmp(name, "viscosity_ratio") == 0)
+    *out = 1.0; /* the only ratio implemented */
+  else if (strcmp(name, "neck") == 0) {
+    if (scene->gauge_neck_density == 1.0) {
+      cli_error(s, "neck: off, so it has no position (set neck TAU or auto)");
+      return -1;
+    }
+    *out = scene->gauge_neck_position;
+  } else if (strcmp(name, "kT") == 0) {
+    if (!(scene->kappa_kT > 0.0)) {
+      cli_error(s, "kT: unset, so it has no value (set kT X)");
+      return -1;
+    }
+    *out = scene->kappa_kT;
+  } else
+    return 0;
+  return 1;
+}
+
 int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
+  const int sv = setting_value(s, scene, name, out);
+  if (sv) return sv;
   int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate") == 0 ||
               strcmp(name, "tol") == 0 || strcmp(name, "rate_c") == 0 || strcmp(name, "L_c") == 0 ||
               strcmp(name, "R_c") == 0;
