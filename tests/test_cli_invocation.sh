@@ -105,6 +105,18 @@ is "$bad" "" "print gives every number show gives"
 # help comes from the command table.
 $V -n -e 'help' | grep -q '^  spheroid v=X'; ok $? "help lists commands with their synopsis"
 is "$($V -n -e 'help sphere' | head -1)" "sphere [N=n]" "help CMD"
+# help show and help set list every name show and set accept.
+hs=$($V -n -e 'help show' | tr -s ' ,.\n' '\n\n\n\n')
+missing=""
+for name in $($V --list-names); do printf '%s\n' "$hs" | grep -qx -- "$name" || missing="$missing $name"; done
+is "$missing" "" "help show names every name show accepts"
+hset=$($V -n -e 'help set' | sed -n '/^  Settings:/,$p')
+missing=""
+for name in rate tol units method symmetry grading neck neck_density neck_width terminal autosave autosave_file nmax digits kT model viscosity_ratio; do
+  $V -n -e "show $name" > /dev/null 2>&1 || continue
+  printf '%s\n' "$hset" | tr -s ' ,.' '\n\n\n' | grep -qx -- "$name" || missing="$missing $name"
+done
+is "$missing" "" "help set lists every setting"
 is "$($V -n -e 'help nope' 2>&1)" "-e:1: error: help: no command 'nope' (type 'help' for the list)" "help of an unknown command"
 
 # record writes a replayable script atomically.

@@ -367,12 +367,11 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     for (int i = 0; vf_show_names[i]; ++i)
       if (strcmp(name, vf_show_names[i]) == 0)
         return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
-    return cli_error(
-        s,
-        "unknown name '%.60s' (settable: rate, tol, units, method, symmetry, grading, neck, "
-        "neck_density, neck_width, terminal, autosave, autosave_file, nmax, digits, kT, model, "
-        "viscosity_ratio)",
-        name);
+    char list[400];
+    size_t n = 0;
+    for (int i = 0; vf_set_names[i] && n < sizeof list; ++i)
+      n += (size_t)snprintf(list + n, sizeof list - n, "%s%s", i ? ", " : "", vf_set_names[i]);
+    return cli_error(s, "unknown name '%.60s' (settable: %s)", name, list);
   }
   return CMD_OK;
 }
@@ -509,6 +508,20 @@ static int cmd_pwd(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
+/* "  TITLE: a, b, c." wrapped to 80 columns. */
+static void help_names(vf_session *s, const char *title, const char *const *names) {
+  int col = fprintf(s->out, "  %s:", title);
+  for (int i = 0; names[i]; ++i) {
+    const int w = (int)strlen(names[i]) + 2; /* the name, its comma or full stop, a space */
+    if (col + w > 80) {
+      fprintf(s->out, "\n ");
+      col = 1;
+    }
+    col += fprintf(s->out, " %s%s", names[i], names[i + 1] ? "," : ".");
+  }
+  fputc('\n', s->out);
+}
+
 static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
   (void)scene;
   const char *name = NULL;
@@ -528,6 +541,9 @@ static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
   const vf_command *c = command_find(name);
   if (!c) return cli_error(s, "no command '%.60s' (type 'help' for the list)", name);
   fprintf(s->out, "%s %s\n  %s\n%s", c->name, c->synopsis, c->summary, c->help);
+  /* the names from the lists show and set use, so the help cannot fall behind */
+  if (strcmp(c->name, "show") == 0) help_names(s, "Names", vf_show_names);
+  if (strcmp(c->name, "set") == 0) help_names(s, "Settings", vf_set_names);
   return CMD_OK;
 }
 
@@ -700,16 +716,14 @@ const vf_command vf_commands[] = {
      "  Y = 1.3 L by default), psi the Stokes stream function (slower).\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
-     "  Without names, the whole scene. Names: v (reduced volume), area, volume,\n"
+     "  Without names, the whole scene. Among the names: v (reduced volume),\n"
      "  e (E/(8 pi kappa)), L (half-length), R (central radius), Rmax (largest radius),\n"
-     "  asym (up-down asymmetry), t, rate, N, symmetric, tol, units, branch, terminal,\n"
-     "  resolution (what the policy chose for the shape and why),\n"
-     "  and the other settings of `set` (method, symmetry, grading, neck, neck_density,\n"
-     "  neck_width, autosave,\n"
-     "  autosave_file, nmax, digits, kT, model).\n"
+     "  asym (up-down asymmetry), sigma0 (mid-plane tension), vn (max |v.n|),\n"
+     "  resolution (what the policy chose for the shape and why), and every setting\n"
+     "  of `set`; man vesiflow-commands describes each.\n"
      "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
      cmd_show, COMPLETE_NAME, 0},
-    {"set", "NAME VALUE", "change a setting (rate, tol, units, terminal)",
+    {"set", "NAME VALUE", "change a setting (help set lists them)",
      "  rate X      strain rate of the extensional flow, in the current units\n"
      "  method M    time integrator: radau5 (default), semi-implicit, dopri5\n"
      "  symmetry S  on (default): keep up-down symmetric shapes in the odd-harmonic\n"
@@ -737,7 +751,7 @@ const vf_command vf_commands[] = {
      "  kT K        kappa/(k_B T) (typically 10..25): barriers also in k_B T\n"
      "  model M     full (default) or slender: the model `barrier` uses\n"
      "  nmax N      the largest N that run, step and relax may raise the resolution to\n"
-     "              (default 256); a shape that needs more stops the run with the\n"
+     "              (default 400); a shape that needs more stops the run with the\n"
      "              last state kept\n"
      "  digits D    significant digits of show, print and tables, 1 <= D <= 17\n"
      "              (default 10); 17 prints every number so that it reads back exactly.\n"
