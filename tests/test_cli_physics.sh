@@ -293,6 +293,13 @@ printf '%s\n%s\n' "$b6" "$b8" | awk '
   END { d = abs(b[1] - b[2]); exit !(nb == 2 && ne == 2 && r == 2 && e[1] >= 0.5 * d && e[1] <= 10 * d && e[2] < e[1] / 3) }'
 ok $? "barrier_error in flow (v = 0.2, 0.9 rate_c): $(printf '%s\n' "$b6" | sed -n 's/^barrier_error = //p') at tol 1e-6, $(printf '%s\n' "$b8" | sed -n 's/^barrier_error = //p') at 1e-8; the barriers $(printf '%s\n' "$b6" | sed -n 's/^barrier = //p') and $(printf '%s\n' "$b8" | sed -n 's/^barrier = //p')"
 
+# A sphere's spectrum is empty, and says why.
+out=$(vf -e 'sphere; spectrum' 2>&1); st=$?
+is $st 0 "sphere; spectrum: exit 0"
+printf '%s\n' "$out" | grep -q '^# no modes: at the sphere (v = 1) every perturbation keeps area and volume to first order'
+ok $? "  the empty spectrum is explained"
+is "$(printf '%s\n' "$out" | grep -c '^[0-9]')" 0 "  and has no rows"
+
 # The history starts with the state the run starts from, and has a row at every output.
 out=$(vf -e 'equilibrium v=0.9; show L; set rate 2; run 1 every=0.1; table history' 2>&1)
 L0=$(printf '%s\n' "$out" | sed -n 's/^L = //p')

@@ -1520,6 +1520,25 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
                       "found): no error estimate\n");
   }
   p->spectrum_error_harmonics = n2;
+  if (p->spectrum->count == 0) {
+    /* An empty table needs its reason: every eigen-direction was dropped as a gauge
+     * mode, either without normal displacement or moving with the tangential gauge. */
+    vf_observables ob;
+    const int sphere = vf_observables_compute(&g, 0, &ob) == VF_OK && ob.reduced_volume > 1 - 1e-9;
+    if (sphere)
+      fprintf(s->out,
+              "# no modes: at the sphere (v = 1) every perturbation keeps area and volume to "
+              "first order, so the linearisation leaves the tension undetermined; its %d "
+              "eigen-directions either move no surface normally or change with the tangential "
+              "gauge, and all were dropped as gauge modes.  A near-sphere has modes: "
+              "spheroid v=0.99; stationary; spectrum\n",
+              p->spectrum->gauge_modes_removed);
+    else
+      fprintf(s->out,
+              "# no modes: all %d eigen-directions were dropped as gauge modes (no normal "
+              "displacement, or a growth rate that changes with the tangential gauge)%s\n",
+              p->spectrum->gauge_modes_removed, parity >= 0 ? " or are of the other parity" : "");
+  }
   fprintf(s->out, "k\tre\tim\tparity\tkind%s\n", with_error ? "\terror" : "");
   char b1[32], b2[32], b3[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
