@@ -192,6 +192,10 @@ int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
 
 /* ---- equilibrium ---- */
 
+/* The smallest v the prolate branch is resolved at with the default options (at v = 0.1
+ * it needs N = 339 of the 340 harmonics the equilibrium allows). */
+#define PROLATE_REACH 0.1
+
 int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -216,15 +220,30 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_equilibrium_options o;
   vf_equilibrium_options_default(&o);
   o.tolerance = tol;
+  /* Zeroed: on a failure the solver fills it only when it reached a shape at v. */
   vf_equilibrium eq;
+  memset(&eq, 0, sizeof eq);
   const vf_equilibrium *start =
       p->have_last_eq && p->last_eq.branch == branch && rv ? &p->last_eq : NULL;
   int st =
       ra ? vf_equilibrium_aspect(aspect, &o, &eq) : vf_equilibrium_solve(v, branch, &o, start, &eq);
-  if (st == VF_ENOCONV && eq.n_harmonics > 0)
+  if (st == VF_ENOCONV && eq.n_harmonics > 0 && isfinite(eq.residual))
     return cli_numeric(s, st, "%s v=%.10g: no converged shape (best residual %.3g at N=%d)",
                        vf_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual,
                        eq.n_harmonics);
+  if (st == VF_ENOCONV && rv && branch == VF_BRANCH_PROLATE && v < PROLATE_REACH)
+    return cli_numeric_text(s,
+                            "no converged prolate shape for v = %.10g: below v = %g, the smallest "
+                            "reduced volume the equilibrium's resolution (N <= %d harmonics) "
+                            "reaches; thinner tubes need more harmonics",
+                            v, PROLATE_REACH, o.max_harmonics);
+  if (st == VF_ENOCONV)
+    return cli_numeric_text(s,
+                            "no converged %s shape for %s = %.10g: following the branch from the "
+                            "sphere, the continuation stalled before reaching it (at most N = %d "
+                            "harmonics)",
+                            vf_branch_name(branch), rv ? "v" : "aspect", rv ? v : aspect,
+                            o.max_harmonics);
   if (st == VF_EDOMAIN)
     return cli_error(s, "no %s shape at %s=%.10g", vf_branch_name(branch), rv ? "v" : "aspect",
                      rv ? v : aspect);
@@ -266,6 +285,34 @@ static int on_history(void *ctx, const vf_history_row *row) {
     cli_diag(p->session, "note", msg);
   }
   return progress_history(p->session, row);
+}
+
+/* The state a history starts from, as its first row (the dynamics reports only the
+ * states it reaches).  Only for an empty history: a later run continues from its last
+ * row, and an interrupted one from a state between outputs, which is not an output. */
+static void history_start(vf_session *s, const vf_scene *scene, vf_physics *p,
+                          const vf_dynamics_options *o) {
+  if (p->n_history > 0) return;
+  vf_observables ob;
+  vf_flow_info info;
+  if (vf_observables_compute(&scene->shape, 0, &ob) != VF_OK ||
+      physics_velocity(s, scene, &info) != VF_OK)
+    return;
+  const double a0 = o->reference_area > 0.0 ? o->reference_area : ob.area;
+  const double v0 = o->reference_volume > 0.0 ? o->reference_volume : ob.volume;
+  vf_history_row row = {scene->t,
+                        ob.half_length,
+                        ob.central_radius,
+                        ob.max_radius,
+                        ob.e,
+                        info.tension_midplane,
+                        fabs(ob.area - a0) / a0,
+                        fabs(ob.volume - v0) / v0,
+                        info.max_normal_velocity,
+                        0.0, /* no step taken yet */
+                        scene->shape.n_harmonics,
+                        (vf_method)scene->method};
+  on_history(p, &row);
 }
 
 static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
@@ -344,6 +391,7 @@ static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, doubl
                   .t_end = t + duration * u * u * u,
                   .every = every * u * u * u,
                   .u = u};
+  history_start(s, scene, p, &o);
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
@@ -436,6 +484,7 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
                   .vn_tol = tol / (u * u),
                   .t_max = t + tmax * u * u * u,
                   .u = u};
+  history_start(s, scene, p, &o);
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
@@ -1471,6 +1520,25 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
                       "found): no error estimate\n");
   }
   p->spectrum_error_harmonics = n2;
+  if (p->spectrum->count == 0) {
+    /* An empty table needs its reason: every eigen-direction was dropped as a gauge
+     * mode, either without normal displacement or moving with the tangential gauge. */
+    vf_observables ob;
+    const int sphere = vf_observables_compute(&g, 0, &ob) == VF_OK && ob.reduced_volume > 1 - 1e-9;
+    if (sphere)
+      fprintf(s->out,
+              "# no modes: at the sphere (v = 1) every perturbation keeps area and volume to "
+              "first order, so the linearisation leaves the tension undetermined; its %d "
+              "eigen-directions either move no surface normally or change with the tangential "
+              "gauge, and all were dropped as gauge modes.  A near-sphere has modes: "
+              "spheroid v=0.99; stationary; spectrum\n",
+              p->spectrum->gauge_modes_removed);
+    else
+      fprintf(s->out,
+              "# no modes: all %d eigen-directions were dropped as gauge modes (no normal "
+              "displacement, or a growth rate that changes with the tangential gauge)%s\n",
+              p->spectrum->gauge_modes_removed, parity >= 0 ? " or are of the other parity" : "");
+  }
   fprintf(s->out, "k\tre\tim\tparity\tkind%s\n", with_error ? "\terror" : "");
   char b1[32], b2[32], b3[32];
   for (int i = 0; i < p->spectrum->count && i < k; ++i) {
