@@ -79,6 +79,7 @@ vesiflow_SOURCES = \
 	src/cli/repl.c \
 	src/cli/plot.c \
 	src/cli/physics.c \
+	src/cli/field.c \
 	src/cli/barrier.c \
 	src/cli/progress.c \
 	src/cli/autosave.c \

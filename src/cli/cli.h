@@ -266,6 +266,9 @@ typedef struct field_request {
 } field_request;
 int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,
                   const field_request *field, FILE *f);
+/* table field's rows on `flow` (the scene's provider), lengths in the unit u (field.c) */
+int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_request *q, FILE *f,
+                double u);
 int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a);
 
 /* history of run and relax, for autosave and load (rows in internal units) */

@@ -290,19 +290,26 @@ static void panel_sum(int q, const double *rg, const double *zg, const double *w
   }
 }
 
+/* The options (the defaults for NULL) if they are valid and every point is finite. */
+static int checked_options(const vf_field_options *options, const double *rho, const double *z,
+                           int m, vf_field_options *opt) {
+  vf_field_options_default(opt);
+  if (options) *opt = *options;
+  if (!(opt->tolerance > 0.0 && opt->tolerance < 1.0) || !(opt->snap_distance >= 0.0) ||
+      !isfinite(opt->snap_distance) || opt->max_depth < 0 || opt->max_depth > 60)
+    return VF_EINVAL;
+  for (int k = 0; k < m; ++k)
+    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_EINVAL;
+  return VF_OK;
+}
+
 int vf_field_velocity(const vf_field *field, const double *rho, const double *z, int m,
                       const vf_field_options *options, double *u_rho, double *u_z,
                       vf_field_info *info) {
   if (!field || !field->q_sin || m < 0) return VF_EINVAL;
   if (m > 0 && (!rho || !z || !u_rho || !u_z)) return VF_EINVAL;
   vf_field_options opt;
-  vf_field_options_default(&opt);
-  if (options) opt = *options;
-  if (!(opt.tolerance > 0.0 && opt.tolerance < 1.0) || !(opt.snap_distance >= 0.0) ||
-      !isfinite(opt.snap_distance) || opt.max_depth < 0 || opt.max_depth > 60)
-    return VF_EINVAL;
-  for (int k = 0; k < m; ++k)
-    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_EINVAL;
+  if (checked_options(options, rho, z, m, &opt)) return VF_EINVAL;
   vf_field_info inf = {0, 0, 0, 0, INFINITY};
   if (m == 0) {
     if (info) *info = inf;
@@ -475,13 +482,7 @@ int vf_field_stream_function(const vf_field *field, const double *rho, const dou
   if (!field || !field->q_sin || m < 0) return VF_EINVAL;
   if (m > 0 && (!rho || !z || !psi)) return VF_EINVAL;
   vf_field_options opt;
-  vf_field_options_default(&opt);
-  if (options) opt = *options;
-  if (!(opt.tolerance > 0.0 && opt.tolerance < 1.0) || !(opt.snap_distance >= 0.0) ||
-      !isfinite(opt.snap_distance) || opt.max_depth < 0 || opt.max_depth > 60)
-    return VF_EINVAL;
-  for (int k = 0; k < m; ++k)
-    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_EINVAL;
+  if (checked_options(options, rho, z, m, &opt)) return VF_EINVAL;
   vf_field_info inf = {0, 0, 0, 0, INFINITY};
   enum { CAP = 64, LINE_DEPTH = 30 };
   const int q = field->q;

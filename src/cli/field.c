@@ -1,0 +1,101 @@
+/* vesiflow: table field, the velocity of the fluid around and inside the current state
+ * (field.h) on a grid, for `table field` and `plot field`. */
+#include <math.h>
+#include <stdlib.h>
+
+#include "cli.h"
+
+/* a finite number at `digits` significant digits, "-" otherwise */
+static const char *field_num(int digits, double x, char buf[32]) {
+  return isfinite(x) ? fmt_num(digits, x, buf) : "-";
+}
+
+/* 1 if (rho, z) lies inside the closed meridian (mirrored across the axis): the crossings
+ * of a ray in +rho, on the polygon of m samples of the curve (even-odd rule) */
+static int inside_meridian(const double *mr, const double *mz, int m, double rho, double z) {
+  int in = 0;
+  for (int side = -1; side <= 1; side += 2)
+    for (int i = 0; i + 1 < m; ++i) {
+      const double r0 = side * mr[i], z0 = mz[i], r1 = side * mr[i + 1], z1 = mz[i + 1];
+      if ((z0 > z) != (z1 > z) && rho < r0 + (z - z0) * (r1 - r0) / (z1 - z0)) in = !in;
+    }
+  return in;
+}
+
+/* table field: the fluid velocity on a grid of cell centres (no point on the axis or the
+ * mid-plane, where v_z / z is a limit), from the single layer of the current state
+ * (field.h).  Units: lengths in u, velocities in u / t_u. */
+int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_request *q, FILE *f,
+                double u) {
+  if (!scene->have_shape) return cli_error(s, "table field: no shape yet");
+  vf_shape rate_of_change = scene->shape;
+  vf_flow_info info;
+  int st = vf_flow_velocity(flow, &scene->shape, scene->rate, &rate_of_change, &info);
+  vf_field field;
+  if (!st) st = vf_field_create(&field, &flow->workspace, &flow->result, scene->rate);
+  if (st) return cli_numeric(s, st, "table field: the membrane's velocity");
+  vf_observables ob;
+  st = vf_observables_compute(&scene->shape, 0, &ob);
+  if (st) {
+    vf_field_free(&field);
+    return cli_numeric(s, st, "table field: the shape's extent");
+  }
+  const int K = q->n, M = 2001, sym = scene->shape.symmetric;
+  const double rmax = q->rmax > 0.0 ? q->rmax * u : 1.5 * ob.max_radius;
+  const double zmax = q->zmax > 0.0 ? q->zmax * u : 1.3 * ob.half_length;
+  const double zmin = isfinite(q->zmin) ? q->zmin * u : sym ? 0.0 : -zmax, rmin = q->rmin * u;
+  if (!(rmax > rmin) || !(zmax > zmin)) {
+    vf_field_free(&field);
+    return cli_error(s, "table field: the grid [%g, %g] x [%g, %g] is empty", rmin / u, rmax / u,
+                     zmin / u, zmax / u);
+  }
+  const size_t np = (size_t)K * K;
+  double *w = malloc((4 * np + 3 * (size_t)M) * sizeof *w);
+  if (!w) {
+    vf_field_free(&field);
+    return cli_error(s, "out of memory");
+  }
+  double *rho = w, *z = w + np, *ur = w + 2 * np, *uz = w + 3 * np, *tau = w + 4 * np;
+  for (size_t k = 0; k < np; ++k) {
+    rho[k] = rmin + (k % K + 0.5) * (rmax - rmin) / K;
+    z[k] = zmin + (k / K + 0.5) * (zmax - zmin) / K;
+  }
+  vf_field_info fi;
+  if (!st) st = vf_field_velocity(&field, rho, z, (int)np, NULL, ur, uz, &fi);
+  double *psi = NULL;
+  if (!st && q->psi) {
+    psi = malloc(np * sizeof *psi);
+    st = psi ? vf_field_stream_function(&field, rho, z, (int)np, NULL, psi, NULL) : VF_ENOMEM;
+  }
+  /* the meridian sampled for the inside test */
+  vf_curve cv;
+  if (!st) st = vf_curve_alloc(&cv, M);
+  if (!st) {
+    for (int i = 0; i < M; ++i) tau[i] = (double)i / (M - 1);
+    st = vf_shape_eval(&scene->shape, tau, M, 0, &cv);
+    if (st) vf_curve_free(&cv);
+  }
+  if (st) {
+    free(psi);
+    free(w);
+    vf_field_free(&field);
+    return cli_numeric(s, st, "table field");
+  }
+  const double v1 = u * u, r1 = u * u * u; /* velocity and 1/time to the user's units */
+  const int d = scene->digits;
+  fprintf(f, "rho\tz\tu_rho\tu_z\tspeed\tvz_over_z\t%sinside\n", psi ? "psi\t" : "");
+  char b[7][32];
+  for (size_t k = 0; k < np; ++k) {
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t", field_num(d, rho[k] / u, b[0]),
+            field_num(d, z[k] / u, b[1]), field_num(d, ur[k] * v1, b[2]),
+            field_num(d, uz[k] * v1, b[3]), field_num(d, hypot(ur[k], uz[k]) * v1, b[4]),
+            field_num(d, uz[k] / z[k] * r1, b[5]));
+    if (psi) fprintf(f, "%s\t", field_num(d, psi[k], b[6]));
+    fprintf(f, "%d\n", inside_meridian(cv.rho[0], cv.z[0], M, rho[k], z[k]));
+  }
+  vf_curve_free(&cv);
+  free(psi);
+  free(w);
+  vf_field_free(&field);
+  return CMD_OK;
+}
