@@ -76,5 +76,18 @@ else
   d=$(absdiff "$rc" 0.1844815137)
   [ "$nf" = 1 ] && lt "$d" 1e-9
   ok $? "v=0.2, continue rate 100; fold with no settings: $nf fold, rate_c = $rc ($d from the converged)"
+  # relax at 0.95 rate_c (v = 0.4): the soft mode near the fold decays at 0.04 per unit
+  # time, which is no floor of the truncation (the velocity at 1.5 N agrees), so N is not
+  # raised for it; the drift stays within the budget over the whole relaxation, and the
+  # state it reaches is the branch's at that rate (continuation and Newton, another method)
+  out=$(vf -e 'equilibrium v=0.4; set rate 0.5409; relax; show L vn' 2>&1)
+  ref=$(vf -e 'equilibrium v=0.4; continue rate 0.5409; stationary; show L' 2>&1)
+  l=$(val "$out" L); lr=$(val "$ref" L); d=$(absdiff "$l" "$lr")
+  drift=$(printf '%s
+' "$out" | sed -n 's/^relax: t=.* drift area=\([^ ]*\) volume=\([^ ]*\) .*/\1 \2/p')
+  lt "$d" 1e-7 && lt "$(val "$out" vn)" 1e-6 &&
+    printf '%s\n' "$drift" | awk '{ exit !(NF == 2 && $1 < 1e-7 && $2 < 1e-7) }' &&
+    ! printf '%s\n' "$out" | grep -q 'stopped falling'
+  ok $? "relax at 0.95 rate_c (v=0.4): L = $l, the branch's $lr; drift $drift; no floor raise"
 fi
 done_testing

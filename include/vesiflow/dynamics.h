@@ -135,6 +135,10 @@ typedef struct vf_dynamics_options {
    * fifth when the top two fifths are below tail_tol/100.  0 disables. */
   double tail_tol;
   int min_harmonics, max_harmonics;
+  /* The drift budget (with tail_tol > 0): the area and volume drift an output interval may
+   * add per unit time before it is done again at a quarter more harmonics.  0 (default):
+   * half of drift_tol spread over the run, 0.5 drift_tol / (t_end - t); relax sets its own. */
+  double drift_budget;
   /* relax: the stationary state solved for from the current shape where the approach
    * to it is slow (max |v.n| falls by less than a factor 0.9 an interval: a mode of
    * growth rate above -0.2 at check_every = 0.5, as near a fold).  finish(ctx, shape,

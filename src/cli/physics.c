@@ -360,8 +360,11 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
     if (rep->drift_refinements > 0)
       fprintf(s->out,
               "%s: %d output interval%s done again at a quarter more harmonics: the drift "
-              "outran its budget (half of 1e-7 over the run, in proportion to time)\n",
-              what, rep->drift_refinements, rep->drift_refinements == 1 ? "" : "s");
+              "outran its budget (%s)\n",
+              what, rep->drift_refinements, rep->drift_refinements == 1 ? "" : "s",
+              strcmp(what, "relax") ? "half of 1e-7 over the run, in proportion to time"
+                                    : "what is left of half of 1e-7, spread over the "
+                                      "relaxation ahead");
     return CMD_OK;
   }
   /* keep the last good state: commit it to the session, then report the failure */
@@ -905,6 +908,17 @@ int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, dou
   return branch_to(scene, flow, shape, from, to, 0, NULL);
 }
 
+/* N follows the branch (the tail rule of run), and the predictor is the Hermite cubic
+ * through the last two points: between the restarts at raises of N a branch in the rate is
+ * smooth, and the corrector starting O(ds^4) from the point lets the steps grow
+ * (docs/performance.md).  A branch at fixed N keeps the
+ * tangent predictor and its denser points near a fold, which the fits of `fit fold` use. */
+static void refine_options(const vf_scene *scene, vf_stationary_branch_options *o) {
+  o->refine_tail = scene_tail_tolerance(scene);
+  o->max_harmonics = scene->max_harmonics;
+  o->continuation.predictor = 1;
+}
+
 /* stop_at_fold: the branch from the shape only (no way back through a fold): a fold met
  * before `to` means no state at `to` on this branch, VF_EDOMAIN with *fold_rate. */
 static int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from, double to,
@@ -914,8 +928,7 @@ static int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, doub
   if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
   vf_stationary_branch_options o;
   branch_options(0.5, ref.area, ref.volume, to, 0, &o);
-  o.refine_tail = scene_tail_tolerance(scene);
-  o.max_harmonics = scene->max_harmonics;
+  refine_options(scene, &o);
   vf_shape s = gauge_start(flow, shape, from);
   double rate = from, L0, L1;
   vf_continuation_report rep;
@@ -992,8 +1005,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   branch_options(ds, ref.area, ref.volume, target / (u * u * u), beyond > 0.0 ? 0 : folds, &o);
   neck_follow nf = {p, 0};
   if (refine) { /* N follows the branch, by the tail rule of run */
-    o.refine_tail = scene_tail_tolerance(scene);
-    o.max_harmonics = scene->max_harmonics;
+    refine_options(scene, &o);
     if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
       o.restart = follow_neck;
       o.restart_wanted = neck_drifted;

@@ -520,7 +520,9 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
     memcpy(y_output, y, (size_t)c.n * sizeof *y);
     double t_output = tt, drift_output = 0.0;
     if (measure_drift(&c, y) == VF_OK) drift_output = fmax(c.area_drift, c.volume_drift);
-    const double budget = t_end > t_run0 ? 0.5 * c.drift_tol / (t_end - t_run0) : 0.0;
+    const double budget = opt.drift_budget > 0.0 ? opt.drift_budget
+                          : t_end > t_run0       ? 0.5 * c.drift_tol / (t_end - t_run0)
+                                                 : 0.0;
     while (tt < t_end) {
       double target = t_end;
       if (every > 0.0) {
@@ -650,6 +652,26 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
   return st;
 }
 
+/* Whether the rates of change `coarse` of a shape agree with those of the same shape
+ * at a finer resolution (`finer`, its zero padding) to a quarter of their size, in the
+ * harmonics both have: the truncation error of the velocity is then well below the
+ * velocity.  A failed evaluation counts as unresolved. */
+static int rates_resolved(vf_velocity_fn velocity, void *vctx, const vf_shape *finer, double rate,
+                          const vf_shape *coarse) {
+  vf_shape r = *finer;
+  vf_flow_info info;
+  if (velocity(vctx, finer, rate, &r, &info)) return 0;
+  double size = 0.0, diff = 0.0;
+  for (int j = 0; j <= coarse->n_harmonics; ++j) {
+    size = fmax(size, fmax(fabs(coarse->rho[j]), fabs(coarse->z[j])));
+    diff = fmax(diff, fmax(fabs(coarse->rho[j] - r.rho[j]), fabs(coarse->z[j] - r.z[j])));
+  }
+  return diff <= 0.25 * size;
+}
+
+/* time units over which a relaxation may spend the rest of its drift budget */
+#define RELAX_DRIFT_HORIZON 20.0
+
 int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate, double *t,
                       double vn_tol, double t_max, double check_every, const vf_dynamics_options *o,
                       vf_history_fn history, void *hctx, vf_dynamics_report *report) {
@@ -701,17 +723,19 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
         break;
       }
     }
-    /* A max |v.n| that no longer falls is the floor of the truncated series, not a slow
-     * mode (a mode of growth rate -lambda falls by exp(-lambda check_every) an
-     * interval; 0.97 is lambda below 0.06 at check_every = 0.5): the shape's tail can
-     * be below tail_tol while the velocity is not resolved (a spheroid in a strongly
-     * graded gauge).  N is raised by half, zero padding being exact. */
+    /* A max |v.n| that no longer falls (by 3 % an interval: a growth rate above -0.06 at
+     * check_every = 0.5) is either a slow mode (near a fold) or the floor of the truncated
+     * series: the shape's tail can be below tail_tol while the velocity is not resolved (a
+     * spheroid in a strongly graded gauge).  The two are told apart by the velocity itself:
+     * the same shape at 1.5 N (zero padding is exact) gives the same rates of change where
+     * they are resolved, and N is raised by half only where they are not. */
     if (opt.tail_tol > 0.0 && info.max_normal_velocity > 0.97 * vn_last &&
         shape->n_harmonics < nmax) {
       int n2 = shape->n_harmonics + (shape->n_harmonics + 1) / 2;
       if (n2 > nmax) n2 = nmax;
       vf_shape finer = *shape;
-      if (vf_shape_resample(&finer, n2) == VF_OK) {
+      if (vf_shape_resample(&finer, n2) == VF_OK &&
+          !rates_resolved(velocity, vctx, &finer, rate, &ds)) {
         *shape = finer;
         if (opt.min_harmonics < n2) opt.min_harmonics = n2;
         rep.resolution_changes++;
@@ -725,6 +749,13 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
       st = VF_ENOCONV;
       break;
     }
+    /* The drift budget of the chunks: a relaxation has no end time to spread half of
+     * drift_tol over, so each chunk may spend the rest of that half at the rate that would
+     * use it up in RELAX_DRIFT_HORIZON time units; the drift then stays below half of
+     * drift_tol however long the relaxation runs, and N rises as the budget shrinks. */
+    const double spent = fmax(rep.area_drift, rep.volume_drift);
+    const double tol = opt.drift_tol > 0.0 ? opt.drift_tol : 1e-7;
+    opt.drift_budget = fmax(0.5 * tol - spent, 0.02 * tol) / RELAX_DRIFT_HORIZON;
     vf_dynamics_report r;
     st = vf_dynamics_run(velocity, vctx, shape, rate, t, fmin(*t + check_every, t_max), 0.0, &opt,
                          history, hctx, &r);
