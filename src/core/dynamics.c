@@ -532,6 +532,16 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
          * unit conversion) belongs to that output, not to an extra one */
         if (t_end - target <= 1e-9 * every) target = t_end;
       }
+      /* An output interval longer than a sixteenth of the run (a run without every=) is cut
+       * into checkpoints of that length, where the drift budget and the tail rule act as at
+       * an output but no history row is written: otherwise the budget would be checked
+       * first at the end, after the drift had stopped the run. */
+      int output = 1;
+      const double piece = (t_end - t_run0) / 16.0;
+      if (budget > 0.0 && opt.tail_tol > 0.0 && target - tt > piece * (1.0 + 1e-9)) {
+        target = tt + piece;
+        output = 0;
+      }
       st = vf_stepper_integrate_cached(&sys, &opt.stepper, &tt, target, y, &stats, &cache);
       steps += stats.steps, rejected += stats.rejected;
       rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
@@ -554,10 +564,15 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
         c.can_raise = 0; /* cannot raise after all: the next output says so */
         continue;
       }
+      const int nmax = opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS;
+      /* a step whose drift passed drift_tol itself (a tube that thins fast within one
+       * interval) overran the budget too: the interval is done again while N can rise */
+      const int drift_stop =
+          st == VF_EDRIFT && budget > 0.0 && opt.tail_tol > 0.0 && current.n_harmonics < nmax;
+      if (drift_stop) st = VF_OK;
       if (st) break;
-      if (budget > 0.0 && opt.tail_tol > 0.0 && measure_drift(&c, y) == VF_OK) {
-        const double drift = fmax(c.area_drift, c.volume_drift);
-        const int nmax = opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS;
+      if (budget > 0.0 && opt.tail_tol > 0.0 && (drift_stop || measure_drift(&c, y) == VF_OK)) {
+        const double drift = drift_stop ? INFINITY : fmax(c.area_drift, c.volume_drift);
         if (drift - drift_output > budget * (tt - t_output) && current.n_harmonics < nmax) {
           vf_dynamics_unpack(y_output, &current);
           int nn = current.n_harmonics + (current.n_harmonics + 3) / 4;
@@ -573,14 +588,20 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
             break;
           }
         }
+        if (drift_stop) {
+          st = VF_EDRIFT;
+          break;
+        }
         memcpy(y_output, y, (size_t)c.n * sizeof *y);
         t_output = tt;
         drift_output = drift;
       }
-      rep.outputs++;
-      st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
-      if (st) break;
-      rep.max_normal_velocity = c.info.max_normal_velocity; /* of this output's state */
+      if (output) {
+        rep.outputs++;
+        st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
+        if (st) break;
+        rep.max_normal_velocity = c.info.max_normal_velocity; /* of this output's state */
+      }
       vf_dynamics_unpack(y, &current);
       const int nn = adapted_harmonics(&current, &opt);
       if (nn < 0) {
