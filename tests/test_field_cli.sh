@@ -32,6 +32,19 @@ printf '%s\n' "$out" | awk -F'\t' '$1 == "rho" { h = NR } h && NR == h + 4 { p =
   print "# psi at (" $1 ", " $2 ") = " $7 " against " p; exit !(e < 1e-4) }'
 ok $? "far from the vesicle psi is the imposed flow's rate z rho^2 / 2"
 
+# table line: a profile through the same evaluation as the grid.  The line along rho at
+# z = 0.75 through the grid's cell centres (0.25 .. 1.75) gives the grid's row there, and
+# the line along z on the axis has u_rho = 0 (the axis is a streamline of the symmetry).
+g=$(vf -e 'equilibrium v=0.9; set rate 1; table field n=4 rmax=2 zmax=2')
+l=$(vf -e 'equilibrium v=0.9; set rate 1; table line rho at=0.75 from=0.25 to=1.75 n=4')
+d=$(printf '%s\n%s\n' "$g" "$l" | awk -F'\t' 'BEGIN { m = 0 } $1 == "rho" { part++; next }
+  part == 1 && $2 == 0.75 { u[$1] = $4 } part == 2 { e = $4 - u[$1]; if (e < 0) e = -e; if (!($1 in u)) e = 1; if (e > m) m = e; n++ }
+  END { print (n == 4 ? m + 0 : 1) }')
+awk -v d="$d" 'BEGIN { exit !(d != "" && d + 0 < 1e-12) }'; ok $? "table line rho at z = 0.75 is the grid's row there (max |u_z| difference $d)"
+out=$(vf -e 'equilibrium v=0.9; set rate 1; table line z at=0 n=9')
+printf '%s\n' "$out" | awk -F'\t' '$1 == "rho" { h = 1; next } h { n++; if ($3 != 0 || $1 != 0) bad = 1 } END { exit !(n == 9 && !bad) }'
+ok $? "table line z on the axis: 9 points, u_rho = 0 on all"
+
 # Bad input: a clear error, nothing else.
 out=$(vf -e 'equilibrium v=0.9; table field n=1' 2>&1); rc=$?
 [ $rc -ne 0 ] && printf '%s\n' "$out" | grep -q "points per side"; ok $? "table field n=1 refused: $out"

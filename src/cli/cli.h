@@ -263,6 +263,10 @@ typedef struct field_request {
   int n;
   double rmin, rmax, zmin, zmax;
   int psi;
+  /* table line: 0 the grid above; 'r' n points along rho at z = at, 'z' along z at
+   * rho = at, from `from` to `to` (NAN: the defaults of the grid's extent) */
+  int line;
+  double at, from, to;
 } field_request;
 int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,
                   const field_request *field, FILE *f);

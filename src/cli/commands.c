@@ -702,7 +702,7 @@ const vf_command vf_commands[] = {
      "  crosses zero). `sweep ... asym`: rate barrier barrier_error s_saddle L_stable\n"
      "  stiffness, rate_a where the stiffness vanishes, and the fits of appendix C.\n",
      cmd_barrier, COMPLETE_NONE, 0},
-    {"table", "equilibria|profile|history|branch|spectrum|mode K|path|field [FILE]",
+    {"table", "equilibria|profile|history|branch|spectrum|mode K|path|field|line [FILE]",
      "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
      "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
@@ -713,7 +713,10 @@ const vf_command vf_commands[] = {
      "  field [n=K] [rmax=X] [zmax=Y] [psi]: rho z u_rho u_z speed vz_over_z [psi] inside,\n"
      "  the fluid velocity of the current state and rate on K x K cell centres of\n"
      "  [0, X] x [0, Y] ([-Y, Y] without up-down symmetry; K = 40, X = 1.5 Rmax,\n"
-     "  Y = 1.3 L by default), psi the Stokes stream function (slower).\n",
+     "  Y = 1.3 L by default), psi the Stokes stream function (slower).\n"
+     "  line rho|z at=X [from=A] [to=B] [n=K] [psi]: the same columns on K points\n"
+     "  (default 201) along rho at z = X, or along z at rho = X, from A to B (the\n"
+     "  ends included; defaults the extent of field): a profile of the flow.\n",
      cmd_table, COMPLETE_FILE, 0},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Among the names: v (reduced volume),\n"

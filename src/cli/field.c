@@ -1,6 +1,7 @@
 /* vesiflow: table field, the velocity of the fluid around and inside the current state
  * (field.h) on a grid, for `table field` and `plot field`. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "cli.h"
@@ -27,7 +28,7 @@ static int inside_meridian(const double *mr, const double *mz, int m, double rho
  * (field.h).  Units: lengths in u, velocities in u / t_u. */
 int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_request *q, FILE *f,
                 double u) {
-  if (!scene->have_shape) return cli_error(s, "table field: no shape yet");
+  if (!scene->have_shape) return cli_error(s, "table %s: no shape yet", q->line ? "line" : "field");
   vf_shape rate_of_change = scene->shape;
   vf_flow_info info;
   int st = vf_flow_velocity(flow, &scene->shape, scene->rate, &rate_of_change, &info);
@@ -49,7 +50,22 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
     return cli_error(s, "table field: the grid [%g, %g] x [%g, %g] is empty", rmin / u, rmax / u,
                      zmin / u, zmax / u);
   }
-  const size_t np = (size_t)K * K;
+  /* a line: n points from `from` to `to` (the ends included) */
+  const double lo = q->line == 'r' ? rmin : zmin, hi = q->line == 'r' ? rmax : zmax;
+  const double from = isfinite(q->from) ? q->from * u : lo, to = isfinite(q->to) ? q->to * u : hi;
+  const char *bad = NULL;
+  char why[96];
+  if (q->line && !(to > from))
+    snprintf(why, sizeof why, "from %g to %g is empty", from / u, to / u), bad = why;
+  else if (q->line == 'z' && !(q->at >= 0.0))
+    snprintf(why, sizeof why, "at=%g is off the half-plane rho >= 0", q->at), bad = why;
+  else if (q->line == 'r' && !(from >= 0.0))
+    snprintf(why, sizeof why, "from=%g is off the half-plane rho >= 0", from / u), bad = why;
+  if (bad) {
+    vf_field_free(&field);
+    return cli_error(s, "line %s: %s", q->line == 'r' ? "rho" : "z", bad);
+  }
+  const size_t np = q->line ? (size_t)K : (size_t)K * K;
   double *w = malloc((4 * np + 3 * (size_t)M) * sizeof *w);
   if (!w) {
     vf_field_free(&field);
@@ -57,8 +73,15 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
   }
   double *rho = w, *z = w + np, *ur = w + 2 * np, *uz = w + 3 * np, *tau = w + 4 * np;
   for (size_t k = 0; k < np; ++k) {
-    rho[k] = rmin + (k % K + 0.5) * (rmax - rmin) / K;
-    z[k] = zmin + (k / K + 0.5) * (zmax - zmin) / K;
+    const double x = from + (double)k * (to - from) / (K - 1);
+    if (q->line == 'r')
+      rho[k] = x, z[k] = q->at * u;
+    else if (q->line == 'z')
+      rho[k] = q->at * u, z[k] = x;
+    else {
+      rho[k] = rmin + (k % K + 0.5) * (rmax - rmin) / K;
+      z[k] = zmin + (k / K + 0.5) * (zmax - zmin) / K;
+    }
   }
   vf_field_info fi;
   if (!st) st = vf_field_velocity(&field, rho, z, (int)np, NULL, ur, uz, &fi);

@@ -1727,21 +1727,42 @@ int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *
   if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
   if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f, scene->digits);
   if (strcmp(what, "path") == 0) return barrier_table(s, scene, f, u);
-  if (strcmp(what, "field") == 0) return field_table(s, scene, &p->flow, field, f, u);
-  return cli_error(
-      s,
-      "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, path, field)",
-      what);
+  if (strcmp(what, "field") == 0 || strcmp(what, "line") == 0)
+    return field_table(s, scene, &p->flow, field, f, u);
+  return cli_error(s,
+                   "unknown table '%.40s' (equilibria, profile, history, branch, spectrum, mode, "
+                   "path, field, line)",
+                   what);
 }
 
 int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *what = NULL, *k = NULL, *file = NULL;
-  field_request fq = {.n = 40, .zmin = NAN};
+  field_request fq = {.n = 40, .zmin = NAN, .from = NAN, .to = NAN};
   if (arg_word(s, a,
-               "table name (equilibria, profile, history, branch, spectrum, mode, path, field)", 1,
-               &what) < 0 ||
+               "table name (equilibria, profile, history, branch, spectrum, mode, path, field, "
+               "line)",
+               1, &what) < 0 ||
       (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0))
     return CMD_ERROR;
+  if (strcmp(what, "line") == 0) {
+    /* table line rho|z at=X [from=A] [to=B] [n=K] [psi] [FILE]: a profile of the flow */
+    const char *axis = NULL;
+    fq.n = 201;
+    if (arg_word(s, a, "direction of the line (rho or z)", 1, &axis) < 0) return CMD_ERROR;
+    if (strcmp(axis, "rho") && strcmp(axis, "z"))
+      return cli_error(s, "line: direction '%.40s' is neither rho nor z", axis);
+    fq.line = axis[0] == 'r' ? 'r' : 'z';
+    const int at = arg_double_range(s, a, "at", -1e6, 0, 1e6, 0, "the line's position", &fq.at);
+    if (at < 0) return CMD_ERROR;
+    if (at == 0)
+      return cli_error(s, "line %s: give at=X, the %s of the line", axis,
+                       fq.line == 'r' ? "z" : "rho");
+    if (arg_int_range(s, a, "n", 2, 100000, "points on the line", &fq.n) < 0 ||
+        arg_double_range(s, a, "from", -1e6, 0, 1e6, 0, "the line's start", &fq.from) < 0 ||
+        arg_double_range(s, a, "to", -1e6, 0, 1e6, 0, "the line's end", &fq.to) < 0)
+      return CMD_ERROR;
+    fq.psi = arg_flag(s, a, "psi");
+  }
   if (strcmp(what, "field") == 0 &&
       (arg_int_range(s, a, "n", 2, 400, "points per side of the grid", &fq.n) < 0 ||
        arg_double_range(s, a, "rmax", 0.0, 1, 1e6, 0, "the grid's extent in rho", &fq.rmax) < 0 ||
