@@ -315,6 +315,38 @@ static void gauge_partner_test(const vf_shape *shape) {
   free(f2);
 }
 
+/* The bending factor (velocity.h): the velocity is affine in it (the tension's least
+ * squares is linear in its sources, the bending force and the imposed flow), so at 1/2 it is
+ * the mean of the velocities at 0 and 1; at rest with the bending force left out nothing
+ * drives the membrane, and it does not move. */
+static void bending_tests(const vf_shape *shape) {
+  vf_flow flow;
+  vf_flow_init(&flow, 48);
+  vf_shape r0 = *shape, r1 = *shape, rh = *shape;
+  vf_flow_info info;
+  int st = 0;
+  flow.bending = 0.0;
+  st |= vf_flow_velocity(&flow, shape, 1.3, &r0, &info);
+  flow.bending = 1.0;
+  st |= vf_flow_velocity(&flow, shape, 1.3, &r1, &info);
+  flow.bending = 0.5;
+  st |= vf_flow_velocity(&flow, shape, 1.3, &rh, &info);
+  double e = 0.0, size = 0.0;
+  for (int j = 0; j <= shape->n_harmonics; ++j) {
+    e = fmax(e, fmax(fabs(rh.rho[j] - 0.5 * (r0.rho[j] + r1.rho[j])),
+                     fabs(rh.z[j] - 0.5 * (r0.z[j] + r1.z[j]))));
+    size = fmax(size, fmax(fabs(r1.rho[j]), fabs(r1.z[j])));
+  }
+  tap_ok(st == 0 && e < 1e-12 * size,
+         "bending factor 1/2: the mean of the velocities at 0 and 1 to %.2e of their size", e / size);
+  flow.bending = 0.0;
+  st = vf_flow_velocity(&flow, shape, 0.0, &r0, &info);
+  tap_ok(st == 0 && info.max_normal_velocity < 1e-13,
+         "bending left out, at rest: max |v.n| = %.2e (nothing drives the membrane)",
+         info.max_normal_velocity);
+  vf_flow_free(&flow);
+}
+
 int main(void) {
   vf_shape sym;
   vf_shape_spheroid(&sym, 0.8, 0, 1, NULL);
@@ -348,7 +380,11 @@ int main(void) {
   flow.pull_force = 0.3;
   compare("symmetric, pulling force 0.3", &flow, &sym, 0.5, 1e-9);
   flow.pull_force = 0.0;
+  flow.bending = 0.0;
+  compare("symmetric, bending force left out", &flow, &sym, 0.9, 1e-9);
+  flow.bending = 1.0;
   vf_flow_free(&flow);
+  bending_tests(&gen);
   gauge_partner_test(&gen);
   thin_tube_test();
   shape_derivative_tests();

@@ -27,6 +27,7 @@ typedef struct vf_flow {
   double pull_force;        /* pulling force density at |z| = pull_scale (velocity.h), default 0 */
   int pull_power;           /* its profile (z / pull_scale)^pull_power n, default 8 */
   double pull_scale;        /* default 1 */
+  double bending;           /* factor of the bending force (velocity.h), default 1; 0 off */
   int threads;              /* columns of vf_flow_jacobian in parallel (0: OpenMP's maximum) */
   int jacobian_differences; /* vf_flow_jacobian: 0 the analytic Jacobian (velocity.h),
                                1 central differences of the velocity (the check) */
@@ -40,8 +41,8 @@ typedef struct vf_flow {
   int cache_m, cache_valid;
   vf_shape cache_shape;
   double cache_rate, cache_gauge_rate;
-  double cache_settings[8]; /* grading, pull force, power, scale, nodes, neck density, position
-                               and width of the cached Jacobian */
+  double cache_settings[9]; /* grading, pull force, power, scale, nodes, neck density, position
+                               and width, bending of the cached Jacobian */
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */
   struct vf_flow *team;      /* threads - 1 helpers, allocated on first use */

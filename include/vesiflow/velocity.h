@@ -80,6 +80,11 @@ typedef struct vf_velocity_workspace {
   double pull_force;
   int pull_power;
   double pull_scale;
+  /* The factor of the bending force kappa (...) n in the membrane's force density (default
+   * 1).  0 leaves it out: the membrane then moves under the tension alone, which still keeps
+   * it inextensible, and the flow is that of the tension's force (the paper shows the flow
+   * around its prepared v = 0.77 state so).  Evaluation, force density and Jacobian alike. */
+  double bending;
   vf_grid grid;
   vf_quadrature quad;
   double *d_even; /* n x n: node values of an even field -> d/dtau at nodes */

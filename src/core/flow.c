@@ -21,6 +21,7 @@ void vf_flow_init(vf_flow *flow, int n_nodes) {
   flow->pull_force = 0.0;
   flow->pull_power = 8;
   flow->pull_scale = 1.0;
+  flow->bending = 1.0;
 }
 
 static void release_workspace(vf_flow *flow) {
@@ -75,6 +76,7 @@ static int prepare_workspace(vf_flow *flow, const vf_shape *shape) {
   flow->workspace.pull_force = flow->pull_force;
   flow->workspace.pull_power = flow->pull_power;
   flow->workspace.pull_scale = flow->pull_scale;
+  flow->workspace.bending = flow->bending;
   return VF_OK;
 }
 
@@ -156,6 +158,7 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
       flow->cache_settings[5] = flow->gauge_neck_density;
       flow->cache_settings[6] = flow->gauge_neck_position;
       flow->cache_settings[7] = flow->gauge_neck_width;
+      flow->cache_settings[8] = flow->bending;
       flow->cache_valid = 1;
     }
   }
@@ -177,7 +180,7 @@ static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate,
       p->cache_settings[4] != vf_flow_nodes(flow, shape->n_harmonics) ||
       p->cache_settings[5] != flow->gauge_neck_density ||
       p->cache_settings[6] != flow->gauge_neck_position ||
-      p->cache_settings[7] != flow->gauge_neck_width ||
+      p->cache_settings[7] != flow->gauge_neck_width || p->cache_settings[8] != flow->bending ||
       p->cache_shape.n_harmonics != shape->n_harmonics ||
       p->cache_shape.symmetric != shape->symmetric ||
       memcmp(p->cache_shape.rho, shape->rho, (size_t)(shape->n_harmonics + 1) * sizeof(double)) ||
@@ -225,6 +228,7 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
     helper->pull_force = flow->pull_force;
     helper->pull_power = flow->pull_power;
     helper->pull_scale = flow->pull_scale;
+    helper->bending = flow->bending;
     helper->threads = 1;
     helper->jacobian_differences = 1;
     contexts[k + 1] = helper;

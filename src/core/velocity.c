@@ -38,6 +38,7 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   ws->gauge_neck_position = 0.25;
   ws->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
   ws->pull_force = 0.0;
+  ws->bending = 1.0;
   ws->pull_power = 8;
   ws->pull_scale = 1.0;
   const size_t K = (size_t)ws->n_sigma + 1, nn = (size_t)n * n;
@@ -297,8 +298,8 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
 
   /* f_kappa = (f_kappa . n) n; f_sigma[cos(pi k tau)] = sigma_tau e_tau / S - sigma H n */
   for (int i = 0; i < n; ++i) {
-    fk[i] = g->bending_force[i] * g->normal_rho[i];
-    fk[n + i] = g->bending_force[i] * g->normal_z[i];
+    fk[i] = ws->bending * g->bending_force[i] * g->normal_rho[i];
+    fk[n + i] = ws->bending * g->bending_force[i] * g->normal_z[i];
     const double s2 = g->speed[i] * g->speed[i], h = g->mean_curvature[i];
     for (int k = 0; k < K; ++k) {
       const double sg = grid->cos_table[(size_t)i * n + ms * k];
@@ -418,7 +419,7 @@ int vf_velocity_force_density(const vf_velocity_workspace *ws, const vf_velocity
       st -= M_PI * result->sigma_coef[k] * grid->ksin_table[(size_t)i * n + k];
     }
     const double s2 = g->speed[i] * g->speed[i], h = g->mean_curvature[i];
-    const double fn = g->bending_force[i] - sv * h;
+    const double fn = ws->bending * g->bending_force[i] - sv * h;
     tmp[i] = fn * g->normal_rho[i] + st * g->rho_tau[i] / s2;
     tmp[n + i] = fn * g->normal_z[i] + st * g->z_tau[i] / s2;
   }
@@ -452,10 +453,10 @@ static int node_record(const vf_velocity_workspace *ws, const vf_geometry *g, co
     rec[(size_t)FD_TZ * n + i] = g->z_tau[i] / s;
     rec[(size_t)FD_C1 * n + i] = g->c1[i];
     /* f = f_kappa n + sigma_tau e_tau / S - sigma H n (as in vf_velocity_evaluate) */
-    f[i] = g->bending_force[i] * g->normal_rho[i] + sigma_tau[i] * g->rho_tau[i] / s2 -
-           sigma[i] * h * g->normal_rho[i];
-    f[n + i] = g->bending_force[i] * g->normal_z[i] + sigma_tau[i] * g->z_tau[i] / s2 -
-               sigma[i] * h * g->normal_z[i];
+    f[i] = ws->bending * g->bending_force[i] * g->normal_rho[i] +
+           sigma_tau[i] * g->rho_tau[i] / s2 - sigma[i] * h * g->normal_rho[i];
+    f[n + i] = ws->bending * g->bending_force[i] * g->normal_z[i] +
+               sigma_tau[i] * g->z_tau[i] / s2 - sigma[i] * h * g->normal_z[i];
     rec[(size_t)FD_DIV * n + i] =
         (g->rho_tau[i] * vd[i] + g->z_tau[i] * vd[n + i]) / s2 + v[i] / g->rho[i];
   }
