@@ -8,7 +8,7 @@ setup='spheroid v=0.7 N=16; set rate 0.5; set tol 1e-6'
 # State files for the load cases.
 $V -n -e 'sphere; save good.vf' || exit 1
 : > empty.vf
-head -n 23 good.vf > truncated.vf
+head -n 24 good.vf > truncated.vf
 sed 's/^version = 1$/version = 3/' good.vf > newer.vf
 sed 's/^1 \([^ ]*\) /1 nan /' good.vf > nan.vf
 sed 's/^1 \([^ ]*\) \(.*\)$/1 \1/' good.vf > fields.vf

@@ -45,6 +45,25 @@ out=$(vf -e 'equilibrium v=0.9; set rate 1; table line z at=0 n=9')
 printf '%s\n' "$out" | awk -F'\t' '$1 == "rho" { h = 1; next } h { n++; if ($3 != 0 || $1 != 0) bad = 1 } END { exit !(n == 9 && !bad) }'
 ok $? "table line z on the axis: 9 points, u_rho = 0 on all"
 
+# set bending off: at an equilibrium the bending force is a uniform tension plus a uniform
+# pressure (the Euler-Lagrange equation), which the tension absorbs and which moves no fluid,
+# so the field in flow is the same; on a spheroid, which is no equilibrium, it is not.  The
+# setting is saved and loaded, and barrier, whose energy needs the bending force, refuses.
+a=$(vf -e 'equilibrium v=0.9; set rate 2; table line rho at=0.5 n=5')
+b=$(vf -e 'equilibrium v=0.9; set rate 2; set bending off; table line rho at=0.5 n=5')
+d=$(printf '%s\n%s\n' "$a" "$b" | awk -F'\t' 'BEGIN { m = 0 } $1 == "rho" { part++; i = 0; next }
+  part == 1 { u[++i] = $4 } part == 2 { e = $4 - u[++i]; if (e < 0) e = -e; if (e > m) m = e; if (u[i] * u[i] > s) s = u[i] * u[i] }
+  END { printf "%.3g", (i == 5 && s > 0) ? m / sqrt(s) : 1 }')
+awk -v d="$d" 'BEGIN { exit !(d + 0 < 1e-8) }'; ok $? "bending off at an equilibrium in flow: the same field (max |du_z| / max |u_z| = $d)"
+a=$(vf -e 'spheroid v=0.8 N=24; set rate 2; table line rho at=0.5 n=3')
+b=$(vf -e 'spheroid v=0.8 N=24; set rate 2; set bending off; table line rho at=0.5 n=3')
+[ "$a" != "$b" ]; ok $? "bending off on a spheroid in flow: another field"
+w=$(mktemp -d); trap 'rm -rf "$w"' EXIT
+out=$(vf -e "spheroid v=0.8 N=24; set bending off; save $w/s.vf" -e "set bending on; load $w/s.vf; show bending; barrier rate=1" 2>&1)
+printf '%s\n' "$out" | grep -q '^bending = off$' &&
+  printf '%s\n' "$out" | grep -q 'barrier: the effective free energy needs the bending force (set bending on)'
+ok $? "bending = off saved and loaded; barrier refused with it off"
+
 # Bad input: a clear error, nothing else.
 out=$(vf -e 'equilibrium v=0.9; table field n=1' 2>&1); rc=$?
 [ $rc -ne 0 ] && printf '%s\n' "$out" | grep -q "points per side"; ok $? "table field n=1 refused: $out"

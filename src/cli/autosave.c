@@ -36,6 +36,7 @@ int state_put_settings(vf_state *st, const vf_scene *scene) {
   r = r ? r : set_num(st, "R0", scene->r0);
   r = r ? r : vf_state_set(st, "method", vf_method_name((vf_method)scene->method));
   r = r ? r : vf_state_set(st, "symmetry", scene->symmetry_off ? "off" : "on");
+  r = r ? r : vf_state_set(st, "bending", scene->bending_off ? "off" : "on");
   r = r ? r : set_num(st, "grading", scene->gauge_grading);
   r = r ? r : set_num(st, "neck.density", scene->gauge_neck_density);
   r = r ? r : set_num(st, "neck.position", scene->gauge_neck_position);
@@ -137,7 +138,7 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
 
 int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path) {
   const char *m = vf_state_get(st, "method");
-  const char *sym = vf_state_get(st, "symmetry");
+  const char *sym = vf_state_get(st, "symmetry"), *bend = vf_state_get(st, "bending");
   double grading = scene->gauge_grading;
   if (m) {
     vf_method meth;
@@ -150,6 +151,11 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
     if (strcmp(sym, "on") && strcmp(sym, "off"))
       return cli_error(s, "%s: symmetry = %.40s: expected on or off", path, sym);
     scene->symmetry_off = strcmp(sym, "off") == 0;
+  }
+  if (bend) {
+    if (strcmp(bend, "on") && strcmp(bend, "off"))
+      return cli_error(s, "%s: bending = %.40s: expected on or off", path, bend);
+    scene->bending_off = strcmp(bend, "off") == 0;
   }
   int g = state_number(s, st, path, "grading", &grading);
   if (g < 0) return CMD_ERROR;

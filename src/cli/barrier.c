@@ -238,6 +238,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   flow->gauge_neck_density = scene->gauge_neck_density;
   flow->gauge_neck_position = scene->gauge_neck_position;
   flow->gauge_neck_width = scene->gauge_neck_width;
+  flow->bending = 1.0;
   flow->pull_power = power;
   flow->pull_force = 0.0;
   *shape = gauge_start(flow, shape, rate); /* e.g. after set neck */
@@ -968,6 +969,10 @@ static int barrier_sweep(vf_session *s, vf_scene *scene, vf_args *a, double u, d
 int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
   double rate_arg = 0.0, Lmax = 0.0, ds = 0.0, smax = 0.5;
   int power = 0;
+  /* the barrier is a difference of the effective free energy, whose bending energy is the
+   * work of the bending force */
+  if (scene->bending_off)
+    return cli_error(s, "the effective free energy needs the bending force (set bending on)");
   int sweep = arg_flag(s, a, "sweep");
   const int asym = arg_flag(s, a, "asym");
   int rr = sweep ? 0 : arg_double(s, a, "rate", &rate_arg);

@@ -43,6 +43,7 @@ typedef struct vf_scene {
   char terminal[64];    /* gnuplot terminal for `plot` without `to` */
   int method;           /* vf_method of the time integrator (set method) */
   int symmetry_off;     /* 1: follow asymmetric perturbations (set symmetry off) */
+  int bending_off;      /* 1: the bending force left out of the velocity (set bending off) */
   double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
   /* the gauge's neck term (gauge.h): node density factor (1: off), position and width in tau */
   double gauge_neck_density, gauge_neck_position, gauge_neck_width;

@@ -111,6 +111,8 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%s", vf_method_name((vf_method)scene->method));
   else if (strcmp(name, "symmetry") == 0)
     snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
+  else if (strcmp(name, "bending") == 0)
+    snprintf(buf, n, "%s", scene->bending_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
     snprintf(buf, n, scene->gauge_auto ? "auto (%.10g)" : "%.10g", scene->gauge_grading);
   else if (strcmp(name, "resolution") == 0)
@@ -317,6 +319,13 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
       scene->symmetry_off = 0;
     else if (strcmp(value, "off") == 0)
       scene->symmetry_off = 1;
+    else
+      return cli_error(s, "%s: expected on or off", text);
+  } else if (strcmp(name, "bending") == 0) {
+    if (strcmp(value, "on") == 0)
+      scene->bending_off = 0;
+    else if (strcmp(value, "off") == 0)
+      scene->bending_off = 1;
     else
       return cli_error(s, "%s: expected on or off", text);
   } else if (strcmp(name, "terminal") == 0) {
@@ -731,6 +740,9 @@ const vf_command vf_commands[] = {
      "  method M    time integrator: radau5 (default), semi-implicit, dopri5\n"
      "  symmetry S  on (default): keep up-down symmetric shapes in the odd-harmonic\n"
      "              subspace; off: follow asymmetric perturbations too\n"
+     "  bending B   on (default): the membrane's force includes the bending force;\n"
+     "              off: left out of the velocity and the flow (the tension alone, which\n"
+     "              keeps the membrane inextensible); barrier needs it on\n"
      "  grading G   node grading of the tangential gauge towards the poles, 0 <= G < 1,\n"
      "              or auto (default): the commands that make or follow a state choose\n"
      "              the grading, the neck term and N for a new shape (show resolution);\n"

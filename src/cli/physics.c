@@ -95,6 +95,7 @@ static vf_physics *physics_for(vf_session *s, const vf_scene *scene) {
     scene_gauge_profile(scene, &g);
     flow_set_gauge(&p->flow, &g);
     flow_set_gauge(&p->flow_compare, &g);
+    p->flow.bending = p->flow_compare.bending = scene->bending_off ? 0.0 : 1.0;
   }
   return p;
 }
