@@ -51,6 +51,19 @@ static int resolution_drift_velocity(void *ctx, const vf_shape *s, double rate, 
   return 0;
 }
 
+/* The same with a steeper fall, 5.6/N^8: at N = 8 the volume drifts by 1e-7 in 0.1 time
+ * units, within one interval. */
+static int steep_drift_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
+                                vf_flow_info *info) {
+  (void)ctx, (void)rate;
+  *ds = *s;
+  const double n = s->n_harmonics, g = 5.6 / pow(n, 8);
+  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = g * s->rho[j], ds->z[j] = g * s->z[j];
+  info->max_normal_velocity = g;
+  info->tension_midplane = 0;
+  return 0;
+}
+
 typedef struct rows {
   int count;
   double t[64];
@@ -212,6 +225,43 @@ int main(void) {
                rep.volume_drift < 0.5e-7 && rep.volume_drift > 2.0 * want * 0.5,
            "drift budget: N raised to %d in %d redone intervals, volume drift %.2e at t = 2",
            a.n_harmonics, rep.drift_refinements, rep.volume_drift);
+  }
+  {
+    /* A run without outputs between its ends (every = 0): the budget is checked at
+     * checkpoints of a sixteenth of the run, so the same drift is caught before the end
+     * (it used to stop the run on the drift at t = 1.4); and a step whose drift passes
+     * drift_tol within an interval (5.6/N^8: 3.3e-7 per unit time at N = 8) does that
+     * interval again at more harmonics instead of stopping: N = 10, then 13. */
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.tail_tol = 1e-3;
+    o.min_harmonics = 8;
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    double t = 0;
+    vf_dynamics_report rep;
+    rows r = {0};
+    int st = vf_dynamics_run(resolution_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.0, &o, on_row, &r,
+                             &rep);
+    tap_ok(st == VF_OK && t == 2.0 && rep.drift_refinements >= 1 && a.n_harmonics > 8 &&
+               rep.volume_drift < 0.5e-7 && r.count == 1 && r.t[0] == 2.0,
+           "every = 0: the budget acts at checkpoints, N raised to %d (%d redone), volume drift "
+           "%.2e, one row, at t = 2 (%d)",
+           a.n_harmonics, rep.drift_refinements, rep.volume_drift, r.count);
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    t = 0;
+    st = vf_dynamics_run(steep_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL, &rep);
+    tap_ok(st == VF_OK && t == 2.0 && a.n_harmonics == 13 && rep.drift_refinements == 2 &&
+               rep.volume_drift < 0.5e-7,
+           "a drift past drift_tol within an interval: done again, N raised to %d (%d redone), "
+           "volume drift %.2e at t = 2",
+           a.n_harmonics, rep.drift_refinements, rep.volume_drift);
+    o.tail_tol = 0.0; /* with N fixed it still stops, keeping the last good state */
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    t = 0;
+    st = vf_dynamics_run(steep_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL, &rep);
+    tap_ok(st == VF_EDRIFT && t < 0.25 && a.n_harmonics == 8,
+           "  with N fixed the run stops on the drift (%s at t = %.3f)", vf_status_string(st), t);
   }
   /* Area, volume and their first variations (vf_dynamics_invariants): the spheroid of
    * volume-equivalent radius 1 has V = 4 pi / 3 and, at reduced volume v, A = 4 pi
