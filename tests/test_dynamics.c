@@ -64,6 +64,29 @@ static int steep_drift_velocity(void *ctx, const vf_shape *s, double rate, vf_sh
   return 0;
 }
 
+/* Relaxation to the spheroid's own coefficients at rate lambda (ctx[0]), with a floor
+ * eps(N) = ctx[1] / N^4 of the truncated series: the rates carry eps(N) in P_1, so that
+ * the discrete stationary state moves with N and the rates at 1.5 N differ from those at
+ * N by about eps, and max |v.n| at the nodes keeps eps above the rates' own size, as an
+ * unresolved velocity does.  ctx[2..] the target coefficients (rho, then z). */
+static int floor_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
+                          vf_flow_info *info) {
+  (void)rate;
+  const double *c = ctx, lambda = c[0], n = s->n_harmonics;
+  const double eps = c[1] / (n * n * n * n);
+  *ds = *s;
+  double m = 0.0;
+  for (int j = 0; j <= s->n_harmonics; ++j) {
+    const double tr = j <= 8 ? c[2 + j] : 0.0, tz = j <= 8 ? c[11 + j] : 0.0;
+    ds->rho[j] = -lambda * (s->rho[j] - tr) + (j == 1 ? eps : 0.0);
+    ds->z[j] = -lambda * (s->z[j] - tz);
+    m = fmax(m, fmax(fabs(ds->rho[j]), fabs(ds->z[j])));
+  }
+  info->max_normal_velocity = m + eps;
+  info->tension_midplane = 0;
+  return 0;
+}
+
 typedef struct rows {
   int count;
   double t[64];
@@ -161,6 +184,37 @@ int main(void) {
     st =
         vf_dynamics_relax(relax_velocity, NULL, &a, 0.0, &t, 1e-30, 2.0, 1.0, &o, NULL, NULL, &rep);
     tap_ok(st == VF_ENOCONV && t == 2.0, "relax that cannot reach its tolerance says so at t_max");
+  }
+  {
+    /* relax's floor rule: where max |v.n| stops falling, N is raised only if the rates at
+     * 1.5 N disagree.  A floor eps(N) = 1e-2/N^4 above vn_tol = 1e-7 (N = 8: 2.4e-6) raises
+     * N by half until it is below (8, 12, 18); a slow mode (lambda = 0.02, resolved: eps = 0)
+     * relaxes at its N without a raise. */
+    vf_shape a;
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    double c[20] = {2.0, 1e-2};
+    for (int j = 0; j <= 8; ++j) c[2 + j] = a.rho[j], c[11 + j] = a.z[j];
+    a.rho[1] += 1e-2;
+    vf_dynamics_options o;
+    vf_dynamics_options_default(&o);
+    o.drift_tol = 1e9;
+    o.tail_tol = 1.0; /* the tail rule on, but never moving N here */
+    double t = 0;
+    vf_dynamics_report rep;
+    int st =
+        vf_dynamics_relax(floor_velocity, c, &a, 0.0, &t, 1e-7, 200, 0.5, &o, NULL, NULL, &rep);
+    tap_ok(st == VF_OK && a.n_harmonics == 18 && rep.floor_raises == 2 &&
+               rep.max_normal_velocity <= 1e-7,
+           "relax: a truncation floor raises N by half (%d raises, N = %d, max |v.n| %.2e)",
+           rep.floor_raises, a.n_harmonics, rep.max_normal_velocity);
+    vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
+    a.rho[1] += 1e-2;
+    c[0] = 0.02, c[1] = 0.0;
+    t = 0;
+    st = vf_dynamics_relax(floor_velocity, c, &a, 0.0, &t, 2e-5, 1000, 0.5, &o, NULL, NULL, &rep);
+    tap_ok(st == VF_OK && a.n_harmonics == 8 && rep.floor_raises == 0 && t > 100 && t < 130,
+           "relax: a slow mode (decay 0.02) is no floor: N stays %d, %d raises, done at t = %.1f",
+           a.n_harmonics, rep.floor_raises, t);
   }
   {
     vf_shape a;
