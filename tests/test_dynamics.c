@@ -38,51 +38,17 @@ static int grow_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds
   return 0;
 }
 
-/* Uniform dilation at a rate that falls with N, 1e-4/N^4: a drift that more harmonics cure,
- * as the truncation error of the tension series does in the Stokes problem. */
+/* Uniform dilation at a rate that falls with N, c/N^p (ctx: {c, p}; NULL: 1e-4/N^4): a drift
+ * that more harmonics cure, as the truncation error of the tension series does in the Stokes
+ * problem. */
 static int resolution_drift_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
                                      vf_flow_info *info) {
-  (void)ctx, (void)rate;
-  *ds = *s;
-  const double n = s->n_harmonics, g = 1e-4 / (n * n * n * n);
-  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = g * s->rho[j], ds->z[j] = g * s->z[j];
-  info->max_normal_velocity = g;
-  info->tension_midplane = 0;
-  return 0;
-}
-
-/* The same with a steeper fall, 5.6/N^8: at N = 8 the volume drifts by 1e-7 in 0.1 time
- * units, within one interval. */
-static int steep_drift_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
-                                vf_flow_info *info) {
-  (void)ctx, (void)rate;
-  *ds = *s;
-  const double n = s->n_harmonics, g = 5.6 / pow(n, 8);
-  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = g * s->rho[j], ds->z[j] = g * s->z[j];
-  info->max_normal_velocity = g;
-  info->tension_midplane = 0;
-  return 0;
-}
-
-/* Relaxation to the spheroid's own coefficients at rate lambda (ctx[0]), with a floor
- * eps(N) = ctx[1] / N^4 of the truncated series: the rates carry eps(N) in P_1, so that
- * the discrete stationary state moves with N and the rates at 1.5 N differ from those at
- * N by about eps, and max |v.n| at the nodes keeps eps above the rates' own size, as an
- * unresolved velocity does.  ctx[2..] the target coefficients (rho, then z). */
-static int floor_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
-                          vf_flow_info *info) {
   (void)rate;
-  const double *c = ctx, lambda = c[0], n = s->n_harmonics;
-  const double eps = c[1] / (n * n * n * n);
+  const double *cp = ctx, c = cp ? cp[0] : 1e-4, p = cp ? cp[1] : 4.0;
   *ds = *s;
-  double m = 0.0;
-  for (int j = 0; j <= s->n_harmonics; ++j) {
-    const double tr = j <= 8 ? c[2 + j] : 0.0, tz = j <= 8 ? c[11 + j] : 0.0;
-    ds->rho[j] = -lambda * (s->rho[j] - tr) + (j == 1 ? eps : 0.0);
-    ds->z[j] = -lambda * (s->z[j] - tz);
-    m = fmax(m, fmax(fabs(ds->rho[j]), fabs(ds->z[j])));
-  }
-  info->max_normal_velocity = m + eps;
+  const double g = c / pow(s->n_harmonics, p);
+  for (int j = 0; j <= s->n_harmonics; ++j) ds->rho[j] = g * s->rho[j], ds->z[j] = g * s->z[j];
+  info->max_normal_velocity = g;
   info->tension_midplane = 0;
   return 0;
 }
@@ -286,6 +252,7 @@ int main(void) {
      * (it used to stop the run on the drift at t = 1.4); and a step whose drift passes
      * drift_tol within an interval (5.6/N^8: 3.3e-7 per unit time at N = 8) does that
      * interval again at more harmonics instead of stopping: N = 10, then 13. */
+    double steep[2] = {5.6, 8.0};
     vf_dynamics_options o;
     vf_dynamics_options_default(&o);
     o.tail_tol = 1e-3;
@@ -304,7 +271,8 @@ int main(void) {
            a.n_harmonics, rep.drift_refinements, rep.volume_drift, r.count);
     vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
     t = 0;
-    st = vf_dynamics_run(steep_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL, &rep);
+    st = vf_dynamics_run(resolution_drift_velocity, steep, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL,
+                         &rep);
     tap_ok(st == VF_OK && t == 2.0 && a.n_harmonics == 13 && rep.drift_refinements == 2 &&
                rep.volume_drift < 0.5e-7,
            "a drift past drift_tol within an interval: done again, N raised to %d (%d redone), "
@@ -313,7 +281,8 @@ int main(void) {
     o.tail_tol = 0.0; /* with N fixed it still stops, keeping the last good state */
     vf_shape_spheroid(&a, 0.9, 0, 8, NULL);
     t = 0;
-    st = vf_dynamics_run(steep_drift_velocity, NULL, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL, &rep);
+    st = vf_dynamics_run(resolution_drift_velocity, steep, &a, 0.0, &t, 2.0, 0.25, &o, NULL, NULL,
+                         &rep);
     tap_ok(st == VF_EDRIFT && t < 0.25 && a.n_harmonics == 8,
            "  with N fixed the run stops on the drift (%s at t = %.3f)", vf_status_string(st), t);
   }

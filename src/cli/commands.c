@@ -314,20 +314,11 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
       return cli_error(s, "%s: the neck's width in tau must be in (0, 0.2]", text);
     scene->gauge_neck_width = x;
     scene->gauge_auto = 0;
-  } else if (strcmp(name, "symmetry") == 0) {
-    if (strcmp(value, "on") == 0)
-      scene->symmetry_off = 0;
-    else if (strcmp(value, "off") == 0)
-      scene->symmetry_off = 1;
-    else
+  } else if (strcmp(name, "symmetry") == 0 || strcmp(name, "bending") == 0) {
+    int *off = name[0] == 's' ? &scene->symmetry_off : &scene->bending_off;
+    if (strcmp(value, "on") && strcmp(value, "off"))
       return cli_error(s, "%s: expected on or off", text);
-  } else if (strcmp(name, "bending") == 0) {
-    if (strcmp(value, "on") == 0)
-      scene->bending_off = 0;
-    else if (strcmp(value, "off") == 0)
-      scene->bending_off = 1;
-    else
-      return cli_error(s, "%s: expected on or off", text);
+    *off = strcmp(value, "off") == 0;
   } else if (strcmp(name, "terminal") == 0) {
     size_t n = strlen(value);
     if (n == 0 || n >= sizeof scene->terminal)

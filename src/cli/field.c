@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "cli.h"
 
@@ -21,6 +22,41 @@ static int inside_meridian(const double *mr, const double *mz, int m, double rho
       if ((z0 > z) != (z1 > z) && rho < r0 + (z - z0) * (r1 - r0) / (z1 - z0)) in = !in;
     }
   return in;
+}
+
+/* The arguments of `table field` (line = 0) or `table line` into q; -1 after an error. */
+int field_args(vf_session *s, vf_args *a, int line, field_request *q) {
+  if (line) {
+    /* table line rho|z at=X [from=A] [to=B] [n=K] [psi] [FILE]: a profile of the flow */
+    const char *axis = NULL;
+    q->n = 201;
+    if (arg_word(s, a, "direction of the line (rho or z)", 1, &axis) < 0) return -1;
+    if (strcmp(axis, "rho") && strcmp(axis, "z")) {
+      cli_error(s, "line: direction '%.40s' is neither rho nor z", axis);
+      return -1;
+    }
+    q->line = axis[0] == 'r' ? 'r' : 'z';
+    const int at = arg_double_range(s, a, "at", -1e6, 0, 1e6, 0, "the line's position", &q->at);
+    if (at < 0) return -1;
+    if (at == 0) {
+      cli_error(s, "line %s: give at=X, the %s of the line", axis, q->line == 'r' ? "z" : "rho");
+      return -1;
+    }
+    if (arg_int_range(s, a, "n", 2, 100000, "points on the line", &q->n) < 0 ||
+        arg_double_range(s, a, "from", -1e6, 0, 1e6, 0, "the line's start", &q->from) < 0 ||
+        arg_double_range(s, a, "to", -1e6, 0, 1e6, 0, "the line's end", &q->to) < 0)
+      return -1;
+  } else if (arg_int_range(s, a, "n", 2, 400, "points per side of the grid", &q->n) < 0 ||
+             arg_double_range(s, a, "rmax", 0.0, 1, 1e6, 0, "the grid's extent in rho", &q->rmax) <
+                 0 ||
+             arg_double_range(s, a, "zmax", 0.0, 1, 1e6, 0, "the grid's extent in z", &q->zmax) <
+                 0 ||
+             arg_double_range(s, a, "rmin", 0.0, 0, 1e6, 0, "the grid's start in rho", &q->rmin) <
+                 0 ||
+             arg_double_range(s, a, "zmin", -1e6, 0, 1e6, 0, "the grid's start in z", &q->zmin) < 0)
+    return -1;
+  q->psi = arg_flag(s, a, "psi");
+  return 0;
 }
 
 /* table field: the fluid velocity on a grid of cell centres (no point on the axis or the

@@ -1745,33 +1745,9 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
                1, &what) < 0 ||
       (strcmp(what, "mode") == 0 && arg_word(s, a, "mode number K", 0, &k) < 0))
     return CMD_ERROR;
-  if (strcmp(what, "line") == 0) {
-    /* table line rho|z at=X [from=A] [to=B] [n=K] [psi] [FILE]: a profile of the flow */
-    const char *axis = NULL;
-    fq.n = 201;
-    if (arg_word(s, a, "direction of the line (rho or z)", 1, &axis) < 0) return CMD_ERROR;
-    if (strcmp(axis, "rho") && strcmp(axis, "z"))
-      return cli_error(s, "line: direction '%.40s' is neither rho nor z", axis);
-    fq.line = axis[0] == 'r' ? 'r' : 'z';
-    const int at = arg_double_range(s, a, "at", -1e6, 0, 1e6, 0, "the line's position", &fq.at);
-    if (at < 0) return CMD_ERROR;
-    if (at == 0)
-      return cli_error(s, "line %s: give at=X, the %s of the line", axis,
-                       fq.line == 'r' ? "z" : "rho");
-    if (arg_int_range(s, a, "n", 2, 100000, "points on the line", &fq.n) < 0 ||
-        arg_double_range(s, a, "from", -1e6, 0, 1e6, 0, "the line's start", &fq.from) < 0 ||
-        arg_double_range(s, a, "to", -1e6, 0, 1e6, 0, "the line's end", &fq.to) < 0)
-      return CMD_ERROR;
-    fq.psi = arg_flag(s, a, "psi");
-  }
-  if (strcmp(what, "field") == 0 &&
-      (arg_int_range(s, a, "n", 2, 400, "points per side of the grid", &fq.n) < 0 ||
-       arg_double_range(s, a, "rmax", 0.0, 1, 1e6, 0, "the grid's extent in rho", &fq.rmax) < 0 ||
-       arg_double_range(s, a, "zmax", 0.0, 1, 1e6, 0, "the grid's extent in z", &fq.zmax) < 0 ||
-       arg_double_range(s, a, "rmin", 0.0, 0, 1e6, 0, "the grid's start in rho", &fq.rmin) < 0 ||
-       arg_double_range(s, a, "zmin", -1e6, 0, 1e6, 0, "the grid's start in z", &fq.zmin) < 0))
+  if ((strcmp(what, "field") == 0 || strcmp(what, "line") == 0) &&
+      field_args(s, a, what[0] == 'l', &fq) < 0)
     return CMD_ERROR;
-  if (strcmp(what, "field") == 0) fq.psi = arg_flag(s, a, "psi");
   if (arg_word(s, a, "file", 0, &file) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
   char *text = NULL;
   size_t len = 0;
