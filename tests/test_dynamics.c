@@ -53,6 +53,29 @@ static int resolution_drift_velocity(void *ctx, const vf_shape *s, double rate, 
   return 0;
 }
 
+/* Relaxation to the spheroid's own coefficients at rate lambda (ctx[0]), with a floor
+ * eps(N) = ctx[1] / N^4 of the truncated series: the rates carry eps(N) in P_1, so that
+ * the discrete stationary state moves with N and the rates at 1.5 N differ from those at
+ * N by about eps, and max |v.n| at the nodes keeps eps above the rates' own size, as an
+ * unresolved velocity does.  ctx[2..] the target coefficients (rho, then z). */
+static int floor_velocity(void *ctx, const vf_shape *s, double rate, vf_shape *ds,
+                          vf_flow_info *info) {
+  (void)rate;
+  const double *c = ctx, lambda = c[0], n = s->n_harmonics;
+  const double eps = c[1] / (n * n * n * n);
+  *ds = *s;
+  double m = 0.0;
+  for (int j = 0; j <= s->n_harmonics; ++j) {
+    const double tr = j <= 8 ? c[2 + j] : 0.0, tz = j <= 8 ? c[11 + j] : 0.0;
+    ds->rho[j] = -lambda * (s->rho[j] - tr) + (j == 1 ? eps : 0.0);
+    ds->z[j] = -lambda * (s->z[j] - tz);
+    m = fmax(m, fmax(fabs(ds->rho[j]), fabs(ds->z[j])));
+  }
+  info->max_normal_velocity = m + eps;
+  info->tension_midplane = 0;
+  return 0;
+}
+
 typedef struct rows {
   int count;
   double t[64];
