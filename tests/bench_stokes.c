@@ -7,7 +7,8 @@
  * for N <= 64).
  * The error is max_j |d(coef_j)/dt - ref| / max_j |ref| combined (max) with the
  * relative error of sigma0.
- * Usage: bench_stokes [repeats-scale]   (OMP_NUM_THREADS selects the threads) */
+ * Usage: bench_stokes [repeats-scale]   (OMP_NUM_THREADS selects the threads)
+ *        bench_stokes scaling          (one evaluation at n = 128 .. 1024) */
 #ifdef HAVE_CONFIG_H
 #include <config.h>
 #endif
@@ -18,6 +19,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -242,13 +244,77 @@ static void bench_equilibrium_shape(const char *scene, double v, double rate, do
   }
 }
 
+/* One velocity evaluation of a new shape at n = 128 .. 1024 nodes (N = n / 4, a v = 0.5
+ * prolate), in the symmetric subspace (the folded single layer) and in the general space
+ * (the shape made a little pear-like): seconds per call (the median of five) and the growth
+ * exponent from the previous n; the error is the rates' against the finest n. */
+static void bench_scaling(void) {
+  const int ns[4] = {128, 256, 512, 1024};
+  for (int space = 0; space < 2; ++space) {
+    vf_shape s;
+    vf_shape_spheroid(&s, 0.5, 0, 1, NULL);
+    vf_shape_resample(&s, ns[3] / 4);
+    if (space) { /* a pear: the general space, no mirror image to use */
+      s.symmetric = 0;
+      s.rho[2] = 0.02;
+    }
+    vf_velocity_result ref;
+    double prev = 0.0;
+    char line[4][256];
+    for (int k = 3; k >= 0; --k) { /* the finest first: the reference */
+      const int n = ns[k];
+      vf_shape sk = s;
+      vf_shape_resample(&sk, n / 4);
+      vf_velocity_workspace ws;
+      vf_velocity_result r;
+      if (vf_velocity_workspace_alloc(&ws, n, 0) || vf_velocity_result_alloc(&r, n, 0)) return;
+      double t[5];
+      int st = 0;
+      for (int q = 0; q < 5; ++q) {
+        ws.have_shape = 0;
+        const double t0 = now();
+        st |= vf_velocity_evaluate(&ws, &sk, 1.0, &r);
+        t[q] = now() - t0;
+      }
+      for (int a = 0; a < 5; ++a) /* sort for the median */
+        for (int b = a + 1; b < 5; ++b)
+          if (t[b] < t[a]) {
+            const double x = t[a];
+            t[a] = t[b];
+            t[b] = x;
+          }
+      char err[32] = "reference";
+      if (k == 3)
+        ref = r;
+      else
+        snprintf(err, sizeof err, "%.2g", rate_error(&r, &ref, sk.n_harmonics));
+      char grow[48] = "";
+      if (k < 3)
+        snprintf(grow, sizeof grow, " exponent to n=%d %.2f", ns[k + 1],
+                 log(prev / t[2]) / log(2.0));
+      snprintf(line[k], sizeof line[k],
+               "scaling_v0.5\t%s n=%d N=%d velocity (new shape)\tstatus=%d%s\t%s\t%.4g\n",
+               space ? "general" : "symmetric", n, sk.n_harmonics, st, grow, err, t[2]);
+      prev = t[2];
+      if (k < 3) vf_velocity_result_free(&r);
+      vf_velocity_workspace_free(&ws);
+    }
+    vf_velocity_result_free(&ref);
+    for (int k = 0; k < 4; ++k) fputs(line[k], stdout); /* smallest n first */
+  }
+}
+
 int main(int argc, char **argv) {
   gsl_set_error_handler_off();
 #ifdef HAVE_OPENBLAS_SET_NUM_THREADS
   openblas_set_num_threads(1); /* as the program does: the parallelism is OpenMP's */
 #endif
-  const double scale = argc > 1 ? atof(argv[1]) : 1.0;
   printf("scene\tsettings\tresult\terror\tseconds\n");
+  if (argc > 1 && !strcmp(argv[1], "scaling")) {
+    bench_scaling();
+    return 0;
+  }
+  const double scale = argc > 1 ? atof(argv[1]) : 1.0;
   bench_elliptic(scale);
   vf_shape s;
   vf_shape_spheroid(&s, 0.6, 0, 1, NULL);

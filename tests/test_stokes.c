@@ -215,6 +215,30 @@ int main(void) {
       tap_ok(sa == 0 && sb == 0 && d <= 1e-13 * big,
              "%s, n = %d: mirrored single-layer matrix = integrated one to %.2g (relative)",
              c ? "q=10 spheroid" : "prolate v=0.6", nodes[c], d / big);
+      /* the folded matrix (odd modes only) against the fold of the integrated one:
+       * As(i, j) = A(i, j) + A(i, j') on f_rho, A(i, n+j) - A(i, n+j') on f_z, j' = n-1-j */
+      {
+        const int n = nodes[c], h = (n + 1) / 2;
+        double *As = malloc(4 * (size_t)h * h * sizeof *As);
+        const int sf = vf_single_layer_matrix_symmetric(&a.quad, &a.grid, shapes[c], &a.geo, As);
+        double df = 0.0;
+        for (int r = 0; r < 2 * h; ++r) {
+          const size_t row = (size_t)(r < h ? r : n + r - h) * 2 * n;
+          for (int j = 0; j < h; ++j) {
+            const int jm = n - 1 - j;
+            const double fr = b.A[row + j] + (jm != j ? b.A[row + jm] : 0.0);
+            const double fz = b.A[row + n + j] - (jm != j ? b.A[row + n + jm] : 0.0);
+            df = fmax(df, fabs(As[(size_t)r * 2 * h + j] - fr));
+            if (jm != j) df = fmax(df, fabs(As[(size_t)r * 2 * h + h + j] - fz));
+          }
+        }
+        tap_ok(sf == 0 && df <= 1e-13 * big,
+               "and the folded matrix of the odd modes = the fold of the integrated one to %.2g",
+               df / big);
+        tap_ok(vf_single_layer_matrix_symmetric(&b.quad, &b.grid, &full, &b.geo, As) == VF_EINVAL,
+               "the folded matrix refuses a shape that is not mirror-symmetric");
+        free(As);
+      }
       /* its shape derivative at the symmetric density f = (1 + z^2/2) n + (0, 0.3 z),
        * every harmonic (odd: symmetric, even and Z_0: antisymmetric perturbations) */
       const int n = nodes[c], w = shapes[c]->n_harmonics + 1;
@@ -250,6 +274,25 @@ int main(void) {
              "and its mirrored shape derivative = the integrated one to %.2g (relative; worst "
              "column %.2g)",
              d / big, worst_col);
+      /* the symmetric subspace's variant: the odd harmonics of the same, the even ones 0 */
+      {
+        double *drs = malloc(4 * (size_t)n * w * sizeof *drs), *dzs = drs + 2 * (size_t)n * w;
+        const int ts = vf_single_layer_shape_derivative_symmetric(&a.quad, &a.grid, shapes[c],
+                                                                  &a.geo, f, drs, dzs);
+        double dodd = 0.0, even = 0.0;
+        for (int r = 0; r < 2 * n; ++r)
+          for (int j = 0; j < w; ++j) {
+            const size_t k = (size_t)r * w + j;
+            if (j % 2)
+              dodd = fmax(dodd, fmax(fabs(drs[k] - dra[k]), fabs(dzs[k] - dza[k])));
+            else
+              even = fmax(even, fmax(fabs(drs[k]), fabs(dzs[k])));
+          }
+        tap_ok(ts == 0 && dodd <= 1e-13 * big && even == 0.0,
+               "its odd-harmonic variant = the odd columns to %.2g, the even columns %.2g",
+               dodd / big, even);
+        free(drs);
+      }
       free(f);
       setup_free(&a);
       setup_free(&b);

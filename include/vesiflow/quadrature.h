@@ -76,6 +76,14 @@ typedef struct vf_quadrature {
   double *weight_g; /* P: their Gauss weights panel w_j */
   double *four_sin; /* P x n: sin(k theta_p), k = 1..n (column k-1) */
   double *four_cos; /* P x n: cos(k theta_p), k = 0..n-1 (column k) */
+  /* The odd modes alone, for densities of the symmetric kind (h = (n + 1) / 2 of them):
+   * sin and cos((2m + 1) theta_p), m = 0..h-1 (P x h each), and the folded analysis
+   * (h x h each, on the nodes j < h): a node density f_rho even and f_z odd under
+   * tau -> 1 - tau has only odd modes, sum_j A(i, j) f_j then runs over the upper half
+   * with the mirror node's column added (vf_single_layer_matrix_symmetric). */
+  int n_half;
+  double *four_sin_odd, *four_cos_odd;
+  double *sin_odd_coef, *cos_odd_coef;
 } vf_quadrature;
 
 /* Shape-independent tables for `grid` (read-only afterwards, shareable). */
@@ -90,6 +98,22 @@ void vf_quadrature_free(vf_quadrature *quad);
  * `shape` on the grid.  Uses OpenMP over target nodes when available. */
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
                            const vf_geometry *geometry, double *A);
+
+/* The single layer of a mirror-symmetric shape (P(1 - tau) = P(tau), Z(1 - tau) = -Z(tau))
+ * on densities of the same symmetry (f_rho even, f_z odd under tau -> 1 - tau: the
+ * forces of the symmetric subspace), folded onto the upper half of the nodes
+ * j < h = (n + 1) / 2:
+ *     [v_rho(i); v_z(i)]_{i < h} = As [f_rho(j); f_z(j)]_{j < h},   As 2h x 2h,
+ * As(i, j) = A(i, j) + A(i, n-1-j) on the f_rho columns and A(i, n+j) - A(i, 2n-1-j) on
+ * the f_z columns (the middle node of an odd n counted once), and the lower half of
+ * the velocity is the mirror image (v_rho even, v_z odd).  The same rule as
+ * vf_single_layer_matrix, with the moments against the odd Fourier modes only (the
+ * even ones cancel between a node and its mirror), so it costs about a quarter of
+ * the full matrix, and its products a quarter of A's.  VF_EINVAL if the shape is
+ * not mirror-symmetric. */
+int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                     const vf_shape *shape, const vf_geometry *geometry,
+                                     double *As);
 
 /* The shape derivative of the single layer at a fixed node density (the part
  * of the Stokes core's Jacobian that the quadrature owns).  With the density f
@@ -112,6 +136,15 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
 int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
                                      const vf_shape *shape, const vf_geometry *geometry,
                                      const double *density, double *d_rho, double *d_z);
+
+/* The same for the symmetric subspace: a mirror-symmetric shape, a density of the
+ * symmetric kind (its antisymmetric part, round-off there, is not seen) and the odd
+ * harmonics alone (the perturbations of that subspace); the even columns are 0.  The
+ * far moments run over the odd Fourier modes only, half the work.  VF_EINVAL if the
+ * shape is not mirror-symmetric. */
+int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                               const vf_shape *shape, const vf_geometry *geometry,
+                                               const double *density, double *d_rho, double *d_z);
 
 #ifdef __cplusplus
 }

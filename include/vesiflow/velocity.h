@@ -93,7 +93,8 @@ typedef struct vf_velocity_workspace {
   int have_shape;
   vf_shape shape;
   vf_geometry geo;
-  double *A;                 /* 2n x 2n single-layer matrix of `shape` */
+  double *A;                 /* 2n x 2n single-layer matrix of `shape`; in the symmetric subspace
+                              * (shape.symmetric) the folded 2h x 2h one (quadrature.h) */
   vf_tension_factor tension; /* the last evaluation's tension QR (its Jacobian reuses it) */
   double *scratch;           /* per-call scratch */
   double *gauge_integral;    /* n x n: node values of g -> of int_0^tau g dtau (the gauge) */
@@ -144,7 +145,8 @@ int vf_velocity_force_density(const vf_velocity_workspace *ws, const vf_velocity
 
 /* The Jacobian of the coefficient rates: jac[r count + c] = d rate_r / d x_c for
  * the `count` coefficients x_c = P_j (component[c] = 0, harmonic[c] = j >= 1) or
- * Z_j (component 1, j >= 0), rows in the same order; `result` receives the
+ * Z_j (component 1, j >= 0), rows in the same order (odd j only for a shape of the
+ * symmetric subspace, VF_EINVAL otherwise); `result` receives the
  * evaluation at `shape`.  The linearisation of vf_velocity_evaluate, term by term:
  *  - the single layer's shape derivative at the fixed node force (quadrature.h:
  *    vf_single_layer_shape_derivative), plus the single layer of the force's

@@ -19,6 +19,7 @@ void vf_quadrature_free(vf_quadrature *quad) {
   free(quad->cos_coef);
   free(quad->theta_g);
   free(quad->four_sin);
+  free(quad->four_sin_odd);
   memset(quad, 0, sizeof *quad);
 }
 
@@ -77,6 +78,35 @@ static int global_layout(vf_quadrature *quad) {
   return VF_OK;
 }
 
+/* The odd modes' tables (quadrature.h), copied out of the full ones: the far-field
+ * modes 2m + 1 at the global points, and the folded analysis on the upper half of
+ * the nodes, where a node and its mirror image carry equal shares of an odd mode
+ * (twice the weight, the middle node of an odd n once). */
+static int odd_layout(vf_quadrature *quad) {
+  const int n = quad->n, h = (n + 1) / 2, P = quad->n_points;
+  quad->n_half = h;
+  quad->four_sin_odd = malloc((2 * (size_t)P * h + 2 * (size_t)h * h) * sizeof(double));
+  if (!quad->four_sin_odd) return VF_ENOMEM;
+  quad->four_cos_odd = quad->four_sin_odd + (size_t)P * h;
+  quad->sin_odd_coef = quad->four_cos_odd + (size_t)P * h;
+  quad->cos_odd_coef = quad->sin_odd_coef + (size_t)h * h;
+  for (int p = 0; p < P; ++p)
+    for (int m = 0; m < h; ++m) {
+      const int k = 2 * m + 1; /* sine column k - 1, cosine column k */
+      quad->four_sin_odd[(size_t)p * h + m] = quad->four_sin[(size_t)p * n + k - 1];
+      quad->four_cos_odd[(size_t)p * h + m] = k < n ? quad->four_cos[(size_t)p * n + k] : 0.0;
+    }
+  for (int m = 0; m < h; ++m)
+    for (int j = 0; j < h; ++j) {
+      const int k = 2 * m + 1;
+      const double twice = j == n - 1 - j ? 1.0 : 2.0;
+      quad->sin_odd_coef[(size_t)m * h + j] = twice * quad->sin_coef[(size_t)(k - 1) * n + j];
+      quad->cos_odd_coef[(size_t)m * h + j] =
+          k < n ? twice * quad->cos_coef[(size_t)k * n + j] : 0.0;
+    }
+  return VF_OK;
+}
+
 int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
   if (!quad || !grid || grid->n < 4) return VF_EINVAL;
   const int n = grid->n, q = VF_QUAD_POINTS;
@@ -126,7 +156,7 @@ int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
       const double s = sin(m * M_PI / (2.0 * n));
       quad->sin_coef[(size_t)k * n + j] = (kk == n ? 1.0 : 2.0) / n * s;
     }
-  if (global_layout(quad)) {
+  if (global_layout(quad) || odd_layout(quad)) {
     vf_quadrature_free(quad);
     return VF_ENOMEM;
   }
@@ -352,12 +382,46 @@ static void panel_moments(const panel_points *P, const double *ws0, const double
   }
 }
 
+/* The same against the odd modes k = 2m + 1 only (m = 0..h-1, stored at m), the
+ * recurrence stepping by 2 theta: S0[m] += sum_j ws0_j sin(k th_j), C0[m] likewise. */
+static void panel_moments_odd(const panel_points *P, const double *ws0, const double *ws1,
+                              const double *wc0, const double *wc1, int h, double *S0, double *S1,
+                              double *C0, double *C1) {
+  double cq[VF_QUAD_POINTS], sq[VF_QUAD_POINTS], c2[VF_QUAD_POINTS], s2[VF_QUAD_POINTS];
+  for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+    cq[j] = P->c1[j];
+    sq[j] = P->s1[j];
+    c2[j] = P->c1[j] * P->c1[j] - P->s1[j] * P->s1[j];
+    s2[j] = 2.0 * P->s1[j] * P->c1[j];
+  }
+  for (int m = 0; m < h; ++m) {
+    double b0 = 0.0, b1 = 0.0, b2 = 0.0, b3 = 0.0;
+#ifdef _OPENMP
+#pragma omp simd reduction(+ : b0, b1, b2, b3)
+#endif
+    for (int j = 0; j < VF_QUAD_POINTS; ++j) {
+      b0 += ws0[j] * sq[j];
+      b1 += ws1[j] * sq[j];
+      b2 += wc0[j] * cq[j];
+      b3 += wc1[j] * cq[j];
+      const double cn = cq[j] * c2[j] - sq[j] * s2[j];
+      sq[j] = sq[j] * c2[j] + cq[j] * s2[j];
+      cq[j] = cn;
+    }
+    S0[m] += b0;
+    S1[m] += b1;
+    C0[m] += b2;
+    C1[m] += b3;
+  }
+}
+
 /* Moments of the near region of target i: M[a][b][k], a velocity comp, b force comp,
- * b = rho: sin(k theta), k = 1..n stored at k-1; b = z: cos(k theta), k = 0..n-1. */
+ * b = rho: sin(k theta), k = 1..n stored at k-1; b = z: cos(k theta), k = 0..n-1; or,
+ * with `odd`, the odd modes alone (h of each, panel_moments_odd). */
 static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const vf_geometry *geo,
-                           const vf_grid *grid, int i, double *Mrr, double *Mzr, double *Mrz,
-                           double *Mzz) {
-  const int n = quad->n, q = quad->q;
+                           const vf_grid *grid, int i, int odd, double *Mrr, double *Mzr,
+                           double *Mrz, double *Mzz) {
+  const int n = odd ? quad->n_half : quad->n, q = quad->q;
   const double th_i = grid->theta[i], rho_i = geo->rho[i], z_i = geo->z[i];
   int k0, k1;
   double lo, hi;
@@ -388,7 +452,10 @@ static void target_moments(const vf_quadrature *quad, const vf_shape *sh, const 
           wS[k][j] =
               p == 0 ? pref * (P.wq[j] * S[k] + P.wl[j] * L[k]) : pref * d * quad->w[j] * S[k];
       }
-      panel_moments(&P, wS[0], wS[2], wS[1], wS[3], n, n - 1, Mrr, Mzr, Mrz, Mzz);
+      if (odd)
+        panel_moments_odd(&P, wS[0], wS[2], wS[1], wS[3], n, Mrr, Mzr, Mrz, Mzz);
+      else
+        panel_moments(&P, wS[0], wS[2], wS[1], wS[3], n, n - 1, Mrr, Mzr, Mrz, Mzz);
       start = ends[p];
     }
   }
@@ -486,8 +553,9 @@ static void density_at_points(const panel_points *P, const double *b, const doub
  * coordinate c = rho, z (over all points: the far part adds its share). */
 static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *sh,
                                     const vf_geometry *geo, const vf_grid *grid, int i,
-                                    const double *b, const double *a, int N, double *Dr_rho,
-                                    double *Dr_z, double *Dz_rho, double *Dz_z, double targ[2][2]) {
+                                    const double *b, const double *a, int N, int odd,
+                                    double *Dr_rho, double *Dr_z, double *Dz_rho, double *Dz_z,
+                                    double targ[2][2]) {
   const int n = quad->n, q = quad->q;
   const double th_i = grid->theta[i], rho_i = geo->rho[i], z_i = geo->z[i];
   const double d0 = touching_length(quad, grid, geo, i);
@@ -500,6 +568,8 @@ static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *s
   memset(Dz_z, 0, (size_t)(N + 1) * sizeof *Dz_z);
   const double pref = 1.0 / (8.0 * M_PI * M_PI);
   targ[0][0] = targ[0][1] = targ[1][0] = targ[1][1] = 0.0; /* [velocity comp][target coord] */
+  /* with `odd`, the moments of the odd harmonics j = 2m + 1 (m < ho) at m first */
+  const int ho = (N + 1) / 2;
   double ends[256];
   for (int side = 0; side < 2; ++side) {
     const double len = side ? hi - th_i : th_i - lo, sgn = side ? 1.0 : -1.0;
@@ -533,10 +603,19 @@ static void target_shape_derivative(const vf_quadrature *quad, const vf_shape *s
       /* Z_j moves z by 2 cos(j theta) (j >= 1) and Z_0 by 1 (halved in target_finish) */
       double wz[2][VF_QUAD_POINTS];
       for (int j = 0; j < q; ++j) wz[0][j] = 2.0 * w[0][1][j], wz[1][j] = 2.0 * w[1][1][j];
-      panel_moments(&P, w[0][0], w[1][0], wz[0], wz[1], N, N, Dr_rho + 1, Dr_z + 1, Dz_rho, Dz_z);
+      if (odd)
+        panel_moments_odd(&P, w[0][0], w[1][0], wz[0], wz[1], ho, Dr_rho, Dr_z, Dz_rho, Dz_z);
+      else
+        panel_moments(&P, w[0][0], w[1][0], wz[0], wz[1], N, N, Dr_rho + 1, Dr_z + 1, Dz_rho, Dz_z);
       start = ends[p];
     }
   }
+  if (odd) /* spread m -> j = 2m + 1, the even harmonics 0 (from the top: j >= m) */
+    for (int m = ho - 1; m >= 0; --m) {
+      const int j = 2 * m + 1;
+      Dr_rho[j] = Dr_rho[m], Dr_z[j] = Dr_z[m], Dz_rho[j] = Dz_rho[m], Dz_z[j] = Dz_z[m];
+      Dr_rho[j - 1] = Dr_z[j - 1] = Dz_rho[j - 1] = Dz_z[j - 1] = 0.0;
+    }
 }
 
 /* The far part of the shape derivative of target i: the weighted integrand at the
@@ -617,12 +696,16 @@ static int density_mirror_symmetric(const double *f, int n) {
   return odd <= 1e-12 * big;
 }
 
-int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
-                                     const vf_shape *shape, const vf_geometry *geometry,
-                                     const double *density, double *d_rho, double *d_z) {
+/* vf_single_layer_shape_derivative, or with `odd` (a mirror-symmetric shape and a
+ * density of the symmetric kind) its odd harmonics alone, the even columns 0. */
+static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
+                            const vf_geometry *geometry, const double *density, int odd,
+                            double *d_rho, double *d_z) {
   if (!quad || !grid || !shape || !geometry || !density || !d_rho || !d_z) return VF_EINVAL;
-  const int n = grid->n, N = shape->n_harmonics, P = quad->n_points;
+  const int n = grid->n, N = shape->n_harmonics, P = quad->n_points, ho = (N + 1) / 2;
+  const int hq = quad->n_half;
   if (quad->n != n || geometry->n < n || N >= n || N < 1) return VF_EINVAL;
+  if (odd && !mirror_symmetric(shape)) return VF_EINVAL;
   /* interpolation coefficients of q = f |R_tau|, and the shape and q at the global
    * points (shared by all targets) */
   double *coef = malloc(2 * (size_t)n * sizeof *coef), *qn = calloc(2 * (size_t)n, sizeof *qn);
@@ -649,7 +732,8 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
    * images (see vf_single_layer_matrix), and the harmonic j moves the curve
    * symmetrically for odd j and antisymmetrically for even j (Z_0 included), so
    * dv_a(tau_{n-1-i})/dc_j = s_a (-1)^(j+1) dv_a(tau_i)/dc_j with s_rho = 1, s_z = -1. */
-  const int h = mirror_symmetric(shape) && density_mirror_symmetric(density, n) ? (n + 1) / 2 : n;
+  const int h =
+      odd || (mirror_symmetric(shape) && density_mirror_symmetric(density, n)) ? (n + 1) / 2 : n;
   /* Targets in blocks: the near region of each by its own panels, the far part as
    * products of the block's weighted integrands with the Fourier tables (columns
    * 1..N of four_sin: sin(j theta), j = 1..N; 0..N of four_cos). */
@@ -659,7 +743,7 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
 #pragma omp parallel
 #endif
   {
-    double *W = malloc(4 * (size_t)bt * P * sizeof *W);
+    double *W = malloc((4 * (size_t)bt * P + (odd ? 4 * (size_t)bt * ho : 0)) * sizeof *W);
     double(*targ)[2][2] = malloc((size_t)bt * sizeof *targ);
     if (!W || !targ) {
 #ifdef _OPENMP
@@ -680,24 +764,47 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
         int k0, k1;
         double lo, hi;
         near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
-        target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, d_rho + i * w,
-                                d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w, targ[r]);
+        target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, odd,
+                                d_rho + i * w, d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w,
+                                targ[r]);
         const size_t o = (size_t)r * P;
         far_row_shape_derivative(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, qr_g,
                                  qz_g, W0 + o, W1 + o, W2 + o, W3 + o, targ[r]);
       }
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W0, P, quad->four_sin,
-                  n, 1.0, d_rho + i0 * w + 1, (int)w);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W1, P, quad->four_sin,
-                  n, 1.0, d_rho + (n + i0) * w + 1, (int)w);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W2, P,
-                  quad->four_cos, n, 1.0, d_z + i0 * w, (int)w);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W3, P,
-                  quad->four_cos, n, 1.0, d_z + (n + i0) * w, (int)w);
+      if (odd) { /* the odd harmonics' moments, then spread to the columns j = 2m + 1 */
+        double *G = W + 4 * (size_t)bt * P;
+        const double *Wk[4] = {W0, W1, W2, W3};
+        for (int c = 0; c < 4; ++c)
+          cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, ho, P, 1.0, Wk[c], P,
+                      c < 2 ? quad->four_sin_odd : quad->four_cos_odd, hq, 0.0,
+                      G + (size_t)c * bt * ho, ho);
+        for (int r = 0; r < rows; ++r) {
+          const size_t i = (size_t)(i0 + r);
+          for (int m = 0; m < ho; ++m) {
+            const size_t j = 2 * (size_t)m + 1, o = (size_t)r * ho + m;
+            d_rho[i * w + j] += G[o];
+            d_rho[(n + i) * w + j] += G[(size_t)bt * ho + o];
+            d_z[i * w + j] += G[2 * (size_t)bt * ho + o];
+            d_z[(n + i) * w + j] += G[3 * (size_t)bt * ho + o];
+          }
+        }
+      } else {
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W0, P,
+                    quad->four_sin, n, 1.0, d_rho + i0 * w + 1, (int)w);
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W1, P,
+                    quad->four_sin, n, 1.0, d_rho + (n + i0) * w + 1, (int)w);
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W2, P,
+                    quad->four_cos, n, 1.0, d_z + i0 * w, (int)w);
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W3, P,
+                    quad->four_cos, n, 1.0, d_z + (n + i0) * w, (int)w);
+      }
       for (int r = 0; r < rows; ++r) {
         const int i = i0 + r;
         target_finish(grid->theta[i], N, (const double(*)[2])targ[r], d_rho + i * w,
                       d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
+        if (odd) /* the target's own displacement of the even harmonics is not asked for */
+          for (int j = 0; j <= N; j += 2)
+            d_rho[i * w + j] = d_rho[(n + i) * w + j] = d_z[i * w + j] = d_z[(n + i) * w + j] = 0.0;
       }
     }
     free(W);
@@ -720,6 +827,18 @@ int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *g
   for (size_t k = 0; k < 2 * (size_t)n * w; ++k)
     if (!isfinite(d_rho[k]) || !isfinite(d_z[k])) st = VF_ENONFINITE;
   return st;
+}
+
+int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
+                                     const vf_shape *shape, const vf_geometry *geometry,
+                                     const double *density, double *d_rho, double *d_z) {
+  return shape_derivative(quad, grid, shape, geometry, density, 0, d_rho, d_z);
+}
+
+int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                               const vf_shape *shape, const vf_geometry *geometry,
+                                               const double *density, double *d_rho, double *d_z) {
+  return shape_derivative(quad, grid, shape, geometry, density, 1, d_rho, d_z);
 }
 
 int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
@@ -777,8 +896,8 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
         int k0, k1;
         double lo, hi;
         near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
-        target_moments(quad, shape, geometry, grid, i, Mr + (size_t)i * n, Mr + (size_t)(n + i) * n,
-                       Mz + (size_t)i * n, Mz + (size_t)(n + i) * n);
+        target_moments(quad, shape, geometry, grid, i, 0, Mr + (size_t)i * n,
+                       Mr + (size_t)(n + i) * n, Mz + (size_t)i * n, Mz + (size_t)(n + i) * n);
         const size_t o = (size_t)r * P;
         far_row_matrix(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, W0 + o, W1 + o,
                        W2 + o, W3 + o);
@@ -835,5 +954,83 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
   free(Mr);
   free(Mz);
   free(B);
+  return st;
+}
+
+int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                     const vf_shape *shape, const vf_geometry *geometry,
+                                     double *As) {
+  if (!quad || !grid || !shape || !geometry || !As) return VF_EINVAL;
+  const int n = grid->n, P = quad->n_points, h = quad->n_half;
+  if (quad->n != n || geometry->n < n || shape->n_harmonics >= n) return VF_EINVAL;
+  if (!mirror_symmetric(shape)) return VF_EINVAL;
+  /* odd-mode moments: rows [v_rho; v_z] of the upper half (2h), h modes each */
+  const size_t hh = 2 * (size_t)h * h;
+  double *Mr = malloc(4 * hh * sizeof *Mr), *glob = malloc(2 * (size_t)P * sizeof *glob);
+  if (!Mr || !glob) {
+    free(Mr);
+    free(glob);
+    return VF_ENOMEM;
+  }
+  double *Mz = Mr + hh, *Br = Mz + hh, *Bz = Br + hh;
+  double *rho_g = glob, *z_g = glob + P;
+  global_shape(quad, shape, rho_g, z_g);
+  const int bt = block_rows(h), nblk = (h + bt - 1) / bt;
+  int st = VF_OK;
+#ifdef _OPENMP
+#pragma omp parallel
+#endif
+  {
+    double *W = malloc(4 * (size_t)bt * P * sizeof *W);
+    if (!W) {
+#ifdef _OPENMP
+#pragma omp critical(vf_single_layer_status)
+#endif
+      st = VF_ENOMEM;
+    }
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic, 1)
+#endif
+    for (int blk = 0; blk < nblk; ++blk) {
+      if (!W) continue;
+      const int i0 = blk * bt, rows = i0 + bt < h ? bt : h - i0;
+      double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
+             *W3 = W + 3 * (size_t)bt * P;
+      for (int r = 0; r < rows; ++r) {
+        const int i = i0 + r;
+        int k0, k1;
+        double lo, hi;
+        near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
+        target_moments(quad, shape, geometry, grid, i, 1, Mr + (size_t)i * h,
+                       Mr + (size_t)(h + i) * h, Mz + (size_t)i * h, Mz + (size_t)(h + i) * h);
+        const size_t o = (size_t)r * P;
+        far_row_matrix(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, W0 + o, W1 + o,
+                       W2 + o, W3 + o);
+      }
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W0, P,
+                  quad->four_sin_odd, h, 1.0, Mr + (size_t)i0 * h, h);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W2, P,
+                  quad->four_sin_odd, h, 1.0, Mr + (size_t)(h + i0) * h, h);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W1, P,
+                  quad->four_cos_odd, h, 1.0, Mz + (size_t)i0 * h, h);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W3, P,
+                  quad->four_cos_odd, h, 1.0, Mz + (size_t)(h + i0) * h, h);
+    }
+    free(W);
+  }
+  free(glob);
+  if (!st) {
+    vf__gemm_columns(2 * h, h, h, 1.0, Mr, h, quad->sin_odd_coef, h, 0.0, Br, h);
+    vf__gemm_columns(2 * h, h, h, 1.0, Mz, h, quad->cos_odd_coef, h, 0.0, Bz, h);
+    for (size_t k = 0; k < hh && !st; ++k)
+      if (!isfinite(Br[k]) || !isfinite(Bz[k])) st = VF_ENONFINITE;
+  }
+  if (!st)
+    for (int r = 0; r < 2 * h; ++r)
+      for (int j = 0; j < h; ++j) {
+        As[(size_t)r * 2 * h + j] = Br[(size_t)r * h + j] * geometry->speed[j];
+        As[(size_t)r * 2 * h + h + j] = Bz[(size_t)r * h + j] * geometry->speed[j];
+      }
+  free(Mr);
   return st;
 }

@@ -138,6 +138,35 @@ static void surface_div(const vf_velocity_workspace *ws, const double *V, int co
   }
 }
 
+/* Y = A X + beta Y for node fields X, Y of 2n rows and `cols` columns (row-major, ld
+ * cols), with the workspace's single layer: the full matrix, or in the symmetric
+ * subspace the folded one (quadrature.h), which takes the upper half of X (the
+ * densities there are of the symmetric kind) and gives the upper half of A X, the
+ * lower half its mirror image (v_rho even, v_z odd under tau -> 1 - tau).  T is
+ * scratch of 2h cols (folded case only). */
+static void single_layer_apply(const vf_velocity_workspace *ws, const double *X, int cols,
+                               double beta, double *Y, double *T) {
+  const int n = ws->n;
+  if (!ws->shape.symmetric) {
+    vf__gemm_columns(2 * n, cols, 2 * n, 1.0, ws->A, 2 * n, X, cols, beta, Y, cols);
+    return;
+  }
+  const int h = ws->quad.n_half;
+  const size_t c = (size_t)cols;
+  vf__gemm_columns(2 * h, cols, h, 1.0, ws->A, 2 * h, X, cols, 0.0, T, cols);
+  vf__gemm_columns(2 * h, cols, h, 1.0, ws->A + h, 2 * h, X + n * c, cols, 1.0, T, cols);
+  for (int i = 0; i < n; ++i) {
+    const int up = i < h ? i : n - 1 - i;
+    const double sz = i < h ? 1.0 : -1.0;
+    double *yr = Y + i * c, *yz = Y + (n + i) * c;
+    const double *tr = T + up * c, *tz = T + (h + up) * c;
+    for (size_t k = 0; k < c; ++k) {
+      yr[k] = (beta != 0.0 ? beta * yr[k] : 0.0) + tr[k];
+      yz[k] = (beta != 0.0 ? beta * yz[k] : 0.0) + sz * tz[k];
+    }
+  }
+}
+
 /* tau in (0, 1) where Z crosses the mid-plane between the poles (bisection). */
 static double midplane_tau(const vf_shape *shape) {
   double zt, zb;
@@ -282,7 +311,11 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   if (!ws->have_shape || !same_shape(&ws->shape, shape)) {
     ws->have_shape = 0;
     st = vf_geometry_compute(shape, &ws->grid, &ws->geo);
-    if (!st) st = vf_single_layer_matrix(&ws->quad, &ws->grid, shape, &ws->geo, ws->A);
+    /* the symmetric subspace's densities are all of the symmetric kind: the folded matrix */
+    if (!st)
+      st = shape->symmetric
+               ? vf_single_layer_matrix_symmetric(&ws->quad, &ws->grid, shape, &ws->geo, ws->A)
+               : vf_single_layer_matrix(&ws->quad, &ws->grid, shape, &ws->geo, ws->A);
     if (st) return st;
     ws->shape = *shape;
     ws->have_shape = 1;
@@ -312,9 +345,8 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     st = add_pulling_force(ws, &ws->geo, fk);
     if (st) return st;
   }
-  vf__gemm_columns((int)n2, K, (int)n2, 1.0, ws->A, (int)n2, Fs, K, 0.0, Vs, K);
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, (int)n2, 1.0, ws->A, (int)n2, fk, 1, 0.0, vb,
-              1);
+  single_layer_apply(ws, Fs, K, 0.0, Vs, d1); /* d1, d2 and tmp are free until later */
+  single_layer_apply(ws, fk, 1, 0.0, vb, tmp);
   for (int i = 0; i < n; ++i) {
     vb[i] += -0.5 * rate * g->rho[i]; /* v_ext = rate (z e_z - rho/2 e_rho) */
     vb[n + i] += rate * g->z[i];
@@ -612,7 +644,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   const int N = shape->n_harmonics;
   for (int c = 0; c < count; ++c)
     if ((component[c] != 0 && component[c] != 1) || harmonic[c] > N ||
-        harmonic[c] < (component[c] ? 0 : 1))
+        harmonic[c] < (component[c] ? 0 : 1) || (shape->symmetric && harmonic[c] % 2 == 0))
       return VF_EINVAL;
   int st = vf_velocity_evaluate(ws, shape, rate, res);
   if (st) return st;
@@ -653,7 +685,9 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     sgt[i] = s;
   }
   /* the single layer's own shape derivative at the fixed density */
-  st = vf_single_layer_shape_derivative(&ws->quad, grid, shape, g, ftot, Dr, Dz);
+  st = shape->symmetric
+           ? vf_single_layer_shape_derivative_symmetric(&ws->quad, grid, shape, g, ftot, Dr, Dz)
+           : vf_single_layer_shape_derivative(&ws->quad, grid, shape, g, ftot, Dr, Dz);
   /* geometric derivatives, columns over threads */
 #ifdef _OPENMP
 #pragma omp parallel if (C > 8)
@@ -693,7 +727,7 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       DIV[(size_t)i * C + c] = DG(FD_DIV, i, c);
     }
   }
-  vf__gemm_columns((int)n2, C, (int)n2, 1.0, ws->A, (int)n2, Q0, C, 1.0, W, C);
+  single_layer_apply(ws, Q0, C, 1.0, W, tmp2); /* tmp2 is free until the divergence */
   /* the tension's response: Gm dsigma = -(d div|_sigma) */
   surface_div(ws, W, C, tmp2, tmp2 + (size_t)n * C, R);
   for (size_t k = 0; k < (size_t)n * C; ++k) R[k] = -(R[k] + DIV[k]);
