@@ -87,8 +87,11 @@ typedef struct vf_velocity_workspace {
   double bending;
   vf_grid grid;
   vf_quadrature quad;
-  double *d_even; /* n x n: node values of an even field -> d/dtau at nodes */
-  double *d_odd;  /* n x n: the same for an odd field (sine series) */
+  double *d_even;                   /* n x n: node values of an even field -> d/dtau at nodes */
+  double *d_odd;                    /* n x n: the same for an odd field (sine series) */
+  double *d_fold_odd, *d_fold_even; /* h x h, h = (n + 1) / 2: both folded for fields of
+                                     * the symmetric subspace (rho even, z odd about the
+                                     * equator), onto the upper half of the nodes */
   /* cache of the last shape */
   int have_shape;
   vf_shape shape;

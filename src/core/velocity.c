@@ -49,7 +49,8 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
     vf_velocity_workspace_free(ws);
     return st;
   }
-  ws->d_even = malloc(2 * nn * sizeof(double));
+  const size_t hh = (size_t)((n + 1) / 2) * ((n + 1) / 2);
+  ws->d_even = malloc((2 * nn + 2 * hh) * sizeof(double));
   ws->A = malloc(4 * nn * sizeof(double));
   ws->scratch = malloc((7 * K * n + 16 * (size_t)n + K) * sizeof(double));
   ws->gauge_integral = malloc(nn * sizeof(double));
@@ -58,6 +59,8 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
     return VF_ENOMEM;
   }
   ws->d_odd = ws->d_even + nn;
+  ws->d_fold_odd = ws->d_odd + nn;
+  ws->d_fold_even = ws->d_fold_odd + hh;
   /* Spectral tau-derivatives at the nodes:
    * even f = sum_{k<n} a_k cos(k theta): f_tau = -pi sum k a_k sin(k theta);
    * odd f = sum_{k=1..n} b_k sin(k theta): f_tau = pi sum k b_k cos(k theta)
@@ -88,6 +91,17 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
       ks[(size_t)i * n + k] = k ? g->ksin_table[(size_t)i * n + k] / (M_PI * (double)k * k) : 0.0;
   vf__gemm_columns(n, n, n, 1.0, ks, n, ws->quad.cos_coef, n, 0.0, ws->gauge_integral, n);
   free(ks);
+  /* the folded derivatives for the symmetric subspace (surface_div): rows i < h, a
+   * node's column plus (d_odd, on rho: even under tau -> 1 - tau) or minus (d_even, on
+   * z: odd) its mirror image's, the middle node of an odd n once */
+  const int h = (n + 1) / 2;
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < h; ++j) {
+      const int jm = n - 1 - j;
+      const size_t a = (size_t)i * n + j, b = (size_t)i * n + jm, f = (size_t)i * h + j;
+      ws->d_fold_odd[f] = ws->d_odd[a] + (jm != j ? ws->d_odd[b] : 0.0);
+      ws->d_fold_even[f] = ws->d_even[a] - (jm != j ? ws->d_even[b] : 0.0);
+    }
   return VF_OK;
 }
 
@@ -123,19 +137,33 @@ static int same_shape(const vf_shape *a, const vf_shape *b) {
 /* div_s v = (P_tau dv_rho/dtau + Z_tau dv_z/dtau) / S^2 + v_rho / P (paper eq.
  * surface_div_v) for `cols` columns of node fields (v_rho rows 0..n-1, v_z
  * rows n..2n-1 of a 2n x cols row-major block). */
+/* div_s of node fields V (2n rows, `cols` columns) into out (n rows); dvr, dvz are
+ * scratch of n rows.  In the symmetric subspace (the cached shape's) every such field is
+ * of the symmetric kind (v_rho even, v_z odd under tau -> 1 - tau) and its divergence
+ * even: the upper half by the folded derivatives, the lower half its mirror image. */
 static void surface_div(const vf_velocity_workspace *ws, const double *V, int cols, double *dvr,
                         double *dvz, double *out) {
-  const int n = ws->n;
+  const int n = ws->n, folded = ws->have_shape && ws->shape.symmetric;
+  const int rows = folded ? (n + 1) / 2 : n;
   const vf_geometry *g = &ws->geo;
-  vf__gemm_columns(n, cols, n, 1.0, ws->d_odd, n, V, cols, 0.0, dvr, cols);
-  vf__gemm_columns(n, cols, n, 1.0, ws->d_even, n, V + (size_t)n * cols, cols, 0.0, dvz, cols);
-  for (int i = 0; i < n; ++i) {
+  const size_t c0 = (size_t)cols;
+  if (folded) {
+    vf__gemm_columns(rows, cols, rows, 1.0, ws->d_fold_odd, rows, V, cols, 0.0, dvr, cols);
+    vf__gemm_columns(rows, cols, rows, 1.0, ws->d_fold_even, rows, V + n * c0, cols, 0.0, dvz,
+                     cols);
+  } else {
+    vf__gemm_columns(n, cols, n, 1.0, ws->d_odd, n, V, cols, 0.0, dvr, cols);
+    vf__gemm_columns(n, cols, n, 1.0, ws->d_even, n, V + n * c0, cols, 0.0, dvz, cols);
+  }
+  for (int i = 0; i < rows; ++i) {
     const double s2 = g->speed[i] * g->speed[i];
     for (int c = 0; c < cols; ++c) {
       const size_t k = (size_t)i * cols + c;
       out[k] = (g->rho_tau[i] * dvr[k] + g->z_tau[i] * dvz[k]) / s2 + V[k] / g->rho[i];
     }
   }
+  for (int i = rows; i < n; ++i)
+    memcpy(out + (size_t)i * c0, out + (size_t)(n - 1 - i) * c0, c0 * sizeof *out);
 }
 
 /* Y = A X + beta Y for node fields X, Y of 2n rows and `cols` columns (row-major, ld
