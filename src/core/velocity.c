@@ -622,18 +622,37 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
       }
     }
     if (st) break;
-    /* their cosine coefficients and tau-derivatives (vf_grid_derivatives, q at once) */
-    cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, n, q, n, 2.0 / n, grid->cos_table, n, Hm,
-                Q, 0.0, Ac, Q);
+    /* their cosine coefficients and tau-derivatives (vf_grid_derivatives, q at once).  In
+     * the symmetric subspace every curve is mirror-symmetric and H even about the equator:
+     * its odd coefficients vanish, the sums run over the upper half of the nodes (the
+     * mirror node's share doubled, the middle of an odd n once), and the derivatives are
+     * taken there, H_tau and H_tau / sin(theta) odd below, H_tau,tau even. */
+    const int fold = shape->symmetric, rows = fold ? (n + 1) / 2 : n;
+    if (fold)
+      for (int i = 0; i < rows; ++i)
+        if (n - 1 - i != i)
+          for (int c = 0; c < q; ++c) Hm[(size_t)i * Q + c] *= 2.0;
+    cblas_dgemm(CblasRowMajor, CblasTrans, CblasNoTrans, n, q, rows, 2.0 / n, grid->cos_table, n,
+                Hm, Q, 0.0, Ac, Q);
     for (int k = 0; k < q; ++k) Ac[k] *= 0.5;
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, q, n, -M_PI, grid->ksin_table, n, Ac,
-                Q, 0.0, Ht, Q);
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, q, n, -M_PI, grid->ku_table, n, Ac, Q,
-                0.0, Hs, Q);
+    if (fold)
+      for (int k = 1; k < n; k += 2)
+        for (int c = 0; c < q; ++c) Ac[(size_t)k * Q + c] = 0.0;
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, q, n, -M_PI, grid->ksin_table, n,
+                Ac, Q, 0.0, Ht, Q);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, q, n, -M_PI, grid->ku_table, n, Ac,
+                Q, 0.0, Hs, Q);
     for (int k = 0; k < n; ++k)
       for (int c = 0; c < q; ++c) Ac[(size_t)k * Q + c] *= (double)k * k;
-    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, q, n, -M_PI * M_PI, grid->cos_table,
-                n, Ac, Q, 0.0, Htt, Q);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, q, n, -M_PI * M_PI,
+                grid->cos_table, n, Ac, Q, 0.0, Htt, Q);
+    for (int i = rows; i < n; ++i)
+      for (int c = 0; c < q; ++c) {
+        const size_t lo = (size_t)i * Q + c, up = (size_t)(n - 1 - i) * Q + c;
+        Ht[lo] = -Ht[up];
+        Hs[lo] = -Hs[up];
+        Htt[lo] = Htt[up];
+      }
     /* each curve's geometry finished, its node fields, and the difference quotients */
     for (int c = cb; c < cb + nb && !st; ++c) {
       const double h = 1e-3 * harmonic_scale(ws, harmonic[c], smin);
