@@ -8,6 +8,7 @@ lib_LTLIBRARIES = libvesiflow.la
 libvesiflow_la_SOURCES = \
 	src/core/status.c \
 	src/core/shape.c \
+	src/core/contour.c \
 	src/core/gauge.c \
 	src/core/grid.c \
 	src/core/geometry.c \
@@ -43,6 +44,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/field.h \
 	include/vesiflow/status.h \
 	include/vesiflow/shape.h \
+	include/vesiflow/contour.h \
 	include/vesiflow/gauge.h \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
@@ -80,6 +82,7 @@ vesiflow_SOURCES = \
 	src/cli/plot.c \
 	src/cli/physics.c \
 	src/cli/field.c \
+	src/cli/contour.c \
 	src/cli/barrier.c \
 	src/cli/progress.c \
 	src/cli/autosave.c \
@@ -143,6 +146,7 @@ SH_TESTS = \
 	tests/test_fold.sh \
 	tests/test_accurate_defaults.sh \
 	tests/test_field_cli.sh \
+	tests/test_contour.sh \
 	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh

@@ -14,6 +14,16 @@ sed 's/^1 \([^ ]*\) /1 nan /' good.vf > nan.vf
 sed 's/^1 \([^ ]*\) \(.*\)$/1 \1/' good.vf > fields.vf
 printf 'hello\n' > notstate.vf
 sed 's/^rate = .*/rate = inf/' good.vf > badrate.vf
+# Contours for `load contour` (points of a meridian): a v = 0.8 spheroid's, then spoiled.
+awk 'BEGIN { for (k = 0; k < 40; k++) { t = 3.141592653589793 * (k + 0.5) / 40;
+  printf "%.15g %.15g\n", 0.71 * sin(t), 1.98 * cos(t) } }' > contour.txt
+head -n 5 contour.txt > short.txt
+sed '7s/.*/0.3 nan/' contour.txt > nanpoint.txt
+sed '7s/.*/0.3 abc/' contour.txt > wordpoint.txt
+sed '7s/^/-/' contour.txt > negative.txt
+head -n 30 contour.txt > open.txt
+awk 'NR == 10 { print "0.6 -1.5" } { print }' contour.txt > crossing.txt
+printf 'x y\n1 2\n' > header.txt
 
 before=$($V -n -e "$setup" -e 'show' 2>&1)
 tab=$(printf '\t')

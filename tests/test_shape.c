@@ -1,8 +1,8 @@
 /* Fourier shape: constructors, evaluation, resampling, contour fit. */
 #include "tap.h"
 
-#include <string.h>
 #include "vesiflow/vesiflow.h"
+#include <string.h>
 
 int main(void) {
   vf_shape s;
@@ -80,6 +80,53 @@ int main(void) {
   TAP_CLOSE(A, 4 * M_PI / 3 * 0.36 * 1.5, 2e-4, "contour fit volume (400 chord samples)");
   tap_ok(fabs(A - 4 * M_PI / 3 * 0.36 * 1.5) < fabs(prevA - 4 * M_PI / 3 * 0.36 * 1.5),
          "contour fit improves with N");
+  /* Geometric least squares (vf_shape_fit_points) on 100 unevenly spaced points of the
+   * same spheroid, no pole among them: the rms distance falls geometrically with N
+   * (the parameters of the points are unknowns, so the series need not follow their
+   * spacing), and the volume and the bending energy reach the closed forms. */
+  {
+    const int mp = 100;
+    double pr[100], pz[100];
+    for (int k = 0; k < mp; ++k) {
+      const double th = M_PI * (k + 0.5 + 0.3 * sin(1.7 * k)) / mp;
+      pr[k] = 0.6 * sin(th);
+      pz[k] = 1.5 * cos(th);
+    }
+    double res[5], e24 = 0.0, v24 = 0.0;
+    int st = 0;
+    vf_shape f, prev;
+    for (int q = 0; q < 5; ++q) { /* each N from the last one's fit */
+      st |= vf_shape_fit_points(&f, pr, pz, mp, 8 + 4 * q, 1, q ? &prev : NULL, &res[q]);
+      prev = f;
+      vf_observables o;
+      st |= vf_observables_compute(&f, 0, &o);
+      e24 = o.e;
+      v24 = o.volume;
+    }
+    /* slope of log10(res) over N = 8..24 by least squares */
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (int q = 0; q < 5; ++q) {
+      const double x = 8 + 4 * q, y = log10(res[q]);
+      sx += x, sy += y, sxx += x * x, sxy += x * y;
+    }
+    const double slope = (5 * sxy - sx * sy) / (5 * sxx - sx * sx);
+    int falling = 1;
+    for (int q = 1; q < 5; ++q) falling = falling && res[q] < 0.5 * res[q - 1];
+    tap_ok(st == 0 && falling && slope < -0.2,
+           "geometric fit of 100 uneven points: rms distance %.1e, %.1e, %.1e, %.1e, %.1e at N = "
+           "8..24 (slope %.3f per harmonic)",
+           res[0], res[1], res[2], res[3], res[4], slope);
+    /* the closed forms of the 0.6 x 1.5 spheroid: V = 4 pi/3 0.36 1.5; e for its
+     * eccentricity from vf_shape_spheroid's exact N = 1 series of the same axes */
+    vf_shape ex;
+    vf_shape_init(&ex, 1, 1);
+    ex.rho[1] = 0.3;
+    ex.z[1] = 0.75;
+    vf_observables oe;
+    vf_observables_compute(&ex, 0, &oe);
+    TAP_CLOSE(v24, 4 * M_PI / 3 * 0.36 * 1.5, 1e-9, "  and at N = 24 the volume");
+    TAP_CLOSE(e24, oe.e, 1e-8, "  and the bending energy (against the exact N = 1 series)");
+  }
   /* Reparametrisation to the gauge's node distribution (S / L proportional to
    * 1 - G cos^2(pi tau)): the sphere in arc length is left as it is; a prolate is
    * the same curve afterwards (area, volume, L) with the target relative speed. */

@@ -55,6 +55,19 @@ int vf_shape_spheroid(vf_shape *shape, double reduced_volume, int oblate, int n_
 int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
                          int n_harmonics, int symmetric);
 
+/* The same by geometric least squares: the parameter of each point on the curve is an
+ * unknown too (a foot-point iteration: the linear fit at fixed parameters, then each
+ * parameter moved to the nearest point of the fitted curve, until the rms distance
+ * settles), so the fit does not depend on how the points are spaced along the meridian,
+ * and the poles need not be among them (the series puts them on the axis).  rho >= 0
+ * (VF_ENONFINITE otherwise, or for a point that is not finite).  residual: the rms
+ * distance of the points from the fitted curve (may be NULL).  start: a fit of the same
+ * points at another N (resampled; the geometric problem has local minima, and this
+ * continues one, so that a larger N starts no worse), or NULL: the linear fit at the
+ * points' chord length mapped to the graded parametrisation. */
+int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int m, int n_harmonics,
+                        int symmetric, const vf_shape *start, double *residual);
+
 /* Change the number of harmonics: truncation (N' < N) or zero padding (N' > N). */
 int vf_shape_resample(vf_shape *shape, int n_harmonics);
 

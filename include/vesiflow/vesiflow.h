@@ -13,6 +13,7 @@
 #ifndef VESIFLOW_H
 #define VESIFLOW_H
 #include "vesiflow/continuation.h"
+#include "vesiflow/contour.h"
 #include "vesiflow/dynamics.h"
 #include "vesiflow/elliptic.h"
 #include "vesiflow/equilibrium.h"

@@ -230,6 +230,8 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
 
 /* physics commands (physics.c) */
 int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch);
+/* contour.c: `load contour FILE` (the scene replaced on success only) */
+int contour_load(vf_session *s, vf_scene *scene, const char *path);
 void physics_free(vf_session *s);
 void physics_new_shape(vf_session *s);
 /* vn, sigma0, rate_c, L_c, R_c in reporting units (u the length unit): 1 found, 0 not a

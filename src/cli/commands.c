@@ -407,7 +407,12 @@ int state_number(vf_session *s, const vf_state *st, const char *path, const char
 
 static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *path;
-  if (arg_word(s, a, "FILE", 1, &path) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (arg_word(s, a, "FILE", 1, &path) < 0) return CMD_ERROR;
+  if (!strcmp(path, "contour") && a->argc > 1) { /* load contour FILE: points of a meridian */
+    if (arg_word(s, a, "FILE", 1, &path) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+    return contour_load(s, scene, path);
+  }
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
   vf_state *st = malloc(sizeof *st);
   if (!st) return cli_error(s, "out of memory");
   char err[VF_STATE_ERROR_MAX];
@@ -772,9 +777,19 @@ const vf_command vf_commands[] = {
      "  vesiflow(1), FILES), atomically.\n"
      "  Numbers are written with 17 digits: `load` restores them bit for bit.\n",
      cmd_save, COMPLETE_FILE, 0},
-    {"load", "FILE", "read a state file",
+    {"load", "FILE | contour FILE", "read a state file, or a meridian given as points",
      "  Replaces the scene's shape and parameters by those in FILE. A malformed file\n"
-     "  is rejected with its line number and the scene is left unchanged.\n",
+     "  is rejected with its line number and the scene is left unchanged.\n"
+     "  load contour FILE reads a meridian as points rho z, one per line (blanks, tabs or\n"
+     "  commas between; # comments; a header line naming the columns rho and z picks\n"
+     "  them, as in the output of `table profile`), from one pole to the other (the poles\n"
+     "  need not be among them), in any unit of length. The Fourier meridian is fitted by\n"
+     "  geometric least squares (each point's place on the curve an unknown too), N\n"
+     "  raised until the distance stops falling, symmetric when the mirror-symmetric fit\n"
+     "  is as close; the shape is scaled to a = 1 and centred. It prints N, the rms\n"
+     "  distance of the points from the fit, a in the file's units and e with its error\n"
+     "  (the change from the neighbouring N). Too few points, ends off the axis, a\n"
+     "  self-crossing or a point that is not a number are refused with the scene kept.\n",
      cmd_load, COMPLETE_FILE, 0},
     {"source", "FILE [ARG...]", "run the commands in FILE",
      "  Runs FILE as a script; ARGs are its $1..$9. Scripts may source others, up to\n"

@@ -212,30 +212,12 @@ int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z, do
   return VF_OK;
 }
 
-int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
-                         int n_harmonics, int symmetric) {
-  if (!shape || !rho || !z) return VF_EINVAL;
-  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+/* The linear least-squares fit of the series at given parameters t_k of the points. */
+static int fit_at_parameters(vf_shape *shape, const double *t, const double *rho, const double *z,
+                             int m, int n_harmonics, int symmetric) {
   const int step = symmetric ? 2 : 1;
   const int nr = (n_harmonics + (symmetric ? 1 : 0)) / step; /* sine terms used */
   const int nz = nr + (symmetric ? 0 : 1);                   /* cosine terms (+ Z_0) */
-  if (m < 2 || m < nz + 2) return VF_EINVAL;
-  for (int k = 0; k < m; ++k)
-    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_ENONFINITE;
-  /* Normalised chord length as the parameter. */
-  double *t = malloc((size_t)m * sizeof *t);
-  if (!t) return VF_ENOMEM;
-  t[0] = 0.0;
-  for (int k = 1; k < m; ++k) t[k] = t[k - 1] + hypot(rho[k] - rho[k - 1], z[k] - z[k - 1]);
-  if (!(t[m - 1] > 0.0)) {
-    free(t);
-    return VF_EINVAL;
-  }
-  if (!isfinite(t[m - 1])) { /* the chord length overflowed: no finite fit */
-    free(t);
-    return VF_ENONFINITE;
-  }
-  for (int k = 1; k < m; ++k) t[k] /= t[m - 1];
   int st = VF_OK;
   gsl_matrix *X = gsl_matrix_alloc((size_t)m, (size_t)nz);
   gsl_vector *y = gsl_vector_alloc((size_t)m), *c = gsl_vector_alloc((size_t)nz);
@@ -292,8 +274,205 @@ done:
   gsl_vector_free(c);
   gsl_matrix_free(cov);
   gsl_multifit_linear_free(w);
+  return st;
+}
+
+int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
+                         int n_harmonics, int symmetric) {
+  if (!shape || !rho || !z) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+  const int step = symmetric ? 2 : 1;
+  const int nr = (n_harmonics + (symmetric ? 1 : 0)) / step; /* sine terms used */
+  const int nz = nr + (symmetric ? 0 : 1);                   /* cosine terms (+ Z_0) */
+  if (m < 2 || m < nz + 2) return VF_EINVAL;
+  for (int k = 0; k < m; ++k)
+    if (!isfinite(rho[k]) || !isfinite(z[k])) return VF_ENONFINITE;
+  /* Normalised chord length as the parameter. */
+  double *t = malloc((size_t)m * sizeof *t);
+  if (!t) return VF_ENOMEM;
+  t[0] = 0.0;
+  for (int k = 1; k < m; ++k) t[k] = t[k - 1] + hypot(rho[k] - rho[k - 1], z[k] - z[k - 1]);
+  if (!(t[m - 1] > 0.0)) {
+    free(t);
+    return VF_EINVAL;
+  }
+  if (!isfinite(t[m - 1])) { /* the chord length overflowed: no finite fit */
+    free(t);
+    return VF_ENONFINITE;
+  }
+  for (int k = 1; k < m; ++k) t[k] /= t[m - 1];
+  const int st = fit_at_parameters(shape, t, rho, z, m, n_harmonics, symmetric);
   free(t);
   return st;
+}
+
+/* R, R_t and R_tt of the series at the parameter t in [0, 1] (t = tau). */
+static void series_point(const vf_shape *s, double t, double r[3], double zz[3]) {
+  r[0] = r[1] = r[2] = 0.0;
+  zz[0] = s->z[0];
+  zz[1] = zz[2] = 0.0;
+  for (int j = 1; j <= s->n_harmonics; ++j) {
+    const double w = M_PI * j, sj = sin(w * t), cj = cos(w * t);
+    r[0] += 2.0 * s->rho[j] * sj;
+    r[1] += 2.0 * s->rho[j] * w * cj;
+    r[2] -= 2.0 * s->rho[j] * w * w * sj;
+    zz[0] += 2.0 * s->z[j] * cj;
+    zz[1] -= 2.0 * s->z[j] * w * sj;
+    zz[2] -= 2.0 * s->z[j] * w * w * cj;
+  }
+}
+
+/* The parameter of the point of the curve nearest p, from t (Newton on (R - p) . R_t). */
+static double foot_point(const vf_shape *s, double t, double pr, double pz) {
+  for (int it = 0; it < 8; ++it) {
+    double r[3], zz[3];
+    series_point(s, t, r, zz);
+    const double dr = r[0] - pr, dz = zz[0] - pz;
+    const double f = dr * r[1] + dz * zz[1], speed2 = r[1] * r[1] + zz[1] * zz[1];
+    double fp = speed2 + dr * r[2] + dz * zz[2];
+    if (!(fp > 0.25 * speed2)) fp = speed2;
+    if (!(speed2 > 0.0)) break;
+    const double tn = fmin(1.0, fmax(0.0, t - f / fp));
+    const int done = fabs(tn - t) < 1e-15;
+    t = tn;
+    if (done) break;
+  }
+  return t;
+}
+
+int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int m, int n_harmonics,
+                        int symmetric, const vf_shape *start, double *residual) {
+  if (!shape || !rho || !z) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+  const int step = symmetric ? 2 : 1;
+  const int nr = (n_harmonics + (symmetric ? 1 : 0)) / step, nz = nr + (symmetric ? 0 : 1);
+  const int nc = nr + nz;
+  if (m < nz + 2) return VF_EINVAL;
+  for (int k = 0; k < m; ++k)
+    if (!isfinite(rho[k]) || !isfinite(z[k]) || rho[k] < 0.0) return VF_ENONFINITE;
+  double *t = malloc((size_t)m * sizeof *t);
+  if (!t) return VF_ENOMEM;
+  /* start: the chord length, with the distances of the end points from the axis as
+   * the stretches to the poles, and the linear fit there */
+  t[0] = rho[0];
+  for (int k = 1; k < m; ++k) t[k] = t[k - 1] + hypot(rho[k] - rho[k - 1], z[k] - z[k - 1]);
+  const double total = t[m - 1] + rho[m - 1];
+  if (!(total > 0.0) || !isfinite(total)) {
+    free(t);
+    return total > 0.0 ? VF_ENONFINITE : VF_EINVAL;
+  }
+  /* the arc length s(t) of the program's graded parametrisation (the node speed
+   * proportional to 1 - G cos^2(pi t), G = 0.8: vf_shape_reparametrise), whose series
+   * converge fast on prolates and tubes with bulbous ends; t_k from s_k by Newton */
+  const double G = 0.8;
+  for (int k = 0; k < m; ++k) {
+    const double sk = t[k] / total;
+    double tk = sk;
+    for (int it = 0; it < 50; ++it) {
+      const double f =
+          (tk - G * (0.5 * tk + sin(2.0 * M_PI * tk) / (4.0 * M_PI))) / (1.0 - 0.5 * G) - sk;
+      const double fp = (1.0 - G * cos(M_PI * tk) * cos(M_PI * tk)) / (1.0 - 0.5 * G);
+      const double tn = fmin(1.0, fmax(0.0, tk - f / fp));
+      if (fabs(tn - tk) < 1e-16) break;
+      tk = tn;
+    }
+    t[k] = tk;
+  }
+  vf_shape s;
+  int st = VF_OK;
+  if (start && start->symmetric == symmetric && vf_shape_is_finite(start)) {
+    /* from a fit at another N: its coefficients, each point at its nearest point of it
+     * on a scan of the curve (the Gauss-Newton loop's foot points refine it) */
+    s = *start;
+    st = vf_shape_resample(&s, n_harmonics);
+    const int scan = 4 * m < 4096 ? 4 * m : 4096;
+    double *cs = st ? NULL : malloc(2 * ((size_t)scan + 1) * sizeof *cs);
+    if (!st && !cs) st = VF_ENOMEM;
+    for (int q = 0; q <= scan && !st; ++q) {
+      double r[3], zz[3];
+      series_point(&s, (double)q / scan, r, zz);
+      cs[2 * q] = r[0];
+      cs[2 * q + 1] = zz[0];
+    }
+    for (int k = 0; k < m && !st; ++k) {
+      double best_d = INFINITY;
+      int best_q = 0;
+      for (int q = 0; q <= scan; ++q) {
+        const double dr = cs[2 * q] - rho[k], dz = cs[2 * q + 1] - z[k], d = dr * dr + dz * dz;
+        if (d < best_d) best_d = d, best_q = q;
+      }
+      t[k] = (double)best_q / scan;
+    }
+    free(cs);
+  } else {
+    st = fit_at_parameters(&s, t, rho, z, m, n_harmonics, symmetric);
+  }
+  gsl_matrix *X = gsl_matrix_alloc(2 * (size_t)m, (size_t)nc);
+  gsl_matrix *cov = gsl_matrix_alloc((size_t)nc, (size_t)nc);
+  gsl_vector *y = gsl_vector_alloc(2 * (size_t)m), *c = gsl_vector_alloc((size_t)nc);
+  gsl_multifit_linear_workspace *w = gsl_multifit_linear_alloc(2 * (size_t)m, (size_t)nc);
+  if (!st && (!X || !cov || !y || !c || !w)) st = VF_ENOMEM;
+  /* Gauss-Newton on the distances: each point's parameter at its foot point on the
+   * curve, the coefficients moved to cut the normal distances, the motion along the
+   * curve only weighed lightly (it reparametrises, which costs no distance) */
+  const double tangential = 0.02;
+  double rms = INFINITY, best = INFINITY;
+  vf_shape keep = s;
+  for (int it = 0; it < 60 && !st; ++it) {
+    double sum = 0.0;
+    for (int k = 0; k < m; ++k) {
+      t[k] = foot_point(&s, t[k], rho[k], z[k]);
+      double r[3], zz[3];
+      series_point(&s, t[k], r, zz);
+      const double sp = hypot(r[1], zz[1]);
+      const double nrh = sp > 0.0 ? -zz[1] / sp : 0.0, nzz = sp > 0.0 ? r[1] / sp : 0.0;
+      const double trh = sp > 0.0 ? r[1] / sp : 0.0, tzz = sp > 0.0 ? zz[1] / sp : 0.0;
+      const double dr = r[0] - rho[k], dz = zz[0] - z[k], dn = dr * nrh + dz * nzz;
+      sum += dr * dr + dz * dz;
+      for (int q = 0; q < nr; ++q) { /* P_j moves rho by 2 sin(pi j t) */
+        const int j = symmetric ? 2 * q + 1 : q + 1;
+        const double b = 2.0 * sin(M_PI * j * t[k]);
+        gsl_matrix_set(X, 2 * (size_t)k, (size_t)q, b * nrh);
+        gsl_matrix_set(X, 2 * (size_t)k + 1, (size_t)q, tangential * b * trh);
+      }
+      for (int q = 0; q < nz; ++q) { /* Z_j moves z by 2 cos(pi j t) (Z_0 by 1) */
+        const int j = symmetric ? 2 * q + 1 : q;
+        const double b = j ? 2.0 * cos(M_PI * j * t[k]) : 1.0;
+        gsl_matrix_set(X, 2 * (size_t)k, (size_t)(nr + q), b * nzz);
+        gsl_matrix_set(X, 2 * (size_t)k + 1, (size_t)(nr + q), tangential * b * tzz);
+      }
+      gsl_vector_set(y, 2 * (size_t)k, -dn);
+      gsl_vector_set(y, 2 * (size_t)k + 1, 0.0);
+    }
+    rms = sqrt(sum / m);
+    const int settled = it > 3 && rms > (1.0 - 1e-4) * best; /* falling by < 1e-4 a step */
+    if (rms < best) {
+      best = rms;
+      keep = s;
+    } else if (it > 1)
+      break; /* no longer falling: the best is kept */
+    if (settled || !(rms > 1e-15 * total)) break;
+    double chisq;
+    if (gsl_multifit_linear(X, y, c, cov, &chisq, w)) {
+      st = VF_ESINGULAR;
+      break;
+    }
+    for (int q = 0; q < nr; ++q)
+      s.rho[symmetric ? 2 * q + 1 : q + 1] += gsl_vector_get(c, (size_t)q);
+    for (int q = 0; q < nz; ++q)
+      s.z[symmetric ? 2 * q + 1 : q] += gsl_vector_get(c, (size_t)(nr + q));
+  }
+  gsl_matrix_free(X);
+  gsl_matrix_free(cov);
+  gsl_vector_free(y);
+  gsl_vector_free(c);
+  gsl_multifit_linear_free(w);
+  free(t);
+  if (st) return st;
+  if (!vf_shape_is_finite(&keep) || !isfinite(best)) return VF_ENONFINITE;
+  *shape = keep;
+  if (residual) *residual = best;
+  return VF_OK;
 }
 
 /* |R_tau| at tau. */
