@@ -154,4 +154,12 @@ else
   n=$(( $(echo "$stems" | wc -l) * 3 + 7 ))
   i=0; while [ $i -lt $n ]; do skip "gnuplot not installed"; i=$((i + 1)); done
 fi
+# L0 of `plot branch` says what it is: at rest from an equilibrium, the loaded state's own
+# (at its rate) after `load` of a state in flow (it was labelled "at rest" there too).
+$V -n -q -e 'equilibrium v=0.9; set rate 2; stationary; save flow.vf' > /dev/null 2>&1
+$V -n -q -e 'load flow.vf; continue rate 2.2 ds=1; plot branch script lb.gp' > /dev/null 2>&1
+grep -q "L0 = 1.52871 a: the loaded state''s, at rate 2)" lb.gp
+ok $? "plot branch after load of a state in flow: L0 is the loaded state's, at rate 2"
+$V -n -q -e 'equilibrium v=0.9; continue rate 0.5 ds=1; plot branch script rb.gp' > /dev/null 2>&1
+grep -q "L0 = 1.48037 a at rest)" rb.gp; ok $? "  and at rest from an equilibrium"
 done_testing

@@ -268,6 +268,7 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
       return cli_error(s, "%s: the reference shape is invalid", path);
     }
     scene->reference = ref;
+    scene->reference_rate = NAN; /* the file does not say at which rate it was */
   }
   if (hist && hist->n_rows > 0) {
     int col[HISTORY_COLUMNS];

@@ -34,6 +34,8 @@ typedef struct vf_scene {
   int have_shape;
   vf_shape shape;       /* the current shape, internal units (kappa = eta = 1) */
   vf_shape reference;   /* the shape the scene started from (defines R0) */
+  double reference_rate; /* the strain rate of the reference shape: 0 for shapes made at
+                          * rest, a loaded state's own rate, NaN when not known */
   double r0;            /* central radius of the reference shape, internal units */
   char branch[32];      /* sphere, prolate, oblate, or what a loaded file says */
   double rate;          /* strain rate, internal units */

@@ -28,6 +28,7 @@ int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const
   int st = scene_observables(scene, &o);
   if (st) return cli_numeric(s, st, "the new shape");
   scene->reference = *shape;
+  scene->reference_rate = 0.0; /* made at rest; load says otherwise */
   scene->r0 = o.central_radius;
   scene->have_shape = 1;
   scene->t = 0.0;
@@ -444,6 +445,7 @@ static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
     return r;
   }
   next.rate = rate;
+  next.reference_rate = rate; /* the loaded shape is the reference, at its rate */
   next.t = t;
   next.tol = tol;
   if (units) next.units = strcmp(units, "R0") == 0 ? UNITS_R0 : UNITS_A;

@@ -794,10 +794,22 @@ static int draw_branch(plot_job *j) {
   free(stable), free(unstable), free(folds);
   char lx[160], ly[160];
   column_label(j, "rate", lx, sizeof lx);
-  if (relative)
-    snprintf(ly, sizeof ly, "L / L0  (L0 = %.6g %s at rest)", l0, j->unit);
-  else
+  if (relative) {
+    const double rr = j->scene->reference_rate;
+    char at[64];
+    if (rr == 0.0)
+      snprintf(at, sizeof at, " at rest");
+    else if (isfinite(rr)) {
+      char err[256];
+      double u = 1.0;
+      (void)scene_length_unit(j->scene, &u, err, sizeof err); /* it worked for l0 above */
+      snprintf(at, sizeof at, ": the loaded state's, at rate %.6g", rr * u * u * u);
+    } else
+      snprintf(at, sizeof at, ": the reference shape's");
+    snprintf(ly, sizeof ly, "L / L0  (L0 = %.6g %s%s)", l0, j->unit, at);
+  } else {
     column_label(j, y, ly, sizeof ly);
+  }
   labels(j, lx, ly);
   title(j, "stationary branch");
   fix_ranges(j);
