@@ -12,9 +12,9 @@
  * relative drift against the reference values at every accepted step and stops
  * with VF_EDRIFT when it exceeds drift_tol (1e-7 by default, the paper's
  * criterion), keeping the last good state; with the resolution rule on (tail_tol)
- * the interval is first done again at more harmonics while N can rise.  Every accepted step is also checked
- * for pinching, self-intersection and node crowding (meridian.h): VF_EBADSHAPE,
- * with the fault in words in the report. */
+ * the interval is first done again at more harmonics while N can rise.  Every accepted step is also
+ * checked for pinching, self-intersection and node crowding (meridian.h): VF_EBADSHAPE, with the
+ * fault in words in the report. */
 #ifndef VESIFLOW_DYNAMICS_H
 #define VESIFLOW_DYNAMICS_H
 
