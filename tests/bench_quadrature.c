@@ -1,8 +1,9 @@
 /* Work-precision of the single layer (not a test): error of the velocity
  *     v(x_i) = (1 / (8 pi)) int S(x_i, x1) f(x1) dl(x1)
  * at the n nodes of a prolate spheroid (v = 0.6, or argv[1]) for the smooth density
- * f = n / (1.5 - cos 2 theta) (analytic in a strip |Im theta| < 0.48), against an independent reference (GSL's adaptive
- * QAGS on both sides of each target, relative tolerance 1e-13), and its CPU time:
+ * f = n / (1.5 - cos 2 theta) (analytic in a strip |Im theta| < 0.48), against an independent
+ * reference (GSL's adaptive QAGS on both sides of each target, relative tolerance 1e-13), and its
+ * CPU time:
  *  - "panel": the workbench's rule (quadrature.h), matrix assembly + product
  *    with the node values, n = 12 ... 160;
  *  - "refined": a local rule on a refined grid, the paper's approach: M = r n

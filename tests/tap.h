@@ -20,12 +20,12 @@ static void tap_ok(int cond, const char *fmt, ...) {
 }
 
 /* |got - want| <= tol * max(1, |want|) with the numbers in the message. */
-#define TAP_CLOSE(got, want, tol, what)                                                          \
-  do {                                                                                           \
-    double g_ = (got), w_ = (want), t_ = (tol);                                                  \
-    double e_ = fabs(g_ - w_) / (fabs(w_) > 1.0 ? fabs(w_) : 1.0);                               \
-    tap_ok(isfinite(g_) && e_ <= t_, "%s: got %.17g want %.17g err %.3g tol %.3g", what, g_, w_, \
-           e_, t_);                                                                              \
+#define TAP_CLOSE(got, want, tol, what)                                                            \
+  do {                                                                                             \
+    double g_ = (got), w_ = (want), t_ = (tol);                                                    \
+    double e_ = fabs(g_ - w_) / (fabs(w_) > 1.0 ? fabs(w_) : 1.0);                                 \
+    tap_ok(isfinite(g_) && e_ <= t_, "%s: got %.17g want %.17g err %.3g tol %.3g", what, g_, w_,   \
+           e_, t_);                                                                                \
   } while (0)
 
 static int tap_done(void) {

@@ -338,7 +338,8 @@ static void bending_tests(const vf_shape *shape) {
     size = fmax(size, fmax(fabs(r1.rho[j]), fabs(r1.z[j])));
   }
   tap_ok(st == 0 && e < 1e-12 * size,
-         "bending factor 1/2: the mean of the velocities at 0 and 1 to %.2e of their size", e / size);
+         "bending factor 1/2: the mean of the velocities at 0 and 1 to %.2e of their size",
+         e / size);
   flow.bending = 0.0;
   st = vf_flow_velocity(&flow, shape, 0.0, &r0, &info);
   tap_ok(st == 0 && info.max_normal_velocity < 1e-13,

@@ -32,21 +32,21 @@ typedef enum { UNITS_A = 0, UNITS_R0 = 1 } vf_units;
  * and the session commits it only when the command succeeds. */
 typedef struct vf_scene {
   int have_shape;
-  vf_shape shape;       /* the current shape, internal units (kappa = eta = 1) */
-  vf_shape reference;   /* the shape the scene started from (defines R0) */
+  vf_shape shape;        /* the current shape, internal units (kappa = eta = 1) */
+  vf_shape reference;    /* the shape the scene started from (defines R0) */
   double reference_rate; /* the strain rate of the reference shape: 0 for shapes made at
                           * rest, a loaded state's own rate, NaN when not known */
-  double r0;            /* central radius of the reference shape, internal units */
-  char branch[32];      /* sphere, prolate, oblate, or what a loaded file says */
-  double rate;          /* strain rate, internal units */
-  double t;             /* time, internal units */
-  double tol;           /* requested relative tolerance */
-  vf_units units;       /* reporting units */
-  char terminal[64];    /* gnuplot terminal for `plot` without `to` */
-  int method;           /* vf_method of the time integrator (set method) */
-  int symmetry_off;     /* 1: follow asymmetric perturbations (set symmetry off) */
-  int bending_off;      /* 1: the bending force left out of the velocity (set bending off) */
-  double gauge_grading; /* node grading of the tangential gauge towards the poles, [0, 1) */
+  double r0;             /* central radius of the reference shape, internal units */
+  char branch[32];       /* sphere, prolate, oblate, or what a loaded file says */
+  double rate;           /* strain rate, internal units */
+  double t;              /* time, internal units */
+  double tol;            /* requested relative tolerance */
+  vf_units units;        /* reporting units */
+  char terminal[64];     /* gnuplot terminal for `plot` without `to` */
+  int method;            /* vf_method of the time integrator (set method) */
+  int symmetry_off;      /* 1: follow asymmetric perturbations (set symmetry off) */
+  int bending_off;       /* 1: the bending force left out of the velocity (set bending off) */
+  double gauge_grading;  /* node grading of the tangential gauge towards the poles, [0, 1) */
   /* the gauge's neck term (gauge.h): node density factor (1: off), position and width in tau */
   double gauge_neck_density, gauge_neck_position, gauge_neck_width;
   int gauge_neck_auto; /* set neck auto: continue ... refine places the neck again at each raise of
