@@ -841,35 +841,20 @@ int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad, const 
   return shape_derivative(quad, grid, shape, geometry, density, 1, d_rho, d_z);
 }
 
-int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
-                           const vf_geometry *geometry, double *A) {
-  if (!quad || !grid || !shape || !geometry || !A) return VF_EINVAL;
-  const int n = grid->n, P = quad->n_points;
-  if (quad->n != n || geometry->n < n) return VF_EINVAL;
-  if (shape->n_harmonics >= n) return VF_EINVAL;
-  /* For a mirror-symmetric curve the targets of the lower half are the mirror
-   * images of those of the upper half (tau_{n-1-i} = 1 - tau_i, and the panels of
-   * target i mirrored are those of n-1-i), so only rows i < h are integrated and
-   * the rest follow from A(i', j') = D A(i, j) D, D = diag(1, -1) on (rho, z):
-   * the rho components are even under z -> -z, the z components odd.  This halves
-   * the cost of every evaluation in the symmetric subspace. */
-  const int h = mirror_symmetric(shape) ? (n + 1) / 2 : n;
-  /* moments: rows [v_rho; v_z] (2n), columns n modes, for each force comp */
-  double *Mr = malloc(2 * (size_t)n * n * sizeof *Mr); /* against sine modes (f_rho) */
-  double *Mz = malloc(2 * (size_t)n * n * sizeof *Mz); /* against cosine modes (f_z) */
-  double *B = malloc(2 * (size_t)n * n * sizeof *B);
-  double *glob = malloc(2 * (size_t)P * sizeof *glob);
-  if (!Mr || !Mz || !B || !glob) {
-    free(Mr);
-    free(Mz);
-    free(B);
-    free(glob);
-    return VF_ENOMEM;
-  }
+/* The moments of the single layer for the targets i < h: rows [v_rho(i); v_z(i)] (the v_z
+ * block at row `zrow`), against the Fourier modes (n of each, or with `odd` the odd ones,
+ * quad->n_half of each); the near region of each target by its own panels, the far part
+ * of a block of targets at once, weighted kernel values times the tables of the modes at
+ * the shared points.  glob: 2 P scratch. */
+static int single_layer_moments(const vf_quadrature *quad, const vf_grid *grid,
+                                const vf_shape *shape, const vf_geometry *geometry, int h, int odd,
+                                double *glob, double *Mr, double *Mz) {
+  const int P = quad->n_points, w = odd ? quad->n_half : quad->n,
+            zrow = odd ? quad->n_half : quad->n;
+  const double *ts = odd ? quad->four_sin_odd : quad->four_sin;
+  const double *tc = odd ? quad->four_cos_odd : quad->four_cos;
   double *rho_g = glob, *z_g = glob + P;
   global_shape(quad, shape, rho_g, z_g);
-  /* Targets in blocks: the near moments of each by its own panels, then the far
-   * moments of the block at once, weighted kernel values times the Fourier tables. */
   const int bt = block_rows(h), nblk = (h + bt - 1) / bt;
   int st = VF_OK;
 #ifdef _OPENMP
@@ -896,24 +881,54 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
         int k0, k1;
         double lo, hi;
         near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
-        target_moments(quad, shape, geometry, grid, i, 0, Mr + (size_t)i * n,
-                       Mr + (size_t)(n + i) * n, Mz + (size_t)i * n, Mz + (size_t)(n + i) * n);
+        target_moments(quad, shape, geometry, grid, i, odd, Mr + (size_t)i * w,
+                       Mr + (size_t)(zrow + i) * w, Mz + (size_t)i * w,
+                       Mz + (size_t)(zrow + i) * w);
         const size_t o = (size_t)r * P;
         far_row_matrix(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, W0 + o, W1 + o,
                        W2 + o, W3 + o);
       }
       /* S[0] (v_rho, f_rho), S[2] (v_z, f_rho) against sin; S[1], S[3] against cos */
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W0, P, quad->four_sin,
-                  n, 1.0, Mr + (size_t)i0 * n, n);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W2, P, quad->four_sin,
-                  n, 1.0, Mr + (size_t)(n + i0) * n, n);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W1, P, quad->four_cos,
-                  n, 1.0, Mz + (size_t)i0 * n, n);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, n, P, 1.0, W3, P, quad->four_cos,
-                  n, 1.0, Mz + (size_t)(n + i0) * n, n);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, w, P, 1.0, W0, P, ts, w, 1.0,
+                  Mr + (size_t)i0 * w, w);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, w, P, 1.0, W2, P, ts, w, 1.0,
+                  Mr + (size_t)(zrow + i0) * w, w);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, w, P, 1.0, W1, P, tc, w, 1.0,
+                  Mz + (size_t)i0 * w, w);
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, w, P, 1.0, W3, P, tc, w, 1.0,
+                  Mz + (size_t)(zrow + i0) * w, w);
     }
     free(W);
   }
+  return st;
+}
+
+int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
+                           const vf_geometry *geometry, double *A) {
+  if (!quad || !grid || !shape || !geometry || !A) return VF_EINVAL;
+  const int n = grid->n, P = quad->n_points;
+  if (quad->n != n || geometry->n < n) return VF_EINVAL;
+  if (shape->n_harmonics >= n) return VF_EINVAL;
+  /* For a mirror-symmetric curve the targets of the lower half are the mirror
+   * images of those of the upper half (tau_{n-1-i} = 1 - tau_i, and the panels of
+   * target i mirrored are those of n-1-i), so only rows i < h are integrated and
+   * the rest follow from A(i', j') = D A(i, j) D, D = diag(1, -1) on (rho, z):
+   * the rho components are even under z -> -z, the z components odd.  This halves
+   * the cost of every evaluation in the symmetric subspace. */
+  const int h = mirror_symmetric(shape) ? (n + 1) / 2 : n;
+  /* moments: rows [v_rho; v_z] (2n), columns n modes, for each force comp */
+  double *Mr = malloc(2 * (size_t)n * n * sizeof *Mr); /* against sine modes (f_rho) */
+  double *Mz = malloc(2 * (size_t)n * n * sizeof *Mz); /* against cosine modes (f_z) */
+  double *B = malloc(2 * (size_t)n * n * sizeof *B);
+  double *glob = malloc(2 * (size_t)P * sizeof *glob);
+  if (!Mr || !Mz || !B || !glob) {
+    free(Mr);
+    free(Mz);
+    free(B);
+    free(glob);
+    return VF_ENOMEM;
+  }
+  int st = single_layer_moments(quad, grid, shape, geometry, h, 0, glob, Mr, Mz);
   free(glob);
   if (st) {
     free(Mr);
@@ -973,51 +988,7 @@ int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *g
     return VF_ENOMEM;
   }
   double *Mz = Mr + hh, *Br = Mz + hh, *Bz = Br + hh;
-  double *rho_g = glob, *z_g = glob + P;
-  global_shape(quad, shape, rho_g, z_g);
-  const int bt = block_rows(h), nblk = (h + bt - 1) / bt;
-  int st = VF_OK;
-#ifdef _OPENMP
-#pragma omp parallel
-#endif
-  {
-    double *W = malloc(4 * (size_t)bt * P * sizeof *W);
-    if (!W) {
-#ifdef _OPENMP
-#pragma omp critical(vf_single_layer_status)
-#endif
-      st = VF_ENOMEM;
-    }
-#ifdef _OPENMP
-#pragma omp for schedule(dynamic, 1)
-#endif
-    for (int blk = 0; blk < nblk; ++blk) {
-      if (!W) continue;
-      const int i0 = blk * bt, rows = i0 + bt < h ? bt : h - i0;
-      double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
-             *W3 = W + 3 * (size_t)bt * P;
-      for (int r = 0; r < rows; ++r) {
-        const int i = i0 + r;
-        int k0, k1;
-        double lo, hi;
-        near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
-        target_moments(quad, shape, geometry, grid, i, 1, Mr + (size_t)i * h,
-                       Mr + (size_t)(h + i) * h, Mz + (size_t)i * h, Mz + (size_t)(h + i) * h);
-        const size_t o = (size_t)r * P;
-        far_row_matrix(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, W0 + o, W1 + o,
-                       W2 + o, W3 + o);
-      }
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W0, P,
-                  quad->four_sin_odd, h, 1.0, Mr + (size_t)i0 * h, h);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W2, P,
-                  quad->four_sin_odd, h, 1.0, Mr + (size_t)(h + i0) * h, h);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W1, P,
-                  quad->four_cos_odd, h, 1.0, Mz + (size_t)i0 * h, h);
-      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, h, P, 1.0, W3, P,
-                  quad->four_cos_odd, h, 1.0, Mz + (size_t)(h + i0) * h, h);
-    }
-    free(W);
-  }
+  int st = single_layer_moments(quad, grid, shape, geometry, h, 1, glob, Mr, Mz);
   free(glob);
   if (!st) {
     vf__gemm_columns(2 * h, h, h, 1.0, Mr, h, quad->sin_odd_coef, h, 0.0, Br, h);
