@@ -420,45 +420,51 @@ int main(void) {
         "circle: Hermite predictor misses by %.3e at ds = 0.1, %.3e at 0.05: ratio %.2f (h^4: 16)",
         dist[1][0], dist[1][1], rh);
   }
-  /* The corrector's Jacobian at the predicted point (corrector_jacobian = 1) against
-   * chord steps on the last point's (0), on sinh(4 y) = lambda with the Hermite
-   * predictor and the same fixed steps: the same points (the same hyperplanes), in
-   * two to four Newton iterations against up to a dozen chord iterations, for one
-   * more Jacobian per point. */
+  /* The corrector's three ways on sinh(4 y) = lambda with the Hermite predictor and
+   * the same fixed steps (so the same hyperplanes and the same points): plain chord
+   * iterations on the last point's Jacobian (plain_chord = 1) contract only linearly,
+   * up to a dozen a point; Broyden's updates of that Jacobian (the default) make them
+   * superlinear for no more Jacobians; a Jacobian at the predicted point
+   * (corrector_jacobian = 1) needs two to four Newton iterations for one more
+   * Jacobian a point. */
   {
     vf_residual_system sys = {1, sinh_residual, sinh_jacobian, NULL};
-    fixed_step f[2];
-    int jacobians[2] = {0, 0}, sum[2] = {0, 0}, most[2] = {0, 0}, ok = 1;
-    for (int cj = 0; cj < 2; ++cj) {
+    fixed_step f[3];
+    int jacobians[3] = {0, 0, 0}, sum[3] = {0, 0, 0}, most[3] = {0, 0, 0}, ok = 1;
+    for (int way = 0; way < 3; ++way) {
       vf_continuation_options co;
       vf_continuation_options_default(&co);
       co.newton.tol = 1e-13;
       co.predictor = 1;
-      co.corrector_jacobian = cj;
+      co.plain_chord = way == 0;
+      co.corrector_jacobian = way == 2;
       co.ds = 0.3;
       co.max_points = 21;
-      memset(&f[cj], 0, sizeof f[cj]);
-      f[cj].step = co.ds;
+      memset(&f[way], 0, sizeof f[way]);
+      f[way].step = co.ds;
       double y = 0.0, lambda = 0.0;
       vf_continuation_report rep;
-      ok = ok &&
-           vf_continuation_run(&sys, &y, &lambda, +1, &co, fixed_step_point, &f[cj], &rep) == VF_OK;
-      jacobians[cj] = rep.jacobians;
-      for (int k = 0; k < f[cj].count; ++k) {
-        sum[cj] += f[cj].iterations[k];
-        most[cj] = f[cj].iterations[k] > most[cj] ? f[cj].iterations[k] : most[cj];
+      ok = ok && vf_continuation_run(&sys, &y, &lambda, +1, &co, fixed_step_point, &f[way], &rep) ==
+                     VF_OK;
+      jacobians[way] = rep.jacobians;
+      for (int k = 0; k < f[way].count; ++k) {
+        sum[way] += f[way].iterations[k];
+        most[way] = f[way].iterations[k] > most[way] ? f[way].iterations[k] : most[way];
       }
     }
     double diff = 0.0;
-    ok = ok && f[0].count == 20 && f[1].count == 20;
-    for (int k = 0; ok && k < f[0].count; ++k)
-      diff = fmax(diff, fmax(fabs(f[0].point[k][0] - f[1].point[k][0]),
-                             fabs(f[0].point[k][1] - f[1].point[k][1])));
-    tap_ok(ok && diff < 1e-10 && most[1] <= 4 && most[0] >= 8 && 2 * sum[1] < sum[0],
-           "sinh(4y) = lambda, 20 fixed steps of 0.3: the Jacobian at the predicted point gives "
-           "the chord's points to %.1e in %d iterations (at most %d) against %d (at most %d), "
-           "for %d Jacobians against %d",
-           diff, sum[1], most[1], sum[0], most[0], jacobians[1], jacobians[0]);
+    ok = ok && f[0].count == 20 && f[1].count == 20 && f[2].count == 20;
+    for (int way = 1; ok && way < 3; ++way)
+      for (int k = 0; k < f[0].count; ++k)
+        diff = fmax(diff, fmax(fabs(f[0].point[k][0] - f[way].point[k][0]),
+                               fabs(f[0].point[k][1] - f[way].point[k][1])));
+    tap_ok(ok && diff < 1e-10 && most[0] >= 8 && 3 * sum[1] < 2 * sum[0] &&
+               jacobians[1] <= jacobians[0] && most[2] <= 4 && sum[2] < sum[1],
+           "sinh(4y) = lambda, 20 fixed steps of 0.3, the same points to %.1e: chord %d iterations "
+           "(at most %d, %d Jacobians), Broyden %d (at most %d, %d Jacobians), the Jacobian at the "
+           "predicted point %d (at most %d, %d Jacobians)",
+           diff, sum[0], most[0], jacobians[0], sum[1], most[1], jacobians[1], sum[2], most[2],
+           jacobians[2]);
   }
   /* The barrier near a saddle-node (vf_fit_power_law_regular): the work between the
    * roots of F(u) = x - u^2 + g u^3, exactly by the antiderivative at the roots found

@@ -98,13 +98,20 @@ typedef struct vf_continuation_options {
    * extrapolation through the last two points and their tangents (error O(ds^4)),
    * for long smooth branches where the step is set by an accuracy of the caller's */
   int predictor;
-  /* 0 (default): the corrector's chord iterations start on the Jacobian of the last
-   * point, a step away; 1: on a Jacobian evaluated at the predicted point (with the
-   * Hermite predictor within O(ds^4) of the solution), for strongly nonlinear
-   * systems (fine resolutions) where the last point's Jacobian is no contraction at
-   * the step the caller's accuracy allows: a second Jacobian per point, and two to
-   * four iterations instead of six to ten with a refresh. */
+  /* 0 (default): the corrector's iterations start on the Jacobian of the last point,
+   * a step away, unless (without plain_chord) the first step of a recent point's
+   * corrector failed to halve the residual: then on a Jacobian evaluated at the
+   * predicted point.  1: always on one at the predicted point (with the Hermite predictor within
+   * O(ds^4) of the solution), for strongly nonlinear systems (fine resolutions) where
+   * the last point's Jacobian is no contraction at the step the caller's accuracy
+   * allows: a second Jacobian per point, and two to four iterations instead of six to
+   * ten with a refresh. */
   int corrector_jacobian;
+  /* 0 (default): between Jacobians the corrector updates the factored one by
+   * Broyden's secant rule (superlinear where chord iterations contract only
+   * linearly); 1: plain chord iterations on the factored Jacobian, whose counts, which
+   * set the steps, then stay those of a chord. */
+  int plain_chord;
   vf_newton_options newton;
 } vf_continuation_options;
 

@@ -44,7 +44,6 @@ struct vf_physics {
   double fold2_rate, fold2_L, fold2_R;
   int fold2_harmonics, have_fold2;
   int fold_harmonics; /* N at the fold (continue refine may raise it along the branch) */
-  int fold_refined;   /* the branch of the fold had N follow its tail (not `fixed`) */
   int fold_row;       /* its row in the branch table */
   vf_equilibrium *equilibria;
   int n_equilibria;
@@ -865,6 +864,7 @@ static void branch_options(double ds, double area, double volume, double lambda_
   o->continuation.lambda_end = lambda_end;
   o->continuation.stop_after_folds = folds;
   o->continuation.fold_tol = 1e-9;
+  o->continuation.plain_chord = 1; /* (refine_options: Broyden's updates) */
   o->continuation.newton.cancel = (volatile int *)&vf_interrupted;
   o->stationary.newton.cancel = (volatile int *)&vf_interrupted;
 }
@@ -911,13 +911,15 @@ int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, dou
 
 /* N follows the branch (the tail rule of run), and the predictor is the Hermite cubic
  * through the last two points: between the restarts at raises of N a branch in the rate is
- * smooth, and the corrector starting O(ds^4) from the point lets the steps grow
- * (docs/performance.md).  A branch at fixed N keeps the
- * tangent predictor and its denser points near a fold, which the fits of `fit fold` use. */
+ * smooth, and the corrector starting O(ds^4) from the point lets the steps grow, its
+ * iterations made superlinear by Broyden's updates (docs/performance.md).  A branch at
+ * fixed N keeps the tangent predictor and plain chord iterations, whose counts set its
+ * steps, and so its denser points near a fold, which the fits of `fit fold` use. */
 static void refine_options(const vf_scene *scene, vf_stationary_branch_options *o) {
   o->refine_tail = scene_tail_tolerance(scene);
   o->max_harmonics = scene->max_harmonics;
   o->continuation.predictor = 1;
+  o->continuation.plain_chord = 0;
 }
 
 /* stop_at_fold: the branch from the shape only (no way back through a fold): a fold met
@@ -1016,7 +1018,6 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   p->n_branch = 0;
   p->have_fold = p->have_fold2 = p->n_recent = 0;
   p->fold_ds = ds;
-  p->fold_refined = refine;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;
   continue_ctx c = {s, p, asym, u, beyond, folds, 0, 0};
@@ -1190,37 +1191,8 @@ static int fold_at_harmonics(vf_physics *p, const vf_scene *scene, int N, vf_sha
  * the rate.  The fold of the last resolution becomes the fold (show rate_c), with the
  * previous one (tol=) or the one at 1.5 K (N=) as its error estimate. */
 /* Returns CMD_OK, or the command status of the failure. */
-/* With `down` (the default fold, after a branch whose N followed its tail) the fold at its
- * own N is first checked against the fold at a quarter fewer harmonics: under spectral
- * convergence their difference bounds the error of the coarser one, and so of the finer
- * one kept, at an eighth of the cost of the rung above.  Should they differ by more than
- * tol, the ladder goes up from the fold's own N as without it. */
-static int fold_check_down(vf_session *s, const vf_scene *scene, vf_physics *p, double tol,
-                           double u) {
-  const int nd = (3 * p->fold_harmonics + 2) / 4;
-  vf_shape sd = p->fold_shape;
-  double rd = p->fold_rate;
-  vf_observables ob;
-  vf_stationary_fold_report fr;
-  const int st = fold_at_harmonics(p, scene, nd, &sd, &rd, &ob, &fr);
-  if (st) return 0;
-  char b1[32], b2[32], b3[32];
-  fprintf(s->out,
-          "fold at N=%d (a quarter fewer, to check): rate_c = %s, L_c = %s, R_c = %s, max |v.n| "
-          "= %.2g\n",
-          nd, fmt_num(scene->digits, rd * u * u * u, b1),
-          fmt_num(scene->digits, ob.half_length / u, b2),
-          fmt_num(scene->digits, ob.central_radius / u, b3), p->flow.result.max_vn * u * u);
-  fflush(s->out);
-  if (!(fabs(rd - p->fold_rate) <= tol * p->fold_rate)) return 0;
-  p->fold2_rate = rd, p->fold2_L = ob.half_length, p->fold2_R = ob.central_radius;
-  p->fold2_harmonics = nd;
-  p->have_fold2 = 1;
-  return 1;
-}
-
 static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int target, double tol,
-                       double u, int down) {
+                       double u) {
   vf_shape sh = p->fold_shape;
   double rate = p->fold_rate, prev_rate = p->fold_rate, prev_L = p->fold_L, prev_R = p->fold_R;
   int N = p->fold_harmonics, prev_N = N;
@@ -1231,8 +1203,7 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
   double diff_prev = NAN, diff_last = NAN;
   int raise_prev = 0, raise_last = 0;
   for (int k = 0;; ++k) {
-    /* (the rung above places the neck term on its own shape, as every rung does) */
-    if (down && k == 1 && fold_check_down(s, scene, p, tol, u)) return CMD_OK;
+    /* (each rung places the neck term on its own shape) */
     /* with tol=, the located fold (a zero of the tangent's rate component) is first solved
      * for at its own N, so that every difference is between two solved folds */
     int next = target > 0 ? target : k == 0 ? N : (3 * N + 1) / 2;
@@ -1327,19 +1298,16 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
     return CMD_ERROR;
   if (target > 0 && tol > 0.0) return cli_error(s, "give N=K or tol=T, not both");
   if (!p->have_fold) return cli_error(s, "no fold on the last branch (use continue rate TO)");
-  /* by default the fold is converged in N to the scene's tolerance, checked first a
-   * quarter below its own N when the branch's N followed its tail */
-  int down = 0;
-  if (target == 0 && tol == 0.0) {
-    tol = scene->tol < 1e-2 ? scene->tol : 1e-2;
-    down = p->fold_refined && p->fold_harmonics >= 48;
-  }
+  /* by default the fold is converged in N to the scene's tolerance, upwards from the
+   * branch's N: that N meets only 10 tol in the coefficient tail, too coarse for a
+   * check below it to confirm the fold (docs/performance.md) */
+  if (target == 0 && tol == 0.0) tol = scene->tol < 1e-2 ? scene->tol : 1e-2;
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
   if (target > 0 || tol > 0.0) {
     /* CMD_ERROR for a limit (nmax), CMD_NUMERIC for a fold that was not solved */
-    const int r = fold_refine(s, scene, p, target, tol, u, down);
+    const int r = fold_refine(s, scene, p, target, tol, u);
     if (r != CMD_OK) {
       physics_for(s, scene); /* the scene's gauge again */
       return r;

@@ -182,6 +182,8 @@ typedef struct cont_work {
   int have_jac;   /* jy, jl hold a Jacobian (at jac_at) */
   int jacobians;  /* evaluations so far */
   gsl_permutation *perm;
+  double *steps, *step_norm2; /* the corrector's steps since its factors (Broyden) */
+  int max_steps;
 } cont_work;
 
 /* G_y and G_lambda at x into w->jy, w->jl. */
@@ -249,24 +251,30 @@ static int tangent_at(const vf_residual_system *sys, cont_work *w, const double 
 
 /* Corrector from the predictor xp = x0 + ds t0: Newton on [G; t0 . (x - xp)] = 0,
  * started from xp or from `start` (the Hermite predictor; the hyperplane is the same).
- * Chord iterations on the last Jacobian (that of the previous point, a distance
- * ds away, so the contraction is O(ds)), or with fresh_start on one evaluated at
- * the start (corrector_jacobian in continuation.h); when an iteration reduces the
- * residual by less than half the Jacobian is evaluated afresh at the iterate.  Each
- * iteration is one residual; the Jacobian (analytic, or 2n residuals by central
- * differences in the physics layers) is evaluated about once per point by the
- * tangent, twice with fresh_start.  On success w->x holds the point. */
+ * Iterations on the last Jacobian (that of the previous point, a distance ds away), or
+ * with fresh_start on one evaluated at the start (corrector_jacobian in
+ * continuation.h), updated between iterations by Broyden's rule unless plain_chord;
+ * when an iteration reduces the residual by less than half the Jacobian is evaluated
+ * afresh at the iterate.  Each iteration is one residual; the Jacobian (analytic, or
+ * 2n residuals by central differences in the physics layers) is evaluated about once
+ * per point by the tangent, twice with fresh_start.  On success w->x holds the point;
+ * *first_failed says whether the first step failed to halve the residual. */
 static int corrector(const vf_residual_system *sys, cont_work *w, const double *x0,
                      const double *t0, double ds, const double *start, int fresh_start,
-                     const vf_newton_options *o, int *iterations) {
+                     int plain_chord, const vf_newton_options *o, int *iterations,
+                     int *first_failed) {
   const int n = w->n, m = n + 1;
   for (int j = 0; j < m; ++j) w->x[j] = start ? start[j] : x0[j] + ds * t0[j];
   const int maxit = o->max_iterations > 0 ? 2 * o->max_iterations : 60;
   const double step_tol = o->step_tol > 0.0 ? o->step_tol : 1e3 * o->tol;
   double last = INFINITY, prev_res = INFINITY;
+  *first_failed = 0;
   int st = w->have_jac && !fresh_start ? VF_OK : jacobian_at(sys, w, w->x);
   if (!st) st = bordered_factor(w, t0, w->w2 * t0[n]);
   if (st) return st;
+  /* the steps taken since the factors were made, and their squared norms */
+  double *steps = w->steps, *step_norm2 = w->step_norm2;
+  int k = 0;
   /* fresh: the factors are of the Jacobian at the last iterate */
   int fresh = fresh_start, refreshes = 0;
   for (int it = 0; it <= maxit; ++it) {
@@ -287,25 +295,64 @@ static int corrector(const vf_residual_system *sys, cont_work *w, const double *
         *iterations = it;
         return VF_OK;
       }
+      if (it == 1) *first_failed = 1;
       if (fresh || refreshes >= 4) return VF_ENOCONV;
       st = jacobian_at(sys, w, w->x);
       if (!st) st = bordered_factor(w, t0, w->w2 * t0[n]);
       if (st) return st;
       fresh = 1;
       refreshes++;
+      k = 0;
     } else {
       fresh = 0;
     }
     prev_res = res;
-    for (int i = 0; i < n; ++i) w->rhs[i] = -w->g[i];
+    double *z = w->rhs;
+    for (int i = 0; i < n; ++i) z[i] = -w->g[i];
     double h = 0.0;
     for (int j = 0; j < n; ++j) h += t0[j] * (w->x[j] - x0[j] - ds * t0[j]);
     h += w->w2 * t0[n] * (w->x[n] - x0[n] - ds * t0[n]);
-    w->rhs[n] = -h;
-    st = bordered_solve(w, w->rhs);
+    z[n] = -h;
+    st = bordered_solve(w, z);
     if (st) return st;
-    for (int j = 0; j < m; ++j) w->x[j] += w->rhs[j];
-    last = max_abs(m, w->rhs);
+    /* Broyden's update of the factored Jacobian B0 (Kelley, Iterative Methods for
+     * Linear and Nonlinear Equations, SIAM 1995, sec. 7.3), kept as the steps
+     * s_0..s_{k-1} since B0 was factored: the step is z / (1 - s_{k-1}.z / |s_{k-1}|^2)
+     * with z = prod_j (I + s_{j+1} s_j^T / |s_j|^2) (-B0^{-1} G).  On thin tubes the
+     * residual is so nonlinear in the top harmonics that chord iterations on a
+     * Jacobian a predictor's distance away contract only linearly; the secant updates
+     * make them superlinear at a few inner products each. */
+    if (k > 0 && !plain_chord) {
+      for (int j = 0; j + 1 < k; ++j) {
+        const double *sj = steps + (size_t)j * m, *sj1 = sj + m;
+        double d = 0.0;
+        for (int i = 0; i < m; ++i) d += sj[i] * z[i];
+        d /= step_norm2[j];
+        for (int i = 0; i < m; ++i) z[i] += d * sj1[i];
+      }
+      const double *sl = steps + (size_t)(k - 1) * m;
+      double d = 0.0;
+      for (int i = 0; i < m; ++i) d += sl[i] * z[i];
+      const double denominator = 1.0 - d / step_norm2[k - 1];
+      if (fabs(denominator) > 0.1 && isfinite(denominator)) {
+        for (int i = 0; i < m; ++i) z[i] /= denominator;
+      } else { /* a degenerate update: the history is dropped and z is the chord step */
+        k = 0;
+        for (int i = 0; i < n; ++i) z[i] = -w->g[i];
+        z[n] = -h;
+        st = bordered_solve(w, z);
+        if (st) return st;
+      }
+    }
+    double norm2 = 0.0;
+    for (int i = 0; i < m; ++i) norm2 += z[i] * z[i];
+    if (k == w->max_steps) k = 0; /* (no more room: the history starts again) */
+    if (norm2 > 0.0) {
+      memcpy(steps + (size_t)k * m, z, (size_t)m * sizeof *z);
+      step_norm2[k++] = norm2;
+    }
+    for (int j = 0; j < m; ++j) w->x[j] += z[j];
+    last = max_abs(m, z);
   }
   return VF_ENOCONV;
 }
@@ -368,7 +415,10 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   cont_work w;
   w.n = n;
   w.w2 = o->lambda_weight * o->lambda_weight;
-  double *block = malloc(((size_t)n * n + (size_t)m * m + 13 * (size_t)m) * sizeof(double));
+  w.max_steps = 16;
+  double *block =
+      malloc(((size_t)n * n + (size_t)m * m + 13 * (size_t)m + (size_t)w.max_steps * (m + 1)) *
+             sizeof(double));
   w.perm = gsl_permutation_alloc((size_t)m);
   if (!block || !w.perm) {
     free(block);
@@ -387,7 +437,10 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   double *x0 = w.xt + m, *t0 = x0 + m, *t1 = t0 + m, *x1 = t1 + m;
   w.jac_at = x1 + m;
   double *xprev = w.jac_at + m, *tprev = xprev + m;
+  w.steps = tprev + m;
+  w.step_norm2 = w.steps + (size_t)w.max_steps * m;
   int have_prev = 0; /* xprev, tprev: the point before x0 on the branch (Hermite predictor) */
+  int fresh_points = 0, first_failed = 0;
   /* Start: converge at fixed lambda, tangent with the requested orientation. */
   vf_newton_report nr;
   int st = vf_newton_solve(sys, *lambda, y, &o->newton, &nr);
@@ -416,7 +469,15 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
     if (o->predictor == 1 && have_prev && hermite_predictor(&w, xprev, tprev, x0, t0, ds, w.xt))
       start = w.xt;
     double predicted = 0.0; /* the predictor's distance to the point, for the callback */
-    st = corrector(sys, &w, x0, t0, ds, start, o->corrector_jacobian, &o->newton, &its);
+    st = corrector(sys, &w, x0, t0, ds, start, o->corrector_jacobian || fresh_points > 0,
+                   o->plain_chord, &o->newton, &its, &first_failed);
+    /* a first step that failed to halve the residual will fail at the next points too
+     * (the branch's nonlinearity changes slowly): start the next eight on a Jacobian at
+     * their predicted points, then try the last point's again */
+    if (first_failed && !o->plain_chord)
+      fresh_points = 8;
+    else if (fresh_points > 0)
+      fresh_points--;
     if (!st)
       for (int j = 0; j < m; ++j) {
         const double d = w.x[j] - (start ? start[j] : x0[j] + ds * t0[j]);
@@ -457,7 +518,8 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
         /* Illinois-modified regula falsi on s -> t_lambda(s). */
         double s = sb - fb * (sb - sa) / (fb - fa);
         int ci;
-        if (corrector(sys, &w, x0, t0, s, NULL, 0, &o->newton, &ci)) break;
+        int failed;
+        if (corrector(sys, &w, x0, t0, s, NULL, 0, o->plain_chord, &o->newton, &ci, &failed)) break;
         double *tt = w.xt; /* scratch, m values */
         if (tangent_at(sys, &w, w.x, t0, tt)) break;
         memcpy(xf, w.x, (size_t)m * sizeof *xf);
@@ -845,8 +907,8 @@ int vf_fold_solve(const vf_residual_system *sys, double *y, double *lambda, cons
   const int maxit = o->newton.max_iterations > 0 ? o->newton.max_iterations : 30;
   const double step_tol = o->newton.step_tol > 0.0 ? o->newton.step_tol : 1e3 * o->newton.tol;
   const double fd = o->fd_step > 0.0 ? o->fd_step : 1e-6;
-  int st = VF_ENOCONV, have_border = 0;
-  double last_dy = INFINITY, last_dl = INFINITY;
+  int st = VF_ENOCONV, have_border = 0, have_gradient = 0;
+  double last_dy = INFINITY, last_dl = INFINITY, gl = 0.0;
   for (int it = 0; it <= maxit; ++it) {
     if (o->newton.cancel && *o->newton.cancel) {
       st = VF_ECANCELLED;
@@ -915,28 +977,35 @@ int vf_fold_solve(const vf_residual_system *sys, double *y, double *lambda, cons
     }
     const double gval = v[n];
     r->test_function = gval;
-    /* G_yy(v, .) and G_ylambda v by a forward difference of the Jacobian along v */
-    const double vmax = max_abs(n, v);
-    if (!(vmax > 0.0)) {
-      st = VF_ESINGULAR;
-      break;
-    }
-    const double h = fd * fmax(1.0, max_abs(n, x)) / vmax;
-    for (int i = 0; i < n; ++i) xh[i] = x[i] + h * v[i];
-    s = sys->jacobian(sys->ctx, xh, lam, Jh, jlh);
-    r->jacobians++;
-    if (s) {
-      st = s;
-      break;
-    }
-    for (int k = 0; k < n; ++k) gy[k] = 0.0;
-    double gl = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double wi = w[i] / h;
-      if (wi == 0.0) continue;
-      const double *a = Jh + (size_t)i * n, *a0 = J + (size_t)i * n;
-      for (int k = 0; k < n; ++k) gy[k] -= wi * (a[k] - a0[k]);
-      gl -= wi * (jlh[i] - jl[i]);
+    /* G_yy(v, .) and G_ylambda v by a forward difference of the Jacobian along v: a
+     * second Jacobian, which the iterations that only confirm a point already solved
+     * to 10 tol leave out, keeping the last gradient of g (it changes at O(step), so
+     * the Newton step's error stays second order) */
+    const int reuse = have_gradient && res <= 10.0 * o->newton.tol;
+    if (!reuse) {
+      const double vmax = max_abs(n, v);
+      if (!(vmax > 0.0)) {
+        st = VF_ESINGULAR;
+        break;
+      }
+      const double h = fd * fmax(1.0, max_abs(n, x)) / vmax;
+      for (int i = 0; i < n; ++i) xh[i] = x[i] + h * v[i];
+      s = sys->jacobian(sys->ctx, xh, lam, Jh, jlh);
+      r->jacobians++;
+      if (s) {
+        st = s;
+        break;
+      }
+      for (int k = 0; k < n; ++k) gy[k] = 0.0;
+      gl = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double wi = w[i] / h;
+        if (wi == 0.0) continue;
+        const double *a = Jh + (size_t)i * n, *a0 = J + (size_t)i * n;
+        for (int k = 0; k < n; ++k) gy[k] -= wi * (a[k] - a0[k]);
+        gl -= wi * (jlh[i] - jl[i]);
+      }
+      have_gradient = 1;
     }
     /* Newton: [[G_y, G_lambda], [g_y, g_lambda]] (dy, dlambda) = -(G, g) */
     bordered(n, J, jl, gy, gl, big);
