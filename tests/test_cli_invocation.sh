@@ -79,7 +79,15 @@ is $st 3 "numerical failure exits 3 ($out)"
 printf 'set tol 0.001\n' > "$HOME/.vesiflowrc"
 is "$($V -e 'show tol' 2>&1)" "tol = 0.001" "~/.vesiflowrc is read"
 is "$($V -n -e 'show tol' 2>&1)" "tol = 1e-08" "-n skips ~/.vesiflowrc"
-rm -f "$HOME/.vesiflowrc"
+# a bad line in it is reported with its FILE:LINE, and the commands still run and decide
+# the exit status
+printf 'set tol 0.001\nset tol banana\nset nmax 100\n' > "$HOME/.vesiflowrc"
+out=$($V -e 'print 1+1' -e 'show tol nmax' 2>"$HOME/rc.err"); st=$?
+is "$st $(printf '%s' "$out" | tr '\n' ' ')" "0 2 tol = 0.001 nmax = 400" \
+  "a bad ~/.vesiflowrc line: the commands run, exit 0, the lines before it applied"
+grep -q "vesiflowrc:2: error: set: tol banana" "$HOME/rc.err"
+ok $? "and the error names ~/.vesiflowrc:2 ($(head -1 "$HOME/rc.err"))"
+rm -f "$HOME/.vesiflowrc" "$HOME/rc.err"
 
 # cd / pwd, echo, print.
 mkdir -p sub

@@ -225,8 +225,14 @@ int main(int argc, char **argv) {
       char *rc = malloc(n);
       if (rc) {
         snprintf(rc, n, "%s/.vesiflowrc", home);
+        /* A bad line of the settings file is reported (FILE:LINE) but is not the
+         * session's failure: the commands and the exit status are the user's */
         if (access(rc, F_OK) == 0) {
-          worst = worse(worst, run_file(&s, rc, 0, NULL));
+          if (run_file(&s, rc, 0, NULL) != CMD_OK)
+            fprintf(stderr,
+                    "vesiflow: %s: the rest of the settings file was skipped at the error above "
+                    "(the session goes on; -n reads no settings file)\n",
+                    rc);
           report_top(&s);
         }
         free(rc);
