@@ -147,6 +147,7 @@ SH_TESTS = \
 	tests/test_accurate_defaults.sh \
 	tests/test_field_cli.sh \
 	tests/test_contour.sh \
+	tests/test_sweep.sh \
 	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
