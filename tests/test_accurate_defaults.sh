@@ -63,6 +63,14 @@ out=$(vf -e 'set grading 0.3; set grading auto; show grading')
 printf '%s\n' "$out" | grep -q '^grading = auto'; ok $? "set grading auto"
 out=$(vf -e 'set grading x' 2>&1)
 printf '%s\n' "$out" | grep -q "grading x: .*(or auto)"; ok $? "bad grading named: $out"
+# a branch whose N reaches nmax with the tail above its goal says so once, where it starts
+# (v = 0.6 to rate 1.5 with nmax 40: the tail passes 1e-7 at rate 1.23; N = 57 and up
+# resolves it)
+out=$(vf -e 'equilibrium v=0.6; set nmax 40; continue rate 1.5' 2>&1)
+n=$(printf '%s\n' "$out" | grep -c 'warning: continue: from rate=.* under-resolved: coefficient tail .* at N=40 (nmax)')
+is "$n" 1 "continue at nmax 40: the under-resolved points are said once ($(printf '%s\n' "$out" | grep -o 'from rate=[^)]*)'))"
+out=$(vf -e 'equilibrium v=0.6; continue rate 1.5' 2>&1)
+printf '%s\n' "$out" | grep -q 'under-resolved'; is $? 1 "  and not at the default nmax"
 # the fold from the equilibrium with no settings: exactly one fold, rate_c against the
 # converged value of the fold ladder to tol 1e-10 at N = 216 (docs/validation.md, Folds: 0.1844815137).
 # Seconds here, minutes under AddressSanitizer: there the unit tests cover the paths.

@@ -759,6 +759,10 @@ typedef struct continue_ctx {
   /* beyond=W: stop at the first point after `folds` folds with |1 - rate/rate_c| >= W */
   double beyond;
   int folds, folds_seen, stopped;
+  /* with N following the branch: its tail goal and nmax; once N is at nmax and the tail
+   * above the goal the points are under-resolved, which is said once, where it starts */
+  double refine_tail;
+  int max_harmonics, unresolved_said;
 } continue_ctx;
 
 static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
@@ -827,6 +831,19 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   }
   char b1[32], b2[32];
   const double u = c->u;
+  if (c->refine_tail > 0.0 && !c->unresolved_said && pt->shape->n_harmonics >= c->max_harmonics &&
+      vf_dynamics_tail(pt->shape, 0.2) > c->refine_tail) {
+    char msg[320];
+    snprintf(msg, sizeof msg,
+             "continue: from rate=%s (L = %s) on the points are under-resolved: coefficient "
+             "tail %.3g at N=%d (nmax), above its goal %.1e, so their values carry errors of "
+             "about that size (set nmax, up to %d)",
+             fmt_num(c->s->scene.digits, r.rate * u * u * u, b1),
+             fmt_num(c->s->scene.digits, r.L / u, b2), vf_dynamics_tail(pt->shape, 0.2),
+             pt->shape->n_harmonics, c->refine_tail, VF_MAX_HARMONICS);
+    cli_diag(c->s, "warning", msg);
+    c->unresolved_said = 1;
+  }
   if (!c->s->quiet)
     fprintf(c->s->out, "%s rate=%s L=%s%s\n", pt->is_fold ? "fold" : "point",
             fmt_num(c->s->scene.digits, r.rate * u * u * u, b1),
@@ -1020,7 +1037,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   p->fold_ds = ds;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;
-  continue_ctx c = {s, p, asym, u, beyond, folds, 0, 0};
+  continue_ctx c = {s, p, asym, u, beyond, folds, 0, 0, o.refine_tail, o.max_harmonics, 0};
   double rate = scene->rate;
   vf_continuation_report rep;
   vf_task task = {.kind = VF_TASK_CONTINUE,
