@@ -148,6 +148,8 @@ SH_TESTS = \
 	tests/test_field_cli.sh \
 	tests/test_contour.sh \
 	tests/test_sweep.sh \
+	tests/test_pull.sh \
+	tests/test_figures.sh \
 	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh

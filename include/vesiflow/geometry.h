@@ -85,6 +85,18 @@ int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *o
  * the strain rate grows (Narsimhan et al. 2014; the paper's appendix C). */
 int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance);
 
+/* The bulbs and necks of a meridian: the local maxima and the interior local minima of
+ * rho along it from the upper pole (tau = 0) to the lower (tau = 1), or to the mid-plane
+ * (tau = 1/2) for an up-down symmetric shape, in order, each with its tau, rho and z.
+ * Located on 16 (N + 8) points and refined by golden-section search in tau to 1e-12.
+ * A neck is a minimum between two bulbs; the pole's rho = 0 is not one.  At most `cap`
+ * of each are stored; *n_bulbs and *n_necks count them all. */
+typedef struct vf_meridian_extremum {
+  double tau, rho, z;
+} vf_meridian_extremum;
+int vf_shape_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs, int *n_bulbs,
+                             vf_meridian_extremum *necks, int *n_necks, int cap);
+
 /* Shift Z_0 so that the volume centroid is at z = 0. */
 int vf_shape_centre(vf_shape *shape);
 

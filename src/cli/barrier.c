@@ -1032,3 +1032,143 @@ int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u) {
   }
   return CMD_OK;
 }
+
+/* pull length=L [rate=X] [p=K]: the state held at half-length L by the pulling force at
+ * rate X, reached along the pulling path from the current shape (the path of barrier,
+ * stopped at L instead of at the saddle), becomes the scene's shape.  Released, it is
+ * the initial state of a run: the paper prepares its v = 0.77 vesicle so, stretched
+ * past the saddle of the rate at which it then elongates (paper section 2, Fig.
+ * Comparing_initial_with_states).  The last two path points bracket L; the secant in
+ * L_p, each iterate a Newton solve of the constrained state, lands on it. */
+int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
+  double length = 0.0, rate_arg = 0.0;
+  int power = 0;
+  int rl = arg_double_range(s, a, "length", 0.0, 1, 1e6, 0, "half-length", &length);
+  int rr = arg_double_range(s, a, "rate", 0.0, 0, INFINITY, 0, "strain rate", &rate_arg);
+  int rp = arg_int_range(s, a, "p", 2, 64, "profile power", &power);
+  if (rl < 0 || rr < 0 || rp < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  if (rl == 0) return cli_error(s, "missing length=L (the half-length to hold, current units)");
+  if (power == 0) power = 8;
+  if (power % 2) return cli_error(s, "p=%d: profile power must be even", power);
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  if (scene->model == 1) return cli_error(s, "pull needs the full model (set model full)");
+  if (scene->bending_off)
+    return cli_error(s, "the pulled state is held against the bending force (set bending on)");
+  if (!scene->shape.symmetric)
+    return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  char err[256], b0[32], b1[32], b2[32], b3[32];
+  double u;
+  if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);
+  const double target = length * u;
+  const double rate = rr ? rate_arg / (u * u * u) : scene->rate;
+  struct vf_barrier_state *b = state(s);
+  if (!b) return cli_error(s, "out of memory");
+  vf_flow *flow = &b->flow;
+  flow->gauge_grading = scene->gauge_grading;
+  flow->gauge_neck_density = scene->gauge_neck_density;
+  flow->gauge_neck_position = scene->gauge_neck_position;
+  flow->gauge_neck_width = scene->gauge_neck_width;
+  flow->bending = 1.0;
+  flow->pull_power = power;
+  flow->pull_force = 0.0;
+  vf_shape start = gauge_start(flow, &scene->shape, rate);
+  double L_now;
+  int st = vf_pulling_length(&start, &L_now);
+  if (st) return cli_numeric(s, st, "the current shape");
+  if (fabs(L_now - target) <= 1e-12 * target)
+    return cli_error(s, "length=%g: the shape has that half-length already", length);
+  vf_pulling_options o;
+  vf_pulling_options_default(&o);
+  o.newton.cancel = (volatile int *)&vf_interrupted;
+  o.continuation.newton = o.newton;
+  o.continuation.max_points = 2000;
+  o.refine_tail = scene_tail_tolerance(scene);
+  o.max_harmonics = scene->max_harmonics;
+  o.follow_neck = scene->gauge_neck_auto;
+  o.pole_length_max = target;
+  o.length_max = L_now < target ? 1e300 : 1e-300;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    o.area = ref.area;
+    o.volume = ref.volume;
+  }
+  path_progress_ctx pc = {s, u, 0, 1, rate, NULL};
+  o.callback = path_progress;
+  o.callback_ctx = &pc;
+  vf_pull_path path;
+  vf_pull_path_init(&path);
+  st = vf_pulling_path(flow, &start, rate, 0.0, L_now < target ? 1 : -1, &o, &path);
+  if (st == VF_ECANCELLED) {
+    vf_pull_path_free(&path);
+    return cli_numeric(s, st, "pull interrupted; shape kept");
+  }
+  /* the path stops at its first point past L (or short of it, for a reason it gives) */
+  const int dir = L_now < target ? 1 : -1;
+  const int passed = path.count > 0 && dir * (path.points[path.count - 1].length - target) >= 0.0;
+  if (st || !passed) {
+    const double reached = path.count ? path.points[path.count - 1].length : L_now;
+    const int reason = path.reason;
+    vf_pull_path_free(&path);
+    if (st) return cli_numeric(s, st, "the path could not be computed; shape kept");
+    return cli_numeric_text(s, "the path stopped at L = %s (by %s) before L = %s; shape kept",
+                            fmt_num(scene->digits, reached / u, b0), stop_reason(reason),
+                            fmt_num(scene->digits, length, b1));
+  }
+  /* the secant in L_p on the last stretch, from the last point's shape; the profile's
+   * scale as on the path (L_p of its first point) */
+  const vf_pull_point p1 = path.points[path.count - 1];
+  double lx[2] = {p1.weighted_length, p1.weighted_length}, ly[2] = {L_now, p1.length};
+  if (path.count > 1) {
+    lx[0] = path.points[path.count - 2].weighted_length;
+    ly[0] = path.points[path.count - 2].length;
+  } else {
+    vf_pulling_moment(flow, &start, 0.0, NULL, &lx[0], NULL); /* the start itself */
+  }
+  vf_shape held = path.last_shape;
+  double mu = p1.mu, Lp = p1.weighted_length, L = p1.length, force = p1.force_applied;
+  const double saved_scale = flow->pull_scale;
+  flow->pull_scale = path.points[0].weighted_length;
+  int iterations = 0;
+  st = VF_ENOCONV;
+  while (iterations < 12) {
+    if (!(ly[1] != ly[0])) break;
+    const double next = lx[1] + (target - ly[1]) * (lx[1] - lx[0]) / (ly[1] - ly[0]);
+    vf_shape trial = held;
+    double mu_trial = mu;
+    vf_pulling_report rep;
+    ++iterations;
+    int sv = vf_pulling_solve(flow, &trial, rate, next, &mu_trial, &o, &rep);
+    if (sv) {
+      st = sv;
+      break;
+    }
+    double Lt;
+    if (vf_pulling_length(&trial, &Lt)) break;
+    held = trial, mu = mu_trial, Lp = next, L = Lt, force = rep.force;
+    lx[0] = lx[1], ly[0] = ly[1], lx[1] = next, ly[1] = Lt;
+    if (fabs(Lt - target) <= 1e-10 * target) {
+      st = VF_OK;
+      break;
+    }
+  }
+  flow->pull_scale = saved_scale;
+  const int points = path.count;
+  vf_pull_path_free(&path);
+  if (st == VF_ECANCELLED) return cli_numeric(s, st, "pull interrupted; shape kept");
+  if (st)
+    return cli_numeric(s, st,
+                       "no constrained state at L = %s within 1e-10 (reached %s after %d "
+                       "secant steps); shape kept",
+                       fmt_num(scene->digits, length, b0), fmt_num(scene->digits, L / u, b1),
+                       iterations);
+  scene->shape = held;
+  scene->rate = rate;
+  scene->stationary_rate = NAN;
+  fprintf(s->out,
+          "pull: held at L = %s by the force F = %s on each half (profile (z/l)^%d, L_p = %s), "
+          "rate %s, N=%d, %d path points and %d secant steps; released by step, run or relax\n",
+          fmt_num(scene->digits, L / u, b0), fmt_num(scene->digits, force * u, b1), power,
+          fmt_num(scene->digits, Lp / u, b2), fmt_num(scene->digits, rate * u * u * u, b3),
+          held.n_harmonics, points, iterations);
+  return CMD_OK;
+}

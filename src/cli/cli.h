@@ -359,6 +359,7 @@ int progress_resume_task(vf_session *s, vf_task *task);
 void progress_set_resume(vf_session *s, const vf_task *task);
 /* barriers (barrier.c) */
 int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a);
+int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a);
 /* set kT / set model: CMD_OK or CMD_ERROR when the name is one of these, -1 otherwise. */
 int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *value,
                 const char *text);

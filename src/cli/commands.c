@@ -709,6 +709,15 @@ const vf_command vf_commands[] = {
      "  crosses zero). `sweep ... asym`: rate barrier barrier_error s_saddle L_stable\n"
      "  stiffness, rate_a where the stiffness vanishes, and the fits of appendix C.\n",
      cmd_barrier, COMPLETE_NONE, 0},
+    {"pull", "length=L [rate=X] [p=K]", "hold the shape at half-length L by a pulling force",
+     "  Follows the pulling path of barrier (force density (z/l)^K n, K even, default\n"
+     "  8) from the current shape at rate X (default: the current rate) to the\n"
+     "  half-length L (current units), and makes the state held there the scene's\n"
+     "  shape, printing the force that holds it. step, run and relax then release it:\n"
+     "  a shape pulled past the saddle of the rate elongates (the paper's prepared\n"
+     "  v = 0.77 state). N follows the path by the tail rule up to nmax. Stops with\n"
+     "  the shape kept where the path cannot reach L (a fold of the path in L).\n",
+     cmd_pull, COMPLETE_NONE, 0},
     {"table", "equilibria|profile|history|branch|spectrum|mode K|path|field|line [FILE]",
      "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"

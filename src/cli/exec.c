@@ -323,7 +323,7 @@ static int run_command(vf_session *s, char *text) {
   static const char *const heavy[] = {
       "equilibrium", "step",  "run",   "relax",  "stationary", "continue", "fold",   "fit",
       "spectrum",    "table", "save",  "load",   "source",     "cd",       "record", "plot",
-      "quit",        "exit",  "watch", "resume", "barrier",    NULL};
+      "quit",        "exit",  "watch", "resume", "barrier",    "pull", NULL};
   int skip = 0;
   for (int i = 0; s->fuzz_safe && heavy[i]; ++i) skip |= strcmp(c->name, heavy[i]) == 0;
   status = skip ? CMD_OK : c->handler(s, work, a);

@@ -338,6 +338,39 @@ static void apply_symmetry(vf_scene *scene) {
   if (scene->symmetry_off) scene->shape.symmetric = 0;
 }
 
+/* Where a run stops because N cannot follow the shape, what the shape has become: bulbs
+ * joined by necks (a tube pulled out of the ends and pinching into balls, the paper's
+ * v = 0.77 end state) is the usual reason, and the thinnest neck is the scale the series
+ * must resolve. */
+static void describe_necks(vf_session *s, const vf_scene *scene, const char *what, double u) {
+  enum { CAP = 16 };
+  vf_meridian_extremum bulbs[CAP], necks[CAP];
+  int nb = 0, nn = 0;
+  if (vf_shape_bulbs_and_necks(&scene->shape, bulbs, &nb, necks, &nn, CAP) || nn == 0) return;
+  const int sym = scene->shape.symmetric;
+  /* a symmetric shape's list runs to the mid-plane: count the mirror images */
+  const int mid_bulb = sym && nb > 0 && bulbs[nb - 1].tau == 0.5;
+  const int mid_neck = sym && nn > 0 && necks[nn - 1].tau == 0.5;
+  const int total_b = sym ? 2 * nb - mid_bulb : nb, total_n = sym ? 2 * nn - mid_neck : nn;
+  double thin = INFINITY, thin_z = 0.0, big = 0.0;
+  for (int k = 0; k < nn && k < CAP; ++k)
+    if (necks[k].rho < thin) thin = necks[k].rho, thin_z = necks[k].z;
+  char list[256] = "", b0[32], b1[32], b2[32];
+  for (int k = 0; k < nb && k < CAP; ++k) {
+    size_t len = strlen(list);
+    snprintf(list + len, sizeof list - len, "%s%s", k ? ", " : "",
+             fmt_num(6, bulbs[k].rho / u, b0));
+    if (bulbs[k].rho > big) big = bulbs[k].rho;
+  }
+  fprintf(s->out,
+          "%s: the shape has become %d bulbs (radii %s%s) joined by %d neck%s, the thinnest of "
+          "radius %s at z = %s%s (%s of the largest bulb): the series cannot follow it further\n",
+          what, total_b, list, sym ? " from the pole to the mid-plane" : "", total_n,
+          total_n == 1 ? "" : "s", fmt_num(scene->digits, thin / u, b1),
+          sym && thin_z != 0.0 ? "+-" : "", fmt_num(scene->digits, fabs(thin_z) / u, b2),
+          fmt_num(2, thin / big, b0));
+}
+
 static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_report *rep,
                       const char *what) {
   double u = 1.0;
@@ -369,6 +402,7 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   }
   /* keep the last good state: commit it to the session, then report the failure */
   s->scene = *scene;
+  if (st == VF_ERESOLUTION) describe_necks(s, scene, what, u);
   if ((st == VF_EBADSHAPE || st == VF_ERESOLUTION) && rep->fault[0])
     return cli_numeric_text(s, "stopped at t=%s (last good state kept): %s",
                             fmt_num(scene->digits, scene->t / (u * u * u), b1), rep->fault);

@@ -359,3 +359,82 @@ done:
   vf_grid_free(&grid);
   return st;
 }
+
+/* rho at tau (the series; no derivative needed) */
+static double meridian_rho(const vf_shape *shape, double tau, double *z) {
+  double rho = 0.0, zz = 0.0;
+  vf_shape_point(shape, tau, &rho, &zz, NULL, NULL);
+  if (z) *z = zz;
+  return rho;
+}
+
+/* The extremum of rho bracketed by [a, c] around b (sign +1: a maximum, -1: a minimum),
+ * by golden-section search to 1e-12 in tau. */
+static vf_meridian_extremum meridian_extremum(const vf_shape *shape, double a, double c,
+                                              double sign) {
+  const double g = 0.5 * (3.0 - sqrt(5.0));
+  double x1 = a + g * (c - a), x2 = c - g * (c - a);
+  double f1 = sign * meridian_rho(shape, x1, NULL), f2 = sign * meridian_rho(shape, x2, NULL);
+  while (c - a > 1e-12) {
+    if (f1 > f2) {
+      c = x2, x2 = x1, f2 = f1;
+      x1 = a + g * (c - a);
+      f1 = sign * meridian_rho(shape, x1, NULL);
+    } else {
+      a = x1, x1 = x2, f1 = f2;
+      x2 = c - g * (c - a);
+      f2 = sign * meridian_rho(shape, x2, NULL);
+    }
+  }
+  vf_meridian_extremum e;
+  e.tau = 0.5 * (a + c);
+  e.rho = meridian_rho(shape, e.tau, &e.z);
+  return e;
+}
+
+int vf_shape_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs, int *n_bulbs,
+                             vf_meridian_extremum *necks, int *n_necks, int cap) {
+  if (!shape || !n_bulbs || !n_necks || cap < 0 || (cap > 0 && (!bulbs || !necks)))
+    return VF_EINVAL;
+  if (!vf_shape_is_finite(shape)) return VF_EBADSHAPE;
+  const int m = 16 * (shape->n_harmonics + 8);
+  const double end = shape->symmetric ? 0.5 : 1.0;
+  *n_bulbs = *n_necks = 0;
+  /* samples at tau_k = end k / m; an interior extremum lies where the differences
+   * change sign, and the mid-plane of a symmetric shape is one by symmetry */
+  double prev = meridian_rho(shape, 0.0, NULL), cur = meridian_rho(shape, end / m, NULL);
+  int last_was_bulb = 0;
+  for (int k = 1; k <= m; ++k) {
+    const double next = k < m ? meridian_rho(shape, end * (k + 1) / m, NULL) : prev;
+    const int at_end = k == m && shape->symmetric;
+    if (k == m && !shape->symmetric) break;
+    const double d0 = cur - prev, d1 = next - cur;
+    const double a = end * (k - 1) / m, c = k < m ? end * (k + 1) / m : end;
+    if (at_end) {
+      /* the mid-plane: a bulb if rho rises into it, a neck if it falls (between the
+       * last bulb and its mirror image) */
+      vf_meridian_extremum e;
+      e.tau = 0.5;
+      e.rho = meridian_rho(shape, 0.5, &e.z);
+      if (d0 > 0.0) {
+        if (*n_bulbs < cap) bulbs[*n_bulbs] = e;
+        ++*n_bulbs;
+      } else if (last_was_bulb) {
+        if (*n_necks < cap) necks[*n_necks] = e;
+        ++*n_necks;
+      }
+    } else if (d0 > 0.0 && d1 <= 0.0) {
+      if (*n_bulbs < cap) bulbs[*n_bulbs] = meridian_extremum(shape, a, c, 1.0);
+      ++*n_bulbs;
+      last_was_bulb = 1;
+    } else if (d0 < 0.0 && d1 >= 0.0 && last_was_bulb) {
+      /* a neck only after a bulb: a minimum before any maximum is not one */
+      vf_meridian_extremum e = meridian_extremum(shape, a, c, -1.0);
+      if (*n_necks < cap) necks[*n_necks] = e;
+      ++*n_necks;
+      last_was_bulb = 0;
+    }
+    prev = cur, cur = next;
+  }
+  return VF_OK;
+}

@@ -1,0 +1,44 @@
+#!/bin/sh
+# pull: the state held at a set half-length by the pulling force.  Checked against what
+# must hold whatever the path: the length reached is the one asked for, a path back to the
+# start's length ends on the stationary state (the force vanishes, the energy is the
+# equilibrium's), and the released state runs.
+. "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+vf() { "$VESIFLOW" -n -q "$@"; }
+
+# v = 0.77 at rest pulled to L = 3.6 R0 (L0 = 3.2518), then back to L0: the force at L0
+# vanishes and e is the equilibrium's, 1.453866212 (to the equilibrium's own tolerance).
+out=$(vf -e 'equilibrium v=0.77; set units R0; show e L; pull length=3.6 rate=0; show L
+  pull length=3.251836256; show e' 2>&1)
+printf '%s\n' "$out" | sed 's/^/# /'
+L=$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sed -n 2p)
+awk -v L="$L" 'BEGIN { d = L - 3.6; if (d < 0) d = -d; exit !(d < 1e-9) }'
+ok $? "pull length=3.6: the half-length reached is 3.6 R0 ($L)"
+F=$(printf '%s\n' "$out" | sed -n 's/^pull: held at L = [^ ]* by the force F = \([^ ]*\) .*/\1/p' | tail -1)
+awk -v F="$F" 'BEGIN { if (F < 0) F = -F; exit !(F < 1e-5) }'
+ok $? "pulled back to L0 the force vanishes (F = $F kappa/R0, the pulling at 3.6 about 38)"
+e0=$(printf '%s\n' "$out" | sed -n 's/^e = //p' | head -1)
+e1=$(printf '%s\n' "$out" | sed -n 's/^e = //p' | tail -1)
+awk -v a="$e0" -v b="$e1" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 1e-8) }'
+ok $? "back at L0 the state is the equilibrium: e = $e1 against $e0"
+
+# Released in flow at rate 7 (R0 units) the stretched state keeps its area and volume.
+out=$(vf -e 'equilibrium v=0.77; set units R0; pull length=3.6 rate=0; set rate 7; run 0.002' 2>&1)
+printf '%s\n' "$out" | grep -q '^run: t=0.002 ' && printf '%s\n' "$out" | awk '/^run: t=/ {
+  for (i = 1; i <= NF; i++) { if ($i == "area=" || $i ~ /^area=/) { split($i, a, "="); da = a[2] } if ($i ~ /^volume=/) { split($i, b, "="); dv = b[2] } }
+  exit !(da + 0 < 1e-7 && dv + 0 < 1e-7) }'
+ok $? "the pulled state released at rate 7 runs with area and volume held"
+
+# Bad input: the scene is left as it was.
+out=$(vf -e 'equilibrium v=0.77; show L; pull length=0; pull p=3 length=2; pull; pull length=2 rate=-1; show L' -k 2>&1)
+printf '%s\n' "$out" | sed 's/^/# /'
+printf '%s\n' "$out" | grep -q "pull: length=0: half-length must be" &&
+  printf '%s\n' "$out" | grep -q 'pull: p=3: profile power must be even' &&
+  printf '%s\n' "$out" | grep -q 'pull: missing length=L' &&
+  printf '%s\n' "$out" | grep -q 'pull: rate=-1' &&
+  [ "$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sort -u | wc -l)" -eq 1 ]
+ok $? "bad pull arguments: clear errors, the shape unchanged"
+out=$(vf -e 'pull length=2' 2>&1)
+printf '%s\n' "$out" | grep -q 'pull: no shape yet'
+ok $? "pull without a shape: $out"
+done_testing
