@@ -179,8 +179,43 @@ static void test_convergence(void) {
   }
 }
 
+/* Bulbs and necks of rho = 0.75 sin t + 0.25 sin 3t = sin t (1 + cos 2t / 2), z = 1.5 cos t
+ * (t = pi tau): rho = (3/2) s - s^3 in s = sin t has its maximum 1/sqrt 2 at s = 1/sqrt 2
+ * (t = pi/4, z = 1.5/sqrt 2) and the neck 1/2 at the mid-plane. */
+static void test_bulbs_and_necks(void) {
+  for (int symmetric = 1; symmetric >= 0; --symmetric) {
+    vf_shape sh;
+    vf_shape_init(&sh, 5, symmetric);
+    sh.rho[1] = 0.375, sh.rho[3] = 0.125, sh.z[1] = 0.75;
+    vf_meridian_extremum b[4], k[4];
+    int nb = -1, nn = -1;
+    int st = vf_shape_bulbs_and_necks(&sh, b, &nb, k, &nn, 4);
+    const int want_b = symmetric ? 1 : 2;
+    tap_ok(st == VF_OK && nb == want_b && nn == 1, "peanut (%s): %d bulbs, %d neck",
+           symmetric ? "symmetric, to the mid-plane" : "general", nb, nn);
+    if (st || nb != want_b || nn != 1) continue;
+    TAP_CLOSE(b[0].rho, 1.0 / sqrt(2.0), 1e-13, "  the bulb's radius 1/sqrt 2");
+    TAP_CLOSE(b[0].tau, 0.25, 1e-7,
+              "  at tau = 1/4 (golden section to 1e-12 in tau; rho flat there)");
+    TAP_CLOSE(b[0].z, 1.5 / sqrt(2.0), 1e-6, "  and z = 1.5/sqrt 2");
+    TAP_CLOSE(k[0].rho, 0.5, 1e-13, "  the neck's radius 1/2 at the mid-plane");
+    if (!symmetric)
+      TAP_CLOSE(b[1].z, -1.5 / sqrt(2.0), 1e-6, "  the second bulb at z = -1.5/sqrt 2");
+  }
+  vf_shape sphere;
+  vf_shape_sphere(&sphere, 1.0, 8);
+  int nb = -1, nn = -1;
+  vf_meridian_extremum b[2], k[2];
+  int st = vf_shape_bulbs_and_necks(&sphere, b, &nb, k, &nn, 2);
+  tap_ok(st == VF_OK && nb == 1 && nn == 0 && fabs(b[0].rho - 1.0) < 1e-14,
+         "sphere: one bulb of radius 1 (%.16g), no neck", nb ? b[0].rho : 0.0);
+  tap_ok(vf_shape_bulbs_and_necks(&sphere, b, &nb, k, NULL, 2) == VF_EINVAL,
+         "vf_shape_bulbs_and_necks: NULL counts refused");
+}
+
 int main(void) {
   test_spheroids();
+  test_bulbs_and_necks();
   test_sphere();
   vf_shape base;
   vf_shape_spheroid(&base, 0.8, 0, 1, NULL);
