@@ -607,7 +607,8 @@ const vf_command vf_commands[] = {
      "  As step, with a history row (table history) every DT and at the end. N follows\n"
      "  the coefficient tail, and an interval whose area/volume drift outruns its budget\n"
      "  (half of 1e-7 over the run) is done again at more harmonics. Ctrl-C interrupts\n"
-     "  between steps and keeps the state.\n",
+     "  between steps and keeps the state. Where N would pass nmax, the run stops at the\n"
+     "  last good output and says what bulbs and necks the shape has become.\n",
      cmd_run, COMPLETE_NONE, 0},
     {"relax", "[tol=X] [tmax=T]", "run until the shape stops changing",
      "  Runs until max |v.n| <= X (default 1e-6, current units) or until T more time\n"
