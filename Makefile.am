@@ -150,6 +150,7 @@ SH_TESTS = \
 	tests/test_sweep.sh \
 	tests/test_pull.sh \
 	tests/test_figures.sh \
+	tests/test_faults.sh \
 	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
@@ -158,6 +159,13 @@ TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
+# The fault shim of tests/test_faults.sh (LD_PRELOAD), uninstrumented in every build: it
+# only passes calls on or fails them.
+check_LTLIBRARIES = tests/libfaultshim.la
+tests_libfaultshim_la_SOURCES = tests/fault_shim.c
+tests_libfaultshim_la_CFLAGS = $(WARN_CFLAGS)
+tests_libfaultshim_la_LDFLAGS = -module -avoid-version -shared -rpath /nowhere
+tests_libfaultshim_la_LIBADD = -ldl
 # The users' first program (docs/library.md), run by tests/test_example.sh: only
 # libvesiflow on its link line, GSL's handler untouched.
 check_PROGRAMS += docs/examples/equilibrium_spectrum

@@ -1075,6 +1075,30 @@ static const char *terminal_for(const char *path, int square) {
   return NULL;
 }
 
+/* 1 when the picture gnuplot wrote ends as its format ends: a full disk or a write error
+ * inside gnuplot leaves a truncated file that gnuplot does not report (PNG: the IEND chunk
+ * and its CRC; PDF: %%EOF near the end; SVG: the closing </svg>). */
+static int picture_complete(const char *tmp, const char *to) {
+  const char *dot = strrchr(to, '.');
+  FILE *f = fopen(tmp, "rb");
+  if (!f || !dot) {
+    if (f) fclose(f);
+    return 0;
+  }
+  unsigned char tail[64];
+  size_t n = 0;
+  if (fseek(f, -(long)sizeof tail, SEEK_END) != 0) rewind(f);
+  n = fread(tail, 1, sizeof tail, f);
+  fclose(f);
+  static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
+  if (strcmp(dot, ".png") == 0) return n >= 12 && memcmp(tail + n - 12, iend, 12) == 0;
+  const char *mark = strcmp(dot, ".pdf") == 0 ? "%%EOF" : "</svg>";
+  const size_t m = strlen(mark);
+  for (size_t i = 0; i + m <= n; ++i)
+    if (memcmp(tail + i, mark, m) == 0) return 1;
+  return 0;
+}
+
 static int quotable(const char *path) {
   for (const char *c = path; *c; ++c)
     if (*c == '"' || *c == '\\' || *c == '\n' || *c == '`') return 0;
@@ -1269,6 +1293,11 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
       struct stat sb;
       if (stat(tmp, &sb) != 0 || sb.st_size == 0)
         status = cli_error(s, "%s: gnuplot wrote nothing", to);
+      else if (!picture_complete(tmp, to))
+        status = cli_error(s,
+                           "%s: the picture gnuplot wrote is incomplete (%lld bytes: a full disk "
+                           "or a write error); the old file kept",
+                           to, (long long)sb.st_size);
       else if (rename(tmp, to) != 0)
         status = cli_error(s, "%s: %s", to, strerror(errno));
     }

@@ -34,6 +34,7 @@ struct vf_progress {
   double last_tick, last_save;
   vf_task resume; /* the interrupted command */
   int have_resume;
+  int autosave_failures; /* of the running command */
 };
 
 double progress_clock(void) {
@@ -110,6 +111,7 @@ void progress_begin(vf_session *s, vf_scene *scene, const vf_task *task, vf_flow
     return;
   }
   p->active = 1;
+  p->autosave_failures = 0;
   p->task = *task;
   p->scene = scene;
   p->flow = flow;
@@ -129,10 +131,17 @@ static void maybe_autosave(vf_session *s, vf_progress *p, const vf_scene *at) {
   if (now - p->last_save < p->scene->autosave) return;
   p->last_save = now;
   char err[VF_STATE_ERROR_MAX];
-  if (autosave_write(s, at, &p->task, err, sizeof err) == CMD_OK)
+  if (autosave_write(s, at, &p->task, err, sizeof err) == CMD_OK) {
     progress_message(s, "autosave: %s", at->autosave_file);
-  else
+  } else if (p->hook && p->hook->message) {
     progress_message(s, "autosave failed: %s", err);
+  } else if (p->autosave_failures++ == 0) {
+    /* without a display, once per command: the command goes on either way */
+    char msg[VF_STATE_ERROR_MAX + 96];
+    snprintf(msg, sizeof msg,
+             "autosave failed: %s (the command goes on; later autosaves try again)", err);
+    cli_diag(s, "warning", msg);
+  }
 }
 
 static void update(vf_session *s, vf_progress *p, const vf_progress_point *pt) {

@@ -39,6 +39,11 @@ static const char *errno_words(int e) {
   case EDQUOT: return "disk quota exceeded";
   case EIO: return "input/output error";
   case EXDEV: return "cross-device rename";
+  case EPERM: return "operation not permitted";
+  case EFBIG: return "file too large";
+  case ENOMEM: return "out of memory";
+  case EBUSY: return "device or resource busy";
+  case EINVAL: return "invalid argument";
   default: return "system error";
   }
 }

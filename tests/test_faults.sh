@@ -1,0 +1,102 @@
+#!/bin/sh
+# Faults of the machine under the program: every file it writes meets a full disk or an
+# I/O error at each step of the atomic write (the shim tests/fault_shim.c fails the first
+# write, fsync, close, fchmod, rename or temporary-file creation), and the program is
+# killed (SIGKILL) at random moments of its saves and autosaves.  Each time: the error
+# names the file and the cause, the previous file is intact (or, killed, the file is
+# the old or the new one, complete, and loads), no temporary file is left behind, and
+# the scene is unchanged.
+. "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
+build=$(dirname "$VESIFLOW")
+shim=$build/tests/.libs/libfaultshim.so
+[ -f "$shim" ] || { echo "1..0 # SKIP the fault shim was not built"; exit 0; }
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}verify_asan_link_order=0"
+vf() { "$VESIFLOW" -n -q -k "$@"; }
+faults="write:1:28:no.space.left.on.device fsync:1:5:input/output.error close:1:5:input/output.error
+  fchmod:1:1:operation.not.permitted rename:1:18:cross-device.rename
+  mkstemp:1:28:no.space.left.on.device"
+
+# one writing command under one fault: CMD writes FILE (which holds the old contents)
+try() { # try LABEL FILE CMD
+  label=$1 file=$2 cmd=$3
+  for f in $faults; do
+    op=${f%:*} words=$(printf '%s' "${f##*:}" | tr . ' ')
+    printf 'old contents\n' > "$file"
+    out=$(LD_PRELOAD=$shim VF_FAULT=$op vf -e "spheroid v=0.8; show e N; $cmd; show e N" 2>&1)
+    before=$(printf '%s\n' "$out" | grep -E '^(e|N) = ' | head -2)
+    after=$(printf '%s\n' "$out" | grep -E '^(e|N) = ' | tail -2)
+    left=$(ls "$file".tmp.* 2>/dev/null | wc -l)
+    if printf '%s\n' "$out" | grep -q "error: .*$file.*$words" &&
+      [ "$(cat "$file")" = "old contents" ] && [ "$left" = 0 ] && [ "$before" = "$after" ]; then
+      ok 0 "$label, ${op%%:*} fails: '$words' named with the file, the old file intact, no temporary, scene kept"
+    else
+      ok 1 "$label, ${op%%:*} fails"
+      printf '%s\n' "$out" "temporaries left: $left" "file: $(cat "$file")" | sed 's/^/# /'
+    fi
+  done
+}
+try "save" st.vf "save st.vf"
+try "table profile" prof.tsv "table profile prof.tsv"
+try "record" rec.vf "record rec.vf; show L; record stop"
+
+# plot ... to FILE: gnuplot writes the picture into a temporary that the program renames
+if command -v gnuplot >/dev/null 2>&1; then
+  for f in rename:1:18:cross-device open:1:28:no.space.left.on.device; do
+    op=${f%:*} words=$(printf '%s' "${f##*:}" | tr . ' ')
+    printf 'old\n' > pic.png
+    out=$(LD_PRELOAD=$shim VF_FAULT=$op vf -e "spheroid v=0.8; plot shape to pic.png; show e" 2>&1)
+    printf '%s\n' "$out" | grep -qi "error: .*pic.png.*$words" && [ "$(cat pic.png)" = old ] &&
+      [ "$(ls pic.png.tmp.* 2>/dev/null | wc -l)" = 0 ] && printf '%s\n' "$out" | grep -q '^e = '
+    ok $? "plot shape to pic.png, ${op%%:*} fails: '$words' named, the old picture intact, no temporary"
+  done
+  # gnuplot itself meets the full disk while it writes the picture (through stdio), and
+  # does not say so: the truncated picture is caught by its missing end
+  for n in 1 3; do
+    printf 'old\n' > pic.png
+    out=$(LD_PRELOAD=$shim VF_FAULT=fwrite:$n:28 VF_FAULT_COMM=gnuplot vf -e "spheroid v=0.8; plot shape to pic.png; show e" 2>&1)
+    [ "$(cat pic.png)" = old ] && [ "$(ls pic.png.tmp.* 2>/dev/null | wc -l)" = 0 ] &&
+      printf '%s\n' "$out" | grep -qE 'error: plot: pic.png: (gnuplot wrote nothing|the picture gnuplot wrote is incomplete)'
+    ok $? "plot to pic.png, gnuplot's write $n fails: $(printf '%s\n' "$out" | grep error | sed 's/.*error: //')"
+  done
+fi
+
+# An autosave that fails is reported and the run goes on (the next autosave writes).
+out=$(LD_PRELOAD=$shim VF_FAULT=write:1:28 vf -e 'spheroid v=0.8; set autosave 1e-9; set autosave_file auto.vf; set rate 1; run 0.02 every=0.002; show t' 2>&1)
+printf '%s\n' "$out" | grep -q 'warning: autosave failed: auto.vf: no space left on device' &&
+  printf '%s\n' "$out" | grep -q '^t = 0.02' && vf -e 'load auto.vf' > /dev/null 2>&1
+ok $? "a failed autosave is reported, the run finishes, the next autosave loads"
+
+# SIGKILL at random moments of a process that saves two states in turn into one file:
+# afterwards the file is one of the two, complete.
+vf -e 'equilibrium v=0.6; save a.vf; set rate 1; stationary; save b.vf' > /dev/null 2>&1
+cmds="load a.vf"
+i=0
+while [ $i -lt 40 ]; do cmds="$cmds; load a.vf; save k.vf; load b.vf; save k.vf"; i=$((i + 1)); done
+kills=${VF_KILLS:-200}
+k=0 bad=0 hits=0 seed=1
+cp a.vf k.vf
+while [ $k -lt $kills ]; do
+  seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
+  ms=$(( 5 + seed % 120 ))
+  timeout -s KILL "0.$(printf '%03d' $ms)" "$VESIFLOW" -n -q -e "$cmds" > /dev/null 2>&1
+  if cmp -s k.vf a.vf || cmp -s k.vf b.vf; then :; else bad=$((bad + 1)); fi
+  n_tmp=$(ls k.vf.tmp.* 2>/dev/null | wc -l)
+  [ "$n_tmp" -gt 0 ] && hits=$((hits + 1)) && rm -f k.vf.tmp.*
+  k=$((k + 1))
+done
+vf -e 'load k.vf' > /dev/null 2>&1
+ok $(( bad != 0 || $? != 0 )) "SIGKILL $kills times during saves: the file always the old or the new one, complete, and loads ($hits kills left a temporary behind: the save in flight, the file untouched)"
+
+# SIGKILL during runs that autosave at every step: the autosave file always loads.
+k=0 bad=0
+while [ $k -lt 50 ]; do
+  seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
+  ms=$(( 50 + seed % 400 ))
+  timeout -s KILL "0.$(printf '%03d' $ms)" "$VESIFLOW" -n -q -e 'spheroid v=0.8; set autosave 1e-9; set autosave_file ak.vf; set rate 1; run 1 every=0.0005' > /dev/null 2>&1
+  if [ -f ak.vf ]; then vf -e 'load ak.vf' > /dev/null 2>&1 || bad=$((bad + 1)); fi
+  rm -f ak.vf.tmp.*
+  k=$((k + 1))
+done
+[ -f ak.vf ] && [ $bad = 0 ]
+ok $? "SIGKILL 50 times during autosaving runs: the autosave file always loads"
+done_testing
