@@ -34,6 +34,7 @@ libvesiflow_la_SOURCES = \
 	src/core/field.c \
 	src/core/pulling.c \
 	src/core/resolution.c \
+	src/core/memory.c \
 	src/core/state.c
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
@@ -63,6 +64,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/flow.h \
 	include/vesiflow/pulling.h \
 	include/vesiflow/resolution.h \
+	include/vesiflow/memory.h \
 	include/vesiflow/state.h
 
 pkgconfigdir = $(libdir)/pkgconfig
@@ -151,6 +153,7 @@ SH_TESTS = \
 	tests/test_pull.sh \
 	tests/test_figures.sh \
 	tests/test_faults.sh \
+	tests/test_memory.sh \
 	tests/test_example.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh

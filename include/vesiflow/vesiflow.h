@@ -23,6 +23,7 @@
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/kernel.h"
+#include "vesiflow/memory.h"
 #include "vesiflow/meridian.h"
 #include "vesiflow/pulling.h"
 #include "vesiflow/quadrature.h"

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -78,6 +79,23 @@ static void report_top(vf_session *s) {
 }
 
 int main(int argc, char **argv) {
+  {
+    /* Under an address-space limit OpenBLAS's own thread, started when the library
+     * loads, may spin for ever on a work buffer it cannot get, and so may any thread
+     * that calls it beside another (each takes a buffer of 128 MB).  So the program
+     * starts itself again once with OPENBLAS_NUM_THREADS=1, under which OpenBLAS starts
+     * no thread of its own, and on one OpenMP thread whatever OMP_NUM_THREADS says
+     * (two threads whose buffers do not both fit would hang; vf_memory_prepare takes
+     * the one buffer first). */
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
+      int changed = 0; /* once set, both are there: the program starts again only once */
+      if (!getenv("OPENBLAS_NUM_THREADS")) changed |= setenv("OPENBLAS_NUM_THREADS", "1", 1) == 0;
+      const char *omp = getenv("OMP_NUM_THREADS");
+      if (!omp || strcmp(omp, "1") != 0) changed |= setenv("OMP_NUM_THREADS", "1", 1) == 0;
+      if (changed) execv("/proc/self/exe", argv); /* on failure, go on as we are */
+    }
+  }
   gsl_set_error_handler_off();
 #ifdef HAVE_OPENBLAS_SET_NUM_THREADS
   /* The matrices here are small (2n <= 2048) and the parallelism is OpenMP's
@@ -91,9 +109,27 @@ int main(int argc, char **argv) {
    * evaluation; above glibc's mmap threshold (at most 32 MB by default) each would
    * be mapped afresh and faulted in page by page, 8 % of a barrier path's time at
    * N = 216 to 324.  Kept in the heap, they are reused. */
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  {
+    /* Not under an address-space limit: memory kept in the heap is not given back, and
+     * there the limit needs it back after each large command. */
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_AS, &rl) != 0 || rl.rlim_cur == RLIM_INFINITY) {
+      mallopt(M_MMAP_THRESHOLD, 1 << 30);
+      mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    } else {
+      /* one heap for all threads: each thread's own arena would hold 64 MB of the
+       * limited address space */
+      mallopt(M_ARENA_MAX, 1);
+    }
+  }
 #endif
+  {
+    char err[256];
+    if (vf_memory_prepare(err, sizeof err) != VF_OK) {
+      fprintf(stderr, "vesiflow: %s\n", err);
+      return 2;
+    }
+  }
   signal(SIGPIPE, SIG_IGN);
   static const struct option longopts[] = {{"keep-going", no_argument, NULL, 'k'},
                                            {"quiet", no_argument, NULL, 'q'},

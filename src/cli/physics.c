@@ -132,7 +132,25 @@ static int units(vf_session *s, const vf_scene *scene, double *u) {
  * meets the scene's coefficient tail (10 tol), padded first so that the new
  * parametrisation has room.  The providers are set to the chosen gauge.  Along a run,
  * a branch or a path the tail rule then raises N as the shape asks. */
+static int scene_resolve_shape(vf_session *s, vf_scene *scene, const char *what);
+
+/* The resolution, then the memory it needs against the machine's limit (memory.h): a
+ * command that cannot fit is refused before it starts, the scene unchanged. */
 static int scene_resolve(vf_session *s, vf_scene *scene, const char *what) {
+  int r = scene_resolve_shape(s, scene, what);
+  if (r != CMD_OK || !scene->have_shape) return r;
+  return physics_memory_check(s, &scene->shape, what);
+}
+
+int physics_memory_check(vf_session *s, const vf_shape *shape, const char *what) {
+  char err[256];
+  if (vf_memory_check(shape->n_harmonics, shape->symmetric, err, sizeof err) == VF_OK)
+    return CMD_OK;
+  (void)what; /* the command's name prefixes the message */
+  return cli_numeric_text(s, "%s; scene kept", err);
+}
+
+static int scene_resolve_shape(vf_session *s, vf_scene *scene, const char *what) {
   if (scene->resolution_chosen || !scene->have_shape) return CMD_OK;
   vf_resolution_options o;
   vf_resolution_options_default(&o);
