@@ -94,7 +94,7 @@ int vf_memory_prepare(char *err, size_t err_size) {
 }
 size_t vf_memory_estimate(int n_harmonics, int symmetric) {
   const double n = n_harmonics > 0 ? (double)n_harmonics : 0.0;
-  return (size_t)(32.0 * 1048576.0 + (symmetric ? 1.7e3 : 2.8e3) * n * n);
+  return (size_t)(32.0 * 1048576.0 + (symmetric ? 1.8e3 : 2.8e3) * n * n);
 }
 
 int vf_memory_check(int n_harmonics, int symmetric, char *err, size_t err_size) {
