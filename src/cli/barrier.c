@@ -991,6 +991,11 @@ int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(s,
                      "barrier asym: the slender model has no asymmetric escape (set model full)");
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  if (scene->model == 0) {
+    const int r = physics_memory_check(s, scene->shape.n_harmonics, !asym && scene->shape.symmetric,
+                                       "barrier");
+    if (r != CMD_OK) return r;
+  }
   char err[256];
   double u;
   if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);
@@ -1056,6 +1061,10 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(s, "the pulled state is held against the bending force (set bending on)");
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  {
+    const int r = physics_memory_check(s, scene->shape.n_harmonics, 1, "pull");
+    if (r != CMD_OK) return r;
+  }
   char err[256], b0[32], b1[32], b2[32], b3[32];
   double u;
   if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);

@@ -139,13 +139,12 @@ static int scene_resolve_shape(vf_session *s, vf_scene *scene, const char *what)
 static int scene_resolve(vf_session *s, vf_scene *scene, const char *what) {
   int r = scene_resolve_shape(s, scene, what);
   if (r != CMD_OK || !scene->have_shape) return r;
-  return physics_memory_check(s, &scene->shape, what);
+  return physics_memory_check(s, scene->shape.n_harmonics, scene->shape.symmetric, what);
 }
 
-int physics_memory_check(vf_session *s, const vf_shape *shape, const char *what) {
+int physics_memory_check(vf_session *s, int n_harmonics, int symmetric, const char *what) {
   char err[256];
-  if (vf_memory_check(shape->n_harmonics, shape->symmetric, err, sizeof err) == VF_OK)
-    return CMD_OK;
+  if (vf_memory_check(n_harmonics, symmetric, err, sizeof err) == VF_OK) return CMD_OK;
   (void)what; /* the command's name prefixes the message */
   return cli_numeric_text(s, "%s; scene kept", err);
 }
@@ -1527,6 +1526,13 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
     parity = VF_PARITY_ASYM;
   else if (which && strcmp(which, "all") != 0)
     return cli_error(s, "unknown parity '%.40s' (sym, asym or all)", which);
+  {
+    /* the error column solves again at 1.5 N; the asymmetric modes are in the general space */
+    const int n = with_error ? (3 * scene->shape.n_harmonics + 1) / 2 : scene->shape.n_harmonics;
+    const int r =
+        physics_memory_check(s, n, parity == VF_PARITY_SYM && scene->shape.symmetric, "spectrum");
+    if (r != CMD_OK) return r;
+  }
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
   if (!p->spectrum) p->spectrum = malloc(sizeof *p->spectrum);
