@@ -36,6 +36,7 @@ libvesiflow_la_SOURCES = \
 	src/core/resolution.c \
 	src/core/memory.c \
 	src/core/state.c
+libvesiflow_la_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS)
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -92,7 +93,7 @@ vesiflow_SOURCES = \
 if HAVE_CURSES
 vesiflow_SOURCES += src/cli/dashboard.c
 endif
-vesiflow_CFLAGS = $(AM_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
+vesiflow_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS) $(READLINE_CFLAGS) $(CURSES_CFLAGS)
 vesiflow_LDADD = libvesiflow.la $(GSL_LIBS) $(READLINE_LIBS) $(CURSES_LIBS)
 
 dist_man_MANS = man/vesiflow.1 man/vesiflow-commands.7

@@ -19,6 +19,9 @@ AC_COMPILE_IFELSE([AC_LANG_PROGRAM([], [])], [AC_MSG_RESULT([yes])],
   [AC_MSG_RESULT([no]); CFLAGS=$save_CFLAGS])
 WARN_CFLAGS="-Wall -Wextra"
 AC_SUBST([WARN_CFLAGS])
+dnl the library and the program, clean of these too (the tests are not held to them)
+STRICT_CFLAGS="-Wshadow -Wmissing-prototypes"
+AC_SUBST([STRICT_CFLAGS])
 
 dnl Sanitizers (ASan + UBSan), used by CI for one build
 AC_ARG_ENABLE([sanitizers],
@@ -43,7 +46,8 @@ CBLAS_NAME="gslcblas"
 AS_IF([test "x$with_openblas" != xno],
   [PKG_CHECK_MODULES([OPENBLAS], [openblas], [CBLAS_LIBS="$OPENBLAS_LIBS"; CBLAS_NAME="openblas"],
     [AC_CHECK_LIB([openblas], [cblas_dgemm], [CBLAS_LIBS="-lopenblas"; CBLAS_NAME="openblas"])])])
-GSL_LIBS="-lgsl $CBLAS_LIBS"
+dnl pkg-config's flags kept (its -L paths), gslcblas replaced by the CBLAS chosen
+GSL_LIBS="`echo "$GSL_LIBS" | sed 's/-lgslcblas//g'` $CBLAS_LIBS"
 dnl OpenBLAS's own threads spin against OpenMP's: the program keeps it serial
 save_LIBS=$LIBS
 LIBS="$CBLAS_LIBS $LIBS"

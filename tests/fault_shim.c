@@ -123,6 +123,6 @@ int open(const char *path, int flags, ...) {
  * libpng) are written so */
 size_t fwrite(const void *buf, size_t size, size_t n, FILE *f) {
   REAL(fwrite);
-  if (fault_now("fwrite", f && regular(fileno(f)))) return 0;
+  if (fault_now("fwrite", regular(fileno(f)))) return 0;
   return real_fwrite(buf, size, n, f);
 }

@@ -178,9 +178,9 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
                      "neck.position in (0, 0.5)",
                      path);
   double nmax = scene->max_harmonics;
-  int k = state_number(s, st, path, "nmax", &nmax);
-  if (k < 0) return CMD_ERROR;
-  if (k && !(nmax >= 8.0 && nmax <= VF_MAX_HARMONICS && nmax == floor(nmax)))
+  int have_nmax = state_number(s, st, path, "nmax", &nmax);
+  if (have_nmax < 0) return CMD_ERROR;
+  if (have_nmax && !(nmax >= 8.0 && nmax <= VF_MAX_HARMONICS && nmax == floor(nmax)))
     return cli_error(s, "%s: nmax must be an integer in [8, %d]", path, VF_MAX_HARMONICS);
   scene->gauge_grading = grading;
   scene->gauge_neck_density = neck.neck_density;
@@ -250,15 +250,15 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   }
   if (reft) {
     double rsym = 0.0;
-    const long m = reft->n_rows;
-    if (reft->n_columns != 3 || m < 2 || m > VF_MAX_HARMONICS + 1 ||
+    const long m_ref = reft->n_rows;
+    if (reft->n_columns != 3 || m_ref < 2 || m_ref > VF_MAX_HARMONICS + 1 ||
         state_number(s, st, path, "reference.symmetric", &rsym) < 0) {
       vf_state_tables_free(tabs, nt);
       return s->err_set ? CMD_ERROR : cli_error(s, "%s: bad table reference", path);
     }
     vf_shape ref;
-    vf_shape_init(&ref, (int)m - 1, rsym != 0.0);
-    for (long j = 0; j < m; ++j) {
+    vf_shape_init(&ref, (int)m_ref - 1, rsym != 0.0);
+    for (long j = 0; j < m_ref; ++j) {
       ref.rho[j] = j ? reft->values[3 * j + 1] : 0.0;
       ref.z[j] = reft->values[3 * j + 2];
     }

@@ -23,8 +23,6 @@
 void openblas_set_num_threads(int threads);
 #endif
 
-void install_sigint(void);
-
 static void usage(FILE *f) {
   fprintf(f, "Usage: vesiflow [OPTION...] [FILE [ARG...]]\n"
              "Axisymmetric vesicle dynamics in extensional flow: an interactive workbench.\n"
@@ -258,20 +256,20 @@ int main(int argc, char **argv) {
     const char *home = getenv("HOME");
     if (home && *home) {
       size_t n = strlen(home) + 32;
-      char *rc = malloc(n);
-      if (rc) {
-        snprintf(rc, n, "%s/.vesiflowrc", home);
+      char *rc_path = malloc(n);
+      if (rc_path) {
+        snprintf(rc_path, n, "%s/.vesiflowrc", home);
         /* A bad line of the settings file is reported (FILE:LINE) but is not the
          * session's failure: the commands and the exit status are the user's */
-        if (access(rc, F_OK) == 0) {
-          if (run_file(&s, rc, 0, NULL) != CMD_OK)
+        if (access(rc_path, F_OK) == 0) {
+          if (run_file(&s, rc_path, 0, NULL) != CMD_OK)
             fprintf(stderr,
                     "vesiflow: %s: the rest of the settings file was skipped at the error above "
                     "(the session goes on; -n reads no settings file)\n",
-                    rc);
+                    rc_path);
           report_top(&s);
         }
-        free(rc);
+        free(rc_path);
       }
     }
   }

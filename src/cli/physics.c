@@ -200,7 +200,7 @@ static int scene_resolve_shape(vf_session *s, vf_scene *scene, const char *what)
 }
 
 /* The velocity of the scene's shape at its rate (for show vn, sigma0, table profile). */
-int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
+static int physics_velocity(vf_session *s, const vf_scene *scene, vf_flow_info *info) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return VF_ENOMEM;
   vf_shape ds;

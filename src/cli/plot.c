@@ -220,9 +220,9 @@ static int plot_exchange(vf_session *s, const char *text, char *reply, size_t rs
       }
       if (ml) return cli_error(s, "gnuplot: %s", msg);
       if (wl) {
-        char text[1100];
-        snprintf(text, sizeof text, "plot: gnuplot: %s", warn);
-        cli_diag(s, "warning", text);
+        char note[1100];
+        snprintf(note, sizeof note, "plot: gnuplot: %s", warn);
+        cli_diag(s, "warning", note);
       }
       return CMD_OK;
     }

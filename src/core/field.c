@@ -376,12 +376,12 @@ int vf_field_velocity(const vf_field *field, const double *rho, const double *z,
               pwz[j] = pref * w * qq[1];
               pwl[j] = w * hypot(d1[0], d1[1]);
             }
-            double dist, hl;
-            panel_measure(q, pr, pz, pwl, x, y, &dist, &hl);
+            double panel_dist, hl;
+            panel_measure(q, pr, pz, pwl, x, y, &panel_dist, &hl);
             const int depth = job.depth + 1;
             if (depth > inf.max_depth) inf.max_depth = depth;
-            if (dist >= c_acc * hl || depth >= opt.max_depth) {
-              if (dist < c_acc * hl) limited = 1;
+            if (panel_dist >= c_acc * hl || depth >= opt.max_depth) {
+              if (panel_dist < c_acc * hl) limited = 1;
               panel_sum(q, pr, pz, pwr, pwz, x, y, u);
               inf.kernel_evaluations += q;
             } else {

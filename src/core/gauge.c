@@ -33,8 +33,8 @@ double vf_gauge_psi(const vf_gauge_profile *g, double tau) {
   const double centres[4] = {tn, -tn, 1.0 - tn, 1.0 + tn};
   double bump = 0.0;
   for (int k = -2; k <= 2; ++k)
-    for (int c = 0; c < 4; ++c) {
-      const double x = (tau - centres[c] - 2.0 * k) / w;
+    for (int m = 0; m < 4; ++m) {
+      const double x = (tau - centres[m] - 2.0 * k) / w;
       if (fabs(x) < 40.0) {
         const double h = 1.0 / cosh(x);
         bump += h * h;

@@ -184,11 +184,11 @@ int vf_spectrum_compute(vf_velocity_fn velocity, void *vctx, const vf_shape *sha
                     TB = gsl_matrix_view_array(tb, (size_t)nodes, (size_t)n);
     gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, &QW.matrix, &ER.matrix, 0.0, &CR.matrix);
     gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, &QW.matrix, &EI.matrix, 0.0, &CI.matrix);
-    double *out[4] = {nre, nim, tre, tim};
+    double *dest[4] = {nre, nim, tre, tim};
     const gsl_matrix *basis[4] = {&NB.matrix, &NB.matrix, &TB.matrix, &TB.matrix};
     const gsl_matrix *coef[4] = {&CR.matrix, &CI.matrix, &CR.matrix, &CI.matrix};
     for (int q = 0; q < 4; ++q) {
-      gsl_matrix_view D = gsl_matrix_view_array(out[q], (size_t)nodes, (size_t)nw);
+      gsl_matrix_view D = gsl_matrix_view_array(dest[q], (size_t)nodes, (size_t)nw);
       gsl_blas_dgemm(CblasNoTrans, CblasNoTrans, 1.0, basis[q], coef[q], 0.0, &D.matrix);
     }
   }
