@@ -29,6 +29,21 @@ printf '%s\n' "$out" | grep -q '^run: t=0.002 ' && printf '%s\n' "$out" | awk '/
   exit !(da + 0 < 1e-7 && dv + 0 < 1e-7) }'
 ok $? "the pulled state released at rate 7 runs with area and volume held"
 
+# stationary length=L where Newton from the shape alone fails walks along the branch in the
+# half-length: L = 3.68 R0 from the v = 0.77 equilibrium (L0 = 3.25) is stationary at the
+# rate the walk finds, which the branch followed in the rate (continue) confirms.
+out=$(vf -e 'equilibrium v=0.77; set units R0; stationary length=3.68; show rate' 2>&1)
+printf '%s\n' "$out" | sed 's/^/# /'
+r=$(printf '%s\n' "$out" | sed -n 's/^rate = //p')
+L=$(vf -e "equilibrium v=0.77; set units R0; continue rate $r; show L" 2>&1 | sed -n 's/^L = //p')
+awk -v L="$L" 'BEGIN { d = L - 3.68; if (d < 0) d = -d; exit !(d < 1e-7) }'
+ok $? "stationary length=3.68 (walked from L0): rate $r, where continue finds L = $L"
+# Past the branch's limit (L -> 3.69 R0 as the rate grows) it says so and names pull.
+out=$(vf -k -e 'equilibrium v=0.77; set units R0; show L; stationary length=4.5; show L rate' 2>&1)
+printf '%s\n' "$out" | grep -q 'where the rate grows without bound.*no stationary state of this branch at L = 4.5 (shape kept); to hold the shape there by a force: pull length=4.5' &&
+  [ "$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sort -u | wc -l)" = 1 ] && printf '%s\n' "$out" | grep -q '^rate = 0$'
+ok $? "stationary length=4.5 at v = 0.77: beyond the branch's limit, said in words, pull named, the scene kept"
+
 # Bad input: the scene is left as it was.
 out=$(vf -e 'equilibrium v=0.77; show L; pull length=0; pull p=3 length=2; pull; pull length=2 rate=-1; show L' -k 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'

@@ -55,6 +55,27 @@ int vf_stationary_solve_length(vf_velocity_fn velocity, void *velocity_ctx, vf_s
                                double *rate, double length, const vf_stationary_options *options,
                                vf_stationary_report *report);
 
+/* The stationary state of half-length `length` with the rate free, reached from
+ * `shape` (a stationary state at *rate, or near one) by walking along its branch in the
+ * half-length: fixed-length states with the rate free, each from a predictor along the
+ * tangent dX/dL, in steps of at most 2 % of the start's L, halved while Newton fails
+ * (five times at most).  Where Newton from the shape alone cannot reach a length far
+ * from its own, the walk can; where the branch does not reach it (its L tends to a
+ * limit as the rate grows, as for v > v_c), the walk stops there: VF_EDOMAIN where the
+ * rate passed through infinity to the other sign (the opposite flow's states), else
+ * Newton's status.  On success `shape` and *rate are the state; on failure they are
+ * unchanged and the report says how far the walk came. */
+typedef struct vf_stationary_walk_report {
+  int length_steps;           /* fixed-length solves */
+  double reached_length;      /* the last state's half-length, and */
+  double reached_rate;        /* its rate */
+  double max_normal_velocity; /* at the state (on success) */
+} vf_stationary_walk_report;
+
+int vf_stationary_walk_length(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                              double *rate, double length, const vf_stationary_options *options,
+                              vf_stationary_walk_report *report);
+
 /* The fold of the stationary states solved for directly, from a stationary state or a
  * shape near one (a located fold resampled to another N, where it may be far from the
  * new fold: 0.9 in L at v = 0.4 from N = 96 to 144).  First a walk along the branch in

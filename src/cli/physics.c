@@ -686,6 +686,57 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
       followed = 1;
     }
   }
+  if (st && st != VF_ECANCELLED && length > 0.0) {
+    /* Newton at the far length from the shape alone fails: the branch walked in the
+     * half-length from the shape's own, where the shape is (or is near) stationary */
+    vf_shape b = scene->shape;
+    double r0 = isfinite(scene->stationary_rate) ? scene->stationary_rate : scene->rate, L0;
+    vf_pulling_length(&b, &L0);
+    char b1[32], b2[32];
+    if (!s->quiet)
+      fprintf(s->out,
+              "stationary: Newton from the shape failed after %d iterations; walking along the "
+              "branch in the half-length from L = %s (rate %s)\n",
+              rep.newton.iterations, fmt_num(scene->digits, L0 / u, b1),
+              fmt_num(scene->digits, r0 * u * u * u, b2));
+    fflush(s->out);
+    vf_stationary_walk_report wr;
+    st = vf_stationary_walk_length(vel, vctx, &b, &r0, length * u, &o, &wr);
+    if (st == VF_EDOMAIN) {
+      progress_end(s, scene, st);
+      char b3[32], b4[32];
+      return cli_numeric_text(
+          s,
+          "the walk in the half-length from L = %s reached L = %s at rate %s, where the rate "
+          "grows without bound (the branch's L has a limit as the rate grows): no stationary "
+          "state of this branch at L = %s (shape kept); to hold the shape there by a force: "
+          "pull length=%s",
+          fmt_num(scene->digits, L0 / u, b1), fmt_num(scene->digits, wr.reached_length / u, b2),
+          fmt_num(scene->digits, wr.reached_rate * u * u * u, b3),
+          fmt_num(scene->digits, length, b4), fmt_num(scene->digits, length, b4));
+    }
+    if (st && st != VF_ECANCELLED) {
+      progress_end(s, scene, st);
+      char b3[32], b4[32];
+      return cli_numeric_text(
+          s,
+          "the walk in the half-length from L = %s reached L = %s at rate %s and no further "
+          "(%d solves, the last step halved five times): no stationary state of this branch at "
+          "L = %s (shape kept); to hold the shape there by a force: pull length=%s",
+          fmt_num(scene->digits, L0 / u, b1), fmt_num(scene->digits, wr.reached_length / u, b2),
+          fmt_num(scene->digits, wr.reached_rate * u * u * u, b3), wr.length_steps,
+          fmt_num(scene->digits, length, b4), fmt_num(scene->digits, length, b4));
+    }
+    if (!st) {
+      sh = b;
+      rate = r0;
+      followed = 1;
+      memset(&rep, 0, sizeof rep);
+      rep.newton.iterations = wr.length_steps; /* the walk's solves */
+      rep.max_normal_velocity = wr.max_normal_velocity;
+      seq[0] = 0;
+    }
+  }
   if (st) {
     progress_end(s, scene, st);
     if (followed || !isfinite(from) || from == scene->rate || length > 0.0)

@@ -345,6 +345,70 @@ int vf_stationary_solve_length(vf_velocity_fn velocity, void *vctx, vf_shape *sh
   return st;
 }
 
+int vf_stationary_walk_length(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
+                              double length, const vf_stationary_options *o,
+                              vf_stationary_walk_report *rep) {
+  if (!velocity || !shape || !rate || !o || !isfinite(*rate) || !(length > 0.0)) return VF_EINVAL;
+  stat_ctx c;
+  length_walk w;
+  double *x, *good = NULL;
+  vf_stationary_walk_report r;
+  memset(&r, 0, sizeof r);
+  r.reached_length = NAN;
+  r.reached_rate = NAN;
+  int st = walk_setup(&c, &w, &x, velocity, vctx, shape, *rate, o);
+  if (!st) {
+    good = malloc(2 * (size_t)w.m * sizeof *good);
+    if (!good) st = VF_ENOMEM;
+  }
+  vf_newton_options no = o->newton;
+  no.chord = 1; /* every start is a predictor near the solution */
+  double L = st ? 0.0 : walk_length(&w, w.X), slope = 0.0;
+  const double L0 = L;
+  if (!st) st = L > 0.0 ? walk_solve(&w, L, &no, &slope) : VF_EDOMAIN;
+  r.length_steps = 1;
+  if (!st) r.reached_length = L, r.reached_rate = w.X[w.nt];
+  const double r_start = r.reached_rate;
+  while (!st && fabs(length - L) > 1e-12 * length) {
+    double step = copysign(fmin(0.02 * L0, fabs(length - L)), length - L);
+    memcpy(good, w.X, (size_t)w.m * sizeof *good);
+    memcpy(good + w.m, w.t, (size_t)w.m * sizeof *good);
+    for (int tries = 0;; ++tries) {
+      for (int i = 0; i < w.m; ++i) w.X[i] = good[i] + step * good[w.m + i];
+      double s_new;
+      st = walk_solve(&w, L + step, &no, &s_new);
+      r.length_steps++;
+      /* a rate of the other sign far from the start's: the branch passed through
+       * rate = infinity (its L has a limit there, v > v_c), onto the states of the
+       * opposite flow, which are not this branch's: the walk ends */
+      const double r_prev = r.reached_rate, r_new = w.X[w.nt];
+      if (!st && r_prev != 0.0 && r_prev * r_new < 0.0 && fabs(r_prev) > 100.0 * fabs(r_start)) {
+        st = VF_EDOMAIN;
+        break;
+      }
+      if (!st && isfinite(w.X[w.nt])) {
+        L += step;
+        slope = s_new;
+        r.reached_length = L, r.reached_rate = w.X[w.nt];
+        break;
+      }
+      if (!st) st = VF_ENONFINITE;
+      if (st == VF_ECANCELLED || tries >= 5) break;
+      step *= 0.5;
+      memcpy(w.X, good, (size_t)w.m * sizeof *w.X);
+      memcpy(w.t, good + w.m, (size_t)w.m * sizeof *w.t);
+    }
+  }
+  (void)slope;
+  if (!st) st = walk_result(&w, &c, shape, rate, &r.max_normal_velocity);
+  if (rep) *rep = r;
+  free(good);
+  walk_free(&w);
+  free(x);
+  ctx_free(&c);
+  return st;
+}
+
 /* The fold's Newton (vf_fold_solve on the problem of c) from the walk's point, bordered
  * by its tangent, to tol in the rate, with at most max_iterations (0: the Newton
  * options').  On success, and when the fold lies within max_shift of the point in L,
