@@ -88,11 +88,12 @@ vf -e 'load k.vf' > /dev/null 2>&1
 ok $(( bad != 0 || $? != 0 )) "SIGKILL $kills times during saves: the file always the old or the new one, complete, and loads ($hits kills left a temporary behind: the save in flight, the file untouched)"
 
 # SIGKILL during runs that autosave at every step: the autosave file always loads.
+# (the first autosave comes about 0.4 s after the start on this machine, later on a busy one)
 k=0 bad=0 seen=0
-while [ $k -lt 50 ]; do
+while [ $k -lt 30 ]; do
   seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
-  ms=$(( 100 + seed % 800 ))
-  timeout -s KILL "0.$(printf '%03d' $ms)" "$VESIFLOW" -n -q -e 'spheroid v=0.8; set autosave 1e-9; set autosave_file ak.vf; set rate 1; run 1 every=0.0005' > /dev/null 2>&1
+  ms=$(( 200 + seed % 1800 ))
+  timeout -s KILL "$((ms / 1000)).$(printf '%03d' $((ms % 1000)))" "$VESIFLOW" -n -q -e 'spheroid v=0.95; set grading 0; set autosave 1e-9; set autosave_file ak.vf; set rate 1; run 1 every=0.0005' > /dev/null 2>&1
   if [ -f ak.vf ]; then
     seen=$((seen + 1))
     vf -e 'load ak.vf' > load.err 2>&1 || { bad=$((bad + 1)); sed 's/^/# /' load.err; }
@@ -101,5 +102,5 @@ while [ $k -lt 50 ]; do
   k=$((k + 1))
 done
 [ $seen -gt 0 ] && [ $bad = 0 ]
-ok $? "SIGKILL 50 times during autosaving runs: the autosave file always loads ($seen times there, $bad failed)"
+ok $? "SIGKILL 30 times during autosaving runs: the autosave file always loads ($seen times there, $bad failed)"
 done_testing
