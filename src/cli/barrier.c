@@ -225,6 +225,32 @@ static int session_job(vf_session *s, barrier_job *job) {
   return VF_OK;
 }
 
+/* The flow and the path options of a pulling path from the scene (barrier, pull): the
+ * scene's gauge, the bending force on, the profile (z/l)^power; Ctrl-C, N following the
+ * path by the tail rule up to nmax, the neck followed with `set neck auto`, and the
+ * reference's area and volume held. */
+static void pulling_setup(vf_flow *flow, vf_pulling_options *o, const vf_scene *scene, int power) {
+  flow->gauge_grading = scene->gauge_grading;
+  flow->gauge_neck_density = scene->gauge_neck_density;
+  flow->gauge_neck_position = scene->gauge_neck_position;
+  flow->gauge_neck_width = scene->gauge_neck_width;
+  flow->bending = 1.0;
+  flow->pull_power = power;
+  flow->pull_force = 0.0;
+  vf_pulling_options_default(o);
+  o->newton.cancel = (volatile int *)&vf_interrupted;
+  o->continuation.newton = o->newton;
+  o->continuation.max_points = 2000;
+  o->refine_tail = scene_tail_tolerance(scene);
+  o->max_harmonics = scene->max_harmonics;
+  o->follow_neck = scene->gauge_neck_auto;
+  vf_observables ref;
+  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+    o->area = ref.area;
+    o->volume = ref.volume;
+  }
+}
+
 /* The full computation from `*shape` (replaced by the stable state on success, when
  * one was found), a stationary state at shape_rate (NAN: not known).  An odd power
  * holds the asymmetry s up to smax in the general space; the stable state is
@@ -234,30 +260,15 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
                         double ds, double smax, barrier_out *out) {
   memset(out, 0, sizeof *out);
   vf_flow *flow = job->flow;
-  flow->gauge_grading = scene->gauge_grading;
-  flow->gauge_neck_density = scene->gauge_neck_density;
-  flow->gauge_neck_position = scene->gauge_neck_position;
-  flow->gauge_neck_width = scene->gauge_neck_width;
-  flow->bending = 1.0;
-  flow->pull_power = power;
-  flow->pull_force = 0.0;
-  *shape = gauge_start(flow, shape, rate); /* e.g. after set neck */
   vf_pulling_options o;
-  vf_pulling_options_default(&o);
-  o.newton.cancel = (volatile int *)&vf_interrupted;
-  o.continuation.newton = o.newton;
+  pulling_setup(flow, &o, scene, power);
+  *shape = gauge_start(flow, shape, rate); /* e.g. after set neck */
   if (ds > 0.0) {
     o.continuation.ds_max = ds;
     o.continuation.ds = fmin(o.continuation.ds, ds);
   }
-  o.continuation.max_points = 2000;
-  /* resolution that follows the path, by the rule of run, up to set nmax */
-  o.refine_tail = scene_tail_tolerance(scene);
   /* the work's rule at the tolerance (within [1e-10, 1e-6]) */
   o.work_tol = fmin(1e-6, fmax(1e-10, scene->tol));
-  o.max_harmonics = scene->max_harmonics;
-  /* set neck auto: the neck follows the stretched tube along the path */
-  o.follow_neck = scene->gauge_neck_auto;
   const int asym = power % 2, was_symmetric = shape->symmetric;
   path_progress_ctx pc = {s, 1.0, asym, job->progress, rate, job->spare};
   char err[256];
@@ -266,11 +277,6 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   o.callback_ctx = &pc;
   o.stable_callback = job->stable_callback;
   o.stable_ctx = job->stable_ctx;
-  vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
-    o.area = ref.area;
-    o.volume = ref.volume;
-  }
   double L_now;
   vf_pulling_length(shape, &L_now);
   o.pole_length_max = Lmax > 0.0 ? Lmax : 4.0 * L_now;
@@ -1073,34 +1079,16 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   struct vf_barrier_state *b = state(s);
   if (!b) return cli_error(s, "out of memory");
   vf_flow *flow = &b->flow;
-  flow->gauge_grading = scene->gauge_grading;
-  flow->gauge_neck_density = scene->gauge_neck_density;
-  flow->gauge_neck_position = scene->gauge_neck_position;
-  flow->gauge_neck_width = scene->gauge_neck_width;
-  flow->bending = 1.0;
-  flow->pull_power = power;
-  flow->pull_force = 0.0;
+  vf_pulling_options o;
+  pulling_setup(flow, &o, scene, power);
   vf_shape start = gauge_start(flow, &scene->shape, rate);
   double L_now;
   int st = vf_pulling_length(&start, &L_now);
   if (st) return cli_numeric(s, st, "the current shape");
   if (fabs(L_now - target) <= 1e-12 * target)
     return cli_error(s, "length=%g: the shape has that half-length already", length);
-  vf_pulling_options o;
-  vf_pulling_options_default(&o);
-  o.newton.cancel = (volatile int *)&vf_interrupted;
-  o.continuation.newton = o.newton;
-  o.continuation.max_points = 2000;
-  o.refine_tail = scene_tail_tolerance(scene);
-  o.max_harmonics = scene->max_harmonics;
-  o.follow_neck = scene->gauge_neck_auto;
   o.pole_length_max = target;
   o.length_max = L_now < target ? 1e300 : 1e-300;
-  vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
-    o.area = ref.area;
-    o.volume = ref.volume;
-  }
   path_progress_ctx pc = {s, u, 0, 1, rate, NULL};
   o.callback = path_progress;
   o.callback_ctx = &pc;

@@ -320,6 +320,25 @@ static int walk_result(const length_walk *w, stat_ctx *c, vf_shape *shape, doubl
   return VF_OK;
 }
 
+/* One step of a length walk from the point in w (its tangent in w->t): the predictor
+ * along the tangent to L + *step and Newton there, the step halved while Newton fails
+ * (max_halvings times at most; a long predictor on a thin tube leaves the chord's
+ * basin).  On success w holds the new point, *step the step taken and *slope its
+ * d rate / d L; `good` is scratch (2 m), *solves counts the Newton solves. */
+static int walk_step(length_walk *w, double *good, double L, double *step, int max_halvings,
+                     const vf_newton_options *no, double *slope, int *solves) {
+  memcpy(good, w->X, (size_t)w->m * sizeof *good);
+  memcpy(good + w->m, w->t, (size_t)w->m * sizeof *good);
+  for (int tries = 0;; ++tries) {
+    for (int i = 0; i < w->m; ++i) w->X[i] = good[i] + *step * good[w->m + i];
+    const int st = walk_solve(w, L + *step, no, slope);
+    ++*solves;
+    if (!st || st == VF_ECANCELLED || tries >= max_halvings) return st;
+    *step *= 0.5;
+    memcpy(w->t, good + w->m, (size_t)w->m * sizeof *w->t);
+  }
+}
+
 int vf_stationary_solve_length(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double *rate,
                                double length, const vf_stationary_options *o,
                                vf_stationary_report *rep) {
@@ -370,34 +389,25 @@ int vf_stationary_walk_length(vf_velocity_fn velocity, void *vctx, vf_shape *sha
   if (!st) r.reached_length = L, r.reached_rate = w.X[w.nt];
   const double r_start = r.reached_rate;
   while (!st && fabs(length - L) > 1e-12 * length) {
-    double step = copysign(fmin(0.02 * L0, fabs(length - L)), length - L);
-    memcpy(good, w.X, (size_t)w.m * sizeof *good);
-    memcpy(good + w.m, w.t, (size_t)w.m * sizeof *good);
-    for (int tries = 0;; ++tries) {
-      for (int i = 0; i < w.m; ++i) w.X[i] = good[i] + step * good[w.m + i];
-      double s_new;
-      st = walk_solve(&w, L + step, &no, &s_new);
-      r.length_steps++;
-      /* a rate of the other sign far from the start's: the branch passed through
-       * rate = infinity (its L has a limit there, v > v_c), onto the states of the
-       * opposite flow, which are not this branch's: the walk ends */
-      const double r_prev = r.reached_rate, r_new = w.X[w.nt];
-      if (!st && r_prev != 0.0 && r_prev * r_new < 0.0 && fabs(r_prev) > 100.0 * fabs(r_start)) {
-        st = VF_EDOMAIN;
-        break;
-      }
-      if (!st && isfinite(w.X[w.nt])) {
-        L += step;
-        slope = s_new;
-        r.reached_length = L, r.reached_rate = w.X[w.nt];
-        break;
-      }
-      if (!st) st = VF_ENONFINITE;
-      if (st == VF_ECANCELLED || tries >= 5) break;
-      step *= 0.5;
-      memcpy(w.X, good, (size_t)w.m * sizeof *w.X);
-      memcpy(w.t, good + w.m, (size_t)w.m * sizeof *w.t);
+    double step = copysign(fmin(0.02 * L0, fabs(length - L)), length - L), s_new;
+    const double r_prev = r.reached_rate;
+    st = walk_step(&w, good, L, &step, 5, &no, &s_new, &r.length_steps);
+    if (st) break;
+    /* a rate of the other sign far from the start's: the branch passed through
+     * rate = infinity (its L has a limit there, v > v_c), onto the states of the
+     * opposite flow, which are not this branch's: the walk ends */
+    const double r_new = w.X[w.nt];
+    if (r_prev != 0.0 && r_prev * r_new < 0.0 && fabs(r_prev) > 100.0 * fabs(r_start)) {
+      st = VF_EDOMAIN;
+      break;
     }
+    if (!isfinite(r_new)) {
+      st = VF_ENONFINITE;
+      break;
+    }
+    L += step;
+    slope = s_new;
+    r.reached_length = L, r.reached_rate = r_new;
   }
   (void)slope;
   if (!st) st = walk_result(&w, &c, shape, rate, &r.max_normal_velocity);
@@ -490,26 +500,15 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
       /* or on by secant steps until the rate settles */
       if (fabs(step * slope) <= tol * fabs(w.X[nt])) break;
     }
-    /* predictor along the tangent, halved while Newton fails from it (a long
-     * predictor on a thin tube leaves the chord's basin) */
-    memcpy(good, w.X, (size_t)w.m * sizeof *good);
-    memcpy(good + w.m, w.t, (size_t)w.m * sizeof *good);
-    for (int tries = 0;; ++tries) {
-      for (int i = 0; i < w.m; ++i) w.X[i] = good[i] + step * good[w.m + i];
-      double s_new;
-      st = walk_solve(&w, L + step, &no, &s_new);
-      r.length_steps++;
-      if (!st) {
-        L_prev = L;
-        s_prev = slope;
-        L += step;
-        slope = s_new;
-        dL = step;
-        break;
-      }
-      if (st == VF_ECANCELLED || tries >= 4) break;
-      step *= 0.5;
-      memcpy(w.t, good + w.m, (size_t)w.m * sizeof *w.t);
+    /* predictor along the tangent, halved while Newton fails from it */
+    double s_new;
+    st = walk_step(&w, good, L, &step, 4, &no, &s_new, &r.length_steps);
+    if (!st) {
+      L_prev = L;
+      s_prev = slope;
+      L += step;
+      slope = s_new;
+      dL = step;
     }
   }
   if (!st) st = walk_result(&w, &c, shape, rate, &r.max_normal_velocity);
