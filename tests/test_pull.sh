@@ -44,6 +44,12 @@ printf '%s\n' "$out" | grep -q 'where the rate grows without bound.*no stationar
   [ "$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sort -u | wc -l)" = 1 ] && printf '%s\n' "$out" | grep -q '^rate = 0$'
 ok $? "stationary length=4.5 at v = 0.77: beyond the branch's limit, said in words, pull named, the scene kept"
 
+# From a pulled state past that limit there is no stationary state to walk from: said so.
+out=$(vf -k -e 'equilibrium v=0.77; set units R0; pull length=3.8 rate=0; stationary length=4.5; show L' 2>&1)
+printf '%s\n' "$out" | grep -qE "Newton found no stationary state at the shape's own half-length L = 3.(8|7999)[0-9]* .* \(shape kept\)" &&
+  printf '%s\n' "$out" | grep -q '^L = 3.8$' && ! printf '%s\n' "$out" | grep -q undefined
+ok $? "stationary length=4.5 from a state pulled to 3.8 R0: no state to walk from, in words, the scene kept"
+
 # Bad input: the scene is left as it was.
 out=$(vf -e 'equilibrium v=0.77; show L; pull length=0; pull p=3 length=2; pull; pull length=2 rate=-1; show L' -k 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'

@@ -715,6 +715,15 @@ int cmd_stationary(vf_session *s, vf_scene *scene, vf_args *a) {
           fmt_num(scene->digits, wr.reached_rate * u * u * u, b3),
           fmt_num(scene->digits, length, b4), fmt_num(scene->digits, length, b4));
     }
+    if (st && st != VF_ECANCELLED && !isfinite(wr.reached_length)) {
+      progress_end(s, scene, st);
+      return cli_numeric_text(
+          s,
+          "Newton found no stationary state at the shape's own half-length L = %s to walk from "
+          "(a shape held by a force or far from any stationary state): no state at L = %s "
+          "(shape kept)",
+          fmt_num(scene->digits, L0 / u, b1), fmt_num(scene->digits, length, b2));
+    }
     if (st && st != VF_ECANCELLED) {
       progress_end(s, scene, st);
       char b3[32], b4[32];
