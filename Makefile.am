@@ -208,7 +208,7 @@ tests_test_kernel_LDADD = libvesiflow.la
 tests_test_quadrature_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_elliptic_LDADD = libvesiflow.la -lgsl $(CBLAS_LIBS)
 
-EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
+EXTRA_DIST = src/cli/dashboard.c tests/fuzz build-aux/tap-driver.sh tests/tap.h tests/tap.sh tests/bad_inputs.tsv tests/data tests/golden $(SH_TESTS) scripts .ci README.md .clang-format docs
 
 # Benchmarks (scripts/bench): built on demand, not tests.
 EXTRA_PROGRAMS = tests/bench_geometry tests/bench_stokes tests/bench_quadrature \

@@ -49,7 +49,7 @@ static int wp_run(const vf_shape *start, vf_method method, double rtol, double *
                   double *wall, long *steps) {
   vf_flow flow;
   vf_flow_init(&flow, 0);
-  flow.gauge_grading = 0.8;
+  flow.gauge.grading = 0.8;
   vf_dynamics_options o;
   vf_dynamics_options_default(&o);
   o.jacobian = vf_flow_jacobian;

@@ -164,9 +164,92 @@ static void neck_tests(void) {
          "  and Psi(tau_n) = s_n / L to %.1e (L by 20000 chords)", fabs(frac - sn / L));
 }
 
+/* Harmonics the shape needs for a coefficient tail below tol once carried to profile g
+ * (padded to 2 N first, as the resolution policy does). */
+static int harmonics_for(const vf_shape *shape, const vf_gauge_profile *g, double tol) {
+  vf_shape s = *shape;
+  int n = 2 * s.n_harmonics < VF_MAX_HARMONICS ? 2 * s.n_harmonics : VF_MAX_HARMONICS, met;
+  if (vf_shape_resample(&s, n) || vf_shape_reparametrise_profile(&s, g) ||
+      vf_resolution_harmonics(&s, tol, 8, &n, &met) || !met)
+    return VF_MAX_HARMONICS + 1;
+  return n;
+}
+
+static void local_profile_tests(void) {
+  /* a sphere: one length scale everywhere, so the local profile is uniform */
+  vf_shape sph;
+  vf_gauge_profile g, uniform;
+  vf_shape_sphere(&sph, 1.0, 8);
+  sph.symmetric = 1;
+  vf_gauge_profile_graded(&uniform, 0.0);
+  int st = vf_gauge_profile_local(&sph, &g);
+  double odd = 0.0;
+  for (int k = 1; k < g.n_modes; k += 2) odd = fmax(odd, fabs(g.log_psi[k]));
+  const double d = st ? 1.0 : vf_gauge_profile_distance(&g, &uniform);
+  tap_ok(st == 0 && g.n_modes == VF_GAUGE_MODES && d < 1e-12 && odd == 0.0,
+         "local profile of a sphere: uniform to %.1e, no odd modes in the symmetric subspace", d);
+
+  /* v = 0.5 at rate 1.02, just below its fold: a tube of radius 0.09 a between end
+   * bulbs, saved in its local profile at N = 197 */
+  const char *top = getenv("top_srcdir");
+  char path[1024];
+  snprintf(path, sizeof path, "%s/tests/data/v05-rate1.02.vf", top ? top : ".");
+  vf_state state;
+  char err[VF_STATE_ERROR_MAX];
+  st = vf_state_load(path, &state, err, sizeof err);
+  tap_ok(st == 0, "load %s (%s)", path, st ? err : "ok");
+  if (st) return;
+  const vf_shape tube = state.shape;
+  st = vf_gauge_profile_local(&tube, &g);
+  int best = VF_MAX_HARMONICS + 1;
+  double best_grading = 0.0;
+  static const double gradings[] = {0.0, 0.3, 0.5, 0.65, 0.8, 0.9};
+  for (int i = 0; i < 6; ++i)
+    for (int neck = 0; neck < 2; ++neck) {
+      vf_gauge_profile b;
+      vf_gauge_profile_graded(&b, gradings[i]);
+      if (neck) {
+        b.neck_density = VF_GAUGE_NECK_DENSITY;
+        if (vf_gauge_locate_neck(&tube, &b, NULL)) continue;
+      }
+      const int n = harmonics_for(&tube, &b, 1e-9);
+      if (n < best) best = n, best_grading = gradings[i];
+    }
+  const int n7 = harmonics_for(&tube, &g, 1e-7), n9 = harmonics_for(&tube, &g, 1e-9),
+            n11 = harmonics_for(&tube, &g, 1e-11);
+  tap_ok(st == 0 && n9 < 0.6 * best,
+         "v = 0.5 tube: N = %d for a tail of 1e-9 in its local profile, %d in the best graded "
+         "profile with or without the neck term (grading %g)",
+         n9, best, best_grading);
+  /* geometric convergence: equal steps in N per two decades of the tail */
+  tap_ok(n11 <= VF_MAX_HARMONICS && n9 - n7 > 0 && abs((n11 - n9) - (n9 - n7)) < 0.5 * (n9 - n7),
+         "  the tail falls geometrically: N = %d, %d, %d for 1e-7, 1e-9, 1e-11", n7, n9, n11);
+  /* the same curve: carried to a graded profile and back, its invariants unchanged */
+  vf_shape there = tube, back;
+  vf_observables o0, o1;
+  vf_gauge_profile graded;
+  vf_gauge_profile_graded(&graded, 0.3);
+  st = vf_shape_resample(&there, VF_MAX_HARMONICS);
+  st = st ? st : vf_shape_reparametrise_profile(&there, &graded);
+  back = there;
+  st = st ? st : vf_shape_reparametrise_profile(&back, &g);
+  st = st ? st : vf_observables_compute(&tube, 0, &o0);
+  st = st ? st : vf_observables_compute(&back, 0, &o1);
+  const double dv = st ? 1.0
+                       : fmax(fabs(o1.area / o0.area - 1.0),
+                              fmax(fabs(o1.volume / o0.volume - 1.0), fabs(o1.e / o0.e - 1.0)));
+  double dp = 1.0;
+  if (!st) vf_shape_parametrisation_error_profile(&back, &g, &dp);
+  tap_ok(st == 0 && dv < 1e-10 && dp < 1e-6,
+         "  carried to grading 0.3 and back: area, volume and e to %.1e, in the local profile to "
+         "%.1e",
+         dv, dp);
+}
+
 int main(void) {
   profile_tests();
   reparametrise_tests();
   neck_tests();
+  local_profile_tests();
   return tap_done();
 }

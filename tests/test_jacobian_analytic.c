@@ -103,7 +103,7 @@ static void thin_tube_test(void) {
   int st = vf_shape_fit_contour(&tube, rho, z, M, 40, 1);
   vf_flow flow;
   vf_flow_init(&flow, 0);
-  flow.gauge_grading = 0.5;
+  flow.gauge.grading = 0.5;
   if (!st)
     compare_at("thin tube between bulbs (radius 0.06, half-length 3), N=40", &flow, &tube, 0.5,
                1e-9, 3e-7, 5e-6);
@@ -283,7 +283,7 @@ static void gauge_partner_test(const vf_shape *shape) {
   vf_flow_init(&a, 48);
   vf_flow_init(&b, 48);
   vf_flow_init(&c, 48);
-  a.gauge_grading = b.gauge_grading = c.gauge_grading = 0.5;
+  a.gauge.grading = b.gauge.grading = c.gauge.grading = 0.5;
   b.gauge_rate = c.gauge_rate = 2.5;
   b.gauge_partner = &a;
   int st = vf_flow_jacobian(&a, shape, 0.9, 0.0, NULL, J1);
@@ -363,21 +363,21 @@ int main(void) {
   vf_flow_init(&flow, 48);
   compare("symmetric, v=0.8, N=12, n=48, rate 1.3", &flow, &sym, 1.3, 1e-9);
   compare("general, v=0.8, N=12, n=48, rate 1.3", &flow, &gen, 1.3, 1e-9);
-  flow.gauge_grading = 0.6;
+  flow.gauge.grading = 0.6;
   flow.gauge_rate = 2.5;
   compare("general, graded gauge 0.6, rate 2.5", &flow, &gen, 0.7, 1e-9);
   flow.gauge_rate = 0.0;
   compare("general, frozen gauge", &flow, &gen, 0.7, 1e-9);
   /* the neck term of the profile (gauge.h) is a fixed function of tau as well */
   flow.gauge_rate = 1.5;
-  flow.gauge_grading = 0.5;
-  flow.gauge_neck_density = 3.0;
-  flow.gauge_neck_position = 0.2;
-  flow.gauge_neck_width = 0.08;
+  flow.gauge.grading = 0.5;
+  flow.gauge.neck_density = 3.0;
+  flow.gauge.neck_position = 0.2;
+  flow.gauge.neck_width = 0.08;
   compare("symmetric, graded gauge 0.5 with necks (f = 3 at tau = 0.2)", &flow, &sym, 0.9, 1e-9);
-  flow.gauge_neck_density = 1.0;
+  flow.gauge.neck_density = 1.0;
   flow.gauge_rate = 1.0;
-  flow.gauge_grading = 0.0;
+  flow.gauge.grading = 0.0;
   flow.pull_force = 0.3;
   compare("symmetric, pulling force 0.3", &flow, &sym, 0.5, 1e-9);
   flow.pull_force = 0.0;

@@ -33,20 +33,19 @@ static int run(vf_flow *flow, const vf_shape *start, int N, double rate, double 
   o.follow_neck = follow;
   vf_pull_path path;
   vf_pull_path_init(&path);
-  const double neck0 = flow->gauge_neck_position;
+  const double neck0 = flow->gauge.neck_position;
   st = vf_pulling_path(flow, &s, rate, 0.0, +1, &o, &path);
   if (!st && (path.count < 2 || path.reason != 4)) st = VF_ENOCONV;
   if (!st) {
     *work = path.points[path.count - 1].work;
     *length = path.points[path.count - 1].length;
     *moves = path.neck_moves;
-    *neck_end = flow->gauge_neck_position;
-    vf_gauge_profile g = {flow->gauge_grading, flow->gauge_neck_density, flow->gauge_neck_position,
-                          flow->gauge_neck_width};
+    *neck_end = flow->gauge.neck_position;
+    vf_gauge_profile g = flow->gauge;
     st = vf_gauge_locate_neck(&path.last_shape, &g, NULL);
     *neck_located = g.neck_position;
   }
-  flow->gauge_neck_position = neck0;
+  flow->gauge.neck_position = neck0;
   vf_pull_path_free(&path);
   return st;
 }
@@ -59,13 +58,13 @@ int main(void) {
   if (!st) st = vf_shape_resample(&s, 32);
   vf_flow flow;
   vf_flow_init(&flow, 0);
-  flow.gauge_grading = 0.5;
+  flow.gauge.grading = 0.5;
   vf_stationary_branch_options bo;
   vf_stationary_branch_options_default(&bo);
   bo.stationary.jacobian = vf_flow_jacobian;
   bo.stationary.area = eq.area;
   bo.stationary.volume = eq.volume;
-  if (!st) st = vf_shape_reparametrise(&s, flow.gauge_grading);
+  if (!st) st = vf_shape_reparametrise(&s, flow.gauge.grading);
   if (!st) st = vf_stationary_solve(vf_flow_velocity, &flow, &s, 0.0, &bo.stationary, NULL);
   const double rate = 0.9;
   double r = 0.0;
@@ -76,13 +75,16 @@ int main(void) {
   if (!st) st = vf_stationary_continue(vf_flow_velocity, &flow, &s, &r, &bo, NULL, NULL, &rep);
   /* the neck term (density 5) at the neck of the stationary state, which is then
    * solved again in that gauge */
-  vf_gauge_profile g = {flow.gauge_grading, 5.0, 0.25, VF_GAUGE_NECK_WIDTH};
+  vf_gauge_profile g = flow.gauge;
+  g.neck_density = 5.0;
+  g.neck_position = 0.25;
+  g.neck_width = VF_GAUGE_NECK_WIDTH;
   double arc = 0.0;
   if (!st) st = vf_gauge_locate_neck(&s, &g, &arc);
   if (!st) st = vf_shape_reparametrise_profile(&s, &g);
-  flow.gauge_neck_density = g.neck_density;
-  flow.gauge_neck_position = g.neck_position;
-  flow.gauge_neck_width = g.neck_width;
+  flow.gauge.neck_density = g.neck_density;
+  flow.gauge.neck_position = g.neck_position;
+  flow.gauge.neck_width = g.neck_width;
   if (!st) st = vf_stationary_solve(vf_flow_velocity, &flow, &s, rate, &bo.stationary, NULL);
   double lp0 = 0.0, L0 = 0.0;
   if (!st) st = vf_pulling_moment(&flow, &s, eq.volume, NULL, &lp0, NULL);

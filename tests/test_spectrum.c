@@ -109,7 +109,7 @@ int main(void) {
   vf_flow_init(&other_compare, 0);
   other.gauge_rate = 3.0;
   other_compare.gauge_rate = 1.7;
-  other.gauge_grading = other_compare.gauge_grading = 0.5;
+  other.gauge.grading = other_compare.gauge.grading = 0.5;
   vf_shape sg = s; /* the same shape in the graded parametrisation: stationary again */
   if (!st) st = vf_stationary_solve(vf_flow_velocity, &other, &sg, rate, &so, &rep);
   if (!st) st = shape_modes(&other, &other_compare, &sg, rate, VF_PARITY_SYM, ag, 3, 1.0);

@@ -20,10 +20,8 @@ typedef struct vf_flow {
   int n_nodes;                /* 0: not allocated */
   int nodes_rule;             /* fixed node count (0: the rule above) */
   double gauge_rate;          /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
-  double gauge_grading;       /* node grading towards the poles in [0, 1), default 0 */
-  double gauge_neck_density;  /* the gauge's neck term (velocity.h, gauge.h): density */
-  double gauge_neck_position; /* factor (default 1: none), position and width in tau */
-  double gauge_neck_width;
+  vf_gauge_profile gauge;     /* the gauge's target profile (velocity.h, gauge.h), default
+                                 uniform in arc length (vf_gauge_profile_graded(0)) */
   double pull_force;        /* pulling force density at |z| = pull_scale (velocity.h), default 0 */
   int pull_power;           /* its profile (z / pull_scale)^pull_power n, default 8 */
   double pull_scale;        /* default 1 */
@@ -41,8 +39,8 @@ typedef struct vf_flow {
   int cache_m, cache_valid;
   vf_shape cache_shape;
   double cache_rate, cache_gauge_rate;
-  double cache_settings[9]; /* grading, pull force, power, scale, nodes, neck density, position
-                               and width, bending of the cached Jacobian */
+  vf_gauge_profile cache_gauge; /* the gauge profile of the cached Jacobian */
+  double cache_settings[5];     /* its pull force, power, scale, nodes and bending */
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */
   struct vf_flow *team;      /* threads - 1 helpers, allocated on first use */

@@ -89,15 +89,22 @@ typedef struct vf_pulling_options {
                              (default 1e-3: the shapes are no longer resolved at this N) */
   double refine_tail;     /* raise N by half when the tail exceeds this (0: never), up to */
   int max_harmonics;      /* this N (0: VF_MAX_HARMONICS); tail_max then still stops */
-  /* 1: with the flow's neck term on (gauge_neck_density > 1, gauge.h), the neck is
+  /* 1: with the flow's neck term on (gauge.neck_density > 1, gauge.h), the neck is
    * placed again on the path's shape (vf_gauge_locate_neck) at each raise of N and
    * whenever it has drifted by more than a quarter of its width in tau; the point is
    * reparametrised to the new profile and solved again at the same L_p, and the path
    * goes on from there.  A stretched tube's necks move towards the poles in tau as it
    * lengthens, and a neck term left where the start had its neck no longer helps.
    * The flow's neck position is left at the last placement: the path's shapes (and
-   * the barrier's saddle) are stationary in that gauge.  0 (default): fixed gauge. */
+   * the barrier's saddle) are stationary in that gauge.  With a local profile
+   * (gauge.n_modes > 0) the profile is measured again on the path's shape instead, at
+   * each raise of N and when it has moved by a fifth in the node density
+   * (vf_gauge_profile_distance > 0.2).  0 (default): fixed gauge. */
   int follow_neck;
+  /* 1: at each raise of N the gauge takes the local profile of the path's shape when it
+   * needs a tenth fewer harmonics than the flow's (vf_resolution_prefer_local), and a
+   * local profile is then followed as above.  0 (default): not. */
+  int follow_local;
   int stop_at_zero_force;    /* 1: stop when F returns to <= 0 after being > 0 (the saddle) */
   vf_pull_callback callback; /* may be NULL */
   void *callback_ctx;

@@ -37,6 +37,7 @@ void vf_resolution_options_default(vf_resolution_options *options);
 typedef struct vf_resolution {
   vf_gauge_profile profile; /* the gauge's target profile */
   int neck;                 /* 1: the profile has a neck term (at the shape's neck) */
+  int local;                /* 1: the local profile of the shape (gauge.h) */
   int n_harmonics;          /* the coarsest N that meets tail_tol */
   int n_before;             /* N of the shape as it came */
   double tail;              /* coefficient tail of the chosen shape */
@@ -66,11 +67,22 @@ int vf_resolution_predict(const vf_shape *shape, double target, int max_harmonic
  * pole gradings 0, 0.3, 0.5, 0.65, 0.8, 0.9, each without and, when the shape has a
  * neck (vf_gauge_locate_neck), with the neck term of the default density and width;
  * ties go to the lower grading and, at one grading, to the neck term (along a branch the
- * neck sharpens and the term keeps its harmonics down).  A shape the tail cannot
+ * neck sharpens and the term keeps its harmonics down); then the local profile of the
+ * shape (vf_gauge_profile_local), chosen when it needs a tenth fewer harmonics than the
+ * best of the others (a round shape, which every profile resolves alike, keeps the
+ * simpler one).  A shape the tail cannot
  * be met on within max_harmonics is left as it is (met = 0, the profile options->profile).  On
  * failure the shape is unchanged. */
 int vf_resolution_choose(vf_shape *shape, const vf_resolution_options *options,
                          vf_resolution *result);
+
+/* Whether the local profile of `shape` (vf_gauge_profile_local, into *local) needs a
+ * tenth fewer harmonics for tail_tol than `current` (both padded to 2 N, as in
+ * vf_resolution_choose): *prefer = 1 then.  Along a branch or a path the shape
+ * lengthens and the profile that served its start stops serving it; this is the test
+ * at each raise of N. */
+int vf_resolution_prefer_local(const vf_shape *shape, const vf_gauge_profile *current,
+                               double tail_tol, vf_gauge_profile *local, int *prefer);
 
 #ifdef __cplusplus
 }

@@ -42,7 +42,7 @@ extern "C" {
 #endif
 
 #define VF_STATE_VERSION 2
-#define VF_STATE_MAX_PARAMS 32
+#define VF_STATE_MAX_PARAMS 64
 #define VF_STATE_KEY_MAX 32
 #define VF_STATE_VALUE_MAX 128
 #define VF_STATE_LINE_MAX 4096

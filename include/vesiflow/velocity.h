@@ -12,7 +12,7 @@
  *     du/ds = <c1 v_n> - c1 v_n + gamma (q - <q>),   q = ln(psi L / S),
  * (<.> the arc-length mean) makes S/L relax at the rate gamma = gauge_rate to a
  * target profile psi (uniform in arc length by default, graded towards the poles
- * with gauge_grading and denser at two necks with gauge_neck_density; gauge.h), so that nodes
+ * with gauge.grading and denser at two necks with gauge.neck_density; gauge.h), so that nodes
  * follow the shape as it elongates and a stationary shape has one parametrisation: the gauge modes
  * decay at -gamma instead of being neutral.  gamma = 0 freezes S/L instead.  A rigid translation is
  * reproduced exactly (u = U e_z . e_tau plus the unchanged gauge term), so translation is an exact
@@ -27,6 +27,7 @@
 #ifndef VESIFLOW_VELOCITY_H
 #define VESIFLOW_VELOCITY_H
 
+#include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/quadrature.h"
@@ -42,17 +43,14 @@ typedef struct vf_velocity_workspace {
   int n_sigma; /* Ns: tension modes k = 0..Ns */
   /* Adaptive gauge (see vf_velocity_evaluate): the relative speed S/L of the
    * parametrisation relaxes at rate gauge_rate towards the target profile
-   * psi(tau) proportional to 1 - gauge_grading cos^2(pi tau) (grading 0: uniform
-   * in arc length; towards 1: nodes crowd at the poles, for tubes with bulbous
-   * ends), with the node density raised by gauge_neck_density at gauge_neck_position
-   * and 1 - gauge_neck_position over gauge_neck_width in tau (the necks of a tube
-   * with end bulbs; gauge.h gives the profile).  gauge_rate = 0 freezes the
-   * distribution instead.  Defaults: 1, 0, 1 (no neck term), 1/4, 0.06. */
+   * psi(tau) of `gauge` (gauge.h): proportional to 1 - grading cos^2(pi tau) (grading 0:
+   * uniform in arc length; towards 1: nodes crowd at the poles, for tubes with bulbous
+   * ends), with the node density raised by neck_density at neck_position and
+   * 1 - neck_position over neck_width in tau (the necks of a tube with end bulbs), or
+   * the local profile measured on a shape.  gauge_rate = 0 freezes the distribution
+   * instead.  Defaults: 1 and vf_gauge_profile_graded(0) (uniform). */
   double gauge_rate;
-  double gauge_grading;
-  double gauge_neck_density;
-  double gauge_neck_position;
-  double gauge_neck_width;
+  vf_gauge_profile gauge;
   /* Pulling force (length-constrained states, pulling.h): an external force
    * density per unit membrane area
    *   f_pull = pull_force (z / pull_scale)^pull_power n       (kappa / a^3 for pull_force)

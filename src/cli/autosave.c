@@ -24,6 +24,49 @@ static int set_num(vf_state *st, const char *key, double x) {
   return vf_state_set(st, key, num);
 }
 
+/* The local profile's coefficients (gauge.h), four to a key: gauge.modes = n and
+ * gauge.log_psi.J = the modes 4 J .. 4 J + 3; nothing for a graded profile. */
+static int put_local_profile(vf_state *st, const vf_gauge_profile *g) {
+  if (g->n_modes <= 0) return VF_OK;
+  int r = set_num(st, "gauge.modes", g->n_modes);
+  for (int j = 0; 4 * j < g->n_modes && !r; ++j) {
+    char key[32], val[VF_STATE_VALUE_MAX];
+    size_t n = 0;
+    for (int k = 4 * j; k < 4 * j + 4 && k < g->n_modes; ++k)
+      n += (size_t)snprintf(val + n, sizeof val - n, "%s%.17g", n ? " " : "", g->log_psi[k]);
+    snprintf(key, sizeof key, "gauge.log_psi.%d", j);
+    r = vf_state_set(st, key, val);
+  }
+  return r;
+}
+
+static int get_local_profile(vf_session *s, const vf_state *st, const char *path,
+                             vf_gauge_profile *g) {
+  double n = 0.0;
+  const int have = state_number(s, st, path, "gauge.modes", &n);
+  if (have < 0) return CMD_ERROR;
+  g->n_modes = 0;
+  if (!have) return CMD_OK;
+  if (!(n >= 1.0 && n <= VF_GAUGE_MODES && n == floor(n)))
+    return cli_error(s, "%s: gauge.modes must be an integer in [1, %d]", path, VF_GAUGE_MODES);
+  for (int j = 0; 4 * j < (int)n; ++j) {
+    char key[32];
+    snprintf(key, sizeof key, "gauge.log_psi.%d", j);
+    const char *v = vf_state_get(st, key);
+    if (!v) return cli_error(s, "%s: %s missing (gauge.modes = %d)", path, key, (int)n);
+    for (int k = 4 * j; k < 4 * j + 4 && k < (int)n; ++k) {
+      char *end;
+      g->log_psi[k] = strtod(v, &end);
+      if (end == v || !isfinite(g->log_psi[k]))
+        return cli_error(s, "%s: %s: expected %d numbers", path, key,
+                         (int)n - 4 * j < 4 ? (int)n - 4 * j : 4);
+      v = end;
+    }
+  }
+  g->n_modes = (int)n;
+  return CMD_OK;
+}
+
 /* The shape's settings, shared by save and autosave: what defines the discrete problem
  * (the gauge's grading, N's limit, the symmetry) as well as the rate, time and units, so
  * that a loaded stationary state is stationary for the same equations. */
@@ -37,11 +80,12 @@ int state_put_settings(vf_state *st, const vf_scene *scene) {
   r = r ? r : vf_state_set(st, "method", vf_method_name((vf_method)scene->method));
   r = r ? r : vf_state_set(st, "symmetry", scene->symmetry_off ? "off" : "on");
   r = r ? r : vf_state_set(st, "bending", scene->bending_off ? "off" : "on");
-  r = r ? r : set_num(st, "grading", scene->gauge_grading);
-  r = r ? r : set_num(st, "neck.density", scene->gauge_neck_density);
-  r = r ? r : set_num(st, "neck.position", scene->gauge_neck_position);
-  r = r ? r : set_num(st, "neck.width", scene->gauge_neck_width);
+  r = r ? r : set_num(st, "grading", scene->gauge.grading);
+  r = r ? r : set_num(st, "neck.density", scene->gauge.neck_density);
+  r = r ? r : set_num(st, "neck.position", scene->gauge.neck_position);
+  r = r ? r : set_num(st, "neck.width", scene->gauge.neck_width);
   r = r ? r : set_num(st, "neck.auto", scene->gauge_neck_auto);
+  r = r ? r : put_local_profile(st, &scene->gauge);
   r = r ? r : set_num(st, "nmax", scene->max_harmonics);
   r = r ? r : set_num(st, "reference.symmetric", scene->reference.symmetric ? 1 : 0);
   return r;
@@ -139,7 +183,7 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
 int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path) {
   const char *m = vf_state_get(st, "method");
   const char *sym = vf_state_get(st, "symmetry"), *bend = vf_state_get(st, "bending");
-  double grading = scene->gauge_grading;
+  double grading = scene->gauge.grading;
   if (m) {
     vf_method meth;
     if (vf_method_from_name(m, &meth))
@@ -163,10 +207,11 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
     return cli_error(s, "%s: grading must be in [0, 1)", path);
   vf_gauge_profile neck;
   scene_gauge_profile(scene, &neck);
-  neck.grading = g ? grading : scene->gauge_grading;
+  neck.grading = g ? grading : scene->gauge.grading;
   if (state_number(s, st, path, "neck.density", &neck.neck_density) < 0 ||
       state_number(s, st, path, "neck.position", &neck.neck_position) < 0 ||
-      state_number(s, st, path, "neck.width", &neck.neck_width) < 0)
+      state_number(s, st, path, "neck.width", &neck.neck_width) < 0 ||
+      get_local_profile(s, st, path, &neck) != CMD_OK)
     return CMD_ERROR;
   double neck_auto = scene->gauge_neck_auto;
   if (state_number(s, st, path, "neck.auto", &neck_auto) < 0) return CMD_ERROR;
@@ -174,18 +219,16 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
     return cli_error(s, "%s: neck.auto must be 0 or 1", path);
   if (vf_gauge_profile_check(&neck))
     return cli_error(s,
-                     "%s: neck.density must be in [1, 10], neck.width in (0, 0.2] and "
-                     "neck.position in (0, 0.5)",
+                     "%s: neck.density must be in [1, 10], neck.width in (0, 0.2], "
+                     "neck.position in (0, 0.5) and gauge.log_psi below 50 in size",
                      path);
   double nmax = scene->max_harmonics;
   int have_nmax = state_number(s, st, path, "nmax", &nmax);
   if (have_nmax < 0) return CMD_ERROR;
   if (have_nmax && !(nmax >= 8.0 && nmax <= VF_MAX_HARMONICS && nmax == floor(nmax)))
     return cli_error(s, "%s: nmax must be an integer in [8, %d]", path, VF_MAX_HARMONICS);
-  scene->gauge_grading = grading;
-  scene->gauge_neck_density = neck.neck_density;
-  scene->gauge_neck_position = neck.neck_position;
-  scene->gauge_neck_width = neck.neck_width;
+  scene->gauge = neck;
+  scene->gauge.grading = grading;
   scene->gauge_neck_auto = (int)neck_auto;
   scene->max_harmonics = (int)nmax;
   /* a saved state is in the gauge and at the N it was saved with */

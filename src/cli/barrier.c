@@ -230,10 +230,7 @@ static int session_job(vf_session *s, barrier_job *job) {
  * path by the tail rule up to nmax, the neck followed with `set neck auto`, and the
  * reference's area and volume held. */
 static void pulling_setup(vf_flow *flow, vf_pulling_options *o, const vf_scene *scene, int power) {
-  flow->gauge_grading = scene->gauge_grading;
-  flow->gauge_neck_density = scene->gauge_neck_density;
-  flow->gauge_neck_position = scene->gauge_neck_position;
-  flow->gauge_neck_width = scene->gauge_neck_width;
+  flow->gauge = scene->gauge;
   flow->bending = 1.0;
   flow->pull_power = power;
   flow->pull_force = 0.0;
@@ -244,6 +241,7 @@ static void pulling_setup(vf_flow *flow, vf_pulling_options *o, const vf_scene *
   o->refine_tail = scene_tail_tolerance(scene);
   o->max_harmonics = scene->max_harmonics;
   o->follow_neck = scene->gauge_neck_auto;
+  o->follow_local = scene->gauge_auto;
   vf_observables ref;
   if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
     o->area = ref.area;
@@ -345,7 +343,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   out->harmonics = res.stable.n_harmonics > 0 ? res.stable.n_harmonics : res.saddle.n_harmonics;
   out->harmonics_last = path.last_shape.n_harmonics;
   out->neck_moves = path.neck_moves;
-  out->neck_last = flow->gauge_neck_position;
+  out->neck_last = flow->gauge.neck_position;
   out->nodes = vf_flow_nodes(flow, out->harmonics);
   out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
   out->ds_max = o.continuation.ds_max;
@@ -468,7 +466,10 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             fmt_num(scene->digits, scene->rate * u * u * u, n1),
             fmt_num(scene->digits, rate * u * u * u, n2));
   }
-  if (r.neck_moves > 0)
+  if (r.neck_moves > 0 && scene->gauge.n_modes > 0)
+    fprintf(s->out, "barrier: the gauge took the local profile of the shape %d times along the path\n",
+            r.neck_moves);
+  else if (r.neck_moves > 0)
     fprintf(
         s->out,
         "barrier: the gauge's neck placed again %d times along the path, tau = %.6g at the end\n",

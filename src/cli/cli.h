@@ -46,9 +46,10 @@ typedef struct vf_scene {
   int method;            /* vf_method of the time integrator (set method) */
   int symmetry_off;      /* 1: follow asymmetric perturbations (set symmetry off) */
   int bending_off;       /* 1: the bending force left out of the velocity (set bending off) */
-  double gauge_grading;  /* node grading of the tangential gauge towards the poles, [0, 1) */
-  /* the gauge's neck term (gauge.h): node density factor (1: off), position and width in tau */
-  double gauge_neck_density, gauge_neck_position, gauge_neck_width;
+  /* the tangential gauge's target profile (gauge.h): node grading towards the poles in
+   * [0, 1), the neck term (density factor, 1: off; position and width in tau), or the
+   * local profile measured on the shape (n_modes > 0) */
+  vf_gauge_profile gauge;
   int gauge_neck_auto; /* set neck auto: continue ... refine places the neck again at each raise of
                           N */
   double autosave;     /* wall-clock seconds between autosaves of long commands (0: off) */

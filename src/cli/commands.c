@@ -115,7 +115,11 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
   else if (strcmp(name, "bending") == 0)
     snprintf(buf, n, "%s", scene->bending_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
-    snprintf(buf, n, scene->gauge_auto ? "auto (%.10g)" : "%.10g", scene->gauge_grading);
+    if (scene->gauge.n_modes > 0)
+      snprintf(buf, n, scene->gauge_auto ? "auto (the local profile of the shape)"
+                                         : "the local profile of a shape");
+    else
+      snprintf(buf, n, scene->gauge_auto ? "auto (%.10g)" : "%.10g", scene->gauge.grading);
   else if (strcmp(name, "resolution") == 0)
     snprintf(buf, n, "%s",
              scene->resolution_note[0] ? scene->resolution_note
@@ -125,14 +129,14 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
                                  : "not chosen yet: the next command chooses N for tol in the "
                                    "gauge set by hand");
   else if (strcmp(name, "neck") == 0) {
-    if (scene->gauge_neck_density == 1.0)
+    if (scene->gauge.neck_density == 1.0)
       snprintf(buf, n, "off");
     else
-      snprintf(buf, n, "%.10g", scene->gauge_neck_position);
+      snprintf(buf, n, "%.10g", scene->gauge.neck_position);
   } else if (strcmp(name, "neck_density") == 0)
-    snprintf(buf, n, "%.10g", scene->gauge_neck_density);
+    snprintf(buf, n, "%.10g", scene->gauge.neck_density);
   else if (strcmp(name, "neck_width") == 0)
-    snprintf(buf, n, "%.10g", scene->gauge_neck_width);
+    snprintf(buf, n, "%.10g", scene->gauge.neck_width);
   else if (strcmp(name, "autosave") == 0)
     snprintf(buf, n, "%.10g", scene->autosave);
   else if (strcmp(name, "nmax") == 0)
@@ -201,7 +205,7 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
  * it at the neck of the current shape and turns it on with the default density. */
 static int set_neck(vf_session *s, vf_scene *scene, const char *value, const char *text) {
   if (strcmp(value, "off") == 0) {
-    scene->gauge_neck_density = 1.0;
+    scene->gauge.neck_density = 1.0;
     scene->gauge_neck_auto = 0;
     return CMD_OK;
   }
@@ -234,8 +238,8 @@ static int set_neck(vf_session *s, vf_scene *scene, const char *value, const cha
       return cli_error(s, "%s: the neck's position in tau must be in (0, 0.5)", text);
     g.neck_position = x;
   }
-  scene->gauge_neck_density = g.neck_density;
-  scene->gauge_neck_position = g.neck_position;
+  scene->gauge.neck_density = g.neck_density;
+  scene->gauge.neck_position = g.neck_position;
   scene->gauge_neck_auto = strcmp(value, "auto") == 0;
   return CMD_OK;
 }
@@ -297,23 +301,26 @@ static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
     }
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s (or auto)", text, why);
     if (!(x >= 0.0 && x < 1.0)) return cli_error(s, "%s: grading must be in [0, 1)", text);
-    scene->gauge_grading = x;
+    scene->gauge.grading = x;
+    scene->gauge.n_modes = 0; /* a profile set by hand is the graded one */
     scene->gauge_auto = 0;
   } else if (strcmp(name, "neck") == 0) {
     const int r = set_neck(s, scene, value, text);
-    if (r == CMD_OK) scene->gauge_auto = 0;
+    if (r == CMD_OK) scene->gauge_auto = 0, scene->gauge.n_modes = 0;
     return r;
   } else if (strcmp(name, "neck_density") == 0) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     if (!(x >= 1.0 && x <= 10.0))
       return cli_error(s, "%s: the neck's node density factor must be in [1, 10] (1: off)", text);
-    scene->gauge_neck_density = x;
+    scene->gauge.neck_density = x;
+    scene->gauge.n_modes = 0;
     scene->gauge_auto = 0;
   } else if (strcmp(name, "neck_width") == 0) {
     if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
     if (!(x > 0.0 && x <= 0.2))
       return cli_error(s, "%s: the neck's width in tau must be in (0, 0.2]", text);
-    scene->gauge_neck_width = x;
+    scene->gauge.neck_width = x;
+    scene->gauge.n_modes = 0;
     scene->gauge_auto = 0;
   } else if (strcmp(name, "symmetry") == 0 || strcmp(name, "bending") == 0) {
     int *off = name[0] == 's' ? &scene->symmetry_off : &scene->bending_off;

@@ -80,10 +80,7 @@ static vf_physics *physics(vf_session *s) {
 
 /* A provider's gauge profile (grading and neck term) set to g. */
 static void flow_set_gauge(vf_flow *flow, const vf_gauge_profile *g) {
-  flow->gauge_grading = g->grading;
-  flow->gauge_neck_density = g->neck_density;
-  flow->gauge_neck_position = g->neck_position;
-  flow->gauge_neck_width = g->neck_width;
+  flow->gauge = *g;
 }
 
 /* The session's provider set up for the scene: the target profile of the gauge. */
@@ -175,25 +172,26 @@ static int scene_resolve_shape(vf_session *s, vf_scene *scene, const char *what)
   }
   scene->shape = sh;
   if (scene->gauge_auto) {
-    scene->gauge_grading = r.profile.grading;
-    scene->gauge_neck_density = r.profile.neck_density;
-    scene->gauge_neck_position = r.profile.neck_position;
-    scene->gauge_neck_width = r.profile.neck_width;
+    scene->gauge = r.profile;
     scene->gauge_neck_auto = r.neck; /* the neck term follows the neck along a branch */
   }
   scene->resolution_chosen = 1;
   char neck[64] = "";
   if (r.profile.neck_density > 1.0)
     snprintf(neck, sizeof neck, ", neck term at tau = %.4g", r.profile.neck_position);
+  char grading[48];
+  if (r.local)
+    snprintf(grading, sizeof grading, "the local profile of the shape");
+  else
+    snprintf(grading, sizeof grading, "grading %g", r.profile.grading);
   char how[48];
   if (scene->gauge_auto)
     snprintf(how, sizeof how, "the best of %d profiles", r.candidates);
   else
     snprintf(how, sizeof how, "set by hand");
   snprintf(scene->resolution_note, sizeof scene->resolution_note,
-           "N=%d (from %d), grading %g%s (%s): the coarsest with coefficient tail %.1e below "
-           "%.1e",
-           r.n_harmonics, r.n_before, r.profile.grading, neck, how, r.tail, o.tail_tol);
+           "N=%d (from %d), %s%s (%s): the coarsest with coefficient tail %.1e below %.1e",
+           r.n_harmonics, r.n_before, grading, neck, how, r.tail, o.tail_tol);
   if (!s->quiet) fprintf(s->out, "%s: resolution %s\n", what, scene->resolution_note);
   physics_for(s, scene);
   return CMD_OK;
@@ -592,8 +590,7 @@ static double coefficient_max(const vf_shape *d) {
  * parametrisation by several per cent, and resampling it would throw it off the branch. */
 vf_shape gauge_start(vf_flow *flow, const vf_shape *shape, double rate) {
   vf_shape re = *shape;
-  const vf_gauge_profile g = {flow->gauge_grading, flow->gauge_neck_density,
-                              flow->gauge_neck_position, flow->gauge_neck_width};
+  const vf_gauge_profile g = flow->gauge;
   if (vf_shape_reparametrise_profile(&re, &g) != VF_OK) return *shape;
   vf_shape dr;
   vf_flow_info info;
@@ -914,8 +911,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_R = r.R;
     p->fold_harmonics = pt->shape->n_harmonics;
     p->fold_shape = *pt->shape;
-    p->fold_gauge = (vf_gauge_profile){p->flow.gauge_grading, p->flow.gauge_neck_density,
-                                       p->flow.gauge_neck_position, p->flow.gauge_neck_width};
+    p->fold_gauge = p->flow.gauge;
     p->have_fold = 1;
     p->have_fold2 = 0;
     /* the newest point with 1 - rate/rate_c >= 0.05 (or the oldest kept): far enough
@@ -1005,13 +1001,15 @@ static void branch_options(double ds, double area, double volume, double lambda_
 typedef struct neck_follow {
   vf_physics *p;
   int moves;
+  double tail;      /* the branch's tail goal (follow_gauge) */
+  int neck_auto;    /* the neck term follows the neck (set neck auto or chosen so) */
+  int local_moves;  /* times the gauge took the shape's local profile */
 } neck_follow;
 
 static int follow_neck(void *ctx, vf_shape *shape) {
   neck_follow *nf = ctx;
   vf_flow *f = &nf->p->flow;
-  vf_gauge_profile g = {f->gauge_grading, f->gauge_neck_density, f->gauge_neck_position,
-                        f->gauge_neck_width};
+  vf_gauge_profile g = f->gauge;
   vf_shape re = *shape;
   if (vf_gauge_locate_neck(shape, &g, NULL) != VF_OK || vf_shape_reparametrise_profile(&re, &g))
     return VF_OK;
@@ -1026,10 +1024,53 @@ static int follow_neck(void *ctx, vf_shape *shape) {
  * time to place it again (vf_stationary_branch_options.restart_wanted). */
 static int neck_drifted(void *ctx, const vf_shape *shape) {
   const vf_flow *f = &((neck_follow *)ctx)->p->flow;
-  vf_gauge_profile g = {f->gauge_grading, f->gauge_neck_density, f->gauge_neck_position,
-                        f->gauge_neck_width};
+  vf_gauge_profile g = f->gauge;
   return vf_gauge_locate_neck(shape, &g, NULL) == VF_OK &&
-         fabs(g.neck_position - f->gauge_neck_position) > 0.25 * g.neck_width;
+         fabs(g.neck_position - f->gauge.neck_position) > 0.25 * g.neck_width;
+}
+
+/* With the gauge chosen by the program (set grading auto), along a branch whose N
+ * follows the tail: at each raise of N the gauge takes the local profile of the shape
+ * (gauge.h) when that needs a tenth fewer harmonics than the present one
+ * (vf_resolution_prefer_local), and a local profile is measured again at each raise and
+ * at a point where it has moved by a fifth in the node density; the shape is
+ * reparametrised to it.  The nodes then follow the necks and the tube as it lengthens.
+ * A graded profile that stays keeps its neck term following the neck. */
+static int follow_gauge(void *ctx, vf_shape *shape) {
+  neck_follow *nf = ctx;
+  const vf_gauge_profile now = nf->p->flow.gauge;
+  vf_gauge_profile g = now;
+  if (now.n_modes > 0) {
+    if (vf_gauge_profile_local(shape, &g) != VF_OK) return VF_OK;
+  } else {
+    if (nf->neck_auto && g.neck_density > 1.0 && vf_gauge_locate_neck(shape, &g, NULL) != VF_OK)
+      g = now;
+    vf_gauge_profile local;
+    int prefer = 0;
+    if (vf_resolution_prefer_local(shape, &g, nf->tail, &local, &prefer) == VF_OK && prefer)
+      g = local;
+    if (g.n_modes == 0 && g.neck_position == now.neck_position) return VF_OK;
+  }
+  vf_shape re = *shape;
+  if (vf_shape_reparametrise_profile(&re, &g)) return VF_OK;
+  flow_set_gauge(&nf->p->flow, &g);
+  flow_set_gauge(&nf->p->flow_compare, &g);
+  *shape = re;
+  if (g.n_modes > 0)
+    nf->local_moves++;
+  else
+    nf->moves++;
+  return VF_OK;
+}
+
+static int gauge_drifted(void *ctx, const vf_shape *shape) {
+  const neck_follow *nf = ctx;
+  const vf_flow *f = &nf->p->flow;
+  if (f->gauge.n_modes == 0) return nf->neck_auto && f->gauge.neck_density > 1.0 &&
+                                    neck_drifted(ctx, shape);
+  vf_gauge_profile g;
+  return vf_gauge_profile_local(shape, &g) == VF_OK &&
+         vf_gauge_profile_distance(&g, &f->gauge) > 0.2;
 }
 
 int physics_branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from,
@@ -1134,10 +1175,16 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_stationary_branch_options o;
   /* with beyond=, the stop after the folds is the callback's */
   branch_options(ds, ref.area, ref.volume, target / (u * u * u), beyond > 0.0 ? 0 : folds, &o);
-  neck_follow nf = {p, 0};
+  neck_follow nf = {p, 0, 0.0, 0, 0};
   if (refine) { /* N follows the branch, by the tail rule of run */
     refine_options(scene, &o);
-    if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
+    nf.tail = o.refine_tail;
+    nf.neck_auto = scene->gauge_neck_auto;
+    if (scene->gauge_auto) {
+      o.restart = follow_gauge;
+      o.restart_wanted = gauge_drifted;
+      o.restart_ctx = &nf;
+    } else if (scene->gauge_neck_auto && scene->gauge.neck_density > 1.0) {
       o.restart = follow_neck;
       o.restart_wanted = neck_drifted;
       o.restart_ctx = &nf;
@@ -1167,12 +1214,23 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   scene->shape = newton_start(p, scene);
   int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
   char b1[32];
-  if (nf.moves > 0) { /* the scene's gauge is the one of its shape */
-    scene->gauge_neck_position = p->flow.gauge_neck_position;
+  if (nf.local_moves > 0) { /* the scene's gauge is the one of its shape */
+    scene->gauge = p->flow.gauge;
+    scene->gauge_neck_auto = 0;
+    snprintf(scene->resolution_note, sizeof scene->resolution_note,
+             "N=%d, the local profile of the shape (measured again %d time%s along the branch)",
+             scene->shape.n_harmonics, nf.local_moves, nf.local_moves == 1 ? "" : "s");
+    if (!s->quiet)
+      fprintf(s->out,
+              "continue: the gauge took the local profile of the shape %d time%s along "
+              "the branch\n",
+              nf.local_moves, nf.local_moves == 1 ? "" : "s");
+  } else if (nf.moves > 0) {
+    scene->gauge.neck_position = p->flow.gauge.neck_position;
     if (!s->quiet)
       fprintf(s->out,
               "continue: the neck of the gauge moved %d time%s along the branch, now neck = %.6g\n",
-              nf.moves, nf.moves == 1 ? "" : "s", scene->gauge_neck_position);
+              nf.moves, nf.moves == 1 ? "" : "s", scene->gauge.neck_position);
   }
   if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */
   if (!st && default_stop && rep.reason == 2 && !s->quiet)
@@ -1298,8 +1356,12 @@ static int fold_at_harmonics(vf_physics *p, const vf_scene *scene, int N, vf_sha
   vf_shape sh = *shape;
   int st = vf_shape_resample(&sh, N);
   if (st) return st;
-  if (scene->gauge_neck_auto && scene->gauge_neck_density > 1.0) {
-    neck_follow nf = {p, 0};
+  if (scene->gauge_auto) {
+    neck_follow nf = {p, 0, scene_tail_tolerance(scene), scene->gauge_neck_auto, 0};
+    st = follow_gauge(&nf, &sh);
+    if (st) return st;
+  } else if (scene->gauge_neck_auto && scene->gauge.neck_density > 1.0) {
+    neck_follow nf = {p, 0, 0.0, 0, 0};
     st = follow_neck(&nf, &sh);
     if (st) return st;
   }
@@ -1388,8 +1450,7 @@ static int fold_refine(vf_session *s, const vf_scene *scene, vf_physics *p, int 
     p->fold_rate = rate, p->fold_L = ob.half_length, p->fold_R = ob.central_radius;
     p->fold_harmonics = N;
     p->fold_shape = sh;
-    p->fold_gauge = (vf_gauge_profile){p->flow.gauge_grading, p->flow.gauge_neck_density,
-                                       p->flow.gauge_neck_position, p->flow.gauge_neck_width};
+    p->fold_gauge = p->flow.gauge;
     p->have_fold2 = 1;
     prev_rate = rate, prev_L = ob.half_length, prev_R = ob.central_radius;
     /* rung 0 is the located fold solved for at its own N (no raise), the branch's coarse
@@ -1488,7 +1549,10 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
     scene->shape = p->fold_shape;
     scene->rate = p->fold_rate;
     scene->stationary_rate = p->fold_rate;
-    if (scene->gauge_neck_density > 1.0) scene->gauge_neck_position = p->fold_gauge.neck_position;
+    if (scene->gauge_auto)
+      scene->gauge = p->fold_gauge;
+    else if (scene->gauge.neck_density > 1.0)
+      scene->gauge.neck_position = p->fold_gauge.neck_position;
     fprintf(s->out, "fold: the scene is the fold at N=%d, rate=%s\n", N,
             fmt_num(scene->digits, p->fold_rate * u * u * u, b1));
   }
@@ -1793,8 +1857,7 @@ static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f, 
   double *tau = malloc(2 * n * sizeof *tau);
   if (!tau) return cli_error(s, "out of memory");
   /* the provider as it was for the spectrum */
-  const vf_gauge_profile now = {p->flow.gauge_grading, p->flow.gauge_neck_density,
-                                p->flow.gauge_neck_position, p->flow.gauge_neck_width};
+  const vf_gauge_profile now = p->flow.gauge;
   flow_set_gauge(&p->flow, &p->spectrum_gauge);
   flow_set_gauge(&p->flow_compare, &p->spectrum_gauge);
   int st = vf_spectrum_mode_profile(vf_flow_velocity, &p->flow, &p->spectrum_shape,

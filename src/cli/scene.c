@@ -15,19 +15,14 @@ void scene_init(vf_scene *scene) {
   scene->autosave = 300.0;
   scene->max_harmonics = 400;
   scene->digits = VF_DIGITS_DEFAULT;
-  scene->gauge_neck_density = 1.0;
-  scene->gauge_neck_position = 0.25;
-  scene->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
+  vf_gauge_profile_graded(&scene->gauge, 0.0);
   scene->gauge_auto = 1;
   scene->stationary_rate = NAN;
   snprintf(scene->autosave_file, sizeof scene->autosave_file, "vesiflow-autosave.vf");
 }
 
 void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g) {
-  g->grading = scene->gauge_grading;
-  g->neck_density = scene->gauge_neck_density;
-  g->neck_position = scene->gauge_neck_position;
-  g->neck_width = scene->gauge_neck_width;
+  *g = scene->gauge;
 }
 
 const char *fmt_num(int digits, double x, char buf[32]) {
@@ -252,21 +247,21 @@ static int setting_value(vf_session *s, const vf_scene *scene, const char *name,
   else if (strcmp(name, "digits") == 0)
     *out = scene->digits;
   else if (strcmp(name, "grading") == 0)
-    *out = scene->gauge_grading;
+    *out = scene->gauge.grading;
   else if (strcmp(name, "neck_density") == 0)
-    *out = scene->gauge_neck_density;
+    *out = scene->gauge.neck_density;
   else if (strcmp(name, "neck_width") == 0)
-    *out = scene->gauge_neck_width;
+    *out = scene->gauge.neck_width;
   else if (strcmp(name, "autosave") == 0)
     *out = scene->autosave;
   else if (strcmp(name, "viscosity_ratio") == 0)
     *out = 1.0; /* the only ratio implemented */
   else if (strcmp(name, "neck") == 0) {
-    if (scene->gauge_neck_density == 1.0) {
+    if (scene->gauge.neck_density == 1.0) {
       cli_error(s, "neck: off, so it has no position (set neck TAU or auto)");
       return -1;
     }
-    *out = scene->gauge_neck_position;
+    *out = scene->gauge.neck_position;
   } else if (strcmp(name, "kT") == 0) {
     if (!(scene->kappa_kT > 0.0)) {
       cli_error(s, "kT: unset, so it has no value (set kT X)");

@@ -14,10 +14,7 @@ void vf_flow_init(vf_flow *flow, int n_nodes) {
   memset(flow, 0, sizeof *flow);
   flow->nodes_rule = n_nodes > 0 ? n_nodes : 0;
   flow->gauge_rate = 1.0;
-  flow->gauge_grading = 0.0;
-  flow->gauge_neck_density = 1.0;
-  flow->gauge_neck_position = 0.25;
-  flow->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
+  vf_gauge_profile_graded(&flow->gauge, 0.0);
   flow->pull_force = 0.0;
   flow->pull_power = 8;
   flow->pull_scale = 1.0;
@@ -69,10 +66,7 @@ static int prepare_workspace(vf_flow *flow, const vf_shape *shape) {
     flow->n_nodes = n;
   }
   flow->workspace.gauge_rate = flow->gauge_rate;
-  flow->workspace.gauge_grading = flow->gauge_grading;
-  flow->workspace.gauge_neck_density = flow->gauge_neck_density;
-  flow->workspace.gauge_neck_position = flow->gauge_neck_position;
-  flow->workspace.gauge_neck_width = flow->gauge_neck_width;
+  flow->workspace.gauge = flow->gauge;
   flow->workspace.pull_force = flow->pull_force;
   flow->workspace.pull_power = flow->pull_power;
   flow->workspace.pull_scale = flow->pull_scale;
@@ -150,15 +144,12 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
       flow->cache_shape = *shape;
       flow->cache_rate = rate;
       flow->cache_gauge_rate = flow->gauge_rate;
-      flow->cache_settings[0] = flow->gauge_grading;
-      flow->cache_settings[1] = flow->pull_force;
-      flow->cache_settings[2] = flow->pull_power;
-      flow->cache_settings[3] = flow->pull_scale;
-      flow->cache_settings[4] = flow->n_nodes;
-      flow->cache_settings[5] = flow->gauge_neck_density;
-      flow->cache_settings[6] = flow->gauge_neck_position;
-      flow->cache_settings[7] = flow->gauge_neck_width;
-      flow->cache_settings[8] = flow->bending;
+      flow->cache_gauge = flow->gauge;
+      flow->cache_settings[0] = flow->pull_force;
+      flow->cache_settings[1] = flow->pull_power;
+      flow->cache_settings[2] = flow->pull_scale;
+      flow->cache_settings[3] = flow->n_nodes;
+      flow->cache_settings[4] = flow->bending;
       flow->cache_valid = 1;
     }
   }
@@ -168,6 +159,16 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
   return st;
 }
 
+static int same_profile(const vf_gauge_profile *a, const vf_gauge_profile *b) {
+  if (a->grading != b->grading || a->neck_density != b->neck_density ||
+      a->neck_position != b->neck_position || a->neck_width != b->neck_width ||
+      a->n_modes != b->n_modes)
+    return 0;
+  for (int k = 0; k < a->n_modes; ++k)
+    if (a->log_psi[k] != b->log_psi[k]) return 0;
+  return 1;
+}
+
 /* The partner's cached Jacobian at another gauge rate, if it is of this shape,
  * rate and settings: J(gamma) = J(gamma') + (gamma - gamma') dJ/dgamma. */
 static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate, double *f,
@@ -175,12 +176,10 @@ static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate,
   const vf_flow *p = flow->gauge_partner;
   const int m = vf_dynamics_unknowns(shape);
   if (!p || !p->cache_valid || p->cache_m != m || p->cache_rate != rate ||
-      p->cache_settings[0] != flow->gauge_grading || p->cache_settings[1] != flow->pull_force ||
-      p->cache_settings[2] != flow->pull_power || p->cache_settings[3] != flow->pull_scale ||
-      p->cache_settings[4] != vf_flow_nodes(flow, shape->n_harmonics) ||
-      p->cache_settings[5] != flow->gauge_neck_density ||
-      p->cache_settings[6] != flow->gauge_neck_position ||
-      p->cache_settings[7] != flow->gauge_neck_width || p->cache_settings[8] != flow->bending ||
+      !same_profile(&p->cache_gauge, &flow->gauge) || p->cache_settings[0] != flow->pull_force ||
+      p->cache_settings[1] != flow->pull_power || p->cache_settings[2] != flow->pull_scale ||
+      p->cache_settings[3] != vf_flow_nodes(flow, shape->n_harmonics) ||
+      p->cache_settings[4] != flow->bending ||
       p->cache_shape.n_harmonics != shape->n_harmonics ||
       p->cache_shape.symmetric != shape->symmetric ||
       memcmp(p->cache_shape.rho, shape->rho, (size_t)(shape->n_harmonics + 1) * sizeof(double)) ||
@@ -221,10 +220,7 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
     vf_flow *helper = &flow->team[k];
     helper->nodes_rule = flow->nodes_rule;
     helper->gauge_rate = flow->gauge_rate;
-    helper->gauge_grading = flow->gauge_grading;
-    helper->gauge_neck_density = flow->gauge_neck_density;
-    helper->gauge_neck_position = flow->gauge_neck_position;
-    helper->gauge_neck_width = flow->gauge_neck_width;
+    helper->gauge = flow->gauge;
     helper->pull_force = flow->pull_force;
     helper->pull_power = flow->pull_power;
     helper->pull_scale = flow->pull_scale;

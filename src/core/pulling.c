@@ -4,6 +4,7 @@
 #include "vesiflow/dynamics.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
+#include "vesiflow/resolution.h"
 #include "vesiflow/stationary.h"
 #include "vesiflow/status.h"
 
@@ -565,18 +566,25 @@ typedef struct path_relay {
   vf_pull_point replaced;
 } path_relay;
 
-/* The flow's gauge profile with its neck placed at the neck of `shape`
- * (follow_neck, pulling.h).  VF_EDOMAIN when the shape has no neck. */
+/* The flow's gauge profile with its neck placed at the neck of `shape`, or the local
+ * profile of `shape` when the flow's is local (follow_neck, pulling.h).  VF_EDOMAIN
+ * when the shape has no neck. */
 static int neck_profile(const vf_flow *flow, const vf_shape *shape, vf_gauge_profile *g) {
-  g->grading = flow->gauge_grading;
-  g->neck_density = flow->gauge_neck_density;
-  g->neck_position = flow->gauge_neck_position;
-  g->neck_width = flow->gauge_neck_width;
+  if (flow->gauge.n_modes > 0) return vf_gauge_profile_local(shape, g);
+  *g = flow->gauge;
   return vf_gauge_locate_neck(shape, g, NULL);
 }
 
 static int following_neck(const vf_pulling_options *o, const vf_flow *flow) {
-  return o->follow_neck && flow->gauge_neck_density > 1.0;
+  return (o->follow_neck && flow->gauge.neck_density > 1.0) ||
+         ((o->follow_neck || o->follow_local) && flow->gauge.n_modes > 0);
+}
+
+/* The gauge has drifted from the shape's: the neck by a quarter of the term's width,
+ * or the local profile by a fifth in the node density. */
+static int profile_drifted(const vf_flow *flow, const vf_gauge_profile *g) {
+  if (flow->gauge.n_modes > 0) return vf_gauge_profile_distance(g, &flow->gauge) > 0.2;
+  return fabs(g->neck_position - flow->gauge.neck_position) > 0.25 * g->neck_width;
 }
 
 /* The next step from the error estimate of the work's rule over the last step
@@ -727,8 +735,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   if (following_neck(r->o, c->flow) && path->count > 1 &&
       path->points[path->count - 2].segment == r->segment) {
     vf_gauge_profile g;
-    if (neck_profile(c->flow, &s, &g) == VF_OK &&
-        fabs(g.neck_position - c->flow->gauge_neck_position) > 0.25 * g.neck_width)
+    if (neck_profile(c->flow, &s, &g) == VF_OK && profile_drifted(c->flow, &g))
       return STOP_REGAUGE;
   }
   if (r->o->tail_max > 0.0 && tail > r->o->tail_max) return STOP_TAIL;
@@ -854,11 +861,20 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
       path->refinements++;
     }
     vf_gauge_profile g;
-    if (following_neck(o, flow) && neck_profile(flow, &s, &g) == VF_OK) {
+    int prefer = 0;
+    if (st == STOP_REFINE && o->follow_local && flow->gauge.n_modes == 0 &&
+        vf_resolution_prefer_local(&s, &flow->gauge, o->refine_tail > 0.0 ? o->refine_tail : 1e-7,
+                                   &g, &prefer) == VF_OK &&
+        prefer) {
+      st = vf_shape_reparametrise_profile(&s, &g);
+      if (st) break;
+      flow->gauge = g;
+      path->neck_moves++;
+    } else if (following_neck(o, flow) && neck_profile(flow, &s, &g) == VF_OK) {
       /* the shape is the same curve to its coefficient tail (shape.h) */
       st = vf_shape_reparametrise_profile(&s, &g);
       if (st) break;
-      flow->gauge_neck_position = g.neck_position;
+      flow->gauge = g;
       path->neck_moves++;
     }
     relay.segment++;

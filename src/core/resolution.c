@@ -97,6 +97,27 @@ static int candidate(const vf_shape *shape, int n_pad, const vf_gauge_profile *p
   return VF_OK;
 }
 
+int vf_resolution_prefer_local(const vf_shape *shape, const vf_gauge_profile *current,
+                               double tail_tol, vf_gauge_profile *local, int *prefer) {
+  if (!shape || !current || !local || !prefer || !(tail_tol > 0.0)) return VF_EINVAL;
+  *prefer = 0;
+  int st = vf_gauge_profile_local(shape, local);
+  if (st) return st;
+  vf_resolution_options o;
+  vf_resolution_options_default(&o);
+  o.tail_tol = tail_tol;
+  int n_pad = 2 * shape->n_harmonics;
+  if (n_pad < 32) n_pad = 32;
+  if (n_pad > VF_MAX_HARMONICS) n_pad = VF_MAX_HARMONICS;
+  vf_shape s;
+  int need_local, need_current, met_local, met_current;
+  st = candidate(shape, n_pad, local, &o, &s, &need_local, &met_local);
+  if (!st) st = candidate(shape, n_pad, current, &o, &s, &need_current, &met_current);
+  if (st) return st;
+  *prefer = met_local && need_local < 0.9 * need_current;
+  return VF_OK;
+}
+
 int vf_resolution_choose(vf_shape *shape, const vf_resolution_options *o, vf_resolution *r) {
   if (!shape || !o || !r || !(o->tail_tol > 0.0)) return VF_EINVAL;
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
@@ -138,10 +159,25 @@ int vf_resolution_choose(vf_shape *shape, const vf_resolution_options *o, vf_res
         best_need = need, best_met = met, best_shape = s, best_profile = g, best_neck = neck;
       }
     }
+  int best_local = 0;
+  vf_gauge_profile local;
+  if (opt.choose_gauge && vf_gauge_profile_local(shape, &local) == VF_OK) {
+    vf_shape s;
+    int need, met;
+    const int st = candidate(shape, n_pad, &local, &opt, &s, &need, &met);
+    if (!st) {
+      ++tried;
+      if (met && (best_need < 0 || !best_met || need < 0.9 * best_need)) {
+        best_need = need, best_met = met, best_shape = s, best_profile = local, best_neck = 0;
+        best_local = 1;
+      }
+    }
+  }
   if (best_need < 0) return last_st ? last_st : VF_EBADSHAPE;
   if (!best_met) { /* truncating below what the shape needs would lose it: keep it as it is */
     r->profile = o->profile;
     r->neck = 0;
+    r->local = 0;
     r->n_before = r->n_harmonics = shape->n_harmonics;
     r->tail = vf_dynamics_tail(shape, 0.2);
     r->candidates = tried;
@@ -150,6 +186,7 @@ int vf_resolution_choose(vf_shape *shape, const vf_resolution_options *o, vf_res
   }
   r->profile = best_profile;
   r->neck = best_neck && best_profile.neck_density > 1.0;
+  r->local = best_local;
   r->n_before = shape->n_harmonics;
   r->n_harmonics = best_shape.n_harmonics;
   r->tail = vf_dynamics_tail(&best_shape, 0.2);

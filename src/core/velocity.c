@@ -33,10 +33,7 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   ws->n = n;
   ws->n_sigma = n_sigma ? n_sigma : n - 1;
   ws->gauge_rate = 1.0;
-  ws->gauge_grading = 0.0;
-  ws->gauge_neck_density = 1.0;
-  ws->gauge_neck_position = 0.25;
-  ws->gauge_neck_width = VF_GAUGE_NECK_WIDTH;
+  vf_gauge_profile_graded(&ws->gauge, 0.0);
   ws->pull_force = 0.0;
   ws->bending = 1.0;
   ws->pull_power = 8;
@@ -298,12 +295,11 @@ static void gauge_target(const vf_velocity_workspace *ws, const vf_geometry *g, 
                          double *qmean, double *length) {
   const int n = ws->n;
   const vf_grid *grid = &ws->grid;
-  const vf_gauge_profile profile = {ws->gauge_grading, ws->gauge_neck_density,
-                                    ws->gauge_neck_position, ws->gauge_neck_width};
+  const vf_gauge_profile *profile = &ws->gauge;
   double L = 0.0, psi_norm = 0.0, qm = 0.0;
   /* psi at the nodes first (q is the scratch), then normalised by its node mean */
   for (int i = 0; i < n; ++i) {
-    q[i] = vf_gauge_psi(&profile, grid->tau[i]);
+    q[i] = vf_gauge_psi(profile, grid->tau[i]);
     L += g->speed[i] / n;
     psi_norm += q[i] / n;
   }
