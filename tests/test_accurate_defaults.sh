@@ -84,6 +84,16 @@ else
   d=$(absdiff "$rc" 0.1844815137)
   [ "$nf" = 1 ] && lt "$d" 1e-9
   ok $? "v=0.2, continue rate 100; fold with no settings: $nf fold, rate_c = $rc ($d from the converged)"
+  # v = 0.4: the tube's necks are what the graded profiles resolve worst; the gauge takes
+  # the local profile along the branch (gauge.h), and the fold converges in N as at v = 0.2
+  out=$(vf -e 'equilibrium v=0.4; continue rate 100; fold; show resolution' 2>&1)
+  nf=$(printf '%s\n' "$out" | sed -n 's/^continue: [0-9]* points, \([0-9]*\) folds*,.*/\1/p')
+  rc=$(printf '%s\n' "$out" | sed -n 's/^rate_c = \([^ ]*\) +- .*/\1/p')
+  lc=$(printf '%s\n' "$out" | sed -n 's/^L_c = \([^ ]*\) +- .*/\1/p')
+  d=$(absdiff "$rc" 0.5693400133); dl=$(absdiff "$lc" 12.48822249)
+  [ "$nf" = 1 ] && lt "$d" 1e-9 && lt "$dl" 1e-4 &&
+    printf '%s\n' "$out" | grep -q '^resolution = .*the local profile of the shape'
+  ok $? "v=0.4, continue rate 100; fold with no settings: $nf fold, rate_c = $rc ($d from the converged), L_c = $lc ($dl), in the local profile"
   # relax at 0.95 rate_c (v = 0.4): the soft mode near the fold decays at 0.04 per unit
   # time, which is no floor of the truncation (the velocity at 1.5 N agrees), so N is not
   # raised for it; the drift stays within the budget over the whole relaxation, and the

@@ -150,6 +150,13 @@ typedef struct vf_dynamics_options {
    * dynamics goes on.  NULL: none. */
   int (*finish)(void *ctx, vf_shape *shape, double rate, double *max_normal_velocity);
   void *finish_ctx;
+  /* Called at each change of N with the resampled shape before the run goes on: it may
+   * change the gauge profile of the velocity provider and reparametrise the shape to it
+   * (the same curve to its coefficient tail), as the workbench does with the local
+   * profile (gauge.h) of a lengthening tube.  Its status is not an error of the run.
+   * NULL (default): none. */
+  int (*regauge)(void *ctx, vf_shape *shape);
+  void *regauge_ctx;
 } vf_dynamics_options;
 
 /* The coefficient tail measure used for the resolution rule. */

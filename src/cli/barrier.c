@@ -20,6 +20,11 @@
 
 #include "cli.h"
 
+/* The default limit of a path's pole half-length, in units of the stable state's: the
+ * saddles of the metastable range lie far out (v = 0.4 at 0.9 rate_c: 4.6 L_stable), and
+ * with the local profile a long tube costs little more than a short one. */
+#define BARRIER_LENGTH_FACTOR 10.0
+
 #define PATH_ROWS_MAX 100000
 #define SLENDER_ROWS 201
 
@@ -104,6 +109,7 @@ typedef struct barrier_out {
   int led_in;       /* the start was carried along its branch from another rate first */
   int neck_moves;   /* set neck auto: times the neck was placed again along the path */
   double neck_last; /* and its position in tau at the end */
+  int local_gauge;  /* the gauge ended in the local profile of the path's shape */
   double tail, ds_max, k, log_factor;
   int unstable;                          /* asymmetric: dF_s/ds < 0 at s = 0 */
   double s_saddle, s_reached, stiffness; /* asymmetric */
@@ -277,7 +283,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   o.stable_ctx = job->stable_ctx;
   double L_now;
   vf_pulling_length(shape, &L_now);
-  o.pole_length_max = Lmax > 0.0 ? Lmax : 4.0 * L_now;
+  o.pole_length_max = Lmax > 0.0 ? Lmax : BARRIER_LENGTH_FACTOR * L_now;
   o.length_max = asym ? smax : 1e300; /* the limit is on the pole half-length */
   vf_pull_path path;
   vf_pull_path_init(&path);
@@ -299,6 +305,9 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
       out->led_in = 1;
       start = led;
       if (asym) start.symmetric = 0;
+      /* the default limit is in the stable state's length, not the given shape's */
+      if (!(Lmax > 0.0) && vf_pulling_length(&led, &L_now) == VF_OK)
+        o.pole_length_max = BARRIER_LENGTH_FACTOR * L_now;
       st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
     }
   }
@@ -344,6 +353,7 @@ static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job 
   out->harmonics_last = path.last_shape.n_harmonics;
   out->neck_moves = path.neck_moves;
   out->neck_last = flow->gauge.neck_position;
+  out->local_gauge = flow->gauge.n_modes > 0;
   out->nodes = vf_flow_nodes(flow, out->harmonics);
   out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
   out->ds_max = o.continuation.ds_max;
@@ -466,7 +476,7 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             fmt_num(scene->digits, scene->rate * u * u * u, n1),
             fmt_num(scene->digits, rate * u * u * u, n2));
   }
-  if (r.neck_moves > 0 && scene->gauge.n_modes > 0)
+  if (r.neck_moves > 0 && r.local_gauge)
     fprintf(s->out, "barrier: the gauge took the local profile of the shape %d times along the path\n",
             r.neck_moves);
   else if (r.neck_moves > 0)
@@ -502,7 +512,7 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             "barrier: the pulling force did not return to zero up to L = %s (stopped by %s, "
             "limit L = %s): no saddle found on this path at this rate\n",
             fmt_num(scene->digits, r.Lmax_reached / u, nb), stop_reason(r.reason),
-            fmt_num(scene->digits, (Lmax > 0.0 ? Lmax : 4.0 * r.Ls) / u, nc));
+            fmt_num(scene->digits, (Lmax > 0.0 ? Lmax : BARRIER_LENGTH_FACTOR * r.Ls) / u, nc));
     print_value(s, "L_stable", r.Ls / u);
     print_value(s, "F_eff_max", r.wmax);
     return CMD_OK;

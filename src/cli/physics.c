@@ -330,6 +330,16 @@ static void history_start(vf_session *s, const vf_scene *scene, vf_physics *p,
   on_history(p, &row);
 }
 
+/* The gauge followed along a branch, a path or a run (follow_gauge below). */
+typedef struct neck_follow {
+  vf_physics *p;
+  int moves;
+  double tail;      /* the branch's tail goal (follow_gauge) */
+  int neck_auto;    /* the neck term follows the neck (set neck auto or chosen so) */
+  int local_moves;  /* times the gauge took the shape's local profile */
+} neck_follow;
+static int follow_gauge(void *ctx, vf_shape *shape);
+
 static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
   vf_dynamics_options_default(o);
   o->jacobian = vf_flow_jacobian;
@@ -425,6 +435,22 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
                      fmt_num(scene->digits, scene->t / (u * u * u), b1));
 }
 
+/* After a run whose gauge took the local profile at a change of N: the scene's gauge
+ * is that of its shape. */
+static void run_gauge_note(vf_session *s, vf_scene *scene, vf_physics *p, const neck_follow *nf,
+                           const char *what) {
+  if (nf->local_moves == 0 && nf->moves == 0) return;
+  scene->gauge = p->flow.gauge;
+  if (nf->local_moves == 0) return;
+  scene->gauge_neck_auto = 0;
+  snprintf(scene->resolution_note, sizeof scene->resolution_note,
+           "N=%d, the local profile of the shape (taken %d time%s at changes of N by %s)",
+           scene->shape.n_harmonics, nf->local_moves, nf->local_moves == 1 ? "" : "s", what);
+  if (!s->quiet)
+    fprintf(s->out, "%s: the gauge took the local profile of the shape %d time%s at changes of N\n",
+            what, nf->local_moves, nf->local_moves == 1 ? "" : "s");
+}
+
 static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, double every,
                           const char *what) {
   vf_physics *p = physics_for(s, scene);
@@ -444,12 +470,15 @@ static int cmd_run_common(vf_session *s, vf_scene *scene, double duration, doubl
                   .every = every * u * u * u,
                   .u = u};
   history_start(s, scene, p, &o);
+  neck_follow nf = {p, 0, o.tail_tol, scene->gauge_neck_auto, 0};
+  if (scene->gauge_auto) o.regauge = follow_gauge, o.regauge_ctx = &nf;
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
   int st = vf_dynamics_run(vel, vctx, &scene->shape, scene->rate, &t, task.t_end, task.every, &o,
                            on_history, p, &rep);
   scene->t = t;
+  run_gauge_note(s, scene, p, &nf, what);
   progress_end(s, scene, st);
   return finish_run(s, scene, st, &rep, what);
 }
@@ -537,6 +566,8 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
                   .t_max = t + tmax * u * u * u,
                   .u = u};
   history_start(s, scene, p, &o);
+  neck_follow nf = {p, 0, o.tail_tol, scene->gauge_neck_auto, 0};
+  if (scene->gauge_auto) o.regauge = follow_gauge, o.regauge_ctx = &nf;
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.jacobian);
@@ -546,6 +577,7 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   int st = vf_dynamics_relax(vel, vctx, &scene->shape, scene->rate, &t, task.vn_tol, task.t_max,
                              0.5 * u * u * u, &o, on_history, p, &rep);
   scene->t = t;
+  run_gauge_note(s, scene, p, &nf, "relax");
   progress_end(s, scene, st);
   if (st == VF_OK && rep.finished && !s->quiet)
     fprintf(s->out,
@@ -998,13 +1030,6 @@ static void branch_options(double ds, double area, double volume, double lambda_
  * neck term moves to the neck of the shape (gauge.h), which drifts in tau as the tube
  * lengthens, and the shape is reparametrised to it; a shape without a neck keeps the
  * term where it was. */
-typedef struct neck_follow {
-  vf_physics *p;
-  int moves;
-  double tail;      /* the branch's tail goal (follow_gauge) */
-  int neck_auto;    /* the neck term follows the neck (set neck auto or chosen so) */
-  int local_moves;  /* times the gauge took the shape's local profile */
-} neck_follow;
 
 static int follow_neck(void *ctx, vf_shape *shape) {
   neck_follow *nf = ctx;

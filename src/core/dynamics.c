@@ -646,6 +646,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       vf_dynamics_unpack(y, &current);
       break;
     }
+    if (opt.regauge) (void)opt.regauge(opt.regauge_ctx, &current);
     measure_drift(&c, y);
     ctx_free(&c);
     have_ctx = 0;

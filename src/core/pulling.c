@@ -852,7 +852,8 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
      * raise places the neck too. */
     const vf_pull_point last = path->points[path->count - 1];
     vf_shape s = path->last_shape;
-    if (st == STOP_REFINE) {
+    const int refining = st == STOP_REFINE;
+    if (refining) {
       const int cap = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
       int n2 = (3 * s.n_harmonics + 1) / 2;
       if (n2 > cap) n2 = cap;
@@ -862,7 +863,7 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
     }
     vf_gauge_profile g;
     int prefer = 0;
-    if (st == STOP_REFINE && o->follow_local && flow->gauge.n_modes == 0 &&
+    if (refining && o->follow_local && flow->gauge.n_modes == 0 &&
         vf_resolution_prefer_local(&s, &flow->gauge, o->refine_tail > 0.0 ? o->refine_tail : 1e-7,
                                    &g, &prefer) == VF_OK &&
         prefer) {
