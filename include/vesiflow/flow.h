@@ -17,11 +17,11 @@ extern "C" {
 #endif
 
 typedef struct vf_flow {
-  int n_nodes;                /* 0: not allocated */
-  int nodes_rule;             /* fixed node count (0: the rule above) */
-  double gauge_rate;          /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
-  vf_gauge_profile gauge;     /* the gauge's target profile (velocity.h, gauge.h), default
-                                 uniform in arc length (vf_gauge_profile_graded(0)) */
+  int n_nodes;              /* 0: not allocated */
+  int nodes_rule;           /* fixed node count (0: the rule above) */
+  double gauge_rate;        /* tangential gauge relaxation rate gamma (velocity.h), default 1 */
+  vf_gauge_profile gauge;   /* the gauge's target profile (velocity.h, gauge.h), default
+                               uniform in arc length (vf_gauge_profile_graded(0)) */
   double pull_force;        /* pulling force density at |z| = pull_scale (velocity.h), default 0 */
   int pull_power;           /* its profile (z / pull_scale)^pull_power n, default 8 */
   double pull_scale;        /* default 1 */

@@ -50,7 +50,7 @@ typedef struct vf_gauge_profile {
   double neck_position; /* tau_n in (0, 1/2) (unused when f = 1) */
   double neck_width;    /* w in (0, 0.2] */
   /* the local profile: 0 (default) for the graded profile with its neck term above */
-  int n_modes;                         /* 0 or 1..VF_GAUGE_MODES */
+  int n_modes;                    /* 0 or 1..VF_GAUGE_MODES */
   double log_psi[VF_GAUGE_MODES]; /* ln psi = sum_k log_psi[k] cos(pi k tau) */
 } vf_gauge_profile;
 

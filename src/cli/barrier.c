@@ -477,7 +477,8 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
             fmt_num(scene->digits, rate * u * u * u, n2));
   }
   if (r.neck_moves > 0 && r.local_gauge)
-    fprintf(s->out, "barrier: the gauge took the local profile of the shape %d times along the path\n",
+    fprintf(s->out,
+            "barrier: the gauge took the local profile of the shape %d times along the path\n",
             r.neck_moves);
   else if (r.neck_moves > 0)
     fprintf(

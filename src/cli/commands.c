@@ -116,8 +116,9 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
     snprintf(buf, n, "%s", scene->bending_off ? "off" : "on");
   else if (strcmp(name, "grading") == 0)
     if (scene->gauge.n_modes > 0)
-      snprintf(buf, n, scene->gauge_auto ? "auto (the local profile of the shape)"
-                                         : "the local profile of a shape");
+      snprintf(buf, n,
+               scene->gauge_auto ? "auto (the local profile of the shape)"
+                                 : "the local profile of a shape");
     else
       snprintf(buf, n, scene->gauge_auto ? "auto (%.10g)" : "%.10g", scene->gauge.grading);
   else if (strcmp(name, "resolution") == 0)

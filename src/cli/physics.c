@@ -79,9 +79,7 @@ static vf_physics *physics(vf_session *s) {
 }
 
 /* A provider's gauge profile (grading and neck term) set to g. */
-static void flow_set_gauge(vf_flow *flow, const vf_gauge_profile *g) {
-  flow->gauge = *g;
-}
+static void flow_set_gauge(vf_flow *flow, const vf_gauge_profile *g) { flow->gauge = *g; }
 
 /* The session's provider set up for the scene: the target profile of the gauge. */
 static vf_physics *physics_for(vf_session *s, const vf_scene *scene) {
@@ -334,9 +332,9 @@ static void history_start(vf_session *s, const vf_scene *scene, vf_physics *p,
 typedef struct neck_follow {
   vf_physics *p;
   int moves;
-  double tail;      /* the branch's tail goal (follow_gauge) */
-  int neck_auto;    /* the neck term follows the neck (set neck auto or chosen so) */
-  int local_moves;  /* times the gauge took the shape's local profile */
+  double tail;     /* the branch's tail goal (follow_gauge) */
+  int neck_auto;   /* the neck term follows the neck (set neck auto or chosen so) */
+  int local_moves; /* times the gauge took the shape's local profile */
 } neck_follow;
 static int follow_gauge(void *ctx, vf_shape *shape);
 
@@ -1091,8 +1089,8 @@ static int follow_gauge(void *ctx, vf_shape *shape) {
 static int gauge_drifted(void *ctx, const vf_shape *shape) {
   const neck_follow *nf = ctx;
   const vf_flow *f = &nf->p->flow;
-  if (f->gauge.n_modes == 0) return nf->neck_auto && f->gauge.neck_density > 1.0 &&
-                                    neck_drifted(ctx, shape);
+  if (f->gauge.n_modes == 0)
+    return nf->neck_auto && f->gauge.neck_density > 1.0 && neck_drifted(ctx, shape);
   vf_gauge_profile g;
   return vf_gauge_profile_local(shape, &g) == VF_OK &&
          vf_gauge_profile_distance(&g, &f->gauge) > 0.2;

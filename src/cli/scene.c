@@ -21,9 +21,7 @@ void scene_init(vf_scene *scene) {
   snprintf(scene->autosave_file, sizeof scene->autosave_file, "vesiflow-autosave.vf");
 }
 
-void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g) {
-  *g = scene->gauge;
-}
+void scene_gauge_profile(const vf_scene *scene, vf_gauge_profile *g) { *g = scene->gauge; }
 
 const char *fmt_num(int digits, double x, char buf[32]) {
   if (digits < 1 || digits > VF_DIGITS_FULL) digits = VF_DIGITS_DEFAULT;

@@ -179,8 +179,7 @@ static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate,
       !same_profile(&p->cache_gauge, &flow->gauge) || p->cache_settings[0] != flow->pull_force ||
       p->cache_settings[1] != flow->pull_power || p->cache_settings[2] != flow->pull_scale ||
       p->cache_settings[3] != vf_flow_nodes(flow, shape->n_harmonics) ||
-      p->cache_settings[4] != flow->bending ||
-      p->cache_shape.n_harmonics != shape->n_harmonics ||
+      p->cache_settings[4] != flow->bending || p->cache_shape.n_harmonics != shape->n_harmonics ||
       p->cache_shape.symmetric != shape->symmetric ||
       memcmp(p->cache_shape.rho, shape->rho, (size_t)(shape->n_harmonics + 1) * sizeof(double)) ||
       memcmp(p->cache_shape.z, shape->z, (size_t)(shape->n_harmonics + 1) * sizeof(double)))

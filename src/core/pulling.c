@@ -735,8 +735,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   if (following_neck(r->o, c->flow) && path->count > 1 &&
       path->points[path->count - 2].segment == r->segment) {
     vf_gauge_profile g;
-    if (neck_profile(c->flow, &s, &g) == VF_OK && profile_drifted(c->flow, &g))
-      return STOP_REGAUGE;
+    if (neck_profile(c->flow, &s, &g) == VF_OK && profile_drifted(c->flow, &g)) return STOP_REGAUGE;
   }
   if (r->o->tail_max > 0.0 && tail > r->o->tail_max) return STOP_TAIL;
   if (path->count > 10) {
