@@ -87,19 +87,17 @@ int vf_gauge_cumulative(const vf_gauge_profile *g, const double *t, int m, doubl
   return isfinite(total) && total > 0.0 ? VF_OK : VF_ENONFINITE;
 }
 
-int vf_gauge_locate_neck(const vf_shape *shape, vf_gauge_profile *profile, double *arc_length) {
-  if (!shape || vf_gauge_profile_check(profile)) return VF_EINVAL;
-  if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
-  /* the signed meridian curvature (rho' z'' - z' rho'') / S^3 at the midpoints of M
-   * cells on [0, 1], the arc length by Gauss on each cell */
-  const int M = 8 * shape->n_harmonics + 64;
-  vf_curve cv;
-  double *tau = malloc(((size_t)M * 9 + 2 * ((size_t)M + 1)) * sizeof *tau);
+/* The arc length s at the ends of M equal cells of tau (8-point Gauss on each) and the
+ * signed meridian curvature (rho' z'' - z' rho'') / S^3 at their midpoints: s has M + 1
+ * entries, kappa M.  Shared by the neck finder and the local profile. */
+static int meridian_samples(const vf_shape *shape, int M, double *s, double *kappa) {
+  double *tau = malloc((size_t)M * 9 * sizeof *tau);
   if (!tau) return VF_ENOMEM;
-  double *s = tau + 9 * (size_t)M, *kappa = s + M + 1;
-  for (int k = 0; k < M; ++k)
+  for (int k = 0; k < M; ++k) {
     for (int q = 0; q < 8; ++q) tau[(size_t)k * 9 + q] = (k + 0.5 + 0.5 * gauss_x[q]) / M;
-  for (int k = 0; k < M; ++k) tau[(size_t)k * 9 + 8] = (k + 0.5) / M;
+    tau[(size_t)k * 9 + 8] = (k + 0.5) / M;
+  }
+  vf_curve cv;
   int st = vf_curve_alloc(&cv, 9 * M);
   if (st) {
     free(tau);
@@ -118,7 +116,20 @@ int vf_gauge_locate_neck(const vf_shape *shape, vf_gauge_profile *profile, doubl
     const double rt = cv.rho[1][i], zt = cv.z[1][i], sp = hypot(rt, zt);
     kappa[k] = (rt * cv.z[2][i] - zt * cv.rho[2][i]) / (sp * sp * sp);
   }
-  const double L = s[M];
+  vf_curve_free(&cv);
+  free(tau);
+  return st;
+}
+
+int vf_gauge_locate_neck(const vf_shape *shape, vf_gauge_profile *profile, double *arc_length) {
+  if (!shape || vf_gauge_profile_check(profile)) return VF_EINVAL;
+  if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
+  const int M = 8 * shape->n_harmonics + 64;
+  double *s = malloc((2 * (size_t)M + 1) * sizeof *s);
+  if (!s) return VF_ENOMEM;
+  double *kappa = s + M + 1;
+  int st = meridian_samples(shape, M, s, kappa);
+  const double L = st ? 0.0 : s[M];
   double sn = -1.0;
   if (!st) {
     /* the pole's sign, then the largest curvature of the other sign on the upper half */
@@ -131,8 +142,7 @@ int vf_gauge_locate_neck(const vf_shape *shape, vf_gauge_profile *profile, doubl
       }
     if (sn < 0.0) st = VF_EDOMAIN;
   }
-  vf_curve_free(&cv);
-  free(tau);
+  free(s);
   if (st) return st;
   if (!(L > 0.0 && isfinite(L))) return VF_EBADSHAPE;
   /* Psi(tau; tau_n = tau) - s_n / L changes sign on (0, 1/2): bisection */
@@ -164,34 +174,12 @@ int vf_gauge_profile_local(const vf_shape *shape, vf_gauge_profile *profile) {
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
   const int M = 8 * shape->n_harmonics + 64 > 4000 ? 8 * shape->n_harmonics + 64 : 4000;
   const double growth = 1.0, cap = 0.3, taper = 25.0;
-  double *tau = malloc(((size_t)M * 9 + 3 * ((size_t)M + 1)) * sizeof *tau);
-  if (!tau) return VF_ENOMEM;
-  double *s = tau + 9 * (size_t)M, *ell = s + M + 1, *u = ell + M + 1;
-  for (int k = 0; k < M; ++k) {
-    for (int q = 0; q < 8; ++q) tau[(size_t)k * 9 + q] = (k + 0.5 + 0.5 * gauss_x[q]) / M;
-    tau[(size_t)k * 9 + 8] = (k + 0.5) / M;
-  }
-  vf_curve cv;
-  int st = vf_curve_alloc(&cv, 9 * M);
-  if (st) {
-    free(tau);
-    return st;
-  }
-  st = vf_shape_eval(shape, tau, 9 * M, 2, &cv);
-  s[0] = 0.0;
-  for (int k = 0; k < M && !st; ++k) {
-    double a = 0.0;
-    for (int q = 0; q < 8; ++q) {
-      const size_t i = (size_t)k * 9 + q;
-      a += gauss_w[q] * hypot(cv.rho[1][i], cv.z[1][i]);
-    }
-    s[k + 1] = s[k] + 0.5 * a / M;
-    const size_t i = (size_t)k * 9 + 8;
-    const double rt = cv.rho[1][i], zt = cv.z[1][i], sp = hypot(rt, zt);
-    const double kappa = (rt * cv.z[2][i] - zt * cv.rho[2][i]) / (sp * sp * sp);
-    ell[k] = fabs(kappa) > 0.0 ? 1.0 / fabs(kappa) : INFINITY;
-  }
-  vf_curve_free(&cv);
+  double *s = malloc(3 * ((size_t)M + 1) * sizeof *s);
+  if (!s) return VF_ENOMEM;
+  double *ell = s + M + 1, *u = ell + M + 1;
+  int st = meridian_samples(shape, M, s, ell);
+  for (int k = 0; k < M && !st; ++k) /* the radius of curvature from the curvature */
+    ell[k] = fabs(ell[k]) > 0.0 ? 1.0 / fabs(ell[k]) : INFINITY;
   const double L = st ? 0.0 : s[M];
   if (!st && !(L > 0.0 && isfinite(L))) st = VF_EBADSHAPE;
   if (!st) {
@@ -221,7 +209,7 @@ int vf_gauge_profile_local(const vf_shape *shape, vf_gauge_profile *profile) {
     if (!st) st = vf_gauge_profile_check(&g);
     if (!st) *profile = g;
   }
-  free(tau);
+  free(s);
   return st;
 }
 
