@@ -401,13 +401,14 @@ static int finish_run(vf_session *s, vf_scene *scene, int st, const vf_dynamics_
   char b1[32];
   if (st == VF_OK) {
     /* the work: velocity evaluations and Jacobians, the two costs of a step */
-    fprintf(s->out,
-            "%s: t=%s steps=%ld rejected=%ld evaluations=%ld jacobians=%ld N=%d drift area=%.1e "
-            "volume=%.1e vn=%.3g\n",
-            what, fmt_num(scene->digits, scene->t / (u * u * u), b1), rep->stats.steps,
-            rep->stats.rejected, rep->stats.rhs_evaluations, rep->stats.jacobian_evaluations,
-            scene->shape.n_harmonics, rep->area_drift, rep->volume_drift,
-            rep->max_normal_velocity * u * u * u / u);
+    fprintf(
+        s->out,
+        "%s: t=%s steps=%ld rejected=%ld newton_failures=%ld evaluations=%ld jacobians=%ld N=%d "
+        "drift area=%.1e volume=%.1e vn=%.3g\n",
+        what, fmt_num(scene->digits, scene->t / (u * u * u), b1), rep->stats.steps,
+        rep->stats.rejected, rep->stats.newton_failures, rep->stats.rhs_evaluations,
+        rep->stats.jacobian_evaluations, scene->shape.n_harmonics, rep->area_drift,
+        rep->volume_drift, rep->max_normal_velocity * u * u * u / u);
     if (rep->floor_raises > 0)
       fprintf(s->out,
               "%s: N raised by half %d time%s where max |v.n| stopped falling above the "

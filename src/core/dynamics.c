@@ -483,7 +483,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
    * the next (not across a change of N or a redone interval: a different y) */
   vf_stepper_cache cache;
   memset(&cache, 0, sizeof cache);
-  long steps = 0, rejected = 0, rhs = 0, jac = 0;
+  long steps = 0, rejected = 0, newton_failures = 0, rhs = 0, jac = 0;
   run_ctx c;
   int have_ctx = 0;
   double *y = NULL;
@@ -544,6 +544,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
       }
       st = vf_stepper_integrate_cached(&sys, &opt.stepper, &tt, target, y, &stats, &cache);
       steps += stats.steps, rejected += stats.rejected;
+      newton_failures += stats.newton_failures;
       rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
       if (st == RUN_NEEDS_HARMONICS && tt >= target) {
         /* the step that outgrew N landed on the output time: output that state first
@@ -664,6 +665,7 @@ int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double
   vf_stepper_cache_free(&cache);
   rep.stats = stats;
   rep.stats.steps = steps, rep.stats.rejected = rejected;
+  rep.stats.newton_failures = newton_failures;
   rep.stats.rhs_evaluations = rhs, rep.stats.jacobian_evaluations = jac;
   if (y) {
     *shape = current;
@@ -783,6 +785,7 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
                          history, hctx, &r);
     rep.stats.steps += r.stats.steps;
     rep.stats.rejected += r.stats.rejected;
+    rep.stats.newton_failures += r.stats.newton_failures;
     rep.stats.rhs_evaluations += r.stats.rhs_evaluations;
     rep.stats.jacobian_evaluations += r.stats.jacobian_evaluations;
     rep.area_drift = r.area_drift;
