@@ -3,6 +3,7 @@
 #include "vesiflow/stepper.h"
 #include "vesiflow/status.h"
 
+#include <complex.h>
 #include <gsl/gsl_linalg.h>
 #include <math.h>
 #include <stdlib.h>
@@ -64,16 +65,74 @@ typedef struct stepper_work {
   double *z_last;             /* 3n: the stage increments of the last accepted Radau step */
   double h_last;              /* its step size; 0: none (the first step) */
   double *k[7];               /* Dormand-Prince stages */
-  gsl_matrix *m3, *m1;        /* 3n x 3n and n x n LU factors */
-  gsl_permutation *p3, *p1;
+  gsl_matrix *m2, *m1;        /* 2n x 2n and n x n LU factors */
+  gsl_permutation *p2, *p1;
+  /* Radau: A^-1 = T L T^-1 with L = [gamma 0 0; 0 alpha beta; 0 -beta alpha] */
+  double T[3][3], TI[3][3], gamma, alpha, beta;
 } stepper_work;
 
 static void work_free(stepper_work *w) {
   free(w->f0);
-  if (w->m3) gsl_matrix_free(w->m3);
+  if (w->m2) gsl_matrix_free(w->m2);
   if (w->m1) gsl_matrix_free(w->m1);
-  if (w->p3) gsl_permutation_free(w->p3);
+  if (w->p2) gsl_permutation_free(w->p2);
   if (w->p1) gsl_permutation_free(w->p1);
+}
+
+/* Radau IIA coefficients (Hairer & Wanner II, Table IV.5.6). */
+#define SQ6 2.449489742783178098
+static const double RADAU_C[3] = {(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0};
+static const double RADAU_A[3][3] = {
+    {(88.0 - 7.0 * SQ6) / 360.0, (296.0 - 169.0 * SQ6) / 1800.0, (-2.0 + 3.0 * SQ6) / 225.0},
+    {(296.0 + 169.0 * SQ6) / 1800.0, (88.0 + 7.0 * SQ6) / 360.0, (-2.0 - 3.0 * SQ6) / 225.0},
+    {(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0}};
+/* Error estimate (ibid. eq. IV.8.19-20): y^ - y = gamma0 (h f0 + sum_i dd_i z_i),
+ * filtered by (I - h gamma0 J)^-1; gamma0 = 1/gamma is the real eigenvalue of A. */
+static const double RADAU_DD[3] = {-(13.0 + 7.0 * SQ6) / 3.0, (-13.0 + 7.0 * SQ6) / 3.0,
+                                   -1.0 / 3.0};
+
+/* The eigenvalues of A^-1 of Radau IIA (5): gamma = 3 + 3^(2/3) - 3^(1/3) and
+ * alpha +- i beta, alpha = 3 - (3^(2/3) - 3^(1/3)) / 2, beta = sqrt(3) (3^(2/3) + 3^(1/3)) / 2,
+ * and T from their eigenvectors (columns: the real one, the real and imaginary parts of
+ * that of alpha + i beta), so that the Newton system (I - h A x J) dZ = r splits into a
+ * real n x n and a 2n x 2n system (Hairer & Wanner II, sec. IV.8): 18 n^3 flops for the
+ * LU of the 3n x 3n matrix become 6 n^3. */
+static void inverse3(const double a[3][3], double b[3][3]) {
+  const double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+                     a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                     a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const int r0 = (j + 1) % 3, r1 = (j + 2) % 3, c0 = (i + 1) % 3, c1 = (i + 2) % 3;
+      b[i][j] = (a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]) / det;
+    }
+}
+
+static void radau_transformation(stepper_work *w) {
+  const double c3 = cbrt(3.0), c9 = cbrt(9.0);
+  w->gamma = 3.0 + c9 - c3;
+  w->alpha = 3.0 - 0.5 * (c9 - c3);
+  w->beta = 0.5 * sqrt(3.0) * (c9 + c3);
+  double ai[3][3];
+  inverse3(RADAU_A, ai);
+  /* a null vector of B - lambda I: the cross product of its first two rows */
+  const double complex lam[2] = {w->gamma, w->alpha + I * w->beta};
+  double complex v[2][3];
+  for (int k = 0; k < 2; ++k) {
+    double complex r0[3], r1[3];
+    for (int j = 0; j < 3; ++j) {
+      r0[j] = ai[0][j] - (j == 0 ? lam[k] : 0.0);
+      r1[j] = ai[1][j] - (j == 1 ? lam[k] : 0.0);
+    }
+    for (int j = 0; j < 3; ++j)
+      v[k][j] = r0[(j + 1) % 3] * r1[(j + 2) % 3] - r0[(j + 2) % 3] * r1[(j + 1) % 3];
+  }
+  for (int i = 0; i < 3; ++i) {
+    w->T[i][0] = creal(v[0][i]);
+    w->T[i][1] = creal(v[1][i]);
+    w->T[i][2] = cimag(v[1][i]);
+  }
+  inverse3(w->T, w->TI);
 }
 
 static int work_alloc(stepper_work *w, int n, vf_method method) {
@@ -96,13 +155,14 @@ static int work_alloc(stepper_work *w, int n, vf_method method) {
     w->m1 = gsl_matrix_alloc(nn, nn);
     w->p1 = gsl_permutation_alloc(nn);
     if (method == VF_METHOD_RADAU5) {
-      w->m3 = gsl_matrix_alloc(3 * nn, 3 * nn);
-      w->p3 = gsl_permutation_alloc(3 * nn);
+      w->m2 = gsl_matrix_alloc(2 * nn, 2 * nn);
+      w->p2 = gsl_permutation_alloc(2 * nn);
     }
-    if (!w->m1 || !w->p1 || (method == VF_METHOD_RADAU5 && (!w->m3 || !w->p3))) {
+    if (!w->m1 || !w->p1 || (method == VF_METHOD_RADAU5 && (!w->m2 || !w->p2))) {
       work_free(w);
       return VF_ENOMEM;
     }
+    if (method == VF_METHOD_RADAU5) radau_transformation(w);
   }
   return VF_OK;
 }
@@ -126,31 +186,26 @@ static void solve_shifted(stepper_work *w, double *x) {
   gsl_linalg_LU_svx(w->m1, w->p1, &v.vector);
 }
 
-/* Radau IIA coefficients (Hairer & Wanner II, Table IV.5.6). */
-#define SQ6 2.449489742783178098
-static const double RADAU_C[3] = {(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0};
-static const double RADAU_A[3][3] = {
-    {(88.0 - 7.0 * SQ6) / 360.0, (296.0 - 169.0 * SQ6) / 1800.0, (-2.0 + 3.0 * SQ6) / 225.0},
-    {(296.0 + 169.0 * SQ6) / 1800.0, (88.0 + 7.0 * SQ6) / 360.0, (-2.0 - 3.0 * SQ6) / 225.0},
-    {(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0}};
-/* Error estimate (ibid. eq. IV.8.19-20): y^ - y = gamma0 (h f0 + sum_i dd_i z_i),
- * filtered by (I - h gamma0 J)^-1; gamma0 = 1/u1 is the real eigenvalue of A. */
-static const double RADAU_DD[3] = {-(13.0 + 7.0 * SQ6) / 3.0, (-13.0 + 7.0 * SQ6) / 3.0,
-                                   -1.0 / 3.0};
-
+/* LU of E1 = (gamma/h) I - J into m1/p1 and of E2 = [(alpha/h) I - J, (beta/h) I;
+ * -(beta/h) I, (alpha/h) I - J] into m2/p2. */
 static int radau_factor(stepper_work *w, double h) {
   const int n = w->n;
-  for (int bi = 0; bi < 3; ++bi)
-    for (int bj = 0; bj < 3; ++bj)
-      for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j)
-          gsl_matrix_set(w->m3, (size_t)(bi * n + i), (size_t)(bj * n + j),
-                         (bi == bj && i == j ? 1.0 : 0.0) -
-                             h * RADAU_A[bi][bj] * w->jac[(size_t)i * n + j]);
+  int st = factor_shifted(w, w->gamma / h, 1.0);
+  if (st) return st;
+  const double a = w->alpha / h, b = w->beta / h;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double jij = w->jac[(size_t)i * n + j];
+      const double d = (i == j ? a : 0.0) - jij, o = i == j ? b : 0.0;
+      gsl_matrix_set(w->m2, (size_t)i, (size_t)j, d);
+      gsl_matrix_set(w->m2, (size_t)(n + i), (size_t)(n + j), d);
+      gsl_matrix_set(w->m2, (size_t)i, (size_t)(n + j), o);
+      gsl_matrix_set(w->m2, (size_t)(n + i), (size_t)j, -o);
+    }
   int sign;
-  if (gsl_linalg_LU_decomp(w->m3, w->p3, &sign)) return VF_ESINGULAR;
-  for (int i = 0; i < 3 * n; ++i)
-    if (gsl_matrix_get(w->m3, (size_t)i, (size_t)i) == 0.0) return VF_ESINGULAR;
+  if (gsl_linalg_LU_decomp(w->m2, w->p2, &sign)) return VF_ESINGULAR;
+  for (int i = 0; i < 2 * n; ++i)
+    if (gsl_matrix_get(w->m2, (size_t)i, (size_t)i) == 0.0) return VF_ESINGULAR;
   return VF_OK;
 }
 
@@ -196,14 +251,30 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
       if (status) return status;
       if (!all_finite(n, w->fz + s * n)) return VF_ENOCONV;
     }
-    for (int s = 0; s < 3; ++s)
-      for (int i = 0; i < n; ++i) {
-        double acc = -w->z[s * n + i];
-        for (int q = 0; q < 3; ++q) acc += h * RADAU_A[s][q] * w->fz[q * n + i];
-        w->dz[s * n + i] = acc;
+    /* (I - h A x J) dZ = -Z + h (A x I) F in the variables W = (T^-1 x I) Z:
+     * (L / h - J) dW = -(L / h) W + (T^-1 x I) F, one real and one 2n system */
+    const double g = w->gamma / h, a = w->alpha / h, b = w->beta / h;
+    double *r = w->rhs3;
+    for (int i = 0; i < n; ++i) {
+      double wz[3], gf[3];
+      for (int s = 0; s < 3; ++s) {
+        wz[s] = gf[s] = 0.0;
+        for (int q = 0; q < 3; ++q) {
+          wz[s] += w->TI[s][q] * w->z[q * n + i];
+          gf[s] += w->TI[s][q] * w->fz[q * n + i];
+        }
       }
-    gsl_vector_view v = gsl_vector_view_array(w->dz, 3 * (size_t)n);
-    gsl_linalg_LU_svx(w->m3, w->p3, &v.vector);
+      r[i] = gf[0] - g * wz[0];
+      r[n + i] = gf[1] - a * wz[1] - b * wz[2];
+      r[2 * n + i] = gf[2] + b * wz[1] - a * wz[2];
+    }
+    gsl_vector_view v1 = gsl_vector_view_array(r, (size_t)n);
+    gsl_linalg_LU_svx(w->m1, w->p1, &v1.vector);
+    gsl_vector_view v2 = gsl_vector_view_array(r + n, 2 * (size_t)n);
+    gsl_linalg_LU_svx(w->m2, w->p2, &v2.vector);
+    for (int s = 0; s < 3; ++s)
+      for (int i = 0; i < n; ++i)
+        w->dz[s * n + i] = w->T[s][0] * r[i] + w->T[s][1] * r[n + i] + w->T[s][2] * r[2 * n + i];
     double norm = 0.0;
     for (int s = 0; s < 3; ++s) {
       double e = error_norm(n, w->dz + s * n, y, NULL, o->rtol, o->atol);
@@ -234,11 +305,7 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
   }
   *theta_out = theta;
   for (int i = 0; i < n; ++i) w->y1[i] = y[i] + w->z[2 * n + i];
-  /* Embedded error estimate. */
-  const double u1 = 1.0 / 0.2748888295956773; /* 1/gamma0 = (6 + 81^(1/3) - 9^(1/3))/30 inverse */
-  status = factor_shifted(w, u1 / h, 1.0);
-  if (status) return status;
-  st->decompositions++;
+  /* Embedded error estimate; E1 = (gamma / h) I - J, gamma = 1 / gamma0, is factored. */
   for (int i = 0; i < n; ++i) {
     double f2 = 0.0;
     for (int s = 0; s < 3; ++s) f2 += RADAU_DD[s] * w->z[s * n + i];
@@ -246,7 +313,7 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
     w->err[i] = w->f0[i] + w->tmp[i];
   }
   solve_shifted(w, w->err);
-  /* gamma0 h (I - gamma0 h J)^-1 (f0 + F2) = ((u1/h) I - J)^-1 (f0 + F2). */
+  /* gamma0 h (I - gamma0 h J)^-1 (f0 + F2) = ((gamma/h) I - J)^-1 (f0 + F2). */
   double e = error_norm(n, w->err, y, w->y1, o->rtol, o->atol);
   if (e >= 1.0 && first_or_rejected) {
     /* Hairer & Wanner's improved estimate for stiff components. */
