@@ -128,6 +128,7 @@ check_PROGRAMS = \
 	tests/test_pulling \
 	tests/test_pulling_neck \
 	tests/test_barrier \
+	tests/test_saddle \
 	tests/test_asymmetry \
 	tests/test_state \
 	tests/test_resolution \
@@ -161,7 +162,7 @@ SH_TESTS = \
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
-	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
+	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_saddle tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 # The fault shim of tests/test_faults.sh (LD_PRELOAD), uninstrumented in every build: it
 # only passes calls on or fails them.
@@ -192,6 +193,7 @@ tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_neck_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_barrier_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_saddle_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_asymmetry_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la
