@@ -80,6 +80,7 @@ vesiflow_SOURCES = \
 	src/cli/exec.c \
 	src/cli/commands.c \
 	src/cli/scene.c \
+	src/cli/settings.c \
 	src/cli/expr.c \
 	src/cli/repl.c \
 	src/cli/plot.c \

@@ -1,5 +1,5 @@
-/* vesiflow workbench: energy barriers in extensional flow (barrier, table path,
- * set kT, set model), on pulling.h.
+/* vesiflow workbench: energy barriers in extensional flow (barrier, table path), on
+ * pulling.h.
  *
  * `barrier` continues from the stationary state at the scene's rate in the
  * length held by the pulling force until the force returns to zero (the
@@ -61,28 +61,6 @@ void barrier_free(vf_session *s) {
   free(b->path.rows);
   free(b);
   s->barrier = NULL;
-}
-
-int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *value,
-                const char *text) {
-  double x;
-  const char *why;
-  if (strcmp(name, "kT") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x > 0.0)) return cli_error(s, "%s: kappa/(k_B T) must be positive", text);
-    scene->kappa_kT = x;
-    return CMD_OK;
-  }
-  if (strcmp(name, "model") == 0) {
-    if (strcmp(value, "full") == 0)
-      scene->model = 0;
-    else if (strcmp(value, "slender") == 0)
-      scene->model = 1;
-    else
-      return cli_error(s, "%s: expected full or slender", text);
-    return CMD_OK;
-  }
-  return -1;
 }
 
 static void print_value(vf_session *s, const char *name, double x) {

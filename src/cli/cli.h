@@ -79,6 +79,10 @@ int scene_observables(const vf_scene *scene, vf_observables *out);
 
 /* Length unit for reports, in internal units: a = (3V/4pi)^(1/3) or R0. */
 int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz);
+/* The same, kept in the session for the next value of the same reference (scene.c). */
+struct vf_session;
+int scene_cached_length_unit(struct vf_session *s, const vf_scene *scene, double *unit, char *err,
+                             size_t esz);
 /* The coefficient tail above which a run, a branch (continue refine) or a barrier path
  * raises N: 10 tol, within [1e-10, 1e-6]. */
 double scene_tail_tolerance(const vf_scene *scene);
@@ -143,9 +147,57 @@ extern const vf_command vf_commands[];
 extern const int vf_n_commands;
 const vf_command *command_find(const char *name);
 
-/* Names known to `show` and `set` (for help and completion). */
-extern const char *const vf_show_names[];
-extern const char *const vf_set_names[];
+/* ---- settings (settings.c): the table that `set`, `show`, `print`, `help set`, the
+ * completion and --list-settings read ---- */
+
+typedef enum {
+  VF_SETTING_NUMBER,  /* a real number (some also take words: grading auto, neck off) */
+  VF_SETTING_INTEGER, /* an integer */
+  VF_SETTING_WORD,    /* one of `words` */
+  VF_SETTING_ON_OFF,  /* on or off */
+  VF_SETTING_TEXT     /* a free word or file name */
+} vf_setting_kind;
+
+typedef struct vf_setting {
+  const char *name;
+  vf_setting_kind kind;
+  const char *values;       /* the values it takes, for help: "0 < X < 1", "a|R0" */
+  const char *const *words; /* the words among them (completion), NULL-terminated, or NULL */
+  const char *fallback;     /* the default, as text */
+  const char *unit;         /* "" for none; "@" stands for the length unit (a or R0) */
+  const char *help;         /* one line */
+  /* parse, check and store `value`: CMD_OK, or CMD_ERROR (CMD_NUMERIC) after an error
+   * that names `label`, the setting and the value as typed */
+  int (*set)(struct vf_session *s, vf_scene *scene, const char *value, const char *label);
+  /* the text of `show` (NULL: the number's): 1, or -1 after an error */
+  int (*show)(struct vf_session *s, const vf_scene *scene, char *buf, size_t n);
+  /* the number of `print` (NULL: not numeric): 1, or -1 after an error */
+  int (*number)(struct vf_session *s, const vf_scene *scene, double *x);
+} vf_setting;
+
+/* The i-th setting, or NULL past the end. */
+const vf_setting *setting_at(int i);
+const vf_setting *setting_find(const char *name);
+/* The i-th setting's name, or NULL past the end. */
+const char *setting_name(int i);
+/* The i-th name `show` knows (the computed names, then the settings), or NULL. */
+const char *show_name(int i);
+/* "rate, tol, ...": every setting's name, into buf. */
+void setting_names_list(char *buf, size_t n);
+/* The setting's unit in the scene's units ("" for none). */
+void setting_unit(const vf_setting *st, const vf_scene *scene, char *buf, size_t n);
+/* set NAME VALUE: the setter of NAME; an error for a computed or unknown name. */
+int setting_set(struct vf_session *s, vf_scene *scene, const char *name, const char *value,
+                const char *label);
+/* The text `show` prints for the setting into buf: 1, or -1 after an error. */
+int setting_show(struct vf_session *s, const vf_scene *scene, const vf_setting *st, char *buf,
+                 size_t n);
+/* The number of setting NAME: 1, 0 when NAME is no setting or not numeric, -1 after an
+ * error. */
+int setting_number(struct vf_session *s, const vf_scene *scene, const char *name, double *x);
+
+/* The names `show` computes from the scene (scene.c), NULL-terminated. */
+extern const char *const vf_computed_names[];
 
 /* ---- session ---- */
 
@@ -227,8 +279,8 @@ void record_command(vf_session *s, const char *text);
 
 /* print EXPR */
 int expr_eval(vf_session *s, const vf_scene *scene, const char *text, double *out);
-/* The value of observable or parameter `name` in reporting units; 1 found, 0 unknown,
- * -1 error reported. */
+/* The value of observable `name` (one of vf_computed_names) in reporting units; 1 found,
+ * 0 unknown, -1 error reported.  The settings' are setting_number's. */
 int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out);
 
 /* physics commands (physics.c) */
@@ -365,9 +417,6 @@ void progress_set_resume(vf_session *s, const vf_task *task);
 /* barriers (barrier.c) */
 int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a);
 int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a);
-/* set kT / set model: CMD_OK or CMD_ERROR when the name is one of these, -1 otherwise. */
-int barrier_set(vf_session *s, vf_scene *scene, const char *name, const char *value,
-                const char *text);
 int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u);
 void barrier_free(vf_session *s);
 

@@ -102,25 +102,10 @@ static void show_line(vf_session *s, const char *name, const char *value) {
 
 /* One `show` entry into buf; returns 1, or -1 after an error. */
 static int show_value(vf_session *s, const vf_scene *scene, const char *name, char *buf, size_t n) {
-  if (strcmp(name, "units") == 0)
-    snprintf(buf, n, "%s", scene->units == UNITS_R0 ? "R0" : "a");
-  else if (strcmp(name, "branch") == 0)
+  const vf_setting *st = setting_find(name);
+  if (st) return setting_show(s, scene, st, buf, n);
+  if (strcmp(name, "branch") == 0)
     snprintf(buf, n, "%s", scene->branch);
-  else if (strcmp(name, "terminal") == 0)
-    snprintf(buf, n, "%s", scene->terminal);
-  else if (strcmp(name, "method") == 0)
-    snprintf(buf, n, "%s", vf_method_name((vf_method)scene->method));
-  else if (strcmp(name, "symmetry") == 0)
-    snprintf(buf, n, "%s", scene->symmetry_off ? "off" : "on");
-  else if (strcmp(name, "bending") == 0)
-    snprintf(buf, n, "%s", scene->bending_off ? "off" : "on");
-  else if (strcmp(name, "grading") == 0)
-    if (scene->gauge.n_modes > 0)
-      snprintf(buf, n,
-               scene->gauge_auto ? "auto (the local profile of the shape)"
-                                 : "the local profile of a shape");
-    else
-      snprintf(buf, n, scene->gauge_auto ? "auto (%.10g)" : "%.10g", scene->gauge.grading);
   else if (strcmp(name, "resolution") == 0)
     snprintf(buf, n, "%s",
              scene->resolution_note[0] ? scene->resolution_note
@@ -129,32 +114,6 @@ static int show_value(vf_session *s, const vf_scene *scene, const char *name, ch
                                    "chooses the gauge and N for tol"
                                  : "not chosen yet: the next command chooses N for tol in the "
                                    "gauge set by hand");
-  else if (strcmp(name, "neck") == 0) {
-    if (scene->gauge.neck_density == 1.0)
-      snprintf(buf, n, "off");
-    else
-      snprintf(buf, n, "%.10g", scene->gauge.neck_position);
-  } else if (strcmp(name, "neck_density") == 0)
-    snprintf(buf, n, "%.10g", scene->gauge.neck_density);
-  else if (strcmp(name, "neck_width") == 0)
-    snprintf(buf, n, "%.10g", scene->gauge.neck_width);
-  else if (strcmp(name, "autosave") == 0)
-    snprintf(buf, n, "%.10g", scene->autosave);
-  else if (strcmp(name, "nmax") == 0)
-    snprintf(buf, n, "%d", scene->max_harmonics);
-  else if (strcmp(name, "digits") == 0)
-    snprintf(buf, n, "%d", scene->digits);
-  else if (strcmp(name, "viscosity_ratio") == 0)
-    snprintf(buf, n, "1");
-  else if (strcmp(name, "model") == 0)
-    snprintf(buf, n, "%s", scene->model ? "slender" : "full");
-  else if (strcmp(name, "kT") == 0) {
-    if (scene->kappa_kT > 0.0)
-      snprintf(buf, n, "%.10g", scene->kappa_kT);
-    else
-      snprintf(buf, n, "unset");
-  } else if (strcmp(name, "autosave_file") == 0)
-    snprintf(buf, n, "%.100s", scene->autosave_file);
   else {
     double x;
     int r = scene_value(s, scene, name, &x);
@@ -202,187 +161,24 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
-/* set neck off | auto | TAU: the neck term of the gauge profile (gauge.h).  auto places
- * it at the neck of the current shape and turns it on with the default density. */
-static int set_neck(vf_session *s, vf_scene *scene, const char *value, const char *text) {
-  if (strcmp(value, "off") == 0) {
-    scene->gauge.neck_density = 1.0;
-    scene->gauge_neck_auto = 0;
-    return CMD_OK;
-  }
-  vf_gauge_profile g;
-  scene_gauge_profile(scene, &g);
-  if (g.neck_density == 1.0) g.neck_density = VF_GAUGE_NECK_DENSITY;
-  if (strcmp(value, "auto") == 0) {
-    if (!scene->have_shape) return cli_error(s, "%s: no shape yet to find the neck on", text);
-    double arc;
-    const int st = vf_gauge_locate_neck(&scene->shape, &g, &arc);
-    if (st == VF_EDOMAIN)
-      return cli_error(s,
-                       "%s: the shape has no neck (its meridian curvature keeps the sign "
-                       "of the pole's on the upper half)",
-                       text);
-    if (st) return cli_numeric(s, st, "%s", text);
-    char b1[32], b2[32];
-    double u = 1.0;
-    char err[256];
-    if (scene_length_unit(scene, &u, err, sizeof err)) u = 1.0;
-    if (!s->quiet)
-      fprintf(s->out, "neck = %s (tau; at arc length %s from the pole), density %g, width %g\n",
-              fmt_num(scene->digits, g.neck_position, b1), fmt_num(scene->digits, arc / u, b2),
-              g.neck_density, g.neck_width);
-  } else {
-    const char *why;
-    double x;
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s (or off, auto)", text, why);
-    if (!(x > 0.0 && x < 0.5))
-      return cli_error(s, "%s: the neck's position in tau must be in (0, 0.5)", text);
-    g.neck_position = x;
-  }
-  scene->gauge.neck_density = g.neck_density;
-  scene->gauge.neck_position = g.neck_position;
-  scene->gauge_neck_auto = strcmp(value, "auto") == 0;
-  return CMD_OK;
-}
-
 static int cmd_set(vf_session *s, vf_scene *scene, vf_args *a) {
-  const char *name = NULL, *value = NULL, *text = NULL;
-  int name_in_text = 0;
+  const char *name = NULL, *value = NULL;
+  char label[128];
   if (a->argc >= 1 && a->argv[0].key) { /* set NAME=VALUE */
     name = a->argv[0].key;
     value = a->argv[0].value;
-    text = a->argv[0].text;
     a->argv[0].used = 1;
-    name_in_text = 1;
+    snprintf(label, sizeof label, "%.100s", a->argv[0].text);
   } else {
-    if (arg_word(s, a, "NAME (one of rate, tol, units, method, symmetry, grading, terminal)", 1,
-                 &name) < 0)
-      return CMD_ERROR;
+    char names[400], what[440];
+    setting_names_list(names, sizeof names);
+    snprintf(what, sizeof what, "NAME (one of %s)", names);
+    if (arg_word(s, a, what, 1, &name) < 0) return CMD_ERROR;
     if (arg_word(s, a, "VALUE", 1, &value) < 0) return CMD_ERROR;
-    text = value;
+    snprintf(label, sizeof label, "%.20s %.80s", name, value);
   }
   if (arg_finish(s, a) < 0) return CMD_ERROR;
-  double x;
-  int br;
-  const char *why;
-  char label[128];
-  if (name_in_text)
-    snprintf(label, sizeof label, "%.100s", text);
-  else
-    snprintf(label, sizeof label, "%.20s %.80s", name, value);
-  text = label;
-  if (strcmp(name, "rate") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    char err[256];
-    double u;
-    int st = scene_length_unit(scene, &u, err, sizeof err);
-    if (st) return cli_error(s, "rate: %s", err);
-    scene->rate = x / (u * u * u);
-  } else if (strcmp(name, "tol") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x > 0.0 && x < 1.0)) return cli_error(s, "%s: tolerance must be in (0, 1)", text);
-    scene->tol = x;
-  } else if (strcmp(name, "units") == 0) {
-    if (strcmp(value, "a") == 0)
-      scene->units = UNITS_A;
-    else if (strcmp(value, "R0") == 0)
-      scene->units = UNITS_R0;
-    else
-      return cli_error(s, "%s: expected a or R0", text);
-  } else if (strcmp(name, "method") == 0) {
-    vf_method m;
-    if (vf_method_from_name(value, &m))
-      return cli_error(s, "%s: unknown method (radau5, semi-implicit or dopri5)", text);
-    scene->method = (int)m;
-  } else if (strcmp(name, "grading") == 0) {
-    if (strcmp(value, "auto") == 0) { /* the resolution policy chooses the whole gauge */
-      scene->gauge_auto = 1;
-      scene->resolution_chosen = 0;
-      return CMD_OK;
-    }
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s (or auto)", text, why);
-    if (!(x >= 0.0 && x < 1.0)) return cli_error(s, "%s: grading must be in [0, 1)", text);
-    scene->gauge.grading = x;
-    scene->gauge.n_modes = 0; /* a profile set by hand is the graded one */
-    scene->gauge_auto = 0;
-  } else if (strcmp(name, "neck") == 0) {
-    const int r = set_neck(s, scene, value, text);
-    if (r == CMD_OK) scene->gauge_auto = 0, scene->gauge.n_modes = 0;
-    return r;
-  } else if (strcmp(name, "neck_density") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x >= 1.0 && x <= 10.0))
-      return cli_error(s, "%s: the neck's node density factor must be in [1, 10] (1: off)", text);
-    scene->gauge.neck_density = x;
-    scene->gauge.n_modes = 0;
-    scene->gauge_auto = 0;
-  } else if (strcmp(name, "neck_width") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x > 0.0 && x <= 0.2))
-      return cli_error(s, "%s: the neck's width in tau must be in (0, 0.2]", text);
-    scene->gauge.neck_width = x;
-    scene->gauge.n_modes = 0;
-    scene->gauge_auto = 0;
-  } else if (strcmp(name, "symmetry") == 0 || strcmp(name, "bending") == 0) {
-    int *off = name[0] == 's' ? &scene->symmetry_off : &scene->bending_off;
-    if (strcmp(value, "on") && strcmp(value, "off"))
-      return cli_error(s, "%s: expected on or off", text);
-    *off = strcmp(value, "off") == 0;
-  } else if (strcmp(name, "terminal") == 0) {
-    size_t n = strlen(value);
-    if (n == 0 || n >= sizeof scene->terminal)
-      return cli_error(s, "terminal: bad name '%.60s'", value);
-    for (size_t i = 0; i < n; ++i)
-      if (!(value[i] == '_' || (value[i] >= 'a' && value[i] <= 'z') ||
-            (value[i] >= '0' && value[i] <= '9')))
-        return cli_error(s, "terminal: bad name '%.60s'", value);
-    snprintf(scene->terminal, sizeof scene->terminal, "%s", value);
-  } else if (strcmp(name, "autosave") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x >= 0.0 && x <= 1e9))
-      return cli_error(s, "%s: seconds must be in [0, 1e9] (0: off)", text);
-    scene->autosave = x;
-  } else if (strcmp(name, "viscosity_ratio") == 0) {
-    /* The inner-to-outer viscosity ratio enters through the double-layer
-     * potential, which is not implemented: the model is that of ratio 1. */
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x > 0.0)) return cli_error(s, "%s: the viscosity ratio must be positive", text);
-    if (x != 1.0)
-      return cli_error(s,
-                       "%s: only 1 is implemented (a ratio other than 1 needs the double-layer "
-                       "term, which is not); stationary states do not depend on the ratio, "
-                       "dynamics and spectra do",
-                       text);
-  } else if (strcmp(name, "nmax") == 0) {
-    if (!parse_number(value, &x, &why)) return cli_error(s, "%s: %s", text, why);
-    if (!(x >= 8.0 && x <= VF_MAX_HARMONICS) || x != floor(x))
-      return cli_error(s, "%s: nmax must be an integer in [8, %d]", text, VF_MAX_HARMONICS);
-    scene->max_harmonics = (int)x;
-  } else if (strcmp(name, "digits") == 0) {
-    if (!parse_number(value, &x, &why))
-      return cli_error(s, "%s: %s (digits must be an integer in [1, %d])", text, why,
-                       VF_DIGITS_FULL);
-    if (!(x >= 1.0 && x <= VF_DIGITS_FULL) || x != floor(x))
-      return cli_error(s, "%s: digits must be an integer in [1, %d]", text, VF_DIGITS_FULL);
-    scene->digits = (int)x;
-  } else if (strcmp(name, "autosave_file") == 0) {
-    size_t n = strlen(value);
-    if (n == 0) return cli_error(s, "autosave_file: empty file name");
-    if (n > 100) return cli_error(s, "autosave_file: name longer than 100 bytes");
-    snprintf(scene->autosave_file, sizeof scene->autosave_file, "%s", value);
-  } else if ((br = barrier_set(s, scene, name, value, text)) >= 0) {
-    return br;
-  } else {
-    for (int i = 0; vf_show_names[i]; ++i)
-      if (strcmp(name, vf_show_names[i]) == 0)
-        return cli_error(s, "%s cannot be set (it is computed from the shape)", name);
-    char list[400];
-    size_t n = 0;
-    for (int i = 0; vf_set_names[i] && n < sizeof list; ++i)
-      n += (size_t)snprintf(list + n, sizeof list - n, "%s%s", i ? ", " : "", vf_set_names[i]);
-    return cli_error(s, "unknown name '%.60s' (settable: %s)", name, list);
-  }
-  return CMD_OK;
+  return setting_set(s, scene, name, value, label);
 }
 
 /* ---- files ---- */
@@ -524,15 +320,15 @@ static int cmd_pwd(vf_session *s, vf_scene *scene, vf_args *a) {
 }
 
 /* "  TITLE: a, b, c." wrapped to 80 columns. */
-static void help_names(vf_session *s, const char *title, const char *const *names) {
+static void help_names(vf_session *s, const char *title, const char *(*name)(int)) {
   int col = fprintf(s->out, "  %s:", title);
-  for (int i = 0; names[i]; ++i) {
-    const int w = (int)strlen(names[i]) + 2; /* the name, its comma or full stop, a space */
+  for (int i = 0; name(i); ++i) {
+    const int w = (int)strlen(name(i)) + 2; /* the name, its comma or full stop, a space */
     if (col + w > 80) {
       fprintf(s->out, "\n ");
       col = 1;
     }
-    col += fprintf(s->out, " %s%s", names[i], names[i + 1] ? "," : ".");
+    col += fprintf(s->out, " %s%s", name(i), name(i + 1) ? "," : ".");
   }
   fputc('\n', s->out);
 }
@@ -557,8 +353,8 @@ static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!c) return cli_error(s, "no command '%.60s' (type 'help' for the list)", name);
   fprintf(s->out, "%s %s\n  %s\n%s", c->name, c->synopsis, c->summary, c->help);
   /* the names from the lists show and set use, so the help cannot fall behind */
-  if (strcmp(c->name, "show") == 0) help_names(s, "Names", vf_show_names);
-  if (strcmp(c->name, "set") == 0) help_names(s, "Settings", vf_set_names);
+  if (strcmp(c->name, "show") == 0) help_names(s, "Names", show_name);
+  if (strcmp(c->name, "set") == 0) help_names(s, "Settings", setting_name);
   return CMD_OK;
 }
 

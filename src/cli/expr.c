@@ -91,11 +91,12 @@ static int ex_atom(ex_t *e, double *out) {
       --e->depth;
       return 0;
     }
-    int r = scene_value(e->s, e->scene, name, out);
+    int r = setting_number(e->s, e->scene, name, out);
+    if (r == 0) r = scene_value(e->s, e->scene, name, out);
     if (r < 0) return -1;
     if (r == 0) {
-      for (int i = 0; vf_show_names[i]; ++i)
-        if (strcmp(name, vf_show_names[i]) == 0)
+      for (int i = 0; show_name(i); ++i)
+        if (strcmp(name, show_name(i)) == 0)
           return cli_error(e->s, "'%s' is not a number (use show %s)", name, name), -1;
       return cli_error(e->s, "unknown name '%s'", name), -1;
     }

@@ -192,7 +192,7 @@ int main(int argc, char **argv) {
         goto out;
       }
     case 'N':
-      for (int i = 0; vf_show_names[i]; ++i) printf("%s\n", vf_show_names[i]);
+      for (int i = 0; show_name(i); ++i) printf("%s\n", show_name(i));
       {
         rc = VF_EXIT_OK;
         goto out;

@@ -46,6 +46,7 @@ static char *history_path(void) {
 /* ---- completion ---- */
 
 static const char *const *complete_list;
+static const char *(*complete_name)(int i); /* instead of complete_list: the i-th, or NULL */
 static int complete_index;
 static int complete_commands;
 
@@ -62,11 +63,14 @@ static char *list_generator(const char *text, int state) {
     }
     return NULL;
   }
-  while (complete_list && complete_list[complete_index]) {
-    const char *name = complete_list[complete_index++];
+  for (;;) {
+    const char *name = complete_name   ? complete_name(complete_index)
+                       : complete_list ? complete_list[complete_index]
+                                       : NULL;
+    if (!name) return NULL;
+    ++complete_index;
     if (strncmp(name, text, len) == 0) return strdup(name);
   }
-  return NULL;
 }
 
 static const char *const units_values[] = {"a", "R0", NULL};
@@ -99,6 +103,7 @@ static char **vf_completion(const char *text, int start, int end) {
   }
   complete_commands = 0;
   complete_list = NULL;
+  complete_name = NULL;
   if (nwords == 0) {
     complete_commands = 1;
     return rl_completion_matches(text, list_generator);
@@ -118,10 +123,10 @@ static char **vf_completion(const char *text, int start, int end) {
     rl_attempted_completion_over = 0;
     return rl_completion_matches(text, rl_filename_completion_function);
   case COMPLETE_COMMAND: complete_commands = 1; break;
-  case COMPLETE_NAME: complete_list = vf_show_names; break;
+  case COMPLETE_NAME: complete_name = show_name; break;
   case COMPLETE_SET:
     if (nwords == 1)
-      complete_list = vf_set_names;
+      complete_name = setting_name;
     else if (strcmp(first_arg, "units") == 0)
       complete_list = units_values;
     else

@@ -92,63 +92,12 @@ int scene_length_unit(const vf_scene *scene, double *unit, char *err, size_t esz
   return VF_OK;
 }
 
-const char *const vf_show_names[] = {"v",
-                                     "area",
-                                     "volume",
-                                     "e",
-                                     "L",
-                                     "R",
-                                     "Rmax",
-                                     "sigma0",
-                                     "vn",
-                                     "t",
-                                     "rate",
-                                     "N",
-                                     "asym",
-                                     "tol",
-                                     "units",
-                                     "branch",
-                                     "symmetric",
-                                     "terminal",
-                                     "method",
-                                     "symmetry",
-                                     "bending",
-                                     "grading",
-                                     "neck",
-                                     "neck_density",
-                                     "neck_width",
-                                     "rate_c",
-                                     "L_c",
-                                     "R_c",
-                                     "autosave",
-                                     "autosave_file",
-                                     "nmax",
-                                     "digits",
-                                     "kT",
-                                     "model",
-                                     "viscosity_ratio",
-                                     "spheroid_distance",
-                                     "resolution",
-                                     NULL};
-const char *const vf_set_names[] = {"rate",
-                                    "tol",
-                                    "units",
-                                    "method",
-                                    "symmetry",
-                                    "bending",
-                                    "grading",
-                                    "neck",
-                                    "neck_density",
-                                    "neck_width",
-                                    "terminal",
-                                    "autosave",
-                                    "autosave_file",
-                                    "nmax",
-                                    "digits",
-                                    "kT",
-                                    "model",
-                                    "viscosity_ratio",
-                                    NULL};
+/* The names `show` computes; the settings are settings.c's. */
+const char *const vf_computed_names[] = {
+    "v",          "area",      "volume", "e",   "L",   "R",
+    "Rmax",       "sigma0",    "vn",     "t",   "N",   "asym",
+    "branch",     "symmetric", "rate_c", "L_c", "R_c", "spheroid_distance",
+    "resolution", NULL};
 
 static int needs_shape(const char *name) {
   static const char *const shape_names[] = {"v",
@@ -200,8 +149,8 @@ static struct vf_value_cache *value_cache(vf_session *s) {
   return s->values;
 }
 
-static int cached_length_unit(vf_session *s, const vf_scene *scene, double *u, char *err,
-                              size_t esz) {
+int scene_cached_length_unit(vf_session *s, const vf_scene *scene, double *u, char *err,
+                             size_t esz) {
   struct vf_value_cache *c = value_cache(s);
   if (c && c->have_unit && c->unit_units == (int)scene->units &&
       c->unit_have_shape == scene->have_shape && c->unit_r0 == scene->r0 &&
@@ -238,45 +187,9 @@ static int cached_observables(vf_session *s, const vf_scene *scene, vf_observabl
   return st;
 }
 
-/* The numeric settings `show` knows, for `print` (show formats them itself). */
-static int setting_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
-  if (strcmp(name, "nmax") == 0)
-    *out = scene->max_harmonics;
-  else if (strcmp(name, "digits") == 0)
-    *out = scene->digits;
-  else if (strcmp(name, "grading") == 0)
-    *out = scene->gauge.grading;
-  else if (strcmp(name, "neck_density") == 0)
-    *out = scene->gauge.neck_density;
-  else if (strcmp(name, "neck_width") == 0)
-    *out = scene->gauge.neck_width;
-  else if (strcmp(name, "autosave") == 0)
-    *out = scene->autosave;
-  else if (strcmp(name, "viscosity_ratio") == 0)
-    *out = 1.0; /* the only ratio implemented */
-  else if (strcmp(name, "neck") == 0) {
-    if (scene->gauge.neck_density == 1.0) {
-      cli_error(s, "neck: off, so it has no position (set neck TAU or auto)");
-      return -1;
-    }
-    *out = scene->gauge.neck_position;
-  } else if (strcmp(name, "kT") == 0) {
-    if (!(scene->kappa_kT > 0.0)) {
-      cli_error(s, "kT: unset, so it has no value (set kT X)");
-      return -1;
-    }
-    *out = scene->kappa_kT;
-  } else
-    return 0;
-  return 1;
-}
-
 int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
-  const int sv = setting_value(s, scene, name, out);
-  if (sv) return sv;
-  int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate") == 0 ||
-              strcmp(name, "tol") == 0 || strcmp(name, "rate_c") == 0 || strcmp(name, "L_c") == 0 ||
-              strcmp(name, "R_c") == 0;
+  int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate_c") == 0 ||
+              strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0;
   if (!known) return 0;
   if (needs_shape(name) && !scene->have_shape) {
     cli_error(s, "%s: no shape yet (use sphere, spheroid or load)", name);
@@ -284,7 +197,7 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
   }
   char err[256];
   double u;
-  int st = cached_length_unit(s, scene, &u, err, sizeof err);
+  int st = scene_cached_length_unit(s, scene, &u, err, sizeof err);
   if (st) {
     cli_error(s, "%s: %s", name, err);
     return -1;
@@ -296,10 +209,6 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
     if (r <= 0) return r;
   } else if (strcmp(name, "t") == 0)
     x = scene->t / (u * u * u);
-  else if (strcmp(name, "rate") == 0)
-    x = scene->rate * u * u * u;
-  else if (strcmp(name, "tol") == 0)
-    x = scene->tol;
   else if (strcmp(name, "N") == 0)
     x = scene->shape.n_harmonics;
   else if (strcmp(name, "symmetric") == 0)
