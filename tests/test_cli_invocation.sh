@@ -125,6 +125,16 @@ for name in rate tol units method symmetry grading neck neck_density neck_width 
   printf '%s\n' "$hset" | tr -s ' ,.' '\n\n\n' | grep -qx -- "$name" || missing="$missing $name"
 done
 is "$missing" "" "help set lists every setting"
+# help set's defaults are a fresh session's: set to its default, a setting shows as before.
+bad=""
+$V -n -e 'help set' | sed -n 's/^  \([A-Za-z_]*\)  *.*(default \([^ )]*\).*/\1 \2/p' > defaults.txt
+while read -r name def; do
+  fresh=$($V -n -e "show $name" 2>&1)
+  [ "$fresh" = "$name = $def" ] && continue
+  [ "$($V -n -e "set $name $def" -e "show $name" 2>&1)" = "$fresh" ] || bad="$bad $name=$def"
+done < defaults.txt
+is "$bad" "" "help set: the defaults are those of a fresh session"
+is "$(wc -l < defaults.txt | tr -d ' ')" 18 "  (the defaults of 18 settings read)"
 is "$($V -n -e 'help nope' 2>&1)" "-e:1: error: help: no command 'nope' (type 'help' for the list)" "help of an unknown command"
 
 # record writes a replayable script atomically.

@@ -333,8 +333,31 @@ static void help_names(vf_session *s, const char *title, const char *(*name)(int
   fputc('\n', s->out);
 }
 
+/* One line a setting, from the settings table: "  NAME  VALUES (default D UNIT): HELP",
+ * the help wrapped at 80 columns under the values. */
+static void help_settings(vf_session *s, const vf_scene *scene) {
+  enum { INDENT = 19, WIDTH = 80 };
+  for (int i = 0; setting_at(i); ++i) {
+    const vf_setting *st = setting_at(i);
+    char unit[64], line[512];
+    setting_unit(st, scene, unit, sizeof unit);
+    snprintf(line, sizeof line, "  %-*s %s (default %s%s%s): %s", INDENT - 3, st->name, st->values,
+             st->fallback, *unit ? " " : "", unit, st->help);
+    const char *p = line;
+    int indent = 0;
+    while ((int)strlen(p) + indent > WIDTH) {
+      int cut = WIDTH - indent;
+      while (cut > 0 && p[cut] != ' ') --cut;
+      if (cut <= 0) break;
+      fprintf(s->out, "%*s%.*s\n", indent, "", cut, p);
+      p += cut + 1;
+      indent = INDENT;
+    }
+    fprintf(s->out, "%*s%s\n", indent, "", p);
+  }
+}
+
 static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
-  (void)scene;
   const char *name = NULL;
   if (arg_word(s, a, "COMMAND", 0, &name) < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
   if (!name) {
@@ -354,7 +377,7 @@ static int cmd_help(vf_session *s, vf_scene *scene, vf_args *a) {
   fprintf(s->out, "%s %s\n  %s\n%s", c->name, c->synopsis, c->summary, c->help);
   /* the names from the lists show and set use, so the help cannot fall behind */
   if (strcmp(c->name, "show") == 0) help_names(s, "Names", show_name);
-  if (strcmp(c->name, "set") == 0) help_names(s, "Settings", setting_name);
+  if (strcmp(c->name, "set") == 0) help_settings(s, scene);
   return CMD_OK;
 }
 
@@ -551,46 +574,8 @@ const vf_command vf_commands[] = {
      "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
      cmd_show, COMPLETE_NAME, 0},
     {"set", "NAME VALUE", "change a setting (help set lists them)",
-     "  rate X      strain rate of the extensional flow, in the current units\n"
-     "  method M    time integrator: radau5 (default), semi-implicit, dopri5\n"
-     "  symmetry S  on (default): keep up-down symmetric shapes in the odd-harmonic\n"
-     "              subspace; off: follow asymmetric perturbations too\n"
-     "  bending B   on (default): the membrane's force includes the bending force;\n"
-     "              off: left out of the velocity and the flow (the tension alone, which\n"
-     "              keeps the membrane inextensible); barrier needs it on\n"
-     "  grading G   node grading of the tangential gauge towards the poles, 0 <= G < 1,\n"
-     "              or auto (default): the commands that make or follow a state choose\n"
-     "              the grading, the neck term or the shape's local profile (nodes\n"
-     "              crowded where the meridian curves, spread along a tube) and N for a\n"
-     "              new shape, and follow the shape with it along branches and paths\n"
-     "              (show resolution); a grading or neck set by hand is kept\n"
-     "  neck P      off (default), auto or a position 0 < P < 0.5 in tau: the gauge\n"
-     "              raises the node density at the two necks tau = P and 1 - P, where\n"
-     "              a tube meets its end bulbs; auto finds the neck of the current shape\n"
-     "              (largest meridian curvature of the sign opposite to the pole's)\n"
-     "  neck_density F, neck_width W\n"
-     "              the density factor there, 1 <= F <= 10 (default 2.5), and the width\n"
-     "              in tau, 0 < W <= 0.2 (default 0.06)\n"
-     "  tol X       requested relative tolerance, 0 < X < 1 (default 1e-8)\n"
-     "  units a|R0  report in units of a = (3V/(4 pi))^(1/3) (default) or R0, the\n"
-     "              central radius of the reference shape (time unit eta R0^3/kappa)\n"
-     "  terminal T  gnuplot terminal for plots not sent to a file: dumb (characters on\n"
-     "              the output), window (gnuplot's own window; the default of an\n"
-     "              interactive session with a display), or any gnuplot terminal name\n"
-     "  autosave S  during run, step, relax and continue, save the scene and history\n"
-     "              every S seconds of wall time and on interrupt (default 300; 0 off)\n"
-     "  autosave_file F  where (default vesiflow-autosave.vf; see resume)\n"
-     "  kT K        kappa/(k_B T) (typically 10..25): barriers also in k_B T\n"
-     "  model M     full (default) or slender: the model `barrier` uses\n"
-     "  nmax N      the largest N that run, step and relax may raise the resolution to\n"
-     "              (default 400); a shape that needs more stops the run with the\n"
-     "              last state kept\n"
-     "  digits D    significant digits of show, print and tables, 1 <= D <= 17\n"
-     "              (default 10); 17 prints every number so that it reads back exactly.\n"
-     "              Plot data always carry 17, state files always 17\n"
-     "  viscosity_ratio X  inner over outer viscosity: only 1 is implemented (the\n"
-     "              double-layer term of other ratios is not); stationary states do not\n"
-     "              depend on it, dynamics and spectra do\n",
+     "  set NAME=VALUE is the same; man vesiflow-commands describes each setting.\n"
+     "  Settings: NAME VALUES (default DEFAULT UNIT): WHAT\n",
      cmd_set, COMPLETE_SET, 0},
     {"save", "FILE", "write the scene to a state file",
      "  Writes the shape and the scene parameters (branch, rate, t, tol, units, R0,\n"
