@@ -31,6 +31,10 @@ $T send-keys -t repl 'show term' Tab Enter
 wait_for '^terminal = dumb$'; ok $? "tab completes a show name"
 $T send-keys -t repl 'set un' Tab 'R' Tab Enter 'show units' Enter
 wait_for '^units = R0$'; ok $? "tab completes set names and values"
+$T send-keys -t repl 'set meth' Tab 's' Tab Enter 'show method' Enter
+wait_for '^method = semi-implicit$'; ok $? "tab completes the words of a setting from the settings table"
+$T send-keys -t repl 'set model=sl' Tab Enter 'show model' Enter
+wait_for '^model = slender$'; ok $? "  and after NAME="
 : > compl-target.vf
 $T send-keys -t repl 'load compl-t' Tab Enter
 wait_for "error: load: compl-target.vf: empty file"; ok $? "tab completes file names after load"

@@ -73,7 +73,6 @@ static char *list_generator(const char *text, int state) {
   }
 }
 
-static const char *const units_values[] = {"a", "R0", NULL};
 static const char *const spheroid_words[] = {"v=", "oblate", "prolate", "N=", NULL};
 static const char *const sphere_words[] = {"N=", NULL};
 static const char *const plot_words[] = {"shape", "to", "script", NULL};
@@ -124,14 +123,18 @@ static char **vf_completion(const char *text, int start, int end) {
     return rl_completion_matches(text, rl_filename_completion_function);
   case COMPLETE_COMMAND: complete_commands = 1; break;
   case COMPLETE_NAME: complete_name = show_name; break;
-  case COMPLETE_SET:
-    if (nwords == 1)
+  case COMPLETE_SET: { /* set NAME VALUE (or NAME=VALUE): the names, then NAME's words */
+    if (nwords == 1) {
       complete_name = setting_name;
-    else if (strcmp(first_arg, "units") == 0)
-      complete_list = units_values;
-    else
-      return NULL;
+      break;
+    }
+    const size_t n = strlen(first_arg);
+    if (n > 0 && first_arg[n - 1] == '=') first_arg[n - 1] = 0;
+    const vf_setting *st = nwords == 2 ? setting_find(first_arg) : NULL;
+    if (!st || !st->words) return NULL;
+    complete_list = st->words;
     break;
+  }
   default:
     if (strcmp(cmd, "spheroid") == 0)
       complete_list = spheroid_words;
