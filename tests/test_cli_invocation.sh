@@ -120,8 +120,7 @@ for name in $($V --list-names); do printf '%s\n' "$hs" | grep -qx -- "$name" || 
 is "$missing" "" "help show names every name show accepts"
 hset=$($V -n -e 'help set' | sed -n '/^  Settings:/,$p')
 missing=""
-for name in rate tol units method symmetry grading neck neck_density neck_width terminal autosave autosave_file nmax digits kT model viscosity_ratio; do
-  $V -n -e "show $name" > /dev/null 2>&1 || continue
+for name in $($V --list-settings); do
   printf '%s\n' "$hset" | tr -s ' ,.' '\n\n\n' | grep -qx -- "$name" || missing="$missing $name"
 done
 is "$missing" "" "help set lists every setting"
@@ -134,7 +133,7 @@ while read -r name def; do
   [ "$($V -n -e "set $name $def" -e "show $name" 2>&1)" = "$fresh" ] || bad="$bad $name=$def"
 done < defaults.txt
 is "$bad" "" "help set: the defaults are those of a fresh session"
-is "$(wc -l < defaults.txt | tr -d ' ')" 18 "  (the defaults of 18 settings read)"
+is "$(wc -l < defaults.txt | tr -d ' ')" "$($V --list-settings | wc -l | tr -d ' ')" "  (the default of every setting read)"
 is "$($V -n -e 'help nope' 2>&1)" "-e:1: error: help: no command 'nope' (type 'help' for the list)" "help of an unknown command"
 
 # record writes a replayable script atomically.

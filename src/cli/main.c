@@ -129,13 +129,11 @@ int main(int argc, char **argv) {
     }
   }
   signal(SIGPIPE, SIG_IGN);
-  static const struct option longopts[] = {{"keep-going", no_argument, NULL, 'k'},
-                                           {"quiet", no_argument, NULL, 'q'},
-                                           {"help", no_argument, NULL, 'h'},
-                                           {"version", no_argument, NULL, 'V'},
-                                           {"list-commands", no_argument, NULL, 'L'},
-                                           {"list-names", no_argument, NULL, 'N'},
-                                           {NULL, 0, NULL, 0}};
+  static const struct option longopts[] = {
+      {"keep-going", no_argument, NULL, 'k'},    {"quiet", no_argument, NULL, 'q'},
+      {"help", no_argument, NULL, 'h'},          {"version", no_argument, NULL, 'V'},
+      {"list-commands", no_argument, NULL, 'L'}, {"list-names", no_argument, NULL, 'N'},
+      {"list-settings", no_argument, NULL, 'S'}, {NULL, 0, NULL, 0}};
   vf_session s;
   session_init(&s);
   int no_rc = 0;
@@ -193,6 +191,12 @@ int main(int argc, char **argv) {
       }
     case 'N':
       for (int i = 0; show_name(i); ++i) printf("%s\n", show_name(i));
+      {
+        rc = VF_EXIT_OK;
+        goto out;
+      }
+    case 'S':
+      for (int i = 0; setting_name(i); ++i) printf("%s\n", setting_name(i));
       {
         rc = VF_EXIT_OK;
         goto out;
