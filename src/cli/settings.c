@@ -429,6 +429,9 @@ static const char *const grading_words[] = {"auto", NULL};
 static const char *const neck_words[] = {"off", "auto", NULL};
 static const char *const model_words[] = {"full", "slender", NULL};
 
+#define STR_(x) #x
+#define STR(x) STR_(x)
+
 /* In the order of `help set` and of the lists in messages.  A unit's "@" stands for
  * the length unit of `set units`. */
 static const vf_setting settings[] = {
@@ -458,10 +461,10 @@ static const vf_setting settings[] = {
      "time between autosaves, 0: off", set_autosave, NULL, num_autosave},
     {"autosave_file", VF_SETTING_TEXT, "FILE", NULL, "vesiflow-autosave.vf", "",
      "the autosave file", set_autosave_file, show_autosave_file, NULL},
-    {"nmax", VF_SETTING_INTEGER, "8 <= N <= 512", NULL, "400", "",
+    {"nmax", VF_SETTING_INTEGER, "8 <= N <= " STR(VF_MAX_HARMONICS), NULL, "400", "",
      "the largest N a run may raise to", set_nmax, NULL, num_nmax},
-    {"digits", VF_SETTING_INTEGER, "1 <= D <= 17", NULL, "10", "",
-     "significant digits of the output", set_digits, NULL, num_digits},
+    {"digits", VF_SETTING_INTEGER, "1 <= D <= " STR(VF_DIGITS_FULL), NULL, STR(VF_DIGITS_DEFAULT),
+     "", "significant digits of the output", set_digits, NULL, num_digits},
     {"kT", VF_SETTING_NUMBER, "K > 0", NULL, "unset", "", "kappa/(k_B T): barriers also in k_B T",
      set_kT, show_kT, num_kT},
     {"model", VF_SETTING_WORD, "full|slender", model_words, "full", "",
