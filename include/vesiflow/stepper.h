@@ -98,6 +98,7 @@ typedef struct vf_stepper_cache {
   double t;
   double *y, *f, *jac, *z_last; /* n, n, n x n, 3n */
   double h_last, theta;
+  double h_newton; /* Radau: the step the Newton iteration last failed at (0: none) */
   int have_jac, jac_current;
 } vf_stepper_cache;
 void vf_stepper_cache_free(vf_stepper_cache *cache);

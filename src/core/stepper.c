@@ -209,11 +209,19 @@ static int radau_factor(stepper_work *w, double h) {
   return VF_OK;
 }
 
+/* The simplified Newton iteration: at most NEWTON_MAX iterations, converged when the
+ * next correction is predicted below NEWTON_TOL (scaled norm).  After a failure the steps
+ * stay below NEWTON_BACKOFF times the step that failed. */
+#define NEWTON_MAX 10
+#define NEWTON_TOL 0.03
+#define NEWTON_BACKOFF 0.8
+
 /* One Radau step of size h from (t, y): on success y1 and the error norm.
- * Returns VF_ENOCONV when the simplified Newton iteration fails. */
+ * Returns VF_ENOCONV when the simplified Newton iteration fails, with *shrink the
+ * factor for the next try's step. */
 static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
                       double t, const double *y, double h, double *errn, double *theta_out,
-                      vf_stepper_stats *st, int first_or_rejected) {
+                      double *shrink, vf_stepper_stats *st, int first_or_rejected) {
   const int n = w->n;
   int status = radau_factor(w, h);
   if (status) return status;
@@ -243,7 +251,8 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
   }
   double prev = 0.0, theta = 0.0;
   int converged = 0;
-  for (int it = 0; it < 10; ++it) {
+  *shrink = 0.5;
+  for (int it = 0; it < NEWTON_MAX; ++it) {
     for (int s = 0; s < 3; ++s) {
       for (int i = 0; i < n; ++i) w->tmp[i] = y[i] + w->z[s * n + i];
       status = sys->rhs(sys->ctx, t + RADAU_C[s] * h, w->tmp, w->fz + s * n);
@@ -286,8 +295,17 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
       theta = norm / prev;
       if (theta >= 0.99) break; /* diverging */
       const double eta = theta / (1.0 - theta);
-      if (eta * norm <= 0.03) {
+      if (eta * norm <= NEWTON_TOL) {
         converged = 1;
+        break;
+      }
+      /* The iterations left, contracting by theta, cannot meet the test: stop now, with
+       * a shorter step from how far off they would end (Hairer & Wanner II, sec. IV.8,
+       * RADAU5), instead of spending them, three evaluations each. */
+      const int left = NEWTON_MAX - 1 - it;
+      const double predicted = eta * norm * pow(theta, left) / NEWTON_TOL;
+      if (predicted >= 1.0) {
+        *shrink = 0.8 * pow(fmin(20.0, predicted), -1.0 / (4.0 + left));
         break;
       }
     } else if (norm <= 1e-3) {
@@ -486,6 +504,7 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
   int have_jac = warm && cache->have_jac, rejected = !warm;
   int jac_current = warm && cache->jac_current, newton_failed = 0;
   double theta = warm ? cache->theta : 1.0;
+  double h_newton = warm ? cache->h_newton : 0.0;
   const double reuse_theta = o->jacobian_reuse_theta > 0.0 ? o->jacobian_reuse_theta : 1e-3;
   while (status == VF_OK && *t < t_end) {
     if (o->cancel && *o->cancel) {
@@ -520,11 +539,13 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
       jac_current = 1;
       newton_failed = 0;
     }
-    double err = 0.0;
+    double err = 0.0, shrink = 0.5;
     int s;
+    const int jac_fresh = jac_current;
     switch (o->method) {
     case VF_METHOD_RADAU5:
-      s = radau_step(sys, o, &w, *t, y, h, &err, &theta, st, rejected || (st->steps == 0 && !warm));
+      s = radau_step(sys, o, &w, *t, y, h, &err, &theta, &shrink, st,
+                     rejected || (st->steps == 0 && !warm));
       break;
     case VF_METHOD_SEMI_IMPLICIT: s = semi_step(sys, o, &w, *t, y, h, &err, st); break;
     default: s = dopri_step(sys, o, &w, *t, y, h, &err, st); break;
@@ -535,7 +556,8 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
         status = s;
         break;
       }
-      h *= 0.5;
+      if (s == VF_ENOCONV && jac_fresh && o->method == VF_METHOD_RADAU5) h_newton = h;
+      h *= s == VF_ENOCONV ? shrink : 0.5;
       rejected = 1;
       newton_failed = 1;
       st->rejected++;
@@ -597,6 +619,15 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
         double fac = 0.9 * pow(err > 1e-10 ? err : 1e-10, -expo);
         if (fac > 4.0) fac = 4.0;
         if (fac < 0.2) fac = 0.2;
+        /* Radau: below the step the Newton iteration last failed at (on a Jacobian of
+         * that step's start), which grows again by 2 % an accepted step.  The error test
+         * alone lets h grow into a failed iteration again and again where the step is
+         * limited by the nonlinearity rather than the error, as on the thin tubes of a
+         * long run (docs/performance.md), each failure costing a Jacobian and iterations. */
+        if (h_newton > 0.0) {
+          if (fac * h > NEWTON_BACKOFF * h_newton) fac = fmax(NEWTON_BACKOFF * h_newton / h, 0.2);
+          h_newton *= 1.02;
+        }
         h *= fac;
       }
     } else {
@@ -611,7 +642,10 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
     if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
   }
   st->h_next = h;
-  if (cache) cache_store(cache, o, &w, *t, y, have_jac, jac_current, theta);
+  if (cache) {
+    cache_store(cache, o, &w, *t, y, have_jac, jac_current, theta);
+    if (cache->n == n) cache->h_newton = h_newton;
+  }
   work_free(&w);
   return status;
 }
