@@ -16,6 +16,22 @@ is "$out" "-e:1: error: plot: gnuplot not found (install it or set GNUPLOT); 'pl
 is $st 1 "  exit 1"
 
 # Argument errors.
+# The shape's script: the flow axis horizontal at equal scales, a margin around the
+# curve, a canvas as elongated as the shape, a title naming v, the rate and t.
+out=$(GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; set rate 0.5; plot shape to sh.png script sh.gp' 2>&1)
+is "$(echo "$out" | head -1)" "plot: wrote sh.gp" "plot ... script says what it wrote"
+grep -q '^set size ratio -1$' sh.gp; ok $? "  equal scales"
+grep -q "^set xlabel 'z/a'" sh.gp && grep -q "^set ylabel 'rho/a'" sh.gp; ok $? "  z horizontal, rho vertical"
+grep -q "^set title 'prolate, N = [0-9]*: v = 0.7, rate = 0.5 kappa/(eta a^3), t = 0'" sh.gp; ok $? "  the title names v, the rate and t"
+size=$(sed -n 's/^set terminal pngcairo size \([0-9]*\),\([0-9]*\)$/\1 \2/p' sh.gp)
+L=$($V -n -e 'spheroid v=0.7; print L' 2>&1)
+R=$($V -n -e 'spheroid v=0.7; print Rmax' 2>&1)
+awk -v s="$size" -v L="$L" -v R="$R" -v xr="$(sed -n 's/^set xrange \[\(.*\):\(.*\)\]$/\2/p' sh.gp)" \
+  -v yr="$(sed -n 's/^set yrange \[\(.*\):\(.*\)\]$/\2/p' sh.gp)" 'BEGIN {
+  split(s, a, " "); ok = a[1] > a[2] && a[2] >= 300 && xr > L && xr < 1.2 * L && yr > R && yr < 1.5 * R
+  printf "# canvas %s, z range %s for L = %s, rho range %s for Rmax = %s\n", s, xr, L, yr, R
+  exit !ok }'
+ok $? "  the canvas is wider than high; the ranges hold the curve with a margin"
 is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path, field)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"

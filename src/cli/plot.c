@@ -344,6 +344,7 @@ typedef struct plot_job {
   int have_extent;
   double x0, x1, y0, y1;
   int dumb; /* drawn in character cells */
+  double aspect; /* height / width of the data drawn with equal axes (0: not such a plot) */
   const char *unit;
   FILE *f; /* datablocks and commands */
 } plot_job;
@@ -482,7 +483,16 @@ static int datablock(plot_job *j, const char *name, const plot_table *t, const i
 
 /* ---- plot shape [with STATE...] ---- */
 
-/* The meridian as a datablock in the current units, rho >= 0 half. */
+/* The canvas (pixels) of a plot of equal axes whose data are `aspect` times as high as
+ * wide: 900 wide and as high as the data ask (from a strip to a square), wider for the
+ * longest tubes. */
+static void equal_axes_canvas(double aspect, int *w, int *h) {
+  *w = aspect >= 0.12 ? 900 : (int)lround(fmin(1800.0, 900.0 * sqrt(0.12 / aspect)));
+  *h = (int)lround(fmin(fmax((*w - 140) * aspect + 130, 300), 900));
+}
+
+/* The meridian as a datablock in the current units, rho >= 0 half; its extent in z and
+ * rho widens j's (extent()). */
 static int shape_datablock(plot_job *j, const char *name, const vf_shape *shape, double u) {
   vf_session *s = j->s;
   fprintf(j->f, "$%s << EOD\n# rho z\n", name);
@@ -493,6 +503,8 @@ static int shape_datablock(plot_job *j, const char *name, const vf_shape *shape,
     if (st) return cli_numeric(s, st, "shape");
     if (!isfinite(rho) || !isfinite(z)) return cli_numeric(s, VF_ENONFINITE, "shape");
     fprintf(j->f, "%.17g %.17g\n", rho / u == 0.0 ? 0.0 : rho / u, z / u == 0.0 ? 0.0 : z / u);
+    extent(j, z / u, rho / u);
+    extent(j, z / u, -rho / u);
   }
   fprintf(j->f, "EOD\n");
   return CMD_OK;
@@ -526,32 +538,53 @@ static int draw_shape(plot_job *j) {
     }
   }
   free(state);
-  /* Equal aspect; the cells of the dumb terminal are about twice as high as wide. */
+  /* The axis of the flow horizontal, equal scales (the cells of the dumb terminal are
+   * about twice as high as wide), a margin around the curve; the picture's own size
+   * follows the shape's aspect (terminal_for). */
   fprintf(j->f, "set size ratio %s\n", j->dumb ? "-0.5" : "-1");
+  const double zw = j->x1 - j->x0, rw = j->y1 - j->y0;
+  const double pz = 0.04 * fmax(zw, rw), pr = 0.1 * rw + 0.01 * zw;
+  j->aspect = zw > 0.0 ? (rw + 2.0 * pr) / (zw + 2.0 * pz) : 1.0;
+  fprintf(j->f, "set xrange [%.17g:%.17g]\nset yrange [%.17g:%.17g]\n", j->x0 - pz, j->x1 + pz,
+          j->y0 - pr, j->y1 + pr);
+  /* on the short axis of a long tube a tick mark every 30 pixels or more, not gnuplot's
+   * dozen on top of each other */
+  if (!j->dumb && rw > 0.0 && zw > 2.0 * rw) {
+    int w, h;
+    equal_axes_canvas(j->aspect, &w, &h);
+    const double ticks = fmin(4.0, fmax(2.0, floor((w - 140) * j->aspect / 30.0)));
+    const double raw = (rw + 2.0 * pr) / ticks, p10 = pow(10.0, floor(log10(raw))), m = raw / p10;
+    fprintf(j->f, "set ytics %.17g\n", (m >= 5.0 ? 5.0 : m >= 2.0 ? 2.0 : 1.0) * p10);
+  }
   labels(j, j->kind->xlabel, j->kind->ylabel);
-  char t[96];
-  snprintf(t, sizeof t, "%s, N = %d", scene->branch, scene->shape.n_harmonics);
+  char t[200], b1[32], b2[32], b3[32];
+  double v = 0.0;
+  const double uu = u * u * u;
+  if (scene_value(s, scene, "v", &v) != 1) v = 0.0;
+  snprintf(t, sizeof t, "%s, N = %d: v = %s, rate = %s kappa/(eta %s^3), t = %s", scene->branch,
+           scene->shape.n_harmonics, fmt_num(4, v, b1), fmt_num(6, scene->rate * uu, b2), j->unit,
+           fmt_num(6, scene->t / uu, b3));
   title(j, t);
   static const char *const colour[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
   if (j->nword <= 1) {
     fputs("unset key\n"
-          "plot $shape using 1:2 with lines lw 2 lc rgb \"#1f77b4\", \\\n"
-          "     $shape using (-$1):2 with lines lw 2 lc rgb \"#1f77b4\" notitle\n",
+          "plot $shape using 2:1 with lines lw 2 lc rgb \"#1f77b4\", \\\n"
+          "     $shape using 2:(-$1) with lines lw 2 lc rgb \"#1f77b4\" notitle\n",
           j->f);
     return CMD_OK;
   }
-  fputs("set key top right\n"
-        "plot $shape using 1:2 with lines lw 2 lc rgb \"#1f77b4\" title 'current', \\\n"
-        "     $shape using (-$1):2 with lines lw 2 lc rgb \"#1f77b4\" notitle",
+  fputs("set key outside right top\n"
+        "plot $shape using 2:1 with lines lw 2 lc rgb \"#1f77b4\" title 'current', \\\n"
+        "     $shape using 2:(-$1) with lines lw 2 lc rgb \"#1f77b4\" notitle",
         j->f);
   for (int i = 1; i < j->nword; ++i) {
     const char *c = colour[(i - 1) % 5];
-    fprintf(j->f, ", \\\n     $with%d using 1:2 with lines lw 2 dt %d lc rgb \"%s\" title ", i,
+    fprintf(j->f, ", \\\n     $with%d using 2:1 with lines lw 2 dt %d lc rgb \"%s\" title ", i,
             1 + (i % 4), c);
     gp_string(j->f, j->word[i]);
     fprintf(
         j->f,
-        " noenhanced, \\\n     $with%d using (-$1):2 with lines lw 2 dt %d lc rgb \"%s\" notitle",
+        " noenhanced, \\\n     $with%d using 2:(-$1) with lines lw 2 dt %d lc rgb \"%s\" notitle",
         i, 1 + (i % 4), c);
   }
   fputc('\n', j->f);
@@ -1051,7 +1084,7 @@ static int draw_field(plot_job *j) {
 }
 
 static const plot_kind plot_kinds[] = {
-    {"shape", NULL, "rho/%s", "z/%s", draw_shape},
+    {"shape", NULL, "z/%s", "rho/%s", draw_shape},
     {"history", "history", NULL, NULL, draw_history},
     {"equilibria", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria},
     {"profile", "profile", "tau", NULL, draw_profile},
@@ -1066,13 +1099,23 @@ static const int n_plot_kinds = sizeof plot_kinds / sizeof *plot_kinds;
 /* ---- terminals and files ---- */
 
 /* gnuplot terminal for a file name from its extension. */
-static const char *terminal_for(const char *path, int square) {
+/* The terminal of a picture file, NULL for an unknown extension.  aspect > 0: a plot of
+ * equal axes whose data are aspect times as high as wide; the canvas follows it (between
+ * a strip and a square) instead of leaving the data a strip on a fixed canvas. */
+static const char *terminal_for(const char *path, double aspect, char *buf, size_t n) {
   const char *dot = strrchr(path, '.');
   if (!dot) return NULL;
-  if (strcmp(dot, ".png") == 0) return square ? "pngcairo size 800,800" : "pngcairo size 800,600";
-  if (strcmp(dot, ".svg") == 0) return square ? "svg size 800,800" : "svg size 800,600";
-  if (strcmp(dot, ".pdf") == 0) return "pdfcairo";
-  return NULL;
+  int w = 800, h = 600;
+  if (aspect > 0.0) equal_axes_canvas(aspect, &w, &h);
+  if (strcmp(dot, ".png") == 0)
+    snprintf(buf, n, "pngcairo size %d,%d", w, h);
+  else if (strcmp(dot, ".svg") == 0)
+    snprintf(buf, n, "svg size %d,%d", w, h);
+  else if (strcmp(dot, ".pdf") == 0)
+    snprintf(buf, n, "pdfcairo size %.2fin,%.2fin", 7.0, 7.0 * h / w);
+  else
+    return NULL;
+  return buf;
 }
 
 /* 1 when the picture gnuplot wrote ends as its format ends: a full disk or a write error
@@ -1169,10 +1212,11 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
     return CMD_ERROR;
   if (arg_finish(s, a) < 0) return CMD_ERROR;
   const char *term = NULL;
+  char term_buf[64];
   if (to) {
     if (!quotable(to)) return cli_error(s, "%.60s: file name not usable in gnuplot", to);
-    term = terminal_for(to, j.kind->draw == draw_shape);
-    if (!term) return cli_error(s, "%.60s: expected a .png, .svg or .pdf file name", to);
+    if (!terminal_for(to, 0.0, term_buf, sizeof term_buf))
+      return cli_error(s, "%.60s: expected a .png, .svg or .pdf file name", to);
   }
   if (script && !*script) return cli_error(s, "empty file name after script");
   /* The plot as gnuplot text. */
@@ -1189,6 +1233,7 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
     free(body);
     return r;
   }
+  if (to) term = terminal_for(to, j.aspect, term_buf, sizeof term_buf);
   char *gp = find_gnuplot();
   if (!gp && !to && !script) {
     free(body);
@@ -1206,6 +1251,7 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
   int status = CMD_OK;
   if (script) {
     status = write_script(s, script, line, to ? term : scene->terminal, to, body);
+    if (status == CMD_OK && !s->quiet) fprintf(s->out, "plot: wrote %s\n", script);
     if (status != CMD_OK || !to) {
       free(body);
       free(gp);
@@ -1300,6 +1346,8 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
                            to, (long long)sb.st_size);
       else if (rename(tmp, to) != 0)
         status = cli_error(s, "%s: %s", to, strerror(errno));
+      else if (!s->quiet)
+        fprintf(s->out, "plot: wrote %s\n", to);
     }
     if (status != CMD_OK) unlink(tmp);
   }
