@@ -383,7 +383,7 @@ int main(void) {
       for (int j = 0; j < 2 && !st; ++j) {
         const double h = hs[j];
         double xs[4] = {qx[k] + h, qx[k] - h, qx[k], qx[k]};
-        double ys[4] = {qz[k], qz[k], qz[k] + h, qz[k] - h}, p4[4], u, w;
+        double ys[4] = {qz[k], qz[k], qz[k] + h, qz[k] - h}, p4[4], u = 0.0, w = 0.0;
         st = vf_field_stream_function(&fd, xs, ys, 4, NULL, p4, NULL);
         if (!st) st = vf_field_velocity(&fd, &qx[k], &qz[k], 1, NULL, &u, &w, &info);
         const double dz = (p4[0] - p4[1]) / (2.0 * h * qx[k]);

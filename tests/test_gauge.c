@@ -82,7 +82,8 @@ static void profile_tests(void) {
 /* A spheroid reparametrised to the neck profile: the same ellipse, and its speed
  * on the profile (the error falls with N: the map is analytic, not polynomial). */
 static void reparametrise_tests(void) {
-  vf_gauge_profile g = {0.5, 2.5, 0.2, 0.06};
+  vf_gauge_profile g = {
+      .grading = 0.5, .neck_density = 2.5, .neck_position = 0.2, .neck_width = 0.06};
   double prev = INFINITY, last = 0.0, shape_err = 0.0;
   int st = 0, falls = 1;
   for (int N = 24; N <= 96; N += 24) {

@@ -272,7 +272,7 @@ int main(void) {
   /* (d) the slender model: closed forms against quadrature and their limits */
   vf_slender_model m;
   st = vf_slender_init(&m, eq.area, eq.volume, eq.half_length, eq.central_radius, 8 * M_PI * eq.e);
-  double rc, B, Ls, Lu;
+  double rc, B, Ls = 0.0, Lu = 0.0;
   vf_slender_barrier(&m, 1.0, NULL, NULL, NULL, &rc);
   const double rate_s = 0.5 * rc;
   st = st ? st : vf_slender_barrier(&m, rate_s, &B, &Ls, &Lu, NULL);
