@@ -145,6 +145,7 @@ SH_TESTS = \
 	tests/test_repl.sh \
 	tests/test_watch.sh \
 	tests/test_cli_physics.sh \
+	tests/test_barrier_threads.sh \
 	tests/test_strong_flow.sh \
 	tests/test_fold.sh \
 	tests/test_accurate_defaults.sh \
