@@ -164,6 +164,36 @@ TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
+
+# The threaded paths under ThreadSanitizer (configure --enable-tsan; scripts/test runs
+# it): the tests that run OpenMP teams (the single layer's and the shape derivative's
+# loops over targets, the Jacobian's columns over a team of providers, barrier sweep's
+# rates side by side), on two threads.  Archer (OMP_TOOL_LIBRARIES) tells TSan of
+# OpenMP's synchronisation; ignore_noninstrumented_modules=1, as LLVM's archer
+# documentation recommends, leaves unchecked the libc calls of the uninstrumented
+# libraries (libomp, GSL, OpenBLAS): without it, libomp's own worker mutex, set up under
+# the runtime's uninstrumented atomics, is reported.  No suppressions: any report fails.
+TSAN_TESTS = tests/test_stokes tests/test_velocity tests/test_quadrature tests/test_jacobian \
+	tests/test_jacobian_analytic tests/test_dynamics tests/test_flow tests/test_barrier \
+	tests/test_barrier_threads.sh
+TSAN_ENVIRONMENT = OMP_NUM_THREADS=2 OPENBLAS_NUM_THREADS=1 OMP_TOOL_LIBRARIES='$(ARCHER)' \
+	TSAN_OPTIONS='ignore_noninstrumented_modules=1 log_path=$(abs_builddir)/tsan-reports/report'
+if TSAN
+check-tsan:
+	@rm -rf tsan-reports && mkdir tsan-reports
+	@st=0; env $(TSAN_ENVIRONMENT) $(MAKE) $(AM_MAKEFLAGS) check TESTS='$(TSAN_TESTS)' || st=1; \
+	if env $(TSAN_ENVIRONMENT) ARCHER_OPTIONS=verbose=1 ./tests/test_velocity 2>&1 | \
+	    grep -q 'Archer detected OpenMP application with TSan'; then :; else \
+	  echo "check-tsan: archer ($(ARCHER)) was not loaded: OpenMP's synchronisation unseen"; st=1; fi; \
+	for f in tsan-reports/report.*; do \
+	  [ -f "$$f" ] || continue; cat "$$f"; st=1; \
+	  echo "check-tsan: ThreadSanitizer's report above ($$f)"; done; \
+	exit $$st
+else
+check-tsan:
+	@echo "check-tsan: configure with --enable-tsan for it"; exit 1
+endif
+.PHONY: check-tsan
 # The fault shim of tests/test_faults.sh (LD_PRELOAD), uninstrumented in every build: it
 # only passes calls on or fails them.
 check_LTLIBRARIES = tests/libfaultshim.la

@@ -6,6 +6,16 @@ AC_CONFIG_MACRO_DIR([m4])
 AC_CONFIG_HEADERS([config.h])
 AM_INIT_AUTOMAKE([foreign subdir-objects -Wall -Werror])
 AM_SILENT_RULES([yes])
+dnl ThreadSanitizer over the threaded paths, used by CI for one build (make check-tsan).
+dnl OpenMP's own synchronisation is invisible to TSan in an uninstrumented runtime; LLVM's
+dnl OpenMP runtime (libomp) reports it through OMPT to its archer tool, which tells TSan.
+dnl So this build wants clang and libomp (GCC's libgomp has no such tool).
+AC_ARG_ENABLE([tsan],
+  [AS_HELP_STRING([--enable-tsan], [build with ThreadSanitizer (clang, LLVM's OpenMP runtime and its archer tool; default compiler clang)])],
+  [], [enable_tsan=no])
+AS_IF([test "x$enable_tsan" = xyes && test -z "$CC"],
+  [AC_CHECK_PROG([vf_clang], [clang], [clang])
+   AS_IF([test -n "$vf_clang"], [CC=$vf_clang])])
 AC_PROG_CC
 AM_PROG_AR
 LT_INIT
@@ -30,6 +40,20 @@ AC_ARG_ENABLE([sanitizers],
 SANITIZER_FLAGS=""
 AS_IF([test "x$enable_sanitizers" = xyes],
   [SANITIZER_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"])
+AS_IF([test "x$enable_tsan" = xyes], [
+  AS_IF([test "x$enable_sanitizers" = xyes],
+    [AC_MSG_ERROR([--enable-tsan and --enable-sanitizers exclude each other (ThreadSanitizer and AddressSanitizer): configure two builds])])
+  SANITIZER_FLAGS="-fsanitize=thread -fno-omit-frame-pointer"
+  AC_MSG_CHECKING([whether $CC builds with -fsanitize=thread])
+  save_CFLAGS=$CFLAGS
+  save_LDFLAGS=$LDFLAGS
+  CFLAGS="$CFLAGS $SANITIZER_FLAGS"
+  LDFLAGS="$LDFLAGS $SANITIZER_FLAGS"
+  AC_LINK_IFELSE([AC_LANG_PROGRAM([], [])], [AC_MSG_RESULT([yes])],
+    [AC_MSG_RESULT([no])
+     AC_MSG_ERROR([--enable-tsan: $CC cannot link -fsanitize=thread (clang's runtime: Debian libclang-rt-14-dev)])])
+  CFLAGS=$save_CFLAGS
+  LDFLAGS=$save_LDFLAGS])
 AC_SUBST([SANITIZER_FLAGS])
 AM_CONDITIONAL([SANITIZERS], [test "x$enable_sanitizers" = xyes])
 
@@ -62,6 +86,32 @@ AC_DEFINE_UNQUOTED([VF_CBLAS_NAME], ["$CBLAS_NAME"], [CBLAS under GSL])
 dnl OpenMP (optional)
 AC_OPENMP
 AC_SUBST([OPENMP_CFLAGS])
+dnl The TSan build: LLVM's OpenMP runtime, and archer beside it (ARCHER: its path, for
+dnl OMP_TOOL_LIBRARIES in make check-tsan)
+AC_ARG_VAR([ARCHER], [LLVM's OpenMP race-detection tool libarcher.so, for --enable-tsan (default: beside the compiler's OpenMP runtime)])
+AS_IF([test "x$enable_tsan" = xyes], [
+  AS_IF([test -z "$OPENMP_CFLAGS"],
+    [AC_MSG_ERROR([--enable-tsan: $CC has no OpenMP (clang's runtime: Debian libomp-14-dev)])])
+  AC_MSG_CHECKING([whether the OpenMP runtime is LLVM's libomp])
+  save_CFLAGS=$CFLAGS
+  CFLAGS="$CFLAGS $OPENMP_CFLAGS"
+  AC_LINK_IFELSE([AC_LANG_PROGRAM([[int __kmpc_global_thread_num(void *);]],
+      [[return __kmpc_global_thread_num(0) < 0;]])], [AC_MSG_RESULT([yes])],
+    [AC_MSG_RESULT([no])
+     AC_MSG_ERROR([--enable-tsan: the OpenMP runtime of $CC is not LLVM's libomp (ThreadSanitizer cannot see libgomp's synchronisation): use CC=clang with libomp (Debian clang, libomp-14-dev)])])
+  CFLAGS=$save_CFLAGS
+  AC_MSG_CHECKING([for libarcher.so])
+  AS_IF([test -z "$ARCHER"], [
+    dnl clang's resource directory is LIBDIR/clang/VERSION; libomp and archer are in LIBDIR
+    archer_dir=`$CC -print-resource-dir 2>/dev/null`
+    AS_IF([test -n "$archer_dir" && test -f "$archer_dir/../../libarcher.so"],
+      [ARCHER=`cd "$archer_dir/../.." && pwd`/libarcher.so],
+      [archer_file=`$CC -print-file-name=libarcher.so 2>/dev/null`
+       AS_CASE([$archer_file], [/*], [test -f "$archer_file" && ARCHER=$archer_file])])])
+  AS_IF([test -n "$ARCHER" && test -f "$ARCHER"], [AC_MSG_RESULT([$ARCHER])],
+    [AC_MSG_RESULT([no])
+     AC_MSG_ERROR([--enable-tsan: libarcher.so not found beside $CC's OpenMP runtime (Debian libomp-14-dev; or ARCHER=PATH)])])])
+AM_CONDITIONAL([TSAN], [test "x$enable_tsan" = xyes])
 
 dnl readline: pkg-config first, then a library check; kept out of the core's link line
 PKG_CHECK_MODULES([READLINE], [readline], [have_readline=yes],
@@ -77,4 +127,4 @@ AM_CONDITIONAL([HAVE_CURSES], [test "x$have_curses" = xyes])
 
 AC_CONFIG_FILES([Makefile vesiflow.pc])
 AC_OUTPUT
-AC_MSG_NOTICE([CBLAS: $CBLAS_NAME; OpenMP: ${OPENMP_CFLAGS:-none}; readline: $have_readline; curses: $have_curses; sanitizers: $enable_sanitizers])
+AC_MSG_NOTICE([CBLAS: $CBLAS_NAME; OpenMP: ${OPENMP_CFLAGS:-none}; readline: $have_readline; curses: $have_curses; sanitizers: $enable_sanitizers; tsan: $enable_tsan])
