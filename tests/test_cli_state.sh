@@ -53,4 +53,8 @@ else
   echo "ok $((tap_n + 1)) # SKIP running as root"; tap_n=$((tap_n + 1))
 fi
 chmod 755 ro
+# After load, show resolution says where N came from (it used to say "not chosen yet").
+"$VESIFLOW" -n -e 'spheroid v=0.8; resample N=20; save res.vf' > /dev/null 2>&1
+out=$("$VESIFLOW" -n -e 'load res.vf; show resolution' 2>&1)
+is "$out" "resolution = N=20 as loaded from res.vf; the next command that makes or follows a state checks it against tol" "show resolution after load"
 done_testing

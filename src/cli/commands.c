@@ -259,6 +259,11 @@ static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
     free(st);
     return r;
   }
+  /* the saved resolution is kept until a command that makes or follows a state checks it */
+  snprintf(next.resolution_note, sizeof next.resolution_note,
+           "N=%d as loaded from %.60s; the next command that makes or follows a state "
+           "checks it against tol",
+           next.shape.n_harmonics, path);
   *scene = next;
   free(st);
   return CMD_OK;
