@@ -32,6 +32,13 @@ awk -v s="$size" -v L="$L" -v R="$R" -v xr="$(sed -n 's/^set xrange \[\(.*\):\(.
   printf "# canvas %s, z range %s for L = %s, rho range %s for Rmax = %s\n", s, xr, L, yr, R
   exit !ok }'
 ok $? "  the canvas is wider than high; the ranges hold the curve with a margin"
+# Columns against a column: every name with its unit on the axis, the key outside, a log
+# axis where the values span decades; the title names the scene.
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'equilibrium v=0.9; set rate 2; run 0.3 every=0.03; plot history vn script h.gp; plot history t L R script h2.gp; plot profile H sigma script p.gp' > /dev/null 2>&1
+grep -q '^set logscale y$' h.gp; ok $? "history vn (1.0 to 0.004): a log axis"
+grep -q '^set logscale y$' h2.gp; ok $((1 - $?)) "history L R: a linear axis"
+grep -q "^set ylabel 'L / a,  R / a'" h2.gp && grep -q '^set key outside right top$' h2.gp; ok $? "  both names and the unit on the axis, the key outside"
+grep -q "^set title 'profile: prolate, N = [0-9]*: v = 0.9, rate = 2 kappa/(eta a^3), t = 0.3'" p.gp; ok $? "profile: the title names the scene"
 is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path, field)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"

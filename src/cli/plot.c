@@ -432,6 +432,20 @@ static void title(plot_job *j, const char *text) {
   fputs(" noenhanced\n", j->f);
 }
 
+/* "[what: ]branch, N = N: v = V, rate = X kappa/(eta u^3), t = T" of the current scene, in
+ * the current units (the rate and t at six digits, v at four). */
+static void scene_caption(const plot_job *j, const char *what, char *buf, size_t n) {
+  const vf_scene *scene = j->scene;
+  double v = 0.0, u = 1.0;
+  char err[256], b1[32], b2[32], b3[32];
+  if (scene_length_unit(scene, &u, err, sizeof err)) u = 1.0;
+  const double uu = u * u * u;
+  if (!scene->have_shape || scene_value(j->s, scene, "v", &v) != 1) v = 0.0;
+  snprintf(buf, n, "%s%s%s, N = %d: v = %s, rate = %s kappa/(eta %s^3), t = %s", what ? what : "",
+           what ? ": " : "", scene->branch, scene->shape.n_harmonics, fmt_num(4, v, b1),
+           fmt_num(6, scene->rate * uu, b2), j->unit, fmt_num(6, scene->t / uu, b3));
+}
+
 /* The extent of the data drawn (for ranges gnuplot cannot choose: a single point). */
 static void extent(plot_job *j, double x, double y) {
   if (!j->have_extent) {
@@ -557,13 +571,8 @@ static int draw_shape(plot_job *j) {
     fprintf(j->f, "set ytics %.17g\n", (m >= 5.0 ? 5.0 : m >= 2.0 ? 2.0 : 1.0) * p10);
   }
   labels(j, j->kind->xlabel, j->kind->ylabel);
-  char t[200], b1[32], b2[32], b3[32];
-  double v = 0.0;
-  const double uu = u * u * u;
-  if (scene_value(s, scene, "v", &v) != 1) v = 0.0;
-  snprintf(t, sizeof t, "%s, N = %d: v = %s, rate = %s kappa/(eta %s^3), t = %s", scene->branch,
-           scene->shape.n_harmonics, fmt_num(4, v, b1), fmt_num(6, scene->rate * uu, b2), j->unit,
-           fmt_num(6, scene->t / uu, b3));
+  char t[240];
+  scene_caption(j, NULL, t, sizeof t);
   title(j, t);
   static const char *const colour[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
   if (j->nword <= 1) {
@@ -618,12 +627,32 @@ static int draw_columns(plot_job *j, plot_table *t, const char *x, const char **
     with_unit(j, j->kind->xlabel, lx, sizeof lx);
   else
     column_label(j, x, lx, sizeof lx);
-  if (n == 1)
-    column_label(j, names[0], ly, sizeof ly);
-  else
-    snprintf(ly, sizeof ly, "value");
+  /* the y label names every column drawn with its unit; the key sits outside the data */
+  size_t k = 0;
+  ly[0] = 0;
+  for (int i = 0; i < n && k + 1 < sizeof ly; ++i) {
+    char one[96];
+    column_label(j, names[i], one, sizeof one);
+    k += (size_t)snprintf(ly + k, sizeof ly - k, "%s%s", i ? ",  " : "", one);
+    if (k >= sizeof ly) k = sizeof ly - 1;
+  }
   labels(j, lx, ly);
-  fputs(n > 1 ? "set key top right\n" : "unset key\n", j->f);
+  fputs(n > 1 ? "set key outside right top\n" : "unset key\n", j->f);
+  /* a log axis where all values are positive and span more than two decades (drifts,
+   * max |v.n|, dt), where a linear one draws them as zero */
+  double ymin = HUGE_VAL, ymax = 0.0;
+  int positive = 1;
+  for (int i = 1; i <= n && positive; ++i)
+    for (int r = 0; r < t->nrow; ++r) {
+      double v;
+      if (!table_num(t, r, cols[i], &v)) continue;
+      if (!(v > 0.0)) {
+        positive = 0;
+        break;
+      }
+      ymin = fmin(ymin, v), ymax = fmax(ymax, v);
+    }
+  if (positive && ymax > 0.0 && ymax > 1e2 * ymin) fputs("set logscale y\n", j->f);
   fix_ranges(j);
   fputs("plot ", j->f);
   for (int i = 1; i <= n; ++i) {
@@ -651,7 +680,9 @@ static int draw_history(plot_job *j) {
   /* one name: against t; several: the others against the first */
   const char *x = j->nword == 1 ? "t" : j->word[0];
   const char **y = j->nword == 1 ? j->word : j->word + 1;
-  title(j, "history");
+  char tt[240];
+  scene_caption(j, "history", tt, sizeof tt);
+  title(j, tt);
   r = draw_columns(j, &t, x, y, j->nword == 1 ? 1 : j->nword - 1, "history");
   table_free(&t);
   return r;
@@ -665,15 +696,8 @@ static int draw_profile(plot_job *j) {
   plot_table t;
   int r = table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
-  char tt[96];
-  double time = 0.0;
-  if (scene_value(s, j->scene, "t", &time) < 0) {
-    table_free(&t);
-    return CMD_ERROR;
-  }
-  char b1[32];
-  snprintf(tt, sizeof tt, "profile at t = %s, N = %d", fmt_num(j->scene->digits, time, b1),
-           j->scene->shape.n_harmonics);
+  char tt[240];
+  scene_caption(j, "profile", tt, sizeof tt);
   title(j, tt);
   r = draw_columns(j, &t, "tau", j->word, j->nword, "profile");
   table_free(&t);
