@@ -275,8 +275,8 @@ static int block_rows(int h) {
 #ifdef _OPENMP
   nt = omp_get_max_threads();
 #endif
-  int b = (h + 4 * nt - 1) / (4 * nt);
-  return b < 8 ? 8 : b > 32 ? 32 : b;
+  int b = (h + 2 * nt - 1) / (2 * nt);
+  return b < 8 ? 8 : b > 128 ? 128 : b;
 }
 
 /* Pair geometry of the field point (rho, .) and the ring at offsets dr = rho1 - rho,
