@@ -116,8 +116,8 @@ tline() { screen | sed -n 's/^ t  *\([0-9.e+-]*\) .*/\1/p'; }
 wait_for '^vesiflow>'; ok $? "prompt"
 $T send-keys -t w "$scene" Enter
 wait_for '^equilibrium prolate v=0.9'; ok $? "scene ready"
-$T send-keys -t w 'watch run 2 every=0.02' Enter
-wait_for 'vesiflow watch: run to t=2 every=0.02 .*p pause  i interrupt  q leave'; ok $? "the dashboard frame"
+$T send-keys -t w 'watch run 20 every=0.02' Enter
+wait_for 'vesiflow watch: run to t=20 every=0.02 .*p pause  i interrupt  q leave'; ok $? "the dashboard frame"
 wait_for '^ t  *0\.[0-9]'; ok $? "  t is shown"
 wait_for '^ \[#*\.*\]  *[0-9]*%  ETA '; ok $? "  the progress bar with ETA"
 if [ "$loc" != C ]; then
@@ -151,7 +151,9 @@ awk -v t="$tv" 'BEGIN { exit !(t > 0) }'; ok $? "  the state is kept: t = $tv > 
 # Ctrl-C during a plain run, then twice at the prompt: the session goes on
 $T send-keys -t w C-l
 sleep 0.3
-$T send-keys -t w 'run 2 every=0.02' Enter
+# (a run long enough that the Ctrl-C 3 s later finds it running on any machine: run 2
+# took under 3 s on an idle one)
+$T send-keys -t w 'run 50 every=0.02' Enter
 sleep 3
 $T send-keys -t w C-c
 wait_for '^error: run: stopped at t=.* (last good state kept): ' ; ok $? "Ctrl-C stops a plain run"
@@ -172,7 +174,7 @@ screen | grep -q SESSION-ENDED; ok $((1 - $?)) "  (no exit)"
 $T send-keys -t w C-l
 sleep 0.3
 $T send-keys -t w 'watch resume' Enter
-wait_for 'vesiflow watch: run to t=2'; ok $? "watch resume shows the dashboard"
+wait_for 'vesiflow watch: run to t=[0-9]'; ok $? "watch resume shows the dashboard"
 $T send-keys -t w q
 wait_for '^watch: view left; the command goes on'; ok $? "q leaves the view"
 wait_for '^run: t=[0-9.]* of [0-9.]* ([0-9]*%) L='; ok $? "  line-mode progress follows"
