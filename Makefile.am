@@ -84,7 +84,15 @@ vesiflow_SOURCES = \
 	src/cli/expr.c \
 	src/cli/repl.c \
 	src/cli/plot.c \
+	src/cli/physics.h \
 	src/cli/physics.c \
+	src/cli/equilibrium_commands.c \
+	src/cli/dynamics_commands.c \
+	src/cli/stationary_commands.c \
+	src/cli/continue_commands.c \
+	src/cli/fold_commands.c \
+	src/cli/spectrum_commands.c \
+	src/cli/table_commands.c \
 	src/cli/field.c \
 	src/cli/contour.c \
 	src/cli/barrier.c \

@@ -283,7 +283,7 @@ int expr_eval(vf_session *s, const vf_scene *scene, const char *text, double *ou
  * 0 unknown, -1 error reported.  The settings' are setting_number's. */
 int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out);
 
-/* physics commands (physics.c) */
+/* physics commands (physics.c and the *_commands.c files, physics.h) */
 int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch);
 /* contour.c: `load contour FILE` (the scene replaced on success only) */
 int contour_load(vf_session *s, vf_scene *scene, const char *path);
