@@ -16,6 +16,7 @@ libvesiflow_la_SOURCES = \
 	src/core/continuation.c \
 	src/core/dynamics.c \
 	src/core/stationary.c \
+	src/core/fold.c \
 	src/core/spectrum.c \
 	src/core/equilibrium.c \
 	src/core/blas_impl.h \
@@ -54,6 +55,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/continuation.h \
 	include/vesiflow/dynamics.h \
 	include/vesiflow/stationary.h \
+	include/vesiflow/fold.h \
 	include/vesiflow/spectrum.h \
 	include/vesiflow/equilibrium.h \
 	include/vesiflow/elliptic.h \
@@ -120,6 +122,7 @@ check_PROGRAMS = \
 	tests/test_stepper \
 	tests/test_stability \
 	tests/test_continuation \
+	tests/test_fold_refine \
 	tests/test_dynamics \
 	tests/test_equilibrium \
 	tests/test_elliptic \
@@ -169,6 +172,7 @@ SH_TESTS = \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
+	tests/test_fold_refine \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_saddle tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
@@ -203,6 +207,7 @@ tests_test_pulling_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_neck_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_barrier_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_saddle_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_fold_refine_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_asymmetry_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_spectrum_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_state_LDADD = libvesiflow.la

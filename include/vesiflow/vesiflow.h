@@ -19,6 +19,7 @@
 #include "vesiflow/equilibrium.h"
 #include "vesiflow/field.h"
 #include "vesiflow/flow.h"
+#include "vesiflow/fold.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"

@@ -1,0 +1,234 @@
+/* vesiflow: the fold converged in the resolution (fold.h). */
+#include "vesiflow/fold.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#include "vesiflow/geometry.h"
+#include "vesiflow/status.h"
+
+void vf_fold_refine_options_default(vf_fold_refine_options *o) {
+  memset(o, 0, sizeof *o);
+  vf_stationary_options_default(&o->stationary);
+  o->tol = 1e-6;
+  o->rate_tol = 1e-11;
+  o->estimate_rate_tol = 1e-10;
+  vf_continuation_options_default(&o->continuation);
+  o->continuation.max_points = 200;
+}
+
+static void rung_set(vf_fold_rung *r, int n, double rate, const vf_observables *ob) {
+  memset(r, 0, sizeof *r);
+  r->n_harmonics = n;
+  r->rate = rate;
+  r->half_length = ob->half_length;
+  r->central_radius = ob->central_radius;
+}
+
+/* The differences of the fold from the other resolution. */
+static void report_errors(vf_fold_refine_report *r) {
+  r->rate_error = fabs(r->compare.rate - r->fold.rate);
+  r->length_error = fabs(r->compare.half_length - r->fold.half_length);
+  r->radius_error = fabs(r->compare.central_radius - r->fold.central_radius);
+  r->change = fabs(r->fold.rate - r->compare.rate) / r->fold.rate;
+}
+
+/* The fold solved for directly at N harmonics from `shape` (the fold at another N,
+ * resampled) at *rate, after the caller's regauge; on success shape and *rate are the
+ * fold at N and ob its observables. */
+static int fold_at_harmonics(vf_velocity_fn velocity, void *vctx, const vf_fold_refine_options *o,
+                             int N, vf_shape *shape, double *rate, vf_observables *ob,
+                             vf_stationary_fold_report *fr) {
+  vf_shape sh = *shape;
+  int st = vf_shape_resample(&sh, N);
+  if (st) return st;
+  if (o->regauge) {
+    st = o->regauge(o->ctx, &sh);
+    if (st) return st;
+  }
+  double r = *rate;
+  st = vf_stationary_fold(velocity, vctx, &sh, &r, &o->stationary, o->rate_tol, fr);
+  if (!st) st = vf_observables_compute(&sh, 0, ob);
+  if (st) return st;
+  *shape = sh;
+  *rate = r;
+  return VF_OK;
+}
+
+static int fold_observables(void *ctx, const vf_stationary_point *pt) {
+  return pt->is_fold ? vf_observables_compute(pt->shape, 0, ctx) : VF_OK;
+}
+
+/* The error estimate of a single rung: the fold found again at 1.5 N, solved for
+ * directly from the fold resampled and, should that fail, by continuation from the
+ * branch point before it, into r->compare. */
+static int fold_estimate(vf_velocity_fn velocity, void *vctx, const vf_fold_refine_options *o,
+                         vf_fold_refine_report *r) {
+  const int n1 = r->fold.n_harmonics;
+  int n2 = (3 * n1 + 1) / 2;
+  if (n2 > VF_MAX_HARMONICS) n2 = VF_MAX_HARMONICS;
+  if (n2 <= n1) return VF_ERANGE;
+  r->compare.n_harmonics = n2;
+  vf_observables ob;
+  memset(&ob, 0, sizeof ob);
+  vf_shape s = r->shape;
+  double rate = r->fold.rate;
+  vf_stationary_fold_report fr;
+  memset(&fr, 0, sizeof fr);
+  int st = vf_shape_resample(&s, n2);
+  if (!st) {
+    st = vf_stationary_fold(velocity, vctx, &s, &rate, &o->stationary, o->estimate_rate_tol, &fr);
+    if (!st) st = vf_observables_compute(&s, 0, &ob);
+  }
+  if (st && o->before) { /* by continuation from the point before the fold */
+    memset(&fr, 0, sizeof fr);
+    s = *o->before;
+    rate = o->before_rate;
+    st = vf_shape_resample(&s, n2);
+    if (st) return st;
+    vf_stationary_branch_options b;
+    vf_stationary_branch_options_default(&b);
+    b.stationary = o->stationary;
+    b.continuation = o->continuation;
+    b.continuation.lambda_end = INFINITY;
+    b.continuation.stop_after_folds = 1;
+    vf_continuation_report rep;
+    st = vf_stationary_continue(velocity, vctx, &s, &rate, &b, fold_observables, &ob, &rep);
+    if (st) return st;
+    if (rep.folds < 1) return VF_ENOCONV;
+    rate = rep.fold_lambda[0];
+  }
+  if (st) return st;
+  if (!(ob.half_length > 0.0)) return VF_ENOCONV;
+  rung_set(&r->compare, n2, rate, &ob);
+  r->compare.max_normal_velocity = fr.max_normal_velocity;
+  r->compare.length_steps = fr.length_steps;
+  r->compare.fold_iterations = fr.fold.iterations;
+  return VF_OK;
+}
+
+int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double *rate,
+                   const vf_fold_refine_options *o, vf_fold_refine_report *report) {
+  if (!velocity || !shape || !rate || !o || !report) return VF_EINVAL;
+  vf_fold_refine_report *r = report;
+  memset(r, 0, sizeof *r);
+  const int target = o->harmonics;
+  const double tol = o->tol;
+  if (target > 0 ? target < 4 : !(tol > 0.0)) return VF_EINVAL;
+  if (!isfinite(*rate)) return VF_ENONFINITE;
+  vf_observables ob;
+  int st = vf_observables_compute(shape, 0, &ob);
+  if (st) return st;
+  r->shape = *shape;
+  rung_set(&r->fold, shape->n_harmonics, *rate, &ob);
+  r->compare = r->fold;
+  const int nmax = o->max_harmonics > 0 && o->max_harmonics < VF_MAX_HARMONICS ? o->max_harmonics
+                                                                               : VF_MAX_HARMONICS;
+  vf_shape sh = *shape;
+  double rate_k = *rate;
+  int N = shape->n_harmonics;
+  /* the last two differences of rate_c between rungs (relative) and their raises of N */
+  double diff_prev = NAN, diff_last = NAN;
+  int raise_prev = 0, raise_last = 0;
+  for (int k = 0;; ++k) {
+    int next = target > 0 ? target : k == 0 ? N : (3 * N + 1) / 2;
+    /* Spectral convergence makes the error fall geometrically in N, e(N) ~ C q^N, so the
+     * two last differences (each the error of its coarser rung once the finer one is far
+     * smaller) predict the error of the current rung: e(N) ~ diff_last (diff_last /
+     * diff_prev)^(raise_last / raise_prev).  When that prediction is a quarter of tol or
+     * less the next rung only has to confirm it: a raise by a quarter, the least that
+     * still leaves the finer error well below the coarser one.  The stop is still the
+     * measured difference; a prediction that was too low costs one more rung. */
+    if (target == 0 && raise_prev > 0 && diff_last < 0.5 * diff_prev) {
+      const double predicted =
+          diff_last * pow(diff_last / diff_prev, (double)raise_last / raise_prev);
+      if (predicted <= 0.25 * tol) next = (5 * N + 3) / 4;
+    }
+    /* a rung within a quarter of nmax would leave no room for the raise that checks it:
+     * stop it at 0.8 nmax while that is still a raise by a quarter */
+    if (target == 0 && k > 0 && 5 * next > 4 * nmax && next < nmax && 4 * (4 * nmax / 5) >= 5 * N)
+      next = 4 * nmax / 5;
+    if (next > nmax) {
+      if (target > 0) return VF_ERANGE;
+      /* a smaller raise than a quarter would compare two nearly equal discretisations
+       * and understate the error */
+      if (4 * nmax < 5 * N) {
+        r->raise_blocked = 1;
+        return VF_ERESOLUTION;
+      }
+      next = nmax;
+    }
+    vf_stationary_fold_report fr;
+    st = fold_at_harmonics(velocity, velocity_ctx, o, next, &sh, &rate_k, &ob, &fr);
+    if (st) {
+      r->failed_harmonics = next;
+      return st;
+    }
+    r->compare = r->fold; /* the fold before this rung */
+    rung_set(&r->fold, next, rate_k, &ob);
+    r->fold.max_normal_velocity = fr.max_normal_velocity;
+    r->fold.length_steps = fr.length_steps;
+    r->fold.fold_iterations = fr.fold.iterations;
+    r->shape = sh;
+    report_errors(r);
+    if (r->n_rungs < VF_FOLD_RUNGS_MAX) r->rungs[r->n_rungs] = r->fold;
+    r->n_rungs++;
+    const int prev_N = N;
+    N = next;
+    if (o->rung) {
+      st = o->rung(o->ctx, &r->fold, &sh);
+      if (st) return st;
+    }
+    /* rung 0 is the located fold solved for at its own N (no raise), the branch's coarse
+     * N: its difference from rung 1 is left out of the prediction too (at v = 0.4 it
+     * falls 36-fold from N = 48 to 72 against 72 to 108, and then barely to 162) */
+    if (k > 1) {
+      diff_prev = diff_last, raise_prev = raise_last;
+      diff_last = r->change, raise_last = N - prev_N;
+    }
+    if (target > 0) break;
+    if (k == 0) continue; /* the same N again */
+    if (fabs(r->fold.rate - r->compare.rate) <= tol * r->fold.rate) break;
+    if (N >= nmax) return VF_ERESOLUTION;
+    if (o->stationary.newton.cancel && *o->stationary.newton.cancel) return VF_ECANCELLED;
+  }
+  if (target > 0) {
+    memset(&r->compare, 0, sizeof r->compare);
+    r->rate_error = r->length_error = r->radius_error = r->change = NAN;
+    r->estimate_status = fold_estimate(velocity, velocity_ctx, o, r);
+    if (!r->estimate_status) report_errors(r);
+  }
+  *shape = r->shape;
+  *rate = r->fold.rate;
+  return VF_OK;
+}
+
+int vf_fold_branch_maximum(const vf_fold_branch_point *p, int n, int n_harmonics, double *rate,
+                           double *length, int *kind) {
+  if ((!p && n > 0) || n < 0 || !rate || !length || !kind) return VF_EINVAL;
+  int k = -1;
+  for (int i = 0; i < n; ++i)
+    if (p[i].n_harmonics == n_harmonics && (k < 0 || p[i].rate > p[k].rate)) k = i;
+  *kind = 0;
+  if (k < 0) return VF_OK;
+  *rate = p[k].rate;
+  *length = p[k].half_length;
+  *kind = 1;
+  if (k == 0 || k == n - 1 || p[k - 1].n_harmonics != n_harmonics ||
+      p[k + 1].n_harmonics != n_harmonics)
+    return VF_OK;
+  const double x0 = p[k - 1].half_length, y0 = p[k - 1].rate, x1 = p[k].half_length, y1 = p[k].rate,
+               x2 = p[k + 1].half_length, y2 = p[k + 1].rate;
+  /* divided differences: y = y1 + d1 (x - x1) + d2 (x - x1)(x - x0) */
+  const double d01 = (y1 - y0) / (x1 - x0), d12 = (y2 - y1) / (x2 - x1);
+  const double d2 = (d12 - d01) / (x2 - x0);
+  if (!(d2 < 0.0) || !isfinite(d2)) return VF_OK;
+  /* y = y1 + d01 (x - x1) + d2 (x - x1)(x - x0): y' = d01 + d2 (2x - x1 - x0) = 0 */
+  const double xm = 0.5 * (x0 + x1) - d01 / (2.0 * d2);
+  if (!(xm >= fmin(x0, x2) && xm <= fmax(x0, x2))) return VF_OK;
+  *length = xm;
+  *rate = y1 + d01 * (xm - x1) + d2 * (xm - x1) * (xm - x0);
+  *kind = 2;
+  return VF_OK;
+}
