@@ -61,7 +61,6 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
     p->fold_shape = *pt->shape;
     p->fold_gauge = p->flow.gauge;
     p->have_fold = 1;
-    p->have_fold2 = 0;
     /* the newest point with 1 - rate/rate_c >= 0.05 (or the oldest kept): far enough
      * back that the fold is still ahead at the second resolution and Newton there
      * (from the resampled shape) is well inside its basin */
@@ -332,7 +331,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
     }
   }
   p->n_branch = 0;
-  p->have_fold = p->have_fold2 = p->n_recent = 0;
+  p->have_fold = p->n_recent = 0;
   p->fold_ds = ds;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;

@@ -62,7 +62,7 @@ void physics_new_shape(vf_session *s) {
   if (!p) return;
   p->n_history = p->history_full = 0;
   p->n_branch = 0;
-  p->have_fold = p->have_fold2 = p->n_recent = 0;
+  p->have_fold = p->n_recent = 0;
 }
 
 int units(vf_session *s, const vf_scene *scene, double *u) {

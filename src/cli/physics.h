@@ -32,14 +32,12 @@ struct vf_physics {
   double fold_rate, fold_L, fold_R;
   int have_fold;
   /* for the fold's error estimate: the branch point before the fold and the
-   * continuation settings, and the fold found again at a second resolution */
+   * continuation settings */
   vf_shape recent[BRANCH_RECENT], before_fold; /* the last branch points, a ring */
   vf_shape fold_shape;                         /* the located fold */
   vf_gauge_profile fold_gauge;                 /* the gauge of fold_shape */
   double recent_rate[BRANCH_RECENT], before_fold_rate, fold_ds, fold_area, fold_volume;
   int n_recent;
-  double fold2_rate, fold2_L, fold2_R;
-  int fold2_harmonics, have_fold2;
   int fold_harmonics; /* N at the fold (continue refine may raise it along the branch) */
   int fold_row;       /* its row in the branch table */
   vf_equilibrium *equilibria;
