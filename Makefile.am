@@ -34,6 +34,7 @@ libvesiflow_la_SOURCES = \
 	src/core/flow.c \
 	src/core/field.c \
 	src/core/pulling.c \
+	src/core/barrier.c \
 	src/core/resolution.c \
 	src/core/memory.c \
 	src/core/state.c
@@ -66,6 +67,8 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/velocity.h \
 	include/vesiflow/flow.h \
 	include/vesiflow/pulling.h \
+	include/vesiflow/barrier.h \
+	include/vesiflow/export.h \
 	include/vesiflow/resolution.h \
 	include/vesiflow/memory.h \
 	include/vesiflow/state.h
@@ -140,6 +143,7 @@ check_PROGRAMS = \
 	tests/test_pulling \
 	tests/test_pulling_neck \
 	tests/test_barrier \
+	tests/test_barrier_sweep \
 	tests/test_saddle \
 	tests/test_asymmetry \
 	tests/test_state \
@@ -176,7 +180,7 @@ TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper
 	tests/test_fold_refine \
 	tests/test_dynamics tests/test_equilibrium tests/test_elliptic tests/test_kernel tests/test_quadrature tests/test_meridian \
 	tests/test_stokes tests/test_velocity tests/test_tension tests/test_cylinder tests/test_jacobian \
-	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_saddle tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
+	tests/test_jacobian_analytic tests/test_flow tests/test_spectrum tests/test_pulling tests/test_pulling_neck tests/test_barrier tests/test_barrier_sweep tests/test_saddle tests/test_asymmetry tests/test_state tests/test_resolution tests/test_field tests/test_no_abort $(SH_TESTS)
 check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 
 # The threaded paths under ThreadSanitizer (configure --enable-tsan; scripts/test runs
@@ -189,7 +193,7 @@ check_PROGRAMS += tests/bench_equilibrium tests/table_equilibria
 # the runtime's uninstrumented atomics, is reported.  No suppressions: any report fails.
 TSAN_TESTS = tests/test_stokes tests/test_velocity tests/test_quadrature tests/test_jacobian \
 	tests/test_jacobian_analytic tests/test_dynamics tests/test_flow tests/test_barrier \
-	tests/test_barrier_threads.sh
+	tests/test_barrier_sweep tests/test_barrier_threads.sh
 TSAN_ENVIRONMENT = OMP_NUM_THREADS=2 OPENBLAS_NUM_THREADS=1 OMP_TOOL_LIBRARIES='$(ARCHER)' \
 	TSAN_OPTIONS='ignore_noninstrumented_modules=1 log_path=$(abs_builddir)/tsan-reports/report'
 if TSAN
@@ -237,6 +241,7 @@ tests_test_flow_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_pulling_neck_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_barrier_LDADD = libvesiflow.la $(GSL_LIBS)
+tests_test_barrier_sweep_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_saddle_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_fold_refine_LDADD = libvesiflow.la $(GSL_LIBS)
 tests_test_asymmetry_LDADD = libvesiflow.la $(GSL_LIBS)

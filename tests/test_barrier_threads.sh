@@ -1,5 +1,5 @@
 #!/bin/sh
-# barrier sweep's scheduler (src/cli/barrier.c): the rates of a sweep side by side on two
+# barrier sweep's scheduler (vf_barrier_sweep, barrier.h): the rates of a sweep side by side on two
 # threads, each path on one core until the others run out of rates, then on the cores they
 # left.  One of the threaded tests of make check-tsan.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"

@@ -12,6 +12,7 @@
  * gsl_set_error_handler_off() (the workbench does).  See docs/library.md. */
 #ifndef VESIFLOW_H
 #define VESIFLOW_H
+#include "vesiflow/barrier.h"
 #include "vesiflow/continuation.h"
 #include "vesiflow/contour.h"
 #include "vesiflow/dynamics.h"

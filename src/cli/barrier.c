@@ -13,10 +13,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "cli.h"
 
@@ -136,8 +132,7 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
   return VF_OK;
 }
 
-/* At each path point: a line of progress (not with -q), and in a sweep the cores
- * that the other paths have left, taken up by this one. */
+/* At each path point: a line of progress (not with -q). */
 typedef struct path_progress_ctx {
   vf_session *s;
   double u; /* length unit */
@@ -145,19 +140,10 @@ typedef struct path_progress_ctx {
   int print;   /* 0: no lines, 1: lines, 2: lines that name the rate (a sweep's paths side by
                   side) */
   double rate; /* internal units */
-  int *spare;  /* a sweep's threads that have no rate left (NULL: none) */
 } path_progress_ctx;
 
 static int path_progress(void *ctx, const vf_pull_point *pt) {
   const path_progress_ctx *c = ctx;
-#ifdef _OPENMP
-  if (c->spare) {
-    int spare;
-#pragma omp atomic read
-    spare = *c->spare;
-    if (1 + spare > omp_get_max_threads()) omp_set_num_threads(1 + spare);
-  }
-#endif
   if (!c->print || c->s->quiet) return VF_OK;
   char b0[48] = "", b1[32], b2[32], b3[32];
   if (c->print == 2) {
@@ -177,35 +163,6 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
             fmt_num(c->s->scene.digits, pt->force_applied * c->u, b2),
             fmt_num(c->s->scene.digits, pt->work, b3), pt->harmonics);
   fflush(c->s->out);
-  return VF_OK;
-}
-
-/* Back to the symmetric subspace: a state from a symmetric start, computed in the
- * general space (barrier asym), is symmetric up to round-off in its even harmonics. */
-static void to_symmetric(vf_shape *shape) {
-  if (shape->symmetric) return;
-  shape->symmetric = 1;
-  shape->z[0] = 0.0;
-  for (int j = 2; j <= shape->n_harmonics; j += 2) shape->rho[j] = shape->z[j] = 0.0;
-}
-
-/* Where one full computation runs: its provider (one per thread), where its path's
- * rows go, whether it prints a line per path point, and who hears of the stable
- * state as soon as it is known (a sweep's next rate; pulling.h). */
-typedef struct barrier_job {
-  vf_flow *flow;
-  path_store *store;
-  int progress; /* path_progress_ctx.print */
-  int (*stable_callback)(void *ctx, const vf_shape *stable, double length);
-  void *stable_ctx;
-  int *spare; /* path_progress_ctx */
-} barrier_job;
-
-/* The job of a command in the session's own provider and path. */
-static int session_job(vf_session *s, barrier_job *job) {
-  struct vf_barrier_state *b = state(s);
-  if (!b) return VF_ENOMEM;
-  *job = (barrier_job){&b->flow, &b->path, 1, NULL, NULL, NULL};
   return VF_OK;
 }
 
@@ -233,120 +190,165 @@ static void pulling_setup(vf_flow *flow, vf_pulling_options *o, const vf_scene *
   }
 }
 
-/* The full computation from `*shape` (replaced by the stable state on success, when
- * one was found), a stationary state at shape_rate (NAN: not known).  An odd power
- * holds the asymmetry s up to smax in the general space; the stable state is
- * returned in the space of `*shape`. */
-static int full_compute(vf_session *s, const vf_scene *scene, const barrier_job *job,
-                        vf_shape *shape, double shape_rate, double rate, double Lmax, int power,
-                        double ds, double smax, barrier_out *out) {
-  memset(out, 0, sizeof *out);
-  vf_flow *flow = job->flow;
-  vf_pulling_options o;
-  pulling_setup(flow, &o, scene, power);
+/* One rate of a sweep (or the one of the single barrier): its result. */
+typedef struct sweep_slot {
+  int st;
+  barrier_out r;
+  int done;
+} sweep_slot;
+
+/* What the callbacks of a barrier computation (vf_barrier_sweep, barrier.h) need: the
+ * rates' results, the path of the last rate that has one (table path), and a sweep's
+ * rows printed in the order of the rates as they are done. */
+typedef struct barrier_call {
+  vf_session *s;
+  const vf_scene *scene;
+  const double *rate;
+  int n, power; /* an odd power: the asymmetric escape */
+  double u;     /* length unit of the progress lines */
+  double ds_max;
+  int rows; /* a sweep: print the rows */
+  sweep_slot *slot;
+  int printed;
+  path_store last;
+  int last_index;
+  vf_shape stationary; /* the last rate's stationary state (the single barrier's) */
+} barrier_call;
+
+static void sweep_print(barrier_call *c);
+
+static int call_start(void *ctx, vf_flow *flow, double rate, vf_shape *shape) {
+  (void)ctx;
   *shape = gauge_start(flow, shape, rate); /* e.g. after set neck */
+  return VF_OK;
+}
+
+/* The lead-in (vf_barrier_sweep): the branch is the symmetric one, also for the
+ * asymmetric escape, which starts from its state in the general space
+ * (physics_branch_to).  The shape is past a fold, where the stable and unstable
+ * branches meet and Newton's basin is narrow, or a state at a rate far from this one
+ * (the equilibrium, for `barrier asym rate=X` near the asymmetry's threshold). */
+static int call_lead_in(void *ctx, vf_flow *flow, vf_shape *shape, double from, double to) {
+  const barrier_call *c = ctx;
+  return physics_branch_to(c->scene, flow, shape, from, to);
+}
+
+static int call_progress(void *ctx, int index, double rate, int side_by_side,
+                         const vf_pull_point *pt) {
+  (void)index;
+  const barrier_call *c = ctx;
+  path_progress_ctx pc = {c->s, c->u, c->power % 2, side_by_side ? 2 : 1, rate};
+  return path_progress(&pc, pt);
+}
+
+/* A rate done: its row of numbers, its path kept when it is the last rate's so far. */
+static int call_result(void *ctx, const vf_barrier_sweep_rate *rr) {
+  barrier_call *c = ctx;
+  sweep_slot *sl = &c->slot[rr->index];
+  barrier_out *out = &sl->r;
+  memset(out, 0, sizeof *out);
+  out->led_in = rr->led_in;
+  sl->st = rr->status;
+  sl->done = 1;
+  if (!rr->status) {
+    const vf_pull_path *path = rr->path;
+    const vf_barrier_result *res = rr->result;
+    const int asym = c->power % 2;
+    if (rr->index > c->last_index) {
+      path_store *ps = &c->last;
+      path_row *rows =
+          realloc(ps->rows, (size_t)(path->count > 0 ? path->count : 1) * sizeof *rows);
+      if (!rows) return VF_ENOMEM;
+      ps->rows = rows;
+      ps->n_rows = 0;
+      ps->asymmetric = asym;
+      for (int k = 0; k < path->count; ++k) { /* in increasing L from the stable side */
+        const vf_pull_point *p = &path->points[res->started_at_saddle ? path->count - 1 - k : k];
+        path_row *r = &ps->rows[ps->n_rows++];
+        r->s = asym ? p->weighted_length : 0.0;
+        r->L = p->length;
+        r->F = p->force_applied;
+        r->work = res->started_at_saddle ? p->work + res->barrier : p->work; /* 0 at L_stable */
+        r->e = p->e;
+        r->R = p->central_radius;
+        r->Rmax = p->max_radius;
+      }
+      c->last_index = rr->index;
+      c->stationary = *rr->stationary;
+    }
+    out->found = res->found;
+    out->from_saddle = res->started_at_saddle;
+    out->barrier = res->barrier;
+    out->quadrature_error = res->barrier_error;
+    out->resolution_error = res->resolution_error;
+    out->resolution_measured = res->resolution_measured;
+    out->error = res->barrier_error + res->resolution_error;
+    out->Ls = res->length_stable;
+    out->Lu = res->length_saddle;
+    out->Lmax_reached = path->count ? path->points[path->count - 1].length : rr->start_length;
+    out->wmax = res->barrier;
+    out->reason = path->reason;
+    out->points = path->count;
+    /* the stable state's N (the saddle's when a path down from it did not get there) */
+    out->harmonics =
+        res->stable.n_harmonics > 0 ? res->stable.n_harmonics : res->saddle.n_harmonics;
+    out->harmonics_last = path->last_shape.n_harmonics;
+    out->neck_moves = path->neck_moves;
+    out->neck_last = rr->flow->gauge.neck_position;
+    out->local_gauge = rr->flow->gauge.n_modes > 0;
+    out->nodes = vf_flow_nodes(rr->flow, out->harmonics);
+    out->tail = vf_dynamics_tail(&path->last_shape, 0.2);
+    out->ds_max = c->ds_max;
+    out->Lmax_reached = out->found ? out->Lu : out->Lmax_reached;
+    out->unstable = res->unstable_start;
+    out->stiffness = res->stiffness;
+    out->s_saddle = res->weighted_saddle;
+    out->s_reached = path->count ? path->points[path->count - 1].weighted_length : 0.0;
+  }
+  if (c->rows) sweep_print(c);
+  return VF_OK;
+}
+
+/* The full model's barriers at rate[0..n-1] (n = 1: the single barrier) from `*shape`,
+ * a stationary state at *shape_rate (NAN: not known), into slot[]; with `rows`, a
+ * sweep's rows are printed as they are done.  The path of the last rate that has one
+ * becomes table path's.  The library's status (VF_ECANCELLED when interrupted; then
+ * `*shape` is as it was, else the last rate's stable state; barrier.h);
+ * `stationary` (may be NULL): the last rate's stationary state reached, on success. */
+static int full_compute(vf_session *s, const vf_scene *scene, double u, const double *rate, int n,
+                        double Lmax, int power, double ds, double smax, sweep_slot *slot, int rows,
+                        vf_shape *shape, double *shape_rate, vf_shape *stationary) {
+  struct vf_barrier_state *b = state(s);
+  if (!b) return VF_ENOMEM;
+  vf_barrier_sweep_options o;
+  vf_barrier_sweep_options_default(&o);
+  pulling_setup(&b->flow, &o.pulling, scene, power);
   if (ds > 0.0) {
-    o.continuation.ds_max = ds;
-    o.continuation.ds = fmin(o.continuation.ds, ds);
+    o.pulling.continuation.ds_max = ds;
+    o.pulling.continuation.ds = fmin(o.pulling.continuation.ds, ds);
   }
   /* the work's rule at the tolerance (within [1e-10, 1e-6]) */
-  o.work_tol = fmin(1e-6, fmax(1e-10, scene->tol));
-  const int asym = power % 2, was_symmetric = shape->symmetric;
-  path_progress_ctx pc = {s, 1.0, asym, job->progress, rate, job->spare};
-  char err[256];
-  if (scene_length_unit(scene, &pc.u, err, sizeof err)) pc.u = 1.0;
-  o.callback = path_progress;
-  o.callback_ctx = &pc;
-  o.stable_callback = job->stable_callback;
-  o.stable_ctx = job->stable_ctx;
-  double L_now;
-  vf_pulling_length(shape, &L_now);
-  o.pole_length_max = Lmax > 0.0 ? Lmax : BARRIER_LENGTH_FACTOR * L_now;
-  o.length_max = asym ? smax : 1e300; /* the limit is on the pole half-length */
-  vf_pull_path path;
-  vf_pull_path_init(&path);
-  vf_barrier_result res;
-  vf_shape start = *shape;
-  if (asym) start.symmetric = 0; /* the same shape in the general space */
-  int st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
-  if (st && st != VF_ECANCELLED && path.count == 0 && isfinite(shape_rate) && shape_rate != rate) {
-    /* Newton from the shape found no stationary state at this rate: the shape is one
-     * at shape_rate too far from it (just past a fold, where the stable and unstable
-     * branches meet and Newton's basin is narrow), so its branch is followed to the
-     * rate first, from the unstable side back through the fold to the stable state
-     * (physics_branch_to).  Or it is a state at a rate far from this one (the
-     * equilibrium, for `barrier asym rate=X` near the asymmetry's threshold).  The
-     * branch is the symmetric one in both cases: asym starts from its state in the
-     * general space. */
-    vf_shape led = *shape;
-    if (physics_branch_to(scene, flow, &led, shape_rate, rate) == VF_OK) {
-      out->led_in = 1;
-      start = led;
-      if (asym) start.symmetric = 0;
-      /* the default limit is in the stable state's length, not the given shape's */
-      if (!(Lmax > 0.0) && vf_pulling_length(&led, &L_now) == VF_OK)
-        o.pole_length_max = BARRIER_LENGTH_FACTOR * L_now;
-      st = vf_pulling_barrier(flow, &start, rate, &o, &path, &res);
-    }
+  o.pulling.work_tol = fmin(1e-6, fmax(1e-10, scene->tol));
+  o.pulling.pole_length_max = Lmax > 0.0 ? Lmax : 0.0;
+  o.pulling.length_max = power % 2 ? smax : 1e300; /* the limit is on the pole half-length */
+  o.length_factor = BARRIER_LENGTH_FACTOR;
+  o.cancel = (volatile int *)&vf_interrupted;
+  barrier_call c = {s,    scene, rate,         n,  power, u, o.pulling.continuation.ds_max, rows,
+                    slot, 0,     {NULL, 0, 0}, -1, {0}};
+  o.start = call_start;
+  o.lead_in = call_lead_in;
+  o.progress = call_progress;
+  o.result = call_result;
+  o.ctx = &c;
+  const int st = vf_barrier_sweep(&b->flow, shape, shape_rate, rate, n, &o);
+  if (c.last_index >= 0) {
+    free(b->path.rows);
+    b->path = c.last;
+    if (stationary && !st && c.last_index == n - 1) *stationary = c.stationary;
+  } else {
+    free(c.last.rows);
   }
-  if (st) {
-    vf_pull_path_free(&path);
-    return st;
-  }
-  path_store *ps = job->store;
-  path_row *rows = realloc(ps->rows, (size_t)(path.count > 0 ? path.count : 1) * sizeof *rows);
-  if (!rows) {
-    vf_pull_path_free(&path);
-    return VF_ENOMEM;
-  }
-  ps->rows = rows;
-  ps->n_rows = 0;
-  ps->asymmetric = asym;
-  for (int k = 0; k < path.count; ++k) { /* in increasing L from the stable side */
-    const vf_pull_point *p = &path.points[res.started_at_saddle ? path.count - 1 - k : k];
-    path_row *r = &ps->rows[ps->n_rows++];
-    r->s = asym ? p->weighted_length : 0.0;
-    r->L = p->length;
-    r->F = p->force_applied;
-    r->work = res.started_at_saddle ? p->work + res.barrier : p->work; /* 0 at L_stable */
-    r->e = p->e;
-    r->R = p->central_radius;
-    r->Rmax = p->max_radius;
-  }
-  out->found = res.found;
-  out->from_saddle = res.started_at_saddle;
-  out->barrier = res.barrier;
-  out->quadrature_error = res.barrier_error;
-  out->resolution_error = res.resolution_error;
-  out->resolution_measured = res.resolution_measured;
-  out->error = res.barrier_error + res.resolution_error;
-  out->Ls = res.length_stable;
-  out->Lu = res.length_saddle;
-  out->Lmax_reached = path.count ? path.points[path.count - 1].length : L_now;
-  out->wmax = res.barrier;
-  out->reason = path.reason;
-  out->points = path.count;
-  /* the stable state's N (the saddle's when a path down from it did not get there) */
-  out->harmonics = res.stable.n_harmonics > 0 ? res.stable.n_harmonics : res.saddle.n_harmonics;
-  out->harmonics_last = path.last_shape.n_harmonics;
-  out->neck_moves = path.neck_moves;
-  out->neck_last = flow->gauge.neck_position;
-  out->local_gauge = flow->gauge.n_modes > 0;
-  out->nodes = vf_flow_nodes(flow, out->harmonics);
-  out->tail = vf_dynamics_tail(&path.last_shape, 0.2);
-  out->ds_max = o.continuation.ds_max;
-  out->Lmax_reached = out->found ? out->Lu : out->Lmax_reached;
-  out->unstable = res.unstable_start;
-  out->stiffness = res.stiffness;
-  out->s_saddle = res.weighted_saddle;
-  out->s_reached = path.count ? path.points[path.count - 1].weighted_length : 0.0;
-  vf_pull_path_free(&path);
-  /* down from the saddle without reaching the stable state: the saddle is the
-   * stationary state at this rate that is known */
-  vf_shape stable = res.started_at_saddle && !res.found ? res.saddle : res.stable;
-  if (was_symmetric) to_symmetric(&stable);
-  *shape = stable;
-  return VF_OK;
+  return st;
 }
 
 static const char *stop_reason(int reason) {
@@ -424,14 +426,18 @@ static int one_barrier(vf_session *s, vf_scene *scene, double rate, double u, do
   }
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
-  vf_shape shape = scene->shape;
-  barrier_job job;
-  int st = session_job(s, &job);
-  if (!st) st = full_compute(s, scene, &job, &shape, scene->rate, rate, Lmax, power, ds, smax, &r);
+  vf_shape shape = scene->shape, stationary;
+  double shape_rate = scene->rate;
+  sweep_slot slot;
+  memset(&slot, 0, sizeof slot);
+  int st = full_compute(s, scene, u, &rate, 1, Lmax, power, ds, smax, &slot, 0, &shape, &shape_rate,
+                        &stationary);
+  if (!st) st = slot.st;
+  r = slot.r;
   if (st == VF_ECANCELLED) return cli_numeric(s, st, "barrier interrupted; shape kept");
   if (st)
     return cli_numeric(s, st, "the stationary state or the path could not be computed; shape kept");
-  scene->shape = shape;
+  scene->shape = stationary;
   char nr[32] = "";
   if (r.harmonics_last != r.harmonics)
     snprintf(nr, sizeof nr, " (N=%d at the end)", r.harmonics_last);
@@ -558,59 +564,6 @@ static double stiffness_zero(const double *rate, const double *k, const int *hav
   return rate[last] + (rate[last] - rate[prev]) * k[last] / (k[prev] - k[last]);
 }
 
-/* One rate of a sweep: its result, where it started and where the next rate starts. */
-typedef struct sweep_slot {
-  int st;
-  barrier_out r;
-  int done;
-  vf_shape start; /* a stationary state at start_rate */
-  double start_rate;
-  int next_ready; /* the next rate's start is known: this rate's stable state, or its start */
-  vf_shape next;
-  double next_rate;
-} sweep_slot;
-
-/* The rates of a full-model sweep run as a pipeline on the threads, a path per
- * thread on one core each: two paths side by side on the two cores get further than
- * one path on both, whose parallel part is about two thirds (the v = 0.2 barrier of
- * scripts/bench: 16.4 s each for two side by side on one thread, 9.5 s for one on
- * two).  Rate i starts from rate i - 1's stable state, as one after the other, and
- * vf_pulling_barrier hands that over as soon as Newton has it (stable_callback),
- * long before that path is done. */
-typedef struct sweep_run {
-  vf_session *s;
-  const vf_scene *scene;
-  const double *rate;
-  int n, power; /* an odd power: the asymmetric escape */
-  double u, Lmax, ds, smax;
-  sweep_slot *slot;
-  int taken, printed, cancelled;
-  int spare;       /* threads with no rate left */
-  path_store last; /* the path of the last rate that has one, for table path */
-  int last_index;
-} sweep_run;
-
-typedef struct sweep_hand {
-  sweep_run *run;
-  int i;
-} sweep_hand;
-
-static int sweep_stable(void *ctx, const vf_shape *stable, double length) {
-  (void)length;
-  const sweep_hand *h = ctx;
-  sweep_slot *sl = &h->run->slot[h->i];
-#ifdef _OPENMP
-#pragma omp critical(vf_sweep)
-#endif
-  if (!sl->next_ready) {
-    sl->next = *stable;
-    if (h->run->scene->shape.symmetric) to_symmetric(&sl->next); /* as full_compute returns it */
-    sl->next_rate = h->run->rate[h->i];
-    sl->next_ready = 1;
-  }
-  return VF_OK;
-}
-
 /* A sweep's row: the rate, the barrier, its error, L_stable, L_saddle[, in k_B T];
  * asymmetric: the rate, the barrier, its error, s_saddle, L_stable, the stiffness[, in
  * k_B T]. */
@@ -653,81 +606,14 @@ static void sweep_row(vf_session *s, double u, double kT, double rate, int asymm
   fputc('\n', s->out);
 }
 
-/* The rows done, in the order of the rates (under the sweep's lock). */
-static void sweep_print(sweep_run *run) {
-  while (run->printed < run->n && run->slot[run->printed].done &&
-         run->slot[run->printed].st != VF_ECANCELLED) {
-    const sweep_slot *sl = &run->slot[run->printed];
-    sweep_row(run->s, run->u, run->scene->kappa_kT, run->rate[run->printed], run->power % 2, sl->st,
-              &sl->r);
-    run->printed++;
+/* The rows done, in the order of the rates (called under the sweep's lock). */
+static void sweep_print(barrier_call *c) {
+  while (c->printed < c->n && c->slot[c->printed].done && c->slot[c->printed].st != VF_ECANCELLED) {
+    const sweep_slot *sl = &c->slot[c->printed];
+    sweep_row(c->s, c->u, c->scene->kappa_kT, c->rate[c->printed], c->power % 2, sl->st, &sl->r);
+    c->printed++;
   }
-  fflush(run->s->out);
-}
-
-/* Takes the next rate, waits for its start, computes it; until none is left.  A line
- * per path point (`progress` as path_progress_ctx.print). */
-static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
-  path_store store = {NULL, 0, 0};
-  sweep_hand hand = {run, 0};
-  const barrier_job job = {flow, &store, progress, sweep_stable, &hand, &run->spare};
-  for (;;) {
-    int i = -1;
-#ifdef _OPENMP
-#pragma omp critical(vf_sweep)
-#endif
-    if (!run->cancelled && run->taken < run->n) i = run->taken++;
-    if (i < 0) break;
-    sweep_slot *sl = &run->slot[i];
-    for (int ready = 0; !ready;) { /* rate i - 1 knows where rate i starts */
-#ifdef _OPENMP
-#pragma omp critical(vf_sweep)
-#endif
-      if (i == 0 || run->slot[i - 1].next_ready) {
-        ready = 1;
-        if (i > 0) {
-          sl->start = run->slot[i - 1].next;
-          sl->start_rate = run->slot[i - 1].next_rate;
-        }
-      }
-      if (!ready) nanosleep(&(struct timespec){0, 2000000}, NULL);
-    }
-    hand.i = i;
-    vf_shape shape = sl->start;
-    barrier_out r;
-    /* with the lead-in along the symmetric branch where Newton fails (full_compute) */
-    const int st = full_compute(run->s, run->scene, &job, &shape, sl->start_rate, run->rate[i],
-                                run->Lmax, run->power, run->ds, run->smax, &r);
-#ifdef _OPENMP
-#pragma omp critical(vf_sweep)
-#endif
-    {
-      sl->st = st;
-      sl->r = r;
-      sl->done = 1;
-      if (!sl->next_ready) {
-        /* no stable state handed over: the next rate starts from the stationary state
-         * found here (the saddle, or a state unstable to the asymmetry), or where this
-         * one started when none was */
-        sl->next = st ? sl->start : shape;
-        sl->next_rate = st ? sl->start_rate : run->rate[i];
-        sl->next_ready = 1;
-      }
-      if (st == VF_ECANCELLED) run->cancelled = 1;
-      if (!st && i > run->last_index) {
-        const path_store keep = run->last;
-        run->last = store;
-        store = keep;
-        run->last_index = i;
-      }
-      sweep_print(run);
-    }
-  }
-  free(store.rows);
-#ifdef _OPENMP
-#pragma omp atomic
-  run->spare++;
-#endif
+  fflush(c->s->out);
 }
 
 /* The full model's rates of a sweep (printed as they are done, in order) into `slot`.
@@ -735,42 +621,13 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int progress) {
  * is left at the last rate's stable state. */
 static int sweep_full(vf_session *s, vf_scene *scene, double u, const double *rate, int n,
                       double Lmax, int power, double ds, double smax, sweep_slot *slot) {
-  struct vf_barrier_state *b = state(s);
-  if (!b) return VF_ENOMEM;
-  sweep_run run = {s, scene, rate, n, power, u, Lmax, ds, smax, slot, 0, 0, 0, 0, {NULL, 0, 0}, -1};
-  slot[0].start = scene->shape;
-  slot[0].start_rate = scene->rate; /* the rate of which the shape is a stationary state */
-#ifdef _OPENMP
-  int workers = omp_get_max_threads();
-  if (workers > n) workers = n;
-  if (workers < 1) workers = 1;
-  /* a path's own parallel regions: one thread while the others have rates, more as
-   * they run out of them (path_progress) */
-  const int levels = omp_get_max_active_levels();
-  if (workers > 1 && levels < 2) omp_set_max_active_levels(2);
-#pragma omp parallel num_threads(workers) if (workers > 1)
-  {
-    vf_flow own, *flow = &b->flow;
-    if (omp_get_thread_num() > 0) {
-      vf_flow_init(&own, 0);
-      flow = &own;
-    }
-    const int team = omp_get_num_threads();
-    if (team > 1) omp_set_num_threads(1); /* each path on one core */
-    sweep_worker(&run, flow, team == 1 ? 1 : 2);
-    if (flow != &b->flow) vf_flow_free(flow);
-  }
-  omp_set_max_active_levels(levels);
-#else
-  sweep_worker(&run, &b->flow, 1);
-#endif
-  if (run.last_index >= 0) {
-    free(b->path.rows);
-    b->path = run.last;
-  }
-  if (run.cancelled) return VF_ECANCELLED;
-  scene->shape = slot[n - 1].next;
-  scene->rate = slot[n - 1].next_rate;
+  vf_shape shape = scene->shape;
+  double shape_rate = scene->rate; /* the rate of which the shape is a stationary state */
+  const int st =
+      full_compute(s, scene, u, rate, n, Lmax, power, ds, smax, slot, 1, &shape, &shape_rate, NULL);
+  if (st) return st;
+  scene->shape = shape;
+  scene->rate = shape_rate;
   return VF_OK;
 }
 
@@ -1079,7 +936,7 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(s, "length=%g: the shape has that half-length already", length);
   o.pole_length_max = target;
   o.length_max = L_now < target ? 1e300 : 1e-300;
-  path_progress_ctx pc = {s, u, 0, 1, rate, NULL};
+  path_progress_ctx pc = {s, u, 0, 1, rate};
   o.callback = path_progress;
   o.callback_ctx = &pc;
   vf_pull_path path;
