@@ -13,13 +13,16 @@ libvesiflow_la_SOURCES = \
 	src/core/grid.c \
 	src/core/geometry.c \
 	src/core/stepper.c \
+	src/core/newton.c \
 	src/core/continuation.c \
+	src/core/fit.c \
 	src/core/dynamics.c \
 	src/core/stationary.c \
 	src/core/fold.c \
 	src/core/spectrum.c \
 	src/core/equilibrium.c \
 	src/core/blas_impl.h \
+	src/core/lu_impl.h \
 	src/core/elliptic_impl.h \
 	src/core/gauss_impl.h \
 	src/core/gsl_guard_impl.h \
@@ -37,6 +40,7 @@ libvesiflow_la_SOURCES = \
 	src/core/barrier.c \
 	src/core/resolution.c \
 	src/core/memory.c \
+	src/core/file.c \
 	src/core/state.c
 libvesiflow_la_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS)
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
@@ -53,7 +57,9 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/grid.h \
 	include/vesiflow/geometry.h \
 	include/vesiflow/stepper.h \
+	include/vesiflow/newton.h \
 	include/vesiflow/continuation.h \
+	include/vesiflow/fit.h \
 	include/vesiflow/dynamics.h \
 	include/vesiflow/stationary.h \
 	include/vesiflow/fold.h \
@@ -71,6 +77,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/export.h \
 	include/vesiflow/resolution.h \
 	include/vesiflow/memory.h \
+	include/vesiflow/file.h \
 	include/vesiflow/state.h
 
 pkgconfigdir = $(libdir)/pkgconfig

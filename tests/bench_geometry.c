@@ -30,7 +30,7 @@ int main(void) {
   shape_of(&ref, 256);
   vf_grid rg;
   vf_geometry rgeo;
-  vf_grid_create(&rg, 1024);
+  vf_grid_alloc(&rg, 1024);
   vf_geometry_alloc(&rgeo, 1024);
   vf_geometry_compute(&ref, &rg, &rgeo);
   for (size_t k = 0; k < sizeof Ns / sizeof *Ns; ++k) {
@@ -40,9 +40,9 @@ int main(void) {
     /* the truncated shape: its energy on the default grid vs the same shape on 1024 nodes */
     vf_grid g, gf;
     vf_geometry geo, geof;
-    vf_grid_create(&g, n);
+    vf_grid_alloc(&g, n);
     vf_geometry_alloc(&geo, n);
-    vf_grid_create(&gf, 1024);
+    vf_grid_alloc(&gf, 1024);
     vf_geometry_alloc(&geof, 1024);
     vf_geometry_compute(&s, &gf, &geof);
     int reps = 0;

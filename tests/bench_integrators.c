@@ -48,7 +48,7 @@ static int on_row(void *ctx, const vf_history_row *row) {
 static int wp_run(const vf_shape *start, vf_method method, double rtol, double *L, double *drift,
                   double *wall, long *steps) {
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   flow.gauge.grading = 0.8;
   vf_dynamics_options o;
   vf_dynamics_options_default(&o);

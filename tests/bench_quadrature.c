@@ -105,8 +105,8 @@ int main(int argc, char **argv) {
     vf_grid grid;
     vf_quadrature quad;
     vf_geometry g;
-    vf_grid_create(&grid, n);
-    vf_quadrature_create(&quad, &grid);
+    vf_grid_alloc(&grid, n);
+    vf_quadrature_alloc(&quad, &grid);
     vf_geometry_alloc(&g, n);
     double *A = malloc(4 * (size_t)n * n * sizeof *A), *f = malloc(2 * (size_t)n * sizeof *f);
     double *v = malloc(2 * (size_t)n * sizeof *v);

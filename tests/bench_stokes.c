@@ -62,7 +62,7 @@ static void bench_elliptic(double scale) {
   for (int r = 0; r < reps; ++r)
     for (int i = 0; i < m; ++i) {
       double K, E;
-      vf_ellip_ke(ms[i], &K, &E);
+      vf_elliptic_ke(ms[i], &K, &E);
       acc += K + E;
     }
   const double t_ours = now() - t0;
@@ -74,7 +74,7 @@ static void bench_elliptic(double scale) {
   const double t_gsl = now() - t0;
   for (int i = 0; i < m; ++i) {
     double K, E;
-    vf_ellip_ke(ms[i], &K, &E);
+    vf_elliptic_ke(ms[i], &K, &E);
     const double Kg = gsl_sf_ellint_Kcomp(ks[i], GSL_PREC_DOUBLE);
     const double Eg = gsl_sf_ellint_Ecomp(ks[i], GSL_PREC_DOUBLE);
     err = fmax(err, fmax(fabs(K - Kg) / Kg, fabs(E - Eg) / Eg));
@@ -201,7 +201,7 @@ static void bench_equilibrium_shape(const char *scene, double v, double rate, do
     vf_shape s = *shape;
     vf_shape_resample(&s, Ns[k]);
     vf_flow flow;
-    vf_flow_init(&flow, 0);
+    vf_flow_alloc(&flow, 0);
     const int m = vf_dynamics_unknowns(&s), nodes = vf_flow_nodes(&flow, Ns[k]);
     omp_like_threads(0);
     double *J = malloc((size_t)m * m * sizeof *J), *Jf = malloc((size_t)m * m * sizeof *Jf);

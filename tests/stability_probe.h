@@ -64,7 +64,7 @@ typedef struct stability_probe {
 
 /* The stationary v = 0.9 prolate with N harmonics and its perturbed copy. */
 static int stability_probe_init(stability_probe *p, const vf_shape *equilibrium, int N) {
-  vf_flow_init(&p->flow, 0);
+  vf_flow_alloc(&p->flow, 0);
   p->equilibrium = *equilibrium;
   int st = vf_shape_resample(&p->equilibrium, N);
   if (st) return st;

@@ -58,7 +58,7 @@ static int barrier_at(vf_flow *flow, const vf_shape *s, double rate, vf_barrier_
   o.continuation.ds_max = 0.01;
   o.refine_tail = 0.0; /* N fixed: the resolution check compares two */
   vf_pull_path path;
-  vf_pull_path_init(&path);
+  vf_pull_path_alloc(&path);
   int st = vf_pulling_barrier(flow, s, rate, &o, &path, res);
   vf_pull_path_free(&path);
   return st;
@@ -70,7 +70,7 @@ int main(void) {
   int st = vf_equilibrium_solve(0.7, VF_BRANCH_PROLATE, NULL, NULL, &eq);
   tap_ok(st == VF_OK, "equilibrium v = 0.7");
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   flow.pull_power = 3;
 
   /* (a) rate 0: F_eff = E - E0 */
@@ -80,7 +80,7 @@ int main(void) {
   double err[2] = {0.0, 0.0}, end[2] = {0.0, 0.0}, dE = 0.0;
   for (int r = 0; r < 2; ++r) {
     vf_pull_path p;
-    vf_pull_path_init(&p);
+    vf_pull_path_alloc(&p);
     st = rate0_path(&flow, &s24, 0.04, r ? 0.01 : 0.02, &p);
     const vf_pull_point *last = p.count ? &p.points[p.count - 1] : NULL;
     if (last) {

@@ -70,7 +70,7 @@ int main(void) {
   vf_shape s = eq.shape;
   vf_shape_resample(&s, 24);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   vf_stationary_branch_options bo;
   vf_stationary_branch_options_default(&bo);
   bo.stationary.jacobian = vf_flow_jacobian;
@@ -115,7 +115,7 @@ int main(void) {
   for (int q = 0; q < 2; ++q) {
     const double r = rec.rate_c * (1.0 - delta[q]);
     vf_pull_path path;
-    vf_pull_path_init(&path);
+    vf_pull_path_alloc(&path);
     vf_barrier_result res;
     stable_heard heard;
     memset(&heard, 0, sizeof heard);
@@ -155,7 +155,7 @@ int main(void) {
              "L_saddle %.10f = L of the unstable branch state %.10f", res.length_saddle, Lu);
       /* the same barrier from the saddle, downwards */
       vf_pull_path p2;
-      vf_pull_path_init(&p2);
+      vf_pull_path_alloc(&p2);
       vf_barrier_result r2;
       memset(&heard, 0, sizeof heard);
       int s2 = vf_pulling_barrier(&flow, &u, r, &oq, &p2, &r2);

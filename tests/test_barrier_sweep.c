@@ -99,7 +99,7 @@ int main(void) {
   vf_shape s = eq.shape;
   vf_shape_resample(&s, 24);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   vf_stationary_branch_options bo;
   vf_stationary_branch_options_default(&bo);
   bo.stationary.jacobian = vf_flow_jacobian;
@@ -137,7 +137,7 @@ int main(void) {
   double bar[RATES], err[RATES], ls[RATES];
   for (int i = 0; i < RATES; ++i) {
     vf_pull_path path;
-    vf_pull_path_init(&path);
+    vf_pull_path_alloc(&path);
     vf_barrier_result res;
     int si = vf_pulling_barrier(&flow, &rec.stable, rates[i], &o, &path, &res);
     bar[i] = si == VF_OK && res.found ? res.barrier : NAN;

@@ -7,6 +7,8 @@
  * estimate against the exact value. */
 #include "tap.h"
 #include "vesiflow/continuation.h"
+#include "vesiflow/fit.h"
+#include "vesiflow/fold.h"
 #include "vesiflow/status.h"
 
 #include <gsl/gsl_errno.h>

@@ -327,7 +327,7 @@ int main(void) {
     const int nu = vf_dynamics_unknowns(&sp);
     double gA[64], gV[64], gM[64], kA[64], kV[64], kM[64], M, kAa, kVa, kMa;
     vf_invariants_work w;
-    vf_invariants_work_init(&w);
+    vf_invariants_work_alloc(&w);
     int same = 1;
     for (int pass = 0; pass < 3 && same; ++pass) {
       if (pass == 2) vf_shape_resample(&sp, 15); /* a new node count: rebuilt */

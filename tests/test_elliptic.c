@@ -19,7 +19,7 @@ int main(void) {
   for (int j = 0; j < J; j += 97) {
     const double k = (double)j / J, m = k * k;
     double K, E;
-    if (vf_ellip_ke(m, &K, &E) != VF_OK) {
+    if (vf_elliptic_ke(m, &K, &E) != VF_OK) {
       ek = INFINITY;
       break;
     }
@@ -54,7 +54,7 @@ int main(void) {
   double er = 0.0;
   for (size_t i = 0; i < sizeof ref / sizeof *ref; ++i) {
     double K, E;
-    vf_ellip_ke_m1(ref[i][0], &K, &E);
+    vf_elliptic_ke_complementary(ref[i][0], &K, &E);
     er = fmax(er, fmax(relerr(K, ref[i][1]), relerr(E, ref[i][2])));
   }
   tap_ok(er < 1e-15, "K, E vs 360-digit references, 1-m from 1e-300 to 1: max rel err %.3g", er);
@@ -64,27 +64,27 @@ int main(void) {
   for (int i = 1; i < 400; ++i) {
     const double m1 = i < 200 ? pow(10.0, -300.0 + 1.5 * i) : (i - 199) / 201.0;
     double kr, kl, er2, el2;
-    vf_ellip_ke_split(m1, &kr, &kl, &er2, &el2);
+    vf_elliptic_ke_split(m1, &kr, &kl, &er2, &el2);
     double K, E;
-    vf_ellip_ke_m1(m1, &K, &E);
+    vf_elliptic_ke_complementary(m1, &K, &E);
     const double l = log(m1);
     es = fmax(es, fmax(relerr(kr - kl * l, K), relerr(er2 - el2 * l, E)));
     if (m1 < 1.0) {
       double Kc, Ec;
-      vf_ellip_ke(m1, &Kc, &Ec);
+      vf_elliptic_ke(m1, &Kc, &Ec);
       el = fmax(el, relerr(kl, Kc / M_PI));
       /* K(m1) - E(m1) cancels for small m1: measure E_log against K_log's scale */
       el = fmax(el, fabs(el2 - (Kc - Ec) / M_PI) / (Kc / M_PI));
     }
     double tr, tl, ter, tel;
-    vf_ellip_ke_split_truncated(m1, &tr, &tl, &ter, &tel);
+    vf_elliptic_ke_split_truncated(m1, &tr, &tl, &ter, &tel);
     et = fmax(et, fmax(relerr(tr - tl * l, K), relerr(ter - tel * l, E)));
     if (m1 <= 0.2) et = fmax(et, fmax(relerr(tl, kl), relerr(tr, kr)));
   }
   tap_ok(es < 2e-15, "K_reg - K_log ln m1 = K, E likewise: max rel err %.3g", es);
   tap_ok(el < 2e-15, "K_log = K(m1)/pi, E_log = (K(m1)-E(m1))/pi: max rel err %.3g", el);
   tap_ok(et < 2e-15, "truncated split reproduces K, E and the exact split below m1=0.2: %.3g", et);
-  tap_ok(vf_ellip_ke(1.0, NULL, NULL) == VF_EDOMAIN, "m = 1 is a domain error");
-  tap_ok(vf_ellip_ke(-0.1, NULL, NULL) == VF_EDOMAIN, "m < 0 is a domain error");
+  tap_ok(vf_elliptic_ke(1.0, NULL, NULL) == VF_EDOMAIN, "m = 1 is a domain error");
+  tap_ok(vf_elliptic_ke(-0.1, NULL, NULL) == VF_EDOMAIN, "m < 0 is a domain error");
   return tap_done();
 }

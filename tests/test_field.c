@@ -170,12 +170,12 @@ int main(void) {
   /* 3. A real state: the v = 0.8 spheroid at rate 1.  The field tends to the
    * membrane velocity from both sides, linearly in the distance. */
   vf_flow flow;
-  vf_flow_init(&flow, 64);
+  vf_flow_alloc(&flow, 64);
   vf_shape ds;
   vf_flow_info finfo;
   int st = vf_flow_velocity(&flow, &sphd, 1.0, &ds, &finfo);
   vf_field fd;
-  if (!st) st = vf_field_create(&fd, &flow.workspace, &flow.result, 1.0);
+  if (!st) st = vf_field_alloc(&fd, &flow.workspace, &flow.result, 1.0);
   tap_ok(st == 0, "field of the spheroid at rate 1 (n = %d)", flow.n_nodes);
   {
     const vf_geometry *g = &flow.workspace.geo;
@@ -259,19 +259,19 @@ int main(void) {
     const double px[4] = {0.3, 0.75, 1.2, 0.0}, pz[4] = {0.2, 0.9, -0.4, 1.8};
     double ref_r[4], ref_z[4], diff[5] = {0};
     vf_flow fl;
-    vf_flow_init(&fl, 160);
+    vf_flow_alloc(&fl, 160);
     vf_field fr;
     st = vf_flow_velocity(&fl, &sphd, 1.0, &ds, &finfo);
-    if (!st) st = vf_field_create(&fr, &fl.workspace, &fl.result, 1.0);
+    if (!st) st = vf_field_alloc(&fr, &fl.workspace, &fl.result, 1.0);
     if (!st) st = vf_field_velocity(&fr, px, pz, 4, NULL, ref_r, ref_z, NULL);
     vf_field_free(&fr);
     vf_flow_free(&fl);
     int falling = st == 0;
     for (int k = 0; k < 5 && !st; ++k) {
-      vf_flow_init(&fl, ns[k]);
+      vf_flow_alloc(&fl, ns[k]);
       double a[4], b[4];
       st = vf_flow_velocity(&fl, &sphd, 1.0, &ds, &finfo);
-      if (!st) st = vf_field_create(&fr, &fl.workspace, &fl.result, 1.0);
+      if (!st) st = vf_field_alloc(&fr, &fl.workspace, &fl.result, 1.0);
       if (!st) st = vf_field_velocity(&fr, px, pz, 4, NULL, a, b, NULL);
       diff[k] = 0.0;
       for (int j = 0; j < 4; ++j) diff[k] = fmax(diff[k], hypot(a[j] - ref_r[j], b[j] - ref_z[j]));
@@ -313,11 +313,11 @@ int main(void) {
   {
     vf_equilibrium eq;
     vf_flow fl;
-    vf_flow_init(&fl, 0);
+    vf_flow_alloc(&fl, 0);
     vf_field fe;
     st = vf_equilibrium_solve(0.7, VF_BRANCH_PROLATE, NULL, NULL, &eq);
     if (!st) st = vf_flow_velocity(&fl, &eq.shape, 0.0, &ds, &finfo);
-    if (!st) st = vf_field_create(&fe, &fl.workspace, &fl.result, 0.0);
+    if (!st) st = vf_field_alloc(&fe, &fl.workspace, &fl.result, 0.0);
     const int m = st ? 0 : test_points(&fl.workspace.geo, rho, z);
     if (!st) st = vf_field_velocity(&fe, rho, z, m, NULL, ur, uz, &info);
     const double e = st ? INFINITY : max_abs2(ur, uz, m);
@@ -428,7 +428,7 @@ int main(void) {
     fbad[3] = NAN;
     bad &= vf_field_from_density(&ff, &sph, 8, fbad, NULL, 0.0) == VF_EINVAL;
     bad &= vf_field_from_density(&ff, &sph, 4, fbad, NULL, 0.0) == VF_EINVAL;
-    bad &= vf_field_create(&ff, &flow.workspace, &flow.result, NAN) == VF_EINVAL;
+    bad &= vf_field_alloc(&ff, &flow.workspace, &flow.result, NAN) == VF_EINVAL;
     /* mirror image across the axis */
     x[0] = -0.4;
     x[1] = 0.4;

@@ -23,7 +23,7 @@ static int on_row(void *ctx, const vf_history_row *r) {
 int main(void) {
   gsl_set_error_handler_off();
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
 
   /* 1. An equilibrium at rest does not move; its tension is the Lagrange multiplier. */
   vf_equilibrium eq;
@@ -105,9 +105,9 @@ int main(void) {
   /* The physical spectrum does not depend on the gauge: modes kept by comparing
    * gauge rates 1 and 2.5 against those kept with 4 and 8. */
   vf_flow f1, f2, f3;
-  vf_flow_init(&f1, 0);
-  vf_flow_init(&f2, 0);
-  vf_flow_init(&f3, 0);
+  vf_flow_alloc(&f1, 0);
+  vf_flow_alloc(&f2, 0);
+  vf_flow_alloc(&f3, 0);
   f1.gauge_rate = 2.5;
   f2.gauge_rate = 4.0;
   f3.gauge_rate = 8.0;

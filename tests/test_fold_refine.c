@@ -81,7 +81,7 @@ int main(void) {
   vf_shape s = eq.shape;
   if (!st) st = vf_shape_resample(&s, 48);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   vf_gauge_profile_graded(&flow.gauge, 0.8);
   if (!st) st = vf_shape_reparametrise_profile(&s, &flow.gauge);
   vf_stationary_branch_options bo;

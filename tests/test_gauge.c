@@ -29,9 +29,10 @@ static void profile_tests(void) {
   double sym = 0.0;
   for (int i = 0; i <= 50; ++i) {
     const double x = i / 100.0;
-    sym = fmax(sym, fabs(vf_gauge_psi(&g, x) - vf_gauge_psi(&g, -x)));
-    sym = fmax(sym, fabs(vf_gauge_psi(&g, 1.0 - x) - vf_gauge_psi(&g, 1.0 + x)));
-    sym = fmax(sym, fabs(vf_gauge_psi(&g, x) - vf_gauge_psi(&g, 1.0 - x)));
+    sym = fmax(sym, fabs(vf_gauge_profile_density(&g, x) - vf_gauge_profile_density(&g, -x)));
+    sym = fmax(sym,
+               fabs(vf_gauge_profile_density(&g, 1.0 - x) - vf_gauge_profile_density(&g, 1.0 + x)));
+    sym = fmax(sym, fabs(vf_gauge_profile_density(&g, x) - vf_gauge_profile_density(&g, 1.0 - x)));
   }
   /* 1/psi - 1/graded = (f - 1) sum of sech^2 over the images, here summed over |k| <= 6 */
   double form = 0.0;
@@ -42,7 +43,7 @@ static void profile_tests(void) {
       const double cs[4] = {0.17, -0.17, 0.83, 1.17};
       for (int j = 0; j < 4; ++j) D += pow(1.0 / cosh((x - cs[j] - 2.0 * k) / 0.06), 2);
     }
-    form = fmax(form, fabs(1.0 / vf_gauge_psi(&g, x) - 1.0 / graded - 1.5 * D));
+    form = fmax(form, fabs(1.0 / vf_gauge_profile_density(&g, x) - 1.0 / graded - 1.5 * D));
   }
   tap_ok(sym < 1e-14 && form < 1e-12,
          "necks: psi even about the poles and the equator (%.1e), 1/psi = 1/graded + (f - 1) D "
@@ -58,8 +59,9 @@ static void profile_tests(void) {
     double total;
     /* int_0^1 psi by the midpoint rule on 20000 cells (spectral for a periodic, even psi) */
     total = 0.0;
-    for (int k = 0; k < 20000; ++k) total += vf_gauge_psi(&g, (k + 0.5) / 20000) / 20000;
-    d = fmax(d, fabs(slope - vf_gauge_psi(&g, t[i]) / total));
+    for (int k = 0; k < 20000; ++k)
+      total += vf_gauge_profile_density(&g, (k + 0.5) / 20000) / 20000;
+    d = fmax(d, fabs(slope - vf_gauge_profile_density(&g, t[i]) / total));
   }
   const double mid = 0.5;
   st |= vf_gauge_cumulative(&g, &mid, 1, &half);

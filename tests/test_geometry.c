@@ -68,7 +68,7 @@ static void test_sphere(void) {
   vf_shape_sphere(&s, 1.7, 8);
   vf_grid grid;
   vf_geometry g;
-  vf_grid_create(&grid, 64);
+  vf_grid_alloc(&grid, 64);
   vf_geometry_alloc(&g, 64);
   int st = vf_geometry_compute(&s, &grid, &g);
   tap_ok(st == VF_OK, "sphere geometry");
@@ -102,7 +102,7 @@ static void test_variational(const char *name, const vf_shape *base, unsigned se
   s.symmetric = 0;
   vf_grid grid;
   vf_geometry g;
-  vf_grid_create(&grid, n);
+  vf_grid_alloc(&grid, n);
   vf_geometry_alloc(&g, n);
   vf_geometry_compute(&s, &grid, &g);
   /* - int f . dR dS with f = f_n n */

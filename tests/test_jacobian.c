@@ -25,7 +25,7 @@ int main(void) {
   vf_velocity_workspace ws;
   vf_velocity_workspace_alloc(&ws, n, 0);
   vf_flow flow; /* the velocity provider of the higher layers, same node count */
-  vf_flow_init(&flow, n);
+  vf_flow_alloc(&flow, n);
   const int m = vf_dynamics_unknowns(&gen), ms = vf_dynamics_unknowns(&sym);
   double *J = malloc((size_t)m * m * sizeof *J), *Js = malloc((size_t)ms * ms * sizeof *Js);
   double t0 = now();
@@ -94,7 +94,7 @@ int main(void) {
    * makes the same evaluations: it equals the serial one to round-off. */
   {
     vf_flow team;
-    vf_flow_init(&team, n);
+    vf_flow_alloc(&team, n);
     team.threads = 2;
     team.jacobian_differences = 1; /* the central differences over the team */
     double *Jt = malloc((size_t)m * m * sizeof *Jt), *ft = malloc((size_t)m * sizeof *ft);

@@ -102,7 +102,7 @@ static void thin_tube_test(void) {
   vf_shape tube;
   int st = vf_shape_fit_contour(&tube, rho, z, M, 40, 1);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   flow.gauge.grading = 0.5;
   if (!st)
     compare_at("thin tube between bulbs (radius 0.06, half-length 3), N=40", &flow, &tube, 0.5,
@@ -126,8 +126,8 @@ static int sl_setup(sl_case *c, const vf_shape *shape, int n) {
   c->n = n;
   c->N = shape->n_harmonics;
   const size_t w = (size_t)c->N + 1;
-  int st = vf_grid_create(&c->grid, n);
-  st |= vf_quadrature_create(&c->quad, &c->grid);
+  int st = vf_grid_alloc(&c->grid, n);
+  st |= vf_quadrature_alloc(&c->quad, &c->grid);
   st |= vf_geometry_alloc(&c->geo, n);
   st |= vf_geometry_compute(shape, &c->grid, &c->geo);
   c->f = malloc(2 * (size_t)n * sizeof *c->f);
@@ -249,12 +249,12 @@ static void convergence_test(void) {
   const int nodes[] = {32, 48, 64, 80}, nref = 128;
   double *J = malloc((size_t)m * m * sizeof *J), *Jr = malloc((size_t)m * m * sizeof *Jr);
   vf_flow flow;
-  vf_flow_init(&flow, nref);
+  vf_flow_alloc(&flow, nref);
   int st = vf_flow_jacobian(&flow, &sh, 1.0, 0.0, NULL, Jr);
   vf_flow_free(&flow);
   double err[4];
   for (int k = 0; k < 4; ++k) {
-    vf_flow_init(&flow, nodes[k]);
+    vf_flow_alloc(&flow, nodes[k]);
     st |= vf_flow_jacobian(&flow, &sh, 1.0, 0.0, NULL, J);
     vf_flow_free(&flow);
     err[k] = rel_diff(J, Jr, m);
@@ -280,9 +280,9 @@ static void gauge_partner_test(const vf_shape *shape) {
   double *J1 = malloc((size_t)m * m * sizeof *J1), *J2 = malloc((size_t)m * m * sizeof *J2);
   double *f1 = malloc((size_t)m * sizeof *f1), *f2 = malloc((size_t)m * sizeof *f2);
   vf_flow a, b, c;
-  vf_flow_init(&a, 48);
-  vf_flow_init(&b, 48);
-  vf_flow_init(&c, 48);
+  vf_flow_alloc(&a, 48);
+  vf_flow_alloc(&b, 48);
+  vf_flow_alloc(&c, 48);
   a.gauge.grading = b.gauge.grading = c.gauge.grading = 0.5;
   b.gauge_rate = c.gauge_rate = 2.5;
   b.gauge_partner = &a;
@@ -321,7 +321,7 @@ static void gauge_partner_test(const vf_shape *shape) {
  * drives the membrane, and it does not move. */
 static void bending_tests(const vf_shape *shape) {
   vf_flow flow;
-  vf_flow_init(&flow, 48);
+  vf_flow_alloc(&flow, 48);
   vf_shape r0 = *shape, r1 = *shape, rh = *shape;
   vf_flow_info info;
   int st = 0;
@@ -360,7 +360,7 @@ int main(void) {
   gen.z[2] = -0.01;
   gen.z[0] = 0.1;
   vf_flow flow;
-  vf_flow_init(&flow, 48);
+  vf_flow_alloc(&flow, 48);
   compare("symmetric, v=0.8, N=12, n=48, rate 1.3", &flow, &sym, 1.3, 1e-9);
   compare("general, v=0.8, N=12, n=48, rate 1.3", &flow, &gen, 1.3, 1e-9);
   flow.gauge.grading = 0.6;

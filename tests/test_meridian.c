@@ -11,7 +11,7 @@ static int check_shape(const vf_shape *s, vf_meridian_check *c) {
   vf_grid grid;
   vf_geometry g;
   const int n = vf_geometry_default_nodes(s->n_harmonics);
-  vf_grid_create(&grid, n);
+  vf_grid_alloc(&grid, n);
   vf_geometry_alloc(&g, n);
   int st = vf_geometry_compute(s, &grid, &g);
   if (!st) st = vf_meridian_check_geometry(&g, &grid, NULL, c);
@@ -81,7 +81,7 @@ int main(void) {
   {
     vf_grid grid;
     vf_geometry g;
-    vf_grid_create(&grid, 64);
+    vf_grid_alloc(&grid, 64);
     vf_geometry_alloc(&g, 64);
     vf_geometry_compute(&s, &grid, &g);
     vf_meridian_limits lim;

@@ -125,7 +125,7 @@ int main(void) {
 
   /* the tension's least squares on a zero and on a non-finite matrix */
   vf_tension_factor tf;
-  vf_tension_factor_init(&tf);
+  vf_tension_factor_alloc(&tf);
   double G[12] = {0}, B[4] = {1, 2, 3, 4}, X[3];
   CHECK(vf_tension_factor_compute(&tf, G, 4, 3), 1, "tension factor of a zero matrix");
   G[5] = NAN;
@@ -160,7 +160,7 @@ int main(void) {
 
   /* NaN and inf shape coefficients through the whole stack */
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   vf_stationary_options so;
   vf_stationary_options_default(&so);
   so.jacobian = vf_flow_jacobian;

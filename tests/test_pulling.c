@@ -56,12 +56,12 @@ int main(void) {
   vf_shape s0 = eq.shape;
   vf_shape_resample(&s0, N);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
 
   /* (a) work = energy change at rate 0, p = 8, steps ds_max and ds_max / 2 */
   double err[2] = {0, 0}, est[2] = {0, 0}, Wend = 0.0, dEend = 0.0;
   vf_pull_path pa;
-  vf_pull_path_init(&pa);
+  vf_pull_path_alloc(&pa);
   for (int r = 0; r < 2; ++r) {
     st = run_path(&flow, &s0, 0.0, 0.02, r ? 0.002 : 0.004, &pa);
     const vf_pull_point *last = &pa.points[pa.count - 1];
@@ -107,7 +107,7 @@ int main(void) {
   const double ds_list[] = {0.2, 0.06, 0.03, 0.02, 0.016, 0.013, 0.011, 0.009, 0.007};
   for (int q = 0; q < 9; ++q) {
     vf_pull_path ps;
-    vf_pull_path_init(&ps);
+    vf_pull_path_alloc(&ps);
     const double dl = 0.02, ds_max = ds_list[q];
     st = run_path(&flow, &s0, 0.0, dl, ds_max, &ps);
     const vf_pull_point *a = &ps.points[0], *b = &ps.points[ps.count - 1];
@@ -128,7 +128,7 @@ int main(void) {
     vf_shape_resample(&s32, 32);
     for (int q = 0; q < 2; ++q) {
       vf_pull_path ph;
-      vf_pull_path_init(&ph);
+      vf_pull_path_alloc(&ph);
       const double ds_max = q ? 0.001 : 0.002;
       st = run_path(&flow, &s32, 0.0, 0.02, ds_max, &ph);
       const vf_pull_point *a = &ph.points[0], *b = &ph.points[ph.count - 1];
@@ -147,7 +147,7 @@ int main(void) {
   vf_pull_path pp[3];
   const int powers[3] = {8, 16, 32};
   for (int q = 0; q < 3; ++q) {
-    vf_pull_path_init(&pp[q]);
+    vf_pull_path_alloc(&pp[q]);
     flow.pull_power = powers[q];
     st = run_path(&flow, &s16, 0.0, 0.012, 0.004, &pp[q]);
     tap_ok(st == VF_OK && pp[q].count > 3, "rate 0 path with p = %d: %d points, L_end %.6f",
@@ -198,7 +198,7 @@ int main(void) {
     o.refine_tail = refine[q];
     o.max_harmonics = 64;
     vf_pull_path pr;
-    vf_pull_path_init(&pr);
+    vf_pull_path_alloc(&pr);
     st = vf_pulling_path(&flow, &sq, 0.0, 0.0, +1, &o, &pr);
     if (st || pr.count < 2 || pr.reason != 4) {
       tap_ok(0, "rate 0 path from N = %d (refine_tail %g): status %d, reason %d", n_start[q],

@@ -32,7 +32,7 @@ static int run(vf_flow *flow, const vf_shape *start, int N, double rate, double 
   o.work_tol = 1e-9;
   o.follow_neck = follow;
   vf_pull_path path;
-  vf_pull_path_init(&path);
+  vf_pull_path_alloc(&path);
   const double neck0 = flow->gauge.neck_position;
   st = vf_pulling_path(flow, &s, rate, 0.0, +1, &o, &path);
   if (!st && (path.count < 2 || path.reason != 4)) st = VF_ENOCONV;
@@ -57,7 +57,7 @@ int main(void) {
   vf_shape s = eq.shape;
   if (!st) st = vf_shape_resample(&s, 32);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   flow.gauge.grading = 0.5;
   vf_stationary_branch_options bo;
   vf_stationary_branch_options_default(&bo);

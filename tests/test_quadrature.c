@@ -90,8 +90,8 @@ static void check_tube(int n, int asymmetric, int n_rows) {
   vf_grid grid;
   vf_quadrature quad;
   vf_geometry geo;
-  int st = vf_grid_create(&grid, n);
-  st |= vf_quadrature_create(&quad, &grid);
+  int st = vf_grid_alloc(&grid, n);
+  st |= vf_quadrature_alloc(&quad, &grid);
   st |= vf_geometry_alloc(&geo, n);
   st |= vf_geometry_compute(&sh, &grid, &geo);
   double *A = malloc(4 * (size_t)n * n * sizeof *A), *f = malloc(2 * (size_t)n * sizeof *f);
@@ -170,8 +170,8 @@ static void check_layout(void) {
   for (int k = 0; k < 4; ++k) {
     vf_grid grid;
     vf_quadrature quad;
-    int st = vf_grid_create(&grid, ns[k]);
-    st |= vf_quadrature_create(&quad, &grid);
+    int st = vf_grid_alloc(&grid, ns[k]);
+    st |= vf_quadrature_alloc(&quad, &grid);
     if (st) {
       tap_ok(0, "quadrature at n=%d (status %d)", ns[k], st);
       continue;

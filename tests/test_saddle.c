@@ -59,7 +59,7 @@ int main(void) {
   vf_shape s = eq.shape;
   vf_shape_resample(&s, 24);
   vf_flow flow;
-  vf_flow_init(&flow, 0);
+  vf_flow_alloc(&flow, 0);
   vf_stationary_branch_options bo;
   vf_stationary_branch_options_default(&bo);
   bo.stationary.jacobian = vf_flow_jacobian;
@@ -91,7 +91,7 @@ int main(void) {
   o.pole_length_max = 6.0 * eq.half_length;
   o.length_max = 1e300;
   vf_pull_path path;
-  vf_pull_path_init(&path);
+  vf_pull_path_alloc(&path);
   vf_barrier_result res;
   memset(&res, 0, sizeof res);
   if (!st) st = vf_pulling_barrier(&flow, &rec.stable, r, &o, &path, &res);

@@ -51,8 +51,8 @@ static int shape_modes(vf_flow *flow, vf_flow *compare, const vf_shape *shape, d
 int main(void) {
   gsl_set_error_handler_off();
   vf_flow flow, compare;
-  vf_flow_init(&flow, 0);
-  vf_flow_init(&compare, 0);
+  vf_flow_alloc(&flow, 0);
+  vf_flow_alloc(&compare, 0);
   compare.gauge_rate = 2.5;
 
   /* 1. quasi-spherical limit */
@@ -105,8 +105,8 @@ int main(void) {
   if (!st) st = shape_modes(&flow, &compare, &s36, rate, VF_PARITY_SYM, a36, 3, 1.0);
   /* another gauge rule altogether: rates 3 and 1.7, nodes graded towards the poles */
   vf_flow other, other_compare;
-  vf_flow_init(&other, 0);
-  vf_flow_init(&other_compare, 0);
+  vf_flow_alloc(&other, 0);
+  vf_flow_alloc(&other_compare, 0);
   other.gauge_rate = 3.0;
   other_compare.gauge_rate = 1.7;
   other.gauge.grading = other_compare.gauge.grading = 0.5;

@@ -16,9 +16,9 @@ typedef struct setup {
 
 static int setup_make(setup *s, const vf_shape *shape, int n) {
   s->n = n;
-  if (vf_grid_create(&s->grid, n) || vf_geometry_alloc(&s->geo, n)) return 1;
+  if (vf_grid_alloc(&s->grid, n) || vf_geometry_alloc(&s->geo, n)) return 1;
   if (vf_geometry_compute(shape, &s->grid, &s->geo)) return 1;
-  if (vf_quadrature_create(&s->quad, &s->grid)) return 1;
+  if (vf_quadrature_alloc(&s->quad, &s->grid)) return 1;
   s->A = malloc(4 * (size_t)n * n * sizeof *s->A);
   return vf_single_layer_matrix(&s->quad, &s->grid, shape, &s->geo, s->A);
 }

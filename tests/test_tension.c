@@ -61,7 +61,7 @@ int main(void) {
   /* 3. Several right-hand sides with one factor agree with one at a time. */
   fill(B, M * R, 4u);
   vf_tension_factor f;
-  vf_tension_factor_init(&f);
+  vf_tension_factor_alloc(&f);
   st = vf_tension_factor_compute(&f, G, M, K);
   if (!st) st = vf_tension_factor_solve(&f, B, R, X);
   double dmax = 0.0;

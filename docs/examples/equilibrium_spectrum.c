@@ -28,8 +28,8 @@ int main(void) {
    * one with another gauge relaxation rate tells the physical modes (the same in
    * both) from those of the tangential gauge. */
   vf_flow flow, compare;
-  vf_flow_init(&flow, 0);
-  vf_flow_init(&compare, 0);
+  vf_flow_alloc(&flow, 0);
+  vf_flow_alloc(&compare, 0);
   compare.gauge_rate = 2.5;
   compare.gauge_partner = &flow; /* it reuses the flow's Jacobian at the same shape */
 

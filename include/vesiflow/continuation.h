@@ -1,5 +1,6 @@
-/* vesiflow: Newton's method and pseudo-arclength continuation with fold
- * detection, for square systems G(y, lambda) = 0, y in R^n, lambda a scalar.
+/* vesiflow: pseudo-arclength continuation with fold detection, for square systems
+ * G(y, lambda) = 0, y in R^n, lambda a scalar (Newton: newton.h; folds solved for
+ * directly: fold.h).
  *
  * The physics layers (stationary states in flow, length-constrained states)
  * put their extra scalar constraints and the conjugate multipliers (tension
@@ -16,54 +17,12 @@
 #ifndef VESIFLOW_CONTINUATION_H
 #define VESIFLOW_CONTINUATION_H
 
+#include "vesiflow/export.h"
+#include "vesiflow/newton.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-typedef int (*vf_residual_fn)(void *ctx, const double *y, double lambda, double *g);
-/* jy: n x n row-major dG/dy; jl: n-vector dG/dlambda (may be NULL when only jy is needed). */
-typedef int (*vf_residual_jacobian_fn)(void *ctx, const double *y, double lambda, double *jy,
-                                       double *jl);
-
-typedef struct vf_residual_system {
-  int n;
-  vf_residual_fn residual;
-  vf_residual_jacobian_fn jacobian;
-  void *ctx;
-} vf_residual_system;
-
-#define VF_NEWTON_HISTORY 64
-
-/* Newton also stops converged when no step reduces max |G| any more (the roundoff
- * floor) and max |G| <= VF_NEWTON_FLOOR tol after a step below step_tol or one that cut
- * max |G| tenfold. */
-#define VF_NEWTON_FLOOR 100.0
-
-typedef struct vf_newton_options {
-  double tol;         /* converged when max |G| <= tol and the last step is small */
-  double step_tol;    /* and max |dy| <= step_tol (0: 1e3 tol) */
-  int max_iterations; /* default 30 */
-  volatile int *cancel;
-  /* 1: simplified (chord) Newton: the last Jacobian's factors are kept while a step
-   * with them cuts max |G| tenfold, and the Jacobian is evaluated again where one
-   * does not; 0 (default): a Jacobian at every iterate (quadratic convergence). */
-  int chord;
-} vf_newton_options;
-
-typedef struct vf_newton_report {
-  int iterations;
-  double residual[VF_NEWTON_HISTORY]; /* max |G| before each iteration, then at the end */
-  int n_residuals;
-  double final_residual;
-  int jacobians;      /* Jacobian evaluations */
-  int chord_rejected; /* chord steps that did not cut max |G| tenfold */
-} vf_newton_report;
-
-void vf_newton_options_default(vf_newton_options *options);
-
-/* Newton on G(y, lambda) = 0 at fixed lambda; y in/out (unchanged on failure). */
-int vf_newton_solve(const vf_residual_system *system, double lambda, double *y,
-                    const vf_newton_options *options, vf_newton_report *report);
 
 typedef struct vf_branch_point {
   double lambda;
@@ -131,88 +90,6 @@ typedef struct vf_continuation_report {
 int vf_continuation_run(const vf_residual_system *system, double *y, double *lambda, int direction,
                         const vf_continuation_options *options, vf_branch_callback callback,
                         void *ctx, vf_continuation_report *report);
-
-/* A fold (limit point) solved for directly: Newton on the minimally augmented system
- * (Govaerts 2000, ch. 4; Govaerts and Kuznetsov's MATCONT)
- *   G(y, lambda) = 0,   g(y, lambda) = 0,
- * where g is the last entry of the solution of the bordered system
- *   [[G_y, b], [c^T, 0]] [v; g] = [0; 1]
- * and vanishes exactly where G_y is singular (b, c: the latest left and right null
- * vectors, normalised; at the start b = G_lambda, which lies outside the range of G_y
- * at a regular fold, and c = `direction` or G_y^{-1} G_lambda).  The derivatives of g
- * come from the transposed system [[G_y^T, c], [b^T, 0]] [w; g] = [0; 1]:
- *   g_y = -w^T G_yy(v, .),   g_lambda = -w^T G_ylambda v,
- * and G_yy(v, .) = d/de G_y(y + e v) by symmetry of the second derivatives, so an
- * iteration costs two Jacobians: at (y, lambda) and at (y + h v, lambda) (a forward
- * difference of step h = fd_step max(1, max|y|) / max|v|; its error only slows the
- * convergence, the solution is the zero of G and g at the Jacobian's own point).
- * Converged when max |G| <= newton.tol, max |dy| <= newton.step_tol and
- * |dlambda| <= lambda_tol |lambda|.  On success y, *lambda hold the fold and
- * null_vector (n values, may be NULL) the right null vector v of G_y, scaled to
- * max |v| = 1; on failure they are unchanged. */
-typedef struct vf_fold_options {
-  vf_newton_options newton; /* tol, step_tol, max_iterations (default 30), cancel */
-  double lambda_tol;        /* relative change of lambda at convergence (default 1e-10) */
-  double fd_step;           /* relative step along v for G_yy (default 1e-6) */
-} vf_fold_options;
-
-void vf_fold_options_default(vf_fold_options *options);
-
-typedef struct vf_fold_report {
-  int iterations;
-  int jacobians;
-  double residual[VF_NEWTON_HISTORY];    /* max |G| before each iteration, then at the end */
-  double lambda_step[VF_NEWTON_HISTORY]; /* |dlambda| of each iteration */
-  int n_residuals;
-  double test_function; /* g at the last Jacobian */
-} vf_fold_report;
-
-int vf_fold_solve(const vf_residual_system *system, double *y, double *lambda,
-                  const double *direction, double *null_vector, const vf_fold_options *options,
-                  vf_fold_report *report);
-
-/* Least-squares fit of log|a - a_c| = log A + beta log x (x > 0): exponent beta,
- * its standard error, and the prefactor A.  Used for square-root laws near folds. */
-int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,
-                     double *beta_error, double *prefactor);
-
-/* The same with the corrections of a normal form: near a saddle-node,
- * a - a_c = +-A x^(1/2) + B x + O(x^(3/2)) on the two sides, so the plain fit is biased
- * by O(x^(1/2)) over the window.  Fits log|a - a_c| = log A + beta log x
- * + c sign(a - a_c) x^(1/2) (+ c' x when
- * there are 5 or more points) by linear least squares (GSL multifit); beta_error
- * combines the standard error of beta with its change between the two model
- * orders (the truncation error); correction = c.  Needs m >= 4 usable points. */
-int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c, double *beta,
-                               double *beta_error, double *prefactor, double *correction);
-
-/* The same for data whose corrections are even in x, a = A x^beta (1 + c x^2 + c' x^4):
- * pair means on the two sides of a fold at equal distance x from it (the odd orders
- * cancel).  Fits log|a| = log A + beta log x + c x^2 (+ c' x^4 with 5 or more points);
- * beta_error as in vf_fit_power_law_corrected.  Needs m >= 4 usable points. */
-int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
-                          double *prefactor);
-
-/* The same for a power times a function regular in x, a = A x^beta (1 + c x + c' x^2):
- * the barrier near a saddle-node, where x = 1 - rate/rate_c unfolds the fold.  There
- * the force-extension curve is F = b (L - L_2)(L_1 - L)(1 + g (L - L_c) + ...) between
- * its roots L_1,2 = m +- s, s ~ x^(1/2), m ~ x, and its integral is (4/3) b s^3 (1 +
- * g m + ...): no half-integer orders beyond the leading x^(3/2).  Fits log|a| = log A
- * + beta log x + c x (+ c' x^2 with 5 or more points); beta_error as in
- * vf_fit_power_law_corrected.  Needs m >= 4 usable points. */
-int vf_fit_power_law_regular(const double *x, const double *a, int m, double *beta,
-                             double *beta_error, double *prefactor);
-
-/* The half-width of a fold from its two sides, which needs neither a_c nor the even term:
- * near a saddle-node a = a_c +- A x^(1/2) + B x + O(x^(3/2)) (x = 1 - rate/rate_c), so
- * W(x) = |a_paired(x) - a_other(x)| / 2 = A x^(1/2) (1 + O(x)).  Each paired point is
- * matched with the other side at its x (the quadratic x(a) through the three points of
- * that side nearest in x: x is smooth in a through a fold, a(x) is not); points outside
- * the other side's range of x are skipped.  Fits log W = log A + beta log x, then with
- * + c x; beta_error as in vf_fit_power_law_corrected.  *pairs: points used (3 needed). */
-int vf_fit_fold_width(const double *x_paired, const double *a_paired, int m_paired,
-                      const double *x_other, const double *a_other, int m_other, double *beta,
-                      double *beta_error, double *prefactor, int *pairs);
 
 #ifdef __cplusplus
 }

@@ -34,16 +34,16 @@ extern "C" {
 /* K(m) and E(m) for m in [0, 1) (either output may be NULL).  The
  * complementary parameter m1 = 1 - m is taken as a separate argument so that
  * values of 1 - m below the spacing of doubles near 1 are representable:
- * vf_ellip_ke_m1(m1, ...) evaluates at m = 1 - m1, m1 in (0, 1]. */
-int vf_ellip_ke(double m, double *K, double *E);
-int vf_ellip_ke_m1(double m1, double *K, double *E);
+ * vf_elliptic_ke_complementary(m1, ...) evaluates at m = 1 - m1, m1 in (0, 1]. */
+int vf_elliptic_ke(double m, double *K, double *E);
+int vf_elliptic_ke_complementary(double m1, double *K, double *E);
 
 /* The exact log split at complementary parameter m1 in (0, 1). */
-int vf_ellip_ke_split(double m1, double *K_reg, double *K_log, double *E_reg, double *E_log);
+int vf_elliptic_ke_split(double m1, double *K_reg, double *K_log, double *E_reg, double *E_log);
 
 /* The truncated log split (polynomial log coefficients), m1 in (0, 1]. */
-int vf_ellip_ke_split_truncated(double m1, double *K_reg, double *K_log, double *E_reg,
-                                double *E_log);
+int vf_elliptic_ke_split_truncated(double m1, double *K_reg, double *K_log, double *E_reg,
+                                   double *E_log);
 
 #ifdef __cplusplus
 }

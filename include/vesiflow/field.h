@@ -91,11 +91,11 @@ void vf_field_options_default(vf_field_options *options);
  * strain `rate`, so that the field uses exactly that evaluation's tension and
  * force density (vf_velocity_force_density).  The field owns copies: the
  * workspace may be reused afterwards. */
-int vf_field_create(vf_field *field, const vf_velocity_workspace *ws,
-                    const vf_velocity_result *result, double rate);
+int vf_field_alloc(vf_field *field, const vf_velocity_workspace *ws,
+                   const vf_velocity_result *result, double rate);
 
 /* The field of any force density: f (2n: f_rho at the n grid nodes of
- * vf_grid_create, then f_z; force per unit area on the fluid) on `shape`
+ * vf_grid_alloc, then f_z; force per unit area on the fluid) on `shape`
  * (N < n), with v_ext of strain `rate`.  v_membrane (2n: v_rho, v_z at the
  * nodes, the velocity on the membrane) may be NULL: it is then computed with
  * the single-layer matrix (quadrature.h). */

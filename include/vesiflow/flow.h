@@ -40,15 +40,19 @@ typedef struct vf_flow {
   vf_shape cache_shape;
   double cache_rate, cache_gauge_rate;
   vf_gauge_profile cache_gauge; /* the gauge profile of the cached Jacobian */
-  double cache_settings[5];     /* its pull force, power, scale, nodes and bending */
+  struct {                      /* the settings it was evaluated with */
+    double pull_force, pull_scale, bending;
+    int pull_power, n_nodes;
+  } cache_settings;
   vf_velocity_workspace workspace;
   vf_velocity_result result; /* of the last evaluation */
   struct vf_flow *team;      /* threads - 1 helpers, allocated on first use */
   int team_size;
 } vf_flow;
 
-/* An empty provider; n_nodes > 0 fixes the node count, 0 follows the rule. */
-void vf_flow_init(vf_flow *flow, int n_nodes);
+/* An empty provider, whose work arrays the first evaluation allocates (vf_flow_free
+ * releases them); n_nodes > 0 fixes the node count, 0 follows the rule. */
+void vf_flow_alloc(vf_flow *flow, int n_nodes);
 void vf_flow_free(vf_flow *flow);
 
 /* The node count used for N harmonics. */

@@ -1,4 +1,5 @@
-/* vesiflow: the fold of the stationary states converged in the resolution.
+/* vesiflow: folds solved for directly (vf_fold_solve, on any residual system of
+ * newton.h), and the fold of the stationary states converged in the resolution.
  *
  * A fold located along a branch (vf_stationary_continue) carries the truncation error of
  * the branch's N, which near a fold is large: the tube's necks need more harmonics than
@@ -7,8 +8,66 @@
  * in the rate, and gives the last fold with the difference from the one before as its
  * error estimate; or it solves for it at one given N, with the fold at 1.5 N as the
  * estimate.  Then vf_fold_branch_maximum says whether the branch's own points lie above
- * the located fold (a fold biased by the Jacobian it was located with). */
-#ifndef VESIFLOW_FOLD_H
+ * the located fold (a fold biased by the Jacobian it was located with).
+ *
+ * The two parts are in two sections: stationary.h, whose fold walk ends in
+ * vf_fold_solve, takes the first (VF_FOLD_SOLVE_ONLY), and the second, built on
+ * stationary.h, includes it. */
+#ifndef VESIFLOW_FOLD_SOLVE_SECTION
+#define VESIFLOW_FOLD_SOLVE_SECTION
+
+#include "vesiflow/export.h"
+#include "vesiflow/newton.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* A fold (limit point) solved for directly: Newton on the minimally augmented system
+ * (Govaerts 2000, ch. 4; Govaerts and Kuznetsov's MATCONT)
+ *   G(y, lambda) = 0,   g(y, lambda) = 0,
+ * where g is the last entry of the solution of the bordered system
+ *   [[G_y, b], [c^T, 0]] [v; g] = [0; 1]
+ * and vanishes exactly where G_y is singular (b, c: the latest left and right null
+ * vectors, normalised; at the start b = G_lambda, which lies outside the range of G_y
+ * at a regular fold, and c = `direction` or G_y^{-1} G_lambda).  The derivatives of g
+ * come from the transposed system [[G_y^T, c], [b^T, 0]] [w; g] = [0; 1]:
+ *   g_y = -w^T G_yy(v, .),   g_lambda = -w^T G_ylambda v,
+ * and G_yy(v, .) = d/de G_y(y + e v) by symmetry of the second derivatives, so an
+ * iteration costs two Jacobians: at (y, lambda) and at (y + h v, lambda) (a forward
+ * difference of step h = fd_step max(1, max|y|) / max|v|; its error only slows the
+ * convergence, the solution is the zero of G and g at the Jacobian's own point).
+ * Converged when max |G| <= newton.tol, max |dy| <= newton.step_tol and
+ * |dlambda| <= lambda_tol |lambda|.  On success y, *lambda hold the fold and
+ * null_vector (n values, may be NULL) the right null vector v of G_y, scaled to
+ * max |v| = 1; on failure they are unchanged. */
+typedef struct vf_fold_options {
+  vf_newton_options newton; /* tol, step_tol, max_iterations (default 30), cancel */
+  double lambda_tol;        /* relative change of lambda at convergence (default 1e-10) */
+  double fd_step;           /* relative step along v for G_yy (default 1e-6) */
+} vf_fold_options;
+
+void vf_fold_options_default(vf_fold_options *options);
+
+typedef struct vf_fold_report {
+  int iterations;
+  int jacobians;
+  double residual[VF_NEWTON_HISTORY];    /* max |G| before each iteration, then at the end */
+  double lambda_step[VF_NEWTON_HISTORY]; /* |dlambda| of each iteration */
+  int n_residuals;
+  double test_function; /* g at the last Jacobian */
+} vf_fold_report;
+
+int vf_fold_solve(const vf_residual_system *system, double *y, double *lambda,
+                  const double *direction, double *null_vector, const vf_fold_options *options,
+                  vf_fold_report *report);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* VESIFLOW_FOLD_SOLVE_SECTION */
+
+#if !defined(VESIFLOW_FOLD_H) && !defined(VF_FOLD_SOLVE_ONLY)
 #define VESIFLOW_FOLD_H
 
 #include "vesiflow/continuation.h"
@@ -131,4 +190,4 @@ int vf_fold_branch_maximum(const vf_fold_branch_point *points, int n, int n_harm
 #ifdef __cplusplus
 }
 #endif
-#endif
+#endif /* VESIFLOW_FOLD_H */

@@ -65,7 +65,7 @@ void vf_gauge_profile_graded(vf_gauge_profile *profile, double grading);
 int vf_gauge_profile_check(const vf_gauge_profile *profile);
 
 /* psi(tau), not normalised (a valid profile gives 0 < psi <= 1). */
-double vf_gauge_psi(const vf_gauge_profile *profile, double tau);
+double vf_gauge_profile_density(const vf_gauge_profile *profile, double tau);
 
 /* Psi(t) = int_0^t psi / int_0^1 psi at the m points t[] (each in [0, 1], any order),
  * by 8-point Gauss-Legendre on 8 m + 256 equal cells (exact to round-off: the cells

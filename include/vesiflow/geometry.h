@@ -44,7 +44,7 @@ typedef struct vf_geometry {
 int vf_geometry_alloc(vf_geometry *geometry, int n);
 void vf_geometry_free(vf_geometry *geometry);
 
-/* A grid of n nodes (vf_grid_create) and a geometry allocated for it: both or,
+/* A grid of n nodes (vf_grid_alloc) and a geometry allocated for it: both or,
  * on failure, neither.  Released by vf_geometry_free and vf_grid_free. */
 int vf_geometry_grid_alloc(vf_grid *grid, vf_geometry *geometry, int n);
 

@@ -15,7 +15,7 @@
  * Scalar fields that are even in tau (H, sigma, v_z, ...) are interpolated by
  * the cosine series sum_k a_k cos(k theta) (DCT-II on the nodes); the grid
  * carries the matrices that map node values to their tau-derivatives.
- * A grid is read-only after vf_grid_create and may be shared between threads. */
+ * A grid is read-only after vf_grid_alloc and may be shared between threads. */
 #ifndef VESIFLOW_GRID_H
 #define VESIFLOW_GRID_H
 
@@ -38,7 +38,7 @@ typedef struct vf_grid {
   double *ku_table;
 } vf_grid;
 
-int vf_grid_create(vf_grid *grid, int n);
+int vf_grid_alloc(vf_grid *grid, int n);
 void vf_grid_free(vf_grid *grid);
 
 /* Fejer first-rule weights on [-1, 1] for the n points x_i = cos((i+1/2) pi / n). */

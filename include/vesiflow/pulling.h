@@ -195,7 +195,9 @@ typedef struct vf_pull_path {
   vf_continuation_report continuation;
 } vf_pull_path;
 
-void vf_pull_path_init(vf_pull_path *path);
+/* An empty path, whose points are allocated as it grows; vf_pull_path_free releases
+ * them. */
+void vf_pull_path_alloc(vf_pull_path *path);
 void vf_pull_path_free(vf_pull_path *path);
 
 /* Continue from a constrained state (`shape` with the density `mu`, e.g. 0 at

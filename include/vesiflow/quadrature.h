@@ -87,7 +87,7 @@ typedef struct vf_quadrature {
 } vf_quadrature;
 
 /* Shape-independent tables for `grid` (read-only afterwards, shareable). */
-int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid);
+int vf_quadrature_alloc(vf_quadrature *quad, const vf_grid *grid);
 void vf_quadrature_free(vf_quadrature *quad);
 
 /* The single-layer matrix A (2n x 2n, row-major) on the nodes:

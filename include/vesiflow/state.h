@@ -115,11 +115,6 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
                          int *n_tables, char *err, size_t err_size);
 void vf_state_tables_free(vf_state_table *tables, int n_tables);
 
-/* Write `len` bytes to `path` atomically: a temporary file in the same directory,
- * fsync, rename.  Used for every file the programs write. */
-int vf_write_file_atomic(const char *path, const char *data, size_t len, char *err,
-                         size_t err_size);
-
 #ifdef __cplusplus
 }
 #endif

@@ -21,7 +21,11 @@
 
 #include "vesiflow/continuation.h"
 #include "vesiflow/dynamics.h"
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
+#define VF_FOLD_SOLVE_ONLY /* vf_fold_solve's types, not the fold in N, built on this */
+#include "vesiflow/fold.h"
+#undef VF_FOLD_SOLVE_ONLY
 
 #ifdef __cplusplus
 extern "C" {

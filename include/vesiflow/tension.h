@@ -52,9 +52,9 @@ typedef struct vf_tension_factor {
   size_t scratch_n; /* doubles in scratch */
 } vf_tension_factor;
 
-/* An empty factor (no allocation); vf_tension_factor_free releases what the others
- * allocated. */
-void vf_tension_factor_init(vf_tension_factor *f);
+/* An empty factor, whose arrays the factorisations allocate as they need them;
+ * vf_tension_factor_free releases them. */
+void vf_tension_factor_alloc(vf_tension_factor *f);
 void vf_tension_factor_free(vf_tension_factor *f);
 
 /* Factor an m x k row-major G (m >= k): VF_ENONFINITE for a non-finite entry,

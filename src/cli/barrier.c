@@ -44,7 +44,7 @@ static struct vf_barrier_state *state(vf_session *s) {
   if (!s->barrier) {
     struct vf_barrier_state *b = calloc(1, sizeof *b);
     if (!b) return NULL;
-    vf_flow_init(&b->flow, 0);
+    vf_flow_alloc(&b->flow, 0);
     s->barrier = b;
   }
   return s->barrier;
@@ -940,7 +940,7 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   o.callback = path_progress;
   o.callback_ctx = &pc;
   vf_pull_path path;
-  vf_pull_path_init(&path);
+  vf_pull_path_alloc(&path);
   st = vf_pulling_path(flow, &start, rate, 0.0, L_now < target ? 1 : -1, &o, &path);
   if (st == VF_ECANCELLED) {
     vf_pull_path_free(&path);

@@ -508,7 +508,7 @@ int record_start(vf_session *s, const char *path) {
   /* Create the file now, so that a bad path is reported at once. */
   static const char header[] = "# vesiflow session record\n";
   char err[VF_STATE_ERROR_MAX];
-  if (vf_write_file_atomic(path, header, sizeof header - 1, err, sizeof err) != VF_OK)
+  if (vf_file_write_atomic(path, header, sizeof header - 1, err, sizeof err) != VF_OK)
     return cli_error(s, "%s", err);
   char *p = strdup(path);
   if (!p) return cli_error(s, "out of memory");
@@ -536,7 +536,7 @@ int record_stop(vf_session *s) {
   char err[VF_STATE_ERROR_MAX];
   if (bad || !s->record_buf)
     status = cli_error(s, "%s: out of memory while recording", s->record_path);
-  else if (vf_write_file_atomic(s->record_path, s->record_buf, s->record_len, err, sizeof err) !=
+  else if (vf_file_write_atomic(s->record_path, s->record_buf, s->record_len, err, sizeof err) !=
            VF_OK)
     status = cli_error(s, "%s", err);
   free(s->record_buf);

@@ -69,7 +69,7 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
   vf_flow_info info;
   int st = vf_flow_velocity(flow, &scene->shape, scene->rate, &rate_of_change, &info);
   vf_field field;
-  if (!st) st = vf_field_create(&field, &flow->workspace, &flow->result, scene->rate);
+  if (!st) st = vf_field_alloc(&field, &flow->workspace, &flow->result, scene->rate);
   if (st) return cli_numeric(s, st, "table field: the membrane's velocity");
   vf_observables ob;
   st = vf_observables_compute(&scene->shape, 0, &ob);

@@ -17,8 +17,8 @@ vf_physics *physics(vf_session *s) {
   if (!s->physics) {
     vf_physics *p = calloc(1, sizeof *p);
     if (!p) return NULL;
-    vf_flow_init(&p->flow, 0);
-    vf_flow_init(&p->flow_compare, 0);
+    vf_flow_alloc(&p->flow, 0);
+    vf_flow_alloc(&p->flow_compare, 0);
     p->flow_compare.gauge_rate = 2.5;
     p->flow_compare.gauge_partner = &p->flow; /* its Jacobians from the flow's (same shape) */
     p->session = s;

@@ -1195,7 +1195,7 @@ static int write_script(vf_session *s, const char *path, const char *line, const
   fclose(g);
   char err[VF_STATE_ERROR_MAX];
   int status = CMD_OK;
-  if (vf_write_file_atomic(path, text, tlen, err, sizeof err) != VF_OK)
+  if (vf_file_write_atomic(path, text, tlen, err, sizeof err) != VF_OK)
     status = cli_error(s, "%s", err);
   free(text);
   return status;

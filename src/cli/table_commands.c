@@ -188,7 +188,7 @@ int cmd_table(vf_session *s, vf_scene *scene, vf_args *a) {
   if (r == CMD_OK) {
     if (file) {
       char err[256];
-      if (vf_write_file_atomic(file, text, len, err, sizeof err) != VF_OK)
+      if (vf_file_write_atomic(file, text, len, err, sizeof err) != VF_OK)
         r = cli_error(s, "table %s: %s", what, err);
     } else {
       fwrite(text, 1, len, s->out);

@@ -202,7 +202,7 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int team) {
     }
     hand.i = i;
     vf_pull_path path;
-    vf_pull_path_init(&path);
+    vf_pull_path_alloc(&path);
     vf_barrier_result res;
     vf_shape stationary;
     vf_barrier_sweep_rate out;
@@ -278,7 +278,7 @@ int vf_barrier_sweep(vf_flow *flow, vf_shape *shape, double *shape_rate, const d
   {
     vf_flow own, *f = flow;
     if (omp_get_thread_num() > 0) {
-      vf_flow_init(&own, 0);
+      vf_flow_alloc(&own, 0);
       settings_apply(&own, &run.settings);
       f = &own;
     }

@@ -244,7 +244,7 @@ int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, dou
   return VF_OK;
 }
 
-void vf_invariants_work_init(vf_invariants_work *w) {
+void vf_invariants_work_alloc(vf_invariants_work *w) {
   if (w) memset(w, 0, sizeof *w);
 }
 

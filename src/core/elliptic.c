@@ -5,7 +5,7 @@
 
 #include <math.h>
 
-int vf_ellip_ke_m1(double m1, double *K, double *E) {
+int vf_elliptic_ke_complementary(double m1, double *K, double *E) {
   if (!(m1 > 0.0 && m1 <= 1.0)) return VF_EDOMAIN;
   double k, e;
   vf__ke(1.0 - m1, m1, &k, &e);
@@ -14,7 +14,7 @@ int vf_ellip_ke_m1(double m1, double *K, double *E) {
   return VF_OK;
 }
 
-int vf_ellip_ke(double m, double *K, double *E) {
+int vf_elliptic_ke(double m, double *K, double *E) {
   if (!(m >= 0.0 && m < 1.0)) return VF_EDOMAIN;
   double k, e;
   vf__ke(m, 1.0 - m, &k, &e);
@@ -23,7 +23,7 @@ int vf_ellip_ke(double m, double *K, double *E) {
   return VF_OK;
 }
 
-int vf_ellip_ke_split(double m1, double *K_reg, double *K_log, double *E_reg, double *E_log) {
+int vf_elliptic_ke_split(double m1, double *K_reg, double *K_log, double *E_reg, double *E_log) {
   if (!(m1 > 0.0 && m1 < 1.0)) return VF_EDOMAIN;
   double kr, kl, er, el;
   if (m1 <= VF__SERIES_M1) {
@@ -46,8 +46,8 @@ int vf_ellip_ke_split(double m1, double *K_reg, double *K_log, double *E_reg, do
   return VF_OK;
 }
 
-int vf_ellip_ke_split_truncated(double m1, double *K_reg, double *K_log, double *E_reg,
-                                double *E_log) {
+int vf_elliptic_ke_split_truncated(double m1, double *K_reg, double *K_log, double *E_reg,
+                                   double *E_log) {
   if (!(m1 > 0.0 && m1 <= 1.0)) return VF_EDOMAIN;
   double k, e, kr, kl, er, el;
   vf__split_truncated(m1, &k, &e, &kr, &kl, &er, &el);

@@ -142,7 +142,7 @@ static int problem_init(problem *pb, int n_harmonics, int symmetric, double stre
   pb->nc = 2 + pb->ng;
   const int n = pb->n, md = pb->modes, m = pb->m;
   const size_t rows = (size_t)LOCAL * n;
-  int st = vf_grid_create(&pb->grid, n);
+  int st = vf_grid_alloc(&pb->grid, n);
   if (st) goto fail;
   pb->js = malloc(2 * (size_t)md * sizeof *pb->js);
   const size_t doubles =

@@ -100,7 +100,7 @@ int vf_field_from_density(vf_field *field, const vf_shape *shape, int n, const d
   int st = vf_geometry_grid_alloc(&grid, &geo, n);
   if (st) return st;
   st = vf_geometry_compute(shape, &grid, &geo);
-  if (!st) st = vf_quadrature_create(&quad, &grid);
+  if (!st) st = vf_quadrature_alloc(&quad, &grid);
   if (st) {
     vf_geometry_free(&geo);
     vf_grid_free(&grid);
@@ -204,8 +204,8 @@ done:
   return VF_OK;
 }
 
-int vf_field_create(vf_field *field, const vf_velocity_workspace *ws,
-                    const vf_velocity_result *result, double rate) {
+int vf_field_alloc(vf_field *field, const vf_velocity_workspace *ws,
+                   const vf_velocity_result *result, double rate) {
   if (!field || !ws || !result || !isfinite(rate)) return VF_EINVAL;
   const int n = ws->n;
   double *buf = malloc(4 * (size_t)n * sizeof *buf);

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void vf_flow_init(vf_flow *flow, int n_nodes) {
+void vf_flow_alloc(vf_flow *flow, int n_nodes) {
   memset(flow, 0, sizeof *flow);
   flow->nodes_rule = n_nodes > 0 ? n_nodes : 0;
   flow->gauge_rate = 1.0;
@@ -145,11 +145,11 @@ static int analytic_jacobian(vf_flow *flow, const vf_shape *shape, double rate, 
       flow->cache_rate = rate;
       flow->cache_gauge_rate = flow->gauge_rate;
       flow->cache_gauge = flow->gauge;
-      flow->cache_settings[0] = flow->pull_force;
-      flow->cache_settings[1] = flow->pull_power;
-      flow->cache_settings[2] = flow->pull_scale;
-      flow->cache_settings[3] = flow->n_nodes;
-      flow->cache_settings[4] = flow->bending;
+      flow->cache_settings.pull_force = flow->pull_force;
+      flow->cache_settings.pull_power = flow->pull_power;
+      flow->cache_settings.pull_scale = flow->pull_scale;
+      flow->cache_settings.n_nodes = flow->n_nodes;
+      flow->cache_settings.bending = flow->bending;
       flow->cache_valid = 1;
     }
   }
@@ -176,10 +176,13 @@ static int from_partner(const vf_flow *flow, const vf_shape *shape, double rate,
   const vf_flow *p = flow->gauge_partner;
   const int m = vf_dynamics_unknowns(shape);
   if (!p || !p->cache_valid || p->cache_m != m || p->cache_rate != rate ||
-      !same_profile(&p->cache_gauge, &flow->gauge) || p->cache_settings[0] != flow->pull_force ||
-      p->cache_settings[1] != flow->pull_power || p->cache_settings[2] != flow->pull_scale ||
-      p->cache_settings[3] != vf_flow_nodes(flow, shape->n_harmonics) ||
-      p->cache_settings[4] != flow->bending || p->cache_shape.n_harmonics != shape->n_harmonics ||
+      !same_profile(&p->cache_gauge, &flow->gauge) ||
+      p->cache_settings.pull_force != flow->pull_force ||
+      p->cache_settings.pull_power != flow->pull_power ||
+      p->cache_settings.pull_scale != flow->pull_scale ||
+      p->cache_settings.n_nodes != vf_flow_nodes(flow, shape->n_harmonics) ||
+      p->cache_settings.bending != flow->bending ||
+      p->cache_shape.n_harmonics != shape->n_harmonics ||
       p->cache_shape.symmetric != shape->symmetric ||
       memcmp(p->cache_shape.rho, shape->rho, (size_t)(shape->n_harmonics + 1) * sizeof(double)) ||
       memcmp(p->cache_shape.z, shape->z, (size_t)(shape->n_harmonics + 1) * sizeof(double)))
@@ -209,7 +212,7 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
   if (flow->team_size < threads - 1) {
     vf_flow *team = realloc(flow->team, (size_t)(threads - 1) * sizeof *team);
     if (!team) return VF_ENOMEM;
-    for (int k = flow->team_size; k < threads - 1; ++k) vf_flow_init(&team[k], 0);
+    for (int k = flow->team_size; k < threads - 1; ++k) vf_flow_alloc(&team[k], 0);
     flow->team = team;
     flow->team_size = threads - 1;
   }

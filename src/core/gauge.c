@@ -29,7 +29,7 @@ int vf_gauge_profile_check(const vf_gauge_profile *g) {
   return VF_OK;
 }
 
-double vf_gauge_psi(const vf_gauge_profile *g, double tau) {
+double vf_gauge_profile_density(const vf_gauge_profile *g, double tau) {
   if (g->n_modes > 0) { /* the local profile: cos(pi k tau) by the Chebyshev recurrence */
     const double c1 = cos(M_PI * tau);
     double prev = 1.0, cur = c1, sum = g->log_psi[0];
@@ -63,7 +63,7 @@ double vf_gauge_psi(const vf_gauge_profile *g, double tau) {
 static double psi_integral(const vf_gauge_profile *g, double a, double b) {
   double s = 0.0;
   for (int q = 0; q < 8; ++q)
-    s += gauss_w[q] * vf_gauge_psi(g, a + (b - a) * 0.5 * (1.0 + gauss_x[q]));
+    s += gauss_w[q] * vf_gauge_profile_density(g, a + (b - a) * 0.5 * (1.0 + gauss_x[q]));
   return 0.5 * (b - a) * s;
 }
 
@@ -218,13 +218,13 @@ double vf_gauge_profile_distance(const vf_gauge_profile *a, const vf_gauge_profi
   double la = 0.0, lb = 0.0, d = 0.0;
   for (int i = 0; i < M; ++i) { /* the midpoint rule: spectral for an even, periodic psi */
     const double t = (i + 0.5) / M;
-    la += vf_gauge_psi(a, t) / M;
-    lb += vf_gauge_psi(b, t) / M;
+    la += vf_gauge_profile_density(a, t) / M;
+    lb += vf_gauge_profile_density(b, t) / M;
   }
   const double shift = log(la / lb);
   for (int i = 0; i <= 256; ++i) {
     const double t = i / 256.0;
-    d = fmax(d, fabs(log(vf_gauge_psi(a, t) / vf_gauge_psi(b, t)) - shift));
+    d = fmax(d, fabs(log(vf_gauge_profile_density(a, t) / vf_gauge_profile_density(b, t)) - shift));
   }
   return d;
 }

@@ -37,7 +37,7 @@ int vf_geometry_alloc(vf_geometry *g, int n) {
 
 int vf_geometry_grid_alloc(vf_grid *grid, vf_geometry *geometry, int n) {
   if (!grid || !geometry) return VF_EINVAL;
-  int st = vf_grid_create(grid, n);
+  int st = vf_grid_alloc(grid, n);
   if (st) return st;
   st = vf_geometry_alloc(geometry, n);
   if (st) vf_grid_free(grid);
@@ -221,7 +221,7 @@ int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *dista
   const double a = cbrt(3.0 * o.volume / (4.0 * M_PI));
   const double A = a / cbrt(ratio), C = A * ratio; /* A^2 C = a^3 */
   vf_grid grid;
-  st = vf_grid_create(&grid, o.n_nodes);
+  st = vf_grid_alloc(&grid, o.n_nodes);
   if (st) return st;
   double d = 0.0;
   for (int i = -1; i <= grid.n; ++i) {

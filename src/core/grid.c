@@ -33,7 +33,7 @@ void vf_grid_free(vf_grid *grid) {
   memset(grid, 0, sizeof *grid);
 }
 
-int vf_grid_create(vf_grid *grid, int n) {
+int vf_grid_alloc(vf_grid *grid, int n) {
   if (!grid) return VF_EINVAL;
   if (n < 4) return VF_EINVAL;
   if (n > VF_MAX_NODES) return VF_ERANGE;

@@ -365,7 +365,7 @@ int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighte
   return st;
 }
 
-void vf_pull_path_init(vf_pull_path *p) { memset(p, 0, sizeof *p); }
+void vf_pull_path_alloc(vf_pull_path *p) { memset(p, 0, sizeof *p); }
 
 void vf_pull_path_free(vf_pull_path *p) {
   if (!p) return;
@@ -1193,7 +1193,7 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
        ++retry) {
     again.continuation.ds *= 0.25;
     vf_pull_path fine;
-    vf_pull_path_init(&fine);
+    vf_pull_path_alloc(&fine);
     vf_barrier_result r;
     const vf_shape start = res->stable;
     if (barrier_once(flow, &start, rate, &again, &fine, &r) != VF_OK || !r.found) {

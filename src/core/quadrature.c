@@ -107,7 +107,7 @@ static int odd_layout(vf_quadrature *quad) {
   return VF_OK;
 }
 
-int vf_quadrature_create(vf_quadrature *quad, const vf_grid *grid) {
+int vf_quadrature_alloc(vf_quadrature *quad, const vf_grid *grid) {
   if (!quad || !grid || grid->n < 4) return VF_EINVAL;
   const int n = grid->n, q = VF_QUAD_POINTS;
   memset(quad, 0, sizeof *quad);

@@ -500,13 +500,13 @@ int vf_shape_parametrisation_error_profile(const vf_shape *shape, const vf_gauge
     for (int q = 0; q < 8; ++q) {
       const double tau = (k + 0.5 + 0.5 * gauss_x[q]) / M;
       L += 0.5 * gauss_w[q] * shape_speed(shape, tau) / M;
-      norm += 0.5 * gauss_w[q] * vf_gauge_psi(profile, tau) / M;
+      norm += 0.5 * gauss_w[q] * vf_gauge_profile_density(profile, tau) / M;
     }
   if (!(L > 0.0 && isfinite(L))) return VF_EBADSHAPE;
   double e = 0.0;
   for (int k = 0; k < M; ++k) {
     const double tau = (k + 0.5) / M;
-    const double target = L * vf_gauge_psi(profile, tau) / norm;
+    const double target = L * vf_gauge_profile_density(profile, tau) / norm;
     e = fmax(e, fabs(shape_speed(shape, tau) / target - 1.0));
   }
   *error = e;

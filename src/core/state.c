@@ -1,5 +1,6 @@
 /* vesiflow: state files (format described in include/vesiflow/state.h and vesiflow(1)). */
 #include "vesiflow/state.h"
+#include "vesiflow/file.h"
 #include "vesiflow/status.h"
 
 #include <ctype.h>
@@ -21,31 +22,6 @@ static void set_err(char *err, size_t size, const char *fmt, ...) {
   va_start(ap, fmt);
   vsnprintf(err, size, fmt, ap);
   va_end(ap);
-}
-
-/* strerror() is not thread-safe and strerror_r() has two incompatible forms. */
-static const char *errno_words(int e) {
-  switch (e) {
-  case ENOENT: return "no such file or directory";
-  case EACCES: return "permission denied";
-  case EISDIR: return "is a directory";
-  case ENOTDIR: return "a path component is not a directory";
-  case ENOSPC: return "no space left on device";
-  case EROFS: return "read-only file system";
-  case ENAMETOOLONG: return "file name too long";
-  case EEXIST: return "file exists";
-  case ELOOP: return "too many symbolic links";
-  case EMFILE: return "too many open files";
-  case EDQUOT: return "disk quota exceeded";
-  case EIO: return "input/output error";
-  case EXDEV: return "cross-device rename";
-  case EPERM: return "operation not permitted";
-  case EFBIG: return "file too large";
-  case ENOMEM: return "out of memory";
-  case EBUSY: return "device or resource busy";
-  case EINVAL: return "invalid argument";
-  default: return "system error";
-  }
 }
 
 static const char *const reserved[] = {"format", "version", "N", "symmetric", "end"};
@@ -415,12 +391,12 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
   if (!path || !state) return VF_EINVAL;
   int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
   if (fd < 0) {
-    set_err(err, esz, "%s: %s", path, errno_words(errno));
+    set_err(err, esz, "%s: %s", path, vf_file_errno_string(errno));
     return VF_EIO;
   }
   struct stat sb;
   if (fstat(fd, &sb) != 0) {
-    set_err(err, esz, "%s: %s", path, errno_words(errno));
+    set_err(err, esz, "%s: %s", path, vf_file_errno_string(errno));
     close(fd);
     return VF_EIO;
   }
@@ -464,7 +440,7 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
     ssize_t r = read(fd, buf + len, cap - len);
     if (r < 0) {
       if (errno == EINTR) continue;
-      set_err(err, esz, "%s: %s", path, errno_words(errno));
+      set_err(err, esz, "%s: %s", path, vf_file_errno_string(errno));
       free(buf);
       close(fd);
       return VF_EIO;
@@ -540,55 +516,6 @@ int vf_state_format_tables(const vf_state *state, const vf_state_table *tables, 
   return VF_OK;
 }
 
-int vf_write_file_atomic(const char *path, const char *data, size_t len, char *err, size_t esz) {
-  if (!path || !*path || (!data && len)) return VF_EINVAL;
-  size_t pl = strlen(path);
-  char *tmp = malloc(pl + 16);
-  if (!tmp) return VF_ENOMEM;
-  memcpy(tmp, path, pl);
-  memcpy(tmp + pl, ".tmp.XXXXXX", 12);
-  struct stat sb;
-  if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-    set_err(err, esz, "%s: is a directory", path);
-    free(tmp);
-    return VF_EIO;
-  }
-  int fd = mkstemp(tmp);
-  if (fd < 0) {
-    set_err(err, esz, "%s: cannot create a temporary file: %s", path, errno_words(errno));
-    free(tmp);
-    return VF_EIO;
-  }
-  const char *p = data;
-  size_t left = len;
-  while (left > 0) {
-    ssize_t w = write(fd, p, left);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      goto fail;
-    }
-    p += w;
-    left -= (size_t)w;
-  }
-  if (fchmod(fd, 0644) != 0) goto fail;
-  if (fsync(fd) != 0) goto fail;
-  if (close(fd) != 0) {
-    fd = -1;
-    goto fail;
-  }
-  fd = -1;
-  if (rename(tmp, path) != 0) goto fail;
-  free(tmp);
-  return VF_OK;
-fail:;
-  int e = errno;
-  if (fd >= 0) close(fd);
-  unlink(tmp);
-  free(tmp);
-  set_err(err, esz, "%s: %s", path, errno_words(e));
-  return VF_EIO;
-}
-
 int vf_state_save(const char *path, const vf_state *state, char *err, size_t esz) {
   return vf_state_save_tables(path, state, NULL, 0, err, esz);
 }
@@ -603,7 +530,7 @@ int vf_state_save_tables(const char *path, const vf_state *state, const vf_state
     set_err(err, esz, "%s: %s", path, vf_status_string(st));
     return st;
   }
-  st = vf_write_file_atomic(path, text, len, err, esz);
+  st = vf_file_write_atomic(path, text, len, err, esz);
   free(text);
   return st;
 }

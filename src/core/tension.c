@@ -26,7 +26,7 @@ extern void dtrcon_(const char *norm, const char *uplo, const char *diag, const 
                     int *info, size_t norm_len, size_t uplo_len, size_t diag_len);
 #endif
 
-void vf_tension_factor_init(vf_tension_factor *f) { memset(f, 0, sizeof *f); }
+void vf_tension_factor_alloc(vf_tension_factor *f) { memset(f, 0, sizeof *f); }
 
 void vf_tension_factor_free(vf_tension_factor *f) {
   if (!f) return;
@@ -34,7 +34,7 @@ void vf_tension_factor_free(vf_tension_factor *f) {
   free(f->tau);
   free(f->perm);
   free(f->scratch);
-  vf_tension_factor_init(f);
+  vf_tension_factor_alloc(f);
 }
 
 /* f->scratch of at least n doubles */
@@ -214,7 +214,7 @@ int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
                    vf_tension_info *info) {
   if (!G || !b || !x || k < 1 || m < k) return VF_EINVAL;
   vf_tension_factor f;
-  vf_tension_factor_init(&f);
+  vf_tension_factor_alloc(&f);
   const int st = vf_tension_factor_lsq(&f, G, b, m, k, x, info);
   vf_tension_factor_free(&f);
   return st;
@@ -223,7 +223,7 @@ int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
 int vf_tension_lsq_many(const double *G, const double *B, int m, int k, int nrhs, double *X) {
   if (!G || !B || !X || k < 1 || m < k || nrhs < 1) return VF_EINVAL;
   vf_tension_factor f;
-  vf_tension_factor_init(&f);
+  vf_tension_factor_alloc(&f);
   int st = vf_tension_factor_compute(&f, G, m, k);
   if (!st) st = vf_tension_factor_solve(&f, B, nrhs, X);
   vf_tension_factor_free(&f);

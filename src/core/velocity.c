@@ -39,8 +39,8 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   ws->pull_power = 8;
   ws->pull_scale = 1.0;
   const size_t K = (size_t)ws->n_sigma + 1, nn = (size_t)n * n;
-  int st = vf_grid_create(&ws->grid, n);
-  if (!st) st = vf_quadrature_create(&ws->quad, &ws->grid);
+  int st = vf_grid_alloc(&ws->grid, n);
+  if (!st) st = vf_quadrature_alloc(&ws->quad, &ws->grid);
   if (!st) st = vf_geometry_alloc(&ws->geo, n);
   if (st) {
     vf_velocity_workspace_free(ws);
@@ -299,7 +299,7 @@ static void gauge_target(const vf_velocity_workspace *ws, const vf_geometry *g, 
   double L = 0.0, psi_norm = 0.0, qm = 0.0;
   /* psi at the nodes first (q is the scratch), then normalised by its node mean */
   for (int i = 0; i < n; ++i) {
-    q[i] = vf_gauge_psi(profile, grid->tau[i]);
+    q[i] = vf_gauge_profile_density(profile, grid->tau[i]);
     L += g->speed[i] / n;
     psi_norm += q[i] / n;
   }

@@ -1,0 +1,27 @@
+/* vesiflow: files written atomically (docs/design.md section 6): every file the
+ * programs write goes through vf_file_write_atomic. */
+#ifndef VESIFLOW_FILE_H
+#define VESIFLOW_FILE_H
+
+#include "vesiflow/export.h"
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Write `len` bytes to `path` atomically: a temporary file in the same directory,
+ * fsync, rename.  On failure (VF_EIO, VF_ENOMEM, VF_EINVAL) `path` is as it was and
+ * err (err_size bytes, may be NULL) says why. */
+int vf_file_write_atomic(const char *path, const char *data, size_t len, char *err,
+                         size_t err_size);
+
+/* An errno value in words (strerror() is not thread-safe, and strerror_r() has two
+ * incompatible forms); "system error" for the values it does not name. */
+const char *vf_file_errno_string(int errnum);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
