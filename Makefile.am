@@ -42,7 +42,7 @@ libvesiflow_la_SOURCES = \
 	src/core/memory.c \
 	src/core/file.c \
 	src/core/state.c
-libvesiflow_la_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS)
+libvesiflow_la_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS) $(VISIBILITY_CFLAGS)
 libvesiflow_la_LIBADD = -lgsl $(CBLAS_LIBS) $(LIBS)
 libvesiflow_la_LDFLAGS = -version-info 0:0:0 $(OPENMP_CFLAGS)
 
@@ -181,6 +181,7 @@ SH_TESTS = \
 	tests/test_faults.sh \
 	tests/test_memory.sh \
 	tests/test_example.sh \
+	tests/test_exports.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \

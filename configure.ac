@@ -32,6 +32,15 @@ AC_SUBST([WARN_CFLAGS])
 dnl the library and the program, clean of these too (the tests are not held to them)
 STRICT_CFLAGS="-Wshadow -Wmissing-prototypes"
 AC_SUBST([STRICT_CFLAGS])
+dnl the library's dynamic symbols: the public API only (VF_EXPORT, vesiflow/export.h)
+AC_MSG_CHECKING([whether $CC accepts -fvisibility=hidden])
+save_CFLAGS=$CFLAGS
+CFLAGS="$CFLAGS -fvisibility=hidden -Werror"
+AC_COMPILE_IFELSE([AC_LANG_PROGRAM([[__attribute__((visibility("default"))) int f(void);]], [])],
+  [VISIBILITY_CFLAGS="-fvisibility=hidden"; AC_MSG_RESULT([yes])],
+  [VISIBILITY_CFLAGS=""; AC_MSG_RESULT([no])])
+CFLAGS=$save_CFLAGS
+AC_SUBST([VISIBILITY_CFLAGS])
 
 dnl Sanitizers (ASan + UBSan), used by CI for one build
 AC_ARG_ENABLE([sanitizers],

@@ -74,7 +74,7 @@ typedef struct vf_continuation_options {
   vf_newton_options newton;
 } vf_continuation_options;
 
-void vf_continuation_options_default(vf_continuation_options *options);
+VF_EXPORT void vf_continuation_options_default(vf_continuation_options *options);
 
 typedef struct vf_continuation_report {
   int points, folds;
@@ -87,9 +87,10 @@ typedef struct vf_continuation_report {
 /* Continue from a solution (y, lambda) of G = 0, initially in the direction of
  * increasing lambda when direction > 0 (decreasing when < 0).  On return y and
  * *lambda hold the last point reached. */
-int vf_continuation_run(const vf_residual_system *system, double *y, double *lambda, int direction,
-                        const vf_continuation_options *options, vf_branch_callback callback,
-                        void *ctx, vf_continuation_report *report);
+VF_EXPORT int vf_continuation_run(const vf_residual_system *system, double *y, double *lambda,
+                                  int direction, const vf_continuation_options *options,
+                                  vf_branch_callback callback, void *ctx,
+                                  vf_continuation_report *report);
 
 #ifdef __cplusplus
 }

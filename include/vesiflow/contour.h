@@ -3,6 +3,7 @@
 #ifndef VESIFLOW_CONTOUR_H
 #define VESIFLOW_CONTOUR_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
 
 #ifdef __cplusplus
@@ -33,8 +34,8 @@ typedef struct vf_contour_info {
  * whose ends are not near the axis (farther than a quarter of the largest radius) or
  * which crosses itself (*bad_point: the first point of the offending segment, 0-based,
  * else -1); VF_ENONFINITE for a point that is not finite or has rho < 0 (*bad_point). */
-int vf_contour_fit(const double *rho, const double *z, int m, vf_shape *shape,
-                   vf_contour_info *info, int *bad_point);
+VF_EXPORT int vf_contour_fit(const double *rho, const double *z, int m, vf_shape *shape,
+                             vf_contour_info *info, int *bad_point);
 
 #ifdef __cplusplus
 }

@@ -18,6 +18,7 @@
 #ifndef VESIFLOW_DYNAMICS_H
 #define VESIFLOW_DYNAMICS_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/shape.h"
@@ -39,30 +40,32 @@ typedef int (*vf_velocity_fn)(void *ctx, const vf_shape *shape, double rate,
                               vf_shape *rate_of_change, vf_flow_info *info);
 
 /* Number of unknowns of the shape's subspace, and packing to/from a vector. */
-int vf_dynamics_unknowns(const vf_shape *shape);
-int vf_dynamics_pack(const vf_shape *shape, double *y);
-int vf_dynamics_unpack(const double *y, vf_shape *shape); /* N and symmetry taken from *shape */
+VF_EXPORT int vf_dynamics_unknowns(const vf_shape *shape);
+VF_EXPORT int vf_dynamics_pack(const vf_shape *shape, double *y);
+VF_EXPORT int vf_dynamics_unpack(const double *y,
+                                 vf_shape *shape); /* N and symmetry taken from *shape */
 
 /* F = packed d(coefficients)/dt at the packed unknowns y: `shape` gives N and the
  * symmetry and is overwritten with the unpacked shape; info may be NULL.  The
  * one evaluation of the right-hand side that the steppers and Newton share. */
-int vf_dynamics_rate(vf_velocity_fn velocity, void *velocity_ctx, const double *y, double rate,
-                     vf_shape *shape, double *f, vf_flow_info *info);
+VF_EXPORT int vf_dynamics_rate(vf_velocity_fn velocity, void *velocity_ctx, const double *y,
+                               double rate, vf_shape *shape, double *f, vf_flow_info *info);
 
 /* F = packed d(coefficients)/dt at `shape` (f, may be NULL) and its Jacobian
  * dF/dy (jac, n x n row-major, n = vf_dynamics_unknowns) by central differences
  * of the velocity provider with the step fd_step max|y| (0: 1e-5), 2n
  * evaluations.  This is the one Jacobian the steppers, Newton and the spectra use. */
-int vf_dynamics_jacobian(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
-                         double rate, double fd_step, double *f, double *jac);
+VF_EXPORT int vf_dynamics_jacobian(vf_velocity_fn velocity, void *velocity_ctx,
+                                   const vf_shape *shape, double rate, double fd_step, double *f,
+                                   double *jac);
 
 /* The same Jacobian with its columns shared among `count` contexts of the one
  * velocity function (separate workspaces, identical settings), one thread each:
  * the columns are the same evaluations as in vf_dynamics_jacobian, only run
  * concurrently.  contexts[0] also evaluates f. */
-int vf_dynamics_jacobian_parallel(vf_velocity_fn velocity, void *const *contexts, int count,
-                                  const vf_shape *shape, double rate, double fd_step, double *f,
-                                  double *jac);
+VF_EXPORT int vf_dynamics_jacobian_parallel(vf_velocity_fn velocity, void *const *contexts,
+                                            int count, const vf_shape *shape, double rate,
+                                            double fd_step, double *f, double *jac);
 
 /* A provider's own Jacobian with the contract of vf_dynamics_jacobian (same
  * context as its velocity function).  The layers above take one optionally
@@ -74,9 +77,9 @@ typedef int (*vf_jacobian_fn)(void *ctx, const vf_shape *shape, double rate, dou
  * respect to the packed unknowns from the first variations dA = int H n.dR dS,
  * dV = int n.dR dS, dM = int z n.dR dS, on a grid of n_nodes (0: default).
  * Any output pointer may be NULL. */
-int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, double *volume,
-                           double *moment, double *grad_area, double *grad_volume,
-                           double *grad_moment);
+VF_EXPORT int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area,
+                                     double *volume, double *moment, double *grad_area,
+                                     double *grad_volume, double *grad_moment);
 
 /* The same on the default grid kept in `work` between calls (rebuilt when the node
  * count changes): a solver's constraints at every residual would otherwise build the
@@ -89,27 +92,28 @@ typedef struct vf_invariants_work {
   vf_geometry geometry;
 } vf_invariants_work;
 
-void vf_invariants_work_alloc(vf_invariants_work *work);
-void vf_invariants_work_free(vf_invariants_work *work);
-int vf_dynamics_invariants_kept(vf_invariants_work *work, const vf_shape *shape, double *area,
-                                double *volume, double *moment, double *grad_area,
-                                double *grad_volume, double *grad_moment);
+VF_EXPORT void vf_invariants_work_alloc(vf_invariants_work *work);
+VF_EXPORT void vf_invariants_work_free(vf_invariants_work *work);
+VF_EXPORT int vf_dynamics_invariants_kept(vf_invariants_work *work, const vf_shape *shape,
+                                          double *area, double *volume, double *moment,
+                                          double *grad_area, double *grad_volume,
+                                          double *grad_moment);
 
 /* Normal and tangential node displacements of a packed coefficient perturbation
  * dy on the default grid of the shape: normal[i] = n . dR(tau_i); the node
  * parameters tau_i and surface weights dS_i are returned too (n_nodes values). */
-int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_nodes, double *tau,
-                             double *normal, double *tangential, double *surface_weight,
-                             double *normal_z);
+VF_EXPORT int vf_dynamics_displacement(const vf_shape *shape, const double *dy, int n_nodes,
+                                       double *tau, double *normal, double *tangential,
+                                       double *surface_weight, double *normal_z);
 
 /* The same map as a matrix, for many perturbations at once: normal_basis[i * n + k]
  * and tangential_basis[i * n + k] are the normal and tangential displacements at
  * node i of the k-th packed unknown (n = vf_dynamics_unknowns), on a grid of
  * n_nodes; tau, surface_weight and normal_z (n_nodes values each) as above.  Any
  * output pointer may be NULL. */
-int vf_dynamics_displacement_basis(const vf_shape *shape, int n_nodes, double *tau,
-                                   double *normal_basis, double *tangential_basis,
-                                   double *surface_weight, double *normal_z);
+VF_EXPORT int vf_dynamics_displacement_basis(const vf_shape *shape, int n_nodes, double *tau,
+                                             double *normal_basis, double *tangential_basis,
+                                             double *surface_weight, double *normal_z);
 
 typedef struct vf_history_row {
   double t, half_length, central_radius, max_radius, e, sigma0;
@@ -160,9 +164,9 @@ typedef struct vf_dynamics_options {
 } vf_dynamics_options;
 
 /* The coefficient tail measure used for the resolution rule. */
-double vf_dynamics_tail(const vf_shape *shape, double fraction);
+VF_EXPORT double vf_dynamics_tail(const vf_shape *shape, double fraction);
 
-void vf_dynamics_options_default(vf_dynamics_options *options);
+VF_EXPORT void vf_dynamics_options_default(vf_dynamics_options *options);
 
 typedef struct vf_dynamics_report {
   vf_stepper_stats stats;
@@ -181,16 +185,18 @@ typedef struct vf_dynamics_report {
 /* Advance `shape` from *t to t_end at strain rate `rate`, calling `history` at
  * every output time (every > 0: multiples of `every`; 0: only at t_end).  On
  * failure the shape and *t are the last accepted state and the status says why. */
-int vf_dynamics_run(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
-                    double *t, double t_end, double every, const vf_dynamics_options *options,
-                    vf_history_fn history, void *history_ctx, vf_dynamics_report *report);
+VF_EXPORT int vf_dynamics_run(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                              double rate, double *t, double t_end, double every,
+                              const vf_dynamics_options *options, vf_history_fn history,
+                              void *history_ctx, vf_dynamics_report *report);
 
 /* Run until max |v.n| <= vn_tol or t reaches t_max (VF_ENOCONV then); the
  * velocity is checked at the end of every interval of length `check_every`. */
-int vf_dynamics_relax(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
-                      double *t, double vn_tol, double t_max, double check_every,
-                      const vf_dynamics_options *options, vf_history_fn history, void *history_ctx,
-                      vf_dynamics_report *report);
+VF_EXPORT int vf_dynamics_relax(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                                double rate, double *t, double vn_tol, double t_max,
+                                double check_every, const vf_dynamics_options *options,
+                                vf_history_fn history, void *history_ctx,
+                                vf_dynamics_report *report);
 
 #ifdef __cplusplus
 }

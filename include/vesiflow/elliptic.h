@@ -25,6 +25,8 @@
 #ifndef VESIFLOW_ELLIPTIC_H
 #define VESIFLOW_ELLIPTIC_H
 
+#include "vesiflow/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -35,15 +37,16 @@ extern "C" {
  * complementary parameter m1 = 1 - m is taken as a separate argument so that
  * values of 1 - m below the spacing of doubles near 1 are representable:
  * vf_elliptic_ke_complementary(m1, ...) evaluates at m = 1 - m1, m1 in (0, 1]. */
-int vf_elliptic_ke(double m, double *K, double *E);
-int vf_elliptic_ke_complementary(double m1, double *K, double *E);
+VF_EXPORT int vf_elliptic_ke(double m, double *K, double *E);
+VF_EXPORT int vf_elliptic_ke_complementary(double m1, double *K, double *E);
 
 /* The exact log split at complementary parameter m1 in (0, 1). */
-int vf_elliptic_ke_split(double m1, double *K_reg, double *K_log, double *E_reg, double *E_log);
+VF_EXPORT int vf_elliptic_ke_split(double m1, double *K_reg, double *K_log, double *E_reg,
+                                   double *E_log);
 
 /* The truncated log split (polynomial log coefficients), m1 in (0, 1]. */
-int vf_elliptic_ke_split_truncated(double m1, double *K_reg, double *K_log, double *E_reg,
-                                   double *E_log);
+VF_EXPORT int vf_elliptic_ke_split_truncated(double m1, double *K_reg, double *K_log, double *E_reg,
+                                             double *E_log);
 
 #ifdef __cplusplus
 }

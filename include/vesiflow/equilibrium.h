@@ -18,6 +18,7 @@
 #ifndef VESIFLOW_EQUILIBRIUM_H
 #define VESIFLOW_EQUILIBRIUM_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
 
 #ifdef __cplusplus
@@ -31,9 +32,9 @@ typedef enum vf_branch {
 } vf_branch;
 
 /* Name of a branch ("prolate", "oblate", "stomatocyte") or NULL. */
-const char *vf_branch_name(int branch);
+VF_EXPORT const char *vf_branch_name(int branch);
 /* Branch from its name; VF_EINVAL for an unknown name. */
-int vf_branch_parse(const char *name, int *branch);
+VF_EXPORT int vf_branch_parse(const char *name, int *branch);
 
 typedef struct vf_equilibrium_options {
   double tolerance;      /* requested relative accuracy of the energy (default 1e-10) */
@@ -67,7 +68,7 @@ typedef struct vf_equilibrium {
 } vf_equilibrium;
 
 /* Defaults: tolerance 1e-10, max_harmonics 340, max_iterations 40, residual_limit 0 (auto). */
-int vf_equilibrium_options_default(vf_equilibrium_options *options);
+VF_EXPORT int vf_equilibrium_options_default(vf_equilibrium_options *options);
 
 /* The equilibrium on `branch` at reduced volume v in (0, 1].  `start` (may be NULL) is a
  * previous equilibrium on the same branch to continue from; otherwise the branch is
@@ -81,20 +82,22 @@ int vf_equilibrium_options_default(vf_equilibrium_options *options);
  * continuation did not converge, or the residual is above residual_limit; if a shape was
  * reached at v, `*result` holds it with its residual).  On any other error `*result` is
  * unchanged. */
-int vf_equilibrium_solve(double reduced_volume, int branch, const vf_equilibrium_options *options,
-                         const vf_equilibrium *start, vf_equilibrium *result);
+VF_EXPORT int vf_equilibrium_solve(double reduced_volume, int branch,
+                                   const vf_equilibrium_options *options,
+                                   const vf_equilibrium *start, vf_equilibrium *result);
 
 /* The prolate equilibrium with half-length over central radius L/R = aspect (> 1), the
  * reduced volume being found by a secant iteration on log(L/R) (monotone along the
  * prolate branch).  VF_EDOMAIN if the aspect ratio is beyond the branch reached (v < 0.1). */
-int vf_equilibrium_aspect(double aspect, const vf_equilibrium_options *options,
-                          vf_equilibrium *result);
+VF_EXPORT int vf_equilibrium_aspect(double aspect, const vf_equilibrium_options *options,
+                                    vf_equilibrium *result);
 
 /* Equilibria at count reduced volumes (in the order given; continuation from one to the
  * next), written to rows[0..count-1].  Stops at the first failure and returns its status;
  * *done (may be NULL) is the number of rows filled. */
-int vf_equilibrium_table(int branch, const double *reduced_volumes, int count,
-                         const vf_equilibrium_options *options, vf_equilibrium *rows, int *done);
+VF_EXPORT int vf_equilibrium_table(int branch, const double *reduced_volumes, int count,
+                                   const vf_equilibrium_options *options, vf_equilibrium *rows,
+                                   int *done);
 
 #ifdef __cplusplus
 }

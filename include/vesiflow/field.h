@@ -41,6 +41,7 @@
 #ifndef VESIFLOW_FIELD_H
 #define VESIFLOW_FIELD_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
 #include "vesiflow/velocity.h"
 
@@ -84,25 +85,25 @@ typedef struct vf_field {
 } vf_field;
 
 /* Default options. */
-void vf_field_options_default(vf_field_options *options);
+VF_EXPORT void vf_field_options_default(vf_field_options *options);
 
 /* The field of one membrane velocity evaluation: `ws` and `result` as left by
  * vf_velocity_evaluate (or vf_flow_velocity: flow->workspace, flow->result) at
  * strain `rate`, so that the field uses exactly that evaluation's tension and
  * force density (vf_velocity_force_density).  The field owns copies: the
  * workspace may be reused afterwards. */
-int vf_field_alloc(vf_field *field, const vf_velocity_workspace *ws,
-                   const vf_velocity_result *result, double rate);
+VF_EXPORT int vf_field_alloc(vf_field *field, const vf_velocity_workspace *ws,
+                             const vf_velocity_result *result, double rate);
 
 /* The field of any force density: f (2n: f_rho at the n grid nodes of
  * vf_grid_alloc, then f_z; force per unit area on the fluid) on `shape`
  * (N < n), with v_ext of strain `rate`.  v_membrane (2n: v_rho, v_z at the
  * nodes, the velocity on the membrane) may be NULL: it is then computed with
  * the single-layer matrix (quadrature.h). */
-int vf_field_from_density(vf_field *field, const vf_shape *shape, int n, const double *f,
-                          const double *v_membrane, double rate);
+VF_EXPORT int vf_field_from_density(vf_field *field, const vf_shape *shape, int n, const double *f,
+                                    const double *v_membrane, double rate);
 
-void vf_field_free(vf_field *field);
+VF_EXPORT void vf_field_free(vf_field *field);
 
 /* The velocity (u_rho[k], u_z[k]) at the m points (rho[k], z[k]) (m >= 0;
  * rho < 0 is the mirror image across the axis, u_rho changes sign).  options
@@ -110,9 +111,9 @@ void vf_field_free(vf_field *field);
  * non-finite point, VF_ENONFINITE if a velocity is not finite; nothing is
  * written on failure.  Cost: about 2.7 n ring Stokeslets per point far from the
  * membrane, plus about 2 q per bisection level near it. */
-int vf_field_velocity(const vf_field *field, const double *rho, const double *z, int m,
-                      const vf_field_options *options, double *u_rho, double *u_z,
-                      vf_field_info *info);
+VF_EXPORT int vf_field_velocity(const vf_field *field, const double *rho, const double *z, int m,
+                                const vf_field_options *options, double *u_rho, double *u_z,
+                                vf_field_info *info);
 
 /* The Stokes stream function psi at the m points, with
  *     u_z = (1/rho) dpsi/drho,  u_rho = -(1/rho) dpsi/dz,  psi = 0 on the axis
@@ -124,8 +125,9 @@ int vf_field_velocity(const vf_field *field, const double *rho, const double *z,
  * max|v| rho^2), with the velocities of vf_field_velocity.  Cost: about 3 q
  * field points per piece and level, a few hundred per point.  The same
  * arguments, failures and options as vf_field_velocity. */
-int vf_field_stream_function(const vf_field *field, const double *rho, const double *z, int m,
-                             const vf_field_options *options, double *psi, vf_field_info *info);
+VF_EXPORT int vf_field_stream_function(const vf_field *field, const double *rho, const double *z,
+                                       int m, const vf_field_options *options, double *psi,
+                                       vf_field_info *info);
 
 #ifdef __cplusplus
 }

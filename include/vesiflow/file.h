@@ -14,12 +14,12 @@ extern "C" {
 /* Write `len` bytes to `path` atomically: a temporary file in the same directory,
  * fsync, rename.  On failure (VF_EIO, VF_ENOMEM, VF_EINVAL) `path` is as it was and
  * err (err_size bytes, may be NULL) says why. */
-int vf_file_write_atomic(const char *path, const char *data, size_t len, char *err,
-                         size_t err_size);
+VF_EXPORT int vf_file_write_atomic(const char *path, const char *data, size_t len, char *err,
+                                   size_t err_size);
 
 /* An errno value in words (strerror() is not thread-safe, and strerror_r() has two
  * incompatible forms); "system error" for the values it does not name. */
-const char *vf_file_errno_string(int errnum);
+VF_EXPORT const char *vf_file_errno_string(int errnum);
 
 #ifdef __cplusplus
 }

@@ -11,8 +11,8 @@ extern "C" {
 
 /* Least-squares fit of log|a - a_c| = log A + beta log x (x > 0): exponent beta,
  * its standard error, and the prefactor A.  Used for square-root laws near folds. */
-int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,
-                     double *beta_error, double *prefactor);
+VF_EXPORT int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double *beta,
+                               double *beta_error, double *prefactor);
 
 /* The same with the corrections of a normal form: near a saddle-node,
  * a - a_c = +-A x^(1/2) + B x + O(x^(3/2)) on the two sides, so the plain fit is biased
@@ -21,15 +21,16 @@ int vf_fit_power_law(const double *x, const double *a, int m, double a_c, double
  * there are 5 or more points) by linear least squares (GSL multifit); beta_error
  * combines the standard error of beta with its change between the two model
  * orders (the truncation error); correction = c.  Needs m >= 4 usable points. */
-int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c, double *beta,
-                               double *beta_error, double *prefactor, double *correction);
+VF_EXPORT int vf_fit_power_law_corrected(const double *x, const double *a, int m, double a_c,
+                                         double *beta, double *beta_error, double *prefactor,
+                                         double *correction);
 
 /* The same for data whose corrections are even in x, a = A x^beta (1 + c x^2 + c' x^4):
  * pair means on the two sides of a fold at equal distance x from it (the odd orders
  * cancel).  Fits log|a| = log A + beta log x + c x^2 (+ c' x^4 with 5 or more points);
  * beta_error as in vf_fit_power_law_corrected.  Needs m >= 4 usable points. */
-int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta, double *beta_error,
-                          double *prefactor);
+VF_EXPORT int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta,
+                                    double *beta_error, double *prefactor);
 
 /* The same for a power times a function regular in x, a = A x^beta (1 + c x + c' x^2):
  * the barrier near a saddle-node, where x = 1 - rate/rate_c unfolds the fold.  There
@@ -38,8 +39,8 @@ int vf_fit_power_law_even(const double *x, const double *a, int m, double *beta,
  * g m + ...): no half-integer orders beyond the leading x^(3/2).  Fits log|a| = log A
  * + beta log x + c x (+ c' x^2 with 5 or more points); beta_error as in
  * vf_fit_power_law_corrected.  Needs m >= 4 usable points. */
-int vf_fit_power_law_regular(const double *x, const double *a, int m, double *beta,
-                             double *beta_error, double *prefactor);
+VF_EXPORT int vf_fit_power_law_regular(const double *x, const double *a, int m, double *beta,
+                                       double *beta_error, double *prefactor);
 
 /* The half-width of a fold from its two sides, which needs neither a_c nor the even term:
  * near a saddle-node a = a_c +- A x^(1/2) + B x + O(x^(3/2)) (x = 1 - rate/rate_c), so
@@ -48,9 +49,9 @@ int vf_fit_power_law_regular(const double *x, const double *a, int m, double *be
  * that side nearest in x: x is smooth in a through a fold, a(x) is not); points outside
  * the other side's range of x are skipped.  Fits log W = log A + beta log x, then with
  * + c x; beta_error as in vf_fit_power_law_corrected.  *pairs: points used (3 needed). */
-int vf_fit_fold_width(const double *x_paired, const double *a_paired, int m_paired,
-                      const double *x_other, const double *a_other, int m_other, double *beta,
-                      double *beta_error, double *prefactor, int *pairs);
+VF_EXPORT int vf_fit_fold_width(const double *x_paired, const double *a_paired, int m_paired,
+                                const double *x_other, const double *a_other, int m_other,
+                                double *beta, double *beta_error, double *prefactor, int *pairs);
 
 #ifdef __cplusplus
 }

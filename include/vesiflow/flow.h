@@ -10,6 +10,7 @@
 #define VESIFLOW_FLOW_H
 
 #include "vesiflow/dynamics.h"
+#include "vesiflow/export.h"
 #include "vesiflow/velocity.h"
 
 #ifdef __cplusplus
@@ -52,23 +53,23 @@ typedef struct vf_flow {
 
 /* An empty provider, whose work arrays the first evaluation allocates (vf_flow_free
  * releases them); n_nodes > 0 fixes the node count, 0 follows the rule. */
-void vf_flow_alloc(vf_flow *flow, int n_nodes);
-void vf_flow_free(vf_flow *flow);
+VF_EXPORT void vf_flow_alloc(vf_flow *flow, int n_nodes);
+VF_EXPORT void vf_flow_free(vf_flow *flow);
 
 /* The node count used for N harmonics. */
-int vf_flow_nodes(const vf_flow *flow, int n_harmonics);
+VF_EXPORT int vf_flow_nodes(const vf_flow *flow, int n_harmonics);
 
 /* vf_velocity_fn of dynamics.h with ctx = vf_flow *: d(coefficients)/dt, max |v.n|
  * and sigma0 of `shape` at strain rate `rate`.  flow->result keeps the node fields. */
-int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate, vf_shape *rate_of_change,
-                     vf_flow_info *info);
+VF_EXPORT int vf_flow_velocity(void *ctx, const vf_shape *shape, double rate,
+                               vf_shape *rate_of_change, vf_flow_info *info);
 
 /* vf_jacobian_fn of dynamics.h with ctx = vf_flow *: the analytic Jacobian of
  * vf_velocity_jacobian (fd_step unused), or with flow->jacobian_differences the
  * central-difference Jacobian of vf_dynamics_jacobian, its columns evaluated by
  * flow->threads providers concurrently (the flow and its team). */
-int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step, double *f,
-                     double *jac);
+VF_EXPORT int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_step,
+                               double *f, double *jac);
 
 #ifdef __cplusplus
 }

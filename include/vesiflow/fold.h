@@ -47,7 +47,7 @@ typedef struct vf_fold_options {
   double fd_step;           /* relative step along v for G_yy (default 1e-6) */
 } vf_fold_options;
 
-void vf_fold_options_default(vf_fold_options *options);
+VF_EXPORT void vf_fold_options_default(vf_fold_options *options);
 
 typedef struct vf_fold_report {
   int iterations;
@@ -58,9 +58,9 @@ typedef struct vf_fold_report {
   double test_function; /* g at the last Jacobian */
 } vf_fold_report;
 
-int vf_fold_solve(const vf_residual_system *system, double *y, double *lambda,
-                  const double *direction, double *null_vector, const vf_fold_options *options,
-                  vf_fold_report *report);
+VF_EXPORT int vf_fold_solve(const vf_residual_system *system, double *y, double *lambda,
+                            const double *direction, double *null_vector,
+                            const vf_fold_options *options, vf_fold_report *report);
 
 #ifdef __cplusplus
 }
@@ -123,7 +123,7 @@ typedef struct vf_fold_refine_options {
   void *ctx; /* of regauge and rung */
 } vf_fold_refine_options;
 
-void vf_fold_refine_options_default(vf_fold_refine_options *options);
+VF_EXPORT void vf_fold_refine_options_default(vf_fold_refine_options *options);
 
 typedef struct vf_fold_refine_report {
   /* the fold of the last rung solved, and its shape; before any rung is solved, the
@@ -168,8 +168,9 @@ typedef struct vf_fold_refine_report {
  * On failure shape and *rate are unchanged and report->fold and report->shape hold the
  * fold of the last rung solved.  With `harmonics` the error estimate's failure is no
  * failure of the function: report->estimate_status says it. */
-int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double *rate,
-                   const vf_fold_refine_options *options, vf_fold_refine_report *report);
+VF_EXPORT int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                             double *rate, const vf_fold_refine_options *options,
+                             vf_fold_refine_report *report);
 
 /* A point of a branch of stationary states, for vf_fold_branch_maximum. */
 typedef struct vf_fold_branch_point {
@@ -184,8 +185,8 @@ typedef struct vf_fold_branch_point {
  * vertex lies between them, 1 with the highest point itself otherwise (the last point,
  * a neighbour at another N, no maximum of the parabola there), 0 when no point is at
  * n_harmonics (rate and length then unchanged).  VF_EINVAL for a missing argument. */
-int vf_fold_branch_maximum(const vf_fold_branch_point *points, int n, int n_harmonics, double *rate,
-                           double *length, int *kind);
+VF_EXPORT int vf_fold_branch_maximum(const vf_fold_branch_point *points, int n, int n_harmonics,
+                                     double *rate, double *length, int *kind);
 
 #ifdef __cplusplus
 }

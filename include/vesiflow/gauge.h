@@ -36,6 +36,7 @@
 #ifndef VESIFLOW_GAUGE_H
 #define VESIFLOW_GAUGE_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
 
 #ifdef __cplusplus
@@ -59,27 +60,28 @@ typedef struct vf_gauge_profile {
 #define VF_GAUGE_NECK_WIDTH 0.06
 
 /* The profile with grading G and no neck term (f = 1, tau_n = 1/4, w = 0.06, n_modes 0). */
-void vf_gauge_profile_graded(vf_gauge_profile *profile, double grading);
+VF_EXPORT void vf_gauge_profile_graded(vf_gauge_profile *profile, double grading);
 
 /* VF_OK if every parameter is in its range, VF_EINVAL otherwise. */
-int vf_gauge_profile_check(const vf_gauge_profile *profile);
+VF_EXPORT int vf_gauge_profile_check(const vf_gauge_profile *profile);
 
 /* psi(tau), not normalised (a valid profile gives 0 < psi <= 1). */
-double vf_gauge_profile_density(const vf_gauge_profile *profile, double tau);
+VF_EXPORT double vf_gauge_profile_density(const vf_gauge_profile *profile, double tau);
 
 /* Psi(t) = int_0^t psi / int_0^1 psi at the m points t[] (each in [0, 1], any order),
  * by 8-point Gauss-Legendre on 8 m + 256 equal cells (exact to round-off: the cells
  * are far smaller than the distance pi w / 2 of psi's poles from the real axis). */
-int vf_gauge_cumulative(const vf_gauge_profile *profile, const double *t, int m, double *psi_cum);
+VF_EXPORT int vf_gauge_cumulative(const vf_gauge_profile *profile, const double *t, int m,
+                                  double *psi_cum);
 
 /* The local profile of `shape` (above): n_modes = VF_GAUGE_MODES, grading 0, no neck
  * term; the odd modes are 0 for a shape of the symmetric subspace.  VF_EBADSHAPE for a
  * meridian without length or with a point of no curvature everywhere. */
-int vf_gauge_profile_local(const vf_shape *shape, vf_gauge_profile *profile);
+VF_EXPORT int vf_gauge_profile_local(const vf_shape *shape, vf_gauge_profile *profile);
 
 /* max over tau of |ln psi_a(tau) / psi_b(tau)| after each is normalised to a unit
  * integral: how far apart two profiles place the nodes (0 for the same profile). */
-double vf_gauge_profile_distance(const vf_gauge_profile *a, const vf_gauge_profile *b);
+VF_EXPORT double vf_gauge_profile_distance(const vf_gauge_profile *a, const vf_gauge_profile *b);
 
 /* Place the neck of `profile` (its density and width as they are) at the neck of
  * `shape`: the point of the upper half (tau_old in (0, 1/2)) where the meridian
@@ -89,7 +91,8 @@ double vf_gauge_profile_distance(const vf_gauge_profile *a, const vf_gauge_profi
  * tau_n (bisection: Psi depends on tau_n).  VF_EDOMAIN if the curvature keeps the
  * pole's sign on the whole upper half (no neck).  On success *arc_length (may be
  * NULL) is s_n. */
-int vf_gauge_locate_neck(const vf_shape *shape, vf_gauge_profile *profile, double *arc_length);
+VF_EXPORT int vf_gauge_locate_neck(const vf_shape *shape, vf_gauge_profile *profile,
+                                   double *arc_length);
 
 #ifdef __cplusplus
 }

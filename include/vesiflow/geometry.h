@@ -17,6 +17,7 @@
 #ifndef VESIFLOW_GEOMETRY_H
 #define VESIFLOW_GEOMETRY_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/shape.h"
 
@@ -41,27 +42,29 @@ typedef struct vf_geometry {
   double e;                      /* E / (8 pi) */
 } vf_geometry;
 
-int vf_geometry_alloc(vf_geometry *geometry, int n);
-void vf_geometry_free(vf_geometry *geometry);
+VF_EXPORT int vf_geometry_alloc(vf_geometry *geometry, int n);
+VF_EXPORT void vf_geometry_free(vf_geometry *geometry);
 
 /* A grid of n nodes (vf_grid_alloc) and a geometry allocated for it: both or,
  * on failure, neither.  Released by vf_geometry_free and vf_grid_free. */
-int vf_geometry_grid_alloc(vf_grid *grid, vf_geometry *geometry, int n);
+VF_EXPORT int vf_geometry_grid_alloc(vf_grid *grid, vf_geometry *geometry, int n);
 
 /* All node quantities and totals of `shape` on `grid`.  `geometry` must be
  * allocated for grid->n nodes.  Fails with VF_EBADSHAPE if rho <= 0 at a node
  * or S = 0, and with VF_ENONFINITE on non-finite input. */
-int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry *geometry);
+VF_EXPORT int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid,
+                                  vf_geometry *geometry);
 
 /* The same from a curve already evaluated at the grid's nodes to order 2
  * (vf_shape_eval at grid->tau): for callers that perturb the curve directly. */
-int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *geometry);
+VF_EXPORT int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid,
+                                     vf_geometry *geometry);
 
 /* Principal curvatures at one point tau in [0, 1], poles included. */
-int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, double *c2);
+VF_EXPORT int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, double *c2);
 
 /* The default node count for a shape with N harmonics (4N, at least 64). */
-int vf_geometry_default_nodes(int n_harmonics);
+VF_EXPORT int vf_geometry_default_nodes(int n_harmonics);
 
 typedef struct vf_observables {
   double area, volume, reduced_volume;
@@ -76,14 +79,14 @@ typedef struct vf_observables {
 } vf_observables;
 
 /* Observables of docs/design.md section 3 computed on a grid of n_nodes (0: default). */
-int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *obs);
+VF_EXPORT int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *obs);
 
 /* The largest distance of the meridian from the prolate spheroid with the same
  * volume and reduced volume (aligned with z, centred at the volume centroid),
  * over n_nodes Fejer nodes and the poles (0: the default count), relative to
  * a = (3V/(4 pi))^(1/3).  Stationary shapes of v > v_c tend to this spheroid as
  * the strain rate grows (Narsimhan et al. 2014; the paper's appendix C). */
-int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance);
+VF_EXPORT int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance);
 
 /* The bulbs and necks of a meridian: the local maxima and the interior local minima of
  * rho along it from the upper pole (tau = 0) to the lower (tau = 1), or to the mid-plane
@@ -94,11 +97,12 @@ int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *dista
 typedef struct vf_meridian_extremum {
   double tau, rho, z;
 } vf_meridian_extremum;
-int vf_shape_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs, int *n_bulbs,
-                             vf_meridian_extremum *necks, int *n_necks, int cap);
+VF_EXPORT int vf_shape_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs,
+                                       int *n_bulbs, vf_meridian_extremum *necks, int *n_necks,
+                                       int cap);
 
 /* Shift Z_0 so that the volume centroid is at z = 0. */
-int vf_shape_centre(vf_shape *shape);
+VF_EXPORT int vf_shape_centre(vf_shape *shape);
 
 #ifdef __cplusplus
 }

@@ -19,6 +19,8 @@
 #ifndef VESIFLOW_GRID_H
 #define VESIFLOW_GRID_H
 
+#include "vesiflow/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -38,21 +40,21 @@ typedef struct vf_grid {
   double *ku_table;
 } vf_grid;
 
-int vf_grid_alloc(vf_grid *grid, int n);
-void vf_grid_free(vf_grid *grid);
+VF_EXPORT int vf_grid_alloc(vf_grid *grid, int n);
+VF_EXPORT void vf_grid_free(vf_grid *grid);
 
 /* Fejer first-rule weights on [-1, 1] for the n points x_i = cos((i+1/2) pi / n). */
-int vf_fejer_weights(int n, double *weights);
+VF_EXPORT int vf_fejer_weights(int n, double *weights);
 
 /* Cosine coefficients a_k (k = 0..n-1) of the even field with node values f:
  * f(theta) = sum_k a_k cos(k theta) interpolates f at the nodes (DCT-II). */
-int vf_grid_cosine_coefficients(const vf_grid *grid, const double *f, double *a);
+VF_EXPORT int vf_grid_cosine_coefficients(const vf_grid *grid, const double *f, double *a);
 
 /* Spectral tau-derivatives of an even field from its node values: any of the
  * outputs may be NULL.  f_tau_over_sin = (df/dtau)/sin(pi tau), finite at the poles.
  * `work` must hold n doubles. */
-int vf_grid_derivatives(const vf_grid *grid, const double *f, double *f_tau, double *f_tautau,
-                        double *f_tau_over_sin, double *work);
+VF_EXPORT int vf_grid_derivatives(const vf_grid *grid, const double *f, double *f_tau,
+                                  double *f_tautau, double *f_tau_over_sin, double *work);
 
 #ifdef __cplusplus
 }

@@ -35,18 +35,20 @@
 #ifndef VESIFLOW_KERNEL_H
 #define VESIFLOW_KERNEL_H
 
+#include "vesiflow/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 /* S at field point (rho, z), rho >= 0, from the ring (rho1, z1), rho1 >= 0.
  * VF_EDOMAIN if the two coincide (the kernel is log-infinite there). */
-int vf_kernel_ring_stokeslet(double rho, double z, double rho1, double z1, double S[4]);
+VF_EXPORT int vf_kernel_ring_stokeslet(double rho, double z, double rho1, double z1, double S[4]);
 
 /* The log split for rho > 0, rho1 > 0, not coincident: S_reg, S_log and m1
  * (any of the outputs may be NULL). */
-int vf_kernel_ring_stokeslet_split(double rho, double z, double rho1, double z1, double S_reg[4],
-                                   double S_log[4], double *m1);
+VF_EXPORT int vf_kernel_ring_stokeslet_split(double rho, double z, double rho1, double z1,
+                                             double S_reg[4], double S_log[4], double *m1);
 
 #ifdef __cplusplus
 }

@@ -17,6 +17,8 @@
 #ifndef VESIFLOW_MEMORY_H
 #define VESIFLOW_MEMORY_H
 
+#include "vesiflow/export.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -24,20 +26,20 @@ extern "C" {
 #endif
 
 /* VF_OK, or VF_ENOMEM with the limit and what it must be raised to in err. */
-int vf_memory_prepare(char *err, size_t err_size);
+VF_EXPORT int vf_memory_prepare(char *err, size_t err_size);
 
 /* The peak memory of the computations on a shape of N harmonics (the velocity, its
  * Jacobian, a step of the implicit integrator, a spectrum), in bytes: a model of the
  * measured peaks (docs/validation.md, Faults), 32 MB + c N^2 with c = 1.8 kB in the
  * symmetric subspace and 2.8 kB in the general space, above each measured peak from
  * N = 200 to 500. */
-size_t vf_memory_estimate(int n_harmonics, int symmetric);
+VF_EXPORT size_t vf_memory_estimate(int n_harmonics, int symmetric);
 
 /* Whether that estimate fits under the address-space limit beside what the process
  * already maps (/proc/self/statm): VF_OK (also without a limit, or where the mapping
  * cannot be read), or VF_ENOMEM with the estimate, the limit and its use in err, so that
  * a command is refused before it starts rather than failing part way. */
-int vf_memory_check(int n_harmonics, int symmetric, char *err, size_t err_size);
+VF_EXPORT int vf_memory_check(int n_harmonics, int symmetric, char *err, size_t err_size);
 
 #ifdef __cplusplus
 }

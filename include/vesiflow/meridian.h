@@ -10,6 +10,7 @@
 #ifndef VESIFLOW_MERIDIAN_H
 #define VESIFLOW_MERIDIAN_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 
@@ -31,7 +32,7 @@ typedef struct vf_meridian_limits {
   double crowding; /* default 1e3 */
 } vf_meridian_limits;
 
-void vf_meridian_limits_default(vf_meridian_limits *limits);
+VF_EXPORT void vf_meridian_limits_default(vf_meridian_limits *limits);
 
 typedef struct vf_meridian_check {
   vf_meridian_fault fault;
@@ -42,12 +43,13 @@ typedef struct vf_meridian_check {
 
 /* Checks the node polygon of `geometry` on `grid` (closed by the two poles on the
  * axis).  Returns VF_OK, or VF_EBADSHAPE with check->fault saying why. */
-int vf_meridian_check_geometry(const vf_geometry *geometry, const vf_grid *grid,
-                               const vf_meridian_limits *limits, vf_meridian_check *check);
+VF_EXPORT int vf_meridian_check_geometry(const vf_geometry *geometry, const vf_grid *grid,
+                                         const vf_meridian_limits *limits,
+                                         vf_meridian_check *check);
 
 /* The fault in words, e.g. "pinching: the neck at tau=0.5 has 4.2e-04 of the
  * largest radius"; writes at most size bytes (always terminated). */
-int vf_meridian_describe(const vf_meridian_check *check, char *text, size_t size);
+VF_EXPORT int vf_meridian_describe(const vf_meridian_check *check, char *text, size_t size);
 
 #ifdef __cplusplus
 }

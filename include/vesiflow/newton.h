@@ -49,11 +49,11 @@ typedef struct vf_newton_report {
   int chord_rejected; /* chord steps that did not cut max |G| tenfold */
 } vf_newton_report;
 
-void vf_newton_options_default(vf_newton_options *options);
+VF_EXPORT void vf_newton_options_default(vf_newton_options *options);
 
 /* Newton on G(y, lambda) = 0 at fixed lambda; y in/out (unchanged on failure). */
-int vf_newton_solve(const vf_residual_system *system, double lambda, double *y,
-                    const vf_newton_options *options, vf_newton_report *report);
+VF_EXPORT int vf_newton_solve(const vf_residual_system *system, double lambda, double *y,
+                              const vf_newton_options *options, vf_newton_report *report);
 
 #ifdef __cplusplus
 }

@@ -59,6 +59,7 @@
 #define VESIFLOW_PULLING_H
 
 #include "vesiflow/continuation.h"
+#include "vesiflow/export.h"
 #include "vesiflow/flow.h"
 #include "vesiflow/shape.h"
 
@@ -117,17 +118,17 @@ typedef struct vf_pulling_options {
   void *stable_ctx;
 } vf_pulling_options;
 
-void vf_pulling_options_default(vf_pulling_options *options);
+VF_EXPORT void vf_pulling_options_default(vf_pulling_options *options);
 
 /* The pole half-length L = (Z(0) - Z(1))/2 of a shape. */
-int vf_pulling_length(const vf_shape *shape, double *length);
+VF_EXPORT int vf_pulling_length(const vf_shape *shape, double *length);
 
 /* Lambda = int_V (z/l)^p dV, L_p = l (Lambda/volume)^(1/p) and the axial force
  * per unit mu on each half, of `shape` on n_nodes (0: the flow's rule) with
  * the profile of `flow` (p = flow->pull_power, l = flow->pull_scale); volume 0
  * takes the shape's.  Any output may be NULL. */
-int vf_pulling_moment(const vf_flow *flow, const vf_shape *shape, double volume, double *lambda,
-                      double *weighted_length, double *axial_per_mu);
+VF_EXPORT int vf_pulling_moment(const vf_flow *flow, const vf_shape *shape, double volume,
+                                double *lambda, double *weighted_length, double *axial_per_mu);
 
 typedef struct vf_pulling_report {
   vf_newton_report newton;
@@ -139,8 +140,9 @@ typedef struct vf_pulling_report {
 /* Newton for the state with L_p = weighted_length at `rate` from `shape` and
  * the density guess *mu.  On success `shape` and *mu are the solution
  * (flow->pull_force is restored to its value on entry). */
-int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighted_length,
-                     double *mu, const vf_pulling_options *options, vf_pulling_report *report);
+VF_EXPORT int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighted_length,
+                               double *mu, const vf_pulling_options *options,
+                               vf_pulling_report *report);
 
 /* One point of a force-extension path. */
 typedef struct vf_pull_point {
@@ -197,16 +199,16 @@ typedef struct vf_pull_path {
 
 /* An empty path, whose points are allocated as it grows; vf_pull_path_free releases
  * them. */
-void vf_pull_path_alloc(vf_pull_path *path);
-void vf_pull_path_free(vf_pull_path *path);
+VF_EXPORT void vf_pull_path_alloc(vf_pull_path *path);
+VF_EXPORT void vf_pull_path_free(vf_pull_path *path);
 
 /* Continue from a constrained state (`shape` with the density `mu`, e.g. 0 at
  * a stationary state) towards larger L_p (direction > 0) or smaller, recording
  * the points in `path` and integrating the work.  flow->pull_scale is set to
  * L_p of the start (restored on return).  On success path->reason says why it
  * stopped. */
-int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu, int direction,
-                    const vf_pulling_options *options, vf_pull_path *path);
+VF_EXPORT int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu,
+                              int direction, const vf_pulling_options *options, vf_pull_path *path);
 
 /* The work from point 0 to L_p = weighted_length (between the first and the last
  * point; for odd p the asymmetry s) by the path's rule: on each step the
@@ -216,11 +218,11 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
  * the rule on all, / 63); on paths of three to four points the sum over the steps
  * of the difference to the rule of one point fewer, and on two points the work
  * itself (the trapezoid has no estimate of its own). */
-int vf_pull_path_work_at(const vf_pull_path *path, double weighted_length, double *work,
-                         double *error);
+VF_EXPORT int vf_pull_path_work_at(const vf_pull_path *path, double weighted_length, double *work,
+                                   double *error);
 
 /* The root in Lambda of mu in the segment [k-1, k] (mu changes sign there). */
-int vf_pull_path_zero(const vf_pull_path *path, int k, double *moment);
+VF_EXPORT int vf_pull_path_zero(const vf_pull_path *path, int k, double *moment);
 
 /* The barrier of the stationary state near `shape` at `rate` (solved first,
  * F = 0): the path from it towards larger L_p until F returns to 0, the saddle
@@ -249,9 +251,9 @@ typedef struct vf_barrier_result {
   vf_shape stable, saddle;
 } vf_barrier_result;
 
-int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
-                       const vf_pulling_options *options, vf_pull_path *path,
-                       vf_barrier_result *result);
+VF_EXPORT int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
+                                 const vf_pulling_options *options, vf_pull_path *path,
+                                 vf_barrier_result *result);
 
 /* The slender model of paper section 2.1 (kappa = eta = 1).  A stretched
  * vesicle is a tube of area S_tube = S - 4 pi a^2 (the volume in a ball of
@@ -285,17 +287,17 @@ typedef struct vf_slender_model {
 
 /* From the vesicle's area and volume, the equilibrium half-length L0,
  * central radius R0 and energy E0.  VF_EDOMAIN if S <= 4 pi a^2 (a sphere). */
-int vf_slender_init(vf_slender_model *model, double area, double volume, double length0,
-                    double radius0, double energy0);
+VF_EXPORT int vf_slender_init(vf_slender_model *model, double area, double volume, double length0,
+                              double radius0, double energy0);
 
 /* F(L) and F_eff(L) (from L_s; needs rate < rate_c) at `rate`; either may be NULL. */
-int vf_slender_eval(const vf_slender_model *model, double rate, double length, double *force,
-                    double *work);
+VF_EXPORT int vf_slender_eval(const vf_slender_model *model, double rate, double length,
+                              double *force, double *work);
 
 /* rate_c, L_s, L_u and the barrier at 0 < rate < rate_c (VF_EDOMAIN otherwise;
  * rate_c is set in any case when the pointer is given). */
-int vf_slender_barrier(const vf_slender_model *model, double rate, double *barrier,
-                       double *length_stable, double *length_saddle, double *rate_c);
+VF_EXPORT int vf_slender_barrier(const vf_slender_model *model, double rate, double *barrier,
+                                 double *length_stable, double *length_saddle, double *rate_c);
 
 #ifdef __cplusplus
 }

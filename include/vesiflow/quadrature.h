@@ -50,6 +50,7 @@
 #ifndef VESIFLOW_QUADRATURE_H
 #define VESIFLOW_QUADRATURE_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
 #include "vesiflow/shape.h"
@@ -87,8 +88,8 @@ typedef struct vf_quadrature {
 } vf_quadrature;
 
 /* Shape-independent tables for `grid` (read-only afterwards, shareable). */
-int vf_quadrature_alloc(vf_quadrature *quad, const vf_grid *grid);
-void vf_quadrature_free(vf_quadrature *quad);
+VF_EXPORT int vf_quadrature_alloc(vf_quadrature *quad, const vf_grid *grid);
+VF_EXPORT void vf_quadrature_free(vf_quadrature *quad);
 
 /* The single-layer matrix A (2n x 2n, row-major) on the nodes:
  *     [v_rho; v_z] = A [f_rho; f_z],
@@ -96,8 +97,8 @@ void vf_quadrature_free(vf_quadrature *quad);
  * density f (force per unit area exerted by the membrane on the fluid), with
  * the 1/(8 pi eta) included (eta = 1).  `geometry` is vf_geometry_compute of
  * `shape` on the grid.  Uses OpenMP over target nodes when available. */
-int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
-                           const vf_geometry *geometry, double *A);
+VF_EXPORT int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid,
+                                     const vf_shape *shape, const vf_geometry *geometry, double *A);
 
 /* The single layer of a mirror-symmetric shape (P(1 - tau) = P(tau), Z(1 - tau) = -Z(tau))
  * on densities of the same symmetry (f_rho even, f_z odd under tau -> 1 - tau: the
@@ -111,9 +112,9 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
  * even ones cancel between a node and its mirror), so it costs about a quarter of
  * the full matrix, and its products a quarter of A's.  VF_EINVAL if the shape is
  * not mirror-symmetric. */
-int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *grid,
-                                     const vf_shape *shape, const vf_geometry *geometry,
-                                     double *As);
+VF_EXPORT int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                               const vf_shape *shape, const vf_geometry *geometry,
+                                               double *As);
 
 /* The shape derivative of the single layer at a fixed node density (the part
  * of the Stokes core's Jacobian that the quadrature owns).  With the density f
@@ -133,18 +134,20 @@ int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *g
  * whose first part is smooth plus an analytic multiple of ln m1 and whose second
  * part is log-singular only (the 1/r parts cancel), so the rule converges as
  * fast as that of A.  Uses OpenMP over targets when available. */
-int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
-                                     const vf_shape *shape, const vf_geometry *geometry,
-                                     const double *density, double *d_rho, double *d_z);
+VF_EXPORT int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
+                                               const vf_shape *shape, const vf_geometry *geometry,
+                                               const double *density, double *d_rho, double *d_z);
 
 /* The same for the symmetric subspace: a mirror-symmetric shape, a density of the
  * symmetric kind (its antisymmetric part, round-off there, is not seen) and the odd
  * harmonics alone (the perturbations of that subspace); the even columns are 0.  The
  * far moments run over the odd Fourier modes only, half the work.  VF_EINVAL if the
  * shape is not mirror-symmetric. */
-int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad, const vf_grid *grid,
-                                               const vf_shape *shape, const vf_geometry *geometry,
-                                               const double *density, double *d_rho, double *d_z);
+VF_EXPORT int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad,
+                                                         const vf_grid *grid, const vf_shape *shape,
+                                                         const vf_geometry *geometry,
+                                                         const double *density, double *d_rho,
+                                                         double *d_z);
 
 #ifdef __cplusplus
 }

@@ -16,6 +16,7 @@
 #ifndef VESIFLOW_RESOLUTION_H
 #define VESIFLOW_RESOLUTION_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/shape.h"
 
@@ -31,7 +32,7 @@ typedef struct vf_resolution_options {
   vf_gauge_profile profile; /* the profile used when choose_gauge = 0 */
 } vf_resolution_options;
 
-void vf_resolution_options_default(vf_resolution_options *options);
+VF_EXPORT void vf_resolution_options_default(vf_resolution_options *options);
 
 /* What was chosen, and the figures that chose it. */
 typedef struct vf_resolution {
@@ -48,8 +49,8 @@ typedef struct vf_resolution {
 /* The smallest N in [min_harmonics, shape's N] such that the shape truncated to N has
  * its tail below tail_tol and drops no coefficient above tail_tol (relative to the
  * largest); the shape's own N when none does (*met = 0 then). */
-int vf_resolution_harmonics(const vf_shape *shape, double tail_tol, int min_harmonics, int *n,
-                            int *met);
+VF_EXPORT int vf_resolution_harmonics(const vf_shape *shape, double tail_tol, int min_harmonics,
+                                      int *n, int *met);
 
 /* The N at which a shape whose coefficients fall geometrically would have its tail at
  * `target` (below its present tail): the decay rate is the least-squares slope of the
@@ -59,7 +60,8 @@ int vf_resolution_harmonics(const vf_shape *shape, double tail_tol, int min_harm
  * lies in [N + max(4, N / 8), 3 N / 2] (a shape whose coefficients do not fall gets the
  * upper end) and below max_harmonics.  Used to raise N along a branch to what it needs
  * rather than by a fixed factor. */
-int vf_resolution_predict(const vf_shape *shape, double target, int max_harmonics, int *n);
+VF_EXPORT int vf_resolution_predict(const vf_shape *shape, double target, int max_harmonics,
+                                    int *n);
 
 /* Carry `shape` to the chosen profile (or options->profile) and truncate it to the
  * coarsest N that meets the tail; the series is first padded to twice its N (up to
@@ -73,16 +75,16 @@ int vf_resolution_predict(const vf_shape *shape, double target, int max_harmonic
  * simpler one).  A shape the tail cannot
  * be met on within max_harmonics is left as it is (met = 0, the profile options->profile).  On
  * failure the shape is unchanged. */
-int vf_resolution_choose(vf_shape *shape, const vf_resolution_options *options,
-                         vf_resolution *result);
+VF_EXPORT int vf_resolution_choose(vf_shape *shape, const vf_resolution_options *options,
+                                   vf_resolution *result);
 
 /* Whether the local profile of `shape` (vf_gauge_profile_local, into *local) needs a
  * tenth fewer harmonics for tail_tol than `current` (both padded to 2 N, as in
  * vf_resolution_choose): *prefer = 1 then.  Along a branch or a path the shape
  * lengthens and the profile that served its start stops serving it; this is the test
  * at each raise of N. */
-int vf_resolution_prefer_local(const vf_shape *shape, const vf_gauge_profile *current,
-                               double tail_tol, vf_gauge_profile *local, int *prefer);
+VF_EXPORT int vf_resolution_prefer_local(const vf_shape *shape, const vf_gauge_profile *current,
+                                         double tail_tol, vf_gauge_profile *local, int *prefer);
 
 #ifdef __cplusplus
 }

@@ -13,6 +13,8 @@
 #ifndef VESIFLOW_SHAPE_H
 #define VESIFLOW_SHAPE_H
 
+#include "vesiflow/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -37,23 +39,23 @@ typedef struct vf_curve {
 } vf_curve;
 
 /* An empty shape with N harmonics (all coefficients zero). */
-int vf_shape_init(vf_shape *shape, int n_harmonics, int symmetric);
+VF_EXPORT int vf_shape_init(vf_shape *shape, int n_harmonics, int symmetric);
 
 /* The sphere of radius `radius` centred at the origin: P_1 = Z_1 = radius/2. */
-int vf_shape_sphere(vf_shape *shape, double radius, int n_harmonics);
+VF_EXPORT int vf_shape_sphere(vf_shape *shape, double radius, int n_harmonics);
 
 /* The spheroid of reduced volume v in (0, 1] with volume-equivalent radius 1,
  * prolate (oblate = 0) or oblate (oblate = 1).  The axis ratio is solved from
  * the closed-form area and volume to round-off; the shape is exact with one
  * harmonic: P = a sin(pi tau), Z = c cos(pi tau).  On success *axis_ratio
  * (may be NULL) is c/a. */
-int vf_shape_spheroid(vf_shape *shape, double reduced_volume, int oblate, int n_harmonics,
-                      double *axis_ratio);
+VF_EXPORT int vf_shape_spheroid(vf_shape *shape, double reduced_volume, int oblate, int n_harmonics,
+                                double *axis_ratio);
 
 /* Least-squares fit of N harmonics to m sampled contour points (rho[k], z[k]) ordered
  * from the top pole to the bottom pole, parametrised by normalised chord length. */
-int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
-                         int n_harmonics, int symmetric);
+VF_EXPORT int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, int m,
+                                   int n_harmonics, int symmetric);
 
 /* The same by geometric least squares: the parameter of each point on the curve is an
  * unknown too (a foot-point iteration: the linear fit at fixed parameters, then each
@@ -65,11 +67,12 @@ int vf_shape_fit_contour(vf_shape *shape, const double *rho, const double *z, in
  * points at another N (resampled; the geometric problem has local minima, and this
  * continues one, so that a larger N starts no worse), or NULL: the linear fit at the
  * points' chord length mapped to the graded parametrisation. */
-int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int m, int n_harmonics,
-                        int symmetric, const vf_shape *start, double *residual);
+VF_EXPORT int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int m,
+                                  int n_harmonics, int symmetric, const vf_shape *start,
+                                  double *residual);
 
 /* Change the number of harmonics: truncation (N' < N) or zero padding (N' > N). */
-int vf_shape_resample(vf_shape *shape, int n_harmonics);
+VF_EXPORT int vf_shape_resample(vf_shape *shape, int n_harmonics);
 
 /* The same curve in the parametrisation that the tangential gauge of the velocity
  * core holds stationary (velocity.h): relative speed |R_tau| / L proportional to
@@ -79,12 +82,13 @@ int vf_shape_resample(vf_shape *shape, int n_harmonics);
  * curve is of the size of its coefficient tail; a curve already within
  * VF_REPARAMETRISE_THRESHOLD of it is returned unchanged.  A stationary state is found from
  * here by Newton without having to move its nodes along the curve first. */
-int vf_shape_reparametrise(vf_shape *shape, double grading);
+VF_EXPORT int vf_shape_reparametrise(vf_shape *shape, double grading);
 
 /* The same for any target profile of the gauge (gauge.h); vf_shape_reparametrise is
  * this with the graded profile. */
 struct vf_gauge_profile;
-int vf_shape_reparametrise_profile(vf_shape *shape, const struct vf_gauge_profile *profile);
+VF_EXPORT int vf_shape_reparametrise_profile(vf_shape *shape,
+                                             const struct vf_gauge_profile *profile);
 
 /* Curves whose relative speed is within this of the target are left unchanged by
  * vf_shape_reparametrise (its own output is at the level of the coefficient tail). */
@@ -94,26 +98,28 @@ int vf_shape_reparametrise_profile(vf_shape *shape, const struct vf_gauge_profil
  * (1 - grading/2), L the meridian length: how far the curve is from the gauge's
  * stationary parametrisation (tau at the midpoints of M = 8N + 64 equal cells, L by
  * 8-point Gauss-Legendre on each). */
-int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error);
-int vf_shape_parametrisation_error_profile(const vf_shape *shape,
-                                           const struct vf_gauge_profile *profile, double *error);
+VF_EXPORT int vf_shape_parametrisation_error(const vf_shape *shape, double grading, double *error);
+VF_EXPORT int vf_shape_parametrisation_error_profile(const vf_shape *shape,
+                                                     const struct vf_gauge_profile *profile,
+                                                     double *error);
 
 /* Scale all lengths by `factor` > 0. */
-int vf_shape_scale(vf_shape *shape, double factor);
+VF_EXPORT int vf_shape_scale(vf_shape *shape, double factor);
 
 /* Evaluate P, Z and their derivatives up to max_order at the n points tau[].
  * `curve` must have been allocated with vf_curve_alloc for at least n points. */
-int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order, vf_curve *curve);
+VF_EXPORT int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
+                            vf_curve *curve);
 
 /* P(tau) and Z(tau) and their first derivatives at one point. */
-int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z, double *rho_tau,
-                   double *z_tau);
+VF_EXPORT int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z,
+                             double *rho_tau, double *z_tau);
 
 /* 1 if every coefficient is finite. */
-int vf_shape_is_finite(const vf_shape *shape);
+VF_EXPORT int vf_shape_is_finite(const vf_shape *shape);
 
-int vf_curve_alloc(vf_curve *curve, int n);
-void vf_curve_free(vf_curve *curve);
+VF_EXPORT int vf_curve_alloc(vf_curve *curve, int n);
+VF_EXPORT void vf_curve_free(vf_curve *curve);
 
 #ifdef __cplusplus
 }

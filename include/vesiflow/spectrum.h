@@ -26,6 +26,7 @@
 #define VESIFLOW_SPECTRUM_H
 
 #include "vesiflow/dynamics.h"
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
 
 #ifdef __cplusplus
@@ -76,19 +77,21 @@ typedef struct vf_spectrum_options {
   double compare_gauge_rate;
 } vf_spectrum_options;
 
-void vf_spectrum_options_default(vf_spectrum_options *options);
+VF_EXPORT void vf_spectrum_options_default(vf_spectrum_options *options);
 
 /* Spectrum of the stationary state `shape` at strain rate `rate`.  For the
  * asymmetric modes the shape must be in the general space (symmetric = 0);
  * a symmetric shape gives the symmetric modes only. */
-int vf_spectrum_compute(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
-                        double rate, const vf_spectrum_options *options, vf_spectrum *spectrum);
+VF_EXPORT int vf_spectrum_compute(vf_velocity_fn velocity, void *velocity_ctx,
+                                  const vf_shape *shape, double rate,
+                                  const vf_spectrum_options *options, vf_spectrum *spectrum);
 
 /* Normal displacement profile (n . dR at tau[i], i < n_points) of the k-th mode
  * of the last computation is not kept; recompute with this function. */
-int vf_spectrum_mode_profile(vf_velocity_fn velocity, void *velocity_ctx, const vf_shape *shape,
-                             double rate, const vf_spectrum_options *options, int k, int n_points,
-                             double *tau, double *normal_displacement);
+VF_EXPORT int vf_spectrum_mode_profile(vf_velocity_fn velocity, void *velocity_ctx,
+                                       const vf_shape *shape, double rate,
+                                       const vf_spectrum_options *options, int k, int n_points,
+                                       double *tau, double *normal_displacement);
 
 #ifdef __cplusplus
 }

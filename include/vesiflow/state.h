@@ -35,6 +35,7 @@
 
 #include <stddef.h>
 
+#include "vesiflow/export.h"
 #include "vesiflow/shape.h"
 
 #ifdef __cplusplus
@@ -73,47 +74,48 @@ typedef struct vf_state_table {
 } vf_state_table;
 
 /* An empty state holding `shape` and no parameters. */
-int vf_state_init(vf_state *state, const vf_shape *shape);
+VF_EXPORT int vf_state_init(vf_state *state, const vf_shape *shape);
 
 /* Add or replace a parameter.  VF_EINVAL for a malformed or reserved key
  * (format, version, N, symmetric, end) or a value with a newline; VF_ERANGE when
  * the key, value or table is too long. */
-int vf_state_set(vf_state *state, const char *key, const char *value);
+VF_EXPORT int vf_state_set(vf_state *state, const char *key, const char *value);
 
 /* The value of `key`, or NULL. */
-const char *vf_state_get(const vf_state *state, const char *key);
+VF_EXPORT const char *vf_state_get(const vf_state *state, const char *key);
 
 /* Parse a state from `len` bytes of `text`; `name` is used in messages. */
-int vf_state_parse(const char *text, size_t len, const char *name, vf_state *state, char *err,
-                   size_t err_size);
+VF_EXPORT int vf_state_parse(const char *text, size_t len, const char *name, vf_state *state,
+                             char *err, size_t err_size);
 
 /* Read a state file.  VF_EIO when the file cannot be read (missing, a directory,
  * unreadable), VF_EFORMAT when it is malformed. */
-int vf_state_load(const char *path, vf_state *state, char *err, size_t err_size);
+VF_EXPORT int vf_state_load(const char *path, vf_state *state, char *err, size_t err_size);
 
 /* Format a state into a malloc'ed string (*text, freed by the caller). */
-int vf_state_format(const vf_state *state, char **text, size_t *len);
+VF_EXPORT int vf_state_format(const vf_state *state, char **text, size_t *len);
 
 /* Write a state file atomically (mode 0644). */
-int vf_state_save(const char *path, const vf_state *state, char *err, size_t err_size);
+VF_EXPORT int vf_state_save(const char *path, const vf_state *state, char *err, size_t err_size);
 
 /* The same with tables: n_tables tables after the coefficients (0: as above).
  * VF_EINVAL for a bad table name or column name, VF_ENONFINITE for a value that
  * is not finite. */
-int vf_state_format_tables(const vf_state *state, const vf_state_table *tables, int n_tables,
-                           char **text, size_t *len);
-int vf_state_save_tables(const char *path, const vf_state *state, const vf_state_table *tables,
-                         int n_tables, char *err, size_t err_size);
+VF_EXPORT int vf_state_format_tables(const vf_state *state, const vf_state_table *tables,
+                                     int n_tables, char **text, size_t *len);
+VF_EXPORT int vf_state_save_tables(const char *path, const vf_state *state,
+                                   const vf_state_table *tables, int n_tables, char *err,
+                                   size_t err_size);
 
 /* Parse or read a state and up to max_tables of its tables (*n_tables of them
  * filled; tables beyond max_tables are checked and skipped).  vf_state_parse and
  * vf_state_load are these with max_tables = 0.  On failure nothing is allocated. */
-int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_state *state,
-                          vf_state_table *tables, int max_tables, int *n_tables, char *err,
-                          size_t err_size);
-int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tables, int max_tables,
-                         int *n_tables, char *err, size_t err_size);
-void vf_state_tables_free(vf_state_table *tables, int n_tables);
+VF_EXPORT int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_state *state,
+                                    vf_state_table *tables, int max_tables, int *n_tables,
+                                    char *err, size_t err_size);
+VF_EXPORT int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tables,
+                                   int max_tables, int *n_tables, char *err, size_t err_size);
+VF_EXPORT void vf_state_tables_free(vf_state_table *tables, int n_tables);
 
 #ifdef __cplusplus
 }

@@ -38,7 +38,7 @@ typedef struct vf_stationary_options {
   double area, volume;      /* constraint values (0: those of the initial shape) */
 } vf_stationary_options;
 
-void vf_stationary_options_default(vf_stationary_options *options);
+VF_EXPORT void vf_stationary_options_default(vf_stationary_options *options);
 
 typedef struct vf_stationary_report {
   vf_newton_report newton;
@@ -47,17 +47,19 @@ typedef struct vf_stationary_report {
 } vf_stationary_report;
 
 /* Newton from `shape` at fixed `rate`; on success `shape` is the stationary state. */
-int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double rate,
-                        const vf_stationary_options *options, vf_stationary_report *report);
+VF_EXPORT int vf_stationary_solve(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                                  double rate, const vf_stationary_options *options,
+                                  vf_stationary_report *report);
 
 /* Newton on the stationary states at a fixed half-length L = (z(0) - z(1)) / 2 with the
  * rate free (its multiplier, in a sense: the rate at which that length is stationary),
  * from `shape` at *rate.  L is a regular parameter through a fold of the rate, so this
  * reaches either side of a fold from the fold itself.  On success shape and *rate are
  * the stationary state. */
-int vf_stationary_solve_length(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
-                               double *rate, double length, const vf_stationary_options *options,
-                               vf_stationary_report *report);
+VF_EXPORT int vf_stationary_solve_length(vf_velocity_fn velocity, void *velocity_ctx,
+                                         vf_shape *shape, double *rate, double length,
+                                         const vf_stationary_options *options,
+                                         vf_stationary_report *report);
 
 /* The stationary state of half-length `length` with the rate free, reached from
  * `shape` (a stationary state at *rate, or near one) by walking along its branch in the
@@ -76,9 +78,10 @@ typedef struct vf_stationary_walk_report {
   double max_normal_velocity; /* at the state (on success) */
 } vf_stationary_walk_report;
 
-int vf_stationary_walk_length(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
-                              double *rate, double length, const vf_stationary_options *options,
-                              vf_stationary_walk_report *report);
+VF_EXPORT int vf_stationary_walk_length(vf_velocity_fn velocity, void *velocity_ctx,
+                                        vf_shape *shape, double *rate, double length,
+                                        const vf_stationary_options *options,
+                                        vf_stationary_walk_report *report);
 
 /* The fold of the stationary states solved for directly, from a stationary state or a
  * shape near one (a located fold resampled to another N, where it may be far from the
@@ -97,9 +100,9 @@ typedef struct vf_stationary_fold_report {
   double max_normal_velocity; /* at the fold */
 } vf_stationary_fold_report;
 
-int vf_stationary_fold(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double *rate,
-                       const vf_stationary_options *options, double rate_tol,
-                       vf_stationary_fold_report *report);
+VF_EXPORT int vf_stationary_fold(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                                 double *rate, const vf_stationary_options *options,
+                                 double rate_tol, vf_stationary_fold_report *report);
 
 /* A point on a branch of stationary states, for the callback. */
 typedef struct vf_stationary_point {
@@ -147,14 +150,14 @@ typedef struct vf_stationary_branch_options {
   int direction;
 } vf_stationary_branch_options;
 
-void vf_stationary_branch_options_default(vf_stationary_branch_options *options);
+VF_EXPORT void vf_stationary_branch_options_default(vf_stationary_branch_options *options);
 
 /* Pseudo-arclength continuation in the rate from the stationary state `shape`
  * at *rate towards continuation.lambda_end (or past folds, see the options). */
-int vf_stationary_continue(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
-                           double *rate, const vf_stationary_branch_options *options,
-                           vf_stationary_callback callback, void *callback_ctx,
-                           vf_continuation_report *report);
+VF_EXPORT int vf_stationary_continue(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                                     double *rate, const vf_stationary_branch_options *options,
+                                     vf_stationary_callback callback, void *callback_ctx,
+                                     vf_continuation_report *report);
 
 #ifdef __cplusplus
 }

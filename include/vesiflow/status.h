@@ -7,6 +7,8 @@
 #ifndef VESIFLOW_STATUS_H
 #define VESIFLOW_STATUS_H
 
+#include "vesiflow/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -29,7 +31,7 @@ typedef enum vf_status {
 } vf_status;
 
 /* A constant English description of a status code. */
-const char *vf_status_string(int status);
+VF_EXPORT const char *vf_status_string(int status);
 
 #ifdef __cplusplus
 }

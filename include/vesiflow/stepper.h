@@ -21,6 +21,8 @@
 #ifndef VESIFLOW_STEPPER_H
 #define VESIFLOW_STEPPER_H
 
+#include "vesiflow/export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -47,8 +49,8 @@ typedef enum vf_method {
 } vf_method;
 
 /* Name <-> method ("radau5", "semi-implicit", "dopri5"). */
-const char *vf_method_name(vf_method method);
-int vf_method_from_name(const char *name, vf_method *method);
+VF_EXPORT const char *vf_method_name(vf_method method);
+VF_EXPORT int vf_method_from_name(const char *name, vf_method *method);
 
 typedef struct vf_stepper_options {
   vf_method method;
@@ -75,7 +77,7 @@ typedef struct vf_stepper_stats {
 } vf_stepper_stats;
 
 /* Sensible defaults: Radau IIA, rtol = atol = 1e-8. */
-void vf_stepper_options_default(vf_stepper_options *options);
+VF_EXPORT void vf_stepper_options_default(vf_stepper_options *options);
 
 /* Integrate from *t to t_end.  y (length n) is the state at *t on entry and at
  * the returned *t on exit.  On success *t == t_end.  On failure (step-size
@@ -83,8 +85,8 @@ void vf_stepper_options_default(vf_stepper_options *options);
  * status) *t and y hold the last accepted step.  stats may be NULL; when not,
  * stats->h_next on entry (if > 0) is used as the first step, so successive
  * calls continue with the step size reached. */
-int vf_stepper_integrate(const vf_ode_system *system, const vf_stepper_options *options, double *t,
-                         double t_end, double *y, vf_stepper_stats *stats);
+VF_EXPORT int vf_stepper_integrate(const vf_ode_system *system, const vf_stepper_options *options,
+                                   double *t, double t_end, double *y, vf_stepper_stats *stats);
 
 /* What a call leaves for the next one that continues from where it ended (same t,
  * the same y bit for bit, the same n and method): F at the end state, the Jacobian
@@ -101,13 +103,14 @@ typedef struct vf_stepper_cache {
   double h_newton; /* Radau: the step the Newton iteration last failed at (0: none) */
   int have_jac, jac_current;
 } vf_stepper_cache;
-void vf_stepper_cache_free(vf_stepper_cache *cache);
+VF_EXPORT void vf_stepper_cache_free(vf_stepper_cache *cache);
 
 /* vf_stepper_integrate that starts from `cache` when it continues it, and fills it
  * at the end (cache may be NULL). */
-int vf_stepper_integrate_cached(const vf_ode_system *system, const vf_stepper_options *options,
-                                double *t, double t_end, double *y, vf_stepper_stats *stats,
-                                vf_stepper_cache *cache);
+VF_EXPORT int vf_stepper_integrate_cached(const vf_ode_system *system,
+                                          const vf_stepper_options *options, double *t,
+                                          double t_end, double *y, vf_stepper_stats *stats,
+                                          vf_stepper_cache *cache);
 
 #ifdef __cplusplus
 }

@@ -20,6 +20,8 @@
 #ifndef VESIFLOW_TENSION_H
 #define VESIFLOW_TENSION_H
 
+#include "vesiflow/export.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -54,29 +56,30 @@ typedef struct vf_tension_factor {
 
 /* An empty factor, whose arrays the factorisations allocate as they need them;
  * vf_tension_factor_free releases them. */
-void vf_tension_factor_alloc(vf_tension_factor *f);
-void vf_tension_factor_free(vf_tension_factor *f);
+VF_EXPORT void vf_tension_factor_alloc(vf_tension_factor *f);
+VF_EXPORT void vf_tension_factor_free(vf_tension_factor *f);
 
 /* Factor an m x k row-major G (m >= k): VF_ENONFINITE for a non-finite entry,
  * VF_ESINGULAR for G = 0; f is reused (its storage grows as needed). */
-int vf_tension_factor_compute(vf_tension_factor *f, const double *G, int m, int k);
+VF_EXPORT int vf_tension_factor_compute(vf_tension_factor *f, const double *G, int m, int k);
 
 /* X = the basic least-squares solution of G X = B for nrhs right-hand sides (B m x nrhs,
  * X k x nrhs, row-major) with the factor of vf_tension_factor_compute. */
-int vf_tension_factor_solve(vf_tension_factor *f, const double *B, int nrhs, double *X);
+VF_EXPORT int vf_tension_factor_solve(vf_tension_factor *f, const double *B, int nrhs, double *X);
 
 /* vf_tension_lsq below with the factor kept in f. */
-int vf_tension_factor_lsq(vf_tension_factor *f, const double *G, const double *b, int m, int k,
-                          double *x, vf_tension_info *info);
+VF_EXPORT int vf_tension_factor_lsq(vf_tension_factor *f, const double *G, const double *b, int m,
+                                    int k, double *x, vf_tension_info *info);
 
 /* Solve min || G x - b ||_2 for an m x k row-major G (m >= k) by pivoted QR
  * with the truncation above; x has k entries.  Fails with VF_ESINGULAR if G = 0. */
-int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
-                   vf_tension_info *info);
+VF_EXPORT int vf_tension_lsq(const double *G, const double *b, int m, int k, double *x,
+                             vf_tension_info *info);
 
 /* The same for nrhs right-hand sides at once (B m x nrhs, X k x nrhs, row-major):
  * one factorisation, used by the Jacobian of the velocity (velocity.h). */
-int vf_tension_lsq_many(const double *G, const double *B, int m, int k, int nrhs, double *X);
+VF_EXPORT int vf_tension_lsq_many(const double *G, const double *B, int m, int k, int nrhs,
+                                  double *X);
 
 #ifdef __cplusplus
 }

@@ -27,6 +27,7 @@
 #ifndef VESIFLOW_VELOCITY_H
 #define VESIFLOW_VELOCITY_H
 
+#include "vesiflow/export.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/geometry.h"
 #include "vesiflow/grid.h"
@@ -122,17 +123,17 @@ typedef struct vf_velocity_result {
  * near 10 n (measured: 620 at n = 64, 1340 at n = 128 for a v = 0.6 spheroid),
  * while n_sigma = n/2 leaves an inextensibility residual of O(1) on shapes with
  * sharp tips (the tension varies there on the node scale). */
-int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma);
-void vf_velocity_workspace_free(vf_velocity_workspace *ws);
+VF_EXPORT int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma);
+VF_EXPORT void vf_velocity_workspace_free(vf_velocity_workspace *ws);
 
-int vf_velocity_result_alloc(vf_velocity_result *res, int n, int n_sigma);
-void vf_velocity_result_free(vf_velocity_result *res);
+VF_EXPORT int vf_velocity_result_alloc(vf_velocity_result *res, int n, int n_sigma);
+VF_EXPORT void vf_velocity_result_free(vf_velocity_result *res);
 
 /* The membrane velocity of `shape` in extensional flow of strain `rate`.
  * `result` must be allocated for the workspace's n and n_sigma.  Fails with the
  * geometry's status for invalid shapes, VF_EINVAL if N >= n. */
-int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
-                         vf_velocity_result *result);
+VF_EXPORT int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
+                                   vf_velocity_result *result);
 
 /* The force density of the evaluation that produced `result` on `ws` (whose
  * cached shape must still be that evaluation's): the force per unit area that
@@ -141,8 +142,8 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
  * membrane velocity is v_ext + A f with the workspace's single-layer matrix A;
  * the flow field (field.h) integrates the same f off the membrane.  VF_EINVAL
  * if the workspace holds no shape or the sizes differ. */
-int vf_velocity_force_density(const vf_velocity_workspace *ws, const vf_velocity_result *result,
-                              double *f);
+VF_EXPORT int vf_velocity_force_density(const vf_velocity_workspace *ws,
+                                        const vf_velocity_result *result, double *f);
 
 /* The Jacobian of the coefficient rates: jac[r count + c] = d rate_r / d x_c for
  * the `count` coefficients x_c = P_j (component[c] = 0, harmonic[c] = j >= 1) or
@@ -164,9 +165,10 @@ int vf_velocity_force_density(const vf_velocity_workspace *ws, const vf_velocity
  * (count x count) and rate_gauge (count), each may be NULL, receive d jac/d gamma
  * and d rate/d gamma, so that the Jacobian and the rates at another gauge rate
  * cost no new evaluation (the spectra compare two gauges). */
-int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
-                         const int *component, const int *harmonic, vf_velocity_result *result,
-                         double *jac, double *jac_gauge, double *rate_gauge);
+VF_EXPORT int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
+                                   int count, const int *component, const int *harmonic,
+                                   vf_velocity_result *result, double *jac, double *jac_gauge,
+                                   double *rate_gauge);
 
 /* The layers above take this Jacobian through the provider vf_flow_jacobian
  * (flow.h), in the packing of vf_dynamics_pack (dynamics.h). */
