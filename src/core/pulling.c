@@ -910,8 +910,8 @@ int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu
   }
   /* the last stretch's model change (resolution_error) when no raise measured one: the
    * last point at 1.5 N (a failed probe leaves it unmeasured).  After a raise the last
-   * change, scaled by the tail, serves: the solve at 1.5 N cost 14 % of the v = 0.2
-   * barrier of scripts/bench. */
+   * change, scaled by the tail, serves, and the solve at 1.5 N is saved
+   * (docs/performance.md, "Barriers: what a path point costs"). */
   if ((st == STOP_ZERO || st == STOP_LENGTH || st == STOP_FOLD || st == STOP_TAIL ||
        st == STOP_STALL || st == VF_OK) &&
       o->refine_tail > 0.0 && path->count > 0 && !(path->last_change > 0.0))

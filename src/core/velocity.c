@@ -66,7 +66,9 @@ int vf_velocity_workspace_alloc(vf_velocity_workspace *ws, int n, int n_sigma) {
   /* as products (node values of the derivative's series) x (coefficients from node
    * values): d_even = E cos_coef with E_ik = -pi k sin(k theta_i) (k >= 1), d_odd =
    * O sin_coef with O_i,k-1 = pi k cos(k theta_i) (k = 1..n-1; sin_coef's row k - 1
-   * is the coefficient of sin(k theta)); a triple loop took 0.4 s at n = 656 */
+   * is the coefficient of sin(k theta)), formed by BLAS products: a triple loop is
+   * slow at the largest node counts (docs/performance.md, "Barriers: what a path
+   * point costs") */
   double *ks = malloc(nn * sizeof *ks);
   if (!ks) {
     vf_velocity_workspace_free(ws);
