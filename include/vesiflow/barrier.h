@@ -54,7 +54,9 @@ typedef int (*vf_barrier_sweep_lead_in_fn)(void *ctx, vf_flow *flow, vf_shape *s
 typedef int (*vf_barrier_sweep_progress_fn)(void *ctx, int index, double rate, int side_by_side,
                                             const vf_pull_point *point);
 /* Once per rate when it is done, in the order the rates finish, never two at once.
- * Non-zero stops the sweep (no further rate starts) and vf_barrier_sweep returns it. */
+ * Non-zero stops the sweep (no further rate starts) and vf_barrier_sweep returns it.
+ * After a stop (this, the cancel flag or a path's VF_ECANCELLED) the rates not yet
+ * started are not computed and not reported. */
 typedef int (*vf_barrier_sweep_result_fn)(void *ctx, const vf_barrier_sweep_rate *rate);
 
 typedef struct vf_barrier_sweep_options {

@@ -70,7 +70,6 @@ typedef struct sweep_slot {
 } sweep_slot;
 
 typedef struct sweep_run {
-  vf_flow *flow; /* thread 0's */
   const double *rates;
   int n;
   const vf_barrier_sweep_options *o;
@@ -200,6 +199,23 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int team) {
       }
       if (!ready) nanosleep(&(struct timespec){0, 2000000}, NULL);
     }
+    int stopped;
+#ifdef _OPENMP
+#pragma omp critical(vf_barrier_sweep)
+#endif
+    {
+      /* stopped while this rate waited for its start: not computed, not reported */
+      stopped = run->stopped;
+      if (stopped) {
+        sl->done = 1;
+        if (!sl->next_ready) {
+          sl->next = sl->start;
+          sl->next_rate = sl->start_rate;
+          sl->next_ready = 1;
+        }
+      }
+    }
+    if (stopped) continue;
     hand.i = i;
     vf_pull_path path;
     vf_pull_path_alloc(&path);
@@ -258,7 +274,6 @@ int vf_barrier_sweep(vf_flow *flow, vf_shape *shape, double *shape_rate, const d
     o.pulling.continuation.newton.cancel = o.cancel;
   sweep_run run;
   memset(&run, 0, sizeof run);
-  run.flow = flow;
   run.rates = rates;
   run.n = n;
   run.o = &o;
