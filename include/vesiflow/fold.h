@@ -112,6 +112,12 @@ typedef struct vf_fold_refine_report {
 int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double *rate,
                    const vf_fold_refine_options *options, vf_fold_refine_report *report);
 
+/* The largest N at which vf_fold_refine with these options solves, from a shape of
+ * n_start harmonics: the ladder's last possible rung (max_harmonics, or n_start above
+ * it), or with `harmonics` the fold at 1.5 N of its error estimate; so that the
+ * memory of that rung (memory.h) is checked before the first. */
+int vf_fold_refine_max_harmonics(const vf_fold_refine_options *o, int n_start);
+
 /* A point of a branch of stationary states, for vf_fold_branch_maximum. */
 typedef struct vf_fold_branch_point {
   double rate, half_length;

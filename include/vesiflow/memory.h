@@ -28,16 +28,36 @@ int vf_memory_prepare(char *err, size_t err_size);
 
 /* The peak memory of the computations on a shape of N harmonics (the velocity, its
  * Jacobian, a step of the implicit integrator, a spectrum), in bytes: a model of the
- * measured peaks (docs/validation.md, Faults), 32 MB + c N^2 with c = 1.8 kB in the
+ * measured peaks (docs/validation.md, Faults), 32 MB + c N^2 with c = 2.0 kB in the
  * symmetric subspace and 2.8 kB in the general space, above each measured peak from
- * N = 200 to 500. */
+ * N = 150 to 400. */
 size_t vf_memory_estimate(int n_harmonics, int symmetric);
+
+/* The peak of a spectrum (spectrum.h) on N harmonics: the velocity's estimate and the
+ * eigenproblem's dense matrices, 0.9 kB N^2 more (docs/validation.md, Faults).  A fold's
+ * solve (fold.h), a branch (continuation.h) and a pulling path (pulling.h) peak below the
+ * velocity's estimate of their largest N. */
+size_t vf_memory_estimate_spectrum(int n_harmonics, int symmetric);
+
+/* The peak of the bending-energy equilibrium (equilibrium.h) on N harmonics above what
+ * the program maps before it, which needs no Stokes operator: 8 MB + 0.75 kB N^2. */
+size_t vf_memory_estimate_equilibrium(int n_harmonics);
+
+/* The peak of the flow field (field.h) of a shape of N harmonics at `points` points,
+ * tabulated: the velocity's estimate and 320 bytes a point (its coordinates, velocity
+ * and stream function, and the table's text). */
+size_t vf_memory_estimate_field(int n_harmonics, int symmetric, long points);
 
 /* Whether that estimate fits under the address-space limit beside what the process
  * already maps (/proc/self/statm): VF_OK (also without a limit, or where the mapping
  * cannot be read), or VF_ENOMEM with the estimate, the limit and its use in err, so that
  * a command is refused before it starts rather than failing part way. */
 int vf_memory_check(int n_harmonics, int symmetric, char *err, size_t err_size);
+
+/* The same for any estimate: `need` bytes for `what` (e.g. "N=300 (symmetric subspace)",
+ * named first in the message), with `remedy` (e.g. "lower N") closing it. */
+int vf_memory_check_bytes(size_t need, const char *what, const char *remedy, char *err,
+                          size_t err_size);
 
 #ifdef __cplusplus
 }

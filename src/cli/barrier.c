@@ -209,6 +209,19 @@ static int session_job(vf_session *s, barrier_job *job) {
   return VF_OK;
 }
 
+/* A pulling path raises N by the tail rule up to nmax: the arrays of the largest N must
+ * fit before the path starts (memory.h). */
+static int path_memory_check(vf_session *s, const vf_scene *scene, int symmetric) {
+  const int n0 = scene->shape.n_harmonics;
+  const int big = scene->max_harmonics > n0 ? scene->max_harmonics : n0;
+  char what[96];
+  snprintf(what, sizeof what, "N=%d (%s, %s subspace)", big, big > n0 ? "nmax" : "the shape's",
+           symmetric ? "symmetric" : "general");
+  return physics_memory_check_bytes(s, vf_memory_estimate(big, symmetric), what,
+                                    big > n0 ? "lower nmax (set nmax) or raise the limit"
+                                             : "lower N (resample) or raise the limit");
+}
+
 /* The flow and the path options of a pulling path from the scene (barrier, pull): the
  * scene's gauge, the bending force on, the profile (z/l)^power; Ctrl-C, N following the
  * path by the tail rule up to nmax, the neck followed with `set neck auto`, and the
@@ -988,8 +1001,7 @@ int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
                      "barrier asym: the slender model has no asymmetric escape (set model full)");
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   if (scene->model == 0) {
-    const int r = physics_memory_check(s, scene->shape.n_harmonics, !asym && scene->shape.symmetric,
-                                       "barrier");
+    const int r = path_memory_check(s, scene, !asym && scene->shape.symmetric);
     if (r != CMD_OK) return r;
   }
   char err[256];
@@ -1058,7 +1070,7 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
   {
-    const int r = physics_memory_check(s, scene->shape.n_harmonics, 1, "pull");
+    const int r = path_memory_check(s, scene, 1);
     if (r != CMD_OK) return r;
   }
   char err[256], b0[32], b1[32], b2[32], b3[32];

@@ -297,6 +297,7 @@ int physics_value(vf_session *s, const vf_scene *scene, const char *name, double
 vf_shape gauge_start(vf_flow *flow, const vf_shape *shape, double rate);
 /* CMD_OK, or the error that the computation on `shape` would not fit in memory */
 int physics_memory_check(vf_session *s, int n_harmonics, int symmetric, const char *what);
+int physics_memory_check_bytes(vf_session *s, size_t need, const char *what, const char *remedy);
 /* Ctrl-C sets vf_interrupted (repl.c) */
 void install_sigint(void);
 /* The stationary branch continued from `shape`, a stationary state at rate `from`, to

@@ -330,6 +330,21 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
       o.restart_ctx = &nf;
     }
   }
+  {
+    /* N raised along the branch up to nmax: the largest N's arrays before the first point;
+     * the growth rates of each point (asym: in the general space) peak below it */
+    const int n0 = scene->shape.n_harmonics;
+    const int big = refine && o.max_harmonics > n0 ? o.max_harmonics : n0;
+    const int sym = scene->shape.symmetric && !asym;
+    char need_what[96];
+    snprintf(need_what, sizeof need_what, "N=%d (%s, %s subspace)", big,
+             big > n0 ? "nmax" : "the shape's", sym ? "symmetric" : "general");
+    const int r = physics_memory_check_bytes(
+        s, vf_memory_estimate(big, sym), need_what,
+        big > n0 ? "lower nmax (set nmax), hold N (fixed) or raise the limit"
+                 : "lower N (resample) or raise the limit");
+    if (r != CMD_OK) return r;
+  }
   p->n_branch = 0;
   p->have_fold = p->n_recent = 0;
   p->fold_ds = ds;

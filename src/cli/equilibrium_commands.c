@@ -34,6 +34,15 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_equilibrium_options o;
   vf_equilibrium_options_default(&o);
   o.tolerance = tol;
+  {
+    /* N is raised as the shape asks, up to the cap: its arrays must fit before it starts */
+    const int cap = o.max_harmonics < VF_MAX_HARMONICS ? o.max_harmonics : VF_MAX_HARMONICS;
+    char what[64];
+    snprintf(what, sizeof what, "N=%d (the equilibrium's largest)", cap);
+    const int r =
+        physics_memory_check_bytes(s, vf_memory_estimate_equilibrium(cap), what, "raise the limit");
+    if (r != CMD_OK) return r;
+  }
   /* Zeroed: on a failure the solver fills it only when it reached a shape at v. */
   vf_equilibrium eq;
   memset(&eq, 0, sizeof eq);

@@ -65,6 +65,22 @@ int field_args(vf_session *s, vf_args *a, int line, field_request *q) {
 int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_request *q, FILE *f,
                 double u) {
   if (!scene->have_shape) return cli_error(s, "table %s: no shape yet", q->line ? "line" : "field");
+  {
+    /* the points' arrays and their table beside the membrane's velocity, before either */
+    const long points = q->line ? (long)q->n : (long)q->n * q->n;
+    const int sym = scene->shape.symmetric;
+    char what[128];
+    if (q->line)
+      snprintf(what, sizeof what, "the line of %d points at N=%d (%s subspace)", q->n,
+               scene->shape.n_harmonics, sym ? "symmetric" : "general");
+    else
+      snprintf(what, sizeof what, "the field on %d x %d points at N=%d (%s subspace)", q->n, q->n,
+               scene->shape.n_harmonics, sym ? "symmetric" : "general");
+    const int r = physics_memory_check_bytes(
+        s, vf_memory_estimate_field(scene->shape.n_harmonics, sym, points), what,
+        "fewer points (n=K), lower N or raise the limit");
+    if (r != CMD_OK) return r;
+  }
   vf_shape rate_of_change = scene->shape;
   vf_flow_info info;
   int st = vf_flow_velocity(flow, &scene->shape, scene->rate, &rate_of_change, &info);

@@ -130,6 +130,20 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
     o.regauge = fold_regauge;
   o.rung = fold_rung;
   o.ctx = &c;
+  {
+    /* the largest rung's Jacobian and bordered systems, before the first rung */
+    const int big = vf_fold_refine_max_harmonics(&o, p->fold_shape.n_harmonics);
+    const int sym = p->fold_shape.symmetric;
+    char what[128];
+    snprintf(what, sizeof what, "N=%d (%s, %s subspace)", big,
+             target > 0 ? "the fold at 1.5 N of the error estimate"
+                        : "the ladder's last rung, nmax",
+             sym ? "symmetric" : "general");
+    const int r = physics_memory_check_bytes(
+        s, vf_memory_estimate(big, sym), what,
+        target > 0 ? "lower N=K or raise the limit" : "lower nmax (set nmax) or raise the limit");
+    if (r != CMD_OK) return r;
+  }
   vf_fold_refine_report rep;
   vf_shape sh = p->fold_shape;
   double rate = p->fold_rate;

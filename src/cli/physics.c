@@ -93,6 +93,14 @@ int physics_memory_check(vf_session *s, int n_harmonics, int symmetric, const ch
   return cli_numeric_text(s, "%s; scene kept", err);
 }
 
+/* An estimate of memory.h (the largest arrays of the command's largest N or grid) against
+ * the limit: refused before the command starts, in words, the scene unchanged. */
+int physics_memory_check_bytes(vf_session *s, size_t need, const char *what, const char *remedy) {
+  char err[320];
+  if (vf_memory_check_bytes(need, what, remedy, err, sizeof err) == VF_OK) return CMD_OK;
+  return cli_numeric_text(s, "%s; scene kept", err);
+}
+
 static int scene_resolve_shape(vf_session *s, vf_scene *scene, const char *what) {
   if (scene->resolution_chosen || !scene->have_shape) return CMD_OK;
   vf_resolution_options o;

@@ -71,8 +71,15 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
   {
     /* the error column solves again at 1.5 N; the asymmetric modes are in the general space */
     const int n = with_error ? (3 * scene->shape.n_harmonics + 1) / 2 : scene->shape.n_harmonics;
+    const int sym = parity == VF_PARITY_SYM && scene->shape.symmetric;
+    char what[96];
+    snprintf(what, sizeof what, "N=%d (%s, %s subspace)", n,
+             with_error ? "1.5 N of the error column" : "the shape's",
+             sym ? "symmetric" : "general");
     const int r =
-        physics_memory_check(s, n, parity == VF_PARITY_SYM && scene->shape.symmetric, "spectrum");
+        physics_memory_check_bytes(s, vf_memory_estimate_spectrum(n, sym), what,
+                                   with_error ? "lower N (resample), noerror or raise the limit"
+                                              : "lower N (resample) or raise the limit");
     if (r != CMD_OK) return r;
   }
   double u;

@@ -108,6 +108,19 @@ static int fold_estimate(vf_velocity_fn velocity, void *vctx, const vf_fold_refi
   return VF_OK;
 }
 
+int vf_fold_refine_max_harmonics(const vf_fold_refine_options *o, int n_start) {
+  if (!o) return n_start;
+  if (o->harmonics > 0) { /* the rung and its error estimate's fold at 1.5 N (estimate above) */
+    const int n2 = (3 * o->harmonics + 1) / 2;
+    return n2 < VF_MAX_HARMONICS             ? n2
+           : o->harmonics > VF_MAX_HARMONICS ? o->harmonics
+                                             : VF_MAX_HARMONICS;
+  }
+  const int nmax = o->max_harmonics > 0 && o->max_harmonics < VF_MAX_HARMONICS ? o->max_harmonics
+                                                                               : VF_MAX_HARMONICS;
+  return n_start > nmax ? n_start : nmax;
+}
+
 int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape, double *rate,
                    const vf_fold_refine_options *o, vf_fold_refine_report *report) {
   if (!velocity || !shape || !rate || !o || !report) return VF_EINVAL;

@@ -94,10 +94,33 @@ int vf_memory_prepare(char *err, size_t err_size) {
 }
 size_t vf_memory_estimate(int n_harmonics, int symmetric) {
   const double n = n_harmonics > 0 ? (double)n_harmonics : 0.0;
-  return (size_t)(32.0 * 1048576.0 + (symmetric ? 1.8e3 : 2.8e3) * n * n);
+  return (size_t)(32.0 * 1048576.0 + (symmetric ? 2.0e3 : 2.8e3) * n * n);
+}
+
+size_t vf_memory_estimate_spectrum(int n_harmonics, int symmetric) {
+  const double n = n_harmonics > 0 ? (double)n_harmonics : 0.0;
+  return vf_memory_estimate(n_harmonics, symmetric) + (size_t)(0.9e3 * n * n);
+}
+
+size_t vf_memory_estimate_equilibrium(int n_harmonics) {
+  const double n = n_harmonics > 0 ? (double)n_harmonics : 0.0;
+  return (size_t)(8.0 * 1048576.0 + 0.75e3 * n * n);
+}
+
+size_t vf_memory_estimate_field(int n_harmonics, int symmetric, long points) {
+  return vf_memory_estimate(n_harmonics, symmetric) + (size_t)(points > 0 ? points : 0) * 320u;
 }
 
 int vf_memory_check(int n_harmonics, int symmetric, char *err, size_t err_size) {
+  char what[64];
+  snprintf(what, sizeof what, "N=%d (%s subspace)", n_harmonics,
+           symmetric ? "symmetric" : "general");
+  return vf_memory_check_bytes(vf_memory_estimate(n_harmonics, symmetric), what,
+                               "lower N (resample, set nmax) or raise the limit", err, err_size);
+}
+
+int vf_memory_check_bytes(size_t need_bytes, const char *what, const char *remedy, char *err,
+                          size_t err_size) {
   struct rlimit rl;
   if (getrlimit(RLIMIT_AS, &rl) != 0 || rl.rlim_cur == RLIM_INFINITY) return VF_OK;
   FILE *f = fopen("/proc/self/statm", "r");
@@ -108,14 +131,14 @@ int vf_memory_check(int n_harmonics, int symmetric, char *err, size_t err_size) 
   if (got != 1) return VF_OK;
   const double page = (double)sysconf(_SC_PAGESIZE);
   const double used = (double)pages * (page > 0.0 ? page : 4096.0);
-  const double need = (double)vf_memory_estimate(n_harmonics, symmetric);
+  const double need = (double)need_bytes;
   const double limit = (double)rl.rlim_cur;
   if (used + need <= limit) return VF_OK;
   if (err && err_size)
     snprintf(err, err_size,
-             "N=%d needs about %.0f MB (%s subspace) and the address-space limit (ulimit -v) of "
-             "%.0f MB has %.0f MB left: lower N (resample, set nmax) or raise the limit",
-             n_harmonics, need / 1048576.0, symmetric ? "symmetric" : "general", limit / 1048576.0,
-             limit > used ? (limit - used) / 1048576.0 : 0.0);
+             "%s needs about %.0f MB and the address-space limit (ulimit -v) of %.0f MB has %.0f "
+             "MB left: %s",
+             what ? what : "the computation", need / 1048576.0, limit / 1048576.0,
+             limit > used ? (limit - used) / 1048576.0 : 0.0, remedy ? remedy : "raise the limit");
   return VF_ENOMEM;
 }
