@@ -116,9 +116,13 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
 void vf_state_tables_free(vf_state_table *tables, int n_tables);
 
 /* Write `len` bytes to `path` atomically: a temporary file in the same directory,
- * fsync, rename.  Used for every file the programs write. */
+ * fsync, rename, then the directory synced.  Used for every file the programs write.
+ * The file is readable by all (0644); vf_write_file_atomic_mode gives it `mode` (0600
+ * for a private file: the temporary has that mode from its creation). */
 int vf_write_file_atomic(const char *path, const char *data, size_t len, char *err,
                          size_t err_size);
+int vf_write_file_atomic_mode(const char *path, const char *data, size_t len, unsigned mode,
+                              char *err, size_t err_size);
 
 #ifdef __cplusplus
 }

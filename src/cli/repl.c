@@ -43,6 +43,25 @@ static char *history_path(void) {
   return p;
 }
 
+/* The history through the atomic writer, private (0600) as readline makes it: a full disk
+ * or a kill at the exit leaves the previous history whole, and the failure is said. */
+static void history_save(vf_session *s, const char *path) {
+  HIST_ENTRY **list = history_list();
+  char *text = NULL, err[VF_STATE_ERROR_MAX];
+  size_t len = 0;
+  FILE *f = open_memstream(&text, &len);
+  if (!f) return;
+  for (int i = 0; list && list[i]; ++i) fprintf(f, "%s\n", list[i]->line);
+  if (fclose(f) != 0)
+    cli_diag(s, "warning", "history not saved: out of memory");
+  else if (vf_write_file_atomic_mode(path, text, len, 0600, err, sizeof err) != VF_OK) {
+    char msg[VF_STATE_ERROR_MAX + 32];
+    snprintf(msg, sizeof msg, "history not saved: %s", err);
+    cli_diag(s, "warning", msg);
+  }
+  free(text);
+}
+
 /* ---- completion ---- */
 
 static const char *const *complete_list;
@@ -198,7 +217,7 @@ int run_interactive(vf_session *s) {
     free(line);
   }
   if (hist) {
-    write_history(hist);
+    history_save(s, hist);
     free(hist);
   }
 #else

@@ -541,6 +541,25 @@ int vf_state_format_tables(const vf_state *state, const vf_state_table *tables, 
 }
 
 int vf_write_file_atomic(const char *path, const char *data, size_t len, char *err, size_t esz) {
+  return vf_write_file_atomic_mode(path, data, len, 0644, err, esz);
+}
+
+/* The directory's entry made durable (the rename survives a power loss, not only a
+ * kill): best effort, since the new file is in place whether or not this succeeds. */
+static void sync_directory(const char *path) {
+  const char *slash = strrchr(path, '/');
+  char *dir = slash ? strndup(path, slash == path ? 1 : (size_t)(slash - path)) : strdup(".");
+  if (!dir) return;
+  const int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    (void)fsync(fd);
+    close(fd);
+  }
+  free(dir);
+}
+
+int vf_write_file_atomic_mode(const char *path, const char *data, size_t len, unsigned mode,
+                              char *err, size_t esz) {
   if (!path || !*path || (!data && len)) return VF_EINVAL;
   size_t pl = strlen(path);
   char *tmp = malloc(pl + 16);
@@ -570,7 +589,7 @@ int vf_write_file_atomic(const char *path, const char *data, size_t len, char *e
     p += w;
     left -= (size_t)w;
   }
-  if (fchmod(fd, 0644) != 0) goto fail;
+  if (fchmod(fd, (mode_t)(mode & 07777)) != 0) goto fail;
   if (fsync(fd) != 0) goto fail;
   if (close(fd) != 0) {
     fd = -1;
@@ -579,6 +598,7 @@ int vf_write_file_atomic(const char *path, const char *data, size_t len, char *e
   fd = -1;
   if (rename(tmp, path) != 0) goto fail;
   free(tmp);
+  sync_directory(path);
   return VF_OK;
 fail:;
   int e = errno;
