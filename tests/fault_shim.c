@@ -4,7 +4,8 @@
  * program meet a full disk or an I/O error at each of its steps.
  *   VF_FAULT=OP:N:ERRNO   OP one of write, fwrite, fsync, close, rename, mkstemp, fchmod, open
  * write, fwrite, fsync, close and fchmod count only calls on regular files (not the terminal,
- * pipes or gnuplot's pipe); open counts only opens that create a file.  Without
+ * pipes or gnuplot's pipe), close only on files open for writing (not the files read, such
+ * as readline's history and inputrc); open counts only opens that create a file.  Without
  * VF_FAULT the calls pass through unchanged. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -43,6 +44,11 @@ static int regular(int fd) {
   return fd > 2 && fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode);
 }
 
+static int written(int fd) {
+  const int flags = regular(fd) ? fcntl(fd, F_GETFL) : -1;
+  return flags >= 0 && (flags & O_ACCMODE) != O_RDONLY;
+}
+
 /* 1 when this call of `op` is the one to fail (errno set) */
 static int fault_now(const char *op, int counts) {
   fault_read();
@@ -79,7 +85,7 @@ int fsync(int fd) {
 
 int close(int fd) {
   REAL(close);
-  if (fault_now("close", regular(fd))) {
+  if (fault_now("close", written(fd))) {
     const int e = errno;
     real_close(fd); /* the descriptor is gone either way, as close(2) says */
     errno = e;

@@ -38,6 +38,8 @@ try() { # try LABEL FILE CMD
 try "save" st.vf "save st.vf"
 try "table profile" prof.tsv "table profile prof.tsv"
 try "record" rec.vf "record rec.vf; show L; record stop"
+try "plot script" pl.gp "plot shape script pl.gp"
+try "table field" fld.tsv "set rate 1; table field n=8 fld.tsv"
 
 # plot ... to FILE: gnuplot writes the picture into a temporary that the program renames
 if command -v gnuplot >/dev/null 2>&1; then
@@ -59,6 +61,44 @@ if command -v gnuplot >/dev/null 2>&1; then
     ok $? "plot to pic.png, gnuplot's write $n fails: $(printf '%s\n' "$out" | grep error | sed 's/.*error: //')"
   done
 fi
+
+# The history of an interactive session, written at its end (under tmux, where there is one)
+if command -v tmux > /dev/null 2>&1; then
+  sock=vffault$$
+  trap 'tmux -L $sock kill-server 2> /dev/null' EXIT
+  session() { # session ENV...: an interactive session that runs `show tol` and quits
+    tmux -L $sock new-session -d -s h -x 200 -y 20 "env $* VESIFLOW_HISTORY=$PWD/hist TERM=xterm $VESIFLOW -n 2> hist.err; echo ENDED; sleep 30"
+    i=0
+    until tmux -L $sock capture-pane -p -t h | grep -q '^vesiflow>' || [ $i -gt 100 ]; do sleep 0.1; i=$((i + 1)); done
+    tmux -L $sock send-keys -t h 'show tol' Enter 'quit' Enter
+    i=0
+    until tmux -L $sock capture-pane -p -t h | grep -q '^ENDED' || [ $i -gt 100 ]; do sleep 0.1; i=$((i + 1)); done
+    tmux -L $sock kill-server 2> /dev/null
+  }
+  for f in $faults; do
+    op=${f%:*} words=$(printf '%s' "${f##*:}" | tr . ' ')
+    printf 'old history\n' > hist
+    session LD_PRELOAD=$shim VF_FAULT=$op
+    grep -q "warning: history not saved: $PWD/hist: .*$words" hist.err && [ "$(cat hist)" = "old history" ] &&
+      [ "$(ls hist.tmp.* 2> /dev/null | wc -l)" = 0 ]
+    ok $? "history, ${op%%:*} fails: '$words' named with the file, the old history intact, no temporary"
+  done
+  session
+  [ "$(cat hist)" = "$(printf 'old history\nshow tol\nquit')" ] && [ "$(stat -c %a hist)" = 600 ] && [ ! -s hist.err ]
+  ok $? "history written whole, private (mode $(stat -c %a hist)), read back at the next session's start"
+fi
+
+# An autosave that fails at each step of its write is reported once, with the file and
+# the cause, the run goes on, and the autosave file before it is intact.
+for f in $faults; do
+  op=${f%:*} words=$(printf '%s' "${f##*:}" | tr . ' ')
+  printf 'old contents\n' > auto.vf
+  out=$(LD_PRELOAD=$shim VF_FAULT=$op vf -e 'spheroid v=0.8; show e N; set autosave 1e-9; set autosave_file auto.vf; set rate 1; run 0.002 every=0.002; show t' 2>&1)
+  [ "$(printf '%s\n' "$out" | grep -c "warning: autosave failed: auto.vf: .*$words")" = 1 ] &&
+    printf '%s\n' "$out" | grep -q '^t = 0.002' && [ "$(cat auto.vf)" = "old contents" ] &&
+    [ "$(ls auto.vf.tmp.* 2>/dev/null | wc -l)" = 0 ]
+  ok $? "autosave, ${op%%:*} fails: '$words' named once with the file, the run finishes, the old autosave intact, no temporary"
+done
 
 # An autosave that fails is reported and the run goes on (the next autosave writes).
 out=$(LD_PRELOAD=$shim VF_FAULT=write:1:28 vf -e 'spheroid v=0.8; set autosave 1e-9; set autosave_file auto.vf; set rate 1; run 0.02 every=0.002; show t' 2>&1)
@@ -87,14 +127,20 @@ done
 vf -e 'load k.vf' > /dev/null 2>&1
 ok $(( bad != 0 || $? != 0 )) "SIGKILL $kills times during saves: the file always the old or the new one, complete, and loads ($hits kills left a temporary behind: the save in flight, the file untouched)"
 
-# SIGKILL during runs that autosave at every step: the autosave file always loads.
-# (the first autosave comes about 0.4 s after the start on this machine, later on a busy one)
-k=0 bad=0 seen=0
-while [ $k -lt 30 ]; do
+# SIGKILL during runs that autosave at every step: the autosave file is the one before
+# (a saved state) or a complete new one, and loads.  (the first autosave comes about 0.4 s
+# after the start on this machine, later on a busy one; scripts/stress kills 200 times)
+vf -e 'spheroid v=0.9; save ak0.vf' > /dev/null 2>&1
+k=0 bad=0 seen=0 kept=0
+akills=${VF_AUTOSAVE_KILLS:-30}
+while [ $k -lt $akills ]; do
+  cp ak0.vf ak.vf
   seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
   ms=$(( 200 + seed % 1800 ))
   timeout -s KILL "$((ms / 1000)).$(printf '%03d' $((ms % 1000)))" "$VESIFLOW" -n -q -e 'spheroid v=0.95; set grading 0; set autosave 1e-9; set autosave_file ak.vf; set rate 1; run 1 every=0.0005' > /dev/null 2>&1
-  if [ -f ak.vf ]; then
+  if cmp -s ak.vf ak0.vf; then
+    kept=$((kept + 1))
+  else
     seen=$((seen + 1))
     vf -e 'load ak.vf' > load.err 2>&1 || { bad=$((bad + 1)); sed 's/^/# /' load.err; }
   fi
@@ -102,5 +148,5 @@ while [ $k -lt 30 ]; do
   k=$((k + 1))
 done
 [ $seen -gt 0 ] && [ $bad = 0 ]
-ok $? "SIGKILL 30 times during autosaving runs: the autosave file always loads ($seen times there, $bad failed)"
+ok $? "SIGKILL $akills times during autosaving runs: the autosave file the old one ($kept times) or a new one that loads ($seen times, $bad failed)"
 done_testing
