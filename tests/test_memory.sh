@@ -76,7 +76,7 @@ refused "continue under 600 MB, N raised up to nmax = 512" 600000 \
   "continue: N=512 \(nmax, symmetric subspace\) $need: lower nmax \(set nmax\), hold N \(fixed\) or raise the limit"
 refused "spectrum at N = 400 under 600 MB (its error column at 1.5 N; noerror in the symmetric subspace)" \
   600000 'equilibrium v=0.6; resample N=400' 'spectrum; spectrum sym noerror' \
-  "spectrum: N=600 \(1.5 N of the error column, general subspace\) $need: lower N \(resample\), noerror or raise the limit" \
+  "spectrum: N=512 \(1.5 N of the error column, general subspace\) $need: lower N \(resample\), noerror or raise the limit" \
   "spectrum: N=400 \(the shape's, symmetric subspace\) $need: lower N \(resample\) or raise the limit"
 refused "barrier and pull under 600 MB, the path's N raised up to nmax = 512" 600000 \
   'equilibrium v=0.6; set rate 1; set nmax 512' 'barrier; barrier asym; pull length=2' \

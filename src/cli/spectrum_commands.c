@@ -70,7 +70,8 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_error(s, "unknown parity '%.40s' (sym, asym or all)", which);
   {
     /* the error column solves again at 1.5 N; the asymmetric modes are in the general space */
-    const int n = with_error ? (3 * scene->shape.n_harmonics + 1) / 2 : scene->shape.n_harmonics;
+    const int n1 = scene->shape.n_harmonics, n15 = (3 * n1 + 1) / 2;
+    const int n = with_error && n15 > n1 ? (n15 < VF_MAX_HARMONICS ? n15 : VF_MAX_HARMONICS) : n1;
     const int sym = parity == VF_PARITY_SYM && scene->shape.symmetric;
     char what[96];
     snprintf(what, sizeof what, "N=%d (%s, %s subspace)", n,
