@@ -27,7 +27,7 @@ extern "C" {
 int vf_memory_prepare(char *err, size_t err_size);
 
 /* The peak memory of the computations on a shape of N harmonics (the velocity, its
- * Jacobian, a step of the implicit integrator, a spectrum), in bytes: a model of the
+ * Jacobian, a step of the implicit integrator), in bytes: a model of the
  * measured peaks (docs/validation.md, Faults), 32 MB + c N^2 with c = 2.0 kB in the
  * symmetric subspace and 2.8 kB in the general space, above each measured peak from
  * N = 150 to 400. */

@@ -110,7 +110,7 @@ static int fold_estimate(vf_velocity_fn velocity, void *vctx, const vf_fold_refi
 
 int vf_fold_refine_max_harmonics(const vf_fold_refine_options *o, int n_start) {
   if (!o) return n_start;
-  if (o->harmonics > 0) { /* the rung and its error estimate's fold at 1.5 N (estimate above) */
+  if (o->harmonics > 0) { /* the rung and its error estimate's fold at 1.5 N (fold_estimate) */
     const int n2 = (3 * o->harmonics + 1) / 2;
     return n2 < VF_MAX_HARMONICS             ? n2
            : o->harmonics > VF_MAX_HARMONICS ? o->harmonics
