@@ -107,46 +107,52 @@ printf '%s\n' "$out" | grep -q 'warning: autosave failed: auto.vf: no space left
 ok $? "a failed autosave is reported, the run finishes, the next autosave loads"
 
 # SIGKILL at random moments of a process that saves two states in turn into one file:
-# afterwards the file is one of the two, complete.
+# afterwards the file is one of the two, complete.  Each kill comes 0 - 49 ms after the
+# saves have begun (the file turned from b to a), whatever the start took on a busy machine.
 vf -e 'equilibrium v=0.6; save a.vf; set rate 1; stationary; save b.vf' > /dev/null 2>&1
 cmds="load a.vf"
 i=0
 while [ $i -lt 40 ]; do cmds="$cmds; load a.vf; save k.vf; load b.vf; save k.vf"; i=$((i + 1)); done
+# kill_when_changed FILE OLD MS CMDS: run CMDS, wait until FILE differs from OLD (10 s at
+# most), then SIGKILL the program MS ms later; 1 if FILE never changed
+kill_when_changed() {
+  "$VESIFLOW" -n -q -e "$4" > /dev/null 2>&1 &
+  pid=$! n=0
+  while cmp -s "$1" "$2" && [ $n -lt 1000 ]; do sleep 0.01; n=$((n + 1)); done
+  sleep "$(printf '0.%03d' "$3")"
+  kill -KILL $pid 2> /dev/null
+  wait $pid 2> /dev/null
+  [ $n -lt 1000 ]
+}
 kills=${VF_KILLS:-200}
-k=0 bad=0 hits=0 seed=1
-cp a.vf k.vf
+k=0 bad=0 hits=0 late=0 seed=1
 while [ $k -lt $kills ]; do
   seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
-  ms=$(( 5 + seed % 120 ))
-  timeout -s KILL "0.$(printf '%03d' $ms)" "$VESIFLOW" -n -q -e "$cmds" > /dev/null 2>&1
+  cp b.vf k.vf
+  kill_when_changed k.vf b.vf $((seed % 50)) "$cmds" || late=$((late + 1))
   if cmp -s k.vf a.vf || cmp -s k.vf b.vf; then :; else bad=$((bad + 1)); fi
   n_tmp=$(ls k.vf.tmp.* 2>/dev/null | wc -l)
   [ "$n_tmp" -gt 0 ] && hits=$((hits + 1)) && rm -f k.vf.tmp.*
   k=$((k + 1))
 done
 vf -e 'load k.vf' > /dev/null 2>&1
-ok $(( bad != 0 || $? != 0 )) "SIGKILL $kills times during saves: the file always the old or the new one, complete, and loads ($hits kills left a temporary behind: the save in flight, the file untouched)"
+ok $(( bad != 0 || late != 0 || $? != 0 )) "SIGKILL $kills times during saves: the file always the old or the new one, complete, and loads ($hits kills left a temporary behind: the save in flight, the file untouched; $late before any save)"
 
-# SIGKILL during runs that autosave at every step: the autosave file is the one before
-# (a saved state) or a complete new one, and loads.  (the first autosave comes about 0.4 s
-# after the start on this machine, later on a busy one; scripts/stress kills 200 times)
+# SIGKILL during runs that autosave at every output, 0 - 199 ms after the first autosave
+# replaced a saved state: the autosave file is always complete and loads.
+# (scripts/stress kills 200 times)
 vf -e 'spheroid v=0.9; save ak0.vf' > /dev/null 2>&1
-k=0 bad=0 seen=0 kept=0
+k=0 bad=0 late=0
 akills=${VF_AUTOSAVE_KILLS:-30}
 while [ $k -lt $akills ]; do
-  cp ak0.vf ak.vf
   seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
-  ms=$(( 200 + seed % 1800 ))
-  timeout -s KILL "$((ms / 1000)).$(printf '%03d' $((ms % 1000)))" "$VESIFLOW" -n -q -e 'spheroid v=0.95; set grading 0; set autosave 1e-9; set autosave_file ak.vf; set rate 1; run 1 every=0.0005' > /dev/null 2>&1
-  if cmp -s ak.vf ak0.vf; then
-    kept=$((kept + 1))
-  else
-    seen=$((seen + 1))
-    vf -e 'load ak.vf' > load.err 2>&1 || { bad=$((bad + 1)); sed 's/^/# /' load.err; }
-  fi
+  cp ak0.vf ak.vf
+  kill_when_changed ak.vf ak0.vf $((seed % 200)) 'spheroid v=0.95; set grading 0; set autosave 1e-9; set autosave_file ak.vf; set rate 1; run 1 every=0.0005' ||
+    late=$((late + 1))
+  vf -e 'load ak.vf' > load.err 2>&1 || { bad=$((bad + 1)); sed 's/^/# /' load.err; }
   rm -f ak.vf.tmp.*
   k=$((k + 1))
 done
-[ $seen -gt 0 ] && [ $bad = 0 ]
-ok $? "SIGKILL $akills times during autosaving runs: the autosave file the old one ($kept times) or a new one that loads ($seen times, $bad failed)"
+[ $late = 0 ] && [ $bad = 0 ]
+ok $? "SIGKILL $akills times during autosaving runs: the autosave file always loads ($bad failed; $late before the first autosave)"
 done_testing
