@@ -240,6 +240,7 @@ typedef struct vf_session {
   vf_plot *plot;
   vf_physics *physics;              /* tables and the velocity provider (physics.c) */
   int fuzz_safe;                    /* dispatch, but do not run, long or file-touching commands */
+  int syntax_only;                  /* --syntax-only: split and look up the commands, run none */
   vf_progress *progress;            /* progress of the long command being run (progress.c) */
   struct vf_barrier_state *barrier; /* the last pulling path (barrier.c) */
   struct vf_value_cache *values;    /* scene_value's last unit and observables (scene.c) */

@@ -288,6 +288,10 @@ static int run_command(vf_session *s, char *text) {
       cli_error(s, "unknown command '%.60s' (type 'help' for the list)", words[0]);
     goto done;
   }
+  if (s->syntax_only) { /* the words split and the name found: nothing is run */
+    status = CMD_OK;
+    goto done;
+  }
   vf_args *a = calloc(1, sizeof *a);
   vf_scene *work = malloc(sizeof *work);
   if (!a || !work) {
@@ -323,7 +327,7 @@ static int run_command(vf_session *s, char *text) {
   static const char *const heavy[] = {
       "equilibrium", "step",  "run",   "relax",  "stationary", "continue", "fold",   "fit",
       "spectrum",    "table", "save",  "load",   "source",     "cd",       "record", "plot",
-      "quit",        "exit",  "watch", "resume", "barrier",    "pull", NULL};
+      "quit",        "exit",  "watch", "resume", "barrier",    "pull",     NULL};
   int skip = 0;
   for (int i = 0; s->fuzz_safe && heavy[i]; ++i) skip |= strcmp(c->name, heavy[i]) == 0;
   status = skip ? CMD_OK : c->handler(s, work, a);

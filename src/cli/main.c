@@ -33,6 +33,8 @@ static void usage(FILE *f) {
              "  -k, --keep-going continue after errors in scripts\n"
              "  -n               do not read ~/.vesiflowrc\n"
              "  -q, --quiet      no banner\n"
+             "  --syntax-only    check the commands (quotes, variables, command names);\n"
+             "                   run none of them\n"
              "  -h, --help       this help\n"
              "  -V, --version    version\n"
              "\n"
@@ -130,10 +132,16 @@ int main(int argc, char **argv) {
   }
   signal(SIGPIPE, SIG_IGN);
   static const struct option longopts[] = {
-      {"keep-going", no_argument, NULL, 'k'},    {"quiet", no_argument, NULL, 'q'},
-      {"help", no_argument, NULL, 'h'},          {"version", no_argument, NULL, 'V'},
-      {"list-commands", no_argument, NULL, 'L'}, {"list-names", no_argument, NULL, 'N'},
-      {"list-settings", no_argument, NULL, 'S'}, {NULL, 0, NULL, 0}};
+      {"keep-going", no_argument, NULL, 'k'},
+      {"quiet", no_argument, NULL, 'q'},
+      {"help", no_argument, NULL, 'h'},
+      {"version", no_argument, NULL, 'V'},
+      {"list-commands", no_argument, NULL, 'L'},
+      {"list-names", no_argument, NULL, 'N'},
+      {"list-settings", no_argument, NULL, 'S'},
+      {"syntax-only", no_argument, NULL, 'C'},
+      {NULL, 0, NULL, 0},
+  };
   vf_session s;
   session_init(&s);
   int no_rc = 0;
@@ -171,6 +179,7 @@ int main(int argc, char **argv) {
     case 'k': s.keep_going = 1; break;
     case 'n': no_rc = 1; break;
     case 'q': s.quiet = 1; break;
+    case 'C': s.syntax_only = 1; break;
     case 'h':
       usage(stdout);
       {
