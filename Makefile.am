@@ -170,6 +170,7 @@ SH_TESTS = \
 	tests/test_faults.sh \
 	tests/test_memory.sh \
 	tests/test_example.sh \
+	tests/test_doc_examples.sh \
 	tests/test_fuzz.sh \
 	tests/test_valgrind.sh
 TESTS = tests/test_shape tests/test_gauge tests/test_geometry tests/test_stepper tests/test_stability tests/test_continuation \
