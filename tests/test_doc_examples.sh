@@ -3,7 +3,7 @@
 # and every .EX/.EE block of the EXAMPLES sections of the man pages, so that a renamed
 # command, argument or setting, or a changed default, cannot leave an example broken.
 #
-# How a block is marked, and what is done with it (docs/workbench.md, Examples):
+# How a block is marked, and what is done with it (docs/design.md, section 8):
 #   ```vesiflow        workbench commands, one session: the lines run in order through
 #                      `vesiflow -n` in an empty scratch directory; run in full.
 #   ```vesiflow slow   the same, too slow for make check (minutes): only parsed, with
@@ -23,9 +23,14 @@
 # prints an error line (`error: ...`, `FILE:LINE: error: ...`) or prints NaN.  A fence
 # without an info string, an unknown ```vesiflow or ```sh marker and an indented
 # (unmarked) code block fail too.  The program's own FILE:LINE of an error in a
-# ```vesiflow block is translated to the document's line.
+# ```vesiflow block is translated to the document's line.  In a sanitizer build the
+# ```vesiflow blocks are parsed only.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 V=$VESIFLOW
+# Minutes under AddressSanitizer: there the vesiflow blocks are parsed only, as the slow
+# ones (the unit tests exercise their code paths), and the sh blocks run.
+sanitized=0
+grep -q "^SANITIZER_FLAGS = -f" "$(dirname "$V")/Makefile" 2>/dev/null && sanitized=1
 skip() { tap_n=$((tap_n + 1)); echo "ok $tap_n # SKIP $1"; }
 
 # The tool the slow blocks rely on: --syntax-only finds what a run would refuse before
@@ -134,6 +139,8 @@ while IFS='	' read -r k file line marker; do
   [ -s "$body" ] || { ok 1 "$where: an empty block"; continue; }
   run=$WORK/run-$k
   mkdir "$run"
+  why="a slow block"
+  [ "$marker" = vesiflow ] && [ $sanitized = 1 ] && marker="vesiflow slow" why="sanitizer build"
   case $marker in
     vesiflow)
       script=$WORK/blocks/$k.vf
@@ -147,8 +154,8 @@ while IFS='	' read -r k file line marker; do
       cp "$body" "$script"
       (cd "$run" && "$V" -n --syntax-only "$script" < /dev/null > "$WORK/out-$k" 2> "$WORK/err-$k"); st=$?
       if [ $st != 0 ] || failed_output "$WORK/out-$k" "$WORK/err-$k"; then
-        ok 1 "$where: the slow vesiflow block parses (exit $st)"; report "$file" "$line" "$script" "$WORK/err-$k"
-      else ok 0 "$where: the slow vesiflow block parses (not run)"; fi ;;
+        ok 1 "$where: the vesiflow block parses (exit $st)"; report "$file" "$line" "$script" "$WORK/err-$k"
+      else ok 0 "$where: the vesiflow block parses (not run: $why)"; fi ;;
     sh)
       missing="" unknown=""
       for prog in $(sed -n 's/^[[:space:]]*\([A-Za-z0-9_./-][A-Za-z0-9_./-]*\).*/\1/p' "$body" | sort -u); do
