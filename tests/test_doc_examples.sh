@@ -21,8 +21,8 @@
 #                      ```vesiflow blocks; .nf/.fi there is refused.
 # A block fails, named FILE:LINE of its opening line, when the program exits non-zero,
 # prints an error line (`error: ...`, `FILE:LINE: error: ...`) or prints NaN.  A fence
-# without an info string, an unknown ```vesiflow or ```sh marker and an indented
-# (unmarked) code block fail too.  The program's own FILE:LINE of an error in a
+# without an info string, an indented fence, an unknown ```vesiflow or ```sh marker
+# and an indented (unmarked) code block fail too.  The program's own FILE:LINE of an error in a
 # ```vesiflow block is translated to the document's line.  In a sanitizer build the
 # ```vesiflow blocks are parsed only.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
@@ -85,6 +85,7 @@ for f in $(cd "$TOP" && echo README.md docs/*.md); do
       printf "%d\t%s\t%d\t%s\n", k0 + base, name, NR, info >> (dir "/list"); blank = 0; next }
     in_fence && /^```[ \t]*$/ { in_fence = 0; close(file); blank = 1; next }
     in_fence { print > file; next }
+    /^[ \t]+```/ { print name ":" NR ": an indented fence: start it at the line start" >> (dir "/bad") }
     # an indented line after a blank one is code unless it continues a list item
     /^(    |\t)/ && blank && !in_list {
       print name ":" NR ": an indented code block: fence it with an info string" >> (dir "/bad") }
