@@ -76,31 +76,53 @@ pkgconfig_DATA = vesiflow.pc
 # The workbench: only the public API of libvesiflow.
 bin_PROGRAMS = vesiflow
 vesiflow_SOURCES = \
-	src/cli/cli.h \
-	src/cli/main.c \
+	src/cli/args.h \
+	src/cli/autosave.h \
+	src/cli/barrier.h \
+	src/cli/commands.h \
+	src/cli/dashboard.h \
+	src/cli/diagnostics.h \
+	src/cli/dispatch.h \
+	src/cli/expr.h \
+	src/cli/input.h \
+	src/cli/physics.h \
+	src/cli/physics_commands.h \
+	src/cli/plot.h \
+	src/cli/progress.h \
+	src/cli/progress_display.h \
+	src/cli/record.h \
+	src/cli/repl.h \
+	src/cli/scene.h \
+	src/cli/session.h \
+	src/cli/settings.h \
+	src/cli/values.h \
 	src/cli/args.c \
-	src/cli/exec.c \
+	src/cli/autosave.c \
+	src/cli/barrier.c \
 	src/cli/commands.c \
+	src/cli/continue_commands.c \
+	src/cli/contour.c \
+	src/cli/diagnostics.c \
+	src/cli/dispatch.c \
+	src/cli/dynamics_commands.c \
+	src/cli/equilibrium_commands.c \
+	src/cli/expr.c \
+	src/cli/field.c \
+	src/cli/fold_commands.c \
+	src/cli/input.c \
+	src/cli/main.c \
+	src/cli/physics.c \
+	src/cli/plot.c \
+	src/cli/progress.c \
+	src/cli/progress_display.c \
+	src/cli/record.c \
+	src/cli/repl.c \
 	src/cli/scene.c \
 	src/cli/settings.c \
-	src/cli/expr.c \
-	src/cli/repl.c \
-	src/cli/plot.c \
-	src/cli/physics.h \
-	src/cli/physics.c \
-	src/cli/equilibrium_commands.c \
-	src/cli/dynamics_commands.c \
-	src/cli/stationary_commands.c \
-	src/cli/continue_commands.c \
-	src/cli/fold_commands.c \
 	src/cli/spectrum_commands.c \
+	src/cli/stationary_commands.c \
 	src/cli/table_commands.c \
-	src/cli/field.c \
-	src/cli/contour.c \
-	src/cli/barrier.c \
-	src/cli/progress.c \
-	src/cli/autosave.c \
-	src/cli/dashboard.h
+	src/cli/values.c
 if HAVE_CURSES
 vesiflow_SOURCES += src/cli/dashboard.c
 endif

@@ -6,7 +6,10 @@
 #include <string.h>
 #include <strings.h>
 
-#include "cli.h"
+#include "args.h"
+
+#include "diagnostics.h"
+#include "session.h"
 
 int parse_number(const char *text, double *out, const char **reason) {
   const char *why = NULL;

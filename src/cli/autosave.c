@@ -11,7 +11,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
+#include "autosave.h"
+
+#include "args.h"
+#include "diagnostics.h"
+#include "physics.h"
+#include "progress_display.h"
+#include "scene.h"
+#include "session.h"
 
 static const char *const history_columns[] = {
     "t",  "L",  "R", "Rmax",   "e", "sigma0", "area_drift", "volume_drift",
@@ -70,6 +77,17 @@ static int get_local_profile(vf_session *s, const vf_state *st, const char *path
 /* The shape's settings, shared by save and autosave: what defines the discrete problem
  * (the gauge's grading, N's limit, the symmetry) as well as the rate, time and units, so
  * that a loaded stationary state is stationary for the same equations. */
+int state_number(vf_session *s, const vf_state *st, const char *path, const char *key, double *x) {
+  const char *v = vf_state_get(st, key);
+  if (!v) return 0;
+  const char *why;
+  if (!parse_number(v, x, &why)) {
+    cli_error(s, "%s: %s = %.40s: %s", path, key, v, why);
+    return -1;
+  }
+  return 1;
+}
+
 int state_put_settings(vf_state *st, const vf_scene *scene) {
   int r = vf_state_set(st, "branch", scene->branch);
   r = r ? r : set_num(st, "rate", scene->rate);
@@ -180,7 +198,8 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
   return r ? CMD_ERROR : CMD_OK;
 }
 
-int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path) {
+int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path,
+                         vf_task *resume) {
   const char *m = vf_state_get(st, "method");
   const char *sym = vf_state_get(st, "symmetry"), *bend = vf_state_get(st, "bending");
   double grading = scene->gauge.grading;
@@ -347,6 +366,6 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   r = physics_set_history(s, rows, n);
   free(rows);
   if (r) return cli_error(s, "out of memory");
-  progress_set_resume(s, task.kind != VF_TASK_NONE ? &task : NULL);
+  *resume = task;
   return CMD_OK;
 }

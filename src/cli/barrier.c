@@ -18,7 +18,14 @@
 #include <omp.h>
 #endif
 
-#include "cli.h"
+#include "barrier.h"
+
+#include "args.h"
+#include "diagnostics.h"
+#include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 /* The default limit of a path's pole half-length, in units of the stable state's: the
  * saddles of the metastable range lie far out (v = 0.4 at 0.9 rate_c: 4.6 L_stable), and
@@ -46,6 +53,7 @@ struct vf_barrier_state {
 
 static struct vf_barrier_state *state(vf_session *s) {
   if (!s->barrier) {
+    if (session_on_free(s, barrier_free) != 0) return NULL;
     struct vf_barrier_state *b = calloc(1, sizeof *b);
     if (!b) return NULL;
     vf_flow_init(&b->flow, 0);

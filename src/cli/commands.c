@@ -1,4 +1,7 @@
-/* vesiflow workbench: the command table and one handler per command.
+/* vesiflow workbench: the command table, the handlers of the commands on the scene and
+ * the session, and those that run another command from the table: `watch CMD` (with the
+ * dashboard, or the line mode where there is none) and `resume` (the interrupted
+ * command, with its remaining target).
  *
  * A handler has the signature
  *   int handler(vf_session *s, vf_scene *scene, vf_args *args);
@@ -7,38 +10,37 @@
  * with the arg_* getters (args.c), which report precise errors, and arg_finish()
  * rejects anything left over.  Errors are reported with cli_error() (bad input,
  * CMD_ERROR) or cli_numeric() (a failure of the core, CMD_NUMERIC). */
+#include "config.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
-#include "cli.h"
+#include "commands.h"
+
+#include "args.h"
+#include "autosave.h"
+#include "barrier.h"
+#include "dashboard.h"
+#include "diagnostics.h"
+#include "expr.h"
+#include "physics.h"
+#include "physics_commands.h"
+#include "plot.h"
+#include "progress.h"
+#include "progress_display.h"
+#include "record.h"
+#include "scene.h"
+#include "session.h"
+#include "settings.h"
+#include "values.h"
 
 static int need_shape(vf_session *s, const vf_scene *scene) {
   if (scene->have_shape) return 0;
   cli_error(s, "no shape yet (use sphere, spheroid or load)");
   return -1;
-}
-
-/* Install `shape` as the new current and reference shape of the scene. */
-int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch) {
-  vf_observables o;
-  scene->shape = *shape; /* the working copy: discarded on failure */
-  int st = scene_observables(scene, &o);
-  if (st) return cli_numeric(s, st, "the new shape");
-  scene->reference = *shape;
-  scene->reference_rate = 0.0; /* made at rest; load says otherwise */
-  scene->r0 = o.central_radius;
-  scene->have_shape = 1;
-  scene->t = 0.0;
-  scene->resolution_chosen = 0;
-  scene->harmonics_fixed = 0;
-  scene->resolution_note[0] = 0;
-  scene->stationary_rate = NAN;
-  snprintf(scene->branch, sizeof scene->branch, "%s", branch);
-  physics_new_shape(s);
-  return CMD_OK;
 }
 
 static int get_harmonics(vf_session *s, vf_args *a, int *n) {
@@ -199,17 +201,6 @@ static int cmd_save(vf_session *s, vf_scene *scene, vf_args *a) {
   return CMD_OK;
 }
 
-int state_number(vf_session *s, const vf_state *st, const char *path, const char *key, double *x) {
-  const char *v = vf_state_get(st, key);
-  if (!v) return 0;
-  const char *why;
-  if (!parse_number(v, x, &why)) {
-    cli_error(s, "%s: %s = %.40s: %s", path, key, v, why);
-    return -1;
-  }
-  return 1;
-}
-
 static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
   const char *path;
   if (arg_word(s, a, "FILE", 1, &path) < 0) return CMD_ERROR;
@@ -254,11 +245,13 @@ static int cmd_load(vf_session *s, vf_scene *scene, vf_args *a) {
   next.tol = tol;
   if (units) next.units = strcmp(units, "R0") == 0 ? UNITS_R0 : UNITS_A;
   if (r0 > 0.0) next.r0 = r0;
-  r = autosave_load_extras(s, &next, st, path); /* settings, history, resume */
+  vf_task resume;
+  r = autosave_load_extras(s, &next, st, path, &resume); /* settings, history, resume */
   if (r) {
     free(st);
     return r;
   }
+  progress_set_resume(s, resume.kind != VF_TASK_NONE ? &resume : NULL);
   /* the saved resolution is kept until a command that makes or follows a state checks it */
   snprintf(next.resolution_note, sizeof next.resolution_note,
            "N=%d as loaded from %.60s; the next command that makes or follows a state "
@@ -282,7 +275,7 @@ static int cmd_source(vf_session *s, vf_scene *scene, vf_args *a) {
       a->argv[i].used = 1;
       argv[argc++] = a->argv[i].text;
     }
-  int r = run_file(s, path, argc, argv);
+  int r = s->run_file(s, path, argc, argv);
   /* Commands of the script committed to the session as they ran. */
   *scene = s->scene;
   return r;
@@ -404,9 +397,163 @@ static int cmd_record(vf_session *s, vf_scene *scene, vf_args *a) {
   return record_start(s, path);
 }
 
-int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a);
-
 /* ---- the table ---- */
+
+/* ---- watch CMD ARGS... ---- */
+
+/* Runs the handler of `name` with the arguments of `a` after the first `skip` words. */
+static int run_inner(vf_session *s, vf_scene *scene, vf_args *a, int skip, const char *name) {
+  const vf_command *c = command_find(name);
+  if (!c) return cli_error(s, "unknown command '%.40s'", name);
+  vf_args *in = calloc(1, sizeof *in);
+  if (!in) return cli_error(s, "out of memory");
+  in->command = c->name;
+  const char *rest = a->rest;
+  for (int k = 0; k < skip; ++k) {
+    while (*rest && *rest != ' ' && *rest != '\t') ++rest;
+    while (*rest == ' ' || *rest == '\t') ++rest;
+  }
+  in->rest = rest;
+  for (int i = skip; i < a->argc; ++i) {
+    in->argv[in->argc++] = a->argv[i];
+    in->argv[in->argc - 1].used = 0;
+    a->argv[i].used = 1;
+  }
+  int r = c->handler(s, scene, in);
+  free(in);
+  if (r != CMD_OK && s->err_set) {
+    /* name the inner command: "watch: run: ..." */
+    char tmp[sizeof s->err];
+    snprintf(tmp, sizeof tmp, "%.20s: %.1000s", c->name, s->err);
+    snprintf(s->err, sizeof s->err, "%s", tmp);
+  }
+  return r;
+}
+
+/* Why the dashboard cannot be used here, or NULL. */
+static const char *no_dashboard(vf_session *s) {
+#ifndef HAVE_CURSES
+  (void)s;
+  return "built without curses";
+#else
+  const char *term = getenv("TERM");
+  if (!isatty(STDOUT_FILENO)) return "standard output is not a terminal";
+  if (!isatty(STDIN_FILENO)) return "standard input is not a terminal";
+  if (!term || !*term || strcmp(term, "dumb") == 0) return "TERM is unset or dumb";
+  if (!s->input || !s->input->interactive) return "not an interactive session";
+  return NULL;
+#endif
+}
+
+static int cmd_watch(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (a->argc == 0 || a->argv[0].key)
+    return cli_error(s, "missing CMD (run, relax, continue, step, stationary or resume)");
+  const char *name = a->argv[0].value;
+  a->argv[0].used = 1;
+  const vf_command *c = command_find(name);
+  if (!c || !(c->flags & VF_CMD_WATCHABLE))
+    return cli_error(s, "cannot watch '%.40s' (run, relax, continue, step, stationary or resume)",
+                     name);
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  const char *why = no_dashboard(s);
+  const vf_progress_hook *hook = &vf_line_progress;
+#ifdef HAVE_CURSES
+  if (!why) {
+    hook = dashboard_hook(s, &why);
+    if (!hook) hook = &vf_line_progress;
+  }
+#endif
+  progress_line_note(why);
+  const vf_progress_hook *before = s->display;
+  progress_set_hook(s, hook);
+  int r = run_inner(s, scene, a, 1, name);
+  progress_line_note(NULL);
+  /* the dashboard leaves the screen in its end hook; make sure on any path */
+#ifdef HAVE_CURSES
+  dashboard_leave(s);
+#endif
+  progress_set_hook(s, before);
+  return r;
+}
+
+/* ---- resume ---- */
+
+static int cmd_resume(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (arg_finish(s, a) < 0) return CMD_ERROR;
+  vf_task task;
+  if (!progress_resume_task(s, &task))
+    return cli_error(s, "nothing to resume (no interrupted run, step, relax or continue; load an "
+                        "autosave file)");
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  char err[256];
+  double u;
+  if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);
+  const double u3 = u * u * u;
+  char w[4][64];
+  vf_args *in = calloc(1, sizeof *in);
+  if (!in) return cli_error(s, "out of memory");
+  const char *name = "run";
+  int r;
+  switch (task.kind) {
+  case VF_TASK_STEP:
+  case VF_TASK_RUN:
+    if (!(task.t_end > scene->t)) {
+      free(in);
+      return cli_error(s, "the %s already reached its end (t = %.10g)",
+                       progress_task_name(task.kind), task.t_end / u3);
+    }
+    snprintf(w[0], sizeof w[0], "%.17g", (task.t_end - scene->t) / u3);
+    in->argv[in->argc++] = (vf_arg){.text = w[0], .value = w[0]};
+    if (task.every > 0.0) {
+      snprintf(w[1], sizeof w[1], "every=%.17g", task.every / u3);
+      in->argv[in->argc++] = (vf_arg){.text = w[1], .key = "every", .value = w[1] + 6};
+    }
+    break;
+  case VF_TASK_RELAX:
+    name = "relax";
+    snprintf(w[0], sizeof w[0], "tol=%.17g", task.vn_tol * u * u);
+    in->argv[in->argc++] = (vf_arg){.text = w[0], .key = "tol", .value = w[0] + 4};
+    if (task.t_max > scene->t) {
+      snprintf(w[1], sizeof w[1], "tmax=%.17g", (task.t_max - scene->t) / u3);
+      in->argv[in->argc++] = (vf_arg){.text = w[1], .key = "tmax", .value = w[1] + 5};
+    }
+    break;
+  case VF_TASK_CONTINUE:
+    name = "continue";
+    in->argv[in->argc++] = (vf_arg){.text = "rate", .value = "rate"};
+    snprintf(w[0], sizeof w[0], "%.17g", task.rate_end * u3);
+    in->argv[in->argc++] = (vf_arg){.text = w[0], .value = w[0]};
+    snprintf(w[1], sizeof w[1], "ds=%.17g", task.ds);
+    in->argv[in->argc++] = (vf_arg){.text = w[1], .key = "ds", .value = w[1] + 3};
+    if (task.folds > 0) {
+      snprintf(w[2], sizeof w[2], "folds=%d", task.folds);
+      in->argv[in->argc++] = (vf_arg){.text = w[2], .key = "folds", .value = w[2] + 6};
+    }
+    if (task.asym) in->argv[in->argc++] = (vf_arg){.text = "asym", .value = "asym"};
+    /* N follows the branch unless the continuation held it (`fixed`) */
+    if (!task.refine) in->argv[in->argc++] = (vf_arg){.text = "fixed", .value = "fixed"};
+    break;
+  default: free(in); return cli_error(s, "nothing to resume");
+  }
+  const vf_command *c = command_find(name);
+  in->command = c->name;
+  in->rest = "";
+  if (!s->quiet && isatty(STDERR_FILENO)) {
+    char msg[300];
+    int n = snprintf(msg, sizeof msg, "resuming: %s", name);
+    for (int i = 0; i < in->argc && n > 0 && (size_t)n < sizeof msg; ++i)
+      n += snprintf(msg + n, sizeof msg - (size_t)n, " %s", in->argv[i].text);
+    cli_diag(s, "note", msg);
+  }
+  r = c->handler(s, scene, in);
+  free(in);
+  if (r != CMD_OK && s->err_set) {
+    char tmp[sizeof s->err];
+    snprintf(tmp, sizeof tmp, "%.20s: %.1000s", name, s->err);
+    snprintf(s->err, sizeof s->err, "%s", tmp);
+  }
+  return r;
+}
 
 const vf_command vf_commands[] = {
     {"sphere", "[N=n]", "make the unit sphere the current shape",
@@ -425,7 +572,7 @@ const vf_command vf_commands[] = {
      "  to tol (default 1e-10). aspect=Y finds the prolate with L0/R0 = Y. A second call\n"
      "  on the same branch continues from the previous equilibrium. Prints N, the\n"
      "  iterations, the shape-equation residual, e, sigma and p = p_in - p_out.\n",
-     cmd_equilibrium, COMPLETE_NONE, 0},
+     cmd_equilibrium, COMPLETE_NONE, VF_CMD_HEAVY},
     {"resample", "N=n", "carry the current shape with n harmonics",
      "  Zero padding (exact) or truncation of the Fourier series of the current shape;\n"
      "  prints the largest dropped coefficient and the tail of the result. The shape\n"
@@ -434,19 +581,19 @@ const vf_command vf_commands[] = {
     {"step", "DT", "advance the dynamics by DT",
      "  Integrates dR/dt . n = v . n over DT (current units) with `set method` and\n"
      "  error control `set tol`. Area and volume drift above 1e-7 stop the run.\n",
-     cmd_step, COMPLETE_NONE, 0},
+     cmd_step, COMPLETE_NONE, VF_CMD_HEAVY | VF_CMD_WATCHABLE},
     {"run", "T [every=DT]", "advance the dynamics by T, recording the history",
      "  As step, with a history row (table history) every DT and at the end. N follows\n"
      "  the coefficient tail, and an interval whose area/volume drift outruns its budget\n"
      "  (half of 1e-7 over the run) is done again at more harmonics. Ctrl-C interrupts\n"
      "  between steps and keeps the state. Where N would pass nmax, the run stops at the\n"
      "  last good output and says what bulbs and necks the shape has become.\n",
-     cmd_run, COMPLETE_NONE, 0},
+     cmd_run, COMPLETE_NONE, VF_CMD_HEAVY | VF_CMD_WATCHABLE},
     {"relax", "[tol=X] [tmax=T]", "run until the shape stops changing",
      "  Runs until max |v.n| <= X (default 1e-6, current units) or until T more time\n"
      "  (default 1000) has passed, which is reported as a failure. Where max |v.n|\n"
      "  stops falling above X (the floor of the truncated series), N is raised by half.\n",
-     cmd_relax, COMPLETE_NONE, 0},
+     cmd_relax, COMPLETE_NONE, VF_CMD_HEAVY | VF_CMD_WATCHABLE},
     {"stationary", "[length=L]", "Newton on the stationary problem at the current rate",
      "  v.n = 0 with area and volume held at the reference values and the gauge fixed;\n"
      "  prints the residual sequence (quadratic convergence) and max |v.n|. length=L:\n"
@@ -459,7 +606,7 @@ const vf_command vf_commands[] = {
      "  which the shape is known to be stationary (0 for an equilibrium), as continue\n"
      "  does. At the solution N is raised by half until max |v.n| <= tol (kappa/(eta\n"
      "  a^2)) and the coefficient tail is below 10 tol, up to nmax (else a warning).\n",
-     cmd_stationary, COMPLETE_NONE, 0},
+     cmd_stationary, COMPLETE_NONE, VF_CMD_HEAVY | VF_CMD_WATCHABLE},
     {"continue", "rate TO [ds=X] [folds=K] [beyond=W] [asym] [fixed]",
      "follow the stationary branch in the rate",
      "  Pseudo-arclength continuation from the current stationary state towards rate TO,\n"
@@ -472,7 +619,7 @@ const vf_command vf_commands[] = {
      "  coefficient tail passes 10 tol (the rule of run), up to nmax; `fixed` holds N.\n"
      "  Without folds= or beyond=, a branch that turns back at a fold stops at the\n"
      "  first point past it, on the unstable side. ds defaults to 0.5.\n",
-     cmd_continue, COMPLETE_NONE, 0},
+     cmd_continue, COMPLETE_NONE, VF_CMD_HEAVY | VF_CMD_WATCHABLE},
     {"fold", "[N=K | tol=T] [keep]", "print the fold of the last branch with an error estimate",
      "  rate_c, L_c and R_c of the last fold found by continue (also `show rate_c`),\n"
      "  converged in N to tol=T (default: set tol), each with an error estimate, the\n"
@@ -485,7 +632,7 @@ const vf_command vf_commands[] = {
      "  the fold (shape, rate, the neck's place).\n"
      "  When branch points lie above the fold located by continue by more than its\n"
      "  error estimate, it says so and prints their largest rate.\n",
-     cmd_fold, COMPLETE_NONE, 0},
+     cmd_fold, COMPLETE_NONE, VF_CMD_HEAVY},
     {"fit", "fold [window=W] | fold lengths [d=D] [n=K] [asym]",
      "fit the square-root laws at the last fold",
      "  Fits |L - L_c| and |lambda - lambda_c| (the leading symmetric growth rate)\n"
@@ -501,7 +648,7 @@ const vf_command vf_commands[] = {
      "  remove rate_c): exponents of L - L_c and of lambda_sym against 1 - rate/rate_c\n"
      "  with their errors. asym: also the leading asymmetric growth rate on the stable\n"
      "  side.\n",
-     cmd_fit, COMPLETE_NONE, 0},
+     cmd_fit, COMPLETE_NONE, VF_CMD_HEAVY},
     {"spectrum", "[sym|asym|all] [n=K] [noerror]", "growth rates of normal perturbations",
      "  The leading K (default 8) growth rates of the linearised dynamics at the current\n"
      "  stationary state, in the space of normal displacements (gauge and area/volume\n"
@@ -509,7 +656,7 @@ const vf_command vf_commands[] = {
      "  translation along z (growth rate = rate) is labelled. Equal inner and outer\n"
      "  viscosity. error: |lambda(N) - lambda(1.5 N)|, the spectrum again at the\n"
      "  stationary state of 1.5 N harmonics; noerror leaves it out (a third of the cost).\n",
-     cmd_spectrum, COMPLETE_NONE, 0},
+     cmd_spectrum, COMPLETE_NONE, VF_CMD_HEAVY},
     {"barrier", "[asym] [rate=X] [Lmax=Y] [p=K] [ds=X] [smax=S] | sweep FROM TO [n=K] [asym]",
      "energy barrier of the stationary state",
      "  From the stationary state at rate X (default: the current rate), continues in\n"
@@ -544,7 +691,7 @@ const vf_command vf_commands[] = {
      "  stiffness = dF_s/ds at s = 0 (zero where the leading asymmetric growth rate\n"
      "  crosses zero). `sweep ... asym`: rate barrier barrier_error s_saddle L_stable\n"
      "  stiffness, rate_a where the stiffness vanishes, and the fits of appendix C.\n",
-     cmd_barrier, COMPLETE_NONE, 0},
+     cmd_barrier, COMPLETE_NONE, VF_CMD_HEAVY},
     {"pull", "length=L [rate=X] [p=K]", "hold the shape at half-length L by a pulling force",
      "  Follows the pulling path of barrier (force density (z/l)^K n, K even, default\n"
      "  8) from the current shape at rate X (default: the current rate) to the\n"
@@ -553,7 +700,7 @@ const vf_command vf_commands[] = {
      "  a shape pulled past the saddle of the rate elongates (the paper's prepared\n"
      "  v = 0.77 state). N follows the path by the tail rule up to nmax. Stops with\n"
      "  the shape kept where the path cannot reach L (a fold of the path in L).\n",
-     cmd_pull, COMPLETE_NONE, 0},
+     cmd_pull, COMPLETE_NONE, VF_CMD_HEAVY},
     {"table", "equilibria|profile|history|branch|spectrum|mode K|path|field|line [FILE]",
      "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
@@ -569,7 +716,7 @@ const vf_command vf_commands[] = {
      "  line rho|z at=X [from=A] [to=B] [n=K] [psi]: the same columns on K points\n"
      "  (default 201) along rho at z = X, or along z at rho = X, from A to B (the\n"
      "  ends included; defaults the extent of field): a profile of the flow.\n",
-     cmd_table, COMPLETE_FILE, 0},
+     cmd_table, COMPLETE_FILE, VF_CMD_HEAVY},
     {"show", "[NAME...]", "print observables and settings as NAME = VALUE",
      "  Without names, the whole scene. Among the names: v (reduced volume),\n"
      "  e (E/(8 pi kappa)), L (half-length), R (central radius), Rmax (largest radius),\n"
@@ -587,7 +734,7 @@ const vf_command vf_commands[] = {
      "  method, symmetry, grading, nmax) to FILE in the vesiflow state format (see\n"
      "  vesiflow(1), FILES), atomically.\n"
      "  Numbers are written with 17 digits: `load` restores them bit for bit.\n",
-     cmd_save, COMPLETE_FILE, 0},
+     cmd_save, COMPLETE_FILE, VF_CMD_HEAVY},
     {"load", "FILE | contour FILE", "read a state file, or a meridian given as points",
      "  Replaces the scene's shape and parameters by those in FILE. A malformed file\n"
      "  is rejected with its line number and the scene is left unchanged.\n"
@@ -601,11 +748,11 @@ const vf_command vf_commands[] = {
      "  distance of the points from the fit, a in the file's units and e with its error\n"
      "  (the change from the neighbouring N). Too few points, ends off the axis, a\n"
      "  self-crossing or a point that is not a number are refused with the scene kept.\n",
-     cmd_load, COMPLETE_FILE, 0},
+     cmd_load, COMPLETE_FILE, VF_CMD_HEAVY},
     {"source", "FILE [ARG...]", "run the commands in FILE",
      "  Runs FILE as a script; ARGs are its $1..$9. Scripts may source others, up to\n"
      "  16 deep. An error stops the script (unless -k was given).\n",
-     cmd_source, COMPLETE_FILE, 0},
+     cmd_source, COMPLETE_FILE, VF_CMD_HEAVY},
     {"echo", "[TEXT...]", "print the words",
      "  Prints its arguments separated by single blanks (variables substituted).\n", cmd_echo,
      COMPLETE_NONE, 0},
@@ -633,31 +780,33 @@ const vf_command vf_commands[] = {
      "  the extension); its errors are shown. `script FILE` writes a standalone gnuplot\n"
      "  script with the data (run it with gnuplot FILE). Without gnuplot, `to FILE`\n"
      "  writes FILE.gp and its data instead.\n",
-     cmd_plot, COMPLETE_FILE, 0},
+     cmd_plot, COMPLETE_FILE, VF_CMD_HEAVY},
     {"cd", "[DIR]", "change the working directory", "  Without DIR, to $HOME.\n", cmd_cd,
-     COMPLETE_FILE, 0},
-    {"pwd", "", "print the working directory", "", cmd_pwd, COMPLETE_NONE, 1},
+     COMPLETE_FILE, VF_CMD_HEAVY},
+    {"pwd", "", "print the working directory", "", cmd_pwd, COMPLETE_NONE, VF_CMD_NO_RECORD},
     {"watch", "CMD [ARG...]", "run a long command under a full-screen dashboard",
      "  CMD is run, step, relax, continue, stationary or resume. The terminal shows the\n"
      "  meridian, the observables with their trend, a progress bar with ETA and the last\n"
      "  messages. Keys: p pause/resume, i or Ctrl-C interrupt (the last good state is\n"
      "  kept), q leave the view (the command goes on with line-mode progress). Without a\n"
      "  terminal (or TERM dumb) one progress line per update goes to standard error.\n",
-     cmd_watch, COMPLETE_COMMAND, 0},
+     cmd_watch, COMPLETE_COMMAND, VF_CMD_HEAVY},
     {"resume", "", "continue the interrupted command to its target",
      "  After a run, step, relax or continue was interrupted (Ctrl-C), or after `load` of\n"
      "  an autosave file, runs the command again from the current state to its original\n"
      "  target: the end time of run, the tolerance and time limit of relax, the target\n"
      "  rate of continue.\n",
-     cmd_resume, COMPLETE_NONE, 0},
+     cmd_resume, COMPLETE_NONE, VF_CMD_HEAVY | VF_CMD_WATCHABLE},
     {"record", "FILE|stop", "record successful commands to a script",
      "  Starts writing every successful command to FILE, a script that replays the\n"
      "  session. The file is written atomically at `record stop` or at exit.\n",
-     cmd_record, COMPLETE_FILE, 1},
-    {"help", "[COMMAND]", "list the commands or describe one", "", cmd_help, COMPLETE_COMMAND, 1},
+     cmd_record, COMPLETE_FILE, VF_CMD_NO_RECORD | VF_CMD_HEAVY},
+    {"help", "[COMMAND]", "list the commands or describe one", "", cmd_help, COMPLETE_COMMAND,
+     VF_CMD_NO_RECORD},
     {"quit", "", "end the session", "  Also: exit, or end of input (Ctrl-D).\n", cmd_quit,
-     COMPLETE_NONE, 1},
-    {"exit", "", "end the session (same as quit)", "", cmd_quit, COMPLETE_NONE, 1},
+     COMPLETE_NONE, VF_CMD_NO_RECORD | VF_CMD_HEAVY},
+    {"exit", "", "end the session (same as quit)", "", cmd_quit, COMPLETE_NONE,
+     VF_CMD_NO_RECORD | VF_CMD_HEAVY},
 };
 const int vf_n_commands = sizeof vf_commands / sizeof *vf_commands;
 

@@ -5,7 +5,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "progress.h"
+#include "progress_display.h"
+#include "scene.h"
+#include "session.h"
 
 typedef struct continue_ctx {
   vf_session *s;

@@ -1,5 +1,9 @@
 /* vesiflow workbench: `load contour FILE`, a meridian given as points (contour.h). */
-#include "cli.h"
+#include "diagnostics.h"
+#include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 #include <ctype.h>
 #include <errno.h>

@@ -1,6 +1,6 @@
 /* vesiflow workbench: the full-screen dashboard of `watch` (ncursesw).
  *
- * It is a progress hook (cli.h): the screen is entered when the command begins its
+ * It is a progress hook (progress_display.h): the screen is entered when the command begins its
  * computation and left when it ends, so readline never runs inside curses.  The
  * computation stays in this thread; the hook is called at every history row or
  * branch point and, throttled, between them from the velocity provider: there the
@@ -30,6 +30,10 @@
 #include <unistd.h>
 
 #include "dashboard.h"
+
+#include "diagnostics.h"
+#include "progress_display.h"
+#include "session.h"
 
 #define TREND 24   /* values kept for the trend of each observable */
 #define NOBS 8     /* observables shown */

@@ -2,7 +2,7 @@
 #ifndef VF_DASHBOARD_H
 #define VF_DASHBOARD_H
 
-#include "cli.h"
+#include "progress_display.h"
 
 /* The dashboard's progress hook, or NULL with the reason in *why when the terminal
  * cannot be used (the caller falls back to line mode).  The screen is entered when
@@ -10,10 +10,5 @@
 const vf_progress_hook *dashboard_hook(vf_session *s, const char **why);
 /* Leave the screen if it is still up (after an error path). */
 void dashboard_leave(vf_session *s);
-
-/* shared with the line mode (progress.c) */
-double progress_fraction(const vf_task *task, const vf_progress_point *pt, double vn0);
-void progress_eta(double elapsed, double fraction, char *buf, size_t n);
-const char *progress_task_name(vf_task_kind k);
 
 #endif

@@ -4,7 +4,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "progress.h"
+#include "progress_display.h"
+#include "scene.h"
+#include "session.h"
 
 static int on_history(void *ctx, const vf_history_row *row) {
   vf_physics *p = ctx;
@@ -292,21 +299,4 @@ int cmd_relax(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   if (st == VF_OK) scene->stationary_rate = scene->rate;
   return finish_run(s, scene, st, &rep, "relax");
-}
-int physics_history(vf_session *s, const vf_history_row **rows) {
-  vf_physics *p = s->physics;
-  *rows = p ? p->history : NULL;
-  return p && p->history ? p->n_history : 0;
-}
-
-int physics_set_history(vf_session *s, const vf_history_row *rows, int n) {
-  vf_physics *p = physics(s);
-  if (!p) return VF_ENOMEM;
-  if (n > HISTORY_MAX) n = HISTORY_MAX;
-  if (!p->history && n > 0) p->history = malloc(HISTORY_MAX * sizeof *p->history);
-  if (!p->history && n > 0) return VF_ENOMEM;
-  if (n > 0) memcpy(p->history, rows, (size_t)n * sizeof *rows);
-  p->n_history = n;
-  p->history_full = 0;
-  return VF_OK;
 }

@@ -4,7 +4,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 /* The smallest v the prolate branch is resolved at with the default options (at v = 0.1
  * it needs N = 339 of the 340 harmonics the equilibrium allows). */

@@ -11,7 +11,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
+#include "expr.h"
+
+#include "args.h"
+#include "diagnostics.h"
+#include "session.h"
+#include "settings.h"
+#include "values.h"
 
 typedef struct {
   vf_session *s;

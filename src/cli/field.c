@@ -5,7 +5,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
+#include "args.h"
+#include "diagnostics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 /* a finite number at `digits` significant digits, "-" otherwise */
 static const char *field_num(int digits, double x, char buf[32]) {

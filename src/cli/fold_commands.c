@@ -5,7 +5,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 /* What the ladder calls back between its rungs. */
 typedef struct fold_ctx {

@@ -13,7 +13,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "cli.h"
+#include "commands.h"
+#include "input.h"
+#include "plot.h"
+#include "record.h"
+#include "repl.h"
+#include "session.h"
+#include "settings.h"
 
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -279,32 +285,13 @@ int main(int argc, char **argv) {
   }
 
   int batch = ne > 0 || script;
-  vf_input ein = {.name = "-e"};
-  long eline = 0;
-  for (int i = 0; i < ne && !s.quit; ++i) {
-    /* each -e is a script of its own: its lines run in turn, numbered on from
-     * the previous -e (so "-e:LINE" names the line) */
-    const char *p = exprs[i];
-    int r = CMD_OK;
-    do {
-      const char *nl = strchr(p, '\n');
-      size_t n = nl ? (size_t)(nl - p) : strlen(p);
-      char *one = malloc(n + 1);
-      if (!one) {
-        r = CMD_ERROR;
-        break;
-      }
-      memcpy(one, p, n);
-      one[n] = 0;
-      s.input = &ein;
-      ein.line = ++eline;
-      r = run_line(&s, one);
-      s.input = NULL;
-      free(one);
-      worst = worse(worst, r);
-      p = nl ? nl + 1 : NULL;
-    } while (p && !s.quit && (r == CMD_OK || s.keep_going));
-    if (r != CMD_OK && !s.keep_going) goto finish;
+  if (ne > 0) {
+    /* the -e options are one input: its lines numbered on from one -e to the next (so
+     * "-e:LINE" names the line), stopped at the first error unless -k */
+    vf_input ein = {.name = "-e"};
+    vf_line_source src = input_texts(exprs, ne);
+    worst = process_input(&s, &src, &ein);
+    if (worst != CMD_OK && !s.keep_going) goto finish;
   }
   if (script && !s.quit && (worst == CMD_OK || s.keep_going)) {
     worst = worse(worst, run_file(&s, script, script_argc, script_argv));
@@ -320,7 +307,8 @@ int main(int argc, char **argv) {
       run_interactive(&s);
     } else {
       vf_input in = {.name = "<stdin>"};
-      worst = worse(worst, run_stream(&s, stdin, &in));
+      vf_line_source src = input_file(stdin);
+      worst = worse(worst, process_input(&s, &src, &in));
     }
   }
 finish:

@@ -13,8 +13,13 @@
 
 #include "physics.h"
 
+#include "diagnostics.h"
+#include "scene.h"
+#include "session.h"
+
 vf_physics *physics(vf_session *s) {
   if (!s->physics) {
+    if (session_on_free(s, physics_free) != 0) return NULL;
     vf_physics *p = calloc(1, sizeof *p);
     if (!p) return NULL;
     vf_flow_init(&p->flow, 0);
@@ -63,6 +68,44 @@ void physics_new_shape(vf_session *s) {
   p->n_history = p->history_full = 0;
   p->n_branch = 0;
   p->have_fold = p->n_recent = 0;
+}
+
+/* Install `shape` as the new current and reference shape of the scene. */
+int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch) {
+  vf_observables o;
+  scene->shape = *shape; /* the working copy: discarded on failure */
+  int st = scene_observables(scene, &o);
+  if (st) return cli_numeric(s, st, "the new shape");
+  scene->reference = *shape;
+  scene->reference_rate = 0.0; /* made at rest; load says otherwise */
+  scene->r0 = o.central_radius;
+  scene->have_shape = 1;
+  scene->t = 0.0;
+  scene->resolution_chosen = 0;
+  scene->harmonics_fixed = 0;
+  scene->resolution_note[0] = 0;
+  scene->stationary_rate = NAN;
+  snprintf(scene->branch, sizeof scene->branch, "%s", branch);
+  physics_new_shape(s);
+  return CMD_OK;
+}
+
+int physics_history(vf_session *s, const vf_history_row **rows) {
+  vf_physics *p = s->physics;
+  *rows = p ? p->history : NULL;
+  return p && p->history ? p->n_history : 0;
+}
+
+int physics_set_history(vf_session *s, const vf_history_row *rows, int n) {
+  vf_physics *p = physics(s);
+  if (!p) return VF_ENOMEM;
+  if (n > HISTORY_MAX) n = HISTORY_MAX;
+  if (!p->history && n > 0) p->history = malloc(HISTORY_MAX * sizeof *p->history);
+  if (!p->history && n > 0) return VF_ENOMEM;
+  if (n > 0) memcpy(p->history, rows, (size_t)n * sizeof *rows);
+  p->n_history = n;
+  p->history_full = 0;
+  return VF_OK;
 }
 
 int units(vf_session *s, const vf_scene *scene, double *u) {

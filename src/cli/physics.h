@@ -1,13 +1,11 @@
-/* vesiflow workbench: what the physics commands share -- the session's tables and
- * velocity provider (struct vf_physics) and the helpers of every command family:
- * physics.c (the state, units, the resolution policy, Newton's options and start),
- * equilibrium_commands.c, dynamics_commands.c (step, run, relax),
- * stationary_commands.c, continue_commands.c (branches and the gauge that follows
- * them), fold_commands.c, spectrum_commands.c and table_commands.c (table, fit). */
+/* vesiflow workbench: the session's physics -- its tables and velocity provider (struct
+ * vf_physics), the state, units, the resolution policy, Newton's options and start
+ * (physics.c).  The command families (physics_commands.h) and the services below them
+ * (autosave, values) use it. */
 #ifndef VF_PHYSICS_H
 #define VF_PHYSICS_H
 
-#include "cli.h"
+#include "session.h"
 
 #define HISTORY_MAX 200000
 #define BRANCH_MAX 20000
@@ -56,15 +54,6 @@ struct vf_physics {
   vf_session *session; /* for the progress reports of the callbacks */
 };
 
-/* The gauge followed along a branch, a path or a run (follow_gauge). */
-typedef struct neck_follow {
-  vf_physics *p;
-  int moves;
-  double tail;     /* the branch's tail goal (follow_gauge) */
-  int neck_auto;   /* the neck term follows the neck (set neck auto or chosen so) */
-  int local_moves; /* times the gauge took the shape's local profile */
-} neck_follow;
-
 /* ---- physics.c ---- */
 
 /* The session's tables and provider, made on first use (NULL: out of memory). */
@@ -93,19 +82,20 @@ int leading_rate(vf_physics *p, const vf_shape *shape, double rate, int parity,
 /* An error estimate with three digits, "-" when there is none. */
 const char *err_num(double x, char buf[32]);
 
-/* ---- continue_commands.c ---- */
-
-/* Continuation settings of the workbench (folds to 1e-9 in the rate, Ctrl-C, steps from
- * ds up to 20 ds, constraints A and V). */
-void branch_options(double ds, double area, double volume, double lambda_end, int folds,
-                    vf_stationary_branch_options *o);
-/* The branch from `shape`, stationary at `from`, to `to` (physics_branch_to); with
- * stop_at_fold a fold before `to` is VF_EDOMAIN with its rate in *fold_rate. */
-int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from, double to,
-              int stop_at_fold, double *fold_rate);
-/* The restart callbacks of a branch (ctx: neck_follow): the gauge's profile follows the
- * shape (set grading auto), or its neck term follows the neck (set neck auto). */
-int follow_gauge(void *ctx, vf_shape *shape);
-int follow_neck(void *ctx, vf_shape *shape);
+/* Install `shape` as the new current and reference shape of the scene. */
+int scene_new_shape(vf_session *s, vf_scene *scene, const vf_shape *shape, const char *branch);
+void physics_free(vf_session *s);
+void physics_new_shape(vf_session *s);
+/* vn, sigma0, rate_c, L_c, R_c in reporting units (u the length unit): 1 found, 0 not a
+ * physics name, -1 error reported. */
+int physics_value(vf_session *s, const vf_scene *scene, const char *name, double u, double *x);
+/* `shape` reparametrised to the gauge profile of `flow`, or as it is when that has the
+ * smaller residual at `rate` (a branch state off the target parametrisation). */
+vf_shape gauge_start(vf_flow *flow, const vf_shape *shape, double rate);
+/* CMD_OK, or the error that the computation on `shape` would not fit in memory */
+int physics_memory_check(vf_session *s, int n_harmonics, int symmetric, const char *what);
+/* history of run and relax, for autosave and load (rows in internal units) */
+int physics_history(vf_session *s, const vf_history_row **rows);
+int physics_set_history(vf_session *s, const vf_history_row *rows, int n);
 
 #endif

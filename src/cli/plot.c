@@ -28,7 +28,14 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "cli.h"
+#include "plot.h"
+
+#include "args.h"
+#include "diagnostics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
+#include "values.h"
 
 struct vf_plot {
   pid_t pid;
@@ -127,7 +134,7 @@ static int plot_open(vf_session *s, const char *gp) {
   fcntl(in[1], F_SETFD, FD_CLOEXEC);
   fcntl(err[0], F_SETFD, FD_CLOEXEC);
   vf_plot *p = calloc(1, sizeof *p);
-  if (!p || !(p->to = fdopen(in[1], "w"))) {
+  if (!p || session_on_free(s, plot_close) != 0 || !(p->to = fdopen(in[1], "w"))) {
     free(p);
     close(in[1]);
     close(err[0]);

@@ -8,7 +8,13 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "cli.h"
+#include "repl.h"
+
+#include "commands.h"
+#include "diagnostics.h"
+#include "input.h"
+#include "session.h"
+#include "settings.h"
 
 #ifdef HAVE_READLINE
 #include <readline/history.h>
@@ -160,11 +166,45 @@ static int signal_hook(void) {
 }
 #endif
 
+#ifdef HAVE_READLINE
+static long next_readline(vf_line_source *src) {
+  free(src->line);
+  src->line = NULL;
+  src->cap = 0;
+  char *line = readline(PROMPT);
+  if (!line) {
+    fputc('\n', stdout);
+    return VF_READ_EOF;
+  }
+  src->line = line;
+  src->cap = strlen(line) + 1;
+  if (*line) {
+    HIST_ENTRY *last = history_length > 0 ? history_get(history_base + history_length - 1) : NULL;
+    if (!last || strcmp(last->line, line) != 0) add_history(line);
+  }
+  return src->cap - 1 > VF_LINE_MAX ? VF_READ_TOO_LONG : (long)(src->cap - 1);
+}
+#else
+static long next_prompt_line(vf_line_source *src) {
+  fputs(PROMPT, stdout);
+  fflush(stdout);
+  ssize_t n = getline(&src->line, &src->cap, stdin);
+  if (n < 0) {
+    fputc('\n', stdout);
+    if (vf_interrupted) {
+      clearerr(stdin);
+      return VF_READ_AGAIN;
+    }
+    return VF_READ_EOF;
+  }
+  if (n > 0 && src->line[n - 1] == '\n') src->line[--n] = 0;
+  return n > VF_LINE_MAX ? VF_READ_TOO_LONG : (long)n;
+}
+#endif
+
 int run_interactive(vf_session *s) {
   vf_input in = {.name = "<tty>", .interactive = 1};
-  in.parent = s->input;
-  s->input = &in;
-  int status = CMD_OK;
+  vf_line_source src = {.interactive = 1};
 #ifdef HAVE_READLINE
   char *hist = history_path();
   rl_readline_name = "vesiflow";
@@ -175,55 +215,16 @@ int run_interactive(vf_session *s) {
   using_history();
   stifle_history(2000);
   if (hist) read_history(hist);
-  while (!s->quit) {
-    vf_interrupted = 0;
-    char *line = readline(PROMPT);
-    if (!line) {
-      fputc('\n', stdout);
-      break;
-    }
-    ++in.line;
-    if (*line) {
-      HIST_ENTRY *last = history_length > 0 ? history_get(history_base + history_length - 1) : NULL;
-      if (!last || strcmp(last->line, line) != 0) add_history(line);
-      if (strlen(line) > VF_LINE_MAX)
-        cli_diag(s, "error", "line longer than 1048576 bytes");
-      else
-        run_line(s, line);
-      if (vf_interrupted) {
-        vf_interrupted = 0;
-        cli_diag(s, "error", "interrupted; the scene is the last good state");
-      }
-    }
-    free(line);
-  }
+  src.next = next_readline;
+#else
+  src.next = next_prompt_line;
+#endif
+  int status = process_input(s, &src, &in);
+#ifdef HAVE_READLINE
   if (hist) {
     write_history(hist);
     free(hist);
   }
-#else
-  char *buf = NULL;
-  size_t cap = 0;
-  while (!s->quit) {
-    vf_interrupted = 0;
-    fputs(PROMPT, stdout);
-    fflush(stdout);
-    ssize_t n = getline(&buf, &cap, stdin);
-    if (n < 0) {
-      if (vf_interrupted) {
-        clearerr(stdin);
-        fputc('\n', stdout);
-        continue;
-      }
-      fputc('\n', stdout);
-      break;
-    }
-    ++in.line;
-    if (n > 0 && buf[n - 1] == '\n') buf[n - 1] = 0;
-    run_line(s, buf);
-  }
-  free(buf);
 #endif
-  s->input = in.parent;
   return status;
 }

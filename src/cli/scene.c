@@ -1,10 +1,14 @@
-/* vesiflow workbench: the scene, its units, and the values `show` and `print` see. */
+/* vesiflow workbench: the scene, its units, and the cache of the values `show` and `print`
+ * see (values.c computes them). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
+#include "scene.h"
+
+#include "diagnostics.h"
+#include "session.h"
 
 void scene_init(vf_scene *scene) {
   memset(scene, 0, sizeof *scene);
@@ -99,26 +103,6 @@ const char *const vf_computed_names[] = {
     "branch",     "symmetric", "rate_c", "L_c", "R_c", "spheroid_distance",
     "resolution", NULL};
 
-static int needs_shape(const char *name) {
-  static const char *const shape_names[] = {"v",
-                                            "area",
-                                            "volume",
-                                            "e",
-                                            "L",
-                                            "R",
-                                            "Rmax",
-                                            "N",
-                                            "asym",
-                                            "symmetric",
-                                            "vn",
-                                            "sigma0",
-                                            "spheroid_distance",
-                                            NULL};
-  for (int i = 0; shape_names[i]; ++i)
-    if (strcmp(name, shape_names[i]) == 0) return 1;
-  return 0;
-}
-
 /* `show` asks for many values of one scene, and each needs the length unit (the
  * reference's volume on grids doubled to round-off) and the shape's observables on
  * grids doubled to the tolerance: at N = 512 that is seconds a value.  The last of
@@ -145,7 +129,8 @@ static int same_shape(const vf_shape *a, const vf_shape *b) {
 }
 
 static struct vf_value_cache *value_cache(vf_session *s) {
-  if (!s->values) s->values = calloc(1, sizeof *s->values);
+  if (!s->values && session_on_free(s, scene_value_cache_free) == 0)
+    s->values = calloc(1, sizeof *s->values);
   return s->values;
 }
 
@@ -170,7 +155,7 @@ int scene_cached_length_unit(vf_session *s, const vf_scene *scene, double *u, ch
   return st;
 }
 
-static int cached_observables(vf_session *s, const vf_scene *scene, vf_observables *o) {
+int scene_cached_observables(vf_session *s, const vf_scene *scene, vf_observables *o) {
   struct vf_value_cache *c = value_cache(s);
   if (c && c->have_observables && c->observables_tol == scene->tol &&
       same_shape(&c->observables_shape, &scene->shape)) {
@@ -185,69 +170,4 @@ static int cached_observables(vf_session *s, const vf_scene *scene, vf_observabl
     c->observables = *o;
   }
   return st;
-}
-
-int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *out) {
-  int known = needs_shape(name) || strcmp(name, "t") == 0 || strcmp(name, "rate_c") == 0 ||
-              strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0;
-  if (!known) return 0;
-  if (needs_shape(name) && !scene->have_shape) {
-    cli_error(s, "%s: no shape yet (use sphere, spheroid or load)", name);
-    return -1;
-  }
-  char err[256];
-  double u;
-  int st = scene_cached_length_unit(s, scene, &u, err, sizeof err);
-  if (st) {
-    cli_error(s, "%s: %s", name, err);
-    return -1;
-  }
-  double x = 0.0;
-  if (strcmp(name, "vn") == 0 || strcmp(name, "sigma0") == 0 || strcmp(name, "rate_c") == 0 ||
-      strcmp(name, "L_c") == 0 || strcmp(name, "R_c") == 0) {
-    int r = physics_value(s, scene, name, u, &x);
-    if (r <= 0) return r;
-  } else if (strcmp(name, "t") == 0)
-    x = scene->t / (u * u * u);
-  else if (strcmp(name, "N") == 0)
-    x = scene->shape.n_harmonics;
-  else if (strcmp(name, "symmetric") == 0)
-    x = scene->shape.symmetric;
-  else if (strcmp(name, "spheroid_distance") == 0) {
-    /* relative to a, in every unit system */
-    st = vf_shape_spheroid_distance(&scene->shape, 0, &x);
-    if (st) {
-      cli_error(s, "%s: %s", name, vf_status_string(st));
-      return -1;
-    }
-  } else {
-    vf_observables o;
-    st = cached_observables(s, scene, &o);
-    if (st) {
-      cli_error(s, "%s: %s", name, vf_status_string(st));
-      return -1;
-    }
-    if (strcmp(name, "v") == 0)
-      x = o.reduced_volume;
-    else if (strcmp(name, "area") == 0)
-      x = o.area / (u * u);
-    else if (strcmp(name, "volume") == 0)
-      x = o.volume / (u * u * u);
-    else if (strcmp(name, "e") == 0)
-      x = o.e;
-    else if (strcmp(name, "L") == 0)
-      x = o.half_length / u;
-    else if (strcmp(name, "R") == 0)
-      x = o.central_radius / u;
-    else if (strcmp(name, "Rmax") == 0)
-      x = o.max_radius / u;
-    else if (strcmp(name, "asym") == 0)
-      x = scene->shape.symmetric ? 0.0 : o.asymmetry;
-  }
-  if (!isfinite(x)) {
-    cli_error(s, "%s: the value is not finite (the shape is invalid)", name);
-    return -1;
-  }
-  *out = x;
-  return 1;
 }

@@ -12,7 +12,12 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "cli.h"
+#include "settings.h"
+
+#include "args.h"
+#include "diagnostics.h"
+#include "scene.h"
+#include "session.h"
 
 /* ---- setters: CMD_OK, or an error naming `label` (the setting and value as typed) ---- */
 

@@ -4,7 +4,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 /* The error estimate of each growth rate of `sp`: the spectrum again at 1.5 N, at
  * the stationary state of that resolution (Newton from the resampled shape, the

@@ -3,7 +3,14 @@
 #include <math.h>
 #include <string.h>
 
+#include "args.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "progress.h"
+#include "progress_display.h"
+#include "scene.h"
+#include "session.h"
 
 /* Newton's residuals as text, for the report. */
 static void residual_text(const vf_stationary_report *rep, char *seq, size_t n) {

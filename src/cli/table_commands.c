@@ -4,7 +4,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "barrier.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 static const char *num(int digits, double x, char buf[32]) {
   return isfinite(x) ? fmt_num(digits, x, buf) : "-";

@@ -2,7 +2,8 @@
  * variables, splitting, dispatch, argument getters of the cheap commands) must
  * give a result or an error, never a crash.  Commands that compute for long or
  * touch files are dispatched but not run (session.fuzz_safe). */
-#include "../../src/cli/cli.h"
+#include "../../src/cli/dispatch.h"
+#include "../../src/cli/input.h"
 
 #include <stdint.h>
 #include <stdlib.h>

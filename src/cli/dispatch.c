@@ -1,4 +1,4 @@
-/* vesiflow workbench: lexer, dispatch, nested inputs, diagnostics and `record`.
+/* vesiflow workbench: one line of input run -- lexer and dispatch through the command table.
  *
  * A line is: variables substituted ($1..$9, $NAME from -D, ${NAME}, $$ for a dollar;
  * nothing inside single quotes), then split into commands at ';' and cut at '#'
@@ -6,92 +6,16 @@
  * "..." or '...' group blanks into one word.  A word KEY=VALUE with an identifier
  * KEY is a keyword argument. */
 #include <ctype.h>
-#include <errno.h>
-#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
-#include "cli.h"
+#include "dispatch.h"
 
-volatile sig_atomic_t vf_interrupted = 0;
-
-void session_init(vf_session *s) {
-  memset(s, 0, sizeof *s);
-  scene_init(&s->scene);
-  s->out = stdout;
-}
-
-void session_free(vf_session *s) {
-  if (s->record) record_stop(s);
-  plot_close(s);
-  physics_free(s);
-  barrier_free(s);
-  progress_free(s);
-  scene_value_cache_free(s);
-  for (int i = 0; i < s->ndefines; ++i) {
-    free(s->defines[i].name);
-    free(s->defines[i].value);
-  }
-  free(s->defines);
-  s->defines = NULL;
-  s->ndefines = 0;
-}
-
-int cli_error(vf_session *s, const char *fmt, ...) {
-  if (s->err_set) return CMD_ERROR; /* keep the first, most precise message */
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(s->err, sizeof s->err, fmt, ap);
-  va_end(ap);
-  s->err_set = 1;
-  return CMD_ERROR;
-}
-
-int cli_numeric(vf_session *s, int status, const char *fmt, ...) {
-  if (!s->err_set) {
-    char msg[768];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    snprintf(s->err, sizeof s->err, "%s: %s", msg, vf_status_string(status));
-    s->err_set = 1;
-  }
-  return CMD_NUMERIC;
-}
-
-/* A numerical failure described in full by the caller (no status string appended). */
-int cli_numeric_text(vf_session *s, const char *fmt, ...) {
-  if (!s->err_set) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(s->err, sizeof s->err, fmt, ap);
-    va_end(ap);
-    s->err_set = 1;
-  }
-  return CMD_NUMERIC;
-}
-
-/* Print `msg` with control bytes escaped, so garbage input cannot corrupt the terminal. */
-static void put_clean(FILE *f, const char *msg) {
-  for (const unsigned char *p = (const unsigned char *)msg; *p; ++p) {
-    if (*p < 0x20 || *p == 0x7f)
-      fprintf(f, "\\x%02x", *p);
-    else
-      fputc(*p, f);
-  }
-}
-
-void cli_diag(vf_session *s, const char *kind, const char *msg) {
-  fflush(s->out);
-  if (s->input && !s->input->interactive)
-    fprintf(stderr, "%s:%ld: ", s->input->name, s->input->line);
-  fprintf(stderr, "%s: ", kind);
-  put_clean(stderr, msg);
-  fputc('\n', stderr);
-  fflush(stderr);
-}
+#include "args.h"
+#include "commands.h"
+#include "diagnostics.h"
+#include "record.h"
+#include "session.h"
 
 /* ---- variable substitution ---- */
 
@@ -320,17 +244,12 @@ static int run_command(vf_session *s, char *text) {
   }
   *work = s->scene;
   s->current_line = record_text;
-  static const char *const heavy[] = {
-      "equilibrium", "step",  "run",   "relax",  "stationary", "continue", "fold",   "fit",
-      "spectrum",    "table", "save",  "load",   "source",     "cd",       "record", "plot",
-      "quit",        "exit",  "watch", "resume", "barrier",    "pull", NULL};
-  int skip = 0;
-  for (int i = 0; s->fuzz_safe && heavy[i]; ++i) skip |= strcmp(c->name, heavy[i]) == 0;
+  const int skip = s->fuzz_safe && (c->flags & VF_CMD_HEAVY);
   status = skip ? CMD_OK : c->handler(s, work, a);
   s->current_line = NULL;
   if (status == CMD_OK || status == CMD_QUIT) {
     s->scene = *work;
-    if (!c->no_record) record_command(s, record_text);
+    if (!(c->flags & VF_CMD_NO_RECORD)) record_command(s, record_text);
   } else if (s->err_set) {
     /* Prefix handler messages with the command name. */
     size_t nl = strlen(c->name) + 2, el = strlen(s->err);
@@ -407,146 +326,4 @@ int run_line(vf_session *s, const char *line) {
   }
   free(sub);
   return status;
-}
-
-/* Read one line of any length up to VF_LINE_MAX; returns length, -1 at EOF, -2 for an
- * over-long line (consumed), -3 for a NUL byte. */
-static long read_line(FILE *f, char **buf, size_t *cap) {
-  size_t n = 0;
-  int c, toolong = 0, nul = 0, any = 0;
-  while ((c = getc(f)) != EOF) {
-    any = 1;
-    if (c == '\n') break;
-    if (c == 0) nul = 1;
-    if (n >= VF_LINE_MAX) {
-      toolong = 1;
-      continue;
-    }
-    if (n + 2 > *cap) {
-      size_t nc = *cap ? *cap * 2 : 256;
-      char *q = realloc(*buf, nc);
-      if (!q) return -4;
-      *buf = q;
-      *cap = nc;
-    }
-    (*buf)[n++] = (char)c;
-  }
-  if (!any) return -1;
-  if (!*buf) {
-    *buf = malloc(1);
-    if (!*buf) return -4;
-    *cap = 1;
-  }
-  (*buf)[n] = 0;
-  if (toolong) return -2;
-  if (nul) return -3;
-  return (long)n;
-}
-
-int run_stream(vf_session *s, FILE *f, vf_input *in) {
-  in->parent = s->input;
-  s->input = in;
-  char *buf = NULL;
-  size_t cap = 0;
-  int status = CMD_OK;
-  while (!s->quit) {
-    long n = read_line(f, &buf, &cap);
-    if (n == -1) break;
-    ++in->line;
-    int r;
-    if (n == -2) {
-      cli_diag(s, "error", "line longer than 1048576 bytes");
-      r = CMD_ERROR;
-    } else if (n == -3) {
-      cli_diag(s, "error", "NUL byte in the input (binary data?)");
-      r = CMD_ERROR;
-    } else if (n == -4) {
-      cli_diag(s, "error", "out of memory");
-      r = CMD_ERROR;
-    } else {
-      r = run_line(s, buf);
-    }
-    status = worse(status, r);
-    if (vf_interrupted) {
-      cli_diag(s, "error", "interrupted");
-      status = worse(status, CMD_ERROR);
-      break;
-    }
-    if (r != CMD_OK && !s->keep_going) break;
-  }
-  if (ferror(f)) {
-    cli_diag(s, "error", "read error");
-    status = worse(status, CMD_ERROR);
-  }
-  free(buf);
-  s->input = in->parent;
-  return status;
-}
-
-int run_file(vf_session *s, const char *path, int argc, char **argv) {
-  if (s->depth >= VF_SOURCE_DEPTH_MAX)
-    return cli_error(s, "%s: scripts nested deeper than %d", path, VF_SOURCE_DEPTH_MAX);
-  struct stat sb;
-  if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) return cli_error(s, "%s: is a directory", path);
-  FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "r");
-  if (!f) return cli_error(s, "%s: %s", path, strerror(errno));
-  vf_input in = {.name = strcmp(path, "-") == 0 ? "<stdin>" : path, .argc = argc, .argv = argv};
-  ++s->depth;
-  int r = run_stream(s, f, &in);
-  --s->depth;
-  if (f != stdin) fclose(f);
-  return r;
-}
-
-/* ---- record ---- */
-
-int record_start(vf_session *s, const char *path) {
-  if (s->record) {
-    int r = record_stop(s);
-    if (r != CMD_OK) return r;
-  }
-  /* Create the file now, so that a bad path is reported at once. */
-  static const char header[] = "# vesiflow session record\n";
-  char err[VF_STATE_ERROR_MAX];
-  if (vf_write_file_atomic(path, header, sizeof header - 1, err, sizeof err) != VF_OK)
-    return cli_error(s, "%s", err);
-  char *p = strdup(path);
-  if (!p) return cli_error(s, "out of memory");
-  s->record_buf = NULL;
-  s->record_len = 0;
-  FILE *f = open_memstream(&s->record_buf, &s->record_len);
-  if (!f) {
-    free(p);
-    return cli_error(s, "out of memory");
-  }
-  s->record = f;
-  s->record_path = p;
-  s->record_depth = s->depth;
-  fputs(header, f);
-  return CMD_OK;
-}
-
-/* Writes the recorded commands atomically; returns CMD_OK or CMD_ERROR. */
-int record_stop(vf_session *s) {
-  if (!s->record) return CMD_OK;
-  FILE *f = s->record;
-  s->record = NULL;
-  int bad = fclose(f) != 0;
-  int status = CMD_OK;
-  char err[VF_STATE_ERROR_MAX];
-  if (bad || !s->record_buf)
-    status = cli_error(s, "%s: out of memory while recording", s->record_path);
-  else if (vf_write_file_atomic(s->record_path, s->record_buf, s->record_len, err, sizeof err) !=
-           VF_OK)
-    status = cli_error(s, "%s", err);
-  free(s->record_buf);
-  free(s->record_path);
-  s->record_path = s->record_buf = NULL;
-  s->record_len = 0;
-  return status;
-}
-
-void record_command(vf_session *s, const char *text) {
-  if (!s->record || s->depth != s->record_depth) return;
-  fprintf(s->record, "%s\n", text);
 }
