@@ -175,6 +175,7 @@ SH_TESTS = \
 	tests/test_cli_state.sh \
 	tests/test_cli_digits.sh \
 	tests/test_cli_golden.sh \
+	tests/test_cli_layers.sh \
 	tests/test_man.sh \
 	tests/test_plot.sh \
 	tests/test_repl.sh \
