@@ -14,7 +14,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
+#include "barrier.h"
+
+#include "args.h"
+#include "diagnostics.h"
+#include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 /* The default limit of a path's pole half-length, in units of the stable state's: the
  * saddles of the metastable range lie far out (v = 0.4 at 0.9 rate_c: 4.6 L_stable), and
@@ -42,6 +49,7 @@ struct vf_barrier_state {
 
 static struct vf_barrier_state *state(vf_session *s) {
   if (!s->barrier) {
+    if (session_on_free(s, barrier_free) != 0) return NULL;
     struct vf_barrier_state *b = calloc(1, sizeof *b);
     if (!b) return NULL;
     vf_flow_alloc(&b->flow, 0);
@@ -164,6 +172,19 @@ static int path_progress(void *ctx, const vf_pull_point *pt) {
             fmt_num(c->s->scene.digits, pt->work, b3), pt->harmonics);
   fflush(c->s->out);
   return VF_OK;
+}
+
+/* A pulling path raises N by the tail rule up to nmax: the arrays of the largest N must
+ * fit before the path starts (memory.h). */
+static int path_memory_check(vf_session *s, const vf_scene *scene, int symmetric) {
+  const int n0 = scene->shape.n_harmonics;
+  const int big = scene->max_harmonics > n0 ? scene->max_harmonics : n0;
+  char what[96];
+  snprintf(what, sizeof what, "N=%d (%s, %s subspace)", big, big > n0 ? "nmax" : "the shape's",
+           symmetric ? "symmetric" : "general");
+  return physics_memory_check_bytes(s, vf_memory_estimate(big, symmetric), what,
+                                    big > n0 ? "lower nmax (set nmax) or raise the limit"
+                                             : "lower N (resample) or raise the limit");
 }
 
 /* The flow and the path options of a pulling path from the scene (barrier, pull): the
@@ -845,8 +866,7 @@ int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
                      "barrier asym: the slender model has no asymmetric escape (set model full)");
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   if (scene->model == 0) {
-    const int r = physics_memory_check(s, scene->shape.n_harmonics, !asym && scene->shape.symmetric,
-                                       "barrier");
+    const int r = path_memory_check(s, scene, !asym && scene->shape.symmetric);
     if (r != CMD_OK) return r;
   }
   char err[256];
@@ -915,7 +935,7 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
   {
-    const int r = physics_memory_check(s, scene->shape.n_harmonics, 1, "pull");
+    const int r = path_memory_check(s, scene, 1);
     if (r != CMD_OK) return r;
   }
   char err[256], b0[32], b1[32], b2[32], b3[32];
