@@ -1,7 +1,7 @@
 #!/bin/sh
 # The saddle-node of the v = 0.3 prolate (L0/R0 = 24.5): continuation from the equilibrium
 # through the fold onto the unstable branch, the fold found again at 1.5 N, and the
-# square-root laws.  N = 48 against N = 72 (both from scripts/branch.vf's recipe); the
+# square-root laws.  N = 48 against N = 72 (both from scripts/branch-recipe.vf's recipe); the
 # converged values (N = 96 against 144, rate_c = 0.333793 to 2e-6) are in docs/validation.md.
 # Then the v = 0.2 prolate at N = 64 against 96, with the signs of its marginal modes.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
