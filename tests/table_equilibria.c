@@ -6,6 +6,7 @@
 
 #include <gsl/gsl_errno.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 static void branch(int b, double v0, double v1, double dv) {
   vf_equilibrium_options o;
@@ -29,12 +30,23 @@ static void branch(int b, double v0, double v1, double dv) {
   }
 }
 
-int main(void) {
+/* table_equilibria [DV]: the step in v, 0.01 by default (scripts/plot-equilibria; its quick
+ * mode takes a coarser one). */
+int main(int argc, char **argv) {
   gsl_set_error_handler_off();
+  double dv = 0.01;
+  if (argc > 1) {
+    char *end;
+    dv = strtod(argv[1], &end);
+    if (*end || !(dv > 0 && dv <= 0.1)) {
+      fprintf(stderr, "table_equilibria: the step '%s' is not a number in (0, 0.1]\n", argv[1]);
+      return 2;
+    }
+  }
   printf("branch\tv\te\tsigma\tp\tL\tR\tRmax\tL/R\tN\tresidual\n");
-  branch(VF_BRANCH_PROLATE, 0.99, 0.15, -0.01);
-  branch(VF_BRANCH_OBLATE, 0.99, 0.50, -0.01);
-  branch(VF_BRANCH_STOMATOCYTE, 0.60, 0.70, 0.01);
-  branch(VF_BRANCH_STOMATOCYTE, 0.59, 0.40, -0.01);
+  branch(VF_BRANCH_PROLATE, 0.99, 0.15, -dv);
+  branch(VF_BRANCH_OBLATE, 0.99, 0.50, -dv);
+  branch(VF_BRANCH_STOMATOCYTE, 0.60, 0.70, dv);
+  branch(VF_BRANCH_STOMATOCYTE, 0.59, 0.40, -dv);
   return 0;
 }
