@@ -308,6 +308,13 @@ static int fit_fold_lengths(vf_session *s, vf_physics *p, double d0, int K, int 
       q->L[side] = Lc * (side ? 1.0 + q->d : 1.0 - q->d);
       int st = vf_stationary_solve_length(vf_flow_velocity, &p->flow, &sh, &rate, q->L[side],
                                           &o.stationary, NULL);
+      if (st) { /* Newton from the last pair fails (v = 0.5 at d = 0.008): walk from it along
+                 * the branch in L, each step from the tangent's predictor */
+        sh = prev[side];
+        rate = prev_rate[side];
+        st = vf_stationary_walk_length(vf_flow_velocity, &p->flow, &sh, &rate, q->L[side],
+                                       &o.stationary, NULL);
+      }
       if (!st) st = leading_rate(p, &sh, rate, VF_PARITY_SYM, NULL, &q->lambda[side]);
       if (!st && asym && side == 0) {
         st = leading_rate(p, &sh, rate, VF_PARITY_ASYM, NULL, &q->lambda_asym);
