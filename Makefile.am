@@ -86,6 +86,9 @@ vesiflow_SOURCES = \
 	src/cli/expr.c \
 	src/cli/repl.c \
 	src/cli/plot.c \
+	src/cli/plot.h \
+	src/cli/plot_data.c \
+	src/cli/plot_kinds.c \
 	src/cli/physics.h \
 	src/cli/physics.c \
 	src/cli/equilibrium_commands.c \
