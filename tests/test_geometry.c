@@ -213,10 +213,59 @@ static void test_bulbs_and_necks(void) {
          "vf_shape_bulbs_and_necks: NULL counts refused");
 }
 
+/* Arc length from the upper pole: the sphere's s = pi R tau, and the spheroid's meridian
+ * length 2 c E(1 - a^2/c^2) (2 a E(1 - c^2/a^2) when oblate), its quarter at the equator;
+ * the full length is the node mean of the speed. */
+static void test_arc_length(void) {
+  vf_grid grid;
+  vf_geometry geo;
+  if (vf_geometry_grid_alloc(&grid, &geo, 64) != VF_OK) {
+    tap_ok(0, "arc length: grid");
+    return;
+  }
+  const double tau[4] = {0.0, 0.3, 0.5, 1.0};
+  double s[4];
+  vf_shape sph;
+  vf_shape_sphere(&sph, 1.7, 8);
+  int st = vf_geometry_compute(&sph, &grid, &geo);
+  st = st ? st : vf_geometry_arc_length(&grid, &geo, tau, 4, s);
+  double worst = 0.0, mean = 0.0;
+  for (int i = 0; i < 4; ++i) worst = fmax(worst, fabs(s[i] - M_PI * 1.7 * tau[i]));
+  for (int i = 0; i < grid.n; ++i) mean += geo.speed[i] / grid.n;
+  tap_ok(st == VF_OK && worst < 1e-13, "sphere R = 1.7: s = pi R tau at 0, 0.3, 0.5, 1 (err %.3g)",
+         worst);
+  TAP_CLOSE(s[3], mean, 1e-14, "sphere: s at the lower pole = the node mean of the speed");
+  const double ratios[] = {0.5, 2.0};
+  for (int k = 0; k < 2; ++k) {
+    const double a = 0.8, c = ratios[k] * a, big = fmax(a, c), small = fmin(a, c);
+    vf_shape sp;
+    vf_shape_init(&sp, 1, 1);
+    sp.rho[1] = a / 2;
+    sp.z[1] = c / 2;
+    double E;
+    vf_ellip_ke(1.0 - small * small / (big * big), NULL, &E);
+    st = vf_geometry_compute(&sp, &grid, &geo);
+    st = st ? st : vf_geometry_arc_length(&grid, &geo, tau, 4, s);
+    char what[96];
+    tap_ok(st == VF_OK && s[0] == 0.0, "spheroid c/a = %g: s = 0 at the upper pole", ratios[k]);
+    snprintf(what, sizeof what,
+             "spheroid c/a = %g: s at the lower pole = 2 big E(1 - small^2/big^2)", ratios[k]);
+    TAP_CLOSE(s[3], 2.0 * big * E, 1e-12, what);
+    snprintf(what, sizeof what, "spheroid c/a = %g: s at the equator = a quarter of the ellipse",
+             ratios[k]);
+    TAP_CLOSE(s[2], big * E, 1e-12, what);
+  }
+  const double bad = 1.5;
+  tap_ok(vf_geometry_arc_length(&grid, &geo, &bad, 1, s) == VF_EINVAL, "tau = 1.5 refused");
+  vf_geometry_free(&geo);
+  vf_grid_free(&grid);
+}
+
 int main(void) {
   test_spheroids();
   test_bulbs_and_necks();
   test_sphere();
+  test_arc_length();
   vf_shape base;
   vf_shape_spheroid(&base, 0.8, 0, 1, NULL);
   test_variational("prolate v=0.8", &base, 1);

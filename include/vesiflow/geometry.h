@@ -57,6 +57,14 @@ int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry 
  * (vf_shape_eval at grid->tau): for callers that perturb the curve directly. */
 int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *geometry);
 
+/* The arc length from the upper pole, s(tau) = int_0^tau S dtau', at the m points tau[i]
+ * in [0, 1] (poles included), from the speed S of `geometry` computed on `grid`.  S is even
+ * in tau: its cosine series on the nodes, S = sum_k a_k cos(k pi tau), integrates term by
+ * term to s = a_0 tau + sum_{k>=1} a_k sin(k pi tau) / (k pi), so that s(1) = a_0, the node
+ * mean of S: the meridian length of the gauge (velocity.h). */
+int vf_geometry_arc_length(const vf_grid *grid, const vf_geometry *geometry, const double *tau,
+                           int m, double *s);
+
 /* Principal curvatures at one point tau in [0, 1], poles included. */
 int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, double *c2);
 

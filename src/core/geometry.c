@@ -124,6 +124,27 @@ void vf__geometry_finish(const vf_curve *curve, const vf_grid *grid, const doubl
   }
 }
 
+int vf_geometry_arc_length(const vf_grid *grid, const vf_geometry *g, const double *tau, int m,
+                           double *s) {
+  if (!grid || !g || !tau || !s || m < 0 || g->n < grid->n) return VF_EINVAL;
+  const int n = grid->n;
+  double *a = malloc((size_t)n * sizeof *a);
+  if (!a) return VF_ENOMEM;
+  int st = vf_grid_cosine_coefficients(grid, g->speed, a);
+  for (int i = 0; i < m && !st; ++i) {
+    if (!(tau[i] >= 0.0 && tau[i] <= 1.0)) {
+      st = VF_EINVAL;
+      break;
+    }
+    double sum = a[0] * tau[i];
+    for (int k = 1; k < n; ++k) sum += a[k] * sin(k * M_PI * tau[i]) / (k * M_PI);
+    s[i] = sum;
+    if (!isfinite(sum)) st = VF_ENONFINITE;
+  }
+  free(a);
+  return st;
+}
+
 int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
   if (!curve || !grid || !g || g->n < grid->n || curve->n < grid->n || curve->max_order < 2)
     return VF_EINVAL;
