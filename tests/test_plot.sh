@@ -38,7 +38,43 @@ GNUPLOT=/nonexistent/gnuplot $V -n -e 'equilibrium v=0.9; set rate 2; run 0.3 ev
 grep -q '^set logscale y$' h.gp; ok $? "history vn (1.0 to 0.004): a log axis"
 grep -q '^set logscale y$' h2.gp; ok $((1 - $?)) "history L R: a linear axis"
 grep -q "^set ylabel 'L / a,  R / a'" h2.gp && grep -q '^set key outside right top$' h2.gp; ok $? "  both names and the unit on the axis, the key outside"
-grep -q "^set title 'profile: prolate, N = [0-9]*: v = 0.9, rate = 2 kappa/(eta a^3), t = 0.3'" p.gp; ok $? "profile: the title names the scene"
+grep -q "^set title 'profile against tau: prolate, N = [0-9]*: v = 0.9, rate = 2 kappa/(eta a^3), t = 0.3'" p.gp; ok $? "profile: the title names the scene"
+# plot profile Y... against s|z: the arc length from the upper pole (table profile's s
+# column) or z on the x axis, in the current length unit.
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.8; set units R0; plot profile H against s script ps.gp; plot profile rho against z script pz.gp' > /dev/null 2>&1
+grep -q "^set xlabel 's / R0  (arc length from the upper pole)'" ps.gp && grep -q "^set title 'profile against s: " ps.gp; ok $? "profile against s: the x axis is the arc length in R0"
+awk '/^\$profile << EOD$/ { on = 1; getline; ok = $0 == "# s H"; next } on && /^EOD$/ { exit } on { n++; if ($1 < prev) ok = 0; prev = $1 } END { exit !(ok && n > 10) }' ps.gp; ok $? "  its datablock holds s and H, s increasing"
+grep -q "^set xlabel 'z / R0'" pz.gp && grep -q "^set ylabel 'rho / R0'" pz.gp; ok $? "profile against z: z on the x axis, in R0"
+is "$($V -n -e 'sphere; plot profile H against rho' 2>&1)" "-e:1: error: plot: profile: against 'rho': expected tau, s (arc length) or z" "profile against an unknown axis"
+is "$($V -n -e 'sphere; plot profile H against' 2>&1)" "-e:1: error: plot: profile: missing tau, s or z after against" "profile: against without an axis"
+is "$($V -n -e 'sphere; plot profile against s' 2>&1)" "-e:1: error: plot: profile: missing column name (rho, z, H, sigma, v_rho, v_z, v_n, s)" "profile: no column before against"
+# table profile's s: the sphere's s = pi a tau at every node; an up-down symmetric
+# spheroid's s at mirror nodes adds up to its meridian length, 2 L E(1 - R^2/L^2) for the
+# prolate ellipse of half-length L and radius R (E by the arithmetic-geometric mean).
+$V -n -e 'sphere; set digits 17; table profile sp.tsv' > /dev/null 2>&1
+is "$(head -n 1 sp.tsv | tr '\t' ' ')" "tau rho z H sigma v_rho v_z v_n s" "table profile: s is the last column"
+awk -F '\t' 'NR > 1 { d = $9 - 3.14159265358979324 * $1; if (d < 0) d = -d; if (d > m) m = d; n++ }
+  END { printf "# sphere: max |s - pi tau| = %.3g over %d nodes\n", m, n; exit !(n > 10 && m < 1e-13) }' sp.tsv
+ok $? "  sphere: s = pi a tau at every node"
+$V -n -e 'spheroid v=0.8; set digits 17; table profile el.tsv; print L; print R' > el.txt 2>&1
+awk -F '\t' -v L="$(sed -n 1p el.txt)" -v R="$(sed -n 2p el.txt)" 'NR > 1 { s[NR - 1] = $9; n = NR - 1 } END {
+  m = 1 - R * R / (L * L); a = 1; b = sqrt(1 - m); c2 = m; sum = c2 / 2; p = 1
+  for (k = 0; k < 8; k++) { c = (a - b) / 2; t = (a + b) / 2; b = sqrt(a * b); a = t; sum += p * c * c; p *= 2 }
+  E = 3.14159265358979324 / (2 * a) * (1 - sum); want = 2 * L * E; worst = 0
+  for (i = 1; i <= n; i++) { d = s[i] + s[n + 1 - i] - want; if (d < 0) d = -d; if (d > worst) worst = d }
+  printf "# spheroid v = 0.8: meridian length %.15g, max |s_i + s_(n+1-i) - length| = %.3g\n", want, worst
+  exit !(n > 10 && worst < 1e-12 * want) }' el.tsv
+ok $? "  spheroid v = 0.8: s at the lower pole is the ellipse's meridian length"
+# plot shape half: z >= 0 only (the range starts at the mid-plane), overlays kept.
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; save hs.vf; set rate 0.5; plot shape half with hs.vf script hh.gp; plot shape half script h1.gp' > /dev/null 2>&1
+grep -q '^set xrange \[0:' hh.gp && grep -q "^set title 'z >= 0: prolate, N = " hh.gp; ok $? "shape half: the range starts at z = 0, the title says so"
+grep -q "title 'hs.vf'" hh.gp && grep -q '^set key outside right top$' hh.gp; ok $? "  the saved state drawn over it, the key outside"
+w=$(sed -n 's/^set terminal pngcairo size \([0-9]*\),.*/\1/p' h1.gp); h=$(sed -n 's/^set terminal pngcairo size [0-9]*,\([0-9]*\)$/\1/p' h1.gp)
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; plot shape half to h1.png script h1.gp; plot shape to f1.png script f1.gp' > /dev/null 2>&1
+awk -v a="$(sed -n 's/^set terminal pngcairo size \(.*\)$/\1/p' h1.gp)" -v b="$(sed -n 's/^set terminal pngcairo size \(.*\)$/\1/p' f1.gp)" 'BEGIN {
+  split(a, x, ","); split(b, y, ","); printf "# canvas half %s, whole %s\n", a, b; exit !(x[2] / x[1] > y[2] / y[1]) }'
+ok $? "  the half's canvas is less elongated than the whole shape's"
+$V -n -e 'equilibrium v=0.9; set symmetry off; set rate 1; run 0.01; plot shape half script x.gp' > /dev/null 2>&1; ok $? "shape half of a shape with symmetry off but symmetric: drawn"
 is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path, field)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"

@@ -11,22 +11,34 @@
 
 #include "plot.h"
 
-/* ---- plot shape [with STATE...] ---- */
+/* ---- plot shape [half] [with STATE...] ---- */
 
 /* The meridian as a datablock in the current units, rho >= 0 half; its extent in z and
- * rho widens j's (plot_extent()). */
-static int shape_datablock(plot_job *j, const char *name, const vf_shape *shape, double u) {
+ * rho widens j's (plot_extent()), over z >= 0 only when `half` (the crossing of the
+ * mid-plane interpolated: the plot's range cuts the curve there). */
+static int shape_datablock(plot_job *j, const char *name, const vf_shape *shape, double u,
+                           int half) {
   vf_session *s = j->s;
   fprintf(j->f, "$%s << EOD\n# rho z\n", name);
   const int m = 401;
+  double prho = 0.0, pz = 0.0;
   for (int i = 0; i < m; ++i) {
     double tau = (double)i / (m - 1), rho, z;
     int st = vf_shape_point(shape, tau, &rho, &z, NULL, NULL);
     if (st) return cli_numeric(s, st, "shape");
     if (!isfinite(rho) || !isfinite(z)) return cli_numeric(s, VF_ENONFINITE, "shape");
-    fprintf(j->f, "%.17g %.17g\n", rho / u == 0.0 ? 0.0 : rho / u, z / u == 0.0 ? 0.0 : z / u);
-    plot_extent(j, z / u, rho / u);
-    plot_extent(j, z / u, -rho / u);
+    rho /= u, z /= u;
+    fprintf(j->f, "%.17g %.17g\n", rho == 0.0 ? 0.0 : rho, z == 0.0 ? 0.0 : z);
+    if (half && i > 0 && (z < 0.0) != (pz < 0.0)) {
+      const double r0 = prho + (rho - prho) * pz / (pz - z);
+      plot_extent(j, 0.0, r0);
+      plot_extent(j, 0.0, -r0);
+    }
+    if (!half || z >= 0.0) {
+      plot_extent(j, z, rho);
+      plot_extent(j, z, -rho);
+    }
+    prho = rho, pz = z;
   }
   fprintf(j->f, "EOD\n");
   return CMD_OK;
@@ -36,25 +48,39 @@ static int draw_shape(plot_job *j) {
   vf_session *s = j->s;
   const vf_scene *scene = j->scene;
   if (!scene->have_shape) return cli_error(s, "no shape yet (use sphere, spheroid or load)");
-  if (j->nword > 0 && strcmp(j->word[0], "with") != 0)
-    return cli_error(s, "shape: unexpected argument '%.60s' (expected with STATE...)", j->word[0]);
-  if (j->nword == 1) return cli_error(s, "shape: missing STATE file after with");
+  /* half: z >= 0 only, as the paper's figures of up-down symmetric shapes */
+  const int half = j->nword > 0 && strcmp(j->word[0], "half") == 0;
+  const char **word = j->word + half;
+  const int nword = j->nword - half;
+  if (nword > 0 && strcmp(word[0], "with") != 0)
+    return cli_error(s, "shape: unexpected argument '%.60s' (expected half or with STATE...)",
+                     word[0]);
+  if (nword == 1) return cli_error(s, "shape: missing STATE file after with");
   char err[VF_STATE_ERROR_MAX];
   double u;
   int st = scene_length_unit(scene, &u, err, sizeof err);
   if (st) return cli_numeric(s, st, "%s", err);
-  int r = shape_datablock(j, "shape", &scene->shape, u);
+  if (half && !scene->shape.symmetric) {
+    double asym = 0.0;
+    if (scene_value(s, scene, "asym", &asym) < 0) return CMD_ERROR;
+    if (fabs(asym) > 1e-6)
+      return cli_error(s,
+                       "shape half: the shape is not up-down symmetric (asym = %.3g); plot "
+                       "shape draws both halves",
+                       asym);
+  }
+  int r = shape_datablock(j, "shape", &scene->shape, u, half);
   if (r) return r;
-  vf_state *state = j->nword > 1 ? malloc(sizeof *state) : NULL;
-  if (j->nword > 1 && !state) return cli_error(s, "out of memory");
-  for (int i = 1; i < j->nword; ++i) {
-    if (vf_state_load(j->word[i], state, err, sizeof err) != VF_OK) {
+  vf_state *state = nword > 1 ? malloc(sizeof *state) : NULL;
+  if (nword > 1 && !state) return cli_error(s, "out of memory");
+  for (int i = 1; i < nword; ++i) {
+    if (vf_state_load(word[i], state, err, sizeof err) != VF_OK) {
       free(state);
       return cli_error(s, "%s", err);
     }
     char name[32];
     snprintf(name, sizeof name, "with%d", i);
-    if ((r = shape_datablock(j, name, &state->shape, u)) != CMD_OK) {
+    if ((r = shape_datablock(j, name, &state->shape, u, half)) != CMD_OK) {
       free(state);
       return r;
     }
@@ -66,9 +92,10 @@ static int draw_shape(plot_job *j) {
   fprintf(j->f, "set size ratio %s\n", j->dumb ? "-0.5" : "-1");
   const double zw = j->x1 - j->x0, rw = j->y1 - j->y0;
   const double pz = 0.04 * fmax(zw, rw), pr = 0.1 * rw + 0.01 * zw;
-  j->aspect = zw > 0.0 ? (rw + 2.0 * pr) / (zw + 2.0 * pz) : 1.0;
-  fprintf(j->f, "set xrange [%.17g:%.17g]\nset yrange [%.17g:%.17g]\n", j->x0 - pz, j->x1 + pz,
-          j->y0 - pr, j->y1 + pr);
+  j->aspect = zw > 0.0 ? (rw + 2.0 * pr) / (zw + (half ? 1.0 : 2.0) * pz) : 1.0;
+  /* the half starts at the mid-plane, where the range cuts the curve */
+  fprintf(j->f, "set xrange [%.17g:%.17g]\nset yrange [%.17g:%.17g]\n", half ? 0.0 : j->x0 - pz,
+          j->x1 + pz, j->y0 - pr, j->y1 + pr);
   /* on the short axis of a long tube a tick mark every 30 pixels or more, not gnuplot's
    * dozen on top of each other */
   if (!j->dumb && rw > 0.0 && zw > 2.0 * rw) {
@@ -80,10 +107,10 @@ static int draw_shape(plot_job *j) {
   }
   plot_labels(j, j->kind->xlabel, j->kind->ylabel);
   char t[240];
-  plot_scene_caption(j, NULL, t, sizeof t);
+  plot_scene_caption(j, half ? "z >= 0" : NULL, t, sizeof t);
   plot_title(j, t);
   static const char *const colour[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
-  if (j->nword <= 1) {
+  if (nword <= 1) {
     fputs("unset key\n"
           "plot $shape using 2:1 with lines lw 2 lc rgb \"#1f77b4\", \\\n"
           "     $shape using 2:(-$1) with lines lw 2 lc rgb \"#1f77b4\" notitle\n",
@@ -94,11 +121,11 @@ static int draw_shape(plot_job *j) {
         "plot $shape using 2:1 with lines lw 2 lc rgb \"#1f77b4\" title 'current', \\\n"
         "     $shape using 2:(-$1) with lines lw 2 lc rgb \"#1f77b4\" notitle",
         j->f);
-  for (int i = 1; i < j->nword; ++i) {
+  for (int i = 1; i < nword; ++i) {
     const char *c = colour[(i - 1) % 5];
     fprintf(j->f, ", \\\n     $with%d using 2:1 with lines lw 2 dt %d lc rgb \"%s\" title ", i,
             1 + (i % 4), c);
-    plot_gp_string(j->f, j->word[i]);
+    plot_gp_string(j->f, word[i]);
     fprintf(
         j->f,
         " noenhanced, \\\n     $with%d using 2:(-$1) with lines lw 2 dt %d lc rgb \"%s\" notitle",
@@ -110,9 +137,10 @@ static int draw_shape(plot_job *j) {
 
 /* ---- columns against a column: history, profile ---- */
 
-/* Columns `names` of table `t` against column `x`; `what` names the plot. */
-static int draw_columns(plot_job *j, plot_table *t, const char *x, const char **names, int n,
-                        const char *block) {
+/* Columns `names` of table `t` against column `x`, the x axis labelled `xlabel` (NULL: the
+ * kind's label, else the column's name with its unit). */
+static int draw_columns(plot_job *j, plot_table *t, const char *x, const char *xlabel,
+                        const char **names, int n, const char *block) {
   vf_session *s = j->s;
   int cols[PLOT_WORDS + 1];
   char known[512];
@@ -131,8 +159,8 @@ static int draw_columns(plot_job *j, plot_table *t, const char *x, const char **
   }
   plot_datablock(j, block, t, cols, n + 1, n, NULL, NULL);
   char lx[160], ly[160];
-  if (j->kind->xlabel)
-    plot_with_unit(j, j->kind->xlabel, lx, sizeof lx);
+  if (xlabel || j->kind->xlabel)
+    plot_with_unit(j, xlabel ? xlabel : j->kind->xlabel, lx, sizeof lx);
   else
     plot_column_label(j, x, lx, sizeof lx);
   /* the y label names every column drawn with its unit; the key sits outside the data */
@@ -191,23 +219,44 @@ static int draw_history(plot_job *j) {
   char tt[240];
   plot_scene_caption(j, "history", tt, sizeof tt);
   plot_title(j, tt);
-  r = draw_columns(j, &t, x, y, j->nword == 1 ? 1 : j->nword - 1, "history");
+  r = draw_columns(j, &t, x, NULL, y, j->nword == 1 ? 1 : j->nword - 1, "history");
   plot_table_free(&t);
   return r;
 }
 
+/* plot profile Y... [against tau|s|z]: per-node columns against tau (the default), the arc
+ * length s from the upper pole, or z */
 static int draw_profile(plot_job *j) {
   vf_session *s = j->s;
-  if (j->nword == 0)
-    return cli_error(s, "profile: missing column name (rho, z, H, sigma, v_rho, v_z, v_n)");
+  static const char *const axes[][2] = {
+      {"tau", "tau"}, {"s", "s / %s  (arc length from the upper pole)"}, {"z", "z / %s"}};
+  int n = j->nword, axis = 0;
+  for (int i = 0; i < j->nword; ++i) {
+    if (strcmp(j->word[i], "against") != 0) continue;
+    if (i + 1 >= j->nword) return cli_error(s, "profile: missing tau, s or z after against");
+    if (i + 2 < j->nword)
+      return cli_error(s, "profile: unexpected argument '%.60s' after against %.20s",
+                       j->word[i + 2], j->word[i + 1]);
+    axis = -1;
+    for (int k = 0; k < 3; ++k)
+      if (strcmp(j->word[i + 1], axes[k][0]) == 0) axis = k;
+    if (axis < 0)
+      return cli_error(s, "profile: against '%.40s': expected tau, s (arc length) or z",
+                       j->word[i + 1]);
+    n = i;
+    break;
+  }
+  if (n == 0)
+    return cli_error(s, "profile: missing column name (rho, z, H, sigma, v_rho, v_z, v_n, s)");
   if (!j->scene->have_shape) return cli_error(s, "no shape yet (use sphere, spheroid or load)");
   plot_table t;
   int r = plot_table_get(s, j->scene, j->kind->data, NULL, &t);
   if (r) return r;
-  char tt[240];
-  plot_scene_caption(j, "profile", tt, sizeof tt);
+  char tt[240], what[40];
+  snprintf(what, sizeof what, "profile against %s", axes[axis][0]);
+  plot_scene_caption(j, what, tt, sizeof tt);
   plot_title(j, tt);
-  r = draw_columns(j, &t, "tau", j->word, j->nword, "profile");
+  r = draw_columns(j, &t, axes[axis][0], axes[axis][1], j->word, n, "profile");
   plot_table_free(&t);
   return r;
 }
@@ -529,8 +578,8 @@ static int draw_path(plot_job *j) {
   const int asym = t.ncol > 0 && t.cell[0] && strcmp(t.cell[0], "s") == 0;
   plot_title(j, asym ? "asymmetric barrier path: work of the force holding the asymmetry s"
                      : "barrier path: work of the pulling force from the stable state");
-  r = draw_columns(j, &t, asym ? "s" : "L", j->nword ? j->word : defaults, j->nword ? j->nword : 1,
-                   "path");
+  r = draw_columns(j, &t, asym ? "s" : "L", NULL, j->nword ? j->word : defaults,
+                   j->nword ? j->nword : 1, "path");
   plot_table_free(&t);
   return r;
 }
@@ -575,7 +624,7 @@ static int draw_field(plot_job *j) {
   }
   fputs("EOD\n", j->f);
   plot_table_free(&t);
-  if ((r = shape_datablock(j, "shape", &j->scene->shape, u)) != CMD_OK) return r;
+  if ((r = shape_datablock(j, "shape", &j->scene->shape, u, 0)) != CMD_OK) return r;
   fprintf(j->f, "set size ratio %s\n", j->dumb ? "-0.5" : "-1");
   plot_labels(j, j->kind->xlabel, j->kind->ylabel);
   char tt[160];
@@ -623,7 +672,7 @@ const plot_kind plot_kinds[] = {
     {"shape", NULL, "z/%s", "rho/%s", draw_shape, 0},
     {"history", "history", NULL, NULL, draw_history, 0},
     {"equilibria", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria, 0},
-    {"profile", "profile", "tau", NULL, draw_profile, 0},
+    {"profile", "profile", NULL, NULL, draw_profile, 0},
     {"branch", "branch", NULL, NULL, draw_branch, 0},
     {"spectrum", "spectrum", NULL, NULL, draw_spectrum, 1},
     {"mode", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode, 0},

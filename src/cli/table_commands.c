@@ -92,14 +92,24 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
   const vf_velocity_result *r = &p->flow.result;
   const vf_velocity_workspace *w = &p->flow.workspace;
   const int digits = scene->digits;
-  fprintf(f, "tau\trho\tz\tH\tsigma\tv_rho\tv_z\tv_n\n");
-  char b[8][32];
+  /* the arc length from the upper pole by the core's quadrature of the speed (last, so
+   * that the columns before it keep their places) */
+  double *arc = malloc((size_t)r->n * sizeof *arc);
+  if (!arc) return cli_error(s, "out of memory");
+  st = vf_geometry_arc_length(&w->grid, &w->geo, w->grid.tau, r->n, arc);
+  if (st) {
+    free(arc);
+    return cli_numeric(s, st, "profile: arc length");
+  }
+  fprintf(f, "tau\trho\tz\tH\tsigma\tv_rho\tv_z\tv_n\ts\n");
+  char b[9][32];
   for (int i = 0; i < r->n; ++i)
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(digits, w->grid.tau[i], b[0]),
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", num(digits, w->grid.tau[i], b[0]),
             num(digits, w->geo.rho[i] / u, b[1]), num(digits, w->geo.z[i] / u, b[2]),
             num(digits, w->geo.mean_curvature[i] * u, b[3]), num(digits, r->sigma[i] * u * u, b[4]),
             num(digits, r->v_rho[i] * u * u, b[5]), num(digits, r->v_z[i] * u * u, b[6]),
-            num(digits, r->v_n[i] * u * u, b[7]));
+            num(digits, r->v_n[i] * u * u, b[7]), num(digits, arc[i] / u, b[8]));
+  free(arc);
   return CMD_OK;
 }
 
