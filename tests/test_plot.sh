@@ -66,10 +66,9 @@ awk -F '\t' -v L="$(sed -n 1p el.txt)" -v R="$(sed -n 2p el.txt)" 'NR > 1 { s[NR
   exit !(n > 10 && worst < 1e-12 * want) }' el.tsv
 ok $? "  spheroid v = 0.8: s at the lower pole is the ellipse's meridian length"
 # plot shape half: z >= 0 only (the range starts at the mid-plane), overlays kept.
-GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; save hs.vf; set rate 0.5; plot shape half with hs.vf script hh.gp; plot shape half script h1.gp' > /dev/null 2>&1
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; save hs.vf; set rate 0.5; plot shape half with hs.vf script hh.gp' > /dev/null 2>&1
 grep -q '^set xrange \[0:' hh.gp && grep -q "^set title 'z >= 0: prolate, N = " hh.gp; ok $? "shape half: the range starts at z = 0, the title says so"
 grep -q "title 'hs.vf'" hh.gp && grep -q '^set key outside right top$' hh.gp; ok $? "  the saved state drawn over it, the key outside"
-w=$(sed -n 's/^set terminal pngcairo size \([0-9]*\),.*/\1/p' h1.gp); h=$(sed -n 's/^set terminal pngcairo size [0-9]*,\([0-9]*\)$/\1/p' h1.gp)
 GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; plot shape half to h1.png script h1.gp; plot shape to f1.png script f1.gp' > /dev/null 2>&1
 awk -v a="$(sed -n 's/^set terminal pngcairo size \(.*\)$/\1/p' h1.gp)" -v b="$(sed -n 's/^set terminal pngcairo size \(.*\)$/\1/p' f1.gp)" 'BEGIN {
   split(a, x, ","); split(b, y, ","); printf "# canvas half %s, whole %s\n", a, b; exit !(x[2] / x[1] > y[2] / y[1]) }'
