@@ -137,7 +137,7 @@ scene() { # the scene, with one plot command per kind: $1 the command, ARGS and 
   line eq pr
   echo 'continue rate 1 ds=1'
   line br br2
-  echo 'spectrum n=4'
+  echo 'spectrum n=4; table spectrum sp-table.tsv'
   line sp spi m1 fi
   echo 'save st.vf; spheroid v=0.9 N=24; run 0.05 every=0.01'
   line hi hi2 sh shw
@@ -177,6 +177,13 @@ is $? 0 "plot KIND script FILE: exit 0"
 for k in $stems; do
   grep -q '<< EOD$' $k.gp; ok $? "  $k.gp holds its data as datablocks"
 done
+# the spectrum's key outside the data, its title the number of modes drawn and the scene
+grep -q '^set key outside right top$' sp.gp; ok $? "spectrum: the key outside the data"
+n=$(awk -F '\t' 'NR > 1 { n++ } END { print n }' sp-table.tsv)
+grep -q "^set title 'spectrum: the leading 8 of $n modes'.\"\\\\n\".'prolate, N = [0-9]*: v = 0.9, rate = 1 kappa/(eta a^3), t = 0'" sp.gp
+ok $? "  the title: the leading 8 of the $n modes, v, rate and N"
+grep -q "^set title 'spectrum: the leading 3 of $n modes'" spi.gp && grep -q "^set ylabel 'Re lambda  \[kappa/(eta a^3)\]'" spi.gp
+ok $? "  n=3: the leading 3; the growth rate in kappa/(eta a^3)"
 cd ..
 
 if gp=$(command -v gnuplot); then

@@ -77,6 +77,8 @@ void plot_with_unit(const plot_job *j, const char *text, char *buf, size_t n);
 /* The axis labels ("%s" is the length unit) and the title. */
 void plot_labels(plot_job *j, const char *x, const char *y);
 void plot_title(plot_job *j, const char *text);
+/* A title of two lines (gnuplot's string concatenation around a newline). */
+void plot_title_lines(plot_job *j, const char *first, const char *second);
 /* "[what: ]branch, N = N: v = V, rate = X kappa/(eta u^3), t = T" of the current scene, in
  * the current units (the rate and t at six digits, v at four). */
 void plot_scene_caption(const plot_job *j, const char *what, char *buf, size_t n);

@@ -172,6 +172,14 @@ void plot_title(plot_job *j, const char *text) {
   fputs(" noenhanced\n", j->f);
 }
 
+void plot_title_lines(plot_job *j, const char *first, const char *second) {
+  fputs("set title ", j->f);
+  plot_gp_string(j->f, first);
+  fputs(".\"\\n\".", j->f);
+  plot_gp_string(j->f, second);
+  fputs(" noenhanced\n", j->f);
+}
+
 /* "[what: ]branch, N = N: v = V, rate = X kappa/(eta u^3), t = T" of the current scene, in
  * the current units (the rate and t at six digits, v at four). */
 void plot_scene_caption(const plot_job *j, const char *what, char *buf, size_t n) {

@@ -503,11 +503,21 @@ static int draw_spectrum(plot_job *j) {
     fputs("set xzeroaxis\nset yzeroaxis\n", j->f);
   }
   plot_labels(j, lx, ly);
-  char tt[96];
-  snprintf(tt, sizeof tt, "spectrum: the leading %d modes", limit < t.nrow ? limit : t.nrow);
-  plot_title(j, tt);
+  /* the title counts the modes drawn (shape modes and the translation, not the area and
+   * volume changes) of those the last spectrum holds */
+  const int drawn = nsym + nasym + ntr;
+  char what[96], sc[240];
+  if (drawn < t.nrow)
+    snprintf(what, sizeof what, "spectrum: the leading %d of %d modes", drawn, t.nrow);
+  else
+    snprintf(what, sizeof what, "spectrum: all %d modes", drawn);
+  plot_scene_caption(j, NULL, sc, sizeof sc);
+  plot_title_lines(j, what, sc);
   plot_fix_ranges(j);
-  fputs("set key top left\nset offsets graph 0.05, graph 0.05, graph 0.1, graph 0.1\nplot ", j->f);
+  /* the key outside the data (inside it looked like modes); room for the label */
+  fputs("set key outside right top\nset offsets graph 0.05, graph 0.12, graph 0.1, graph 0.1\n"
+        "plot ",
+        j->f);
   const char *sep = "";
   if (nsym) {
     fputs("$sym using 1:2 with points pt 7 ps 1.2 lc rgb \"#1f77b4\" title 'sym'", j->f);
