@@ -114,6 +114,8 @@ fi
 export OPENBLAS_NUM_THREADS=1
 KINDS='eq:equilibria
 pr:profile H sigma
+ps:profile H against s
+pz:profile rho v_n against z
 br:branch
 br2:branch sigma0
 sp:spectrum
@@ -124,23 +126,24 @@ hi:history L
 hi2:history t L R
 sh:shape
 shw:shape with st.vf
+shh:shape half with st.vf
 pa:path
 pa2:path F e'
 scene() { # the scene, with one plot command per kind: $1 the command, ARGS and STEM
   # standing for the kind's arguments and file stem
   line() { for k in "$@"; do
     args=$(echo "$KINDS" | sed -n "s/^$k://p")
-    echo "$cmd" | sed "s/ARGS/$args/; s/STEM/$k/g"
+    echo "$cmd" | sed "s/ARGS/$args/g; s/STEM/$k/g"
   done; }
   cmd=$1
   echo 'equilibrium v=0.9'
-  line eq pr
+  line eq pr ps pz
   echo 'continue rate 1 ds=1'
   line br br2
   echo 'spectrum n=4; table spectrum sp-table.tsv'
   line sp spi m1 fi
   echo 'save st.vf; spheroid v=0.9 N=24; run 0.05 every=0.01'
-  line hi hi2 sh shw
+  line hi hi2 sh shw shh
   echo 'equilibrium v=0.4; set model slender; barrier rate=0.3'
   line pa pa2
 }
@@ -187,15 +190,36 @@ ok $? "  n=3: the leading 3; the growth rate in kappa/(eta a^3)"
 cd ..
 
 if gp=$(command -v gnuplot); then
-  # With gnuplot: every kind makes a non-empty PNG in one session.
+  # With gnuplot: every kind to every picture type gnuplot has a terminal for (type from
+  # the extension, checked by the file's magic bytes), and on the dumb terminal, in one
+  # session.
+  terms=$("$gp" -e 'set terminal' 2>&1)
+  have() { echo "$terms" | grep -q "^ *$1 "; }
   mkdir png && cd png
-  $V -n -f /dev/stdin > out.txt 2> err.txt <<EOF2
-$(scene 'plot ARGS to STEM.png')
-EOF2
-  is $? 0 "every kind to PNG in one session"
+  { echo 'set terminal dumb'
+    scene 'plot ARGS to STEM.png; plot ARGS to STEM.svg; plot ARGS to STEM.pdf; echo @STEM; plot ARGS'; } > all.vf
+  if ! have pngcairo || ! have svg || ! have pdfcairo; then
+    sed -i 's/; plot [^;]* to [a-z0-9]*\.\(png\|svg\|pdf\)//g' all.vf # only the dumb terminal
+  fi
+  $V -n -f all.vf > out.txt 2> err.txt
+  is $? 0 "every kind to PNG, SVG, PDF and the dumb terminal in one session"
   is "$(cat err.txt)" "" "  no errors or warnings"
+  magic() { # FILE TYPE: the file begins as its type does
+    case $2 in
+      png) [ "$(head -c 4 "$1" | tail -c 3)" = PNG ] ;;
+      svg) head -c 400 "$1" | grep -q '<svg' ;;
+      pdf) [ "$(head -c 5 "$1")" = "%PDF-" ] ;;
+    esac; }
+  for type in png svg pdf; do
+    term=$type; [ $type = svg ] || term=${type}cairo
+    for k in $stems; do
+      if ! have pngcairo || ! have svg || ! have pdfcairo; then skip "gnuplot has no $term terminal"; continue; fi
+      [ -s $k.$type ] && magic $k.$type $type; ok $? "  $k.$type is a non-empty $type"
+    done
+  done
   for k in $stems; do
-    [ -s $k.png ] && [ "$(head -c 4 $k.png | tail -c 3)" = PNG ]; ok $? "  $k.png is a non-empty PNG"
+    awk -v k="@$k" '$0 == k { on = 1; next } /^@/ { on = 0 } on && /[+|]/ { n++ } END { exit !(n >= 8) }' out.txt
+    ok $? "  $k on the dumb terminal"
   done
   ls | grep -q '\.tmp\.'; ok $((1 - $?)) "  no temporary files left"
   cd ..
@@ -216,7 +240,7 @@ EOF2
   case $st:$out in 0:*|"1:-e:1: error: plot: this gnuplot has no window terminal"*) ok 0 "set terminal window: a window or a clear error";;
     *) ok 1 "set terminal window: $out";; esac
 else
-  n=$(( $(echo "$stems" | wc -l) * 3 + 7 ))
+  n=$(( $(echo "$stems" | wc -l) * 6 + 7 ))
   i=0; while [ $i -lt $n ]; do skip "gnuplot not installed"; i=$((i + 1)); done
 fi
 # L0 of `plot branch` says what it is: at rest from an equilibrium, the loaded state's own
