@@ -4,7 +4,8 @@
 # and the warnings of a resolution held low on purpose.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 vf() { "$VESIFLOW" -n -q "$@"; }
-val() { printf '%s\n' "$1" | sed -n "s/^$2 = //p" | tail -1; }
+# the value of NAME in show's output, without its unit
+val() { printf '%s\n' "$1" | sed -n "s/^$2 = //p" | tail -1 | sed 's/^\([-+]\{0,1\}[0-9][-+0-9.e]*\) [^ ].*/\1/'; }
 lt() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'; }
 absdiff() { awk -v a="$1" -v b="$2" 'BEGIN { d = a - b; if (d < 0) d = -d; printf "%.3g", d }'; }
 

@@ -16,17 +16,18 @@ is "$back" "$got" "  the 17 digits read back to the same double"
 rt=$(awk 'BEGIN { printf "%.17g", 4 * atan2(0, -1) / 3 }')
 is "$got" "$rt" "  the same double as 4 pi / 3 computed by awk"
 vol=$($V -n -e 'set digits 17; sphere; show volume' 2>&1)
-is "$vol" "volume = $(awk -v x="${vol#volume = }" 'BEGIN { printf "%.17g", x + 0 }')" "show at 17 digits reads back ($vol)"
-is "${#vol}" 27 "  17 significant digits"
-# tables follow digits; plot data do not
-t10=$($V -n -e 'equilibrium v=0.9; table equilibria' 2>&1 | sed -n 3p)
-t4=$($V -n -e 'equilibrium v=0.9; set digits 4; table equilibria' 2>&1 | sed -n 3p)
+num=${vol#volume = }; num=${num% a^3}
+is "$vol" "volume = $(awk -v x="$num" 'BEGIN { printf "%.17g", x + 0 }') a^3" "show at 17 digits reads back, with its unit ($vol)"
+is "${#num}" 18 "  17 significant digits"
+# tables follow digits; plot data do not (a table's first row follows its units and header)
+t10=$($V -n -e 'equilibrium v=0.9; table equilibria' 2>&1 | sed -n 4p)
+t4=$($V -n -e 'equilibrium v=0.9; set digits 4; table equilibria' 2>&1 | sed -n 4p)
 e10=$(printf '%s\n' "$t10" | cut -f3)
 e4=$(printf '%s\n' "$t4" | cut -f3)
 is "$e4" "$(awk -v x="$e10" 'BEGIN { printf "%.4g", x }')" "table equilibria: e with 4 digits"
 is "${#e10}" 11 "  and with 10 by default ($e10)"
-p17=$($V -n -e 'sphere; set digits 17; table profile' 2>&1 | sed -n 2p | cut -f2)
-p3=$($V -n -e 'sphere; set digits 3; table profile' 2>&1 | sed -n 2p | cut -f2)
+p17=$($V -n -e 'sphere; set digits 17; table profile' 2>&1 | sed -n 3p | cut -f2)
+p3=$($V -n -e 'sphere; set digits 3; table profile' 2>&1 | sed -n 3p | cut -f2)
 is "$p3" "$(awk -v x="$p17" 'BEGIN { printf "%.3g", x }')" "table profile follows digits"
 GNUPLOT=/nonexistent/gnuplot $V -n -e 'sphere; set digits 3; plot profile rho to p.png' > /dev/null 2>&1
 row=$(sed -n '/^\$profile << EOD/,/^EOD/p' p.png.gp | sed -n 3p | cut -d' ' -f2)

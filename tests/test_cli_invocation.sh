@@ -103,7 +103,7 @@ is "$($V -n -e 'print nmax; print tol*10' 2>&1)" "400
 scene='equilibrium v=0.9; set neck 0.3; set kT 25'
 bad=""
 for name in $($V --list-names); do
-  shown=$($V -n -q -e "$scene" -e "show $name" 2>/dev/null | sed -n "s/^$name = //p")
+  shown=$($V -n -q -e "$scene" -e "show $name" 2>/dev/null | sed -n "s/^$name = //p" | sed 's/^\([-+]\{0,1\}[0-9][-+0-9.e]*\) [^ ].*/\1/')
   case $shown in ''|*[!0-9.e+-]*) continue ;; esac
   printed=$($V -n -q -e "$scene" -e "print $name" 2>&1 | tail -n 1)
   [ "$printed" = "$shown" ] || bad="$bad $name ($printed, shown $shown)"

@@ -8,44 +8,61 @@ num() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d;
 
 out=$(vf -e 'equilibrium v=0.9; show e L R vn sigma0')
 e=$(printf '%s\n' "$out" | sed -n 's/^e = //p')
-vn=$(printf '%s\n' "$out" | sed -n 's/^vn = //p')
+vn=$(printf '%s\n' "$out" | sed -n 's/^vn = \([^ ]*\).*/\1/p')
 num "$e" 1.1896440328 1e-9; ok $? "equilibrium v=0.9: e = $e (1.1896440328 from the energy minimiser)"
 awk -v x="$vn" 'BEGIN { exit !(x < 1e-9) }'; ok $? "equilibrium at rest does not move: vn = $vn"
 
 out=$(vf -e 'equilibrium v=0.9; set rate 2; stationary; spectrum all n=3; show vn L')
 tr=$(printf '%s\n' "$out" | awk -F'\t' '$5 == "translation" { print $2 }')
 num "$tr" 2 1e-6; ok $? "spectrum lists the translation at the strain rate: $tr"
-vn=$(printf '%s\n' "$out" | sed -n 's/^vn = //p')
+vn=$(printf '%s\n' "$out" | sed -n 's/^vn = \([^ ]*\).*/\1/p')
 awk -v x="$vn" 'BEGIN { exit !(x < 1e-7) }'; ok $? "stationary state: vn = $vn"
-L=$(printf '%s\n' "$out" | sed -n 's/^L = //p')
+L=$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p')
 awk -v x="$L" 'BEGIN { exit !(x > 1.4803725 && x < 1.6) }'; ok $? "the flow elongates the vesicle: L = $L"
 
 # Units: a rate set in R0 units is rate * (a/R0)^3 internally, reported back unchanged.
 out=$(vf -e 'equilibrium v=0.9; set units R0; set rate 0.5; show rate; set units a; show rate R')
-r0=$(printf '%s\n' "$out" | sed -n 's/^rate = //p' | sed -n 1p)
-ra=$(printf '%s\n' "$out" | sed -n 's/^rate = //p' | sed -n 2p)
-R=$(printf '%s\n' "$out" | sed -n 's/^R = //p')
+r0=$(printf '%s\n' "$out" | sed -n 's/^rate = \([^ ]*\).*/\1/p' | sed -n 1p)
+ra=$(printf '%s\n' "$out" | sed -n 's/^rate = \([^ ]*\).*/\1/p' | sed -n 2p)
+R=$(printf '%s\n' "$out" | sed -n 's/^R = \([^ ]*\).*/\1/p')
 is "$r0" "0.5" "rate in R0 units reads back"
 awk -v ra="$ra" -v R="$R" 'BEGIN { w = 0.5 / (R * R * R); d = ra - w; if (d < 0) d = -d; exit !(d < 1e-8 * w) }'
 ok $? "rate in a units = 0.5 / R0^3 ($ra, R0 = $R)"
 
+# show prints a number with its unit in the units of set units (print stays a bare number);
+# words carry none.
+out=$(vf -e 'equilibrium v=0.9; set rate 0.5; show area volume L rate t sigma0 vn e v; print area; set units R0; show area rate t sigma0 vn; show kT grading autosave')
+printf '%s\n' "$out" | awk -v pr="$(printf '%s\n' "$out" | grep '^[0-9]' | head -1)" '
+  /^area = / { n++; if (n == 1 && $3 != pr) bad = 1; u[n] = $4 }
+  /^volume = / { vol = $4 } /^L = / { l = $4 } /^e = / { e = NF } /^v = / { v = NF }
+  /^rate = / { r[++nr] = $4 " " $5 } /^t = / { tt[++nt] = $4 " " $5 }
+  /^sigma0 = / { s[++ns] = $4 } /^vn = / { w[++nw] = $4 " " $5 }
+  /^kT = / { kt = $0 } /^grading = / { g = $0 } /^autosave = / { as = $0 }
+  END { exit !(!bad && pr + 0 > 0 && u[1] == "a^2" && vol == "a^3" && l == "a" && e == 3 && v == 3 &&
+    r[1] == "kappa/(eta a^3)" && tt[1] == "eta a^3/kappa" && s[1] == "kappa/a^2" && w[1] == "kappa/(eta a^2)" &&
+    u[2] == "R0^2" && r[2] == "kappa/(eta R0^3)" && tt[2] == "eta R0^3/kappa" && s[2] == "kappa/R0^2" &&
+    w[2] == "kappa/(eta R0^2)" && kt == "kT = unset" && g == "grading = auto (0)" && as == "autosave = 300 s") }'
+ok $? "show: numbers with their units in a, then in R0; print area the same number bare; words without a unit"
+
 # show keeps its last unit and observables with what they came from: a change of units,
 # shape or tolerance is seen at once.
 out=$(vf -e 'spheroid v=0.5 N=24; show L L; set units R0; show L; set units a; show L; set tol 1e-6; show L; equilibrium v=0.9; show L')
-printf '%s\n' "$out" | sed -n 's/^L = //p' | awk '{ l[NR] = $1 } END {
+printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | awk '{ l[NR] = $1 } END {
   d = l[6] - 1.4803725; if (d < 0) d = -d
   exit !(NR == 6 && l[1] == l[2] && l[3] != l[1] && l[4] == l[1] && l[5] == l[1] && d < 1e-6) }'
-ok $? "show after units, tolerance and shape change: $(printf '%s\n' "$out" | sed -n 's/^L = //p' | tr '\n' ' ')"
+ok $? "show after units, tolerance and shape change: $(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | tr '\n' ' ')"
 
 # Dynamics at rest from a spheroid: energy falls; the history table is written atomically.
 vf -e 'spheroid v=0.9 N=24; run 0.3 every=0.1; table history h.tsv' > run.out 2>&1
 ok $? "run with history"
-rows=$(awk 'NR > 1' h.tsv | wc -l)
+rows=$(grep -v '^#' h.tsv | awk 'NR > 1' | wc -l)
 is "$rows" "4" "history has the start and one row per output"
-awk -F'\t' 'NR > 2 && $5 > prev + 1e-12 { bad = 1 } NR > 1 { prev = $5 } END { exit bad }' h.tsv
+grep -v '^#' h.tsv | awk -F'\t' 'NR > 2 && $5 > prev + 1e-12 { bad = 1 } NR > 1 { prev = $5 } END { exit bad }'
 ok $? "energy decreases along the relaxation"
-head -1 h.tsv | grep -q "^t	L	R	Rmax	e	sigma0	area_drift	volume_drift	vn	N	dt	method$"
+sed -n 2p h.tsv | grep -q "^t	L	R	Rmax	e	sigma0	area_drift	volume_drift	vn	N	dt	method$"
 ok $? "history header"
+head -1 h.tsv | grep -q "^# units: t eta a^3/kappa, L a, R a, Rmax a, e 1, sigma0 kappa/a^2, area_drift 1, volume_drift 1, vn kappa/(eta a^2), N 1, dt eta a^3/kappa$"
+ok $? "  after a comment line with the columns' units"
 
 # A v = 0.9 vesicle in flow (rate 2) relaxes to the same stationary shape from two starts,
 # the equilibrium and the spheroid of the same v and volume (L differ by 0.09), and Newton
@@ -64,16 +81,16 @@ ok $? "the same stationary shape from both starts, and from Newton, to 1e-8 in L
 # that is a multiple of every= gives no extra row.
 vf -e 'spheroid v=0.9 N=16; set rate 1; run 0.06 every=0.02; table history hn.tsv' > runn.out 2>&1
 ok $? "run in flow with resolution changes"
-is "$(awk 'NR > 1' hn.tsv | wc -l | tr -d ' ')" "4" "the start and three outputs, no duplicate end row"
-awk -F'\t' 'NR > 1 { if ($10 > 16) up = 1; if ($7 > 1e-7 || $8 > 1e-7) bad = 1 } END { exit !(up && !bad) }' hn.tsv
+is "$(grep -v '^#' hn.tsv | awk 'NR > 1' | wc -l | tr -d ' ')" "4" "the start and three outputs, no duplicate end row"
+grep -v '^#' hn.tsv | awk -F'\t' 'NR > 1 { if ($10 > 16) up = 1; if ($7 > 1e-7 || $8 > 1e-7) bad = 1 } END { exit !(up && !bad) }'
 ok $? "N raised from 16 and the drift stays below 1e-7"
 vf -e 'equilibrium v=0.9; table profile p.tsv'
-awk -F'\t' 'NR > 1 { n++ } END { exit !(n >= 48) }' p.tsv; ok $? "profile table has a row per node"
+grep -v '^#' p.tsv | awk -F'\t' 'NR > 1 { n++ } END { exit !(n >= 48) }'; ok $? "profile table has a row per node"
 
 # Equilibria table after a sweep, with continuation.
 vf -e 'equilibrium v=0.95; equilibrium v=0.9; equilibrium v=0.85; table equilibria eq.tsv'
-is "$(awk -F'\t' 'NR > 1 { printf "%s ", $2 }' eq.tsv)" "0.95 0.9 0.85 " "equilibria table rows"
-awk -F'\t' 'NR > 2 && $3 <= prev { bad = 1 } NR > 1 { prev = $3 } END { exit bad }' eq.tsv
+is "$(grep -v '^#' eq.tsv | awk -F'\t' 'NR > 1 { printf "%s ", $2 }')" "0.95 0.9 0.85 " "equilibria table rows"
+grep -v '^#' eq.tsv | awk -F'\t' 'NR > 2 && $3 <= prev { bad = 1 } NR > 1 { prev = $3 } END { exit bad }'
 ok $? "energy grows as v falls along the prolate branch"
 
 # An interrupted or failing numerical command keeps the state: relax with no time.
@@ -88,7 +105,7 @@ st=$?
 is "$st" "3" "a run at the resolution limit exits with the numerical-failure status"
 printf '%s\n' "$out" | grep -q 'error: run: stopped at t=[0-9.]* (last good state kept): the coefficient tail [0-9.e-]* is above 1e-09 and N = 29 cannot be raised (limit 16)'
 ok $? "the resolution limit is reported in words"
-tk=$(printf '%s\n' "$out" | sed -n 's/^t = //p')
+tk=$(printf '%s\n' "$out" | sed -n 's/^t = \([^ ]*\).*/\1/p')
 awk -v t="$tk" 'BEGIN { exit !(t > 0 && t < 1) }'; ok $? "the state of the stop is kept (t = $tk)"
 
 # Newton on the stationary problem: a singular system (the exact sphere, where area and
@@ -179,7 +196,7 @@ ok $? "barrier sweep asym: rate_a = $ra (the spectrum's crossing: 5.147), expone
 # raised at the necks, N = 128 is 2e-6 off and N = 96 3e-5 (against the neck gauge at N = 160).
 out=$(vf -e 'equilibrium v=0.4; resample N=64; set grading 0.8; continue rate 0.56 ds=0.5 fixed; save c64.vfs; resample N=128; stationary; show L; load c64.vfs; set grading 0.5; set neck auto; show neck; resample N=96; stationary; show L; resample N=128; stationary; show L; resample N=160; stationary; show L' 2>&1)
 printf '%s\n' "$out" | grep -E '^(neck|L) = ' | sed 's/^/# /'
-set -- $(printf '%s\n' "$out" | sed -n 's/^L = //p')
+set -- $(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p')
 awk -v g="$1" -v a="$2" -v b="$3" -v c="$4" 'BEGIN { eg = g - c; ea = a - c; eb = b - c
   if (eg < 0) eg = -eg; if (ea < 0) ea = -ea; if (eb < 0) eb = -eb
   exit !(NF = 1 && c > 9 && c < 9.5 && eb < eg / 30 && eb < ea / 5 && eb < 1e-5) }'
@@ -216,7 +233,7 @@ ok $? "neck follows the branch at fixed N = 32: moved $moves times, $1 -> $2 (th
 out=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.6 ds=0.5 folds=1 fixed; barrier rate=0.561453 Lmax=9.6' 2>&1)
 ls=$(printf '%s\n' "$out" | sed -n 's/^L_stable = //p')
 led=$(printf '%s\n' "$out" | grep -c "its branch was followed there first")
-ref=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.561453 ds=0.5 fixed; show L' 2>&1 | sed -n 's/^L = //p')
+ref=$(vf -e 'equilibrium v=0.4; resample N=48; set grading 0.5; set neck auto; set neck_density 10; set nmax 48; continue rate 0.561453 ds=0.5 fixed; show L' 2>&1 | sed -n 's/^L = \([^ ]*\).*/\1/p')
 num "${ls:-0}" "${ref:-1}" 1e-8 && [ "$led" = 1 ]
 ok $? "barrier from just past the fold: the start led back through it, L_stable = $ls (the stable branch: $ref)"
 
@@ -289,7 +306,7 @@ is "$(printf '%s\n' "$out" | grep -c '^[0-9]')" 0 "  and has no rows"
 
 # The history starts with the state the run starts from, and has a row at every output.
 out=$(vf -e 'equilibrium v=0.9; show L; set rate 2; run 1 every=0.1; table history' 2>&1)
-L0=$(printf '%s\n' "$out" | sed -n 's/^L = //p')
+L0=$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p')
 is "$(printf '%s\n' "$out" | awk -F'\t' '$1 == "t" { h = 1; next } h { printf "%s ", $1 }')" "0 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 1 " "run 1 every=0.1: history rows at t = 0 and every multiple of 0.1"
 is "$(printf '%s\n' "$out" | awk -F'\t' '$1 == "0" { print $2 }')" "$L0" "  the t = 0 row holds the equilibrium's L ($L0)"
 

@@ -3,7 +3,7 @@
 # closed forms and the program's own shapes.
 . "${top_srcdir:-$(dirname "$0")/..}/tests/tap.sh"
 V=$VESIFLOW
-num() { sed -n "s/^$1 = //p" "$2"; }
+num() { sed -n "s/^$1 = //p" "$2" | sed 's/^\([-+]\{0,1\}[0-9][-+0-9.e]*\) [^ ].*/\1/'; }
 
 # A v = 0.8 prolate spheroid from its closed form, rho = R sin(th), z = L cos(th) at
 # unevenly spaced th, in other units (7x) and offset in z, bottom pole first, CSV with

@@ -19,12 +19,12 @@ done
 # at the axis (the first and last nodes near rho = 0)
 grep -q '^pull: held at L = 3.6 ' figs/v077.txt
 ok $? "  v077: the prepared state is held at L = 3.6 R0"
-awk -F'\t' 'NR == 2 { a = $2 } END { exit !(a < 0.1 && $2 < 0.1) }' figs/v077-prepared.tsv
+grep -v '^#' figs/v077-prepared.tsv | awk -F'\t' 'NR == 2 { a = $2 } END { exit !(a < 0.1 && $2 < 0.1) }'
 ok $? "  v077: the prepared meridian runs from pole to pole"
 # the run's history starts at the prepared state (L = 3.6 at t = 0) and keeps its drift
-awk -F"\t" 'NR == 2 { d = $2 - 3.6; ok = ($1 == 0 && d < 1e-6 && d > -1e-6) } NR > 1 && ($7 > 1e-7 || $8 > 1e-7) { ok = 0 } END { exit !ok }' figs/v077-elongation.tsv
+grep -v '^#' figs/v077-elongation.tsv | awk -F"\t" 'NR == 2 { d = $2 - 3.6; ok = ($1 == 0 && d < 1e-6 && d > -1e-6) } NR > 1 && ($7 > 1e-7 || $8 > 1e-7) { ok = 0 } END { exit !ok }'
 ok $? "  v077: the run's history starts at L = 3.6, area and volume drift below 1e-7"
 # the flow table: every cell's speed finite, the cells inside marked
-awk -F'\t' 'NR > 1 { n++; if ($5 != $5 + 0) bad++; if ($8 == 1) in_++ } END { exit !(n == 64 && !bad && in_ > 0) }' figs/v077-flow.tsv
+grep -v '^#' figs/v077-flow.tsv | awk -F'\t' 'NR > 1 { n++; if ($5 != $5 + 0) bad++; if ($8 == 1) in_++ } END { exit !(n == 64 && !bad && in_ > 0) }'
 ok $? "  v077: the flow table has 8 x 8 finite cells, some inside the membrane"
 done_testing

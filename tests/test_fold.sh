@@ -42,14 +42,14 @@ printf '%s\n' "$beta_g" | awk '{ exit !(NF == 2 && ($1 - 0.5) <= $2 && (0.5 - $1
 ok $? "leading symmetric growth rate: exponent 1/2 within the fit's uncertainty ($beta_g)"
 # the branch: L grows monotonically; past the fold the rate falls and the state is unstable
 # with a positive leading symmetric growth rate; before it that rate is negative
-awk -F'\t' 'NR > 1 { if ($10 == "fold") fold = 1; else if (!fold) { if (!($7 < 0)) bad = 1; if ($2 <= L) bad = 1 }
+grep -v '^#' b.tsv | awk -F'\t' 'NR > 1 { if ($10 == "fold") fold = 1; else if (!fold) { if (!($7 < 0)) bad = 1; if ($2 <= L) bad = 1 }
   else { past++; if (!($7 > 0) || $1 >= rf) bad = 1 } L = $2; if ($10 == "fold") rf = $1 }
-  END { exit !(fold && past >= 1 && !bad) }' b.tsv
+  END { exit !(fold && past >= 1 && !bad) }'
 ok $? "lambda_sym < 0 up to the fold, L increasing; past it lambda_sym > 0 and the rate falls"
 # fold says when branch points lie above the fold it located (the tangent's zero depends on
 # the Jacobian, the points do not): here none does, by the table, and fold says nothing
-awk -F'\t' 'NR > 1 && $10 == "fold" { rc = $1 } NR > 1 { r[NR] = $1 } END {
-  for (i in r) if (r[i] > rc * (1 + 1e-9)) exit 1; exit !(rc > 0) }' b.tsv
+grep -v '^#' b.tsv | awk -F'\t' 'NR > 1 && $10 == "fold" { rc = $1 } NR > 1 { r[NR] = $1 } END {
+  for (i in r) if (r[i] > rc * (1 + 1e-9)) exit 1; exit !(rc > 0) }'
 above=$?
 printf '%s\n' "$out" | grep -q 'rise above it\|lies .* above it'; said=$?
 [ $above = 0 ] && [ $said = 1 ]
@@ -59,7 +59,7 @@ ok $? "no branch point above the located fold (by the table), and fold reports n
 # fold, then Newton on the fold's equations) is the fold continuation located, the zero of
 # the tangent's rate component: both are exact for the same discrete problem
 out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 fixed; show rate_c L_c; fold N=48' 2>&1)
-set -- $(printf '%s\n' "$out" | sed -n '1,/^fold at/s/^\(rate_c\|L_c\) = \([^ ]*\)$/\2/p') \
+set -- $(printf '%s\n' "$out" | sed -n '1,/^fold at/s/^\(rate_c\|L_c\) = \([^ ]*\) \(kappa\/(eta a^3)\|a\)$/\2/p') \
   $(printf '%s\n' "$out" | sed -n 's/^fold at N=48: rate_c = \([^,]*\), L_c = \([^,]*\),.*/\1 \2/p')
 awk -v r1="$1" -v l1="$2" -v r2="$3" -v l2="$4" 'BEGIN {
   exit !(r1 > 0 && (r1 - r2) / r1 < 1e-9 && (r2 - r1) / r1 < 1e-9 && (l1 - l2) / l1 < 1e-6 && (l2 - l1) / l1 < 1e-6) }'
@@ -71,7 +71,7 @@ ok $? "fold solved for directly at N = 48: rate_c $3, L_c $4 against the located
 # the fixed rate found keeps the state where it is (L unchanged)
 out=$(vf -e 'equilibrium v=0.3; resample N=48; set grading 0.8; continue rate 2 ds=0.5 folds=1 fixed; fold keep; show rate; stationary length=12.2; show rate; stationary; show L; stationary length=13.2; show rate L' 2>&1)
 ok $? "fold keep, then stationary length= on both sides of the fold and stationary, succeed"
-set -- $(printf '%s\n' "$out" | sed -n 's/^rate = //p; s/^L = //p') $(printf '%s\n' "$out" | sed -n 's/^stationary: \([0-9]*\) iterations, .*/\1/p' | sed -n 2p)
+set -- $(printf '%s\n' "$out" | sed -n 's/^rate = \([^ ]*\).*/\1/p; s/^L = \([^ ]*\).*/\1/p') $(printf '%s\n' "$out" | sed -n 's/^stationary: \([0-9]*\) iterations, .*/\1/p' | sed -n 2p)
 awk -v rc="$1" -v r1="$2" -v l1="$3" -v r2="$4" -v l2="$5" -v its="$6" 'BEGIN {
   d1 = (l1 - 12.2) / 12.2; d2 = (l2 - 13.2) / 13.2
   exit !(r1 < rc && r2 < rc && 1 - r1 / rc < 0.01 && 1 - r2 / rc < 0.01 && d1 * d1 < 1e-18 && d2 * d2 < 1e-18 && its <= 2) }'
@@ -158,8 +158,8 @@ printf '%s\n' "$wl" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= 2 * $2 && (0.5 - $1
 ok $? "v = 0.2: half-width in L with exponent 1/2 within twice its uncertainty (beta, error, pairs: $wl)"
 printf '%s\n' "$wg" | awk '{ exit !(NF == 3 && ($1 - 0.5) <= 2 * $2 && (0.5 - $1) <= 2 * $2 && $2 < 0.05 && $3 >= 10) }'
 ok $? "v = 0.2: half-width in lambda_sym with exponent 1/2 within twice its uncertainty ($wg)"
-awk -F'\t' 'NR > 1 && !fold { n++; if (!($8 < 0)) bad = 1; if ($10 == "fold") fold = 1 }
-  END { exit !(fold && n >= 10 && !bad) }' b2.tsv
+grep -v '^#' b2.tsv | awk -F'\t' 'NR > 1 && !fold { n++; if (!($8 < 0)) bad = 1; if ($10 == "fold") fold = 1 }
+  END { exit !(fold && n >= 10 && !bad) }'
 ok $? "v = 0.2: the leading asymmetric growth rate is negative at every branch point up to the fold"
 
 # The v = 0.2 fold converged in N to 1e-10 (fold tol=): the located fold solved for at

@@ -52,18 +52,20 @@ is "$($V -n -e 'sphere; plot profile against s' 2>&1)" "-e:1: error: plot: profi
 # spheroid's s at mirror nodes adds up to its meridian length, 2 L E(1 - R^2/L^2) for the
 # prolate ellipse of half-length L and radius R (E by the arithmetic-geometric mean).
 $V -n -e 'sphere; set digits 17; table profile sp.tsv' > /dev/null 2>&1
-is "$(head -n 1 sp.tsv | tr '\t' ' ')" "tau rho z H sigma v_rho v_z v_n s" "table profile: s is the last column"
-awk -F '\t' 'NR > 1 { d = $9 - 3.14159265358979324 * $1; if (d < 0) d = -d; if (d > m) m = d; n++ }
-  END { printf "# sphere: max |s - pi tau| = %.3g over %d nodes\n", m, n; exit !(n > 10 && m < 1e-13) }' sp.tsv
+is "$(sed -n 2p sp.tsv | tr '\t' ' ')" "tau rho z H sigma v_rho v_z v_n s" "table profile: s is the last column"
+is "$(head -n 1 sp.tsv)" "# units: tau 1, rho a, z a, H 1/a, sigma kappa/a^2, v_rho kappa/(eta a^2), v_z kappa/(eta a^2), v_n kappa/(eta a^2), s a" "  the header follows a comment line of the units"
+grep -v '^#' sp.tsv | awk -F '\t' 'NR > 1 { d = $9 - 3.14159265358979324 * $1; if (d < 0) d = -d; if (d > m) m = d; n++ }
+  END { printf "# sphere: max |s - pi tau| = %.3g over %d nodes\n", m, n; exit !(n > 10 && m < 1e-13) }'
 ok $? "  sphere: s = pi a tau at every node"
-$V -n -e 'spheroid v=0.8; set digits 17; table profile el.tsv; print L; print R' > el.txt 2>&1
-awk -F '\t' -v L="$(sed -n 1p el.txt)" -v R="$(sed -n 2p el.txt)" 'NR > 1 { s[NR - 1] = $9; n = NR - 1 } END {
+$V -n -e 'spheroid v=0.8; set digits 17; set units R0; table profile el.tsv; print L; print R' > el.txt 2>&1
+grep -q '^# units: tau 1, rho R0, z R0, .*, s R0$' el.tsv; ok $? "  in the units of set units (R0)"
+grep -v '^#' el.tsv | awk -F '\t' -v L="$(sed -n 1p el.txt)" -v R="$(sed -n 2p el.txt)" 'NR > 1 { s[NR - 1] = $9; n = NR - 1 } END {
   m = 1 - R * R / (L * L); a = 1; b = sqrt(1 - m); c2 = m; sum = c2 / 2; p = 1
   for (k = 0; k < 8; k++) { c = (a - b) / 2; t = (a + b) / 2; b = sqrt(a * b); a = t; sum += p * c * c; p *= 2 }
   E = 3.14159265358979324 / (2 * a) * (1 - sum); want = 2 * L * E; worst = 0
   for (i = 1; i <= n; i++) { d = s[i] + s[n + 1 - i] - want; if (d < 0) d = -d; if (d > worst) worst = d }
   printf "# spheroid v = 0.8: meridian length %.15g, max |s_i + s_(n+1-i) - length| = %.3g\n", want, worst
-  exit !(n > 10 && worst < 1e-12 * want) }' el.tsv
+  exit !(n > 10 && worst < 1e-12 * want) }'
 ok $? "  spheroid v = 0.8: s at the lower pole is the ellipse's meridian length"
 # plot shape half: z >= 0 only (the range starts at the mid-plane), overlays kept.
 GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; save hs.vf; set rate 0.5; plot shape half with hs.vf script hh.gp' > /dev/null 2>&1
@@ -155,9 +157,9 @@ is "$($V -n -e 'sphere; plot field pressure' 2>&1)" "-e:1: error: plot: field: u
 # table mode K
 out=$($V -n -e 'equilibrium v=0.9; spectrum n=4; table mode 1 m.tsv; table mode 99' 2>&1 >/dev/null)
 is "$out" "-e:1: error: table: mode 99: the last spectrum has 22 modes (K = 0..21)" "table mode K out of range"
-is "$(head -n 1 m.tsv)" "$(printf 'tau\tnormal_displacement')" "table mode K: header"
-is "$(wc -l < m.tsv | tr -d ' ')" 201 "  200 nodes"
-is "$(awk -F '\t' 'NR > 1 && ($2 > 1 || $2 < -1 || $2 != $2 + 0) { bad++ } END { print bad + 0 }' m.tsv)" 0 "  normalised, numbers only"
+is "$(sed -n 2p m.tsv)" "$(printf 'tau\tnormal_displacement')" "table mode K: header after the units"
+is "$(wc -l < m.tsv | tr -d ' ')" 202 "  200 nodes"
+is "$(awk -F '\t' 'NR > 2 && ($2 > 1 || $2 < -1 || $2 != $2 + 0) { bad++ } END { print bad + 0 }' m.tsv)" 0 "  normalised, numbers only"
 
 # Without gnuplot: `to FILE` writes FILE.gp for every kind, and says so.
 mkdir nogp && cd nogp
@@ -182,7 +184,7 @@ for k in $stems; do
 done
 # the spectrum's key outside the data, its title the number of modes drawn and the scene
 grep -q '^set key outside right top$' sp.gp; ok $? "spectrum: the key outside the data"
-n=$(awk -F '\t' 'NR > 1 { n++ } END { print n }' sp-table.tsv)
+n=$(grep -v '^#' sp-table.tsv | awk -F '\t' 'NR > 1 { n++ } END { print n }')
 grep -q "^set title 'spectrum: the leading 8 of $n modes'.\"\\\\n\".'prolate, N = [0-9]*: v = 0.9, rate = 1 kappa/(eta a^3), t = 0'" sp.gp
 ok $? "  the title: the leading 8 of the $n modes, v, rate and N"
 grep -q "^set title 'spectrum: the leading 3 of $n modes'" spi.gp && grep -q "^set ylabel 'Re lambda  \[kappa/(eta a^3)\]'" spi.gp

@@ -11,7 +11,7 @@ vf() { "$VESIFLOW" -n -q "$@"; }
 out=$(vf -e 'equilibrium v=0.77; set units R0; show e L; pull length=3.6 rate=0; show L
   pull length=3.251836256; show e' 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'
-L=$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sed -n 2p)
+L=$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | sed -n 2p)
 awk -v L="$L" 'BEGIN { d = L - 3.6; if (d < 0) d = -d; exit !(d < 1e-9) }'
 ok $? "pull length=3.6: the half-length reached is 3.6 R0 ($L)"
 F=$(printf '%s\n' "$out" | sed -n 's/^pull: held at L = [^ ]* by the force F = \([^ ]*\) .*/\1/p' | tail -1)
@@ -34,20 +34,20 @@ ok $? "the pulled state released at rate 7 runs with area and volume held"
 # rate the walk finds, which the branch followed in the rate (continue) confirms.
 out=$(vf -e 'equilibrium v=0.77; set units R0; stationary length=3.68; show rate' 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'
-r=$(printf '%s\n' "$out" | sed -n 's/^rate = //p')
-L=$(vf -e "equilibrium v=0.77; set units R0; continue rate $r; show L" 2>&1 | sed -n 's/^L = //p')
+r=$(printf '%s\n' "$out" | sed -n 's/^rate = \([^ ]*\).*/\1/p')
+L=$(vf -e "equilibrium v=0.77; set units R0; continue rate $r; show L" 2>&1 | sed -n 's/^L = \([^ ]*\).*/\1/p')
 awk -v L="$L" 'BEGIN { d = L - 3.68; if (d < 0) d = -d; exit !(d < 1e-7) }'
 ok $? "stationary length=3.68 (walked from L0): rate $r, where continue finds L = $L"
 # Past the branch's limit (L -> 3.69 R0 as the rate grows) it says so and names pull.
 out=$(vf -k -e 'equilibrium v=0.77; set units R0; show L; stationary length=4.5; show L rate' 2>&1)
 printf '%s\n' "$out" | grep -q 'where the rate grows without bound.*no stationary state of this branch at L = 4.5 (shape kept); to hold the shape there by a force: pull length=4.5' &&
-  [ "$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sort -u | wc -l)" = 1 ] && printf '%s\n' "$out" | grep -q '^rate = 0$'
+  [ "$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | sort -u | wc -l)" = 1 ] && printf '%s\n' "$out" | grep -q '^rate = 0 kappa/(eta R0^3)$'
 ok $? "stationary length=4.5 at v = 0.77: beyond the branch's limit, said in words, pull named, the scene kept"
 
 # From a pulled state past that limit there is no stationary state to walk from: said so.
 out=$(vf -k -e 'equilibrium v=0.77; set units R0; pull length=3.8 rate=0; stationary length=4.5; show L' 2>&1)
 printf '%s\n' "$out" | grep -qE "Newton found no stationary state at the shape's own half-length L = 3.(8|7999)[0-9]* .* \(shape kept\)" &&
-  printf '%s\n' "$out" | grep -q '^L = 3.8$' && ! printf '%s\n' "$out" | grep -q undefined
+  printf '%s\n' "$out" | grep -q '^L = 3.8 R0$' && ! printf '%s\n' "$out" | grep -q undefined
 ok $? "stationary length=4.5 from a state pulled to 3.8 R0: no state to walk from, in words, the scene kept"
 
 # Bad input: the scene is left as it was.
@@ -57,7 +57,7 @@ printf '%s\n' "$out" | grep -q "pull: length=0: half-length must be" &&
   printf '%s\n' "$out" | grep -q 'pull: p=3: profile power must be even' &&
   printf '%s\n' "$out" | grep -q 'pull: missing length=L' &&
   printf '%s\n' "$out" | grep -q 'pull: rate=-1' &&
-  [ "$(printf '%s\n' "$out" | sed -n 's/^L = //p' | sort -u | wc -l)" -eq 1 ]
+  [ "$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | sort -u | wc -l)" -eq 1 ]
 ok $? "bad pull arguments: clear errors, the shape unchanged"
 out=$(vf -e 'pull length=2' 2>&1)
 printf '%s\n' "$out" | grep -q 'pull: no shape yet'

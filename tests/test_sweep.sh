@@ -16,7 +16,7 @@ is "$(cut -f1,2,9 serial.tsv | tr '\t\n' ' /')" "v rate status/0.9 0 ok/0.9 2 ok
   "  in the grid's order, the first list slowest, each ok"
 # the rows are the direct runs' values
 direct=$($VESIFLOW -n -q -e 'equilibrium v=0.8; show e; set rate 2; stationary; show L R sigma0' |
-  grep '^[A-Za-z0-9_]* = ')
+  grep '^[A-Za-z0-9_]* = ' | sed 's/^\([^ ]* = [^ ]*\) .*/\1/')
 row=$(awk -F'\t' '$1 == 0.8 && $2 == 2 { print "e = " $3; print "L = " $4; print "R = " $5; print "sigma0 = " $6 }' serial.tsv)
 is "$row" "$direct" "  the row v=0.8 rate=2 is the direct run's e, L, R, sigma0"
 

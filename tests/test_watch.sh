@@ -36,12 +36,12 @@ is "$st" 3 "an interrupted run exits with the numeric status"
 grep -q '^-e:1: note: autosave: int.vf (resume continues the command)$' int.err; ok $? "  the autosave is written on interrupt"
 grep -q '^resume = run$' int.vf && grep -q '^table history ' int.vf && grep -q '^table reference ' int.vf
 ok $? "  it records the command to resume, the history and the reference shape"
-t_int=$(sed -n 's/^t = //p' int.vf)
+t_int=$(sed -n 's/^t = \([^ ]*\).*/\1/p' int.vf)
 $V -n -e 'load int.vf; show t' > load.out 2>&1
-tl=$(sed -n 's/^t = //p' load.out)
+tl=$(sed -n 's/^t = \([^ ]*\).*/\1/p' load.out)
 awk -v a="$t_int" -v b="$tl" 'BEGIN { exit !(a > 0 && a < 0.3 && b > 0 && b < 0.3) }'; ok $? "  load restores t ($tl)"
 $V -n -e 'load int.vf; resume; show t; save resumed.vf; table history' > resumed.out 2>&1; ok $? "resume in a fresh session"
-grep -q '^t = 0.3$' resumed.out; ok $? "  reaches the original end t = 0.3"
+grep -q '^t = 0.3 eta a^3/kappa$' resumed.out; ok $? "  reaches the original end t = 0.3"
 # max |difference| of the coefficients j P_j Z_j of two state files
 cmp_states() {
   awk '/^table / { tab = 1 } /^end$/ { tab = 0 } FNR == 1 { f++; tab = 0 }
@@ -58,7 +58,7 @@ ok $? "  final shape agrees with the uninterrupted run to 1e-8 ($d)"
 # the history rows fall at the same times as in the uninterrupted run
 tab=$(printf '\t')
 sed -n "/^t${tab}L/,\$p" resumed.out | cut -f1 > resumed.t
-cut -f1 full.tsv > full.t
+grep -v '^#' full.tsv | cut -f1 > full.t # the rows after the units line
 is "$(cat resumed.t)" "$(cat full.t)" "  history rows at the same times, none lost"
 
 # kill -9 with a short autosave interval: the periodic autosave survives
@@ -144,7 +144,7 @@ wait_for '^error: interrupted; the scene is the last good state$'; ok $? "i inte
 screen | grep -q '^error: watch: run: stopped at t=.* (last good state kept): '; ok $? "  with the run's message"
 screen | grep -q '^note: autosave: vesiflow-autosave.vf'; ok $? "  and the autosave"
 $T send-keys -t w 'show t' Enter
-wait_for '^t = '; tv=$(screen | sed -n 's/^t = //p' | tail -1)
+wait_for '^t = '; tv=$(screen | sed -n 's/^t = \([^ ]*\).*/\1/p' | tail -1)
 awk -v t="$tv" 'BEGIN { exit !(t > 0) }'; ok $? "  the state is kept: t = $tv > 0"
 [ -s "$WORK/vesiflow-autosave.vf" ]; ok $? "  the autosave file exists"
 
@@ -160,7 +160,7 @@ wait_for '^error: run: stopped at t=.* (last good state kept): ' ; ok $? "Ctrl-C
 wait_for '^error: interrupted; the scene is the last good state$'; ok $? "  and the prompt returns"
 $T send-keys -t w 'show t' Enter
 sleep 0.5
-tv2=$(screen | sed -n 's/^t = //p' | tail -1)
+tv2=$(screen | sed -n 's/^t = \([^ ]*\).*/\1/p' | tail -1)
 awk -v a="$tv2" -v b="$tv" 'BEGIN { exit !(a > b) }'; ok $? "  the state is kept and advanced: t = $tv2"
 $T send-keys -t w C-c
 sleep 0.3

@@ -1010,10 +1010,12 @@ int cmd_barrier(vf_session *s, vf_scene *scene, vf_args *a) {
 }
 
 int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u) {
-  (void)scene;
   struct vf_barrier_state *b = s->barrier;
   if (!b || b->path.n_rows == 0) return cli_error(s, "no path yet (use barrier)");
   const int asym = b->path.asymmetric;
+  table_units(f, scene,
+              asym ? "s 1, F_s kappa, F_eff kappa, e 1, L @, R @, Rmax @"
+                   : "L @, F kappa/@, F_eff kappa, e 1, R @, Rmax @");
   fprintf(f, asym ? "s\tF_s\tF_eff\te\tL\tR\tRmax\n" : "L\tF\tF_eff\te\tR\tRmax\n");
   char n0[32], n1[32], n2[32], n3[32], n4[32], n5[32], n6[32];
   for (int k = 0; k < b->path.n_rows && k < PATH_ROWS_MAX; ++k) {

@@ -332,6 +332,9 @@ typedef struct field_request {
 } field_request;
 int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,
                   const field_request *field, FILE *f);
+/* A table's comment line before its header, "# units: NAME UNIT, ..." from `spec` with "@"
+ * the length unit of the scene (table_commands.c). */
+void table_units(FILE *f, const vf_scene *scene, const char *spec);
 /* the arguments of table field (line 0) or table line into q, -1 after an error (field.c) */
 int field_args(vf_session *s, vf_args *a, int line, field_request *q);
 /* table field's rows on `flow` (the scene's provider), lengths in the unit u (field.c) */

@@ -100,6 +100,39 @@ static void show_line(vf_session *s, const char *name, const char *value) {
   fprintf(s->out, "%s = %s\n", name, value);
 }
 
+/* The unit `show` prints after the number of `name` ("" for none) in the scene's units
+ * (docs/design.md section 3: kappa = eta = 1, lengths in a or R0, time eta u^3/kappa);
+ * "@" stands for the length unit. */
+static void show_unit(const vf_scene *scene, const char *name, char *buf, size_t n) {
+  static const char *const units[][2] = {{"area", "@^2"},
+                                         {"volume", "@^3"},
+                                         {"L", "@"},
+                                         {"R", "@"},
+                                         {"Rmax", "@"},
+                                         {"L_c", "@"},
+                                         {"R_c", "@"},
+                                         {"sigma0", "kappa/@^2"},
+                                         {"vn", "kappa/(eta @^2)"},
+                                         {"t", "eta @^3/kappa"},
+                                         {"rate_c", "kappa/(eta @^3)"}};
+  const vf_setting *st = setting_find(name);
+  if (st) {
+    setting_unit(st, scene, buf, n);
+    return;
+  }
+  buf[0] = 0;
+  for (size_t i = 0; i < sizeof units / sizeof *units; ++i)
+    if (strcmp(name, units[i][0]) == 0) {
+      size_t k = 0;
+      for (const char *c = units[i][1]; *c && k + 3 < n; ++c)
+        if (*c == '@')
+          k += (size_t)snprintf(buf + k, n - k, "%s", scene->units == UNITS_R0 ? "R0" : "a");
+        else
+          buf[k++] = *c;
+      buf[k] = 0;
+    }
+}
+
 /* One `show` entry into buf; returns 1, or -1 after an error. */
 static int show_value(vf_session *s, const vf_scene *scene, const char *name, char *buf, size_t n) {
   const vf_setting *st = setting_find(name);
@@ -155,7 +188,18 @@ static int cmd_show(vf_session *s, vf_scene *scene, vf_args *a) {
       free(vals);
       return CMD_ERROR;
     }
-  for (int i = 0; i < k; ++i) show_line(s, names[i], vals[i]);
+  for (int i = 0; i < k; ++i) {
+    /* a number carries its unit; words (auto, unset, prolate) do not */
+    char unit[64], line[340];
+    double x;
+    const char *why;
+    show_unit(scene, names[i], unit, sizeof unit);
+    if (unit[0] && parse_number(vals[i], &x, &why)) {
+      snprintf(line, sizeof line, "%s %s", vals[i], unit);
+      show_line(s, names[i], line);
+    } else
+      show_line(s, names[i], vals[i]);
+  }
   if (a->argc == 0 && !scene->have_shape) show_line(s, "shape", "none");
   free(vals);
   return CMD_OK;
@@ -557,7 +601,8 @@ const vf_command vf_commands[] = {
     {"table", "equilibria|profile|history|branch|spectrum|mode K|path|field|line [FILE]",
      "print or write a table",
      "  Tab-separated with one header line, to FILE (atomically) or to the output.\n"
-     "  profile: tau rho z H sigma v_rho v_z v_n at the nodes of the current shape.\n"
+     "  profile: tau rho z H sigma v_rho v_z v_n s (arc length from the top pole) at the\n"
+     "  nodes of the current shape.\n"
      "  mode K: tau normal_displacement of mode K (the k column) of the last spectrum,\n"
      "  normalised to max |n.dR| = 1.\n"
      "  path: L F F_eff e R Rmax along the last barrier path (barrier asym:\n"
@@ -576,7 +621,8 @@ const vf_command vf_commands[] = {
      "  asym (up-down asymmetry), sigma0 (mid-plane tension), vn (max |v.n|),\n"
      "  resolution (what the policy chose for the shape and why), and every setting\n"
      "  of `set`; man vesiflow-commands describes each.\n"
-     "  Lengths, areas, volumes, times and rates are in the units of `set units`.\n",
+     "  Lengths, areas, volumes, times and rates are in the units of `set units`, each\n"
+     "  number followed by its unit (area = 12.56637061 a^2); print gives it bare.\n",
      cmd_show, COMPLETE_NAME, 0},
     {"set", "NAME VALUE", "change a setting (help set lists them)",
      "  set NAME=VALUE is the same; man vesiflow-commands describes each setting.\n"
@@ -616,10 +662,14 @@ const vf_command vf_commands[] = {
      cmd_print, COMPLETE_NAME, 0},
     {"plot", "KIND [ARGS] [to FILE.png|svg|pdf] [script FILE.gp]", "plot with gnuplot",
      "  Kinds (the data are those of `table`, in the current units):\n"
-     "    shape [with STATE...]   the meridian (equal aspect), with shapes of state files\n"
+     "    shape [half] [with STATE...]\n"
+     "                            the meridian (equal aspect; half: z >= 0 only), with\n"
+     "                            the shapes of state files\n"
      "    history X [Y...]        history columns Y... against X; one name: against t\n"
      "    equilibria              e against v, one curve per branch\n"
-     "    profile Y...            per-node columns (rho z H sigma v_rho v_z v_n) against tau\n"
+     "    profile Y... [against tau|s|z]\n"
+     "                            per-node columns (rho z H sigma v_rho v_z v_n s)\n"
+     "                            against tau, the arc length s from the top, or z\n"
      "    branch [Y]              L/L0 (or column Y) against rate: unstable part dashed,\n"
      "                            folds marked\n"
      "    spectrum [index] [n=K]  Re against Im of the leading K (8) growth rates, or Re\n"

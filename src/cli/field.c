@@ -142,6 +142,12 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
   }
   const double v1 = u * u, r1 = u * u * u; /* velocity and 1/time to the user's units */
   const int d = scene->digits;
+  table_units(
+      f, scene,
+      psi ? "rho @, z @, u_rho kappa/(eta @^2), u_z kappa/(eta @^2), speed kappa/(eta @^2), "
+            "vz_over_z kappa/(eta @^3), psi kappa/eta, inside 1 (in the vesicle) or 0"
+          : "rho @, z @, u_rho kappa/(eta @^2), u_z kappa/(eta @^2), speed kappa/(eta @^2), "
+            "vz_over_z kappa/(eta @^3), inside 1 (in the vesicle) or 0");
   fprintf(f, "rho\tz\tu_rho\tu_z\tspeed\tvz_over_z\t%sinside\n", psi ? "psi\t" : "");
   char b[7][32];
   for (size_t k = 0; k < np; ++k) {

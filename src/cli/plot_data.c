@@ -15,7 +15,7 @@ void plot_table_free(plot_table *t) {
 }
 
 /* Table `what` (with `arg` for mode K, fq for field) from the writer of the `table`
- * command. */
+ * command, its header the first line after the comments. */
 int plot_table_get_field(vf_session *s, vf_scene *scene, const char *what, const char *arg,
                          const field_request *fq, plot_table *t) {
   memset(t, 0, sizeof *t);
@@ -32,18 +32,24 @@ int plot_table_get_field(vf_session *s, vf_scene *scene, const char *what, const
     plot_table_free(t);
     return r;
   }
+  /* the comment lines before the header (the units) are not cells */
+  char *head = t->text;
+  while (*head == '#') {
+    char *e = strchr(head, '\n');
+    head = e ? e + 1 : head + strlen(head);
+  }
   int lines = 0;
-  for (char *c = t->text; *c; ++c) lines += *c == '\n';
-  char *nl = strchr(t->text, '\n');
+  for (char *c = head; *c; ++c) lines += *c == '\n';
+  char *nl = strchr(head, '\n');
   t->ncol = 1;
-  for (char *c = t->text; nl && c < nl; ++c) t->ncol += *c == '\t';
+  for (char *c = head; nl && c < nl; ++c) t->ncol += *c == '\t';
   t->cell = calloc((size_t)(lines + 1) * (size_t)t->ncol, sizeof *t->cell);
   if (!t->cell) {
     plot_table_free(t);
     return cli_error(s, "out of memory");
   }
   int row = 0;
-  for (char *line = t->text; *line && row <= lines;) {
+  for (char *line = head; *line && row <= lines;) {
     char *end = strchr(line, '\n');
     if (end) *end = 0;
     int col = 0;

@@ -10,7 +10,20 @@ static const char *num(int digits, double x, char buf[32]) {
   return isfinite(x) ? fmt_num(digits, x, buf) : "-";
 }
 
-static int table_equilibria(vf_physics *p, FILE *f, double u, int digits) {
+void table_units(FILE *f, const vf_scene *scene, const char *spec) {
+  const char *u = scene->units == UNITS_R0 ? "R0" : "a";
+  fputs("# units: ", f);
+  for (const char *c = spec; *c; ++c)
+    if (*c == '@')
+      fputs(u, f);
+    else
+      fputc(*c, f);
+  fputc('\n', f);
+}
+
+static int table_equilibria(vf_physics *p, const vf_scene *scene, FILE *f, double u, int digits) {
+  table_units(f, scene,
+              "v 1, e 1, sigma kappa/@^2, p kappa/@^3, L @, R @, Rmax @, L/R 1, N 1, residual 1");
   fprintf(f, "branch\tv\te\tsigma\tp\tL\tR\tRmax\tL/R\tN\tresidual\n");
   char b[9][32];
   for (int i = 0; i < p->n_equilibria; ++i) {
@@ -25,7 +38,10 @@ static int table_equilibria(vf_physics *p, FILE *f, double u, int digits) {
   return CMD_OK;
 }
 
-static int table_history(vf_physics *p, FILE *f, double u, int digits) {
+static int table_history(vf_physics *p, const vf_scene *scene, FILE *f, double u, int digits) {
+  table_units(f, scene,
+              "t eta @^3/kappa, L @, R @, Rmax @, e 1, sigma0 kappa/@^2, area_drift 1, "
+              "volume_drift 1, vn kappa/(eta @^2), N 1, dt eta @^3/kappa");
   const double t3 = u * u * u;
   fprintf(f, "t\tL\tR\tRmax\te\tsigma0\tarea_drift\tvolume_drift\tvn\tN\tdt\tmethod\n");
   char b[9][32];
@@ -41,7 +57,10 @@ static int table_history(vf_physics *p, FILE *f, double u, int digits) {
   return CMD_OK;
 }
 
-static int table_branch(vf_physics *p, FILE *f, double u, int digits) {
+static int table_branch(vf_physics *p, const vf_scene *scene, FILE *f, double u, int digits) {
+  table_units(f, scene,
+              "rate kappa/(eta @^3), L @, R @, Rmax @, e 1, sigma0 kappa/@^2, lambda_sym "
+              "kappa/(eta @^3), lambda_asym kappa/(eta @^3), N 1");
   const double r3 = u * u * u;
   fprintf(f, "rate\tL\tR\tRmax\te\tsigma0\tlambda_sym\tlambda_asym\tstability\tpoint\tN\n");
   char b[8][32];
@@ -69,7 +88,8 @@ static int table_branch(vf_physics *p, FILE *f, double u, int digits) {
   return CMD_OK;
 }
 
-static int table_spectrum(vf_physics *p, FILE *f, double u, int digits) {
+static int table_spectrum(vf_physics *p, const vf_scene *scene, FILE *f, double u, int digits) {
+  table_units(f, scene, "k 1, re kappa/(eta @^3), im kappa/(eta @^3), error kappa/(eta @^3)");
   /* error: |lambda(N) - lambda(N2)| of the spectrum command, "-" without one */
   fprintf(f, "k\tre\tim\tparity\tkind\terror\n");
   if (!p->spectrum) return CMD_OK;
@@ -101,6 +121,9 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
     free(arc);
     return cli_numeric(s, st, "profile: arc length");
   }
+  table_units(f, scene,
+              "tau 1, rho @, z @, H 1/@, sigma kappa/@^2, v_rho kappa/(eta @^2), v_z kappa/(eta "
+              "@^2), v_n kappa/(eta @^2), s @");
   fprintf(f, "tau\trho\tz\tH\tsigma\tv_rho\tv_z\tv_n\ts\n");
   char b[9][32];
   for (int i = 0; i < r->n; ++i)
@@ -114,7 +137,8 @@ static int table_profile(vf_session *s, vf_scene *scene, vf_physics *p, FILE *f,
 }
 
 /* Normal displacement of mode K of the last spectrum (normalised to max |n.dR| = 1). */
-static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f, int digits) {
+static int table_mode(vf_session *s, const vf_scene *scene, vf_physics *p, const char *which,
+                      FILE *f, int digits) {
   double x;
   const char *why;
   if (!which) return cli_error(s, "missing mode number K (see the k column of spectrum)");
@@ -145,6 +169,7 @@ static int table_mode(vf_session *s, vf_physics *p, const char *which, FILE *f, 
     free(tau);
     return cli_numeric(s, st, "mode %d", k);
   }
+  table_units(f, scene, "tau 1, normal_displacement 1 (max |n . dR| = 1)");
   fprintf(f, "tau\tnormal_displacement\n");
   char b1[32], b2[32];
   for (int i = 0; i < n; ++i)
@@ -161,12 +186,12 @@ int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *
   if (units(s, scene, &u)) return CMD_ERROR;
   if (strcmp(what, "profile") == 0 && !scene->have_shape)
     return cli_error(s, "table profile: no shape yet");
-  if (strcmp(what, "equilibria") == 0) return table_equilibria(p, f, u, scene->digits);
-  if (strcmp(what, "history") == 0) return table_history(p, f, u, scene->digits);
-  if (strcmp(what, "branch") == 0) return table_branch(p, f, u, scene->digits);
-  if (strcmp(what, "spectrum") == 0) return table_spectrum(p, f, u, scene->digits);
+  if (strcmp(what, "equilibria") == 0) return table_equilibria(p, scene, f, u, scene->digits);
+  if (strcmp(what, "history") == 0) return table_history(p, scene, f, u, scene->digits);
+  if (strcmp(what, "branch") == 0) return table_branch(p, scene, f, u, scene->digits);
+  if (strcmp(what, "spectrum") == 0) return table_spectrum(p, scene, f, u, scene->digits);
   if (strcmp(what, "profile") == 0) return table_profile(s, scene, p, f, u);
-  if (strcmp(what, "mode") == 0) return table_mode(s, p, arg, f, scene->digits);
+  if (strcmp(what, "mode") == 0) return table_mode(s, scene, p, arg, f, scene->digits);
   if (strcmp(what, "path") == 0) return barrier_table(s, scene, f, u);
   if (strcmp(what, "field") == 0 || strcmp(what, "line") == 0)
     return field_table(s, scene, &p->flow, field, f, u);
