@@ -189,6 +189,9 @@ grep -q "^set title 'spectrum: the leading 8 of $n modes'.\"\\\\n\".'prolate, N 
 ok $? "  the title: the leading 8 of the $n modes, v, rate and N"
 grep -q "^set title 'spectrum: the leading 3 of $n modes'" spi.gp && grep -q "^set ylabel 'Re lambda  \[kappa/(eta a^3)\]'" spi.gp
 ok $? "  n=3: the leading 3; the growth rate in kappa/(eta a^3)"
+grep -q "^set title 'mode 1: lambda = -\{0,1\}[0-9.e-]* kappa/(eta a^3) (" m1.gp; ok $? "mode: its growth rate at six digits with its unit in the title"
+grep -q "^set ylabel 'F  \[kappa/a\],  e = E/(8 pi kappa)'" pa2.gp && grep -q "^set title 'stationary branch, v = 0.9'" br.gp
+ok $? "path: the force in kappa/a; branch: the title names v"
 cd ..
 
 if gp=$(command -v gnuplot); then

@@ -138,6 +138,10 @@ void plot_column_label(const plot_job *j, const char *name, char *buf, size_t n)
     }
   if (strcmp(name, "t") == 0 || strcmp(name, "dt") == 0)
     snprintf(buf, n, "%s  [eta %s^3/kappa]", name, u);
+  else if (strcmp(name, "F_eff") == 0 || strcmp(name, "F_s") == 0)
+    snprintf(buf, n, "%s  [kappa]", name);
+  else if (strcmp(name, "F") == 0)
+    snprintf(buf, n, "F  [kappa/%s]", u);
   else if (strcmp(name, "sigma") == 0 || strcmp(name, "sigma0") == 0)
     snprintf(buf, n, "%s  [kappa/%s^2]", name, u);
   else if (strcmp(name, "H") == 0)

@@ -425,7 +425,13 @@ static int draw_branch(plot_job *j) {
     plot_column_label(j, y, ly, sizeof ly);
   }
   plot_labels(j, lx, ly);
-  plot_title(j, "stationary branch");
+  char tt[80], vb[32];
+  double v = 0.0;
+  if (j->scene->have_shape && scene_value(s, j->scene, "v", &v) == 1)
+    snprintf(tt, sizeof tt, "stationary branch, v = %s", fmt_num(4, v, vb));
+  else
+    snprintf(tt, sizeof tt, "stationary branch");
+  plot_title(j, tt);
   plot_fix_ranges(j);
   fputs("set key top left\nset offsets 0, graph 0.05, graph 0.05, graph 0.05\nplot ", j->f);
   const char *sep = "";
@@ -554,13 +560,19 @@ static int draw_mode(plot_job *j) {
     return r;
   }
   const int k = atoi(j->word[0]);
-  char tt[160];
-  const char *im = plot_table_at(&sp, k, 2);
-  snprintf(tt, sizeof tt, "mode %d: lambda = %s%s%s%s (%s, %s)", k, plot_table_at(&sp, k, 1),
-           strcmp(im, "0") == 0 ? ""
-           : im[0] == '-'       ? " "
-                                : " + ",
-           strcmp(im, "0") == 0 ? "" : im, strcmp(im, "0") == 0 ? "" : " i",
+  /* the growth rate at six digits with its unit (the table's are at full precision) */
+  char tt[200], re[32], im[40];
+  double x = 0.0, y = 0.0;
+  plot_table_num(&sp, k, 1, &x);
+  plot_table_num(&sp, k, 2, &y);
+  fmt_num(6, x, re);
+  if (y == 0.0)
+    im[0] = 0;
+  else {
+    char b[32];
+    snprintf(im, sizeof im, " %s %s i", y < 0.0 ? "-" : "+", fmt_num(6, fabs(y), b));
+  }
+  snprintf(tt, sizeof tt, "mode %d: lambda = %s%s kappa/(eta %s^3) (%s, %s)", k, re, im, j->unit,
            plot_table_at(&sp, k, plot_table_col(&sp, "parity")),
            plot_table_at(&sp, k, plot_table_col(&sp, "kind")));
   plot_table_free(&sp);
