@@ -4,7 +4,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "plot.h"
+#include "plot_data.h"
+
+#include "diagnostics.h"
+#include "values.h"
 
 /* ---- the data: a table of the `table` command, split into cells ---- */
 

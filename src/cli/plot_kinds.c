@@ -9,7 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "plot.h"
+#include "plot_kinds.h"
+
+#include "diagnostics.h"
+#include "values.h"
 
 /* ---- plot shape [half] [with STATE...] ---- */
 

@@ -4,21 +4,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
+#include "barrier.h"
+#include "diagnostics.h"
 #include "physics.h"
+#include "physics_commands.h"
+#include "scene.h"
+#include "session.h"
 
 static const char *num(int digits, double x, char buf[32]) {
   return isfinite(x) ? fmt_num(digits, x, buf) : "-";
-}
-
-void table_units(FILE *f, const vf_scene *scene, const char *spec) {
-  const char *u = scene->units == UNITS_R0 ? "R0" : "a";
-  fputs("# units: ", f);
-  for (const char *c = spec; *c; ++c)
-    if (*c == '@')
-      fputs(u, f);
-    else
-      fputc(*c, f);
-  fputc('\n', f);
 }
 
 static int table_equilibria(vf_physics *p, const vf_scene *scene, FILE *f, double u, int digits) {
