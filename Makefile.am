@@ -98,6 +98,8 @@ vesiflow_SOURCES = \
 	src/cli/physics.h \
 	src/cli/physics_commands.h \
 	src/cli/plot.h \
+	src/cli/plot_data.h \
+	src/cli/plot_kinds.h \
 	src/cli/progress.h \
 	src/cli/progress_display.h \
 	src/cli/record.h \
@@ -123,6 +125,8 @@ vesiflow_SOURCES = \
 	src/cli/main.c \
 	src/cli/physics.c \
 	src/cli/plot.c \
+	src/cli/plot_data.c \
+	src/cli/plot_kinds.c \
 	src/cli/progress.c \
 	src/cli/progress_display.c \
 	src/cli/record.c \

@@ -75,7 +75,7 @@ static double tube_profile(double *D_fit) {
   ws.bending = 0.0;
   double dev = NAN;
   if (vf_velocity_evaluate(&ws, &sh, 1.0, &r) == VF_OK &&
-      vf_field_create(&field, &ws, &r, 1.0) == VF_OK) {
+      vf_field_alloc(&field, &ws, &r, 1.0) == VF_OK) {
     if (vf_field_velocity(&field, rho, z, K, NULL, ur, uz, NULL) == VF_OK) {
       double sqg = 0.0, sgg = 0.0;
       for (int k = 0; k < K; ++k) sqg += uz[k] / z0 * g[k], sgg += g[k] * g[k];

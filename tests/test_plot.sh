@@ -38,7 +38,44 @@ GNUPLOT=/nonexistent/gnuplot $V -n -e 'equilibrium v=0.9; set rate 2; run 0.3 ev
 grep -q '^set logscale y$' h.gp; ok $? "history vn (1.0 to 0.004): a log axis"
 grep -q '^set logscale y$' h2.gp; ok $((1 - $?)) "history L R: a linear axis"
 grep -q "^set ylabel 'L / a,  R / a'" h2.gp && grep -q '^set key outside right top$' h2.gp; ok $? "  both names and the unit on the axis, the key outside"
-grep -q "^set title 'profile: prolate, N = [0-9]*: v = 0.9, rate = 2 kappa/(eta a^3), t = 0.3'" p.gp; ok $? "profile: the title names the scene"
+grep -q "^set title 'profile against tau: prolate, N = [0-9]*: v = 0.9, rate = 2 kappa/(eta a^3), t = 0.3'" p.gp; ok $? "profile: the title names the scene"
+# plot profile Y... against s|z: the arc length from the upper pole (table profile's s
+# column) or z on the x axis, in the current length unit.
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.8; set units R0; plot profile H against s script ps.gp; plot profile rho against z script pz.gp' > /dev/null 2>&1
+grep -q "^set xlabel 's / R0  (arc length from the upper pole)'" ps.gp && grep -q "^set title 'profile against s: " ps.gp; ok $? "profile against s: the x axis is the arc length in R0"
+awk '/^\$profile << EOD$/ { on = 1; getline; ok = $0 == "# s H"; next } on && /^EOD$/ { exit } on { n++; if ($1 < prev) ok = 0; prev = $1 } END { exit !(ok && n > 10) }' ps.gp; ok $? "  its datablock holds s and H, s increasing"
+grep -q "^set xlabel 'z / R0'" pz.gp && grep -q "^set ylabel 'rho / R0'" pz.gp; ok $? "profile against z: z on the x axis, in R0"
+is "$($V -n -e 'sphere; plot profile H against rho' 2>&1)" "-e:1: error: plot: profile: against 'rho': expected tau, s (arc length) or z" "profile against an unknown axis"
+is "$($V -n -e 'sphere; plot profile H against' 2>&1)" "-e:1: error: plot: profile: missing tau, s or z after against" "profile: against without an axis"
+is "$($V -n -e 'sphere; plot profile against s' 2>&1)" "-e:1: error: plot: profile: missing column name (rho, z, H, sigma, v_rho, v_z, v_n, s)" "profile: no column before against"
+# table profile's s: the sphere's s = pi a tau at every node; an up-down symmetric
+# spheroid's s at mirror nodes adds up to its meridian length, 2 L E(1 - R^2/L^2) for the
+# prolate ellipse of half-length L and radius R (E by the arithmetic-geometric mean).
+$V -n -e 'sphere; set digits 17; table profile sp.tsv' > /dev/null 2>&1
+is "$(sed -n 2p sp.tsv | tr '\t' ' ')" "tau rho z H sigma v_rho v_z v_n s" "table profile: s is the last column"
+is "$(head -n 1 sp.tsv)" "# units: tau 1, rho a, z a, H 1/a, sigma kappa/a^2, v_rho kappa/(eta a^2), v_z kappa/(eta a^2), v_n kappa/(eta a^2), s a" "  the header follows a comment line of the units"
+grep -v '^#' sp.tsv | awk -F '\t' 'NR > 1 { d = $9 - 3.14159265358979324 * $1; if (d < 0) d = -d; if (d > m) m = d; n++ }
+  END { printf "# sphere: max |s - pi tau| = %.3g over %d nodes\n", m, n; exit !(n > 10 && m < 1e-13) }'
+ok $? "  sphere: s = pi a tau at every node"
+$V -n -e 'spheroid v=0.8; set digits 17; set units R0; table profile el.tsv; print L; print R' > el.txt 2>&1
+grep -q '^# units: tau 1, rho R0, z R0, .*, s R0$' el.tsv; ok $? "  in the units of set units (R0)"
+grep -v '^#' el.tsv | awk -F '\t' -v L="$(sed -n 1p el.txt)" -v R="$(sed -n 2p el.txt)" 'NR > 1 { s[NR - 1] = $9; n = NR - 1 } END {
+  m = 1 - R * R / (L * L); a = 1; b = sqrt(1 - m); c2 = m; sum = c2 / 2; p = 1
+  for (k = 0; k < 8; k++) { c = (a - b) / 2; t = (a + b) / 2; b = sqrt(a * b); a = t; sum += p * c * c; p *= 2 }
+  E = 3.14159265358979324 / (2 * a) * (1 - sum); want = 2 * L * E; worst = 0
+  for (i = 1; i <= n; i++) { d = s[i] + s[n + 1 - i] - want; if (d < 0) d = -d; if (d > worst) worst = d }
+  printf "# spheroid v = 0.8: meridian length %.15g, max |s_i + s_(n+1-i) - length| = %.3g\n", want, worst
+  exit !(n > 10 && worst < 1e-12 * want) }'
+ok $? "  spheroid v = 0.8: s at the lower pole is the ellipse's meridian length"
+# plot shape half: z >= 0 only (the range starts at the mid-plane), overlays kept.
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; save hs.vf; set rate 0.5; plot shape half with hs.vf script hh.gp' > /dev/null 2>&1
+grep -q '^set xrange \[0:' hh.gp && grep -q "^set title 'z >= 0: prolate, N = " hh.gp; ok $? "shape half: the range starts at z = 0, the title says so"
+grep -q "title 'hs.vf'" hh.gp && grep -q '^set key outside right top$' hh.gp; ok $? "  the saved state drawn over it, the key outside"
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.7; plot shape half to h1.png script h1.gp; plot shape to f1.png script f1.gp' > /dev/null 2>&1
+awk -v a="$(sed -n 's/^set terminal pngcairo size \(.*\)$/\1/p' h1.gp)" -v b="$(sed -n 's/^set terminal pngcairo size \(.*\)$/\1/p' f1.gp)" 'BEGIN {
+  split(a, x, ","); split(b, y, ","); printf "# canvas half %s, whole %s\n", a, b; exit !(x[2] / x[1] > y[2] / y[1]) }'
+ok $? "  the half's canvas is less elongated than the whole shape's"
+$V -n -e 'equilibrium v=0.9; set symmetry off; set rate 1; run 0.01; plot shape half script x.gp' > /dev/null 2>&1; ok $? "shape half of a shape with symmetry off but symmetric: drawn"
 is "$($V -n -e 'sphere; plot curvature' 2>&1)" "-e:1: error: plot: unknown plot kind 'curvature' (known: shape, history, equilibria, profile, branch, spectrum, mode, path, field)" "unknown plot kind"
 is "$($V -n -e 'sphere; plot shape to s.jpg' 2>&1)" "-e:1: error: plot: s.jpg: expected a .png, .svg or .pdf file name" "unknown file type"
 is "$($V -n -e 'sphere; plot shape to' 2>&1)" "-e:1: error: plot: missing FILE after to" "missing file name"
@@ -79,6 +116,8 @@ fi
 export OPENBLAS_NUM_THREADS=1
 KINDS='eq:equilibria
 pr:profile H sigma
+ps:profile H against s
+pz:profile rho v_n against z
 br:branch
 br2:branch sigma0
 sp:spectrum
@@ -89,23 +128,24 @@ hi:history L
 hi2:history t L R
 sh:shape
 shw:shape with st.vf
+shh:shape half with st.vf
 pa:path
 pa2:path F e'
 scene() { # the scene, with one plot command per kind: $1 the command, ARGS and STEM
   # standing for the kind's arguments and file stem
   line() { for k in "$@"; do
     args=$(echo "$KINDS" | sed -n "s/^$k://p")
-    echo "$cmd" | sed "s/ARGS/$args/; s/STEM/$k/g"
+    echo "$cmd" | sed "s/ARGS/$args/g; s/STEM/$k/g"
   done; }
   cmd=$1
   echo 'equilibrium v=0.9'
-  line eq pr
+  line eq pr ps pz
   echo 'continue rate 1 ds=1'
   line br br2
-  echo 'spectrum n=4'
+  echo 'spectrum n=4; table spectrum sp-table.tsv'
   line sp spi m1 fi
   echo 'save st.vf; spheroid v=0.9 N=24; run 0.05 every=0.01'
-  line hi hi2 sh shw
+  line hi hi2 sh shw shh
   echo 'equilibrium v=0.4; set model slender; barrier rate=0.3'
   line pa pa2
 }
@@ -117,9 +157,9 @@ is "$($V -n -e 'sphere; plot field pressure' 2>&1)" "-e:1: error: plot: field: u
 # table mode K
 out=$($V -n -e 'equilibrium v=0.9; spectrum n=4; table mode 1 m.tsv; table mode 99' 2>&1 >/dev/null)
 is "$out" "-e:1: error: table: mode 99: the last spectrum has 22 modes (K = 0..21)" "table mode K out of range"
-is "$(head -n 1 m.tsv)" "$(printf 'tau\tnormal_displacement')" "table mode K: header"
-is "$(wc -l < m.tsv | tr -d ' ')" 201 "  200 nodes"
-is "$(awk -F '\t' 'NR > 1 && ($2 > 1 || $2 < -1 || $2 != $2 + 0) { bad++ } END { print bad + 0 }' m.tsv)" 0 "  normalised, numbers only"
+is "$(sed -n 2p m.tsv)" "$(printf 'tau\tnormal_displacement')" "table mode K: header after the units"
+is "$(wc -l < m.tsv | tr -d ' ')" 202 "  200 nodes"
+is "$(awk -F '\t' 'NR > 2 && ($2 > 1 || $2 < -1 || $2 != $2 + 0) { bad++ } END { print bad + 0 }' m.tsv)" 0 "  normalised, numbers only"
 
 # Without gnuplot: `to FILE` writes FILE.gp for every kind, and says so.
 mkdir nogp && cd nogp
@@ -142,18 +182,49 @@ is $? 0 "plot KIND script FILE: exit 0"
 for k in $stems; do
   grep -q '<< EOD$' $k.gp; ok $? "  $k.gp holds its data as datablocks"
 done
+# the spectrum's key outside the data, its title the number of modes drawn and the scene
+grep -q '^set key outside right top$' sp.gp; ok $? "spectrum: the key outside the data"
+n=$(grep -v '^#' sp-table.tsv | awk -F '\t' 'NR > 1 { n++ } END { print n }')
+grep -q "^set title 'spectrum: the leading 8 of $n modes'.\"\\\\n\".'prolate, N = [0-9]*: v = 0.9, rate = 1 kappa/(eta a^3), t = 0'" sp.gp
+ok $? "  the title: the leading 8 of the $n modes, v, rate and N"
+grep -q "^set title 'spectrum: the leading 3 of $n modes'" spi.gp && grep -q "^set ylabel 'Re lambda  \[kappa/(eta a^3)\]'" spi.gp
+ok $? "  n=3: the leading 3; the growth rate in kappa/(eta a^3)"
+grep -q "^set title 'mode 1: lambda = -\{0,1\}[0-9.e-]* kappa/(eta a^3) (" m1.gp; ok $? "mode: its growth rate at six digits with its unit in the title"
+grep -q "^set ylabel 'F  \[kappa/a\],  e = E/(8 pi kappa)'" pa2.gp && grep -q "^set title 'stationary branch, v = 0.9'" br.gp
+ok $? "path: the force in kappa/a; branch: the title names v"
 cd ..
 
 if gp=$(command -v gnuplot); then
-  # With gnuplot: every kind makes a non-empty PNG in one session.
+  # With gnuplot: every kind to every picture type gnuplot has a terminal for (type from
+  # the extension, checked by the file's magic bytes), and on the dumb terminal, in one
+  # session.
+  terms=$("$gp" -e 'set terminal' 2>&1)
+  have() { echo "$terms" | grep -q "^ *$1 "; }
   mkdir png && cd png
-  $V -n -f /dev/stdin > out.txt 2> err.txt <<EOF2
-$(scene 'plot ARGS to STEM.png')
-EOF2
-  is $? 0 "every kind to PNG in one session"
+  { echo 'set terminal dumb'
+    scene 'plot ARGS to STEM.png; plot ARGS to STEM.svg; plot ARGS to STEM.pdf; echo @STEM; plot ARGS'; } > all.vf
+  if ! have pngcairo || ! have svg || ! have pdfcairo; then
+    sed -i 's/; plot [^;]* to [a-z0-9]*\.\(png\|svg\|pdf\)//g' all.vf # only the dumb terminal
+  fi
+  $V -n -f all.vf > out.txt 2> err.txt
+  is $? 0 "every kind to PNG, SVG, PDF and the dumb terminal in one session"
   is "$(cat err.txt)" "" "  no errors or warnings"
+  magic() { # FILE TYPE: the file begins as its type does
+    case $2 in
+      png) [ "$(head -c 4 "$1" | tail -c 3)" = PNG ] ;;
+      svg) head -c 400 "$1" | grep -q '<svg' ;;
+      pdf) [ "$(head -c 5 "$1")" = "%PDF-" ] ;;
+    esac; }
+  for type in png svg pdf; do
+    term=$type; [ $type = svg ] || term=${type}cairo
+    for k in $stems; do
+      if ! have pngcairo || ! have svg || ! have pdfcairo; then skip "gnuplot has no $term terminal"; continue; fi
+      [ -s $k.$type ] && magic $k.$type $type; ok $? "  $k.$type is a non-empty $type"
+    done
+  done
   for k in $stems; do
-    [ -s $k.png ] && [ "$(head -c 4 $k.png | tail -c 3)" = PNG ]; ok $? "  $k.png is a non-empty PNG"
+    awk -v k="@$k" '$0 == k { on = 1; next } /^@/ { on = 0 } on && /[+|]/ { n++ } END { exit !(n >= 8) }' out.txt
+    ok $? "  $k on the dumb terminal"
   done
   ls | grep -q '\.tmp\.'; ok $((1 - $?)) "  no temporary files left"
   cd ..
@@ -174,7 +245,7 @@ EOF2
   case $st:$out in 0:*|"1:-e:1: error: plot: this gnuplot has no window terminal"*) ok 0 "set terminal window: a window or a clear error";;
     *) ok 1 "set terminal window: $out";; esac
 else
-  n=$(( $(echo "$stems" | wc -l) * 3 + 7 ))
+  n=$(( $(echo "$stems" | wc -l) * 6 + 7 ))
   i=0; while [ $i -lt $n ]; do skip "gnuplot not installed"; i=$((i + 1)); done
 fi
 # L0 of `plot branch` says what it is: at rest from an equilibrium, the loaded state's own

@@ -303,3 +303,14 @@ const char *err_num(double x, char buf[32]) {
   snprintf(buf, 32, "%.3g", x);
   return buf;
 }
+
+void table_units(FILE *f, const vf_scene *scene, const char *spec) {
+  const char *u = scene->units == UNITS_R0 ? "R0" : "a";
+  fputs("# units: ", f);
+  for (const char *c = spec; *c; ++c)
+    if (*c == '@')
+      fputs(u, f);
+    else
+      fputc(*c, f);
+  fputc('\n', f);
+}

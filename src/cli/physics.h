@@ -98,5 +98,8 @@ int physics_memory_check_bytes(vf_session *s, size_t need, const char *what, con
 /* history of run and relax, for autosave and load (rows in internal units) */
 int physics_history(vf_session *s, const vf_history_row **rows);
 int physics_set_history(vf_session *s, const vf_history_row *rows, int n);
+/* A table's comment line before its header, "# units: NAME UNIT, ..." from `spec` with "@"
+ * the length unit of the scene. */
+void table_units(FILE *f, const vf_scene *scene, const char *spec);
 
 #endif

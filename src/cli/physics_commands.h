@@ -49,8 +49,8 @@ typedef struct field_request {
   double at, from, to;
 } field_request;
 /* Write table `what` (equilibria, profile, history, branch, spectrum, or mode with
- * `arg` = K) to f, tab-separated with one header line: the writer of both `table` and
- * `plot`.  Errors are reported; returns CMD_*. */
+ * `arg` = K) to f, tab-separated with one header line after a comment line of the units: the writer
+ * of both `table` and `plot`.  Errors are reported; returns CMD_*. */
 int physics_table(vf_session *s, vf_scene *scene, const char *what, const char *arg,
                   const field_request *field, FILE *f);
 /* the arguments of table field (line 0) or table line into q, -1 after an error (field.c) */
