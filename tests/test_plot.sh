@@ -37,6 +37,9 @@ ok $? "  the canvas is wider than high; the ranges hold the curve with a margin"
 GNUPLOT=/nonexistent/gnuplot $V -n -e 'equilibrium v=0.9; set rate 2; run 0.3 every=0.03; plot history vn script h.gp; plot history t L R script h2.gp; plot profile H sigma script p.gp' > /dev/null 2>&1
 grep -q '^set logscale y$' h.gp; ok $? "history vn (1.0 to 0.004): a log axis"
 grep -q '^set logscale y$' h2.gp; ok $((1 - $?)) "history L R: a linear axis"
+GNUPLOT=/nonexistent/gnuplot $V -n -e 'spheroid v=0.8; plot profile rho against s script prho.gp; run 0.2 every=0.02; plot history t area_drift vn script hd.gp' > /dev/null 2>&1
+grep -q '^set logscale y$' prho.gp; ok $((1 - $?)) "profile rho against s (small only at the poles): a linear axis"
+grep -q '^set logscale y$' hd.gp; ok $? "history area_drift beside vn (scales decades apart): a log axis"
 grep -q "^set ylabel 'L / a,  R / a'" h2.gp && grep -q '^set key outside right top$' h2.gp; ok $? "  both names and the unit on the axis, the key outside"
 grep -q "^set title 'profile against tau: prolate, N = [0-9]*: v = 0.9, rate = 2 kappa/(eta a^3), t = 0.3'" p.gp; ok $? "profile: the title names the scene"
 # plot profile Y... against s|z: the arc length from the upper pole (table profile's s

@@ -177,11 +177,14 @@ static int draw_columns(plot_job *j, plot_table *t, const char *x, const char *x
   }
   plot_labels(j, lx, ly);
   fputs(n > 1 ? "set key outside right top\n" : "unset key\n", j->f);
-  /* a log axis where all values are positive and span more than two decades (drifts,
-   * max |v.n|, dt), where a linear one draws them as zero */
-  double ymin = HUGE_VAL, ymax = 0.0;
-  int positive = 1;
-  for (int i = 1; i <= n && positive; ++i)
+  /* a log axis where all values are positive and either the columns' scales differ by
+   * more than two decades (drifts beside max |v.n|, which a linear axis draws as zero) or
+   * they span two decades with half of them a decade below the largest (a decay, dt); not
+   * for a profile whose few values at the poles alone are small (rho against s) */
+  double ymin = HUGE_VAL, ymax = 0.0, colmax_lo = HUGE_VAL;
+  int positive = 1, values = 0;
+  for (int i = 1; i <= n && positive; ++i) {
+    double colmax = 0.0;
     for (int r = 0; r < t->nrow; ++r) {
       double v;
       if (!plot_table_num(t, r, cols[i], &v)) continue;
@@ -189,9 +192,19 @@ static int draw_columns(plot_job *j, plot_table *t, const char *x, const char *x
         positive = 0;
         break;
       }
-      ymin = fmin(ymin, v), ymax = fmax(ymax, v);
+      ymin = fmin(ymin, v), ymax = fmax(ymax, v), colmax = fmax(colmax, v);
+      values++;
     }
-  if (positive && ymax > 0.0 && ymax > 1e2 * ymin) fputs("set logscale y\n", j->f);
+    if (colmax > 0.0) colmax_lo = fmin(colmax_lo, colmax);
+  }
+  int small = 0;
+  for (int i = 1; i <= n && positive && ymax > 0.0; ++i)
+    for (int r = 0; r < t->nrow; ++r) {
+      double v;
+      if (plot_table_num(t, r, cols[i], &v) && v < 1e-1 * ymax) small++;
+    }
+  if (positive && ymax > 1e2 * ymin && (ymax > 1e2 * colmax_lo || 2 * small >= values))
+    fputs("set logscale y\n", j->f);
   plot_fix_ranges(j);
   fputs("plot ", j->f);
   for (int i = 1; i <= n; ++i) {
