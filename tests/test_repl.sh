@@ -38,6 +38,15 @@ wait_for '^model = slender$'; ok $? "  and after NAME="
 : > compl-target.vf
 $T send-keys -t repl 'load compl-t' Tab Enter
 wait_for "error: load: compl-target.vf: empty file"; ok $? "tab completes file names after load"
+# the words of a command's synopsis (help's text): literals, alternatives, key= and its values
+$T send-keys -t repl 'spheroid v=0.8 obl' Tab Enter 'show branch' Enter
+wait_for '^branch = oblate$'; ok $? "tab completes a synopsis alternative (spheroid ... oblate)"
+$T send-keys -t repl 'equilibrium v=0.9 bra' Tab 'pro' Tab Enter
+wait_for '^equilibrium prolate v=0.9: '; ok $? "  a key= (no space after it) and its enumerated value"
+$T send-keys -t repl 'table pro' Tab 'compl-profile.tsv' Enter 'echo table-done' Enter
+wait_for '^table-done$'; [ -s compl-profile.tsv ]; ok $? "  table's kinds before the file name"
+$T send-keys -t repl 'plot sha' Tab 'ha' Tab 'scr' Tab 'compl-shape.gp' Enter
+wait_for 'plot: wrote compl-shape.gp'; ok $? "  plot's kinds, then the kind's own words (shape half) and script"
 $T send-keys -t repl 'echo never-run' C-c
 sleep 0.3
 $T send-keys -t repl 'echo after-interrupt' Enter

@@ -64,7 +64,8 @@ typedef struct plot_kind {
   const char *xlabel; /* axis labels ("%s" is the length unit); NULL: from the columns */
   const char *ylabel;
   int (*draw)(plot_job *j);
-  int takes_n; /* reads n=K (the number of modes) */
+  int takes_n;       /* reads n=K (the number of modes) */
+  const char *words; /* its arguments' words for completion, in synopsis form */
 } plot_kind;
 
 /* A single-quoted gnuplot string ('' stands for '). */

@@ -707,14 +707,16 @@ static int draw_field(plot_job *j) {
 }
 
 const plot_kind plot_kinds[] = {
-    {"shape", NULL, "z/%s", "rho/%s", draw_shape, 0},
-    {"history", "history", NULL, NULL, draw_history, 0},
-    {"equilibria", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria, 0},
-    {"profile", "profile", NULL, NULL, draw_profile, 0},
-    {"branch", "branch", NULL, NULL, draw_branch, 0},
-    {"spectrum", "spectrum", NULL, NULL, draw_spectrum, 1},
-    {"mode", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode, 0},
-    {"path", "path", NULL, NULL, draw_path, 0},
-    {"field", "field", "rho/%s", "z/%s", draw_field, 0},
+    {"shape", NULL, "z/%s", "rho/%s", draw_shape, 0, "[half] [with STATE...]"},
+    {"history", "history", NULL, NULL, draw_history, 0,
+     "t|L|R|Rmax|e|sigma0|area_drift|volume_drift|vn|dt|N"},
+    {"equilibria", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria, 0, ""},
+    {"profile", "profile", NULL, NULL, draw_profile, 0,
+     "rho|z|H|sigma|v_rho|v_z|v_n [against tau|s|z]"},
+    {"branch", "branch", NULL, NULL, draw_branch, 0, ""},
+    {"spectrum", "spectrum", NULL, NULL, draw_spectrum, 1, "[index] [n=K]"},
+    {"mode", "mode", "tau", "n . dR  (max |n . dR| = 1)", draw_mode, 0, "K"},
+    {"path", "path", NULL, NULL, draw_path, 0, "F|e|R|Rmax"},
+    {"field", "field", "rho/%s", "z/%s", draw_field, 0, "speed|vz_over_z|psi|u_rho|u_z"},
 };
 const int n_plot_kinds = sizeof plot_kinds / sizeof *plot_kinds;

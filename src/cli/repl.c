@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "diagnostics.h"
 #include "input.h"
+#include "plot_kinds.h"
 #include "session.h"
 #include "settings.h"
 
@@ -98,10 +99,62 @@ static char *list_generator(const char *text, int state) {
   }
 }
 
-static const char *const spheroid_words[] = {"v=", "oblate", "prolate", "N=", NULL};
-static const char *const sphere_words[] = {"N=", NULL};
-static const char *const plot_words[] = {"shape", "to", "script", NULL};
-static const char *const record_words[] = {"stop", NULL};
+/* Completion words from a command's synopsis, the one text help shows too: literal
+ * lowercase words and alternatives ("sym|asym|all", "sweep"), keys of key=VALUE
+ * ("rate="), or, for `key`, its enumerated values ("branch=prolate|oblate|stomatocyte").
+ * A group whose first alternative is a metavariable ("X", "FILE.png|svg|pdf") gives none. */
+#define COMPLETE_WORDS_MAX 96
+static char word_buf[COMPLETE_WORDS_MAX][40];
+static const char *word_list[COMPLETE_WORDS_MAX + 1];
+static int word_count;
+
+static void word_add(const char *w, size_t n) {
+  if (word_count >= COMPLETE_WORDS_MAX || n == 0 || n >= sizeof word_buf[0]) return;
+  for (int i = 0; i < word_count; ++i)
+    if (strlen(word_list[i]) == n && strncmp(word_list[i], w, n) == 0) return;
+  memcpy(word_buf[word_count], w, n);
+  word_buf[word_count][n] = 0;
+  word_list[word_count] = word_buf[word_count];
+  word_list[++word_count] = NULL;
+}
+
+static int lower(char c) { return c >= 'a' && c <= 'z'; }
+
+/* The '|'-separated lowercase alternatives of g[0..n) */
+static void alternatives_add(const char *g, size_t n) {
+  const char *end = g + n;
+  while (g < end) {
+    const char *bar = memchr(g, '|', (size_t)(end - g));
+    const char *stop = bar ? bar : end;
+    if (lower(*g)) word_add(g, (size_t)(stop - g));
+    g = bar ? bar + 1 : end;
+  }
+}
+
+static void synopsis_words(const char *syn, const char *key) {
+  for (const char *p = syn ? syn : ""; *p;) {
+    while (*p && strchr(" []", *p)) ++p;
+    const char *g = p;
+    while (*p && !strchr(" []", *p)) ++p;
+    const size_t n = (size_t)(p - g);
+    if (n == 0 || !lower(*g)) continue;
+    const char *eq = memchr(g, '=', n);
+    if (eq) {
+      const size_t kl = (size_t)(eq - g);
+      if (!key)
+        word_add(g, kl + 1);
+      else if (strlen(key) == kl && strncmp(g, key, kl) == 0)
+        alternatives_add(eq + 1, n - kl - 1);
+    } else if (!key) {
+      alternatives_add(g, n);
+    }
+  }
+}
+
+static void words_reset(void) {
+  word_count = 0;
+  word_list[0] = NULL;
+}
 
 /* The words of the current command before the cursor: command name and count. */
 static char **vf_completion(const char *text, int start, int end) {
@@ -134,18 +187,25 @@ static char **vf_completion(const char *text, int start, int end) {
   }
   const vf_command *c = command_find(cmd);
   if (!c) return NULL;
+  /* the word before the cursor, and the key when the cursor follows "key=" */
+  char prev[64] = "", key[64] = "";
+  {
+    int e = start, b;
+    if (e > cs && rl_line_buffer[e - 1] == '=') {
+      b = e - 1;
+      while (b > cs && rl_line_buffer[b - 1] != ' ' && rl_line_buffer[b - 1] != '\t') --b;
+      if (e - 1 - b > 0 && (size_t)(e - 1 - b) < sizeof key)
+        memcpy(key, rl_line_buffer + b, (size_t)(e - 1 - b)), key[e - 1 - b] = 0;
+    }
+    while (e > cs && rl_line_buffer[e - 1] != ' ' && rl_line_buffer[e - 1] != '\t') --e;
+    while (e > cs && (rl_line_buffer[e - 1] == ' ' || rl_line_buffer[e - 1] == '\t')) --e;
+    b = e;
+    while (b > cs && rl_line_buffer[b - 1] != ' ' && rl_line_buffer[b - 1] != '\t') --b;
+    if (e - b > 0 && (size_t)(e - b) < sizeof prev)
+      memcpy(prev, rl_line_buffer + b, (size_t)(e - b)), prev[e - b] = 0;
+  }
+  words_reset();
   switch (c->completion) {
-  case COMPLETE_FILE:
-    if (strcmp(cmd, "plot") == 0 && nwords == 1) {
-      complete_list = plot_words;
-      break;
-    }
-    if (strcmp(cmd, "record") == 0 && nwords == 1 && *text == 's') {
-      complete_list = record_words;
-      break;
-    }
-    rl_attempted_completion_over = 0;
-    return rl_completion_matches(text, rl_filename_completion_function);
   case COMPLETE_COMMAND: complete_commands = 1; break;
   case COMPLETE_NAME: complete_name = show_name; break;
   case COMPLETE_SET: { /* set NAME VALUE (or NAME=VALUE): the names, then NAME's words */
@@ -160,16 +220,37 @@ static char **vf_completion(const char *text, int start, int end) {
     complete_list = st->words;
     break;
   }
-  default:
-    if (strcmp(cmd, "spheroid") == 0)
-      complete_list = spheroid_words;
-    else if (strcmp(cmd, "sphere") == 0)
-      complete_list = sphere_words;
-    else
-      return NULL;
+  default: /* the synopsis' words; after "to" or "script", and where none match, files */
+    if (*key) {
+      synopsis_words(c->synopsis, key);
+    } else if (strcmp(prev, "to") != 0 && strcmp(prev, "script") != 0) {
+      if (strcmp(cmd, "plot") == 0) {
+        for (int i = 0; i < n_plot_kinds; ++i)
+          if (nwords == 1)
+            word_add(plot_kinds[i].name, strlen(plot_kinds[i].name));
+          else if (strcmp(first_arg, plot_kinds[i].name) == 0)
+            synopsis_words(plot_kinds[i].words, NULL);
+        if (nwords > 1) synopsis_words(c->synopsis, NULL);
+      } else {
+        synopsis_words(c->synopsis, NULL);
+      }
+    }
+    int any = 0;
+    for (int i = 0; i < word_count && !any; ++i)
+      any = strncmp(word_list[i], text, strlen(text)) == 0;
+    if (!any) {
+      if (c->completion != COMPLETE_FILE) return NULL;
+      rl_attempted_completion_over = 0;
+      return rl_completion_matches(text, rl_filename_completion_function);
+    }
+    complete_list = word_list;
   }
   rl_completion_append_character = ' ';
-  return rl_completion_matches(text, list_generator);
+  char **matches = rl_completion_matches(text, list_generator);
+  /* "key=" takes its value next to it */
+  if (matches && !matches[1] && matches[0][0] && matches[0][strlen(matches[0]) - 1] == '=')
+    rl_completion_suppress_append = 1;
+  return matches;
 }
 
 /* Ctrl-C at the prompt: clear the line and prompt again. */
