@@ -98,6 +98,6 @@ out=$( (ulimit -v 230000 && timeout 60 "$VESIFLOW" -n -q -e 'spheroid v=0.8; equ
 ok $? "a script stops at the refused command with exit 3 (exit $st)"
 # what fits runs: the field on 40 x 40 points and a fold at N = 24 (and 36) under the same limits
 out=$(limited 230000 'spheroid v=0.8; set rate 1; table field n=40 f.tsv'); st=$?
-[ $st = 0 ] && [ "$(wc -l < f.tsv)" = 1601 ]
+[ $st = 0 ] && [ "$(grep -vc "^#" f.tsv)" = 1601 ]
 ok $? "table field n=40 under 230 MB runs (exit $st)"
 done_testing

@@ -4,7 +4,7 @@
  * `barrier` continues from the stationary state at the scene's rate in the
  * length held by the pulling force until the force returns to zero (the
  * saddle, the unstable stationary state) and prints the reversible work
- * between the two, F_eff = F_kappa + F_eta of the paper (eq. effective_energy)
+ * between the two, F_eff = F_kappa + F_eta, the effective free energy of the paper (section 2.2)
  * in kappa and, with `set kT K` (K = kappa/(k_B T)), in k_B T.  With `set model
  * slender` the same numbers come from the closed forms of the slender model
  * (paper section 2.1).  `barrier asym` holds the asymmetry s instead (pulling.h,
