@@ -68,7 +68,7 @@ static int wp_run(const vf_shape *start, vf_method method, double rtol, double *
   *steps = rep.stats.steps;
   *drift = d.max_drift;
   vf_observables ob;
-  if (!st) st = vf_observables_compute(&s, 0, &ob);
+  if (!st) st = vf_geometry_observables(&s, 0, &ob);
   *L = st ? NAN : ob.half_length;
   vf_flow_free(&flow);
   return st;
@@ -100,8 +100,9 @@ static int bench_wp(void) {
       double L, drift, wall;
       long steps;
       int s = wp_run(&start, runs[r].m, runs[r].tol[k], &L, &drift, &wall, &steps);
-      printf("wp\t%s\t%.0e\t%.3e\t%.3g\t%.3f\t%ld\t%s\n", vf_method_name(runs[r].m), runs[r].tol[k],
-             s ? NAN : fabs(L - Lref) / Lref, drift, wall, steps, s ? vf_status_string(s) : "ok");
+      printf("wp\t%s\t%.0e\t%.3e\t%.3g\t%.3f\t%ld\t%s\n", vf_stepper_method_name(runs[r].m),
+             runs[r].tol[k], s ? NAN : fabs(L - Lref) / Lref, drift, wall, steps,
+             s ? vf_status_string(s) : "ok");
       fflush(stdout);
     }
   return VF_OK;
@@ -124,12 +125,14 @@ static int bench_stability(void) {
       if (methods[m] != VF_METHOD_DOPRI5 && stability_probe_stable(&p, methods[m], 1e-4) &&
           stability_probe_stable(&p, methods[m], 1e-2) &&
           stability_probe_stable(&p, methods[m], 1.0)) {
-        printf("stability\t%s\t%d\t>=1\t%.2f\n", vf_method_name(methods[m]), Ns[k], now() - t0);
+        printf("stability\t%s\t%d\t>=1\t%.2f\n", vf_stepper_method_name(methods[m]), Ns[k],
+               now() - t0);
         fflush(stdout);
         continue;
       }
       const double h = stability_probe_largest_step(&p, methods[m], 1e-8, 1.0, 14);
-      printf("stability\t%s\t%d\t%.3e\t%.2f\n", vf_method_name(methods[m]), Ns[k], h, now() - t0);
+      printf("stability\t%s\t%d\t%.3e\t%.2f\n", vf_stepper_method_name(methods[m]), Ns[k], h,
+             now() - t0);
       fflush(stdout);
     }
     stability_probe_free(&p);

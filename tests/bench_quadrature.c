@@ -114,7 +114,7 @@ int main(int argc, char **argv) {
     const double t0 = cpu();
     do { /* geometry, matrix and product: what a new shape costs */
       vf_geometry_compute(&s, &grid, &g);
-      vf_single_layer_matrix(&quad, &grid, &s, &g, A);
+      vf_quadrature_single_layer(&quad, &grid, &s, &g, A);
       for (int i = 0; i < n; ++i) {
         const double amp = 1.0 / (1.5 - cos(2.0 * M_PI * grid.tau[i]));
         f[i] = g.normal_rho[i] * amp;

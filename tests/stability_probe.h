@@ -52,8 +52,8 @@ static int stable_at(vf_flow *flow, const vf_shape *eq, const vf_shape *perturbe
   if (!st) st = advance(flow, perturbed, m, h, steps, 0.0, &ref);
   const double d0 = distance(perturbed, eq), d1 = st ? INFINITY : distance(&a, &ref);
   if (getenv("VF_BENCH_DEBUG"))
-    fprintf(stderr, "%s h %.3g: %s d0 %.3g err %.3g\n", vf_method_name(m), h, vf_status_string(st),
-            d0, d1);
+    fprintf(stderr, "%s h %.3g: %s d0 %.3g err %.3g\n", vf_stepper_method_name(m), h,
+            vf_status_string(st), d0, d1);
   return isfinite(d1) && d1 <= 2.0 * d0;
 }
 

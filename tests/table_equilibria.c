@@ -18,12 +18,13 @@ static void branch(int b, double v0, double v1, double dv) {
     vf_equilibrium r;
     int st = vf_equilibrium_solve(v, b, &o, have ? &prev : NULL, &r);
     if (st) {
-      printf("# %s v=%g: %s\n", vf_branch_name(b), v, vf_status_string(st));
+      printf("# %s v=%g: %s\n", vf_equilibrium_branch_name(b), v, vf_status_string(st));
       break;
     }
-    printf("%s\t%.6f\t%.12g\t%.10g\t%.10g\t%.8g\t%.8g\t%.8g\t%.8g\t%d\t%.2e\n", vf_branch_name(b),
-           r.reduced_volume, r.e, r.tension, r.pressure, r.half_length, r.central_radius,
-           r.max_radius, r.half_length / r.central_radius, r.n_harmonics, r.residual);
+    printf("%s\t%.6f\t%.12g\t%.10g\t%.10g\t%.8g\t%.8g\t%.8g\t%.8g\t%d\t%.2e\n",
+           vf_equilibrium_branch_name(b), r.reduced_volume, r.e, r.tension, r.pressure,
+           r.half_length, r.central_radius, r.max_radius, r.half_length / r.central_radius,
+           r.n_harmonics, r.residual);
     fflush(stdout);
     prev = r;
     have = 1;

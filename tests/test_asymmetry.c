@@ -21,7 +21,7 @@
 
 /* The path of s from the state `s0` at rate 0 up to s = smax with steps ds. */
 static int rate0_path(vf_flow *flow, const vf_shape *s0, double smax, double ds,
-                      vf_pull_path *path) {
+                      vf_pulling_path *path) {
   vf_pulling_options o;
   vf_pulling_options_default(&o);
   o.length_max = smax;
@@ -29,7 +29,7 @@ static int rate0_path(vf_flow *flow, const vf_shape *s0, double smax, double ds,
   o.continuation.ds = 0.5 * ds;
   o.continuation.ds_max = ds;
   o.work_tol = 0.0; /* steps of ds_max: the rule's convergence in the step */
-  return vf_pulling_path(flow, s0, 0.0, 0.0, +1, &o, path);
+  return vf_pulling_follow(flow, s0, 0.0, 0.0, +1, &o, path);
 }
 
 /* The leading asymmetric shape growth rate of the stationary state `s`. */
@@ -57,10 +57,10 @@ static int barrier_at(vf_flow *flow, const vf_shape *s, double rate, vf_barrier_
   o.continuation.ds = 0.005;
   o.continuation.ds_max = 0.01;
   o.refine_tail = 0.0; /* N fixed: the resolution check compares two */
-  vf_pull_path path;
-  vf_pull_path_alloc(&path);
+  vf_pulling_path path;
+  vf_pulling_path_alloc(&path);
   int st = vf_pulling_barrier(flow, s, rate, &o, &path, res);
-  vf_pull_path_free(&path);
+  vf_pulling_path_free(&path);
   return st;
 }
 
@@ -79,8 +79,8 @@ int main(void) {
   s24.symmetric = 0;
   double err[2] = {0.0, 0.0}, end[2] = {0.0, 0.0}, dE = 0.0;
   for (int r = 0; r < 2; ++r) {
-    vf_pull_path p;
-    vf_pull_path_alloc(&p);
+    vf_pulling_path p;
+    vf_pulling_path_alloc(&p);
     st = rate0_path(&flow, &s24, 0.04, r ? 0.01 : 0.02, &p);
     const vf_pull_point *last = p.count ? &p.points[p.count - 1] : NULL;
     if (last) {
@@ -95,7 +95,7 @@ int main(void) {
            "rate 0 asymmetry path, ds_max %g: %d points, s 0 -> %.5f, F_s %.6f, L %.6f",
            r ? 0.01 : 0.02, p.count, last ? last->weighted_length : 0.0, last ? last->force : 0.0,
            last ? last->length : 0.0);
-    vf_pull_path_free(&p);
+    vf_pulling_path_free(&p);
   }
   /* the largest difference is made in the first steps, where the step grows; the
    * rule (six-point stencils, O(h^6) over the path) must gain at least 8x when the

@@ -114,8 +114,8 @@ int main(void) {
   double bar[2] = {0, 0};
   for (int q = 0; q < 2; ++q) {
     const double r = rec.rate_c * (1.0 - delta[q]);
-    vf_pull_path path;
-    vf_pull_path_alloc(&path);
+    vf_pulling_path path;
+    vf_pulling_path_alloc(&path);
     vf_barrier_result res;
     stable_heard heard;
     memset(&heard, 0, sizeof heard);
@@ -154,8 +154,8 @@ int main(void) {
       tap_ok(su == VF_OK && fabs(Lu - res.length_saddle) < 1e-8 * Lu,
              "L_saddle %.10f = L of the unstable branch state %.10f", res.length_saddle, Lu);
       /* the same barrier from the saddle, downwards */
-      vf_pull_path p2;
-      vf_pull_path_alloc(&p2);
+      vf_pulling_path p2;
+      vf_pulling_path_alloc(&p2);
       vf_barrier_result r2;
       memset(&heard, 0, sizeof heard);
       int s2 = vf_pulling_barrier(&flow, &u, r, &oq, &p2, &r2);
@@ -172,9 +172,9 @@ int main(void) {
                  fabs(r2.length_stable - res.length_stable) < 1e-8 * res.length_stable,
              "from the saddle: barrier %.10g (difference %.1e, tolerance %.1e), L_stable %.8f",
              r2.barrier, r2.barrier - res.barrier, tol, r2.length_stable);
-      vf_pull_path_free(&p2);
+      vf_pulling_path_free(&p2);
     }
-    vf_pull_path_free(&path);
+    vf_pulling_path_free(&path);
   }
   const double beta = log(bar[1] / bar[0]) / log(delta[1] / delta[0]);
   tap_ok(fabs(beta - 1.5) < 0.15,

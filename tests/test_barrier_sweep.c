@@ -136,14 +136,14 @@ int main(void) {
   /* the single calls, each from the branch's state */
   double bar[RATES], err[RATES], ls[RATES];
   for (int i = 0; i < RATES; ++i) {
-    vf_pull_path path;
-    vf_pull_path_alloc(&path);
+    vf_pulling_path path;
+    vf_pulling_path_alloc(&path);
     vf_barrier_result res;
     int si = vf_pulling_barrier(&flow, &rec.stable, rates[i], &o, &path, &res);
     bar[i] = si == VF_OK && res.found ? res.barrier : NAN;
     err[i] = res.barrier_error + res.resolution_error;
     ls[i] = res.length_stable;
-    vf_pull_path_free(&path);
+    vf_pulling_path_free(&path);
   }
 
   heard one, two;

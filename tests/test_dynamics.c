@@ -153,7 +153,7 @@ int main(void) {
       err = fmax(err, fabs(a.z[j] - (pr + (a0.z[j] - pr) * exp(-k * 0.5))));
     }
     tap_ok(st == VF_OK && t == 0.5 && r.count == 5 && fabs(r.t[2] - 0.3) < 1e-12 && err < 1e-7,
-           "%s run: %d outputs, t=%g, coefficient error %.2e", vf_method_name((vf_method)m),
+           "%s run: %d outputs, t=%g, coefficient error %.2e", vf_stepper_method_name((vf_method)m),
            r.count, t, err);
   }
   {
@@ -326,8 +326,8 @@ int main(void) {
     sp.z[5] -= 0.015;
     const int nu = vf_dynamics_unknowns(&sp);
     double gA[64], gV[64], gM[64], kA[64], kV[64], kM[64], M, kAa, kVa, kMa;
-    vf_invariants_work w;
-    vf_invariants_work_alloc(&w);
+    vf_dynamics_invariants_work w;
+    vf_dynamics_invariants_work_alloc(&w);
     int same = 1;
     for (int pass = 0; pass < 3 && same; ++pass) {
       if (pass == 2) vf_shape_resample(&sp, 15); /* a new node count: rebuilt */
@@ -337,7 +337,7 @@ int main(void) {
       same = !st && A == kAa && V == kVa && M == kMa && !memcmp(gA, kA, m * sizeof *gA) &&
              !memcmp(gV, kV, m * sizeof *gV) && !memcmp(gM, kM, m * sizeof *gM);
     }
-    vf_invariants_work_free(&w);
+    vf_dynamics_invariants_work_free(&w);
     tap_ok(same, "the kept grid: the same area, volume, moment and gradients to the bit, also "
                  "after N = 9 -> 15");
     vf_shape_resample(&sp, 9);

@@ -25,8 +25,9 @@ static void test_errors(void) {
   tap_ok(solve(0.9, VF_BRANCH_STOMATOCYTE, &r) == VF_EDOMAIN, "stomatocyte v = 0.9: no shape");
   tap_ok(r.e == 42.0, "result unchanged by failures");
   int b = -1;
-  tap_ok(vf_branch_parse("oblate", &b) == VF_OK && b == VF_BRANCH_OBLATE, "branch names");
-  tap_ok(vf_branch_parse("discus", &b) == VF_EINVAL, "unknown branch name rejected");
+  tap_ok(vf_equilibrium_branch_parse("oblate", &b) == VF_OK && b == VF_BRANCH_OBLATE,
+         "branch names");
+  tap_ok(vf_equilibrium_branch_parse("discus", &b) == VF_EINVAL, "unknown branch name rejected");
 }
 
 /* Near the sphere, r = 1 + sum u_lm Y_lm at fixed volume 4 pi/3: the excess area is
@@ -80,7 +81,7 @@ static void test_stationarity(void) {
                {0.2, VF_BRANCH_PROLATE}, {0.7, VF_BRANCH_OBLATE},  {0.56, VF_BRANCH_OBLATE}};
   for (size_t k = 0; k < sizeof cases / sizeof *cases; ++k) {
     vf_equilibrium r;
-    const char *bn = vf_branch_name(cases[k].branch);
+    const char *bn = vf_equilibrium_branch_name(cases[k].branch);
     int st = solve(cases[k].v, cases[k].branch, &r);
     tap_ok(st == VF_OK, "%s v=%g: %s (N=%d, %d iterations)", bn, cases[k].v, vf_status_string(st),
            r.n_harmonics, r.iterations);

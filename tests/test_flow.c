@@ -63,7 +63,7 @@ int main(void) {
   tap_ok(st == VF_OK && quadratic, "stationary v=0.9 rate=%g N=%d: Newton residuals%s", rate, N,
          seq);
   vf_observables o1, o2;
-  vf_observables_compute(&s1, 0, &o1);
+  vf_geometry_observables(&s1, 0, &o1);
   /* from another start: the spheroid of the same reduced volume */
   vf_shape s2;
   vf_shape_spheroid(&s2, eq.reduced_volume, 0, N, NULL);
@@ -71,7 +71,7 @@ int main(void) {
   so.area = o1.area;
   so.volume = o1.volume;
   st = vf_stationary_solve(vf_flow_velocity, &flow, &s2, rate, &so, &rep);
-  vf_observables_compute(&s2, 0, &o2);
+  vf_geometry_observables(&s2, 0, &o2);
   tap_ok(st == VF_OK && fabs(o1.half_length - o2.half_length) < 1e-8 &&
              fabs(o1.central_radius - o2.central_radius) < 1e-8,
          "same stationary state from the spheroid: L %.12f vs %.12f, R %.12f vs %.12f",
@@ -163,7 +163,7 @@ int main(void) {
   vf_dynamics_report drep;
   st = vf_dynamics_run(vf_flow_velocity, &flow, &r, 0.0, &t, 4.0, 0.25, &dop, on_row, NULL, &drep);
   vf_observables orl;
-  vf_observables_compute(&r, 0, &orl);
+  vf_geometry_observables(&r, 0, &orl);
   tap_ok(st == VF_OK && drep.area_drift < 1e-7 && drep.volume_drift < 1e-7,
          "relaxation at rest to t=4: %ld steps, drift area %.1e volume %.1e", drep.stats.steps,
          drep.area_drift, drep.volume_drift);

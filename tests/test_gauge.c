@@ -236,8 +236,8 @@ static void local_profile_tests(void) {
   st = st ? st : vf_shape_reparametrise_profile(&there, &graded);
   back = there;
   st = st ? st : vf_shape_reparametrise_profile(&back, &g);
-  st = st ? st : vf_observables_compute(&tube, 0, &o0);
-  st = st ? st : vf_observables_compute(&back, 0, &o1);
+  st = st ? st : vf_geometry_observables(&tube, 0, &o0);
+  st = st ? st : vf_geometry_observables(&back, 0, &o1);
   const double dv = st ? 1.0
                        : fmax(fabs(o1.area / o0.area - 1.0),
                               fmax(fabs(o1.volume / o0.volume - 1.0), fabs(o1.e / o0.e - 1.0)));

@@ -29,7 +29,7 @@ static void test_spheroids(void) {
     /* Extreme aspect ratios need more nodes for 1e-13 (the integrand's nearest
      * complex singularity approaches the real axis like the aspect ratio). */
     vf_observables o;
-    int st = vf_observables_compute(&s, q < 0.3 || q > 3 ? 512 : 128, &o);
+    int st = vf_geometry_observables(&s, q < 0.3 || q > 3 ? 512 : 128, &o);
     tap_ok(st == VF_OK, "spheroid q=%g observables", q);
     const double A = spheroid_area(a, c), V = 4 * M_PI / 3 * a * a * c;
     char what[64];
@@ -106,8 +106,8 @@ static void test_variational(const char *name, const vf_shape *base, unsigned se
   vf_geometry_alloc(&g, n);
   vf_geometry_compute(&s, &grid, &g);
   /* - int f . dR dS with f = f_n n */
-  vf_curve c;
-  vf_curve_alloc(&c, n);
+  vf_shape_curve c;
+  vf_shape_curve_alloc(&c, n);
   vf_shape_eval(&d, grid.tau, n, 0, &c);
   double work = 0.0;
   for (int i = 0; i < n; ++i)
@@ -128,7 +128,7 @@ static void test_variational(const char *name, const vf_shape *base, unsigned se
   char what[96];
   snprintf(what, sizeof what, "%s: -int f.dR dS vs finite-difference dE (rel)", name);
   TAP_CLOSE(work / dE, 1.0, 1e-8, what);
-  vf_curve_free(&c);
+  vf_shape_curve_free(&c);
   vf_geometry_free(&g);
   vf_grid_free(&grid);
 }
@@ -149,14 +149,14 @@ static void test_convergence(void) {
   vf_shape ref;
   smooth_shape(&ref, 120);
   vf_observables oref;
-  vf_observables_compute(&ref, 960, &oref);
+  vf_geometry_observables(&ref, 960, &oref);
   const int Ns[] = {8, 12, 16, 20, 24, 28};
   double lx[6], ly[3][6];
   for (int k = 0; k < 6; ++k) {
     vf_shape s;
     smooth_shape(&s, Ns[k]);
     vf_observables o;
-    vf_observables_compute(&s, 0, &o);
+    vf_geometry_observables(&s, 0, &o);
     lx[k] = Ns[k];
     ly[0][k] = log(fabs(o.area - oref.area) + 1e-300);
     ly[1][k] = log(fabs(o.volume - oref.volume) + 1e-300);
@@ -189,7 +189,7 @@ static void test_bulbs_and_necks(void) {
     sh.rho[1] = 0.375, sh.rho[3] = 0.125, sh.z[1] = 0.75;
     vf_meridian_extremum b[4], k[4];
     int nb = -1, nn = -1;
-    int st = vf_shape_bulbs_and_necks(&sh, b, &nb, k, &nn, 4);
+    int st = vf_geometry_bulbs_and_necks(&sh, b, &nb, k, &nn, 4);
     const int want_b = symmetric ? 1 : 2;
     tap_ok(st == VF_OK && nb == want_b && nn == 1, "peanut (%s): %d bulbs, %d neck",
            symmetric ? "symmetric, to the mid-plane" : "general", nb, nn);
@@ -206,11 +206,11 @@ static void test_bulbs_and_necks(void) {
   vf_shape_sphere(&sphere, 1.0, 8);
   int nb = -1, nn = -1;
   vf_meridian_extremum b[2], k[2];
-  int st = vf_shape_bulbs_and_necks(&sphere, b, &nb, k, &nn, 2);
+  int st = vf_geometry_bulbs_and_necks(&sphere, b, &nb, k, &nn, 2);
   tap_ok(st == VF_OK && nb == 1 && nn == 0 && fabs(b[0].rho - 1.0) < 1e-14,
          "sphere: one bulb of radius 1 (%.16g), no neck", nb ? b[0].rho : 0.0);
-  tap_ok(vf_shape_bulbs_and_necks(&sphere, b, &nb, k, NULL, 2) == VF_EINVAL,
-         "vf_shape_bulbs_and_necks: NULL counts refused");
+  tap_ok(vf_geometry_bulbs_and_necks(&sphere, b, &nb, k, NULL, 2) == VF_EINVAL,
+         "vf_geometry_bulbs_and_necks: NULL counts refused");
 }
 
 /* Arc length from the upper pole: the sphere's s = pi R tau, and the spheroid's meridian

@@ -140,7 +140,7 @@ static int sl_setup(sl_case *c, const vf_shape *shape, int n) {
     c->f[i] = c->geo.bending_force[i] * c->geo.normal_rho[i] + t * c->geo.rho_tau[i];
     c->f[n + i] = c->geo.bending_force[i] * c->geo.normal_z[i] + t * c->geo.z_tau[i];
   }
-  st |= vf_single_layer_shape_derivative(&c->quad, &c->grid, shape, &c->geo, c->f, c->Dr, c->Dz);
+  st |= vf_quadrature_shape_derivative(&c->quad, &c->grid, shape, &c->geo, c->f, c->Dr, c->Dz);
   return st;
 }
 
@@ -160,7 +160,7 @@ static int sl_apply(sl_case *c, const vf_shape *shape, double *v) {
   vf_geometry g;
   int st = vf_geometry_alloc(&g, n);
   st |= vf_geometry_compute(shape, &c->grid, &g);
-  st |= vf_single_layer_matrix(&c->quad, &c->grid, shape, &g, c->A);
+  st |= vf_quadrature_single_layer(&c->quad, &c->grid, shape, &g, c->A);
   double *q = malloc(2 * (size_t)n * sizeof *q);
   for (int i = 0; i < n; ++i) {
     q[i] = c->f[i] * c->geo.speed[i] / g.speed[i];

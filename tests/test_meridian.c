@@ -28,7 +28,7 @@ static int closing_neck(void *ctx, const vf_shape *shape, double rate, vf_shape 
   (void)ctx;
   (void)rate;
   vf_observables ob;
-  int st = vf_observables_compute(shape, 0, &ob);
+  int st = vf_geometry_observables(shape, 0, &ob);
   if (st) return st;
   vf_shape_init(d, shape->n_harmonics, shape->symmetric);
   d->rho[3] = 1.0;

@@ -180,7 +180,7 @@ int main(void) {
     char what[96];
     vf_observables ob;
     snprintf(what, sizeof what, "observables of a %s shape", name);
-    CHECK(vf_observables_compute(&s, 0, &ob), 1, what);
+    CHECK(vf_geometry_observables(&s, 0, &ob), 1, what);
     vf_shape rate;
     snprintf(what, sizeof what, "velocity of a %s shape", name);
     CHECK(vf_flow_velocity(&flow, &s, 1.0, &rate, NULL), 1, what);

@@ -18,7 +18,7 @@
 #include <string.h>
 
 /* E(L) on a rate-0 path by the cubic Hermite interpolant with dE/dL = 2F. */
-static int energy_at(const vf_pull_path *p, double L, double *E, double *F) {
+static int energy_at(const vf_pulling_path *p, double L, double *E, double *F) {
   for (int k = 1; k < p->count; ++k) {
     const vf_pull_point *a = &p->points[k - 1], *b = &p->points[k];
     if ((L - a->length) * (L - b->length) > 0.0) continue;
@@ -32,19 +32,19 @@ static int energy_at(const vf_pull_path *p, double L, double *E, double *F) {
 }
 
 static int run_path(vf_flow *flow, const vf_shape *s, double rate, double dl, double ds_max,
-                    vf_pull_path *path) {
+                    vf_pulling_path *path) {
   vf_pulling_options o;
   vf_pulling_options_default(&o);
   double lp;
   int st = vf_pulling_moment(flow, s, 0.0, NULL, &lp, NULL);
   if (st) return st;
-  flow->pull_scale = lp; /* vf_pulling_path sets it too; here for the start value */
+  flow->pull_scale = lp; /* vf_pulling_follow sets it too; here for the start value */
   o.length_max = lp + dl;
   o.stop_at_zero_force = 0;
   o.continuation.ds = 0.5 * ds_max;
   o.continuation.ds_max = ds_max;
   o.work_tol = 0.0; /* steps of ds_max: the rule's convergence in the step */
-  return vf_pulling_path(flow, s, rate, 0.0, +1, &o, path);
+  return vf_pulling_follow(flow, s, rate, 0.0, +1, &o, path);
 }
 
 int main(void) {
@@ -60,8 +60,8 @@ int main(void) {
 
   /* (a) work = energy change at rate 0, p = 8, steps ds_max and ds_max / 2 */
   double err[2] = {0, 0}, est[2] = {0, 0}, Wend = 0.0, dEend = 0.0;
-  vf_pull_path pa;
-  vf_pull_path_alloc(&pa);
+  vf_pulling_path pa;
+  vf_pulling_path_alloc(&pa);
   for (int r = 0; r < 2; ++r) {
     st = run_path(&flow, &s0, 0.0, 0.02, r ? 0.002 : 0.004, &pa);
     const vf_pull_point *last = &pa.points[pa.count - 1];
@@ -84,7 +84,7 @@ int main(void) {
            r ? 0.002 : 0.004, pa.count, pa.points[0].length, last->length, last->force,
            last->force_applied, Wend - dEend);
     if (r == 1) break;
-    vf_pull_path_free(&pa);
+    vf_pulling_path_free(&pa);
   }
   tap_ok(err[1] < 1e-6 && err[1] < 0.5 * err[0],
          "F_eff = E - E0 at rate 0: max relative difference %.2e (steps halved: %.2e)", err[1],
@@ -106,8 +106,8 @@ int main(void) {
    * there, and at least the true error. */
   const double ds_list[] = {0.2, 0.06, 0.03, 0.02, 0.016, 0.013, 0.011, 0.009, 0.007};
   for (int q = 0; q < 9; ++q) {
-    vf_pull_path ps;
-    vf_pull_path_alloc(&ps);
+    vf_pulling_path ps;
+    vf_pulling_path_alloc(&ps);
     const double dl = 0.02, ds_max = ds_list[q];
     st = run_path(&flow, &s0, 0.0, dl, ds_max, &ps);
     const vf_pull_point *a = &ps.points[0], *b = &ps.points[ps.count - 1];
@@ -117,7 +117,7 @@ int main(void) {
            "rate 0, %d points (ds_max %.4f): work error estimate %.2e relative, true error "
            "%.2e",
            ps.count, ds_max, r, e);
-    vf_pull_path_free(&ps);
+    vf_pulling_path_free(&ps);
   }
 
   /* (a'') the halving on longer paths, at N = 32, where the rate-0 identity holds to
@@ -127,8 +127,8 @@ int main(void) {
     vf_shape s32 = eq.shape;
     vf_shape_resample(&s32, 32);
     for (int q = 0; q < 2; ++q) {
-      vf_pull_path ph;
-      vf_pull_path_alloc(&ph);
+      vf_pulling_path ph;
+      vf_pulling_path_alloc(&ph);
       const double ds_max = q ? 0.001 : 0.002;
       st = run_path(&flow, &s32, 0.0, 0.02, ds_max, &ph);
       const vf_pull_point *a = &ph.points[0], *b = &ph.points[ph.count - 1];
@@ -136,7 +136,7 @@ int main(void) {
       tap_ok(st == VF_OK && ph.count > 20 && r > 0.0 && e < 2.5 * r && r < 2.5 * e,
              "rate 0, N = 32, %d points (ds_max %g): halving estimate %.2e, true error %.2e",
              ph.count, ds_max, r, e);
-      vf_pull_path_free(&ph);
+      vf_pulling_path_free(&ph);
     }
   }
 
@@ -144,10 +144,10 @@ int main(void) {
    * half-length, each against the next power up (N = 16, short paths) */
   vf_shape s16 = eq.shape;
   vf_shape_resample(&s16, 16);
-  vf_pull_path pp[3];
+  vf_pulling_path pp[3];
   const int powers[3] = {8, 16, 32};
   for (int q = 0; q < 3; ++q) {
-    vf_pull_path_alloc(&pp[q]);
+    vf_pulling_path_alloc(&pp[q]);
     flow.pull_power = powers[q];
     st = run_path(&flow, &s16, 0.0, 0.012, 0.004, &pp[q]);
     tap_ok(st == VF_OK && pp[q].count > 3, "rate 0 path with p = %d: %d points, L_end %.6f",
@@ -156,7 +156,7 @@ int main(void) {
   flow.pull_power = 8;
   double dE[2] = {0, 0}, dF[2] = {0, 0};
   for (int q = 0; q < 2; ++q) {
-    const vf_pull_path *lo = &pp[q], *hi = &pp[q + 1];
+    const vf_pulling_path *lo = &pp[q], *hi = &pp[q + 1];
     for (int k = 1; k < hi->count; ++k) {
       double E, F;
       if (energy_at(lo, hi->points[k].length, &E, &F)) continue;
@@ -170,8 +170,8 @@ int main(void) {
          "16 vs 32 by %.2e (F: %.2e, %.2e): the constrained shapes depend on the profile and "
          "converge as it narrows",
          dE[0], dE[1], dF[0], dF[1]);
-  for (int q = 0; q < 3; ++q) vf_pull_path_free(&pp[q]);
-  vf_pull_path_free(&pa);
+  for (int q = 0; q < 3; ++q) vf_pulling_path_free(&pp[q]);
+  vf_pulling_path_free(&pa);
 
   /* (b') resolution that follows the path (refine_tail): from N = 12 (tail 5e-7) the
    * path raises N by half whenever the tail passes 1e-9; the work to the same L_p
@@ -197,13 +197,13 @@ int main(void) {
     o.continuation.ds_max = 0.002;
     o.refine_tail = refine[q];
     o.max_harmonics = 64;
-    vf_pull_path pr;
-    vf_pull_path_alloc(&pr);
-    st = vf_pulling_path(&flow, &sq, 0.0, 0.0, +1, &o, &pr);
+    vf_pulling_path pr;
+    vf_pulling_path_alloc(&pr);
+    st = vf_pulling_follow(&flow, &sq, 0.0, 0.0, +1, &o, &pr);
     if (st || pr.count < 2 || pr.reason != 4) {
       tap_ok(0, "rate 0 path from N = %d (refine_tail %g): status %d, reason %d", n_start[q],
              refine[q], st, pr.reason);
-      vf_pull_path_free(&pr);
+      vf_pulling_path_free(&pr);
       continue;
     }
     wr[q] = pr.points[pr.count - 1].work;
@@ -216,7 +216,7 @@ int main(void) {
       for (int k = 1; k < pr.count; ++k)
         if (pr.points[k].harmonics < pr.points[k - 1].harmonics) monotone = 0;
     }
-    vf_pull_path_free(&pr);
+    vf_pulling_path_free(&pr);
   }
   tap_ok(refinements >= 2 && n_end > 27 && monotone,
          "refine_tail 1e-9 from N = 12: %d refinements, N = %d at the end, never lowered",

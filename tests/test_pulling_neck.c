@@ -31,10 +31,10 @@ static int run(vf_flow *flow, const vf_shape *start, int N, double rate, double 
   o.tail_max = 0.0;
   o.work_tol = 1e-9;
   o.follow_neck = follow;
-  vf_pull_path path;
-  vf_pull_path_alloc(&path);
+  vf_pulling_path path;
+  vf_pulling_path_alloc(&path);
   const double neck0 = flow->gauge.neck_position;
-  st = vf_pulling_path(flow, &s, rate, 0.0, +1, &o, &path);
+  st = vf_pulling_follow(flow, &s, rate, 0.0, +1, &o, &path);
   if (!st && (path.count < 2 || path.reason != 4)) st = VF_ENOCONV;
   if (!st) {
     *work = path.points[path.count - 1].work;
@@ -46,7 +46,7 @@ static int run(vf_flow *flow, const vf_shape *start, int N, double rate, double 
     *neck_located = g.neck_position;
   }
   flow->gauge.neck_position = neck0;
-  vf_pull_path_free(&path);
+  vf_pulling_path_free(&path);
   return st;
 }
 

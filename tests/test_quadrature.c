@@ -100,7 +100,7 @@ static void check_tube(int n, int asymmetric, int n_rows) {
     tap_ok(0, "set-up at n=%d (status %d)", n, st);
     return;
   }
-  st = vf_single_layer_matrix(&quad, &grid, &sh, &geo, A);
+  st = vf_quadrature_single_layer(&quad, &grid, &sh, &geo, A);
   tap_ok(st == VF_OK, "thin tube n=%d%s: single-layer matrix (status %d)", n,
          asymmetric ? " (asymmetric)" : "", st);
   /* a smooth density of the right parities (f_rho odd, f_z even in theta) */

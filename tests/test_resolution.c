@@ -91,7 +91,7 @@ int main(void) {
     vf_resolution r;
     const int st = vf_resolution_choose(&s, &o, &r);
     vf_observables ob;
-    vf_observables_compute(&s, VF_MAX_NODES, &ob);
+    vf_geometry_observables(&s, VF_MAX_NODES, &ob);
     double pe = 1.0;
     vf_shape_parametrisation_error(&s, 0.0, &pe);
     errs[k] = fmax(fabs(ob.area - area) / area, fabs(ob.volume - volume) / volume);
@@ -119,7 +119,7 @@ int main(void) {
     vf_resolution r;
     const int st = vf_resolution_choose(&s, &o, &r);
     vf_observables ob;
-    vf_observables_compute(&s, VF_MAX_NODES, &ob);
+    vf_geometry_observables(&s, VF_MAX_NODES, &ob);
     const double e = fmax(fabs(ob.area - area) / area, fabs(ob.volume - volume) / volume);
     tap_ok(st == VF_OK && r.met && r.n_harmonics <= ns[2] && r.candidates >= 6 && e < 1e-7,
            "spheroid, gauge chosen: grading %.2g, N=%d (uniform %d), %d profiles, error %.2g",
@@ -140,8 +140,8 @@ int main(void) {
     vf_resolution r;
     if (!st) st = vf_resolution_choose(&s, &o, &r);
     vf_observables a, b;
-    vf_observables_compute(&eq.shape, VF_MAX_NODES, &a);
-    vf_observables_compute(&s, VF_MAX_NODES, &b);
+    vf_geometry_observables(&eq.shape, VF_MAX_NODES, &a);
+    vf_geometry_observables(&s, VF_MAX_NODES, &b);
     const double e = fmax(fabs(a.area - b.area) / a.area,
                           fmax(fabs(a.volume - b.volume) / a.volume, fabs(a.e - b.e) / a.e));
     tap_ok(st == VF_OK && r.met && r.n_harmonics < eq.n_harmonics && e < 1e-6,

@@ -90,8 +90,8 @@ int main(void) {
   o.tail_max = 0.0; /* the discrete model */
   o.pole_length_max = 6.0 * eq.half_length;
   o.length_max = 1e300;
-  vf_pull_path path;
-  vf_pull_path_alloc(&path);
+  vf_pulling_path path;
+  vf_pulling_path_alloc(&path);
   vf_barrier_result res;
   memset(&res, 0, sizeof res);
   if (!st) st = vf_pulling_barrier(&flow, &rec.stable, r, &o, &path, &res);
@@ -103,7 +103,7 @@ int main(void) {
            path.points[path.count - 1].length, path.points[path.count - 1].force,
            path.points[path.count - 1].force_applied, path.reason,
            path.points[path.count - 1].harmonics);
-  vf_pull_path_free(&path);
+  vf_pulling_path_free(&path);
   if (st || !res.found) {
     vf_flow_free(&flow);
     return tap_done();

@@ -9,8 +9,8 @@ int main(void) {
   tap_ok(vf_shape_sphere(&s, 2.0, 4) == VF_OK, "sphere");
   /* Derivatives against the exact sphere: P = 2 sin(pi t), Z = 2 cos(pi t). */
   double tau[3] = {0.0, 0.3, 1.0};
-  vf_curve c;
-  vf_curve_alloc(&c, 3);
+  vf_shape_curve c;
+  vf_shape_curve_alloc(&c, 3);
   vf_shape_eval(&s, tau, 3, 4, &c);
   double err = 0.0;
   for (int i = 0; i < 3; ++i) {
@@ -24,7 +24,7 @@ int main(void) {
     }
   }
   tap_ok(err < 1e-15, "sphere derivatives 0..4 exact: err %.3g", err);
-  vf_curve_free(&c);
+  vf_shape_curve_free(&c);
 
   /* Spheroid: the solved axis ratio reproduces v. */
   const double vs[] = {0.99, 0.9, 0.6, 0.3, 0.15};
@@ -34,7 +34,7 @@ int main(void) {
       int st = vf_shape_spheroid(&s, vs[k], ob, 1, &q);
       vf_observables o;
       /* v = 0.15 is a q ~ 92 spheroid: the quadrature needs the most nodes there. */
-      vf_observables_compute(&s, VF_MAX_NODES, &o);
+      vf_geometry_observables(&s, VF_MAX_NODES, &o);
       char what[64];
       snprintf(what, sizeof what, "%s spheroid v=%g (q=%.6g)", ob ? "oblate" : "prolate", vs[k], q);
       tap_ok(st == VF_OK && (ob ? q < 1 : q > 1), "%s solved", what);
@@ -72,7 +72,7 @@ int main(void) {
   for (int N = 8; N <= 32; N += 12) {
     int st = vf_shape_fit_contour(&s, rho, z, m, N, 1);
     vf_observables o;
-    vf_observables_compute(&s, 256, &o);
+    vf_geometry_observables(&s, 256, &o);
     prevA = A;
     A = o.volume;
     tap_ok(st == VF_OK, "contour fit N=%d", N);
@@ -99,7 +99,7 @@ int main(void) {
       st |= vf_shape_fit_points(&f, pr, pz, mp, 8 + 4 * q, 1, q ? &prev : NULL, &res[q]);
       prev = f;
       vf_observables o;
-      st |= vf_observables_compute(&f, 0, &o);
+      st |= vf_geometry_observables(&f, 0, &o);
       e24 = o.e;
       v24 = o.volume;
     }
@@ -123,7 +123,7 @@ int main(void) {
     ex.rho[1] = 0.3;
     ex.z[1] = 0.75;
     vf_observables oe;
-    vf_observables_compute(&ex, 0, &oe);
+    vf_geometry_observables(&ex, 0, &oe);
     TAP_CLOSE(v24, 4 * M_PI / 3 * 0.36 * 1.5, 1e-9, "  and at N = 24 the volume");
     TAP_CLOSE(e24, oe.e, 1e-8, "  and the bending energy (against the exact N = 1 series)");
   }
@@ -144,10 +144,10 @@ int main(void) {
     vf_shape_spheroid(&pr, 0.7, 0, 1, NULL);
     vf_shape_resample(&pr, 48);
     vf_observables o0, o1;
-    vf_observables_compute(&pr, 0, &o0);
+    vf_geometry_observables(&pr, 0, &o0);
     const double G = 0.8;
     st = vf_shape_reparametrise(&pr, G);
-    vf_observables_compute(&pr, 0, &o1);
+    vf_geometry_observables(&pr, 0, &o1);
     /* relative speed against the target on a fine set of points */
     double len = 0.0, e = 0.0;
     const int m = 400;

@@ -62,7 +62,7 @@ int main(void) {
   for (int k = 0; k < 2; ++k) {
     int st = vf_equilibrium_solve(vs[k], VF_BRANCH_PROLATE, NULL, k ? &eq : NULL, &eq);
     vf_observables ob;
-    if (!st) st = vf_observables_compute(&eq.shape, 0, &ob);
+    if (!st) st = vf_geometry_observables(&eq.shape, 0, &ob);
     const double a = cbrt(3.0 * ob.volume / (4.0 * M_PI));
     if (!st)
       st = shape_modes(&flow, &compare, &eq.shape, 0.0, VF_PARITY_ASYM, asym[k], 2, a * a * a);

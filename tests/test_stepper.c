@@ -56,7 +56,7 @@ static void test_orders(void) {
     double p1 = log2(e[0] / e[1]), p2 = log2(e[1] / e[2]);
     tap_ok(fabs(p1 - cases[c].order) < 0.4 && fabs(p2 - cases[c].order) < 0.4,
            "%s fixed-step order %.0f: observed %.2f, %.2f (errors %.2e %.2e %.2e)",
-           vf_method_name(cases[c].m), cases[c].order, p1, p2, e[0], e[1], e[2]);
+           vf_stepper_method_name(cases[c].m), cases[c].order, p1, p2, e[0], e[1], e[2]);
   }
 }
 
@@ -74,7 +74,7 @@ static void test_error_control(void) {
       size_t len = strlen(buf);
       snprintf(buf + len, sizeof buf - len, " tol %.0e err %.1e;", tol, e);
     }
-    tap_ok(ok, "%s adaptive error control:%s", vf_method_name((vf_method)m), buf);
+    tap_ok(ok, "%s adaptive error control:%s", vf_stepper_method_name((vf_method)m), buf);
   }
 }
 
@@ -156,7 +156,7 @@ static void test_stiffness(void) {
   for (int m = 0; m < 2; ++m) {
     double i16 = largest_stable_step(&s16, (vf_method)m);
     tap_ok(i16 >= 10.0, "%s stable at h = 10 with stiffness 16^3 (h found %.3g)",
-           vf_method_name((vf_method)m), i16);
+           vf_stepper_method_name((vf_method)m), i16);
   }
   /* Adaptive implicit stepping through a stiff transient to a long time: few steps. */
   vf_ode_system sys = {16, stiff_rhs, stiff_jac, NULL, &s16};
@@ -197,7 +197,7 @@ static void test_failure(void) {
     int r = vf_stepper_integrate(&sys, &o, &t, 2.0, y, NULL);
     tap_ok(r != VF_OK && fabs(t - 1.0) < 1e-5 && isfinite(y[0]),
            "%s blow-up at t = 1: failure '%s' reported at t=%.12g, last state finite",
-           vf_method_name((vf_method)m), vf_status_string(r), t);
+           vf_stepper_method_name((vf_method)m), vf_status_string(r), t);
   }
 }
 
@@ -276,8 +276,8 @@ int main(void) {
   test_failure();
   test_cancel();
   vf_method m;
-  tap_ok(vf_method_from_name("radau5", &m) == VF_OK && m == VF_METHOD_RADAU5 &&
-             vf_method_from_name("bogus", &m) == VF_EINVAL,
+  tap_ok(vf_stepper_method_parse("radau5", &m) == VF_OK && m == VF_METHOD_RADAU5 &&
+             vf_stepper_method_parse("bogus", &m) == VF_EINVAL,
          "method names");
   return tap_done();
 }

@@ -20,7 +20,7 @@ static int setup_make(setup *s, const vf_shape *shape, int n) {
   if (vf_geometry_compute(shape, &s->grid, &s->geo)) return 1;
   if (vf_quadrature_alloc(&s->quad, &s->grid)) return 1;
   s->A = malloc(4 * (size_t)n * n * sizeof *s->A);
-  return vf_single_layer_matrix(&s->quad, &s->grid, shape, &s->geo, s->A);
+  return vf_quadrature_single_layer(&s->quad, &s->grid, shape, &s->geo, s->A);
 }
 
 static void setup_free(setup *s) {
@@ -220,7 +220,8 @@ int main(void) {
       {
         const int n = nodes[c], h = (n + 1) / 2;
         double *As = malloc(4 * (size_t)h * h * sizeof *As);
-        const int sf = vf_single_layer_matrix_symmetric(&a.quad, &a.grid, shapes[c], &a.geo, As);
+        const int sf =
+            vf_quadrature_single_layer_symmetric(&a.quad, &a.grid, shapes[c], &a.geo, As);
         double df = 0.0;
         for (int r = 0; r < 2 * h; ++r) {
           const size_t row = (size_t)(r < h ? r : n + r - h) * 2 * n;
@@ -235,7 +236,8 @@ int main(void) {
         tap_ok(sf == 0 && df <= 1e-13 * big,
                "and the folded matrix of the odd modes = the fold of the integrated one to %.2g",
                df / big);
-        tap_ok(vf_single_layer_matrix_symmetric(&b.quad, &b.grid, &full, &b.geo, As) == VF_EINVAL,
+        tap_ok(vf_quadrature_single_layer_symmetric(&b.quad, &b.grid, &full, &b.geo, As) ==
+                   VF_EINVAL,
                "the folded matrix refuses a shape that is not mirror-symmetric");
         free(As);
       }
@@ -251,8 +253,8 @@ int main(void) {
         f[n + i] = g * a.geo.normal_z[i] + 0.3 * a.geo.z[i];
       }
       const int ta =
-          vf_single_layer_shape_derivative(&a.quad, &a.grid, shapes[c], &a.geo, f, dra, dza);
-      const int tb = vf_single_layer_shape_derivative(&b.quad, &b.grid, &full, &b.geo, f, drb, dzb);
+          vf_quadrature_shape_derivative(&a.quad, &a.grid, shapes[c], &a.geo, f, dra, dza);
+      const int tb = vf_quadrature_shape_derivative(&b.quad, &b.grid, &full, &b.geo, f, drb, dzb);
       d = big = 0.0;
       for (size_t k = 0; k < 2 * (size_t)n * w; ++k) {
         d = fmax(d, fmax(fabs(dra[k] - drb[k]), fabs(dza[k] - dzb[k])));
@@ -277,8 +279,8 @@ int main(void) {
       /* the symmetric subspace's variant: the odd harmonics of the same, the even ones 0 */
       {
         double *drs = malloc(4 * (size_t)n * w * sizeof *drs), *dzs = drs + 2 * (size_t)n * w;
-        const int ts = vf_single_layer_shape_derivative_symmetric(&a.quad, &a.grid, shapes[c],
-                                                                  &a.geo, f, drs, dzs);
+        const int ts = vf_quadrature_shape_derivative_symmetric(&a.quad, &a.grid, shapes[c], &a.geo,
+                                                                f, drs, dzs);
         double dodd = 0.0, even = 0.0;
         for (int r = 0; r < 2 * n; ++r)
           for (int j = 0; j < w; ++j) {

@@ -16,12 +16,12 @@ static int eval(const vf_shape *s, int n, double rate, vf_velocity_result *r) {
 
 static double area_of(const vf_shape *s) {
   vf_observables o;
-  vf_observables_compute(s, 256, &o);
+  vf_geometry_observables(s, 256, &o);
   return o.area;
 }
 static double volume_of(const vf_shape *s) {
   vf_observables o;
-  vf_observables_compute(s, 256, &o);
+  vf_geometry_observables(s, 256, &o);
   return o.volume;
 }
 

@@ -34,7 +34,7 @@ typedef struct vf_barrier_sweep_rate {
   int status;          /* vf_pulling_barrier's (VF_OK: result and stationary are set) */
   int led_in;          /* the start was carried along its branch first (lead_in) */
   double start_length; /* the pole half-length of the start the path ran from */
-  const vf_pull_path *path;
+  const vf_pulling_path *path;
   const vf_barrier_result *result;
   /* the stationary state reached, in the space of the start: the stable state, or the
    * saddle when the path down from it did not reach the stable state */

@@ -84,17 +84,17 @@ VF_EXPORT int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double 
 /* The same on the default grid kept in `work` between calls (rebuilt when the node
  * count changes): a solver's constraints at every residual would otherwise build the
  * grid's trigonometric tables each time, which cost more than the geometry.  `work`
- * starts zeroed (or from vf_invariants_work_alloc) and is released by
- * vf_invariants_work_free; one per thread. */
-typedef struct vf_invariants_work {
+ * starts zeroed (or from vf_dynamics_invariants_work_alloc) and is released by
+ * vf_dynamics_invariants_work_free; one per thread. */
+typedef struct vf_dynamics_invariants_work {
   int n; /* nodes of grid and geometry (0: none yet) */
   vf_grid grid;
   vf_geometry geometry;
-} vf_invariants_work;
+} vf_dynamics_invariants_work;
 
-VF_EXPORT void vf_invariants_work_alloc(vf_invariants_work *work);
-VF_EXPORT void vf_invariants_work_free(vf_invariants_work *work);
-VF_EXPORT int vf_dynamics_invariants_kept(vf_invariants_work *work, const vf_shape *shape,
+VF_EXPORT void vf_dynamics_invariants_work_alloc(vf_dynamics_invariants_work *work);
+VF_EXPORT void vf_dynamics_invariants_work_free(vf_dynamics_invariants_work *work);
+VF_EXPORT int vf_dynamics_invariants_kept(vf_dynamics_invariants_work *work, const vf_shape *shape,
                                           double *area, double *volume, double *moment,
                                           double *grad_area, double *grad_volume,
                                           double *grad_moment);

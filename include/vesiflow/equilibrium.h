@@ -32,9 +32,9 @@ typedef enum vf_branch {
 } vf_branch;
 
 /* Name of a branch ("prolate", "oblate", "stomatocyte") or NULL. */
-VF_EXPORT const char *vf_branch_name(int branch);
+VF_EXPORT const char *vf_equilibrium_branch_name(int branch);
 /* Branch from its name; VF_EINVAL for an unknown name. */
-VF_EXPORT int vf_branch_parse(const char *name, int *branch);
+VF_EXPORT int vf_equilibrium_branch_parse(const char *name, int *branch);
 
 typedef struct vf_equilibrium_options {
   double tolerance;      /* requested relative accuracy of the energy (default 1e-10) */

@@ -57,7 +57,7 @@ VF_EXPORT int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid,
 
 /* The same from a curve already evaluated at the grid's nodes to order 2
  * (vf_shape_eval at grid->tau): for callers that perturb the curve directly. */
-VF_EXPORT int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid,
+VF_EXPORT int vf_geometry_from_curve(const vf_shape_curve *curve, const vf_grid *grid,
                                      vf_geometry *geometry);
 
 /* The arc length from the upper pole, s(tau) = int_0^tau S dtau', at the m points tau[i]
@@ -87,14 +87,14 @@ typedef struct vf_observables {
 } vf_observables;
 
 /* Observables of docs/design.md section 3 computed on a grid of n_nodes (0: default). */
-VF_EXPORT int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *obs);
+VF_EXPORT int vf_geometry_observables(const vf_shape *shape, int n_nodes, vf_observables *obs);
 
 /* The largest distance of the meridian from the prolate spheroid with the same
  * volume and reduced volume (aligned with z, centred at the volume centroid),
  * over n_nodes Fejer nodes and the poles (0: the default count), relative to
  * a = (3V/(4 pi))^(1/3).  Stationary shapes of v > v_c tend to this spheroid as
  * the strain rate grows (Narsimhan et al. 2014; the paper's appendix C). */
-VF_EXPORT int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance);
+VF_EXPORT int vf_geometry_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance);
 
 /* The bulbs and necks of a meridian: the local maxima and the interior local minima of
  * rho along it from the upper pole (tau = 0) to the lower (tau = 1), or to the mid-plane
@@ -105,12 +105,12 @@ VF_EXPORT int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, dou
 typedef struct vf_meridian_extremum {
   double tau, rho, z;
 } vf_meridian_extremum;
-VF_EXPORT int vf_shape_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs,
-                                       int *n_bulbs, vf_meridian_extremum *necks, int *n_necks,
-                                       int cap);
+VF_EXPORT int vf_geometry_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs,
+                                          int *n_bulbs, vf_meridian_extremum *necks, int *n_necks,
+                                          int cap);
 
 /* Shift Z_0 so that the volume centroid is at z = 0. */
-VF_EXPORT int vf_shape_centre(vf_shape *shape);
+VF_EXPORT int vf_geometry_centre(vf_shape *shape);
 
 #ifdef __cplusplus
 }

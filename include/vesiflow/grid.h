@@ -44,7 +44,7 @@ VF_EXPORT int vf_grid_alloc(vf_grid *grid, int n);
 VF_EXPORT void vf_grid_free(vf_grid *grid);
 
 /* Fejer first-rule weights on [-1, 1] for the n points x_i = cos((i+1/2) pi / n). */
-VF_EXPORT int vf_fejer_weights(int n, double *weights);
+VF_EXPORT int vf_grid_fejer_weights(int n, double *weights);
 
 /* Cosine coefficients a_k (k = 0..n-1) of the even field with node values f:
  * f(theta) = sum_k a_k cos(k theta) interpolates f at the nodes (DCT-II). */

@@ -77,7 +77,7 @@ typedef struct vf_pulling_options {
   double area, volume;                  /* constraint values (0: those of the start shape) */
   vf_continuation_options continuation; /* lambda = L_p; ds_max default 1, Hermite predictor */
   /* the step of the path is also kept so that the local error of the work's rule
-   * (vf_pull_path_work_at; the rule with one point fewer against it, on the last
+   * (vf_pulling_path_work_at; the rule with one point fewer against it, on the last
    * step) stays below work_tol S h / |lambda - lambda_0|, S the largest |work| +
    * |mu (Lambda - Lambda_0)| so far, h the step in lambda: the whole path's
    * quadrature error is then a few work_tol S at most.  0: no such control (steps
@@ -162,15 +162,15 @@ typedef struct vf_pull_point {
   double tail;   /* the shape's coefficient tail (vf_dynamics_tail, fraction 0.2) */
   /* where this point replaced the same L_p solved in the previous discrete model (a
    * raise of N or a move of the neck): the estimated error of the work over that
-   * model's stretch of points (vf_pull_path resolution_error); 0 elsewhere */
+   * model's stretch of points (vf_pulling_path resolution_error); 0 elsewhere */
   double model_error;
 } vf_pull_point;
 
-typedef struct vf_pull_path {
+typedef struct vf_pulling_path {
   int count, capacity;
   vf_pull_point *points;
   vf_shape last_shape;
-  double work_error; /* estimate of the work's error at the last point (vf_pull_path_work_at) */
+  double work_error; /* estimate of the work's error at the last point (vf_pulling_path_work_at) */
   /* Estimate of the work's error from the discrete model (N and gauge), beside the
    * quadrature's work_error.  Where a point is solved again in the next model (a
    * raise of N, a move of the neck), the change of the work's integrand g there (at
@@ -195,20 +195,21 @@ typedef struct vf_pull_path {
   int refinements; /* times N was raised along the path (refine_tail) */
   int neck_moves;  /* times the gauge's neck was placed again (follow_neck) */
   vf_continuation_report continuation;
-} vf_pull_path;
+} vf_pulling_path;
 
-/* An empty path, whose points are allocated as it grows; vf_pull_path_free releases
+/* An empty path, whose points are allocated as it grows; vf_pulling_path_free releases
  * them. */
-VF_EXPORT void vf_pull_path_alloc(vf_pull_path *path);
-VF_EXPORT void vf_pull_path_free(vf_pull_path *path);
+VF_EXPORT void vf_pulling_path_alloc(vf_pulling_path *path);
+VF_EXPORT void vf_pulling_path_free(vf_pulling_path *path);
 
 /* Continue from a constrained state (`shape` with the density `mu`, e.g. 0 at
  * a stationary state) towards larger L_p (direction > 0) or smaller, recording
  * the points in `path` and integrating the work.  flow->pull_scale is set to
  * L_p of the start (restored on return).  On success path->reason says why it
  * stopped. */
-VF_EXPORT int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu,
-                              int direction, const vf_pulling_options *options, vf_pull_path *path);
+VF_EXPORT int vf_pulling_follow(vf_flow *flow, const vf_shape *shape, double rate, double mu,
+                                int direction, const vf_pulling_options *options,
+                                vf_pulling_path *path);
 
 /* The work from point 0 to L_p = weighted_length (between the first and the last
  * point; for odd p the asymmetry s) by the path's rule: on each step the
@@ -218,11 +219,11 @@ VF_EXPORT int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate,
  * the rule on all, / 63); on paths of three to four points the sum over the steps
  * of the difference to the rule of one point fewer, and on two points the work
  * itself (the trapezoid has no estimate of its own). */
-VF_EXPORT int vf_pull_path_work_at(const vf_pull_path *path, double weighted_length, double *work,
-                                   double *error);
+VF_EXPORT int vf_pulling_path_work_at(const vf_pulling_path *path, double weighted_length,
+                                      double *work, double *error);
 
 /* The root in Lambda of mu in the segment [k-1, k] (mu changes sign there). */
-VF_EXPORT int vf_pull_path_zero(const vf_pull_path *path, int k, double *moment);
+VF_EXPORT int vf_pulling_path_zero(const vf_pulling_path *path, int k, double *moment);
 
 /* The barrier of the stationary state near `shape` at `rate` (solved first,
  * F = 0): the path from it towards larger L_p until F returns to 0, the saddle
@@ -242,7 +243,7 @@ typedef struct vf_barrier_result {
                                     conjugate to s; it vanishes where the leading asymmetric
                                     growth rate crosses zero */
   double barrier, barrier_error; /* kappa; error: the quadrature's estimate (work_error) */
-  double resolution_error;       /* the discrete model's (vf_pull_path resolution_error) */
+  double resolution_error;       /* the discrete model's (vf_pulling_path resolution_error) */
   int resolution_measured;
   double length_stable, length_saddle; /* pole half-lengths */
   double weighted_stable, weighted_saddle;
@@ -252,7 +253,7 @@ typedef struct vf_barrier_result {
 } vf_barrier_result;
 
 VF_EXPORT int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
-                                 const vf_pulling_options *options, vf_pull_path *path,
+                                 const vf_pulling_options *options, vf_pulling_path *path,
                                  vf_barrier_result *result);
 
 /* The slender model of paper section 2.1 (kappa = eta = 1).  A stretched

@@ -81,7 +81,7 @@ typedef struct vf_quadrature {
    * sin and cos((2m + 1) theta_p), m = 0..h-1 (P x h each), and the folded analysis
    * (h x h each, on the nodes j < h): a node density f_rho even and f_z odd under
    * tau -> 1 - tau has only odd modes, sum_j A(i, j) f_j then runs over the upper half
-   * with the mirror node's column added (vf_single_layer_matrix_symmetric). */
+   * with the mirror node's column added (vf_quadrature_single_layer_symmetric). */
   int n_half;
   double *four_sin_odd, *four_cos_odd;
   double *sin_odd_coef, *cos_odd_coef;
@@ -97,8 +97,9 @@ VF_EXPORT void vf_quadrature_free(vf_quadrature *quad);
  * density f (force per unit area exerted by the membrane on the fluid), with
  * the 1/(8 pi eta) included (eta = 1).  `geometry` is vf_geometry_compute of
  * `shape` on the grid.  Uses OpenMP over target nodes when available. */
-VF_EXPORT int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid,
-                                     const vf_shape *shape, const vf_geometry *geometry, double *A);
+VF_EXPORT int vf_quadrature_single_layer(const vf_quadrature *quad, const vf_grid *grid,
+                                         const vf_shape *shape, const vf_geometry *geometry,
+                                         double *A);
 
 /* The single layer of a mirror-symmetric shape (P(1 - tau) = P(tau), Z(1 - tau) = -Z(tau))
  * on densities of the same symmetry (f_rho even, f_z odd under tau -> 1 - tau: the
@@ -108,13 +109,13 @@ VF_EXPORT int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *g
  * As(i, j) = A(i, j) + A(i, n-1-j) on the f_rho columns and A(i, n+j) - A(i, 2n-1-j) on
  * the f_z columns (the middle node of an odd n counted once), and the lower half of
  * the velocity is the mirror image (v_rho even, v_z odd).  The same rule as
- * vf_single_layer_matrix, with the moments against the odd Fourier modes only (the
+ * vf_quadrature_single_layer, with the moments against the odd Fourier modes only (the
  * even ones cancel between a node and its mirror), so it costs about a quarter of
  * the full matrix, and its products a quarter of A's.  VF_EINVAL if the shape is
  * not mirror-symmetric. */
-VF_EXPORT int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *grid,
-                                               const vf_shape *shape, const vf_geometry *geometry,
-                                               double *As);
+VF_EXPORT int vf_quadrature_single_layer_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                                   const vf_shape *shape,
+                                                   const vf_geometry *geometry, double *As);
 
 /* The shape derivative of the single layer at a fixed node density (the part
  * of the Stokes core's Jacobian that the quadrature owns).  With the density f
@@ -129,25 +130,25 @@ VF_EXPORT int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const 
  * the quadrature error.  The kernel gradient is analytic (kernel_impl.h; the log
  * coefficient's, on the touching panels, by fourth-order central differences), and
  * on the touching panels the same product integration as in
- * vf_single_layer_matrix is applied to the combined integrand
+ * vf_quadrature_single_layer is applied to the combined integrand
  *     dS . (dx_source - dx_target) + (d_source S + d_target S) . dx_target,
  * whose first part is smooth plus an analytic multiple of ln m1 and whose second
  * part is log-singular only (the 1/r parts cancel), so the rule converges as
  * fast as that of A.  Uses OpenMP over targets when available. */
-VF_EXPORT int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
-                                               const vf_shape *shape, const vf_geometry *geometry,
-                                               const double *density, double *d_rho, double *d_z);
+VF_EXPORT int vf_quadrature_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
+                                             const vf_shape *shape, const vf_geometry *geometry,
+                                             const double *density, double *d_rho, double *d_z);
 
 /* The same for the symmetric subspace: a mirror-symmetric shape, a density of the
  * symmetric kind (its antisymmetric part, round-off there, is not seen) and the odd
  * harmonics alone (the perturbations of that subspace); the even columns are 0.  The
  * far moments run over the odd Fourier modes only, half the work.  VF_EINVAL if the
  * shape is not mirror-symmetric. */
-VF_EXPORT int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad,
-                                                         const vf_grid *grid, const vf_shape *shape,
-                                                         const vf_geometry *geometry,
-                                                         const double *density, double *d_rho,
-                                                         double *d_z);
+VF_EXPORT int vf_quadrature_shape_derivative_symmetric(const vf_quadrature *quad,
+                                                       const vf_grid *grid, const vf_shape *shape,
+                                                       const vf_geometry *geometry,
+                                                       const double *density, double *d_rho,
+                                                       double *d_z);
 
 #ifdef __cplusplus
 }

@@ -30,13 +30,13 @@ typedef struct vf_shape {
 
 /* Values and tau-derivatives of P and Z at n points.  rho[k][i] is
  * d^k P/d tau^k at tau[i], for k = 0..max_order (max_order <= 4). */
-typedef struct vf_curve {
+typedef struct vf_shape_curve {
   int n;
   int max_order;
   double *tau;
   double *rho[5];
   double *z[5];
-} vf_curve;
+} vf_shape_curve;
 
 /* An empty shape with N harmonics (all coefficients zero). */
 VF_EXPORT int vf_shape_init(vf_shape *shape, int n_harmonics, int symmetric);
@@ -107,9 +107,9 @@ VF_EXPORT int vf_shape_parametrisation_error_profile(const vf_shape *shape,
 VF_EXPORT int vf_shape_scale(vf_shape *shape, double factor);
 
 /* Evaluate P, Z and their derivatives up to max_order at the n points tau[].
- * `curve` must have been allocated with vf_curve_alloc for at least n points. */
+ * `curve` must have been allocated with vf_shape_curve_alloc for at least n points. */
 VF_EXPORT int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
-                            vf_curve *curve);
+                            vf_shape_curve *curve);
 
 /* P(tau) and Z(tau) and their first derivatives at one point. */
 VF_EXPORT int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z,
@@ -118,8 +118,8 @@ VF_EXPORT int vf_shape_point(const vf_shape *shape, double tau, double *rho, dou
 /* 1 if every coefficient is finite. */
 VF_EXPORT int vf_shape_is_finite(const vf_shape *shape);
 
-VF_EXPORT int vf_curve_alloc(vf_curve *curve, int n);
-VF_EXPORT void vf_curve_free(vf_curve *curve);
+VF_EXPORT int vf_shape_curve_alloc(vf_shape_curve *curve, int n);
+VF_EXPORT void vf_shape_curve_free(vf_shape_curve *curve);
 
 #ifdef __cplusplus
 }

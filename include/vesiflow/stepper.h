@@ -49,8 +49,8 @@ typedef enum vf_method {
 } vf_method;
 
 /* Name <-> method ("radau5", "semi-implicit", "dopri5"). */
-VF_EXPORT const char *vf_method_name(vf_method method);
-VF_EXPORT int vf_method_from_name(const char *name, vf_method *method);
+VF_EXPORT const char *vf_stepper_method_name(vf_method method);
+VF_EXPORT int vf_stepper_method_parse(const char *name, vf_method *method);
 
 typedef struct vf_stepper_options {
   vf_method method;

@@ -151,7 +151,7 @@ VF_EXPORT int vf_velocity_force_density(const vf_velocity_workspace *ws,
  * symmetric subspace, VF_EINVAL otherwise); `result` receives the
  * evaluation at `shape`.  The linearisation of vf_velocity_evaluate, term by term:
  *  - the single layer's shape derivative at the fixed node force (quadrature.h:
- *    vf_single_layer_shape_derivative), plus the single layer of the force's
+ *    vf_quadrature_shape_derivative), plus the single layer of the force's
  *    change (bending and pulling force, tension force at fixed node values of
  *    sigma and sigma_tau, arc-length weight);
  *  - the tension's response from the same least-squares matrix (one QR for all

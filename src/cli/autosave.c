@@ -95,7 +95,7 @@ int state_put_settings(vf_state *st, const vf_scene *scene) {
   r = r ? r : set_num(st, "tol", scene->tol);
   r = r ? r : vf_state_set(st, "units", scene->units == UNITS_R0 ? "R0" : "a");
   r = r ? r : set_num(st, "R0", scene->r0);
-  r = r ? r : vf_state_set(st, "method", vf_method_name((vf_method)scene->method));
+  r = r ? r : vf_state_set(st, "method", vf_stepper_method_name((vf_method)scene->method));
   r = r ? r : vf_state_set(st, "symmetry", scene->symmetry_off ? "off" : "on");
   r = r ? r : vf_state_set(st, "bending", scene->bending_off ? "off" : "on");
   r = r ? r : set_num(st, "grading", scene->gauge.grading);
@@ -205,7 +205,7 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   double grading = scene->gauge.grading;
   if (m) {
     vf_method meth;
-    if (vf_method_from_name(m, &meth))
+    if (vf_stepper_method_parse(m, &meth))
       return cli_error(s, "%s: method = %.40s: unknown method (radau5, semi-implicit or dopri5)",
                        path, m);
     scene->method = (int)meth;
@@ -325,7 +325,7 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
       ref.z[j] = reft->values[3 * j + 2];
     }
     vf_observables o;
-    if (vf_observables_compute(&ref, 0, &o) != VF_OK || !(o.volume > 0.0)) {
+    if (vf_geometry_observables(&ref, 0, &o) != VF_OK || !(o.volume > 0.0)) {
       vf_state_tables_free(tabs, nt);
       return cli_error(s, "%s: the reference shape is invalid", path);
     }

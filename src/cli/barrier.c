@@ -105,7 +105,7 @@ static int slender_compute(vf_session *s, const vf_scene *scene, double rate, in
   if (!b) return VF_ENOMEM;
   memset(out, 0, sizeof *out);
   vf_observables ref;
-  int st = vf_observables_compute(&scene->reference, 0, &ref);
+  int st = vf_geometry_observables(&scene->reference, 0, &ref);
   if (st) return st;
   vf_slender_model m;
   st = vf_slender_init(&m, ref.area, ref.volume, ref.half_length, ref.central_radius, ref.energy);
@@ -205,7 +205,7 @@ static void pulling_setup(vf_flow *flow, vf_pulling_options *o, const vf_scene *
   o->follow_neck = scene->gauge_neck_auto;
   o->follow_local = scene->gauge_auto;
   vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+  if (vf_geometry_observables(&scene->reference, 0, &ref) == VF_OK) {
     o->area = ref.area;
     o->volume = ref.volume;
   }
@@ -272,7 +272,7 @@ static int call_result(void *ctx, const vf_barrier_sweep_rate *rr) {
   sl->st = rr->status;
   sl->done = 1;
   if (!rr->status) {
-    const vf_pull_path *path = rr->path;
+    const vf_pulling_path *path = rr->path;
     const vf_barrier_result *res = rr->result;
     const int asym = c->power % 2;
     if (rr->index > c->last_index) {
@@ -961,11 +961,11 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   path_progress_ctx pc = {s, u, 0, 1, rate};
   o.callback = path_progress;
   o.callback_ctx = &pc;
-  vf_pull_path path;
-  vf_pull_path_alloc(&path);
-  st = vf_pulling_path(flow, &start, rate, 0.0, L_now < target ? 1 : -1, &o, &path);
+  vf_pulling_path path;
+  vf_pulling_path_alloc(&path);
+  st = vf_pulling_follow(flow, &start, rate, 0.0, L_now < target ? 1 : -1, &o, &path);
   if (st == VF_ECANCELLED) {
-    vf_pull_path_free(&path);
+    vf_pulling_path_free(&path);
     return cli_numeric(s, st, "pull interrupted; shape kept");
   }
   /* the path stops at its first point past L (or short of it, for a reason it gives) */
@@ -974,7 +974,7 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   if (st || !passed) {
     const double reached = path.count ? path.points[path.count - 1].length : L_now;
     const int reason = path.reason;
-    vf_pull_path_free(&path);
+    vf_pulling_path_free(&path);
     if (st) return cli_numeric(s, st, "the path could not be computed; shape kept");
     return cli_numeric_text(s, "the path stopped at L = %s (by %s) before L = %s; shape kept",
                             fmt_num(scene->digits, reached / u, b0), stop_reason(reason),
@@ -1019,7 +1019,7 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   flow->pull_scale = saved_scale;
   const int points = path.count;
-  vf_pull_path_free(&path);
+  vf_pulling_path_free(&path);
   if (st == VF_ECANCELLED) return cli_numeric(s, st, "pull interrupted; shape kept");
   if (st)
     return cli_numeric(s, st,

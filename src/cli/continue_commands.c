@@ -34,7 +34,7 @@ static int on_branch_point(void *ctx, const vf_stationary_point *pt) {
   if (!p->branch) p->branch = malloc(BRANCH_MAX * sizeof *p->branch);
   if (!p->branch || p->n_branch >= BRANCH_MAX) return VF_OK;
   vf_observables o;
-  int st = vf_observables_compute(pt->shape, 0, &o);
+  int st = vf_geometry_observables(pt->shape, 0, &o);
   if (st) return st;
   branch_row r;
   memset(&r, 0, sizeof r);
@@ -244,7 +244,7 @@ int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from
               int stop_at_fold, double *fold_rate) {
   if (!isfinite(from) || !isfinite(to) || from == to) return VF_EINVAL;
   vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
+  if (vf_geometry_observables(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
   vf_stationary_branch_options o;
   branch_options(0.5, ref.area, ref.volume, to, 0, &o);
   refine_options(scene, &o);
@@ -318,7 +318,7 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   apply_symmetry(scene);
   if (scene_resolve(s, scene, "continue") != CMD_OK) return CMD_NUMERIC;
   vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
+  if (vf_geometry_observables(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
   vf_stationary_branch_options o;
   /* with beyond=, the stop after the folds is the callback's */
   branch_options(ds, ref.area, ref.volume, target / (u * u * u), beyond > 0.0 ? 0 : folds, &o);
@@ -421,8 +421,8 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
    * the last point is from it. */
   vf_observables ob;
   double d;
-  if (rep.folds == 0 && rate > 0.0 && vf_observables_compute(&scene->shape, 0, &ob) == VF_OK &&
-      ob.reduced_volume > 0.75 && vf_shape_spheroid_distance(&scene->shape, 0, &d) == VF_OK)
+  if (rep.folds == 0 && rate > 0.0 && vf_geometry_observables(&scene->shape, 0, &ob) == VF_OK &&
+      ob.reduced_volume > 0.75 && vf_geometry_spheroid_distance(&scene->shape, 0, &d) == VF_OK)
     fprintf(s->out,
             "continue: no fold (v = %.4g > v_c ~ 0.75); distance from the large-rate limit, "
             "the spheroid of the same v: spheroid_distance = %.3g a\n",

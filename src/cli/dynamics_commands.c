@@ -37,7 +37,7 @@ static void history_start(vf_session *s, const vf_scene *scene, vf_physics *p,
   if (p->n_history > 0) return;
   vf_observables ob;
   vf_flow_info info;
-  if (vf_observables_compute(&scene->shape, 0, &ob) != VF_OK ||
+  if (vf_geometry_observables(&scene->shape, 0, &ob) != VF_OK ||
       physics_velocity(s, scene, &info) != VF_OK)
     return;
   const double a0 = o->reference_area > 0.0 ? o->reference_area : ob.area;
@@ -68,7 +68,7 @@ static void dynamics_options(const vf_scene *scene, vf_dynamics_options *o) {
   o->min_harmonics = 8;
   /* drift is measured against the reference shape of the scene */
   vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+  if (vf_geometry_observables(&scene->reference, 0, &ref) == VF_OK) {
     o->reference_area = ref.area;
     o->reference_volume = ref.volume;
   }
@@ -81,7 +81,7 @@ static void describe_necks(vf_session *s, const vf_scene *scene, const char *wha
   enum { CAP = 16 };
   vf_meridian_extremum bulbs[CAP], necks[CAP];
   int nb = 0, nn = 0;
-  if (vf_shape_bulbs_and_necks(&scene->shape, bulbs, &nb, necks, &nn, CAP) || nn == 0) return;
+  if (vf_geometry_bulbs_and_necks(&scene->shape, bulbs, &nb, necks, &nn, CAP) || nn == 0) return;
   const int sym = scene->shape.symmetric;
   /* a symmetric shape's list runs to the mid-plane: count the mirror images */
   const int mid_bulb = sym && nb > 0 && bulbs[nb - 1].tau == 0.5;

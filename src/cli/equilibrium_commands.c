@@ -32,7 +32,7 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   if (rv == 0 && ra == 0) return cli_error(s, "missing v=X (reduced volume) or aspect=Y (L0/R0)");
   if (rv && ra) return cli_error(s, "give either v=X or aspect=Y, not both");
   int branch = VF_BRANCH_PROLATE;
-  if (branch_name && vf_branch_parse(branch_name, &branch))
+  if (branch_name && vf_equilibrium_branch_parse(branch_name, &branch))
     return cli_error(s, "unknown branch '%.40s' (prolate, oblate or stomatocyte)", branch_name);
   if (ra && branch != VF_BRANCH_PROLATE)
     return cli_error(s, "aspect=Y is defined on the prolate branch only");
@@ -57,7 +57,7 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
       ra ? vf_equilibrium_aspect(aspect, &o, &eq) : vf_equilibrium_solve(v, branch, &o, start, &eq);
   if (st == VF_ENOCONV && eq.n_harmonics > 0 && isfinite(eq.residual))
     return cli_numeric(s, st, "%s v=%.10g: no converged shape (best residual %.3g at N=%d)",
-                       vf_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual,
+                       vf_equilibrium_branch_name(branch), rv ? v : eq.reduced_volume, eq.residual,
                        eq.n_harmonics);
   if (st == VF_ENOCONV && rv && branch == VF_BRANCH_PROLATE && v < PROLATE_REACH)
     return cli_numeric_text(s,
@@ -70,13 +70,13 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
                             "no converged %s shape for %s = %.10g: following the branch from the "
                             "sphere, the continuation stalled before reaching it (at most N = %d "
                             "harmonics)",
-                            vf_branch_name(branch), rv ? "v" : "aspect", rv ? v : aspect,
-                            o.max_harmonics);
+                            vf_equilibrium_branch_name(branch), rv ? "v" : "aspect",
+                            rv ? v : aspect, o.max_harmonics);
   if (st == VF_EDOMAIN)
-    return cli_error(s, "no %s shape at %s=%.10g", vf_branch_name(branch), rv ? "v" : "aspect",
-                     rv ? v : aspect);
-  if (st) return cli_numeric(s, st, "%s", vf_branch_name(branch));
-  int r = scene_new_shape(s, scene, &eq.shape, vf_branch_name(branch));
+    return cli_error(s, "no %s shape at %s=%.10g", vf_equilibrium_branch_name(branch),
+                     rv ? "v" : "aspect", rv ? v : aspect);
+  if (st) return cli_numeric(s, st, "%s", vf_equilibrium_branch_name(branch));
+  int r = scene_new_shape(s, scene, &eq.shape, vf_equilibrium_branch_name(branch));
   if (r != CMD_OK) return r;
   scene->stationary_rate = 0.0;
   double u;
@@ -89,8 +89,8 @@ int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {
   fprintf(s->out,
           "equilibrium %s v=%.10g: N=%d nodes=%d iterations=%d residual=%.3g e=%s "
           "(error %.1e) sigma=%s p=%s L/R=%s\n",
-          vf_branch_name(branch), eq.reduced_volume, eq.n_harmonics, eq.n_nodes, eq.iterations,
-          eq.residual, fmt_num(scene->digits, eq.e, b1), eq.energy_error,
+          vf_equilibrium_branch_name(branch), eq.reduced_volume, eq.n_harmonics, eq.n_nodes,
+          eq.iterations, eq.residual, fmt_num(scene->digits, eq.e, b1), eq.energy_error,
           fmt_num(scene->digits, eq.tension * u * u, b2),
           fmt_num(scene->digits, eq.pressure * u * u * u, b3),
           fmt_num(scene->digits, eq.half_length / eq.central_radius, b4));

@@ -93,7 +93,7 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
   if (!st) st = vf_field_alloc(&field, &flow->workspace, &flow->result, scene->rate);
   if (st) return cli_numeric(s, st, "table field: the membrane's velocity");
   vf_observables ob;
-  st = vf_observables_compute(&scene->shape, 0, &ob);
+  st = vf_geometry_observables(&scene->shape, 0, &ob);
   if (st) {
     vf_field_free(&field);
     return cli_numeric(s, st, "table field: the shape's extent");
@@ -148,12 +148,12 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
     st = psi ? vf_field_stream_function(&field, rho, z, (int)np, NULL, psi, NULL) : VF_ENOMEM;
   }
   /* the meridian sampled for the inside test */
-  vf_curve cv;
-  if (!st) st = vf_curve_alloc(&cv, M);
+  vf_shape_curve cv;
+  if (!st) st = vf_shape_curve_alloc(&cv, M);
   if (!st) {
     for (int i = 0; i < M; ++i) tau[i] = (double)i / (M - 1);
     st = vf_shape_eval(&scene->shape, tau, M, 0, &cv);
-    if (st) vf_curve_free(&cv);
+    if (st) vf_shape_curve_free(&cv);
   }
   if (st) {
     free(psi);
@@ -179,7 +179,7 @@ int field_table(vf_session *s, vf_scene *scene, vf_flow *flow, const field_reque
     if (psi) fprintf(f, "%s\t", field_num(d, psi[k], b[6]));
     fprintf(f, "%d\n", inside_meridian(cv.rho[0], cv.z[0], M, rho[k], z[k]));
   }
-  vf_curve_free(&cv);
+  vf_shape_curve_free(&cv);
   free(psi);
   free(w);
   vf_field_free(&field);

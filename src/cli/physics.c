@@ -213,7 +213,7 @@ void stationary_options(const vf_scene *scene, vf_stationary_options *o) {
   o->jacobian = vf_flow_jacobian;
   o->newton.cancel = (volatile int *)&vf_interrupted;
   vf_observables ref;
-  if (vf_observables_compute(&scene->reference, 0, &ref) == VF_OK) {
+  if (vf_geometry_observables(&scene->reference, 0, &ref) == VF_OK) {
     o->area = ref.area;
     o->volume = ref.volume;
   }

@@ -42,12 +42,12 @@ const char *fmt_num(int digits, double x, char buf[32]) {
 int scene_observables(const vf_scene *scene, vf_observables *out) {
   int n = vf_geometry_default_nodes(scene->shape.n_harmonics);
   vf_observables a, b;
-  int st = vf_observables_compute(&scene->shape, n, &a);
+  int st = vf_geometry_observables(&scene->shape, n, &a);
   if (st) return st;
   const double goal = 0.1 * scene->tol;
   while (2 * n <= VF_MAX_NODES) {
     n *= 2;
-    st = vf_observables_compute(&scene->shape, n, &b);
+    st = vf_geometry_observables(&scene->shape, n, &b);
     if (st) return st;
     const double d = fmax(fabs(b.area - a.area) / fabs(b.area),
                           fmax(fabs(b.volume - a.volume) / fabs(b.volume),

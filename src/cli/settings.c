@@ -60,7 +60,7 @@ static int set_units(vf_session *s, vf_scene *scene, const char *value, const ch
 
 static int set_method(vf_session *s, vf_scene *scene, const char *value, const char *label) {
   vf_method m;
-  if (vf_method_from_name(value, &m))
+  if (vf_stepper_method_parse(value, &m))
     return cli_error(s, "%s: unknown method (radau5, semi-implicit or dopri5)", label);
   scene->method = (int)m;
   return CMD_OK;
@@ -360,7 +360,7 @@ static int show_units(vf_session *s, const vf_scene *scene, char *buf, size_t n)
 
 static int show_method(vf_session *s, const vf_scene *scene, char *buf, size_t n) {
   (void)s;
-  snprintf(buf, n, "%s", vf_method_name((vf_method)scene->method));
+  snprintf(buf, n, "%s", vf_stepper_method_name((vf_method)scene->method));
   return 1;
 }
 

@@ -135,7 +135,7 @@ int cmd_spectrum(vf_session *s, vf_scene *scene, vf_args *a) {
     /* An empty table needs its reason: every eigen-direction was dropped as a gauge
      * mode, either without normal displacement or moving with the tangential gauge. */
     vf_observables ob;
-    const int sphere = vf_observables_compute(&g, 0, &ob) == VF_OK && ob.reduced_volume > 1 - 1e-9;
+    const int sphere = vf_geometry_observables(&g, 0, &ob) == VF_OK && ob.reduced_volume > 1 - 1e-9;
     if (sphere)
       fprintf(s->out,
               "# no modes: at the sphere (v = 1) every perturbation keeps area and volume to "

@@ -23,11 +23,11 @@ static int table_equilibria(vf_physics *p, const vf_scene *scene, FILE *f, doubl
   char b[9][32];
   for (int i = 0; i < p->n_equilibria; ++i) {
     const vf_equilibrium *q = &p->equilibria[i];
-    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\t%.3g\n", vf_branch_name(q->branch),
-            num(digits, q->reduced_volume, b[0]), num(digits, q->e, b[1]),
-            num(digits, q->tension * u * u, b[2]), num(digits, q->pressure * u * u * u, b[3]),
-            num(digits, q->half_length / u, b[4]), num(digits, q->central_radius / u, b[5]),
-            num(digits, q->max_radius / u, b[6]),
+    fprintf(f, "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\t%.3g\n",
+            vf_equilibrium_branch_name(q->branch), num(digits, q->reduced_volume, b[0]),
+            num(digits, q->e, b[1]), num(digits, q->tension * u * u, b[2]),
+            num(digits, q->pressure * u * u * u, b[3]), num(digits, q->half_length / u, b[4]),
+            num(digits, q->central_radius / u, b[5]), num(digits, q->max_radius / u, b[6]),
             num(digits, q->half_length / q->central_radius, b[7]), q->n_harmonics, q->residual);
   }
   return CMD_OK;
@@ -47,7 +47,7 @@ static int table_history(vf_physics *p, const vf_scene *scene, FILE *f, double u
             num(digits, r->max_radius / u, b[3]), num(digits, r->e, b[4]),
             num(digits, r->sigma0 * u * u, b[5]), r->area_drift, r->volume_drift,
             num(digits, r->max_normal_velocity * u * u, b[6]), r->n_harmonics,
-            num(digits, r->dt / t3, b[7]), vf_method_name(r->method));
+            num(digits, r->dt / t3, b[7]), vf_stepper_method_name(r->method));
   }
   return CMD_OK;
 }

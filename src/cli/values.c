@@ -58,7 +58,7 @@ int scene_value(vf_session *s, const vf_scene *scene, const char *name, double *
     x = scene->shape.symmetric;
   else if (strcmp(name, "spheroid_distance") == 0) {
     /* relative to a, in every unit system */
-    st = vf_shape_spheroid_distance(&scene->shape, 0, &x);
+    st = vf_geometry_spheroid_distance(&scene->shape, 0, &x);
     if (st) {
       cli_error(s, "%s: %s", name, vf_status_string(st));
       return -1;

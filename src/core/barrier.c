@@ -125,7 +125,7 @@ static int sweep_stable(void *ctx, const vf_shape *stable, double length) {
  * lead-in along the start's branch where Newton from it finds no stationary state;
  * `stationary` the state reached. */
 static int sweep_rate(const sweep_run *run, vf_flow *flow, sweep_hand *h, const vf_shape *start_in,
-                      double start_rate, vf_pull_path *path, vf_barrier_result *res,
+                      double start_rate, vf_pulling_path *path, vf_barrier_result *res,
                       vf_shape *stationary, vf_barrier_sweep_rate *out) {
   const vf_barrier_sweep_options *o = run->o;
   const double rate = run->rates[h->i];
@@ -217,8 +217,8 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int team) {
     }
     if (stopped) continue;
     hand.i = i;
-    vf_pull_path path;
-    vf_pull_path_alloc(&path);
+    vf_pulling_path path;
+    vf_pulling_path_alloc(&path);
     vf_barrier_result res;
     vf_shape stationary;
     vf_barrier_sweep_rate out;
@@ -251,7 +251,7 @@ static void sweep_worker(sweep_run *run, vf_flow *flow, int team) {
         run->stopped = 1;
       }
     }
-    vf_pull_path_free(&path);
+    vf_pulling_path_free(&path);
   }
 #ifdef _OPENMP
 #pragma omp atomic

@@ -104,16 +104,16 @@ int vf_contour_fit(const double *rho_in, const double *z_in, int m, vf_shape *sh
   }
   vf_observables o;
   double e_prev = NAN;
-  if (!st) st = vf_observables_compute(&fit, 0, &o);
+  if (!st) st = vf_geometry_observables(&fit, 0, &o);
   if (!st && done > 1) { /* e at the neighbouring rung: below, or above the first */
     vf_observables op;
-    if (vf_observables_compute(&fits[pick > 0 ? pick - 1 : 1], 0, &op) == VF_OK) e_prev = op.e;
+    if (vf_geometry_observables(&fits[pick > 0 ? pick - 1 : 1], 0, &op) == VF_OK) e_prev = op.e;
   }
   if (!st) {
     const double a = cbrt(3.0 * o.volume / (4.0 * M_PI));
     if (!(a > 0.0) || !isfinite(a)) st = VF_ENONFINITE;
     if (!st) st = vf_shape_scale(&fit, 1.0 / a);
-    if (!st && !symmetric) st = vf_shape_centre(&fit);
+    if (!st && !symmetric) st = vf_geometry_centre(&fit);
     if (symmetric) fit.z[0] = 0.0;
     if (!st) {
       info->n_harmonics = fit.n_harmonics;

@@ -244,24 +244,24 @@ int vf_dynamics_invariants(const vf_shape *shape, int n_nodes, double *area, dou
   return VF_OK;
 }
 
-void vf_invariants_work_alloc(vf_invariants_work *w) {
+void vf_dynamics_invariants_work_alloc(vf_dynamics_invariants_work *w) {
   if (w) memset(w, 0, sizeof *w);
 }
 
-void vf_invariants_work_free(vf_invariants_work *w) {
+void vf_dynamics_invariants_work_free(vf_dynamics_invariants_work *w) {
   if (!w || w->n == 0) return;
   vf_geometry_free(&w->geometry);
   vf_grid_free(&w->grid);
   w->n = 0;
 }
 
-int vf_dynamics_invariants_kept(vf_invariants_work *w, const vf_shape *shape, double *area,
+int vf_dynamics_invariants_kept(vf_dynamics_invariants_work *w, const vf_shape *shape, double *area,
                                 double *volume, double *moment, double *gA, double *gV,
                                 double *gM) {
   if (!w || !shape) return VF_EINVAL;
   const int nodes = vf_geometry_default_nodes(shape->n_harmonics);
   if (w->n != nodes) {
-    vf_invariants_work_free(w);
+    vf_dynamics_invariants_work_free(w);
     const int st = vf_geometry_grid_alloc(&w->grid, &w->geometry, nodes);
     if (st) return st;
     w->n = nodes;
@@ -397,7 +397,7 @@ static int emit_history(run_ctx *c, const double *y, double t, const vf_stepper_
   vf_shape s = c->shape;
   vf_dynamics_unpack(y, &s);
   vf_observables ob;
-  int st = vf_observables_compute(&s, c->grid.n, &ob);
+  int st = vf_geometry_observables(&s, c->grid.n, &ob);
   if (st) return st;
   /* the velocity information at this state */
   st = run_rhs(c, t, y, c->f0);
@@ -441,7 +441,7 @@ static double lowering_tail(const vf_shape *s) {
   double largest = 0.0;
   for (int j = 1; j <= s->n_harmonics; ++j) largest = fmax(largest, hypot(s->rho[j], s->z[j]));
   vf_observables ob;
-  if (vf_observables_compute(s, 0, &ob) != VF_OK || !(ob.central_radius > 0.0)) return tail;
+  if (vf_geometry_observables(s, 0, &ob) != VF_OK || !(ob.central_radius > 0.0)) return tail;
   return ob.central_radius < largest ? tail * largest / ob.central_radius : tail;
 }
 
@@ -706,7 +706,7 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
   /* drift is measured against the state at the start of the relaxation */
   if (opt.reference_area <= 0.0 || opt.reference_volume <= 0.0) {
     vf_observables ob;
-    int st = vf_observables_compute(shape, 0, &ob);
+    int st = vf_geometry_observables(shape, 0, &ob);
     if (st) return st;
     if (opt.reference_area <= 0.0) opt.reference_area = ob.area;
     if (opt.reference_volume <= 0.0) opt.reference_volume = ob.volume;
@@ -733,8 +733,8 @@ int vf_dynamics_relax(vf_velocity_fn velocity, void *vctx, vf_shape *shape, doub
       double vn_f = INFINITY;
       vf_observables now, then;
       if (opt.finish(opt.finish_ctx, &trial, rate, &vn_f) == VF_OK && vn_f <= vn_tol &&
-          vf_observables_compute(shape, 0, &now) == VF_OK &&
-          vf_observables_compute(&trial, 0, &then) == VF_OK &&
+          vf_geometry_observables(shape, 0, &now) == VF_OK &&
+          vf_geometry_observables(&trial, 0, &then) == VF_OK &&
           fabs(then.half_length - now.half_length) <=
               10.0 * vn / decay + opt.tail_tol * now.half_length) {
         *shape = trial;

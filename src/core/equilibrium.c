@@ -54,12 +54,12 @@
 
 static const char *const branch_names[] = {"prolate", "oblate", "stomatocyte"};
 
-const char *vf_branch_name(int branch) {
+const char *vf_equilibrium_branch_name(int branch) {
   if (branch < 0 || branch > 2) return NULL;
   return branch_names[branch];
 }
 
-int vf_branch_parse(const char *name, int *branch) {
+int vf_equilibrium_branch_parse(const char *name, int *branch) {
   if (!name || !branch) return VF_EINVAL;
   for (int b = 0; b < 3; ++b)
     if (strcmp(name, branch_names[b]) == 0) {
@@ -663,7 +663,7 @@ static int solve_level(state *s, double area0, double volume0, double stretch, i
 /* Normalised shape-equation residual and the reported quantities of a solved state. */
 static int finish(const state *s, int branch, int n_nodes_hint, vf_equilibrium *out) {
   vf_shape shape = s->shape;
-  int st = vf_shape_centre(&shape);
+  int st = vf_geometry_centre(&shape);
   if (st) return st;
   const int n = n_nodes_hint > 0 ? n_nodes_hint : nodes_for(shape.n_harmonics);
   vf_grid grid;
@@ -672,7 +672,7 @@ static int finish(const state *s, int branch, int n_nodes_hint, vf_equilibrium *
   if (st) return st;
   st = vf_geometry_compute(&shape, &grid, &g);
   vf_observables o;
-  if (!st) st = vf_observables_compute(&shape, n, &o);
+  if (!st) st = vf_geometry_observables(&shape, n, &o);
   if (!st) {
     double rmax = 0.0, scale = 1.0;
     for (int i = 0; i < n; ++i) {
@@ -725,7 +725,7 @@ static int solve_resolved(state *s, int branch, double tail_target, double kkt_t
     if (st) return st;
     *s = trial;
     vf_observables o;
-    st = vf_observables_compute(&s->shape, nodes_for(s->shape.n_harmonics), &o);
+    st = vf_geometry_observables(&s->shape, nodes_for(s->shape.n_harmonics), &o);
     if (st) return st;
     if (isfinite(e_prev)) *energy_change = fabs(o.energy - e_prev) / o.energy;
     e_prev = o.energy;
@@ -778,7 +778,7 @@ static int start_shape(int branch, double v, state *s) {
     int st = vf_shape_fit_contour(&s->shape, rho, z, M, nfit, 0);
     if (st) return st;
     vf_observables o;
-    st = vf_observables_compute(&s->shape, 256, &o);
+    st = vf_geometry_observables(&s->shape, 256, &o);
     if (st) return st;
     st = vf_shape_scale(&s->shape, pow(4.0 * M_PI / 3.0 / o.volume, 1.0 / 3.0));
     if (st) return st;

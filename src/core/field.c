@@ -140,7 +140,7 @@ int vf_field_from_density(vf_field *field, const vf_shape *shape, int n, const d
   } else {
     /* the membrane velocity by the membrane's own rule, v = v_ext + A f */
     double *A = work + 4 * n;
-    st = vf_single_layer_matrix(&quad, &grid, shape, &geo, A);
+    st = vf_quadrature_single_layer(&quad, &grid, shape, &geo, A);
     if (st) goto done;
     for (int i = 0; i < 2 * n; ++i) {
       double s = 0.0;

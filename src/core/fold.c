@@ -255,7 +255,7 @@ static int fold_at_harmonics(vf_velocity_fn velocity, void *vctx, const vf_fold_
   }
   double r = *rate;
   st = vf_stationary_fold(velocity, vctx, &sh, &r, &o->stationary, o->rate_tol, fr);
-  if (!st) st = vf_observables_compute(&sh, 0, ob);
+  if (!st) st = vf_geometry_observables(&sh, 0, ob);
   if (st) return st;
   *shape = sh;
   *rate = r;
@@ -263,7 +263,7 @@ static int fold_at_harmonics(vf_velocity_fn velocity, void *vctx, const vf_fold_
 }
 
 static int fold_observables(void *ctx, const vf_stationary_point *pt) {
-  return pt->is_fold ? vf_observables_compute(pt->shape, 0, ctx) : VF_OK;
+  return pt->is_fold ? vf_geometry_observables(pt->shape, 0, ctx) : VF_OK;
 }
 
 /* The error estimate of a single rung: the fold found again at 1.5 N, solved for
@@ -285,7 +285,7 @@ static int fold_estimate(vf_velocity_fn velocity, void *vctx, const vf_fold_refi
   int st = vf_shape_resample(&s, n2);
   if (!st) {
     st = vf_stationary_fold(velocity, vctx, &s, &rate, &o->stationary, o->estimate_rate_tol, &fr);
-    if (!st) st = vf_observables_compute(&s, 0, &ob);
+    if (!st) st = vf_geometry_observables(&s, 0, &ob);
   }
   if (st && o->before) { /* by continuation from the point before the fold */
     memset(&fr, 0, sizeof fr);
@@ -337,7 +337,7 @@ int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
   if (target > 0 ? target < 4 : !(tol > 0.0)) return VF_EINVAL;
   if (!isfinite(*rate)) return VF_ENONFINITE;
   vf_observables ob;
-  int st = vf_observables_compute(shape, 0, &ob);
+  int st = vf_geometry_observables(shape, 0, &ob);
   if (st) return st;
   r->shape = *shape;
   rung_set(&r->fold, shape->n_harmonics, *rate, &ob);

@@ -97,8 +97,8 @@ static int meridian_samples(const vf_shape *shape, int M, double *s, double *kap
     for (int q = 0; q < 8; ++q) tau[(size_t)k * 9 + q] = (k + 0.5 + 0.5 * gauss_x[q]) / M;
     tau[(size_t)k * 9 + 8] = (k + 0.5) / M;
   }
-  vf_curve cv;
-  int st = vf_curve_alloc(&cv, 9 * M);
+  vf_shape_curve cv;
+  int st = vf_shape_curve_alloc(&cv, 9 * M);
   if (st) {
     free(tau);
     return st;
@@ -116,7 +116,7 @@ static int meridian_samples(const vf_shape *shape, int M, double *s, double *kap
     const double rt = cv.rho[1][i], zt = cv.z[1][i], sp = hypot(rt, zt);
     kappa[k] = (rt * cv.z[2][i] - zt * cv.rho[2][i]) / (sp * sp * sp);
   }
-  vf_curve_free(&cv);
+  vf_shape_curve_free(&cv);
   free(tau);
   return st;
 }

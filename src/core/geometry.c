@@ -62,19 +62,19 @@ int vf_geometry_compute(const vf_shape *shape, const vf_grid *grid, vf_geometry 
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
   const int n = grid->n;
   if (shape->n_harmonics >= n) return VF_EINVAL;
-  vf_curve c;
-  int st = vf_curve_alloc(&c, n);
+  vf_shape_curve c;
+  int st = vf_shape_curve_alloc(&c, n);
   if (st) return st;
   st = vf_shape_eval(shape, grid->tau, n, 2, &c);
   if (!st) st = vf_geometry_from_curve(&c, grid, g);
-  vf_curve_free(&c);
+  vf_shape_curve_free(&c);
   return st;
 }
 
 /* The pointwise fields of the curve, up to the mean curvature, and the integrals. */
-int vf__geometry_pointwise(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
+int vf__geometry_pointwise(const vf_shape_curve *curve, const vf_grid *grid, vf_geometry *g) {
   const int n = grid->n;
-  const vf_curve c = *curve;
+  const vf_shape_curve c = *curve;
   double area = 0.0, volume = 0.0, energy = 0.0;
   for (int i = 0; i < n; ++i) {
     const double p = c.rho[0][i], p1 = c.rho[1][i], p2 = c.rho[2][i];
@@ -107,10 +107,10 @@ int vf__geometry_pointwise(const vf_curve *curve, const vf_grid *grid, vf_geomet
 
 /* The fields that need the tau-derivatives of H (h_tau, h_tautau, h_tau / sin(theta)
  * at the nodes, from its cosine series): the Laplacian of H and the bending force. */
-void vf__geometry_finish(const vf_curve *curve, const vf_grid *grid, const double *h_tau,
+void vf__geometry_finish(const vf_shape_curve *curve, const vf_grid *grid, const double *h_tau,
                          const double *h_tautau, const double *h_tau_over_sin, vf_geometry *g) {
   const int n = grid->n;
-  const vf_curve c = *curve;
+  const vf_shape_curve c = *curve;
   for (int i = 0; i < n; ++i) {
     const double s = g->speed[i], p1 = c.rho[1][i], z1 = c.z[1][i];
     const double s_tau = (p1 * c.rho[2][i] + z1 * c.z[2][i]) / s;
@@ -145,7 +145,7 @@ int vf_geometry_arc_length(const vf_grid *grid, const vf_geometry *g, const doub
   return st;
 }
 
-int vf_geometry_from_curve(const vf_curve *curve, const vf_grid *grid, vf_geometry *g) {
+int vf_geometry_from_curve(const vf_shape_curve *curve, const vf_grid *grid, vf_geometry *g) {
   if (!curve || !grid || !g || g->n < grid->n || curve->n < grid->n || curve->max_order < 2)
     return VF_EINVAL;
   const int n = grid->n;
@@ -183,7 +183,7 @@ static void sine_quotients(const vf_shape *shape, double tau, double *p_over_sin
 int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, double *c2) {
   if (!shape || !(tau >= 0.0 && tau <= 1.0)) return VF_EINVAL;
   double buf[11];
-  vf_curve c = {.n = 1, .tau = buf};
+  vf_shape_curve c = {.n = 1, .tau = buf};
   for (int k = 0; k < 5; ++k) {
     c.rho[k] = buf + 1 + k;
     c.z[k] = buf + 6 + k;
@@ -201,10 +201,10 @@ int vf_geometry_curvatures_at(const vf_shape *shape, double tau, double *c1, dou
   return VF_OK;
 }
 
-int vf_shape_centre(vf_shape *shape) {
+int vf_geometry_centre(vf_shape *shape) {
   if (!shape) return VF_EINVAL;
   vf_observables o;
-  int st = vf_observables_compute(shape, 0, &o);
+  int st = vf_geometry_observables(shape, 0, &o);
   if (st) return st;
   shape->z[0] -= o.z_centroid;
   return VF_OK;
@@ -230,10 +230,10 @@ static double ellipse_distance(double A, double C, double r, double z) {
   return hypot(r - A * sin(t), z - C * cos(t));
 }
 
-int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance) {
+int vf_geometry_spheroid_distance(const vf_shape *shape, int n_nodes, double *distance) {
   if (!shape || !distance) return VF_EINVAL;
   vf_observables o;
-  int st = vf_observables_compute(shape, n_nodes, &o);
+  int st = vf_geometry_observables(shape, n_nodes, &o);
   if (st) return st;
   vf_shape spheroid;
   double ratio; /* polar over equatorial semi-axis */
@@ -262,7 +262,7 @@ int vf_shape_spheroid_distance(const vf_shape *shape, int n_nodes, double *dista
  * meridian near tau0, kept inside [lo, hi]; returns the refined tau. */
 static double refine_extremum(const vf_shape *shape, int comp, double tau0, double lo, double hi) {
   double buf[11];
-  vf_curve c = {.n = 1, .tau = buf};
+  vf_shape_curve c = {.n = 1, .tau = buf};
   for (int k = 0; k < 5; ++k) {
     c.rho[k] = buf + 1 + k;
     c.z[k] = buf + 6 + k;
@@ -284,7 +284,7 @@ static double refine_extremum(const vf_shape *shape, int comp, double tau0, doub
   return t;
 }
 
-int vf_observables_compute(const vf_shape *shape, int n_nodes, vf_observables *o) {
+int vf_geometry_observables(const vf_shape *shape, int n_nodes, vf_observables *o) {
   if (!shape || !o) return VF_EINVAL;
   if (!vf_shape_is_finite(shape)) return VF_ENONFINITE;
   const int n = n_nodes > 0 ? n_nodes : vf_geometry_default_nodes(shape->n_harmonics);
@@ -413,8 +413,8 @@ static vf_meridian_extremum meridian_extremum(const vf_shape *shape, double a, d
   return e;
 }
 
-int vf_shape_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs, int *n_bulbs,
-                             vf_meridian_extremum *necks, int *n_necks, int cap) {
+int vf_geometry_bulbs_and_necks(const vf_shape *shape, vf_meridian_extremum *bulbs, int *n_bulbs,
+                                vf_meridian_extremum *necks, int *n_necks, int cap) {
   if (!shape || !n_bulbs || !n_necks || cap < 0 || (cap > 0 && (!bulbs || !necks)))
     return VF_EINVAL;
   if (!vf_shape_is_finite(shape)) return VF_EBADSHAPE;

@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-int vf_fejer_weights(int n, double *w) {
+int vf_grid_fejer_weights(int n, double *w) {
   if (n < 1 || !w) return VF_EINVAL;
   /* Fejer's first rule (Waldvogel 2006): w_i = (2/n)(1 - 2 sum_{k=1}^{n/2} cos(2k th_i)/(4k^2-1)).
    */
@@ -50,7 +50,7 @@ int vf_grid_alloc(vf_grid *grid, int n) {
   grid->weight = grid->tau + 2 * n;
   grid->ksin_table = grid->cos_table + nn;
   grid->ku_table = grid->cos_table + 2 * nn;
-  if (vf_fejer_weights(n, grid->weight)) {
+  if (vf_grid_fejer_weights(n, grid->weight)) {
     vf_grid_free(grid);
     return VF_ENOMEM;
   }

@@ -202,7 +202,7 @@ typedef struct pull_ctx {
   double area0, volume0, fd_step;
   double mu_scale; /* mu = mu_scale x[n + 2] */
   moment_work mom;
-  vf_invariants_work invariants; /* the constraints' grid, kept between residuals */
+  vf_dynamics_invariants_work invariants; /* the constraints' grid, kept between residuals */
   double *f0, *f1, *xs, *gA, *gV, *gL, *gM, *jac;
 } pull_ctx;
 
@@ -287,7 +287,7 @@ static void ctx_free(pull_ctx *c) {
   free(c->f0);
   c->f0 = NULL;
   moment_free(&c->mom);
-  vf_invariants_work_free(&c->invariants);
+  vf_dynamics_invariants_work_free(&c->invariants);
 }
 
 static int ctx_init(pull_ctx *c, vf_flow *flow, const vf_shape *shape, double rate,
@@ -365,9 +365,9 @@ int vf_pulling_solve(vf_flow *flow, vf_shape *shape, double rate, double weighte
   return st;
 }
 
-void vf_pull_path_alloc(vf_pull_path *p) { memset(p, 0, sizeof *p); }
+void vf_pulling_path_alloc(vf_pulling_path *p) { memset(p, 0, sizeof *p); }
 
-void vf_pull_path_free(vf_pull_path *p) {
+void vf_pulling_path_free(vf_pulling_path *p) {
   if (!p) return;
   free(p->points);
   memset(p, 0, sizeof *p);
@@ -478,7 +478,7 @@ static double model_change(const vf_pull_point *old, const vf_pull_point *now_pt
 
 /* The path's resolution_error (pulling.h): the stretches' errors recorded where the
  * next model took over, and the last stretch's from end_change. */
-static void path_resolution(vf_pull_path *p) {
+static void path_resolution(vf_pulling_path *p) {
   p->resolution_error = 0.0;
   p->resolution_measured = p->end_change > 0.0;
   int first = 0; /* the first point of the last stretch */
@@ -505,7 +505,7 @@ static void path_resolution(vf_pull_path *p) {
  * (0, 2, 4, ..., and the last) against the rule on all; the rule's error goes as
  * h^6 over the path, so the difference is 63 times the error of the finer (short
  * paths below).  And the resolution's error (path_resolution). */
-static void path_integrate(vf_pull_path *p) {
+static void path_integrate(vf_pulling_path *p) {
   path_resolution(p);
   if (p->count > 0) p->points[0].work = 0.0;
   p->work_error = 0.0;
@@ -553,7 +553,7 @@ static void path_integrate(vf_pull_path *p) {
 
 typedef struct path_relay {
   pull_ctx *c;
-  vf_pull_path *path;
+  vf_pulling_path *path;
   const vf_pulling_options *o;
   double length_max;
   int direction;
@@ -599,7 +599,7 @@ static int profile_drifted(const vf_flow *flow, const vf_gauge_profile *g) {
  * stencils, are held to the same target by the lower rules' larger errors.  Only ever lowers the
  * corrector's proposal. */
 static void step_from_work_error(path_relay *r, const vf_branch_point *bp) {
-  const vf_pull_path *path = r->path;
+  const vf_pulling_path *path = r->path;
   const int k = path->count - 1;
   if (k < 1 || !(bp->step > 0.0)) return;
   const vf_pull_point *pts = path->points;
@@ -638,7 +638,7 @@ static void step_from_work_error(path_relay *r, const vf_branch_point *bp) {
 static int record_point(void *p, const vf_branch_point *bp) {
   path_relay *r = p;
   pull_ctx *c = r->c;
-  vf_pull_path *path = r->path;
+  vf_pulling_path *path = r->path;
   const int n = c->n, pw = c->flow->pull_power;
   if (bp->is_fold) return STOP_FOLD; /* L_p passes a fold: mu(Lambda) is not single valued */
   const double dl = bp->tangent[n + c->m];
@@ -651,7 +651,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
   vf_dynamics_unpack(bp->y, &s);
   vf_observables obs;
   double lam, lp, axial, L;
-  int st = vf_observables_compute(&s, 0, &obs);
+  int st = vf_geometry_observables(&s, 0, &obs);
   if (!st)
     st = moment_eval(&c->mom, &s, pw, c->flow->pull_scale, c->volume0, &lam, &lp, &axial, NULL);
   if (!st) st = vf_pulling_length(&s, &L);
@@ -750,7 +750,7 @@ static int record_point(void *p, const vf_branch_point *bp) {
 /* The last point of the path solved again at 1.5 N (chord steps from the zero-padded
  * shape, which is within the truncation error of the solution there): the change of
  * the work's integrand at the same L_p.  VF_EDOMAIN at the cap of N. */
-static int end_model_change(vf_flow *flow, const vf_pull_path *path, double rate, double area,
+static int end_model_change(vf_flow *flow, const vf_pulling_path *path, double rate, double area,
                             double volume, const vf_pulling_options *o, double *change) {
   const vf_pull_point *last = &path->points[path->count - 1];
   const int cap = o->max_harmonics > 0 ? o->max_harmonics : VF_MAX_HARMONICS;
@@ -776,8 +776,8 @@ static int end_model_change(vf_flow *flow, const vf_pull_path *path, double rate
   return VF_OK;
 }
 
-int vf_pulling_path(vf_flow *flow, const vf_shape *shape, double rate, double mu, int direction,
-                    const vf_pulling_options *o, vf_pull_path *path) {
+int vf_pulling_follow(vf_flow *flow, const vf_shape *shape, double rate, double mu, int direction,
+                      const vf_pulling_options *o, vf_pulling_path *path) {
   if (!flow || !shape || !o || !path || !isfinite(rate) || !isfinite(mu)) return VF_EINVAL;
   const double saved = flow->pull_force, saved_scale = flow->pull_scale;
   pull_ctx c;
@@ -939,8 +939,8 @@ done:
   return st;
 }
 
-int vf_pull_path_work_at(const vf_pull_path *p, double weighted_length, double *work,
-                         double *error) {
+int vf_pulling_path_work_at(const vf_pulling_path *p, double weighted_length, double *work,
+                            double *error) {
   if (!p || !work || p->count < 1 || !isfinite(weighted_length)) return VF_EINVAL;
   const vf_pull_point *pt = p->points;
   const double x = weighted_length;
@@ -961,7 +961,7 @@ int vf_pull_path_work_at(const vf_pull_path *p, double weighted_length, double *
   return VF_OK;
 }
 
-int vf_pull_path_zero(const vf_pull_path *p, int k, double *moment) {
+int vf_pulling_path_zero(const vf_pulling_path *p, int k, double *moment) {
   if (!p || !moment || k < 1 || k >= p->count) return VF_EINVAL;
   const vf_pull_point *a = &p->points[k - 1], *b = &p->points[k];
   if (a->mu * b->mu > 0.0) return VF_EDOMAIN;
@@ -981,13 +981,13 @@ int vf_pull_path_zero(const vf_pull_path *p, int k, double *moment) {
  * last two points: Newton from the path's last shape (in/out), its weighted and
  * pole lengths, and the path's work there.  VF_ENOCONV if Newton lands on another
  * stationary state than the zero of this path. */
-static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
+static int path_end_state(vf_flow *flow, const vf_pulling_path *path, double rate,
                           const vf_stationary_options *so, const vf_pulling_options *po,
                           vf_shape *shape, double *weighted, double *length, double *work,
                           double *work_error) {
   const int k = path->count - 1;
   double lam_zero, lam;
-  int st = vf_pull_path_zero(path, k, &lam_zero);
+  int st = vf_pulling_path_zero(path, k, &lam_zero);
   if (st) return st;
   /* First the constrained state at the zero's L_p (interpolated in the moment): the
    * last step may have passed the zero by far (its length is set by the work's
@@ -1017,7 +1017,7 @@ static int path_end_state(vf_flow *flow, const vf_pull_path *path, double rate,
   if (fabs(lam - lam_zero) > hi - lo) return VF_ENOCONV;
   const double wlo = fmin(path->points[k - 1].weighted_length, path->points[k].weighted_length);
   const double whi = fmax(path->points[k - 1].weighted_length, path->points[k].weighted_length);
-  return vf_pull_path_work_at(path, fmin(whi, fmax(wlo, *weighted)), work, work_error);
+  return vf_pulling_path_work_at(path, fmin(whi, fmax(wlo, *weighted)), work, work_error);
 }
 
 /* The path's first point tells whether Newton reached the stable state
@@ -1042,7 +1042,8 @@ static int watch_stable(void *ctx, const vf_pull_point *pt) {
 }
 
 static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
-                        const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
+                        const vf_pulling_options *o, vf_pulling_path *path,
+                        vf_barrier_result *res) {
   vf_barrier_result r;
   memset(&r, 0, sizeof r);
   const double saved = flow->pull_force;
@@ -1065,7 +1066,7 @@ static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
   po.callback = watch_stable;
   po.callback_ctx = &watch;
   if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &stable, rate, &so, NULL);
-  if (!st) st = vf_pulling_path(flow, &stable, rate, 0.0, +1, &po, path);
+  if (!st) st = vf_pulling_follow(flow, &stable, rate, 0.0, +1, &po, path);
   if (st == STOP_SADDLE) st = VF_OK; /* one point, dmu < 0: below */
   if (st) goto done;
   if (path->count < 1) {
@@ -1096,7 +1097,7 @@ static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
     down.callback_ctx = o->callback_ctx;
     down.length_max = 0.0; /* the default lower limit, L_p / 4 */
     down.pole_length_max = 0.0;
-    st = vf_pulling_path(flow, &saddle0, rate, 0.0, -1, &down, path);
+    st = vf_pulling_follow(flow, &saddle0, rate, 0.0, -1, &down, path);
     if (st) goto done;
     if (path->count < 2) {
       st = VF_ENOCONV;
@@ -1124,7 +1125,7 @@ static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
                         &r.barrier_error);
     if (st) goto done;
     vf_observables obs;
-    st = vf_observables_compute(&st_shape, 0, &obs);
+    st = vf_geometry_observables(&st_shape, 0, &obs);
     if (st) goto done;
     r.barrier = -w;
     r.stable = st_shape;
@@ -1158,7 +1159,7 @@ static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
                       &r.barrier_error);
   if (st) goto done;
   vf_observables obs;
-  st = vf_observables_compute(&saddle, 0, &obs);
+  st = vf_geometry_observables(&saddle, 0, &obs);
   if (st) goto done;
   r.weighted_saddle = lp_s;
   r.e_saddle = obs.e;
@@ -1183,7 +1184,7 @@ done:
 #define BARRIER_SHORT_PATH 5
 
 int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
-                       const vf_pulling_options *o, vf_pull_path *path, vf_barrier_result *res) {
+                       const vf_pulling_options *o, vf_pulling_path *path, vf_barrier_result *res) {
   if (!flow || !shape || !o || !path || !res || !isfinite(rate)) return VF_EINVAL;
   int st = barrier_once(flow, shape, rate, o, path, res);
   vf_pulling_options again = *o;
@@ -1192,15 +1193,15 @@ int vf_pulling_barrier(vf_flow *flow, const vf_shape *shape, double rate,
                       !(res->barrier_error <= o->work_tol * fabs(res->barrier));
        ++retry) {
     again.continuation.ds *= 0.25;
-    vf_pull_path fine;
-    vf_pull_path_alloc(&fine);
+    vf_pulling_path fine;
+    vf_pulling_path_alloc(&fine);
     vf_barrier_result r;
     const vf_shape start = res->stable;
     if (barrier_once(flow, &start, rate, &again, &fine, &r) != VF_OK || !r.found) {
-      vf_pull_path_free(&fine);
+      vf_pulling_path_free(&fine);
       break;
     }
-    vf_pull_path_free(path);
+    vf_pulling_path_free(path);
     *path = fine;
     *res = r;
   }

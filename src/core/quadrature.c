@@ -696,7 +696,7 @@ static int density_mirror_symmetric(const double *f, int n) {
   return odd <= 1e-12 * big;
 }
 
-/* vf_single_layer_shape_derivative, or with `odd` (a mirror-symmetric shape and a
+/* vf_quadrature_shape_derivative, or with `odd` (a mirror-symmetric shape and a
  * density of the symmetric kind) its odd harmonics alone, the even columns 0. */
 static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
                             const vf_geometry *geometry, const double *density, int odd,
@@ -729,7 +729,7 @@ static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, cons
   cblas_dgemv(CblasRowMajor, CblasNoTrans, P, n, 1.0, quad->four_cos, n, coef + n, 1, 0.0, qz_g, 1);
   const size_t w = (size_t)N + 1;
   /* A mirror-symmetric shape and density: the targets of the lower half are mirror
-   * images (see vf_single_layer_matrix), and the harmonic j moves the curve
+   * images (see vf_quadrature_single_layer), and the harmonic j moves the curve
    * symmetrically for odd j and antisymmetrically for even j (Z_0 included), so
    * dv_a(tau_{n-1-i})/dc_j = s_a (-1)^(j+1) dv_a(tau_i)/dc_j with s_rho = 1, s_z = -1. */
   const int h =
@@ -747,7 +747,7 @@ static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, cons
     double(*targ)[2][2] = malloc((size_t)bt * sizeof *targ);
     if (!W || !targ) {
 #ifdef _OPENMP
-#pragma omp critical(vf_single_layer_status)
+#pragma omp critical(vf_quadrature_status)
 #endif
       st = VF_ENOMEM;
     }
@@ -829,15 +829,15 @@ static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, cons
   return st;
 }
 
-int vf_single_layer_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
-                                     const vf_shape *shape, const vf_geometry *geometry,
-                                     const double *density, double *d_rho, double *d_z) {
+int vf_quadrature_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
+                                   const vf_shape *shape, const vf_geometry *geometry,
+                                   const double *density, double *d_rho, double *d_z) {
   return shape_derivative(quad, grid, shape, geometry, density, 0, d_rho, d_z);
 }
 
-int vf_single_layer_shape_derivative_symmetric(const vf_quadrature *quad, const vf_grid *grid,
-                                               const vf_shape *shape, const vf_geometry *geometry,
-                                               const double *density, double *d_rho, double *d_z) {
+int vf_quadrature_shape_derivative_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                             const vf_shape *shape, const vf_geometry *geometry,
+                                             const double *density, double *d_rho, double *d_z) {
   return shape_derivative(quad, grid, shape, geometry, density, 1, d_rho, d_z);
 }
 
@@ -864,7 +864,7 @@ static int single_layer_moments(const vf_quadrature *quad, const vf_grid *grid,
     double *W = malloc(4 * (size_t)bt * P * sizeof *W);
     if (!W) {
 #ifdef _OPENMP
-#pragma omp critical(vf_single_layer_status)
+#pragma omp critical(vf_quadrature_status)
 #endif
       st = VF_ENOMEM;
     }
@@ -903,8 +903,8 @@ static int single_layer_moments(const vf_quadrature *quad, const vf_grid *grid,
   return st;
 }
 
-int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
-                           const vf_geometry *geometry, double *A) {
+int vf_quadrature_single_layer(const vf_quadrature *quad, const vf_grid *grid,
+                               const vf_shape *shape, const vf_geometry *geometry, double *A) {
   if (!quad || !grid || !shape || !geometry || !A) return VF_EINVAL;
   const int n = grid->n, P = quad->n_points;
   if (quad->n != n || geometry->n < n) return VF_EINVAL;
@@ -972,9 +972,9 @@ int vf_single_layer_matrix(const vf_quadrature *quad, const vf_grid *grid, const
   return st;
 }
 
-int vf_single_layer_matrix_symmetric(const vf_quadrature *quad, const vf_grid *grid,
-                                     const vf_shape *shape, const vf_geometry *geometry,
-                                     double *As) {
+int vf_quadrature_single_layer_symmetric(const vf_quadrature *quad, const vf_grid *grid,
+                                         const vf_shape *shape, const vf_geometry *geometry,
+                                         double *As) {
   if (!quad || !grid || !shape || !geometry || !As) return VF_EINVAL;
   const int n = grid->n, P = quad->n_points, h = quad->n_half;
   if (quad->n != n || geometry->n < n || shape->n_harmonics >= n) return VF_EINVAL;

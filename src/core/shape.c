@@ -135,7 +135,7 @@ int vf_shape_is_finite(const vf_shape *shape) {
   return 1;
 }
 
-int vf_curve_alloc(vf_curve *curve, int n) {
+int vf_shape_curve_alloc(vf_shape_curve *curve, int n) {
   if (!curve || n < 1) return VF_EINVAL;
   memset(curve, 0, sizeof *curve);
   double *block = calloc((size_t)11 * (size_t)n, sizeof *block);
@@ -149,13 +149,14 @@ int vf_curve_alloc(vf_curve *curve, int n) {
   return VF_OK;
 }
 
-void vf_curve_free(vf_curve *curve) {
+void vf_shape_curve_free(vf_shape_curve *curve) {
   if (!curve) return;
   free(curve->tau);
   memset(curve, 0, sizeof *curve);
 }
 
-int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order, vf_curve *curve) {
+int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order,
+                  vf_shape_curve *curve) {
   if (!shape || !tau || !curve || n < 1 || n > curve->n || max_order < 0 || max_order > 4)
     return VF_EINVAL;
   const int N = shape->n_harmonics;
@@ -196,7 +197,7 @@ int vf_shape_eval(const vf_shape *shape, const double *tau, int n, int max_order
 int vf_shape_point(const vf_shape *shape, double tau, double *rho, double *z, double *rho_tau,
                    double *z_tau) {
   double buf[11];
-  vf_curve c;
+  vf_shape_curve c;
   c.n = 1;
   c.tau = buf;
   for (int k = 0; k < 5; ++k) {

@@ -39,7 +39,7 @@ typedef struct stat_ctx {
   vf_jacobian_fn jacobian;
   double *f0, *f1, *gA, *gV, *gM, *jac;
   vf_flow_info info;
-  vf_invariants_work invariants; /* the constraints' grid, kept between residuals */
+  vf_dynamics_invariants_work invariants; /* the constraints' grid, kept between residuals */
 } stat_ctx;
 
 static int eval_f(stat_ctx *c, const double *y, double rate, double *f) {
@@ -112,7 +112,7 @@ static int stat_jacobian(void *p, const double *x, double rate, double *jy, doub
 static void ctx_free(stat_ctx *c) {
   free(c->f0);
   c->f0 = NULL;
-  vf_invariants_work_free(&c->invariants);
+  vf_dynamics_invariants_work_free(&c->invariants);
 }
 
 static int ctx_init(stat_ctx *c, vf_velocity_fn velocity, void *vctx, const vf_shape *shape,

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *vf_method_name(vf_method m) {
+const char *vf_stepper_method_name(vf_method m) {
   switch (m) {
   case VF_METHOD_RADAU5: return "radau5";
   case VF_METHOD_SEMI_IMPLICIT: return "semi-implicit";
@@ -18,10 +18,10 @@ const char *vf_method_name(vf_method m) {
   return "unknown";
 }
 
-int vf_method_from_name(const char *name, vf_method *m) {
+int vf_stepper_method_parse(const char *name, vf_method *m) {
   if (!name || !m) return VF_EINVAL;
   for (int k = 0; k < 3; ++k)
-    if (strcmp(name, vf_method_name((vf_method)k)) == 0) {
+    if (strcmp(name, vf_stepper_method_name((vf_method)k)) == 0) {
       *m = (vf_method)k;
       return VF_OK;
     }

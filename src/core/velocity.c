@@ -340,8 +340,8 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     /* the symmetric subspace's densities are all of the symmetric kind: the folded matrix */
     if (!st)
       st = shape->symmetric
-               ? vf_single_layer_matrix_symmetric(&ws->quad, &ws->grid, shape, &ws->geo, ws->A)
-               : vf_single_layer_matrix(&ws->quad, &ws->grid, shape, &ws->geo, ws->A);
+               ? vf_quadrature_single_layer_symmetric(&ws->quad, &ws->grid, shape, &ws->geo, ws->A)
+               : vf_quadrature_single_layer(&ws->quad, &ws->grid, shape, &ws->geo, ws->A);
     if (st) return st;
     ws->shape = *shape;
     ws->have_shape = 1;
@@ -548,7 +548,7 @@ static double harmonic_scale(const vf_velocity_workspace *ws, int j, double smin
  * (z; a for z_0), as in vf_shape_eval, whose symmetric series skips the even
  * harmonics: the perturbed curve is the base curve plus that, in O(n). */
 static void perturbed_curve(const vf_velocity_workspace *ws, const vf_shape *shape, int zc, int j,
-                            double a, const vf_curve *base, vf_curve *pert) {
+                            double a, const vf_shape_curve *base, vf_shape_curve *pert) {
   const int n = ws->n;
   const int in_series = !(shape->symmetric && j > 0 && j % 2 == 0);
   const double k = M_PI * j;
@@ -600,11 +600,11 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
   double *Hm = rec ? rec + 4 * (size_t)FD_FIELDS * n : NULL, *Ac = Hm ? Hm + (size_t)n * Q : NULL;
   double *Ht = Ac ? Ac + (size_t)n * Q : NULL, *Hs = Ht ? Ht + (size_t)n * Q : NULL;
   double *Htt = Hs ? Hs + (size_t)n * Q : NULL, *col = Htt ? Htt + (size_t)n * Q : NULL;
-  vf_curve base, pert;
+  vf_shape_curve base, pert;
   memset(&base, 0, sizeof base);
   memset(&pert, 0, sizeof pert);
-  if (!st) st = vf_curve_alloc(&base, n);
-  if (!st) st = vf_curve_alloc(&pert, n);
+  if (!st) st = vf_shape_curve_alloc(&base, n);
+  if (!st) st = vf_shape_curve_alloc(&pert, n);
   if (!st) st = rec ? vf_shape_eval(shape, grid->tau, n, 2, &base) : VF_ENOMEM;
   pert.max_order = 2;
   static const double off[4] = {1.0, -1.0, 2.0, -2.0}, wt[4] = {8.0, -8.0, -1.0, 1.0};
@@ -676,8 +676,8 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
     }
   }
   vf_geometry_free(&g);
-  vf_curve_free(&base);
-  vf_curve_free(&pert);
+  vf_shape_curve_free(&base);
+  vf_shape_curve_free(&pert);
   free(rec);
   return st;
 }
@@ -731,8 +731,8 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   }
   /* the single layer's own shape derivative at the fixed density */
   st = shape->symmetric
-           ? vf_single_layer_shape_derivative_symmetric(&ws->quad, grid, shape, g, ftot, Dr, Dz)
-           : vf_single_layer_shape_derivative(&ws->quad, grid, shape, g, ftot, Dr, Dz);
+           ? vf_quadrature_shape_derivative_symmetric(&ws->quad, grid, shape, g, ftot, Dr, Dz)
+           : vf_quadrature_shape_derivative(&ws->quad, grid, shape, g, ftot, Dr, Dz);
   /* geometric derivatives, columns over threads */
 #ifdef _OPENMP
 #pragma omp parallel if (C > 8)
