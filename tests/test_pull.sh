@@ -50,6 +50,22 @@ printf '%s\n' "$out" | grep -qE "Newton found no stationary state at the shape's
   printf '%s\n' "$out" | grep -q '^L = 3.8 R0$' && ! printf '%s\n' "$out" | grep -q undefined
 ok $? "stationary length=4.5 from a state pulled to 3.8 R0: no state to walk from, in words, the scene kept"
 
+# A long pull changes the gauge (the local profile of the stretched tube, taken along the
+# path); the held shape is resolved in the path's last gauge, so the scene must take it too.
+# Saved after the pull to L = 6 R0 and pulled on to 6.05, the state gives the force that
+# the same pull gives without the save (the path's F is independent of how it got there).
+out=$(vf -e 'equilibrium v=0.77; set units R0; pull length=6 rate=0; save pulled6.vfs
+  pull length=6.05 rate=0' 2>&1)
+printf '%s\n' "$out" | sed 's/^/# /'
+F1=$(printf '%s\n' "$out" | sed -n 's/^pull: held at L = 6.05 by the force F = \([^ ]*\) .*/\1/p')
+grep -q '^gauge.modes = ' pulled6.vfs
+ok $? "the pull to 6 R0 leaves the scene in the path's gauge, its local profile (saved)"
+out=$(vf -e 'load pulled6.vfs; pull length=6.05 rate=0' 2>&1)
+F2=$(printf '%s\n' "$out" | sed -n 's/^pull: held at L = 6.05 by the force F = \([^ ]*\) .*/\1/p')
+awk -v a="$F1" -v b="$F2" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && d < 1e-6 * a) }'
+ok $? "pulled on from the saved state: F = $F2 against $F1 in one session"
+rm -f pulled6.vfs
+
 # Bad input: the scene is left as it was.
 out=$(vf -e 'equilibrium v=0.77; show L; pull length=0; pull p=3 length=2; pull; pull length=2 rate=-1; show L' -k 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'

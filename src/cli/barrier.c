@@ -1028,6 +1028,9 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
                        fmt_num(scene->digits, length, b0), fmt_num(scene->digits, L / u, b1),
                        iterations);
   scene->shape = held;
+  /* the path may have changed the gauge (the local profile or the neck followed); the
+   * held shape is resolved in that gauge, not in the scene's old one */
+  scene->gauge = flow->gauge;
   scene->rate = rate;
   scene->stationary_rate = NAN;
   fprintf(s->out,
