@@ -40,6 +40,7 @@ libvesiflow_la_SOURCES = \
 	src/core/barrier.c \
 	src/core/resolution.c \
 	src/core/memory.c \
+	src/core/file_impl.h \
 	src/core/file.c \
 	src/core/state.c
 libvesiflow_la_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS) $(VISIBILITY_CFLAGS)

@@ -1,5 +1,6 @@
 /* vesiflow: files written atomically (see file.h). */
 #include "vesiflow/file.h"
+#include "file_impl.h"
 #include "vesiflow/status.h"
 
 #include <errno.h>
@@ -11,9 +12,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static void set_err(char *err, size_t size, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void set_err(char *err, size_t size, const char *fmt, ...) {
+void vf__set_error(char *err, size_t size, const char *fmt, ...) {
   if (!err || size == 0) return;
   va_list ap;
   va_start(ap, fmt);
@@ -74,13 +73,14 @@ int vf_file_write_atomic_mode(const char *path, const char *data, size_t len, un
   memcpy(tmp + pl, ".tmp.XXXXXX", 12);
   struct stat sb;
   if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-    set_err(err, esz, "%s: is a directory", path);
+    vf__set_error(err, esz, "%s: is a directory", path);
     free(tmp);
     return VF_EIO;
   }
   int fd = mkstemp(tmp);
   if (fd < 0) {
-    set_err(err, esz, "%s: cannot create a temporary file: %s", path, vf_file_errno_string(errno));
+    vf__set_error(err, esz, "%s: cannot create a temporary file: %s", path,
+                  vf_file_errno_string(errno));
     free(tmp);
     return VF_EIO;
   }
@@ -111,6 +111,6 @@ fail:;
   if (fd >= 0) close(fd);
   unlink(tmp);
   free(tmp);
-  set_err(err, esz, "%s: %s", path, vf_file_errno_string(e));
+  vf__set_error(err, esz, "%s: %s", path, vf_file_errno_string(e));
   return VF_EIO;
 }

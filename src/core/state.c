@@ -1,5 +1,6 @@
 /* vesiflow: state files (format described in include/vesiflow/state.h and vesiflow(1)). */
 #include "vesiflow/state.h"
+#include "file_impl.h"
 #include "vesiflow/file.h"
 #include "vesiflow/status.h"
 
@@ -7,22 +8,11 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-static void set_err(char *err, size_t size, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void set_err(char *err, size_t size, const char *fmt, ...) {
-  if (!err || size == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, size, fmt, ap);
-  va_end(ap);
-}
 
 static const char *const reserved[] = {"format", "version", "N", "symmetric", "end"};
 
@@ -145,14 +135,14 @@ int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_sta
   if (n_tables) *n_tables = 0;
   if (!name) name = "<state>";
   if (len == 0) {
-    set_err(err, esz, "%s: empty file", name);
+    vf__set_error(err, esz, "%s: empty file", name);
     return VF_EFORMAT;
   }
   if (memchr(text, 0, len)) {
     size_t off = (const char *)memchr(text, 0, len) - text;
     long ln = 1;
     for (size_t i = 0; i < off; ++i) ln += text[i] == '\n';
-    set_err(err, esz, "%s:%ld: NUL byte in a text file", name, ln);
+    vf__set_error(err, esz, "%s:%ld: NUL byte in a text file", name, ln);
     return VF_EFORMAT;
   }
   vf_state *st = calloc(1, sizeof *st);
@@ -160,7 +150,7 @@ int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_sta
   if (!st || !line) {
     free(st);
     free(line);
-    set_err(err, esz, "%s: out of memory", name);
+    vf__set_error(err, esz, "%s: out of memory", name);
     return VF_ENOMEM;
   }
   int status = VF_EFORMAT;
@@ -183,7 +173,7 @@ int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_sta
   size_t pos = 0;
 #define FAIL(...)                                                                                  \
   do {                                                                                             \
-    set_err(err, esz, __VA_ARGS__);                                                                \
+    vf__set_error(err, esz, __VA_ARGS__);                                                          \
     goto out;                                                                                      \
   } while (0)
   while (pos < len) {
@@ -391,22 +381,22 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
   if (!path || !state) return VF_EINVAL;
   int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
   if (fd < 0) {
-    set_err(err, esz, "%s: %s", path, vf_file_errno_string(errno));
+    vf__set_error(err, esz, "%s: %s", path, vf_file_errno_string(errno));
     return VF_EIO;
   }
   struct stat sb;
   if (fstat(fd, &sb) != 0) {
-    set_err(err, esz, "%s: %s", path, vf_file_errno_string(errno));
+    vf__set_error(err, esz, "%s: %s", path, vf_file_errno_string(errno));
     close(fd);
     return VF_EIO;
   }
   if (S_ISDIR(sb.st_mode)) {
-    set_err(err, esz, "%s: is a directory", path);
+    vf__set_error(err, esz, "%s: is a directory", path);
     close(fd);
     return VF_EIO;
   }
   if (!S_ISREG(sb.st_mode)) {
-    set_err(err, esz, "%s: not a regular file", path);
+    vf__set_error(err, esz, "%s: not a regular file", path);
     close(fd);
     return VF_EIO;
   }
@@ -414,7 +404,8 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
    * may hold a long history: 1 GiB at most. */
   const size_t limit = (size_t)1 << 30;
   if ((unsigned long long)sb.st_size > limit) {
-    set_err(err, esz, "%s: too large for a state file (%lld bytes)", path, (long long)sb.st_size);
+    vf__set_error(err, esz, "%s: too large for a state file (%lld bytes)", path,
+                  (long long)sb.st_size);
     close(fd);
     return VF_EFORMAT;
   }
@@ -422,14 +413,14 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
   char *buf = malloc(cap);
   if (!buf) {
     close(fd);
-    set_err(err, esz, "%s: out of memory", path);
+    vf__set_error(err, esz, "%s: out of memory", path);
     return VF_ENOMEM;
   }
   for (;;) {
     if (len == cap) { /* the file grew while being read */
       char *q = cap <= limit ? realloc(buf, 2 * cap) : NULL;
       if (!q) {
-        set_err(err, esz, "%s: too large for a state file", path);
+        vf__set_error(err, esz, "%s: too large for a state file", path);
         free(buf);
         close(fd);
         return VF_EFORMAT;
@@ -440,7 +431,7 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
     ssize_t r = read(fd, buf + len, cap - len);
     if (r < 0) {
       if (errno == EINTR) continue;
-      set_err(err, esz, "%s: %s", path, vf_file_errno_string(errno));
+      vf__set_error(err, esz, "%s: %s", path, vf_file_errno_string(errno));
       free(buf);
       close(fd);
       return VF_EIO;
@@ -448,7 +439,7 @@ int vf_state_load_tables(const char *path, vf_state *state, vf_state_table *tabl
     if (r == 0) break;
     len += (size_t)r;
     if (len > limit) {
-      set_err(err, esz, "%s: too large for a state file", path);
+      vf__set_error(err, esz, "%s: too large for a state file", path);
       free(buf);
       close(fd);
       return VF_EFORMAT;
@@ -527,7 +518,7 @@ int vf_state_save_tables(const char *path, const vf_state *state, const vf_state
   size_t len = 0;
   int st = vf_state_format_tables(state, tables, n_tables, &text, &len);
   if (st) {
-    set_err(err, esz, "%s: %s", path, vf_status_string(st));
+    vf__set_error(err, esz, "%s: %s", path, vf_status_string(st));
     return st;
   }
   st = vf_file_write_atomic(path, text, len, err, esz);
