@@ -34,6 +34,7 @@ libvesiflow_la_SOURCES = \
 	src/core/quadrature.c \
 	src/core/tension.c \
 	src/core/velocity.c \
+	src/core/flow_impl.h \
 	src/core/flow.c \
 	src/core/field.c \
 	src/core/pulling.c \

@@ -1,6 +1,7 @@
 /* vesiflow: barrier sweeps over rates, a pipeline of vf_pulling_barrier paths on the
  * threads (see barrier.h). */
 #include "vesiflow/barrier.h"
+#include "flow_impl.h"
 #include "vesiflow/status.h"
 
 #include <math.h>
@@ -16,37 +17,6 @@ void vf_barrier_sweep_options_default(vf_barrier_sweep_options *o) {
   memset(o, 0, sizeof *o);
   vf_pulling_options_default(&o->pulling);
   o->length_factor = 10.0;
-}
-
-/* The provider's settings a sweep takes at entry and sets again before each rate
- * (a path moves the gauge's neck or profile with follow_neck). */
-typedef struct flow_settings {
-  int nodes_rule;
-  double gauge_rate;
-  vf_gauge_profile gauge;
-  double pull_force;
-  int pull_power;
-  double pull_scale;
-  double bending;
-  int threads, jacobian_differences;
-} flow_settings;
-
-static void settings_take(flow_settings *s, const vf_flow *f) {
-  *s = (flow_settings){f->nodes_rule, f->gauge_rate, f->gauge,
-                       f->pull_force, f->pull_power, f->pull_scale,
-                       f->bending,    f->threads,    f->jacobian_differences};
-}
-
-static void settings_apply(vf_flow *f, const flow_settings *s) {
-  f->nodes_rule = s->nodes_rule;
-  f->gauge_rate = s->gauge_rate;
-  f->gauge = s->gauge;
-  f->pull_force = s->pull_force;
-  f->pull_power = s->pull_power;
-  f->pull_scale = s->pull_scale;
-  f->bending = s->bending;
-  f->threads = s->threads;
-  f->jacobian_differences = s->jacobian_differences;
 }
 
 /* Back to the symmetric subspace: a state from a symmetric start computed in the
@@ -73,7 +43,9 @@ typedef struct sweep_run {
   const double *rates;
   int n;
   const vf_barrier_sweep_options *o;
-  flow_settings settings;
+  /* the provider's settings at entry, set again before each rate (a path moves the
+   * gauge's neck or profile with follow_neck) */
+  vf__flow_settings settings;
   sweep_slot *slot;
   int taken, stopped, cancelled, status;
   int spare; /* threads with no rate left */
@@ -129,7 +101,7 @@ static int sweep_rate(const sweep_run *run, vf_flow *flow, sweep_hand *h, const 
                       vf_shape *stationary, vf_barrier_sweep_rate *out) {
   const vf_barrier_sweep_options *o = run->o;
   const double rate = run->rates[h->i];
-  settings_apply(flow, &run->settings);
+  vf__flow_settings_apply(flow, &run->settings);
   vf_shape shape = *start_in;
   int st = o->start ? o->start(o->ctx, flow, rate, &shape) : VF_OK;
   if (st) return st;
@@ -278,7 +250,7 @@ int vf_barrier_sweep(vf_flow *flow, vf_shape *shape, double *shape_rate, const d
   run.n = n;
   run.o = &o;
   run.slot = slot;
-  settings_take(&run.settings, flow);
+  vf__flow_settings_take(&run.settings, flow);
   slot[0].start = *shape;
   slot[0].start_rate = *shape_rate;
 #ifdef _OPENMP
@@ -294,7 +266,7 @@ int vf_barrier_sweep(vf_flow *flow, vf_shape *shape, double *shape_rate, const d
     vf_flow own, *f = flow;
     if (omp_get_thread_num() > 0) {
       vf_flow_alloc(&own, 0);
-      settings_apply(&own, &run.settings);
+      vf__flow_settings_apply(&own, &run.settings);
       f = &own;
     }
     const int team = omp_get_num_threads();

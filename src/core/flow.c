@@ -1,5 +1,6 @@
 /* vesiflow: velocity provider on the Stokes core (see flow.h). */
 #include "vesiflow/flow.h"
+#include "flow_impl.h"
 #include "vesiflow/gauge.h"
 #include "vesiflow/status.h"
 
@@ -19,6 +20,24 @@ void vf_flow_alloc(vf_flow *flow, int n_nodes) {
   flow->pull_power = 8;
   flow->pull_scale = 1.0;
   flow->bending = 1.0;
+}
+
+void vf__flow_settings_take(vf__flow_settings *s, const vf_flow *f) {
+  *s = (vf__flow_settings){f->nodes_rule, f->gauge_rate, f->gauge,
+                           f->pull_force, f->pull_power, f->pull_scale,
+                           f->bending,    f->threads,    f->jacobian_differences};
+}
+
+void vf__flow_settings_apply(vf_flow *f, const vf__flow_settings *s) {
+  f->nodes_rule = s->nodes_rule;
+  f->gauge_rate = s->gauge_rate;
+  f->gauge = s->gauge;
+  f->pull_force = s->pull_force;
+  f->pull_power = s->pull_power;
+  f->pull_scale = s->pull_scale;
+  f->bending = s->bending;
+  f->threads = s->threads;
+  f->jacobian_differences = s->jacobian_differences;
 }
 
 static void release_workspace(vf_flow *flow) {
@@ -216,20 +235,16 @@ int vf_flow_jacobian(void *ctx, const vf_shape *shape, double rate, double fd_st
     flow->team = team;
     flow->team_size = threads - 1;
   }
+  /* the helpers: this flow's settings, each evaluating its own columns */
+  vf__flow_settings settings;
+  vf__flow_settings_take(&settings, flow);
+  settings.threads = 1;
+  settings.jacobian_differences = 1;
   void *contexts[64];
   contexts[0] = flow;
   for (int k = 0; k < threads - 1; ++k) {
-    vf_flow *helper = &flow->team[k];
-    helper->nodes_rule = flow->nodes_rule;
-    helper->gauge_rate = flow->gauge_rate;
-    helper->gauge = flow->gauge;
-    helper->pull_force = flow->pull_force;
-    helper->pull_power = flow->pull_power;
-    helper->pull_scale = flow->pull_scale;
-    helper->bending = flow->bending;
-    helper->threads = 1;
-    helper->jacobian_differences = 1;
-    contexts[k + 1] = helper;
+    vf__flow_settings_apply(&flow->team[k], &settings);
+    contexts[k + 1] = &flow->team[k];
   }
   return vf_dynamics_jacobian_parallel(vf_flow_velocity, contexts, threads, shape, rate, fd_step, f,
                                        jac);
