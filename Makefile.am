@@ -37,7 +37,12 @@ libvesiflow_la_SOURCES = \
 	src/core/flow_impl.h \
 	src/core/flow.c \
 	src/core/field.c \
+	src/core/pulling_impl.h \
 	src/core/pulling.c \
+	src/core/pulling_work.c \
+	src/core/pulling_path.c \
+	src/core/pulling_barrier.c \
+	src/core/slender.c \
 	src/core/barrier.c \
 	src/core/resolution.c \
 	src/core/memory.c \
@@ -75,6 +80,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/velocity.h \
 	include/vesiflow/flow.h \
 	include/vesiflow/pulling.h \
+	include/vesiflow/slender.h \
 	include/vesiflow/barrier.h \
 	include/vesiflow/export.h \
 	include/vesiflow/resolution.h \

@@ -34,6 +34,7 @@
 #include "vesiflow/quadrature.h"
 #include "vesiflow/resolution.h"
 #include "vesiflow/shape.h"
+#include "vesiflow/slender.h"
 #include "vesiflow/spectrum.h"
 #include "vesiflow/state.h"
 #include "vesiflow/stationary.h"
