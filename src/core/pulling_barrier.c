@@ -75,6 +75,122 @@ static int watch_stable(void *ctx, const vf_pull_point *pt) {
   return w->o->callback ? w->o->callback(w->o->callback_ctx, pt) : VF_OK;
 }
 
+/* One barrier computation: the flow and rate, the caller's options, and the stationary
+ * solver's and the path's derived from them. */
+typedef struct barrier_run {
+  vf_flow *flow;
+  double rate;
+  const vf_pulling_options *o;
+  vf_stationary_options so;
+  vf_pulling_options po;
+  vf_pulling_path *path;
+} barrier_run;
+
+/* The solvers' options, with the constraints' values of o or those of `shape`. */
+static int barrier_options(barrier_run *b, const vf_shape *shape) {
+  const vf_pulling_options *o = b->o;
+  vf_stationary_options_default(&b->so);
+  b->so.newton = o->newton;
+  b->so.fd_step = o->fd_step;
+  b->so.jacobian = vf_flow_jacobian;
+  double A0, V0;
+  const int st = vf_dynamics_invariants(shape, 0, &A0, &V0, NULL, NULL, NULL, NULL);
+  b->so.area = o->area > 0.0 ? o->area : A0;
+  b->so.volume = o->volume > 0.0 ? o->volume : V0;
+  b->po = *o;
+  b->po.area = b->so.area;
+  b->po.volume = b->so.volume;
+  b->po.stop_at_zero_force = 1;
+  return st;
+}
+
+/* The largest applied axial force on the path and the pole half-length there. */
+static void largest_force(const vf_pulling_path *path, vf_barrier_result *r) {
+  for (int k = 0; k < path->count; ++k)
+    if (k == 0 || path->points[k].force_applied > r->force_max) {
+      r->force_max = path->points[k].force_applied;
+      r->length_force_max = path->points[k].length;
+    }
+}
+
+/* The state Newton reached is the saddle (a negative stiffness dF/dL at the start): the
+ * path goes down in L from it (the holding force is positive between the two states) to
+ * the stable state, and the barrier is minus the work there. */
+static int barrier_from_saddle(barrier_run *b, const vf_shape *saddle, vf_barrier_result *r) {
+  vf_pulling_path *path = b->path;
+  const vf_pulling_options *o = b->o;
+  r->started_at_saddle = 1;
+  vf_shape saddle0 = *saddle;
+  vf_pulling_options down = b->po;
+  down.callback = o->callback; /* the stable state comes at the end */
+  down.callback_ctx = o->callback_ctx;
+  down.length_max = 0.0; /* the default lower limit, L_p / 4 */
+  down.pole_length_max = 0.0;
+  int st = vf_pulling_follow(b->flow, &saddle0, b->rate, 0.0, -1, &down, path);
+  if (st) return st;
+  if (path->count < 2) return VF_ENOCONV;
+  r->saddle = saddle0;
+  r->length_saddle = path->points[0].length;
+  r->weighted_saddle = path->points[0].weighted_length;
+  r->e_saddle = path->points[0].e;
+  largest_force(path, r);
+  if (path->reason != 0) {
+    double wmin = 0.0;
+    for (int k = 0; k < path->count; ++k) wmin = fmin(wmin, path->points[k].work);
+    r->barrier = -wmin; /* the work down from the saddle so far (a lower bound) */
+    r->barrier_error = path->work_error;
+    return VF_OK;
+  }
+  vf_shape st_shape = path->last_shape;
+  double lp_s, w;
+  st = path_end_state(b->flow, path, b->rate, &b->so, &b->po, &st_shape, &lp_s, &r->length_stable,
+                      &w, &r->barrier_error);
+  if (st) return st;
+  vf_observables obs;
+  st = vf_geometry_observables(&st_shape, 0, &obs);
+  if (st) return st;
+  r->barrier = -w;
+  r->stable = st_shape;
+  r->weighted_stable = lp_s;
+  r->e_stable = obs.e;
+  r->found = 1;
+  return o->stable_callback ? o->stable_callback(o->stable_ctx, &r->stable, r->length_stable)
+                            : VF_OK;
+}
+
+/* The state Newton reached is the stable state: the path has gone up in L from it until
+ * the force returned to 0, at the saddle (or it stopped short of it: the barrier is then
+ * the largest work met). */
+static int barrier_to_saddle(barrier_run *b, const vf_shape *stable, vf_barrier_result *r) {
+  vf_pulling_path *path = b->path;
+  r->stable = *stable;
+  r->length_stable = path->points[0].length;
+  r->weighted_stable = path->points[0].weighted_length;
+  r->e_stable = path->points[0].e;
+  largest_force(path, r);
+  double wmax = 0.0;
+  for (int k = 0; k < path->count; ++k) wmax = fmax(wmax, path->points[k].work);
+  if (path->reason != 0) {
+    r->barrier = wmax;
+    r->barrier_error = path->work_error;
+    return VF_OK;
+  }
+  /* mu returned to 0 between the last two points: the saddle */
+  vf_shape saddle = path->last_shape;
+  double lp_s;
+  int st = path_end_state(b->flow, path, b->rate, &b->so, &b->po, &saddle, &lp_s, &r->length_saddle,
+                          &r->barrier, &r->barrier_error);
+  if (st) return st;
+  vf_observables obs;
+  st = vf_geometry_observables(&saddle, 0, &obs);
+  if (st) return st;
+  r->weighted_saddle = lp_s;
+  r->e_saddle = obs.e;
+  r->saddle = saddle;
+  r->found = 1;
+  return VF_OK;
+}
+
 static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
                         const vf_pulling_options *o, vf_pulling_path *path,
                         vf_barrier_result *res) {
@@ -82,124 +198,37 @@ static int barrier_once(vf_flow *flow, const vf_shape *shape, double rate,
   memset(&r, 0, sizeof r);
   const double saved = flow->pull_force;
   flow->pull_force = 0.0;
-  vf_stationary_options so;
-  vf_stationary_options_default(&so);
-  so.newton = o->newton;
-  so.fd_step = o->fd_step;
-  so.jacobian = vf_flow_jacobian;
-  double A0, V0;
-  int st = vf_dynamics_invariants(shape, 0, &A0, &V0, NULL, NULL, NULL, NULL);
-  so.area = o->area > 0.0 ? o->area : A0;
-  so.volume = o->volume > 0.0 ? o->volume : V0;
-  vf_pulling_options po = *o;
-  po.area = so.area;
-  po.volume = so.volume;
-  po.stop_at_zero_force = 1;
+  barrier_run b;
+  b.flow = flow;
+  b.rate = rate;
+  b.o = o;
+  b.path = path;
+  int st = barrier_options(&b, shape);
   vf_shape stable = *shape;
   stable_watch watch = {o, &stable, 0};
-  po.callback = watch_stable;
-  po.callback_ctx = &watch;
-  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &stable, rate, &so, NULL);
-  if (!st) st = vf_pulling_follow(flow, &stable, rate, 0.0, +1, &po, path);
+  b.po.callback = watch_stable;
+  b.po.callback_ctx = &watch;
+  if (!st) st = vf_stationary_solve(vf_flow_velocity, flow, &stable, rate, &b.so, NULL);
+  if (!st) st = vf_pulling_follow(flow, &stable, rate, 0.0, +1, &b.po, path);
   if (st == VF__PULLING_STOP_SADDLE) st = VF_OK; /* one point, dmu < 0: below */
-  if (st) goto done;
-  if (path->count < 1) {
-    st = VF_ENOCONV;
-    goto done;
+  if (!st && path->count < 1) st = VF_ENOCONV;
+  if (!st) {
+    const int odd = flow->pull_power % 2;
+    if (odd) /* dF_s/ds = V0^2 dmu/dLambda (F_s = mu V0, s = Lambda/V0) */
+      r.stiffness = path->points[0].dmu * b.po.volume * b.po.volume;
+    if (path->points[0].dmu < 0.0 && odd) {
+      /* the asymmetry: dF/ds < 0 at the state reached, which is unstable to the
+       * asymmetric perturbation itself (past the crossing of its growth rate) */
+      r.unstable_start = 1;
+      r.stable = stable;
+      r.length_stable = path->points[0].length;
+      r.weighted_stable = path->points[0].weighted_length;
+      r.e_stable = path->points[0].e;
+    } else if (path->points[0].dmu < 0.0)
+      st = barrier_from_saddle(&b, &stable, &r);
+    else
+      st = barrier_to_saddle(&b, &stable, &r);
   }
-  /* A negative stiffness dF/dL at the start: the stationary state reached is
-   * the saddle (unstable), not the stable state.  Then the path goes down in L
-   * (the holding force is positive between the two states) to the stable
-   * state, and the barrier is minus the work there. */
-  if (flow->pull_power % 2) /* dF_s/ds = V0^2 dmu/dLambda (F_s = mu V0, s = Lambda/V0) */
-    r.stiffness = path->points[0].dmu * po.volume * po.volume;
-  if (path->points[0].dmu < 0.0 && flow->pull_power % 2) {
-    /* the asymmetry: dF/ds < 0 at the state reached, which is unstable to the
-     * asymmetric perturbation itself (past the crossing of its growth rate) */
-    r.unstable_start = 1;
-    r.stable = stable;
-    r.length_stable = path->points[0].length;
-    r.weighted_stable = path->points[0].weighted_length;
-    r.e_stable = path->points[0].e;
-    goto done;
-  }
-  if (path->points[0].dmu < 0.0) {
-    r.started_at_saddle = 1;
-    vf_shape saddle0 = stable;
-    vf_pulling_options down = po;
-    down.callback = o->callback; /* the stable state comes at the end */
-    down.callback_ctx = o->callback_ctx;
-    down.length_max = 0.0; /* the default lower limit, L_p / 4 */
-    down.pole_length_max = 0.0;
-    st = vf_pulling_follow(flow, &saddle0, rate, 0.0, -1, &down, path);
-    if (st) goto done;
-    if (path->count < 2) {
-      st = VF_ENOCONV;
-      goto done;
-    }
-    r.saddle = saddle0;
-    r.length_saddle = path->points[0].length;
-    r.weighted_saddle = path->points[0].weighted_length;
-    r.e_saddle = path->points[0].e;
-    for (int k = 0; k < path->count; ++k)
-      if (k == 0 || path->points[k].force_applied > r.force_max) {
-        r.force_max = path->points[k].force_applied;
-        r.length_force_max = path->points[k].length;
-      }
-    if (path->reason != 0) {
-      double wmin = 0.0;
-      for (int k = 0; k < path->count; ++k) wmin = fmin(wmin, path->points[k].work);
-      r.barrier = -wmin; /* the work down from the saddle so far (a lower bound) */
-      r.barrier_error = path->work_error;
-      goto done;
-    }
-    vf_shape st_shape = path->last_shape;
-    double lp_s, w;
-    st = path_end_state(flow, path, rate, &so, &po, &st_shape, &lp_s, &r.length_stable, &w,
-                        &r.barrier_error);
-    if (st) goto done;
-    vf_observables obs;
-    st = vf_geometry_observables(&st_shape, 0, &obs);
-    if (st) goto done;
-    r.barrier = -w;
-    r.stable = st_shape;
-    r.weighted_stable = lp_s;
-    r.e_stable = obs.e;
-    r.found = 1;
-    if (o->stable_callback) st = o->stable_callback(o->stable_ctx, &r.stable, r.length_stable);
-    goto done;
-  }
-  r.stable = stable;
-  r.length_stable = path->points[0].length;
-  r.weighted_stable = path->points[0].weighted_length;
-  r.e_stable = path->points[0].e;
-  double wmax = 0.0;
-  for (int k = 0; k < path->count; ++k) {
-    if (k == 0 || path->points[k].force_applied > r.force_max) {
-      r.force_max = path->points[k].force_applied;
-      r.length_force_max = path->points[k].length;
-    }
-    wmax = fmax(wmax, path->points[k].work);
-  }
-  if (path->reason != 0) {
-    r.barrier = wmax;
-    r.barrier_error = path->work_error;
-    goto done;
-  }
-  /* mu returned to 0 between the last two points: the saddle */
-  vf_shape saddle = path->last_shape;
-  double lp_s;
-  st = path_end_state(flow, path, rate, &so, &po, &saddle, &lp_s, &r.length_saddle, &r.barrier,
-                      &r.barrier_error);
-  if (st) goto done;
-  vf_observables obs;
-  st = vf_geometry_observables(&saddle, 0, &obs);
-  if (st) goto done;
-  r.weighted_saddle = lp_s;
-  r.e_saddle = obs.e;
-  r.saddle = saddle;
-  r.found = 1;
-done:
   flow->pull_force = saved;
   r.resolution_error = path->resolution_error;
   r.resolution_measured = path->resolution_measured;
