@@ -5,20 +5,11 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-void vf__set_error(char *err, size_t size, const char *fmt, ...) {
-  if (!err || size == 0) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err, size, fmt, ap);
-  va_end(ap);
-}
 
 /* strerror() is not thread-safe and strerror_r() has two incompatible forms. */
 const char *vf_file_errno_string(int e) {
