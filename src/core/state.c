@@ -128,6 +128,267 @@ void vf_state_tables_free(vf_state_table *tables, int n) {
   }
 }
 
+/* The parser of a state text: where it is in the file and what it has read. */
+typedef enum {
+  WANT_FORMAT,
+  WANT_VERSION,
+  HEADER,
+  COEFFS,
+  TABLE_COLS,
+  TABLE_ROWS,
+  DONE
+} parse_phase;
+
+typedef struct state_parser {
+  const char *name; /* for the messages */
+  char *err;
+  size_t esz;
+  parse_phase phase;
+  long n_harm, symmetric, next_j, ln, version;
+  /* the table being read: its shape, the next row, where it is stored (or NULL) */
+  long tab_rows, tab_cols, tab_row;
+  char tab_name[VF_STATE_KEY_MAX];
+  vf_state_table *cur;
+  vf_state_table *tables;
+  int max_tables, n_tab;
+  size_t remaining; /* bytes after the current line */
+  vf_state *st;
+  char *fields[VF_STATE_TABLE_COLUMNS + 1];
+} state_parser;
+
+/* the message of a malformed file, and its status */
+#define FAIL(...) return (vf__set_error(p->err, p->esz, __VA_ARGS__), VF_EFORMAT)
+
+/* A line of a table: its column names, then its rows. */
+static int parse_table_line(state_parser *p, char *s) {
+  const char *name = p->name;
+  const long ln = p->ln;
+  char **fields = p->fields;
+  if (strcmp(s, "end") == 0)
+    FAIL("%s:%ld: 'end' inside table '%s' after %ld of %ld rows", name, ln, p->tab_name, p->tab_row,
+         p->tab_rows);
+  int nf = split(s, fields, VF_STATE_TABLE_COLUMNS);
+  if (nf != p->tab_cols)
+    FAIL("%s:%ld: table '%s': expected %ld fields, got %s%d", name, ln, p->tab_name, p->tab_cols,
+         nf > VF_STATE_TABLE_COLUMNS ? "more than " : "",
+         nf > VF_STATE_TABLE_COLUMNS ? VF_STATE_TABLE_COLUMNS : nf);
+  if (p->phase == TABLE_COLS) {
+    for (int k = 0; k < nf; ++k) {
+      if (!key_ok(fields[k]) || strlen(fields[k]) >= VF_STATE_KEY_MAX)
+        FAIL("%s:%ld: table '%s': bad column name '%.40s'", name, ln, p->tab_name, fields[k]);
+      if (p->cur) strcpy(p->cur->columns[k], fields[k]);
+    }
+    p->phase = p->tab_rows > 0 ? TABLE_ROWS : COEFFS;
+    return VF_OK;
+  }
+  for (int k = 0; k < nf; ++k) {
+    double x;
+    if (!parse_double(fields[k], &x))
+      FAIL("%s:%ld: table '%s': not a finite number: '%.40s'", name, ln, p->tab_name, fields[k]);
+    if (p->cur) p->cur->values[p->tab_row * p->tab_cols + k] = x;
+  }
+  if (++p->tab_row == p->tab_rows) p->phase = COEFFS;
+  return VF_OK;
+}
+
+/* A 'key = value' line of the header after the format and version lines. */
+static int parse_header_key(state_parser *p, const char *key, const char *val) {
+  const char *name = p->name;
+  const long ln = p->ln;
+  vf_state *st = p->st;
+  if (!key_ok(key)) FAIL("%s:%ld: bad key '%s'", name, ln, key);
+  if (strcmp(key, "N") == 0) {
+    if (p->n_harm >= 0) FAIL("%s:%ld: duplicate key 'N'", name, ln);
+    if (!parse_long(val, &p->n_harm) || p->n_harm < 1 || p->n_harm > VF_MAX_HARMONICS)
+      FAIL("%s:%ld: N must be an integer in 1..%d, got '%s'", name, ln, VF_MAX_HARMONICS, val);
+  } else if (strcmp(key, "symmetric") == 0) {
+    if (p->symmetric >= 0) FAIL("%s:%ld: duplicate key 'symmetric'", name, ln);
+    if (strcmp(val, "0") && strcmp(val, "1"))
+      FAIL("%s:%ld: symmetric must be 0 or 1, got '%s'", name, ln, val);
+    p->symmetric = val[0] == '1';
+  } else if (is_reserved(key)) {
+    FAIL("%s:%ld: key '%s' not allowed here", name, ln, key);
+  } else {
+    if (vf_state_get(st, key)) FAIL("%s:%ld: duplicate key '%s'", name, ln, key);
+    if (strlen(key) >= VF_STATE_KEY_MAX) FAIL("%s:%ld: key too long", name, ln);
+    if (strlen(val) >= VF_STATE_VALUE_MAX) FAIL("%s:%ld: value of '%s' too long", name, ln, key);
+    if (vf_state_set(st, key, val)) {
+      if (st->n_params >= VF_STATE_MAX_PARAMS)
+        FAIL("%s:%ld: more than %d parameters", name, ln, VF_STATE_MAX_PARAMS);
+      FAIL("%s:%ld: bad value of '%s'", name, ln, key);
+    }
+  }
+  return VF_OK;
+}
+
+/* A line of the header: the format, the version, then 'key = value' (eq at its '='). */
+static int parse_header_line(state_parser *p, char *s, char *eq) {
+  const char *name = p->name;
+  const long ln = p->ln;
+  if (!eq) {
+    if (p->phase == WANT_FORMAT)
+      FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
+    FAIL("%s:%ld: expected 'key = value'", name, ln);
+  }
+  *eq = 0;
+  char *key = trim(s), *val = trim(eq + 1);
+  if (p->phase == WANT_FORMAT) {
+    if (strcmp(key, "format") || strcmp(val, "vesiflow-state"))
+      FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
+    p->phase = WANT_VERSION;
+    return VF_OK;
+  }
+  if (p->phase == WANT_VERSION) {
+    long v = 0;
+    if (strcmp(key, "version")) FAIL("%s:%ld: expected 'version = %d'", name, ln, VF_STATE_VERSION);
+    if (!parse_long(val, &v) || v < 1) FAIL("%s:%ld: bad version '%s'", name, ln, val);
+    if (v > VF_STATE_VERSION)
+      FAIL("%s:%ld: format version %ld is newer than this program reads (%d)", name, ln, v,
+           VF_STATE_VERSION);
+    p->version = v;
+    p->phase = HEADER;
+    return VF_OK;
+  }
+  return parse_header_key(p, key, val);
+}
+
+/* The line 'table NAME ROWS COLUMNS' that opens a table. */
+static int parse_table_start(state_parser *p, char *s) {
+  const char *name = p->name;
+  const long ln = p->ln;
+  char **fields = p->fields;
+  if (p->version < 2) FAIL("%s:%ld: a table needs format version 2", name, ln);
+  int nf = split(s, fields, 4);
+  long rows, cols;
+  if (nf != 4) FAIL("%s:%ld: expected 'table NAME ROWS COLUMNS'", name, ln);
+  if (!key_ok(fields[1]) || strlen(fields[1]) >= VF_STATE_KEY_MAX)
+    FAIL("%s:%ld: bad table name '%.40s'", name, ln, fields[1]);
+  if (!parse_long(fields[2], &rows) || rows < 0 || rows > VF_STATE_TABLE_ROWS)
+    FAIL("%s:%ld: table '%s': bad row count '%.40s'", name, ln, fields[1], fields[2]);
+  if (!parse_long(fields[3], &cols) || cols < 1 || cols > VF_STATE_TABLE_COLUMNS)
+    FAIL("%s:%ld: table '%s': the column count must be in 1..%d, got '%.40s'", name, ln, fields[1],
+         VF_STATE_TABLE_COLUMNS, fields[3]);
+  /* every number takes at least two bytes: a count the text cannot hold is corrupt */
+  if ((double)rows * (double)cols * 2.0 > (double)p->remaining + 1.0)
+    FAIL("%s:%ld: truncated: table '%s' of %ld rows does not fit in the file", name, ln, fields[1],
+         rows);
+  snprintf(p->tab_name, sizeof p->tab_name, "%s", fields[1]);
+  p->tab_rows = rows, p->tab_cols = cols, p->tab_row = 0;
+  p->cur = NULL;
+  if (p->n_tab < p->max_tables) {
+    vf_state_table *cur = p->cur = &p->tables[p->n_tab];
+    memset(cur, 0, sizeof *cur);
+    cur->values = malloc((size_t)(rows > 0 ? rows : 1) * (size_t)cols * sizeof(double));
+    if (!cur->values) {
+      vf__set_error(p->err, p->esz, "%s: out of memory", name);
+      return VF_ENOMEM;
+    }
+    snprintf(cur->name, sizeof cur->name, "%s", p->tab_name);
+    cur->n_columns = (int)cols;
+    cur->n_rows = rows;
+    ++p->n_tab;
+  }
+  p->phase = TABLE_COLS;
+  return VF_OK;
+}
+
+/* A coefficient line 'j P_j Z_j'. */
+static int parse_coefficient_line(state_parser *p, char *s) {
+  const char *name = p->name;
+  const long ln = p->ln, n_harm = p->n_harm, next_j = p->next_j;
+  const int symmetric = (int)p->symmetric;
+  char *f[3];
+  int nf = split(s, f, 3);
+  if (nf != 3)
+    FAIL("%s:%ld: expected 3 fields 'j P_j Z_j', got %s%d", name, ln, nf > 3 ? "more than " : "",
+         nf > 3 ? 3 : nf);
+  long j;
+  double rho, z;
+  if (!parse_long(f[0], &j)) FAIL("%s:%ld: bad harmonic index '%s'", name, ln, f[0]);
+  if (j != next_j) {
+    if (j > n_harm && next_j == n_harm + 1)
+      FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
+    FAIL("%s:%ld: expected harmonic %ld, got %ld", name, ln, next_j, j);
+  }
+  if (next_j > n_harm) FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
+  if (!parse_double(f[1], &rho))
+    FAIL("%s:%ld: P_%ld is not a finite number: '%s'", name, ln, j, f[1]);
+  if (!parse_double(f[2], &z))
+    FAIL("%s:%ld: Z_%ld is not a finite number: '%s'", name, ln, j, f[2]);
+  if (j == 0 && rho != 0.0) FAIL("%s:%ld: P_0 must be 0", name, ln);
+  if (symmetric && j > 0 && j % 2 == 0 && (rho != 0.0 || z != 0.0))
+    FAIL("%s:%ld: even harmonic %ld is nonzero in a symmetric shape", name, ln, j);
+  /* P_0 is not a coefficient and the even harmonics of a symmetric shape are
+   * zero: store them as +0 so that '-0' there reads back bit-identically
+   * (found by fuzzing: tests/fuzz/corpus_state/crash-roundtrip-*). */
+  const int zero = j == 0 || (symmetric && j % 2 == 0);
+  p->st->shape.rho[j] = zero ? 0.0 : rho;
+  p->st->shape.z[j] = (symmetric && j > 0 && j % 2 == 0) ? 0.0 : z;
+  ++p->next_j;
+  return VF_OK;
+}
+
+/* A line after the header: a coefficient line, 'end', or the start of a table. */
+static int parse_body_line(state_parser *p, char *s, const char *eq) {
+  const char *name = p->name;
+  const long ln = p->ln;
+  if (p->phase == HEADER) {
+    if (p->n_harm < 0) FAIL("%s:%ld: missing 'N = ...' before the coefficients", name, ln);
+    if (p->symmetric < 0)
+      FAIL("%s:%ld: missing 'symmetric = ...' before the coefficients", name, ln);
+    p->phase = COEFFS;
+    p->st->shape.n_harmonics = (int)p->n_harm;
+    p->st->shape.symmetric = (int)p->symmetric;
+  }
+  if (strcmp(s, "end") == 0) {
+    if (p->next_j <= p->n_harm)
+      FAIL("%s:%ld: 'end' after %ld of %ld coefficient lines", name, ln, p->next_j, p->n_harm + 1);
+    p->phase = DONE;
+    return VF_OK;
+  }
+  if (p->next_j > p->n_harm && strncmp(s, "table", 5) == 0 && (s[5] == ' ' || s[5] == '\t'))
+    return parse_table_start(p, s);
+  if (eq) FAIL("%s:%ld: header line among the coefficients", name, ln);
+  return parse_coefficient_line(p, s);
+}
+
+/* One line, trimmed. */
+static int parse_line(state_parser *p, char *s) {
+  if (p->phase == DONE) {
+    if (*s && *s != '#') FAIL("%s:%ld: text after 'end'", p->name, p->ln);
+    return VF_OK;
+  }
+  if (!*s || *s == '#') return VF_OK;
+  if (p->phase == TABLE_COLS || p->phase == TABLE_ROWS) return parse_table_line(p, s);
+  char *eq = strchr(s, '=');
+  if (p->phase == WANT_FORMAT || p->phase == WANT_VERSION || (p->phase == HEADER && eq))
+    return parse_header_line(p, s, eq);
+  return parse_body_line(p, s, eq);
+}
+
+/* After the last line: the file must have ended at its 'end'. */
+static int parse_finish(const state_parser *p) {
+  const char *name = p->name;
+  const long ln = p->ln;
+  switch (p->phase) {
+  case WANT_FORMAT: FAIL("%s: empty file", name);
+  case WANT_VERSION: FAIL("%s:%ld: truncated: no 'version' line", name, ln);
+  case HEADER: FAIL("%s:%ld: truncated: no coefficients", name, ln);
+  case TABLE_COLS:
+  case TABLE_ROWS:
+    FAIL("%s:%ld: truncated: table '%s' has %ld of %ld rows", name, ln, p->tab_name, p->tab_row,
+         p->tab_rows);
+  case COEFFS:
+    if (p->next_j <= p->n_harm)
+      FAIL("%s:%ld: truncated: %ld of %ld coefficient lines", name, ln, p->next_j, p->n_harm + 1);
+    FAIL("%s:%ld: truncated: missing 'end'", name, ln);
+  case DONE: break;
+  }
+  return VF_OK;
+}
+
+#undef FAIL
+
 int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_state *out,
                           vf_state_table *tables, int max_tables, int *n_tables, char *err,
                           size_t esz) {
@@ -145,230 +406,48 @@ int vf_state_parse_tables(const char *text, size_t len, const char *name, vf_sta
     vf__set_error(err, esz, "%s:%ld: NUL byte in a text file", name, ln);
     return VF_EFORMAT;
   }
-  vf_state *st = calloc(1, sizeof *st);
+  state_parser p = {.name = name,
+                    .err = err,
+                    .esz = esz,
+                    .phase = WANT_FORMAT,
+                    .n_harm = -1,
+                    .symmetric = -1,
+                    .tables = tables,
+                    .max_tables = max_tables};
+  p.st = calloc(1, sizeof *p.st);
   char *line = malloc(VF_STATE_LINE_MAX + 1);
-  if (!st || !line) {
-    free(st);
+  if (!p.st || !line) {
+    free(p.st);
     free(line);
     vf__set_error(err, esz, "%s: out of memory", name);
     return VF_ENOMEM;
   }
-  int status = VF_EFORMAT;
-  enum {
-    WANT_FORMAT,
-    WANT_VERSION,
-    HEADER,
-    COEFFS,
-    TABLE_COLS,
-    TABLE_ROWS,
-    DONE
-  } phase = WANT_FORMAT;
-  long n_harm = -1, symmetric = -1, next_j = 0, ln = 0, version = 0;
-  /* the table being read: its shape, the next row, where it is stored (or NULL) */
-  long tab_rows = 0, tab_cols = 0, tab_row = 0;
-  char tab_name[VF_STATE_KEY_MAX] = "";
-  vf_state_table *cur = NULL;
-  int n_tab = 0;
-  char *fields[VF_STATE_TABLE_COLUMNS + 1];
+  int status = VF_OK;
   size_t pos = 0;
-#define FAIL(...)                                                                                  \
-  do {                                                                                             \
-    vf__set_error(err, esz, __VA_ARGS__);                                                          \
-    goto out;                                                                                      \
-  } while (0)
-  while (pos < len) {
-    ++ln;
+  while (pos < len && !status) {
+    ++p.ln;
     const char *nl = memchr(text + pos, '\n', len - pos);
     size_t ll = nl ? (size_t)(nl - (text + pos)) : len - pos;
-    if (ll > VF_STATE_LINE_MAX)
-      FAIL("%s:%ld: line longer than %d characters", name, ln, VF_STATE_LINE_MAX);
+    if (ll > VF_STATE_LINE_MAX) {
+      vf__set_error(err, esz, "%s:%ld: line longer than %d characters", name, p.ln,
+                    VF_STATE_LINE_MAX);
+      status = VF_EFORMAT;
+      break;
+    }
     memcpy(line, text + pos, ll);
     line[ll] = 0;
     pos += ll + (nl ? 1 : 0);
-    char *s = trim(line);
-    if (phase == DONE) {
-      if (*s && *s != '#') FAIL("%s:%ld: text after 'end'", name, ln);
-      continue;
-    }
-    if (!*s || *s == '#') continue;
-    if (phase == TABLE_COLS || phase == TABLE_ROWS) {
-      if (strcmp(s, "end") == 0)
-        FAIL("%s:%ld: 'end' inside table '%s' after %ld of %ld rows", name, ln, tab_name, tab_row,
-             tab_rows);
-      int nf = split(s, fields, VF_STATE_TABLE_COLUMNS);
-      if (nf != tab_cols)
-        FAIL("%s:%ld: table '%s': expected %ld fields, got %s%d", name, ln, tab_name, tab_cols,
-             nf > VF_STATE_TABLE_COLUMNS ? "more than " : "",
-             nf > VF_STATE_TABLE_COLUMNS ? VF_STATE_TABLE_COLUMNS : nf);
-      if (phase == TABLE_COLS) {
-        for (int k = 0; k < nf; ++k) {
-          if (!key_ok(fields[k]) || strlen(fields[k]) >= VF_STATE_KEY_MAX)
-            FAIL("%s:%ld: table '%s': bad column name '%.40s'", name, ln, tab_name, fields[k]);
-          if (cur) strcpy(cur->columns[k], fields[k]);
-        }
-        phase = tab_rows > 0 ? TABLE_ROWS : COEFFS;
-        continue;
-      }
-      for (int k = 0; k < nf; ++k) {
-        double x;
-        if (!parse_double(fields[k], &x))
-          FAIL("%s:%ld: table '%s': not a finite number: '%.40s'", name, ln, tab_name, fields[k]);
-        if (cur) cur->values[tab_row * tab_cols + k] = x;
-      }
-      if (++tab_row == tab_rows) phase = COEFFS;
-      continue;
-    }
-    char *eq = strchr(s, '=');
-    if (phase == WANT_FORMAT || phase == WANT_VERSION || (phase == HEADER && eq)) {
-      if (!eq) {
-        if (phase == WANT_FORMAT)
-          FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
-        FAIL("%s:%ld: expected 'key = value'", name, ln);
-      }
-      *eq = 0;
-      char *key = trim(s), *val = trim(eq + 1);
-      if (phase == WANT_FORMAT) {
-        if (strcmp(key, "format") || strcmp(val, "vesiflow-state"))
-          FAIL("%s:%ld: not a vesiflow state file (expected 'format = vesiflow-state')", name, ln);
-        phase = WANT_VERSION;
-        continue;
-      }
-      if (phase == WANT_VERSION) {
-        long v = 0;
-        if (strcmp(key, "version"))
-          FAIL("%s:%ld: expected 'version = %d'", name, ln, VF_STATE_VERSION);
-        if (!parse_long(val, &v) || v < 1) FAIL("%s:%ld: bad version '%s'", name, ln, val);
-        if (v > VF_STATE_VERSION)
-          FAIL("%s:%ld: format version %ld is newer than this program reads (%d)", name, ln, v,
-               VF_STATE_VERSION);
-        version = v;
-        phase = HEADER;
-        continue;
-      }
-      if (!key_ok(key)) FAIL("%s:%ld: bad key '%s'", name, ln, key);
-      if (strcmp(key, "N") == 0) {
-        if (n_harm >= 0) FAIL("%s:%ld: duplicate key 'N'", name, ln);
-        if (!parse_long(val, &n_harm) || n_harm < 1 || n_harm > VF_MAX_HARMONICS)
-          FAIL("%s:%ld: N must be an integer in 1..%d, got '%s'", name, ln, VF_MAX_HARMONICS, val);
-      } else if (strcmp(key, "symmetric") == 0) {
-        if (symmetric >= 0) FAIL("%s:%ld: duplicate key 'symmetric'", name, ln);
-        if (strcmp(val, "0") && strcmp(val, "1"))
-          FAIL("%s:%ld: symmetric must be 0 or 1, got '%s'", name, ln, val);
-        symmetric = val[0] == '1';
-      } else if (is_reserved(key)) {
-        FAIL("%s:%ld: key '%s' not allowed here", name, ln, key);
-      } else {
-        if (vf_state_get(st, key)) FAIL("%s:%ld: duplicate key '%s'", name, ln, key);
-        if (strlen(key) >= VF_STATE_KEY_MAX) FAIL("%s:%ld: key too long", name, ln);
-        if (strlen(val) >= VF_STATE_VALUE_MAX)
-          FAIL("%s:%ld: value of '%s' too long", name, ln, key);
-        if (vf_state_set(st, key, val)) {
-          if (st->n_params >= VF_STATE_MAX_PARAMS)
-            FAIL("%s:%ld: more than %d parameters", name, ln, VF_STATE_MAX_PARAMS);
-          FAIL("%s:%ld: bad value of '%s'", name, ln, key);
-        }
-      }
-      continue;
-    }
-    /* Coefficient lines (or 'end'). */
-    if (phase == HEADER) {
-      if (n_harm < 0) FAIL("%s:%ld: missing 'N = ...' before the coefficients", name, ln);
-      if (symmetric < 0)
-        FAIL("%s:%ld: missing 'symmetric = ...' before the coefficients", name, ln);
-      phase = COEFFS;
-      st->shape.n_harmonics = (int)n_harm;
-      st->shape.symmetric = (int)symmetric;
-    }
-    if (strcmp(s, "end") == 0) {
-      if (next_j <= n_harm)
-        FAIL("%s:%ld: 'end' after %ld of %ld coefficient lines", name, ln, next_j, n_harm + 1);
-      phase = DONE;
-      continue;
-    }
-    if (next_j > n_harm && strncmp(s, "table", 5) == 0 && (s[5] == ' ' || s[5] == '\t')) {
-      if (version < 2) FAIL("%s:%ld: a table needs format version 2", name, ln);
-      int nf = split(s, fields, 4);
-      long rows, cols;
-      if (nf != 4) FAIL("%s:%ld: expected 'table NAME ROWS COLUMNS'", name, ln);
-      if (!key_ok(fields[1]) || strlen(fields[1]) >= VF_STATE_KEY_MAX)
-        FAIL("%s:%ld: bad table name '%.40s'", name, ln, fields[1]);
-      if (!parse_long(fields[2], &rows) || rows < 0 || rows > VF_STATE_TABLE_ROWS)
-        FAIL("%s:%ld: table '%s': bad row count '%.40s'", name, ln, fields[1], fields[2]);
-      if (!parse_long(fields[3], &cols) || cols < 1 || cols > VF_STATE_TABLE_COLUMNS)
-        FAIL("%s:%ld: table '%s': the column count must be in 1..%d, got '%.40s'", name, ln,
-             fields[1], VF_STATE_TABLE_COLUMNS, fields[3]);
-      /* every number takes at least two bytes: a count the text cannot hold is corrupt */
-      if ((double)rows * (double)cols * 2.0 > (double)(len - pos) + 1.0)
-        FAIL("%s:%ld: truncated: table '%s' of %ld rows does not fit in the file", name, ln,
-             fields[1], rows);
-      snprintf(tab_name, sizeof tab_name, "%s", fields[1]);
-      tab_rows = rows, tab_cols = cols, tab_row = 0;
-      cur = NULL;
-      if (n_tab < max_tables) {
-        cur = &tables[n_tab];
-        memset(cur, 0, sizeof *cur);
-        cur->values = malloc((size_t)(rows > 0 ? rows : 1) * (size_t)cols * sizeof(double));
-        if (!cur->values) {
-          status = VF_ENOMEM;
-          FAIL("%s: out of memory", name);
-        }
-        snprintf(cur->name, sizeof cur->name, "%s", tab_name);
-        cur->n_columns = (int)cols;
-        cur->n_rows = rows;
-        ++n_tab;
-      }
-      phase = TABLE_COLS;
-      continue;
-    }
-    if (eq) FAIL("%s:%ld: header line among the coefficients", name, ln);
-    char *f[3];
-    int nf = split(s, f, 3);
-    if (nf != 3)
-      FAIL("%s:%ld: expected 3 fields 'j P_j Z_j', got %s%d", name, ln, nf > 3 ? "more than " : "",
-           nf > 3 ? 3 : nf);
-    long j;
-    double p, z;
-    if (!parse_long(f[0], &j)) FAIL("%s:%ld: bad harmonic index '%s'", name, ln, f[0]);
-    if (j != next_j) {
-      if (j > n_harm && next_j == n_harm + 1)
-        FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
-      FAIL("%s:%ld: expected harmonic %ld, got %ld", name, ln, next_j, j);
-    }
-    if (next_j > n_harm) FAIL("%s:%ld: more coefficient lines than N = %ld", name, ln, n_harm);
-    if (!parse_double(f[1], &p))
-      FAIL("%s:%ld: P_%ld is not a finite number: '%s'", name, ln, j, f[1]);
-    if (!parse_double(f[2], &z))
-      FAIL("%s:%ld: Z_%ld is not a finite number: '%s'", name, ln, j, f[2]);
-    if (j == 0 && p != 0.0) FAIL("%s:%ld: P_0 must be 0", name, ln);
-    if (symmetric && j > 0 && j % 2 == 0 && (p != 0.0 || z != 0.0))
-      FAIL("%s:%ld: even harmonic %ld is nonzero in a symmetric shape", name, ln, j);
-    /* P_0 is not a coefficient and the even harmonics of a symmetric shape are
-     * zero: store them as +0 so that '-0' there reads back bit-identically
-     * (found by fuzzing: tests/fuzz/corpus_state/crash-roundtrip-*). */
-    const int zero = j == 0 || (symmetric && j % 2 == 0);
-    st->shape.rho[j] = zero ? 0.0 : p;
-    st->shape.z[j] = (symmetric && j > 0 && j % 2 == 0) ? 0.0 : z;
-    ++next_j;
+    p.remaining = len - pos;
+    status = parse_line(&p, trim(line));
   }
-  if (phase == WANT_FORMAT) FAIL("%s: empty file", name);
-  if (phase == WANT_VERSION) FAIL("%s:%ld: truncated: no 'version' line", name, ln);
-  if (phase == HEADER) FAIL("%s:%ld: truncated: no coefficients", name, ln);
-  if (phase == TABLE_COLS || phase == TABLE_ROWS)
-    FAIL("%s:%ld: truncated: table '%s' has %ld of %ld rows", name, ln, tab_name, tab_row,
-         tab_rows);
-  if (phase == COEFFS) {
-    if (next_j <= n_harm)
-      FAIL("%s:%ld: truncated: %ld of %ld coefficient lines", name, ln, next_j, n_harm + 1);
-    FAIL("%s:%ld: truncated: missing 'end'", name, ln);
-  }
-#undef FAIL
-  *out = *st;
-  status = VF_OK;
-  if (n_tables) *n_tables = n_tab;
-out:
-  if (status != VF_OK) vf_state_tables_free(tables, n_tab);
+  if (!status) status = parse_finish(&p);
+  if (!status) {
+    *out = *p.st;
+    if (n_tables) *n_tables = p.n_tab;
+  } else
+    vf_state_tables_free(tables, p.n_tab);
   free(line);
-  free(st);
+  free(p.st);
   return status;
 }
 
