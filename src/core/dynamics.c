@@ -464,215 +464,293 @@ static int adapted_harmonics(const vf_shape *s, const vf_dynamics_options *o) {
   return N;
 }
 
+/* One vf_dynamics_run: the options as the run adapts them, its report, the current shape
+ * and time, the output schedule, the stepper's statistics and cache, and the context and
+ * state of the discrete model (one N) being integrated. */
+typedef struct run_state {
+  vf_dynamics_options opt;
+  vf_dynamics_report rep;
+  vf_shape current;
+  double t, t_start, t_end, every;
+  vf_history_fn history;
+  void *hctx;
+  vf_stepper_stats stats;
+  /* F, the Jacobian and Radau's stage values carry over from one output interval to
+   * the next (not across a change of N or a redone interval: a different y) */
+  vf_stepper_cache cache;
+  long steps, rejected, newton_failures, rhs, jac;
+  run_ctx *c;
+  vf_ode_system sys;
+  double *y;
+  /* The drift budget: area and volume may drift by half of drift_tol over the whole
+   * run, in proportion to time.  An output interval that spends more than its share
+   * is done again from the last output at a quarter more harmonics (and N is not
+   * lowered below that for the rest of the run): the tail rule measures the shape's
+   * coefficients, but the truncated tension series shows first in the conservation
+   * (the v = 0.2 run at 1.15 rate_c kept its tail below tolerance at N = 123 while
+   * its drift grew from 1e-10 to 1e-7 as the tube thinned). */
+  double budget;
+  double *y_output; /* the state at the last output, its time and drift */
+  double t_output, drift_output;
+  int resized; /* the model ends: `current` is the shape of the next one */
+} run_state;
+
+/* The end of the next output interval; *output 0 for a checkpoint.  An output interval
+ * longer than a sixteenth of the run (a run without every=) is cut into checkpoints of
+ * that length, where the drift budget and the tail rule act as at an output but no
+ * history row is written: otherwise the budget would be checked first at the end,
+ * after the drift had stopped the run. */
+static double next_target(const run_state *rs, int *output) {
+  const double t = rs->t, t_end = rs->t_end, every = rs->every;
+  double target = t_end;
+  if (every > 0.0) {
+    const double k = floor(t / every + 1e-9) + 1.0;
+    target = fmin(t_end, k * every);
+    /* an end that differs from a multiple of `every` by round-off (t_end from a
+     * unit conversion) belongs to that output, not to an extra one */
+    if (t_end - target <= 1e-9 * every) target = t_end;
+  }
+  *output = 1;
+  const double piece = (t_end - rs->t_start) / 16.0;
+  if (rs->budget > 0.0 && rs->opt.tail_tol > 0.0 && target - t > piece * (1.0 + 1e-9)) {
+    target = t + piece;
+    *output = 0;
+  }
+  return target;
+}
+
+static void add_stats(run_state *rs) {
+  const vf_stepper_stats *stats = &rs->stats;
+  rs->steps += stats->steps, rs->rejected += stats->rejected;
+  rs->newton_failures += stats->newton_failures;
+  rs->rhs += stats->rhs_evaluations, rs->jac += stats->jacobian_evaluations;
+}
+
+/* An accepted step between outputs outgrew N: N raised (1) to go on to the same output
+ * in the next model, or (0) it cannot be after all, which the next output says. */
+static int raise_between_outputs(run_state *rs) {
+  vf_dynamics_unpack(rs->y, &rs->current);
+  const int nn = adapted_harmonics(&rs->current, &rs->opt);
+  vf_shape resampled = rs->current;
+  if (nn > rs->current.n_harmonics && vf_shape_resample(&resampled, nn) == VF_OK) {
+    rs->current = resampled;
+    rs->rep.resolution_changes++;
+    rs->resized = 1;
+    return 1;
+  }
+  rs->c->can_raise = 0;
+  return 0;
+}
+
+/* At an output or checkpoint whose drift (INFINITY after a drift stop) is measured: an
+ * interval that overran the drift budget is done again from the last output at a
+ * quarter more harmonics (rs->resized); else the output is the new reference.
+ * VF_EDRIFT after a drift stop that cannot be redone. */
+static int check_drift_budget(run_state *rs, int drift_stop, int nmax) {
+  const run_ctx *c = rs->c;
+  const double drift = drift_stop ? INFINITY : fmax(c->area_drift, c->volume_drift);
+  if (drift - rs->drift_output > rs->budget * (rs->t - rs->t_output) &&
+      rs->current.n_harmonics < nmax) {
+    vf_dynamics_unpack(rs->y_output, &rs->current);
+    int nn = rs->current.n_harmonics + (rs->current.n_harmonics + 3) / 4;
+    if (nn > nmax) nn = nmax;
+    vf_shape resampled = rs->current;
+    if (vf_shape_resample(&resampled, nn) == VF_OK) {
+      rs->current = resampled;
+      rs->t = rs->t_output;
+      if (rs->opt.min_harmonics < nn) rs->opt.min_harmonics = nn;
+      rs->rep.resolution_changes++;
+      rs->rep.drift_refinements++;
+      rs->resized = 1;
+      return VF_OK;
+    }
+  }
+  if (drift_stop) return VF_EDRIFT;
+  memcpy(rs->y_output, rs->y, (size_t)c->n * sizeof *rs->y);
+  rs->t_output = rs->t;
+  rs->drift_output = drift;
+  return VF_OK;
+}
+
+/* The tail rule at an output: N raised or lowered (rs->resized), or VF_ERESOLUTION when
+ * the shape needs more harmonics than allowed. */
+static int adapt_at_output(run_state *rs) {
+  run_ctx *c = rs->c;
+  vf_dynamics_unpack(rs->y, &rs->current);
+  const int nn = adapted_harmonics(&rs->current, &rs->opt);
+  if (nn < 0) {
+    /* The shape now needs more harmonics than allowed: the state at this
+     * output still passed every check, so it is kept and the run stops
+     * rather than go on unresolved. */
+    memcpy(c->last_good, rs->y, (size_t)c->n * sizeof *rs->y);
+    c->t_last_good = rs->t;
+    snprintf(rs->rep.fault, sizeof rs->rep.fault,
+             "the coefficient tail %.2g is above %.2g and N = %d cannot be raised (limit %d)",
+             vf_dynamics_tail(&rs->current, 0.2), rs->opt.tail_tol, rs->current.n_harmonics,
+             rs->opt.max_harmonics > 0 ? rs->opt.max_harmonics : VF_MAX_HARMONICS);
+    return VF_ERESOLUTION;
+  }
+  /* raised at the end too (relax runs in chunks that each end there), lowered
+   * only while the run goes on */
+  if (nn > rs->current.n_harmonics || (nn < rs->current.n_harmonics && rs->t < rs->t_end)) {
+    vf_shape resampled = rs->current;
+    if (vf_shape_resample(&resampled, nn) == VF_OK) {
+      rs->current = resampled; /* y keeps the old layout until the context is rebuilt */
+      rs->rep.resolution_changes++;
+      rs->resized = 1;
+    }
+  }
+  return VF_OK;
+}
+
+/* The output intervals of one discrete model, until the run ends, fails or the model
+ * changes (rs->resized). */
+static int run_intervals(run_state *rs) {
+  run_ctx *c = rs->c;
+  while (rs->t < rs->t_end) {
+    int output;
+    const double target = next_target(rs, &output);
+    int st = vf_stepper_integrate_cached(&rs->sys, &rs->opt.stepper, &rs->t, target, rs->y,
+                                         &rs->stats, &rs->cache);
+    add_stats(rs);
+    if (st == RUN_NEEDS_HARMONICS && rs->t >= target) {
+      /* the step that outgrew N landed on the output time: output that state first
+       * (below, where N is then raised), or the output would be skipped */
+      st = VF_OK;
+    } else if (st == RUN_NEEDS_HARMONICS) {
+      /* an accepted step between outputs: raise N and go on to the same output */
+      if (raise_between_outputs(rs)) return VF_OK;
+      continue;
+    }
+    const int nmax = rs->opt.max_harmonics > 0 ? rs->opt.max_harmonics : VF_MAX_HARMONICS;
+    /* a step whose drift passed drift_tol itself (a tube that thins fast within one
+     * interval) overran the budget too: the interval is done again while N can rise */
+    const int drift_stop = st == VF_EDRIFT && rs->budget > 0.0 && rs->opt.tail_tol > 0.0 &&
+                           rs->current.n_harmonics < nmax;
+    if (drift_stop) st = VF_OK;
+    if (st) return st;
+    if (rs->budget > 0.0 && rs->opt.tail_tol > 0.0 &&
+        (drift_stop || measure_drift(c, rs->y) == VF_OK)) {
+      st = check_drift_budget(rs, drift_stop, nmax);
+      if (st || rs->resized) return st;
+    }
+    if (output) {
+      rs->rep.outputs++;
+      st = emit_history(c, rs->y, rs->t, &rs->opt.stepper, rs->stats.h_last, rs->history, rs->hctx);
+      if (st) return st;
+      rs->rep.max_normal_velocity = c->info.max_normal_velocity; /* of this output's state */
+    }
+    st = adapt_at_output(rs);
+    if (st || rs->resized) return st;
+  }
+  return VF_OK;
+}
+
+/* After a failure: the last state that passed every check, and the fault in words. */
+static void keep_last_good(run_state *rs, int st) {
+  const run_ctx *c = rs->c;
+  memcpy(rs->y, c->last_good, (size_t)c->n * sizeof *rs->y);
+  rs->t = c->t_last_good;
+  if (st == VF_EBADSHAPE && !rs->rep.fault[0]) {
+    if (c->meridian.fault != VF_MERIDIAN_OK)
+      vf_meridian_describe(&c->meridian, rs->rep.fault, sizeof rs->rep.fault);
+    else
+      snprintf(rs->rep.fault, sizeof rs->rep.fault,
+               "the meridian reached the axis or stopped being a regular curve");
+  }
+}
+
+/* One discrete model from rs->current: its context (in *c, kept for the caller to
+ * free), the intervals, and the last good state after a failure.  *done: the run ends
+ * here (rs->current is then its final shape). */
+static int run_model(run_state *rs, run_ctx *c, vf_velocity_fn velocity, void *vctx, double rate,
+                     int *done) {
+  *done = 1;
+  /* (Re)build the context for the current N; the reference A, V stay fixed. */
+  int st = ctx_init(c, velocity, vctx, &rs->current, rate, &rs->opt);
+  if (st) return st;
+  rs->opt.reference_area = c->area0;
+  rs->opt.reference_volume = c->volume0;
+  free(rs->y);
+  rs->y = malloc((size_t)c->n * sizeof *rs->y);
+  if (!rs->y) return VF_ENOMEM;
+  vf_dynamics_pack(&rs->current, rs->y);
+  memcpy(c->last_good, rs->y, (size_t)c->n * sizeof *rs->y);
+  c->t_last_good = rs->t;
+  rs->c = c;
+  rs->sys = (vf_ode_system){c->n, run_rhs, run_jacobian, run_observer, c};
+  rs->resized = 0;
+  rs->y_output = malloc((size_t)c->n * sizeof *rs->y_output);
+  if (!rs->y_output) return VF_ENOMEM;
+  memcpy(rs->y_output, rs->y, (size_t)c->n * sizeof *rs->y);
+  rs->t_output = rs->t;
+  rs->drift_output = 0.0;
+  if (measure_drift(c, rs->y) == VF_OK) rs->drift_output = fmax(c->area_drift, c->volume_drift);
+  const double t_end = rs->t_end, t_start = rs->t_start;
+  rs->budget = rs->opt.drift_budget > 0.0 ? rs->opt.drift_budget
+               : t_end > t_start          ? 0.5 * c->drift_tol / (t_end - t_start)
+                                          : 0.0;
+  st = run_intervals(rs);
+  free(rs->y_output);
+  rs->y_output = NULL;
+  if (st) keep_last_good(rs, st);
+  if (!rs->resized || st) {
+    vf_dynamics_unpack(rs->y, &rs->current);
+    return st;
+  }
+  *done = 0;
+  return VF_OK;
+}
+
 int vf_dynamics_run(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double rate, double *t,
                     double t_end, double every, const vf_dynamics_options *o, vf_history_fn history,
                     void *hctx, vf_dynamics_report *report) {
   if (!velocity || !shape || !t || !o || !isfinite(rate) || !isfinite(t_end) || t_end < *t ||
       !(every >= 0.0))
     return VF_EINVAL;
-  vf_dynamics_options opt = *o;
-  vf_dynamics_report rep;
-  memset(&rep, 0, sizeof rep);
-  vf_shape current = *shape;
-  double tt = *t;
-  const double t_run0 = *t;
+  run_state rs;
+  memset(&rs, 0, sizeof rs);
+  rs.opt = *o;
+  rs.current = *shape;
+  rs.t = rs.t_start = *t;
+  rs.t_end = t_end;
+  rs.every = every;
+  rs.history = history;
+  rs.hctx = hctx;
   int st = VF_OK;
-  vf_stepper_stats stats;
-  memset(&stats, 0, sizeof stats);
-  /* F, the Jacobian and Radau's stage values carry over from one output interval to
-   * the next (not across a change of N or a redone interval: a different y) */
-  vf_stepper_cache cache;
-  memset(&cache, 0, sizeof cache);
-  long steps = 0, rejected = 0, newton_failures = 0, rhs = 0, jac = 0;
   run_ctx c;
   int have_ctx = 0;
-  double *y = NULL;
   while (1) {
-    /* (Re)build the context for the current N; the reference A, V stay fixed. */
-    st = ctx_init(&c, velocity, vctx, &current, rate, &opt);
+    int done;
+    st = run_model(&rs, &c, velocity, vctx, rate, &done);
     have_ctx = 1;
-    if (st) break;
-    opt.reference_area = c.area0;
-    opt.reference_volume = c.volume0;
-    free(y);
-    y = malloc((size_t)c.n * sizeof *y);
-    if (!y) {
-      st = VF_ENOMEM;
-      break;
-    }
-    vf_dynamics_pack(&current, y);
-    memcpy(c.last_good, y, (size_t)c.n * sizeof *y);
-    c.t_last_good = tt;
-    vf_ode_system sys = {c.n, run_rhs, run_jacobian, run_observer, &c};
-    int resized = 0;
-    /* The drift budget: area and volume may drift by half of drift_tol over the whole
-     * run, in proportion to time.  An output interval that spends more than its share
-     * is done again from the last output at a quarter more harmonics (and N is not
-     * lowered below that for the rest of the run): the tail rule measures the shape's
-     * coefficients, but the truncated tension series shows first in the conservation
-     * (the v = 0.2 run at 1.15 rate_c kept its tail below tolerance at N = 123 while
-     * its drift grew from 1e-10 to 1e-7 as the tube thinned). */
-    double *y_output = malloc((size_t)c.n * sizeof *y_output);
-    if (!y_output) {
-      st = VF_ENOMEM;
-      break;
-    }
-    memcpy(y_output, y, (size_t)c.n * sizeof *y);
-    double t_output = tt, drift_output = 0.0;
-    if (measure_drift(&c, y) == VF_OK) drift_output = fmax(c.area_drift, c.volume_drift);
-    const double budget = opt.drift_budget > 0.0 ? opt.drift_budget
-                          : t_end > t_run0       ? 0.5 * c.drift_tol / (t_end - t_run0)
-                                                 : 0.0;
-    while (tt < t_end) {
-      double target = t_end;
-      if (every > 0.0) {
-        const double k = floor(tt / every + 1e-9) + 1.0;
-        target = fmin(t_end, k * every);
-        /* an end that differs from a multiple of `every` by round-off (t_end from a
-         * unit conversion) belongs to that output, not to an extra one */
-        if (t_end - target <= 1e-9 * every) target = t_end;
-      }
-      /* An output interval longer than a sixteenth of the run (a run without every=) is cut
-       * into checkpoints of that length, where the drift budget and the tail rule act as at
-       * an output but no history row is written: otherwise the budget would be checked
-       * first at the end, after the drift had stopped the run. */
-      int output = 1;
-      const double piece = (t_end - t_run0) / 16.0;
-      if (budget > 0.0 && opt.tail_tol > 0.0 && target - tt > piece * (1.0 + 1e-9)) {
-        target = tt + piece;
-        output = 0;
-      }
-      st = vf_stepper_integrate_cached(&sys, &opt.stepper, &tt, target, y, &stats, &cache);
-      steps += stats.steps, rejected += stats.rejected;
-      newton_failures += stats.newton_failures;
-      rhs += stats.rhs_evaluations, jac += stats.jacobian_evaluations;
-      if (st == RUN_NEEDS_HARMONICS && tt >= target) {
-        /* the step that outgrew N landed on the output time: output that state first
-         * (below, where N is then raised), or the output would be skipped */
-        st = VF_OK;
-      } else if (st == RUN_NEEDS_HARMONICS) {
-        /* an accepted step between outputs: raise N and go on to the same output */
-        st = VF_OK;
-        vf_dynamics_unpack(y, &current);
-        const int nn = adapted_harmonics(&current, &opt);
-        vf_shape resampled = current;
-        if (nn > current.n_harmonics && vf_shape_resample(&resampled, nn) == VF_OK) {
-          current = resampled;
-          rep.resolution_changes++;
-          resized = 1;
-          break;
-        }
-        c.can_raise = 0; /* cannot raise after all: the next output says so */
-        continue;
-      }
-      const int nmax = opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS;
-      /* a step whose drift passed drift_tol itself (a tube that thins fast within one
-       * interval) overran the budget too: the interval is done again while N can rise */
-      const int drift_stop =
-          st == VF_EDRIFT && budget > 0.0 && opt.tail_tol > 0.0 && current.n_harmonics < nmax;
-      if (drift_stop) st = VF_OK;
-      if (st) break;
-      if (budget > 0.0 && opt.tail_tol > 0.0 && (drift_stop || measure_drift(&c, y) == VF_OK)) {
-        const double drift = drift_stop ? INFINITY : fmax(c.area_drift, c.volume_drift);
-        if (drift - drift_output > budget * (tt - t_output) && current.n_harmonics < nmax) {
-          vf_dynamics_unpack(y_output, &current);
-          int nn = current.n_harmonics + (current.n_harmonics + 3) / 4;
-          if (nn > nmax) nn = nmax;
-          vf_shape resampled = current;
-          if (vf_shape_resample(&resampled, nn) == VF_OK) {
-            current = resampled;
-            tt = t_output;
-            if (opt.min_harmonics < nn) opt.min_harmonics = nn;
-            rep.resolution_changes++;
-            rep.drift_refinements++;
-            resized = 1;
-            break;
-          }
-        }
-        if (drift_stop) {
-          st = VF_EDRIFT;
-          break;
-        }
-        memcpy(y_output, y, (size_t)c.n * sizeof *y);
-        t_output = tt;
-        drift_output = drift;
-      }
-      if (output) {
-        rep.outputs++;
-        st = emit_history(&c, y, tt, &opt.stepper, stats.h_last, history, hctx);
-        if (st) break;
-        rep.max_normal_velocity = c.info.max_normal_velocity; /* of this output's state */
-      }
-      vf_dynamics_unpack(y, &current);
-      const int nn = adapted_harmonics(&current, &opt);
-      if (nn < 0) {
-        /* The shape now needs more harmonics than allowed: the state at this
-         * output still passed every check, so it is kept and the run stops
-         * rather than go on unresolved. */
-        memcpy(c.last_good, y, (size_t)c.n * sizeof *y);
-        c.t_last_good = tt;
-        snprintf(rep.fault, sizeof rep.fault,
-                 "the coefficient tail %.2g is above %.2g and N = %d cannot be raised (limit %d)",
-                 vf_dynamics_tail(&current, 0.2), opt.tail_tol, current.n_harmonics,
-                 opt.max_harmonics > 0 ? opt.max_harmonics : VF_MAX_HARMONICS);
-        st = VF_ERESOLUTION;
-        break;
-      }
-      /* raised at the end too (relax runs in chunks that each end there), lowered
-       * only while the run goes on */
-      if (nn > current.n_harmonics || (nn < current.n_harmonics && tt < t_end)) {
-        vf_shape resampled = current;
-        if (vf_shape_resample(&resampled, nn) == VF_OK) {
-          current = resampled; /* y keeps the old layout until the context is rebuilt */
-          rep.resolution_changes++;
-          resized = 1;
-          break;
-        }
-      }
-    }
-    free(y_output);
-    if (st) {
-      /* keep the last state that passed every check */
-      memcpy(y, c.last_good, (size_t)c.n * sizeof *y);
-      tt = c.t_last_good;
-      if (st == VF_EBADSHAPE && !rep.fault[0]) {
-        if (c.meridian.fault != VF_MERIDIAN_OK)
-          vf_meridian_describe(&c.meridian, rep.fault, sizeof rep.fault);
-        else
-          snprintf(rep.fault, sizeof rep.fault,
-                   "the meridian reached the axis or stopped being a regular curve");
-      }
-    }
-    if (!resized || st) {
-      vf_dynamics_unpack(y, &current);
-      break;
-    }
-    if (opt.regauge) (void)opt.regauge(opt.regauge_ctx, &current);
-    measure_drift(&c, y);
+    if (done) break;
+    if (rs.opt.regauge) (void)rs.opt.regauge(rs.opt.regauge_ctx, &rs.current);
+    measure_drift(&c, rs.y);
     ctx_free(&c);
     have_ctx = 0;
   }
   if (have_ctx) {
-    if (y && c.f0) {
-      measure_drift(&c, y);
-      rep.area_drift = c.area_drift;
-      rep.volume_drift = c.volume_drift;
+    if (rs.y && c.f0) {
+      measure_drift(&c, rs.y);
+      rs.rep.area_drift = c.area_drift;
+      rs.rep.volume_drift = c.volume_drift;
       /* max |v.n| is that of the last output: a context rebuilt at the end for a
        * new N (the same shape, exactly resampled) has not evaluated the velocity */
     }
     ctx_free(&c);
   }
-  vf_stepper_cache_free(&cache);
-  rep.stats = stats;
-  rep.stats.steps = steps, rep.stats.rejected = rejected;
-  rep.stats.newton_failures = newton_failures;
-  rep.stats.rhs_evaluations = rhs, rep.stats.jacobian_evaluations = jac;
-  if (y) {
-    *shape = current;
-    *t = tt;
+  vf_stepper_cache_free(&rs.cache);
+  rs.rep.stats = rs.stats;
+  rs.rep.stats.steps = rs.steps, rs.rep.stats.rejected = rs.rejected;
+  rs.rep.stats.newton_failures = rs.newton_failures;
+  rs.rep.stats.rhs_evaluations = rs.rhs, rs.rep.stats.jacobian_evaluations = rs.jac;
+  if (rs.y) {
+    *shape = rs.current;
+    *t = rs.t;
   }
-  free(y);
-  if (report) *report = rep;
+  free(rs.y);
+  if (report) *report = rs.rep;
   return st;
 }
 
