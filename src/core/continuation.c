@@ -251,6 +251,195 @@ static const double *jacobian_for(const cont_work *w, const double *x) {
   return memcmp(w->jac_at, x, (size_t)(w->n + 1) * sizeof *x) ? NULL : w->jy;
 }
 
+/* One vf_continuation_run: the work and the branch's points, in one block. */
+typedef struct cont_run {
+  cont_work w;
+  double *block;
+  double *x0, *t0; /* the last point on the branch and its tangent */
+  double *x1, *t1; /* the next point and its tangent */
+  double *xprev, *tprev;
+  int have_prev; /* xprev, tprev: the point before x0 on the branch (Hermite predictor) */
+  int fresh_points, first_failed;
+} cont_run;
+
+static int cont_run_alloc(cont_run *c, int n, double lambda_weight) {
+  const int m = n + 1;
+  cont_work *w = &c->w;
+  w->n = n;
+  w->w2 = lambda_weight * lambda_weight;
+  w->max_steps = 16;
+  c->block =
+      malloc(((size_t)n * n + (size_t)m * m + 13 * (size_t)m + (size_t)w->max_steps * (m + 1)) *
+             sizeof(double));
+  w->perm = gsl_permutation_alloc((size_t)m);
+  if (!c->block || !w->perm) {
+    free(c->block);
+    if (w->perm) gsl_permutation_free(w->perm);
+    return VF_ENOMEM;
+  }
+  w->have_jac = 0;
+  w->jacobians = 0;
+  w->jy = c->block;
+  w->big = w->jy + (size_t)n * n;
+  w->g = w->big + (size_t)m * m;
+  w->jl = w->g + m;
+  w->rhs = w->jl + m;
+  w->x = w->rhs + m;
+  w->xt = w->x + m;
+  c->x0 = w->xt + m, c->t0 = c->x0 + m, c->t1 = c->t0 + m, c->x1 = c->t1 + m;
+  w->jac_at = c->x1 + m;
+  c->xprev = w->jac_at + m, c->tprev = c->xprev + m;
+  w->steps = c->tprev + m;
+  w->step_norm2 = w->steps + (size_t)w->max_steps * m;
+  c->have_prev = 0;
+  c->fresh_points = 0, c->first_failed = 0;
+  return VF_OK;
+}
+
+static void cont_run_free(cont_run *c) {
+  free(c->block);
+  gsl_permutation_free(c->w.perm);
+}
+
+/* The first point: y converged at fixed lambda, its tangent with the requested
+ * orientation, and the callback's. */
+static int start_branch(const vf_residual_system *sys, cont_run *c, double *y, double lambda,
+                        int direction, const vf_continuation_options *o, vf_branch_callback cb,
+                        void *ctx) {
+  const int n = c->w.n, m = n + 1;
+  vf_newton_report nr;
+  int st = vf_newton_solve(sys, lambda, y, &o->newton, &nr);
+  if (st) return st;
+  memcpy(c->x0, y, (size_t)n * sizeof *c->x0);
+  c->x0[n] = lambda;
+  st = tangent_at(sys, &c->w, c->x0, NULL, c->t0);
+  if (st) return st;
+  if ((direction >= 0) != (c->t0[n] >= 0.0))
+    for (int j = 0; j < m; ++j) c->t0[j] = -c->t0[j];
+  if (cb) {
+    vf_branch_point p = {c->x0[n], c->x0, c->t0, 0, nr.iterations, jacobian_for(&c->w, c->x0),
+                         0.0,      0.0,   NULL};
+    st = cb(ctx, &p);
+  }
+  return st;
+}
+
+/* The corrector from the predicted point a step ds along the branch (w.x on success),
+ * and the predictor's distance to the point, for the callback. */
+static int correct_step(const vf_residual_system *sys, cont_run *c,
+                        const vf_continuation_options *o, double ds, int *its, double *predicted) {
+  cont_work *w = &c->w;
+  const int n = w->n, m = n + 1;
+  const double *start = NULL;
+  if (o->predictor == 1 && c->have_prev &&
+      hermite_predictor(w, c->xprev, c->tprev, c->x0, c->t0, ds, w->xt))
+    start = w->xt;
+  const int st =
+      corrector(sys, w, c->x0, c->t0, ds, start, o->corrector_jacobian || c->fresh_points > 0,
+                o->plain_chord, &o->newton, its, &c->first_failed);
+  /* a first step that failed to halve the residual will fail at the next points too
+   * (the branch's nonlinearity changes slowly): start the next eight on a Jacobian at
+   * their predicted points, then try the last point's again */
+  if (c->first_failed && !o->plain_chord)
+    c->fresh_points = 8;
+  else if (c->fresh_points > 0)
+    c->fresh_points--;
+  double distance2 = 0.0;
+  if (!st)
+    for (int j = 0; j < m; ++j) {
+      const double d = w->x[j] - (start ? start[j] : c->x0[j] + ds * c->t0[j]);
+      distance2 += (j == n ? w->w2 : 1.0) * d * d;
+    }
+  *predicted = sqrt(distance2);
+  return st;
+}
+
+/* The fold between x0 and x1 (the lambda component of the tangent changes sign), located
+ * by regula falsi in the step length, counted in the report and passed to the callback. */
+static int locate_fold(const vf_residual_system *sys, cont_run *c, const vf_continuation_options *o,
+                       double ds, vf_continuation_report *r, vf_branch_callback cb, void *ctx) {
+  cont_work *w = &c->w;
+  const int n = w->n, m = n + 1;
+  const double *x0 = c->x0, *t0 = c->t0;
+  double sa = 0.0, fa = t0[n], sb = ds, fb = c->t1[n];
+  double lam_prev = NAN, lam = c->x1[n], s_prev = NAN;
+  double *tf = malloc((size_t)m * sizeof *tf), *xf = malloc((size_t)m * sizeof *xf);
+  if (!tf || !xf) {
+    free(tf);
+    free(xf);
+    return VF_ENOMEM;
+  }
+  memcpy(xf, c->x1, (size_t)m * sizeof *xf);
+  memcpy(tf, c->t1, (size_t)m * sizeof *tf);
+  int side = 0;
+  for (int it = 0; it < 60; ++it) {
+    /* Illinois-modified regula falsi on s -> t_lambda(s). */
+    double s = sb - fb * (sb - sa) / (fb - fa);
+    int ci;
+    int failed;
+    if (corrector(sys, w, x0, t0, s, NULL, 0, o->plain_chord, &o->newton, &ci, &failed)) break;
+    double *tt = w->xt; /* scratch, m values */
+    if (tangent_at(sys, w, w->x, t0, tt)) break;
+    memcpy(xf, w->x, (size_t)m * sizeof *xf);
+    memcpy(tf, tt, (size_t)m * sizeof *tf);
+    lam_prev = lam;
+    lam = w->x[n];
+    const double fs = tt[n];
+    if (fs * fa < 0.0) { /* root in [sa, s] */
+      sb = s, fb = fs;
+      if (side == 1) fa *= 0.5; /* Illinois: the same end kept twice */
+      side = 1;
+    } else { /* root in [s, sb] */
+      sa = s, fa = fs;
+      if (side == -1) fb *= 0.5;
+      side = -1;
+    }
+    /* lambda is stationary at the fold, so it settles long before the point does
+     * (an error e in s moves lambda by O(e^2) but the shape by O(e)): ask for
+     * both, so that the fold's shape (L_c) is as good as its lambda */
+    const int settled = fabs(s - s_prev) <= 1e-7 * ds || fabs(sb - sa) <= 1e-9 * ds;
+    if ((fabs(lam - lam_prev) <= o->fold_tol * fabs(lam) && settled) || fs == 0.0) break;
+    s_prev = s;
+  }
+  if (r->folds < 8) r->fold_lambda[r->folds] = xf[n];
+  r->folds++;
+  int st = VF_OK;
+  if (cb) {
+    vf_branch_point p = {xf[n], xf, tf, 1, 0, jacobian_for(w, xf), 0.0, 0.0, NULL};
+    st = cb(ctx, &p);
+  }
+  free(tf);
+  free(xf);
+  return st;
+}
+
+/* The step from x0 to x1 crossed lambda_end: the last point lands on it by Newton at
+ * fixed lambda (from the linear interpolation; x1 itself where Newton fails). */
+static int land_on_end(const vf_residual_system *sys, cont_run *c, const vf_continuation_options *o,
+                       double ds, int its, vf_continuation_report *r, vf_branch_callback cb,
+                       void *ctx) {
+  cont_work *w = &c->w;
+  const int n = w->n, m = n + 1;
+  double *x0 = c->x0, *x1 = c->x1;
+  const double f = (o->lambda_end - x0[n]) / (x1[n] - x0[n]);
+  for (int j = 0; j < n; ++j) w->xt[j] = x0[j] + f * (x1[j] - x0[j]);
+  vf_newton_report nr;
+  if (vf_newton_solve(sys, o->lambda_end, w->xt, &o->newton, &nr) == VF_OK) {
+    memcpy(x1, w->xt, (size_t)n * sizeof *x1);
+    x1[n] = o->lambda_end;
+    its = nr.iterations;
+  }
+  memcpy(x0, x1, (size_t)m * sizeof *x0);
+  r->points++;
+  int st = VF_OK;
+  if (cb) {
+    vf_branch_point p = {x0[n], x0, c->t1, 0, its, jacobian_for(w, x0), ds, 0.0, NULL};
+    st = cb(ctx, &p);
+  }
+  r->reason = 0;
+  return st;
+}
+
 int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda, int direction,
                         const vf_continuation_options *o, vf_branch_callback cb, void *ctx,
                         vf_continuation_report *rep) {
@@ -259,50 +448,12 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   vf_continuation_report local;
   vf_continuation_report *r = rep ? rep : &local;
   memset(r, 0, sizeof *r);
-  cont_work w;
-  w.n = n;
-  w.w2 = o->lambda_weight * o->lambda_weight;
-  w.max_steps = 16;
-  double *block =
-      malloc(((size_t)n * n + (size_t)m * m + 13 * (size_t)m + (size_t)w.max_steps * (m + 1)) *
-             sizeof(double));
-  w.perm = gsl_permutation_alloc((size_t)m);
-  if (!block || !w.perm) {
-    free(block);
-    if (w.perm) gsl_permutation_free(w.perm);
-    return VF_ENOMEM;
-  }
-  w.have_jac = 0;
-  w.jacobians = 0;
-  w.jy = block;
-  w.big = w.jy + (size_t)n * n;
-  w.g = w.big + (size_t)m * m;
-  w.jl = w.g + m;
-  w.rhs = w.jl + m;
-  w.x = w.rhs + m;
-  w.xt = w.x + m;
-  double *x0 = w.xt + m, *t0 = x0 + m, *t1 = t0 + m, *x1 = t1 + m;
-  w.jac_at = x1 + m;
-  double *xprev = w.jac_at + m, *tprev = xprev + m;
-  w.steps = tprev + m;
-  w.step_norm2 = w.steps + (size_t)w.max_steps * m;
-  int have_prev = 0; /* xprev, tprev: the point before x0 on the branch (Hermite predictor) */
-  int fresh_points = 0, first_failed = 0;
-  /* Start: converge at fixed lambda, tangent with the requested orientation. */
-  vf_newton_report nr;
-  int st = vf_newton_solve(sys, *lambda, y, &o->newton, &nr);
+  cont_run c;
+  if (cont_run_alloc(&c, n, o->lambda_weight)) return VF_ENOMEM;
+  cont_work *w = &c.w;
+  double *x0 = c.x0, *t0 = c.t0, *x1 = c.x1, *t1 = c.t1;
+  int st = start_branch(sys, &c, y, *lambda, direction, o, cb, ctx);
   if (st) goto done;
-  memcpy(x0, y, (size_t)n * sizeof *x0);
-  x0[n] = *lambda;
-  st = tangent_at(sys, &w, x0, NULL, t0);
-  if (st) goto done;
-  if ((direction >= 0) != (t0[n] >= 0.0))
-    for (int j = 0; j < m; ++j) t0[j] = -t0[j];
-  if (cb) {
-    vf_branch_point p = {x0[n], x0, t0, 0, nr.iterations, jacobian_for(&w, x0), 0.0, 0.0, NULL};
-    st = cb(ctx, &p);
-    if (st) goto done;
-  }
   r->points = 1;
   double ds = o->ds;
   r->reason = 1;
@@ -312,29 +463,12 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       break;
     }
     int its = 0;
-    const double *start = NULL;
-    if (o->predictor == 1 && have_prev && hermite_predictor(&w, xprev, tprev, x0, t0, ds, w.xt))
-      start = w.xt;
-    double predicted = 0.0; /* the predictor's distance to the point, for the callback */
-    st = corrector(sys, &w, x0, t0, ds, start, o->corrector_jacobian || fresh_points > 0,
-                   o->plain_chord, &o->newton, &its, &first_failed);
-    /* a first step that failed to halve the residual will fail at the next points too
-     * (the branch's nonlinearity changes slowly): start the next eight on a Jacobian at
-     * their predicted points, then try the last point's again */
-    if (first_failed && !o->plain_chord)
-      fresh_points = 8;
-    else if (fresh_points > 0)
-      fresh_points--;
-    if (!st)
-      for (int j = 0; j < m; ++j) {
-        const double d = w.x[j] - (start ? start[j] : x0[j] + ds * t0[j]);
-        predicted += (j == n ? w.w2 : 1.0) * d * d;
-      }
-    predicted = sqrt(predicted);
+    double predicted;
+    st = correct_step(sys, &c, o, ds, &its, &predicted);
     if (st) {
       if (st == VF_ECANCELLED) break;
       /* a Jacobian refreshed at a diverging iterate is no chord for the retry */
-      if (!jacobian_for(&w, x0)) w.have_jac = 0;
+      if (!jacobian_for(w, x0)) w->have_jac = 0;
       ds *= 0.5;
       if (ds < o->ds_min) {
         r->reason = 3;
@@ -344,85 +478,23 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
       st = VF_OK;
       continue;
     }
-    memcpy(x1, w.x, (size_t)m * sizeof *x1);
-    st = tangent_at(sys, &w, x1, t0, t1);
+    memcpy(x1, w->x, (size_t)m * sizeof *x1);
+    st = tangent_at(sys, w, x1, t0, t1);
     if (st) break;
-    /* Fold: the lambda component of the tangent changes sign. */
     if (t0[n] * t1[n] < 0.0) {
-      double sa = 0.0, fa = t0[n], sb = ds, fb = t1[n];
-      double lam_prev = NAN, lam = x1[n], s_prev = NAN;
-      double *tf = malloc((size_t)m * sizeof *tf), *xf = malloc((size_t)m * sizeof *xf);
-      if (!tf || !xf) {
-        free(tf);
-        free(xf);
-        st = VF_ENOMEM;
-        break;
-      }
-      memcpy(xf, x1, (size_t)m * sizeof *xf);
-      memcpy(tf, t1, (size_t)m * sizeof *tf);
-      int side = 0;
-      for (int it = 0; it < 60; ++it) {
-        /* Illinois-modified regula falsi on s -> t_lambda(s). */
-        double s = sb - fb * (sb - sa) / (fb - fa);
-        int ci;
-        int failed;
-        if (corrector(sys, &w, x0, t0, s, NULL, 0, o->plain_chord, &o->newton, &ci, &failed)) break;
-        double *tt = w.xt; /* scratch, m values */
-        if (tangent_at(sys, &w, w.x, t0, tt)) break;
-        memcpy(xf, w.x, (size_t)m * sizeof *xf);
-        memcpy(tf, tt, (size_t)m * sizeof *tf);
-        lam_prev = lam;
-        lam = w.x[n];
-        const double fs = tt[n];
-        if (fs * fa < 0.0) { /* root in [sa, s] */
-          sb = s, fb = fs;
-          if (side == 1) fa *= 0.5; /* Illinois: the same end kept twice */
-          side = 1;
-        } else { /* root in [s, sb] */
-          sa = s, fa = fs;
-          if (side == -1) fb *= 0.5;
-          side = -1;
-        }
-        /* lambda is stationary at the fold, so it settles long before the point does
-         * (an error e in s moves lambda by O(e^2) but the shape by O(e)): ask for
-         * both, so that the fold's shape (L_c) is as good as its lambda */
-        const int settled = fabs(s - s_prev) <= 1e-7 * ds || fabs(sb - sa) <= 1e-9 * ds;
-        if ((fabs(lam - lam_prev) <= o->fold_tol * fabs(lam) && settled) || fs == 0.0) break;
-        s_prev = s;
-      }
-      if (r->folds < 8) r->fold_lambda[r->folds] = xf[n];
-      r->folds++;
-      if (cb) {
-        vf_branch_point p = {xf[n], xf, tf, 1, 0, jacobian_for(&w, xf), 0.0, 0.0, NULL};
-        st = cb(ctx, &p);
-      }
-      free(tf);
-      free(xf);
+      st = locate_fold(sys, &c, o, ds, r, cb, ctx);
       if (st) break;
     }
-    /* Stop on crossing lambda_end: land on it by Newton at fixed lambda. */
+    /* Stop on crossing lambda_end. */
     if (isfinite(o->lambda_end) && (x0[n] - o->lambda_end) * (x1[n] - o->lambda_end) <= 0.0 &&
         x1[n] != x0[n]) {
-      const double f = (o->lambda_end - x0[n]) / (x1[n] - x0[n]);
-      for (int j = 0; j < n; ++j) w.xt[j] = x0[j] + f * (x1[j] - x0[j]);
-      if (vf_newton_solve(sys, o->lambda_end, w.xt, &o->newton, &nr) == VF_OK) {
-        memcpy(x1, w.xt, (size_t)n * sizeof *x1);
-        x1[n] = o->lambda_end;
-        its = nr.iterations;
-      }
-      memcpy(x0, x1, (size_t)m * sizeof *x0);
-      r->points++;
-      if (cb) {
-        vf_branch_point p = {x0[n], x0, t1, 0, its, jacobian_for(&w, x0), ds, 0.0, NULL};
-        st = cb(ctx, &p);
-      }
-      r->reason = 0;
+      st = land_on_end(sys, &c, o, ds, its, r, cb, ctx);
       break;
     }
-    memcpy(xprev, x0, (size_t)m * sizeof *xprev);
-    memcpy(tprev, t0, (size_t)m * sizeof *tprev);
+    memcpy(c.xprev, x0, (size_t)m * sizeof *c.xprev);
+    memcpy(c.tprev, t0, (size_t)m * sizeof *c.tprev);
     /* a fold between the two points: the Hermite cubic through them is no guide */
-    have_prev = t0[n] * t1[n] >= 0.0;
+    c.have_prev = t0[n] * t1[n] >= 0.0;
     memcpy(x0, x1, (size_t)m * sizeof *x0);
     memcpy(t0, t1, (size_t)m * sizeof *t0);
     r->points++;
@@ -433,7 +505,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
     else if (its > 10)
       next *= 0.6;
     if (cb) {
-      vf_branch_point p = {x0[n], x0, t0, 0, its, jacobian_for(&w, x0), ds, predicted, &next};
+      vf_branch_point p = {x0[n], x0, t0, 0, its, jacobian_for(w, x0), ds, predicted, &next};
       st = cb(ctx, &p);
       if (st) break;
     }
@@ -448,8 +520,7 @@ int vf_continuation_run(const vf_residual_system *sys, double *y, double *lambda
   *lambda = x0[n];
   r->lambda_last = x0[n];
 done:
-  r->jacobians = w.jacobians;
-  free(block);
-  gsl_permutation_free(w.perm);
+  r->jacobians = w->jacobians;
+  cont_run_free(&c);
   return st;
 }
