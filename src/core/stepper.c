@@ -455,6 +455,160 @@ int vf_stepper_integrate(const vf_ode_system *sys, const vf_stepper_options *o, 
   return vf_stepper_integrate_cached(sys, o, t, t_end, y, stats, NULL);
 }
 
+/* The step controller's state from one step to the next (and, through the cache, from
+ * one call to the next). */
+typedef struct step_state {
+  double h;        /* the next step's length */
+  double theta;    /* Radau's last Newton contraction */
+  double h_newton; /* the step Radau's Newton iteration last failed at (0: none) */
+  int have_jac, jac_current, newton_failed, rejected;
+} step_state;
+
+/* F at the start: from the cache when it holds this state (warm), else evaluated. */
+static int start_state(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                       double t, const double *y, const vf_stepper_cache *cache, int *warm,
+                       vf_stepper_stats *st) {
+  const int n = w->n;
+  *warm = cache && cache->n == n && cache->y && cache->method == o->method && cache->t == t &&
+          memcmp(cache->y, y, (size_t)n * sizeof *y) == 0;
+  if (!*warm) {
+    st->rhs_evaluations++;
+    return sys->rhs(sys->ctx, t, y, w->f0);
+  }
+  memcpy(w->f0, cache->f, (size_t)n * sizeof *y);
+  memcpy(w->z_last, cache->z_last, 3 * (size_t)n * sizeof *y);
+  w->h_last = cache->h_last;
+  if (cache->have_jac) memcpy(w->jac, cache->jac, (size_t)n * n * sizeof *y);
+  return VF_OK;
+}
+
+/* The first step's length: fixed, suggested by the last call, given, or estimated from
+ * the sizes of y and F. */
+static double initial_step(const vf_stepper_options *o, const stepper_work *w, const double *y,
+                           double h_suggested) {
+  double h;
+  if (o->h_fixed > 0.0)
+    h = o->h_fixed;
+  else if (h_suggested > 0.0)
+    h = h_suggested;
+  else if (o->h_initial > 0.0)
+    h = o->h_initial;
+  else {
+    const double d0 = error_norm(w->n, y, y, NULL, o->rtol, o->atol);
+    const double d1 = error_norm(w->n, w->f0, y, NULL, o->rtol, o->atol);
+    h = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    if (o->method != VF_METHOD_DOPRI5) h *= 10.0;
+  }
+  if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
+  return h;
+}
+
+/* Jacobian reuse: Radau keeps J while the simplified Newton iteration contracts fast
+ * (theta <= jacobian_reuse_theta) and recomputes it at the current state after a Newton
+ * failure or slow contraction; a rejection by the error test keeps a J that is current.
+ * The semi-implicit method needs J of the current state every step. */
+static int needs_jacobian(const vf_stepper_options *o, const step_state *ss) {
+  const double reuse_theta = o->jacobian_reuse_theta > 0.0 ? o->jacobian_reuse_theta : 1e-3;
+  return o->method != VF_METHOD_DOPRI5 &&
+         (!ss->have_jac || (!ss->jac_current && (ss->newton_failed || ss->theta > reuse_theta)) ||
+          (o->method == VF_METHOD_SEMI_IMPLICIT && !ss->jac_current));
+}
+
+static int jacobian_now(const vf_ode_system *sys, stepper_work *w, double t, const double *y,
+                        step_state *ss, vf_stepper_stats *st) {
+  const int status = sys->jacobian(sys->ctx, t, y, w->jac);
+  st->jacobian_evaluations++;
+  if (status) return status;
+  if (!all_finite(w->n * w->n, w->jac)) return VF_ENONFINITE;
+  ss->have_jac = 1;
+  ss->jac_current = 1;
+  ss->newton_failed = 0;
+  return VF_OK;
+}
+
+/* A step rejected: tried again at `factor` times its length; `fail` once that is below
+ * h_min. */
+static int retry_shorter(step_state *ss, double factor, const vf_stepper_options *o,
+                         vf_stepper_stats *st, int fail) {
+  ss->h *= factor;
+  ss->rejected = 1;
+  st->rejected++;
+  return ss->h < o->h_min ? fail : VF_OK;
+}
+
+/* The next step's length after an accepted one, from its error (of order 1/expo). */
+static void grow_step(step_state *ss, double err, double expo) {
+  const double h = ss->h;
+  double fac = 0.9 * pow(err > 1e-10 ? err : 1e-10, -expo);
+  if (fac > 4.0) fac = 4.0;
+  if (fac < 0.2) fac = 0.2;
+  /* Radau: below the step the Newton iteration last failed at (on a Jacobian of
+   * that step's start), which grows again by 2 % an accepted step.  The error test
+   * alone lets h grow into a failed iteration again and again where the step is
+   * limited by the nonlinearity rather than the error, as on the thin tubes of a
+   * long run (docs/performance.md), each failure costing a Jacobian and iterations. */
+  if (ss->h_newton > 0.0) {
+    if (fac * h > NEWTON_BACKOFF * ss->h_newton) fac = fmax(NEWTON_BACKOFF * ss->h_newton / h, 0.2);
+    ss->h_newton *= 1.02;
+  }
+  ss->h *= fac;
+}
+
+/* An accepted step from t to t + h (t_end if last): y, t and F at the new point, the
+ * statistics, Radau's starting values, the observer and the next step's length.
+ * *retry: F cannot be evaluated at the new state, and the step is rejected instead. */
+static int accept_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                       double *t, double t_end, int last, double *y, double err, double expo,
+                       step_state *ss, vf_stepper_stats *st, int *retry) {
+  const int n = w->n;
+  const double h = ss->h;
+  const double t_new = last ? t_end : *t + h;
+  *retry = 0;
+  /* derivative at the new point (FSAL for DOPRI: k[6] is F(t+h, y1)) */
+  double *fnew = w->tmp;
+  if (o->method == VF_METHOD_DOPRI5)
+    memcpy(fnew, w->k[6], (size_t)n * sizeof(double));
+  else {
+    const int s = sys->rhs(sys->ctx, t_new, w->y1, fnew);
+    st->rhs_evaluations++;
+    if (s) {
+      *retry = 1;
+      return retry_shorter(ss, 0.5, o, st, VF_ENOCONV);
+    }
+  }
+  memcpy(y, w->y1, (size_t)n * sizeof(double));
+  memcpy(w->f0, fnew, (size_t)n * sizeof(double));
+  *t = t_new;
+  ss->jac_current = 0;
+  st->steps++;
+  st->h_last = h;
+  st->error_last = err;
+  if (o->method == VF_METHOD_RADAU5) { /* for the next step's starting values */
+    memcpy(w->z_last, w->z, 3 * (size_t)n * sizeof(double));
+    w->h_last = h;
+  }
+  ss->rejected = 0;
+  if (sys->observer) {
+    const int s = sys->observer(sys->ctx, *t, y, h);
+    if (s) return s;
+  }
+  if (o->h_fixed <= 0.0) grow_step(ss, err, expo);
+  return VF_OK;
+}
+
+/* One step of the method from (t, y), its error norm in *err. */
+static int method_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                       double t, const double *y, step_state *ss, double *err, double *shrink,
+                       vf_stepper_stats *st, int warm) {
+  switch (o->method) {
+  case VF_METHOD_RADAU5:
+    return radau_step(sys, o, w, t, y, ss->h, err, &ss->theta, shrink, st,
+                      ss->rejected || (st->steps == 0 && !warm));
+  case VF_METHOD_SEMI_IMPLICIT: return semi_step(sys, o, w, t, y, ss->h, err, st);
+  default: return dopri_step(sys, o, w, t, y, ss->h, err, st);
+  }
+}
+
 int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_options *o, double *t,
                                 double t_end, double *y, vf_stepper_stats *stats,
                                 vf_stepper_cache *cache) {
@@ -476,36 +630,14 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
   const double expo = o->method == VF_METHOD_RADAU5   ? 0.25
                       : o->method == VF_METHOD_DOPRI5 ? 0.2
                                                       : 0.5;
-  const int warm = cache && cache->n == n && cache->y && cache->method == o->method &&
-                   cache->t == *t && memcmp(cache->y, y, (size_t)n * sizeof *y) == 0;
-  if (warm) {
-    memcpy(w.f0, cache->f, (size_t)n * sizeof *y);
-    memcpy(w.z_last, cache->z_last, 3 * (size_t)n * sizeof *y);
-    w.h_last = cache->h_last;
-    if (cache->have_jac) memcpy(w.jac, cache->jac, (size_t)n * n * sizeof *y);
-  } else {
-    status = sys->rhs(sys->ctx, *t, y, w.f0);
-    st->rhs_evaluations++;
-  }
-  double h;
-  if (o->h_fixed > 0.0)
-    h = o->h_fixed;
-  else if (h_suggested > 0.0)
-    h = h_suggested;
-  else if (o->h_initial > 0.0)
-    h = o->h_initial;
-  else {
-    const double d0 = error_norm(n, y, y, NULL, o->rtol, o->atol);
-    const double d1 = error_norm(n, w.f0, y, NULL, o->rtol, o->atol);
-    h = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
-    if (o->method != VF_METHOD_DOPRI5) h *= 10.0;
-  }
-  if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
-  int have_jac = warm && cache->have_jac, rejected = !warm;
-  int jac_current = warm && cache->jac_current, newton_failed = 0;
-  double theta = warm ? cache->theta : 1.0;
-  double h_newton = warm ? cache->h_newton : 0.0;
-  const double reuse_theta = o->jacobian_reuse_theta > 0.0 ? o->jacobian_reuse_theta : 1e-3;
+  int warm;
+  status = start_state(sys, o, &w, *t, y, cache, &warm, st);
+  step_state ss;
+  ss.h = initial_step(o, &w, y, h_suggested);
+  ss.have_jac = warm && cache->have_jac, ss.rejected = !warm;
+  ss.jac_current = warm && cache->jac_current, ss.newton_failed = 0;
+  ss.theta = warm ? cache->theta : 1.0;
+  ss.h_newton = warm ? cache->h_newton : 0.0;
   while (status == VF_OK && *t < t_end) {
     if (o->cancel && *o->cancel) {
       status = VF_ECANCELLED;
@@ -516,61 +648,32 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
       break;
     }
     int last = 0;
-    if (*t + h >= t_end || (o->h_fixed > 0.0 && *t + 1.5 * h > t_end)) {
-      h = t_end - *t;
+    if (*t + ss.h >= t_end || (o->h_fixed > 0.0 && *t + 1.5 * ss.h > t_end)) {
+      ss.h = t_end - *t;
       last = 1;
     }
-    /* Jacobian reuse: Radau keeps J while the simplified Newton iteration
-     * contracts fast (theta <= jacobian_reuse_theta) and
-     * recomputes it at the current state after a Newton failure or slow
-     * contraction; a rejection by the error test keeps a J that is current.
-     * The semi-implicit method needs J of the current state every step. */
-    if (o->method != VF_METHOD_DOPRI5 &&
-        (!have_jac || (!jac_current && (newton_failed || theta > reuse_theta)) ||
-         (o->method == VF_METHOD_SEMI_IMPLICIT && !jac_current))) {
-      status = sys->jacobian(sys->ctx, *t, y, w.jac);
-      st->jacobian_evaluations++;
+    if (needs_jacobian(o, &ss)) {
+      status = jacobian_now(sys, &w, *t, y, &ss, st);
       if (status) break;
-      if (!all_finite(n * n, w.jac)) {
-        status = VF_ENONFINITE;
-        break;
-      }
-      have_jac = 1;
-      jac_current = 1;
-      newton_failed = 0;
     }
     double err = 0.0, shrink = 0.5;
-    int s;
-    const int jac_fresh = jac_current;
-    switch (o->method) {
-    case VF_METHOD_RADAU5:
-      s = radau_step(sys, o, &w, *t, y, h, &err, &theta, &shrink, st,
-                     rejected || (st->steps == 0 && !warm));
-      break;
-    case VF_METHOD_SEMI_IMPLICIT: s = semi_step(sys, o, &w, *t, y, h, &err, st); break;
-    default: s = dopri_step(sys, o, &w, *t, y, h, &err, st); break;
-    }
+    const int jac_fresh = ss.jac_current;
+    int s = method_step(sys, o, &w, *t, y, &ss, &err, &shrink, st, warm);
     if (s == VF_ENOCONV || s == VF_ESINGULAR) {
       /* Newton failure or a singular iteration matrix: retry with a smaller step. */
       if (o->h_fixed > 0.0) {
         status = s;
         break;
       }
-      if (s == VF_ENOCONV && jac_fresh && o->method == VF_METHOD_RADAU5) h_newton = h;
-      h *= s == VF_ENOCONV ? shrink : 0.5;
-      rejected = 1;
-      newton_failed = 1;
-      st->rejected++;
-      if (h < o->h_min) status = VF_ENOCONV;
+      if (s == VF_ENOCONV && jac_fresh && o->method == VF_METHOD_RADAU5) ss.h_newton = ss.h;
+      ss.newton_failed = 1;
+      status = retry_shorter(&ss, s == VF_ENOCONV ? shrink : 0.5, o, st, VF_ENOCONV);
       continue;
     }
     if ((s == VF_EBADSHAPE || s == VF_ENONFINITE) && o->h_fixed <= 0.0) {
       /* a stage left the domain of the right-hand side (an invalid shape, a
        * non-finite velocity): the step was too long; if it collapses, say why */
-      h *= 0.25;
-      rejected = 1;
-      st->rejected++;
-      if (h < o->h_min) status = s;
+      status = retry_shorter(&ss, 0.25, o, st, s);
       continue;
     }
     if (s) {
@@ -578,73 +681,22 @@ int vf_stepper_integrate_cached(const vf_ode_system *sys, const vf_stepper_optio
       break;
     }
     if (o->h_fixed > 0.0 || err <= 1.0) {
-      /* accept */
-      const double t_new = last ? t_end : *t + h;
-      /* derivative at the new point (FSAL for DOPRI: k[6] is F(t+h, y1)) */
-      double *fnew = w.tmp;
-      if (o->method == VF_METHOD_DOPRI5)
-        memcpy(fnew, w.k[6], (size_t)n * sizeof(double));
-      else {
-        s = sys->rhs(sys->ctx, t_new, w.y1, fnew);
-        st->rhs_evaluations++;
-        if (s) {
-          /* the new state cannot be evaluated: treat as a rejection */
-          h *= 0.5;
-          rejected = 1;
-          st->rejected++;
-          if (h < o->h_min) status = VF_ENOCONV;
-          continue;
-        }
-      }
-      memcpy(y, w.y1, (size_t)n * sizeof(double));
-      memcpy(w.f0, fnew, (size_t)n * sizeof(double));
-      *t = t_new;
-      jac_current = 0;
-      st->steps++;
-      st->h_last = h;
-      st->error_last = err;
-      if (o->method == VF_METHOD_RADAU5) { /* for the next step's starting values */
-        memcpy(w.z_last, w.z, 3 * (size_t)n * sizeof(double));
-        w.h_last = h;
-      }
-      rejected = 0;
-      if (sys->observer) {
-        s = sys->observer(sys->ctx, *t, y, h);
-        if (s) {
-          status = s;
-          break;
-        }
-      }
-      if (o->h_fixed <= 0.0) {
-        double fac = 0.9 * pow(err > 1e-10 ? err : 1e-10, -expo);
-        if (fac > 4.0) fac = 4.0;
-        if (fac < 0.2) fac = 0.2;
-        /* Radau: below the step the Newton iteration last failed at (on a Jacobian of
-         * that step's start), which grows again by 2 % an accepted step.  The error test
-         * alone lets h grow into a failed iteration again and again where the step is
-         * limited by the nonlinearity rather than the error, as on the thin tubes of a
-         * long run (docs/performance.md), each failure costing a Jacobian and iterations. */
-        if (h_newton > 0.0) {
-          if (fac * h > NEWTON_BACKOFF * h_newton) fac = fmax(NEWTON_BACKOFF * h_newton / h, 0.2);
-          h_newton *= 1.02;
-        }
-        h *= fac;
-      }
+      int retry;
+      status = accept_step(sys, o, &w, t, t_end, last, y, err, expo, &ss, st, &retry);
+      if (retry) continue;
+      if (status) break;
     } else {
       double fac = 0.9 * pow(err, -expo);
       if (fac < 0.1) fac = 0.1;
       if (fac > 0.9) fac = 0.9;
-      h *= fac;
-      rejected = 1;
-      st->rejected++;
-      if (h < o->h_min) status = VF_ENOCONV;
+      status = retry_shorter(&ss, fac, o, st, VF_ENOCONV);
     }
-    if (o->h_max > 0.0 && h > o->h_max) h = o->h_max;
+    if (o->h_max > 0.0 && ss.h > o->h_max) ss.h = o->h_max;
   }
-  st->h_next = h;
+  st->h_next = ss.h;
   if (cache) {
-    cache_store(cache, o, &w, *t, y, have_jac, jac_current, theta);
-    if (cache->n == n) cache->h_newton = h_newton;
+    cache_store(cache, o, &w, *t, y, ss.have_jac, ss.jac_current, ss.theta);
+    if (cache->n == n) cache->h_newton = ss.h_newton;
   }
   work_free(&w);
   return status;
