@@ -51,44 +51,141 @@ static void bordered(int n, const double *J, const double *col, const double *ro
   big[(size_t)n * m + n] = corner;
 }
 
+/* The work of vf_fold_solve: the Jacobians at x and at x + h v, the bordered matrix, the
+ * point, the residual, the borders b and c, the null vectors v and w, the gradient of the
+ * test function g (gy, gl) and the Newton step. */
+typedef struct fold_work {
+  int n;
+  double *block;
+  double *J, *Jh, *big, *x, *g, *jl, *jlh, *b, *c, *v, *w, *step, *xh, *gy;
+  double gl;
+  gsl_permutation *perm, *perm_n;
+} fold_work;
+
+static int fold_work_alloc(fold_work *f, int n) {
+  const int m = n + 1;
+  const size_t nn = (size_t)n * n, mm = (size_t)m * m;
+  f->n = n;
+  f->block = malloc((2 * nn + mm + 12 * (size_t)m) * sizeof *f->block);
+  f->perm = gsl_permutation_alloc((size_t)m);
+  f->perm_n = gsl_permutation_alloc((size_t)n);
+  if (!f->block || !f->perm || !f->perm_n) {
+    free(f->block);
+    if (f->perm) gsl_permutation_free(f->perm);
+    if (f->perm_n) gsl_permutation_free(f->perm_n);
+    return VF_ENOMEM;
+  }
+  f->J = f->block, f->Jh = f->J + nn, f->big = f->Jh + nn, f->x = f->big + mm;
+  f->g = f->x + m, f->jl = f->g + m, f->jlh = f->jl + m, f->b = f->jlh + m, f->c = f->b + m;
+  f->v = f->c + m, f->w = f->v + m, f->step = f->w + m, f->xh = f->step + m;
+  f->gy = f->xh + m;
+  f->gl = 0.0;
+  return VF_OK;
+}
+
+static void fold_work_free(fold_work *f) {
+  free(f->block);
+  gsl_permutation_free(f->perm);
+  gsl_permutation_free(f->perm_n);
+}
+
+/* The first borders: b = G_lambda; c = direction or G_y^{-1} G_lambda (both normalised). */
+static int first_borders(fold_work *f, const double *direction) {
+  const int n = f->n;
+  const double nb = norm2(n, f->jl);
+  if (!(nb > 0.0)) return VF_ESINGULAR;
+  for (int i = 0; i < n; ++i) f->b[i] = f->jl[i] / nb;
+  if (direction) {
+    memcpy(f->c, direction, (size_t)n * sizeof *f->c);
+  } else {
+    memcpy(f->big, f->J, (size_t)n * n * sizeof *f->big);
+    memcpy(f->c, f->jl, (size_t)n * sizeof *f->c);
+    int s = vf__lu_factor(n, f->big, f->perm_n);
+    if (!s) s = vf__lu_solve(n, f->big, f->perm_n, f->c);
+    if (s) return s;
+  }
+  const double nc = norm2(n, f->c);
+  if (!(nc > 0.0) || !isfinite(nc)) return VF_EINVAL;
+  for (int i = 0; i < n; ++i) f->c[i] /= nc;
+  return VF_OK;
+}
+
+/* v and w from the bordered system and its transpose (one factorisation); the test
+ * function g is v[n]. */
+static int null_vectors(fold_work *f) {
+  const int n = f->n, m = n + 1;
+  bordered(n, f->J, f->b, f->c, 0.0, f->big);
+  int s = vf__lu_factor(m, f->big, f->perm);
+  for (int i = 0; i < n; ++i) f->v[i] = f->w[i] = 0.0;
+  f->v[n] = f->w[n] = 1.0;
+  if (!s) s = vf__lu_solve(m, f->big, f->perm, f->v);
+  if (!s) s = lu_solve_transposed(m, f->big, f->perm, f->w);
+  return s;
+}
+
+/* The gradient of g, -w^T (G_yy(v, .), G_ylambda v), by a forward difference of the
+ * Jacobian along v (a step fd relative to x). */
+static int test_gradient(const vf_residual_system *sys, fold_work *f, double lam, double fd,
+                         vf_fold_report *r) {
+  const int n = f->n;
+  const double vmax = vf__max_abs(n, f->v);
+  if (!(vmax > 0.0)) return VF_ESINGULAR;
+  const double h = fd * fmax(1.0, vf__max_abs(n, f->x)) / vmax;
+  for (int i = 0; i < n; ++i) f->xh[i] = f->x[i] + h * f->v[i];
+  const int s = sys->jacobian(sys->ctx, f->xh, lam, f->Jh, f->jlh);
+  r->jacobians++;
+  if (s) return s;
+  for (int k = 0; k < n; ++k) f->gy[k] = 0.0;
+  f->gl = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double wi = f->w[i] / h;
+    if (wi == 0.0) continue;
+    const double *a = f->Jh + (size_t)i * n, *a0 = f->J + (size_t)i * n;
+    for (int k = 0; k < n; ++k) f->gy[k] -= wi * (a[k] - a0[k]);
+    f->gl -= wi * (f->jlh[i] - f->jl[i]);
+  }
+  return VF_OK;
+}
+
+/* Newton: [[G_y, G_lambda], [g_y, g_lambda]] (dy, dlambda) = -(G, g) into f->step. */
+static int fold_newton_step(fold_work *f, double gval) {
+  const int n = f->n, m = n + 1;
+  bordered(n, f->J, f->jl, f->gy, f->gl, f->big);
+  int s = vf__lu_factor(m, f->big, f->perm);
+  for (int i = 0; i < n; ++i) f->step[i] = -f->g[i];
+  f->step[n] = -gval;
+  if (!s) s = vf__lu_solve(m, f->big, f->perm, f->step);
+  return s;
+}
+
 int vf_fold_solve(const vf_residual_system *sys, double *y, double *lambda, const double *direction,
                   double *null_vector, const vf_fold_options *o, vf_fold_report *rep) {
   if (!sys || !y || !lambda || !o || sys->n < 1 || !isfinite(*lambda)) return VF_EINVAL;
-  const int n = sys->n, m = n + 1;
-  const size_t nn = (size_t)n * n, mm = (size_t)m * m;
+  const int n = sys->n;
   vf_fold_report local;
   vf_fold_report *r = rep ? rep : &local;
   memset(r, 0, sizeof *r);
-  double *work = malloc((2 * nn + mm + 12 * (size_t)m) * sizeof *work);
-  gsl_permutation *perm = gsl_permutation_alloc((size_t)m);
-  gsl_permutation *perm_n = gsl_permutation_alloc((size_t)n);
-  if (!work || !perm || !perm_n) {
-    free(work);
-    if (perm) gsl_permutation_free(perm);
-    if (perm_n) gsl_permutation_free(perm_n);
-    return VF_ENOMEM;
-  }
-  double *J = work, *Jh = J + nn, *big = Jh + nn, *x = big + mm, *g = x + m, *jl = g + m;
-  double *jlh = jl + m, *b = jlh + m, *c = b + m, *v = c + m, *w = v + m, *step = w + m;
-  double *xh = step + m, *gy = xh + m;
+  fold_work f;
+  if (fold_work_alloc(&f, n)) return VF_ENOMEM;
+  double *x = f.x, *v = f.v, *step = f.step;
   memcpy(x, y, (size_t)n * sizeof *x);
   double lam = *lambda;
   const int maxit = o->newton.max_iterations > 0 ? o->newton.max_iterations : 30;
   const double step_tol = o->newton.step_tol > 0.0 ? o->newton.step_tol : 1e3 * o->newton.tol;
   const double fd = o->fd_step > 0.0 ? o->fd_step : 1e-6;
   int st = VF_ENOCONV, have_border = 0, have_gradient = 0;
-  double last_dy = INFINITY, last_dl = INFINITY, gl = 0.0;
+  double last_dy = INFINITY, last_dl = INFINITY;
   for (int it = 0; it <= maxit; ++it) {
     if (o->newton.cancel && *o->newton.cancel) {
       st = VF_ECANCELLED;
       break;
     }
-    int s = sys->residual(sys->ctx, x, lam, g);
+    int s = sys->residual(sys->ctx, x, lam, f.g);
     if (s) {
       st = s;
       break;
     }
-    const double res = vf__max_abs(n, g);
+    const double res = vf__max_abs(n, f.g);
     if (!(res < INFINITY)) {
       st = VF_ENONFINITE;
       break;
@@ -100,88 +197,32 @@ int vf_fold_solve(const vf_residual_system *sys, double *y, double *lambda, cons
       break;
     }
     if (it == maxit) break;
-    s = sys->jacobian(sys->ctx, x, lam, J, jl);
+    s = sys->jacobian(sys->ctx, x, lam, f.J, f.jl);
     r->jacobians++;
-    if (s) {
-      st = s;
-      break;
+    if (!s && !have_border) {
+      s = first_borders(&f, direction);
+      have_border = !s;
     }
-    if (!have_border) { /* b = G_lambda; c = direction or G_y^{-1} G_lambda */
-      const double nb = norm2(n, jl);
-      if (!(nb > 0.0)) {
-        st = VF_ESINGULAR;
-        break;
-      }
-      for (int i = 0; i < n; ++i) b[i] = jl[i] / nb;
-      if (direction) {
-        memcpy(c, direction, (size_t)n * sizeof *c);
-      } else {
-        memcpy(big, J, nn * sizeof *big);
-        memcpy(c, jl, (size_t)n * sizeof *c);
-        s = vf__lu_factor(n, big, perm_n);
-        if (!s) s = vf__lu_solve(n, big, perm_n, c);
-        if (s) {
-          st = s;
-          break;
-        }
-      }
-      const double nc = norm2(n, c);
-      if (!(nc > 0.0) || !isfinite(nc)) {
-        st = VF_EINVAL;
-        break;
-      }
-      for (int i = 0; i < n; ++i) c[i] /= nc;
-      have_border = 1;
-    }
-    /* v and w from the bordered system and its transpose (one factorisation) */
-    bordered(n, J, b, c, 0.0, big);
-    s = vf__lu_factor(m, big, perm);
-    for (int i = 0; i < n; ++i) v[i] = w[i] = 0.0;
-    v[n] = w[n] = 1.0;
-    if (!s) s = vf__lu_solve(m, big, perm, v);
-    if (!s) s = lu_solve_transposed(m, big, perm, w);
+    if (!s) s = null_vectors(&f);
     if (s) {
       st = s;
       break;
     }
     const double gval = v[n];
     r->test_function = gval;
-    /* G_yy(v, .) and G_ylambda v by a forward difference of the Jacobian along v: a
-     * second Jacobian, which the iterations that only confirm a point already solved
-     * to 10 tol leave out, keeping the last gradient of g (it changes at O(step), so
-     * the Newton step's error stays second order) */
+    /* the second Jacobian of g's gradient is left out by the iterations that only
+     * confirm a point already solved to 10 tol, which keep the last gradient (it
+     * changes at O(step), so the Newton step's error stays second order) */
     const int reuse = have_gradient && res <= 10.0 * o->newton.tol;
     if (!reuse) {
-      const double vmax = vf__max_abs(n, v);
-      if (!(vmax > 0.0)) {
-        st = VF_ESINGULAR;
-        break;
-      }
-      const double h = fd * fmax(1.0, vf__max_abs(n, x)) / vmax;
-      for (int i = 0; i < n; ++i) xh[i] = x[i] + h * v[i];
-      s = sys->jacobian(sys->ctx, xh, lam, Jh, jlh);
-      r->jacobians++;
+      s = test_gradient(sys, &f, lam, fd, r);
       if (s) {
         st = s;
         break;
       }
-      for (int k = 0; k < n; ++k) gy[k] = 0.0;
-      gl = 0.0;
-      for (int i = 0; i < n; ++i) {
-        const double wi = w[i] / h;
-        if (wi == 0.0) continue;
-        const double *a = Jh + (size_t)i * n, *a0 = J + (size_t)i * n;
-        for (int k = 0; k < n; ++k) gy[k] -= wi * (a[k] - a0[k]);
-        gl -= wi * (jlh[i] - jl[i]);
-      }
       have_gradient = 1;
     }
-    /* Newton: [[G_y, G_lambda], [g_y, g_lambda]] (dy, dlambda) = -(G, g) */
-    bordered(n, J, jl, gy, gl, big);
-    s = vf__lu_factor(m, big, perm);
-    for (int i = 0; i < n; ++i) step[i] = -g[i];
-    step[n] = -gval;
-    if (!s) s = vf__lu_solve(m, big, perm, step);
+    s = fold_newton_step(&f, gval);
     if (s) {
       st = s;
       break;
@@ -193,11 +234,11 @@ int vf_fold_solve(const vf_residual_system *sys, double *y, double *lambda, cons
     if (it < VF_NEWTON_HISTORY) r->lambda_step[it] = last_dl;
     r->iterations = it + 1;
     /* the borders follow the null vectors */
-    const double nv = norm2(n, v), nw = norm2(n, w);
+    const double nv = norm2(n, v), nw = norm2(n, f.w);
     if (nv > 0.0 && nw > 0.0)
       for (int i = 0; i < n; ++i) {
-        c[i] = v[i] / nv;
-        b[i] = w[i] / nw;
+        f.c[i] = v[i] / nv;
+        f.b[i] = f.w[i] / nw;
       }
   }
   if (st == VF_OK) {
@@ -208,12 +249,9 @@ int vf_fold_solve(const vf_residual_system *sys, double *y, double *lambda, cons
       for (int i = 0; i < n; ++i) null_vector[i] = vmax > 0.0 ? v[i] / vmax : 0.0;
     }
   }
-  free(work);
-  gsl_permutation_free(perm);
-  gsl_permutation_free(perm_n);
+  fold_work_free(&f);
   return st;
 }
-
 void vf_fold_refine_options_default(vf_fold_refine_options *o) {
   memset(o, 0, sizeof *o);
   vf_stationary_options_default(&o->stationary);
