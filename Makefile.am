@@ -34,12 +34,19 @@ libvesiflow_la_SOURCES = \
 	src/core/quadrature.c \
 	src/core/tension.c \
 	src/core/velocity.c \
+	src/core/flow_impl.h \
 	src/core/flow.c \
 	src/core/field.c \
+	src/core/pulling_impl.h \
 	src/core/pulling.c \
+	src/core/pulling_work.c \
+	src/core/pulling_path.c \
+	src/core/pulling_barrier.c \
+	src/core/slender.c \
 	src/core/barrier.c \
 	src/core/resolution.c \
 	src/core/memory.c \
+	src/core/file_impl.h \
 	src/core/file.c \
 	src/core/state.c
 libvesiflow_la_CFLAGS = $(AM_CFLAGS) $(STRICT_CFLAGS) $(VISIBILITY_CFLAGS)
@@ -73,6 +80,7 @@ vesiflowinclude_HEADERS = \
 	include/vesiflow/velocity.h \
 	include/vesiflow/flow.h \
 	include/vesiflow/pulling.h \
+	include/vesiflow/slender.h \
 	include/vesiflow/barrier.h \
 	include/vesiflow/export.h \
 	include/vesiflow/resolution.h \
