@@ -280,131 +280,177 @@ int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from
   return st;
 }
 
-int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
-  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
-  vf_physics *p = physics_for(s, scene);
-  if (!p) return cli_error(s, "out of memory");
-  const char *what = NULL, *to = NULL;
-  double ds = 0.5, u;
-  int folds = 0;
-  double beyond = 0.0;
+/* continue rate TO [ds=D] [folds=K] [beyond=W] [asym] [refine|fixed], as read. */
+typedef struct continue_args {
+  const char *to; /* the target rate as typed */
+  double target;  /* its value, in the scene's units */
+  double ds, beyond;
+  int folds, asym, refine;
+  int default_stop; /* neither folds= nor beyond=: stop past the first fold */
+} continue_args;
+
+static int parse_continue_args(vf_session *s, vf_args *a, continue_args *c) {
+  const char *what = NULL;
+  c->to = NULL;
+  c->ds = 0.5, c->beyond = 0.0, c->folds = 0;
   if (arg_word(s, a, "parameter (rate)", 1, &what) < 0) return CMD_ERROR;
   if (strcmp(what, "rate") != 0)
     return cli_error(s, "can only continue in 'rate', not '%.40s'", what);
-  if (arg_word(s, a, "target rate TO", 1, &to) < 0) return CMD_ERROR;
-  int asym = arg_flag(s, a, "asym");
+  if (arg_word(s, a, "target rate TO", 1, &c->to) < 0) return CMD_ERROR;
+  c->asym = arg_flag(s, a, "asym");
   /* N follows the branch by the tail rule unless `fixed` (`refine` is the default) */
   const int fixed = arg_flag(s, a, "fixed");
-  int refine = arg_flag(s, a, "refine");
+  const int refine = arg_flag(s, a, "refine");
   if (fixed && refine) return cli_error(s, "give refine or fixed, not both");
-  refine = !fixed;
-  const int rf = arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &folds);
+  c->refine = !fixed;
+  const int rf = arg_int_range(s, a, "folds", 0, 8, "number of folds to pass", &c->folds);
   const int rb = arg_double_range(s, a, "beyond", 0.0, 1, 1.0, 0,
-                                  "distance past the fold in 1 - rate/rate_c", &beyond);
-  if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &ds) < 0 || rf < 0 ||
+                                  "distance past the fold in 1 - rate/rate_c", &c->beyond);
+  if (arg_double_range(s, a, "ds", 0.0, 1, 10.0, 0, "arclength step", &c->ds) < 0 || rf < 0 ||
       rb < 0 || arg_finish(s, a) < 0)
     return CMD_ERROR;
   /* Past a fold the branch turns back in the rate and cannot reach a target beyond it:
    * without folds= or beyond= the continuation stops at the first point past the first
    * fold (the fold bracketed, its unstable side seen; the way down the unstable branch,
-   * over ever longer tubes, cost a third of the v = 0.4 fold from the equilibrium). */
-  const int default_stop = rf == 0 && rb == 0;
-  if (default_stop) folds = 1;
-  if (beyond > 0.0 && folds < 1) folds = 1; /* beyond the first fold unless told otherwise */
-  double target;
+   * over ever longer tubes, costs more than the branch up to the fold: docs/performance.md). */
+  c->default_stop = rf == 0 && rb == 0;
+  if (c->default_stop) c->folds = 1;
+  if (c->beyond > 0.0 && c->folds < 1)
+    c->folds = 1; /* beyond the first fold unless told otherwise */
   const char *why;
-  if (!parse_number(to, &target, &why)) return cli_error(s, "target rate '%.40s': %s", to, why);
-  if (units(s, scene, &u)) return CMD_ERROR;
-  apply_symmetry(scene);
-  if (scene_resolve(s, scene, "continue") != CMD_OK) return CMD_NUMERIC;
+  if (!parse_number(c->to, &c->target, &why))
+    return cli_error(s, "target rate '%.40s': %s", c->to, why);
+  return CMD_OK;
+}
+
+/* The branch's options: the workbench's continuation to the target and, with N following
+ * the branch, the tail rule of run and the gauge that follows the shape (in *nf). */
+static void continue_options(const vf_scene *scene, const continue_args *c, double u,
+                             vf_stationary_branch_options *o, neck_follow *nf) {
   vf_observables ref;
   if (vf_geometry_observables(&scene->reference, 0, &ref) != VF_OK) ref.area = ref.volume = 0.0;
-  vf_stationary_branch_options o;
   /* with beyond=, the stop after the folds is the callback's */
-  branch_options(ds, ref.area, ref.volume, target / (u * u * u), beyond > 0.0 ? 0 : folds, &o);
+  branch_options(c->ds, ref.area, ref.volume, c->target / (u * u * u),
+                 c->beyond > 0.0 ? 0 : c->folds, o);
+  if (!c->refine) return;
+  refine_options(scene, o);
+  nf->tail = o->refine_tail;
+  nf->neck_auto = scene->gauge_neck_auto;
+  if (scene->gauge_auto) {
+    o->restart = follow_gauge;
+    o->restart_wanted = gauge_drifted;
+    o->restart_ctx = nf;
+  } else if (scene->gauge_neck_auto && scene->gauge.neck_density > 1.0) {
+    o->restart = follow_neck;
+    o->restart_wanted = neck_drifted;
+    o->restart_ctx = nf;
+  }
+}
+
+/* N raised along the branch up to nmax: the largest N's arrays before the first point;
+ * the growth rates of each point (asym: in the general space) peak below it. */
+static int check_branch_memory(vf_session *s, const vf_scene *scene,
+                               const vf_stationary_branch_options *o, const continue_args *c) {
+  const int n0 = scene->shape.n_harmonics;
+  const int big = c->refine && o->max_harmonics > n0 ? o->max_harmonics : n0;
+  const int sym = scene->shape.symmetric && !c->asym;
+  char need_what[96];
+  snprintf(need_what, sizeof need_what, "N=%d (%s, %s subspace)", big,
+           big > n0 ? "nmax" : "the shape's", sym ? "symmetric" : "general");
+  return physics_memory_check_bytes(s, vf_memory_estimate(big, sym), need_what,
+                                    big > n0
+                                        ? "lower nmax (set nmax), hold N (fixed) or raise the limit"
+                                        : "lower N (resample) or raise the limit");
+}
+
+/* How the gauge followed the shape along the branch; the scene takes it. */
+static void report_gauge_follow(vf_session *s, vf_scene *scene, const vf_physics *p,
+                                const neck_follow *nf) {
+  if (nf->local_moves > 0) { /* the scene's gauge is the one of its shape */
+    scene->gauge = p->flow.gauge;
+    scene->gauge_neck_auto = 0;
+    snprintf(scene->resolution_note, sizeof scene->resolution_note,
+             "N=%d, the local profile of the shape (measured again %d time%s along the branch)",
+             scene->shape.n_harmonics, nf->local_moves, nf->local_moves == 1 ? "" : "s");
+    if (!s->quiet)
+      fprintf(s->out,
+              "continue: the gauge took the local profile of the shape %d time%s along "
+              "the branch\n",
+              nf->local_moves, nf->local_moves == 1 ? "" : "s");
+  } else if (nf->moves > 0) {
+    scene->gauge.neck_position = p->flow.gauge.neck_position;
+    if (!s->quiet)
+      fprintf(s->out,
+              "continue: the neck of the gauge moved %d time%s along the branch, now neck = %.6g\n",
+              nf->moves, nf->moves == 1 ? "" : "s", scene->gauge.neck_position);
+  }
+}
+
+/* Above v_c ~ 0.75 there is no fold and the stationary shape tends to the spheroid of
+ * the same v as the rate grows (Narsimhan et al. 2014): how far the last point is from
+ * it. */
+static void report_large_rate_limit(vf_session *s, const vf_scene *scene, double rate,
+                                    const vf_continuation_report *rep) {
+  vf_observables ob;
+  double d;
+  if (rep->folds == 0 && rate > 0.0 && vf_geometry_observables(&scene->shape, 0, &ob) == VF_OK &&
+      ob.reduced_volume > 0.75 && vf_geometry_spheroid_distance(&scene->shape, 0, &d) == VF_OK)
+    fprintf(s->out,
+            "continue: no fold (v = %.4g > v_c ~ 0.75); distance from the large-rate limit, "
+            "the spheroid of the same v: spheroid_distance = %.3g a\n",
+            ob.reduced_volume, d);
+}
+
+int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
+  if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
+  vf_physics *p = physics_for(s, scene);
+  if (!p) return cli_error(s, "out of memory");
+  continue_args c;
+  double u;
+  if (parse_continue_args(s, a, &c) != CMD_OK || units(s, scene, &u)) return CMD_ERROR;
+  apply_symmetry(scene);
+  if (scene_resolve(s, scene, "continue") != CMD_OK) return CMD_NUMERIC;
+  vf_stationary_branch_options o;
   neck_follow nf = {p, 0, 0.0, 0, 0};
-  if (refine) { /* N follows the branch, by the tail rule of run */
-    refine_options(scene, &o);
-    nf.tail = o.refine_tail;
-    nf.neck_auto = scene->gauge_neck_auto;
-    if (scene->gauge_auto) {
-      o.restart = follow_gauge;
-      o.restart_wanted = gauge_drifted;
-      o.restart_ctx = &nf;
-    } else if (scene->gauge_neck_auto && scene->gauge.neck_density > 1.0) {
-      o.restart = follow_neck;
-      o.restart_wanted = neck_drifted;
-      o.restart_ctx = &nf;
-    }
-  }
-  {
-    /* N raised along the branch up to nmax: the largest N's arrays before the first point;
-     * the growth rates of each point (asym: in the general space) peak below it */
-    const int n0 = scene->shape.n_harmonics;
-    const int big = refine && o.max_harmonics > n0 ? o.max_harmonics : n0;
-    const int sym = scene->shape.symmetric && !asym;
-    char need_what[96];
-    snprintf(need_what, sizeof need_what, "N=%d (%s, %s subspace)", big,
-             big > n0 ? "nmax" : "the shape's", sym ? "symmetric" : "general");
-    const int r = physics_memory_check_bytes(
-        s, vf_memory_estimate(big, sym), need_what,
-        big > n0 ? "lower nmax (set nmax), hold N (fixed) or raise the limit"
-                 : "lower N (resample) or raise the limit");
-    if (r != CMD_OK) return r;
-  }
+  continue_options(scene, &c, u, &o, &nf);
+  const int r = check_branch_memory(s, scene, &o, &c);
+  if (r != CMD_OK) return r;
   p->n_branch = 0;
   p->have_fold = p->n_recent = 0;
-  p->fold_ds = ds;
+  p->fold_ds = c.ds;
   p->fold_area = o.stationary.area;
   p->fold_volume = o.stationary.volume;
-  continue_ctx c = {s, p, asym, u, beyond, folds, 0, 0, o.refine_tail, o.max_harmonics, 0};
+  continue_ctx cc = {s, p, c.asym, u, c.beyond, c.folds, 0, 0, o.refine_tail, o.max_harmonics, 0};
   double rate = scene->rate;
   vf_continuation_report rep;
   vf_task task = {.kind = VF_TASK_CONTINUE,
                   .t0 = scene->t,
                   .rate0 = rate,
                   .rate_end = o.continuation.lambda_end,
-                  .ds = ds,
-                  .folds = folds,
-                  .asym = asym,
-                  .refine = refine,
+                  .ds = c.ds,
+                  .folds = c.folds,
+                  .asym = c.asym,
+                  .refine = c.refine,
                   .u = u};
   vf_velocity_fn vel;
   void *vctx;
   progress_begin(s, scene, &task, &p->flow, &vel, &vctx, &o.stationary.jacobian);
   const vf_shape start = scene->shape;
   scene->shape = newton_start(p, scene);
-  int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &c, &rep);
+  int st = vf_stationary_continue(vel, vctx, &scene->shape, &rate, &o, on_branch_point, &cc, &rep);
+  report_gauge_follow(s, scene, p, &nf);
   char b1[32];
-  if (nf.local_moves > 0) { /* the scene's gauge is the one of its shape */
-    scene->gauge = p->flow.gauge;
-    scene->gauge_neck_auto = 0;
-    snprintf(scene->resolution_note, sizeof scene->resolution_note,
-             "N=%d, the local profile of the shape (measured again %d time%s along the branch)",
-             scene->shape.n_harmonics, nf.local_moves, nf.local_moves == 1 ? "" : "s");
-    if (!s->quiet)
-      fprintf(s->out,
-              "continue: the gauge took the local profile of the shape %d time%s along "
-              "the branch\n",
-              nf.local_moves, nf.local_moves == 1 ? "" : "s");
-  } else if (nf.moves > 0) {
-    scene->gauge.neck_position = p->flow.gauge.neck_position;
-    if (!s->quiet)
-      fprintf(s->out,
-              "continue: the neck of the gauge moved %d time%s along the branch, now neck = %.6g\n",
-              nf.moves, nf.moves == 1 ? "" : "s", scene->gauge.neck_position);
-  }
-  if (st == VF_ECANCELLED && c.stopped) st = VF_OK; /* beyond= reached, or a further fold */
-  if (!st && default_stop && rep.reason == 2 && !s->quiet)
+  if (st == VF_ECANCELLED && cc.stopped) st = VF_OK; /* beyond= reached, or a further fold */
+  if (!st && c.default_stop && rep.reason == 2 && !s->quiet)
     fprintf(s->out,
             "continue: the branch turned back at a fold and does not reach rate %s; stopped at "
             "the first point past it (beyond=W or folds=K to go on)\n",
-            to);
-  if (c.stopped == 2)
+            c.to);
+  if (cc.stopped == 2)
     fprintf(s->out,
             "continue: another fold at rate=%s before 1 - rate/rate_c = %g: the branch is not "
             "a single saddle-node there (raise N); stopped\n",
-            fmt_num(scene->digits, rate * u * u * u, b1), beyond);
+            fmt_num(scene->digits, rate * u * u * u, b1), c.beyond);
   scene->rate = rate;
   progress_end(s, scene, st);
   if (st && rep.points == 0) scene->shape = start; /* nothing found: the scene as it was */
@@ -416,16 +462,6 @@ int cmd_continue(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   fprintf(s->out, "continue: %d points, %d fold%s, rate=%s\n", rep.points, rep.folds,
           rep.folds == 1 ? "" : "s", fmt_num(scene->digits, rate * u * u * u, b1));
-  /* Above v_c ~ 0.75 there is no fold and the stationary shape tends to the
-   * spheroid of the same v as the rate grows (Narsimhan et al. 2014): say how far
-   * the last point is from it. */
-  vf_observables ob;
-  double d;
-  if (rep.folds == 0 && rate > 0.0 && vf_geometry_observables(&scene->shape, 0, &ob) == VF_OK &&
-      ob.reduced_volume > 0.75 && vf_geometry_spheroid_distance(&scene->shape, 0, &d) == VF_OK)
-    fprintf(s->out,
-            "continue: no fold (v = %.4g > v_c ~ 0.75); distance from the large-rate limit, "
-            "the spheroid of the same v: spheroid_distance = %.3g a\n",
-            ob.reduced_volume, d);
+  report_large_rate_limit(s, scene, rate, &rep);
   return CMD_OK;
 }
