@@ -93,6 +93,112 @@ static int branch_rate_maximum(const vf_physics *p, double *rate, double *L) {
   return kind;
 }
 
+/* The ladder (or the one rung at N=K) on the session's provider, with the continuation
+ * settings of the branch for the error estimate's second try from the point before the
+ * fold; its callbacks get `c`. */
+static void fold_options(const vf_scene *scene, vf_physics *p, int target, double tol, int nmax,
+                         fold_ctx *c, vf_fold_refine_options *o) {
+  vf_stationary_branch_options bo;
+  branch_options(0.25 * p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &bo);
+  bo.continuation.ds_max = 20 * p->fold_ds;
+  vf_fold_refine_options_default(o);
+  o->stationary = bo.stationary;
+  o->continuation = bo.continuation;
+  o->continuation.max_points = 200;
+  o->tol = tol;
+  o->harmonics = target;
+  o->max_harmonics = nmax;
+  o->before = &p->before_fold;
+  o->before_rate = p->before_fold_rate;
+  if (scene->gauge_auto || (scene->gauge_neck_auto && scene->gauge.neck_density > 1.0))
+    o->regauge = fold_regauge;
+  o->rung = fold_rung;
+  o->ctx = c;
+}
+
+/* The largest rung's Jacobian and bordered systems, checked before the first rung. */
+static int check_fold_memory(vf_session *s, const vf_physics *p, const vf_fold_refine_options *o,
+                             int target) {
+  const int big = vf_fold_refine_max_harmonics(o, p->fold_shape.n_harmonics);
+  const int sym = p->fold_shape.symmetric;
+  char what[128];
+  snprintf(what, sizeof what, "N=%d (%s, %s subspace)", big,
+           target > 0 ? "the fold at 1.5 N of the error estimate" : "the ladder's last rung, nmax",
+           sym ? "symmetric" : "general");
+  return physics_memory_check_bytes(s, vf_memory_estimate(big, sym), what,
+                                    target > 0 ? "lower N=K or raise the limit"
+                                               : "lower nmax (set nmax) or raise the limit");
+}
+
+/* The fold with its error estimate, the differences from the fold at the comparison's N;
+ * without an estimate the values alone, and the command fails. */
+static int report_fold(vf_session *s, const vf_scene *scene, const vf_physics *p,
+                       const vf_fold_refine_report *rep, double u) {
+  char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
+  const int N = p->fold_harmonics;
+  if (rep->estimate_status) {
+    fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n",
+            fmt_num(scene->digits, p->fold_rate * u * u * u, b1),
+            fmt_num(scene->digits, p->fold_L / u, b2), fmt_num(scene->digits, p->fold_R / u, b3));
+    return cli_numeric(s, rep->estimate_status,
+                       "fold at N=%d: no error estimate (the fold at N=%d failed)", N,
+                       rep->compare.n_harmonics);
+  }
+  const vf_fold_rung *q = &rep->compare;
+  fprintf(
+      s->out, "rate_c = %s +- %s\nL_c = %s +- %s\nR_c = %s +- %s\n",
+      fmt_num(scene->digits, p->fold_rate * u * u * u, b1),
+      fmt_num(scene->digits, rep->rate_error * u * u * u, e1),
+      fmt_num(scene->digits, p->fold_L / u, b2), fmt_num(scene->digits, rep->length_error / u, e2),
+      fmt_num(scene->digits, p->fold_R / u, b3), fmt_num(scene->digits, rep->radius_error / u, e3));
+  fprintf(s->out, "  (N=%d; the errors are the differences from the fold at N=%d)\n", N,
+          q->n_harmonics);
+  fprintf(s->out, "  at N=%d: rate_c = %s, L_c = %s, R_c = %s\n", q->n_harmonics,
+          fmt_num(scene->digits, q->rate * u * u * u, b1),
+          fmt_num(scene->digits, q->half_length / u, b2),
+          fmt_num(scene->digits, q->central_radius / u, b3));
+  return CMD_OK;
+}
+
+/* The fold is located where the tangent's rate component vanishes, which depends on
+ * the Jacobian; next to a fold the smallest singular value of G_y is ~1e-8 of its
+ * norm, and at v = 0.4 the analytic Jacobian is off by more than that (docs/method.md): say so
+ * when branch points lie above the located fold by more than its error estimate. */
+static void report_branch_above_fold(vf_session *s, const vf_scene *scene, const vf_physics *p,
+                                     const vf_fold_refine_report *rep, double u) {
+  char b1[32], b2[32];
+  double rmax = NAN, Lmax = NAN;
+  const int how = branch_rate_maximum(p, &rmax, &Lmax);
+  const double excess = rmax - p->fold_rate;
+  if (!how || !(excess > fmax(rep->rate_error, 1e-9 * p->fold_rate))) return;
+  if (how == 2)
+    fprintf(s->out,
+            "  but the branch points rise above it: largest rate %s at L = %s (the parabola "
+            "through the three highest points at N=%d), %.3g above rate_c; the located fold "
+            "is biased\n",
+            fmt_num(scene->digits, rmax * u * u * u, b1), fmt_num(scene->digits, Lmax / u, b2),
+            p->fold_harmonics, excess * u * u * u);
+  else
+    fprintf(s->out,
+            "  but the branch point at L = %s lies %.3g above it and is the highest so far: "
+            "the located fold is biased (continue ... beyond=W for the points past it)\n",
+            fmt_num(scene->digits, Lmax / u, b2), excess * u * u * u);
+}
+
+/* fold keep: the fold becomes the scene's state, in its own gauge. */
+static void keep_fold(vf_session *s, vf_scene *scene, const vf_physics *p, double u) {
+  char b1[32];
+  scene->shape = p->fold_shape;
+  scene->rate = p->fold_rate;
+  scene->stationary_rate = p->fold_rate;
+  if (scene->gauge_auto)
+    scene->gauge = p->fold_gauge;
+  else if (scene->gauge.neck_density > 1.0)
+    scene->gauge.neck_position = p->fold_gauge.neck_position;
+  fprintf(s->out, "fold: the scene is the fold at N=%d, rate=%s\n", p->fold_harmonics,
+          fmt_num(scene->digits, p->fold_rate * u * u * u, b1));
+}
+
 int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_physics *p = physics_for(s, scene);
   if (!p) return cli_error(s, "out of memory");
@@ -111,44 +217,13 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   if (target == 0 && tol == 0.0) tol = scene->tol < 1e-2 ? scene->tol : 1e-2;
   double u;
   if (units(s, scene, &u)) return CMD_ERROR;
-  char b1[32], b2[32], b3[32], e1[32], e2[32], e3[32];
-  /* the ladder (or the one rung at K) on the session's provider, with the continuation
-   * settings of the branch for the error estimate's second try from the point before the
-   * fold */
   const int nmax =
       scene->max_harmonics < VF_MAX_HARMONICS ? scene->max_harmonics : VF_MAX_HARMONICS;
-  vf_stationary_branch_options bo;
-  branch_options(0.25 * p->fold_ds, p->fold_area, p->fold_volume, INFINITY, 1, &bo);
-  bo.continuation.ds_max = 20 * p->fold_ds;
-  vf_fold_refine_options o;
-  vf_fold_refine_options_default(&o);
-  o.stationary = bo.stationary;
-  o.continuation = bo.continuation;
-  o.continuation.max_points = 200;
-  o.tol = tol;
-  o.harmonics = target;
-  o.max_harmonics = nmax;
-  o.before = &p->before_fold;
-  o.before_rate = p->before_fold_rate;
   fold_ctx c = {s, p, scene, {p, 0, scene_tail_tolerance(scene), scene->gauge_neck_auto, 0}, u};
-  if (scene->gauge_auto || (scene->gauge_neck_auto && scene->gauge.neck_density > 1.0))
-    o.regauge = fold_regauge;
-  o.rung = fold_rung;
-  o.ctx = &c;
-  {
-    /* the largest rung's Jacobian and bordered systems, before the first rung */
-    const int big = vf_fold_refine_max_harmonics(&o, p->fold_shape.n_harmonics);
-    const int sym = p->fold_shape.symmetric;
-    char what[128];
-    snprintf(what, sizeof what, "N=%d (%s, %s subspace)", big,
-             target > 0 ? "the fold at 1.5 N of the error estimate"
-                        : "the ladder's last rung, nmax",
-             sym ? "symmetric" : "general");
-    const int r = physics_memory_check_bytes(
-        s, vf_memory_estimate(big, sym), what,
-        target > 0 ? "lower N=K or raise the limit" : "lower nmax (set nmax) or raise the limit");
-    if (r != CMD_OK) return r;
-  }
+  vf_fold_refine_options o;
+  fold_options(scene, p, target, tol, nmax, &c, &o);
+  int r = check_fold_memory(s, p, &o, target);
+  if (r != CMD_OK) return r;
   vf_fold_refine_report rep;
   vf_shape sh = p->fold_shape;
   double rate = p->fold_rate;
@@ -162,59 +237,8 @@ int cmd_fold(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   physics_for(s, scene); /* the scene's gauge again */
   if (st) return fold_failure(s, &rep, st, target, nmax);
-  const int N = p->fold_harmonics;
-  if (rep.estimate_status) {
-    fprintf(s->out, "rate_c = %s\nL_c = %s\nR_c = %s\n",
-            fmt_num(scene->digits, p->fold_rate * u * u * u, b1),
-            fmt_num(scene->digits, p->fold_L / u, b2), fmt_num(scene->digits, p->fold_R / u, b3));
-    return cli_numeric(s, rep.estimate_status,
-                       "fold at N=%d: no error estimate (the fold at N=%d failed)", N,
-                       rep.compare.n_harmonics);
-  }
-  const vf_fold_rung *q = &rep.compare;
-  fprintf(
-      s->out, "rate_c = %s +- %s\nL_c = %s +- %s\nR_c = %s +- %s\n",
-      fmt_num(scene->digits, p->fold_rate * u * u * u, b1),
-      fmt_num(scene->digits, rep.rate_error * u * u * u, e1),
-      fmt_num(scene->digits, p->fold_L / u, b2), fmt_num(scene->digits, rep.length_error / u, e2),
-      fmt_num(scene->digits, p->fold_R / u, b3), fmt_num(scene->digits, rep.radius_error / u, e3));
-  fprintf(s->out, "  (N=%d; the errors are the differences from the fold at N=%d)\n", N,
-          q->n_harmonics);
-  fprintf(s->out, "  at N=%d: rate_c = %s, L_c = %s, R_c = %s\n", q->n_harmonics,
-          fmt_num(scene->digits, q->rate * u * u * u, b1),
-          fmt_num(scene->digits, q->half_length / u, b2),
-          fmt_num(scene->digits, q->central_radius / u, b3));
-  /* The fold is located where the tangent's rate component vanishes, which depends on
-   * the Jacobian; next to a fold the smallest singular value of G_y is ~1e-8 of its
-   * norm, and at v = 0.4 the analytic Jacobian is off by more than that (docs/method.md): say so
-   * when branch points lie above the located fold by more than its error estimate. */
-  double rmax = NAN, Lmax = NAN;
-  const int how = branch_rate_maximum(p, &rmax, &Lmax);
-  const double excess = rmax - p->fold_rate;
-  if (how && excess > fmax(rep.rate_error, 1e-9 * p->fold_rate)) {
-    if (how == 2)
-      fprintf(s->out,
-              "  but the branch points rise above it: largest rate %s at L = %s (the parabola "
-              "through the three highest points at N=%d), %.3g above rate_c; the located fold "
-              "is biased\n",
-              fmt_num(scene->digits, rmax * u * u * u, b1), fmt_num(scene->digits, Lmax / u, b2), N,
-              excess * u * u * u);
-    else
-      fprintf(s->out,
-              "  but the branch point at L = %s lies %.3g above it and is the highest so far: "
-              "the located fold is biased (continue ... beyond=W for the points past it)\n",
-              fmt_num(scene->digits, Lmax / u, b2), excess * u * u * u);
-  }
-  if (keep) { /* the fold becomes the scene's state, in its own gauge */
-    scene->shape = p->fold_shape;
-    scene->rate = p->fold_rate;
-    scene->stationary_rate = p->fold_rate;
-    if (scene->gauge_auto)
-      scene->gauge = p->fold_gauge;
-    else if (scene->gauge.neck_density > 1.0)
-      scene->gauge.neck_position = p->fold_gauge.neck_position;
-    fprintf(s->out, "fold: the scene is the fold at N=%d, rate=%s\n", N,
-            fmt_num(scene->digits, p->fold_rate * u * u * u, b1));
-  }
+  if ((r = report_fold(s, scene, p, &rep, u)) != CMD_OK) return r;
+  report_branch_above_fold(s, scene, p, &rep, u);
+  if (keep) keep_fold(s, scene, p, u);
   return CMD_OK;
 }
