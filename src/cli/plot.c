@@ -239,7 +239,6 @@ static int plot_exchange(vf_session *s, const char *text, char *reply, size_t rs
 
 /* ---- terminals and files ---- */
 
-/* gnuplot terminal for a file name from its extension. */
 /* The terminal of a picture file, NULL for an unknown extension.  aspect > 0: a plot of
  * equal axes whose data are aspect times as high as wide; the canvas follows it (between
  * a strip and a square) instead of leaving the data a strip on a fixed canvas. */
@@ -318,12 +317,9 @@ static int write_script(vf_session *s, const char *path, const char *line, const
   return status;
 }
 
-int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
-  const char *what = NULL, *to = NULL, *script = NULL;
-  plot_job j;
-  memset(&j, 0, sizeof j);
-  j.s = s;
-  j.scene = scene;
+/* plot WHAT [WORD...] [to FILE] [script FILE] [n=K]: the kind and its words into `j`. */
+static int parse_plot_args(vf_session *s, vf_args *a, plot_job *j, const char **what,
+                           const char **to, const char **script) {
   char known[160];
   size_t kl = 0;
   for (int i = 0; i < n_plot_kinds; ++i)
@@ -331,50 +327,191 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
         (size_t)snprintf(known + kl, sizeof known - kl, "%s%s", i ? ", " : "", plot_kinds[i].name);
   char need[200];
   snprintf(need, sizeof need, "WHAT (%s)", known);
-  if (arg_word(s, a, need, 1, &what) < 0) return CMD_ERROR;
+  if (arg_word(s, a, need, 1, what) < 0) return CMD_ERROR;
   for (int i = 0; i < n_plot_kinds; ++i)
-    if (strcmp(what, plot_kinds[i].name) == 0) j.kind = &plot_kinds[i];
-  if (!j.kind) return cli_error(s, "unknown plot kind '%.60s' (known: %s)", what, known);
+    if (strcmp(*what, plot_kinds[i].name) == 0) j->kind = &plot_kinds[i];
+  if (!j->kind) return cli_error(s, "unknown plot kind '%.60s' (known: %s)", *what, known);
   for (;;) {
     const char *kw;
     if (arg_word(s, a, "", 0, &kw) <= 0) break;
-    const char **slot = strcmp(kw, "to") == 0 ? &to : strcmp(kw, "script") == 0 ? &script : NULL;
+    const char **slot = strcmp(kw, "to") == 0 ? to : strcmp(kw, "script") == 0 ? script : NULL;
     if (!slot) {
-      if (j.nword == PLOT_WORDS) return cli_error(s, "too many arguments");
-      j.word[j.nword++] = kw;
+      if (j->nword == PLOT_WORDS) return cli_error(s, "too many arguments");
+      j->word[j->nword++] = kw;
       continue;
     }
     if (*slot) return cli_error(s, "%s given twice", kw);
     if (arg_word(s, a, kw[0] == 't' ? "FILE after to" : "FILE after script", 1, slot) < 0)
       return CMD_ERROR;
   }
-  if (j.kind->takes_n &&
-      arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &j.n_modes) < 0)
+  if (j->kind->takes_n &&
+      arg_int_range(s, a, "n", 1, VF_SPECTRUM_MAX, "number of modes", &j->n_modes) < 0)
     return CMD_ERROR;
   if (arg_finish(s, a) < 0) return CMD_ERROR;
-  const char *term = NULL;
-  char term_buf[64];
+  return CMD_OK;
+}
+
+/* `to FILE` must name a picture gnuplot can be told to write, `script FILE` a file. */
+static int check_output_names(vf_session *s, const char *to, const char *script) {
   if (to) {
+    char term[64];
     if (!quotable(to)) return cli_error(s, "%.60s: file name not usable in gnuplot", to);
-    if (!terminal_for(to, 0.0, term_buf, sizeof term_buf))
+    if (!terminal_for(to, 0.0, term, sizeof term))
       return cli_error(s, "%.60s: expected a .png, .svg or .pdf file name", to);
   }
   if (script && !*script) return cli_error(s, "empty file name after script");
-  /* The plot as gnuplot text. */
-  char *body = NULL;
+  return CMD_OK;
+}
+
+/* The plot as gnuplot text, the same for the session's gnuplot and for a script: in
+ * *body, which the caller frees (NULL on failure). */
+static int draw_plot(plot_job *j, const char *to, char **body) {
   size_t blen = 0;
-  j.f = open_memstream(&body, &blen);
-  if (!j.f) return cli_error(s, "out of memory");
-  j.unit = scene->units == UNITS_R0 ? "R0" : "a";
-  j.dumb = !to && strncmp(scene->terminal, "dumb", 4) == 0;
-  if (j.kind->data) fputs("set datafile missing \"-\"\n", j.f);
-  int r = j.kind->draw(&j);
-  fclose(j.f);
+  *body = NULL;
+  j->f = open_memstream(body, &blen);
+  if (!j->f) return cli_error(j->s, "out of memory");
+  j->unit = j->scene->units == UNITS_R0 ? "R0" : "a";
+  j->dumb = !to && strncmp(j->scene->terminal, "dumb", 4) == 0;
+  if (j->kind->data) fputs("set datafile missing \"-\"\n", j->f);
+  int r = j->kind->draw(j);
+  fclose(j->f);
   if (r) {
-    free(body);
-    return r;
+    free(*body);
+    *body = NULL;
   }
-  if (to) term = terminal_for(to, j.aspect, term_buf, sizeof term_buf);
+  return r;
+}
+
+/* The command as typed, on one line, for a script's first line. */
+static void typed_command(const vf_args *a, const char *what, char *line, size_t n) {
+  snprintf(line, n, "%.250s", a->rest && *a->rest ? a->rest : what);
+  for (char *c = line; *c; ++c)
+    if (*c == '\n' || *c == '\r') *c = ' ';
+}
+
+/* `to FILE` without gnuplot: the script that makes it instead (`script FILE` when given,
+ * else FILE.gp), and how to run it. */
+static int write_script_instead(vf_session *s, const char *script, const char *line,
+                                const char *term, const char *to, const char *body) {
+  int status = CMD_OK;
+  char *path = NULL;
+  if (!script) {
+    path = malloc(strlen(to) + 4);
+    if (!path) return cli_error(s, "out of memory");
+    sprintf(path, "%s.gp", to);
+    status = write_script(s, path, line, term, to, body);
+  }
+  if (status == CMD_OK) {
+    fflush(s->out);
+    fprintf(stderr,
+            "plot: gnuplot not found (install it or set GNUPLOT); wrote %s: run "
+            "'gnuplot %s' to make %s\n",
+            path ? path : script, path ? path : script, to);
+  }
+  free(path);
+  return status;
+}
+
+/* The temporary beside `to` that gnuplot draws into, created here: when gnuplot cannot
+ * open its output it draws on standard output instead, which would pour the image onto
+ * the terminal. */
+static int create_temporary(vf_session *s, const char *to, char **tmp) {
+  *tmp = malloc(strlen(to) + 32);
+  if (!*tmp) return cli_error(s, "out of memory");
+  sprintf(*tmp, "%s.tmp.%ld", to, (long)getpid());
+  int fd = open(*tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    int e = errno;
+    free(*tmp);
+    *tmp = NULL;
+    return cli_error(s, "cannot write %.200s: %s", to, strerror(e));
+  }
+  close(fd);
+  return CMD_OK;
+}
+
+/* What the session's gnuplot is sent: its terminal (the picture into the temporary *tmp
+ * beside `to`, or the scene's terminal), then the plot. */
+static int gnuplot_commands(vf_session *s, const vf_scene *scene, const char *to, const char *term,
+                            const char *body, char **cmds, char **tmp) {
+  size_t clen = 0;
+  *cmds = *tmp = NULL;
+  FILE *c = open_memstream(cmds, &clen);
+  if (!c) return cli_error(s, "out of memory");
+  int r = CMD_OK;
+  if (to) {
+    r = create_temporary(s, to, tmp);
+    if (r == CMD_OK) fprintf(c, "reset\nset terminal %s\nset output \"%s\"\n", term, *tmp);
+  } else if (strcmp(scene->terminal, "window") == 0) {
+    if (strcmp(s->plot->window, "unknown") == 0 || !s->plot->window[0])
+      r = cli_error(s, "this gnuplot has no window terminal (set terminal dumb, or plot to "
+                       "FILE)");
+    else
+      fprintf(c, "reset\nset terminal pop\nset terminal push\n");
+  } else {
+    fprintf(c, "reset\nset terminal %s\n", scene->terminal);
+  }
+  if (r == CMD_OK) {
+    fputs(body, c);
+    if (to) fprintf(c, "unset output\n");
+  }
+  fclose(c);
+  if (r != CMD_OK) {
+    free(*cmds);
+    *cmds = NULL;
+  }
+  return r;
+}
+
+/* The picture gnuplot drew into `tmp` replaces `to` when it is complete; else the old
+ * file stays and the temporary goes. */
+static int finish_picture(vf_session *s, const char *tmp, const char *to, int status) {
+  if (status == CMD_OK) {
+    struct stat sb;
+    if (stat(tmp, &sb) != 0 || sb.st_size == 0)
+      status = cli_error(s, "%s: gnuplot wrote nothing", to);
+    else if (!picture_complete(tmp, to))
+      status = cli_error(s,
+                         "%s: the picture gnuplot wrote is incomplete (%lld bytes: a full disk "
+                         "or a write error); the old file kept",
+                         to, (long long)sb.st_size);
+    else if (rename(tmp, to) != 0)
+      status = cli_error(s, "%s: %s", to, strerror(errno));
+    else if (!s->quiet)
+      fprintf(s->out, "plot: wrote %s\n", to);
+  }
+  if (status != CMD_OK) unlink(tmp);
+  return status;
+}
+
+/* The plot drawn by the session's gnuplot (started by the first plot): on its terminal,
+ * or into `to`. */
+static int plot_with_gnuplot(vf_session *s, const vf_scene *scene, const char *gp, const char *to,
+                             const char *term, const char *body) {
+  int r;
+  if (!s->plot && (r = plot_open(s, gp)) != CMD_OK) return r;
+  char *cmds, *tmp;
+  if ((r = gnuplot_commands(s, scene, to, term, body, &cmds, &tmp)) != CMD_OK) return r;
+  int status = plot_exchange(s, cmds, NULL, 0);
+  free(cmds);
+  if (to && tmp) status = finish_picture(s, tmp, to, status);
+  free(tmp);
+  return status;
+}
+
+int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
+  const char *what = NULL, *to = NULL, *script = NULL;
+  plot_job j;
+  memset(&j, 0, sizeof j);
+  j.s = s;
+  j.scene = scene;
+  int r = parse_plot_args(s, a, &j, &what, &to, &script);
+  if (r == CMD_OK) r = check_output_names(s, to, script);
+  char *body = NULL;
+  if (r == CMD_OK) r = draw_plot(&j, to, &body);
+  if (r != CMD_OK) return r;
+  char term_buf[64];
+  const char *term = to ? terminal_for(to, j.aspect, term_buf, sizeof term_buf) : NULL;
   char *gp = find_gnuplot();
   if (!gp && !to && !script) {
     free(body);
@@ -383,115 +520,18 @@ int cmd_plot(vf_session *s, vf_scene *scene, vf_args *a) {
                      "or 'plot %s script FILE.gp' writes a script instead",
                      what, what);
   }
-  /* the command as typed, for the script's first line */
   char line[256];
-  snprintf(line, sizeof line, "%.250s", a->rest && *a->rest ? a->rest : what);
-  for (char *c = line; *c; ++c)
-    if (*c == '\n' || *c == '\r') *c = ' ';
-
+  typed_command(a, what, line, sizeof line);
   int status = CMD_OK;
   if (script) {
     status = write_script(s, script, line, to ? term : scene->terminal, to, body);
     if (status == CMD_OK && !s->quiet) fprintf(s->out, "plot: wrote %s\n", script);
-    if (status != CMD_OK || !to) {
-      free(body);
-      free(gp);
-      return status;
-    }
   }
-  if (!gp) { /* `to FILE` without gnuplot: the script instead */
-    char *path = NULL;
-    if (!script) {
-      path = malloc(strlen(to) + 4);
-      if (!path) {
-        free(body);
-        return cli_error(s, "out of memory");
-      }
-      sprintf(path, "%s.gp", to);
-      status = write_script(s, path, line, term, to, body);
-    }
-    if (status == CMD_OK) {
-      fflush(s->out);
-      fprintf(stderr,
-              "plot: gnuplot not found (install it or set GNUPLOT); wrote %s: run "
-              "'gnuplot %s' to make %s\n",
-              path ? path : script, path ? path : script, to);
-    }
-    free(path);
-    free(body);
-    return status;
-  }
-  if (!s->plot && (r = plot_open(s, gp)) != CMD_OK) {
-    free(gp);
-    free(body);
-    return r;
-  }
-  free(gp);
-  char *tmp = NULL;
-  char *cmds = NULL;
-  size_t clen = 0;
-  FILE *c = open_memstream(&cmds, &clen);
-  if (!c) {
-    free(body);
-    return cli_error(s, "out of memory");
-  }
-  if (to) {
-    tmp = malloc(strlen(to) + 32);
-    if (!tmp) {
-      fclose(c);
-      free(cmds);
-      free(body);
-      return cli_error(s, "out of memory");
-    }
-    sprintf(tmp, "%s.tmp.%ld", to, (long)getpid());
-    /* Create the temporary here: when gnuplot cannot open its output it draws on
-     * standard output instead, which would pour the image onto the terminal. */
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (fd < 0) {
-      int e = errno;
-      fclose(c);
-      free(cmds);
-      free(body);
-      free(tmp);
-      return cli_error(s, "cannot write %.200s: %s", to, strerror(e));
-    }
-    close(fd);
-    fprintf(c, "reset\nset terminal %s\nset output \"%s\"\n", term, tmp);
-  } else if (strcmp(scene->terminal, "window") == 0) {
-    if (strcmp(s->plot->window, "unknown") == 0 || !s->plot->window[0]) {
-      fclose(c);
-      free(cmds);
-      free(body);
-      return cli_error(s, "this gnuplot has no window terminal (set terminal dumb, or plot to "
-                          "FILE)");
-    }
-    fprintf(c, "reset\nset terminal pop\nset terminal push\n");
-  } else {
-    fprintf(c, "reset\nset terminal %s\n", scene->terminal);
-  }
-  fputs(body, c);
-  if (to) fprintf(c, "unset output\n");
-  fclose(c);
+  /* beside a script, a picture only for `to FILE` */
+  if (status == CMD_OK && (to || !script))
+    status = gp ? plot_with_gnuplot(s, scene, gp, to, term, body)
+                : write_script_instead(s, script, line, term, to, body);
   free(body);
-  status = plot_exchange(s, cmds, NULL, 0);
-  free(cmds);
-  if (to && tmp) {
-    if (status == CMD_OK) {
-      struct stat sb;
-      if (stat(tmp, &sb) != 0 || sb.st_size == 0)
-        status = cli_error(s, "%s: gnuplot wrote nothing", to);
-      else if (!picture_complete(tmp, to))
-        status = cli_error(s,
-                           "%s: the picture gnuplot wrote is incomplete (%lld bytes: a full disk "
-                           "or a write error); the old file kept",
-                           to, (long long)sb.st_size);
-      else if (rename(tmp, to) != 0)
-        status = cli_error(s, "%s: %s", to, strerror(errno));
-      else if (!s->quiet)
-        fprintf(s->out, "plot: wrote %s\n", to);
-    }
-    if (status != CMD_OK) unlink(tmp);
-  }
-  free(tmp);
+  free(gp);
   return status;
 }
