@@ -338,6 +338,141 @@ static int draw_equilibria(plot_job *j) {
 
 /* ---- plot branch [Y]: Y against the rate, the unstable part dashed, folds marked ---- */
 
+/* The columns of the branch table that draw_branch reads. */
+typedef struct branch_columns {
+  int rate, y, stability, point;
+} branch_columns;
+
+/* What branch_datablocks wrote: the points of each run and of the folds. */
+typedef struct branch_counts {
+  int stable, unstable, folds;
+  int symmetric_only; /* stable only to the symmetric modes (continue without asym) */
+} branch_counts;
+
+/* The half-length L0 of the reference shape in the current unit, for L/L0. */
+static int reference_half_length(const plot_job *j, double *l0) {
+  vf_scene ref = *j->scene;
+  ref.shape = j->scene->reference;
+  vf_observables o;
+  char err[256];
+  double u;
+  if (scene_length_unit(j->scene, &u, err, sizeof err) || scene_observables(&ref, &o) ||
+      !(o.half_length > 0.0))
+    return cli_error(j->s, "branch: no half-length L0 of the reference shape");
+  *l0 = o.half_length / u;
+  return CMD_OK;
+}
+
+/* The datablocks $stable and $unstable of the branch's runs (the point where the
+ * stability changes is in both) and $fold of its folds, y divided by l0. */
+static int branch_datablocks(plot_job *j, const plot_table *t, const branch_columns *c,
+                             const char *y, double l0, branch_counts *n) {
+  vf_session *s = j->s;
+  char *stable = NULL, *unstable = NULL, *folds = NULL;
+  size_t ls, lu, lf;
+  FILE *fs = open_memstream(&stable, &ls), *fu = open_memstream(&unstable, &lu),
+       *ff = open_memstream(&folds, &lf);
+  if (!fs || !fu || !ff) {
+    if (fs) fclose(fs);
+    if (fu) fclose(fu);
+    if (ff) fclose(ff);
+    free(stable), free(unstable), free(folds);
+    return cli_error(s, "out of memory");
+  }
+  int prev = -1;
+  double px = 0, py = 0;
+  memset(n, 0, sizeof *n);
+  for (int i = 0; i < t->nrow; ++i) {
+    double x, v;
+    if (!plot_table_num(t, i, c->rate, &x) || !plot_table_num(t, i, c->y, &v)) {
+      prev = -1;
+      continue;
+    }
+    v /= l0;
+    const int un = strcmp(plot_table_at(t, i, c->stability), "unstable") == 0;
+    if (strcmp(plot_table_at(t, i, c->stability), "stable_sym") == 0) n->symmetric_only = 1;
+    FILE *g = un ? fu : fs;
+    if (prev >= 0 && prev != un) { /* join the runs */
+      fprintf(g, "\n%.17g %.17g\n", px, py);
+    } else if (prev < 0 && (un ? n->unstable : n->stable) > 0)
+      fputc('\n', g);
+    fprintf(g, "%.17g %.17g\n", x, v);
+    plot_extent(j, x, v);
+    un ? ++n->unstable : ++n->stable;
+    if (strcmp(plot_table_at(t, i, c->point), "fold") == 0) {
+      fprintf(ff, "%.17g %.17g\n", x, v);
+      ++n->folds;
+    }
+    prev = un, px = x, py = v;
+  }
+  fclose(fs), fclose(fu), fclose(ff);
+  int r = CMD_OK;
+  if (n->stable + n->unstable == 0) {
+    r = cli_error(s, "branch: column '%.40s' has no numbers to plot%s", y,
+                  strcmp(y, "lambda_asym") == 0 ? " (continue with asym)" : "");
+  } else {
+    fprintf(j->f, "$stable << EOD\n# rate %s\n%sEOD\n", y, stable);
+    fprintf(j->f, "$unstable << EOD\n# rate %s\n%sEOD\n", y, unstable);
+    fprintf(j->f, "$fold << EOD\n# rate %s\n%sEOD\n", y, folds);
+  }
+  free(stable), free(unstable), free(folds);
+  return r;
+}
+
+/* The axis labels; for L/L0 the label says whose L0 it is. */
+static void branch_labels(plot_job *j, const char *y, int relative, double l0) {
+  char lx[160], ly[160];
+  plot_column_label(j, "rate", lx, sizeof lx);
+  if (relative) {
+    const double rr = j->scene->reference_rate;
+    char at[64];
+    if (rr == 0.0)
+      snprintf(at, sizeof at, " at rest");
+    else if (isfinite(rr)) {
+      char err[256];
+      double u = 1.0;
+      (void)scene_length_unit(j->scene, &u, err, sizeof err); /* it worked for l0 */
+      snprintf(at, sizeof at, ": the loaded state's, at rate %.6g", rr * u * u * u);
+    } else
+      snprintf(at, sizeof at, ": the reference shape's");
+    snprintf(ly, sizeof ly, "L / L0  (L0 = %.6g %s%s)", l0, j->unit, at);
+  } else {
+    plot_column_label(j, y, ly, sizeof ly);
+  }
+  plot_labels(j, lx, ly);
+}
+
+/* The title and the plot command: the stable runs solid, the unstable dashed, the folds
+ * marked. */
+static void branch_plot_command(plot_job *j, const branch_counts *n) {
+  char tt[80], vb[32];
+  double v = 0.0;
+  if (j->scene->have_shape && scene_value(j->s, j->scene, "v", &v) == 1)
+    snprintf(tt, sizeof tt, "stationary branch, v = %s", fmt_num(4, v, vb));
+  else
+    snprintf(tt, sizeof tt, "stationary branch");
+  plot_title(j, tt);
+  plot_fix_ranges(j);
+  fputs("set key top left\nset offsets 0, graph 0.05, graph 0.05, graph 0.05\nplot ", j->f);
+  const char *sep = "";
+  if (n->stable) {
+    fprintf(j->f, "$stable using 1:2 with lines lw 2 dt 1 lc rgb \"#1f77b4\" title '%s'",
+            n->symmetric_only ? "stable to symmetric modes" : "stable");
+    sep = ", \\\n     ";
+  }
+  if (n->unstable) {
+    fprintf(j->f, "%s$unstable using 1:2 with lines lw 2 dt 2 lc rgb \"#d62728\" title 'unstable'",
+            sep);
+    sep = ", \\\n     ";
+  }
+  if (n->folds)
+    fprintf(j->f,
+            "%s$fold using 1:2 with points pt 7 ps 1.5 lc rgb \"black\" title 'fold', \\\n"
+            "     $fold using 1:2:(\"fold \") with labels right offset -1,0 notitle",
+            sep);
+  fputc('\n', j->f);
+}
+
 static int draw_branch(plot_job *j) {
   vf_session *s = j->s;
   if (j->nword > 1) return cli_error(s, "branch: unexpected argument '%.60s'", j->word[1]);
@@ -350,9 +485,9 @@ static int draw_branch(plot_job *j) {
     return cli_error(s, "branch: no branch yet (use continue rate TO)");
   }
   const int relative = strcmp(y, "L/L0") == 0;
-  const int cr = plot_table_col(&t, "rate"), cy = plot_table_col(&t, relative ? "L" : y);
-  const int cs = plot_table_col(&t, "stability"), cp = plot_table_col(&t, "point");
-  if (cy < 0 || cy == cs || cy == cp || cy == cr) {
+  const branch_columns c = {plot_table_col(&t, "rate"), plot_table_col(&t, relative ? "L" : y),
+                            plot_table_col(&t, "stability"), plot_table_col(&t, "point")};
+  if (c.y < 0 || c.y == c.stability || c.y == c.point || c.y == c.rate) {
     plot_table_free(&t);
     return cli_error(s,
                      "branch: unknown column '%.40s' (L/L0, L, R, Rmax, e, sigma0, lambda_sym, "
@@ -360,114 +495,13 @@ static int draw_branch(plot_job *j) {
                      y);
   }
   double l0 = 1.0;
-  if (relative) {
-    vf_scene ref = *j->scene;
-    ref.shape = j->scene->reference;
-    vf_observables o;
-    char err[256];
-    double u;
-    if (scene_length_unit(j->scene, &u, err, sizeof err) || scene_observables(&ref, &o) ||
-        !(o.half_length > 0.0)) {
-      plot_table_free(&t);
-      return cli_error(s, "branch: no half-length L0 of the reference shape");
-    }
-    l0 = o.half_length / u;
-  }
-  /* stable and unstable runs; the point where the stability changes is in both */
-  char *stable = NULL, *unstable = NULL, *folds = NULL;
-  size_t ls, lu, lf;
-  FILE *fs = open_memstream(&stable, &ls), *fu = open_memstream(&unstable, &lu),
-       *ff = open_memstream(&folds, &lf);
-  if (!fs || !fu || !ff) {
-    if (fs) fclose(fs);
-    if (fu) fclose(fu);
-    if (ff) fclose(ff);
-    free(stable), free(unstable), free(folds);
-    plot_table_free(&t);
-    return cli_error(s, "out of memory");
-  }
-  int ns = 0, nu = 0, nf = 0, prev = -1, symmetric_only = 0;
-  double px = 0, py = 0;
-  for (int i = 0; i < t.nrow; ++i) {
-    double x, v;
-    if (!plot_table_num(&t, i, cr, &x) || !plot_table_num(&t, i, cy, &v)) {
-      prev = -1;
-      continue;
-    }
-    v /= l0;
-    const int un = strcmp(plot_table_at(&t, i, cs), "unstable") == 0;
-    if (strcmp(plot_table_at(&t, i, cs), "stable_sym") == 0) symmetric_only = 1;
-    FILE *g = un ? fu : fs;
-    if (prev >= 0 && prev != un) { /* join the runs */
-      fprintf(g, "\n%.17g %.17g\n", px, py);
-    } else if (prev < 0 && (un ? nu : ns) > 0)
-      fputc('\n', g);
-    fprintf(g, "%.17g %.17g\n", x, v);
-    plot_extent(j, x, v);
-    un ? ++nu : ++ns;
-    if (strcmp(plot_table_at(&t, i, cp), "fold") == 0) {
-      fprintf(ff, "%.17g %.17g\n", x, v);
-      ++nf;
-    }
-    prev = un, px = x, py = v;
-  }
-  fclose(fs), fclose(fu), fclose(ff);
-  if (ns + nu == 0) {
-    free(stable), free(unstable), free(folds);
-    plot_table_free(&t);
-    return cli_error(s, "branch: column '%.40s' has no numbers to plot%s", y,
-                     strcmp(y, "lambda_asym") == 0 ? " (continue with asym)" : "");
-  }
-  fprintf(j->f, "$stable << EOD\n# rate %s\n%sEOD\n", y, stable);
-  fprintf(j->f, "$unstable << EOD\n# rate %s\n%sEOD\n", y, unstable);
-  fprintf(j->f, "$fold << EOD\n# rate %s\n%sEOD\n", y, folds);
-  free(stable), free(unstable), free(folds);
-  char lx[160], ly[160];
-  plot_column_label(j, "rate", lx, sizeof lx);
-  if (relative) {
-    const double rr = j->scene->reference_rate;
-    char at[64];
-    if (rr == 0.0)
-      snprintf(at, sizeof at, " at rest");
-    else if (isfinite(rr)) {
-      char err[256];
-      double u = 1.0;
-      (void)scene_length_unit(j->scene, &u, err, sizeof err); /* it worked for l0 above */
-      snprintf(at, sizeof at, ": the loaded state's, at rate %.6g", rr * u * u * u);
-    } else
-      snprintf(at, sizeof at, ": the reference shape's");
-    snprintf(ly, sizeof ly, "L / L0  (L0 = %.6g %s%s)", l0, j->unit, at);
-  } else {
-    plot_column_label(j, y, ly, sizeof ly);
-  }
-  plot_labels(j, lx, ly);
-  char tt[80], vb[32];
-  double v = 0.0;
-  if (j->scene->have_shape && scene_value(s, j->scene, "v", &v) == 1)
-    snprintf(tt, sizeof tt, "stationary branch, v = %s", fmt_num(4, v, vb));
-  else
-    snprintf(tt, sizeof tt, "stationary branch");
-  plot_title(j, tt);
-  plot_fix_ranges(j);
-  fputs("set key top left\nset offsets 0, graph 0.05, graph 0.05, graph 0.05\nplot ", j->f);
-  const char *sep = "";
-  if (ns) {
-    fprintf(j->f, "$stable using 1:2 with lines lw 2 dt 1 lc rgb \"#1f77b4\" title '%s'",
-            symmetric_only ? "stable to symmetric modes" : "stable");
-    sep = ", \\\n     ";
-  }
-  if (nu) {
-    fprintf(j->f, "%s$unstable using 1:2 with lines lw 2 dt 2 lc rgb \"#d62728\" title 'unstable'",
-            sep);
-    sep = ", \\\n     ";
-  }
-  if (nf)
-    fprintf(j->f,
-            "%s$fold using 1:2 with points pt 7 ps 1.5 lc rgb \"black\" title 'fold', \\\n"
-            "     $fold using 1:2:(\"fold \") with labels right offset -1,0 notitle",
-            sep);
-  fputc('\n', j->f);
+  branch_counts n;
+  r = relative ? reference_half_length(j, &l0) : CMD_OK;
+  if (r == CMD_OK) r = branch_datablocks(j, &t, &c, y, l0, &n);
   plot_table_free(&t);
+  if (r != CMD_OK) return r;
+  branch_labels(j, y, relative, l0);
+  branch_plot_command(j, &n);
   return CMD_OK;
 }
 
