@@ -198,8 +198,10 @@ int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, ch
   return r ? CMD_ERROR : CMD_OK;
 }
 
-int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path,
-                         vf_task *resume) {
+/* The settings that change the integration (method, symmetry, bending, the gauge, nmax)
+ * from an autosave into the scene, each checked. */
+static int load_integration_settings(vf_session *s, vf_scene *scene, const vf_state *st,
+                                     const char *path) {
   const char *m = vf_state_get(st, "method");
   const char *sym = vf_state_get(st, "symmetry"), *bend = vf_state_get(st, "bending");
   double grading = scene->gauge.grading;
@@ -250,51 +252,108 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   scene->gauge.grading = grading;
   scene->gauge_neck_auto = (int)neck_auto;
   scene->max_harmonics = (int)nmax;
-  /* a saved state is in the gauge and at the N it was saved with */
-  scene->resolution_chosen = 1;
-  /* the command to resume */
-  vf_task task;
-  memset(&task, 0, sizeof task);
+  return CMD_OK;
+}
+
+/* The command to resume (resume = run|step|relax|continue and its resume.* target) into
+ * *task; a task of kind 0 without one. */
+static int load_resume_task(vf_session *s, const vf_state *st, const char *path, vf_task *task) {
+  memset(task, 0, sizeof *task);
   const char *what = vf_state_get(st, "resume");
-  if (what) {
-    double x[4] = {0, 0, 0, 0};
-    int ok = 1;
-    if (strcmp(what, "run") == 0 || strcmp(what, "step") == 0) {
-      task.kind = what[0] == 'r' ? VF_TASK_RUN : VF_TASK_STEP;
-      ok = state_number(s, st, path, "resume.t_end", &x[0]) == 1 &&
-           state_number(s, st, path, "resume.every", &x[1]) >= 0;
-      task.t_end = x[0];
-      task.every = x[1] > 0.0 ? x[1] : 0.0;
-    } else if (strcmp(what, "relax") == 0) {
-      task.kind = VF_TASK_RELAX;
-      ok = state_number(s, st, path, "resume.vn_tol", &x[0]) == 1 &&
-           state_number(s, st, path, "resume.t_max", &x[1]) == 1 && x[0] > 0.0;
-      task.vn_tol = x[0];
-      task.t_max = x[1];
-    } else if (strcmp(what, "continue") == 0) {
-      task.kind = VF_TASK_CONTINUE;
-      ok = state_number(s, st, path, "resume.rate_end", &x[0]) == 1 &&
-           state_number(s, st, path, "resume.ds", &x[1]) == 1 &&
-           state_number(s, st, path, "resume.folds", &x[2]) >= 0 &&
-           state_number(s, st, path, "resume.asym", &x[3]) >= 0 && x[1] > 0.0 && x[1] <= 10.0 &&
-           x[2] >= 0.0 && x[2] <= 8.0;
-      task.rate_end = x[0];
-      task.ds = x[1];
-      task.folds = (int)x[2];
-      task.asym = x[3] != 0.0;
-      /* absent from files written before refine was kept: 0, N fixed */
-      double refine = 0.0;
-      if (ok && state_number(s, st, path, "resume.refine", &refine) < 0) ok = 0;
-      task.refine = refine != 0.0;
-    } else {
-      return cli_error(s, "%s: resume = %.40s: expected run, step, relax or continue", path, what);
-    }
-    if (!ok) {
-      if (s->err_set) return CMD_ERROR;
-      return cli_error(s, "%s: incomplete resume.* parameters for '%s'", path, what);
-    }
+  if (!what) return CMD_OK;
+  double x[4] = {0, 0, 0, 0};
+  int ok = 1;
+  if (strcmp(what, "run") == 0 || strcmp(what, "step") == 0) {
+    task->kind = what[0] == 'r' ? VF_TASK_RUN : VF_TASK_STEP;
+    ok = state_number(s, st, path, "resume.t_end", &x[0]) == 1 &&
+         state_number(s, st, path, "resume.every", &x[1]) >= 0;
+    task->t_end = x[0];
+    task->every = x[1] > 0.0 ? x[1] : 0.0;
+  } else if (strcmp(what, "relax") == 0) {
+    task->kind = VF_TASK_RELAX;
+    ok = state_number(s, st, path, "resume.vn_tol", &x[0]) == 1 &&
+         state_number(s, st, path, "resume.t_max", &x[1]) == 1 && x[0] > 0.0;
+    task->vn_tol = x[0];
+    task->t_max = x[1];
+  } else if (strcmp(what, "continue") == 0) {
+    task->kind = VF_TASK_CONTINUE;
+    ok = state_number(s, st, path, "resume.rate_end", &x[0]) == 1 &&
+         state_number(s, st, path, "resume.ds", &x[1]) == 1 &&
+         state_number(s, st, path, "resume.folds", &x[2]) >= 0 &&
+         state_number(s, st, path, "resume.asym", &x[3]) >= 0 && x[1] > 0.0 && x[1] <= 10.0 &&
+         x[2] >= 0.0 && x[2] <= 8.0;
+    task->rate_end = x[0];
+    task->ds = x[1];
+    task->folds = (int)x[2];
+    task->asym = x[3] != 0.0;
+    /* absent from files written before refine was kept: 0, N fixed */
+    double refine = 0.0;
+    if (ok && state_number(s, st, path, "resume.refine", &refine) < 0) ok = 0;
+    task->refine = refine != 0.0;
+  } else {
+    return cli_error(s, "%s: resume = %.40s: expected run, step, relax or continue", path, what);
   }
-  /* the history table (read again with the tables) */
+  if (!ok) {
+    if (s->err_set) return CMD_ERROR;
+    return cli_error(s, "%s: incomplete resume.* parameters for '%s'", path, what);
+  }
+  return CMD_OK;
+}
+
+/* The table "reference" (j P_j Z_j) as the scene's reference shape. */
+static int load_reference(vf_session *s, vf_scene *scene, const vf_state *st, const char *path,
+                          const vf_state_table *reft) {
+  double rsym = 0.0;
+  const long m_ref = reft->n_rows;
+  if (reft->n_columns != 3 || m_ref < 2 || m_ref > VF_MAX_HARMONICS + 1 ||
+      state_number(s, st, path, "reference.symmetric", &rsym) < 0)
+    return s->err_set ? CMD_ERROR : cli_error(s, "%s: bad table reference", path);
+  vf_shape ref;
+  vf_shape_init(&ref, (int)m_ref - 1, rsym != 0.0);
+  for (long j = 0; j < m_ref; ++j) {
+    ref.rho[j] = j ? reft->values[3 * j + 1] : 0.0;
+    ref.z[j] = reft->values[3 * j + 2];
+  }
+  vf_observables o;
+  if (vf_geometry_observables(&ref, 0, &o) != VF_OK || !(o.volume > 0.0))
+    return cli_error(s, "%s: the reference shape is invalid", path);
+  scene->reference = ref;
+  scene->reference_rate = NAN; /* the file does not say at which rate it was */
+  return CMD_OK;
+}
+
+/* The rows of the table "history", its columns found by name (a missing one other than t
+ * reads as NAN); *rows is allocated, the caller frees it. */
+static int load_history(vf_session *s, const vf_scene *scene, const char *path,
+                        const vf_state_table *hist, vf_history_row **rows, int *n) {
+  int col[HISTORY_COLUMNS];
+  for (int k = 0; k < HISTORY_COLUMNS; ++k) {
+    col[k] = -1;
+    for (int c = 0; c < hist->n_columns; ++c)
+      if (strcmp(hist->columns[c], history_columns[k]) == 0) col[k] = c;
+  }
+  if (col[0] < 0) return cli_error(s, "%s: table history has no column t", path);
+  *rows = calloc((size_t)hist->n_rows, sizeof **rows);
+  if (!*rows) return cli_error(s, "out of memory");
+  for (long i = 0; i < hist->n_rows; ++i) {
+    double v[HISTORY_COLUMNS];
+    for (int k = 0; k < HISTORY_COLUMNS; ++k)
+      v[k] = col[k] >= 0 ? hist->values[i * hist->n_columns + col[k]] : NAN;
+    vf_history_row *h = &(*rows)[(*n)++];
+    h->t = v[0], h->half_length = v[1], h->central_radius = v[2], h->max_radius = v[3];
+    h->e = v[4], h->sigma0 = v[5], h->area_drift = v[6], h->volume_drift = v[7];
+    h->max_normal_velocity = v[8], h->dt = v[9];
+    h->n_harmonics = isfinite(v[10]) && fabs(v[10]) < 1e6 ? (int)v[10] : 0;
+    h->method = isfinite(v[11]) && v[11] >= 0.0 && v[11] <= 2.0 ? (vf_method)(int)v[11]
+                                                                : (vf_method)scene->method;
+  }
+  return CMD_OK;
+}
+
+/* The file's tables, read again: the reference shape into the scene, the history rows
+ * into *rows (n of them). */
+static int load_tables(vf_session *s, vf_scene *scene, const vf_state *st, const char *path,
+                       vf_history_row **rows, int *n) {
   vf_state *tmp = malloc(sizeof *tmp);
   if (!tmp) return cli_error(s, "out of memory");
   vf_state_table tabs[2];
@@ -303,65 +362,31 @@ int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, con
   int r = vf_state_load_tables(path, tmp, tabs, 2, &nt, err, sizeof err);
   free(tmp);
   if (r) return cli_error(s, "%s", err);
-  vf_history_row *rows = NULL;
-  int n = 0;
-  vf_state_table *hist = NULL, *reft = NULL;
+  const vf_state_table *hist = NULL, *reft = NULL;
   for (int i = 0; i < nt; ++i) {
     if (strcmp(tabs[i].name, "history") == 0) hist = &tabs[i];
     if (strcmp(tabs[i].name, "reference") == 0) reft = &tabs[i];
   }
-  if (reft) {
-    double rsym = 0.0;
-    const long m_ref = reft->n_rows;
-    if (reft->n_columns != 3 || m_ref < 2 || m_ref > VF_MAX_HARMONICS + 1 ||
-        state_number(s, st, path, "reference.symmetric", &rsym) < 0) {
-      vf_state_tables_free(tabs, nt);
-      return s->err_set ? CMD_ERROR : cli_error(s, "%s: bad table reference", path);
-    }
-    vf_shape ref;
-    vf_shape_init(&ref, (int)m_ref - 1, rsym != 0.0);
-    for (long j = 0; j < m_ref; ++j) {
-      ref.rho[j] = j ? reft->values[3 * j + 1] : 0.0;
-      ref.z[j] = reft->values[3 * j + 2];
-    }
-    vf_observables o;
-    if (vf_geometry_observables(&ref, 0, &o) != VF_OK || !(o.volume > 0.0)) {
-      vf_state_tables_free(tabs, nt);
-      return cli_error(s, "%s: the reference shape is invalid", path);
-    }
-    scene->reference = ref;
-    scene->reference_rate = NAN; /* the file does not say at which rate it was */
-  }
-  if (hist && hist->n_rows > 0) {
-    int col[HISTORY_COLUMNS];
-    for (int k = 0; k < HISTORY_COLUMNS; ++k) {
-      col[k] = -1;
-      for (int c = 0; c < hist->n_columns; ++c)
-        if (strcmp(hist->columns[c], history_columns[k]) == 0) col[k] = c;
-    }
-    if (col[0] < 0) {
-      vf_state_tables_free(tabs, nt);
-      return cli_error(s, "%s: table history has no column t", path);
-    }
-    rows = calloc((size_t)hist->n_rows, sizeof *rows);
-    if (!rows) {
-      vf_state_tables_free(tabs, nt);
-      return cli_error(s, "out of memory");
-    }
-    for (long i = 0; i < hist->n_rows; ++i) {
-      double v[HISTORY_COLUMNS];
-      for (int k = 0; k < HISTORY_COLUMNS; ++k)
-        v[k] = col[k] >= 0 ? hist->values[i * hist->n_columns + col[k]] : NAN;
-      vf_history_row *h = &rows[n++];
-      h->t = v[0], h->half_length = v[1], h->central_radius = v[2], h->max_radius = v[3];
-      h->e = v[4], h->sigma0 = v[5], h->area_drift = v[6], h->volume_drift = v[7];
-      h->max_normal_velocity = v[8], h->dt = v[9];
-      h->n_harmonics = isfinite(v[10]) && fabs(v[10]) < 1e6 ? (int)v[10] : 0;
-      h->method = isfinite(v[11]) && v[11] >= 0.0 && v[11] <= 2.0 ? (vf_method)(int)v[11]
-                                                                  : (vf_method)scene->method;
-    }
-  }
+  r = reft ? load_reference(s, scene, st, path, reft) : CMD_OK;
+  if (r == CMD_OK && hist && hist->n_rows > 0) r = load_history(s, scene, path, hist, rows, n);
   vf_state_tables_free(tabs, nt);
+  return r;
+}
+
+int autosave_load_extras(vf_session *s, vf_scene *scene, const vf_state *st, const char *path,
+                         vf_task *resume) {
+  int r = load_integration_settings(s, scene, st, path);
+  if (r != CMD_OK) return r;
+  /* a saved state is in the gauge and at the N it was saved with */
+  scene->resolution_chosen = 1;
+  vf_task task;
+  if ((r = load_resume_task(s, st, path, &task)) != CMD_OK) return r;
+  vf_history_row *rows = NULL;
+  int n = 0;
+  if ((r = load_tables(s, scene, st, path, &rows, &n)) != CMD_OK) {
+    free(rows);
+    return r;
+  }
   /* commit: nothing below fails on input */
   r = physics_set_history(s, rows, n);
   free(rows);
