@@ -20,10 +20,9 @@
 #include "scene.h"
 #include "session.h"
 
-static const char *const history_columns[] = {
-    "t",  "L",  "R", "Rmax",   "e", "sigma0", "area_drift", "volume_drift",
-    "vn", "dt", "N", "method", NULL};
-#define HISTORY_COLUMNS 12
+#define COMMA , /* AUTOSAVE_HISTORY_NUMBERS' separator in an initializer */
+static const char *const history_columns[] = {AUTOSAVE_HISTORY_NUMBERS(COMMA), "method"};
+#define HISTORY_COLUMNS ((int)(sizeof history_columns / sizeof *history_columns))
 
 static int set_num(vf_state *st, const char *key, double x) {
   char num[64];

@@ -5,6 +5,13 @@
 
 #include "progress_display.h"
 
+/* The columns of the autosave's table "history" (docs/state-format.md) but its last,
+ * method: the history's numbers, also the words of `plot history`.  The names as string
+ * literals apart by SEP: AUTOSAVE_HISTORY_NUMBERS("|") is "t|L|...|N". */
+#define AUTOSAVE_HISTORY_NUMBERS(SEP)                                                              \
+  "t" SEP "L" SEP "R" SEP "Rmax" SEP "e" SEP "sigma0" SEP "area_drift" SEP "volume_drift" SEP      \
+  "vn" SEP "dt" SEP "N"
+
 int state_put_settings(vf_state *st, const vf_scene *scene);
 int autosave_write(vf_session *s, const vf_scene *scene, const vf_task *task, char *err,
                    size_t esz);

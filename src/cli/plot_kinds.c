@@ -11,6 +11,7 @@
 
 #include "plot_kinds.h"
 
+#include "autosave.h"
 #include "diagnostics.h"
 #include "values.h"
 
@@ -742,8 +743,7 @@ static int draw_field(plot_job *j) {
 
 const plot_kind plot_kinds[] = {
     {"shape", NULL, "z/%s", "rho/%s", draw_shape, 0, "[half] [with STATE...]"},
-    {"history", "history", NULL, NULL, draw_history, 0,
-     "t|L|R|Rmax|e|sigma0|area_drift|volume_drift|vn|dt|N"},
+    {"history", "history", NULL, NULL, draw_history, 0, AUTOSAVE_HISTORY_NUMBERS("|")},
     {"equilibria", "equilibria", "reduced volume v", "e = E/(8 pi kappa)", draw_equilibria, 0, ""},
     {"profile", "profile", NULL, NULL, draw_profile, 0,
      "rho|z|H|sigma|v_rho|v_z|v_n [against tau|s|z]"},
