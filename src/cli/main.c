@@ -84,138 +84,113 @@ static void report_top(vf_session *s) {
   }
 }
 
-int main(int argc, char **argv) {
-  {
-    /* Under an address-space limit OpenBLAS's own thread, started when the library
-     * loads, may spin for ever on a work buffer it cannot get, and so may any thread
-     * that calls it beside another (each takes a buffer of 128 MB).  So the program
-     * starts itself again once with OPENBLAS_NUM_THREADS=1, under which OpenBLAS starts
-     * no thread of its own, and on one OpenMP thread whatever OMP_NUM_THREADS says
-     * (two threads whose buffers do not both fit would hang; vf_memory_prepare takes
-     * the one buffer first). */
-    struct rlimit rl;
-    if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
-      int changed = 0; /* once set, both are there: the program starts again only once */
-      if (!getenv("OPENBLAS_NUM_THREADS")) changed |= setenv("OPENBLAS_NUM_THREADS", "1", 1) == 0;
-      const char *omp = getenv("OMP_NUM_THREADS");
-      if (!omp || strcmp(omp, "1") != 0) changed |= setenv("OMP_NUM_THREADS", "1", 1) == 0;
-      if (changed) execv("/proc/self/exe", argv); /* on failure, go on as we are */
-    }
+/* Under an address-space limit OpenBLAS's own thread, started when the library loads, may
+ * spin for ever on a work buffer it cannot get, and so may any thread that calls it beside
+ * another (each takes a buffer of 128 MB).  So the program starts itself again once with
+ * OPENBLAS_NUM_THREADS=1, under which OpenBLAS starts no thread of its own, and on one
+ * OpenMP thread whatever OMP_NUM_THREADS says (two threads whose buffers do not both fit
+ * would hang; vf_memory_prepare takes the one buffer first). */
+static void restart_on_one_thread_if_limited(char **argv) {
+  struct rlimit rl;
+  if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
+    int changed = 0; /* once set, both are there: the program starts again only once */
+    if (!getenv("OPENBLAS_NUM_THREADS")) changed |= setenv("OPENBLAS_NUM_THREADS", "1", 1) == 0;
+    const char *omp = getenv("OMP_NUM_THREADS");
+    if (!omp || strcmp(omp, "1") != 0) changed |= setenv("OMP_NUM_THREADS", "1", 1) == 0;
+    if (changed) execv("/proc/self/exe", argv); /* on failure, go on as we are */
   }
-  gsl_set_error_handler_off();
+}
+
+/* The numerical libraries' threads and glibc's allocator, set for the core's work. */
+static void tune_libraries(void) {
 #ifdef HAVE_OPENBLAS_SET_NUM_THREADS
   /* The matrices here are small (2n <= 2048) and the parallelism is OpenMP's
    * (quadrature targets, Jacobian columns): OpenBLAS's own threads would spin
-   * against those and cost more than they give (one velocity evaluation at
-   * n = 128: 18 ms with them, 11 ms without, tests/bench_stokes). */
+   * against those and cost more than they give (docs/performance.md, "The Stokes
+   * core"). */
   openblas_set_num_threads(1);
 #endif
 #if defined(__GLIBC__) && defined(M_MMAP_THRESHOLD)
   /* The Jacobian's work arrays (50 MB at N = 324) are allocated and freed at every
    * evaluation; above glibc's mmap threshold (at most 32 MB by default) each would
-   * be mapped afresh and faulted in page by page, 8 % of a barrier path's time at
-   * N = 216 to 324.  Kept in the heap, they are reused. */
-  {
-    /* Not under an address-space limit: memory kept in the heap is not given back, and
-     * there the limit needs it back after each large command. */
-    struct rlimit rl;
-    if (getrlimit(RLIMIT_AS, &rl) != 0 || rl.rlim_cur == RLIM_INFINITY) {
-      mallopt(M_MMAP_THRESHOLD, 1 << 30);
-      mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    } else {
-      /* one heap for all threads: each thread's own arena would hold 64 MB of the
-       * limited address space */
-      mallopt(M_ARENA_MAX, 1);
-    }
+   * be mapped afresh and faulted in page by page (docs/performance.md, "Barriers: what
+   * a path point costs").  Kept in the heap, they are reused.  Not under an
+   * address-space limit: memory kept in the heap is not given back, and there the limit
+   * needs it back after each large command. */
+  struct rlimit rl;
+  if (getrlimit(RLIMIT_AS, &rl) != 0 || rl.rlim_cur == RLIM_INFINITY) {
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  } else {
+    /* one heap for all threads: each thread's own arena would hold 64 MB of the
+     * limited address space */
+    mallopt(M_ARENA_MAX, 1);
   }
 #endif
-  {
-    char err[256];
-    if (vf_memory_prepare(err, sizeof err) != VF_OK) {
-      fprintf(stderr, "vesiflow: %s\n", err);
-      return 2;
-    }
-  }
-  signal(SIGPIPE, SIG_IGN);
-  static const struct option longopts[] = {
-      {"keep-going", no_argument, NULL, 'k'},
-      {"quiet", no_argument, NULL, 'q'},
-      {"help", no_argument, NULL, 'h'},
-      {"version", no_argument, NULL, 'V'},
-      {"list-commands", no_argument, NULL, 'L'},
-      {"list-names", no_argument, NULL, 'N'},
-      {"list-settings", no_argument, NULL, 'S'},
-      {"syntax-only", no_argument, NULL, 'C'},
-      {NULL, 0, NULL, 0},
-  };
-  vf_session s;
-  session_init(&s);
-  int no_rc = 0;
-  int ne = 0;
-  const char **exprs = calloc((size_t)argc + 1, sizeof *exprs);
-  const char *script = NULL;
-  int c, rc = VF_EXIT_OK;
-  if (!exprs) {
-    fprintf(stderr, "vesiflow: out of memory\n");
-    return VF_EXIT_NUMERIC;
-  }
+}
+
+/* What the command line asks for: the -e strings, the script and its arguments. */
+typedef struct invocation {
+  const char **exprs; /* the -e options, in order */
+  int n_exprs;
+  const char *script; /* -f FILE or FILE, NULL for none; "-" is standard input */
+  char **script_argv;
+  int script_argc;
+  int no_rc; /* -n */
+} invocation;
+
+/* What the readers of the command line return when the session is to run (else the exit
+ * status). */
+#define RUN_SESSION (-1)
+
+static const struct option long_options[] = {
+    {"keep-going", no_argument, NULL, 'k'},
+    {"quiet", no_argument, NULL, 'q'},
+    {"help", no_argument, NULL, 'h'},
+    {"version", no_argument, NULL, 'V'},
+    {"list-commands", no_argument, NULL, 'L'},
+    {"list-names", no_argument, NULL, 'N'},
+    {"list-settings", no_argument, NULL, 'S'},
+    {"syntax-only", no_argument, NULL, 'C'},
+    {NULL, 0, NULL, 0},
+};
+
+/* The options before FILE: the session's flags and -D definitions into `s`, -e and -f
+ * into `inv`; the options that only print (-h, -V, the lists) print here. */
+static int parse_options(vf_session *s, int argc, char **argv, invocation *inv) {
+  int c;
   opterr = 0;
-  while ((c = getopt_long(argc, argv, "+e:f:D:knqhV", longopts, NULL)) != -1) {
+  while ((c = getopt_long(argc, argv, "+e:f:D:knqhV", long_options, NULL)) != -1) {
     switch (c) {
-    case 'e': exprs[ne++] = optarg; break;
+    case 'e': inv->exprs[inv->n_exprs++] = optarg; break;
     case 'f':
-      if (script) {
+      if (inv->script) {
         fprintf(stderr, "vesiflow: only one -f FILE\n");
-        {
-          rc = VF_EXIT_USAGE;
-          goto out;
-        }
+        return VF_EXIT_USAGE;
       }
-      script = optarg;
+      inv->script = optarg;
       break;
     case 'D':
-      if (add_define(&s, optarg) < 0) {
+      if (add_define(s, optarg) < 0) {
         fprintf(stderr, "vesiflow: -D %s: expected NAME=VALUE with an identifier NAME\n", optarg);
-        {
-          rc = VF_EXIT_USAGE;
-          goto out;
-        }
+        return VF_EXIT_USAGE;
       }
       break;
-    case 'k': s.keep_going = 1; break;
-    case 'n': no_rc = 1; break;
-    case 'q': s.quiet = 1; break;
-    case 'C': s.syntax_only = 1; break;
-    case 'h':
-      usage(stdout);
-      {
-        rc = VF_EXIT_OK;
-        goto out;
-      }
-    case 'V':
-      printf("vesiflow %s\n", PACKAGE_VERSION);
-      {
-        rc = VF_EXIT_OK;
-        goto out;
-      }
+    case 'k': s->keep_going = 1; break;
+    case 'n': inv->no_rc = 1; break;
+    case 'q': s->quiet = 1; break;
+    case 'C': s->syntax_only = 1; break;
+    case 'h': usage(stdout); return VF_EXIT_OK;
+    case 'V': printf("vesiflow %s\n", PACKAGE_VERSION); return VF_EXIT_OK;
     case 'L':
       for (int i = 0; i < vf_n_commands; ++i) printf("%s\n", vf_commands[i].name);
-      {
-        rc = VF_EXIT_OK;
-        goto out;
-      }
+      return VF_EXIT_OK;
     case 'N':
       for (int i = 0; show_name(i); ++i) printf("%s\n", show_name(i));
-      {
-        rc = VF_EXIT_OK;
-        goto out;
-      }
+      return VF_EXIT_OK;
     case 'S':
       for (int i = 0; setting_name(i); ++i) printf("%s\n", setting_name(i));
-      {
-        rc = VF_EXIT_OK;
-        goto out;
-      }
+      return VF_EXIT_OK;
     default:
       if (optopt && strchr("efD", optopt))
         fprintf(stderr, "vesiflow: option -%c needs an argument\n", optopt);
@@ -224,106 +199,107 @@ int main(int argc, char **argv) {
       else
         fprintf(stderr, "vesiflow: unknown option %s\n", argv[optind - 1]);
       fprintf(stderr, "Try 'vesiflow --help'.\n");
-      {
-        rc = VF_EXIT_USAGE;
-        goto out;
-      }
+      return VF_EXIT_USAGE;
     }
   }
-  /* FILE [ARG...] */
-  char **script_argv = NULL;
-  int script_argc = 0;
+  return RUN_SESSION;
+}
+
+/* FILE [ARG...] after the options, or -f FILE alone: the script and its $0..$9. */
+static int take_script_arguments(int argc, char **argv, invocation *inv) {
   if (optind < argc) {
-    if (script) {
+    if (inv->script) {
       fprintf(stderr, "vesiflow: give the script either with -f or as FILE, not both\n");
-      {
-        rc = VF_EXIT_USAGE;
-        goto out;
-      }
+      return VF_EXIT_USAGE;
     }
-    script = argv[optind];
-    script_argv = argv + optind;
-    script_argc = argc - optind;
-    if (script_argc > 10) {
+    inv->script = argv[optind];
+    inv->script_argv = argv + optind;
+    inv->script_argc = argc - optind;
+    if (inv->script_argc > 10) {
       fprintf(stderr, "vesiflow: at most 9 script arguments\n");
-      {
-        rc = VF_EXIT_USAGE;
-        goto out;
-      }
+      return VF_EXIT_USAGE;
     }
-  } else if (script) {
-    script_argv = (char **)&script;
-    script_argc = 1;
+  } else if (inv->script) {
+    inv->script_argv = (char **)&inv->script;
+    inv->script_argc = 1;
   }
-  if (script && strcmp(script, "-") != 0) {
-    struct stat sb;
-    if (stat(script, &sb) != 0 || S_ISDIR(sb.st_mode) || access(script, R_OK) != 0) {
-      fprintf(stderr, "vesiflow: %s: %s\n", script,
-              stat(script, &sb) != 0 ? strerror(errno)
-              : S_ISDIR(sb.st_mode)  ? "is a directory"
-                                     : strerror(EACCES));
-      {
-        rc = VF_EXIT_USAGE;
-        goto out;
-      }
-    }
+  return RUN_SESSION;
+}
+
+/* A script that cannot be read is a usage error, said before anything runs. */
+static int check_script_readable(const char *script) {
+  if (!script || strcmp(script, "-") == 0) return RUN_SESSION;
+  struct stat sb;
+  if (stat(script, &sb) != 0 || S_ISDIR(sb.st_mode) || access(script, R_OK) != 0) {
+    fprintf(stderr, "vesiflow: %s: %s\n", script,
+            stat(script, &sb) != 0 ? strerror(errno)
+            : S_ISDIR(sb.st_mode)  ? "is a directory"
+                                   : strerror(EACCES));
+    return VF_EXIT_USAGE;
   }
-  install_sigint();
+  return RUN_SESSION;
+}
+
+/* ~/.vesiflowrc, when there is one.  A bad line of it is reported (FILE:LINE) but is not
+ * the session's failure: the commands and the exit status are the user's. */
+static void run_settings_file(vf_session *s) {
+  const char *home = getenv("HOME");
+  if (!home || !*home) return;
+  size_t n = strlen(home) + 32;
+  char *rc_path = malloc(n);
+  if (!rc_path) return;
+  snprintf(rc_path, n, "%s/.vesiflowrc", home);
+  if (access(rc_path, F_OK) == 0) {
+    if (run_file(s, rc_path, 0, NULL) != CMD_OK)
+      fprintf(stderr,
+              "vesiflow: %s: the rest of the settings file was skipped at the error above "
+              "(the session goes on; -n reads no settings file)\n",
+              rc_path);
+    report_top(s);
+  }
+  free(rc_path);
+}
+
+/* The inputs in their order: the -e strings, the script, else the terminal or standard
+ * input; returns the worst status. */
+static int run_inputs(vf_session *s, const invocation *inv) {
   int worst = CMD_OK;
-
-  if (!no_rc) {
-    const char *home = getenv("HOME");
-    if (home && *home) {
-      size_t n = strlen(home) + 32;
-      char *rc_path = malloc(n);
-      if (rc_path) {
-        snprintf(rc_path, n, "%s/.vesiflowrc", home);
-        /* A bad line of the settings file is reported (FILE:LINE) but is not the
-         * session's failure: the commands and the exit status are the user's */
-        if (access(rc_path, F_OK) == 0) {
-          if (run_file(&s, rc_path, 0, NULL) != CMD_OK)
-            fprintf(stderr,
-                    "vesiflow: %s: the rest of the settings file was skipped at the error above "
-                    "(the session goes on; -n reads no settings file)\n",
-                    rc_path);
-          report_top(&s);
-        }
-        free(rc_path);
-      }
-    }
-  }
-
-  int batch = ne > 0 || script;
-  if (ne > 0) {
+  if (inv->n_exprs > 0) {
     /* the -e options are one input: its lines numbered on from one -e to the next (so
      * "-e:LINE" names the line), stopped at the first error unless -k */
     vf_input ein = {.name = "-e"};
-    vf_line_source src = input_texts(exprs, ne);
-    worst = process_input(&s, &src, &ein);
-    if (worst != CMD_OK && !s.keep_going) goto finish;
+    vf_line_source src = input_texts(inv->exprs, inv->n_exprs);
+    worst = process_input(s, &src, &ein);
+    if (worst != CMD_OK && !s->keep_going) return worst;
   }
-  if (script && !s.quit && (worst == CMD_OK || s.keep_going)) {
-    worst = worse(worst, run_file(&s, script, script_argc, script_argv));
-    report_top(&s);
+  if (inv->script && !s->quit && (worst == CMD_OK || s->keep_going)) {
+    worst = worse(worst, run_file(s, inv->script, inv->script_argc, inv->script_argv));
+    report_top(s);
   }
-  if (!batch && !s.quit) {
+  const int batch = inv->n_exprs > 0 || inv->script;
+  if (!batch && !s->quit) {
     if (isatty(STDIN_FILENO)) {
-      if (!s.quiet)
+      if (!s->quiet)
         printf("vesiflow %s: vesicles in extensional flow. 'help' lists the commands, "
                "'quit' ends.\n",
                PACKAGE_VERSION);
-      plot_default_terminal(&s);
-      run_interactive(&s);
+      plot_default_terminal(s);
+      run_interactive(s);
     } else {
       vf_input in = {.name = "<stdin>"};
       vf_line_source src = input_file(stdin);
-      worst = worse(worst, process_input(&s, &src, &in));
+      worst = worse(worst, process_input(s, &src, &in));
     }
   }
-finish:
-  if (s.record) {
-    if (record_stop(&s) != CMD_OK) {
-      fprintf(stderr, "vesiflow: record: %s\n", s.err);
+  return worst;
+}
+
+/* The end of the session: the recording closed and the output flushed, either of which
+ * can still fail the session. */
+static int finish_session(vf_session *s, int worst) {
+  if (s->record) {
+    if (record_stop(s) != CMD_OK) {
+      fprintf(stderr, "vesiflow: record: %s\n", s->err);
       worst = worse(worst, CMD_ERROR);
     }
   }
@@ -331,9 +307,46 @@ finish:
     fprintf(stderr, "vesiflow: error writing the output\n");
     if (worst == CMD_OK) worst = CMD_ERROR;
   }
-  rc = status_to_exit(worst);
-out:
+  return worst;
+}
+
+/* The command line read and checked: RUN_SESSION, or the exit status. */
+static int read_command_line(vf_session *s, int argc, char **argv, invocation *inv) {
+  int rc = parse_options(s, argc, argv, inv);
+  if (rc == RUN_SESSION) rc = take_script_arguments(argc, argv, inv);
+  if (rc == RUN_SESSION) rc = check_script_readable(inv->script);
+  return rc;
+}
+
+/* The session: Ctrl-C's handler, the settings file, the inputs; its exit status. */
+static int run_session(vf_session *s, const invocation *inv) {
+  install_sigint();
+  if (!inv->no_rc) run_settings_file(s);
+  return status_to_exit(finish_session(s, run_inputs(s, inv)));
+}
+
+int main(int argc, char **argv) {
+  restart_on_one_thread_if_limited(argv);
+  gsl_set_error_handler_off();
+  tune_libraries();
+  {
+    char err[256];
+    if (vf_memory_prepare(err, sizeof err) != VF_OK) {
+      fprintf(stderr, "vesiflow: %s\n", err);
+      return 2;
+    }
+  }
+  signal(SIGPIPE, SIG_IGN);
+  vf_session s;
+  session_init(&s);
+  invocation inv = {.exprs = calloc((size_t)argc + 1, sizeof *inv.exprs)};
+  if (!inv.exprs) {
+    fprintf(stderr, "vesiflow: out of memory\n");
+    return VF_EXIT_NUMERIC;
+  }
+  int rc = read_command_line(&s, argc, argv, &inv);
+  if (rc == RUN_SESSION) rc = run_session(&s, &inv);
   session_free(&s);
-  free(exprs);
+  free(inv.exprs);
   return rc;
 }
