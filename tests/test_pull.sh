@@ -66,6 +66,25 @@ awk -v a="$F1" -v b="$F2" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" 
 ok $? "pulled on from the saved state: F = $F2 against $F1 in one session"
 rm -f pulled6.vfs
 
+# Through the saddle: from the stable state the barrier leaves (v = 0.5, N = 43, rate 0.964,
+# L_saddle = 6.7408 there) the pull to 6.8 passes the saddle, where the holding force changes
+# sign, and goes on to the length asked; pulled back to the barrier's L_saddle the force
+# vanishes and the held state is stationary there (Newton from it, no branch followed).
+out=$(vf -e 'equilibrium v=0.5 tol=1e-5; set nmax 43; resample N=43
+  continue rate 2 ds=0.5 folds=1 fixed; set rate 0.964; barrier
+  pull length=6.8; pull length=6.740843411; stationary; show L' 2>&1)
+printf '%s\n' "$out" | grep -v '^path' | sed 's/^/# /'
+Ls=$(printf '%s\n' "$out" | sed -n 's/^L_saddle = \([^ ]*\).*/\1/p')
+F68=$(printf '%s\n' "$out" | sed -n 's/^pull: held at L = 6.8 by the force F = \([^ ]*\) .*/\1/p')
+Fs=$(printf '%s\n' "$out" | sed -n 's/^pull: held at L = 6.74[0-9]* by the force F = \([^ ]*\) .*/\1/p')
+L=$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | tail -1)
+awk -v F="$F68" 'BEGIN { exit !(F != "" && F < 0) }'
+ok $? "pulled past the saddle (L_saddle = $Ls) to 6.8: held, by a force pushing in (F = $F68)"
+printf '%s\n' "$out" | grep -q '^stationary: [1-3] iterations' &&
+  awk -v F="$Fs" -v L="$L" -v Ls="$Ls" 'BEGIN { if (F == "" || L == "") exit 1
+    if (F < 0) F = -F; d = L - Ls; if (d < 0) d = -d; exit !(F < 1e-6 && d < 1e-8) }'
+ok $? "pulled back to L_saddle: F = $Fs, and stationary from there converges at L = $L"
+
 # Bad input: the scene is left as it was.
 out=$(vf -e 'equilibrium v=0.77; show L; pull length=0; pull p=3 length=2; pull; pull length=2 rate=-1; show L' -k 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'

@@ -373,7 +373,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, double u, const do
 }
 
 static const char *stop_reason(int reason) {
-  return reason == 1   ? "the length limit"
+  return reason == 0   ? "the force's return to zero (a stationary state: the saddle or the stable state)"
+         : reason == 1 ? "the length limit"
          : reason == 3 ? "a collapse of the continuation step"
          : reason == 5 ? "a fold of the path in the length"
          : reason == 6 ? "the resolution (coefficient tail above 1e-3)"
@@ -950,6 +951,8 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   vf_flow *flow = &b->flow;
   vf_pulling_options o;
   pulling_setup(flow, &o, scene, power);
+  /* to the length asked, through the saddle where the force changes sign */
+  o.stop_at_zero_force = 0;
   vf_shape start = gauge_start(flow, &scene->shape, rate);
   double L_now;
   int st = vf_pulling_length(&start, &L_now);
