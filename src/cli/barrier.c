@@ -373,7 +373,8 @@ static int full_compute(vf_session *s, const vf_scene *scene, double u, const do
 }
 
 static const char *stop_reason(int reason) {
-  return reason == 0   ? "the force's return to zero (a stationary state: the saddle or the stable state)"
+  return reason == 0
+             ? "the force's return to zero (a stationary state: the saddle or the stable state)"
          : reason == 1 ? "the length limit"
          : reason == 3 ? "a collapse of the continuation step"
          : reason == 5 ? "a fold of the path in the length"
