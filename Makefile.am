@@ -212,6 +212,7 @@ SH_TESTS = \
 	tests/test_contour.sh \
 	tests/test_sweep.sh \
 	tests/test_pull.sh \
+	tests/test_saddle_far.sh \
 	tests/test_figures.sh \
 	tests/test_faults.sh \
 	tests/test_memory.sh \
