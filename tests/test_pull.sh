@@ -85,6 +85,15 @@ printf '%s\n' "$out" | grep -q '^stationary: [1-3] iterations' &&
     if (F < 0) F = -F; d = L - Ls; if (d < 0) d = -d; exit !(F < 1e-6 && d < 1e-8) }'
 ok $? "pulled back to L_saddle: F = $Fs, and stationary from there converges at L = $L"
 
+# A rate far from the shape's: Newton from the equilibrium finds no held state at rate 33.7
+# (R0 units, v = 0.77, near its fold); the error says so and how to get there.
+out=$(vf -e 'equilibrium v=0.77; set units R0; show L; pull length=3.68 rate=33.67904366; show L rate' -k 2>&1)
+printf '%s\n' "$out" | sed 's/^/# /'
+printf '%s\n' "$out" | grep -q 'pull: no state held at the .* at rate 33.679.*reach the rate first.*shape kept' &&
+  [ "$(printf '%s\n' "$out" | sed -n 's/^L = \([^ ]*\).*/\1/p' | sort -u | wc -l)" -eq 1 ] &&
+  printf '%s\n' "$out" | grep -q '^rate = 0 '
+ok $? "pull at a rate the shape is far from: the reason in words, the scene kept"
+
 # Bad input: the scene is left as it was.
 out=$(vf -e 'equilibrium v=0.77; show L; pull length=0; pull p=3 length=2; pull; pull length=2 rate=-1; show L' -k 2>&1)
 printf '%s\n' "$out" | sed 's/^/# /'

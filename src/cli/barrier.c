@@ -977,8 +977,17 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   const int passed = path.count > 0 && dir * (path.points[path.count - 1].length - target) >= 0.0;
   if (st || !passed) {
     const double reached = path.count ? path.points[path.count - 1].length : L_now;
-    const int reason = path.reason;
+    const int reason = path.reason, count = path.count;
     vf_pulling_path_free(&path);
+    /* no first point: Newton from the shape found no state held at its own length at this
+     * rate (the shape was made at another, or is far from stationary there) */
+    if (st == VF_ENOCONV && count == 0 && rate != scene->rate)
+      return cli_numeric(s, st,
+                         "no state held at the shape's own length at rate %s (Newton from the "
+                         "shape, made at rate %s, failed); reach the rate first (stationary, "
+                         "or continue rate X), then pull; shape kept",
+                         fmt_num(scene->digits, rate * u * u * u, b0),
+                         fmt_num(scene->digits, scene->rate * u * u * u, b1));
     if (st) return cli_numeric(s, st, "the path could not be computed; shape kept");
     return cli_numeric_text(s, "the path stopped at L = %s (by %s) before L = %s; shape kept",
                             fmt_num(scene->digits, reached / u, b0), stop_reason(reason),
