@@ -325,36 +325,30 @@ static int tension_columns(const vf_velocity_workspace *ws, const vf_shape *shap
   return shape->symmetric ? (K + 1) / 2 : K;
 }
 
-int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
-                         vf_velocity_result *res) {
-  if (!ws || !shape || !res || !isfinite(rate)) return VF_EINVAL;
-  const int n = ws->n, Kall = ws->n_sigma + 1;
-  int ms;
-  const int K = tension_columns(ws, shape, &ms);
-  if (res->n != n || res->n_sigma != ws->n_sigma) return VF_EINVAL;
-  if (shape->n_harmonics >= n || shape->n_harmonics < 1) return VF_EINVAL;
-  int st;
-  if (!ws->have_shape || !same_shape(&ws->shape, shape)) {
-    ws->have_shape = 0;
-    st = vf_geometry_compute(shape, &ws->grid, &ws->geo);
-    /* the symmetric subspace's densities are all of the symmetric kind: the folded matrix */
-    if (!st)
-      st = shape->symmetric
-               ? vf_quadrature_single_layer_symmetric(&ws->quad, &ws->grid, shape, &ws->geo, ws->A)
-               : vf_quadrature_single_layer(&ws->quad, &ws->grid, shape, &ws->geo, ws->A);
-    if (st) return st;
-    ws->shape = *shape;
-    ws->have_shape = 1;
-  }
+/* The geometry and the single-layer matrix of the shape, unless the workspace holds
+ * them already (a new rate on the same shape reuses the matrix). */
+static int cache_shape(vf_velocity_workspace *ws, const vf_shape *shape) {
+  if (ws->have_shape && same_shape(&ws->shape, shape)) return VF_OK;
+  ws->have_shape = 0;
+  int st = vf_geometry_compute(shape, &ws->grid, &ws->geo);
+  /* the symmetric subspace's densities are all of the symmetric kind: the folded matrix */
+  if (!st)
+    st = shape->symmetric
+             ? vf_quadrature_single_layer_symmetric(&ws->quad, &ws->grid, shape, &ws->geo, ws->A)
+             : vf_quadrature_single_layer(&ws->quad, &ws->grid, shape, &ws->geo, ws->A);
+  if (st) return st;
+  ws->shape = *shape;
+  ws->have_shape = 1;
+  return VF_OK;
+}
+
+/* The bending (and pulling) force fk and the force Fs of each of the K tension modes
+ * (column k is the mode m = ms k). */
+static int membrane_forces(const vf_velocity_workspace *ws, int K, int ms, const eval_scratch *sc) {
+  const int n = ws->n;
   const vf_geometry *g = &ws->geo;
   const vf_grid *grid = &ws->grid;
-  const size_t n2 = 2 * (size_t)n;
-  eval_scratch sc;
-  scratch_layout(ws, &sc);
-  double *Fs = sc.Fs, *Vs = sc.Vs, *Gm = sc.Gm, *d1 = sc.d1, *d2 = sc.d2, *fk = sc.fk, *vb = sc.vb;
-  double *rhs = sc.rhs, *v = sc.v, *dv = sc.dv, *gt = sc.gt, *coef = sc.coef, *tmp = sc.tmp;
-  double *sig = sc.sig, *vns = sc.vns, *us = sc.us;
-
+  double *Fs = sc->Fs, *fk = sc->fk;
   /* f_kappa = (f_kappa . n) n; f_sigma[cos(pi k tau)] = sigma_tau e_tau / S - sigma H n */
   for (int i = 0; i < n; ++i) {
     fk[i] = ws->bending * g->bending_force[i] * g->normal_rho[i];
@@ -367,25 +361,38 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       Fs[(size_t)(n + i) * K + k] = sgt * g->z_tau[i] / s2 - sg * h * g->normal_z[i];
     }
   }
-  if (ws->pull_force != 0.0) {
-    st = add_pulling_force(ws, &ws->geo, fk);
-    if (st) return st;
-  }
-  single_layer_apply(ws, Fs, K, 0.0, Vs, d1); /* d1, d2 and tmp are free until later */
-  single_layer_apply(ws, fk, 1, 0.0, vb, tmp);
+  return ws->pull_force != 0.0 ? add_pulling_force(ws, g, fk) : VF_OK;
+}
+
+/* The tension sig: the velocities of the forces (vb with the external flow), and the
+ * least-squares tension whose velocity cancels the surface divergence of vb. */
+static int solve_tension(vf_velocity_workspace *ws, double rate, int K, const eval_scratch *sc,
+                         vf_tension_info *info) {
+  const int n = ws->n;
+  const vf_geometry *g = &ws->geo;
+  double *rhs = sc->rhs, *vb = sc->vb, *tmp = sc->tmp;
+  single_layer_apply(ws, sc->Fs, K, 0.0, sc->Vs, sc->d1); /* d1, d2 and tmp are free until later */
+  single_layer_apply(ws, sc->fk, 1, 0.0, vb, tmp);
   for (int i = 0; i < n; ++i) {
     vb[i] += -0.5 * rate * g->rho[i]; /* v_ext = rate (z e_z - rho/2 e_rho) */
     vb[n + i] += rate * g->z[i];
   }
-  surface_div(ws, Vs, K, d1, d2, Gm);
+  surface_div(ws, sc->Vs, K, sc->d1, sc->d2, sc->Gm);
   surface_div(ws, vb, 1, tmp, tmp + n, rhs);
   for (int i = 0; i < n; ++i) rhs[i] = -rhs[i];
-  vf_tension_info info;
-  st = vf_tension_factor_lsq(&ws->tension, Gm, rhs, n, K, sig, &info);
-  if (st) return st;
-  /* total velocity, its divergence, normal part */
-  memcpy(v, vb, n2 * sizeof *v);
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, K, 1.0, Vs, K, sig, 1, 1.0, v, 1);
+  return vf_tension_factor_lsq(&ws->tension, sc->Gm, rhs, n, K, sc->sig, info);
+}
+
+/* The total velocity v, its divergence dv and normal part vns; the sums of the result
+ * (div2 = sum dv^2, the largest |v_n|) and lam = <c1 v_n>, the arc-length mean. */
+static void total_velocity(const vf_velocity_workspace *ws, int K, const eval_scratch *sc,
+                           double *div2_out, double *maxvn_out, double *lam_out) {
+  const int n = ws->n;
+  const size_t n2 = 2 * (size_t)n;
+  const vf_geometry *g = &ws->geo;
+  double *v = sc->v, *dv = sc->dv, *vns = sc->vns, *tmp = sc->tmp;
+  memcpy(v, sc->vb, n2 * sizeof *v);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, K, 1.0, sc->Vs, K, sc->sig, 1, 1.0, v, 1);
   surface_div(ws, v, 1, tmp, tmp + n, dv);
   double div2 = 0.0, maxvn = 0.0, num = 0.0, den = 0.0;
   for (int i = 0; i < n; ++i) {
@@ -396,13 +403,23 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
     num += g->speed[i] * g->c1[i] * vn;
     den += g->speed[i];
   }
-  /* gauge: du/dtau = S (<c1 v_n> - c1 v_n + gamma q), u(0) = 0.  Since
-   * d ln(S/L)/dt = c1 v_n + du/ds - <c1 v_n>, this gives d ln(S/L)/dt = gamma q with
-   * q = ln(psi L / S) - <ln(psi L / S)>_s: the relative speed S/L relaxes to the
-   * target psi (normalised, int psi dtau = 1) at the rate gamma, and a stationary
-   * shape has a unique parametrisation (no neutral gauge modes: they decay at
-   * -gamma).  Both terms have zero arc-length mean, so u(1) = 0 too. */
-  const double lam = num / den;
+  *div2_out = div2;
+  *maxvn_out = maxvn;
+  *lam_out = num / den;
+}
+
+/* The tangential velocity us of the gauge.
+ * gauge: du/dtau = S (<c1 v_n> - c1 v_n + gamma q), u(0) = 0.  Since
+ * d ln(S/L)/dt = c1 v_n + du/ds - <c1 v_n>, this gives d ln(S/L)/dt = gamma q with
+ * q = ln(psi L / S) - <ln(psi L / S)>_s: the relative speed S/L relaxes to the
+ * target psi (normalised, int psi dtau = 1) at the rate gamma, and a stationary
+ * shape has a unique parametrisation (no neutral gauge modes: they decay at
+ * -gamma).  Both terms have zero arc-length mean, so u(1) = 0 too. */
+static void gauge_velocity(const vf_velocity_workspace *ws, double lam, const eval_scratch *sc) {
+  const int n = ws->n;
+  const vf_geometry *g = &ws->geo;
+  const vf_grid *grid = &ws->grid;
+  double *gt = sc->gt, *coef = sc->coef, *vns = sc->vns, *us = sc->us;
   const double gamma = ws->gauge_rate;
   double length, qmean;
   gauge_target(ws, g, us, &qmean, &length); /* q before centring (us is scratch here) */
@@ -415,9 +432,17 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       u += coef[k] * grid->ksin_table[(size_t)i * n + k] / (M_PI * (double)k * k);
     us[i] = u;
   }
-  /* dR/dt at the nodes and its projection on the Fourier basis */
-  vf_shape r;
-  vf_shape_init(&r, shape->n_harmonics, shape->symmetric);
+}
+
+/* dR/dt at the nodes and its projection r on the Fourier basis of the shape. */
+static void coefficient_rates(const vf_velocity_workspace *ws, const vf_shape *shape,
+                              const eval_scratch *sc, vf_shape *r) {
+  const int n = ws->n;
+  const vf_geometry *g = &ws->geo;
+  const vf_grid *grid = &ws->grid;
+  const double *vns = sc->vns, *us = sc->us;
+  double *tmp = sc->tmp;
+  vf_shape_init(r, shape->n_harmonics, shape->symmetric);
   for (int i = 0; i < n; ++i) {
     const double vn = vns[i], u = us[i], s = g->speed[i];
     tmp[i] = vn * g->normal_rho[i] + u * g->rho_tau[i] / s;
@@ -429,28 +454,62 @@ int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, doubl
       if (j > 0) a += tmp[i] * grid->ksin_table[(size_t)i * n + j] / j;
       b += tmp[n + i] * grid->cos_table[(size_t)i * n + j];
     }
-    r.rho[j] = j > 0 ? a / n : 0.0;
-    r.z[j] = b / n;
-    if (shape->symmetric && j % 2 == 0) r.rho[j] = r.z[j] = 0.0;
+    r->rho[j] = j > 0 ? a / n : 0.0;
+    r->z[j] = b / n;
+    if (shape->symmetric && j % 2 == 0) r->rho[j] = r->z[j] = 0.0;
   }
-  /* tension at the nodes and at the mid-plane */
-  const double tm = midplane_tau(shape);
-  double s0 = 0.0;
-  for (int k = 0; k < K; ++k) s0 += sig[k] * cos(M_PI * ms * k * tm);
-  int finite = isfinite(s0) && isfinite(lam);
-  for (size_t k = 0; k < n2; ++k) finite = finite && isfinite(v[k]);
-  if (!finite) return VF_ENONFINITE;
+}
+
+/* The node fields of the result: the tension at the nodes, the velocity and its normal
+ * and tangential parts, and the tension's coefficients per mode m. */
+static void store_nodes(const vf_velocity_workspace *ws, int K, int ms, const eval_scratch *sc,
+                        vf_velocity_result *res) {
+  const int n = ws->n, Kall = ws->n_sigma + 1;
+  const vf_grid *grid = &ws->grid;
+  const double *sig = sc->sig, *v = sc->v;
   for (int i = 0; i < n; ++i) {
     double sv = 0.0;
     for (int k = 0; k < K; ++k) sv += sig[k] * grid->cos_table[(size_t)i * n + ms * k];
     res->sigma[i] = sv;
     res->v_rho[i] = v[i];
     res->v_z[i] = v[n + i];
-    res->v_n[i] = vns[i];
-    res->u_t[i] = us[i];
+    res->v_n[i] = sc->vns[i];
+    res->u_t[i] = sc->us[i];
   }
   memset(res->sigma_coef, 0, (size_t)Kall * sizeof *sig); /* per mode m, the odd ones 0 */
   for (int k = 0; k < K; ++k) res->sigma_coef[ms * k] = sig[k];
+}
+
+int vf_velocity_evaluate(vf_velocity_workspace *ws, const vf_shape *shape, double rate,
+                         vf_velocity_result *res) {
+  if (!ws || !shape || !res || !isfinite(rate)) return VF_EINVAL;
+  const int n = ws->n;
+  int ms;
+  const int K = tension_columns(ws, shape, &ms);
+  if (res->n != n || res->n_sigma != ws->n_sigma) return VF_EINVAL;
+  if (shape->n_harmonics >= n || shape->n_harmonics < 1) return VF_EINVAL;
+  int st = cache_shape(ws, shape);
+  if (st) return st;
+  eval_scratch sc;
+  scratch_layout(ws, &sc);
+  st = membrane_forces(ws, K, ms, &sc);
+  if (st) return st;
+  vf_tension_info info;
+  st = solve_tension(ws, rate, K, &sc, &info);
+  if (st) return st;
+  double div2, maxvn, lam;
+  total_velocity(ws, K, &sc, &div2, &maxvn, &lam);
+  gauge_velocity(ws, lam, &sc);
+  vf_shape r;
+  coefficient_rates(ws, shape, &sc, &r);
+  /* tension at the mid-plane; nothing is stored unless the whole state is finite */
+  const double tm = midplane_tau(shape);
+  double s0 = 0.0;
+  for (int k = 0; k < K; ++k) s0 += sc.sig[k] * cos(M_PI * ms * k * tm);
+  int finite = isfinite(s0) && isfinite(lam);
+  for (size_t k = 0; k < 2 * (size_t)n; ++k) finite = finite && isfinite(sc.v[k]);
+  if (!finite) return VF_ENONFINITE;
+  store_nodes(ws, K, ms, &sc, res);
   res->sigma0 = s0;
   res->max_vn = maxvn;
   res->div_rms = sqrt(div2 / n);
