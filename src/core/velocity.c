@@ -741,81 +741,123 @@ static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape
   return st;
 }
 
-int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
-                         const int *component, const int *harmonic, vf_velocity_result *res,
-                         double *jac, double *jac_gauge, double *rate_gauge) {
-  if (!ws || !shape || !res || !jac || !component || !harmonic || count < 1) return VF_EINVAL;
+/* The Jacobian's work: its arrays in one block (and the gauge part's in a second),
+ * n x C or 2n x C with the columns last. */
+typedef struct jac_work {
+  int n, K, ms, C;
+  size_t n2, w; /* 2n; N + 1, the row length of Dr and Dz */
+  double *work; /* the block */
+  double *ftot; /* 2n: total force of the base state */
+  double *vv;   /* 2n: its velocity */
+  double *vd;   /* 2n: the velocity's tau-derivatives */
+  double *sgt;  /* n: sigma_tau */
+  double *qg;   /* n: the gauge's target before centring */
+  double *Dr;   /* 2n x (N + 1): the single layer's shape derivative, rho harmonics */
+  double *Dz;   /* 2n x (N + 1): and z harmonics */
+  double *dgeo; /* FD_FIELDS n x C: geometric derivatives */
+  double *Q0;   /* 2n x C: the force's tangent at fixed sigma */
+  double *W;    /* 2n x C: the velocity's tangent at fixed sigma */
+  double *dV;   /* 2n x C: the velocity's tangent */
+  double *DR;   /* 2n x C: the tangent of dR/dt */
+  double *tmp2; /* 2n x C scratch */
+  double *DIV;  /* n x C: the divergence's tangent at fixed v */
+  double *R;    /* n x C: the tension's right-hand side, then the tangent of v_n */
+  double *GT;   /* n x C: the tangent of the gauge integrand */
+  double *UG;   /* n x C: the tangent of u */
+  double *dS;   /* K x C: the tension's tangent */
+  double *Proj; /* C x 2n: the projection on the coefficients */
+  double *GTg;  /* gauge part: 2 n x C + 3 n, or NULL */
+  double qmean; /* the gauge's target: its mean */
+} jac_work;
+
+static int jac_columns_valid(const vf_shape *shape, int count, const int *component,
+                             const int *harmonic) {
   const int N = shape->n_harmonics;
   for (int c = 0; c < count; ++c)
     if ((component[c] != 0 && component[c] != 1) || harmonic[c] > N ||
         harmonic[c] < (component[c] ? 0 : 1) || (shape->symmetric && harmonic[c] % 2 == 0))
-      return VF_EINVAL;
-  int st = vf_velocity_evaluate(ws, shape, rate, res);
-  if (st) return st;
-  int ms;
-  const int n = ws->n, K = tension_columns(ws, shape, &ms), C = count;
-  const size_t n2 = 2 * (size_t)n, w = (size_t)N + 1;
-  const vf_geometry *g = &ws->geo;
-  const vf_grid *grid = &ws->grid;
-  eval_scratch sc;
-  scratch_layout(ws, &sc);
-  /* work arrays */
+      return 0;
+  return 1;
+}
+
+static int jac_work_alloc(const vf_velocity_workspace *ws, const vf_shape *shape, int count,
+                          int gauge_part, jac_work *jw) {
+  memset(jw, 0, sizeof *jw);
+  const int n = ws->n, C = count;
+  jw->n = n;
+  jw->C = C;
+  jw->K = tension_columns(ws, shape, &jw->ms);
+  const int K = jw->K;
+  const size_t n2 = 2 * (size_t)n, w = (size_t)shape->n_harmonics + 1;
+  jw->n2 = n2;
+  jw->w = w;
   const size_t need = 3 * n2 + 2 * (size_t)n + 2 * n2 * w + (size_t)FD_FIELDS * n * C + 5 * n2 * C +
                       4 * (size_t)n * C + (size_t)K * C + (size_t)C * n2;
   double *work = malloc(need * sizeof *work);
   if (!work) return VF_ENOMEM;
-  double *ftot = work, *vv = ftot + n2, *vd = vv + n2, *sgt = vd + n2, *qg = sgt + n;
-  double *Dr = qg + n, *Dz = Dr + n2 * w, *dgeo = Dz + n2 * w;
-  double *Q0 = dgeo + (size_t)FD_FIELDS * n * C, *W = Q0 + n2 * C, *dV = W + n2 * C;
-  double *DR = dV + n2 * C, *tmp2 = DR + n2 * C, *DIV = tmp2 + n2 * C;
-  double *R = DIV + (size_t)n * C, *GT = R + (size_t)n * C, *UG = GT + (size_t)n * C;
-  double *dS = UG + (size_t)n * C, *Proj = dS + (size_t)K * C;
-  const int gauge_part = jac_gauge || rate_gauge;
-  double *GTg = gauge_part ? malloc((2 * (size_t)n * C + 3 * (size_t)n) * sizeof *GTg) : NULL;
-  if (gauge_part && !GTg) {
-    free(work);
-    return VF_ENOMEM;
+  jw->work = work;
+  jw->ftot = work;
+  jw->vv = jw->ftot + n2;
+  jw->vd = jw->vv + n2;
+  jw->sgt = jw->vd + n2;
+  jw->qg = jw->sgt + n;
+  jw->Dr = jw->qg + n;
+  jw->Dz = jw->Dr + n2 * w;
+  jw->dgeo = jw->Dz + n2 * w;
+  jw->Q0 = jw->dgeo + (size_t)FD_FIELDS * n * C;
+  jw->W = jw->Q0 + n2 * C;
+  jw->dV = jw->W + n2 * C;
+  jw->DR = jw->dV + n2 * C;
+  jw->tmp2 = jw->DR + n2 * C;
+  jw->DIV = jw->tmp2 + n2 * C;
+  jw->R = jw->DIV + (size_t)n * C;
+  jw->GT = jw->R + (size_t)n * C;
+  jw->UG = jw->GT + (size_t)n * C;
+  jw->dS = jw->UG + (size_t)n * C;
+  jw->Proj = jw->dS + (size_t)K * C;
+  if (gauge_part) {
+    jw->GTg = malloc((2 * (size_t)n * C + 3 * (size_t)n) * sizeof *jw->GTg);
+    if (!jw->GTg) {
+      free(work);
+      return VF_ENOMEM;
+    }
   }
-  /* base state: total force, velocity and its tau-derivatives, sigma_tau */
-  memcpy(ftot, sc.fk, n2 * sizeof *ftot);
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, K, 1.0, sc.Fs, K, sc.sig, 1, 1.0, ftot, 1);
+  return VF_OK;
+}
+
+/* base state: total force, velocity and its tau-derivatives, sigma_tau */
+static void jac_base_state(const vf_velocity_workspace *ws, const vf_velocity_result *res,
+                           const eval_scratch *sc, const jac_work *jw) {
+  const int n = jw->n, K = jw->K, ms = jw->ms;
+  const size_t n2 = jw->n2;
+  const vf_grid *grid = &ws->grid;
+  double *ftot = jw->ftot, *vv = jw->vv, *vd = jw->vd, *sgt = jw->sgt;
+  memcpy(ftot, sc->fk, n2 * sizeof *ftot);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, (int)n2, K, 1.0, sc->Fs, K, sc->sig, 1, 1.0, ftot, 1);
   memcpy(vv, res->v_rho, (size_t)n * sizeof *vv);
   memcpy(vv + n, res->v_z, (size_t)n * sizeof *vv);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->d_odd, n, vv, 1, 0.0, vd, 1);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->d_even, n, vv + n, 1, 0.0, vd + n, 1);
   for (int i = 0; i < n; ++i) {
     double s = 0.0;
-    for (int k = 0; k < K; ++k) s -= M_PI * sc.sig[k] * grid->ksin_table[(size_t)i * n + ms * k];
+    for (int k = 0; k < K; ++k) s -= M_PI * sc->sig[k] * grid->ksin_table[(size_t)i * n + ms * k];
     sgt[i] = s;
   }
-  /* the single layer's own shape derivative at the fixed density */
-  st = shape->symmetric
-           ? vf_quadrature_shape_derivative_symmetric(&ws->quad, grid, shape, g, ftot, Dr, Dz)
-           : vf_quadrature_shape_derivative(&ws->quad, grid, shape, g, ftot, Dr, Dz);
-  /* geometric derivatives, columns over threads */
-#ifdef _OPENMP
-#pragma omp parallel if (C > 8)
-#endif
-  {
-    int t = 0, nt = 1;
-#ifdef _OPENMP
-    t = omp_get_thread_num();
-    nt = omp_get_num_threads();
-#endif
-    const int c0 = (int)((long)C * t / nt), c1 = (int)((long)C * (t + 1) / nt);
-    int stt = st ? st
-                 : geometric_derivatives(ws, shape, C, component, harmonic, res->sigma, sgt, vv, vd,
-                                         c0, c1, dgeo);
-    if (stt) {
-#ifdef _OPENMP
-#pragma omp critical(vf_velocity_jacobian_status)
-#endif
-      if (!st) st = stt;
-    }
-  }
-  if (st) goto done;
+}
+
 #define DG(f, i, c) dgeo[((size_t)(f)*n + (i)) * C + (c)]
-  /* W = dv_ext + dSL[f] (positions), Q0 = df (fixed sigma) + f dS/S (arc-length weight) */
+
+/* The velocity's tangent dV: W = dv_ext + dSL[f] (positions), Q0 = df (fixed sigma) +
+ * f dS/S (arc-length weight), their velocity, and the tension's response dS through
+ * the factor of sc->Gm from the evaluation. */
+static int jac_velocity(vf_velocity_workspace *ws, double rate, const int *component,
+                        const int *harmonic, const eval_scratch *sc, const jac_work *jw) {
+  const int n = jw->n, K = jw->K, C = jw->C;
+  const size_t n2 = jw->n2, w = jw->w;
+  const vf_geometry *g = &ws->geo;
+  const vf_grid *grid = &ws->grid;
+  const double *Dr = jw->Dr, *Dz = jw->Dz, *dgeo = jw->dgeo, *ftot = jw->ftot;
+  double *W = jw->W, *Q0 = jw->Q0, *DIV = jw->DIV, *R = jw->R, *tmp2 = jw->tmp2, *dV = jw->dV;
   for (int c = 0; c < C; ++c) {
     const int j = harmonic[c], zc = component[c];
     const double *D = zc ? Dz : Dr;
@@ -835,14 +877,26 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
   /* the tension's response: Gm dsigma = -(d div|_sigma) */
   surface_div(ws, W, C, tmp2, tmp2 + (size_t)n * C, R);
   for (size_t k = 0; k < (size_t)n * C; ++k) R[k] = -(R[k] + DIV[k]);
-  /* the factor of sc.Gm from the evaluation above */
-  st = vf_tension_factor_solve(&ws->tension, R, C, dS);
-  if (st) goto done;
+  int st = vf_tension_factor_solve(&ws->tension, R, C, jw->dS);
+  if (st) return st;
   memcpy(dV, W, n2 * C * sizeof *dV);
-  vf__gemm_columns((int)n2, C, K, 1.0, sc.Vs, K, dS, C, 1.0, dV, C);
-  /* tangent of the gauge and of dR/dt = v_n n + u e_tau (vf_velocity_evaluate) */
+  vf__gemm_columns((int)n2, C, K, 1.0, sc->Vs, K, jw->dS, C, 1.0, dV, C);
+  return VF_OK;
+}
+
+/* The tangent DR of dR/dt = v_n n + u e_tau (vf_velocity_evaluate): the tangent of
+ * v_n (in R), of the gauge's integrand (GT, and its part proportional to gamma in
+ * GTg) and of u = U GT. */
+static void jac_rates(jac_work *jw, const vf_velocity_workspace *ws,
+                      const vf_velocity_result *res) {
+  const int n = jw->n, C = jw->C;
+  const vf_geometry *g = &ws->geo;
+  const double *dgeo = jw->dgeo, *dV = jw->dV, *vv = jw->vv, *qg = jw->qg;
+  double *R = jw->R, *GT = jw->GT, *GTg = jw->GTg, *UG = jw->UG, *DR = jw->DR;
+  const int gauge_part = GTg != NULL;
   double L, qmean, num = 0.0, den = 0.0;
-  gauge_target(ws, g, qg, &qmean, &L);
+  gauge_target(ws, g, jw->qg, &qmean, &L);
+  jw->qmean = qmean;
   for (int i = 0; i < n; ++i) {
     num += g->speed[i] * g->c1[i] * res->v_n[i];
     den += g->speed[i];
@@ -888,8 +942,17 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
           dvn * g->normal_z[i] + vn * DG(FD_NZ, i, c) + du * tz + u * DG(FD_TZ, i, c);
     }
   }
+}
 #undef DG
-  /* rows: the discrete projection of vf_velocity_evaluate for each coefficient */
+
+/* rows: the discrete projection of vf_velocity_evaluate for each coefficient, and the
+ * Jacobian jac = Proj DR */
+static int jac_project(const vf_velocity_workspace *ws, const int *component, const int *harmonic,
+                       const jac_work *jw, double *jac) {
+  const int n = jw->n, C = jw->C;
+  const size_t n2 = jw->n2;
+  const vf_grid *grid = &ws->grid;
+  double *Proj = jw->Proj;
   memset(Proj, 0, (size_t)C * n2 * sizeof *Proj);
   for (int r = 0; r < C; ++r) {
     const int j = harmonic[r];
@@ -900,37 +963,97 @@ int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, doubl
         Proj[(size_t)r * n2 + i] = grid->ksin_table[(size_t)i * n + j] / j / n;
     }
   }
-  vf__gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac, C);
+  vf__gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, jw->DR, C, 0.0, jac, C);
+  int st = VF_OK;
   for (size_t k = 0; k < (size_t)C * C; ++k)
     if (!isfinite(jac[k])) st = VF_ENONFINITE;
-  if (gauge_part && !st) {
-    /* d/dgamma of the rates and of the Jacobian: u_g = U [S (q - <q>)], its tangent
-     * U GTg, through dR/dt = ... + u e_tau and the projection */
-    double *UGg = GTg + (size_t)n * C, *gq = UGg + (size_t)n * C, *ug = gq + n, *rg = ug + n;
-    for (int i = 0; i < n; ++i) gq[i] = g->speed[i] * (qg[i] - qmean);
-    cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->gauge_integral, n, gq, 1, 0.0, ug, 1);
-    vf__gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GTg, C, 0.0, UGg, C);
-    for (int i = 0; i < n; ++i) {
-      const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
-      for (int c = 0; c < C; ++c) {
-        const double du = UGg[(size_t)i * C + c];
-        DR[(size_t)i * C + c] = du * tr + ug[i] * dgeo[((size_t)FD_TR * n + i) * C + c];
-        DR[((size_t)n + i) * C + c] = du * tz + ug[i] * dgeo[((size_t)FD_TZ * n + i) * C + c];
-      }
-      rg[i] = ug[i] * tr;
-      gq[i] = ug[i] * tz; /* gq is free now: the z part of u_g e_tau */
+  return st;
+}
+
+/* d/dgamma of the rates and of the Jacobian: u_g = U [S (q - <q>)], its tangent
+ * U GTg, through dR/dt = ... + u e_tau and the projection */
+static void jac_gauge_rate(const vf_velocity_workspace *ws, const jac_work *jw, double *jac_gauge,
+                           double *rate_gauge) {
+  const int n = jw->n, C = jw->C;
+  const size_t n2 = jw->n2;
+  const vf_geometry *g = &ws->geo;
+  const double *qg = jw->qg, *dgeo = jw->dgeo, *Proj = jw->Proj, qmean = jw->qmean;
+  double *GTg = jw->GTg, *DR = jw->DR;
+  double *UGg = GTg + (size_t)n * C, *gq = UGg + (size_t)n * C, *ug = gq + n, *rg = ug + n;
+  for (int i = 0; i < n; ++i) gq[i] = g->speed[i] * (qg[i] - qmean);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, n, n, 1.0, ws->gauge_integral, n, gq, 1, 0.0, ug, 1);
+  vf__gemm_columns(n, C, n, 1.0, ws->gauge_integral, n, GTg, C, 0.0, UGg, C);
+  for (int i = 0; i < n; ++i) {
+    const double s = g->speed[i], tr = g->rho_tau[i] / s, tz = g->z_tau[i] / s;
+    for (int c = 0; c < C; ++c) {
+      const double du = UGg[(size_t)i * C + c];
+      DR[(size_t)i * C + c] = du * tr + ug[i] * dgeo[((size_t)FD_TR * n + i) * C + c];
+      DR[((size_t)n + i) * C + c] = du * tz + ug[i] * dgeo[((size_t)FD_TZ * n + i) * C + c];
     }
-    if (jac_gauge) vf__gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac_gauge, C);
-    if (rate_gauge)
-      for (int r = 0; r < C; ++r) {
-        double a = 0.0;
-        for (int i = 0; i < n; ++i)
-          a += Proj[(size_t)r * n2 + i] * rg[i] + Proj[(size_t)r * n2 + n + i] * gq[i];
-        rate_gauge[r] = a;
-      }
+    rg[i] = ug[i] * tr;
+    gq[i] = ug[i] * tz; /* gq is free now: the z part of u_g e_tau */
   }
-done:
-  free(work);
-  free(GTg);
+  if (jac_gauge) vf__gemm_columns(C, C, (int)n2, 1.0, Proj, (int)n2, DR, C, 0.0, jac_gauge, C);
+  if (rate_gauge)
+    for (int r = 0; r < C; ++r) {
+      double a = 0.0;
+      for (int i = 0; i < n; ++i)
+        a += Proj[(size_t)r * n2 + i] * rg[i] + Proj[(size_t)r * n2 + n + i] * gq[i];
+      rate_gauge[r] = a;
+    }
+}
+
+int vf_velocity_jacobian(vf_velocity_workspace *ws, const vf_shape *shape, double rate, int count,
+                         const int *component, const int *harmonic, vf_velocity_result *res,
+                         double *jac, double *jac_gauge, double *rate_gauge) {
+  if (!ws || !shape || !res || !jac || !component || !harmonic || count < 1) return VF_EINVAL;
+  if (!jac_columns_valid(shape, count, component, harmonic)) return VF_EINVAL;
+  int st = vf_velocity_evaluate(ws, shape, rate, res);
+  if (st) return st;
+  const int C = count;
+  const vf_geometry *g = &ws->geo;
+  const vf_grid *grid = &ws->grid;
+  eval_scratch sc;
+  scratch_layout(ws, &sc);
+  const int gauge_part = jac_gauge || rate_gauge;
+  jac_work jw;
+  st = jac_work_alloc(ws, shape, count, gauge_part, &jw);
+  if (st) return st;
+  jac_base_state(ws, res, &sc, &jw);
+  /* the single layer's own shape derivative at the fixed density */
+  st = shape->symmetric
+           ? vf_quadrature_shape_derivative_symmetric(&ws->quad, grid, shape, g, jw.ftot, jw.Dr,
+                                                      jw.Dz)
+           : vf_quadrature_shape_derivative(&ws->quad, grid, shape, g, jw.ftot, jw.Dr, jw.Dz);
+  /* geometric derivatives, columns over threads */
+  double *const sgt = jw.sgt, *const vv = jw.vv, *const vd = jw.vd, *const dgeo = jw.dgeo;
+#ifdef _OPENMP
+#pragma omp parallel if (C > 8)
+#endif
+  {
+    int t = 0, nt = 1;
+#ifdef _OPENMP
+    t = omp_get_thread_num();
+    nt = omp_get_num_threads();
+#endif
+    const int c0 = (int)((long)C * t / nt), c1 = (int)((long)C * (t + 1) / nt);
+    int stt = st ? st
+                 : geometric_derivatives(ws, shape, C, component, harmonic, res->sigma, sgt, vv, vd,
+                                         c0, c1, dgeo);
+    if (stt) {
+#ifdef _OPENMP
+#pragma omp critical(vf_velocity_jacobian_status)
+#endif
+      if (!st) st = stt;
+    }
+  }
+  if (!st) st = jac_velocity(ws, rate, component, harmonic, &sc, &jw);
+  if (!st) {
+    jac_rates(&jw, ws, res);
+    st = jac_project(ws, component, harmonic, &jw, jac);
+  }
+  if (gauge_part && !st) jac_gauge_rate(ws, &jw, jac_gauge, rate_gauge);
+  free(jw.work);
+  free(jw.GTg);
   return st;
 }
