@@ -341,33 +341,21 @@ static double foot_point(const vf_shape *s, double t, double pr, double pz) {
   return t;
 }
 
-int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int m, int n_harmonics,
-                        int symmetric, const vf_shape *start, double *residual) {
-  if (!shape || !rho || !z) return VF_EINVAL;
-  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
-  const int step = symmetric ? 2 : 1;
-  const int nr = (n_harmonics + (symmetric ? 1 : 0)) / step, nz = nr + (symmetric ? 0 : 1);
-  const int nc = nr + nz;
-  if (m < nz + 2) return VF_EINVAL;
-  for (int k = 0; k < m; ++k)
-    if (!isfinite(rho[k]) || !isfinite(z[k]) || rho[k] < 0.0) return VF_ENONFINITE;
-  double *t = malloc((size_t)m * sizeof *t);
-  if (!t) return VF_ENOMEM;
-  /* start: the chord length, with the distances of the end points from the axis as
-   * the stretches to the poles, and the linear fit there */
+/* The points' first parameters t: the chord length, with the distances of the end
+ * points from the axis as the stretches to the poles, mapped to the graded
+ * parametrisation below; *total, the chord length to the poles. */
+static int chord_parameters(const double *rho, const double *z, int m, double *t, double *total) {
   t[0] = rho[0];
   for (int k = 1; k < m; ++k) t[k] = t[k - 1] + hypot(rho[k] - rho[k - 1], z[k] - z[k - 1]);
-  const double total = t[m - 1] + rho[m - 1];
-  if (!(total > 0.0) || !isfinite(total)) {
-    free(t);
-    return total > 0.0 ? VF_ENONFINITE : VF_EINVAL;
-  }
+  const double tot = t[m - 1] + rho[m - 1];
+  *total = tot;
+  if (!(tot > 0.0) || !isfinite(tot)) return tot > 0.0 ? VF_ENONFINITE : VF_EINVAL;
   /* the arc length s(t) of the program's graded parametrisation (the node speed
    * proportional to 1 - G cos^2(pi t), G = 0.8: vf_shape_reparametrise), whose series
    * converge fast on prolates and tubes with bulbous ends; t_k from s_k by Newton */
   const double G = 0.8;
   for (int k = 0; k < m; ++k) {
-    const double sk = t[k] / total;
+    const double sk = t[k] / tot;
     double tk = sk;
     for (int it = 0; it < 50; ++it) {
       const double f =
@@ -379,73 +367,146 @@ int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int
     }
     t[k] = tk;
   }
-  vf_shape s;
-  int st = VF_OK;
-  if (start && start->symmetric == symmetric && vf_shape_is_finite(start)) {
-    /* from a fit at another N: its coefficients, each point at its nearest point of it
-     * on a scan of the curve (the Gauss-Newton loop's foot points refine it) */
-    s = *start;
-    st = vf_shape_resample(&s, n_harmonics);
-    const int scan = 4 * m < 4096 ? 4 * m : 4096;
-    double *cs = st ? NULL : malloc(2 * ((size_t)scan + 1) * sizeof *cs);
-    if (!st && !cs) st = VF_ENOMEM;
-    for (int q = 0; q <= scan && !st; ++q) {
-      double r[3], zz[3];
-      series_point(&s, (double)q / scan, r, zz);
-      cs[2 * q] = r[0];
-      cs[2 * q + 1] = zz[0];
-    }
-    for (int k = 0; k < m && !st; ++k) {
-      double best_d = INFINITY;
-      int best_q = 0;
-      for (int q = 0; q <= scan; ++q) {
-        const double dr = cs[2 * q] - rho[k], dz = cs[2 * q + 1] - z[k], d = dr * dr + dz * dz;
-        if (d < best_d) best_d = d, best_q = q;
-      }
-      t[k] = (double)best_q / scan;
-    }
-    free(cs);
-  } else {
-    st = fit_at_parameters(&s, t, rho, z, m, n_harmonics, symmetric);
+  return VF_OK;
+}
+
+/* The start from a fit at another N: its coefficients, each point at its nearest point
+ * of it on a scan of the curve (the Gauss-Newton loop's foot points refine it). */
+static int start_from_fit(const vf_shape *start, int n_harmonics, const double *rho,
+                          const double *z, int m, double *t, vf_shape *s) {
+  *s = *start;
+  int st = vf_shape_resample(s, n_harmonics);
+  const int scan = 4 * m < 4096 ? 4 * m : 4096;
+  double *cs = st ? NULL : malloc(2 * ((size_t)scan + 1) * sizeof *cs);
+  if (!st && !cs) st = VF_ENOMEM;
+  for (int q = 0; q <= scan && !st; ++q) {
+    double r[3], zz[3];
+    series_point(s, (double)q / scan, r, zz);
+    cs[2 * q] = r[0];
+    cs[2 * q + 1] = zz[0];
   }
-  gsl_matrix *X = gsl_matrix_alloc(2 * (size_t)m, (size_t)nc);
-  gsl_matrix *cov = gsl_matrix_alloc((size_t)nc, (size_t)nc);
-  gsl_vector *y = gsl_vector_alloc(2 * (size_t)m), *c = gsl_vector_alloc((size_t)nc);
-  gsl_multifit_linear_workspace *w = gsl_multifit_linear_alloc(2 * (size_t)m, (size_t)nc);
-  if (!st && (!X || !cov || !y || !c || !w)) st = VF_ENOMEM;
-  /* Gauss-Newton on the distances: each point's parameter at its foot point on the
-   * curve, the coefficients moved to cut the normal distances, the motion along the
-   * curve only weighed lightly (it reparametrises, which costs no distance) */
+  for (int k = 0; k < m && !st; ++k) {
+    double best_d = INFINITY;
+    int best_q = 0;
+    for (int q = 0; q <= scan; ++q) {
+      const double dr = cs[2 * q] - rho[k], dz = cs[2 * q + 1] - z[k], d = dr * dr + dz * dz;
+      if (d < best_d) best_d = d, best_q = q;
+    }
+    t[k] = (double)best_q / scan;
+  }
+  free(cs);
+  return st;
+}
+
+/* The linearised distances of one Gauss-Newton step: X c = y for the coefficients'
+ * step c (nr rho and nz z harmonics), two rows per point. */
+typedef struct fit_system {
+  int nr, nz, symmetric;
+  gsl_matrix *X, *cov;
+  gsl_vector *y, *c;
+  gsl_multifit_linear_workspace *w;
+} fit_system;
+
+static int fit_system_alloc(fit_system *f, int m, int nr, int nz, int symmetric) {
+  const size_t nc = (size_t)(nr + nz);
+  f->nr = nr;
+  f->nz = nz;
+  f->symmetric = symmetric;
+  f->X = gsl_matrix_alloc(2 * (size_t)m, nc);
+  f->cov = gsl_matrix_alloc(nc, nc);
+  f->y = gsl_vector_alloc(2 * (size_t)m);
+  f->c = gsl_vector_alloc(nc);
+  f->w = gsl_multifit_linear_alloc(2 * (size_t)m, nc);
+  return f->X && f->cov && f->y && f->c && f->w ? VF_OK : VF_ENOMEM;
+}
+
+static void fit_system_free(fit_system *f) {
+  gsl_matrix_free(f->X);
+  gsl_matrix_free(f->cov);
+  gsl_vector_free(f->y);
+  gsl_vector_free(f->c);
+  gsl_multifit_linear_free(f->w);
+}
+
+/* Each point's parameter at its foot point on the curve s, and its rows: the normal
+ * distance to cut, the motion along the curve only weighed lightly (it reparametrises,
+ * which costs no distance).  Returns the sum of the squared distances. */
+static double fit_rows(const vf_shape *s, const double *rho, const double *z, int m, double *t,
+                       const fit_system *f) {
   const double tangential = 0.02;
+  const int nr = f->nr, nz = f->nz, symmetric = f->symmetric;
+  gsl_matrix *X = f->X;
+  gsl_vector *y = f->y;
+  double sum = 0.0;
+  for (int k = 0; k < m; ++k) {
+    t[k] = foot_point(s, t[k], rho[k], z[k]);
+    double r[3], zz[3];
+    series_point(s, t[k], r, zz);
+    const double sp = hypot(r[1], zz[1]);
+    const double nrh = sp > 0.0 ? -zz[1] / sp : 0.0, nzz = sp > 0.0 ? r[1] / sp : 0.0;
+    const double trh = sp > 0.0 ? r[1] / sp : 0.0, tzz = sp > 0.0 ? zz[1] / sp : 0.0;
+    const double dr = r[0] - rho[k], dz = zz[0] - z[k], dn = dr * nrh + dz * nzz;
+    sum += dr * dr + dz * dz;
+    for (int q = 0; q < nr; ++q) { /* P_j moves rho by 2 sin(pi j t) */
+      const int j = symmetric ? 2 * q + 1 : q + 1;
+      const double b = 2.0 * sin(M_PI * j * t[k]);
+      gsl_matrix_set(X, 2 * (size_t)k, (size_t)q, b * nrh);
+      gsl_matrix_set(X, 2 * (size_t)k + 1, (size_t)q, tangential * b * trh);
+    }
+    for (int q = 0; q < nz; ++q) { /* Z_j moves z by 2 cos(pi j t) (Z_0 by 1) */
+      const int j = symmetric ? 2 * q + 1 : q;
+      const double b = j ? 2.0 * cos(M_PI * j * t[k]) : 1.0;
+      gsl_matrix_set(X, 2 * (size_t)k, (size_t)(nr + q), b * nzz);
+      gsl_matrix_set(X, 2 * (size_t)k + 1, (size_t)(nr + q), tangential * b * tzz);
+    }
+    gsl_vector_set(y, 2 * (size_t)k, -dn);
+    gsl_vector_set(y, 2 * (size_t)k + 1, 0.0);
+  }
+  return sum;
+}
+
+/* The least-squares step of the rows, added to the coefficients of s. */
+static int fit_step(const fit_system *f, vf_shape *s) {
+  const int nr = f->nr, nz = f->nz, symmetric = f->symmetric;
+  double chisq;
+  if (gsl_multifit_linear(f->X, f->y, f->c, f->cov, &chisq, f->w)) return VF_ESINGULAR;
+  for (int q = 0; q < nr; ++q)
+    s->rho[symmetric ? 2 * q + 1 : q + 1] += gsl_vector_get(f->c, (size_t)q);
+  for (int q = 0; q < nz; ++q)
+    s->z[symmetric ? 2 * q + 1 : q] += gsl_vector_get(f->c, (size_t)(nr + q));
+  return VF_OK;
+}
+
+int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int m, int n_harmonics,
+                        int symmetric, const vf_shape *start, double *residual) {
+  if (!shape || !rho || !z) return VF_EINVAL;
+  if (!harmonics_ok(n_harmonics)) return n_harmonics < 1 ? VF_EINVAL : VF_ERANGE;
+  const int step = symmetric ? 2 : 1;
+  const int nr = (n_harmonics + (symmetric ? 1 : 0)) / step, nz = nr + (symmetric ? 0 : 1);
+  if (m < nz + 2) return VF_EINVAL;
+  for (int k = 0; k < m; ++k)
+    if (!isfinite(rho[k]) || !isfinite(z[k]) || rho[k] < 0.0) return VF_ENONFINITE;
+  double *t = malloc((size_t)m * sizeof *t);
+  if (!t) return VF_ENOMEM;
+  double total;
+  int st = chord_parameters(rho, z, m, t, &total);
+  if (st) {
+    free(t);
+    return st;
+  }
+  vf_shape s;
+  if (start && start->symmetric == symmetric && vf_shape_is_finite(start))
+    st = start_from_fit(start, n_harmonics, rho, z, m, t, &s);
+  else
+    st = fit_at_parameters(&s, t, rho, z, m, n_harmonics, symmetric);
+  fit_system f;
+  const int fst = fit_system_alloc(&f, m, nr, nz, symmetric);
+  if (!st) st = fst;
+  /* Gauss-Newton on the distances, the best fit kept */
   double rms = INFINITY, best = INFINITY;
   vf_shape keep = s;
   for (int it = 0; it < 60 && !st; ++it) {
-    double sum = 0.0;
-    for (int k = 0; k < m; ++k) {
-      t[k] = foot_point(&s, t[k], rho[k], z[k]);
-      double r[3], zz[3];
-      series_point(&s, t[k], r, zz);
-      const double sp = hypot(r[1], zz[1]);
-      const double nrh = sp > 0.0 ? -zz[1] / sp : 0.0, nzz = sp > 0.0 ? r[1] / sp : 0.0;
-      const double trh = sp > 0.0 ? r[1] / sp : 0.0, tzz = sp > 0.0 ? zz[1] / sp : 0.0;
-      const double dr = r[0] - rho[k], dz = zz[0] - z[k], dn = dr * nrh + dz * nzz;
-      sum += dr * dr + dz * dz;
-      for (int q = 0; q < nr; ++q) { /* P_j moves rho by 2 sin(pi j t) */
-        const int j = symmetric ? 2 * q + 1 : q + 1;
-        const double b = 2.0 * sin(M_PI * j * t[k]);
-        gsl_matrix_set(X, 2 * (size_t)k, (size_t)q, b * nrh);
-        gsl_matrix_set(X, 2 * (size_t)k + 1, (size_t)q, tangential * b * trh);
-      }
-      for (int q = 0; q < nz; ++q) { /* Z_j moves z by 2 cos(pi j t) (Z_0 by 1) */
-        const int j = symmetric ? 2 * q + 1 : q;
-        const double b = j ? 2.0 * cos(M_PI * j * t[k]) : 1.0;
-        gsl_matrix_set(X, 2 * (size_t)k, (size_t)(nr + q), b * nzz);
-        gsl_matrix_set(X, 2 * (size_t)k + 1, (size_t)(nr + q), tangential * b * tzz);
-      }
-      gsl_vector_set(y, 2 * (size_t)k, -dn);
-      gsl_vector_set(y, 2 * (size_t)k + 1, 0.0);
-    }
-    rms = sqrt(sum / m);
+    rms = sqrt(fit_rows(&s, rho, z, m, t, &f) / m);
     const int settled = it > 3 && rms > (1.0 - 1e-4) * best; /* falling by < 1e-4 a step */
     if (rms < best) {
       best = rms;
@@ -453,21 +514,9 @@ int vf_shape_fit_points(vf_shape *shape, const double *rho, const double *z, int
     } else if (it > 1)
       break; /* no longer falling: the best is kept */
     if (settled || !(rms > 1e-15 * total)) break;
-    double chisq;
-    if (gsl_multifit_linear(X, y, c, cov, &chisq, w)) {
-      st = VF_ESINGULAR;
-      break;
-    }
-    for (int q = 0; q < nr; ++q)
-      s.rho[symmetric ? 2 * q + 1 : q + 1] += gsl_vector_get(c, (size_t)q);
-    for (int q = 0; q < nz; ++q)
-      s.z[symmetric ? 2 * q + 1 : q] += gsl_vector_get(c, (size_t)(nr + q));
+    st = fit_step(&f, &s);
   }
-  gsl_matrix_free(X);
-  gsl_matrix_free(cov);
-  gsl_vector_free(y);
-  gsl_vector_free(c);
-  gsl_multifit_linear_free(w);
+  fit_system_free(&f);
   free(t);
   if (st) return st;
   if (!vf_shape_is_finite(&keep) || !isfinite(best)) return VF_ENONFINITE;
