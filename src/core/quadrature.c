@@ -696,24 +696,55 @@ static int density_mirror_symmetric(const double *f, int n) {
   return odd <= 1e-12 * big;
 }
 
-/* vf_quadrature_shape_derivative, or with `odd` (a mirror-symmetric shape and a
- * density of the symmetric kind) its odd harmonics alone, the even columns 0. */
-static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
-                            const vf_geometry *geometry, const double *density, int odd,
-                            double *d_rho, double *d_z) {
-  if (!quad || !grid || !shape || !geometry || !density || !d_rho || !d_z) return VF_EINVAL;
-  const int n = grid->n, N = shape->n_harmonics, P = quad->n_points, ho = (N + 1) / 2;
-  const int hq = quad->n_half;
-  if (quad->n != n || geometry->n < n || N >= n || N < 1) return VF_EINVAL;
-  if (odd && !mirror_symmetric(shape)) return VF_EINVAL;
-  /* interpolation coefficients of q = f |R_tau|, and the shape and q at the global
-   * points (shared by all targets) */
+/* What every target block of shape_derivative shares: the shape, the density's
+ * interpolation coefficients, the shape and q at the global points, the outputs. */
+typedef struct sd_job {
+  const vf_quadrature *quad;
+  const vf_grid *grid;
+  const vf_shape *shape;
+  const vf_geometry *geometry;
+  double *coef;                            /* 2n: sine and cosine coefficients of q */
+  double *qn;                              /* 2n: q at the nodes */
+  double *glob;                            /* 4P: rho, z, q_rho, q_z at the global points */
+  const double *rho_g, *z_g, *qr_g, *qz_g; /* P each: at the global points */
+  int n, N, P, ho, hq, odd, bt;            /* bt: targets per block */
+  size_t w;                                /* N + 1: the row length of the outputs */
+  double *d_rho, *d_z;
+} sd_job;
+
+static void sd_job_free(sd_job *jb) {
+  free(jb->coef);
+  free(jb->qn);
+  free(jb->glob);
+}
+
+/* The job of shape_derivative: its buffers, the interpolation coefficients of
+ * q = f |R_tau|, and the shape and q at the global points (shared by all targets). */
+static int sd_job_init(sd_job *jb, const vf_quadrature *quad, const vf_grid *grid,
+                       const vf_shape *shape, const vf_geometry *geometry, const double *density,
+                       int odd, double *d_rho, double *d_z) {
+  const int n = grid->n, N = shape->n_harmonics, P = quad->n_points;
+  memset(jb, 0, sizeof *jb);
+  jb->quad = quad;
+  jb->grid = grid;
+  jb->shape = shape;
+  jb->geometry = geometry;
+  jb->n = n;
+  jb->N = N;
+  jb->P = P;
+  jb->ho = (N + 1) / 2;
+  jb->hq = quad->n_half;
+  jb->odd = odd;
+  jb->w = (size_t)N + 1;
+  jb->d_rho = d_rho;
+  jb->d_z = d_z;
   double *coef = malloc(2 * (size_t)n * sizeof *coef), *qn = calloc(2 * (size_t)n, sizeof *qn);
   double *glob = malloc(4 * (size_t)P * sizeof *glob);
+  jb->coef = coef;
+  jb->qn = qn;
+  jb->glob = glob;
   if (!coef || !qn || !glob) {
-    free(coef);
-    free(qn);
-    free(glob);
+    sd_job_free(jb);
     return VF_ENOMEM;
   }
   for (int j = 0; j < n; ++j) {
@@ -727,7 +758,123 @@ static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, cons
   global_shape(quad, shape, rho_g, z_g);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, P, n, 1.0, quad->four_sin, n, coef, 1, 0.0, qr_g, 1);
   cblas_dgemv(CblasRowMajor, CblasNoTrans, P, n, 1.0, quad->four_cos, n, coef + n, 1, 0.0, qz_g, 1);
-  const size_t w = (size_t)N + 1;
+  jb->rho_g = rho_g;
+  jb->z_g = z_g;
+  jb->qr_g = qr_g;
+  jb->qz_g = qz_g;
+  return VF_OK;
+}
+
+/* Targets i0 .. i0 + rows - 1: the near region of each by its own panels (into the
+ * outputs and targ), the weighted integrands of the far part (W: four blocks of bt x P). */
+static void block_targets(const sd_job *jb, int i0, int rows, double *W, double (*targ)[2][2]) {
+  const vf_quadrature *quad = jb->quad;
+  const vf_grid *grid = jb->grid;
+  const vf_geometry *geometry = jb->geometry;
+  const int n = jb->n, N = jb->N, P = jb->P, bt = jb->bt;
+  const size_t w = jb->w;
+  double *d_rho = jb->d_rho, *d_z = jb->d_z;
+  double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
+         *W3 = W + 3 * (size_t)bt * P;
+  for (int r = 0; r < rows; ++r) {
+    const int i = i0 + r;
+    int k0, k1;
+    double lo, hi;
+    near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
+    target_shape_derivative(quad, jb->shape, geometry, grid, i, jb->coef, jb->coef + n, N, jb->odd,
+                            d_rho + i * w, d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w,
+                            targ[r]);
+    const size_t o = (size_t)r * P;
+    far_row_shape_derivative(quad, geometry->rho[i], geometry->z[i], k0, k1, jb->rho_g, jb->z_g,
+                             jb->qr_g, jb->qz_g, W0 + o, W1 + o, W2 + o, W3 + o, targ[r]);
+  }
+}
+
+/* The far part of the block's targets: the products of the weighted integrands with the
+ * Fourier tables (columns 1..N of four_sin: sin(j theta), j = 1..N; 0..N of four_cos),
+ * added to the outputs. */
+static void block_far_moments(const sd_job *jb, int i0, int rows, double *W) {
+  const vf_quadrature *quad = jb->quad;
+  const int n = jb->n, N = jb->N, P = jb->P, bt = jb->bt, ho = jb->ho, hq = jb->hq;
+  const size_t w = jb->w;
+  double *d_rho = jb->d_rho, *d_z = jb->d_z;
+  double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
+         *W3 = W + 3 * (size_t)bt * P;
+  if (jb->odd) { /* the odd harmonics' moments, then spread to the columns j = 2m + 1 */
+    double *G = W + 4 * (size_t)bt * P;
+    const double *Wk[4] = {W0, W1, W2, W3};
+    for (int c = 0; c < 4; ++c)
+      cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, ho, P, 1.0, Wk[c], P,
+                  c < 2 ? quad->four_sin_odd : quad->four_cos_odd, hq, 0.0, G + (size_t)c * bt * ho,
+                  ho);
+    for (int r = 0; r < rows; ++r) {
+      const size_t i = (size_t)(i0 + r);
+      for (int m = 0; m < ho; ++m) {
+        const size_t j = 2 * (size_t)m + 1, o = (size_t)r * ho + m;
+        d_rho[i * w + j] += G[o];
+        d_rho[(n + i) * w + j] += G[(size_t)bt * ho + o];
+        d_z[i * w + j] += G[2 * (size_t)bt * ho + o];
+        d_z[(n + i) * w + j] += G[3 * (size_t)bt * ho + o];
+      }
+    }
+  } else {
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W0, P, quad->four_sin,
+                n, 1.0, d_rho + i0 * w + 1, (int)w);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W1, P, quad->four_sin,
+                n, 1.0, d_rho + (n + i0) * w + 1, (int)w);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W2, P,
+                quad->four_cos, n, 1.0, d_z + i0 * w, (int)w);
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W3, P,
+                quad->four_cos, n, 1.0, d_z + (n + i0) * w, (int)w);
+  }
+}
+
+/* The block's targets finished: their own displacements (target_finish). */
+static void block_finish(const sd_job *jb, int i0, int rows, double (*targ)[2][2]) {
+  const int n = jb->n, N = jb->N;
+  const size_t w = jb->w;
+  double *d_rho = jb->d_rho, *d_z = jb->d_z;
+  for (int r = 0; r < rows; ++r) {
+    const int i = i0 + r;
+    target_finish(jb->grid->theta[i], N, (const double(*)[2])targ[r], d_rho + i * w,
+                  d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
+    if (jb->odd) /* the target's own displacement of the even harmonics is not asked for */
+      for (int j = 0; j <= N; j += 2)
+        d_rho[i * w + j] = d_rho[(n + i) * w + j] = d_z[i * w + j] = d_z[(n + i) * w + j] = 0.0;
+  }
+}
+
+/* The targets h..n-1 as the mirror images of n-1-i (see shape_derivative), and the
+ * outputs checked finite. */
+static int mirror_targets(int n, int h, size_t w, double *d_rho, double *d_z) {
+  for (int i = h; i < n; ++i) {
+    const int i0 = n - 1 - i;
+    for (size_t j = 0; j < w; ++j) {
+      const double sj = j % 2 ? 1.0 : -1.0;
+      d_rho[i * w + j] = sj * d_rho[i0 * w + j];
+      d_z[i * w + j] = sj * d_z[i0 * w + j];
+      d_rho[(n + i) * w + j] = -sj * d_rho[(n + i0) * w + j];
+      d_z[(n + i) * w + j] = -sj * d_z[(n + i0) * w + j];
+    }
+  }
+  int st = VF_OK;
+  for (size_t k = 0; k < 2 * (size_t)n * w; ++k)
+    if (!isfinite(d_rho[k]) || !isfinite(d_z[k])) st = VF_ENONFINITE;
+  return st;
+}
+
+/* vf_quadrature_shape_derivative, or with `odd` (a mirror-symmetric shape and a
+ * density of the symmetric kind) its odd harmonics alone, the even columns 0. */
+static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, const vf_shape *shape,
+                            const vf_geometry *geometry, const double *density, int odd,
+                            double *d_rho, double *d_z) {
+  if (!quad || !grid || !shape || !geometry || !density || !d_rho || !d_z) return VF_EINVAL;
+  const int n = grid->n, N = shape->n_harmonics, P = quad->n_points, ho = (N + 1) / 2;
+  if (quad->n != n || geometry->n < n || N >= n || N < 1) return VF_EINVAL;
+  if (odd && !mirror_symmetric(shape)) return VF_EINVAL;
+  sd_job job;
+  int st = sd_job_init(&job, quad, grid, shape, geometry, density, odd, d_rho, d_z);
+  if (st) return st;
   /* A mirror-symmetric shape and density: the targets of the lower half are mirror
    * images (see vf_quadrature_single_layer), and the harmonic j moves the curve
    * symmetrically for odd j and antisymmetrically for even j (Z_0 included), so
@@ -735,10 +882,9 @@ static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, cons
   const int h =
       odd || (mirror_symmetric(shape) && density_mirror_symmetric(density, n)) ? (n + 1) / 2 : n;
   /* Targets in blocks: the near region of each by its own panels, the far part as
-   * products of the block's weighted integrands with the Fourier tables (columns
-   * 1..N of four_sin: sin(j theta), j = 1..N; 0..N of four_cos). */
+   * products of the block's weighted integrands with the Fourier tables. */
   const int bt = block_rows(h), nblk = (h + bt - 1) / bt;
-  int st = VF_OK;
+  job.bt = bt;
 #ifdef _OPENMP
 #pragma omp parallel
 #endif
@@ -757,76 +903,16 @@ static int shape_derivative(const vf_quadrature *quad, const vf_grid *grid, cons
     for (int blk = 0; blk < nblk; ++blk) {
       if (!W || !targ) continue;
       const int i0 = blk * bt, rows = i0 + bt < h ? bt : h - i0;
-      double *W0 = W, *W1 = W + (size_t)bt * P, *W2 = W + 2 * (size_t)bt * P,
-             *W3 = W + 3 * (size_t)bt * P;
-      for (int r = 0; r < rows; ++r) {
-        const int i = i0 + r;
-        int k0, k1;
-        double lo, hi;
-        near_region(quad, grid->theta[i], &k0, &k1, &lo, &hi);
-        target_shape_derivative(quad, shape, geometry, grid, i, coef, coef + n, N, odd,
-                                d_rho + i * w, d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w,
-                                targ[r]);
-        const size_t o = (size_t)r * P;
-        far_row_shape_derivative(quad, geometry->rho[i], geometry->z[i], k0, k1, rho_g, z_g, qr_g,
-                                 qz_g, W0 + o, W1 + o, W2 + o, W3 + o, targ[r]);
-      }
-      if (odd) { /* the odd harmonics' moments, then spread to the columns j = 2m + 1 */
-        double *G = W + 4 * (size_t)bt * P;
-        const double *Wk[4] = {W0, W1, W2, W3};
-        for (int c = 0; c < 4; ++c)
-          cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, ho, P, 1.0, Wk[c], P,
-                      c < 2 ? quad->four_sin_odd : quad->four_cos_odd, hq, 0.0,
-                      G + (size_t)c * bt * ho, ho);
-        for (int r = 0; r < rows; ++r) {
-          const size_t i = (size_t)(i0 + r);
-          for (int m = 0; m < ho; ++m) {
-            const size_t j = 2 * (size_t)m + 1, o = (size_t)r * ho + m;
-            d_rho[i * w + j] += G[o];
-            d_rho[(n + i) * w + j] += G[(size_t)bt * ho + o];
-            d_z[i * w + j] += G[2 * (size_t)bt * ho + o];
-            d_z[(n + i) * w + j] += G[3 * (size_t)bt * ho + o];
-          }
-        }
-      } else {
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W0, P,
-                    quad->four_sin, n, 1.0, d_rho + i0 * w + 1, (int)w);
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N, P, 1.0, W1, P,
-                    quad->four_sin, n, 1.0, d_rho + (n + i0) * w + 1, (int)w);
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W2, P,
-                    quad->four_cos, n, 1.0, d_z + i0 * w, (int)w);
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, N + 1, P, 1.0, W3, P,
-                    quad->four_cos, n, 1.0, d_z + (n + i0) * w, (int)w);
-      }
-      for (int r = 0; r < rows; ++r) {
-        const int i = i0 + r;
-        target_finish(grid->theta[i], N, (const double(*)[2])targ[r], d_rho + i * w,
-                      d_rho + (n + i) * w, d_z + i * w, d_z + (n + i) * w);
-        if (odd) /* the target's own displacement of the even harmonics is not asked for */
-          for (int j = 0; j <= N; j += 2)
-            d_rho[i * w + j] = d_rho[(n + i) * w + j] = d_z[i * w + j] = d_z[(n + i) * w + j] = 0.0;
-      }
+      block_targets(&job, i0, rows, W, targ);
+      block_far_moments(&job, i0, rows, W);
+      block_finish(&job, i0, rows, targ);
     }
     free(W);
     free(targ);
   }
-  free(coef);
-  free(qn);
-  free(glob);
+  sd_job_free(&job);
   if (st) return st;
-  for (int i = h; i < n; ++i) {
-    const int i0 = n - 1 - i;
-    for (size_t j = 0; j < w; ++j) {
-      const double sj = j % 2 ? 1.0 : -1.0;
-      d_rho[i * w + j] = sj * d_rho[i0 * w + j];
-      d_z[i * w + j] = sj * d_z[i0 * w + j];
-      d_rho[(n + i) * w + j] = -sj * d_rho[(n + i0) * w + j];
-      d_z[(n + i) * w + j] = -sj * d_z[(n + i0) * w + j];
-    }
-  }
-  for (size_t k = 0; k < 2 * (size_t)n * w; ++k)
-    if (!isfinite(d_rho[k]) || !isfinite(d_z[k])) st = VF_ENONFINITE;
-  return st;
+  return mirror_targets(n, h, job.w, d_rho, d_z);
 }
 
 int vf_quadrature_shape_derivative(const vf_quadrature *quad, const vf_grid *grid,
