@@ -216,88 +216,98 @@ static int radau_factor(stepper_work *w, double h) {
 #define NEWTON_TOL 0.03
 #define NEWTON_BACKOFF 0.8
 
-/* One Radau step of size h from (t, y): on success y1 and the error norm.
- * Returns VF_ENOCONV when the simplified Newton iteration fails, with *shrink the
- * factor for the next try's step. */
-static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
-                      double t, const double *y, double h, double *errn, double *theta_out,
-                      double *shrink, vf_stepper_stats *st, int first_or_rejected) {
+/* The Newton iteration's starting stages z.  After an accepted step: the last step's
+ * collocation polynomial u(tau), the increment through (0, 0) and (c_q, z_q),
+ * extrapolated to the new stages: z_s = u(1 + c_s h / h_last) - u(1) (Hairer & Wanner
+ * II, IV.8, starting values of RADAU5).  Near the solution they leave one or two
+ * iterations where zero starting values need three or four. */
+static void radau_start(stepper_work *w, double h, int first_or_rejected) {
   const int n = w->n;
-  int status = radau_factor(w, h);
-  if (status) return status;
-  st->decompositions++;
-  if (w->h_last > 0.0 && !first_or_rejected) {
-    /* Starting values from the last step's collocation polynomial u(tau), the
-     * increment through (0, 0) and (c_q, z_q), extrapolated to the new stages:
-     * z_s = u(1 + c_s h / h_last) - u(1) (Hairer & Wanner II, IV.8, starting values
-     * of RADAU5).  Near the solution they leave one or two iterations where zero
-     * starting values need three or four. */
-    const double r = h / w->h_last;
-    for (int s = 0; s < 3; ++s) {
-      const double x = 1.0 + RADAU_C[s] * r;
-      double l[3]; /* Lagrange weights of z_1..z_3 on the nodes 0, c_1, c_2, 1 at x */
-      for (int q = 0; q < 3; ++q) {
-        double num = x, den = RADAU_C[q]; /* the factor of the node 0 */
-        for (int m = 0; m < 3; ++m)
-          if (m != q) num *= x - RADAU_C[m], den *= RADAU_C[q] - RADAU_C[m];
-        l[q] = num / den;
-      }
-      for (int i = 0; i < n; ++i)
-        w->z[s * n + i] =
-            l[0] * w->z_last[i] + l[1] * w->z_last[n + i] + (l[2] - 1.0) * w->z_last[2 * n + i];
-    }
-  } else {
+  if (!(w->h_last > 0.0 && !first_or_rejected)) {
     memset(w->z, 0, 3 * (size_t)n * sizeof(double));
+    return;
   }
+  const double r = h / w->h_last;
+  for (int s = 0; s < 3; ++s) {
+    const double x = 1.0 + RADAU_C[s] * r;
+    double l[3]; /* Lagrange weights of z_1..z_3 on the nodes 0, c_1, c_2, 1 at x */
+    for (int q = 0; q < 3; ++q) {
+      double num = x, den = RADAU_C[q]; /* the factor of the node 0 */
+      for (int m = 0; m < 3; ++m)
+        if (m != q) num *= x - RADAU_C[m], den *= RADAU_C[q] - RADAU_C[m];
+      l[q] = num / den;
+    }
+    for (int i = 0; i < n; ++i)
+      w->z[s * n + i] =
+          l[0] * w->z_last[i] + l[1] * w->z_last[n + i] + (l[2] - 1.0) * w->z_last[2 * n + i];
+  }
+}
+
+/* One simplified Newton correction of the stages z (the right-hand side at the
+ * stages, fz, evaluated): z += dz; returns the scaled norm of dz. */
+static double radau_correction(const vf_stepper_options *o, stepper_work *w, const double *y,
+                               double h) {
+  const int n = w->n;
+  /* (I - h A x J) dZ = -Z + h (A x I) F in the variables W = (T^-1 x I) Z:
+   * (L / h - J) dW = -(L / h) W + (T^-1 x I) F, one real and one 2n system */
+  const double g = w->gamma / h, a = w->alpha / h, b = w->beta / h;
+  double *r = w->rhs3;
+  for (int i = 0; i < n; ++i) {
+    double wz[3], gf[3];
+    for (int s = 0; s < 3; ++s) {
+      wz[s] = gf[s] = 0.0;
+      for (int q = 0; q < 3; ++q) {
+        wz[s] += w->TI[s][q] * w->z[q * n + i];
+        gf[s] += w->TI[s][q] * w->fz[q * n + i];
+      }
+    }
+    r[i] = gf[0] - g * wz[0];
+    r[n + i] = gf[1] - a * wz[1] - b * wz[2];
+    r[2 * n + i] = gf[2] + b * wz[1] - a * wz[2];
+  }
+  gsl_vector_view v1 = gsl_vector_view_array(r, (size_t)n);
+  gsl_linalg_LU_svx(w->m1, w->p1, &v1.vector);
+  gsl_vector_view v2 = gsl_vector_view_array(r + n, 2 * (size_t)n);
+  gsl_linalg_LU_svx(w->m2, w->p2, &v2.vector);
+  for (int s = 0; s < 3; ++s)
+    for (int i = 0; i < n; ++i)
+      w->dz[s * n + i] = w->T[s][0] * r[i] + w->T[s][1] * r[n + i] + w->T[s][2] * r[2 * n + i];
+  double norm = 0.0;
+  for (int s = 0; s < 3; ++s) {
+    double e = error_norm(n, w->dz + s * n, y, NULL, o->rtol, o->atol);
+    norm += e * e;
+  }
+  norm = sqrt(norm / 3.0);
+  for (int i = 0; i < 3 * n; ++i) w->z[i] += w->dz[i];
+  return norm;
+}
+
+/* The simplified Newton iteration on the stages from their starting values: VF_OK
+ * with the contraction rate *theta_out, VF_ENOCONV (counted a Newton failure when the
+ * iteration diverges or cannot meet the test, with *shrink the factor for the next
+ * try's step), or the right-hand side's status. */
+static int radau_newton(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                        double t, const double *y, double h, double *theta_out, double *shrink,
+                        vf_stepper_stats *st) {
+  const int n = w->n;
   double prev = 0.0, theta = 0.0;
-  int converged = 0;
   *shrink = 0.5;
   for (int it = 0; it < NEWTON_MAX; ++it) {
     for (int s = 0; s < 3; ++s) {
       for (int i = 0; i < n; ++i) w->tmp[i] = y[i] + w->z[s * n + i];
-      status = sys->rhs(sys->ctx, t + RADAU_C[s] * h, w->tmp, w->fz + s * n);
+      const int status = sys->rhs(sys->ctx, t + RADAU_C[s] * h, w->tmp, w->fz + s * n);
       st->rhs_evaluations++;
       if (status) return status;
       if (!all_finite(n, w->fz + s * n)) return VF_ENOCONV;
     }
-    /* (I - h A x J) dZ = -Z + h (A x I) F in the variables W = (T^-1 x I) Z:
-     * (L / h - J) dW = -(L / h) W + (T^-1 x I) F, one real and one 2n system */
-    const double g = w->gamma / h, a = w->alpha / h, b = w->beta / h;
-    double *r = w->rhs3;
-    for (int i = 0; i < n; ++i) {
-      double wz[3], gf[3];
-      for (int s = 0; s < 3; ++s) {
-        wz[s] = gf[s] = 0.0;
-        for (int q = 0; q < 3; ++q) {
-          wz[s] += w->TI[s][q] * w->z[q * n + i];
-          gf[s] += w->TI[s][q] * w->fz[q * n + i];
-        }
-      }
-      r[i] = gf[0] - g * wz[0];
-      r[n + i] = gf[1] - a * wz[1] - b * wz[2];
-      r[2 * n + i] = gf[2] + b * wz[1] - a * wz[2];
-    }
-    gsl_vector_view v1 = gsl_vector_view_array(r, (size_t)n);
-    gsl_linalg_LU_svx(w->m1, w->p1, &v1.vector);
-    gsl_vector_view v2 = gsl_vector_view_array(r + n, 2 * (size_t)n);
-    gsl_linalg_LU_svx(w->m2, w->p2, &v2.vector);
-    for (int s = 0; s < 3; ++s)
-      for (int i = 0; i < n; ++i)
-        w->dz[s * n + i] = w->T[s][0] * r[i] + w->T[s][1] * r[n + i] + w->T[s][2] * r[2 * n + i];
-    double norm = 0.0;
-    for (int s = 0; s < 3; ++s) {
-      double e = error_norm(n, w->dz + s * n, y, NULL, o->rtol, o->atol);
-      norm += e * e;
-    }
-    norm = sqrt(norm / 3.0);
-    for (int i = 0; i < 3 * n; ++i) w->z[i] += w->dz[i];
+    const double norm = radau_correction(o, w, y, h);
     if (it > 0) {
       theta = norm / prev;
       if (theta >= 0.99) break; /* diverging */
       const double eta = theta / (1.0 - theta);
       if (eta * norm <= NEWTON_TOL) {
-        converged = 1;
-        break;
+        *theta_out = theta;
+        return VF_OK;
       }
       /* The iterations left, contracting by theta, cannot meet the test: stop now, with
        * a shorter step from how far off they would end (Hairer & Wanner II, sec. IV.8,
@@ -312,18 +322,21 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
       /* a first correction is enough only when it is tiny: accepting one on the
        * last step's contraction rate (Hairer's FACCON) took the global error of
        * tests/test_stepper at tol 1e-10 from 2e-13 to 5e-10 */
-      converged = 1;
-      break;
+      *theta_out = theta;
+      return VF_OK;
     }
     prev = norm;
   }
-  if (!converged) {
-    st->newton_failures++;
-    return VF_ENOCONV;
-  }
-  *theta_out = theta;
-  for (int i = 0; i < n; ++i) w->y1[i] = y[i] + w->z[2 * n + i];
-  /* Embedded error estimate; E1 = (gamma / h) I - J, gamma = 1 / gamma0, is factored. */
+  st->newton_failures++;
+  return VF_ENOCONV;
+}
+
+/* The embedded error estimate of the step to y1 = y + z_3 (*errn); E1 = (gamma / h) I - J,
+ * gamma = 1 / gamma0, is factored. */
+static int radau_error(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                       double t, const double *y, double h, int first_or_rejected,
+                       vf_stepper_stats *st, double *errn) {
+  const int n = w->n;
   for (int i = 0; i < n; ++i) {
     double f2 = 0.0;
     for (int s = 0; s < 3; ++s) f2 += RADAU_DD[s] * w->z[s * n + i];
@@ -337,7 +350,7 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
     /* Hairer & Wanner's improved estimate for stiff components. */
     double *ytry = w->k[0], *ftry = w->k[1];
     for (int i = 0; i < n; ++i) ytry[i] = y[i] + w->err[i];
-    status = sys->rhs(sys->ctx, t, ytry, ftry);
+    const int status = sys->rhs(sys->ctx, t, ytry, ftry);
     st->rhs_evaluations++;
     if (status) return status;
     for (int i = 0; i < n; ++i) w->err[i] = ftry[i] + w->tmp[i];
@@ -346,6 +359,23 @@ static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, ste
   }
   *errn = isfinite(e) ? e : 1e10;
   return VF_OK;
+}
+
+/* One Radau step of size h from (t, y): on success y1 and the error norm.
+ * Returns VF_ENOCONV when the simplified Newton iteration fails, with *shrink the
+ * factor for the next try's step. */
+static int radau_step(const vf_ode_system *sys, const vf_stepper_options *o, stepper_work *w,
+                      double t, const double *y, double h, double *errn, double *theta_out,
+                      double *shrink, vf_stepper_stats *st, int first_or_rejected) {
+  const int n = w->n;
+  int status = radau_factor(w, h);
+  if (status) return status;
+  st->decompositions++;
+  radau_start(w, h, first_or_rejected);
+  status = radau_newton(sys, o, w, t, y, h, theta_out, shrink, st);
+  if (status) return status;
+  for (int i = 0; i < n; ++i) w->y1[i] = y[i] + w->z[2 * n + i];
+  return radau_error(sys, o, w, t, y, h, first_or_rejected, st, errn);
 }
 
 /* Dormand-Prince 5(4) (Hairer, Norsett & Wanner I, Table II.5.2). */
