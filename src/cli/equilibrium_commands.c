@@ -11,8 +11,9 @@
 #include "scene.h"
 #include "session.h"
 
-/* The smallest v the prolate branch is resolved at with the default options (at v = 0.1
- * it needs N = 339 of the 340 harmonics the equilibrium allows). */
+/* The smallest v the prolate branch is resolved at with the default options: below it
+ * the equilibrium would need more harmonics than it allows (docs/performance.md,
+ * accurate by default). */
 #define PROLATE_REACH 0.1
 
 int cmd_equilibrium(vf_session *s, vf_scene *scene, vf_args *a) {

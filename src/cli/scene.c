@@ -105,7 +105,8 @@ const char *const vf_computed_names[] = {
 
 /* `show` asks for many values of one scene, and each needs the length unit (the
  * reference's volume on grids doubled to round-off) and the shape's observables on
- * grids doubled to the tolerance: at N = 512 that is seconds a value.  The last of
+ * grids doubled to the tolerance, which is costly at large N (docs/performance.md,
+ * accurate by default).  The last of
  * each is kept with what it was computed from. */
 struct vf_value_cache {
   int have_unit, unit_units, unit_have_shape;

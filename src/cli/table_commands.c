@@ -429,8 +429,7 @@ int cmd_fit(vf_session *s, vf_scene *scene, vf_args *a) {
   }
   /* points on both sides of the fold (stable and unstable branch) within the window,
    * at the fold's own N only: near the fold 1 - rate/rate_c is smaller than the
-   * difference the resolution makes to the rate (at v = 0.4 the rate at N = 162 and at
-   * N = 243 differ by 1e-7, as much as 1 - rate/rate_c one step from the fold), so
+   * difference the resolution makes to the rate (docs/performance.md, folds), so
    * points of a branch whose N was raised along the way (continue ... refine) would
    * bend the fit */
   double x[BRANCH_MAX > 4096 ? 4096 : BRANCH_MAX], yl[4096], yg[4096];

@@ -433,9 +433,8 @@ double vf_dynamics_tail(const vf_shape *s, double fraction) {
  * against the central radius R when R is below the largest coefficient (the tail itself
  * is relative to the largest one, which grows with the length).  Dropping harmonics
  * moves the curve by about the absolute tail, and a thin tube's area and volume feel that
- * relative to R: the v = 0.2 run at 1.15 rate_c (R 0.23 -> 0.1 while L grows to 18)
- * lowered N from 191 to 99 on the plain tail and lost area and volume beyond 1e-7 by
- * t = 64; at N = 191 throughout the drift stays 2e-10 to t = 94. */
+ * relative to R: on the plain tail a thinning tube would lower N as it lengthens and lose
+ * area and volume that the higher N keeps (docs/performance.md, the paper's run). */
 static double lowering_tail(const vf_shape *s) {
   const double tail = vf_dynamics_tail(s, 0.4);
   double largest = 0.0;
@@ -486,9 +485,9 @@ typedef struct run_state {
    * run, in proportion to time.  An output interval that spends more than its share
    * is done again from the last output at a quarter more harmonics (and N is not
    * lowered below that for the rest of the run): the tail rule measures the shape's
-   * coefficients, but the truncated tension series shows first in the conservation
-   * (the v = 0.2 run at 1.15 rate_c kept its tail below tolerance at N = 123 while
-   * its drift grew from 1e-10 to 1e-7 as the tube thinned). */
+   * coefficients, but the truncated tension series shows first in the conservation: a
+   * thinning tube can keep its tail below tolerance while its drift grows by orders of
+   * magnitude (docs/performance.md, the paper's run). */
   double budget;
   double *y_output; /* the state at the last output, its time and drift */
   double t_output, drift_output;

@@ -131,8 +131,9 @@ static int problem_init(problem *pb, int n_harmonics, int symmetric, double stre
   pb->symmetric = symmetric;
   pb->n_harmonics = n_harmonics;
   pb->stretch = stretch;
-  /* Stomatocytes: nodes crowd into the neck (and, less usefully, the poles); at v = 0.6
-   * this needs N = 101 where constant speed needs N = 289 for the same tail. */
+  /* Stomatocytes: nodes crowd into the neck (and, less usefully, the poles), which
+   * resolves the neck at a fraction of the N that constant speed needs for the same tail
+   * (docs/performance.md, accurate by default). */
   pb->neck = symmetric ? 0.0 : 0.08;
   pb->area0 = area0;
   pb->volume0 = volume0;
@@ -613,10 +614,10 @@ static double tail_predict(const vf_shape *s, double target, int *n_needed) {
   return tail;
 }
 
-/* Node crowding towards the poles for the elongated prolates: measured at v = 0.2, gamma =
- * 0.8 needs N = 195 where constant speed needs N > 340 for the same tail; it does not help
- * (nor hurt much) for moderate shapes.  Piecewise constant, so that continuation changes
- * the gauge (which costs Newton iterations) only at a few points. */
+/* Node crowding towards the poles for the elongated prolates, whose bulbous ends need
+ * most of the harmonics at constant speed (docs/performance.md, accurate by default); it
+ * does not help (nor hurt much) for moderate shapes.  Piecewise constant, so that continuation
+ * changes the gauge (which costs Newton iterations) only at a few points. */
 static double gauge_stretch(double v, int branch) {
   if (branch != VF_BRANCH_PROLATE || v >= 0.45) return 0.0;
   return v >= 0.18 ? 0.8 : 0.9;

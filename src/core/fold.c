@@ -438,8 +438,8 @@ int vf_fold_refine(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
       if (st) return st;
     }
     /* rung 0 is the located fold solved for at its own N (no raise), the branch's coarse
-     * N: its difference from rung 1 is left out of the prediction too (at v = 0.4 it
-     * falls 36-fold from N = 48 to 72 against 72 to 108, and then barely to 162) */
+     * N: its difference from rung 1 is left out of the prediction too (from a coarse N
+     * the differences do not yet fall geometrically: docs/performance.md, folds) */
     if (k > 1) {
       diff_prev = diff_last, raise_prev = raise_last;
       diff_last = r->change, raise_last = N - prev_N;

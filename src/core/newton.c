@@ -87,7 +87,7 @@ int vf_newton_solve(const vf_residual_system *sys, double lambda, double *y0,
     }
     if (!(rt < INFINITY) || (rt >= res && rt > o->tol)) {
       /* No step reduces max |G|: the roundoff floor of the residual (it grows with N,
-       * the residual holding fourth derivatives of the shape: 2e-10 at N = 243).  A
+       * the residual holding fourth derivatives of the shape).  A
        * point already within 100 tol, reached by a step below step_tol or by one that
        * cut max |G| tenfold (near a fold the step along the soft direction is large),
        * is converged as far as the arithmetic allows; anything else is a failure. */

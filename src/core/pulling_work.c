@@ -114,7 +114,7 @@ double vf__pulling_stretch_error(const vf_pull_point *pts, int first, int last, 
  * solved in the next discrete model: the old model's error there.  (At equal L_p:
  * the work is int g dL_p with L_p computed to spectral accuracy in either model;
  * carried to equal L instead, by the path's slope, the change took up the models'
- * difference in L times dg/dL, and was 30 times the true error at rate 0.) */
+ * difference in L times dg/dL, far above the true error: docs/performance.md, barriers.) */
 double vf__pulling_model_change(const vf_pull_point *old, const vf_pull_point *now_pt) {
   return fabs(now_pt->force_weighted - old->force_weighted);
 }
@@ -155,7 +155,7 @@ void vf__pulling_path_integrate(vf_pulling_path *p) {
   const int last = p->count - 1;
   /* the lower rule's difference, summed over the steps: the rule of one point fewer
    * on each step against the rule used estimates the lower order's error, so
-   * bounds the rule's (by 4x to 18x on the short rate-0 paths of tests/test_pulling) */
+   * bounds the rule's (docs/performance.md, barriers) */
   double lower = 0.0;
   for (int k = 1; k <= last; ++k) {
     double e;
@@ -189,8 +189,8 @@ void vf__pulling_path_integrate(vf_pulling_path *p) {
   }
   /* Fewer than VF__PULLING_WORK_STENCIL coarse points: the coarse rule's order (h^c over the
    * path) is below the fine one's, so diff / (2^c - 1) is the estimate; on these
-   * short paths, not yet in the asymptotic range, it fell 15x below the true error
-   * (six points), and the lower rule's difference bounds it. */
+   * short paths, not yet in the asymptotic range, it can fall far below the true error
+   * (docs/performance.md, barriers), and the lower rule's difference bounds it. */
   p->work_error = fmax(diff / (double)((1 << c) - 1), lower);
 }
 

@@ -470,8 +470,8 @@ int vf_stationary_fold(vf_velocity_fn velocity, void *vctx, vf_shape *shape, dou
   const double L0 = L;
   st = L > 0.0 ? walk_solve(&w, L, &no, &slope) : VF_EDOMAIN;
   r.length_steps = 1;
-  /* A start at a fold already (the fold at a lower N, resampled, moves by 0.05 % of L
-   * from N = 162 to 243 at v = 0.4): the fold's Newton at once, from the start, kept
+  /* A start at a fold already (the fold at a lower N, resampled, moves by far less than
+   * the walk's 0.2 % of L as N is raised): the fold's Newton at once, from the start, kept
    * when it ends within 0.2 % of L of it, where the walk would hand over to the same
    * Newton; otherwise the walk from the start.  A few iterations decide: within that
    * distance the Newton converges quadratically. */

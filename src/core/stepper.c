@@ -320,8 +320,8 @@ static int radau_newton(const vf_ode_system *sys, const vf_stepper_options *o, s
       }
     } else if (norm <= 1e-3) {
       /* a first correction is enough only when it is tiny: accepting one on the
-       * last step's contraction rate (Hairer's FACCON) took the global error of
-       * tests/test_stepper at tol 1e-10 from 2e-13 to 5e-10 */
+       * last step's contraction rate (Hairer's FACCON) costs digits of the global error
+       * at tight tolerances (docs/performance.md, time integrators) */
       *theta_out = theta;
       return VF_OK;
     }

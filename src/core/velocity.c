@@ -588,9 +588,8 @@ static int node_record(const vf_velocity_workspace *ws, const vf_geometry *g, co
  * min_i rho_i / (2 |sin(pi j tau_i)|).  The second bounds the rho harmonics; it is
  * used for the z harmonics too, where it only costs a smaller step (the rounding error
  * stays far below the truncation error, see below).  On a thin tube it is the smaller
- * by far (0.04 against 1.6 on the v = 0.4 state at rate 0.56, N = 64), and the step
- * from S alone left the Jacobian off by 1.7e-7 of itself, enough to move the zero of
- * a test function at a fold. */
+ * by far, and a step from S alone leaves the Jacobian off by enough to move the zero of
+ * a test function at a fold (docs/performance.md, the Stokes core). */
 static double harmonic_scale(const vf_velocity_workspace *ws, int j, double smin) {
   const int n = ws->n;
   const int jj = j > 1 ? j : 1;
@@ -639,9 +638,9 @@ static void perturbed_curve(const vf_velocity_workspace *ws, const vf_shape *sha
 
 /* Columns [c0, c1) of the geometric derivatives by fourth-order central
  * differences of the geometry, at steps 1e-3 of harmonic_scale, so that every field
- * changes by about 1e-3 of itself.  On the v = 0.4 state above the Jacobian then
- * agrees with extrapolated differences of the evaluation to 2.4e-10 (Frobenius), and
- * steps 40 times smaller give the same agreement: the rounding error is not felt.
+ * changes by about 1e-3 of itself: the truncation error is then small, and the rounding
+ * error is not felt (much smaller steps give the same Jacobian: docs/performance.md, the
+ * Stokes core).
  * dgeo holds FD_FIELDS blocks of n x count. */
 static int geometric_derivatives(const vf_velocity_workspace *ws, const vf_shape *shape, int count,
                                  const int *component, const int *harmonic, const double *sigma,
