@@ -922,31 +922,90 @@ int barrier_table(vf_session *s, const vf_scene *scene, FILE *f, double u) {
  * past the saddle of the rate at which it then elongates (paper section 2, Fig.
  * Comparing_initial_with_states).  The last two path points bracket L; the secant in
  * L_p, each iterate a Newton solve of the constrained state, lands on it. */
-int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
-  double length = 0.0, rate_arg = 0.0;
-  int power = 0;
-  int rl = arg_double_range(s, a, "length", 0.0, 1, 1e6, 0, "half-length", &length);
-  int rr = arg_double_range(s, a, "rate", 0.0, 0, INFINITY, 0, "strain rate", &rate_arg);
-  int rp = arg_int_range(s, a, "p", 2, 64, "profile power", &power);
+/* What pull's secant reached: the held shape, its force density, L_p, L and the applied
+ * axial force, with the secant's step count. */
+typedef struct held_state {
+  vf_shape shape;
+  double mu, weighted_length, length, force;
+  int iterations;
+} held_state;
+
+/* The secant in L_p on the path's last stretch to the half-length `target`, from the last
+ * point's shape; the profile's scale as on the path (L_p of its first point). */
+static int secant_to_length(vf_flow *flow, const vf_pulling_options *o, const vf_pulling_path *path,
+                            const vf_shape *start, double L_start, double rate, double target,
+                            held_state *h) {
+  const vf_pull_point p1 = path->points[path->count - 1];
+  double lx[2] = {p1.weighted_length, p1.weighted_length}, ly[2] = {L_start, p1.length};
+  if (path->count > 1) {
+    lx[0] = path->points[path->count - 2].weighted_length;
+    ly[0] = path->points[path->count - 2].length;
+  } else {
+    vf_pulling_moment(flow, start, 0.0, NULL, &lx[0], NULL); /* the start itself */
+  }
+  *h = (held_state){path->last_shape, p1.mu, p1.weighted_length, p1.length, p1.force_applied, 0};
+  const double saved_scale = flow->pull_scale;
+  flow->pull_scale = path->points[0].weighted_length;
+  int st = VF_ENOCONV;
+  while (h->iterations < 12) {
+    if (!(ly[1] != ly[0])) break;
+    const double next = lx[1] + (target - ly[1]) * (lx[1] - lx[0]) / (ly[1] - ly[0]);
+    vf_shape trial = h->shape;
+    double mu_trial = h->mu;
+    vf_pulling_report rep;
+    ++h->iterations;
+    int sv = vf_pulling_solve(flow, &trial, rate, next, &mu_trial, o, &rep);
+    if (sv) {
+      st = sv;
+      break;
+    }
+    double Lt;
+    if (vf_pulling_length(&trial, &Lt)) break;
+    h->shape = trial, h->mu = mu_trial, h->weighted_length = next, h->length = Lt;
+    h->force = rep.force;
+    lx[0] = lx[1], ly[0] = ly[1], lx[1] = next, ly[1] = Lt;
+    if (fabs(Lt - target) <= 1e-10 * target) {
+      st = VF_OK;
+      break;
+    }
+  }
+  flow->pull_scale = saved_scale;
+  return st;
+}
+
+/* pull's arguments and what the scene must be for it; CMD_OK or the command's error. */
+static int pull_arguments(vf_session *s, vf_scene *scene, vf_args *a, double *length,
+                          int *have_rate, double *rate_arg, int *power) {
+  *length = 0.0, *rate_arg = 0.0, *power = 0;
+  int rl = arg_double_range(s, a, "length", 0.0, 1, 1e6, 0, "half-length", length);
+  int rr = arg_double_range(s, a, "rate", 0.0, 0, INFINITY, 0, "strain rate", rate_arg);
+  int rp = arg_int_range(s, a, "p", 2, 64, "profile power", power);
   if (rl < 0 || rr < 0 || rp < 0 || arg_finish(s, a) < 0) return CMD_ERROR;
+  *have_rate = rr;
   if (rl == 0) return cli_error(s, "missing length=L (the half-length to hold, current units)");
-  if (power == 0) power = 8;
-  if (power % 2) return cli_error(s, "p=%d: profile power must be even", power);
+  if (*power == 0) *power = 8;
+  if (*power % 2) return cli_error(s, "p=%d: profile power must be even", *power);
   if (!scene->have_shape) return cli_error(s, "no shape yet (use equilibrium, spheroid or load)");
   if (scene->model == 1) return cli_error(s, "pull needs the full model (set model full)");
   if (scene->bending_off)
     return cli_error(s, "the pulled state is held against the bending force (set bending on)");
   if (!scene->shape.symmetric)
     return cli_error(s, "needs an up-down symmetric shape (set symmetry on)");
+  return path_memory_check(s, scene, 1);
+}
+
+int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
+  double length, rate_arg;
+  int have_rate, power;
   {
-    const int r = path_memory_check(s, scene, 1);
+    const int r = pull_arguments(s, scene, a, &length, &have_rate, &rate_arg, &power);
     if (r != CMD_OK) return r;
   }
   char err[256], b0[32], b1[32], b2[32], b3[32];
   double u;
   if (scene_length_unit(scene, &u, err, sizeof err)) return cli_error(s, "%s", err);
   const double target = length * u;
-  const double rate = rr ? rate_arg / (u * u * u) : scene->rate;
+  const double rate = have_rate ? rate_arg / (u * u * u) : scene->rate;
   struct vf_barrier_state *b = state(s);
   if (!b) return cli_error(s, "out of memory");
   vf_flow *flow = &b->flow;
@@ -993,44 +1052,8 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
                             fmt_num(scene->digits, reached / u, b0), stop_reason(reason),
                             fmt_num(scene->digits, length, b1));
   }
-  /* the secant in L_p on the last stretch, from the last point's shape; the profile's
-   * scale as on the path (L_p of its first point) */
-  const vf_pull_point p1 = path.points[path.count - 1];
-  double lx[2] = {p1.weighted_length, p1.weighted_length}, ly[2] = {L_now, p1.length};
-  if (path.count > 1) {
-    lx[0] = path.points[path.count - 2].weighted_length;
-    ly[0] = path.points[path.count - 2].length;
-  } else {
-    vf_pulling_moment(flow, &start, 0.0, NULL, &lx[0], NULL); /* the start itself */
-  }
-  vf_shape held = path.last_shape;
-  double mu = p1.mu, Lp = p1.weighted_length, L = p1.length, force = p1.force_applied;
-  const double saved_scale = flow->pull_scale;
-  flow->pull_scale = path.points[0].weighted_length;
-  int iterations = 0;
-  st = VF_ENOCONV;
-  while (iterations < 12) {
-    if (!(ly[1] != ly[0])) break;
-    const double next = lx[1] + (target - ly[1]) * (lx[1] - lx[0]) / (ly[1] - ly[0]);
-    vf_shape trial = held;
-    double mu_trial = mu;
-    vf_pulling_report rep;
-    ++iterations;
-    int sv = vf_pulling_solve(flow, &trial, rate, next, &mu_trial, &o, &rep);
-    if (sv) {
-      st = sv;
-      break;
-    }
-    double Lt;
-    if (vf_pulling_length(&trial, &Lt)) break;
-    held = trial, mu = mu_trial, Lp = next, L = Lt, force = rep.force;
-    lx[0] = lx[1], ly[0] = ly[1], lx[1] = next, ly[1] = Lt;
-    if (fabs(Lt - target) <= 1e-10 * target) {
-      st = VF_OK;
-      break;
-    }
-  }
-  flow->pull_scale = saved_scale;
+  held_state h;
+  st = secant_to_length(flow, &o, &path, &start, L_now, rate, target, &h);
   const int points = path.count;
   vf_pulling_path_free(&path);
   if (st == VF_ECANCELLED) return cli_numeric(s, st, "pull interrupted; shape kept");
@@ -1038,9 +1061,9 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
     return cli_numeric(s, st,
                        "no constrained state at L = %s within 1e-10 (reached %s after %d "
                        "secant steps); shape kept",
-                       fmt_num(scene->digits, length, b0), fmt_num(scene->digits, L / u, b1),
-                       iterations);
-  scene->shape = held;
+                       fmt_num(scene->digits, length, b0), fmt_num(scene->digits, h.length / u, b1),
+                       h.iterations);
+  scene->shape = h.shape;
   /* the path may have changed the gauge (the local profile or the neck followed); the
    * held shape is resolved in that gauge, not in the scene's old one */
   scene->gauge = flow->gauge;
@@ -1049,8 +1072,8 @@ int cmd_pull(vf_session *s, vf_scene *scene, vf_args *a) {
   fprintf(s->out,
           "pull: held at L = %s by the force F = %s on each half (profile (z/l)^%d, L_p = %s), "
           "rate %s, N=%d, %d path points and %d secant steps; released by step, run or relax\n",
-          fmt_num(scene->digits, L / u, b0), fmt_num(scene->digits, force * u, b1), power,
-          fmt_num(scene->digits, Lp / u, b2), fmt_num(scene->digits, rate * u * u * u, b3),
-          held.n_harmonics, points, iterations);
+          fmt_num(scene->digits, h.length / u, b0), fmt_num(scene->digits, h.force * u, b1), power,
+          fmt_num(scene->digits, h.weighted_length / u, b2),
+          fmt_num(scene->digits, rate * u * u * u, b3), h.shape.n_harmonics, points, h.iterations);
   return CMD_OK;
 }
