@@ -118,6 +118,35 @@ int main(void) {
   tap_ok(n_stable == 0 && lead_stable < 0.0,
          "the stable state has none (%d; leading growth rate %.6g)", n_stable, lead_stable);
 
+  /* vf_stationary_branch_to (stationary.h): from the saddle, on the unstable branch, to a
+   * lower rate the walk goes back through the fold and down the stable branch; from the
+   * stable state it goes straight down.  Two routes to one state. */
+  const double to = 0.9 * rec.rate_c;
+  vf_shape via_fold = res.saddle, direct = res.stable;
+  const int s1 = vf_stationary_branch_to(vf_flow_velocity, &flow, &via_fold, r, to, &bo, 0, NULL);
+  const int s2 = vf_stationary_branch_to(vf_flow_velocity, &flow, &direct, r, to, &bo, 0, NULL);
+  double L1 = 0.0, L2 = 0.0, lead_to = 0.0;
+  vf_pulling_length(&via_fold, &L1);
+  vf_pulling_length(&direct, &L2);
+  const int n_to = s1 ? -1 : unstable_modes(&flow, &via_fold, to, 0.0, &lead_to);
+  tap_ok(s1 == VF_OK && s2 == VF_OK && fabs(L1 - L2) < 1e-8 && n_to == 0,
+         "branch to 0.9 rate_c from the saddle (through the fold) and from the stable state: L "
+         "= %.10f and %.10f, stable (leading growth rate %.4g)",
+         L1, L2, lead_to);
+  /* towards a rate above the fold with stop_at_fold: the fold's rate, as the branch found */
+  double fold_rate = 0.0;
+  vf_shape up = res.stable;
+  const int s3 = vf_stationary_branch_to(vf_flow_velocity, &flow, &up, r, 1.01 * rec.rate_c, &bo, 1,
+                                         &fold_rate);
+  tap_ok(s3 == VF_EDOMAIN && fabs(fold_rate - rec.rate_c) < 1e-7 * rec.rate_c,
+         "branch to 1.01 rate_c stops at the fold: VF_EDOMAIN, rate %.10f against %.10f", fold_rate,
+         rec.rate_c);
+  /* and where the branch cannot start: bad arguments, the shape unchanged */
+  tap_ok(vf_stationary_branch_to(vf_flow_velocity, &flow, &up, r, r, &bo, 0, NULL) == VF_EINVAL &&
+             vf_stationary_branch_to(vf_flow_velocity, &flow, &up, r, NAN, &bo, 0, NULL) ==
+                 VF_EINVAL,
+         "branch to the rate it starts at, or to NaN: VF_EINVAL");
+
   vf_flow_free(&flow);
   return tap_done();
 }

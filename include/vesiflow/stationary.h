@@ -159,6 +159,21 @@ VF_EXPORT int vf_stationary_continue(vf_velocity_fn velocity, void *velocity_ctx
                                      vf_stationary_callback callback, void *callback_ctx,
                                      vf_continuation_report *report);
 
+/* The branch from `shape`, stationary at `from`, to the rate `to`, by the continuation of
+ * vf_stationary_continue with `options` (its continuation.lambda_end, stop_after_folds
+ * and direction are set here; the walk takes up to continuation.max_points, 1000 if 2 or fewer).
+ * One step towards `to` says which branch the shape is on: on the stable one the length follows the
+ * rate, past a fold (a largest rate) on the unstable one it runs against it.  With `to` below, the
+ * continuation then goes up in the rate, back through the fold and down the stable branch to `to`;
+ * with `to` above, between the shape's rate and the fold, the unstable branch reaches it first (the
+ * state there is the saddle).  stop_at_fold: a fold met first stops the walk with
+ * VF_EDOMAIN and its rate in *fold_rate (may be NULL).  VF_ENOCONV where the branch stops
+ * short of `to`.  `shape` holds the state at `to` on success and is unchanged otherwise. */
+VF_EXPORT int vf_stationary_branch_to(vf_velocity_fn velocity, void *velocity_ctx, vf_shape *shape,
+                                      double from, double to,
+                                      const vf_stationary_branch_options *options, int stop_at_fold,
+                                      double *fold_rate);
+
 #ifdef __cplusplus
 }
 #endif

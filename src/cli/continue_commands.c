@@ -249,33 +249,8 @@ int branch_to(const vf_scene *scene, vf_flow *flow, vf_shape *shape, double from
   branch_options(0.5, ref.area, ref.volume, to, 0, &o);
   refine_options(scene, &o);
   vf_shape s = gauge_start(flow, shape, from);
-  double rate = from, L0, L1;
-  vf_continuation_report rep;
-  /* One step towards `to` says which branch the shape is on: on the stable one the
-   * length follows the rate, past a fold (a largest rate) on the unstable one it runs
-   * against it.  With `to` below, the continuation then goes up in the rate, back
-   * through the fold and down the stable branch to `to`: its tubes are shorter and
-   * cheaper than the unstable one's, and the path starts from its state as usual.
-   * (With `to` above, between the shape's rate and the fold, the unstable branch
-   * reaches it first: the state there is the saddle, and the path runs down from it.) */
-  o.continuation.max_points = 2;
-  int st = vf_pulling_length(&s, &L0);
-  if (!st) st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
-  if (!st) st = vf_pulling_length(&s, &L1);
-  if (st) return st;
-  if (rep.reason != 0) { /* not there yet */
-    o.continuation.max_points = 1000;
-    if (stop_at_fold)
-      o.continuation.stop_after_folds = 1;
-    else if ((L1 - L0) * (rate - from) < 0.0 && to < rate)
-      o.direction = +1;
-    st = vf_stationary_continue(vf_flow_velocity, flow, &s, &rate, &o, NULL, NULL, &rep);
-    if (!st && stop_at_fold && rep.reason == 2) {
-      if (fold_rate) *fold_rate = rep.fold_lambda[0];
-      return VF_EDOMAIN;
-    }
-    if (!st && rep.reason != 0) st = VF_ENOCONV; /* stopped short of `to` */
-  }
+  const int st =
+      vf_stationary_branch_to(vf_flow_velocity, flow, &s, from, to, &o, stop_at_fold, fold_rate);
   if (!st) *shape = s;
   return st;
 }

@@ -699,3 +699,46 @@ done:
   ctx_free(&c);
   return st;
 }
+
+/* Half the pole-to-pole distance, (Z(0) - Z(1)) / 2 = 2 sum_{j odd} Z_j (shape.h series):
+ * enough to tell along which branch the length moves. */
+static double pole_half_length(const vf_shape *s) {
+  double L = 0.0;
+  for (int j = 1; j <= s->n_harmonics; j += 2) L += 2.0 * s->z[j];
+  return L;
+}
+
+int vf_stationary_branch_to(vf_velocity_fn velocity, void *vctx, vf_shape *shape, double from,
+                            double to, const vf_stationary_branch_options *options,
+                            int stop_at_fold, double *fold_rate) {
+  if (!velocity || !shape || !options || !isfinite(from) || !isfinite(to) || from == to)
+    return VF_EINVAL;
+  vf_stationary_branch_options o = *options;
+  o.continuation.lambda_end = to;
+  o.continuation.stop_after_folds = 0;
+  o.direction = 0;
+  o.continuation.max_points = 2; /* the first step: which branch */
+  vf_shape s = *shape;
+  double rate = from;
+  vf_continuation_report rep;
+  const double L0 = pole_half_length(&s);
+  int st = vf_stationary_continue(velocity, vctx, &s, &rate, &o, NULL, NULL, &rep);
+  if (st) return st;
+  const double L1 = pole_half_length(&s);
+  if (rep.reason != 0) { /* not there yet */
+    o.continuation.max_points =
+        options->continuation.max_points > 2 ? options->continuation.max_points : 1000;
+    if (stop_at_fold)
+      o.continuation.stop_after_folds = 1;
+    else if ((L1 - L0) * (rate - from) < 0.0 && to < rate)
+      o.direction = +1; /* on the unstable branch: back through the fold */
+    st = vf_stationary_continue(velocity, vctx, &s, &rate, &o, NULL, NULL, &rep);
+    if (!st && stop_at_fold && rep.reason == 2) {
+      if (fold_rate) *fold_rate = rep.fold_lambda[0];
+      return VF_EDOMAIN;
+    }
+    if (!st && rep.reason != 0) st = VF_ENOCONV; /* stopped short of `to` */
+  }
+  if (!st) *shape = s;
+  return st;
+}
